@@ -1,0 +1,81 @@
+//! The core's error type. Every variant carries the offending values so the Python layer can
+//! name the field; `rust/py` maps each variant to one exception class.
+
+use thiserror::Error;
+
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum CoreError {
+    /// A scalar or table entry that is out of its domain (NaN, negative mass, l <= 0, ...).
+    #[error("invalid value for `{field}`: {value} ({reason})")]
+    InvalidValue {
+        field: String,
+        value: String,
+        reason: String,
+    },
+    /// A table whose grid or shape is wrong (non-increasing grid, mismatched lengths, NaN).
+    #[error("invalid table `{field}`: {reason}")]
+    InvalidTable { field: String, reason: String },
+    /// An event sequence that cannot be executed (unknown stage or event, stage 2 before 1, ...).
+    #[error("invalid event sequence at `{field}`: {reason}")]
+    InvalidEvents { field: String, reason: String },
+    /// A scenario document that does not parse (unknown field, wrong type).
+    #[error("invalid scenario: {0}")]
+    Parse(String),
+    /// A dispersion declaration that does not apply (unknown path, bad distribution parameters).
+    #[error("invalid dispersion `{field}`: {reason}")]
+    InvalidDispersion { field: String, reason: String },
+    /// The integrator could not continue (step size underflow, too many steps).
+    #[error("integration failed at t = {t_s} s: {reason}")]
+    Integration { t_s: f64, reason: String },
+}
+
+pub type CoreResult<T> = Result<T, CoreError>;
+
+impl CoreError {
+    pub fn value(field: impl Into<String>, value: impl ToString, reason: impl Into<String>) -> Self {
+        CoreError::InvalidValue {
+            field: field.into(),
+            value: value.to_string(),
+            reason: reason.into(),
+        }
+    }
+    pub fn table(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        CoreError::InvalidTable {
+            field: field.into(),
+            reason: reason.into(),
+        }
+    }
+    pub fn events(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        CoreError::InvalidEvents {
+            field: field.into(),
+            reason: reason.into(),
+        }
+    }
+}
+
+/// Checks a scalar is finite; returns it for chaining.
+pub fn finite(field: &str, v: f64) -> CoreResult<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(CoreError::value(field, v, "must be finite"))
+    }
+}
+
+/// Checks a scalar is finite and > 0.
+pub fn positive(field: &str, v: f64) -> CoreResult<f64> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(CoreError::value(field, v, "must be finite and > 0"))
+    }
+}
+
+/// Checks a scalar is finite and >= 0.
+pub fn non_negative(field: &str, v: f64) -> CoreResult<f64> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(CoreError::value(field, v, "must be finite and >= 0"))
+    }
+}
