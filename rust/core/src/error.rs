@@ -32,7 +32,11 @@ pub enum CoreError {
 pub type CoreResult<T> = Result<T, CoreError>;
 
 impl CoreError {
-    pub fn value(field: impl Into<String>, value: impl ToString, reason: impl Into<String>) -> Self {
+    pub fn value(
+        field: impl Into<String>,
+        value: impl ToString,
+        reason: impl Into<String>,
+    ) -> Self {
         CoreError::InvalidValue {
             field: field.into(),
             value: value.to_string(),

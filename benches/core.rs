@@ -1,0 +1,6 @@
+//! Criterion benches of the core (filled in with the performance work).
+use criterion::{criterion_group, criterion_main, Criterion};
+
+fn noop(_c: &mut Criterion) {}
+criterion_group!(benches, noop);
+criterion_main!(benches);

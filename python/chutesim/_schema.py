@@ -1,0 +1,686 @@
+"""Machinery behind the scenario dataclasses: typed fields, validation, dict/TOML building and
+emission, dotted paths. The classes themselves are in :mod:`chutesim.scenario`.
+
+Each dataclass field carries a field type (``_FloatT``, ``_ArrayT``, ``_NodeT``, ...) in its
+metadata; one generic ``__post_init__`` coerces and checks every field with it (naming the field),
+then runs the class's own ``_check``. Building from a dict checks keys (unknown keys are errors)
+and prefixes every error with the dotted path of where it happened.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import re
+from collections.abc import Callable, Mapping
+from dataclasses import Field, field, fields
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import numpy.typing as npt
+
+from .errors import ScenarioError, TableError, join_path
+from .toml_io import CsvResolver, CsvSpec, CsvWriter
+
+FloatArray = npt.NDArray[np.float64]
+_N = TypeVar("_N", bound="Node")
+
+
+class _Required:
+    """Marker default of a field that must be given (dataclass field order needs a default)."""
+
+    def __repr__(self) -> str:
+        return "<required>"
+
+
+REQUIRED: Any = _Required()
+
+# ---------------------------------------------------------------------------------------------
+# Field types
+
+
+_RULES: dict[str, tuple[Callable[[float], bool], str]] = {
+    "finite": (lambda v: True, "must be finite"),
+    ">0": (lambda v: v > 0.0, "must be finite and > 0"),
+    ">=0": (lambda v: v >= 0.0, "must be finite and >= 0"),
+    "[0,1]": (lambda v: 0.0 <= v <= 1.0, "must be a fraction in [0, 1]"),
+    "(0,90)": (lambda v: 0.0 < v < 90.0, "must be in (0, 90) deg"),
+    "(-90,90)": (lambda v: -90.0 < v < 90.0, "must be in (-90, 90) deg"),
+    "[-90,90]": (lambda v: -90.0 <= v <= 90.0, "must be in [-90, 90] deg"),
+    "[0,180]": (lambda v: 0.0 <= v <= 180.0, "must be in [0, 180] deg"),
+}
+
+
+class FieldType:
+    """How one field is coerced, checked, built from a dict and emitted."""
+
+    optional = False
+
+    def coerce(self, value: Any, name: str, err: type[ScenarioError]) -> Any:
+        return value
+
+    def build(self, raw: Any, path: str, ctx: CsvResolver) -> Any:
+        return raw
+
+    def emit(self, value: Any) -> Any:
+        return value
+
+
+class FloatT(FieldType):
+    def __init__(self, rule: str = "finite", optional: bool = False) -> None:
+        self.rule = rule
+        self.optional = optional
+
+    def coerce(self, value: Any, name: str, err: type[ScenarioError]) -> float | None:
+        if value is None:
+            if self.optional:
+                return None
+            raise err.invalid(name, None, "a number is required")
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+            raise err.invalid(name, value, "must be a number")
+        v = float(value)
+        if not math.isfinite(v):
+            raise err.invalid(name, v, "must be finite")
+        ok, reason = _RULES[self.rule]
+        if not ok(v):
+            raise err.invalid(name, v, reason)
+        return v
+
+
+class StrT(FieldType):
+    def __init__(
+        self,
+        choices: tuple[str, ...] | None = None,
+        name_like: bool = False,
+        optional: bool = False,
+    ) -> None:
+        self.choices = choices
+        self.name_like = name_like
+        self.optional = optional
+
+    def coerce(self, value: Any, name: str, err: type[ScenarioError]) -> str | None:
+        if value is None and self.optional:
+            return None
+        if not isinstance(value, str):
+            raise err.invalid(name, value, "must be a string")
+        if self.choices is not None and value not in self.choices:
+            expected = ", ".join(repr(c) for c in self.choices)
+            raise err.invalid(name, value, f"unknown value; expected one of {expected}")
+        if self.name_like and (not value or any(c in value for c in ".[]")):
+            raise err.invalid(name, value, "names must be non-empty without '.', '[' or ']'")
+        return value
+
+
+class BoolT(FieldType):
+    def coerce(self, value: Any, name: str, err: type[ScenarioError]) -> bool:
+        if not isinstance(value, (bool, np.bool_)):
+            raise err.invalid(name, value, "must be true or false")
+        return bool(value)
+
+
+class ArrayT(FieldType):
+    """A float table (numpy, read-only). ``grid`` names the field(s) a CSV reference supplies
+    (row grid first), per ``kind`` for tagged classes; ``csv`` where it goes when written."""
+
+    def __init__(
+        self,
+        ndim: int,
+        rule: str = "finite",
+        increasing: bool = False,
+        optional: bool = False,
+        grid: str | tuple[str, ...] | dict[str, str] | None = None,
+        csv: CsvSpec | dict[str, CsvSpec] | None = None,
+    ) -> None:
+        self.ndim = ndim
+        self.rule = rule
+        self.increasing = increasing
+        self.optional = optional
+        self._grid = grid
+        self._csv = csv
+
+    def grid_names(self, kind: str | None) -> tuple[str, ...]:
+        g = self._grid
+        if isinstance(g, dict):
+            g = g.get(kind or "")
+        if g is None:
+            return ()
+        return (g,) if isinstance(g, str) else tuple(g)
+
+    def csv_spec(self, kind: str | None) -> CsvSpec | None:
+        c = self._csv
+        if isinstance(c, dict):
+            return c.get(kind or "")
+        return c
+
+    def coerce(self, value: Any, name: str, err: type[ScenarioError]) -> FloatArray | None:
+        if value is None:
+            if self.optional:
+                return None
+            raise TableError.invalid(name, None, "a table is required")
+        if isinstance(value, Mapping):
+            raise TableError.invalid(
+                name,
+                value,
+                "CSV references are resolved only when loading (Scenario.from_toml/from_dict)",
+            )
+        if isinstance(value, (str, bytes)):
+            raise TableError.invalid(name, value, f"must be a {self.ndim}-D array of numbers")
+        try:
+            arr = np.array(value, dtype=float)
+        except (TypeError, ValueError):
+            raise TableError.invalid(
+                name, value, f"must be a {self.ndim}-D array of numbers (rectangular)"
+            ) from None
+        if arr.ndim != self.ndim:
+            raise TableError.invalid(
+                name, arr.shape, f"must be a {self.ndim}-D table, got shape {arr.shape}"
+            )
+        if arr.size == 0:
+            raise TableError.invalid(name, arr.shape, "must not be empty")
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            idx = tuple(int(i) for i in np.argwhere(bad)[0])
+            raise TableError.invalid(name, float(arr[idx]), f"entry {list(idx)} is not finite")
+        ok, reason = _RULES[self.rule]
+        if self.rule != "finite":
+            for idx in np.ndindex(arr.shape):
+                if not ok(float(arr[idx])):
+                    raise TableError.invalid(name, float(arr[idx]), f"entry {list(idx)} {reason}")
+        if self.increasing and arr.ndim == 1:
+            steps = np.diff(arr)
+            if (steps <= 0).any():
+                i = int(np.argmax(steps <= 0)) + 1
+                raise TableError.invalid(
+                    name,
+                    float(arr[i]),
+                    f"grid not strictly increasing at index {i} "
+                    f"({float(arr[i])!r} after {float(arr[i - 1])!r})",
+                )
+        arr.flags.writeable = False
+        return arr
+
+    def emit(self, value: Any) -> Any:
+        return None if value is None else value.tolist()
+
+
+class NodeT(FieldType):
+    def __init__(self, cls: type[Node], optional: bool = False) -> None:
+        self.cls = cls
+        self.optional = optional
+
+    def coerce(self, value: Any, name: str, err: type[ScenarioError]) -> Any:
+        if value is None and self.optional:
+            return None
+        if not isinstance(value, self.cls):
+            raise err.invalid(name, value, f"must be a {self.cls.__name__}")
+        return value
+
+    def build(self, raw: Any, path: str, ctx: CsvResolver) -> Any:
+        if raw is None and self.optional:
+            return None
+        return self.cls._build(raw, path, ctx)
+
+    def emit(self, value: Any) -> Any:
+        return None if value is None else value.to_dict()
+
+
+class SeqT(FieldType):
+    def __init__(self, cls: type[Node]) -> None:
+        self.cls = cls
+
+    def coerce(self, value: Any, name: str, err: type[ScenarioError]) -> tuple[Any, ...]:
+        if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__iter__"):
+            raise err.invalid(name, value, f"must be a sequence of {self.cls.__name__}")
+        items = tuple(value)
+        for i, item in enumerate(items):
+            if not isinstance(item, self.cls):
+                raise err.invalid(f"{name}[{i}]", item, f"must be a {self.cls.__name__}")
+        return items
+
+    def build(self, raw: Any, path: str, ctx: CsvResolver) -> Any:
+        if not isinstance(raw, (list, tuple)):
+            raise self.cls._err.invalid(path, raw, f"must be a list of {self.cls.__name__} tables")
+        return tuple(self.cls._build(item, f"{path}[{i}]", ctx) for i, item in enumerate(raw))
+
+    def emit(self, value: Any) -> Any:
+        return [item.to_dict() for item in value]
+
+
+def fld(ftype: FieldType, default: Any = REQUIRED, factory: Callable[[], Any] | None = None) -> Any:
+    """A dataclass field with its field type in the metadata."""
+    if factory is not None:
+        return field(default_factory=factory, metadata={"type": ftype})
+    return field(default=default, metadata={"type": ftype})
+
+
+def _ftype(f: Field[Any]) -> FieldType:
+    t = f.metadata["type"]
+    assert isinstance(t, FieldType)
+    return t
+
+
+# ---------------------------------------------------------------------------------------------
+# Equality and hashing with numpy arrays
+
+
+def _val_eq(a: Any, b: Any) -> bool:
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return (
+            isinstance(a, np.ndarray)
+            and isinstance(b, np.ndarray)
+            and a.shape == b.shape
+            and bool(np.array_equal(a, b))
+        )
+    if isinstance(a, tuple) and isinstance(b, tuple):
+        return len(a) == len(b) and all(_val_eq(x, y) for x, y in zip(a, b))
+    return bool(a == b)
+
+
+def _val_hash(v: Any) -> Any:
+    if isinstance(v, np.ndarray):
+        return (v.shape, tuple(v.ravel().tolist()))
+    if isinstance(v, tuple):
+        return tuple(_val_hash(x) for x in v)
+    return v
+
+
+# ---------------------------------------------------------------------------------------------
+# Base node
+
+
+class Node:
+    """Base of the scenario dataclasses (frozen; validated on construction)."""
+
+    _err: ClassVar[type[ScenarioError]] = ScenarioError
+    #: The field whose value names CSV columns of tables below this node (a stage's ``name``).
+    _label_field: ClassVar[str | None] = None
+
+    # -- construction --------------------------------------------------------------------------
+
+    def __post_init__(self) -> None:
+        self._prepare()
+        for f in fields(self):  # type: ignore[arg-type]
+            value = getattr(self, f.name)
+            if value is REQUIRED:
+                raise self._err.invalid(f.name, None, "required field is missing")
+            object.__setattr__(self, f.name, _ftype(f).coerce(value, f.name, self._err))
+        self._check()
+
+    def _prepare(self) -> None:
+        """Hook before the fields are coerced (tagged classes fill their kind's defaults)."""
+
+    def _check(self) -> None:
+        """Hook after the fields are coerced: checks between fields."""
+
+    @classmethod
+    def _field_types(cls) -> dict[str, FieldType]:
+        return {f.name: _ftype(f) for f in fields(cls)}  # type: ignore[arg-type]
+
+    @classmethod
+    def _allowed_keys(cls, raw: Mapping[str, Any], path: str) -> list[str]:
+        return list(cls._field_types())
+
+    @classmethod
+    def _build(cls: type[_N], raw: Any, path: str, ctx: CsvResolver) -> _N:
+        """Builds from a (TOML/JSON) dict; every error names its full dotted path."""
+        if isinstance(raw, cls):
+            return raw
+        err = cls._err
+        if not isinstance(raw, Mapping):
+            raise err.invalid(path or cls.__name__, raw, f"must be a table of {cls.__name__}")
+        allowed = cls._allowed_keys(raw, path)
+        for key in raw:
+            if key not in allowed:
+                raise err.invalid(
+                    join_path(path, str(key)),
+                    raw[key],
+                    f"unknown key for {cls.__name__}; expected one of: {', '.join(allowed)}",
+                )
+        types = cls._field_types()
+        kind = raw.get("kind") if "kind" in types else None
+        kwargs: dict[str, Any] = {}
+        grids: dict[str, tuple[FloatArray, str]] = {}
+        for name, value in raw.items():
+            ftype = types[name]
+            fpath = join_path(path, name)
+            if isinstance(ftype, ArrayT) and isinstance(value, Mapping):
+                arr, grid_values, source = ctx.resolve(value, ftype.ndim, fpath)
+                kwargs[name] = arr
+                for gname, gvals in zip(ftype.grid_names(kind), grid_values):
+                    if gname in grids:
+                        _check_same_grid(join_path(path, gname), grids[gname], (gvals, source))
+                    else:
+                        grids[gname] = (gvals, source)
+            else:
+                kwargs[name] = ftype.build(value, fpath, ctx)
+        for gname, (gvals, source) in grids.items():
+            if gname in kwargs:
+                try:
+                    given = np.array(kwargs[gname], dtype=float)
+                except (TypeError, ValueError):
+                    continue  # the field's own check reports it
+                _check_same_grid(join_path(path, gname), (given, "the TOML"), (gvals, source))
+            else:
+                kwargs[gname] = gvals
+        try:
+            return cls(**kwargs)
+        except ScenarioError as exc:
+            raise exc.prefixed(path) from None
+
+    @classmethod
+    def from_dict(cls: type[_N], data: Mapping[str, Any], base_dir: Any = None) -> _N:
+        """Builds from a dict with the core's structure (as :meth:`to_dict` returns, or a TOML
+        document); ``{csv = ...}`` table references are resolved relative to ``base_dir``
+        (default: the working directory). Unknown keys raise :class:`ScenarioError`."""
+        return cls._build(data, "", CsvResolver(base_dir))
+
+    # -- emission ------------------------------------------------------------------------------
+
+    def _emit_names(self) -> list[str]:
+        return [f.name for f in fields(self)]  # type: ignore[arg-type]
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict with exactly the core's structure (lists for tables, ``None`` for unset
+        options), ready for ``json.dumps``."""
+        types = self._field_types()
+        return {name: types[name].emit(getattr(self, name)) for name in self._emit_names()}
+
+    def _toml(self, csv: CsvWriter | None, label: str | None) -> dict[str, Any]:
+        """Dict for a TOML file: ``None`` left out; tables inline or as CSV references."""
+        types = self._field_types()
+        kind = getattr(self, "kind", None) if "kind" in types else None
+        if self._label_field is not None:
+            label = getattr(self, self._label_field)
+        out: dict[str, Any] = {}
+        provided: set[str] = set()
+        for name in self._emit_names():
+            value = getattr(self, name)
+            if value is None:
+                continue
+            ftype = types[name]
+            if isinstance(ftype, NodeT):
+                out[name] = value._toml(csv, label)
+            elif isinstance(ftype, SeqT):
+                out[name] = [item._toml(csv, label) for item in value]
+            elif isinstance(ftype, ArrayT):
+                spec = ftype.csv_spec(kind)
+                gnames = ftype.grid_names(kind)
+                if csv is not None and spec is not None and gnames:
+                    if ftype.ndim == 2:
+                        out[name] = csv.add_2d(
+                            spec, getattr(self, gnames[0]), getattr(self, gnames[1]), value
+                        )
+                    else:
+                        column = label if (spec.by == "label" and label) else name
+                        out[name] = csv.add_1d(spec, getattr(self, gnames[0]), column, value)
+                    provided.update(gnames)
+                else:
+                    out[name] = value.tolist()
+            else:
+                out[name] = value
+        for gname in provided:
+            out.pop(gname, None)
+        return out
+
+    # -- equality ------------------------------------------------------------------------------
+
+    def __eq__(self, other: object) -> bool:
+        if type(other) is not type(self):
+            return NotImplemented
+        return all(
+            _val_eq(getattr(self, f.name), getattr(other, f.name))
+            for f in fields(self)  # type: ignore[arg-type]
+        )
+
+    def __ne__(self, other: object) -> bool:
+        eq = self.__eq__(other)
+        return eq if eq is NotImplemented else not eq
+
+    def __hash__(self) -> int:
+        return hash(
+            (type(self).__name__,) + tuple(_val_hash(getattr(self, f.name)) for f in fields(self))  # type: ignore[arg-type]
+        )
+
+    # -- dotted paths --------------------------------------------------------------------------
+
+    def get(self, path: str) -> Any:
+        """The value at a dotted path: ``release.mach``, ``stages[0].mass_kg``,
+        ``stages.descent.ct_scale`` (a stage or event by name), ``forebody.aero.ca[3][2]``."""
+        obj: Any = self
+        walked = ""
+        for tok in parse_path(path):
+            obj = _step(obj, tok, walked, path)
+            walked = _join_tok(walked, tok)
+        if isinstance(obj, np.generic):
+            return obj.item()
+        return obj
+
+    def with_value(self: _N, path: str, value: Any) -> _N:
+        """A copy with the value at ``path`` replaced (validated; errors name the path)."""
+        return self.with_values({path: value})
+
+    def with_values(self: _N, changes: Mapping[str, Any]) -> _N:
+        """A copy with several values replaced at once, validated once at the end (so e.g.
+        ``{"release.mach": None, "release.speed_mps": 300.0}`` works)."""
+        root = _Edit(self)
+        for path, value in changes.items():
+            _assign(root, parse_path(path), value, path)
+        out = _finish(root, "", None)
+        assert isinstance(out, type(self))
+        return out
+
+    def replace(self: _N, **changes: Any) -> _N:
+        """``dataclasses.replace`` (top-level fields), validated."""
+        import dataclasses
+
+        return dataclasses.replace(self, **changes)  # type: ignore[type-var]
+
+
+def _check_same_grid(field_path: str, a: tuple[FloatArray, str], b: tuple[FloatArray, str]) -> None:
+    if a[0].shape != b[0].shape or not np.array_equal(a[0], b[0]):
+        raise TableError.invalid(
+            field_path, b[0], f"the grid from {b[1]} disagrees with the one from {a[1]}: {a[0]}"
+        )
+
+
+class Tagged(Node):
+    """A serde enum tagged by ``kind``: ``_KINDS[kind]`` lists the kind's fields (in the core's
+    order) with their defaults (``REQUIRED`` if none); the other fields must stay ``None``."""
+
+    _KINDS: ClassVar[dict[str, dict[str, Any]]] = {}
+    kind: str  # declared (as a field) by each subclass
+
+    def _prepare(self) -> None:
+        err = self._err
+        kind = self.kind
+        expected = ", ".join(repr(k) for k in self._KINDS)
+        if kind is REQUIRED:
+            raise err.invalid("kind", None, f"required; expected one of {expected}")
+        if not isinstance(kind, str) or kind not in self._KINDS:
+            raise err.invalid("kind", kind, f"unknown kind; expected one of {expected}")
+        applicable = self._KINDS[kind]
+        for f in fields(self):  # type: ignore[arg-type]
+            if f.name == "kind":
+                continue
+            value = getattr(self, f.name)
+            if f.name in applicable:
+                if value is None:
+                    default = applicable[f.name]
+                    if default is REQUIRED:
+                        raise err.invalid(f.name, None, f"required for kind {kind!r}")
+                    object.__setattr__(self, f.name, default)
+            elif value is not None:
+                takes = ", ".join(applicable) or "no other fields"
+                raise err.invalid(
+                    f.name, value, f"does not apply to kind {kind!r} (which takes {takes})"
+                )
+
+    @classmethod
+    def _allowed_keys(cls, raw: Mapping[str, Any], path: str) -> list[str]:
+        kind = raw.get("kind")
+        if kind is None:
+            default = next(f.default for f in fields(cls) if f.name == "kind")  # type: ignore[arg-type]
+            if default is REQUIRED:
+                expected = ", ".join(repr(k) for k in cls._KINDS)
+                raise cls._err.invalid(
+                    join_path(path, "kind"), None, f"required; expected one of {expected}"
+                )
+            kind = default
+        if not isinstance(kind, str) or kind not in cls._KINDS:
+            expected = ", ".join(repr(k) for k in cls._KINDS)
+            raise cls._err.invalid(
+                join_path(path, "kind"), kind, f"unknown kind; expected one of {expected}"
+            )
+        return ["kind", *cls._KINDS[kind]]
+
+    def _emit_names(self) -> list[str]:
+        return ["kind", *self._KINDS[self.kind]]
+
+
+# ---------------------------------------------------------------------------------------------
+# Dotted paths
+
+_SEGMENT = re.compile(r"^([^\[\]]*)((?:\[\d+\])*)$")
+
+
+def parse_path(path: str) -> list[str | int]:
+    """``"stages[0].inflation.tau[2]"`` -> ``["stages", 0, "inflation", "tau", 2]``."""
+    if not isinstance(path, str) or not path:
+        raise ScenarioError.invalid("path", path, "a path must be a non-empty string")
+    tokens: list[str | int] = []
+    for seg in path.split("."):
+        m = _SEGMENT.match(seg)
+        if m is None or (not m.group(1) and not m.group(2)):
+            raise ScenarioError.invalid(path, None, f"malformed path (segment {seg!r})")
+        if m.group(1):
+            tokens.append(m.group(1))
+        tokens.extend(int(i) for i in re.findall(r"\[(\d+)\]", m.group(2)))
+    return tokens
+
+
+def _join_tok(walked: str, tok: str | int) -> str:
+    return f"{walked}[{tok}]" if isinstance(tok, int) else join_path(walked, tok)
+
+
+def _unknown(path: str, walked: str, what: str) -> ScenarioError:
+    where = f" in `{walked}`" if walked else ""
+    return ScenarioError.invalid(path, None, f"unknown path: {what}{where}")
+
+
+def _named_index(items: Any, tok: str) -> int:
+    for i, item in enumerate(items):
+        name = item.values.get("name") if isinstance(item, _Edit) else getattr(item, "name", None)
+        if name == tok:
+            return i
+    return -1
+
+
+def _step(obj: Any, tok: str | int, walked: str, path: str) -> Any:
+    """One step of :meth:`Node.get`."""
+    if isinstance(tok, int):
+        if isinstance(obj, (tuple, np.ndarray)) and getattr(obj, "ndim", 1) >= 1:
+            if 0 <= tok < len(obj):
+                return obj[tok]
+            raise _unknown(path, walked, f"index {tok} out of range (length {len(obj)})")
+        raise _unknown(path, walked, f"cannot index a {type(obj).__name__}")
+    if isinstance(obj, Node):
+        types = obj._field_types()
+        if tok not in types:
+            raise _unknown(path, walked, f"no field {tok!r} of {type(obj).__name__}")
+        if isinstance(obj, Tagged) and tok != "kind" and tok not in obj._emit_names():
+            raise ScenarioError.invalid(
+                path, None, f"field {tok!r} does not apply to kind {obj.kind!r}"
+            )
+        value = getattr(obj, tok)
+        return value
+    if isinstance(obj, tuple):
+        i = _named_index(obj, tok)
+        if i < 0:
+            raise _unknown(path, walked, f"no item named {tok!r}")
+        return obj[i]
+    if obj is None:
+        raise ScenarioError.invalid(path, None, f"`{walked}` is not set")
+    raise _unknown(path, walked, f"{type(obj).__name__} has no field {tok!r}")
+
+
+class _Edit:
+    """A node being edited by :meth:`Node.with_values`: its field values, expanded lazily."""
+
+    def __init__(self, obj: Node) -> None:
+        self.obj = obj
+        self.values: dict[str, Any] = {
+            f.name: getattr(obj, f.name)
+            for f in fields(obj)  # type: ignore[arg-type]
+        }
+        self.dirty = False
+
+
+def _assign(root: _Edit, tokens: list[str | int], value: Any, path: str) -> None:
+    cur: Any = root
+    walked = ""
+    for depth, tok in enumerate(tokens):
+        holder: Any
+        key: Any
+        if isinstance(cur, _Edit):
+            cur.dirty = True
+            if isinstance(tok, int):
+                raise _unknown(path, walked, f"cannot index a {type(cur.obj).__name__}")
+            if tok not in cur.values:
+                raise _unknown(path, walked, f"no field {tok!r} of {type(cur.obj).__name__}")
+            holder, key = cur.values, tok
+        elif isinstance(cur, list):
+            if isinstance(tok, int):
+                if not 0 <= tok < len(cur):
+                    raise _unknown(path, walked, f"index {tok} out of range (length {len(cur)})")
+                key = tok
+            else:
+                key = _named_index(cur, tok)
+                if key < 0:
+                    raise _unknown(path, walked, f"no item named {tok!r}")
+            holder = cur
+        elif isinstance(cur, np.ndarray) and cur.ndim >= 1:
+            if not isinstance(tok, int) or not 0 <= tok < len(cur):
+                raise _unknown(path, walked, f"bad index {tok!r} (length {len(cur)})")
+            holder, key = cur, tok
+        elif cur is None:
+            raise ScenarioError.invalid(path, None, f"`{walked}` is not set")
+        else:
+            raise _unknown(path, walked, f"{type(cur).__name__} has no field {tok!r}")
+        walked = _join_tok(walked, tok)
+        if depth == len(tokens) - 1:
+            try:
+                holder[key] = value
+            except (TypeError, ValueError):
+                raise ScenarioError.invalid(path, value, "must be a number") from None
+            return
+        child = holder[key]
+        if isinstance(child, Node):
+            child = _Edit(child)
+            holder[key] = child
+        elif isinstance(child, tuple):
+            child = list(child)
+            holder[key] = child
+        elif isinstance(child, np.ndarray) and not child.flags.writeable:
+            child = child.copy()
+            holder[key] = child
+        cur = child
+
+
+def _finish(x: Any, path: str, ftype: FieldType | None) -> Any:
+    if isinstance(x, _Edit):
+        if not x.dirty:
+            return x.obj
+        cls = type(x.obj)
+        types = cls._field_types()
+        kwargs = {
+            name: _finish(v, join_path(path, name), types[name]) for name, v in x.values.items()
+        }
+        try:
+            return cls(**kwargs)
+        except ScenarioError as exc:
+            raise exc.prefixed(path) from None
+    if isinstance(x, Mapping) and isinstance(ftype, NodeT):
+        return ftype.cls._build(x, path, CsvResolver(None))
+    if isinstance(x, list) and isinstance(ftype, SeqT):
+        return tuple(_finish(v, f"{path}[{i}]", NodeT(ftype.cls)) for i, v in enumerate(x))
+    return x

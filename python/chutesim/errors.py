@@ -1,0 +1,170 @@
+"""The chutesim exception tree.
+
+Every error chutesim raises on purpose is a :class:`ChutesimError`::
+
+    ChutesimError(Exception)
+    ├── ScenarioError(ChutesimError, ValueError)      bad scenario input: .field, .value
+    │   ├── TableError(ScenarioError)                 bad table (grid, shape, entries)
+    │   └── EventError(ScenarioError)                 bad event sequence
+    ├── DispersionError(ChutesimError, ValueError)    bad dispersion declaration: .field, .value
+    └── IntegrationError(ChutesimError, RuntimeError) the integrator could not continue: .t_s
+
+The field errors (:class:`ScenarioError` and its subclasses, :class:`DispersionError`) carry
+
+- ``field``: the dotted path of the offending input, e.g. ``stages[1].riser_length_m`` or
+  ``forebody.aero.ca`` (``None`` if unknown, e.g. for a parse error of the core);
+- ``value``: the offending value (``None`` if there is none to show);
+- ``reason``: why it was rejected (``None`` if the message is all there is).
+
+They are built either from a ready message, ``ScenarioError(message, field, value, reason)``
+(the form the Rust binding uses: ``(message,)`` or ``(message, field, value)``), or from the
+parts with :meth:`ScenarioError.invalid` (``invalid(field, value, reason)``), which writes a
+message naming the field and the value. If a message is given together with a field that it
+does not mention, the field and value are appended so that the message always names both.
+
+All of them pickle (Monte Carlo workers send them between processes).
+"""
+
+from __future__ import annotations
+
+from typing import Any, TypeVar
+
+import numpy as np
+
+__all__ = [
+    "ChutesimError",
+    "DispersionError",
+    "EventError",
+    "IntegrationError",
+    "ScenarioError",
+    "TableError",
+]
+
+_E = TypeVar("_E", bound="_FieldError")
+
+_NO_VALUE: Any = None
+
+
+def _format_value(value: Any) -> str:
+    """Short, unambiguous text of an offending value for a message."""
+    if isinstance(value, np.ndarray):
+        return np.array2string(value, threshold=12, edgeitems=3, separator=", ")
+    if isinstance(value, (float, np.floating)):
+        return repr(float(value))
+    text = repr(value)
+    if len(text) > 200:
+        text = text[:197] + "..."
+    return text
+
+
+def join_path(prefix: str, field: str) -> str:
+    """Joins a dotted-path prefix and a field: ``join_path("stages[1]", "mass_kg")``."""
+    if not prefix:
+        return field
+    if not field:
+        return prefix
+    if field.startswith("["):
+        return prefix + field
+    return f"{prefix}.{field}"
+
+
+class ChutesimError(Exception):
+    """Base class of every error chutesim raises on purpose."""
+
+
+class _FieldError(ChutesimError):
+    """An error about one input field: carries ``field``, ``value`` and ``reason``."""
+
+    #: First words of a message built by :meth:`invalid`.
+    _lead = "invalid value for"
+
+    def __init__(
+        self,
+        message: str = "",
+        field: str | None = None,
+        value: Any = _NO_VALUE,
+        reason: str | None = None,
+    ) -> None:
+        message = str(message)
+        if field is not None and field not in message:
+            extra = f"field `{field}`"
+            if value is not None:
+                extra += f", value {_format_value(value)}"
+            message = f"{message} ({extra})" if message else extra
+        elif field is not None and value is not None and message and reason is None:
+            shown = _format_value(value)
+            if shown not in message and str(value) not in message:
+                message = f"{message} (value {shown})"
+        super().__init__(message)
+        self.message = message
+        self.field = field
+        self.value = value
+        self.reason = reason
+
+    @classmethod
+    def invalid(cls: type[_E], field: str, value: Any, reason: str) -> _E:
+        """Builds the error from its parts, with a message naming the field and the value."""
+        if value is None:
+            message = f"{cls._lead} `{field}`: {reason}"
+        else:
+            message = f"{cls._lead} `{field}`: {_format_value(value)} ({reason})"
+        return cls(message, field, value, reason)
+
+    def prefixed(self: _E, prefix: str) -> _E:
+        """The same error with ``prefix`` put in front of its field (a parent's dotted path)."""
+        if not prefix:
+            return self
+        field = join_path(prefix, self.field or "")
+        if self.reason is not None and self.field is not None:
+            return type(self).invalid(field, self.value, self.reason)
+        if self.field:
+            message = self.message.replace(f"`{self.field}`", f"`{field}`")
+        else:
+            message = self.message
+        return type(self)(message, field, self.value, self.reason)
+
+    def __str__(self) -> str:
+        return self.message
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (type(self), (self.message, self.field, self.value, self.reason))
+
+
+class ScenarioError(_FieldError, ValueError):
+    """A scenario input is invalid: names the field (dotted path) and the value."""
+
+
+class TableError(ScenarioError):
+    """A table is invalid: non-increasing grid, wrong shape, non-finite entry, bad CSV."""
+
+    _lead = "invalid table"
+
+
+class EventError(ScenarioError):
+    """The event sequence cannot be executed: unknown stage or event, wrong order, cycle."""
+
+    _lead = "invalid event sequence at"
+
+
+class DispersionError(_FieldError, ValueError):
+    """A dispersion declaration does not apply: unknown path, bad distribution parameters."""
+
+    _lead = "invalid dispersion"
+
+
+class IntegrationError(ChutesimError, RuntimeError):
+    """The integrator could not continue (step size underflow, too many steps)."""
+
+    def __init__(self, message: str = "", t_s: float | None = None) -> None:
+        message = str(message)
+        if t_s is not None and "t =" not in message:
+            message = f"integration failed at t = {t_s} s: {message}"
+        super().__init__(message)
+        self.message = message
+        self.t_s = t_s
+
+    def __str__(self) -> str:
+        return self.message
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (type(self), (self.message, self.t_s))

@@ -1,0 +1,217 @@
+"""Plots of Monte Carlo dispersion results.
+
+Every function builds a :class:`matplotlib.figure.Figure` directly (never
+pyplot), so it works headless, under the Agg backend and from worker threads;
+nothing is shown. Save the result with ``fig.savefig("footprint.png")``.
+
+The statistics drawn (ellipses, CEP, percentiles) come from
+:mod:`chutesim.statistics`, so plots and reports agree by construction.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from . import statistics as st
+
+__all__ = ["plot_footprint", "plot_histograms", "plot_tornado"]
+
+
+def _root_figure(ax: Axes) -> Figure:
+    """The top-level Figure holding ``ax`` (``ax.figure`` may be a SubFigure)."""
+    fig = ax.figure
+    while not isinstance(fig, Figure):
+        fig = fig.figure
+    return fig
+
+
+def _circle(cx: float, cy: float, r: float, n: int = 200) -> tuple[np.ndarray, np.ndarray]:
+    t = np.linspace(0.0, 2.0 * np.pi, n)
+    return cx + r * np.cos(t), cy + r * np.sin(t)
+
+
+def plot_footprint(
+    x: np.ndarray,
+    y: np.ndarray,
+    *,
+    aim: Sequence[float] = (0.0, 0.0),
+    ellipses: Sequence[float] = (1, 2, 3),
+    cep: bool = True,
+    ax: Axes | None = None,
+) -> Figure:
+    """Impact footprint: scatter of impact points with dispersion ellipses and CEP circles.
+
+    Parameters
+    ----------
+    x, y:
+        Downrange and crossrange impact coordinates, metres (at least 2 samples).
+    aim:
+        Aim point ``(x0, y0)``, metres, drawn as a marker.
+    ellipses:
+        ``n_sigma`` of the covariance ellipses to draw (empty: none).
+    cep:
+        Draw the CEP50 and CEP90 circles about the mean impact point.
+    ax:
+        Axes to draw into; by default a new Figure with one Axes is created.
+
+    Returns
+    -------
+    Figure
+        The figure holding the axes. Artists added to the axes: one scatter
+        collection; one line per ellipse, two CEP circle lines (if ``cep``), the
+        mean-point and aim-point markers; and a legend.
+    """
+    # Validate here so errors name x / y even when no ellipse or CEP is requested.
+    fp = st.footprint_summary(x, y, aim=aim)
+    xa, ya = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if ax is None:
+        fig = Figure(figsize=(8.0, 6.0), layout="constrained")
+        ax = fig.add_subplot()
+    else:
+        fig = _root_figure(ax)
+
+    n = xa.size
+    ax.scatter(
+        xa,
+        ya,
+        s=6.0 if n <= 2000 else 2.0,
+        alpha=min(1.0, max(0.15, math.sqrt(500.0 / n))),
+        color="0.35",
+        linewidths=0,
+        rasterized=n > 5000,
+        label=f"impacts (n={n})",
+        zorder=1,
+    )
+    for i, k in enumerate(ellipses):
+        e = st.covariance_ellipse(xa, ya, k)
+        ax.plot(
+            *e.points(),
+            color=f"C{i % 10}",
+            lw=1.5,
+            label=f"{e.n_sigma:g}σ ellipse ({e.probability:.1%})",
+            zorder=3,
+        )
+    mx, my = fp["mean_x_m"], fp["mean_y_m"]
+    if cep:
+        for r, style, name in ((fp["cep50_m"], "--", "CEP50"), (fp["cep90_m"], ":", "CEP90")):
+            ax.plot(*_circle(mx, my, r), color="k", ls=style, lw=1.2, label=f"{name} = {r:.3g} m")
+    ax.plot(mx, my, ls="none", marker="x", ms=9, mew=2, color="tab:blue", label="mean", zorder=4)
+    ax0, ay0 = fp["aim_m"]
+    ax.plot(
+        ax0,
+        ay0,
+        ls="none",
+        marker="+",
+        ms=14,
+        mew=2,
+        color="tab:red",
+        label=f"aim (miss {fp['mean_miss_m']:.3g} m)",
+        zorder=4,
+    )
+
+    ax.set_xlabel("downrange x [m]")
+    ax.set_ylabel("crossrange y [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, lw=0.5, alpha=0.5)
+    ax.set_title(f"Impact footprint (n={n})")
+    # Outside the axes: never hides impacts, and avoids loc="best" (slow on big scatters).
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, fontsize="small")
+    return fig
+
+
+def plot_histograms(
+    outputs: dict[str, np.ndarray], *, bins: int | str | Sequence[float] = 50
+) -> Figure:
+    """Grid of histograms, one per output, with mean and p1 / p99 lines.
+
+    Parameters
+    ----------
+    outputs:
+        Output name (used as the subplot title; put the unit in it, e.g.
+        ``"impact_speed_m_s"``) -> one value per sample.
+    bins:
+        Passed to :meth:`matplotlib.axes.Axes.hist` (count, rule name or edges).
+
+    Returns
+    -------
+    Figure
+        One Axes per output, in the order of ``outputs``, up to 3 per row.
+        Each holds the histogram bars and three vertical lines: mean, p1, p99.
+    """
+    if not outputs:
+        raise ValueError("outputs: empty (nothing to plot)")
+    stats = {
+        name: st.describe(st._as_samples(v, f"outputs[{name!r}]"), percentiles=(1, 99))
+        for name, v in outputs.items()
+    }
+    n = len(outputs)
+    ncols = min(3, n)
+    nrows = math.ceil(n / ncols)
+    fig = Figure(figsize=(4.2 * ncols, 3.2 * nrows), layout="constrained")
+    for i, (name, values) in enumerate(outputs.items()):
+        ax = fig.add_subplot(nrows, ncols, i + 1)
+        d = stats[name]
+        ax.hist(np.asarray(values, dtype=float), bins=bins, color="C0", alpha=0.75)
+        ax.axvline(d["mean"], color="k", lw=1.5, label=f"mean {d['mean']:.4g}")
+        ax.axvline(d["p1"], color="tab:red", ls="--", lw=1.0, label=f"p1 {d['p1']:.4g}")
+        ax.axvline(d["p99"], color="tab:red", ls=":", lw=1.0, label=f"p99 {d['p99']:.4g}")
+        ax.set_title(name)
+        ax.set_ylabel("count")
+        ax.legend(loc="upper right", fontsize="x-small")
+    return fig
+
+
+def plot_tornado(sensitivity: dict[str, dict[str, float]], output: str, *, top: int = 15) -> Figure:
+    """Tornado chart: rank correlation of each input with one output.
+
+    Parameters
+    ----------
+    sensitivity:
+        ``sensitivity[input_name][output_name]``, as returned by
+        :func:`chutesim.statistics.rank_correlation`.
+    output:
+        The output to show.
+    top:
+        Show only the ``top`` inputs with the largest ``|correlation|``.
+
+    Returns
+    -------
+    Figure
+        One Axes with one horizontal bar per shown input, largest ``|value|`` on
+        top (positive red, negative blue), annotated with the value.
+    """
+    if not sensitivity:
+        raise ValueError("sensitivity: empty (no inputs)")
+    if int(top) < 1:
+        raise ValueError(f"top: must be >= 1, got {top}")
+    missing = [name for name, row in sensitivity.items() if output not in row]
+    if missing:
+        available = sorted({o for row in sensitivity.values() for o in row})
+        raise ValueError(
+            f"output: {output!r} not in sensitivity for input(s) {missing}; "
+            f"available outputs: {available}"
+        )
+    values = {name: float(row[output]) for name, row in sensitivity.items()}
+    bad = [name for name, v in values.items() if not math.isfinite(v)]
+    if bad:
+        raise ValueError(f"sensitivity: non-finite correlation for input(s) {bad}")
+
+    ranked = sorted(values.items(), key=lambda kv: abs(kv[1]), reverse=True)[: int(top)]
+    names = [k for k, _ in ranked][::-1]  # barh draws bottom-up: largest last = on top
+    vals = np.array([v for _, v in ranked][::-1])
+
+    fig = Figure(figsize=(7.5, 1.2 + 0.38 * len(names)), layout="constrained")
+    ax = fig.add_subplot()
+    bars = ax.barh(names, vals, color=np.where(vals >= 0.0, "tab:red", "tab:blue"))
+    ax.bar_label(bars, fmt="%+.2f", padding=3, fontsize="small")
+    ax.axvline(0.0, color="k", lw=0.8)
+    ax.set_xlim(-1.15, 1.15)
+    ax.set_xlabel(f"Spearman rank correlation with {output}")
+    ax.set_title(f"Sensitivity of {output} (top {len(names)} of {len(values)} inputs)")
+    ax.grid(True, axis="x", lw=0.5, alpha=0.5)
+    return fig

@@ -1,0 +1,272 @@
+"""Scenario files: TOML, with tables inline or in CSV files beside it.
+
+A scenario TOML file has exactly the structure of the core's scenario document (the serde schema
+in ``rust/core/src/config.rs``; the Python model is :mod:`chutesim.scenario`): the same keys, SI
+units, angles in degrees where the key ends in ``_deg``, tagged variants selected by ``kind``.
+Keys left out take the core's defaults; unknown keys are errors (a typo is never ignored).
+Optional values (``release.speed_mps``, ``stages[].transverse_inertia_kgm2``, ...) are set by
+giving them and unset by leaving them out.
+
+Tables are either inline TOML arrays, or references to CSV files resolved relative to the TOML
+file's directory (format: :mod:`chutesim.tables_io`):
+
+- a 2-D table (``forebody.aero.ca`` / ``cn`` / ``cm``, rows alpha_deg, columns Mach)::
+
+      ca = { csv = "forebody_CA.csv" }
+
+  The CSV's first column supplies ``alpha_deg`` and its ``M<mach>`` headers supply ``mach``;
+  ``alpha_deg`` and ``mach`` may then be left out, and if given they must agree with the file
+  (as must the grids of all three tables).
+
+- a 1-D table (``ct``, an inflation ``fraction``, a wind component)::
+
+      ct = { csv = "parachute_CT.csv", column = "stage1_lifting" }
+
+  The CSV's first column supplies the table's grid (``ct_mach``; ``tau`` or ``t_s`` for an
+  inflation; ``alt_m`` for wind), which may then be left out. Any 1-D array (a grid too) may be
+  read this way: ``ct_mach = { csv = "parachute_CT.csv", column = "mach" }``.
+
+A short example (the embedded default, ``chutesim/data/notional_laydown/scenario.toml``, is a
+complete one; ``chutesim init DIR`` writes it out)::
+
+    name = "notional_laydown"
+    model = "9dof"
+
+    [forebody]
+    structure_mass_kg = 1040.0
+    ixx_kgm2 = 26.0
+    iyy_kgm2 = 1150.0
+    izz_kgm2 = 1150.0
+    length_m = 3.70
+    diameter_m = 0.46
+    ref_area_m2 = 0.16619
+    ref_length_m = 0.46
+    cm_to_base_m = 1.95
+
+    [forebody.aero]
+    ca = { csv = "forebody_CA.csv" }
+    cn = { csv = "forebody_CN.csv" }
+    cm = { csv = "forebody_Cm.csv" }
+    cmq_per_rad = -180.0
+    clp_per_rad = -12.0
+
+    [[stages]]
+    name = "descent"
+    diameter_m = 7.80
+    ref_area_m2 = 47.78
+    mass_kg = 38.0
+    roll_inertia_kgm2 = 60.0
+    riser_length_m = 13.0
+    ct_mach = [0.0, 0.6, 1.2]
+    ct = [0.84, 0.80, 0.60]
+    normal_force = { kind = "axisymmetric", cn_alpha_per_rad = 0.35 }
+    inflation = { kind = "shape", fill_constant = 8.0, tau = [0.0, 1.0], fraction = [0.0, 1.0] }
+
+    [release]
+    alt_m = 60.0
+    mach = 0.95
+
+    [[events]]
+    name = "line_stretch"
+    trigger = { kind = "time", t_s = 0.7 }
+    action = { kind = "line_stretch", stage = "descent" }
+
+:meth:`Scenario.to_toml(path, tables="csv") <chutesim.scenario.Scenario.to_toml>` writes the
+tables as CSV files beside the TOML (``forebody_CA.csv``, ``forebody_CN.csv``,
+``forebody_Cm.csv``, ``parachute_CT.csv``, ``inflation_shape.csv``, ``inflation_time.csv``,
+``wind.csv``; 1-D tables sharing a grid share a file, one column per stage named after it; the
+files are overwritten); ``tables="inline"`` writes every array inline. Reading back what was
+written gives an equal scenario (numbers are written in their shortest exact form).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+import numpy.typing as npt
+
+from .errors import ScenarioError, TableError
+from .tables_io import CsvTable, format_csv, mach_header, parse_csv
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python < 3.11 only
+    import tomli as tomllib
+
+__all__ = ["CsvSpec", "CsvWriter", "CsvResolver", "read_toml_document", "write_toml_document"]
+
+FloatArray = npt.NDArray[np.float64]
+
+
+class _Readable(Protocol):
+    """A directory-like object: :class:`pathlib.Path` or an ``importlib.resources`` Traversable."""
+
+    def joinpath(self, *descendants: str) -> Any: ...
+
+
+@dataclass(frozen=True)
+class CsvSpec:
+    """Where a table goes when a scenario is written with CSV tables.
+
+    ``group`` is the file stem, ``grid_header`` the header of the grid column, ``by`` how the data
+    column is named (``"label"``: after the owning stage; ``"field"``: after the field), and
+    ``description`` the comment written at the top of the file.
+    """
+
+    group: str
+    grid_header: str
+    by: str | None
+    description: str
+
+
+def read_toml_document(path: str | Path) -> dict[str, Any]:
+    """Reads a TOML file into a dict; syntax errors become :class:`ScenarioError`."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ScenarioError.invalid(str(p), None, f"cannot read the scenario file: {exc}") from exc
+    return parse_toml_text(text, str(p))
+
+
+def parse_toml_text(text: str, source: str) -> dict[str, Any]:
+    """Parses TOML text; syntax errors become :class:`ScenarioError` naming ``source``."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError.invalid(source, None, f"TOML syntax error: {exc}") from None
+
+
+def write_toml_document(path: str | Path, doc: Mapping[str, Any], header: str = "") -> None:
+    """Writes a dict as TOML with ``tomli_w``; ``header`` lines are written as comments first."""
+    try:
+        import tomli_w
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise ImportError("writing TOML needs the 'tomli-w' package: pip install tomli-w") from exc
+    text = tomli_w.dumps(dict(doc))
+    lines = "".join(f"# {line}\n" if line else "#\n" for line in header.splitlines())
+    Path(path).write_text(lines + ("\n" if lines else "") + text, encoding="utf-8")
+
+
+class CsvResolver:
+    """Resolves ``{ csv = ..., column = ... }`` table references relative to a directory."""
+
+    def __init__(self, base: _Readable | None) -> None:
+        self.base: _Readable = base if base is not None else Path.cwd()
+        self._cache: dict[str, CsvTable] = {}
+
+    def _table(self, name: str, field_path: str) -> CsvTable:
+        if name not in self._cache:
+            try:
+                text = self.base.joinpath(name).read_text(encoding="utf-8")
+            except (OSError, UnicodeDecodeError) as exc:
+                raise TableError.invalid(
+                    field_path, name, f"cannot read the CSV file: {exc}"
+                ) from None
+            self._cache[name] = parse_csv(text, name, field_path)
+        return self._cache[name]
+
+    def resolve(
+        self, ref: Mapping[str, Any], ndim: int, field_path: str
+    ) -> tuple[FloatArray, list[FloatArray], str]:
+        """Loads a reference: (table, [its grids, row grid first], source file name)."""
+        allowed = {"csv"} if ndim == 2 else {"csv", "column"}
+        for key in ref:
+            if key not in allowed:
+                raise TableError.invalid(
+                    f"{field_path}.{key}",
+                    ref[key],
+                    f"unknown key in a CSV reference; expected {sorted(allowed)}",
+                )
+        name = ref.get("csv")
+        if not isinstance(name, str) or not name:
+            raise TableError.invalid(
+                f"{field_path}.csv", name, "must be the name of a CSV file beside the TOML file"
+            )
+        table = self._table(name, field_path)
+        if ndim == 2:
+            rows, cols, values = table.as_2d(field_path)
+            return values, [rows, cols], name
+        column = ref.get("column")
+        if not isinstance(column, str):
+            raise TableError.invalid(
+                f"{field_path}.column",
+                column,
+                f"a 1-D table needs `column` (one of {[table.grid_name, *table.columns]})",
+            )
+        return table.column(column, field_path), [table.grid], name
+
+
+@dataclass
+class _Column:
+    grid: FloatArray
+    label: str
+    values: FloatArray
+    ref: dict[str, Any]
+
+
+@dataclass
+class CsvWriter:
+    """Collects the tables of a scenario being written and lays them out in CSV files."""
+
+    groups: dict[str, tuple[CsvSpec, list[_Column]]] = field(default_factory=dict)
+    files: dict[str, str] = field(default_factory=dict)
+
+    def add_1d(
+        self, spec: CsvSpec, grid: FloatArray, label: str, values: FloatArray
+    ) -> dict[str, Any]:
+        """Registers a 1-D table; returns its (to be completed) reference for the TOML."""
+        ref: dict[str, Any] = {"csv": "", "column": label}
+        self.groups.setdefault(spec.group, (spec, []))[1].append(
+            _Column(np.asarray(grid), label, np.asarray(values), ref)
+        )
+        return ref
+
+    def add_2d(
+        self, spec: CsvSpec, rows: FloatArray, cols: FloatArray, values: FloatArray
+    ) -> dict[str, Any]:
+        """Writes a 2-D table (rows x Mach columns) to its own file; returns its reference."""
+        name = self._unique(f"{spec.group}.csv")
+        columns = {mach_header(m): np.asarray(values)[:, j] for j, m in enumerate(cols)}
+        comments = [spec.description, f"rows: {spec.grid_header}; columns: Mach (header M<mach>)"]
+        self.files[name] = format_csv(spec.grid_header, rows, columns, comments)
+        return {"csv": name}
+
+    def _unique(self, name: str) -> str:
+        stem, suffix = name[: -len(".csv")], ".csv"
+        k = 1
+        while name in self.files:
+            k += 1
+            name = f"{stem}_{k}{suffix}"
+        return name
+
+    def finish(self) -> dict[str, str]:
+        """Lays out the 1-D groups (columns on the same grid share a file); file name -> text."""
+        for group, (spec, columns) in self.groups.items():
+            partitions: list[list[_Column]] = []
+            for col in columns:
+                for part in partitions:
+                    if np.array_equal(part[0].grid, col.grid) and all(
+                        c.label != col.label for c in part
+                    ):
+                        part.append(col)
+                        break
+                else:
+                    partitions.append([col])
+            for part in partitions:
+                name = self._unique(f"{group}.csv")
+                for col in part:
+                    col.ref["csv"] = name
+                self.files[name] = format_csv(
+                    spec.grid_header,
+                    part[0].grid,
+                    {c.label: c.values for c in part},
+                    [spec.description],
+                )
+        self.groups = {}
+        return dict(self.files)

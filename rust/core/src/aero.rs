@@ -1,0 +1,153 @@
+//! Aerodynamic loads of the forebody and of a canopy, from their tables.
+//!
+//! Tables are interpolated linearly and clamped at their edges (see `tables`).
+
+use nalgebra::Vector3;
+
+use crate::model::{CanopyNormalForce, ForebodyModel, StageModel};
+
+/// Below this air speed the aerodynamic angles are undefined and the loads are dropped.
+const MIN_AIRSPEED_MPS: f64 = 1e-6;
+
+#[derive(Clone, Copy, Debug, Default)]
+pub struct AeroAngles {
+    /// Total angle of attack, rad, in [0, pi].
+    pub alpha_total: f64,
+    /// Angle of attack atan2(w, u) and sideslip asin(v / V), rad.
+    pub alpha: f64,
+    pub beta: f64,
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ForebodyLoads {
+    /// Aerodynamic force, F axes, N.
+    pub force: Vector3<f64>,
+    /// Aerodynamic moment about the CM, F axes, N m.
+    pub moment: Vector3<f64>,
+    pub angles: AeroAngles,
+    pub mach: f64,
+    pub q_pa: f64,
+}
+
+/// Forebody loads for the air-relative velocity `v_rel` and body rates `omega` (F axes).
+///
+/// CN acts in the plane of total angle of attack against the lateral velocity; Cm (about the
+/// aerodynamic reference point) in that plane, negative restoring; damping on q d / 2V.
+#[inline]
+pub fn forebody_loads(
+    fb: &ForebodyModel,
+    rho: f64,
+    sound_mps: f64,
+    v_rel: &Vector3<f64>,
+    omega: &Vector3<f64>,
+) -> ForebodyLoads {
+    let speed = v_rel.norm();
+    if speed < MIN_AIRSPEED_MPS {
+        return ForebodyLoads::default();
+    }
+    let lateral = (v_rel.y * v_rel.y + v_rel.z * v_rel.z).sqrt();
+    let alpha_total = lateral.atan2(v_rel.x);
+    let alpha_deg = alpha_total.to_degrees();
+    let mach = speed / sound_mps;
+    let q = 0.5 * rho * speed * speed;
+    let qs = q * fb.ref_area_m2;
+    let qsd = qs * fb.ref_length_m;
+    let ca = fb.ca.eval(alpha_deg, mach);
+    let cn = fb.cn.eval(alpha_deg, mach);
+    let cm = fb.cm.eval(alpha_deg, mach);
+    let mut force = Vector3::new(-ca * qs, 0.0, 0.0);
+    let mut moment = Vector3::zeros();
+    if lateral > 1e-12 * speed {
+        let (ny, nz) = (v_rel.y / lateral, v_rel.z / lateral);
+        force.y = -cn * qs * ny;
+        force.z = -cn * qs * nz;
+        // Moment axis e_x x n rotated: positive Cm pitches the nose away from the wind.
+        moment.y = cm * qsd * nz;
+        moment.z = -cm * qsd * ny;
+    }
+    // Rate damping on the non-dimensional rates omega d / 2V.
+    let k = qsd * fb.ref_length_m / (2.0 * speed);
+    moment.x += fb.clp_per_rad * omega.x * k;
+    moment.y += fb.cmq_per_rad * omega.y * k;
+    moment.z += fb.cmq_per_rad * omega.z * k;
+    // Forces act at the aerodynamic reference point (the axis), not at an offset CG.
+    moment += fb.aero_ref_m.cross(&force);
+    ForebodyLoads {
+        force,
+        moment,
+        angles: AeroAngles {
+            alpha_total,
+            alpha: v_rel.z.atan2(v_rel.x),
+            beta: (v_rel.y / speed).clamp(-1.0, 1.0).asin(),
+        },
+        mach,
+        q_pa: q,
+    }
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CanopyLoads {
+    /// Aerodynamic force, P axes, N.
+    pub force: Vector3<f64>,
+    /// Angle of attack the normal force works on (lifting: in-plane angle; else total), rad.
+    pub alpha: f64,
+    pub mach: f64,
+    pub q_pa: f64,
+    /// CdS actually acting: CT * S0 * fraction, m^2.
+    pub drag_area_m2: f64,
+}
+
+/// Canopy loads for its air-relative velocity in P axes (x_P points from the canopy toward the
+/// forebody, so a trailing canopy sees u > 0). `fraction` is the inflated drag-area fraction.
+#[inline]
+pub fn canopy_loads(
+    stage: &StageModel,
+    rho: f64,
+    sound_mps: f64,
+    v_rel_p: &Vector3<f64>,
+    fraction: f64,
+) -> CanopyLoads {
+    let speed = v_rel_p.norm();
+    if speed < MIN_AIRSPEED_MPS {
+        return CanopyLoads::default();
+    }
+    let mach = speed / sound_mps;
+    let q = 0.5 * rho * speed * speed;
+    let qsf = q * stage.ref_area_m2 * fraction;
+    let ct = stage.ct.eval(mach);
+    // Tangential force along -x_P: it pulls the canopy away from the forebody.
+    let mut force = Vector3::new(-ct * qsf, 0.0, 0.0);
+    let (u, v, w) = (v_rel_p.x, v_rel_p.y, v_rel_p.z);
+    let alpha = match stage.normal_force {
+        CanopyNormalForce::Axisymmetric { cn_alpha_per_rad } => {
+            let lateral = (v * v + w * w).sqrt();
+            let alpha_total = lateral.atan2(u);
+            if lateral > 1e-12 * speed {
+                let n = -cn_alpha_per_rad * alpha_total * qsf / lateral;
+                force.y = n * v;
+                force.z = n * w;
+            }
+            alpha_total
+        }
+        CanopyNormalForce::Lifting {
+            cn_alpha_per_rad,
+            trim_alpha_rad,
+            cy_beta_per_rad,
+        } => {
+            // In the lift plane (x_P, z_P) the canopy trims at alpha_z = trim (axis below the
+            // wind); out of plane it restores toward trailing.
+            let alpha_z = w.atan2(u);
+            let beta = v.atan2(u);
+            force.z = -cn_alpha_per_rad * (alpha_z - trim_alpha_rad) * qsf;
+            force.y = -cy_beta_per_rad * beta * qsf;
+            alpha_z
+        }
+    };
+    CanopyLoads {
+        force,
+        alpha,
+        mach,
+        q_pa: q,
+        drag_area_m2: ct * stage.ref_area_m2 * fraction,
+    }
+}

@@ -1,0 +1,426 @@
+//! U.S. Standard Atmosphere 1976 (lower atmosphere, the seven layers up to 84.852 km
+//! geopotential = 86 km geometric) and simple gravity models.
+//!
+//! Inputs are geometric altitudes Z above mean sea level; the layer formulas are evaluated in
+//! geopotential altitude H = r0·Z/(r0 + Z), r0 = 6 356 766 m, as the standard prescribes.
+//! Constants are those of the 1976 document: R* = 8314.32 J/(kmol·K), M0 = 28.9644 kg/kmol,
+//! g0 = 9.80665 m/s², γ = 1.4.
+//!
+//! Validity range and clamping: the model covers Z ∈ [−5 km, 86 km]. Altitudes outside are
+//! clamped to the nearest end (above 86 km the sample of 86 km is returned, below −5 km that of
+//! −5 km), so an integrator that overshoots never sees a discontinuity or a NaN. A NaN altitude
+//! gives a NaN sample, so that the caller's own checks see it.
+//!
+//! Temperature: the reported temperature is the standard's molecular-scale temperature T_M. It
+//! equals the kinetic temperature up to 80 km; between 80 and 86 km the standard's kinetic
+//! temperature is lower by at most 0.04 % (M/M0 = 0.999579 at 86 km). Density and speed of sound
+//! are defined from T_M by the standard, so they are exact there.
+
+use crate::error::{finite, CoreError, CoreResult};
+
+/// Effective Earth radius of the geopotential formula, m (US76).
+pub const R0_M: f64 = 6_356_766.0;
+/// Standard sea-level gravity, m/s² (US76).
+pub const G0_MPS2: f64 = 9.80665;
+/// Universal gas constant of the 1976 standard, J/(kmol·K). (Not the CODATA value: the
+/// standard's tables were computed with this one.)
+pub const R_STAR_J_KMOL_K: f64 = 8314.32;
+/// Sea-level mean molecular weight of air, kg/kmol (US76).
+pub const M0_KG_KMOL: f64 = 28.9644;
+/// Ratio of specific heats of air (US76).
+pub const GAMMA_AIR: f64 = 1.4;
+/// Specific gas constant of air R*/M0, J/(kg·K).
+pub const R_AIR_J_KG_K: f64 = R_STAR_J_KMOL_K / M0_KG_KMOL;
+
+/// Lowest geometric altitude of the model, m; lower altitudes are clamped to it.
+pub const MIN_ALTITUDE_M: f64 = -5_000.0;
+/// Highest geometric altitude of the model, m (top of the 7th layer); higher altitudes are
+/// clamped to it.
+pub const MAX_ALTITUDE_M: f64 = 86_000.0;
+
+/// g0·M0/R*, K/m: the hydrostatic constant of the layer formulas.
+const GMR_K_PER_M: f64 = G0_MPS2 * M0_KG_KMOL / R_STAR_J_KMOL_K;
+const GAMMA_R: f64 = GAMMA_AIR * R_AIR_J_KG_K;
+
+/// One layer of constant lapse rate, with everything the hot path needs precomputed.
+#[derive(Clone, Copy, Debug)]
+struct Layer {
+    /// Geopotential altitude of the base, m.
+    h_base_m: f64,
+    /// Molecular-scale temperature at the base, K.
+    t_base_k: f64,
+    /// Pressure at the base, Pa.
+    p_base_pa: f64,
+    /// Lapse rate dT/dH, K/m.
+    lapse_k_per_m: f64,
+    /// Gradient layers: exponent of p/pb = (Tb/T)^(g0·M0/(R*·L)).
+    /// Isothermal layers: −g0·M0/(R*·Tb), the factor of dH in p/pb = exp(...).
+    k: f64,
+}
+
+/// Builds a gradient layer. A macro, not a `const fn`, because float arithmetic in `const fn`
+/// needs Rust 1.82 and the workspace's MSRV is 1.80 (const items are fine).
+macro_rules! gradient {
+    ($h:expr, $t:expr, $p:expr, $l:expr) => {
+        Layer {
+            h_base_m: $h,
+            t_base_k: $t,
+            p_base_pa: $p,
+            lapse_k_per_m: $l,
+            k: GMR_K_PER_M / $l,
+        }
+    };
+}
+macro_rules! isothermal {
+    ($h:expr, $t:expr, $p:expr) => {
+        Layer {
+            h_base_m: $h,
+            t_base_k: $t,
+            p_base_pa: $p,
+            lapse_k_per_m: 0.0,
+            k: -GMR_K_PER_M / $t,
+        }
+    };
+}
+
+/// The seven layers. Base pressures are the hydrostatic integration of the layer formulas from
+/// 101 325 Pa (computed at 40 digits; they match the standard's table of P_b, e.g. 22 632.06 Pa
+/// at 11 km; `tests::base_pressures_are_hydrostatic` recomputes them).
+const LAYERS: [Layer; 7] = [
+    gradient!(0.0, 288.15, 101_325.0, -0.0065),
+    isothermal!(11_000.0, 216.65, 22_632.063_973_462_93),
+    gradient!(20_000.0, 216.65, 5_474.888_669_677_78, 0.001),
+    gradient!(32_000.0, 228.65, 868.018_684_755_227_3, 0.0028),
+    isothermal!(47_000.0, 270.65, 110.906_305_554_965_9),
+    gradient!(51_000.0, 270.65, 66.938_873_118_687_27, -0.0028),
+    gradient!(71_000.0, 214.65, 3.956_420_428_040_729, -0.002),
+];
+
+/// Atmospheric state at one altitude.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AtmosphereSample {
+    /// Temperature, K (molecular-scale temperature, see the module docs; includes the offset).
+    pub temperature_k: f64,
+    /// Static pressure, Pa.
+    pub pressure_pa: f64,
+    /// Density, kg/m³.
+    pub density_kg_m3: f64,
+    /// Speed of sound, m/s.
+    pub speed_of_sound_mps: f64,
+}
+
+/// U.S. Standard Atmosphere 1976 with an optional uniform temperature offset ("hot/cold day").
+///
+/// The offset is added to the standard temperature at every altitude. The pressure is kept that
+/// of the standard day at the same geometric altitude (it is not re-integrated hydrostatically
+/// with the offset temperature); density follows from the gas law with the offset temperature,
+/// ρ = p/(R·(T + ΔT)), and the speed of sound from √(γ·R·(T + ΔT)). This is the usual
+/// "ISA + ΔT at fixed pressure altitude" convention: it changes ρ and a by a few percent and
+/// leaves p untouched, so a dispersion on ΔT is a pure density/Mach dispersion.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Atmosphere {
+    /// Uniform temperature offset added to the standard temperature, K. Must be finite and
+    /// greater than −186.946 K (the standard's coldest temperature) for the sample to be
+    /// physical; [`Atmosphere::new`] enforces this.
+    pub temperature_offset_k: f64,
+}
+
+impl Default for Atmosphere {
+    fn default() -> Self {
+        Self::standard()
+    }
+}
+
+impl Atmosphere {
+    /// The standard day (no offset).
+    pub fn standard() -> Self {
+        Atmosphere {
+            temperature_offset_k: 0.0,
+        }
+    }
+
+    /// A standard atmosphere with a uniform temperature offset, K. Rejects non-finite offsets
+    /// and offsets that would bring the temperature to or below 0 K somewhere in the model.
+    pub fn new(temperature_offset_k: f64) -> CoreResult<Self> {
+        let dt = finite("atmosphere.temperature_offset_k", temperature_offset_k)?;
+        // Coldest point of the model: the top of the 7th layer.
+        let t_min = LAYERS[6].t_base_k
+            + LAYERS[6].lapse_k_per_m
+                * (geopotential_altitude_m(MAX_ALTITUDE_M) - LAYERS[6].h_base_m);
+        if t_min + dt <= 0.0 {
+            return Err(CoreError::value(
+                "atmosphere.temperature_offset_k",
+                dt,
+                format!("temperature would be <= 0 K (the standard's minimum is {t_min:.3} K)"),
+            ));
+        }
+        Ok(Atmosphere {
+            temperature_offset_k: dt,
+        })
+    }
+
+    /// Temperature, pressure, density and speed of sound at a geometric altitude, m.
+    ///
+    /// Altitudes outside [−5 km, 86 km] are clamped (see the module docs); NaN gives NaN.
+    /// Allocation-free: a clamp, one division for H, a scan over at most 7 layers, one `exp`
+    /// (plus one `ln` in gradient layers, instead of `powf`), one `sqrt`, two divisions.
+    #[inline]
+    pub fn sample(&self, alt_geometric_m: f64) -> AtmosphereSample {
+        // `clamp` keeps NaN as NaN (unlike max/min), so a bad state is not masked.
+        let z = alt_geometric_m.clamp(MIN_ALTITUDE_M, MAX_ALTITUDE_M);
+        let h = geopotential_altitude_m(z);
+        let layer = &LAYERS[layer_index(h)];
+        let dh = h - layer.h_base_m;
+        // p/pb = exp(arg) in both kinds of layer. Gradient layers: (Tb/T)^k written as
+        // exp(k·ln(Tb/T)), measured ~15 % faster than powf here and within a few ulps of it
+        // (|k·ln(Tb/T)| < 3 in every layer, so the rounding of ln is not amplified).
+        let (t_std, arg) = if layer.lapse_k_per_m == 0.0 {
+            (layer.t_base_k, layer.k * dh)
+        } else {
+            let t = layer.t_base_k + layer.lapse_k_per_m * dh;
+            (t, layer.k * (layer.t_base_k / t).ln())
+        };
+        let p = layer.p_base_pa * arg.exp();
+        let t = t_std + self.temperature_offset_k;
+        AtmosphereSample {
+            temperature_k: t,
+            pressure_pa: p,
+            density_kg_m3: p / (R_AIR_J_KG_K * t),
+            speed_of_sound_mps: (GAMMA_R * t).sqrt(),
+        }
+    }
+}
+
+/// Index of the layer containing geopotential altitude `h` (m). Linear scan from the ground up:
+/// descent trajectories spend most of their time in the first layer or two, so this usually
+/// exits after one or two comparisons. Below 0 m (and for NaN) it returns the first layer.
+#[inline]
+fn layer_index(h: f64) -> usize {
+    let mut i = 0;
+    while i + 1 < LAYERS.len() && h >= LAYERS[i + 1].h_base_m {
+        i += 1;
+    }
+    i
+}
+
+/// Geopotential altitude H (m) of a geometric altitude Z (m): H = r0·Z/(r0 + Z), r0 = 6 356 766 m.
+#[inline]
+pub fn geopotential_altitude_m(z_m: f64) -> f64 {
+    R0_M * z_m / (R0_M + z_m)
+}
+
+/// Geometric altitude Z (m) of a geopotential altitude H (m): Z = r0·H/(r0 − H), the inverse of
+/// [`geopotential_altitude_m`].
+#[inline]
+pub fn geometric_altitude_m(h_m: f64) -> f64 {
+    R0_M * h_m / (R0_M - h_m)
+}
+
+/// Gravitational acceleration magnitude as a function of altitude above the reference surface.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Gravity {
+    /// Uniform gravity, m/s².
+    Constant { g_mps2: f64 },
+    /// Point-mass gravity μ/(R + h)², with μ in m³/s² and reference radius R in m.
+    InverseSquare { mu_m3_s2: f64, radius_m: f64 },
+}
+
+impl Default for Gravity {
+    fn default() -> Self {
+        Self::standard()
+    }
+}
+
+impl Gravity {
+    /// Earth's gravitational parameter (WGS-84 / EGM96), m³/s².
+    pub const EARTH_MU_M3_S2: f64 = 3.986_004_418e14;
+    /// Mean Earth radius used with [`Gravity::inverse_square_default`], m.
+    pub const EARTH_RADIUS_M: f64 = 6_371_007.180_9;
+
+    /// Constant standard gravity g0 = 9.80665 m/s².
+    pub fn standard() -> Self {
+        Gravity::Constant { g_mps2: G0_MPS2 }
+    }
+
+    /// Inverse-square gravity with μ = 3.986004418e14 m³/s² and R = 6 371 007.1809 m (the
+    /// round, non-rotating Earth of the NESC check cases).
+    pub fn inverse_square_default() -> Self {
+        Gravity::InverseSquare {
+            mu_m3_s2: Self::EARTH_MU_M3_S2,
+            radius_m: Self::EARTH_RADIUS_M,
+        }
+    }
+
+    /// The gravity of the 1976 standard itself: g0·(r0/(r0 + Z))², r0 = 6 356 766 m.
+    pub fn us76() -> Self {
+        Gravity::InverseSquare {
+            mu_m3_s2: G0_MPS2 * R0_M * R0_M,
+            radius_m: R0_M,
+        }
+    }
+
+    /// Checked constant gravity; `field` names the scenario entry in errors.
+    pub fn constant(field: &str, g_mps2: f64) -> CoreResult<Self> {
+        Ok(Gravity::Constant {
+            g_mps2: crate::error::positive(field, g_mps2)?,
+        })
+    }
+
+    /// Checked inverse-square gravity; `field` names the scenario entry in errors.
+    pub fn inverse_square(field: &str, mu_m3_s2: f64, radius_m: f64) -> CoreResult<Self> {
+        Ok(Gravity::InverseSquare {
+            mu_m3_s2: crate::error::positive(&format!("{field}.mu_m3_s2"), mu_m3_s2)?,
+            radius_m: crate::error::positive(&format!("{field}.radius_m"), radius_m)?,
+        })
+    }
+
+    /// Magnitude of the gravitational acceleration at altitude `alt_m` (m), m/s².
+    #[inline]
+    pub fn accel_mps2(&self, alt_m: f64) -> f64 {
+        match *self {
+            Gravity::Constant { g_mps2 } => g_mps2,
+            Gravity::InverseSquare { mu_m3_s2, radius_m } => {
+                let r = radius_m + alt_m;
+                mu_m3_s2 / (r * r)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn base_pressures_are_hydrostatic() {
+        // Integrate layer by layer from 101325 Pa with the runtime formulas; the hard-coded
+        // base pressures and temperatures must agree to rounding.
+        let mut p = 101_325.0_f64;
+        let mut t = 288.15_f64;
+        for (i, l) in LAYERS.iter().enumerate() {
+            assert!(
+                (l.p_base_pa / p - 1.0).abs() < 1e-13,
+                "layer {i}: {} vs {p}",
+                l.p_base_pa
+            );
+            assert!(
+                (l.t_base_k - t).abs() < 1e-9,
+                "layer {i}: {} vs {t}",
+                l.t_base_k
+            );
+            let h_top = LAYERS.get(i + 1).map_or(84_852.0, |n| n.h_base_m);
+            let dh = h_top - l.h_base_m;
+            if l.lapse_k_per_m == 0.0 {
+                p *= (-GMR_K_PER_M * dh / t).exp();
+            } else {
+                let t_top = t + l.lapse_k_per_m * dh;
+                p *= (t / t_top).powf(GMR_K_PER_M / l.lapse_k_per_m);
+                t = t_top;
+            }
+        }
+        // Standard's tabulated top: 0.3733836 Pa, 186.946 K at 84.852 km.
+        assert!((p / 0.373_383_6 - 1.0).abs() < 1e-6);
+        assert!((t - 186.946).abs() < 1e-9);
+    }
+
+    #[test]
+    fn matches_40_digit_evaluation_of_the_standard() {
+        // (Z m, T K, p Pa) from the 1976 formulas evaluated with mpmath at 40 digits, one or
+        // more points per layer: checks the implementation (exp/ln form, constants, layer
+        // search) far below the rounding of the published tables.
+        let reference = [
+            (-5000.0, 320.67558343616565, 177761.50048145937),
+            (-500.0, 291.40025565324044, 107478.00229517762),
+            (5000.0, 255.6755432218035, 54048.2861457614),
+            (12500.0, 216.65, 17934.0911004936),
+            (25000.0, 221.55206472628424, 2549.2229923759237),
+            (40000.0, 250.34964610242113, 287.143955463439),
+            (49000.0, 270.65, 90.33679305105943),
+            (60000.0, 247.02088477279676, 21.958666139698348),
+            (80000.0, 198.63857625086885, 1.0524735450545397),
+            (86000.0, 186.9459083101885, 0.3733804618310579),
+        ];
+        let atm = Atmosphere::standard();
+        for (z, t, p) in reference {
+            let s = atm.sample(z);
+            assert!(
+                (s.temperature_k / t - 1.0).abs() < 1e-14,
+                "T at {z}: {}",
+                s.temperature_k
+            );
+            assert!(
+                (s.pressure_pa / p - 1.0).abs() < 1e-13,
+                "p at {z}: {}",
+                s.pressure_pa
+            );
+            let rho = p * M0_KG_KMOL / (R_STAR_J_KMOL_K * t);
+            assert!((s.density_kg_m3 / rho - 1.0).abs() < 1e-13, "rho at {z}");
+        }
+    }
+
+    #[test]
+    fn sea_level() {
+        let s = Atmosphere::standard().sample(0.0);
+        assert_eq!(s.temperature_k, 288.15);
+        assert_eq!(s.pressure_pa, 101_325.0);
+        assert!((s.density_kg_m3 - 1.225).abs() < 1e-5);
+        assert!((s.speed_of_sound_mps - 340.294).abs() < 1e-3);
+    }
+
+    #[test]
+    fn continuous_at_layer_bases() {
+        let atm = Atmosphere::standard();
+        for l in &LAYERS[1..] {
+            let z = geometric_altitude_m(l.h_base_m);
+            let below = atm.sample(z - 1e-6);
+            let above = atm.sample(z + 1e-6);
+            assert!((below.pressure_pa / above.pressure_pa - 1.0).abs() < 1e-9);
+            assert!((below.temperature_k - above.temperature_k).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn clamps_outside_range_and_propagates_nan() {
+        let atm = Atmosphere::standard();
+        assert_eq!(atm.sample(1.0e6), atm.sample(MAX_ALTITUDE_M));
+        assert_eq!(atm.sample(f64::INFINITY), atm.sample(MAX_ALTITUDE_M));
+        assert_eq!(atm.sample(-1.0e7), atm.sample(MIN_ALTITUDE_M));
+        assert_eq!(atm.sample(f64::NEG_INFINITY), atm.sample(MIN_ALTITUDE_M));
+        let top = atm.sample(MAX_ALTITUDE_M);
+        assert!((top.temperature_k - 186.946).abs() < 1e-3);
+        assert!((top.pressure_pa / 0.373_38 - 1.0).abs() < 1e-4);
+        let n = atm.sample(f64::NAN);
+        assert!(n.temperature_k.is_nan() && n.pressure_pa.is_nan() && n.density_kg_m3.is_nan());
+    }
+
+    #[test]
+    fn geopotential_round_trip() {
+        for z in [-5000.0, 0.0, 11_019.0, 50_000.0, 86_000.0] {
+            let h = geopotential_altitude_m(z);
+            assert!((geometric_altitude_m(h) - z).abs() < 1e-8);
+        }
+        assert!((geopotential_altitude_m(86_000.0) - 84_852.0).abs() < 0.05);
+    }
+
+    #[test]
+    fn offset_validation() {
+        assert!(Atmosphere::new(f64::NAN).is_err());
+        assert!(Atmosphere::new(f64::INFINITY).is_err());
+        assert!(Atmosphere::new(-200.0).is_err());
+        let e = Atmosphere::new(f64::NAN).unwrap_err().to_string();
+        assert!(e.contains("atmosphere.temperature_offset_k"), "{e}");
+        assert_eq!(Atmosphere::new(-15.0).unwrap().temperature_offset_k, -15.0);
+    }
+
+    #[test]
+    fn gravity_models() {
+        assert_eq!(Gravity::standard().accel_mps2(1.0e4), 9.80665);
+        let g = Gravity::inverse_square_default();
+        assert!((g.accel_mps2(0.0) - 9.8200).abs() < 1e-3);
+        let us = Gravity::us76();
+        assert!((us.accel_mps2(0.0) - G0_MPS2).abs() < 1e-12);
+        assert!(Gravity::constant("g", -1.0).is_err());
+        let e = Gravity::inverse_square("env.gravity", 1.0, f64::NAN).unwrap_err();
+        assert!(e.to_string().contains("env.gravity.radius_m"));
+    }
+}

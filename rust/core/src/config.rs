@@ -1,0 +1,458 @@
+//! The scenario document: what Python sends to the core (as JSON), parsed with serde.
+//!
+//! This is the single schema of a scenario. Unknown fields are rejected (`deny_unknown_fields`)
+//! so a typo is an error, not a silently ignored value. All units SI; angles in degrees only
+//! where the name ends in `_deg` (`_dps` = degrees per second). Validation with field names
+//! happens when the scenario is compiled into a model (`crate::model`), before integration.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{CoreError, CoreResult};
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioConfig {
+    #[serde(default = "default_name")]
+    pub name: String,
+    /// "9dof" (forebody 6-DOF + canopy swing and roll) or "12dof" (two rigid bodies + elastic riser).
+    #[serde(default)]
+    pub model: ModelKind,
+    #[serde(default)]
+    pub environment: EnvironmentConfig,
+    pub forebody: ForebodyConfig,
+    #[serde(default)]
+    pub stages: Vec<StageConfig>,
+    #[serde(default)]
+    pub roll_control: RollControlConfig,
+    pub release: ReleaseConfig,
+    #[serde(default)]
+    pub events: Vec<EventConfig>,
+    #[serde(default)]
+    pub end: EndConfig,
+}
+
+fn default_name() -> String {
+    "scenario".to_string()
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+pub enum ModelKind {
+    #[default]
+    #[serde(rename = "9dof")]
+    NineDof,
+    #[serde(rename = "12dof")]
+    TwelveDof,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct EnvironmentConfig {
+    /// Added to the US76 temperature at every altitude (pressure stays the standard day's).
+    #[serde(default)]
+    pub temperature_offset_k: f64,
+    /// Height of the (flat) ground above mean sea level; altitudes above ground are outputs.
+    #[serde(default)]
+    pub ground_alt_msl_m: f64,
+    #[serde(default)]
+    pub gravity: GravityConfig,
+    /// Wind toward which the air moves, (north, east) components vs altitude above ground.
+    #[serde(default)]
+    pub wind: Option<WindConfig>,
+}
+
+impl Default for EnvironmentConfig {
+    fn default() -> Self {
+        EnvironmentConfig {
+            temperature_offset_k: 0.0,
+            ground_alt_msl_m: 0.0,
+            gravity: GravityConfig::default(),
+            wind: None,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum GravityConfig {
+    Constant {
+        #[serde(default = "default_g0")]
+        g_mps2: f64,
+    },
+    InverseSquare {
+        #[serde(default = "default_mu")]
+        mu_m3_s2: f64,
+        #[serde(default = "default_earth_radius")]
+        radius_m: f64,
+    },
+}
+
+impl Default for GravityConfig {
+    fn default() -> Self {
+        GravityConfig::Constant {
+            g_mps2: default_g0(),
+        }
+    }
+}
+
+fn default_g0() -> f64 {
+    9.80665
+}
+fn default_mu() -> f64 {
+    3.986004418e14
+}
+fn default_earth_radius() -> f64 {
+    6_371_007.1809
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct WindConfig {
+    pub alt_m: Vec<f64>,
+    pub north_mps: Vec<f64>,
+    pub east_mps: Vec<f64>,
+    /// Multiplies both components (a dispersion handle for wind speed).
+    #[serde(default = "one")]
+    pub speed_scale: f64,
+    /// Turns the whole profile about the vertical, degrees clockwise seen from above.
+    #[serde(default)]
+    pub direction_offset_deg: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// Aerodynamic tables: rows are total angle of attack (deg), columns Mach.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ForebodyAeroConfig {
+    pub alpha_deg: Vec<f64>,
+    pub mach: Vec<f64>,
+    /// Axial force coefficient (positive pushes toward -x_F), [alpha][mach].
+    pub ca: Vec<Vec<f64>>,
+    /// Normal force coefficient in the plane of total angle of attack, [alpha][mach].
+    pub cn: Vec<Vec<f64>>,
+    /// Pitching moment about the CM in that plane (negative restores), [alpha][mach].
+    pub cm: Vec<Vec<f64>>,
+    /// Pitch/yaw damping Cmq + Cmalphadot on q*d/(2V), per rad.
+    #[serde(default)]
+    pub cmq_per_rad: f64,
+    /// Roll damping Clp on p*d/(2V), per rad.
+    #[serde(default)]
+    pub clp_per_rad: f64,
+    #[serde(default = "one")]
+    pub ca_scale: f64,
+    #[serde(default = "one")]
+    pub cn_scale: f64,
+    #[serde(default = "one")]
+    pub cm_scale: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ForebodyConfig {
+    /// Mass without the packed canopies (each stage's `mass_kg` rides in the forebody until its
+    /// line stretch).
+    pub structure_mass_kg: f64,
+    pub ixx_kgm2: f64,
+    pub iyy_kgm2: f64,
+    pub izz_kgm2: f64,
+    pub length_m: f64,
+    pub diameter_m: f64,
+    pub ref_area_m2: f64,
+    pub ref_length_m: f64,
+    /// Distance from the CM to the centre of the base (the riser attachment), X-bar.
+    pub cm_to_base_m: f64,
+    /// Lateral CG offset (y_F, z_F) from the axis, a dispersion handle.
+    #[serde(default)]
+    pub cg_offset_y_m: f64,
+    #[serde(default)]
+    pub cg_offset_z_m: f64,
+    pub aero: ForebodyAeroConfig,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum CanopyNormalForceConfig {
+    /// Axisymmetric canopy: normal force CN_alpha*alpha_P in the plane of total angle of attack,
+    /// restoring toward trailing.
+    Axisymmetric { cn_alpha_per_rad: f64 },
+    /// Lifting (gliding) canopy: in its lift plane it trims with its axis `trim_alpha_deg` below
+    /// its relative wind; out of plane a side force restores toward trailing.
+    Lifting {
+        cn_alpha_per_rad: f64,
+        trim_alpha_deg: f64,
+        cy_beta_per_rad: f64,
+    },
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum InflationConfig {
+    /// Normalised drag-area shape over tau = (t - t_ls)/t_fill, t_fill = n*D0/V at line stretch.
+    Shape {
+        fill_constant: f64,
+        tau: Vec<f64>,
+        fraction: Vec<f64>,
+    },
+    /// Measured history of CdS(t)/CdS_full over time since line stretch.
+    Time { t_s: Vec<f64>, fraction: Vec<f64> },
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ReefStageConfig {
+    /// Drag-area fraction of the full canopy held by this reefing stage.
+    pub fraction: f64,
+    /// Time after line stretch at which this stage disreefs; none means an explicit `disreef` event.
+    #[serde(default)]
+    pub disreef_after_s: Option<f64>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RiserConfig {
+    /// Axial stiffness EA of the riser and suspension lines, N (strain 1 doubles the length).
+    #[serde(default = "default_riser_ea")]
+    pub ea_n: f64,
+    /// Damping ratio of the riser's axial mode (two-body reduced mass).
+    #[serde(default = "default_riser_zeta")]
+    pub damping_ratio: f64,
+}
+
+impl Default for RiserConfig {
+    fn default() -> Self {
+        RiserConfig {
+            ea_n: default_riser_ea(),
+            damping_ratio: default_riser_zeta(),
+        }
+    }
+}
+
+fn default_riser_ea() -> f64 {
+    2.0e6
+}
+fn default_riser_zeta() -> f64 {
+    0.2
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct StageConfig {
+    pub name: String,
+    /// Nominal diameter D0 (for the fill time) and reference area S0 of CT and CN.
+    pub diameter_m: f64,
+    pub ref_area_m2: f64,
+    /// Canopy mass: packed in the forebody until line stretch, then the canopy body's mass.
+    pub mass_kg: f64,
+    /// Canopy roll inertia about its axis.
+    pub roll_inertia_kgm2: f64,
+    /// Transverse inertia of the canopy about its own CM (12-DOF only; the 9-DOF canopy is a
+    /// point mass for pitch and yaw).
+    #[serde(default)]
+    pub transverse_inertia_kgm2: Option<f64>,
+    /// Distance l from the forebody base to the canopy CM.
+    pub riser_length_m: f64,
+    /// Tangential (axial) force coefficient vs Mach.
+    pub ct_mach: Vec<f64>,
+    pub ct: Vec<f64>,
+    #[serde(default = "one")]
+    pub ct_scale: f64,
+    pub normal_force: CanopyNormalForceConfig,
+    /// Riser torsion on the relative roll xi (0 for a swivel).
+    #[serde(default)]
+    pub torsion_stiffness_nm_per_rad: f64,
+    #[serde(default)]
+    pub torsion_damping_nms_per_rad: f64,
+    pub inflation: InflationConfig,
+    #[serde(default)]
+    pub reefing: Vec<ReefStageConfig>,
+    /// Apparent (added) air mass as a fraction of rho * (pi/6) * D_p^3 of the inflated canopy
+    /// (D_p = 0.7*D0 projected); 0 = off.
+    #[serde(default)]
+    pub added_mass_coeff: f64,
+    #[serde(default)]
+    pub riser: RiserConfig,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RollControlConfig {
+    #[serde(default = "default_kp")]
+    pub kp_nm_per_rad: f64,
+    #[serde(default = "default_kd")]
+    pub kd_nms_per_rad: f64,
+    #[serde(default = "default_max_moment")]
+    pub max_moment_nm: f64,
+    #[serde(default)]
+    pub phi_cmd_deg: f64,
+    /// Active at release (later windows by `roll_control_on` / `roll_control_off` events).
+    #[serde(default)]
+    pub active_at_release: bool,
+}
+
+impl Default for RollControlConfig {
+    fn default() -> Self {
+        RollControlConfig {
+            kp_nm_per_rad: default_kp(),
+            kd_nms_per_rad: default_kd(),
+            max_moment_nm: default_max_moment(),
+            phi_cmd_deg: 0.0,
+            active_at_release: false,
+        }
+    }
+}
+
+fn default_kp() -> f64 {
+    2000.0
+}
+fn default_kd() -> f64 {
+    400.0
+}
+fn default_max_moment() -> f64 {
+    600.0
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ReleaseConfig {
+    /// Altitude of the forebody CM above ground.
+    pub alt_m: f64,
+    /// Exactly one of `mach` and `speed_mps` (air-relative speed).
+    #[serde(default)]
+    pub mach: Option<f64>,
+    #[serde(default)]
+    pub speed_mps: Option<f64>,
+    #[serde(default)]
+    pub flight_path_deg: f64,
+    /// Heading of the velocity, clockwise from north (+x).
+    #[serde(default)]
+    pub heading_deg: f64,
+    /// Forebody angle of attack and sideslip relative to the release velocity.
+    #[serde(default)]
+    pub alpha_deg: f64,
+    #[serde(default)]
+    pub beta_deg: f64,
+    /// Roll of the body about its velocity-aligned axis.
+    #[serde(default)]
+    pub roll_deg: f64,
+    #[serde(default)]
+    pub p_dps: f64,
+    #[serde(default)]
+    pub q_dps: f64,
+    #[serde(default)]
+    pub r_dps: f64,
+    #[serde(default)]
+    pub downrange_m: f64,
+    #[serde(default)]
+    pub crossrange_m: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct EventConfig {
+    pub name: String,
+    pub trigger: TriggerConfig,
+    pub action: ActionConfig,
+}
+
+/// What makes an event fire. Each event fires at most once.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum TriggerConfig {
+    /// Time since release.
+    Time {
+        t_s: f64,
+    },
+    /// Time since another event fired.
+    AfterEvent {
+        event: String,
+        dt_s: f64,
+    },
+    /// Altitude above ground crosses the value going down / going up.
+    AltitudeBelow {
+        alt_m: f64,
+    },
+    AltitudeAbove {
+        alt_m: f64,
+    },
+    /// Forebody dynamic pressure crosses the value.
+    DynamicPressureBelow {
+        q_pa: f64,
+    },
+    DynamicPressureAbove {
+        q_pa: f64,
+    },
+    /// Forebody air-relative speed crosses the value.
+    SpeedBelow {
+        speed_mps: f64,
+    },
+    SpeedAbove {
+        speed_mps: f64,
+    },
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ActionConfig {
+    LineStretch { stage: String },
+    Release { stage: String },
+    Disreef { stage: String },
+    RollControlOn,
+    RollControlOff,
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ImpactPoint {
+    /// The forebody CM reaches the ground.
+    #[default]
+    Cm,
+    /// The forebody nose reaches the ground.
+    Nose,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct EndConfig {
+    #[serde(default = "default_t_max")]
+    pub t_max_s: f64,
+    #[serde(default)]
+    pub impact_point: ImpactPoint,
+    /// Canopy swing beyond this angle from trailing ends the run (gamma_1 -> 0 is singular).
+    #[serde(default = "default_max_swing")]
+    pub max_canopy_swing_deg: f64,
+}
+
+impl Default for EndConfig {
+    fn default() -> Self {
+        EndConfig {
+            t_max_s: default_t_max(),
+            impact_point: ImpactPoint::Cm,
+            max_canopy_swing_deg: default_max_swing(),
+        }
+    }
+}
+
+fn default_t_max() -> f64 {
+    120.0
+}
+fn default_max_swing() -> f64 {
+    85.0
+}
+
+impl ScenarioConfig {
+    /// Parses a scenario from its JSON text; unknown fields and wrong types are errors.
+    pub fn from_json(text: &str) -> CoreResult<Self> {
+        serde_json::from_str(text).map_err(|e| CoreError::Parse(e.to_string()))
+    }
+
+    pub fn to_json(&self) -> String {
+        // Serialising plain data with finite or NaN floats cannot fail.
+        serde_json::to_string(self).unwrap_or_default()
+    }
+
+    pub fn stage_index(&self, name: &str) -> Option<usize> {
+        self.stages.iter().position(|s| s.name == name)
+    }
+}

@@ -1,0 +1,159 @@
+//! The forebody as a 6-DOF rigid body: kinematics from the state, its own external loads
+//! (aerodynamics, gravity, roll control) and the rigid-body equations (translation in F with
+//! the transport term, general Euler equations with diagonal inertia). Shared by both models.
+
+use nalgebra::{Matrix3, Quaternion, SVector, Vector3};
+
+use crate::aero::{forebody_loads, ForebodyLoads};
+use crate::atmosphere::AtmosphereSample;
+use crate::config::ImpactPoint;
+use crate::dynamics::{EventValues, Mode};
+use crate::frames::{euler_from_dcm_if, quat_derivative, quat_from_slice};
+use crate::model::Model;
+use crate::state::fb;
+
+/// The forebody's kinematic state, unpacked once per evaluation.
+#[derive(Clone, Copy, Debug)]
+pub struct Kinematics {
+    pub position: Vector3<f64>,
+    /// Inertial velocity of the CM in F axes.
+    pub velocity: Vector3<f64>,
+    pub omega: Vector3<f64>,
+    pub quat: Quaternion<f64>,
+    /// Body to inertial.
+    pub c_if: Matrix3<f64>,
+    pub c_fi: Matrix3<f64>,
+    pub alt_m: f64,
+}
+
+impl Kinematics {
+    pub fn from_state<const N: usize>(y: &SVector<f64, N>) -> Kinematics {
+        let q = quat_from_slice(y[fb::QW], y[fb::QX], y[fb::QY], y[fb::QZ]);
+        let c_if = q.to_rotation_matrix().into_inner();
+        Kinematics {
+            position: Vector3::new(y[fb::X], y[fb::Y], y[fb::Z]),
+            velocity: Vector3::new(y[fb::U], y[fb::V], y[fb::W]),
+            omega: Vector3::new(y[fb::P], y[fb::Q], y[fb::R]),
+            quat: Quaternion::new(y[fb::QW], y[fb::QX], y[fb::QY], y[fb::QZ]),
+            c_if,
+            c_fi: c_if.transpose(),
+            alt_m: -y[fb::Z],
+        }
+    }
+
+    /// Inertial position of a point fixed in F at `r_body` (relative to the CM).
+    #[inline]
+    pub fn point_position(&self, r_body: &Vector3<f64>) -> Vector3<f64> {
+        self.position + self.c_if * r_body
+    }
+}
+
+/// The forebody's own loads: aerodynamics and roll control (no gravity, no riser).
+#[derive(Clone, Copy, Debug)]
+pub struct OwnLoads {
+    pub aero: ForebodyLoads,
+    pub force: Vector3<f64>,
+    pub moment: Vector3<f64>,
+    /// Gravity acceleration in F axes.
+    pub gravity_f: Vector3<f64>,
+    pub air: AtmosphereSample,
+    pub wind_f: Vector3<f64>,
+}
+
+#[inline]
+pub fn own_loads(model: &Model, mode: &Mode, kin: &Kinematics) -> OwnLoads {
+    let env = &model.env;
+    let air = env.air(kin.alt_m);
+    let wind_f = if env.wind.is_some() {
+        kin.c_fi * env.wind_ned(kin.alt_m)
+    } else {
+        Vector3::zeros()
+    };
+    let v_rel = kin.velocity - wind_f;
+    let aero = forebody_loads(
+        &model.forebody,
+        air.density_kg_m3,
+        air.speed_of_sound_mps,
+        &v_rel,
+        &kin.omega,
+    );
+    let mut moment = aero.moment;
+    if mode.roll_control {
+        let (_, _, phi) = euler_from_dcm_if(&kin.c_if);
+        moment.x += model.roll_control.moment(phi, kin.omega.x);
+    }
+    let gravity_f = kin.c_fi.column(2) * env.gravity_mps2(kin.alt_m);
+    OwnLoads {
+        aero,
+        force: aero.force,
+        moment,
+        gravity_f,
+        air,
+        wind_f,
+    }
+}
+
+/// Angular acceleration from the general Euler equations with diagonal inertia.
+#[inline]
+pub fn angular_acceleration(
+    inertia: &Vector3<f64>,
+    omega: &Vector3<f64>,
+    moment: &Vector3<f64>,
+) -> Vector3<f64> {
+    let h = inertia.component_mul(omega);
+    (moment - omega.cross(&h)).component_div(inertia)
+}
+
+/// Writes the forebody block of dy: total force (including gravity) and moment about the CM.
+#[inline]
+pub fn write_rigid_body<const N: usize>(
+    dy: &mut SVector<f64, N>,
+    kin: &Kinematics,
+    mass_kg: f64,
+    inertia: &Vector3<f64>,
+    force: &Vector3<f64>,
+    moment: &Vector3<f64>,
+) {
+    let dr = kin.c_if * kin.velocity;
+    let dv = force / mass_kg - kin.omega.cross(&kin.velocity);
+    let dw = angular_acceleration(inertia, &kin.omega, moment);
+    let dq = quat_derivative(&kin.quat, &kin.omega);
+    dy[fb::X] = dr.x;
+    dy[fb::Y] = dr.y;
+    dy[fb::Z] = dr.z;
+    dy[fb::U] = dv.x;
+    dy[fb::V] = dv.y;
+    dy[fb::W] = dv.z;
+    dy[fb::QW] = dq.w;
+    dy[fb::QX] = dq.i;
+    dy[fb::QY] = dq.j;
+    dy[fb::QZ] = dq.k;
+    dy[fb::P] = dw.x;
+    dy[fb::Q] = dw.y;
+    dy[fb::R] = dw.z;
+}
+
+/// Event values of the forebody alone (swing left at 0 for the caller to fill).
+#[inline]
+pub fn event_values(model: &Model, kin: &Kinematics) -> EventValues {
+    let env = &model.env;
+    let air = env.air(kin.alt_m);
+    let wind_f = if env.wind.is_some() {
+        kin.c_fi * env.wind_ned(kin.alt_m)
+    } else {
+        Vector3::zeros()
+    };
+    let speed = (kin.velocity - wind_f).norm();
+    let impact_alt_m = match model.impact_point {
+        ImpactPoint::Cm => kin.alt_m,
+        ImpactPoint::Nose => -kin.point_position(&model.forebody.nose_m).z,
+    };
+    EventValues {
+        alt_m: kin.alt_m,
+        impact_alt_m,
+        speed_mps: speed,
+        q_pa: 0.5 * air.density_kg_m3 * speed * speed,
+        vd_mps: (kin.c_if * kin.velocity).z,
+        swing_sin2: 0.0,
+    }
+}

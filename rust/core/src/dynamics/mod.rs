@@ -1,0 +1,127 @@
+//! Equations of motion. `nine` is the seed paper's 9-DOF model (forebody 6-DOF + canopy swing
+//! and relative roll); `twelve` joins two 6-DOF rigid bodies by an elastic riser. Both share
+//! the flight `Mode` (what is attached, inflation phase, masses) and the `Observation` of
+//! derived outputs, so the mission loop drives either one.
+
+pub mod forebody;
+pub mod nine;
+
+use nalgebra::SVector;
+
+use crate::model::{Model, StageModel};
+
+/// The attached canopy's bookkeeping (inflation phase and the times it started).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CanopyMode {
+    pub stage: usize,
+    pub t_line_stretch_s: f64,
+    /// Index into the reefing stages; `reefing.len()` is the final, full inflation.
+    pub phase: usize,
+    pub t_phase_s: f64,
+    /// Drag-area fraction when the phase began.
+    pub f_start: f64,
+    pub t_fill_s: f64,
+}
+
+impl CanopyMode {
+    /// Drag-area fraction CdS(t)/CdS_full at time t.
+    #[inline]
+    pub fn fraction(&self, stage: &StageModel, t: f64) -> f64 {
+        let target = stage.phase_target(self.phase);
+        let s = stage
+            .inflation
+            .progress((t - self.t_phase_s).max(0.0), self.t_fill_s);
+        self.f_start + (target - self.f_start) * s
+    }
+}
+
+/// Everything about the flight that changes only at events.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Mode {
+    pub forebody_mass_kg: f64,
+    pub canopy: Option<CanopyMode>,
+    pub roll_control: bool,
+}
+
+impl Mode {
+    pub fn at_release(model: &Model) -> Mode {
+        Mode {
+            forebody_mass_kg: model.release_mass_kg(),
+            canopy: None,
+            roll_control: model.roll_control.active_at_release,
+        }
+    }
+}
+
+/// The cheap quantities events and end conditions watch.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct EventValues {
+    /// Altitude above ground of the forebody CM and of the impact point (CM or nose), m.
+    pub alt_m: f64,
+    pub impact_alt_m: f64,
+    /// Forebody air-relative speed and dynamic pressure.
+    pub speed_mps: f64,
+    pub q_pa: f64,
+    /// Vertical (down) inertial velocity of the forebody CM.
+    pub vd_mps: f64,
+    /// Canopy swing from trailing, as sin^2 (0 with no canopy attached).
+    pub swing_sin2: f64,
+}
+
+/// Derived outputs at one instant (SI; angles in radians here, degrees in the output table).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Observation {
+    pub position_m: [f64; 3],
+    pub velocity_ned_mps: [f64; 3],
+    pub velocity_body_mps: [f64; 3],
+    pub euler_rad: [f64; 3],
+    pub rates_rps: [f64; 3],
+    pub airspeed_mps: f64,
+    pub mach: f64,
+    pub q_pa: f64,
+    pub alpha_rad: f64,
+    pub beta_rad: f64,
+    pub alpha_total_rad: f64,
+    /// Specific force along x_F (what an axial accelerometer reads), m/s^2.
+    pub axial_accel_mps2: f64,
+    pub riser_force_n: f64,
+    pub forebody_mass_kg: f64,
+    /// Attached stage index or -1.
+    pub stage: f64,
+    /// Canopy angles relative to the forebody and their rates (9-DOF definitions; the 12-DOF
+    /// reports the same angles of its riser direction and relative roll).
+    pub sigma_rad: f64,
+    pub eta_rad: f64,
+    pub xi_rad: f64,
+    pub sigma_dot_rps: f64,
+    pub eta_dot_rps: f64,
+    pub xi_dot_rps: f64,
+    pub swing_rad: f64,
+    pub canopy_position_m: [f64; 3],
+    pub canopy_mach: f64,
+    pub canopy_q_pa: f64,
+    pub canopy_alpha_rad: f64,
+    pub drag_area_m2: f64,
+    pub inflation_fraction: f64,
+    /// Riser stretch relative to its unstretched length (12-DOF; 0 for the rigid 9-DOF riser).
+    pub riser_strain: f64,
+}
+
+/// A model of the forebody-canopy system with an N-component state.
+pub trait Dynamics<const N: usize>: Sync {
+    fn model(&self) -> &Model;
+    fn initial_state(&self) -> SVector<f64, N>;
+    fn derivative(&self, mode: &Mode, t: f64, y: &SVector<f64, N>) -> SVector<f64, N>;
+    fn observe(&self, mode: &Mode, t: f64, y: &SVector<f64, N>) -> Observation;
+    fn event_values(&self, mode: &Mode, y: &SVector<f64, N>) -> EventValues;
+    /// The state just after `stage`'s canopy appears at line stretch (trailing along the local
+    /// relative wind behind the base, moving with the base), or a reason it cannot.
+    fn line_stretch(
+        &self,
+        mode: &Mode,
+        y: &SVector<f64, N>,
+        stage: usize,
+    ) -> Result<SVector<f64, N>, String>;
+    /// The state after the attached canopy is cut away (its block frozen).
+    fn release(&self, y: &SVector<f64, N>) -> SVector<f64, N>;
+}

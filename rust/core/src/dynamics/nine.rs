@@ -1,0 +1,299 @@
+//! The seed paper's 9-DOF model: forebody 6-DOF plus the canopy's swing (gamma2, gamma3) and
+//! relative roll xi about the forebody base. Derivation: docs/model.md.
+//!
+//! The canopy is a point mass m_P at distance l from the base along e = (g1, g2, g3) (pitch and
+//! yaw), with a roll inertia about its axis. The riser is a rigid, pin-jointed link: its
+//! tension T is the constraint force that keeps |e| = 1, solved in closed form each evaluation
+//! together with the forebody's angular acceleration it induces (T's moment about the CM).
+
+use nalgebra::Vector3;
+
+use crate::aero::canopy_loads;
+use crate::dynamics::forebody::{
+    angular_acceleration, event_values, own_loads, write_rigid_body, Kinematics,
+};
+use crate::dynamics::{Dynamics, EventValues, Mode, Observation};
+use crate::frames::{canopy_angles, dcm_pf, euler_from_dcm_if};
+use crate::model::{Model, StageModel};
+use crate::state::{fb, nine, State9};
+
+/// Smallest gamma1^2 used inside the RHS: keeps trial states beyond 90 deg swing finite (the
+/// run is ended by the swing-limit event long before).
+const MIN_G1_SQ: f64 = 1e-12;
+
+pub struct NineDof {
+    pub model: Model,
+}
+
+impl NineDof {
+    pub fn new(model: Model) -> Self {
+        NineDof { model }
+    }
+}
+
+/// Canopy geometry and motion relative to the forebody, in F axes.
+#[derive(Clone, Copy, Debug)]
+struct Swing {
+    e: Vector3<f64>,
+    e_dot: Vector3<f64>,
+    sigma: f64,
+    eta: f64,
+    sigma_dot: f64,
+}
+
+fn swing(y: &State9) -> Swing {
+    let (g2, g3) = (y[nine::G2], y[nine::G3]);
+    let (g2d, g3d) = (y[nine::G2_DOT], y[nine::G3_DOT]);
+    let g1 = -(1.0 - g2 * g2 - g3 * g3).max(MIN_G1_SQ).sqrt();
+    let g1d = -(g2 * g2d + g3 * g3d) / g1;
+    let (sigma, eta) = canopy_angles(g1, g2, g3);
+    let sigma_dot = (g1 * g2d - g2 * g1d) / (g1 * g1 + g2 * g2).max(MIN_G1_SQ);
+    Swing {
+        e: Vector3::new(g1, g2, g3),
+        e_dot: Vector3::new(g1d, g2d, g3d),
+        sigma,
+        eta,
+        sigma_dot,
+    }
+}
+
+/// Everything one evaluation computes; the RHS keeps `dy`, outputs read the rest.
+struct Evaluation {
+    dy: State9,
+    obs: Observation,
+}
+
+impl NineDof {
+    fn evaluate(&self, mode: &Mode, t: f64, y: &State9, want_obs: bool) -> Evaluation {
+        let m = &self.model;
+        let fbm = &m.forebody;
+        let kin = Kinematics::from_state(y);
+        let own = own_loads(m, mode, &kin);
+        let mf = mode.forebody_mass_kg;
+        let mut force = own.force;
+        let mut moment = own.moment;
+        let mut dy = State9::zeros();
+        let mut obs = Observation::default();
+        let mut riser_force = 0.0;
+
+        if let Some(cm) = mode.canopy {
+            let stage = &m.stages[cm.stage];
+            let l = stage.riser_length_m;
+            let sw = swing(y);
+            let (e, e_dot) = (sw.e, sw.e_dot);
+            let rho_vec = fbm.base_m + e * l;
+            let w = kin.omega;
+            // Canopy velocity: forebody translation + transport by rotation + relative swing.
+            let v_p = kin.velocity + w.cross(&rho_vec) + e_dot * l;
+            let r_p = kin.point_position(&rho_vec);
+            let alt_p = -r_p.z;
+            let air_p = m.env.air(alt_p);
+            let wind_p = if m.env.wind.is_some() {
+                kin.c_fi * m.env.wind_ned(alt_p)
+            } else {
+                Vector3::zeros()
+            };
+            let xi = y[nine::XI];
+            let c_pf = dcm_pf(sw.sigma, sw.eta, xi);
+            let v_rel_p = c_pf * (v_p - wind_p);
+            let fraction = cm.fraction(stage, t);
+            let loads = canopy_loads(
+                stage,
+                air_p.density_kg_m3,
+                air_p.speed_of_sound_mps,
+                &v_rel_p,
+                fraction,
+            );
+            let f_p = c_pf.transpose() * loads.force;
+            let m_eff = stage.mass_kg + added_mass(stage, air_p.density_kg_m3, fraction);
+            // Specific external forces (gravity acts on the canopy's own mass only).
+            let a_p_ext = (f_p + own.gravity_f * stage.mass_kg) / m_eff;
+            let a_f_ext = (force + own.gravity_f * mf) / mf;
+
+            // Riser torsion on the relative roll. Spin about x_P = -e is
+            // Omega = omega.x_P + xi_dot + sigma_dot sin(eta) (yaw-pitch-roll rates).
+            let xi_dot = y[nine::SPIN] + w.dot(&e) - sw.sigma_dot * sw.eta.sin();
+            let tau = -stage.torsion_stiffness * xi - stage.torsion_damping * xi_dot;
+            moment += e * tau; // reaction on the forebody: -tau about x_P
+
+            // Riser tension T from the constraint e . e_ddot = -|e_dot|^2, with the angular
+            // acceleration T itself induces through its moment about the CM.
+            let wd0 = angular_acceleration(&fbm.inertia_kgm2, &w, &moment);
+            let c_vec = fbm.base_m.cross(&e).component_div(&fbm.inertia_kgm2);
+            let a0 = a_p_ext
+                - a_f_ext
+                - wd0.cross(&rho_vec)
+                - w.cross(&w.cross(&rho_vec))
+                - w.cross(&e_dot) * (2.0 * l);
+            let b = e * (1.0 / m_eff + 1.0 / mf) + c_vec.cross(&rho_vec);
+            let tension = (e.dot(&a0) + l * e_dot.norm_squared()) / e.dot(&b);
+            let e_ddot = (a0 - b * tension) / l;
+
+            dy[nine::G2] = y[nine::G2_DOT];
+            dy[nine::G3] = y[nine::G3_DOT];
+            dy[nine::G2_DOT] = e_ddot.y;
+            dy[nine::G3_DOT] = e_ddot.z;
+            dy[nine::XI] = xi_dot;
+            dy[nine::SPIN] = tau / stage.roll_inertia_kgm2;
+
+            force += e * tension;
+            moment += fbm.base_m.cross(&(e * tension));
+            riser_force = tension;
+
+            if want_obs {
+                obs.sigma_rad = sw.sigma;
+                obs.eta_rad = sw.eta;
+                obs.xi_rad = xi;
+                obs.sigma_dot_rps = sw.sigma_dot;
+                // eta = asin(-g3)
+                obs.eta_dot_rps = -e_dot.z / sw.eta.cos().max(1e-12);
+                obs.xi_dot_rps = xi_dot;
+                obs.swing_rad = (-e.x).clamp(-1.0, 1.0).acos();
+                obs.canopy_position_m = [r_p.x, r_p.y, r_p.z];
+                obs.canopy_mach = loads.mach;
+                obs.canopy_q_pa = loads.q_pa;
+                obs.canopy_alpha_rad = loads.alpha;
+                obs.drag_area_m2 = loads.drag_area_m2;
+                obs.inflation_fraction = fraction;
+                obs.stage = cm.stage as f64;
+            }
+        }
+
+        write_rigid_body(
+            &mut dy,
+            &kin,
+            mf,
+            &fbm.inertia_kgm2,
+            &(force + own.gravity_f * mf),
+            &moment,
+        );
+
+        if want_obs {
+            let (theta, psi, phi) = euler_from_dcm_if(&kin.c_if);
+            let v_ned = kin.c_if * kin.velocity;
+            let v_rel = kin.velocity - own.wind_f;
+            obs.position_m = [kin.position.x, kin.position.y, kin.position.z];
+            obs.velocity_ned_mps = [v_ned.x, v_ned.y, v_ned.z];
+            obs.velocity_body_mps = [kin.velocity.x, kin.velocity.y, kin.velocity.z];
+            obs.euler_rad = [theta, psi, phi];
+            obs.rates_rps = [kin.omega.x, kin.omega.y, kin.omega.z];
+            obs.airspeed_mps = v_rel.norm();
+            obs.mach = own.aero.mach;
+            obs.q_pa = own.aero.q_pa;
+            obs.alpha_rad = own.aero.angles.alpha;
+            obs.beta_rad = own.aero.angles.beta;
+            obs.alpha_total_rad = own.aero.angles.alpha_total;
+            // Specific force: everything but gravity, over the forebody's mass.
+            obs.axial_accel_mps2 = force.x / mf;
+            obs.riser_force_n = riser_force;
+            obs.forebody_mass_kg = mf;
+            if mode.canopy.is_none() {
+                obs.stage = -1.0;
+            }
+        }
+        Evaluation { dy, obs }
+    }
+}
+
+/// Apparent (added) air mass of the inflated canopy: k * rho * (pi/6) * Dp^3 * fraction^1.5,
+/// with the projected diameter Dp = 0.7 D0 (the fraction scales the canopy's area).
+fn added_mass(stage: &StageModel, rho: f64, fraction: f64) -> f64 {
+    if stage.added_mass_coeff == 0.0 {
+        return 0.0;
+    }
+    let dp = 0.7 * stage.diameter_m;
+    stage.added_mass_coeff
+        * rho
+        * std::f64::consts::FRAC_PI_6
+        * dp.powi(3)
+        * fraction.max(0.0).powf(1.5)
+}
+
+impl Dynamics<{ nine::N }> for NineDof {
+    fn model(&self) -> &Model {
+        &self.model
+    }
+
+    fn initial_state(&self) -> State9 {
+        let r = &self.model.release;
+        let mut y = State9::zeros();
+        y[fb::X] = r.position_m.x;
+        y[fb::Y] = r.position_m.y;
+        y[fb::Z] = r.position_m.z;
+        y[fb::U] = r.velocity_body_mps.x;
+        y[fb::V] = r.velocity_body_mps.y;
+        y[fb::W] = r.velocity_body_mps.z;
+        let q = r.attitude.quaternion();
+        y[fb::QW] = q.w;
+        y[fb::QX] = q.i;
+        y[fb::QY] = q.j;
+        y[fb::QZ] = q.k;
+        y[fb::P] = r.rates_rps.x;
+        y[fb::Q] = r.rates_rps.y;
+        y[fb::R] = r.rates_rps.z;
+        y
+    }
+
+    fn derivative(&self, mode: &Mode, t: f64, y: &State9) -> State9 {
+        self.evaluate(mode, t, y, false).dy
+    }
+
+    fn observe(&self, mode: &Mode, t: f64, y: &State9) -> Observation {
+        self.evaluate(mode, t, y, true).obs
+    }
+
+    fn event_values(&self, mode: &Mode, y: &State9) -> EventValues {
+        let kin = Kinematics::from_state(y);
+        let mut ev = event_values(&self.model, &kin);
+        if mode.canopy.is_some() {
+            ev.swing_sin2 = y[nine::G2] * y[nine::G2] + y[nine::G3] * y[nine::G3];
+        }
+        ev
+    }
+
+    fn line_stretch(&self, _mode: &Mode, y: &State9, _stage: usize) -> Result<State9, String> {
+        let m = &self.model;
+        let kin = Kinematics::from_state(y);
+        let base = m.forebody.base_m;
+        let base_pos = kin.point_position(&base);
+        let wind = if m.env.wind.is_some() {
+            kin.c_fi * m.env.wind_ned(-base_pos.z)
+        } else {
+            Vector3::zeros()
+        };
+        let v_base = kin.velocity + kin.omega.cross(&base) - wind;
+        let speed = v_base.norm();
+        if speed < 1e-3 {
+            return Err("no relative wind at the base to stretch the lines along".into());
+        }
+        let e = -v_base / speed;
+        let swing_sin2 = e.y * e.y + e.z * e.z;
+        if e.x >= 0.0 || swing_sin2 >= m.max_swing_sin2 {
+            return Err(format!(
+                "the relative wind at the base is {:.1} deg off the forebody axis, beyond the \
+                 canopy swing limit",
+                (-e.x).clamp(-1.0, 1.0).acos().to_degrees()
+            ));
+        }
+        // The canopy leaves with the base's velocity: e fixed in inertial space.
+        let e_dot = -kin.omega.cross(&e);
+        let mut out = *y;
+        out[nine::G2] = e.y;
+        out[nine::G3] = e.z;
+        out[nine::G2_DOT] = e_dot.y;
+        out[nine::G3_DOT] = e_dot.z;
+        out[nine::XI] = 0.0;
+        // Start with no relative roll rate.
+        let sw = swing(&out);
+        out[nine::SPIN] = -kin.omega.dot(&sw.e) + sw.sigma_dot * sw.eta.sin();
+        Ok(out)
+    }
+
+    fn release(&self, y: &State9) -> State9 {
+        let mut out = *y;
+        for i in fb::LEN..nine::N {
+            out[i] = 0.0;
+        }
+        out
+    }
+}

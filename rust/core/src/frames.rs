@@ -1,0 +1,153 @@
+//! Frames and attitude conventions (one place for all of them).
+//!
+//! - Inertial I: flat, non-rotating Earth, origin on the ground below the release point,
+//!   x north (downrange), y east (crossrange), z down. Altitude above ground = -z.
+//! - Forebody F: origin at the CM, x forward along the axis, z down in level flight.
+//!   Attitude is integrated as the unit quaternion q_IF (rotates F components into I) and
+//!   reported as the paper's ordered rotations pitch theta (about y), then yaw psi (about the
+//!   new z), then roll phi (about x_F): C_FI = R_x(phi) R_z(psi) R_y(theta).
+//! - Parachute P: origin at the centre of the forebody base, x_P on the canopy centreline
+//!   pointing from the canopy toward the forebody; relative to F by yaw sigma, negative pitch
+//!   -eta, roll xi: C_PF = R_x(xi) R_y(-eta) R_z(sigma). The unit vector from the base toward
+//!   the canopy, in F, is e = -x_P = (gamma1, gamma2, gamma3) with gamma1 = -cos(sigma)cos(eta),
+//!   gamma2 = -sin(sigma)cos(eta), gamma3 = -sin(eta).
+
+use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
+
+/// Passive rotation about x by `a` (components of a vector in the rotated frame).
+pub fn rot_x(a: f64) -> Matrix3<f64> {
+    let (s, c) = a.sin_cos();
+    Matrix3::new(1.0, 0.0, 0.0, 0.0, c, s, 0.0, -s, c)
+}
+pub fn rot_y(a: f64) -> Matrix3<f64> {
+    let (s, c) = a.sin_cos();
+    Matrix3::new(c, 0.0, -s, 0.0, 1.0, 0.0, s, 0.0, c)
+}
+pub fn rot_z(a: f64) -> Matrix3<f64> {
+    let (s, c) = a.sin_cos();
+    Matrix3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
+/// C_FI from the paper's pitch-yaw-roll angles (radians).
+pub fn dcm_fi_from_euler(theta: f64, psi: f64, phi: f64) -> Matrix3<f64> {
+    rot_x(phi) * rot_z(psi) * rot_y(theta)
+}
+
+/// (theta, psi, phi) in radians from C_IF (body to inertial), the paper's order.
+/// psi is in [-90, 90] deg; at psi = +-90 deg theta and phi are not separable (gimbal lock of
+/// the *reported* angles only: the attitude itself is a quaternion).
+pub fn euler_from_dcm_if(c_if: &Matrix3<f64>) -> (f64, f64, f64) {
+    let psi = c_if[(1, 0)].clamp(-1.0, 1.0).asin();
+    let theta = (-c_if[(2, 0)]).atan2(c_if[(0, 0)]);
+    let phi = (-c_if[(1, 2)]).atan2(c_if[(1, 1)]);
+    (theta, psi, phi)
+}
+
+/// Quaternion q_IF from a 4-slice (w, x, y, z), normalised (the state may drift slightly).
+pub fn quat_from_slice(w: f64, x: f64, y: f64, z: f64) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z))
+}
+
+/// Time derivative (w, x, y, z) of q_IF for body rates omega (F components), with a gentle
+/// pull back onto the unit sphere so the stored quaternion does not drift in norm.
+pub fn quat_derivative(q: &Quaternion<f64>, omega: &Vector3<f64>) -> Quaternion<f64> {
+    let w = Quaternion::new(0.0, omega.x, omega.y, omega.z);
+    let norm_err = 1.0 - q.norm_squared();
+    q * w * 0.5 + q * norm_err
+}
+
+/// Release attitude q_IF: heading chi (about down), flight path gamma (pitch up), roll about
+/// the velocity, then the body turned by angle of attack alpha and sideslip beta so that the
+/// body-axis velocity is V (cos a cos b, sin b, sin a cos b).
+pub fn release_attitude(
+    heading: f64,
+    flight_path: f64,
+    roll: f64,
+    alpha: f64,
+    beta: f64,
+) -> UnitQuaternion<f64> {
+    let q_iw = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), heading)
+        * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), flight_path)
+        * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), roll);
+    let q_wb = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -beta)
+        * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), alpha);
+    q_iw * q_wb
+}
+
+/// Canopy angles (sigma, eta) from the direction cosines (gamma1 < 0 on the trailing side).
+pub fn canopy_angles(g1: f64, g2: f64, g3: f64) -> (f64, f64) {
+    let eta = (-g3).clamp(-1.0, 1.0).asin();
+    let sigma = (-g2).atan2(-g1);
+    (sigma, eta)
+}
+
+/// C_PF for the canopy angles.
+pub fn dcm_pf(sigma: f64, eta: f64, xi: f64) -> Matrix3<f64> {
+    rot_x(xi) * rot_y(-eta) * rot_z(sigma)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx_eq::close;
+
+    mod approx_eq {
+        pub fn close(a: f64, b: f64, tol: f64) -> bool {
+            (a - b).abs() <= tol
+        }
+    }
+
+    #[test]
+    fn euler_round_trip_paper_order() {
+        for &(th, ps, ph) in &[(0.3, -0.2, 1.1), (-1.2, 0.7, -2.9), (0.0, 0.0, 0.0)] {
+            let c_fi = dcm_fi_from_euler(th, ps, ph);
+            let (a, b, c) = euler_from_dcm_if(&c_fi.transpose());
+            assert!(close(a, th, 1e-12) && close(b, ps, 1e-12) && close(c, ph, 1e-12));
+        }
+    }
+
+    #[test]
+    fn positive_pitch_is_nose_up() {
+        let c_if = dcm_fi_from_euler(0.5, 0.0, 0.0).transpose();
+        let nose = c_if * Vector3::x();
+        assert!(nose.z < 0.0, "z is down, so nose-up has negative z");
+    }
+
+    #[test]
+    fn release_attitude_gives_requested_body_velocity() {
+        let (a, b) = (0.1, -0.05);
+        let q = release_attitude(0.4, 0.2, 0.3, a, b);
+        let q_iw = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.4)
+            * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 0.2);
+        let v_i = q_iw * Vector3::x();
+        let v_b = q.inverse() * v_i;
+        let want = Vector3::new(a.cos() * b.cos(), b.sin(), a.sin() * b.cos());
+        assert!((v_b - want).norm() < 1e-12);
+    }
+
+    #[test]
+    fn quaternion_matches_dcm_convention() {
+        let (th, ps, ph) = (0.2, 0.1, -0.4);
+        let q = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), th)
+            * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), ps)
+            * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), ph);
+        let c_if = q.to_rotation_matrix().into_inner();
+        let (a, b, c) = euler_from_dcm_if(&c_if);
+        assert!(close(a, th, 1e-12) && close(b, ps, 1e-12) && close(c, ph, 1e-12));
+    }
+
+    #[test]
+    fn canopy_direction_cosines() {
+        let (sigma, eta) = (0.3, -0.2);
+        let g = Vector3::new(
+            -sigma.cos() * eta.cos(),
+            -sigma.sin() * eta.cos(),
+            -eta.sin(),
+        );
+        let (s, e) = canopy_angles(g.x, g.y, g.z);
+        assert!(close(s, sigma, 1e-12) && close(e, eta, 1e-12));
+        // x_P expressed in F is -e
+        let x_p_in_f = dcm_pf(sigma, eta, 0.7).transpose() * Vector3::x();
+        assert!((x_p_in_f + g).norm() < 1e-12);
+    }
+}

@@ -1,0 +1,717 @@
+//! The mission executor: integrates one trajectory from release to its end, firing the
+//! declared events (time triggers hit exactly by clipping the step; state crossings
+//! root-found on the dense output) and restarting the integrator after each discontinuity.
+//! A whole trajectory runs here without returning to Python.
+
+use nalgebra::SVector;
+
+use crate::dynamics::{CanopyMode, Dynamics, EventValues, Mode, Observation};
+use crate::error::CoreResult;
+use crate::integrator::{find_root, Method, Stepper};
+use crate::model::{Action, Model, Quantity, Trigger};
+
+/// g0 for reporting accelerations in g.
+pub const G0: f64 = 9.80665;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum OutputMode {
+    /// Summary only (Monte Carlo).
+    None,
+    /// Every accepted integrator step, plus events.
+    Steps,
+    /// A uniform grid of this spacing (s), plus events and the end point.
+    Interval(f64),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimOptions {
+    pub method: Method,
+    pub output: OutputMode,
+    /// Upper bound on accepted steps, a guard against a stalled integration.
+    pub max_steps: u64,
+}
+
+impl SimOptions {
+    pub fn new(method: Method, output: OutputMode) -> Self {
+        SimOptions {
+            method,
+            output,
+            max_steps: 2_000_000,
+        }
+    }
+}
+
+/// How a trajectory ended. The numeric codes are stable (they are stored in result files).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Status {
+    Impact = 0,
+    TimeLimit = 1,
+    CanopySwingLimit = 2,
+    NonFinite = 3,
+    IntegratorFailure = 4,
+    StageConflict = 5,
+    InvalidInput = 6,
+}
+
+impl Status {
+    pub const ALL: [Status; 7] = [
+        Status::Impact,
+        Status::TimeLimit,
+        Status::CanopySwingLimit,
+        Status::NonFinite,
+        Status::IntegratorFailure,
+        Status::StageConflict,
+        Status::InvalidInput,
+    ];
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Impact => "impact",
+            Status::TimeLimit => "time_limit",
+            Status::CanopySwingLimit => "canopy_swing_limit",
+            Status::NonFinite => "non_finite",
+            Status::IntegratorFailure => "integrator_failure",
+            Status::StageConflict => "stage_conflict",
+            Status::InvalidInput => "invalid_input",
+        }
+    }
+    pub fn is_ok(self) -> bool {
+        self == Status::Impact
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct FiredEvent {
+    pub name: String,
+    /// What happened: the action (`line_stretch:descent`), or `release_point`, `impact`, ...
+    pub kind: String,
+    pub t_s: f64,
+    /// State right after the event's action.
+    pub state: Vec<f64>,
+    pub obs: Observation,
+}
+
+/// Peak loads and line-stretch conditions of one stage (NaN if the stage never flew).
+#[derive(Clone, Copy, Debug)]
+pub struct StageSummary {
+    pub line_stretch_time_s: f64,
+    pub line_stretch_speed_mps: f64,
+    pub peak_riser_force_n: f64,
+    pub peak_riser_force_time_s: f64,
+    pub peak_canopy_q_pa: f64,
+    pub peak_axial_g: f64,
+}
+
+impl Default for StageSummary {
+    fn default() -> Self {
+        StageSummary {
+            line_stretch_time_s: f64::NAN,
+            line_stretch_speed_mps: f64::NAN,
+            peak_riser_force_n: f64::NAN,
+            peak_riser_force_time_s: f64::NAN,
+            peak_canopy_q_pa: f64::NAN,
+            peak_axial_g: f64::NAN,
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Summary {
+    pub apex_alt_m: f64,
+    pub apex_time_s: f64,
+    pub end_time_s: f64,
+    pub impact_time_s: f64,
+    pub impact_downrange_m: f64,
+    pub impact_crossrange_m: f64,
+    pub impact_speed_mps: f64,
+    /// Angle of the velocity below the horizontal (90 = vertical).
+    pub impact_path_angle_deg: f64,
+    pub impact_theta_deg: f64,
+    pub impact_psi_deg: f64,
+    pub impact_phi_deg: f64,
+    pub impact_alpha_total_deg: f64,
+    pub peak_axial_g: f64,
+    pub peak_q_pa: f64,
+    pub stages: Vec<StageSummary>,
+    pub n_steps: u64,
+    pub n_rhs: u64,
+}
+
+/// Output samples: time, observation and the raw state at each.
+#[derive(Clone, Debug, Default)]
+pub struct Recording {
+    pub t_s: Vec<f64>,
+    pub obs: Vec<Observation>,
+    pub states: Vec<f64>,
+    pub n_state: usize,
+}
+
+#[derive(Clone, Debug)]
+pub struct SimResult {
+    pub status: Status,
+    pub message: String,
+    pub summary: Summary,
+    pub events: Vec<FiredEvent>,
+    pub recording: Option<Recording>,
+}
+
+/// Something found inside a step that interrupts it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Crossing {
+    Impact,
+    SwingLimit,
+    User(usize),
+}
+
+fn action_kind(model: &Model, a: Action) -> String {
+    let s = |i: usize| model.stages[i].name.as_str();
+    match a {
+        Action::LineStretch(i) => format!("line_stretch:{}", s(i)),
+        Action::Release(i) => format!("release:{}", s(i)),
+        Action::Disreef(i) => format!("disreef:{}", s(i)),
+        Action::RollControlOn => "roll_control_on".into(),
+        Action::RollControlOff => "roll_control_off".into(),
+    }
+}
+
+/// Value whose sign change marks a user crossing trigger (positive before it fires).
+fn crossing_value(ev: &EventValues, quantity: Quantity, threshold: f64, below: bool) -> f64 {
+    let v = match quantity {
+        Quantity::Altitude => ev.alt_m,
+        Quantity::DynamicPressure => ev.q_pa,
+        Quantity::Speed => ev.speed_mps,
+    };
+    if below {
+        v - threshold
+    } else {
+        threshold - v
+    }
+}
+
+struct Runner<'a, const N: usize, D: Dynamics<N>> {
+    dynamics: &'a D,
+    model: &'a Model,
+    opts: SimOptions,
+    mode: Mode,
+    fired_at: Vec<Option<f64>>,
+    events: Vec<FiredEvent>,
+    summary: Summary,
+    recording: Option<Recording>,
+    next_out_index: u64,
+}
+
+impl<'a, const N: usize, D: Dynamics<N>> Runner<'a, N, D> {
+    fn observe_and_track(&mut self, t: f64, y: &SVector<f64, N>) -> Observation {
+        let obs = self.dynamics.observe(&self.mode, t, y);
+        let s = &mut self.summary;
+        let g = obs.axial_accel_mps2.abs() / G0;
+        if !(g <= s.peak_axial_g) {
+            s.peak_axial_g = g;
+        }
+        if !(obs.q_pa <= s.peak_q_pa) {
+            s.peak_q_pa = obs.q_pa;
+        }
+        let alt = -obs.position_m[2];
+        if !(alt <= s.apex_alt_m) {
+            s.apex_alt_m = alt;
+            s.apex_time_s = t;
+        }
+        if let Some(cm) = self.mode.canopy {
+            let st = &mut s.stages[cm.stage];
+            if !(obs.riser_force_n <= st.peak_riser_force_n) {
+                st.peak_riser_force_n = obs.riser_force_n;
+                st.peak_riser_force_time_s = t;
+            }
+            if !(obs.canopy_q_pa <= st.peak_canopy_q_pa) {
+                st.peak_canopy_q_pa = obs.canopy_q_pa;
+            }
+            if !(g <= st.peak_axial_g) {
+                st.peak_axial_g = g;
+            }
+        }
+        obs
+    }
+
+    fn record(&mut self, t: f64, y: &SVector<f64, N>, obs: Observation) {
+        if let Some(rec) = self.recording.as_mut() {
+            rec.t_s.push(t);
+            rec.obs.push(obs);
+            rec.states.extend(y.iter());
+        }
+    }
+
+    /// Records the uniform output grid inside (t0, t1] from the stepper's dense output.
+    fn record_grid(&mut self, stepper: &Stepper<N>, t1: f64) {
+        let OutputMode::Interval(dt) = self.opts.output else {
+            return;
+        };
+        loop {
+            let tk = self.next_out_index as f64 * dt;
+            if tk > t1 {
+                break;
+            }
+            let yk = stepper.dense(tk);
+            let obs = self.dynamics.observe(&self.mode, tk, &yk);
+            self.record(tk, &yk, obs);
+            self.next_out_index += 1;
+        }
+    }
+
+    fn due_time(&self, i: usize) -> Option<f64> {
+        if self.fired_at[i].is_some() {
+            return None;
+        }
+        match self.model.events[i].trigger {
+            Trigger::Time { t_s } => Some(t_s),
+            Trigger::AfterEvent { event, dt_s } => self.fired_at[event].map(|t| t + dt_s),
+            Trigger::Crossing { .. } => None,
+        }
+    }
+
+    /// Automatic disreef of the attached canopy, if its phase has a timer.
+    fn disreef_due(&self) -> Option<f64> {
+        let cm = self.mode.canopy?;
+        let st = &self.model.stages[cm.stage];
+        st.reefing
+            .get(cm.phase)?
+            .disreef_after_s
+            .map(|d| cm.t_line_stretch_s + d)
+    }
+
+    fn next_deadline(&self) -> f64 {
+        let mut t = self.model.t_max_s;
+        for i in 0..self.model.events.len() {
+            if let Some(ti) = self.due_time(i) {
+                t = t.min(ti);
+            }
+        }
+        if let Some(td) = self.disreef_due() {
+            t = t.min(td);
+        }
+        t
+    }
+
+    /// Applies an action; returns the new state or a failure message.
+    fn apply(
+        &mut self,
+        action: Action,
+        t: f64,
+        y: &SVector<f64, N>,
+    ) -> Result<SVector<f64, N>, (Status, String)> {
+        let model = self.model;
+        match action {
+            Action::LineStretch(s) => {
+                if let Some(cm) = self.mode.canopy {
+                    return Err((
+                        Status::StageConflict,
+                        format!(
+                            "line stretch of `{}` at t = {t:.4} s while `{}` is still attached",
+                            model.stages[s].name, model.stages[cm.stage].name
+                        ),
+                    ));
+                }
+                if !self.summary.stages[s].line_stretch_time_s.is_nan() {
+                    return Err((
+                        Status::StageConflict,
+                        format!("stage `{}` was already deployed", model.stages[s].name),
+                    ));
+                }
+                let y_new = self
+                    .dynamics
+                    .line_stretch(&self.mode, y, s)
+                    .map_err(|m| (Status::CanopySwingLimit, m))?;
+                let speed = self.dynamics.event_values(&self.mode, y).speed_mps;
+                let stage = &model.stages[s];
+                self.mode.forebody_mass_kg -= stage.mass_kg;
+                self.mode.canopy = Some(CanopyMode {
+                    stage: s,
+                    t_line_stretch_s: t,
+                    phase: 0,
+                    t_phase_s: t,
+                    f_start: 0.0,
+                    t_fill_s: stage.fill_time_s(speed),
+                });
+                let ss = &mut self.summary.stages[s];
+                ss.line_stretch_time_s = t;
+                ss.line_stretch_speed_mps = speed;
+                Ok(y_new)
+            }
+            Action::Release(s) => match self.mode.canopy {
+                Some(cm) if cm.stage == s => {
+                    self.mode.canopy = None;
+                    Ok(self.dynamics.release(y))
+                }
+                _ => Err((
+                    Status::StageConflict,
+                    format!(
+                        "release of `{}` at t = {t:.4} s, which is not attached",
+                        model.stages[s].name
+                    ),
+                )),
+            },
+            Action::Disreef(s) => match self.mode.canopy {
+                Some(cm) if cm.stage == s => {
+                    let stage = &model.stages[s];
+                    if cm.phase >= stage.reefing.len() {
+                        return Ok(*y); // already fully open: nothing to disreef
+                    }
+                    let speed = self.dynamics.event_values(&self.mode, y).speed_mps;
+                    self.mode.canopy = Some(CanopyMode {
+                        phase: cm.phase + 1,
+                        t_phase_s: t,
+                        f_start: cm.fraction(stage, t),
+                        t_fill_s: stage.fill_time_s(speed),
+                        ..cm
+                    });
+                    Ok(*y)
+                }
+                _ => Err((
+                    Status::StageConflict,
+                    format!(
+                        "disreef of `{}` at t = {t:.4} s, which is not attached",
+                        model.stages[s].name
+                    ),
+                )),
+            },
+            Action::RollControlOn => {
+                self.mode.roll_control = true;
+                Ok(*y)
+            }
+            Action::RollControlOff => {
+                self.mode.roll_control = false;
+                Ok(*y)
+            }
+        }
+    }
+
+    fn push_event(
+        &mut self,
+        name: String,
+        kind: String,
+        t: f64,
+        y: &SVector<f64, N>,
+    ) -> Observation {
+        let obs = self.observe_and_track(t, y);
+        self.events.push(FiredEvent {
+            name,
+            kind,
+            t_s: t,
+            state: y.iter().copied().collect(),
+            obs,
+        });
+        obs
+    }
+
+    /// Fires user event `i` (or the automatic disreef when `i` is None) at t.
+    fn fire(
+        &mut self,
+        i: Option<usize>,
+        t: f64,
+        y: &SVector<f64, N>,
+    ) -> Result<SVector<f64, N>, (Status, String)> {
+        let (name, action) = match i {
+            Some(i) => {
+                self.fired_at[i] = Some(t);
+                let e = &self.model.events[i];
+                (e.name.clone(), e.action)
+            }
+            None => {
+                let s = self.mode.canopy.map(|c| c.stage).unwrap_or(0);
+                (
+                    format!("auto_disreef_{}", self.model.stages[s].name),
+                    Action::Disreef(s),
+                )
+            }
+        };
+        let y_new = self.apply(action, t, y)?;
+        let kind = action_kind(self.model, action);
+        let obs = self.push_event(name, kind, t, &y_new);
+        self.record(t, &y_new, obs);
+        Ok(y_new)
+    }
+
+    /// Fires every time-triggered event due at exactly t (declaration order, repeating for
+    /// zero-delay chains). Returns whether anything fired.
+    fn fire_due(&mut self, t: f64, y: &mut SVector<f64, N>) -> Result<bool, (Status, String)> {
+        let mut any = false;
+        loop {
+            let mut fired_now = false;
+            for i in 0..self.model.events.len() {
+                if self.due_time(i).is_some_and(|ti| ti <= t) {
+                    *y = self.fire(Some(i), t, y)?;
+                    fired_now = true;
+                }
+            }
+            if self.disreef_due().is_some_and(|td| td <= t) {
+                *y = self.fire(None, t, y)?;
+                fired_now = true;
+            }
+            if !fired_now {
+                return Ok(any);
+            }
+            any = true;
+        }
+    }
+
+    fn crossing_values(&self, ev: &EventValues, out: &mut Vec<(Crossing, f64)>) {
+        out.clear();
+        out.push((Crossing::Impact, ev.impact_alt_m));
+        if self.mode.canopy.is_some() {
+            out.push((
+                Crossing::SwingLimit,
+                self.model.max_swing_sin2 - ev.swing_sin2,
+            ));
+        }
+        for (i, e) in self.model.events.iter().enumerate() {
+            if self.fired_at[i].is_some() {
+                continue;
+            }
+            if let Trigger::Crossing {
+                quantity,
+                threshold,
+                below,
+            } = e.trigger
+            {
+                out.push((
+                    Crossing::User(i),
+                    crossing_value(ev, quantity, threshold, below),
+                ));
+            }
+        }
+    }
+
+    fn value_of(&self, c: Crossing, ev: &EventValues) -> f64 {
+        match c {
+            Crossing::Impact => ev.impact_alt_m,
+            Crossing::SwingLimit => self.model.max_swing_sin2 - ev.swing_sin2,
+            Crossing::User(i) => match self.model.events[i].trigger {
+                Trigger::Crossing {
+                    quantity,
+                    threshold,
+                    below,
+                } => crossing_value(ev, quantity, threshold, below),
+                _ => f64::NAN,
+            },
+        }
+    }
+}
+
+/// Flies one trajectory. Configuration errors (bad integrator settings) are `Err`; every way a
+/// flight can end, including failures, is a `Status` in the result.
+pub fn simulate<const N: usize, D: Dynamics<N>>(
+    dynamics: &D,
+    opts: &SimOptions,
+) -> CoreResult<SimResult> {
+    let model = dynamics.model();
+    let y0 = dynamics.initial_state();
+    let mut stepper = Stepper::new(opts.method, 0.0, y0)?;
+    let recording = match opts.output {
+        OutputMode::None => None,
+        _ => Some(Recording {
+            n_state: N,
+            ..Default::default()
+        }),
+    };
+    let mut run = Runner {
+        dynamics,
+        model,
+        opts: *opts,
+        mode: Mode::at_release(model),
+        fired_at: vec![None; model.events.len()],
+        events: Vec::new(),
+        summary: Summary {
+            apex_alt_m: f64::NAN,
+            apex_time_s: f64::NAN,
+            end_time_s: 0.0,
+            impact_time_s: f64::NAN,
+            impact_downrange_m: f64::NAN,
+            impact_crossrange_m: f64::NAN,
+            impact_speed_mps: f64::NAN,
+            impact_path_angle_deg: f64::NAN,
+            impact_theta_deg: f64::NAN,
+            impact_psi_deg: f64::NAN,
+            impact_phi_deg: f64::NAN,
+            impact_alpha_total_deg: f64::NAN,
+            peak_axial_g: f64::NAN,
+            peak_q_pa: f64::NAN,
+            stages: vec![StageSummary::default(); model.stages.len()],
+            n_steps: 0,
+            n_rhs: 0,
+        },
+        recording,
+        next_out_index: 0,
+    };
+
+    let mut y = y0;
+    let mut t = 0.0;
+    let obs0 = run.push_event("release".into(), "release".into(), 0.0, &y0);
+    run.record(0.0, &y0, obs0);
+    run.next_out_index = 1;
+    let (status, message) = 'flight: {
+        match run.fire_due(0.0, &mut y) {
+            Ok(true) => stepper.reset(0.0, y),
+            Ok(false) => {}
+            Err((s, m)) => break 'flight (s, m),
+        }
+        let mut crossings: Vec<(Crossing, f64)> = Vec::with_capacity(8);
+        let mut crossings_new: Vec<(Crossing, f64)> = Vec::with_capacity(8);
+        let mut ev = dynamics.event_values(&run.mode, &y);
+        run.crossing_values(&ev, &mut crossings);
+        loop {
+            if run.summary.n_steps >= opts.max_steps {
+                break 'flight (
+                    Status::IntegratorFailure,
+                    format!("more than {} steps", opts.max_steps),
+                );
+            }
+            let deadline = run.next_deadline();
+            {
+                let mode = run.mode;
+                let mut rhs = |tt: f64, yy: &SVector<f64, N>| dynamics.derivative(&mode, tt, yy);
+                if let Err(e) = stepper.step(&mut rhs, deadline) {
+                    let msg = e.to_string();
+                    let status = if msg.contains("finite") {
+                        Status::NonFinite
+                    } else {
+                        Status::IntegratorFailure
+                    };
+                    break 'flight (status, msg);
+                }
+            }
+            run.summary.n_steps += 1;
+            let (t0, t1) = (stepper.t_prev(), stepper.t());
+            let y1 = *stepper.y();
+            if y1.iter().any(|v| !v.is_finite()) {
+                break 'flight (Status::NonFinite, format!("non-finite state at t = {t1} s"));
+            }
+            let ev1 = dynamics.event_values(&run.mode, &y1);
+            // Apex: the vertical velocity turns from up to down inside the step.
+            if ev.vd_mps < 0.0 && ev1.vd_mps >= 0.0 {
+                let mode = run.mode;
+                let f = |tt: f64| dynamics.event_values(&mode, &stepper.dense(tt)).vd_mps;
+                if let Some(ta) = find_root(f, t0, ev.vd_mps, t1, ev1.vd_mps, 1e-12) {
+                    let alt = dynamics.event_values(&mode, &stepper.dense(ta)).alt_m;
+                    if !(alt <= run.summary.apex_alt_m) {
+                        run.summary.apex_alt_m = alt;
+                        run.summary.apex_time_s = ta;
+                    }
+                }
+            }
+            // Earliest state crossing inside (t0, t1].
+            run.crossing_values(&ev1, &mut crossings_new);
+            let mut first: Option<(Crossing, f64)> = None;
+            for &(c, g1) in &crossings_new {
+                let Some(&(_, g0)) = crossings.iter().find(|(c0, _)| *c0 == c) else {
+                    continue;
+                };
+                if g0 > 0.0 && g1 <= 0.0 {
+                    let mode = run.mode;
+                    let f = |tt: f64| {
+                        let e = dynamics.event_values(&mode, &stepper.dense(tt));
+                        run.value_of(c, &e)
+                    };
+                    let tol = 1e-12 * t1.abs().max(1.0);
+                    let tc = find_root(f, t0, g0, t1, g1, tol).unwrap_or(t1);
+                    if first.is_none_or(|(_, tf)| tc < tf) {
+                        first = Some((c, tc));
+                    }
+                }
+            }
+            match first {
+                Some((c, tc)) => {
+                    run.record_grid(&stepper, tc);
+                    let yc = stepper.dense(tc);
+                    t = tc;
+                    match c {
+                        Crossing::Impact => {
+                            let obs = run.push_event("impact".into(), "impact".into(), tc, &yc);
+                            run.record(tc, &yc, obs);
+                            let s = &mut run.summary;
+                            let v = obs.velocity_ned_mps;
+                            let vh = v[0].hypot(v[1]);
+                            s.impact_time_s = tc;
+                            s.impact_downrange_m = obs.position_m[0];
+                            s.impact_crossrange_m = obs.position_m[1];
+                            s.impact_speed_mps = (vh * vh + v[2] * v[2]).sqrt();
+                            s.impact_path_angle_deg = v[2].atan2(vh).to_degrees();
+                            s.impact_theta_deg = obs.euler_rad[0].to_degrees();
+                            s.impact_psi_deg = obs.euler_rad[1].to_degrees();
+                            s.impact_phi_deg = obs.euler_rad[2].to_degrees();
+                            s.impact_alpha_total_deg = obs.alpha_total_rad.to_degrees();
+                            break 'flight (Status::Impact, String::new());
+                        }
+                        Crossing::SwingLimit => {
+                            let obs = run.push_event(
+                                "canopy_swing_limit".into(),
+                                "canopy_swing_limit".into(),
+                                tc,
+                                &yc,
+                            );
+                            run.record(tc, &yc, obs);
+                            break 'flight (
+                                Status::CanopySwingLimit,
+                                format!(
+                                    "canopy swung {:.1} deg from trailing at t = {tc:.4} s \
+                                     (the gamma2/gamma3 parametrisation is singular at 90 deg)",
+                                    obs.swing_rad.to_degrees()
+                                ),
+                            );
+                        }
+                        Crossing::User(i) => match run.fire(Some(i), tc, &yc) {
+                            Ok(yn) => {
+                                y = yn;
+                                // Events due at the same instant (zero-delay chains).
+                                if let Err((s, m)) = run.fire_due(tc, &mut y) {
+                                    break 'flight (s, m);
+                                }
+                                stepper.reset(tc, y);
+                            }
+                            Err((s, m)) => break 'flight (s, m),
+                        },
+                    }
+                }
+                None => {
+                    run.record_grid(&stepper, t1);
+                    t = t1;
+                    y = y1;
+                    let obs = run.observe_and_track(t1, &y1);
+                    if run.opts.output == OutputMode::Steps {
+                        run.record(t1, &y1, obs);
+                    }
+                    if t1 >= deadline {
+                        match run.fire_due(t1, &mut y) {
+                            Ok(true) => stepper.reset(t1, y),
+                            Ok(false) => {}
+                            Err((s, m)) => break 'flight (s, m),
+                        }
+                    }
+                    if t1 >= model.t_max_s {
+                        break 'flight (
+                            Status::TimeLimit,
+                            format!("no impact before end.t_max_s = {} s", model.t_max_s),
+                        );
+                    }
+                }
+            }
+            ev = dynamics.event_values(&run.mode, &y);
+            run.crossing_values(&ev, &mut crossings);
+        }
+    };
+    if status != Status::Impact {
+        let obs = run.observe_and_track(t, &y);
+        if !matches!(status, Status::CanopySwingLimit) {
+            run.push_event(status.name().into(), status.name().into(), t, &y);
+            run.record(t, &y, obs);
+        }
+    }
+    let c = stepper.counters();
+    run.summary.n_rhs = c.n_rhs;
+    run.summary.end_time_s = t;
+    Ok(SimResult {
+        status,
+        message,
+        summary: run.summary,
+        events: run.events,
+        recording: run.recording,
+    })
+}

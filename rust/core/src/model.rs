@@ -1,0 +1,792 @@
+//! A scenario compiled into a validated, ready-to-fly model.
+//!
+//! `Model::compile` checks every value (naming the field) and turns tables into interpolants,
+//! events into indices, the release conditions into an initial state. Nothing here runs in
+//! the integration loop except the small accessors on `Environment`.
+
+use nalgebra::{UnitQuaternion, Vector3};
+
+use crate::atmosphere::{Atmosphere, AtmosphereSample, Gravity};
+use crate::config::{
+    ActionConfig, CanopyNormalForceConfig, GravityConfig, ImpactPoint, InflationConfig, ModelKind,
+    ScenarioConfig, StageConfig, TriggerConfig,
+};
+use crate::error::{finite, non_negative, positive, CoreError, CoreResult};
+use crate::frames::release_attitude;
+use crate::tables::{Table1, Table2, WindProfile};
+
+/// Air, wind and gravity, as the dynamics see them.
+#[derive(Clone, Debug)]
+pub struct Environment {
+    pub atmosphere: Atmosphere,
+    pub gravity: Gravity,
+    /// None is calm air (skips the lookup on the hot path).
+    pub wind: Option<WindProfile>,
+    pub ground_msl_m: f64,
+}
+
+impl Environment {
+    /// Air at an altitude above ground.
+    #[inline]
+    pub fn air(&self, alt_agl_m: f64) -> AtmosphereSample {
+        self.atmosphere.sample(alt_agl_m + self.ground_msl_m)
+    }
+    /// Wind velocity (north, east, down = 0) in inertial axes.
+    #[inline]
+    pub fn wind_ned(&self, alt_agl_m: f64) -> Vector3<f64> {
+        match &self.wind {
+            None => Vector3::zeros(),
+            Some(w) => {
+                let (n, e) = w.at(alt_agl_m);
+                Vector3::new(n, e, 0.0)
+            }
+        }
+    }
+    #[inline]
+    pub fn gravity_mps2(&self, alt_agl_m: f64) -> f64 {
+        self.gravity.accel_mps2(alt_agl_m + self.ground_msl_m)
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct ForebodyModel {
+    pub structure_mass_kg: f64,
+    pub inertia_kgm2: Vector3<f64>,
+    pub ref_area_m2: f64,
+    pub ref_length_m: f64,
+    /// Riser attachment (base centre) relative to the CM, F axes.
+    pub base_m: Vector3<f64>,
+    /// Aerodynamic reference point (on the axis at the nominal CM) relative to the CM.
+    pub aero_ref_m: Vector3<f64>,
+    /// Nose relative to the CM, F axes.
+    pub nose_m: Vector3<f64>,
+    pub ca: Table2,
+    pub cn: Table2,
+    pub cm: Table2,
+    pub cmq_per_rad: f64,
+    pub clp_per_rad: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CanopyNormalForce {
+    Axisymmetric {
+        cn_alpha_per_rad: f64,
+    },
+    /// Trim angle stored as the canopy-axis pitch angle in P axes (negative: axis below the wind).
+    Lifting {
+        cn_alpha_per_rad: f64,
+        trim_alpha_rad: f64,
+        cy_beta_per_rad: f64,
+    },
+}
+
+#[derive(Clone, Debug)]
+pub enum InflationShape {
+    /// Over tau = dt / t_fill with t_fill = n * D0 / V at the start of the phase.
+    Tau { fill_constant: f64, shape: Table1 },
+    /// Over time since the start of the phase, s.
+    Time { shape: Table1 },
+}
+
+impl InflationShape {
+    /// Normalised growth s in the phase begun `dt_s` ago (t_fill only used for `Tau`).
+    #[inline]
+    pub fn progress(&self, dt_s: f64, t_fill_s: f64) -> f64 {
+        match self {
+            InflationShape::Tau { shape, .. } => shape.eval(dt_s / t_fill_s),
+            InflationShape::Time { shape } => shape.eval(dt_s),
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReefStage {
+    pub fraction: f64,
+    pub disreef_after_s: Option<f64>,
+}
+
+#[derive(Clone, Debug)]
+pub struct StageModel {
+    pub name: String,
+    pub diameter_m: f64,
+    pub ref_area_m2: f64,
+    pub mass_kg: f64,
+    pub roll_inertia_kgm2: f64,
+    pub transverse_inertia_kgm2: f64,
+    pub riser_length_m: f64,
+    pub ct: Table1,
+    pub normal_force: CanopyNormalForce,
+    pub torsion_stiffness: f64,
+    pub torsion_damping: f64,
+    pub inflation: InflationShape,
+    pub reefing: Vec<ReefStage>,
+    pub added_mass_coeff: f64,
+    pub riser_ea_n: f64,
+    pub riser_damping_ratio: f64,
+}
+
+impl StageModel {
+    /// Fill time of a phase starting at air speed `speed_mps` (Knacke: t_f = n D0 / V).
+    pub fn fill_time_s(&self, speed_mps: f64) -> f64 {
+        match &self.inflation {
+            InflationShape::Tau { fill_constant, .. } => {
+                fill_constant * self.diameter_m / speed_mps.max(1.0)
+            }
+            InflationShape::Time { .. } => 1.0,
+        }
+    }
+    /// Drag-area fraction targeted by inflation phase `phase` (the reefed stages, then full).
+    pub fn phase_target(&self, phase: usize) -> f64 {
+        self.reefing.get(phase).map_or(1.0, |r| r.fraction)
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RollControl {
+    pub kp: f64,
+    pub kd: f64,
+    pub max_moment_nm: f64,
+    pub phi_cmd_rad: f64,
+    pub active_at_release: bool,
+}
+
+impl RollControl {
+    /// Saturating PD moment about x_F on the reported roll angle phi and roll rate p.
+    #[inline]
+    pub fn moment(&self, phi: f64, p: f64) -> f64 {
+        let err = wrap_pi(phi - self.phi_cmd_rad);
+        (-self.kp * err - self.kd * p).clamp(-self.max_moment_nm, self.max_moment_nm)
+    }
+}
+
+/// Angle wrapped into (-pi, pi].
+pub fn wrap_pi(a: f64) -> f64 {
+    let tau = std::f64::consts::TAU;
+    let w = a - tau * (a / tau).round();
+    if w <= -std::f64::consts::PI {
+        w + tau
+    } else {
+        w
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Quantity {
+    Altitude,
+    DynamicPressure,
+    Speed,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Trigger {
+    Time {
+        t_s: f64,
+    },
+    AfterEvent {
+        event: usize,
+        dt_s: f64,
+    },
+    /// Fires when `quantity` crosses `threshold`: downward if `below`, upward otherwise.
+    Crossing {
+        quantity: Quantity,
+        threshold: f64,
+        below: bool,
+    },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Action {
+    LineStretch(usize),
+    Release(usize),
+    Disreef(usize),
+    RollControlOn,
+    RollControlOff,
+}
+
+#[derive(Clone, Debug)]
+pub struct Event {
+    pub name: String,
+    pub trigger: Trigger,
+    pub action: Action,
+}
+
+/// Initial forebody state at release.
+#[derive(Clone, Copy, Debug)]
+pub struct ReleaseState {
+    pub position_m: Vector3<f64>,
+    pub velocity_body_mps: Vector3<f64>,
+    pub attitude: UnitQuaternion<f64>,
+    pub rates_rps: Vector3<f64>,
+}
+
+#[derive(Clone, Debug)]
+pub struct Model {
+    pub kind: ModelKind,
+    pub env: Environment,
+    pub forebody: ForebodyModel,
+    pub stages: Vec<StageModel>,
+    pub roll_control: RollControl,
+    pub release: ReleaseState,
+    pub events: Vec<Event>,
+    pub t_max_s: f64,
+    pub impact_point: ImpactPoint,
+    /// sin^2 of the largest canopy swing from trailing before the run ends.
+    pub max_swing_sin2: f64,
+}
+
+impl Model {
+    /// Mass of the forebody at release: structure plus every packed canopy.
+    pub fn release_mass_kg(&self) -> f64 {
+        self.forebody.structure_mass_kg + self.stages.iter().map(|s| s.mass_kg).sum::<f64>()
+    }
+
+    pub fn compile(cfg: &ScenarioConfig) -> CoreResult<Model> {
+        let env = compile_environment(cfg)?;
+        let forebody = compile_forebody(cfg)?;
+        let mut stages = Vec::with_capacity(cfg.stages.len());
+        for (i, s) in cfg.stages.iter().enumerate() {
+            stages.push(compile_stage(&format!("stages[{i}]"), s)?);
+        }
+        for (i, s) in cfg.stages.iter().enumerate() {
+            if cfg.stages[..i].iter().any(|o| o.name == s.name) {
+                return Err(CoreError::value(
+                    format!("stages[{i}].name"),
+                    &s.name,
+                    "stage names must be unique",
+                ));
+            }
+        }
+        let rc = &cfg.roll_control;
+        let roll_control = RollControl {
+            kp: non_negative("roll_control.kp_nm_per_rad", rc.kp_nm_per_rad)?,
+            kd: non_negative("roll_control.kd_nms_per_rad", rc.kd_nms_per_rad)?,
+            max_moment_nm: non_negative("roll_control.max_moment_nm", rc.max_moment_nm)?,
+            phi_cmd_rad: finite("roll_control.phi_cmd_deg", rc.phi_cmd_deg)?.to_radians(),
+            active_at_release: rc.active_at_release,
+        };
+        let release = compile_release(cfg, &env)?;
+        let events = compile_events(cfg)?;
+        let end = &cfg.end;
+        let t_max_s = positive("end.t_max_s", end.t_max_s)?;
+        let swing = finite("end.max_canopy_swing_deg", end.max_canopy_swing_deg)?;
+        if !(1.0..=89.9).contains(&swing) {
+            return Err(CoreError::value(
+                "end.max_canopy_swing_deg",
+                swing,
+                "must be within [1, 89.9] deg (90 deg is the singular gamma1 = 0)",
+            ));
+        }
+        if release.position_m.z >= 0.0 {
+            return Err(CoreError::value(
+                "release.alt_m",
+                -release.position_m.z,
+                "must be above the ground (> 0)",
+            ));
+        }
+        Ok(Model {
+            kind: cfg.model,
+            env,
+            forebody,
+            stages,
+            roll_control,
+            release,
+            events,
+            t_max_s,
+            impact_point: end.impact_point,
+            max_swing_sin2: swing.to_radians().sin().powi(2),
+        })
+    }
+}
+
+fn compile_environment(cfg: &ScenarioConfig) -> CoreResult<Environment> {
+    let e = &cfg.environment;
+    let atmosphere = Atmosphere::new(finite(
+        "environment.temperature_offset_k",
+        e.temperature_offset_k,
+    )?)?;
+    let gravity = match e.gravity {
+        GravityConfig::Constant { g_mps2 } => {
+            Gravity::constant("environment.gravity.g_mps2", g_mps2)?
+        }
+        GravityConfig::InverseSquare { mu_m3_s2, radius_m } => {
+            Gravity::inverse_square("environment.gravity", mu_m3_s2, radius_m)?
+        }
+    };
+    let wind = match &e.wind {
+        None => None,
+        Some(w) => {
+            let scale = finite("environment.wind.speed_scale", w.speed_scale)?;
+            let turn = finite(
+                "environment.wind.direction_offset_deg",
+                w.direction_offset_deg,
+            )?
+            .to_radians();
+            let (s, c) = turn.sin_cos();
+            if w.north_mps.len() != w.alt_m.len() || w.east_mps.len() != w.alt_m.len() {
+                return Err(CoreError::table(
+                    "environment.wind",
+                    format!(
+                        "alt_m, north_mps and east_mps must have the same length (got {}, {}, {})",
+                        w.alt_m.len(),
+                        w.north_mps.len(),
+                        w.east_mps.len()
+                    ),
+                ));
+            }
+            // Turning clockwise seen from above (north toward east).
+            let north: Vec<f64> = (0..w.alt_m.len())
+                .map(|i| scale * (c * w.north_mps[i] - s * w.east_mps[i]))
+                .collect();
+            let east: Vec<f64> = (0..w.alt_m.len())
+                .map(|i| scale * (s * w.north_mps[i] + c * w.east_mps[i]))
+                .collect();
+            Some(WindProfile::new(
+                "environment.wind",
+                w.alt_m.clone(),
+                north,
+                east,
+            )?)
+        }
+    };
+    Ok(Environment {
+        atmosphere,
+        gravity,
+        wind,
+        ground_msl_m: finite("environment.ground_alt_msl_m", e.ground_alt_msl_m)?,
+    })
+}
+
+fn compile_forebody(cfg: &ScenarioConfig) -> CoreResult<ForebodyModel> {
+    let f = &cfg.forebody;
+    let a = &f.aero;
+    let scale = |field: &str, k: f64| -> CoreResult<f64> {
+        let k = finite(field, k)?;
+        if k < 0.0 {
+            return Err(CoreError::value(field, k, "scale factors must be >= 0"));
+        }
+        Ok(k)
+    };
+    let ca = Table2::new(
+        "forebody.aero.ca",
+        a.alpha_deg.clone(),
+        a.mach.clone(),
+        a.ca.clone(),
+    )?
+    .scaled(scale("forebody.aero.ca_scale", a.ca_scale)?);
+    let cn = Table2::new(
+        "forebody.aero.cn",
+        a.alpha_deg.clone(),
+        a.mach.clone(),
+        a.cn.clone(),
+    )?
+    .scaled(scale("forebody.aero.cn_scale", a.cn_scale)?);
+    let cm = Table2::new(
+        "forebody.aero.cm",
+        a.alpha_deg.clone(),
+        a.mach.clone(),
+        a.cm.clone(),
+    )?
+    .scaled(scale("forebody.aero.cm_scale", a.cm_scale)?);
+    let cm_to_base = positive("forebody.cm_to_base_m", f.cm_to_base_m)?;
+    let length = positive("forebody.length_m", f.length_m)?;
+    positive("forebody.diameter_m", f.diameter_m)?;
+    if cm_to_base >= length {
+        return Err(CoreError::value(
+            "forebody.cm_to_base_m",
+            cm_to_base,
+            format!("must be shorter than forebody.length_m = {length}"),
+        ));
+    }
+    let dy = finite("forebody.cg_offset_y_m", f.cg_offset_y_m)?;
+    let dz = finite("forebody.cg_offset_z_m", f.cg_offset_z_m)?;
+    let axis_offset = Vector3::new(0.0, -dy, -dz);
+    Ok(ForebodyModel {
+        structure_mass_kg: positive("forebody.structure_mass_kg", f.structure_mass_kg)?,
+        inertia_kgm2: Vector3::new(
+            positive("forebody.ixx_kgm2", f.ixx_kgm2)?,
+            positive("forebody.iyy_kgm2", f.iyy_kgm2)?,
+            positive("forebody.izz_kgm2", f.izz_kgm2)?,
+        ),
+        ref_area_m2: positive("forebody.ref_area_m2", f.ref_area_m2)?,
+        ref_length_m: positive("forebody.ref_length_m", f.ref_length_m)?,
+        base_m: axis_offset + Vector3::new(-cm_to_base, 0.0, 0.0),
+        aero_ref_m: axis_offset,
+        nose_m: axis_offset + Vector3::new(length - cm_to_base, 0.0, 0.0),
+        ca,
+        cn,
+        cm,
+        cmq_per_rad: finite("forebody.aero.cmq_per_rad", a.cmq_per_rad)?,
+        clp_per_rad: finite("forebody.aero.clp_per_rad", a.clp_per_rad)?,
+    })
+}
+
+fn compile_stage(p: &str, s: &StageConfig) -> CoreResult<StageModel> {
+    let f = |name: &str| format!("{p}.{name}");
+    let ct_scale = finite(&f("ct_scale"), s.ct_scale)?;
+    if ct_scale < 0.0 {
+        return Err(CoreError::value(f("ct_scale"), ct_scale, "must be >= 0"));
+    }
+    let ct = Table1::new(&f("ct"), s.ct_mach.clone(), s.ct.clone())?.scaled(ct_scale);
+    let normal_force = match s.normal_force {
+        CanopyNormalForceConfig::Axisymmetric { cn_alpha_per_rad } => {
+            CanopyNormalForce::Axisymmetric {
+                cn_alpha_per_rad: non_negative(
+                    &f("normal_force.cn_alpha_per_rad"),
+                    cn_alpha_per_rad,
+                )?,
+            }
+        }
+        CanopyNormalForceConfig::Lifting {
+            cn_alpha_per_rad,
+            trim_alpha_deg,
+            cy_beta_per_rad,
+        } => {
+            let trim = finite(&f("normal_force.trim_alpha_deg"), trim_alpha_deg)?;
+            if !(-80.0..=80.0).contains(&trim) {
+                return Err(CoreError::value(
+                    f("normal_force.trim_alpha_deg"),
+                    trim,
+                    "must be within [-80, 80] deg",
+                ));
+            }
+            CanopyNormalForce::Lifting {
+                cn_alpha_per_rad: non_negative(
+                    &f("normal_force.cn_alpha_per_rad"),
+                    cn_alpha_per_rad,
+                )?,
+                trim_alpha_rad: -trim.to_radians(),
+                cy_beta_per_rad: non_negative(&f("normal_force.cy_beta_per_rad"), cy_beta_per_rad)?,
+            }
+        }
+    };
+    let inflation = match &s.inflation {
+        InflationConfig::Shape {
+            fill_constant,
+            tau,
+            fraction,
+        } => InflationShape::Tau {
+            fill_constant: positive(&f("inflation.fill_constant"), *fill_constant)?,
+            shape: fraction_table(&f("inflation"), tau, fraction)?,
+        },
+        InflationConfig::Time { t_s, fraction } => InflationShape::Time {
+            shape: fraction_table(&f("inflation"), t_s, fraction)?,
+        },
+    };
+    let mut reefing = Vec::with_capacity(s.reefing.len());
+    let mut last_disreef = 0.0;
+    for (k, r) in s.reefing.iter().enumerate() {
+        let field = format!("{p}.reefing[{k}]");
+        let fr = finite(&format!("{field}.fraction"), r.fraction)?;
+        if !(0.0..=1.0).contains(&fr) {
+            return Err(CoreError::value(
+                format!("{field}.fraction"),
+                fr,
+                "must be within [0, 1]",
+            ));
+        }
+        if let Some(t) = r.disreef_after_s {
+            let t = positive(&format!("{field}.disreef_after_s"), t)?;
+            if t <= last_disreef {
+                return Err(CoreError::value(
+                    format!("{field}.disreef_after_s"),
+                    t,
+                    format!("must be later than the previous stage's {last_disreef} s"),
+                ));
+            }
+            last_disreef = t;
+        }
+        reefing.push(ReefStage {
+            fraction: fr,
+            disreef_after_s: r.disreef_after_s,
+        });
+    }
+    let mass = positive(&f("mass_kg"), s.mass_kg)?;
+    let diameter = positive(&f("diameter_m"), s.diameter_m)?;
+    let transverse = match s.transverse_inertia_kgm2 {
+        Some(v) => positive(&f("transverse_inertia_kgm2"), v)?,
+        // A thin hemispherical shell of the inflated canopy's size, a reasonable default.
+        None => mass * (0.35 * diameter).powi(2),
+    };
+    Ok(StageModel {
+        name: s.name.clone(),
+        diameter_m: diameter,
+        ref_area_m2: positive(&f("ref_area_m2"), s.ref_area_m2)?,
+        mass_kg: mass,
+        roll_inertia_kgm2: positive(&f("roll_inertia_kgm2"), s.roll_inertia_kgm2)?,
+        transverse_inertia_kgm2: transverse,
+        riser_length_m: positive(&f("riser_length_m"), s.riser_length_m)?,
+        ct,
+        normal_force,
+        torsion_stiffness: non_negative(
+            &f("torsion_stiffness_nm_per_rad"),
+            s.torsion_stiffness_nm_per_rad,
+        )?,
+        torsion_damping: non_negative(
+            &f("torsion_damping_nms_per_rad"),
+            s.torsion_damping_nms_per_rad,
+        )?,
+        inflation,
+        reefing,
+        added_mass_coeff: non_negative(&f("added_mass_coeff"), s.added_mass_coeff)?,
+        riser_ea_n: positive(&f("riser.ea_n"), s.riser.ea_n)?,
+        riser_damping_ratio: non_negative(&f("riser.damping_ratio"), s.riser.damping_ratio)?,
+    })
+}
+
+fn fraction_table(field: &str, x: &[f64], y: &[f64]) -> CoreResult<Table1> {
+    if let Some((i, v)) = y.iter().enumerate().find(|(_, v)| !(**v >= 0.0)) {
+        return Err(CoreError::value(
+            format!("{field}.fraction[{i}]"),
+            v,
+            "drag-area fractions must be finite and >= 0",
+        ));
+    }
+    if let Some(&x0) = x.first() {
+        if x0 < 0.0 {
+            return Err(CoreError::value(
+                format!("{field}[0]"),
+                x0,
+                "inflation grid starts at line stretch (>= 0)",
+            ));
+        }
+    }
+    Table1::new(field, x.to_vec(), y.to_vec())
+}
+
+fn compile_release(cfg: &ScenarioConfig, env: &Environment) -> CoreResult<ReleaseState> {
+    let r = &cfg.release;
+    let alt = finite("release.alt_m", r.alt_m)?;
+    let air = env.air(alt);
+    let speed = match (r.mach, r.speed_mps) {
+        (Some(m), None) => positive("release.mach", m)? * air.speed_of_sound_mps,
+        (None, Some(v)) => positive("release.speed_mps", v)?,
+        (Some(m), Some(_)) => {
+            return Err(CoreError::value(
+                "release.mach",
+                m,
+                "give exactly one of release.mach and release.speed_mps",
+            ))
+        }
+        (None, None) => {
+            return Err(CoreError::value(
+                "release.mach",
+                "none",
+                "give exactly one of release.mach and release.speed_mps",
+            ))
+        }
+    };
+    let deg = |field: &str, v: f64| finite(field, v).map(f64::to_radians);
+    let attitude = release_attitude(
+        deg("release.heading_deg", r.heading_deg)?,
+        deg("release.flight_path_deg", r.flight_path_deg)?,
+        deg("release.roll_deg", r.roll_deg)?,
+        deg("release.alpha_deg", r.alpha_deg)?,
+        deg("release.beta_deg", r.beta_deg)?,
+    );
+    let (a, b) = (r.alpha_deg.to_radians(), r.beta_deg.to_radians());
+    let v_air_body = Vector3::new(a.cos() * b.cos(), b.sin(), a.sin() * b.cos()) * speed;
+    // Inertial velocity = air-relative velocity + wind.
+    let v_body = v_air_body + attitude.inverse() * env.wind_ned(alt);
+    Ok(ReleaseState {
+        position_m: Vector3::new(
+            finite("release.downrange_m", r.downrange_m)?,
+            finite("release.crossrange_m", r.crossrange_m)?,
+            -alt,
+        ),
+        velocity_body_mps: v_body,
+        attitude,
+        rates_rps: Vector3::new(
+            deg("release.p_dps", r.p_dps)?,
+            deg("release.q_dps", r.q_dps)?,
+            deg("release.r_dps", r.r_dps)?,
+        ),
+    })
+}
+
+fn compile_events(cfg: &ScenarioConfig) -> CoreResult<Vec<Event>> {
+    let mut events = Vec::with_capacity(cfg.events.len());
+    for (i, e) in cfg.events.iter().enumerate() {
+        let p = format!("events[{i}]");
+        if cfg.events[..i].iter().any(|o| o.name == e.name) {
+            return Err(CoreError::events(
+                format!("{p}.name"),
+                format!("event name `{}` is used twice", e.name),
+            ));
+        }
+        let stage = |name: &str| -> CoreResult<usize> {
+            cfg.stage_index(name).ok_or_else(|| {
+                CoreError::events(
+                    format!("{p}.action.stage"),
+                    format!("unknown stage `{name}`"),
+                )
+            })
+        };
+        let t_nonneg = |field: &str, v: f64| -> CoreResult<f64> {
+            non_negative(&format!("{p}.trigger.{field}"), v)
+                .map_err(|e| CoreError::events(format!("{p}.trigger.{field}"), e.to_string()))
+        };
+        let crossing = |field: &str, q: Quantity, v: f64, below: bool| -> CoreResult<Trigger> {
+            Ok(Trigger::Crossing {
+                quantity: q,
+                threshold: finite(&format!("{p}.trigger.{field}"), v)?,
+                below,
+            })
+        };
+        let trigger = match &e.trigger {
+            TriggerConfig::Time { t_s } => Trigger::Time {
+                t_s: t_nonneg("t_s", *t_s)?,
+            },
+            TriggerConfig::AfterEvent { event, dt_s } => {
+                let idx = cfg
+                    .events
+                    .iter()
+                    .position(|o| &o.name == event)
+                    .ok_or_else(|| {
+                        CoreError::events(
+                            format!("{p}.trigger.event"),
+                            format!("unknown event `{event}`"),
+                        )
+                    })?;
+                if idx == i {
+                    return Err(CoreError::events(
+                        format!("{p}.trigger.event"),
+                        "an event cannot wait for itself",
+                    ));
+                }
+                Trigger::AfterEvent {
+                    event: idx,
+                    dt_s: t_nonneg("dt_s", *dt_s)?,
+                }
+            }
+            TriggerConfig::AltitudeBelow { alt_m } => {
+                crossing("alt_m", Quantity::Altitude, *alt_m, true)?
+            }
+            TriggerConfig::AltitudeAbove { alt_m } => {
+                crossing("alt_m", Quantity::Altitude, *alt_m, false)?
+            }
+            TriggerConfig::DynamicPressureBelow { q_pa } => {
+                crossing("q_pa", Quantity::DynamicPressure, *q_pa, true)?
+            }
+            TriggerConfig::DynamicPressureAbove { q_pa } => {
+                crossing("q_pa", Quantity::DynamicPressure, *q_pa, false)?
+            }
+            TriggerConfig::SpeedBelow { speed_mps } => {
+                crossing("speed_mps", Quantity::Speed, *speed_mps, true)?
+            }
+            TriggerConfig::SpeedAbove { speed_mps } => {
+                crossing("speed_mps", Quantity::Speed, *speed_mps, false)?
+            }
+        };
+        let action = match &e.action {
+            ActionConfig::LineStretch { stage: s } => Action::LineStretch(stage(s)?),
+            ActionConfig::Release { stage: s } => Action::Release(stage(s)?),
+            ActionConfig::Disreef { stage: s } => Action::Disreef(stage(s)?),
+            ActionConfig::RollControlOn => Action::RollControlOn,
+            ActionConfig::RollControlOff => Action::RollControlOff,
+        };
+        events.push(Event {
+            name: e.name.clone(),
+            trigger,
+            action,
+        });
+    }
+    check_event_order(&events)?;
+    Ok(events)
+}
+
+/// Fire time of each event when it follows from time triggers alone (None if it depends on a
+/// state crossing). Errors on a cycle of after_event triggers.
+pub fn static_fire_times(events: &[Event]) -> CoreResult<Vec<Option<f64>>> {
+    let n = events.len();
+    let mut times: Vec<Option<Option<f64>>> = vec![None; n];
+    for start in 0..n {
+        let mut chain = Vec::new();
+        let mut k = start;
+        // Walk the after_event chain back to its root.
+        let root_time = loop {
+            if let Some(t) = times[k] {
+                break t;
+            }
+            if chain.contains(&k) {
+                return Err(CoreError::events(
+                    format!("events[{start}].trigger.event"),
+                    format!(
+                        "after_event triggers form a cycle through `{}`",
+                        events[k].name
+                    ),
+                ));
+            }
+            chain.push(k);
+            match events[k].trigger {
+                Trigger::Time { t_s } => break Some(t_s),
+                Trigger::Crossing { .. } => break None,
+                Trigger::AfterEvent { event, .. } => k = event,
+            }
+        };
+        // Unwind: each link adds its delay.
+        let mut t = root_time;
+        for &j in chain.iter().rev() {
+            if let Trigger::AfterEvent { dt_s, .. } = events[j].trigger {
+                t = t.map(|x| x + dt_s);
+            }
+            times[j] = Some(t);
+        }
+    }
+    Ok(times.into_iter().map(|t| t.flatten()).collect())
+}
+
+/// Static checks of the staging: stages line-stretch in their declared order and once each,
+/// and a stage is not released before its line stretch (where times are known statically).
+fn check_event_order(events: &[Event]) -> CoreResult<()> {
+    let times = static_fire_times(events)?;
+    let mut seen_ls: Vec<(usize, usize)> = Vec::new();
+    for (i, e) in events.iter().enumerate() {
+        if let Action::LineStretch(s) = e.action {
+            if let Some(&(j, _)) = seen_ls.iter().find(|(_, st)| *st == s) {
+                return Err(CoreError::events(
+                    format!("events[{i}].action"),
+                    format!(
+                        "stage {s} is line-stretched twice (also by `{}`)",
+                        events[j].name
+                    ),
+                ));
+            }
+            seen_ls.push((i, s));
+        }
+    }
+    for &(i, si) in &seen_ls {
+        for &(j, sj) in &seen_ls {
+            if si < sj {
+                if let (Some(ti), Some(tj)) = (times[i], times[j]) {
+                    if tj < ti {
+                        return Err(CoreError::events(
+                            format!("events[{j}].trigger"),
+                            format!(
+                                "stage {sj} line stretch at {tj} s comes before stage {si}'s at {ti} s"
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    for (i, e) in events.iter().enumerate() {
+        if let Action::Release(s) | Action::Disreef(s) = e.action {
+            let Some(&(j, _)) = seen_ls.iter().find(|(_, st)| *st == s) else {
+                return Err(CoreError::events(
+                    format!("events[{i}].action"),
+                    format!("stage {s} is released or disreefed but never line-stretched"),
+                ));
+            };
+            if let (Some(ti), Some(tj)) = (times[i], times[j]) {
+                if ti < tj {
+                    return Err(CoreError::events(
+                        format!("events[{i}].trigger"),
+                        format!("acts on stage {s} at {ti} s, before its line stretch at {tj} s"),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,516 @@
+//! Interpolation tables: aerodynamic coefficients, inflation histories, wind profiles.
+//!
+//! All tables interpolate linearly (bilinearly for [`Table2`]) and are CLAMPED outside their
+//! grid: below the first grid point the first value is returned, above the last the last value
+//! (per axis for [`Table2`]). There is no extrapolation. A NaN lookup coordinate gives NaN, so a
+//! bad state shows up downstream instead of being silently mapped to an edge value.
+//!
+//! Grids must be finite and strictly increasing; values must be finite. The constructors check
+//! this and report the field name given by the caller (e.g. `forebody.aero.ca`) with the
+//! offending index and value. Lookups never allocate and never panic.
+
+use crate::error::{CoreError, CoreResult};
+
+/// Position of `x` in `grid` (non-empty, strictly increasing): indices `(i, j)` of the bracketing
+/// nodes and the fraction `t ∈ [0, 1]` from node i to node j, clamped at both ends. For a
+/// single-point grid `i == j == 0`. For NaN `t` is NaN.
+///
+/// Binary search (`partition_point`) over the interior nodes: a handful of compares for the
+/// ≤ 40-point grids of aero and wind data.
+#[inline]
+fn locate(grid: &[f64], x: f64) -> (usize, usize, f64) {
+    let n = grid.len();
+    if n < 2 || x <= grid[0] {
+        return (0, if n < 2 { 0 } else { 1 }, 0.0);
+    }
+    if x >= grid[n - 1] {
+        return (n - 2, n - 1, 1.0);
+    }
+    // Number of interior nodes <= x; the interval is [i, i + 1] with i in 0..=n-2.
+    // (A NaN x fails every comparison: i = 0 and t = NaN.)
+    let i = grid[1..n - 1].partition_point(|&g| g <= x);
+    let (a, b) = (grid[i], grid[i + 1]);
+    (i, i + 1, (x - a) / (b - a))
+}
+
+/// Linear interpolation, exact at t = 0 and t = 1.
+#[inline]
+fn lerp(a: f64, b: f64, t: f64) -> f64 {
+    (1.0 - t) * a + t * b
+}
+
+/// Checks a grid: non-empty, finite, strictly increasing. `name` is the grid's name in messages.
+fn check_grid(field: &str, name: &str, grid: &[f64]) -> CoreResult<()> {
+    if grid.is_empty() {
+        return Err(CoreError::table(field, format!("{name} grid is empty")));
+    }
+    check_finite(field, name, grid)?;
+    for i in 1..grid.len() {
+        if grid[i] <= grid[i - 1] {
+            return Err(CoreError::table(
+                field,
+                format!(
+                    "{name} grid is not strictly increasing: {name}[{i}] = {} <= {name}[{}] = {}",
+                    grid[i],
+                    i - 1,
+                    grid[i - 1]
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn check_finite(field: &str, name: &str, v: &[f64]) -> CoreResult<()> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(CoreError::table(
+            field,
+            format!("{name}[{i}] = {} is not finite", v[i]),
+        )),
+        None => Ok(()),
+    }
+}
+
+fn check_len(field: &str, grid: &str, n: usize, name: &str, m: usize) -> CoreResult<()> {
+    if n == m {
+        Ok(())
+    } else {
+        Err(CoreError::table(
+            field,
+            format!("{name} has {m} values but the {grid} grid has {n} points (expected {n})"),
+        ))
+    }
+}
+
+/// One-dimensional table y(x), linear between nodes, clamped outside `[x[0], x[n-1]]`.
+/// A single-point table is a constant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Table1 {
+    x: Vec<f64>,
+    y: Vec<f64>,
+}
+
+impl Table1 {
+    /// Checked constructor. `field` names the table in errors (e.g. `forebody.aero.ca`).
+    /// Requires: `x` non-empty, finite, strictly increasing; `y` finite, same length as `x`.
+    pub fn new(field: &str, x: Vec<f64>, y: Vec<f64>) -> CoreResult<Self> {
+        check_grid(field, "x", &x)?;
+        check_len(field, "x", x.len(), "y", y.len())?;
+        check_finite(field, "y", &y)?;
+        Ok(Table1 { x, y })
+    }
+
+    /// A table that is `v` everywhere. `v` is not checked (use [`Table1::new`] for user data).
+    pub fn constant(v: f64) -> Self {
+        Table1 {
+            x: vec![0.0],
+            y: vec![v],
+        }
+    }
+
+    /// Value at `x`: linear interpolation, clamped to the end values outside the grid.
+    #[inline]
+    pub fn eval(&self, x: f64) -> f64 {
+        let (i, j, t) = locate(&self.x, x);
+        lerp(self.y[i], self.y[j], t)
+    }
+
+    /// The grid.
+    pub fn x(&self) -> &[f64] {
+        &self.x
+    }
+
+    /// The values at the grid points.
+    pub fn y(&self) -> &[f64] {
+        &self.y
+    }
+
+    /// A copy with every value multiplied by `k` (e.g. a dispersion factor on a coefficient).
+    pub fn scaled(&self, k: f64) -> Self {
+        Table1 {
+            x: self.x.clone(),
+            y: self.y.iter().map(|v| v * k).collect(),
+        }
+    }
+}
+
+/// Two-dimensional table v(row, col) on a rectangular grid (e.g. rows = angle of attack,
+/// columns = Mach), bilinear inside, clamped per axis outside. A single row or column is
+/// allowed (the table is then linear in the other coordinate only).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Table2 {
+    rows: Vec<f64>,
+    cols: Vec<f64>,
+    /// Row-major: `values[r * cols.len() + c]`.
+    values: Vec<f64>,
+}
+
+impl Table2 {
+    /// Checked constructor. `values[r][c]` is the value at `(rows[r], cols[c])`; `values` must
+    /// have `rows.len()` rows of `cols.len()` finite values each. Both grids must be non-empty,
+    /// finite and strictly increasing. `field` names the table in errors.
+    pub fn new(
+        field: &str,
+        rows: Vec<f64>,
+        cols: Vec<f64>,
+        values: Vec<Vec<f64>>,
+    ) -> CoreResult<Self> {
+        check_grid(field, "row", &rows)?;
+        check_grid(field, "column", &cols)?;
+        if values.len() != rows.len() {
+            return Err(CoreError::table(
+                field,
+                format!(
+                    "values has {} rows but the row grid has {} points (expected {} rows of {})",
+                    values.len(),
+                    rows.len(),
+                    rows.len(),
+                    cols.len()
+                ),
+            ));
+        }
+        let mut flat = Vec::with_capacity(rows.len() * cols.len());
+        for (r, row) in values.iter().enumerate() {
+            let n = cols.len();
+            if row.len() != n {
+                return Err(CoreError::table(
+                    field,
+                    format!(
+                        "values[{r}] has {} entries, expected {n} (one per column grid point)",
+                        row.len(),
+                    ),
+                ));
+            }
+            if let Some(c) = row.iter().position(|v| !v.is_finite()) {
+                return Err(CoreError::table(
+                    field,
+                    format!("values[{r}][{c}] = {} is not finite", row[c]),
+                ));
+            }
+            flat.extend_from_slice(row);
+        }
+        Ok(Table2 {
+            rows,
+            cols,
+            values: flat,
+        })
+    }
+
+    /// Bilinear value at `(row, col)`, each coordinate clamped to its grid.
+    #[inline]
+    pub fn eval(&self, row: f64, col: f64) -> f64 {
+        let (r0, r1, tr) = locate(&self.rows, row);
+        let (c0, c1, tc) = locate(&self.cols, col);
+        let nc = self.cols.len();
+        let v = |r: usize, c: usize| self.values[r * nc + c];
+        lerp(
+            lerp(v(r0, c0), v(r0, c1), tc),
+            lerp(v(r1, c0), v(r1, c1), tc),
+            tr,
+        )
+    }
+
+    /// The row grid.
+    pub fn rows(&self) -> &[f64] {
+        &self.rows
+    }
+
+    /// The column grid.
+    pub fn cols(&self) -> &[f64] {
+        &self.cols
+    }
+
+    /// The values, row-major (`[r * cols().len() + c]`).
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// A copy with every value multiplied by `k`.
+    pub fn scaled(&self, k: f64) -> Self {
+        Table2 {
+            rows: self.rows.clone(),
+            cols: self.cols.clone(),
+            values: self.values.iter().map(|v| v * k).collect(),
+        }
+    }
+}
+
+/// Horizontal wind as (north, east) components, m/s, versus altitude (m), linear between
+/// altitudes and clamped outside the profile (the lowest/highest wind persists).
+/// The components are the velocity of the air (the direction the wind blows TOWARD), in the
+/// local north-east frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WindProfile {
+    alt_m: Vec<f64>,
+    north_mps: Vec<f64>,
+    east_mps: Vec<f64>,
+}
+
+impl WindProfile {
+    /// Checked constructor: `alt_m` non-empty, finite, strictly increasing; `north_mps` and
+    /// `east_mps` finite with one value per altitude. `field` names the profile in errors.
+    pub fn new(
+        field: &str,
+        alt_m: Vec<f64>,
+        north_mps: Vec<f64>,
+        east_mps: Vec<f64>,
+    ) -> CoreResult<Self> {
+        check_grid(field, "alt_m", &alt_m)?;
+        check_len(field, "alt_m", alt_m.len(), "north_mps", north_mps.len())?;
+        check_len(field, "alt_m", alt_m.len(), "east_mps", east_mps.len())?;
+        check_finite(field, "north_mps", &north_mps)?;
+        check_finite(field, "east_mps", &east_mps)?;
+        Ok(WindProfile {
+            alt_m,
+            north_mps,
+            east_mps,
+        })
+    }
+
+    /// No wind at any altitude.
+    pub fn calm() -> Self {
+        WindProfile {
+            alt_m: vec![0.0],
+            north_mps: vec![0.0],
+            east_mps: vec![0.0],
+        }
+    }
+
+    /// (north, east) wind at `alt_m`, m/s: one interval search for both components.
+    #[inline]
+    pub fn at(&self, alt_m: f64) -> (f64, f64) {
+        let (i, j, t) = locate(&self.alt_m, alt_m);
+        (
+            lerp(self.north_mps[i], self.north_mps[j], t),
+            lerp(self.east_mps[i], self.east_mps[j], t),
+        )
+    }
+
+    /// The altitude grid, m.
+    pub fn alt_m(&self) -> &[f64] {
+        &self.alt_m
+    }
+
+    /// North components at the grid altitudes, m/s.
+    pub fn north_mps(&self) -> &[f64] {
+        &self.north_mps
+    }
+
+    /// East components at the grid altitudes, m/s.
+    pub fn east_mps(&self) -> &[f64] {
+        &self.east_mps
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn err(r: CoreResult<impl std::fmt::Debug>) -> String {
+        r.unwrap_err().to_string()
+    }
+
+    #[test]
+    fn table1_nodes_midpoints_and_clamping() {
+        let t = Table1::new("t", vec![-1.0, 0.0, 2.0, 3.0], vec![4.0, 2.0, 6.0, -1.0]).unwrap();
+        for (x, y) in t.x().iter().zip(t.y()) {
+            assert_eq!(t.eval(*x), *y);
+        }
+        assert_eq!(t.eval(-0.5), 3.0);
+        assert_eq!(t.eval(1.0), 4.0);
+        assert_eq!(t.eval(2.5), 2.5);
+        assert_eq!(t.eval(0.5), 3.0);
+        assert_eq!(t.eval(-10.0), 4.0);
+        assert_eq!(t.eval(f64::NEG_INFINITY), 4.0);
+        assert_eq!(t.eval(10.0), -1.0);
+        assert_eq!(t.eval(f64::INFINITY), -1.0);
+        assert!(t.eval(f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn table1_two_points_and_constant() {
+        let t = Table1::new("t", vec![0.0, 1.0], vec![1.0, 3.0]).unwrap();
+        assert_eq!(t.eval(0.25), 1.5);
+        assert_eq!(t.eval(0.0), 1.0);
+        assert_eq!(t.eval(1.0), 3.0);
+        let c = Table1::new("c", vec![5.0], vec![0.7]).unwrap();
+        for x in [-1e9, 5.0, 1e9] {
+            assert_eq!(c.eval(x), 0.7);
+        }
+        assert_eq!(Table1::constant(1.3).eval(123.0), 1.3);
+    }
+
+    #[test]
+    fn table1_scaled() {
+        let t = Table1::new("t", vec![0.0, 1.0], vec![1.0, 3.0])
+            .unwrap()
+            .scaled(2.0);
+        assert_eq!(t.y(), &[2.0, 6.0]);
+        assert_eq!(t.eval(0.5), 4.0);
+    }
+
+    #[test]
+    fn table1_validation() {
+        let f = "forebody.aero.ca";
+        let e = err(Table1::new(f, vec![], vec![]));
+        assert!(e.contains(f) && e.contains("empty"), "{e}");
+        let e = err(Table1::new(f, vec![0.0, 1.0], vec![1.0]));
+        assert!(
+            e.contains(f) && e.contains("y has 1") && e.contains("expected 2"),
+            "{e}"
+        );
+        let e = err(Table1::new(f, vec![0.0, 1.0, 1.0], vec![1.0, 2.0, 3.0]));
+        assert!(e.contains(f) && e.contains("x[2] = 1 <= x[1] = 1"), "{e}");
+        let e = err(Table1::new(f, vec![0.0, 2.0, 1.0], vec![1.0, 2.0, 3.0]));
+        assert!(e.contains("x[2] = 1 <= x[1] = 2"), "{e}");
+        let e = err(Table1::new(f, vec![0.0, f64::NAN], vec![1.0, 2.0]));
+        assert!(e.contains(f) && e.contains("x[1] = NaN"), "{e}");
+        let e = err(Table1::new(f, vec![0.0, 1.0], vec![1.0, f64::INFINITY]));
+        assert!(e.contains(f) && e.contains("y[1] = inf"), "{e}");
+    }
+
+    #[test]
+    fn table2_bilinear_plane_is_exact() {
+        let plane = |r: f64, c: f64| 0.5 + 2.0 * r - 3.0 * c;
+        let rows = vec![-10.0, -2.0, 0.0, 5.0, 20.0];
+        let cols = vec![0.3, 0.8, 1.2, 2.0];
+        let values = rows
+            .iter()
+            .map(|&r| cols.iter().map(|&c| plane(r, c)).collect())
+            .collect();
+        let t = Table2::new("t", rows, cols, values).unwrap();
+        for r in [-10.0, -7.3, -2.0, -0.1, 0.0, 1.7, 5.0, 19.9, 20.0] {
+            for c in [0.3, 0.55, 0.8, 1.0, 1.2, 1.99, 2.0] {
+                let e = plane(r, c);
+                assert!(
+                    (t.eval(r, c) - e).abs() <= 1e-13 * (1.0 + e.abs()),
+                    "({r},{c})"
+                );
+            }
+        }
+        // Clamped per axis.
+        assert_eq!(t.eval(-100.0, 0.3), t.eval(-10.0, 0.3));
+        assert_eq!(t.eval(5.0, 9.0), t.eval(5.0, 2.0));
+        assert_eq!(t.eval(1e9, -1e9), t.eval(20.0, 0.3));
+        assert!(t.eval(f64::NAN, 1.0).is_nan());
+        assert!(t.eval(1.0, f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn table2_nodes_midpoints_scaled_and_degenerate() {
+        let t = Table2::new(
+            "t",
+            vec![0.0, 1.0],
+            vec![0.0, 2.0, 4.0],
+            vec![vec![1.0, 2.0, 4.0], vec![3.0, 6.0, 0.0]],
+        )
+        .unwrap();
+        assert_eq!(t.eval(1.0, 2.0), 6.0);
+        assert_eq!(t.eval(0.0, 4.0), 4.0);
+        assert_eq!(t.eval(0.5, 1.0), 3.0); // mean of 1, 2, 3, 6
+        assert_eq!(t.eval(0.5, 3.0), 3.0); // mean of 2, 4, 6, 0
+        assert_eq!(t.scaled(-2.0).eval(1.0, 2.0), -12.0);
+        // One row: linear in the column only; one column: linear in the row only.
+        let r = Table2::new("r", vec![3.0], vec![0.0, 1.0], vec![vec![1.0, 2.0]]).unwrap();
+        assert_eq!(r.eval(-5.0, 0.5), 1.5);
+        let c = Table2::new("c", vec![0.0, 1.0], vec![3.0], vec![vec![1.0], vec![2.0]]).unwrap();
+        assert_eq!(c.eval(0.5, 100.0), 1.5);
+        let p = Table2::new("p", vec![0.0], vec![0.0], vec![vec![7.0]]).unwrap();
+        assert_eq!(p.eval(1.0, -1.0), 7.0);
+    }
+
+    #[test]
+    fn table2_validation() {
+        let f = "forebody.aero.cn";
+        let ok_rows = || vec![0.0, 1.0];
+        let ok_cols = || vec![0.5, 1.5, 2.5];
+        let e = err(Table2::new(f, vec![], ok_cols(), vec![]));
+        assert!(e.contains(f) && e.contains("row grid is empty"), "{e}");
+        let e = err(Table2::new(f, ok_rows(), vec![], vec![vec![], vec![]]));
+        assert!(e.contains(f) && e.contains("column grid is empty"), "{e}");
+        let e = err(Table2::new(
+            f,
+            vec![1.0, 0.0],
+            ok_cols(),
+            vec![vec![0.0; 3]; 2],
+        ));
+        assert!(e.contains("row[1] = 0 <= row[0] = 1"), "{e}");
+        let e = err(Table2::new(
+            f,
+            ok_rows(),
+            vec![0.5, 0.5, 1.0],
+            vec![vec![0.0; 3]; 2],
+        ));
+        assert!(e.contains("column[1] = 0.5 <= column[0] = 0.5"), "{e}");
+        let e = err(Table2::new(f, ok_rows(), ok_cols(), vec![vec![0.0; 3]; 3]));
+        assert!(
+            e.contains(f) && e.contains("3 rows") && e.contains("expected 2 rows"),
+            "{e}"
+        );
+        let e = err(Table2::new(
+            f,
+            ok_rows(),
+            ok_cols(),
+            vec![vec![0.0; 3], vec![0.0; 2]],
+        ));
+        assert!(e.contains("values[1] has 2 entries, expected 3"), "{e}");
+        let e = err(Table2::new(
+            f,
+            ok_rows(),
+            ok_cols(),
+            vec![vec![0.0; 3], vec![0.0, f64::NAN, 0.0]],
+        ));
+        assert!(e.contains(f) && e.contains("values[1][1] = NaN"), "{e}");
+        let e = err(Table2::new(
+            f,
+            vec![0.0, f64::INFINITY],
+            ok_cols(),
+            vec![vec![0.0; 3]; 2],
+        ));
+        assert!(e.contains("row[1] = inf"), "{e}");
+    }
+
+    #[test]
+    fn wind_profile() {
+        let w = WindProfile::new(
+            "env.wind",
+            vec![0.0, 1000.0, 3000.0],
+            vec![2.0, 4.0, 0.0],
+            vec![0.0, -2.0, -6.0],
+        )
+        .unwrap();
+        assert_eq!(w.at(500.0), (3.0, -1.0));
+        assert_eq!(w.at(1000.0), (4.0, -2.0));
+        assert_eq!(w.at(2000.0), (2.0, -4.0));
+        assert_eq!(w.at(-50.0), (2.0, 0.0));
+        assert_eq!(w.at(1e5), (0.0, -6.0));
+        assert_eq!(WindProfile::calm().at(1234.0), (0.0, 0.0));
+        let f = "env.wind";
+        let e = err(WindProfile::new(f, vec![], vec![], vec![]));
+        assert!(e.contains(f) && e.contains("empty"), "{e}");
+        let e = err(WindProfile::new(
+            f,
+            vec![0.0, 1.0],
+            vec![0.0, 1.0],
+            vec![0.0],
+        ));
+        assert!(
+            e.contains(f) && e.contains("east_mps has 1") && e.contains("expected 2"),
+            "{e}"
+        );
+        let e = err(WindProfile::new(
+            f,
+            vec![0.0, 1.0],
+            vec![0.0, f64::NAN],
+            vec![0.0, 0.0],
+        ));
+        assert!(e.contains("north_mps[1] = NaN"), "{e}");
+        let e = err(WindProfile::new(
+            f,
+            vec![0.0, -1.0],
+            vec![0.0; 2],
+            vec![0.0; 2],
+        ));
+        assert!(e.contains("alt_m[1] = -1 <= alt_m[0] = 0"), "{e}");
+    }
+}
