@@ -69,7 +69,7 @@ pub fn forebody_loads(
     let k = qsd * fb.ref_length_m / (2.0 * speed);
     moment.x += fb.clp_per_rad * omega.x * k;
     moment.y += fb.cmq_per_rad * omega.y * k;
-    moment.z += fb.cmq_per_rad * omega.z * k;
+    moment.z += fb.cnr_per_rad * omega.z * k;
     // Forces act at the aerodynamic reference point (the axis), not at an offset CG.
     moment += fb.aero_ref_m.cross(&force);
     ForebodyLoads {

@@ -140,6 +140,10 @@ pub struct ForebodyAeroConfig {
     /// Roll damping Clp on p*d/(2V), per rad.
     #[serde(default)]
     pub clp_per_rad: f64,
+    /// Yaw damping Cnr on r*d/(2V), per rad, when it differs from pitch (non-axisymmetric
+    /// bodies); none means `cmq_per_rad`.
+    #[serde(default)]
+    pub cnr_per_rad: Option<f64>,
     #[serde(default = "one")]
     pub ca_scale: f64,
     #[serde(default = "one")]

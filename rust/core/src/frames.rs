@@ -138,7 +138,7 @@ mod tests {
 
     #[test]
     fn canopy_direction_cosines() {
-        let (sigma, eta) = (0.3, -0.2);
+        let (sigma, eta): (f64, f64) = (0.3, -0.2);
         let g = Vector3::new(
             -sigma.cos() * eta.cos(),
             -sigma.sin() * eta.cos(),

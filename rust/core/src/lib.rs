@@ -12,6 +12,8 @@ pub mod frames;
 pub mod integrator;
 pub mod mission;
 pub mod model;
+pub mod output;
+pub mod run;
 pub mod state;
 pub mod tables;
 

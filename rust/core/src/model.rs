@@ -65,6 +65,7 @@ pub struct ForebodyModel {
     pub cm: Table2,
     pub cmq_per_rad: f64,
     pub clp_per_rad: f64,
+    pub cnr_per_rad: f64,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -417,6 +418,10 @@ fn compile_forebody(cfg: &ScenarioConfig) -> CoreResult<ForebodyModel> {
         cm,
         cmq_per_rad: finite("forebody.aero.cmq_per_rad", a.cmq_per_rad)?,
         clp_per_rad: finite("forebody.aero.clp_per_rad", a.clp_per_rad)?,
+        cnr_per_rad: finite(
+            "forebody.aero.cnr_per_rad",
+            a.cnr_per_rad.unwrap_or(a.cmq_per_rad),
+        )?,
     })
 }
 

@@ -1,0 +1,115 @@
+//! The output channels of a trajectory: one table of (name, unit, accessor), the only place
+//! that says which derived quantity is published under which name.
+
+use crate::dynamics::Observation;
+
+pub struct Channel {
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub get: fn(&Observation) -> f64,
+}
+
+const fn ch(name: &'static str, unit: &'static str, get: fn(&Observation) -> f64) -> Channel {
+    Channel { name, unit, get }
+}
+
+/// Degrees from radians, for the published angle channels.
+fn d(rad: f64) -> f64 {
+    rad.to_degrees()
+}
+
+pub const CHANNELS: &[Channel] = &[
+    ch("downrange_m", "m", |o| o.position_m[0]),
+    ch("crossrange_m", "m", |o| o.position_m[1]),
+    ch("alt_m", "m", |o| -o.position_m[2]),
+    ch("vn_mps", "m/s", |o| o.velocity_ned_mps[0]),
+    ch("ve_mps", "m/s", |o| o.velocity_ned_mps[1]),
+    ch("vd_mps", "m/s", |o| o.velocity_ned_mps[2]),
+    ch("u_mps", "m/s", |o| o.velocity_body_mps[0]),
+    ch("v_mps", "m/s", |o| o.velocity_body_mps[1]),
+    ch("w_mps", "m/s", |o| o.velocity_body_mps[2]),
+    ch("speed_mps", "m/s", |o| {
+        let v = o.velocity_ned_mps;
+        (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+    }),
+    ch("airspeed_mps", "m/s", |o| o.airspeed_mps),
+    ch("flight_path_deg", "deg", |o| {
+        let v = o.velocity_ned_mps;
+        d((-v[2]).atan2(v[0].hypot(v[1])))
+    }),
+    ch("mach", "-", |o| o.mach),
+    ch("q_pa", "Pa", |o| o.q_pa),
+    ch("alpha_deg", "deg", |o| d(o.alpha_rad)),
+    ch("beta_deg", "deg", |o| d(o.beta_rad)),
+    ch("alpha_total_deg", "deg", |o| d(o.alpha_total_rad)),
+    ch("theta_deg", "deg", |o| d(o.euler_rad[0])),
+    ch("psi_deg", "deg", |o| d(o.euler_rad[1])),
+    ch("phi_deg", "deg", |o| d(o.euler_rad[2])),
+    ch("p_dps", "deg/s", |o| d(o.rates_rps[0])),
+    ch("q_dps", "deg/s", |o| d(o.rates_rps[1])),
+    ch("r_dps", "deg/s", |o| d(o.rates_rps[2])),
+    ch("axial_accel_mps2", "m/s^2", |o| o.axial_accel_mps2),
+    ch("axial_g", "g", |o| o.axial_accel_mps2 / crate::mission::G0),
+    ch("riser_force_n", "N", |o| o.riser_force_n),
+    ch("riser_strain", "-", |o| o.riser_strain),
+    ch("forebody_mass_kg", "kg", |o| o.forebody_mass_kg),
+    ch("stage", "-", |o| o.stage),
+    ch("sigma_deg", "deg", |o| d(o.sigma_rad)),
+    ch("eta_deg", "deg", |o| d(o.eta_rad)),
+    ch("xi_deg", "deg", |o| d(o.xi_rad)),
+    ch("sigma_dot_dps", "deg/s", |o| d(o.sigma_dot_rps)),
+    ch("eta_dot_dps", "deg/s", |o| d(o.eta_dot_rps)),
+    ch("xi_dot_dps", "deg/s", |o| d(o.xi_dot_rps)),
+    ch("swing_deg", "deg", |o| d(o.swing_rad)),
+    ch("canopy_downrange_m", "m", |o| o.canopy_position_m[0]),
+    ch("canopy_crossrange_m", "m", |o| o.canopy_position_m[1]),
+    ch("canopy_alt_m", "m", |o| -o.canopy_position_m[2]),
+    ch("canopy_mach", "-", |o| o.canopy_mach),
+    ch("canopy_q_pa", "Pa", |o| o.canopy_q_pa),
+    ch("canopy_alpha_deg", "deg", |o| d(o.canopy_alpha_rad)),
+    ch("drag_area_m2", "m^2", |o| o.drag_area_m2),
+    ch("inflation_fraction", "-", |o| o.inflation_fraction),
+];
+
+/// Channel values of one observation in `CHANNELS` order.
+pub fn channel_values(o: &Observation) -> impl Iterator<Item = f64> + '_ {
+    CHANNELS.iter().map(move |c| (c.get)(o))
+}
+
+/// Names of the state components of a model with `n` states (see `state`).
+pub fn state_names(n: usize) -> Vec<&'static str> {
+    let fb = [
+        "x_m", "y_m", "z_m", "u_mps", "v_mps", "w_mps", "qw", "qx", "qy", "qz", "p_rps", "q_rps",
+        "r_rps",
+    ];
+    let nine = [
+        "gamma2",
+        "gamma3",
+        "gamma2_dot_ps",
+        "gamma3_dot_ps",
+        "xi_rad",
+        "canopy_spin_rps",
+    ];
+    let twelve = [
+        "canopy_x_m",
+        "canopy_y_m",
+        "canopy_z_m",
+        "canopy_vx_mps",
+        "canopy_vy_mps",
+        "canopy_vz_mps",
+        "canopy_qw",
+        "canopy_qx",
+        "canopy_qy",
+        "canopy_qz",
+        "canopy_p_rps",
+        "canopy_q_rps",
+        "canopy_r_rps",
+    ];
+    let mut v: Vec<&'static str> = fb.to_vec();
+    if n == crate::state::nine::N {
+        v.extend(nine);
+    } else {
+        v.extend(twelve);
+    }
+    v
+}
