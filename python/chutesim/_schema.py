@@ -44,8 +44,11 @@ _RULES: dict[str, tuple[Callable[[float], bool], str]] = {
     ">0": (lambda v: v > 0.0, "must be finite and > 0"),
     ">=0": (lambda v: v >= 0.0, "must be finite and >= 0"),
     "[0,1]": (lambda v: 0.0 <= v <= 1.0, "must be a fraction in [0, 1]"),
-    "(0,90)": (lambda v: 0.0 < v < 90.0, "must be in (0, 90) deg"),
-    "(-90,90)": (lambda v: -90.0 < v < 90.0, "must be in (-90, 90) deg"),
+    "[1,89.9]": (
+        lambda v: 1.0 <= v <= 89.9,
+        "must be in [1, 89.9] deg (90 deg is the singular gamma1 = 0)",
+    ),
+    "[-80,80]": (lambda v: -80.0 <= v <= 80.0, "must be in [-80, 80] deg"),
     "[-90,90]": (lambda v: -90.0 <= v <= 90.0, "must be in [-90, 90] deg"),
     "[0,180]": (lambda v: 0.0 <= v <= 180.0, "must be in [0, 180] deg"),
 }
@@ -165,12 +168,24 @@ class ArrayT(FieldType):
             )
         if isinstance(value, (str, bytes)):
             raise TableError.invalid(name, value, f"must be a {self.ndim}-D array of numbers")
+        if (
+            isinstance(value, np.ndarray)
+            and value.dtype == np.float64
+            and not value.flags.writeable
+            and value.flags.owndata
+        ):
+            return self._checked(value, name)  # one of ours: immutable, share it
         try:
             arr = np.array(value, dtype=float)
         except (TypeError, ValueError):
             raise TableError.invalid(
                 name, value, f"must be a {self.ndim}-D array of numbers (rectangular)"
             ) from None
+        arr = self._checked(arr, name)
+        arr.flags.writeable = False
+        return arr
+
+    def _checked(self, arr: FloatArray, name: str) -> FloatArray:
         if arr.ndim != self.ndim:
             raise TableError.invalid(
                 name, arr.shape, f"must be a {self.ndim}-D table, got shape {arr.shape}"
@@ -196,7 +211,6 @@ class ArrayT(FieldType):
                     f"grid not strictly increasing at index {i} "
                     f"({float(arr[i])!r} after {float(arr[i - 1])!r})",
                 )
-        arr.flags.writeable = False
         return arr
 
     def emit(self, value: Any) -> Any:

@@ -168,6 +168,7 @@ class ForebodyAero(Node):
     )
     cmq_per_rad: float = fld(FloatT(), 0.0)
     clp_per_rad: float = fld(FloatT(), 0.0)
+    cnr_per_rad: float | None = fld(FloatT(optional=True), None)
     ca_scale: float = fld(FloatT(">=0"), 1.0)
     cn_scale: float = fld(FloatT(">=0"), 1.0)
     cm_scale: float = fld(FloatT(">=0"), 1.0)
@@ -196,17 +197,17 @@ class Forebody(Node):
     diameter_m: float = fld(FloatT(">0"))
     ref_area_m2: float = fld(FloatT(">0"))
     ref_length_m: float = fld(FloatT(">0"))
-    cm_to_base_m: float = fld(FloatT(">=0"))
+    cm_to_base_m: float = fld(FloatT(">0"))
     cg_offset_y_m: float = fld(FloatT(), 0.0)
     cg_offset_z_m: float = fld(FloatT(), 0.0)
     aero: ForebodyAero = fld(NodeT(ForebodyAero))
 
     def _check(self) -> None:
-        if self.cm_to_base_m > self.length_m:
+        if self.cm_to_base_m >= self.length_m:
             raise ScenarioError.invalid(
                 "cm_to_base_m",
                 self.cm_to_base_m,
-                f"the CM must lie within the body (length_m = {self.length_m!r})",
+                f"must be shorter than length_m = {self.length_m!r} (the CM is in the body)",
             )
         inertia = {"ixx_kgm2": self.ixx_kgm2, "iyy_kgm2": self.iyy_kgm2, "izz_kgm2": self.izz_kgm2}
         total = sum(inertia.values())
@@ -231,7 +232,7 @@ class NormalForce(Tagged):
 
     kind: str = fld(StrT())
     cn_alpha_per_rad: float | None = fld(FloatT(">=0", optional=True), None)
-    trim_alpha_deg: float | None = fld(FloatT("(-90,90)", optional=True), None)
+    trim_alpha_deg: float | None = fld(FloatT("[-80,80]", optional=True), None)
     cy_beta_per_rad: float | None = fld(FloatT(">=0", optional=True), None)
 
     _KINDS: ClassVar[dict[str, dict[str, Any]]] = {
@@ -319,7 +320,7 @@ class ReefStage(Node):
     """One reefed stage: its drag-area fraction, and when it disreefs (``None``: by event)."""
 
     fraction: float = fld(FloatT("[0,1]"))
-    disreef_after_s: float | None = fld(FloatT(">=0", optional=True), None)
+    disreef_after_s: float | None = fld(FloatT(">0", optional=True), None)
 
 
 @dataclass(frozen=True, eq=False)
@@ -538,7 +539,7 @@ class End(Node):
 
     t_max_s: float = fld(FloatT(">0"), 120.0)
     impact_point: str = fld(StrT(choices=("cm", "nose")), "cm")
-    max_canopy_swing_deg: float = fld(FloatT("(0,90)"), 85.0)
+    max_canopy_swing_deg: float = fld(FloatT("[1,89.9]"), 85.0)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -628,6 +629,7 @@ class Scenario(Node):
         if tables not in ("csv", "inline"):
             raise ValueError(f"tables must be 'csv' or 'inline', got {tables!r}")
         p = Path(path)
+        p.parent.mkdir(parents=True, exist_ok=True)
         writer = CsvWriter() if tables == "csv" else None
         doc = self._toml(writer, None)
         header = [
@@ -734,6 +736,24 @@ def _check_events(s: Scenario) -> None:
                     f"events[{i}].action.stage",
                     act.stage,
                     f"unknown stage; stages are {list(stage_index)}",
+                )
+            if act.kind == "line_stretch":
+                for j in range(i):
+                    prev = s.events[j].action
+                    if prev.kind == "line_stretch" and prev.stage == act.stage:
+                        raise EventError.invalid(
+                            f"events[{i}].action.stage",
+                            act.stage,
+                            f"stage line-stretched twice (also by events[{j}] "
+                            f"`{s.events[j].name}`)",
+                        )
+            elif not any(
+                o.action.kind == "line_stretch" and o.action.stage == act.stage for o in s.events
+            ):
+                raise EventError.invalid(
+                    f"events[{i}].action.stage",
+                    act.stage,
+                    f"{act.kind} of a stage that is never line-stretched",
                 )
             if act.kind == "disreef" and not s.stages[stage_index[act.stage]].reefing:
                 raise EventError.invalid(

@@ -221,6 +221,8 @@ class CsvWriter:
         self, spec: CsvSpec, grid: FloatArray, label: str, values: FloatArray
     ) -> dict[str, Any]:
         """Registers a 1-D table; returns its (to be completed) reference for the TOML."""
+        if label == spec.grid_header:
+            label += "_"  # the header names the grid column
         ref: dict[str, Any] = {"csv": "", "column": label}
         self.groups.setdefault(spec.group, (spec, []))[1].append(
             _Column(np.asarray(grid), label, np.asarray(values), ref)

@@ -1,1 +1,124 @@
-//! placeholder until the bindings land
+//! `chutesim._core`: thin pyo3 bindings of chutesim-core. Scenarios arrive as JSON text of the
+//! core's schema (built by the Python layer); results leave as dicts of numpy arrays. Every
+//! long call releases the GIL and maps errors through `errors::run_detached`.
+
+mod batch;
+mod convert;
+mod errors;
+
+use chutesim_core::config::ScenarioConfig;
+use chutesim_core::integrator::Method;
+use chutesim_core::mission::{OutputMode, SimOptions, Status};
+use chutesim_core::model::Model;
+use chutesim_core::output::state_names;
+use chutesim_core::run::fly_model;
+use chutesim_core::state::{nine, twelve};
+use chutesim_core::CoreError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// Integrator settings from Python keywords (validated by the stepper itself).
+pub fn method_from(
+    method: &str,
+    rtol: f64,
+    atol: Option<f64>,
+    h_max: f64,
+    h: f64,
+) -> Result<Method, CoreError> {
+    match method {
+        "dopri5" => Ok(Method::Dopri5 {
+            rtol,
+            atol: atol.unwrap_or(rtol),
+            h_max,
+            h_init: 0.0,
+        }),
+        "rk4" => Ok(Method::Rk4 { h }),
+        other => Err(CoreError::value(
+            "method",
+            other,
+            "must be \"dopri5\" or \"rk4\"",
+        )),
+    }
+}
+
+fn compile(json: &str) -> Result<Model, CoreError> {
+    Model::compile(&ScenarioConfig::from_json(json)?)
+}
+
+/// Validates a scenario (JSON of the core schema) without flying it.
+#[pyfunction]
+fn validate_scenario(py: Python<'_>, scenario_json: &str) -> PyResult<()> {
+    errors::run_detached(py, || compile(scenario_json).map(|_| ()))
+}
+
+/// Flies one trajectory and returns a dict: status, message, summary, events, and (unless
+/// `record=False`) t_s, channels (dict of arrays), states (n x N) and state_names.
+/// `dt_out=None` records every integrator step; a number records that uniform grid.
+#[pyfunction]
+#[pyo3(signature = (scenario_json, *, method="dopri5", rtol=1e-6, atol=None, h_max=0.05, h=1e-3, dt_out=None, record=true))]
+#[allow(clippy::too_many_arguments)]
+fn simulate<'py>(
+    py: Python<'py>,
+    scenario_json: &str,
+    method: &str,
+    rtol: f64,
+    atol: Option<f64>,
+    h_max: f64,
+    h: f64,
+    dt_out: Option<f64>,
+    record: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let (result, names) = errors::run_detached(py, || {
+        let model = compile(scenario_json)?;
+        let output = match (record, dt_out) {
+            (false, _) => OutputMode::None,
+            (true, None) => OutputMode::Steps,
+            (true, Some(dt)) => {
+                if !(dt.is_finite() && dt > 0.0) {
+                    return Err(CoreError::value("dt_out", dt, "must be finite and > 0"));
+                }
+                OutputMode::Interval(dt)
+            }
+        };
+        let opts = SimOptions::new(method_from(method, rtol, atol, h_max, h)?, output);
+        let names: Vec<String> = model.stages.iter().map(|s| s.name.clone()).collect();
+        Ok((fly_model(model, &opts)?, names))
+    })?;
+    convert::sim_result(py, &result, &names)
+}
+
+/// (name, unit) of every output channel, in order.
+#[pyfunction]
+fn channels() -> Vec<(&'static str, &'static str)> {
+    convert::channel_units()
+}
+
+/// Names of the state components for "9dof" or "12dof".
+#[pyfunction]
+fn state_layout(model: &str) -> PyResult<Vec<&'static str>> {
+    match model {
+        "9dof" => Ok(state_names(nine::N)),
+        "12dof" => Ok(state_names(twelve::N)),
+        other => Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "model must be \"9dof\" or \"12dof\", got {other:?}"
+        ))),
+    }
+}
+
+/// Trajectory status names by their numeric code.
+#[pyfunction]
+fn status_names() -> Vec<&'static str> {
+    Status::ALL.iter().map(|s| s.name()).collect()
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_function(wrap_pyfunction!(validate_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(channels, m)?)?;
+    m.add_function(wrap_pyfunction!(state_layout, m)?)?;
+    m.add_function(wrap_pyfunction!(status_names, m)?)?;
+    batch::register(m)?;
+    Ok(())
+}

@@ -1,0 +1,7 @@
+//! Monte Carlo batch bindings (registered by `register`).
+
+use pyo3::prelude::*;
+
+pub fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+    Ok(())
+}

@@ -1,0 +1,108 @@
+//! Core results as Python objects: dicts of floats and numpy arrays.
+
+use chutesim_core::mission::{FiredEvent, Recording, SimResult, StageSummary, Summary};
+use chutesim_core::output::{channel_values, state_names, CHANNELS};
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+pub fn stage_summary<'py>(
+    py: Python<'py>,
+    name: &str,
+    s: &StageSummary,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("name", name)?;
+    d.set_item("line_stretch_time_s", s.line_stretch_time_s)?;
+    d.set_item("line_stretch_speed_mps", s.line_stretch_speed_mps)?;
+    d.set_item("peak_riser_force_n", s.peak_riser_force_n)?;
+    d.set_item("peak_riser_force_time_s", s.peak_riser_force_time_s)?;
+    d.set_item("peak_canopy_q_pa", s.peak_canopy_q_pa)?;
+    d.set_item("peak_axial_g", s.peak_axial_g)?;
+    Ok(d)
+}
+
+pub fn summary<'py>(
+    py: Python<'py>,
+    s: &Summary,
+    stage_names: &[String],
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("apex_alt_m", s.apex_alt_m)?;
+    d.set_item("apex_time_s", s.apex_time_s)?;
+    d.set_item("end_time_s", s.end_time_s)?;
+    d.set_item("impact_time_s", s.impact_time_s)?;
+    d.set_item("impact_downrange_m", s.impact_downrange_m)?;
+    d.set_item("impact_crossrange_m", s.impact_crossrange_m)?;
+    d.set_item("impact_speed_mps", s.impact_speed_mps)?;
+    d.set_item("impact_path_angle_deg", s.impact_path_angle_deg)?;
+    d.set_item("impact_theta_deg", s.impact_theta_deg)?;
+    d.set_item("impact_psi_deg", s.impact_psi_deg)?;
+    d.set_item("impact_phi_deg", s.impact_phi_deg)?;
+    d.set_item("impact_alpha_total_deg", s.impact_alpha_total_deg)?;
+    d.set_item("peak_axial_g", s.peak_axial_g)?;
+    d.set_item("peak_q_pa", s.peak_q_pa)?;
+    d.set_item("n_steps", s.n_steps)?;
+    d.set_item("n_rhs", s.n_rhs)?;
+    let stages = PyList::empty(py);
+    for (name, st) in stage_names.iter().zip(&s.stages) {
+        stages.append(stage_summary(py, name, st)?)?;
+    }
+    d.set_item("stages", stages)?;
+    Ok(d)
+}
+
+fn event<'py>(py: Python<'py>, e: &FiredEvent) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("name", &e.name)?;
+    d.set_item("kind", &e.kind)?;
+    d.set_item("t_s", e.t_s)?;
+    d.set_item("state", PyArray1::from_slice(py, &e.state))?;
+    let values = PyDict::new(py);
+    for (c, v) in CHANNELS.iter().zip(channel_values(&e.obs)) {
+        values.set_item(c.name, v)?;
+    }
+    d.set_item("values", values)?;
+    Ok(d)
+}
+
+fn recording<'py>(py: Python<'py>, rec: &Recording, out: &Bound<'py, PyDict>) -> PyResult<()> {
+    let n = rec.t_s.len();
+    out.set_item("t_s", PyArray1::from_slice(py, &rec.t_s))?;
+    let channels = PyDict::new(py);
+    for c in CHANNELS {
+        let col: Vec<f64> = rec.obs.iter().map(|o| (c.get)(o)).collect();
+        channels.set_item(c.name, PyArray1::from_vec(py, col))?;
+    }
+    out.set_item("channels", channels)?;
+    let states = PyArray1::from_slice(py, &rec.states).reshape([n, rec.n_state])?;
+    out.set_item("states", states)?;
+    out.set_item("state_names", state_names(rec.n_state))?;
+    Ok(())
+}
+
+pub fn sim_result<'py>(
+    py: Python<'py>,
+    r: &SimResult,
+    stage_names: &[String],
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("status", r.status.name())?;
+    d.set_item("status_code", r.status as u8)?;
+    d.set_item("message", &r.message)?;
+    d.set_item("summary", summary(py, &r.summary, stage_names)?)?;
+    let events = PyList::empty(py);
+    for e in &r.events {
+        events.append(event(py, e)?)?;
+    }
+    d.set_item("events", events)?;
+    if let Some(rec) = &r.recording {
+        recording(py, rec, &d)?;
+    }
+    Ok(d)
+}
+
+/// (name, unit) of every output channel.
+pub fn channel_units() -> Vec<(&'static str, &'static str)> {
+    CHANNELS.iter().map(|c| (c.name, c.unit)).collect()
+}
