@@ -1,1 +1,75 @@
-"""chutesim"""
+"""chutesim: flight of an aircraft-released vehicle retarded by a two-stage parachute system.
+
+A Rust core (9-DOF and 12-DOF models, Dormand-Prince integrator, events, Monte Carlo on rayon
+threads) behind a Python API::
+
+    import chutesim
+    traj = chutesim.simulate(chutesim.Scenario.default())
+    print(traj.summary())
+
+See the README and docs/model.md.
+"""
+
+from __future__ import annotations
+
+from ._core import __version__
+from .errors import (
+    ChutesimError,
+    DispersionError,
+    EventError,
+    IntegrationError,
+    ScenarioError,
+    TableError,
+)
+from .scenario import (
+    Action,
+    End,
+    Environment,
+    Event,
+    Forebody,
+    ForebodyAero,
+    Gravity,
+    Inflation,
+    NormalForce,
+    ReefStage,
+    Release,
+    Riser,
+    RollControl,
+    Scenario,
+    Stage,
+    Trigger,
+    Wind,
+)
+from .simulate import simulate
+from .trajectory import Trajectory
+
+__all__ = [
+    "Action",
+    "ChutesimError",
+    "DispersionError",
+    "End",
+    "Environment",
+    "Event",
+    "EventError",
+    "Forebody",
+    "ForebodyAero",
+    "Gravity",
+    "Inflation",
+    "IntegrationError",
+    "NormalForce",
+    "ReefStage",
+    "Release",
+    "Riser",
+    "RollControl",
+    "Scenario",
+    "ScenarioError",
+    "Stage",
+    "TableError",
+    "Trajectory",
+    "Trigger",
+    "Wind",
+    "__version__",
+    "simulate",
+]
+
+# Monte Carlo lives in chutesim.monte_carlo (imported on use: it pulls in more).

@@ -1,0 +1,24 @@
+# Developer shortcuts (pydantic-core style). CI runs .ci/run.
+.PHONY: build-dev test lint bench format
+
+build-dev:
+	pip install --no-build-isolation -e .
+
+test:
+	cargo test --workspace
+	pytest
+
+lint:
+	cargo fmt --all -- --check
+	cargo clippy --workspace --all-targets -- -D warnings
+	ruff check python tests benches
+	ruff format --check python tests benches
+	python -m mypy.stubtest chutesim._core
+
+format:
+	cargo fmt --all
+	ruff format python tests benches
+
+bench:
+	cargo bench -p chutesim-core
+	python benches/bench_python.py
