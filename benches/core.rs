@@ -1,6 +1,69 @@
-//! Criterion benches of the core (filled in with the performance work).
+//! Criterion benches of the core: one right-hand-side evaluation, one nominal trajectory
+//! release-to-impact, per model. Run: `cargo bench -p chutesim-core`.
+
+use std::hint::black_box;
+
+use chutesim_core::config::{ModelKind, ScenarioConfig};
+use chutesim_core::dynamics::nine::NineDof;
+use chutesim_core::dynamics::{CanopyMode, Dynamics, Mode};
+use chutesim_core::integrator::Method;
+use chutesim_core::mission::{OutputMode, SimOptions};
+use chutesim_core::model::Model;
+use chutesim_core::run::fly;
 use criterion::{criterion_group, criterion_main, Criterion};
 
-fn noop(_c: &mut Criterion) {}
-criterion_group!(benches, noop);
+fn notional() -> ScenarioConfig {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/notional_laydown.json"
+    );
+    ScenarioConfig::from_json(&std::fs::read_to_string(path).expect("notional case"))
+        .expect("notional case parses")
+}
+
+fn opts() -> SimOptions {
+    SimOptions::new(
+        Method::Dopri5 {
+            rtol: 1e-6,
+            atol: 1e-6,
+            h_max: 0.05,
+            h_init: 0.0,
+        },
+        OutputMode::None,
+    )
+}
+
+fn rhs_nine(c: &mut Criterion) {
+    let model = Model::compile(&notional()).expect("compiles");
+    let mut mode = Mode::at_release(&model);
+    let dynamics = NineDof::new(model);
+    let y0 = dynamics.initial_state();
+    let y = dynamics.line_stretch(&mode, &y0, 0).expect("line stretch");
+    mode.canopy = Some(CanopyMode {
+        stage: 0,
+        t_line_stretch_s: 0.0,
+        phase: 0,
+        t_phase_s: 0.0,
+        f_start: 0.0,
+        t_fill_s: 0.09,
+    });
+    c.bench_function("rhs_9dof_canopy_attached", |b| {
+        b.iter(|| dynamics.derivative(black_box(&mode), black_box(0.05), black_box(&y)))
+    });
+}
+
+fn trajectory(c: &mut Criterion) {
+    let mut cfg = notional();
+    c.bench_function("trajectory_9dof_notional", |b| {
+        b.iter(|| fly(black_box(&cfg), &opts()).expect("flies"))
+    });
+    cfg.model = ModelKind::TwelveDof;
+    if fly(&cfg, &opts()).is_ok() {
+        c.bench_function("trajectory_12dof_notional", |b| {
+            b.iter(|| fly(black_box(&cfg), &opts()).expect("flies"))
+        });
+    }
+}
+
+criterion_group!(benches, rhs_nine, trajectory);
 criterion_main!(benches);

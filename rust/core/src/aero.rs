@@ -52,9 +52,11 @@ pub fn forebody_loads(
     let q = 0.5 * rho * speed * speed;
     let qs = q * fb.ref_area_m2;
     let qsd = qs * fb.ref_length_m;
-    let ca = fb.ca.eval(alpha_deg, mach);
-    let cn = fb.cn.eval(alpha_deg, mach);
-    let cm = fb.cm.eval(alpha_deg, mach);
+    // CA, CN and Cm share one (alpha, Mach) grid (checked at compile): locate once.
+    let cell = fb.ca.cell(alpha_deg, mach);
+    let ca = fb.ca.eval_cell(&cell);
+    let cn = fb.cn.eval_cell(&cell);
+    let cm = fb.cm.eval_cell(&cell);
     let mut force = Vector3::new(-ca * qs, 0.0, 0.0);
     let mut moment = Vector3::zeros();
     if lateral > 1e-12 * speed {

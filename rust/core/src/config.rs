@@ -101,7 +101,7 @@ fn default_mu() -> f64 {
     3.986004418e14
 }
 fn default_earth_radius() -> f64 {
-    6_371_007.1809
+    6_371_007.180_9
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]

@@ -86,8 +86,37 @@ pub fn dcm_pf(sigma: f64, eta: f64, xi: f64) -> Matrix3<f64> {
     rot_x(xi) * rot_y(-eta) * rot_z(sigma)
 }
 
+/// C_PF straight from the direction cosines e = (g1, g2, g3) and the roll xi (no inverse
+/// trigonometry on the hot path). Requires cos(eta) = sqrt(1 - g3^2) > 0, i.e. a swing short
+/// of 90 deg, which the swing limit guarantees.
+#[inline]
+pub fn dcm_pf_from_gamma(e: &Vector3<f64>, xi: f64) -> Matrix3<f64> {
+    let c_eta = (1.0 - e.z * e.z).max(1e-24).sqrt();
+    let s_eta = -e.z;
+    let (c_sig, s_sig) = (-e.x / c_eta, -e.y / c_eta);
+    let (s_xi, c_xi) = xi.sin_cos();
+    // Rows of R_y(-eta) R_z(sigma), then the roll mixes rows 2 and 3.
+    let r2 = Vector3::new(-s_sig, c_sig, 0.0);
+    let r3 = Vector3::new(-s_eta * c_sig, -s_eta * s_sig, c_eta);
+    let y = r2 * c_xi + r3 * s_xi;
+    let z = r3 * c_xi - r2 * s_xi;
+    Matrix3::new(-e.x, -e.y, -e.z, y.x, y.y, y.z, z.x, z.y, z.z)
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn dcm_pf_from_gamma_matches_the_angle_form() {
+        let (sigma, eta, xi): (f64, f64, f64) = (0.4, -0.3, 1.3);
+        let e = Vector3::new(
+            -sigma.cos() * eta.cos(),
+            -sigma.sin() * eta.cos(),
+            -eta.sin(),
+        );
+        let diff = dcm_pf(sigma, eta, xi) - dcm_pf_from_gamma(&e, xi);
+        assert!(diff.norm() < 1e-14, "{diff}");
+    }
+
     use super::*;
     use approx_eq::close;
 

@@ -311,7 +311,7 @@ impl<const N: usize> Stepper<N> {
     /// `1e-14 * max(1, |t|)` (for DOPRI5 this also ends a run of trials whose stages kept
     /// producing non-finite derivatives: such a trial is rejected and retried with h/5).
     pub fn step<R: Rhs<N>>(&mut self, rhs: &mut R, t_limit: f64) -> CoreResult<()> {
-        if !(t_limit > self.t) {
+        if t_limit.is_nan() || t_limit <= self.t {
             return Err(integration_error(
                 self.t,
                 format!("t_limit = {t_limit} is not ahead of t = {}", self.t),
@@ -395,7 +395,7 @@ impl<const N: usize> Stepper<N> {
         let mut rejected = false;
         let mut nonfinite = false;
         loop {
-            if !(h_try >= h_min) {
+            if h_try.is_nan() || h_try < h_min {
                 let why = if nonfinite {
                     "step size underflow while retrying trial steps with non-finite derivatives"
                 } else {
@@ -702,7 +702,7 @@ mod tests {
         while s.t() < t_end {
             s.step(&mut rhs, t_end).unwrap();
             n += 1;
-            assert!(n < 10_000_000);
+            assert!(n < 200_000, "too many steps");
         }
         assert_eq!(s.t(), t_end);
         s

@@ -155,6 +155,16 @@ pub struct SimResult {
     pub recording: Option<Recording>,
 }
 
+/// Raises a running maximum (NaN = nothing seen yet); true if `v` is the new peak.
+fn raise_peak(peak: &mut f64, v: f64) -> bool {
+    if peak.is_nan() || v > *peak {
+        *peak = v;
+        true
+    } else {
+        false
+    }
+}
+
 /// Something found inside a step that interrupts it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Crossing {
@@ -205,29 +215,18 @@ impl<'a, const N: usize, D: Dynamics<N>> Runner<'a, N, D> {
         let obs = self.dynamics.observe(&self.mode, t, y);
         let s = &mut self.summary;
         let g = obs.axial_accel_mps2.abs() / G0;
-        if !(g <= s.peak_axial_g) {
-            s.peak_axial_g = g;
-        }
-        if !(obs.q_pa <= s.peak_q_pa) {
-            s.peak_q_pa = obs.q_pa;
-        }
-        let alt = -obs.position_m[2];
-        if !(alt <= s.apex_alt_m) {
-            s.apex_alt_m = alt;
+        raise_peak(&mut s.peak_axial_g, g);
+        raise_peak(&mut s.peak_q_pa, obs.q_pa);
+        if raise_peak(&mut s.apex_alt_m, -obs.position_m[2]) {
             s.apex_time_s = t;
         }
         if let Some(cm) = self.mode.canopy {
             let st = &mut s.stages[cm.stage];
-            if !(obs.riser_force_n <= st.peak_riser_force_n) {
-                st.peak_riser_force_n = obs.riser_force_n;
+            if raise_peak(&mut st.peak_riser_force_n, obs.riser_force_n) {
                 st.peak_riser_force_time_s = t;
             }
-            if !(obs.canopy_q_pa <= st.peak_canopy_q_pa) {
-                st.peak_canopy_q_pa = obs.canopy_q_pa;
-            }
-            if !(g <= st.peak_axial_g) {
-                st.peak_axial_g = g;
-            }
+            raise_peak(&mut st.peak_canopy_q_pa, obs.canopy_q_pa);
+            raise_peak(&mut st.peak_axial_g, g);
         }
         obs
     }
@@ -591,8 +590,7 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
                 let f = |tt: f64| dynamics.event_values(&mode, &stepper.dense(tt)).vd_mps;
                 if let Some(ta) = find_root(f, t0, ev.vd_mps, t1, ev1.vd_mps, 1e-12) {
                     let alt = dynamics.event_values(&mode, &stepper.dense(ta)).alt_m;
-                    if !(alt <= run.summary.apex_alt_m) {
-                        run.summary.apex_alt_m = alt;
+                    if raise_peak(&mut run.summary.apex_alt_m, alt) {
                         run.summary.apex_time_s = ta;
                     }
                 }

@@ -388,6 +388,12 @@ fn compile_forebody(cfg: &ScenarioConfig) -> CoreResult<ForebodyModel> {
         a.cm.clone(),
     )?
     .scaled(scale("forebody.aero.cm_scale", a.cm_scale)?);
+    if !(ca.same_grids(&cn) && ca.same_grids(&cm)) {
+        return Err(CoreError::table(
+            "forebody.aero",
+            "ca, cn and cm must share the alpha_deg and mach grids",
+        ));
+    }
     let cm_to_base = positive("forebody.cm_to_base_m", f.cm_to_base_m)?;
     let length = positive("forebody.length_m", f.length_m)?;
     positive("forebody.diameter_m", f.diameter_m)?;
@@ -539,7 +545,7 @@ fn compile_stage(p: &str, s: &StageConfig) -> CoreResult<StageModel> {
 }
 
 fn fraction_table(field: &str, x: &[f64], y: &[f64]) -> CoreResult<Table1> {
-    if let Some((i, v)) = y.iter().enumerate().find(|(_, v)| !(**v >= 0.0)) {
+    if let Some((i, v)) = y.iter().enumerate().find(|(_, v)| v.is_nan() || **v < 0.0) {
         return Err(CoreError::value(
             format!("{field}.fraction[{i}]"),
             v,

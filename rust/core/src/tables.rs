@@ -196,6 +196,39 @@ impl Table2 {
         })
     }
 
+    /// Where `(row, col)` falls in the grid, clamped: reusable by `eval_cell` on every table
+    /// with the same grids (one search for several coefficients).
+    #[inline]
+    pub fn cell(&self, row: f64, col: f64) -> Cell {
+        let (r0, r1, tr) = locate(&self.rows, row);
+        let (c0, c1, tc) = locate(&self.cols, col);
+        Cell {
+            r0,
+            r1,
+            tr,
+            c0,
+            c1,
+            tc,
+        }
+    }
+
+    /// Bilinear value at a cell found by `cell` on a table with the same grids.
+    #[inline]
+    pub fn eval_cell(&self, cell: &Cell) -> f64 {
+        let nc = self.cols.len();
+        let v = |r: usize, c: usize| self.values.get(r * nc + c).copied().unwrap_or(f64::NAN);
+        lerp(
+            lerp(v(cell.r0, cell.c0), v(cell.r0, cell.c1), cell.tc),
+            lerp(v(cell.r1, cell.c0), v(cell.r1, cell.c1), cell.tc),
+            cell.tr,
+        )
+    }
+
+    /// Whether `other` has exactly the same grids (so cells are interchangeable).
+    pub fn same_grids(&self, other: &Table2) -> bool {
+        self.rows == other.rows && self.cols == other.cols
+    }
+
     /// Bilinear value at `(row, col)`, each coordinate clamped to its grid.
     #[inline]
     pub fn eval(&self, row: f64, col: f64) -> f64 {
@@ -233,6 +266,17 @@ impl Table2 {
             values: self.values.iter().map(|v| v * k).collect(),
         }
     }
+}
+
+/// A located grid cell of a `Table2` (indices and interpolation weights).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cell {
+    r0: usize,
+    r1: usize,
+    tr: f64,
+    c0: usize,
+    c1: usize,
+    tc: f64,
 }
 
 /// Horizontal wind as (north, east) components, m/s, versus altitude (m), linear between

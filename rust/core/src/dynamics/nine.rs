@@ -13,7 +13,7 @@ use crate::dynamics::forebody::{
     angular_acceleration, event_values, own_loads, write_rigid_body, Kinematics,
 };
 use crate::dynamics::{Dynamics, EventValues, Mode, Observation};
-use crate::frames::{canopy_angles, dcm_pf, euler_from_dcm_if};
+use crate::frames::{canopy_angles, dcm_pf_from_gamma, euler_from_dcm_if};
 use crate::model::{Model, StageModel};
 use crate::state::{fb, nine, State9};
 
@@ -36,9 +36,14 @@ impl NineDof {
 struct Swing {
     e: Vector3<f64>,
     e_dot: Vector3<f64>,
-    sigma: f64,
-    eta: f64,
     sigma_dot: f64,
+}
+
+impl Swing {
+    /// sin(eta), with eta = asin(-g3).
+    fn sin_eta(&self) -> f64 {
+        -self.e.z
+    }
 }
 
 fn swing(y: &State9) -> Swing {
@@ -46,13 +51,10 @@ fn swing(y: &State9) -> Swing {
     let (g2d, g3d) = (y[nine::G2_DOT], y[nine::G3_DOT]);
     let g1 = -(1.0 - g2 * g2 - g3 * g3).max(MIN_G1_SQ).sqrt();
     let g1d = -(g2 * g2d + g3 * g3d) / g1;
-    let (sigma, eta) = canopy_angles(g1, g2, g3);
     let sigma_dot = (g1 * g2d - g2 * g1d) / (g1 * g1 + g2 * g2).max(MIN_G1_SQ);
     Swing {
         e: Vector3::new(g1, g2, g3),
         e_dot: Vector3::new(g1d, g2d, g3d),
-        sigma,
-        eta,
         sigma_dot,
     }
 }
@@ -94,7 +96,7 @@ impl NineDof {
                 Vector3::zeros()
             };
             let xi = y[nine::XI];
-            let c_pf = dcm_pf(sw.sigma, sw.eta, xi);
+            let c_pf = dcm_pf_from_gamma(&e, xi);
             let v_rel_p = c_pf * (v_p - wind_p);
             let fraction = cm.fraction(stage, t);
             let loads = canopy_loads(
@@ -112,7 +114,7 @@ impl NineDof {
 
             // Riser torsion on the relative roll. Spin about x_P = -e is
             // Omega = omega.x_P + xi_dot + sigma_dot sin(eta) (yaw-pitch-roll rates).
-            let xi_dot = y[nine::SPIN] + w.dot(&e) - sw.sigma_dot * sw.eta.sin();
+            let xi_dot = y[nine::SPIN] + w.dot(&e) - sw.sigma_dot * sw.sin_eta();
             let tau = -stage.torsion_stiffness * xi - stage.torsion_damping * xi_dot;
             moment += e * tau; // reaction on the forebody: -tau about x_P
 
@@ -141,12 +143,13 @@ impl NineDof {
             riser_force = tension;
 
             if want_obs {
-                obs.sigma_rad = sw.sigma;
-                obs.eta_rad = sw.eta;
+                let (sigma, eta) = canopy_angles(e.x, e.y, e.z);
+                obs.sigma_rad = sigma;
+                obs.eta_rad = eta;
                 obs.xi_rad = xi;
                 obs.sigma_dot_rps = sw.sigma_dot;
                 // eta = asin(-g3)
-                obs.eta_dot_rps = -e_dot.z / sw.eta.cos().max(1e-12);
+                obs.eta_dot_rps = -e_dot.z / eta.cos().max(1e-12);
                 obs.xi_dot_rps = xi_dot;
                 obs.swing_rad = (-e.x).clamp(-1.0, 1.0).acos();
                 obs.canopy_position_m = [r_p.x, r_p.y, r_p.z];
@@ -285,7 +288,7 @@ impl Dynamics<{ nine::N }> for NineDof {
         out[nine::XI] = 0.0;
         // Start with no relative roll rate.
         let sw = swing(&out);
-        out[nine::SPIN] = -kin.omega.dot(&sw.e) + sw.sigma_dot * sw.eta.sin();
+        out[nine::SPIN] = -kin.omega.dot(&sw.e) + sw.sigma_dot * sw.sin_eta();
         Ok(out)
     }
 

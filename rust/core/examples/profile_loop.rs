@@ -1,0 +1,36 @@
+//! Profiling driver: flies the notional case N times without output (for callgrind / perf).
+//! `cargo run --release --example profile_loop -- 200`
+use chutesim_core::config::ScenarioConfig;
+use chutesim_core::integrator::Method;
+use chutesim_core::mission::{OutputMode, SimOptions};
+use chutesim_core::run::fly;
+
+fn main() {
+    let n: usize = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(100);
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/notional_laydown.json"
+    );
+    let text = std::fs::read_to_string(path).expect("notional case");
+    let cfg = ScenarioConfig::from_json(&text).expect("parses");
+    let opts = SimOptions::new(
+        Method::Dopri5 {
+            rtol: 1e-6,
+            atol: 1e-6,
+            h_max: 1.0,
+            h_init: 0.0,
+        },
+        OutputMode::None,
+    );
+    let t0 = std::time::Instant::now();
+    let mut x = 0.0;
+    for _ in 0..n {
+        let r = fly(&cfg, &opts).expect("flies");
+        x += r.summary.impact_downrange_m;
+    }
+    let dt = t0.elapsed().as_secs_f64() / n as f64;
+    println!("{:.1} us per trajectory (checksum {x:.6})", dt * 1e6);
+}
