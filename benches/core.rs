@@ -26,7 +26,7 @@ fn opts() -> SimOptions {
         Method::Dopri5 {
             rtol: 1e-6,
             atol: 1e-6,
-            h_max: 0.05,
+            h_max: 1.0,
             h_init: 0.0,
         },
         OutputMode::None,

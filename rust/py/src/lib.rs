@@ -55,7 +55,7 @@ fn validate_scenario(py: Python<'_>, scenario_json: &str) -> PyResult<()> {
 /// `record=False`) t_s, channels (dict of arrays), states (n x N) and state_names.
 /// `dt_out=None` records every integrator step; a number records that uniform grid.
 #[pyfunction]
-#[pyo3(signature = (scenario_json, *, method="dopri5", rtol=1e-6, atol=None, h_max=0.05, h=1e-3, dt_out=None, record=true))]
+#[pyo3(signature = (scenario_json, *, method="dopri5", rtol=1e-6, atol=None, h_max=1.0, h=1e-3, dt_out=None, record=true))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,

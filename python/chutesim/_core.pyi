@@ -1,0 +1,22 @@
+"""Type stub of the compiled extension ``chutesim._core`` (rust/py). Checked by
+``python -m mypy.stubtest chutesim._core``."""
+
+from typing import Any
+
+__version__: str
+
+def validate_scenario(scenario_json: str) -> None: ...
+def simulate(
+    scenario_json: str,
+    *,
+    method: str = "dopri5",
+    rtol: float = 1e-06,
+    atol: float | None = None,
+    h_max: float = 1.0,
+    h: float = 0.001,
+    dt_out: float | None = None,
+    record: bool = True,
+) -> dict[str, Any]: ...
+def channels() -> list[tuple[str, str]]: ...
+def state_layout(model: str) -> list[str]: ...
+def status_names() -> list[str]: ...
