@@ -1,0 +1,312 @@
+"""The ``chutesim`` command line.
+
+::
+
+    chutesim run [SCENARIO.toml] [--plots DIR] [--csv FILE] [--json] [--model 9dof|12dof]
+                 [--dt-out S] [--rtol X] [--method dopri5|rk4]
+    chutesim init DIR [--force]
+    chutesim compare SCENARIO.toml MEASURED.csv [--plots DIR] [--map MEASURED=CHANNEL ...] [--json]
+    chutesim mc ...                        (Monte Carlo; see ``chutesim mc --help``)
+
+Exit status: 0 success; 1 the trajectory ended other than by impact (its status is printed);
+2 a usage or input error (one ``chutesim: error: ...`` line on stderr, never a traceback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, TextIO
+
+__all__ = ["main", "build_parser"]
+
+PROG = "chutesim"
+
+
+class _UsageError(Exception):
+    """A command-line input problem reported as ``chutesim: error: ...`` (exit status 2)."""
+
+
+def _dt_out(text: str) -> float | None:
+    if text.strip().lower() in ("steps", "none"):
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"must be a number of seconds or 'steps', not {text!r}"
+        ) from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be > 0 (or 'steps'), not {text!r}")
+    return value
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, not {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be > 0, not {text!r}")
+    return value
+
+
+def _sim_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("simulation")
+    g.add_argument("--model", choices=("9dof", "12dof"), help="override the scenario's model")
+    g.add_argument(
+        "--dt-out",
+        type=_dt_out,
+        default=0.01,
+        metavar="S",
+        help="output spacing in s, or 'steps' for every integrator step (default 0.01)",
+    )
+    g.add_argument(
+        "--rtol",
+        type=_positive,
+        default=1e-6,
+        metavar="X",
+        help="relative tolerance of dopri5 (default 1e-6)",
+    )
+    g.add_argument("--method", choices=("dopri5", "rk4"), default="dopri5", help="integrator")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (the ``mc`` subcommand is added if :mod:`chutesim.cli_mc` exists)."""
+    parser = argparse.ArgumentParser(
+        prog=PROG,
+        description="Flight of an aircraft-released vehicle retarded by a two-stage parachute "
+        "system (9-DOF and 12-DOF).",
+    )
+    from . import __version__
+
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    run = sub.add_parser(
+        "run",
+        help="fly one scenario and print its events and summary",
+        description="Fly one scenario (default: the embedded notional laydown) and print the "
+        "event table and summary.",
+    )
+    run.add_argument("scenario", nargs="?", type=Path, help="scenario TOML file")
+    run.add_argument("--plots", type=Path, metavar="DIR", help="write the standard PNGs here")
+    run.add_argument("--csv", type=Path, metavar="FILE", help="write the time histories as CSV")
+    run.add_argument(
+        "--json", action="store_true", help="print only the summary, as one JSON object"
+    )
+    _sim_options(run)
+    run.set_defaults(func=_cmd_run)
+
+    init = sub.add_parser(
+        "init",
+        help="write the default scenario (TOML and CSV tables) into a directory",
+        description="Write the embedded default scenario (scenario.toml and its CSV tables) "
+        "into DIR, as a starting point for your own.",
+    )
+    init.add_argument("directory", type=Path, metavar="DIR")
+    init.add_argument("--force", action="store_true", help="overwrite existing files")
+    init.set_defaults(func=_cmd_init)
+
+    cmp = sub.add_parser(
+        "compare",
+        help="compare a simulated trajectory with measured data",
+        description="Fly SCENARIO and compare it with the measured time histories in "
+        "MEASURED.csv (a `time` or `t_s` column, units as `name [unit]` or a `name_unit` "
+        "suffix). Columns match channels by name, or by --map.",
+    )
+    cmp.add_argument("scenario", type=Path, help="scenario TOML file")
+    cmp.add_argument("measured", type=Path, help="measured-data CSV file")
+    cmp.add_argument("--plots", type=Path, metavar="DIR", help="write comparison.png here")
+    cmp.add_argument(
+        "--map",
+        action="append",
+        default=[],
+        metavar="MEASURED=CHANNEL",
+        help="map a measured column to a chutesim channel (repeatable; -CHANNEL negates)",
+    )
+    cmp.add_argument("--json", action="store_true", help="print the report as one JSON object")
+    _sim_options(cmp)
+    cmp.set_defaults(func=_cmd_compare)
+
+    if importlib.util.find_spec(f"{__package__}.cli_mc") is not None:
+        from . import cli_mc  # type: ignore[attr-defined]
+
+        cli_mc.add_parser(sub)
+        mc = sub.choices.get("mc")
+        if mc is not None and mc.get_default("func") is None:
+            mc.set_defaults(func=cli_mc.run)
+    return parser
+
+
+# ---------------------------------------------------------------------------------------------
+# Commands
+
+
+def _note(args: argparse.Namespace, text: str) -> None:
+    """Informational line: stdout normally, stderr when stdout carries JSON."""
+    print(text, file=sys.stderr if getattr(args, "json", False) else sys.stdout)
+
+
+def _simulate(args: argparse.Namespace, scenario: Any) -> Any:
+    from .simulate import simulate
+
+    return simulate(
+        scenario,
+        dt_out=args.dt_out,
+        rtol=args.rtol,
+        method=args.method,
+        model=args.model,
+    )
+
+
+def _status_line(traj: Any) -> str:
+    return f"{PROG}: trajectory ended with status {traj.status}" + (
+        f": {traj.message}" if traj.message else ""
+    )
+
+
+def _existing(path: Path, what: str) -> Path:
+    if not path.exists():
+        raise _UsageError(f"no such {what} file: {path}")
+    if path.is_dir():
+        raise _UsageError(f"{path} is a directory, not a {what} file")
+    return path
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .scenario import Scenario
+
+    if args.scenario is None:
+        scenario = Scenario.default()
+    else:
+        scenario = Scenario.from_toml(_existing(args.scenario, "scenario"))
+    traj = _simulate(args, scenario)
+    if args.json:
+        print(traj.summary_json())
+    else:
+        print(traj.report())
+    if args.csv is not None:
+        _parent_ok(args.csv)
+        traj.to_csv(args.csv)
+        _note(args, f"wrote {args.csv}")
+    if args.plots is not None:
+        from .plots import save_all
+
+        paths = save_all(traj, args.plots)
+        _note(args, "wrote plots:\n" + "\n".join(f"  {p}" for p in paths))
+    if not traj.ok:
+        print(_status_line(traj), file=sys.stderr)
+        return 1
+    return 0
+
+
+def _cmd_init(args: argparse.Namespace) -> int:
+    from .scenario import Scenario
+
+    out: Path = args.directory
+    if out.exists() and not out.is_dir():
+        raise _UsageError(f"{out} exists and is not a directory")
+    from .scenario import _default_resources
+
+    names = sorted(
+        r.name for r in _default_resources().iterdir() if r.name.endswith((".toml", ".csv"))
+    )
+    existed = {n for n in names if (out / n).exists()}
+    toml = Scenario.write_default(out, overwrite=args.force)
+    print(f"wrote the default scenario ({len(names)} files) to {out}:")
+    for n in names:
+        print(f"  {n}" + (" (overwritten)" if n in existed else ""))
+    print(f"fly it with: {PROG} run {toml}")
+    return 0
+
+
+def _parse_map(items: Sequence[str]) -> dict[str, str]:
+    mapping: dict[str, str] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip() or not value.strip():
+            raise _UsageError(f"--map {item!r}: expected MEASURED=CHANNEL")
+        mapping[key.strip()] = value.strip()
+    return mapping
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from .compare import compare, load_measured, plot_comparison
+    from .scenario import Scenario
+
+    mapping = _parse_map(args.map)
+    scenario = Scenario.from_toml(_existing(args.scenario, "scenario"))
+    measured = load_measured(_existing(args.measured, "measured-data"), mapping)
+    traj = _simulate(args, scenario)
+    report = compare(traj, measured)
+    if args.json:
+        print(json.dumps(report.to_dict(), allow_nan=False))
+    else:
+        print(report.to_markdown())
+    if args.plots is not None:
+        args.plots.mkdir(parents=True, exist_ok=True)
+        path = args.plots / "comparison.png"
+        plot_comparison(traj, measured, report).savefig(path, dpi=110)
+        from .plots import save_all
+
+        paths = [path, *save_all(traj, args.plots, others=[("measured", measured)])]
+        _note(args, "wrote plots:\n" + "\n".join(f"  {p}" for p in paths))
+    if not traj.ok:
+        print(_status_line(traj), file=sys.stderr)
+        return 1
+    return 0
+
+
+def _parent_ok(path: Path) -> None:
+    parent = path.parent
+    if not parent.is_dir():
+        raise _UsageError(f"cannot write {path}: directory {parent} does not exist")
+
+
+# ---------------------------------------------------------------------------------------------
+# Entry point
+
+
+def _error(message: str, stream: TextIO | None = None) -> int:
+    text = " ".join(str(message).split()) or "unknown error"
+    print(f"{PROG}: error: {text}", file=stream or sys.stderr)
+    return 2
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Runs the command line; returns the exit status (never raises for user errors)."""
+    import matplotlib
+
+    matplotlib.use("Agg")  # before anything imports pyplot; headless-safe
+
+    from .errors import ChutesimError
+
+    try:
+        parser = build_parser()
+        try:
+            args = parser.parse_args(list(argv) if argv is not None else None)
+        except SystemExit as exc:  # --help, --version, usage errors (argparse printed them)
+            code = exc.code
+            return code if isinstance(code, int) else (0 if code is None else 2)
+        return int(args.func(args))
+    except (ChutesimError, _UsageError) as exc:
+        return _error(str(exc))
+    except FileExistsError as exc:
+        return _error(f"{exc} (use --force to overwrite)")
+    except OSError as exc:
+        where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
+        return _error(f"{exc.strerror or exc}{where}")
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

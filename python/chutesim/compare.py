@@ -1,0 +1,733 @@
+"""Comparison of a trajectory with measured data (a flight test, another code), as the seed paper
+compared its 9-DOF results with a full-scale flight test.
+
+Measured data is a CSV file: optional ``#`` comment lines, one header line, then numbers. One
+column is the time (``time``, ``t_s``, ``t``, ``time [s]``, ``time_ms``, ...); the others are
+any quantities, their units named in the header as ``name [unit]`` (or ``name (unit)``) or as a
+``name_unit`` suffix (``alt_ft``, ``speed_ft_s``, ``dynamicPressure_lbf_ft2``; a trailing
+component such as ``_X`` or ``_Yaw`` after the unit is allowed). Values are converted to
+chutesim's units (ft, ft/s, kt, g, lbf, psf, psi, deg, rad, ... see :data:`UNITS`).
+
+A measured column is compared with the chutesim channel (``traj.channels``) of the same name
+(``alt_m``, ``alt_m [ft]``), or of the same base name and physical dimension (``alt [ft]`` and
+``alt_ft`` → ``alt_m``; ``q [psf]`` → ``q_pa``), or as an explicit ``mapping`` says
+(``{"altitudeMsl_ft": "alt_m"}``; a leading ``-`` negates: ``{"decel_g": "-axial_g"}``)::
+
+    measured = load_measured("flight_test.csv", mapping={"V_fps": "speed_mps"})
+    report = compare(traj, measured)
+    print(report.to_markdown())
+    fig = plot_comparison(traj, measured, report)
+
+Differences are ``simulated - measured``, on the measured times inside the time span both cover
+(the trajectory interpolated linearly onto them), and at each of the trajectory's event times
+(both interpolated).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from .errors import ChutesimError
+from .trajectory import Trajectory, _fmt, _json_safe, channel_units
+
+__all__ = [
+    "UNITS",
+    "ChannelComparison",
+    "ComparisonReport",
+    "Measured",
+    "MeasuredColumn",
+    "MeasuredDataError",
+    "compare",
+    "convert",
+    "load_measured",
+    "parse_column_name",
+    "plot_comparison",
+]
+
+_FT = 0.3048
+_LBF = 4.4482216152605
+_G0 = 9.80665
+_DEG = math.pi / 180.0
+
+#: Known units: spelling -> (dimension, factor to SI). Looked up exactly first, then ignoring
+#: case where that is unambiguous.
+UNITS: dict[str, tuple[str, float]] = {
+    # dimensionless
+    "-": ("1", 1.0),
+    "1": ("1", 1.0),
+    "nd": ("1", 1.0),
+    # time
+    "s": ("time", 1.0),
+    "sec": ("time", 1.0),
+    "ms": ("time", 1e-3),
+    "min": ("time", 60.0),
+    # length
+    "m": ("length", 1.0),
+    "km": ("length", 1000.0),
+    "ft": ("length", _FT),
+    "kft": ("length", 1000.0 * _FT),
+    "in": ("length", 0.0254),
+    "nmi": ("length", 1852.0),
+    # speed
+    "m/s": ("speed", 1.0),
+    "m_s": ("speed", 1.0),
+    "mps": ("speed", 1.0),
+    "ft/s": ("speed", _FT),
+    "ft_s": ("speed", _FT),
+    "fps": ("speed", _FT),
+    "ft/min": ("speed", _FT / 60.0),
+    "ft_min": ("speed", _FT / 60.0),
+    "fpm": ("speed", _FT / 60.0),
+    "km/h": ("speed", 1.0 / 3.6),
+    "km_h": ("speed", 1.0 / 3.6),
+    "kph": ("speed", 1.0 / 3.6),
+    "kt": ("speed", 1852.0 / 3600.0),
+    "kts": ("speed", 1852.0 / 3600.0),
+    "knots": ("speed", 1852.0 / 3600.0),
+    "kn": ("speed", 1852.0 / 3600.0),
+    "nmi/h": ("speed", 1852.0 / 3600.0),
+    "nmi_h": ("speed", 1852.0 / 3600.0),
+    # acceleration
+    "m/s^2": ("acceleration", 1.0),
+    "m/s2": ("acceleration", 1.0),
+    "m/s**2": ("acceleration", 1.0),
+    "m_s2": ("acceleration", 1.0),
+    "mps2": ("acceleration", 1.0),
+    "ft/s^2": ("acceleration", _FT),
+    "ft/s2": ("acceleration", _FT),
+    "ft/s**2": ("acceleration", _FT),
+    "ft_s2": ("acceleration", _FT),
+    "fps2": ("acceleration", _FT),
+    "g": ("acceleration", _G0),
+    "gee": ("acceleration", _G0),
+    # angle and angular rate
+    "deg": ("angle", _DEG),
+    "degree": ("angle", _DEG),
+    "degrees": ("angle", _DEG),
+    "rad": ("angle", 1.0),
+    "deg/s": ("angular_rate", _DEG),
+    "deg_s": ("angular_rate", _DEG),
+    "dps": ("angular_rate", _DEG),
+    "rad/s": ("angular_rate", 1.0),
+    "rad_s": ("angular_rate", 1.0),
+    "rps": ("angular_rate", 1.0),
+    # force
+    "N": ("force", 1.0),
+    "kN": ("force", 1000.0),
+    "lbf": ("force", _LBF),
+    "klbf": ("force", 1000.0 * _LBF),
+    "kgf": ("force", _G0),
+    # moment
+    "N*m": ("moment", 1.0),
+    "N_m": ("moment", 1.0),
+    "Nm": ("moment", 1.0),
+    "ft*lbf": ("moment", _FT * _LBF),
+    "ftlbf": ("moment", _FT * _LBF),
+    "ft_lbf": ("moment", _FT * _LBF),
+    # pressure
+    "Pa": ("pressure", 1.0),
+    "kPa": ("pressure", 1000.0),
+    "hPa": ("pressure", 100.0),
+    "mbar": ("pressure", 100.0),
+    "bar": ("pressure", 1e5),
+    "psf": ("pressure", _LBF / _FT**2),
+    "lbf/ft^2": ("pressure", _LBF / _FT**2),
+    "lbf/ft2": ("pressure", _LBF / _FT**2),
+    "lbf_ft2": ("pressure", _LBF / _FT**2),
+    "psi": ("pressure", _LBF / 0.0254**2),
+    "lbf/in^2": ("pressure", _LBF / 0.0254**2),
+    "lbf_in2": ("pressure", _LBF / 0.0254**2),
+    # mass
+    "kg": ("mass", 1.0),
+    "lb": ("mass", 0.45359237),
+    "lbm": ("mass", 0.45359237),
+    "slug": ("mass", _LBF / _FT),
+    # area
+    "m^2": ("area", 1.0),
+    "m2": ("area", 1.0),
+    "ft^2": ("area", _FT**2),
+    "ft2": ("area", _FT**2),
+    # density, temperature (absolute scales only)
+    "kg/m^3": ("density", 1.0),
+    "kg_m3": ("density", 1.0),
+    "slug/ft^3": ("density", _LBF / _FT / _FT**3),
+    "slug_ft3": ("density", _LBF / _FT / _FT**3),
+    "K": ("temperature", 1.0),
+    "degR": ("temperature", 5.0 / 9.0),
+    "dgR": ("temperature", 5.0 / 9.0),
+}
+
+_UNITS_CI: dict[str, str] = {}
+for _u in UNITS:
+    _UNITS_CI.setdefault(_u.lower(), _u)
+for _u in UNITS:  # spellings that differ only in case (kN, kn) are looked up exactly only
+    if sum(1 for v in UNITS if v.lower() == _u.lower()) > 1:
+        _UNITS_CI.pop(_u.lower(), None)
+
+#: Trailing component names allowed after a unit suffix (``eiVelocity_ft_s_X``).
+_COMPONENTS = {
+    "X", "Y", "Z", "x", "y", "z", "Roll", "Pitch", "Yaw", "L", "M", "N", "North", "East", "Down",
+}  # fmt: skip
+
+_TIME_NAMES = ("time", "t_s", "t", "time_s", "t_sec", "time_sec", "elapsed_time")
+
+
+class MeasuredDataError(ChutesimError, ValueError):
+    """A measured-data file or a mapping cannot be used (names the column or line)."""
+
+
+def unit_info(unit: str) -> tuple[str, float] | None:
+    """(dimension, factor to SI) of a unit spelling, or None if unknown."""
+    u = unit.strip()
+    if u in UNITS:
+        return UNITS[u]
+    key = _UNITS_CI.get(u.lower())
+    return UNITS[key] if key is not None else None
+
+
+def convert(values: Any, from_unit: str, to_unit: str) -> np.ndarray:
+    """``values`` converted from ``from_unit`` to ``to_unit`` (same dimension)."""
+    a, b = unit_info(from_unit), unit_info(to_unit)
+    if a is None or b is None:
+        unknown = from_unit if a is None else to_unit
+        raise MeasuredDataError(f"unknown unit {unknown!r}; known units: {', '.join(UNITS)}")
+    if a[0] != b[0]:
+        raise MeasuredDataError(
+            f"cannot convert {from_unit!r} ({a[0]}) to {to_unit!r} ({b[0]}): different dimensions"
+        )
+    return np.asarray(values, dtype=float) * (a[1] / b[1])
+
+
+_BRACKET = re.compile(r"^(.*?)\s*[\[(]\s*([^\])]*?)\s*[\])]\s*$")
+
+
+def parse_column_name(header: str) -> tuple[str, str, str | None]:
+    """Splits a header into (name, base name, unit): ``"alt [ft]"`` → ``("alt", "alt", "ft")``;
+    ``"alt_ft"`` → ``("alt_ft", "alt", "ft")``; ``"eiVelocity_ft_s_X"`` → ``(...,
+    "eiVelocity_X", "ft_s")``; ``"mach"`` → ``("mach", "mach", None)``."""
+    text = header.strip()
+    m = _BRACKET.match(text)
+    if m and m.group(1):
+        name, unit = m.group(1).strip(), m.group(2).strip()
+        return name, name, unit
+    tokens = text.split("_")
+    ends = [len(tokens)]
+    if len(tokens) > 2 and tokens[-1] in _COMPONENTS:
+        ends.insert(0, len(tokens) - 1)
+    for end in ends:
+        for start in range(1, end):
+            cand = "_".join(tokens[start:end])
+            if unit_info(cand) is not None:
+                base = "_".join(tokens[:start] + tokens[end:])
+                return text, base, cand
+    return text, text, None
+
+
+@dataclass(frozen=True)
+class MeasuredColumn:
+    """One measured column: its header ``name``, ``base`` name, ``unit`` as written (None if
+    not given) and raw ``values`` (in that unit)."""
+
+    name: str
+    base: str
+    unit: str | None
+    values: np.ndarray = field(repr=False)
+
+    @property
+    def dimension(self) -> str | None:
+        """Physical dimension of the unit (``length``, ``speed``, ...), None if unknown."""
+        info = unit_info(self.unit) if self.unit is not None else None
+        return info[0] if info else None
+
+    def to(self, unit: str) -> np.ndarray:
+        """The values converted to ``unit`` (as they are if the column gives no unit)."""
+        if self.unit is None or self.unit == unit:
+            return np.asarray(self.values, dtype=float)
+        try:
+            return convert(self.values, self.unit, unit)
+        except MeasuredDataError as exc:
+            raise MeasuredDataError(f"column {self.name!r}: {exc}") from None
+
+
+def _channel_dimension(channel: str) -> str | None:
+    info = unit_info(channel_units().get(channel, ""))
+    return info[0] if info else None
+
+
+def _infer_channel(col: MeasuredColumn) -> str | None:
+    """The chutesim channel a measured column matches by name, or None."""
+    units = channel_units()
+    if col.name in units:
+        return col.name
+    if col.base in units:
+        return col.base
+    dim = col.dimension
+    if dim is None:
+        return None
+    cands = [
+        c
+        for c in units
+        if c.startswith(col.base + "_")
+        and "_" not in c[len(col.base) + 1 :]
+        and _channel_dimension(c) == dim
+    ]
+    return cands[0] if len(cands) == 1 else None
+
+
+class Measured:
+    """Measured time histories: time ``t`` (s), ``columns`` by header name, and the ``mapping``
+    of measured column names to chutesim channels (inferred, updated by an explicit one)."""
+
+    def __init__(
+        self,
+        t: Any,
+        columns: Mapping[str, MeasuredColumn],
+        mapping: Mapping[str, str] | None = None,
+        *,
+        source: str | Path | None = None,
+        time_column: str = "t_s",
+    ) -> None:
+        self.t = np.asarray(t, dtype=float)
+        self.columns: dict[str, MeasuredColumn] = dict(columns)
+        self.source = Path(source) if source is not None else None
+        self.time_column = time_column
+        self.mapping: dict[str, str] = self.resolve_mapping(mapping)
+
+    @property
+    def names(self) -> list[str]:
+        """Names of the measured (non-time) columns."""
+        return list(self.columns)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """A column's raw values by its name, or a mapped chutesim channel (converted)."""
+        if name in ("t", "t_s", "time", self.time_column):
+            return self.t
+        if name in self.columns:
+            return self.columns[name].values
+        data = self.as_channels()
+        if name in data:
+            return data[name]
+        raise KeyError(
+            f"no measured column or mapped channel {name!r}; columns: {', '.join(self.columns)}"
+        )
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.columns or name in self.as_channels()
+
+    def __repr__(self) -> str:
+        src = f" from {self.source.name}" if self.source else ""
+        return f"<Measured{src}: {len(self.t)} rows, columns {self.names}, mapping {self.mapping}>"
+
+    def resolve_mapping(self, mapping: Mapping[str, str] | None = None) -> dict[str, str]:
+        """Measured column → channel (``-channel`` for negated): the inferred matches, updated
+        by ``mapping`` (checked: known column, known channel, compatible units)."""
+        out: dict[str, str] = {}
+        for name, col in self.columns.items():
+            ch = _infer_channel(col)
+            if ch is not None:
+                out[name] = ch
+        units = channel_units()
+        for key, target in (mapping or {}).items():
+            col = self._column(key)
+            ch = target.strip()
+            bare = ch[1:] if ch.startswith("-") else ch
+            if bare not in units:
+                raise MeasuredDataError(
+                    f"mapping {key}={target}: unknown chutesim channel {bare!r}; "
+                    f"channels are: {', '.join(units)}"
+                )
+            col.to(units[bare])  # raises for incompatible units
+            out[col.name] = ch
+        return out
+
+    def _column(self, key: str) -> MeasuredColumn:
+        if key in self.columns:
+            return self.columns[key]
+        for col in self.columns.values():
+            if key in (col.base, f"{col.name} [{col.unit}]"):
+                return col
+        raise MeasuredDataError(
+            f"no measured column {key!r}; columns are: {', '.join(self.columns)}"
+        )
+
+    def as_channels(self, mapping: Mapping[str, str] | None = None) -> dict[str, np.ndarray]:
+        """``{"t_s": t, channel: values in the channel's unit, ...}`` for the mapped columns
+        (``mapping`` as in :meth:`resolve_mapping`; default: :attr:`mapping`)."""
+        m = self.mapping if mapping is None else self.resolve_mapping(mapping)
+        units = channel_units()
+        out: dict[str, np.ndarray] = {"t_s": self.t}
+        for name, ch in m.items():
+            sign = -1.0 if ch.startswith("-") else 1.0
+            bare = ch.lstrip("-")
+            out[bare] = sign * self.columns[name].to(units[bare])
+        return out
+
+
+def _num(v: float) -> str:
+    """A statistic for a table: 4 significant digits, trailing zeros kept (5.000, 0.1234)."""
+    if not math.isfinite(v):
+        return "-"
+    if v == 0.0:
+        return "0"
+    if 1e-3 <= abs(v) < 1e5:
+        text = format(v, "#.4g").rstrip(".")
+    else:
+        text = format(v, ".4g")
+    return text
+
+
+def _split(line: str, delim: str | None) -> list[str]:
+    if delim is None:
+        return line.split()
+    return next(csv.reader([line], delimiter=delim))
+
+
+def load_measured(
+    path: str | Path,
+    mapping: Mapping[str, str] | None = None,
+    *,
+    time_column: str | None = None,
+) -> Measured:
+    """Reads a measured-data CSV (see the module docstring); ``mapping`` adds or overrides
+    measured column → chutesim channel matches; ``time_column`` names the time column if it
+    is not one of ``time``, ``t_s``, ``t``, ``time_s`` (with any time unit)."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8-sig")
+    except OSError as exc:
+        raise MeasuredDataError(f"cannot read measured data {str(p)!r}: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise MeasuredDataError(f"{p}: not a text CSV file ({exc})") from None
+    lines = [
+        (i + 1, ln)
+        for i, ln in enumerate(text.splitlines())
+        if ln.strip() and not ln.lstrip().startswith("#")
+    ]
+    if not lines:
+        raise MeasuredDataError(f"{p}: no header line (the file is empty or all comments)")
+    header_no, header = lines[0]
+    delim = next((d for d in (",", ";", "\t") if d in header), None)
+    heads = [h.strip() for h in _split(header, delim)]
+    if any(not h for h in heads):
+        raise MeasuredDataError(f"{p}:{header_no}: empty column name in the header")
+    parsed = []
+    seen: dict[str, int] = {}
+    for h in heads:  # a repeated name becomes name.1, name.2, ... (as pandas does)
+        n, b, u = parse_column_name(h)
+        if n in seen:
+            seen[n] += 1
+            n = f"{n}.{seen[n]}"
+        else:
+            seen[n] = 0
+        parsed.append((n, b, u))
+    names = [n for n, _, _ in parsed]
+
+    ti = None
+    if time_column is not None:
+        want = [i for i, (n, b, _) in enumerate(parsed) if time_column in (n, b, heads[i])]
+        if not want:
+            raise MeasuredDataError(
+                f"{p}: no time column {time_column!r}; columns are: {', '.join(names)}"
+            )
+        ti = want[0]
+    else:
+        for i, (n, b, u) in enumerate(parsed):
+            if n.lower() in _TIME_NAMES or (
+                b.lower() in ("time", "t") and (u is None or (unit_info(u) or ("",))[0] == "time")
+            ):
+                ti = i
+                break
+    if ti is None:
+        raise MeasuredDataError(
+            f"{p}: no time column (expected `time` or `t_s`, e.g. `time [s]`); "
+            f"columns are: {', '.join(names)}"
+        )
+
+    rows: list[list[float]] = []
+    for no, ln in lines[1:]:
+        cells = _split(ln, delim)
+        if len(cells) != len(heads):
+            raise MeasuredDataError(
+                f"{p}:{no}: {len(cells)} fields, but the header has {len(heads)}"
+            )
+        row = []
+        for j, c in enumerate(cells):
+            c = c.strip()
+            if c == "" or c.lower() in ("nan", "na", "null"):
+                row.append(math.nan)
+                continue
+            try:
+                row.append(float(c))
+            except ValueError:
+                raise MeasuredDataError(
+                    f"{p}:{no}: column {names[j]!r}: not a number: {c!r}"
+                ) from None
+        rows.append(row)
+    if not rows:
+        raise MeasuredDataError(f"{p}: no data rows after the header")
+    data = np.array(rows, dtype=float)
+
+    tname, _, tunit = parsed[ti]
+    t = data[:, ti]
+    if tunit is not None:
+        info = unit_info(tunit)
+        if info is None or info[0] != "time":
+            raise MeasuredDataError(f"{p}: time column {tname!r} has a non-time unit {tunit!r}")
+        t = t * info[1]
+    if not np.all(np.isfinite(t)):
+        bad = int(np.flatnonzero(~np.isfinite(t))[0])
+        raise MeasuredDataError(f"{p}:{lines[1 + bad][0]}: time {tname!r} is missing")
+    if np.any(np.diff(t) < 0):
+        bad = int(np.flatnonzero(np.diff(t) < 0)[0]) + 1
+        raise MeasuredDataError(f"{p}:{lines[1 + bad][0]}: time {tname!r} decreases")
+
+    columns = {
+        n: MeasuredColumn(n, b, u, data[:, j]) for j, (n, b, u) in enumerate(parsed) if j != ti
+    }
+    return Measured(t, columns, mapping, source=p, time_column=tname)
+
+
+# ---------------------------------------------------------------------------------------------
+# Comparison
+
+
+@dataclass
+class ChannelComparison:
+    """Differences (simulated - measured) of one channel, in the channel's ``unit``."""
+
+    channel: str
+    measured_name: str
+    unit: str
+    n: int
+    t_start_s: float
+    t_end_s: float
+    rms: float
+    max_abs: float
+    t_max_abs_s: float
+    mean: float
+    events: dict[str, dict[str, float]]
+    t: np.ndarray = field(repr=False)
+    simulated: np.ndarray = field(repr=False)
+    measured: np.ndarray = field(repr=False)
+
+    @property
+    def diff(self) -> np.ndarray:
+        """simulated - measured at the compared times :attr:`t`."""
+        return np.asarray(self.simulated - self.measured, dtype=float)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-Python statistics (no arrays)."""
+        return {
+            "channel": self.channel,
+            "measured_name": self.measured_name,
+            "unit": self.unit,
+            "n": self.n,
+            "t_start_s": self.t_start_s,
+            "t_end_s": self.t_end_s,
+            "rms": self.rms,
+            "max_abs": self.max_abs,
+            "t_max_abs_s": self.t_max_abs_s,
+            "mean": self.mean,
+            "events": {k: dict(v) for k, v in self.events.items()},
+        }
+
+
+@dataclass
+class ComparisonReport:
+    """Per-channel comparison of a trajectory with measured data."""
+
+    scenario: str
+    source: str | None
+    overlap_s: tuple[float, float]
+    channels: dict[str, ChannelComparison]
+    event_times: dict[str, float]
+
+    def __getitem__(self, channel: str) -> ChannelComparison:
+        try:
+            return self.channels[channel]
+        except KeyError:
+            raise KeyError(
+                f"channel {channel!r} not compared; compared: {', '.join(self.channels)}"
+            ) from None
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-Python report (JSON-serialisable; NaN as None)."""
+        out: dict[str, Any] = _json_safe(
+            {
+                "scenario": self.scenario,
+                "source": self.source,
+                "overlap_s": list(self.overlap_s),
+                "event_times_s": dict(self.event_times),
+                "channels": {k: v.to_dict() for k, v in self.channels.items()},
+            }
+        )
+        return out
+
+    def to_markdown(self) -> str:
+        """The report as Markdown tables (statistics, then differences at the events)."""
+        src = self.source or "measured data"
+        lines = [
+            f"## {self.scenario} vs {src}",
+            "",
+            f"Differences are simulated - measured, on the measured times in "
+            f"t = {_fmt(self.overlap_s[0], '.3f')}..{_fmt(self.overlap_s[1], '.3f')} s.",
+            "",
+            "| channel | measured column | unit | n | RMS | max abs | at t [s] | mean |",
+            "|---|---|---|---:|---:|---:|---:|---:|",
+        ]
+        for c in self.channels.values():
+            lines.append(
+                f"| {c.channel} | {c.measured_name} | {c.unit} | {c.n} | {_num(c.rms)} | "
+                f"{_num(c.max_abs)} | {_fmt(c.t_max_abs_s, '.3f')} | {_num(c.mean)} |"
+            )
+        if self.event_times and self.channels:
+            lines += ["", "Differences at the events:", ""]
+            chans = list(self.channels.values())
+            lines.append(
+                "| event | t [s] | " + " | ".join(f"{c.channel} [{c.unit}]" for c in chans) + " |"
+            )
+            lines.append("|---|---:|" + "---:|" * len(chans))
+            for ev, t in self.event_times.items():
+                cells = [_num(c.events.get(ev, {}).get("diff", math.nan)) for c in chans]
+                lines.append(f"| {ev} | {_fmt(t, '.3f')} | " + " | ".join(cells) + " |")
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.to_markdown()
+
+
+def compare(
+    traj: Trajectory, measured: Measured, mapping: Mapping[str, str] | None = None
+) -> ComparisonReport:
+    """Compares ``traj`` with ``measured`` channel by channel (see the module docstring);
+    ``mapping`` overrides the measured data's own mapping for this comparison. Raises
+    :class:`MeasuredDataError` if nothing maps to a channel or the times do not overlap."""
+    m = measured.mapping if mapping is None else measured.resolve_mapping(mapping)
+    if not m:
+        raise MeasuredDataError(
+            "no measured column matches a chutesim channel; give a mapping "
+            f"(measured=channel). Columns: {', '.join(measured.names)}"
+        )
+    if len(traj.t) < 2:
+        raise MeasuredDataError("the trajectory has no time history to compare")
+    t0 = max(float(traj.t[0]), float(measured.t[0]))
+    t1 = min(float(traj.t[-1]), float(measured.t[-1]))
+    if not t1 > t0:
+        raise MeasuredDataError(
+            f"no time overlap: trajectory t = {traj.t[0]:g}..{traj.t[-1]:g} s, measured "
+            f"t = {measured.t[0]:g}..{measured.t[-1]:g} s"
+        )
+    data = measured.as_channels(m)
+    events = {e.name: e.t_s for e in traj.events}
+    units = traj.units
+    out: dict[str, ChannelComparison] = {}
+    for name, ch in m.items():
+        bare = ch.lstrip("-")
+        y = data[bare]
+        keep = (measured.t >= t0) & (measured.t <= t1) & np.isfinite(y)
+        tm, ym = measured.t[keep], y[keep]
+        ys = np.asarray(traj.interp(bare, tm), dtype=float)
+        d = ys - ym
+        if len(d):
+            k = int(np.argmax(np.abs(d)))
+            rms, mx, tmx, mean = (
+                float(np.sqrt(np.mean(d * d))),
+                float(abs(d[k])),
+                float(tm[k]),
+                float(np.mean(d)),
+            )
+        else:
+            rms = mx = tmx = mean = math.nan
+        ev: dict[str, dict[str, float]] = {}
+        eps = 1e-6 * max(1.0, abs(t1))  # an event at the very end of both records counts
+        for en, te in events.items():
+            if t0 - eps <= te <= t1 + eps and len(tm):
+                s = float(traj.interp(bare, te))
+                mv = float(np.interp(te, tm, ym))
+                ev[en] = {"t_s": te, "simulated": s, "measured": mv, "diff": s - mv}
+            else:
+                ev[en] = {"t_s": te, "simulated": math.nan, "measured": math.nan, "diff": math.nan}
+        out[bare] = ChannelComparison(
+            channel=bare,
+            measured_name=name if not ch.startswith("-") else f"-{name}",
+            unit=units.get(bare, ""),
+            n=len(d),
+            t_start_s=float(tm[0]) if len(tm) else math.nan,
+            t_end_s=float(tm[-1]) if len(tm) else math.nan,
+            rms=rms,
+            max_abs=mx,
+            t_max_abs_s=tmx,
+            mean=mean,
+            events=ev,
+            t=tm,
+            simulated=ys,
+            measured=ym,
+        )
+    return ComparisonReport(
+        scenario=traj.name,
+        source=str(measured.source) if measured.source is not None else None,
+        overlap_s=(t0, t1),
+        channels=out,
+        event_times=events,
+    )
+
+
+def plot_comparison(
+    traj: Trajectory,
+    measured: Measured,
+    report: ComparisonReport | None = None,
+    *,
+    channels: Sequence[str] | None = None,
+) -> Figure:
+    """One row per compared channel: simulated and measured histories (left) and their
+    difference simulated - measured (right), with the trajectory's events marked."""
+    from .plots import mark_events
+
+    rep = report if report is not None else compare(traj, measured)
+    chans = [c for c in (channels or rep.channels) if c in rep.channels]
+    if not chans:
+        raise MeasuredDataError("nothing to plot: no compared channels")
+    fig = Figure(figsize=(11, 2.6 * len(chans) + 0.8), layout="constrained")
+    axs = np.atleast_2d(fig.subplots(len(chans), 2, sharex=True, squeeze=False))
+    data = measured.as_channels()
+    for row, ch in enumerate(chans):
+        c = rep.channels[ch]
+        left, right = axs[row, 0], axs[row, 1]
+        left.plot(traj.t, traj[ch], color="C0", lw=1.4, label=f"chutesim {traj.model}")
+        y = data.get(ch)
+        if y is None:  # mapped only for this report
+            left.plot(c.t, c.measured, ls="none", marker=".", ms=3, color="C3", label="measured")
+        else:
+            left.plot(measured.t, y, ls="none", marker=".", ms=3, color="C3", label="measured")
+        unit = f" [{c.unit}]" if c.unit else ""
+        left.set_ylabel(f"{ch}{unit}")
+        left.legend(fontsize=7, loc="best")
+        right.plot(c.t, c.diff, color="C2", lw=1.0)
+        right.axhline(0.0, color="0.6", lw=0.8)
+        right.set_ylabel(f"sim - measured{unit}")
+        right.text(
+            0.01,
+            0.97,
+            f"RMS {_fmt(c.rms, '.3g')}, max |d| {_fmt(c.max_abs, '.3g')}",
+            transform=right.transAxes,
+            va="top",
+            fontsize=8,
+            bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.8, "pad": 1.5},
+        )
+        for ax in (left, right):
+            ax.grid(True, alpha=0.3)
+            mark_events(ax, traj, labels=(row == 0))
+    for ax in axs[-1]:
+        ax.set_xlabel("time since release [s]")
+    src = measured.source.name if measured.source is not None else "measured data"
+    fig.suptitle(f"{traj.name} ({traj.model}) vs {src}", fontsize=11)
+    return fig

@@ -1,0 +1,87 @@
+"""``simulate()``: fly one scenario and get a :class:`~chutesim.trajectory.Trajectory`."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, Union
+
+from . import _core
+from .errors import ScenarioError
+from .scenario import Scenario
+from .trajectory import Trajectory
+
+__all__ = ["simulate", "load_scenario", "MODELS", "METHODS"]
+
+MODELS = ("9dof", "12dof")
+METHODS = ("dopri5", "rk4")
+
+ScenarioLike = Union[Scenario, str, Path, Mapping[str, Any]]
+
+
+def load_scenario(scenario: ScenarioLike) -> Scenario:
+    """A :class:`Scenario` from a Scenario, a TOML path (str or Path) or a core-schema dict."""
+    if isinstance(scenario, Scenario):
+        return scenario
+    if isinstance(scenario, (str, Path)):
+        return Scenario.from_toml(scenario)
+    if isinstance(scenario, Mapping):
+        return Scenario.from_dict(scenario)
+    raise TypeError(
+        f"scenario must be a Scenario, a TOML path or a dict, not {type(scenario).__name__}"
+    )
+
+
+def simulate(
+    scenario: ScenarioLike,
+    *,
+    dt_out: float | None = 0.01,
+    rtol: float = 1e-6,
+    atol: float | None = None,
+    method: str = "dopri5",
+    h: float = 1e-3,
+    h_max: float = 1.0,
+    model: str | None = None,
+) -> Trajectory:
+    """Flies ``scenario`` from release to its end and returns the :class:`Trajectory`.
+
+    ``scenario`` is a :class:`Scenario`, a path to a scenario TOML file, or a core-schema dict.
+    ``dt_out`` is the output spacing in s (plus every event and the end point); ``None``
+    records every integrator step. ``method`` is ``"dopri5"`` (adaptive: ``rtol``, ``atol``
+    (default ``rtol``), ``h_max``) or ``"rk4"`` (fixed step ``h``). ``model`` (``"9dof"`` or
+    ``"12dof"``) overrides ``scenario.model``.
+
+    Bad input raises :class:`~chutesim.errors.ScenarioError` (or a subclass) naming the field;
+    a flight that ends other than by impact is still returned, with ``traj.ok`` False and
+    ``traj.status`` / ``traj.message`` saying how it ended.
+    """
+    sc = load_scenario(scenario)
+    if model is not None:
+        if model not in MODELS:
+            raise ScenarioError.invalid("model", model, f"must be one of {', '.join(MODELS)}")
+        if model != sc.model:
+            sc = sc.with_value("model", model)
+    if method not in METHODS:
+        raise ScenarioError.invalid("method", method, f"must be one of {', '.join(METHODS)}")
+    if dt_out is not None:
+        dt_out = float(dt_out)
+    result = _core.simulate(
+        sc.to_json(),
+        method=method,
+        rtol=float(rtol),
+        atol=None if atol is None else float(atol),
+        h_max=float(h_max),
+        h=float(h),
+        dt_out=dt_out,
+        record=True,
+    )
+    options: dict[str, Any] = {
+        "method": method,
+        "dt_out": dt_out,
+        "model": sc.model,
+    }
+    if method == "dopri5":
+        options.update(rtol=float(rtol), atol=atol, h_max=float(h_max))
+    else:
+        options.update(h=float(h))
+    return Trajectory(result, sc, options=options)

@@ -1,0 +1,485 @@
+"""One simulated trajectory: time histories of every output channel, the fired events and the
+summary (apex, impact, peak loads, per-stage loads).
+
+A :class:`Trajectory` is what :func:`chutesim.simulate` returns::
+
+    traj = chutesim.simulate(chutesim.Scenario.default())
+    traj.t                      # time, s
+    traj["alt_m"]               # any channel by name (traj.channels, traj.units)
+    traj.event("line_stretch_2").values["speed_mps"]
+    traj.summary()["impact_speed_mps"]
+    traj.all_info()             # event table and summary, printed
+    traj.to_csv("run.csv"); df = traj.to_pandas()
+
+A trajectory that did not reach the ground (``traj.status != "impact"``) is still returned, with
+its history up to where it ended; ``traj.ok`` is False and ``traj.message`` says why.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pandas  # type: ignore[import-untyped,unused-ignore]
+
+    from .scenario import Scenario
+
+__all__ = ["FiredEvent", "Trajectory", "SUMMARY_KEYS", "STAGE_KEYS"]
+
+#: Scalar keys of :meth:`Trajectory.summary` (besides ``stages``), in display order.
+SUMMARY_KEYS: tuple[str, ...] = (
+    "apex_alt_m",
+    "apex_time_s",
+    "impact_time_s",
+    "impact_downrange_m",
+    "impact_crossrange_m",
+    "impact_speed_mps",
+    "impact_path_angle_deg",
+    "impact_theta_deg",
+    "impact_psi_deg",
+    "impact_phi_deg",
+    "impact_alpha_total_deg",
+    "peak_axial_g",
+    "peak_q_pa",
+    "end_time_s",
+)
+
+#: Keys of each per-stage entry of ``summary()["stages"]``.
+STAGE_KEYS: tuple[str, ...] = (
+    "name",
+    "line_stretch_time_s",
+    "line_stretch_speed_mps",
+    "peak_riser_force_n",
+    "peak_riser_force_time_s",
+    "peak_canopy_q_pa",
+    "peak_axial_g",
+)
+
+_TIME_NAMES = ("t_s", "t", "time")
+
+
+@functools.lru_cache(maxsize=1)
+def channel_units() -> dict[str, str]:
+    """Unit of every output channel of the core, by name (in the core's order)."""
+    from . import _core
+
+    return {name: unit for name, unit in _core.channels()}
+
+
+def _float(x: Any) -> float:
+    return float(x) if x is not None else math.nan
+
+
+def _fmt(v: float, fmt: str, width: int = 0) -> str:
+    """Formats a number ("-" for NaN/inf, no negative zero), right-aligned to ``width``."""
+    if not math.isfinite(v):
+        text = "-"
+    else:
+        text = format(v, fmt)
+        if text.startswith("-") and float(text) == 0.0:
+            text = text[1:]
+    return f"{text:>{width}}"
+
+
+def _json_safe(obj: Any) -> Any:
+    """A copy with NaN/inf floats replaced by None (strict JSON)."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, Mapping):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_json_safe(v) for v in obj]
+    return obj
+
+
+@dataclass(frozen=True)
+class FiredEvent:
+    """An event that fired: ``name`` (as declared, or ``release`` / ``impact`` / ...),
+    ``kind`` (``line_stretch:descent``, ``release:lifting``, ``impact``, ...), time ``t_s``,
+    every channel's value right after its action (``values``) and the raw ``state``."""
+
+    name: str
+    kind: str
+    t_s: float
+    values: dict[str, float] = field(default_factory=dict)
+    state: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def __getitem__(self, channel: str) -> float:
+        """A channel's value at the event."""
+        try:
+            return self.values[channel]
+        except KeyError:
+            raise KeyError(
+                f"no channel {channel!r}; channels are: {', '.join(self.values)}"
+            ) from None
+
+    def __repr__(self) -> str:
+        return f"FiredEvent(name={self.name!r}, kind={self.kind!r}, t_s={self.t_s!r})"
+
+
+class Trajectory:
+    """Results of one flight: channels, states, events, status and summary.
+
+    Built by :func:`chutesim.simulate` from the core's result dict (``_core.simulate``)."""
+
+    def __init__(
+        self,
+        result: Mapping[str, Any],
+        scenario: Scenario | None = None,
+        *,
+        options: Mapping[str, Any] | None = None,
+    ) -> None:
+        self._raw_summary: dict[str, Any] = dict(result.get("summary", {}))
+        self.status: str = str(result.get("status", "unknown"))
+        self.status_code: int = int(result.get("status_code", -1))
+        self.message: str = str(result.get("message", ""))
+        self.scenario = scenario
+        self.options: dict[str, Any] = dict(options or {})
+        t = result.get("t_s")
+        self._t = np.asarray(t if t is not None else [], dtype=float)
+        self._t.setflags(write=False)
+        units = channel_units()
+        raw_channels: Mapping[str, Any] = result.get("channels") or {}
+        self._channels: dict[str, np.ndarray] = {}
+        for name in list(units) + [n for n in raw_channels if n not in units]:
+            if name in raw_channels:
+                arr = np.asarray(raw_channels[name], dtype=float)
+                arr.setflags(write=False)
+                self._channels[name] = arr
+        self._units = {name: units.get(name, "") for name in self._channels}
+        states = result.get("states")
+        self._states = (
+            np.asarray(states, dtype=float) if states is not None else np.zeros((len(self._t), 0))
+        )
+        self._states.setflags(write=False)
+        self.state_names: list[str] = list(result.get("state_names") or [])
+        self.events: list[FiredEvent] = [
+            FiredEvent(
+                name=str(e["name"]),
+                kind=str(e["kind"]),
+                t_s=float(e["t_s"]),
+                values={k: float(v) for k, v in dict(e.get("values", {})).items()},
+                state=np.asarray(e.get("state", []), dtype=float),
+            )
+            for e in result.get("events", [])
+        ]
+
+    # -- identity ------------------------------------------------------------------------------
+
+    @property
+    def ok(self) -> bool:
+        """True if the flight ended normally, by ground impact."""
+        return self.status == "impact"
+
+    @property
+    def name(self) -> str:
+        """The scenario's name (``"trajectory"`` if there is no scenario)."""
+        return self.scenario.name if self.scenario is not None else "trajectory"
+
+    @property
+    def model(self) -> str:
+        """``"9dof"`` or ``"12dof"`` (the model actually flown)."""
+        if "model" in self.options:
+            return str(self.options["model"])
+        if self.scenario is not None:
+            return self.scenario.model
+        return "9dof" if len(self.state_names) == 19 else "12dof"
+
+    def __repr__(self) -> str:
+        return (
+            f"<Trajectory {self.name!r} {self.model} status={self.status!r} "
+            f"{len(self._t)} points, t = 0..{self.end_time_s:.3f} s>"
+        )
+
+    # -- channels ------------------------------------------------------------------------------
+
+    @property
+    def t(self) -> np.ndarray:
+        """Output times, s (event times appear once per event)."""
+        return self._t
+
+    @property
+    def channels(self) -> list[str]:
+        """Names of the output channels (``traj[name]``)."""
+        return list(self._channels)
+
+    @property
+    def units(self) -> dict[str, str]:
+        """Unit of each channel by name (and ``t_s``: ``s``)."""
+        return {"t_s": "s", **self._units}
+
+    @property
+    def states(self) -> np.ndarray:
+        """Raw integrator states at the output times, shape (n, N) (see :attr:`state_names`)."""
+        return self._states
+
+    def state(self, name: str) -> np.ndarray:
+        """One state component's history by its name in :attr:`state_names`."""
+        try:
+            return self._states[:, self.state_names.index(name)]
+        except ValueError:
+            raise KeyError(
+                f"no state {name!r}; states are: {', '.join(self.state_names)}"
+            ) from None
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """A channel's history (``"t_s"`` or ``"t"``: the time)."""
+        if name in _TIME_NAMES:
+            return self._t
+        try:
+            return self._channels[name]
+        except KeyError:
+            raise KeyError(
+                f"no channel {name!r}; available: t_s, {', '.join(self._channels)}"
+            ) from None
+
+    def __contains__(self, name: object) -> bool:
+        return name in _TIME_NAMES or name in self._channels
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(["t_s", *self._channels])
+
+    def __len__(self) -> int:
+        return len(self._t)
+
+    def keys(self) -> list[str]:
+        """``t_s`` and the channel names."""
+        return ["t_s", *self._channels]
+
+    def interp(self, name: str, t: float | Sequence[float] | np.ndarray) -> Any:
+        """A channel linearly interpolated at time(s) ``t`` (NaN outside the flight)."""
+        y = self[name]
+        out = np.interp(np.asarray(t, dtype=float), self._t, y, left=np.nan, right=np.nan)
+        return float(out) if np.ndim(out) == 0 else out
+
+    def at(self, t: float) -> dict[str, float]:
+        """Every channel interpolated at one time ``t``."""
+        return {name: float(self.interp(name, t)) for name in self._channels}
+
+    # -- events --------------------------------------------------------------------------------
+
+    def event(self, name: str) -> FiredEvent:
+        """The fired event of that name (or, failing that, the first of that kind)."""
+        for ev in self.events:
+            if ev.name == name:
+                return ev
+        for ev in self.events:
+            if ev.kind == name:
+                return ev
+        raise KeyError(
+            f"no event {name!r} fired; events are: {', '.join(e.name for e in self.events)}"
+        )
+
+    # -- summary -------------------------------------------------------------------------------
+
+    @property
+    def end_time_s(self) -> float:
+        """Time the trajectory ended, s."""
+        if "end_time_s" in self._raw_summary:
+            return _float(self._raw_summary["end_time_s"])
+        return float(self._t[-1]) if len(self._t) else math.nan
+
+    def summary(self) -> dict[str, Any]:
+        """The summary as plain Python values: the :data:`SUMMARY_KEYS` (floats, NaN where not
+        reached, e.g. impact values of a trajectory that did not impact), ``status``,
+        ``message``, ``model``, ``n_steps``, ``n_rhs`` and ``stages`` (one dict per stage with
+        the :data:`STAGE_KEYS`)."""
+        raw = self._raw_summary
+        out: dict[str, Any] = {k: _float(raw.get(k)) for k in SUMMARY_KEYS}
+        out["status"] = self.status
+        out["message"] = self.message
+        out["model"] = self.model
+        out["n_steps"] = int(raw.get("n_steps", 0))
+        out["n_rhs"] = int(raw.get("n_rhs", 0))
+        stages = []
+        for st in raw.get("stages", []):
+            d: dict[str, Any] = {"name": str(st.get("name", ""))}
+            for k in STAGE_KEYS[1:]:
+                d[k] = _float(st.get(k))
+            stages.append(d)
+        out["stages"] = stages
+        return out
+
+    def summary_json(self, **kwargs: Any) -> str:
+        """:meth:`summary` as strict JSON (NaN written as ``null``)."""
+        return json.dumps(_json_safe(self.summary()), allow_nan=False, **kwargs)
+
+    # -- text ----------------------------------------------------------------------------------
+
+    def event_table(self) -> str:
+        """The fired events as a text table (units in the header)."""
+        cols = [
+            ("alt_m", "alt [m]", ".1f"),
+            ("downrange_m", "downrange [m]", ".1f"),
+            ("crossrange_m", "crossrange [m]", ".1f"),
+            ("speed_mps", "speed [m/s]", ".2f"),
+            ("mach", "Mach [-]", ".3f"),
+            ("q_pa", "q [Pa]", ".0f"),
+            ("theta_deg", "theta [deg]", ".2f"),
+        ]
+        wn = max([len("event"), *(len(e.name) for e in self.events)])
+        wk = max([len("kind"), *(len(e.kind) for e in self.events)])
+        widths = [max(len(label), 8) for _, label, _ in cols]
+        head = f"  {'event':<{wn}}  {'kind':<{wk}}  {'t [s]':>8}" + "".join(
+            f"  {label:>{w}}" for (_, label, _), w in zip(cols, widths)
+        )
+        lines = [head]
+        for e in self.events:
+            row = f"  {e.name:<{wn}}  {e.kind:<{wk}}  {_fmt(e.t_s, '.3f', 8)}"
+            for (key, _, fmt), w in zip(cols, widths):
+                row += "  " + _fmt(e.values.get(key, math.nan), fmt, w)
+            lines.append(row)
+        return "\n".join(lines)
+
+    def summary_text(self) -> str:
+        """The summary as readable text (units in the labels)."""
+        s = self.summary()
+
+        def val(v: float, fmt: str) -> str:
+            return _fmt(v, fmt)
+
+        rows: list[tuple[str, str]] = [
+            ("status", s["status"] + (f" ({s['message']})" if s["message"] else "")),
+            ("apex altitude [m]", val(s["apex_alt_m"], ".1f")),
+            ("apex time [s]", val(s["apex_time_s"], ".3f")),
+            ("impact time [s]", val(s["impact_time_s"], ".3f")),
+            ("impact downrange [m]", val(s["impact_downrange_m"], ".1f")),
+            ("impact crossrange [m]", val(s["impact_crossrange_m"], ".1f")),
+            ("impact speed [m/s]", val(s["impact_speed_mps"], ".2f")),
+            ("impact path angle below horizontal [deg]", val(s["impact_path_angle_deg"], ".2f")),
+            ("impact pitch theta [deg]", val(s["impact_theta_deg"], ".2f")),
+            ("impact yaw psi [deg]", val(s["impact_psi_deg"], ".2f")),
+            ("impact roll phi [deg]", val(s["impact_phi_deg"], ".2f")),
+            ("impact total angle of attack [deg]", val(s["impact_alpha_total_deg"], ".2f")),
+            ("peak axial deceleration [g]", val(s["peak_axial_g"], ".2f")),
+            ("peak dynamic pressure [Pa]", val(s["peak_q_pa"], ".0f")),
+            ("end time [s]", val(s["end_time_s"], ".3f")),
+            ("integrator steps / RHS calls", f"{s['n_steps']} / {s['n_rhs']}"),
+        ]
+        w = max(len(k) for k, _ in rows)
+        lines = [f"  {k:<{w}}  {v}" for k, v in rows]
+        if s["stages"]:
+            lines.append("")
+            lines.append("Stages")
+            scols = [
+                ("line_stretch_time_s", "line stretch t [s]", ".3f"),
+                ("line_stretch_speed_mps", "line stretch V [m/s]", ".2f"),
+                ("peak_riser_force_n", "peak riser force [kN]", ".2f"),
+                ("peak_riser_force_time_s", "at t [s]", ".3f"),
+                ("peak_canopy_q_pa", "peak canopy q [Pa]", ".0f"),
+                ("peak_axial_g", "peak axial [g]", ".2f"),
+            ]
+            wn = max([len("stage"), *(len(st["name"]) for st in s["stages"])])
+            lines.append(
+                f"  {'stage':<{wn}}" + "".join(f"  {lab:>{len(lab)}}" for _, lab, _ in scols)
+            )
+            for st in s["stages"]:
+                row = f"  {st['name']:<{wn}}"
+                for key, lab, fmt in scols:
+                    v = st[key] / 1000.0 if key == "peak_riser_force_n" else st[key]
+                    row += f"  {val(v, fmt):>{len(lab)}}"
+                lines.append(row)
+        return "\n".join(lines)
+
+    def report(self) -> str:
+        """Header, event table and summary: what :meth:`all_info` prints."""
+        opts = self.options
+        method = opts.get("method", "dopri5")
+        detail = f"rtol={opts['rtol']:g}" if method == "dopri5" and "rtol" in opts else ""
+        if method == "rk4" and "h" in opts:
+            detail = f"h={opts['h']:g} s"
+        head = f"chutesim trajectory {self.name!r}: {self.model}, {method}"
+        head += f" ({detail})" if detail else ""
+        return "\n".join(
+            [head, "", "Events", self.event_table(), "", "Summary", self.summary_text()]
+        )
+
+    def __str__(self) -> str:
+        return self.report()
+
+    def info(self) -> None:
+        """Prints the summary."""
+        print(self.summary_text())
+
+    def all_info(self) -> None:
+        """Prints the event table and the summary (RocketPy's ``all_info`` style)."""
+        print(self.report())
+
+    # -- export --------------------------------------------------------------------------------
+
+    def to_dict(self, *, lists: bool = False) -> dict[str, Any]:
+        """Everything as a dict: status, message, summary, events, units, ``t_s``, channels,
+        states and state names. Arrays are numpy copies, or lists with ``lists=True`` (then
+        ``json.dumps(..)`` works, with NaN as ``null``)."""
+
+        def arr(a: np.ndarray) -> Any:
+            return a.tolist() if lists else np.array(a)
+
+        out: dict[str, Any] = {
+            "name": self.name,
+            "model": self.model,
+            "status": self.status,
+            "status_code": self.status_code,
+            "message": self.message,
+            "summary": self.summary(),
+            "events": [
+                {
+                    "name": e.name,
+                    "kind": e.kind,
+                    "t_s": e.t_s,
+                    "values": dict(e.values),
+                    "state": arr(e.state),
+                }
+                for e in self.events
+            ],
+            "units": self.units,
+            "t_s": arr(self._t),
+            "channels": {k: arr(v) for k, v in self._channels.items()},
+            "states": arr(self._states),
+            "state_names": list(self.state_names),
+        }
+        return _json_safe(out) if lists else out
+
+    def to_csv(self, path: str | Path, channels: Sequence[str] | None = None) -> Path:
+        """Writes ``t_s`` and the channels (default: all) as CSV with a ``name [unit]`` header
+        line; returns the path."""
+        names = list(channels) if channels is not None else self.channels
+        for n in names:
+            self[n]  # KeyError naming the available channels
+        names = [n for n in names if n not in _TIME_NAMES]
+        p = Path(path)
+        data = np.column_stack([self._t, *(self._channels[n] for n in names)])
+        units = self.units
+        header = ",".join(f"{n} [{units[n]}]" for n in ["t_s", *names])
+        np.savetxt(p, data, delimiter=",", header=header, comments="", fmt="%.12g")
+        return p
+
+    def to_pandas(self) -> pandas.DataFrame:
+        """A pandas DataFrame: column ``t_s`` and one per channel (units in ``df.attrs``)."""
+        try:
+            import pandas as pd
+        except ImportError as exc:
+            raise ImportError(
+                "Trajectory.to_pandas() needs pandas, which is not installed: pip install pandas"
+            ) from exc
+        df = pd.DataFrame(
+            {"t_s": np.array(self._t), **{k: np.array(v) for k, v in self._channels.items()}}
+        )
+        df.attrs["units"] = self.units
+        df.attrs["status"] = self.status
+        df.attrs["scenario"] = self.name
+        return df
+
+    def save_plots(self, directory: str | Path) -> list[Path]:
+        """Writes the standard PNGs (see :func:`chutesim.plots.save_all`)."""
+        from .plots import save_all
+
+        return save_all(self, directory)
