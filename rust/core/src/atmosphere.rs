@@ -261,8 +261,9 @@ impl Gravity {
 
     /// Checked constant gravity; `field` names the scenario entry in errors.
     pub fn constant(field: &str, g_mps2: f64) -> CoreResult<Self> {
+        // Zero is allowed: gravity-free check cases (conservation, drag-only flight).
         Ok(Gravity::Constant {
-            g_mps2: crate::error::positive(field, g_mps2)?,
+            g_mps2: crate::error::non_negative(field, g_mps2)?,
         })
     }
 

@@ -2,7 +2,8 @@
 
 use crate::config::{ModelKind, ScenarioConfig};
 use crate::dynamics::nine::NineDof;
-use crate::error::{CoreError, CoreResult};
+use crate::dynamics::twelve::TwelveDof;
+use crate::error::CoreResult;
 use crate::mission::{simulate, SimOptions, SimResult};
 use crate::model::Model;
 
@@ -16,10 +17,6 @@ pub fn fly(cfg: &ScenarioConfig, opts: &SimOptions) -> CoreResult<SimResult> {
 pub fn fly_model(model: Model, opts: &SimOptions) -> CoreResult<SimResult> {
     match model.kind {
         ModelKind::NineDof => simulate(&NineDof::new(model), opts),
-        ModelKind::TwelveDof => Err(CoreError::value(
-            "model",
-            "12dof",
-            "the 12-DOF model is not available in this build",
-        )),
+        ModelKind::TwelveDof => simulate(&TwelveDof::new(model), opts),
     }
 }

@@ -5,6 +5,7 @@
 
 pub mod forebody;
 pub mod nine;
+pub mod twelve;
 
 use nalgebra::SVector;
 
