@@ -86,7 +86,7 @@ class Gravity(Tagged):
     """``kind="constant"`` (``g_mps2``) or ``"inverse_square"`` (``mu_m3_s2``, ``radius_m``)."""
 
     kind: str = fld(StrT(), "constant")
-    g_mps2: float | None = fld(FloatT(">0", optional=True), None)
+    g_mps2: float | None = fld(FloatT(">=0", optional=True), None)
     mu_m3_s2: float | None = fld(FloatT(">0", optional=True), None)
     radius_m: float | None = fld(FloatT(">0", optional=True), None)
 
