@@ -13,9 +13,19 @@ const MIN_AIRSPEED_MPS: f64 = 1e-6;
 pub struct AeroAngles {
     /// Total angle of attack, rad, in [0, pi].
     pub alpha_total: f64,
-    /// Angle of attack atan2(w, u) and sideslip asin(v / V), rad.
-    pub alpha: f64,
-    pub beta: f64,
+}
+
+/// Angle of attack atan2(w, u) and sideslip asin(v / V), rad, of an air-relative velocity in
+/// body axes (outputs only: the loads use the total angle of attack).
+pub fn alpha_beta(v_rel: &Vector3<f64>) -> (f64, f64) {
+    let speed = v_rel.norm();
+    if speed < MIN_AIRSPEED_MPS {
+        return (0.0, 0.0);
+    }
+    (
+        v_rel.z.atan2(v_rel.x),
+        (v_rel.y / speed).clamp(-1.0, 1.0).asin(),
+    )
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -77,11 +87,7 @@ pub fn forebody_loads(
     ForebodyLoads {
         force,
         moment,
-        angles: AeroAngles {
-            alpha_total,
-            alpha: v_rel.z.atan2(v_rel.x),
-            beta: (v_rel.y / speed).clamp(-1.0, 1.0).asin(),
-        },
+        angles: AeroAngles { alpha_total },
         mach,
         q_pa: q,
     }

@@ -5,8 +5,8 @@
 
 use nalgebra::SVector;
 
-use crate::dynamics::{CanopyMode, Dynamics, EventValues, Mode, Observation};
-use crate::error::CoreResult;
+use crate::dynamics::{CanopyMode, Dynamics, EventValues, Loads, Mode, Observation};
+use crate::error::{CoreError, CoreResult};
 use crate::integrator::{find_root, Method, Stepper};
 use crate::model::{Action, Model, Quantity, Trigger};
 
@@ -213,22 +213,27 @@ struct Runner<'a, const N: usize, D: Dynamics<N>> {
 impl<'a, const N: usize, D: Dynamics<N>> Runner<'a, N, D> {
     fn observe_and_track(&mut self, t: f64, y: &SVector<f64, N>) -> Observation {
         let obs = self.dynamics.observe(&self.mode, t, y);
+        self.track(t, &Loads::from_observation(&obs));
+        obs
+    }
+
+    /// Updates the running peaks and apex with the loads at time t.
+    fn track(&mut self, t: f64, loads: &Loads) {
         let s = &mut self.summary;
-        let g = obs.axial_accel_mps2.abs() / G0;
+        let g = loads.axial_accel_mps2.abs() / G0;
         raise_peak(&mut s.peak_axial_g, g);
-        raise_peak(&mut s.peak_q_pa, obs.q_pa);
-        if raise_peak(&mut s.apex_alt_m, -obs.position_m[2]) {
+        raise_peak(&mut s.peak_q_pa, loads.q_pa);
+        if raise_peak(&mut s.apex_alt_m, loads.alt_m) {
             s.apex_time_s = t;
         }
         if let Some(cm) = self.mode.canopy {
             let st = &mut s.stages[cm.stage];
-            if raise_peak(&mut st.peak_riser_force_n, obs.riser_force_n) {
+            if raise_peak(&mut st.peak_riser_force_n, loads.riser_force_n) {
                 st.peak_riser_force_time_s = t;
             }
-            raise_peak(&mut st.peak_canopy_q_pa, obs.canopy_q_pa);
+            raise_peak(&mut st.peak_canopy_q_pa, loads.canopy_q_pa);
             raise_peak(&mut st.peak_axial_g, g);
         }
-        obs
     }
 
     fn record(&mut self, t: f64, y: &SVector<f64, N>, obs: Observation) {
@@ -502,6 +507,11 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
     opts: &SimOptions,
 ) -> CoreResult<SimResult> {
     let model = dynamics.model();
+    if let OutputMode::Interval(dt) = opts.output {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(CoreError::value("dt_out", dt, "must be finite and > 0"));
+        }
+    }
     let y0 = dynamics.initial_state();
     let mut stepper = Stepper::new(opts.method, 0.0, y0)?;
     let recording = match opts.output {
@@ -564,9 +574,17 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
                 );
             }
             let deadline = run.next_deadline();
+            // The RHS remembers its last evaluation: DOPRI5's FSAL stage (and RK4's Hermite
+            // end derivative) is evaluated at the accepted point, so the step-end loads come
+            // free instead of from another evaluation.
+            let mut last: Option<(f64, SVector<f64, N>, Loads)> = None;
             {
                 let mode = run.mode;
-                let mut rhs = |tt: f64, yy: &SVector<f64, N>| dynamics.derivative(&mode, tt, yy);
+                let mut rhs = |tt: f64, yy: &SVector<f64, N>| {
+                    let (dy, loads) = dynamics.derivative_with_loads(&mode, tt, yy);
+                    last = Some((tt, *yy, loads));
+                    dy
+                };
                 if let Err(e) = stepper.step(&mut rhs, deadline) {
                     let msg = e.to_string();
                     let status = if msg.contains("finite") {
@@ -672,8 +690,13 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
                     run.record_grid(&stepper, t1);
                     t = t1;
                     y = y1;
-                    let obs = run.observe_and_track(t1, &y1);
+                    let loads = match last {
+                        Some((tl, yl, l)) if tl == t1 && yl == y1 => l,
+                        _ => dynamics.derivative_with_loads(&run.mode, t1, &y1).1,
+                    };
+                    run.track(t1, &loads);
                     if run.opts.output == OutputMode::Steps {
+                        let obs = dynamics.observe(&run.mode, t1, &y1);
                         run.record(t1, &y1, obs);
                     }
                     if t1 >= deadline {

@@ -301,10 +301,10 @@ impl Model {
 
 fn compile_environment(cfg: &ScenarioConfig) -> CoreResult<Environment> {
     let e = &cfg.environment;
-    let atmosphere = Atmosphere::new(finite(
-        "environment.temperature_offset_k",
-        e.temperature_offset_k,
-    )?)?;
+    let offset = finite("environment.temperature_offset_k", e.temperature_offset_k)?;
+    let atmosphere = Atmosphere::new(offset).map_err(|err| {
+        CoreError::value("environment.temperature_offset_k", offset, err.to_string())
+    })?;
     let gravity = match e.gravity {
         GravityConfig::Constant { g_mps2 } => {
             Gravity::constant("environment.gravity.g_mps2", g_mps2)?
@@ -570,7 +570,8 @@ fn compile_release(cfg: &ScenarioConfig, env: &Environment) -> CoreResult<Releas
     let air = env.air(alt);
     let speed = match (r.mach, r.speed_mps) {
         (Some(m), None) => positive("release.mach", m)? * air.speed_of_sound_mps,
-        (None, Some(v)) => positive("release.speed_mps", v)?,
+        // Zero is allowed: a drop from rest (the NESC check cases).
+        (None, Some(v)) => non_negative("release.speed_mps", v)?,
         (Some(m), Some(_)) => {
             return Err(CoreError::value(
                 "release.mach",

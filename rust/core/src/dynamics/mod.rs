@@ -108,11 +108,43 @@ pub struct Observation {
     pub riser_strain: f64,
 }
 
+/// The few load quantities the summary tracks at every step (peaks, apex), available from
+/// any RHS evaluation at no extra cost.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Loads {
+    pub alt_m: f64,
+    pub q_pa: f64,
+    pub axial_accel_mps2: f64,
+    pub riser_force_n: f64,
+    pub canopy_q_pa: f64,
+}
+
+impl Loads {
+    pub fn from_observation(o: &Observation) -> Loads {
+        Loads {
+            alt_m: -o.position_m[2],
+            q_pa: o.q_pa,
+            axial_accel_mps2: o.axial_accel_mps2,
+            riser_force_n: o.riser_force_n,
+            canopy_q_pa: o.canopy_q_pa,
+        }
+    }
+}
+
 /// A model of the forebody-canopy system with an N-component state.
 pub trait Dynamics<const N: usize>: Sync {
     fn model(&self) -> &Model;
     fn initial_state(&self) -> SVector<f64, N>;
-    fn derivative(&self, mode: &Mode, t: f64, y: &SVector<f64, N>) -> SVector<f64, N>;
+    /// The state derivative, with the tracked loads of the same evaluation.
+    fn derivative_with_loads(
+        &self,
+        mode: &Mode,
+        t: f64,
+        y: &SVector<f64, N>,
+    ) -> (SVector<f64, N>, Loads);
+    fn derivative(&self, mode: &Mode, t: f64, y: &SVector<f64, N>) -> SVector<f64, N> {
+        self.derivative_with_loads(mode, t, y).0
+    }
     fn observe(&self, mode: &Mode, t: f64, y: &SVector<f64, N>) -> Observation;
     fn event_values(&self, mode: &Mode, y: &SVector<f64, N>) -> EventValues;
     /// The state just after `stage`'s canopy appears at line stretch (trailing along the local

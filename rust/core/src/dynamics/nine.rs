@@ -12,7 +12,7 @@ use crate::aero::canopy_loads;
 use crate::dynamics::forebody::{
     angular_acceleration, event_values, own_loads, write_rigid_body, Kinematics,
 };
-use crate::dynamics::{Dynamics, EventValues, Mode, Observation};
+use crate::dynamics::{Dynamics, EventValues, Loads, Mode, Observation};
 use crate::frames::{canopy_angles, dcm_pf_from_gamma, euler_from_dcm_if};
 use crate::model::{Model, StageModel};
 use crate::state::{fb, nine, State9};
@@ -63,6 +63,7 @@ fn swing(y: &State9) -> Swing {
 struct Evaluation {
     dy: State9,
     obs: Observation,
+    loads: Loads,
 }
 
 impl NineDof {
@@ -77,6 +78,7 @@ impl NineDof {
         let mut dy = State9::zeros();
         let mut obs = Observation::default();
         let mut riser_force = 0.0;
+        let mut canopy_q = 0.0;
 
         if let Some(cm) = mode.canopy {
             let stage = &m.stages[cm.stage];
@@ -107,6 +109,7 @@ impl NineDof {
                 fraction,
             );
             let f_p = c_pf.transpose() * loads.force;
+            canopy_q = loads.q_pa;
             let m_eff = stage.mass_kg + added_mass(stage, air_p.density_kg_m3, fraction);
             // Specific external forces (gravity acts on the canopy's own mass only).
             let a_p_ext = (f_p + own.gravity_f * stage.mass_kg) / m_eff;
@@ -183,8 +186,9 @@ impl NineDof {
             obs.airspeed_mps = v_rel.norm();
             obs.mach = own.aero.mach;
             obs.q_pa = own.aero.q_pa;
-            obs.alpha_rad = own.aero.angles.alpha;
-            obs.beta_rad = own.aero.angles.beta;
+            let (alpha, beta) = crate::aero::alpha_beta(&(kin.velocity - own.wind_f));
+            obs.alpha_rad = alpha;
+            obs.beta_rad = beta;
             obs.alpha_total_rad = own.aero.angles.alpha_total;
             // Specific force: everything but gravity, over the forebody's mass.
             obs.axial_accel_mps2 = force.x / mf;
@@ -194,7 +198,14 @@ impl NineDof {
                 obs.stage = -1.0;
             }
         }
-        Evaluation { dy, obs }
+        let loads = Loads {
+            alt_m: kin.alt_m,
+            q_pa: own.aero.q_pa,
+            axial_accel_mps2: force.x / mf,
+            riser_force_n: riser_force,
+            canopy_q_pa: canopy_q,
+        };
+        Evaluation { dy, obs, loads }
     }
 }
 
@@ -237,8 +248,9 @@ impl Dynamics<{ nine::N }> for NineDof {
         y
     }
 
-    fn derivative(&self, mode: &Mode, t: f64, y: &State9) -> State9 {
-        self.evaluate(mode, t, y, false).dy
+    fn derivative_with_loads(&self, mode: &Mode, t: f64, y: &State9) -> (State9, Loads) {
+        let ev = self.evaluate(mode, t, y, false);
+        (ev.dy, ev.loads)
     }
 
     fn observe(&self, mode: &Mode, t: f64, y: &State9) -> Observation {

@@ -69,7 +69,7 @@ use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
 
 use crate::aero::canopy_loads;
 use crate::dynamics::forebody::{event_values, own_loads, write_rigid_body, Kinematics};
-use crate::dynamics::{CanopyMode, Dynamics, EventValues, Mode, Observation};
+use crate::dynamics::{CanopyMode, Dynamics, EventValues, Loads, Mode, Observation};
 use crate::frames::{canopy_angles, dcm_pf, euler_from_dcm_if, quat_derivative, quat_from_slice};
 use crate::model::{Model, StageModel};
 use crate::state::{fb, twelve, State12};
@@ -302,6 +302,7 @@ fn added_mass(stage: &StageModel, rho: f64, fraction: f64) -> f64 {
 struct Evaluation {
     dy: State12,
     obs: Observation,
+    loads: Loads,
 }
 
 impl TwelveDof {
@@ -316,6 +317,7 @@ impl TwelveDof {
         let mut dy = State12::zeros();
         let mut obs = Observation::default();
         let mut riser_force = 0.0;
+        let mut canopy_q = 0.0;
 
         if let Some(cm) = mode.canopy {
             let stage = &m.stages[cm.stage];
@@ -342,6 +344,7 @@ impl TwelveDof {
                 fraction,
             );
             let m_eff = stage.mass_kg + added_mass(stage, air_c.density_kg_m3, fraction);
+            canopy_q = loads.q_pa;
 
             // Riser tension: +T u on the forebody, -T u on the canopy.
             let tension = riser.tension(geo.d, geo.d_dot);
@@ -420,8 +423,9 @@ impl TwelveDof {
             obs.airspeed_mps = v_rel.norm();
             obs.mach = own.aero.mach;
             obs.q_pa = own.aero.q_pa;
-            obs.alpha_rad = own.aero.angles.alpha;
-            obs.beta_rad = own.aero.angles.beta;
+            let (alpha, beta) = crate::aero::alpha_beta(&(kin.velocity - own.wind_f));
+            obs.alpha_rad = alpha;
+            obs.beta_rad = beta;
             obs.alpha_total_rad = own.aero.angles.alpha_total;
             // Specific force: everything but gravity, over the forebody's mass.
             obs.axial_accel_mps2 = force.x / mf;
@@ -431,7 +435,14 @@ impl TwelveDof {
                 obs.stage = -1.0;
             }
         }
-        Evaluation { dy, obs }
+        let loads = Loads {
+            alt_m: kin.alt_m,
+            q_pa: own.aero.q_pa,
+            axial_accel_mps2: force.x / mf,
+            riser_force_n: riser_force,
+            canopy_q_pa: canopy_q,
+        };
+        Evaluation { dy, obs, loads }
     }
 
     /// Riser direction (base toward confluence) of the attached canopy, F axes.
@@ -472,8 +483,9 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
         y
     }
 
-    fn derivative(&self, mode: &Mode, t: f64, y: &State12) -> State12 {
-        self.evaluate(mode, t, y, false).dy
+    fn derivative_with_loads(&self, mode: &Mode, t: f64, y: &State12) -> (State12, Loads) {
+        let ev = self.evaluate(mode, t, y, false);
+        (ev.dy, ev.loads)
     }
 
     fn observe(&self, mode: &Mode, t: f64, y: &State12) -> Observation {

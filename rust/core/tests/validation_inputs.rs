@@ -1,0 +1,452 @@
+//! Bad inputs: every one gives `Err(CoreError::...)` naming the offending field, before any
+//! integration, and never a panic.
+
+mod common;
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use chutesim_core::config::ScenarioConfig;
+use chutesim_core::integrator::Method;
+use chutesim_core::mission::{OutputMode, SimOptions};
+use chutesim_core::run::fly;
+use chutesim_core::CoreError;
+use common::*;
+use serde_json::{json, Value};
+
+/// Flies `cfg` and returns its error; fails the test on a panic or on `Ok`.
+fn fly_err_with(cfg: &ScenarioConfig, method: Method) -> CoreError {
+    let opts = SimOptions::new(method, OutputMode::None);
+    match catch_unwind(AssertUnwindSafe(|| fly(cfg, &opts))) {
+        Err(_) => panic!("the core panicked on a bad input"),
+        Ok(Ok(r)) => panic!("a bad input was accepted (flew to {:?})", r.status),
+        Ok(Err(e)) => e,
+    }
+}
+
+fn fly_err(cfg: &ScenarioConfig) -> CoreError {
+    fly_err_with(cfg, dopri(1e-8))
+}
+
+/// The error of a scenario given as JSON (parse or compile), never a panic.
+fn json_err(v: &Value) -> CoreError {
+    let text = v.to_string();
+    match catch_unwind(|| ScenarioConfig::from_json(&text)) {
+        Err(_) => panic!("the parser panicked"),
+        Ok(Err(e)) => e,
+        Ok(Ok(cfg)) => fly_err(&cfg),
+    }
+}
+
+/// Asserts an `InvalidValue` naming `field`.
+fn assert_value_err(e: &CoreError, field: &str) {
+    match e {
+        CoreError::InvalidValue { field: f, .. } if f == field => {}
+        _ => panic!("expected InvalidValue for `{field}`, got {e:?}"),
+    }
+    assert!(
+        e.to_string().contains(field),
+        "message does not name it: {e}"
+    );
+}
+
+fn assert_table_err(e: &CoreError, field: &str, reason_has: &str) {
+    match e {
+        CoreError::InvalidTable { field: f, reason } if f == field => {
+            assert!(
+                reason.contains(reason_has),
+                "reason `{reason}` lacks `{reason_has}`"
+            )
+        }
+        _ => panic!("expected InvalidTable for `{field}`, got {e:?}"),
+    }
+    assert!(
+        e.to_string().contains(field),
+        "message does not name it: {e}"
+    );
+}
+
+fn assert_events_err(e: &CoreError, field: &str, reason_has: &str) {
+    match e {
+        CoreError::InvalidEvents { field: f, reason } if f == field => {
+            assert!(
+                reason.contains(reason_has),
+                "reason `{reason}` lacks `{reason_has}`"
+            )
+        }
+        _ => panic!("expected InvalidEvents for `{field}`, got {e:?}"),
+    }
+}
+
+fn assert_parse_err(e: &CoreError, has: &str) {
+    match e {
+        CoreError::Parse(m) => assert!(m.contains(has), "parse message `{m}` lacks `{has}`"),
+        _ => panic!("expected Parse, got {e:?}"),
+    }
+}
+
+#[test]
+fn the_notional_case_itself_is_valid() {
+    let opts = SimOptions::new(dopri(1e-8), OutputMode::None);
+    assert!(fly(&notional(), &opts).is_ok());
+}
+
+#[test]
+fn nan_mass() {
+    // JSON has no NaN: it reaches the core from code (or a dispersion) and is caught there.
+    let mut cfg = notional();
+    cfg.forebody.structure_mass_kg = f64::NAN;
+    assert_value_err(&fly_err(&cfg), "forebody.structure_mass_kg");
+    let mut cfg = notional();
+    cfg.stages[0].mass_kg = f64::NAN;
+    assert_value_err(&fly_err(&cfg), "stages[0].mass_kg");
+    // In JSON text a NaN literal (or a null) is a parse error.
+    let text = notional()
+        .to_json()
+        .replace("\"structure_mass_kg\":1040.0", "\"structure_mass_kg\":NaN");
+    assert!(text.contains("NaN"));
+    assert!(matches!(
+        ScenarioConfig::from_json(&text),
+        Err(CoreError::Parse(_))
+    ));
+    let mut v = notional_json();
+    v["forebody"]["structure_mass_kg"] = Value::Null;
+    assert_parse_err(&json_err(&v), "null");
+}
+
+#[test]
+fn negative_or_zero_inertia() {
+    for (key, field) in [
+        ("ixx_kgm2", "forebody.ixx_kgm2"),
+        ("iyy_kgm2", "forebody.iyy_kgm2"),
+        ("izz_kgm2", "forebody.izz_kgm2"),
+    ] {
+        for bad in [-1.0, 0.0] {
+            let mut v = notional_json();
+            v["forebody"][key] = json!(bad);
+            assert_value_err(&json_err(&v), field);
+        }
+    }
+    let mut v = notional_json();
+    v["stages"][1]["roll_inertia_kgm2"] = json!(-60.0);
+    assert_value_err(&json_err(&v), "stages[1].roll_inertia_kgm2");
+}
+
+#[test]
+fn non_increasing_table_grid() {
+    // A repeated alpha (row) node: the first table built on the grid, CA, reports it.
+    let mut v = notional_json();
+    v["forebody"]["aero"]["alpha_deg"][3] = json!(4.0);
+    let e = json_err(&v);
+    assert_table_err(
+        &e,
+        "forebody.aero.ca",
+        "row grid is not strictly increasing",
+    );
+    assert!(e.to_string().contains("row[3]"), "{e}");
+    // A decreasing Mach (column) node.
+    let mut v = notional_json();
+    v["forebody"]["aero"]["mach"][8] = json!(1.05);
+    assert_table_err(&json_err(&v), "forebody.aero.ca", "column grid");
+    // The canopy's CT Mach grid.
+    let mut v = notional_json();
+    v["stages"][1]["ct_mach"][2] = json!(0.3);
+    assert_table_err(&json_err(&v), "stages[1].ct", "not strictly increasing");
+    // The inflation shape's tau grid.
+    let mut v = notional_json();
+    v["stages"][0]["inflation"]["tau"][4] = json!(0.6);
+    assert_table_err(
+        &json_err(&v),
+        "stages[0].inflation",
+        "not strictly increasing",
+    );
+}
+
+#[test]
+fn wrong_table_shape() {
+    // CA with one row missing.
+    let mut v = notional_json();
+    v["forebody"]["aero"]["ca"].as_array_mut().unwrap().pop();
+    assert_table_err(&json_err(&v), "forebody.aero.ca", "rows");
+    // CN with one row one entry short.
+    let mut v = notional_json();
+    v["forebody"]["aero"]["cn"][5].as_array_mut().unwrap().pop();
+    assert_table_err(&json_err(&v), "forebody.aero.cn", "values[5]");
+    // CT with one value fewer than its Mach grid.
+    let mut v = notional_json();
+    v["stages"][0]["ct"].as_array_mut().unwrap().pop();
+    assert_table_err(&json_err(&v), "stages[0].ct", "values");
+    // A NaN coefficient (from code).
+    let mut cfg = notional();
+    cfg.forebody.aero.cm[4][2] = f64::NAN;
+    assert_table_err(&fly_err(&cfg), "forebody.aero.cm", "values[4][2]");
+    // An empty grid.
+    let mut v = notional_json();
+    v["forebody"]["aero"]["alpha_deg"] = json!([]);
+    v["forebody"]["aero"]["ca"] = json!([]);
+    assert_table_err(&json_err(&v), "forebody.aero.ca", "empty");
+}
+
+#[test]
+fn riser_length_not_positive() {
+    for bad in [0.0, -13.0] {
+        let mut v = notional_json();
+        v["stages"][1]["riser_length_m"] = json!(bad);
+        assert_value_err(&json_err(&v), "stages[1].riser_length_m");
+    }
+    let mut cfg = notional();
+    cfg.stages[0].riser_length_m = f64::INFINITY;
+    assert_value_err(&fly_err(&cfg), "stages[0].riser_length_m");
+}
+
+#[test]
+fn unknown_field_is_a_parse_error() {
+    let mut v = notional_json();
+    v["stages"][1]["riser_lenght_m"] = json!(13.0);
+    assert_parse_err(&json_err(&v), "riser_lenght_m");
+    let mut v = notional_json();
+    v["release"]["altitude_m"] = json!(60.0);
+    assert_parse_err(&json_err(&v), "altitude_m");
+    let mut v = notional_json();
+    v["colour"] = json!("red");
+    assert_parse_err(&json_err(&v), "colour");
+    // A missing required field and a wrong type are parse errors too.
+    let mut v = notional_json();
+    v["forebody"].as_object_mut().unwrap().remove("ixx_kgm2");
+    assert_parse_err(&json_err(&v), "ixx_kgm2");
+    let mut v = notional_json();
+    v["release"]["alt_m"] = json!("sixty");
+    assert_parse_err(&json_err(&v), "invalid type");
+    assert!(matches!(
+        ScenarioConfig::from_json("{ not json"),
+        Err(CoreError::Parse(_))
+    ));
+}
+
+#[test]
+fn event_with_unknown_stage() {
+    let mut v = notional_json();
+    v["events"][0]["action"]["stage"] = json!("drogue");
+    assert_events_err(&json_err(&v), "events[0].action.stage", "drogue");
+    let mut v = notional_json();
+    v["events"][2]["trigger"]["event"] = json!("release_9");
+    assert_events_err(&json_err(&v), "events[2].trigger.event", "release_9");
+}
+
+#[test]
+fn stage_two_line_stretch_before_stage_one() {
+    let mut v = notional_json();
+    // The descent canopy (stage 1) before the lifting one (stage 0, at 0.7 s).
+    v["events"][2]["trigger"] = json!({"kind": "time", "t_s": 0.5});
+    assert_events_err(&json_err(&v), "events[2].trigger", "comes before");
+    // A stage released before its own line stretch.
+    let mut v = notional_json();
+    v["events"][1]["trigger"] = json!({"kind": "time", "t_s": 0.3});
+    v["events"][2]["trigger"] = json!({"kind": "time", "t_s": 5.1});
+    assert_events_err(
+        &json_err(&v),
+        "events[1].trigger",
+        "before its line stretch",
+    );
+    // The same stage line-stretched twice.
+    let mut v = notional_json();
+    v["events"][2]["action"]["stage"] = json!("lifting");
+    assert_events_err(&json_err(&v), "events[2].action", "twice");
+}
+
+#[test]
+fn after_event_cycle() {
+    let mut v = notional_json();
+    v["events"][1]["trigger"] =
+        json!({"kind": "after_event", "event": "line_stretch_2", "dt_s": 0.1});
+    let e = json_err(&v);
+    match &e {
+        CoreError::InvalidEvents { field, reason } => {
+            assert!(
+                field.starts_with("events[") && field.ends_with("].trigger.event"),
+                "{e}"
+            );
+            assert!(reason.contains("cycle"), "{e}");
+        }
+        _ => panic!("expected InvalidEvents, got {e:?}"),
+    }
+    // An event waiting for itself.
+    let mut v = notional_json();
+    v["events"][2]["trigger"]["event"] = json!("line_stretch_2");
+    assert_events_err(&json_err(&v), "events[2].trigger.event", "itself");
+}
+
+#[test]
+fn both_or_neither_of_mach_and_speed() {
+    let mut v = notional_json();
+    v["release"]["speed_mps"] = json!(320.0);
+    let e = json_err(&v);
+    assert_value_err(&e, "release.mach");
+    assert!(e.to_string().contains("exactly one"), "{e}");
+    let mut v = notional_json();
+    v["release"].as_object_mut().unwrap().remove("mach");
+    assert_value_err(&json_err(&v), "release.mach");
+}
+
+#[test]
+fn other_out_of_domain_values() {
+    let cases: Vec<(&str, Value, &str)> = vec![
+        ("/release/alt_m", json!(-5.0), "release.alt_m"),
+        ("/release/mach", json!(0.0), "release.mach"),
+        ("/end/t_max_s", json!(0.0), "end.t_max_s"),
+        (
+            "/end/max_canopy_swing_deg",
+            json!(90.0),
+            "end.max_canopy_swing_deg",
+        ),
+        (
+            "/forebody/cm_to_base_m",
+            json!(3.7),
+            "forebody.cm_to_base_m",
+        ),
+        ("/forebody/ref_area_m2", json!(-0.1), "forebody.ref_area_m2"),
+        ("/stages/0/ct_scale", json!(-1.0), "stages[0].ct_scale"),
+        ("/stages/1/name", json!("lifting"), "stages[1].name"),
+        (
+            "/stages/0/inflation/fill_constant",
+            json!(0.0),
+            "stages[0].inflation.fill_constant",
+        ),
+        (
+            "/environment",
+            json!({"gravity": {"kind": "constant", "g_mps2": -9.8}}),
+            "environment.gravity.g_mps2",
+        ),
+    ];
+    for (pointer, bad, field) in cases {
+        let mut v = notional_json();
+        let (parent, key) = pointer.rsplit_once('/').unwrap();
+        let target = if parent.is_empty() {
+            &mut v
+        } else {
+            v.pointer_mut(parent).unwrap()
+        };
+        match target {
+            Value::Object(m) => {
+                m.insert(key.to_string(), bad);
+            }
+            Value::Array(a) => a[key.parse::<usize>().unwrap()] = bad,
+            _ => unreachable!(),
+        }
+        assert_value_err(&json_err(&v), field);
+    }
+}
+
+/// A temperature offset that makes the air colder than 0 K somewhere is refused, and the error
+/// must name the scenario's field (`environment.temperature_offset_k`).
+#[test]
+fn too_cold_temperature_offset() {
+    let mut v = notional_json();
+    v["environment"] = json!({"temperature_offset_k": -400.0});
+    assert_value_err(&json_err(&v), "environment.temperature_offset_k");
+}
+
+#[test]
+fn bad_integrator_settings() {
+    let cfg = notional();
+    let bad = [
+        (
+            Method::Dopri5 {
+                rtol: 0.0,
+                atol: 1e-9,
+                h_max: 0.1,
+                h_init: 0.0,
+            },
+            "rtol",
+        ),
+        (
+            Method::Dopri5 {
+                rtol: 1e-8,
+                atol: f64::NAN,
+                h_max: 0.1,
+                h_init: 0.0,
+            },
+            "atol",
+        ),
+        (
+            Method::Dopri5 {
+                rtol: 1e-8,
+                atol: 1e-9,
+                h_max: -1.0,
+                h_init: 0.0,
+            },
+            "h_max",
+        ),
+        (Method::Rk4 { h: 0.0 }, "h"),
+        (Method::Rk4 { h: f64::INFINITY }, "h"),
+    ];
+    for (m, field) in bad {
+        assert_value_err(&fly_err_with(&cfg, m), field);
+    }
+}
+
+/// The output interval is an input too: a zero, negative or NaN spacing must be refused.
+#[test]
+fn bad_output_interval() {
+    let cfg = notional();
+    for dt in [0.0, -0.1, f64::NAN] {
+        let opts = SimOptions::new(dopri(1e-8), OutputMode::Interval(dt));
+        assert!(fly(&cfg, &opts).is_err(), "Interval({dt}) accepted");
+    }
+}
+
+/// Paths (JSON pointers) of the numeric leaves of a document; of each array only the first and
+/// last elements.
+fn numeric_leaves(v: &Value, path: String, out: &mut Vec<String>) {
+    match v {
+        Value::Number(_) => out.push(path),
+        Value::Object(m) => {
+            for (k, x) in m {
+                numeric_leaves(x, format!("{path}/{k}"), out);
+            }
+        }
+        Value::Array(a) => {
+            let n = a.len();
+            for i in [0, n.saturating_sub(1)] {
+                if i < n && (i == 0 || n > 1) {
+                    numeric_leaves(&a[i], format!("{path}/{i}"), out);
+                }
+            }
+        }
+        _ => {}
+    }
+}
+
+/// Every numeric entry of the notional case set to an extreme value either flies (to some
+/// status) or gives an error: the core never panics.
+#[test]
+fn extreme_values_never_panic() {
+    let base = notional_json();
+    let mut leaves = Vec::new();
+    numeric_leaves(&base, String::new(), &mut leaves);
+    assert!(leaves.len() > 80, "{} leaves", leaves.len());
+    let mut opts = SimOptions::new(dopri(1e-6), OutputMode::None);
+    opts.max_steps = 20_000;
+    let (mut n_err, mut n_ok, mut panics) = (0, 0, Vec::new());
+    for path in &leaves {
+        for bad in [-1.0, 0.0, 1e300] {
+            let mut v = base.clone();
+            *v.pointer_mut(path).unwrap() = json!(bad);
+            let Ok(cfg) = ScenarioConfig::from_json(&v.to_string()) else {
+                n_err += 1;
+                continue;
+            };
+            match catch_unwind(AssertUnwindSafe(|| fly(&cfg, &opts))) {
+                Err(_) => panics.push(format!("{path} = {bad}")),
+                Ok(Err(_)) => n_err += 1,
+                Ok(Ok(_)) => n_ok += 1,
+            }
+        }
+    }
+    eprintln!(
+        "extreme values: {} cases over {} leaves: {n_err} errors, {n_ok} flights, {} panics",
+        3 * leaves.len(),
+        leaves.len(),
+        panics.len()
+    );
+    assert!(panics.is_empty(), "panics: {panics:?}");
+}
