@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-import importlib.machinery
 import json
 import subprocess
 import sys
-import types
 from pathlib import Path
 
 import numpy as np
 import pytest
+
 from chutesim import Scenario, cli, simulate
 
 SUMMARY_KEYS = {
@@ -184,26 +183,6 @@ def test_compare(scenario_dir, tmp_path, capsys) -> None:
     assert "bad.csv:3" in _error_line(capsys.readouterr().err)
     assert cli.main(["compare", toml, str(tmp_path / "none.csv")]) == 2
     assert "none.csv" in _error_line(capsys.readouterr().err)
-
-
-def test_mc_subcommand_registered_when_present(monkeypatch, capsys) -> None:
-    fake = types.ModuleType("chutesim.cli_mc")
-    fake.__spec__ = importlib.machinery.ModuleSpec("chutesim.cli_mc", None)
-    seen = {}
-
-    def add_parser(subparsers) -> None:
-        p = subparsers.add_parser("mc", help="Monte Carlo")
-        p.add_argument("-n", type=int, default=1)
-
-    def run(args) -> int:
-        seen["n"] = args.n
-        return 0
-
-    fake.add_parser = add_parser
-    fake.run = run
-    monkeypatch.setitem(sys.modules, "chutesim.cli_mc", fake)
-    assert cli.main(["mc", "-n", "7"]) == 0
-    assert seen == {"n": 7}
 
 
 def test_python_m_chutesim_subprocess(tmp_path) -> None:

@@ -13,6 +13,8 @@ matplotlib.use("Agg")
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
 from chutesim import ChutesimError, Scenario, Trajectory, simulate  # noqa: E402
 from chutesim.compare import (  # noqa: E402
     Measured,
@@ -23,7 +25,6 @@ from chutesim.compare import (  # noqa: E402
     parse_column_name,
     plot_comparison,
 )
-from matplotlib.figure import Figure  # noqa: E402
 
 DATA = Path(__file__).parent / "data"
 NESC = DATA / "Atmos_04_sim_06.csv"  # see tests/data/README.md

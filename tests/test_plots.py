@@ -11,8 +11,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (only to check that no pyplot figure appears)
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
-from chutesim import Scenario, Trajectory, plots, simulate  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+
+from chutesim import Scenario, Trajectory, plots, simulate  # noqa: E402
 
 PNG = b"\x89PNG\r\n\x1a\n"
 PLOTS = [

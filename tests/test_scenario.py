@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+
 from chutesim._schema import REQUIRED, Node
 from chutesim.errors import (
     ChutesimError,

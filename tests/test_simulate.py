@@ -6,9 +6,10 @@ import json
 import math
 import sys
 
-import chutesim
 import numpy as np
 import pytest
+
+import chutesim
 from chutesim import Scenario, ScenarioError, Trajectory, simulate
 from chutesim.trajectory import STAGE_KEYS, SUMMARY_KEYS, FiredEvent
 

@@ -20,3 +20,24 @@ def simulate(
 def channels() -> list[tuple[str, str]]: ...
 def state_layout(model: str) -> list[str]: ...
 def status_names() -> list[str]: ...
+def run_batch(
+    scenario_json: str,
+    dispersions_json: str,
+    seed: int,
+    start: int,
+    count: int,
+    *,
+    threads: int | None = None,
+    method: str = "dopri5",
+    rtol: float = 1e-06,
+    atol: float | None = None,
+    h_max: float = 1.0,
+    h: float = 0.001,
+) -> dict[str, Any]: ...
+def sample_scenario(scenario_json: str, dispersions_json: str, seed: int, index: int) -> str: ...
+def sample_inputs(
+    scenario_json: str, dispersions_json: str, seed: int, index: int
+) -> list[float]: ...
+def validate_dispersions(
+    scenario_json: str, dispersions_json: str, n: int | None = None
+) -> tuple[list[str], list[str]]: ...

@@ -650,7 +650,8 @@ def compare(
         ev: dict[str, dict[str, float]] = {}
         eps = 1e-6 * max(1.0, abs(t1))  # an event at the very end of both records counts
         for en, te in events.items():
-            if t0 - eps <= te <= t1 + eps and len(tm):
+            # Only inside the measured samples actually used: never hold a value flat.
+            if len(tm) and tm[0] - eps <= te <= tm[-1] + eps:
                 s = float(traj.interp(bare, te))
                 mv = float(np.interp(te, tm, ym))
                 ev[en] = {"t_s": te, "simulated": s, "measured": mv, "diff": s - mv}

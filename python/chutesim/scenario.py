@@ -405,7 +405,7 @@ class Release(Node):
 
     alt_m: float = fld(FloatT(">0"))
     mach: float | None = fld(FloatT(">0", optional=True), None)
-    speed_mps: float | None = fld(FloatT(">0", optional=True), None)
+    speed_mps: float | None = fld(FloatT(">=0", optional=True), None)
     flight_path_deg: float = fld(FloatT("[-90,90]"), 0.0)
     heading_deg: float = fld(FloatT(), 0.0)
     alpha_deg: float = fld(FloatT(), 0.0)

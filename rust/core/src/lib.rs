@@ -5,7 +5,9 @@
 
 pub mod aero;
 pub mod atmosphere;
+pub mod batch;
 pub mod config;
+pub mod dispersion;
 pub mod dynamics;
 pub mod error;
 pub mod frames;

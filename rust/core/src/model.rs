@@ -404,6 +404,42 @@ fn compile_forebody(cfg: &ScenarioConfig) -> CoreResult<ForebodyModel> {
             format!("must be shorter than forebody.length_m = {length}"),
         ));
     }
+    // A rigid body's principal inertias obey the triangle inequality.
+    let inertia = [
+        ("forebody.ixx_kgm2", f.ixx_kgm2),
+        ("forebody.iyy_kgm2", f.iyy_kgm2),
+        ("forebody.izz_kgm2", f.izz_kgm2),
+    ];
+    let total: f64 = inertia.iter().map(|(_, v)| v).sum();
+    for (field, v) in inertia {
+        if v > (total - v) * (1.0 + 1e-9) {
+            return Err(CoreError::value(
+                field,
+                v,
+                "principal inertias must satisfy the triangle inequality \
+                 (each <= the sum of the other two)",
+            ));
+        }
+    }
+    if let Some((i, a)) = a
+        .alpha_deg
+        .iter()
+        .enumerate()
+        .find(|(_, a)| !(0.0..=180.0).contains(*a))
+    {
+        return Err(CoreError::value(
+            format!("forebody.aero.alpha_deg[{i}]"),
+            a,
+            "total angle of attack grid must lie within [0, 180] deg",
+        ));
+    }
+    if let Some((i, m)) = a.mach.iter().enumerate().find(|(_, m)| **m < 0.0) {
+        return Err(CoreError::value(
+            format!("forebody.aero.mach[{i}]"),
+            m,
+            "Mach grid must be >= 0",
+        ));
+    }
     let dy = finite("forebody.cg_offset_y_m", f.cg_offset_y_m)?;
     let dz = finite("forebody.cg_offset_z_m", f.cg_offset_z_m)?;
     let axis_offset = Vector3::new(0.0, -dy, -dz);
@@ -436,6 +472,13 @@ fn compile_stage(p: &str, s: &StageConfig) -> CoreResult<StageModel> {
     let ct_scale = finite(&f("ct_scale"), s.ct_scale)?;
     if ct_scale < 0.0 {
         return Err(CoreError::value(f("ct_scale"), ct_scale, "must be >= 0"));
+    }
+    if let Some((i, v)) = s.ct.iter().enumerate().find(|(_, v)| **v < 0.0) {
+        return Err(CoreError::value(
+            format!("{p}.ct[{i}]"),
+            v,
+            "CT must be >= 0",
+        ));
     }
     let ct = Table1::new(&f("ct"), s.ct_mach.clone(), s.ct.clone())?.scaled(ct_scale);
     let normal_force = match s.normal_force {
@@ -494,6 +537,15 @@ fn compile_stage(p: &str, s: &StageConfig) -> CoreResult<StageModel> {
                 fr,
                 "must be within [0, 1]",
             ));
+        }
+        if let Some(prev) = reefing.last().map(|r: &ReefStage| r.fraction) {
+            if fr < prev {
+                return Err(CoreError::value(
+                    format!("{field}.fraction"),
+                    fr,
+                    format!("reefed drag-area fractions must not decrease (previous {prev})"),
+                ));
+            }
         }
         if let Some(t) = r.disreef_after_s {
             let t = positive(&format!("{field}.disreef_after_s"), t)?;
@@ -588,6 +640,13 @@ fn compile_release(cfg: &ScenarioConfig, env: &Environment) -> CoreResult<Releas
         }
     };
     let deg = |field: &str, v: f64| finite(field, v).map(f64::to_radians);
+    if !(-90.0..=90.0).contains(&r.flight_path_deg) {
+        return Err(CoreError::value(
+            "release.flight_path_deg",
+            r.flight_path_deg,
+            "must be within [-90, 90] deg",
+        ));
+    }
     let attitude = release_attitude(
         deg("release.heading_deg", r.heading_deg)?,
         deg("release.flight_path_deg", r.flight_path_deg)?,

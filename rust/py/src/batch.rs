@@ -1,7 +1,124 @@
-//! Monte Carlo batch bindings (registered by `register`).
+//! Monte Carlo batch bindings (registered by `register`): sampling and flight of a whole batch
+//! inside Rust on rayon threads with the GIL released; results as numpy columns.
 
+use chutesim_core::batch::{output_names, run_batch as core_run_batch, BatchOptions};
+use chutesim_core::dispersion::Study;
+use numpy::PyArray1;
 use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
 
-pub fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+use crate::errors;
+use crate::method_from;
+
+/// Flies samples `[start, start + count)` of the study (base scenario JSON of the core schema,
+/// dispersion set JSON) with `seed` on `threads` rayon threads (None: one per core), and
+/// returns a dict: `index` (int64), `status` (uint8 codes, see `status_names()`), `n_steps`
+/// (uint64), `message` (list of str, empty when the sample reached the ground),
+/// `input_names`, `output_names` (lists of str), `inputs` and `outputs` (dicts name -> float64
+/// array). Identical for any `threads` and any split of the index range.
+#[pyfunction]
+#[pyo3(signature = (scenario_json, dispersions_json, seed, start, count, *, threads=None, method="dopri5", rtol=1e-6, atol=None, h_max=1.0, h=1e-3))]
+#[allow(clippy::too_many_arguments)]
+fn run_batch<'py>(
+    py: Python<'py>,
+    scenario_json: &str,
+    dispersions_json: &str,
+    seed: u64,
+    start: u64,
+    count: u64,
+    threads: Option<usize>,
+    method: &str,
+    rtol: f64,
+    atol: Option<f64>,
+    h_max: f64,
+    h: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let result = errors::run_detached(py, || {
+        let study = Study::new(scenario_json, dispersions_json)?;
+        let opts = BatchOptions {
+            method: method_from(method, rtol, atol, h_max, h)?,
+            threads,
+        };
+        core_run_batch(&study, seed, start, count, &opts)
+    })?;
+    let d = PyDict::new(py);
+    let index: Vec<i64> = (0..result.len() as u64)
+        .map(|i| (start + i) as i64)
+        .collect();
+    d.set_item("index", PyArray1::from_vec(py, index))?;
+    d.set_item("status", PyArray1::from_vec(py, result.status))?;
+    d.set_item("n_steps", PyArray1::from_vec(py, result.n_steps))?;
+    d.set_item("message", PyList::new(py, &result.message)?)?;
+    d.set_item("input_names", PyList::new(py, &result.input_names)?)?;
+    d.set_item("output_names", PyList::new(py, &result.output_names)?)?;
+    let inputs = PyDict::new(py);
+    for (name, col) in result.input_names.iter().zip(result.inputs) {
+        inputs.set_item(name, PyArray1::from_vec(py, col))?;
+    }
+    d.set_item("inputs", inputs)?;
+    let outputs = PyDict::new(py);
+    for (name, col) in result.output_names.iter().zip(result.outputs) {
+        outputs.set_item(name, PyArray1::from_vec(py, col))?;
+    }
+    d.set_item("outputs", outputs)?;
+    Ok(d)
+}
+
+/// The dispersed scenario of sample `index` as JSON text of the core schema (fly it to get
+/// that sample's full time history; its summary equals the batch row).
+#[pyfunction]
+fn sample_scenario(
+    py: Python<'_>,
+    scenario_json: &str,
+    dispersions_json: &str,
+    seed: u64,
+    index: u64,
+) -> PyResult<String> {
+    errors::run_detached(py, || {
+        Study::new(scenario_json, dispersions_json)?.sample_json(seed, index)
+    })
+}
+
+/// The dispersed input values of sample `index`, one per dispersion (the batch's input row).
+#[pyfunction]
+fn sample_inputs(
+    py: Python<'_>,
+    scenario_json: &str,
+    dispersions_json: &str,
+    seed: u64,
+    index: u64,
+) -> PyResult<Vec<f64>> {
+    errors::run_detached(py, || {
+        let study = Study::new(scenario_json, dispersions_json)?;
+        study.check_indices(index, 1)?;
+        Ok(study.inputs(seed, index))
+    })
+}
+
+/// Checks every dispersion path and parameter against the scenario (and, with `n`, that
+/// samples 0..n exist); raises `DispersionError` naming the path. Returns
+/// `(input_names, output_names)`.
+#[pyfunction]
+#[pyo3(signature = (scenario_json, dispersions_json, n=None))]
+fn validate_dispersions(
+    py: Python<'_>,
+    scenario_json: &str,
+    dispersions_json: &str,
+    n: Option<u64>,
+) -> PyResult<(Vec<String>, Vec<String>)> {
+    errors::run_detached(py, || {
+        let study = Study::new(scenario_json, dispersions_json)?;
+        if let Some(n) = n {
+            study.check_indices(0, n)?;
+        }
+        Ok((study.input_names(), output_names(study.stage_names())))
+    })
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(run_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(sample_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(sample_inputs, m)?)?;
+    m.add_function(wrap_pyfunction!(validate_dispersions, m)?)?;
     Ok(())
 }

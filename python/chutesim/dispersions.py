@@ -1,0 +1,819 @@
+"""Dispersion declarations for Monte Carlo studies.
+
+A :class:`Dispersion` perturbs one scenario value (or several with one draw) named by its
+dotted path, the syntax of :meth:`chutesim.Scenario.get`: ``release.mach``,
+``stages[0].mass_kg``, ``stages.descent.ct_scale`` (a stage by name),
+``events.release_1.trigger.t_s`` (an event by name), ``forebody.aero.ca[3][2]`` (a table
+entry) or ``forebody.aero.ca`` (a whole table, elementwise). Each draw is applied as
+
+- ``"delta"``: nominal + draw (the default),
+- ``"scale"``: nominal * draw,
+- ``"absolute"``: the draw replaces the nominal (it may also set an unset option).
+
+Distributions: :class:`Normal`, :class:`TruncatedNormal`, :class:`Uniform`,
+:class:`LogNormal`, :class:`Triangular` and :class:`Samples` (user-supplied values, for
+anything else: measured wind profiles, a bootstrap of test data...). For ``Normal`` and
+``TruncatedNormal`` the mean may be left out: it is then 0 for ``delta`` and 1 for ``scale``
+(an unbiased perturbation)::
+
+    from chutesim.dispersions import Dispersion, Dispersions, Normal, Uniform
+
+    d = Dispersions([
+        Dispersion("release.mach", Normal(std=0.01)),                      # +- 0.01 (1 sigma)
+        Dispersion("stages.descent.ct_scale", Normal(std=0.05), apply="scale"),
+        Dispersion("environment.wind.direction_offset_deg", Uniform(0, 360), apply="absolute"),
+    ])
+
+:class:`Dispersions` is the ordered collection (the order fixes each dispersion's random
+stream, see :mod:`chutesim.monte_carlo`), plus an optional *setup*: nominal changes made to the
+scenario before dispersing it (``setup={"roll_control.active_at_release": True}``, and events
+added or replaced by name) — e.g. the unit wind profile that the wind dispersions scale.
+:meth:`Dispersions.default` is the set for the notional laydown system
+(``chutesim/data/dispersions_default.toml``, documented in ``docs/dispersions.md``);
+:meth:`Dispersions.from_toml` reads a file of the same format.
+
+Parameters are checked on construction (:class:`~chutesim.errors.DispersionError` naming the
+path); paths are checked against a scenario by :meth:`Dispersions.validate` (the core does it,
+so Python and Rust agree on what a path means).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from pathlib import Path
+from typing import Any, ClassVar, Union
+
+import numpy as np
+
+from .errors import DispersionError
+
+__all__ = [
+    "APPLY_MODES",
+    "Dispersion",
+    "Dispersions",
+    "Distribution",
+    "LogNormal",
+    "Normal",
+    "Samples",
+    "Triangular",
+    "TruncatedNormal",
+    "Uniform",
+]
+
+#: How a draw combines with the nominal value.
+APPLY_MODES = ("delta", "scale", "absolute")
+
+_DEFAULT_PACKAGE = "chutesim.data"
+_DEFAULT_FILE = "dispersions_default.toml"
+
+
+def _num(path: str, name: str, value: Any, *, optional: bool = False) -> float | None:
+    if value is None:
+        if optional:
+            return None
+        raise DispersionError.invalid(path, None, f"`{name}` is required")
+    if isinstance(value, bool):
+        raise DispersionError.invalid(path, value, f"`{name}` must be a number")
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise DispersionError.invalid(path, value, f"`{name}` must be a number") from None
+    if not math.isfinite(x):
+        raise DispersionError.invalid(path, x, f"`{name}` must be finite")
+    return x
+
+
+# ---------------------------------------------------------------------------------------------
+# Distributions
+
+
+class Distribution:
+    """Base class of the distributions. Subclasses are small immutable value objects."""
+
+    kind: ClassVar[str] = ""
+    _params: ClassVar[tuple[str, ...]] = ()
+
+    def _check(self, path: str, apply: str) -> None:
+        """Checks the parameters for a dispersion at ``path`` (raises DispersionError)."""
+
+    def to_core(self, path: str, apply: str) -> dict[str, Any]:
+        """The core's JSON dict of this distribution for a dispersion at ``path``."""
+        self._check(path, apply)
+        out: dict[str, Any] = {"kind": self.kind}
+        for name in self._params:
+            out[name] = getattr(self, name)
+        return out
+
+    def params(self) -> dict[str, Any]:
+        """The parameters as given (``None`` for a left-out optional one)."""
+        return {name: getattr(self, name) for name in self._params}
+
+    def describe(self, apply: str = "delta") -> str:
+        """Short human text, e.g. ``N(0, 0.01)``."""
+        return f"{type(self).__name__}({', '.join(f'{k}={v!r}' for k, v in self.params().items())})"
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.params().items() if v is not None)
+        return f"{type(self).__name__}({args})"
+
+    def __eq__(self, other: object) -> bool:
+        if type(other) is not type(self):
+            return NotImplemented
+        return self._key() == other._key()  # type: ignore[attr-defined]
+
+    def __hash__(self) -> int:
+        return hash((type(self).__name__, self._key()))
+
+    def _key(self) -> Any:
+        return tuple(getattr(self, n) for n in self._params)
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if getattr(self, "_frozen", False):
+            raise AttributeError(f"{type(self).__name__} is immutable")
+        object.__setattr__(self, name, value)
+
+    def _freeze(self) -> None:
+        object.__setattr__(self, "_frozen", True)
+
+
+def _neutral_mean(mean: float | None, path: str, apply: str, what: str) -> float:
+    if mean is not None:
+        return mean
+    if apply == "delta":
+        return 0.0
+    if apply == "scale":
+        return 1.0
+    raise DispersionError.invalid(
+        path, None, f"{what} with apply='absolute' needs an explicit `mean`"
+    )
+
+
+def _fmt(x: float) -> str:
+    return f"{x:.6g}"
+
+
+class Normal(Distribution):
+    """Normal distribution N(mean, std). ``mean=None``: 0 for delta, 1 for scale."""
+
+    kind = "normal"
+    _params = ("mean", "std")
+
+    def __init__(self, mean: float | None = None, std: float | None = None) -> None:
+        self.mean = _num("Normal", "mean", mean, optional=True)
+        self.std = _num("Normal", "std", std)
+        if self.std is not None and self.std < 0.0:
+            raise DispersionError.invalid("Normal", self.std, "`std` must be >= 0")
+        self._freeze()
+
+    def _check(self, path: str, apply: str) -> None:
+        _neutral_mean(self.mean, path, apply, "Normal")
+
+    def to_core(self, path: str, apply: str) -> dict[str, Any]:
+        return {
+            "kind": self.kind,
+            "mean": _neutral_mean(self.mean, path, apply, "Normal"),
+            "std": self.std,
+        }
+
+    def describe(self, apply: str = "delta") -> str:
+        mean = _neutral_mean(self.mean, "", apply, "Normal") if apply != "absolute" else self.mean
+        return f"N({_fmt(mean if mean is not None else float('nan'))}, {_fmt(self.std)})"  # type: ignore[arg-type]
+
+
+class TruncatedNormal(Distribution):
+    """Normal N(mean, std) restricted to ``[low, high]`` (``None``: unbounded on that side).
+    ``mean=None``: 0 for delta, 1 for scale. ``TruncatedNormal(0, 3, low=0)`` is the
+    half-normal."""
+
+    kind = "truncated_normal"
+    _params = ("mean", "std", "low", "high")
+
+    def __init__(
+        self,
+        mean: float | None = None,
+        std: float | None = None,
+        low: float | None = None,
+        high: float | None = None,
+    ) -> None:
+        self.mean = _num("TruncatedNormal", "mean", mean, optional=True)
+        self.std = _num("TruncatedNormal", "std", std)
+        self.low = _num("TruncatedNormal", "low", low, optional=True)
+        self.high = _num("TruncatedNormal", "high", high, optional=True)
+        if self.std is not None and self.std < 0.0:
+            raise DispersionError.invalid("TruncatedNormal", self.std, "`std` must be >= 0")
+        if self.low is not None and self.high is not None and not self.low < self.high:
+            raise DispersionError.invalid(
+                "TruncatedNormal", (self.low, self.high), "needs low < high"
+            )
+        self._freeze()
+
+    def _check(self, path: str, apply: str) -> None:
+        mean = _neutral_mean(self.mean, path, apply, "TruncatedNormal")
+        if self.std == 0.0:
+            lo = -math.inf if self.low is None else self.low
+            hi = math.inf if self.high is None else self.high
+            if not lo <= mean <= hi:
+                raise DispersionError.invalid(
+                    path, mean, "TruncatedNormal with std = 0 needs low <= mean <= high"
+                )
+
+    def to_core(self, path: str, apply: str) -> dict[str, Any]:
+        self._check(path, apply)
+        out: dict[str, Any] = {
+            "kind": self.kind,
+            "mean": _neutral_mean(self.mean, path, apply, "TruncatedNormal"),
+            "std": self.std,
+        }
+        if self.low is not None:
+            out["low"] = self.low
+        if self.high is not None:
+            out["high"] = self.high
+        return out
+
+    def describe(self, apply: str = "delta") -> str:
+        mean = self.mean if apply == "absolute" else _neutral_mean(self.mean, "", apply, "")
+        lo = "-inf" if self.low is None else _fmt(self.low)
+        hi = "inf" if self.high is None else _fmt(self.high)
+        m = _fmt(mean) if mean is not None else "?"
+        return f"N({m}, {_fmt(self.std)}) on [{lo}, {hi}]"  # type: ignore[arg-type]
+
+
+class Uniform(Distribution):
+    """Uniform on ``[low, high)``."""
+
+    kind = "uniform"
+    _params = ("low", "high")
+
+    def __init__(self, low: float, high: float) -> None:
+        self.low = _num("Uniform", "low", low)
+        self.high = _num("Uniform", "high", high)
+        if not self.low < self.high:  # type: ignore[operator]
+            raise DispersionError.invalid("Uniform", (self.low, self.high), "needs low < high")
+        self._freeze()
+
+    def describe(self, apply: str = "delta") -> str:
+        return f"U({_fmt(self.low)}, {_fmt(self.high)})"  # type: ignore[arg-type]
+
+
+class LogNormal(Distribution):
+    """Log-normal: ``exp(N(mu, sigma))`` (median ``exp(mu)``). For a positive scale factor
+    with median 1 and about ``sigma`` relative spread use ``LogNormal(sigma=0.1)`` with
+    ``apply="scale"``."""
+
+    kind = "log_normal"
+    _params = ("mu", "sigma")
+
+    def __init__(self, mu: float = 0.0, sigma: float | None = None) -> None:
+        self.mu = _num("LogNormal", "mu", mu)
+        self.sigma = _num("LogNormal", "sigma", sigma)
+        if self.sigma is not None and self.sigma < 0.0:
+            raise DispersionError.invalid("LogNormal", self.sigma, "`sigma` must be >= 0")
+        self._freeze()
+
+    @classmethod
+    def from_median(cls, median: float, sigma: float) -> LogNormal:
+        """The log-normal with this median and log-space standard deviation."""
+        m = _num("LogNormal", "median", median)
+        if m is None or m <= 0.0:
+            raise DispersionError.invalid("LogNormal", median, "`median` must be > 0")
+        return cls(math.log(m), sigma)
+
+    @classmethod
+    def from_mean_std(cls, mean: float, std: float) -> LogNormal:
+        """The log-normal with this mean and standard deviation (of the variable itself)."""
+        m = _num("LogNormal", "mean", mean)
+        s = _num("LogNormal", "std", std)
+        if m is None or m <= 0.0 or s is None or s < 0.0:
+            raise DispersionError.invalid("LogNormal", (mean, std), "needs mean > 0, std >= 0")
+        sigma2 = math.log1p((s / m) ** 2)
+        return cls(math.log(m) - 0.5 * sigma2, math.sqrt(sigma2))
+
+    def describe(self, apply: str = "delta") -> str:
+        return f"LogN(mu={_fmt(self.mu)}, sigma={_fmt(self.sigma)})"  # type: ignore[arg-type]
+
+
+class Triangular(Distribution):
+    """Triangular on ``[low, high]`` with its peak at ``mode``."""
+
+    kind = "triangular"
+    _params = ("low", "mode", "high")
+
+    def __init__(self, low: float, mode: float, high: float) -> None:
+        self.low = _num("Triangular", "low", low)
+        self.mode = _num("Triangular", "mode", mode)
+        self.high = _num("Triangular", "high", high)
+        if not (self.low < self.high and self.low <= self.mode <= self.high):  # type: ignore[operator]
+            raise DispersionError.invalid(
+                "Triangular",
+                (self.low, self.mode, self.high),
+                "needs low <= mode <= high and low < high",
+            )
+        self._freeze()
+
+    def describe(self, apply: str = "delta") -> str:
+        return f"Tri({_fmt(self.low)}, {_fmt(self.mode)}, {_fmt(self.high)})"  # type: ignore[arg-type]
+
+
+class Samples(Distribution):
+    """User-supplied values: a 1-D array (one number per row) or an array whose rows have the
+    shape of the target (e.g. whole wind profiles). ``pick="index"`` gives sample i row i
+    (runs may then not exceed the number of rows); ``"random"`` a uniformly random row.
+    Dispersions with the same ``group`` take the same row (joint draws)."""
+
+    kind = "samples"
+    _params = ("values", "pick", "group")
+
+    def __init__(self, values: Any, pick: str = "index", group: str | None = None) -> None:
+        try:
+            arr = np.array(values, dtype=float)
+        except (TypeError, ValueError):
+            raise DispersionError.invalid(
+                "Samples", None, "values must be numbers or equal-shape arrays of numbers"
+            ) from None
+        if arr.ndim == 0 or arr.shape[0] == 0:
+            raise DispersionError.invalid("Samples", None, "needs at least one value")
+        if not np.isfinite(arr).all():
+            raise DispersionError.invalid("Samples", None, "values must be finite")
+        if pick not in ("index", "random"):
+            raise DispersionError.invalid("Samples", pick, "pick must be 'index' or 'random'")
+        if group is not None and not isinstance(group, str):
+            raise DispersionError.invalid("Samples", group, "group must be a string")
+        arr.setflags(write=False)
+        self.values = arr
+        self.pick = pick
+        self.group = group
+        self._freeze()
+
+    def to_core(self, path: str, apply: str) -> dict[str, Any]:
+        out: dict[str, Any] = {"kind": self.kind, "values": self.values.tolist(), "pick": self.pick}
+        if self.group is not None:
+            out["group"] = self.group
+        return out
+
+    def _key(self) -> Any:
+        return (self.values.shape, self.values.tobytes(), self.pick, self.group)
+
+    def __repr__(self) -> str:
+        extra = f", group={self.group!r}" if self.group else ""
+        return f"Samples(<{self.values.shape[0]} rows>, pick={self.pick!r}{extra})"
+
+    def describe(self, apply: str = "delta") -> str:
+        shape = "" if self.values.ndim == 1 else f" of shape {self.values.shape[1:]}"
+        return f"{self.values.shape[0]} samples{shape} ({self.pick})"
+
+
+_KINDS: dict[str, type[Distribution]] = {
+    cls.kind: cls for cls in (Normal, TruncatedNormal, Uniform, LogNormal, Triangular, Samples)
+}
+
+
+# ---------------------------------------------------------------------------------------------
+# Dispersion and the collection
+
+
+class Dispersion:
+    """One dispersed input: ``Dispersion(path, dist, apply="delta", name=None)``.
+
+    ``path`` may be a list of paths that take the same draw (e.g. both transverse inertias);
+    ``name`` is the input's column name in the results (default: the path, or the paths
+    joined by ``+``). The column holds the dispersed value itself for a single numeric
+    target, else the draw (factor, offset, or the row index of array-valued samples).
+    """
+
+    __slots__ = ("apply", "dist", "name", "paths")
+
+    paths: tuple[str, ...]
+    dist: Distribution
+    apply: str
+    name: str
+
+    def __init__(
+        self,
+        path: str | Sequence[str],
+        dist: Distribution,
+        apply: str = "delta",
+        name: str | None = None,
+    ) -> None:
+        paths = (path,) if isinstance(path, str) else tuple(path)
+        if not paths or not all(isinstance(p, str) and p for p in paths):
+            raise DispersionError.invalid(
+                str(path), path, "path must be a non-empty string or list of them"
+            )
+        first = paths[0]
+        if not isinstance(dist, Distribution):
+            raise DispersionError.invalid(
+                first, dist, "dist must be a chutesim.dispersions distribution"
+            )
+        if apply not in APPLY_MODES:
+            raise DispersionError.invalid(first, apply, f"apply must be one of {APPLY_MODES}")
+        if name is not None and (not isinstance(name, str) or not name):
+            raise DispersionError.invalid(first, name, "name must be a non-empty string")
+        try:
+            dist._check(first, apply)
+        except DispersionError as exc:
+            raise _renamed(exc, first) from None
+        object.__setattr__(self, "paths", paths)
+        object.__setattr__(self, "dist", dist)
+        object.__setattr__(self, "apply", apply)
+        object.__setattr__(self, "name", name if name is not None else "+".join(paths))
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError("Dispersion is immutable")
+
+    @property
+    def path(self) -> str:
+        """The (first) path."""
+        return self.paths[0]
+
+    def to_core(self) -> dict[str, Any]:
+        """The core's JSON dict of this dispersion."""
+        out: dict[str, Any] = {"apply": self.apply, "name": self.name}
+        if len(self.paths) == 1:
+            out["path"] = self.paths[0]
+        else:
+            out["paths"] = list(self.paths)
+        try:
+            out["dist"] = self.dist.to_core(self.paths[0], self.apply)
+        except DispersionError as exc:
+            raise _renamed(exc, self.paths[0]) from None
+        return out
+
+    def describe(self) -> str:
+        """One line: ``release.mach: delta N(0, 0.01)``."""
+        return f"{self.name}: {self.apply} {self.dist.describe(self.apply)}"
+
+    def __repr__(self) -> str:
+        path = self.paths[0] if len(self.paths) == 1 else list(self.paths)
+        extra = "" if self.name == "+".join(self.paths) else f", name={self.name!r}"
+        return f"Dispersion({path!r}, {self.dist!r}, apply={self.apply!r}{extra})"
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Dispersion):
+            return NotImplemented
+        return (self.paths, self.dist, self.apply, self.name) == (
+            other.paths,
+            other.dist,
+            other.apply,
+            other.name,
+        )
+
+    def __hash__(self) -> int:
+        return hash((self.paths, self.dist, self.apply, self.name))
+
+    # -- dict / TOML form -----------------------------------------------------------------
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any], base_dir: Path | None = None) -> Dispersion:
+        """From the TOML/dict form: ``{path, dist = "<kind>", apply?, name?, <params>}`` (for
+        ``samples``: ``values`` or ``csv`` + ``column``, read relative to ``base_dir``)."""
+        d = dict(d)
+        path = d.pop("path", None)
+        paths = d.pop("paths", None)
+        label = str(path if path is not None else (paths or ["?"])[0])
+        if (path is None) == (paths is None):
+            raise DispersionError.invalid(label, None, "give exactly one of `path` and `paths`")
+        kind = d.pop("dist", None)
+        if kind not in _KINDS:
+            raise DispersionError.invalid(label, kind, f"`dist` must be one of {sorted(_KINDS)}")
+        apply = d.pop("apply", "delta")
+        name = d.pop("name", None)
+        dcls = _KINDS[kind]
+        if dcls is Samples:
+            csv_file = d.pop("csv", None)
+            column = d.pop("column", None)
+            if csv_file is not None:
+                if "values" in d:
+                    raise DispersionError.invalid(label, None, "give `values` or `csv`, not both")
+                d["values"] = _read_csv_column(label, Path(base_dir or ".") / csv_file, column)
+        allowed = set(dcls._params)
+        unknown = sorted(set(d) - allowed)
+        if unknown:
+            raise DispersionError.invalid(
+                label,
+                unknown,
+                f"unknown key(s) for dist = {kind!r}; allowed: {sorted(allowed)}",
+            )
+        try:
+            dist = dcls(**d)
+        except DispersionError as exc:
+            raise _renamed(exc, label) from None
+        except TypeError as exc:
+            raise DispersionError.invalid(label, None, f"bad parameters: {exc}") from None
+        return cls(path if path is not None else paths, dist, apply=apply, name=name)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The TOML/dict form (inverse of :meth:`from_dict`)."""
+        out: dict[str, Any] = {}
+        if len(self.paths) == 1:
+            out["path"] = self.paths[0]
+        else:
+            out["paths"] = list(self.paths)
+        out["dist"] = self.dist.kind
+        out["apply"] = self.apply
+        if self.name != "+".join(self.paths):
+            out["name"] = self.name
+        for k, v in self.dist.params().items():
+            if v is None:
+                continue
+            out[k] = v.tolist() if isinstance(v, np.ndarray) else v
+        return out
+
+
+def _renamed(exc: DispersionError, path: str) -> DispersionError:
+    """The same error attributed to ``path`` (distribution checks do not know it)."""
+    if exc.field == path:
+        return exc
+    reason = exc.reason or exc.message
+    return DispersionError.invalid(path, exc.value, reason)
+
+
+def _read_csv_column(label: str, file: Path, column: str | None) -> list[float]:
+    try:
+        text = file.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise DispersionError.invalid(label, str(file), f"cannot read samples: {exc}") from None
+    rows = [r for r in csv.reader(line for line in text.splitlines() if not line.startswith("#"))]
+    rows = [r for r in rows if r]
+    if not rows:
+        raise DispersionError.invalid(label, str(file), "empty samples file")
+    header = [h.strip() for h in rows[0]]
+    if column is None:
+        if len(header) != 1:
+            raise DispersionError.invalid(label, str(file), "several columns: give `column`")
+        j = 0
+    elif column in header:
+        j = header.index(column)
+    else:
+        raise DispersionError.invalid(label, column, f"no column of that name in {file}")
+    try:
+        return [float(r[j]) for r in rows[1:]]
+    except (ValueError, IndexError) as exc:
+        raise DispersionError.invalid(label, str(file), f"bad samples file: {exc}") from None
+
+
+_Item = Union[Dispersion, Mapping[str, Any]]
+
+
+class Dispersions:
+    """An ordered set of dispersions plus the study setup (nominal changes made first).
+
+    ``Dispersions(items, setup=None, events=())``: ``items`` are :class:`Dispersion` objects
+    (or their dict form); ``setup`` maps paths to nominal values set before dispersing (any
+    value :meth:`chutesim.Scenario.with_values` takes, e.g. a dict for ``environment.wind``);
+    ``events`` are events (dicts of the scenario's event form or :class:`chutesim.Event`)
+    added to the scenario, replacing any of the same name.
+    """
+
+    def __init__(
+        self,
+        items: Iterable[_Item] = (),
+        *,
+        setup: Mapping[str, Any] | None = None,
+        events: Iterable[Any] = (),
+    ) -> None:
+        disp: list[Dispersion] = []
+        for it in items:
+            disp.append(it if isinstance(it, Dispersion) else Dispersion.from_dict(it))
+        names: dict[str, int] = {}
+        for i, d in enumerate(disp):
+            if d.name in names:
+                raise DispersionError.invalid(
+                    d.path, d.name, f"duplicate input name (also dispersion [{names[d.name]}])"
+                )
+            names[d.name] = i
+        self._items: tuple[Dispersion, ...] = tuple(disp)
+        self.setup: dict[str, Any] = dict(setup or {})
+        self.events: tuple[Any, ...] = tuple(events)
+
+    # -- collection ---------------------------------------------------------------------------
+
+    def __iter__(self) -> Iterator[Dispersion]:
+        return iter(self._items)
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __getitem__(self, key: int | str) -> Dispersion:
+        if isinstance(key, str):
+            for d in self._items:
+                if d.name == key or key in d.paths:
+                    return d
+            raise KeyError(key)
+        return self._items[key]
+
+    @property
+    def names(self) -> list[str]:
+        """Input column names, in declared order."""
+        return [d.name for d in self._items]
+
+    def __add__(self, other: Dispersions | Dispersion | Iterable[Dispersion]) -> Dispersions:
+        if isinstance(other, Dispersion):
+            extra: list[Any] = [other]
+            setup, events = {}, ()
+        elif isinstance(other, Dispersions):
+            extra, setup, events = list(other), other.setup, other.events
+        else:
+            extra, setup, events = list(other), {}, ()
+        return Dispersions(
+            [*self._items, *extra], setup={**self.setup, **setup}, events=(*self.events, *events)
+        )
+
+    def replace(self, dispersion: Dispersion) -> Dispersions:
+        """A copy with the dispersion of the same name replaced (appended if none)."""
+        items = list(self._items)
+        for i, d in enumerate(items):
+            if d.name == dispersion.name:
+                items[i] = dispersion
+                break
+        else:
+            items.append(dispersion)
+        return Dispersions(items, setup=self.setup, events=self.events)
+
+    def without(self, *names: str) -> Dispersions:
+        """A copy without the dispersions named (by column name or path)."""
+        drop = set(names)
+        missing = [n for n in drop if not any(n == d.name or n in d.paths for d in self._items)]
+        if missing:
+            raise KeyError(missing)
+        items = [d for d in self._items if d.name not in drop and not (drop & set(d.paths))]
+        return Dispersions(items, setup=self.setup, events=self.events)
+
+    def with_setup(
+        self, setup: Mapping[str, Any] | None = None, events: Iterable[Any] = ()
+    ) -> Dispersions:
+        """A copy with more setup values and events."""
+        return Dispersions(
+            self._items,
+            setup={**self.setup, **(setup or {})},
+            events=(*self.events, *events),
+        )
+
+    def __repr__(self) -> str:
+        return f"Dispersions(<{len(self)} dispersions>, setup={list(self.setup)})"
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Dispersions):
+            return NotImplemented
+        return self.to_json() == other.to_json() and json.dumps(
+            _plain(self.setup), sort_keys=True
+        ) == json.dumps(_plain(other.setup), sort_keys=True)
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def describe(self) -> str:
+        """One line per dispersion."""
+        return "\n".join(d.describe() for d in self._items)
+
+    # -- the core's document ------------------------------------------------------------------
+
+    def to_core_dict(self) -> dict[str, Any]:
+        return {"version": 1, "dispersions": [d.to_core() for d in self._items]}
+
+    def to_json(self) -> str:
+        """The dispersion set as the core's JSON (setup excluded: it is applied in Python)."""
+        return json.dumps(self.to_core_dict(), allow_nan=False, separators=(",", ":"))
+
+    # -- scenario -----------------------------------------------------------------------------
+
+    def prepare(self, scenario: Any) -> Any:
+        """The scenario with the setup applied (idempotent): setup values set, setup events
+        added (replacing events of the same name)."""
+        from .errors import ScenarioError
+
+        s = scenario
+        if self.setup:
+            try:
+                s = s.with_values(dict(self.setup))
+            except ScenarioError as exc:
+                raise DispersionError.invalid(
+                    exc.field or "setup", exc.value, f"setup: {exc.message}"
+                ) from None
+        if self.events:
+            new = [_event_dict(e) for e in self.events]
+            names = {e["name"] for e in new}
+            kept = [e for e in s.events if e.name not in names]
+            try:
+                s = s.with_value("events", [*kept, *new])
+            except ScenarioError as exc:
+                raise DispersionError.invalid(
+                    exc.field or "setup.events", exc.value, f"setup events: {exc.message}"
+                ) from None
+        return s
+
+    def validate(self, scenario: Any, n: int | None = None) -> tuple[list[str], list[str]]:
+        """Checks every path and parameter against the prepared scenario (and that samples
+        ``0..n`` exist); returns ``(input_names, output_names)``."""
+        from . import _core
+
+        prepared = self.prepare(scenario)
+        names = _core.validate_dispersions(prepared.to_json(), self.to_json(), n)
+        return list(names[0]), list(names[1])
+
+    # -- files --------------------------------------------------------------------------------
+
+    @classmethod
+    def from_dict(cls, doc: Mapping[str, Any], base_dir: Path | None = None) -> Dispersions:
+        """From the TOML document form: ``setup`` (table of path = value), ``setup_events``
+        (array of event tables), ``dispersions`` (array of dispersion tables)."""
+        unknown = sorted(set(doc) - {"setup", "setup_events", "dispersions"})
+        if unknown:
+            raise DispersionError.invalid(
+                "dispersions",
+                unknown,
+                "unknown top-level key(s); allowed: setup, setup_events, dispersions",
+            )
+        items = doc.get("dispersions", [])
+        if not isinstance(items, list):
+            raise DispersionError.invalid(
+                "dispersions", None, "`dispersions` must be an array of tables"
+            )
+        disp = [Dispersion.from_dict(d, base_dir) for d in items]
+        setup = doc.get("setup", {})
+        events = doc.get("setup_events", [])
+        if not isinstance(setup, Mapping) or not isinstance(events, list):
+            raise DispersionError.invalid(
+                "setup", None, "`setup` must be a table, `setup_events` an array of tables"
+            )
+        return cls(disp, setup=setup, events=events)
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        if self.setup:
+            out["setup"] = _plain(self.setup)
+        if self.events:
+            out["setup_events"] = [_event_dict(e) for e in self.events]
+        out["dispersions"] = [d.to_dict() for d in self._items]
+        return out
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> Dispersions:
+        """Reads a dispersion file (format: ``chutesim/data/dispersions_default.toml``)."""
+        from .toml_io import parse_toml_text
+
+        p = Path(path)
+        try:
+            text = p.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise DispersionError.invalid(
+                str(p), None, f"cannot read the dispersion file: {exc}"
+            ) from None
+        try:
+            doc = parse_toml_text(text, str(p))
+        except Exception as exc:  # a ScenarioError from the TOML reader
+            raise DispersionError.invalid(str(p), None, str(exc)) from None
+        return cls.from_dict(doc, p.parent)
+
+    def to_toml(self, path: str | Path) -> Path:
+        """Writes the set as a TOML file readable by :meth:`from_toml`."""
+        from .toml_io import write_toml_document
+
+        p = Path(path)
+        write_toml_document(p, self.to_dict(), "chutesim dispersion set")
+        return p
+
+    @classmethod
+    def default(cls) -> Dispersions:
+        """The default set for the notional laydown system (see ``docs/dispersions.md``)."""
+        from importlib.resources import files
+
+        from .toml_io import parse_toml_text
+
+        res = files(_DEFAULT_PACKAGE).joinpath(_DEFAULT_FILE)
+        doc = parse_toml_text(
+            res.read_text(encoding="utf-8"), f"{_DEFAULT_PACKAGE}/{_DEFAULT_FILE}"
+        )
+        return cls.from_dict(doc)
+
+    @classmethod
+    def none(cls) -> Dispersions:
+        """The empty set (every sample is the nominal)."""
+        return cls()
+
+
+def _event_dict(e: Any) -> dict[str, Any]:
+    if isinstance(e, Mapping):
+        if "name" not in e:
+            raise DispersionError.invalid("setup_events", dict(e), "an event needs a `name`")
+        return dict(e)
+    to_dict = getattr(e, "to_dict", None)
+    if to_dict is None:
+        raise DispersionError.invalid("setup_events", e, "events must be dicts or chutesim.Event")
+    return to_dict()  # type: ignore[no-any-return]
+
+
+def _plain(x: Any) -> Any:
+    if isinstance(x, Mapping):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.generic):
+        return x.item()
+    to_dict = getattr(x, "to_dict", None)
+    if callable(to_dict):
+        return to_dict()
+    return x

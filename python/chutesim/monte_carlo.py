@@ -1,0 +1,1476 @@
+"""Monte Carlo dispersion studies.
+
+::
+
+    import chutesim
+    from chutesim.monte_carlo import MonteCarlo
+
+    mc = MonteCarlo(chutesim.Scenario.default(), seed=1)    # default dispersions
+    res = mc.run(10_000, threads=2, out="runs/laydown")      # streams chunks to disk
+    res.statistics()["cep50_m"], res.failed_by_status()
+    res.save_plots("runs/laydown/plots")
+    traj = mc.rerun(1234)                                    # full time history of sample 1234
+
+How it runs. Sampling and integration of a batch of samples happen inside Rust on rayon
+threads with the GIL released (``chutesim._core.run_batch``); Python only moves columns of
+numpy arrays. A run is cut into chunks of ``chunk_size`` samples; each chunk is one call of
+the module-level :func:`run_chunk` (picklable arguments: JSON strings and ints), locally or on
+any :class:`concurrent.futures.Executor` (a ``ThreadPoolExecutor``, a
+``ProcessPoolExecutor``, Dask's ``client.get_executor()``).
+
+Reproducibility. A sample's inputs and result depend only on (scenario, dispersions, seed,
+sample index): sample ``i`` draws from stream ``i`` of a ChaCha8 generator keyed by ``seed``,
+dispersions in declared order. Results are bit-identical for any ``threads``, ``chunk_size``
+and executor, and :meth:`MonteCarlo.rerun` re-flies one sample from its dispersed scenario
+(``chutesim._core.sample_scenario``) with the same integrator settings: its summary equals
+the batch row exactly.
+
+Failures. A sample that does not reach the ground (canopy swing limit, time limit,
+non-finite state, invalid dispersed input such as a negative mass) is a row with its status
+and message; the run goes on, and :meth:`MonteCarloResult.failed_by_status` counts them.
+
+Files. With ``out`` the chunks stream to disk (Parquet when pyarrow is installed, else
+``.npz``; ``fmt="npz"`` forces it), each written atomically (temp file + rename), next to a
+``manifest.json`` holding a hash of (scenario, dispersions, seed, integrator settings, core
+version). A run that stops (crash, Ctrl-C, a raising ``on_chunk``) resumes where it stopped
+when called again with the same ``out`` and ends with the same results; a resume with other
+inputs is refused. When the run completes the chunks are merged into one file (streamed, so
+memory stays bounded): ``out/results.parquet`` if ``out`` is a directory, or ``out`` itself
+if it ends in ``.parquet`` / ``.npz`` (working files in ``<out>.parts/`` meanwhile). Results
+hold columns, never per-sample Python objects, and are read back column by column
+(:func:`load_results`).
+
+Columns, one row per sample: ``index``, ``status`` (code; names in ``STATUS_NAMES``),
+``message`` ("" when it reached the ground), ``n_steps``, every dispersed input (named by its
+path), and the outputs: impact point ``impact_downrange_m`` / ``impact_crossrange_m``, time,
+speed, path angle, attitude θ ψ φ and total angle of attack at impact, apex altitude and time,
+peak axial g and dynamic pressure, end time, and per stage ``<stage>.line_stretch_time_s``,
+``.line_stretch_speed_mps``, ``.peak_riser_force_n``, ``.peak_riser_force_time_s``,
+``.peak_canopy_q_pa``, ``.peak_axial_g`` (NaN where a flight never got there).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import re
+import shutil
+import sys
+import time
+import uuid
+import zipfile
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from . import statistics as st
+from .dispersions import Dispersion, Dispersions
+from .errors import ChutesimError, DispersionError
+from .scenario import Scenario
+
+__all__ = [
+    "STATUS_NAMES",
+    "MonteCarlo",
+    "MonteCarloResult",
+    "load_results",
+    "run_chunk",
+]
+
+#: Trajectory status names by code (``status`` column).
+STATUS_NAMES: tuple[str, ...] = tuple(_core.status_names())
+
+#: Version of the result file layout (in the manifest).
+FORMAT_VERSION = 1
+
+_EMPTY_SET = '{"version":1,"dispersions":[]}'
+_META_COLUMNS = ("index", "status", "message", "n_steps")
+_CHUNK_RE = re.compile(r"^chunk-(\d{12})-(\d{9})\.(parquet|npz)$")
+_FORMATS = ("parquet", "npz")
+
+#: Outputs shown by :meth:`MonteCarloResult.plot_histograms` and the CLI summary (if present).
+KEY_OUTPUTS = (
+    "impact_downrange_m",
+    "impact_crossrange_m",
+    "impact_speed_mps",
+    "impact_path_angle_deg",
+    "impact_time_s",
+    "apex_alt_m",
+    "peak_axial_g",
+    "descent.peak_riser_force_n",
+    "lifting.peak_riser_force_n",
+)
+
+
+# ---------------------------------------------------------------------------------------------
+# The chunk work (module level: picklable for any executor)
+
+
+def run_chunk(
+    scenario_json: str,
+    dispersions_json: str,
+    seed: int,
+    start: int,
+    count: int,
+    threads: int | None = None,
+    integrator: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Flies samples ``[start, start + count)`` and returns their columns (a dict of numpy
+    arrays: ``index``, ``status``, ``message`` (object array of str), ``n_steps``, inputs,
+    outputs, plus ``__inputs__`` / ``__outputs__`` name lists). Runs in Rust on ``threads``
+    rayon threads with the GIL released; usable on any executor's worker."""
+    from chutesim import _core as core
+
+    raw = core.run_batch(
+        scenario_json,
+        dispersions_json,
+        int(seed),
+        int(start),
+        int(count),
+        threads=threads,
+        **dict(integrator or {}),
+    )
+    return _columns_from_raw(raw)
+
+
+def _columns_from_raw(raw: Mapping[str, Any]) -> dict[str, Any]:
+    cols: dict[str, Any] = {
+        "index": np.asarray(raw["index"], dtype=np.int64),
+        "status": np.asarray(raw["status"], dtype=np.uint8),
+        "message": np.array(raw["message"], dtype=object),
+        "n_steps": np.asarray(raw["n_steps"]).astype(np.int64),
+    }
+    if cols["message"].shape != cols["index"].shape:  # an empty list gives shape (0,) anyway
+        cols["message"] = np.empty(len(cols["index"]), dtype=object)
+        cols["message"][:] = list(raw["message"])
+    for name in raw["input_names"]:
+        cols[name] = np.asarray(raw["inputs"][name], dtype=np.float64)
+    for name in raw["output_names"]:
+        cols[name] = np.asarray(raw["outputs"][name], dtype=np.float64)
+    cols["__inputs__"] = list(raw["input_names"])
+    cols["__outputs__"] = list(raw["output_names"])
+    return cols
+
+
+def _strip(cols: Mapping[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in cols.items() if not k.startswith("__")}
+
+
+# ---------------------------------------------------------------------------------------------
+# File formats
+
+
+def _have_pyarrow() -> bool:
+    try:
+        import pyarrow  # type: ignore[import-untyped,unused-ignore]  # noqa: F401
+        import pyarrow.parquet  # type: ignore[import-untyped,unused-ignore]  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _resolve_fmt(fmt: str | None) -> str:
+    if fmt is None or fmt == "auto":
+        return "parquet" if _have_pyarrow() else "npz"
+    if fmt not in _FORMATS:
+        raise ValueError(f"fmt must be 'parquet', 'npz' or None, got {fmt!r}")
+    if fmt == "parquet" and not _have_pyarrow():
+        raise ImportError("Parquet output needs pyarrow: pip install pyarrow (or use fmt='npz')")
+    return fmt
+
+
+def _tmp_path(path: Path) -> Path:
+    return path.with_name(f".{path.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}")
+
+
+def _arrow_table(cols: Mapping[str, Any], manifest: str | None = None) -> Any:
+    import pyarrow as pa  # type: ignore[import-untyped,unused-ignore]
+
+    arrays = {}
+    for name, v in cols.items():
+        if name == "message":
+            arrays[name] = pa.array([str(m) for m in v], type=pa.string())
+        else:
+            arrays[name] = pa.array(np.asarray(v))
+    table = pa.table(arrays)
+    if manifest is not None:
+        table = table.replace_schema_metadata({"chutesim": manifest})
+    return table
+
+
+def _npz_members(cols: Mapping[str, Any]) -> Iterator[tuple[str, np.ndarray]]:
+    """Columns as npz members; messages stored sparsely (index + text of the non-empty)."""
+    for name, v in cols.items():
+        if name == "message":
+            msgs = np.asarray(v, dtype=object)
+            nz = np.flatnonzero(np.array([bool(m) for m in msgs], dtype=bool))
+            yield "__message_index__", nz.astype(np.int64)
+            text = [str(msgs[i]) for i in nz]
+            yield "__message_text__", np.array(text, dtype=str) if text else np.zeros(0, "<U1")
+        else:
+            yield name, np.asarray(v)
+
+
+def _write_npz(path: Path, members: Iterable[tuple[str, np.ndarray]]) -> None:
+    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_STORED, allowZip64=True) as zf:
+        for name, arr in members:
+            with zf.open(name + ".npy", "w", force_zip64=True) as fh:
+                np.lib.format.write_array(fh, np.ascontiguousarray(arr), allow_pickle=False)
+
+
+def _write_part(path: Path, cols: Mapping[str, Any], manifest: str | None = None) -> None:
+    """Writes one chunk (or merged) file atomically: temp file, then rename."""
+    tmp = _tmp_path(path)
+    try:
+        if path.suffix == ".parquet":
+            import pyarrow.parquet as pq  # type: ignore[import-untyped,unused-ignore]
+
+            pq.write_table(_arrow_table(cols, manifest), tmp)
+        else:
+            members = list(_npz_members(cols))
+            if manifest is not None:
+                members.append(("__manifest__", np.array(manifest)))
+            _write_npz(tmp, members)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+class _Part:
+    """One results file (a chunk, or a merged file) covering rows [start, start + count)."""
+
+    def __init__(self, path: Path, start: int, count: int | None = None) -> None:
+        self.path = path
+        self.start = start
+        self._count = count
+
+    @property
+    def count(self) -> int:
+        if self._count is None:
+            if self.path.suffix == ".parquet":
+                import pyarrow.parquet as pq  # type: ignore[import-untyped,unused-ignore]
+
+                self._count = int(pq.ParquetFile(self.path).metadata.num_rows)
+            else:
+                with np.load(self.path, allow_pickle=False) as z:
+                    self._count = int(z["index"].shape[0])
+        return self._count
+
+    @property
+    def end(self) -> int:
+        return self.start + self.count
+
+    def columns(self, names: Sequence[str] | None = None) -> dict[str, Any]:
+        """The named columns (all if None) as numpy arrays (``message``: object array)."""
+        if self.path.suffix == ".parquet":
+            import pyarrow.parquet as pq  # type: ignore[import-untyped,unused-ignore]
+
+            table = pq.read_table(self.path, columns=list(names) if names is not None else None)
+            out: dict[str, Any] = {}
+            for name in table.column_names:
+                col = table.column(name)
+                if name == "message":
+                    arr = np.empty(len(col), dtype=object)
+                    arr[:] = col.to_pylist()
+                    out[name] = arr
+                else:
+                    out[name] = col.to_numpy()
+            return out
+        with np.load(self.path, allow_pickle=False) as z:
+            keys = [k for k in z.files if not k.startswith("__")]
+            want = keys + ["message"] if names is None else list(names)
+            out = {}
+            for name in want:
+                if name == "message":
+                    n = int(z["index"].shape[0])
+                    arr = np.empty(n, dtype=object)
+                    arr[:] = ""
+                    idx = z["__message_index__"]
+                    arr[idx] = [str(t) for t in z["__message_text__"]]
+                    out[name] = arr
+                elif name in z.files:
+                    out[name] = z[name]
+                else:
+                    raise KeyError(name)
+            return out
+
+    def manifest(self) -> dict[str, Any] | None:
+        try:
+            if self.path.suffix == ".parquet":
+                import pyarrow.parquet as pq  # type: ignore[import-untyped,unused-ignore]
+
+                meta = pq.read_schema(self.path).metadata or {}
+                text = meta.get(b"chutesim")
+                return json.loads(text) if text else None
+            with np.load(self.path, allow_pickle=False) as z:
+                if "__manifest__" not in z.files:
+                    return None
+                return json.loads(str(z["__manifest__"]))
+        except (OSError, ValueError, KeyError):
+            return None
+
+
+def _contiguous(parts: Iterable[_Part]) -> tuple[list[_Part], int]:
+    """The parts forming the prefix [0, end) of the rows, in order (overlaps skipped)."""
+    chosen: list[_Part] = []
+    end = 0
+    for p in sorted(parts, key=lambda p: (p.start, -p.count)):
+        if p.start > end:
+            break
+        if p.end <= end:
+            continue
+        chosen.append(p)
+        end = p.end
+    return chosen, end
+
+
+def _gather(parts: Sequence[_Part], name: str, n: int) -> np.ndarray:
+    """Column ``name`` of rows [0, n) from contiguous parts."""
+    pieces = []
+    pos = 0
+    for p in parts:
+        if pos >= n:
+            break
+        col = p.columns([name])[name]
+        lo = pos - p.start
+        hi = min(p.count, n - p.start)
+        pieces.append(col[lo:hi])
+        pos = p.start + hi
+    if not pieces:
+        return np.zeros(0)
+    return np.concatenate(pieces)
+
+
+# ---------------------------------------------------------------------------------------------
+# Readers (column stores behind a result)
+
+
+class _MemoryReader:
+    def __init__(self, cols: Mapping[str, Any], n: int) -> None:
+        self._cols = {k: v[:n] for k, v in cols.items()}
+        self.n = n
+
+    def column(self, name: str) -> np.ndarray:
+        return self._cols[name]  # type: ignore[no-any-return]
+
+
+class _PartsReader:
+    def __init__(self, parts: Sequence[_Part], n: int) -> None:
+        self._parts = list(parts)
+        self.n = n
+
+    def column(self, name: str) -> np.ndarray:
+        return _gather(self._parts, name, self.n)
+
+
+# ---------------------------------------------------------------------------------------------
+# Sinks: where a run's chunks go
+
+
+def _gaps(covered: Iterable[tuple[int, int]], n: int) -> list[tuple[int, int]]:
+    """[a, b) ranges of [0, n) not covered by the (start, count) ranges."""
+    gaps = []
+    pos = 0
+    for s, c in sorted(covered):
+        if s > pos:
+            gaps.append((pos, min(s, n)))
+        pos = max(pos, s + c)
+        if pos >= n:
+            break
+    if pos < n:
+        gaps.append((pos, n))
+    return [(a, b) for a, b in gaps if b > a]
+
+
+def _chunk_ranges(gaps: Iterable[tuple[int, int]], size: int) -> list[tuple[int, int]]:
+    return [(s, min(size, b - s)) for a, b in gaps for s in range(a, b, size)]
+
+
+class _MemorySink:
+    def __init__(self) -> None:
+        self._parts: dict[int, dict[str, Any]] = {}
+
+    def covered(self) -> list[tuple[int, int]]:
+        return [(s, len(c["index"])) for s, c in self._parts.items()]
+
+    def add(self, start: int, cols: Mapping[str, Any]) -> None:
+        self._parts[start] = _strip(cols)
+
+    def column(self, name: str, n: int) -> np.ndarray:
+        pieces = [self._parts[s][name] for s in sorted(self._parts)]
+        return np.concatenate(pieces)[:n] if pieces else np.zeros(0)
+
+    def finish(self, n: int) -> _MemoryReader:
+        starts = sorted(self._parts)
+        names = list(self._parts[starts[0]]) if starts else []
+        cols = {name: np.concatenate([self._parts[s][name] for s in starts]) for name in names}
+        return _MemoryReader(cols, n)
+
+
+class _DiskSink:
+    """Chunk files + manifest in a parts directory, merged into one file at the end."""
+
+    def __init__(self, out: str | Path, fmt: str | None, manifest: dict[str, Any], resume: bool):
+        out = Path(out)
+        if out.suffix in (".parquet", ".npz"):
+            self.final = out
+            self.parts_dir = out.with_name(out.name + ".parts")
+            self.fmt = _resolve_fmt(out.suffix[1:] if fmt is None else fmt)
+            if self.fmt != out.suffix[1:]:
+                raise ValueError(f"out={str(out)!r} does not match fmt={fmt!r}")
+            self.dir_mode = False
+        else:
+            self.parts_dir = out
+            existing = [out / f"results.{f}" for f in _FORMATS if (out / f"results.{f}").exists()]
+            self.fmt = _resolve_fmt(fmt) if not existing or fmt else existing[0].suffix[1:]
+            self.final = out / f"results.{self.fmt}"
+            self.dir_mode = True
+        self.manifest = manifest
+        self.manifest_path = self.parts_dir / "manifest.json"
+        old = self._existing_manifest()
+        if old is not None and old.get("hash") != manifest["hash"]:
+            if resume:
+                raise ChutesimError(
+                    f"{out} holds results of a different study (scenario, dispersions, seed, "
+                    "integrator settings or chutesim version differ): use resume=False to "
+                    "overwrite them, or another output"
+                )
+            self._clear()
+        elif not resume:
+            self._clear()
+        self.parts_dir.mkdir(parents=True, exist_ok=True)
+        for stale in self.parts_dir.glob(".*.tmp-*"):
+            stale.unlink()
+        self._write_manifest()
+
+    # -- manifest ---------------------------------------------------------------------------
+
+    def _existing_manifest(self) -> dict[str, Any] | None:
+        if self.manifest_path.exists():
+            try:
+                return json.loads(self.manifest_path.read_text(encoding="utf-8"))  # type: ignore[no-any-return]
+            except (OSError, ValueError):
+                return {"hash": None}
+        for f in self._finals():
+            return _Part(f, 0).manifest() or {"hash": None}
+        return None
+
+    def _write_manifest(self) -> None:
+        tmp = _tmp_path(self.manifest_path)
+        tmp.write_text(json.dumps(self.manifest, indent=1), encoding="utf-8")
+        os.replace(tmp, self.manifest_path)
+
+    def _finals(self) -> list[Path]:
+        if self.dir_mode:
+            return [p for p in (self.parts_dir / f"results.{f}" for f in _FORMATS) if p.exists()]
+        return [self.final] if self.final.exists() else []
+
+    def _chunk_files(self) -> list[_Part]:
+        if not self.parts_dir.is_dir():
+            return []
+        parts = []
+        for p in self.parts_dir.iterdir():
+            m = _CHUNK_RE.match(p.name)
+            if m:
+                parts.append(_Part(p, int(m.group(1)), int(m.group(2))))
+        return parts
+
+    def _clear(self) -> None:
+        for f in self._finals():
+            f.unlink()
+        for p in self._chunk_files():
+            p.path.unlink()
+        if self.manifest_path.exists():
+            self.manifest_path.unlink()
+
+    # -- rows -------------------------------------------------------------------------------
+
+    def _parts(self) -> list[_Part]:
+        return [_Part(f, 0) for f in self._finals()] + self._chunk_files()
+
+    def covered(self) -> list[tuple[int, int]]:
+        return [(p.start, p.count) for p in self._parts()]
+
+    def add(self, start: int, cols: Mapping[str, Any]) -> None:
+        count = len(cols["index"])
+        path = self.parts_dir / f"chunk-{start:012d}-{count:09d}.{self.fmt}"
+        _write_part(path, _strip(cols))
+
+    def column(self, name: str, n: int) -> np.ndarray:
+        parts, _ = _contiguous(self._parts())
+        return _gather(parts, name, n)
+
+    def finish(self, n: int) -> _PartsReader:
+        """Merges the contiguous rows into the final file (streamed, atomic); returns a reader
+        of its first ``n`` rows."""
+        parts, end = _contiguous(self._parts())
+        chunks = [p for p in parts if p.path != self.final]
+        if chunks or not self.final.exists():
+            self._merge(parts, end)
+            merged = {p.path for p in chunks}
+            for p in self._chunk_files():
+                if p.path in merged:
+                    p.path.unlink()
+            for f in self._finals():
+                if f != self.final:
+                    f.unlink()
+            if not self.dir_mode:
+                if self.manifest_path.exists():
+                    self.manifest_path.unlink()
+                if self.parts_dir.exists() and not any(self.parts_dir.iterdir()):
+                    self.parts_dir.rmdir()
+        return _PartsReader([_Part(self.final, 0, end)], min(n, end))
+
+    def _merge(self, parts: Sequence[_Part], end: int) -> None:
+        manifest = json.dumps(self.manifest)
+        tmp = _tmp_path(self.final)
+
+        def pieces() -> Iterator[dict[str, Any]]:
+            pos = 0
+            for p in parts:
+                cols = p.columns()
+                lo = pos - p.start
+                if lo:
+                    cols = {k: v[lo:] for k, v in cols.items()}
+                pos = p.end
+                yield cols
+
+        try:
+            if self.fmt == "parquet":
+                import pyarrow.parquet as pq  # type: ignore[import-untyped,unused-ignore]
+
+                writer = None
+                try:
+                    for cols in pieces():
+                        table = _arrow_table(cols, manifest)
+                        if writer is None:
+                            writer = pq.ParquetWriter(tmp, table.schema)
+                        writer.write_table(table)
+                    if writer is None:
+                        raise ChutesimError("no results to write")
+                finally:
+                    if writer is not None:
+                        writer.close()
+            else:
+                self._merge_npz(pieces(), end, tmp, manifest)
+            os.replace(tmp, self.final)
+        finally:
+            if tmp.exists():
+                tmp.unlink()
+
+    def _merge_npz(
+        self, pieces: Iterator[dict[str, Any]], end: int, tmp: Path, manifest: str
+    ) -> None:
+        """Streams chunks into per-column .npy memmaps, then zips them (bounded memory)."""
+        work = self.parts_dir / f".merge-{uuid.uuid4().hex[:8]}"
+        work.mkdir()
+        try:
+            maps: dict[str, Any] = {}
+            order: list[str] = []
+            msg_index: list[np.ndarray] = []
+            msg_text: list[str] = []
+            pos = 0
+            for cols in pieces:
+                n = len(cols["index"])
+                for name, v in cols.items():
+                    if name == "message":
+                        nz = [i for i, m in enumerate(v) if m]
+                        msg_index.append(np.asarray(nz, dtype=np.int64) + pos)
+                        msg_text.extend(str(v[i]) for i in nz)
+                        continue
+                    if name not in maps:
+                        order.append(name)
+                        maps[name] = np.lib.format.open_memmap(
+                            work / f"{len(order)}.npy", mode="w+", dtype=v.dtype, shape=(end,)
+                        )
+                    maps[name][pos : pos + n] = v
+                pos += n
+            for m in maps.values():
+                m.flush()
+            with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_STORED, allowZip64=True) as zf:
+                for i, name in enumerate(order, start=1):
+                    zf.write(work / f"{i}.npy", arcname=name + ".npy")
+                extra = {
+                    "__message_index__": (
+                        np.concatenate(msg_index) if msg_index else np.zeros(0, np.int64)
+                    ),
+                    "__message_text__": (
+                        np.array(msg_text, dtype=str) if msg_text else np.zeros(0, "<U1")
+                    ),
+                    "__manifest__": np.array(manifest),
+                }
+                for name, arr in extra.items():
+                    with zf.open(name + ".npy", "w", force_zip64=True) as fh:
+                        np.lib.format.write_array(fh, arr, allow_pickle=False)
+            del maps
+        finally:
+            shutil.rmtree(work, ignore_errors=True)
+
+
+# ---------------------------------------------------------------------------------------------
+# The study
+
+
+def _as_scenario(scenario: Any) -> Scenario:
+    if scenario is None:
+        return Scenario.default()
+    if isinstance(scenario, Scenario):
+        return scenario
+    if isinstance(scenario, (str, Path)):
+        return Scenario.from_toml(scenario)
+    raise TypeError(f"scenario must be a Scenario, a TOML path or None, got {type(scenario)}")
+
+
+def _as_dispersions(dispersions: Any) -> Dispersions:
+    if dispersions is None:
+        return Dispersions.default()
+    if isinstance(dispersions, Dispersions):
+        return dispersions
+    if isinstance(dispersions, (str, Path)):
+        return Dispersions.from_toml(dispersions)
+    if isinstance(dispersions, Dispersion):
+        return Dispersions([dispersions])
+    return Dispersions(dispersions)
+
+
+def _check_int(name: str, value: Any, low: int, high: int | None = None) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"{name} must be an integer, got {value!r}")
+    v = int(value)
+    if v < low or (high is not None and v > high):
+        rng = f">= {low}" if high is None else f"in [{low}, {high}]"
+        raise ValueError(f"{name} must be {rng}, got {v}")
+    return v
+
+
+_STATISTICS: dict[str, Callable[..., Any]] = {
+    "mean": np.mean,
+    "median": np.median,
+}
+
+
+def _statistic(statistic: str | Callable[..., Any]) -> Callable[..., Any]:
+    if callable(statistic):
+        return statistic
+    if statistic in _STATISTICS:
+        return _STATISTICS[statistic]
+    if statistic == "std":
+
+        def std(v: np.ndarray, axis: int = -1) -> Any:
+            return np.std(v, axis=axis, ddof=1)
+
+        return std
+    m = re.fullmatch(r"p(\d+(?:\.\d+)?)", str(statistic))
+    if m:
+        q = float(m.group(1))
+
+        def pct(v: np.ndarray, axis: int = -1) -> Any:
+            return np.percentile(v, q, axis=axis)
+
+        return pct
+    raise ValueError(
+        f"statistic must be 'mean', 'median', 'std', 'p<q>' or callable: {statistic!r}"
+    )
+
+
+class MonteCarlo:
+    """A dispersion study: ``MonteCarlo(scenario=None, dispersions=None, seed=0, *,
+    method="dopri5", rtol=1e-6, atol=None, h_max=1.0, h=1e-3)``.
+
+    ``scenario``: a :class:`~chutesim.Scenario` or TOML path (default: the embedded notional
+    laydown scenario); ``dispersions``: a :class:`~chutesim.dispersions.Dispersions`, a list of
+    :class:`~chutesim.dispersions.Dispersion`, or a TOML path (default:
+    :meth:`Dispersions.default`). The dispersion set's setup is applied to the scenario first
+    (:attr:`scenario` is the study's nominal). Paths and parameters are checked here
+    (:class:`~chutesim.errors.DispersionError` naming the path). The integrator settings are
+    those of :func:`chutesim.simulate`.
+    """
+
+    def __init__(
+        self,
+        scenario: Any = None,
+        dispersions: Any = None,
+        seed: int = 0,
+        *,
+        method: str = "dopri5",
+        rtol: float = 1e-6,
+        atol: float | None = None,
+        h_max: float = 1.0,
+        h: float = 1e-3,
+    ) -> None:
+        self.seed = _check_int("seed", seed, 0, 2**64 - 1)
+        self.dispersions = _as_dispersions(dispersions)
+        base = _as_scenario(scenario)
+        self.scenario: Scenario = self.dispersions.prepare(base)
+        self.scenario_json = self.scenario.to_json()
+        self.dispersions_json = self.dispersions.to_json()
+        self.integrator: dict[str, Any] = {
+            "method": method,
+            "rtol": float(rtol),
+            "atol": None if atol is None else float(atol),
+            "h_max": float(h_max),
+            "h": float(h),
+        }
+        names = _core.validate_dispersions(self.scenario_json, self.dispersions_json)
+        self.input_names: list[str] = list(names[0])
+        self.output_names: list[str] = list(names[1])
+        clash = (set(self.input_names) & set(self.output_names)) | (
+            set(self.input_names) & set(_META_COLUMNS)
+        )
+        if clash:
+            raise DispersionError.invalid(
+                sorted(clash)[0], None, "input name clashes with an output or meta column"
+            )
+        self._nominal: dict[str, Any] | None = None
+
+    @classmethod
+    def _from_manifest(cls, m: Mapping[str, Any]) -> MonteCarlo:
+        self = cls.__new__(cls)
+        self.seed = int(m["seed"])
+        self.scenario_json = m["scenario_json"]
+        self.dispersions_json = m["dispersions_json"]
+        self.scenario = Scenario.from_json(self.scenario_json)
+        self.dispersions = Dispersions(
+            [_dispersion_from_core(d) for d in json.loads(self.dispersions_json)["dispersions"]]
+        )
+        self.integrator = dict(m["integrator"])
+        self.input_names = list(m["input_names"])
+        self.output_names = list(m["output_names"])
+        self._nominal = dict(m["nominal"]) if m.get("nominal") else None
+        return self
+
+    def __repr__(self) -> str:
+        return (
+            f"MonteCarlo(scenario={self.scenario.name!r}, {len(self.dispersions)} dispersions, "
+            f"seed={self.seed})"
+        )
+
+    # -- identity ---------------------------------------------------------------------------
+
+    @property
+    def study_hash(self) -> str:
+        """sha256 of (scenario, dispersions, seed, integrator settings, core version)."""
+        doc = {
+            "format": FORMAT_VERSION,
+            "core": _core.__version__,
+            "scenario": self.scenario_json,
+            "dispersions": self.dispersions_json,
+            "seed": self.seed,
+            "integrator": self.integrator,
+        }
+        return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
+
+    def _manifest(self) -> dict[str, Any]:
+        return {
+            "format_version": FORMAT_VERSION,
+            "chutesim_version": _core.__version__,
+            "hash": self.study_hash,
+            "seed": self.seed,
+            "integrator": self.integrator,
+            "input_names": self.input_names,
+            "output_names": self.output_names,
+            "status_names": list(STATUS_NAMES),
+            "nominal": self.nominal(),
+            "scenario_json": self.scenario_json,
+            "dispersions_json": self.dispersions_json,
+        }
+
+    # -- single samples ---------------------------------------------------------------------
+
+    def nominal(self) -> dict[str, Any]:
+        """The nominal (undispersed) row: status, message and every output; its impact point
+        is the aim point of the footprint statistics."""
+        if self._nominal is None:
+            cols = run_chunk(self.scenario_json, _EMPTY_SET, 0, 0, 1, 1, self.integrator)
+            row: dict[str, Any] = {
+                "status": STATUS_NAMES[int(cols["status"][0])],
+                "message": str(cols["message"][0]),
+            }
+            for name in cols["__outputs__"]:
+                v = float(cols[name][0])
+                row[name] = v if math.isfinite(v) else None
+            self._nominal = row
+        return self._nominal
+
+    @property
+    def aim(self) -> tuple[float, float] | None:
+        """Nominal impact point (downrange, crossrange), m; None if the nominal fails."""
+        nom = self.nominal()
+        if nom["status"] != "impact":
+            return None
+        return (nom["impact_downrange_m"], nom["impact_crossrange_m"])
+
+    def sample_json(self, index: int) -> str:
+        """Sample ``index``'s dispersed scenario as the core's JSON."""
+        index = _check_int("index", index, 0, 2**64 - 1)
+        return _core.sample_scenario(self.scenario_json, self.dispersions_json, self.seed, index)
+
+    def sample_scenario(self, index: int) -> Scenario:
+        """Sample ``index``'s dispersed :class:`~chutesim.Scenario`."""
+        return Scenario.from_json(self.sample_json(index))
+
+    def sample_inputs(self, index: int) -> dict[str, float]:
+        """Sample ``index``'s dispersed input values (its row's input columns)."""
+        index = _check_int("index", index, 0, 2**64 - 1)
+        vals = _core.sample_inputs(self.scenario_json, self.dispersions_json, self.seed, index)
+        return dict(zip(self.input_names, vals))
+
+    def rerun(self, index: int, **kwargs: Any) -> Any:
+        """Re-flies sample ``index`` with :func:`chutesim.simulate` at the study's integrator
+        settings and returns its :class:`~chutesim.Trajectory` (keyword arguments such as
+        ``dt_out`` go to ``simulate``); its summary equals the batch row."""
+        from .simulate import simulate
+
+        settings = dict(self.integrator)
+        settings.update(kwargs)
+        return simulate(self.sample_scenario(index), **settings)
+
+    # -- runs -------------------------------------------------------------------------------
+
+    def _sink(self, out: Any, fmt: str | None, resume: bool) -> _MemorySink | _DiskSink:
+        if out is None:
+            if fmt is not None:
+                _resolve_fmt(fmt)
+            return _MemorySink()
+        return _DiskSink(out, fmt, self._manifest(), resume)
+
+    def _execute(
+        self,
+        sink: _MemorySink | _DiskSink,
+        n: int,
+        *,
+        threads: int | None,
+        chunk_size: int,
+        executor: Executor | None,
+        max_pending: int | None,
+        bar: Any,
+        on_chunk: Callable[[int, int], Any] | None,
+    ) -> int:
+        """Runs the chunks [0, n) lacks; returns how many samples it ran."""
+        todo = _chunk_ranges(_gaps(sink.covered(), n), chunk_size)
+        args = (self.scenario_json, self.dispersions_json, self.seed)
+        done = n - sum(c for _, c in todo)
+        ran = 0
+        if bar is not None:
+            bar.reset(total=n)
+            bar.update(done)
+
+        def finished(start: int, cols: Mapping[str, Any]) -> None:
+            nonlocal done, ran
+            sink.add(start, cols)
+            k = len(cols["index"])
+            done += k
+            ran += k
+            if bar is not None:
+                bar.update(k)
+            if on_chunk is not None:
+                on_chunk(done, n)
+
+        if executor is None:
+            for start, count in todo:
+                finished(start, run_chunk(*args, start, count, threads, self.integrator))
+            return ran
+
+        limit = max_pending or 16
+        pending: dict[Future[Any], int] = {}
+        queue = iter(todo)
+
+        def refill() -> None:
+            while len(pending) < limit:
+                nxt = next(queue, None)
+                if nxt is None:
+                    return
+                fut = executor.submit(
+                    run_chunk, *args, nxt[0], nxt[1], threads, dict(self.integrator)
+                )
+                pending[fut] = nxt[0]
+
+        try:
+            refill()
+            while pending:
+                ready, _ = wait(list(pending), return_when=FIRST_COMPLETED)
+                for fut in sorted(ready, key=lambda f: pending[f]):
+                    start = pending.pop(fut)
+                    finished(start, fut.result())
+                refill()
+        finally:
+            for fut in pending:
+                fut.cancel()
+        return ran
+
+    def _progress(self, progress: bool, n: int) -> Any:
+        if not progress:
+            return None
+        from tqdm import tqdm  # type: ignore[import-untyped,unused-ignore]
+
+        return tqdm(
+            total=n,
+            unit="samples",
+            unit_scale=True,
+            dynamic_ncols=True,
+            smoothing=0.3,
+            file=sys.stderr,
+            desc="chutesim mc",
+        )
+
+    def run(
+        self,
+        n: int,
+        *,
+        threads: int | None = None,
+        chunk_size: int = 1000,
+        executor: Executor | None = None,
+        out: str | Path | None = None,
+        progress: bool = False,
+        resume: bool = True,
+        fmt: str | None = None,
+        on_chunk: Callable[[int, int], Any] | None = None,
+        max_pending: int | None = None,
+    ) -> MonteCarloResult:
+        """Runs samples ``0..n-1``.
+
+        ``threads``: rayon threads per chunk (None: one per core). ``chunk_size``: samples
+        per chunk (the unit of work, of progress, of files and of resumption).
+        ``executor``: any :class:`concurrent.futures.Executor` to run chunks on (at most
+        ``max_pending``, default 16, in flight). ``out``: directory or ``.parquet`` / ``.npz``
+        file to stream results to (None: in memory); ``fmt``: ``"parquet"``, ``"npz"`` or
+        None (Parquet if pyarrow is installed). ``resume``: continue a stopped run in ``out``
+        (False: overwrite it). ``progress``: a tqdm bar on stderr. ``on_chunk(done, n)`` is
+        called after each chunk (raising from it stops the run; the chunks written stay).
+        """
+        n = _check_int("n", n, 1)
+        chunk_size = _check_int("chunk_size", chunk_size, 1)
+        if threads is not None:
+            threads = _check_int("threads", threads, 1)
+        _core.validate_dispersions(self.scenario_json, self.dispersions_json, n)
+        sink = self._sink(out, fmt, resume)
+        bar = self._progress(progress, n)
+        t0 = time.perf_counter()
+        try:
+            ran = self._execute(
+                sink,
+                n,
+                threads=threads,
+                chunk_size=chunk_size,
+                executor=executor,
+                max_pending=max_pending,
+                bar=bar,
+                on_chunk=on_chunk,
+            )
+        finally:
+            if bar is not None:
+                bar.close()
+        wall = time.perf_counter() - t0
+        reader = sink.finish(n)
+        return MonteCarloResult(
+            reader, self._manifest(), wall_time_s=wall, n_run=ran, path=_result_path(sink)
+        )
+
+    def run_until_converged(
+        self,
+        output: str = "impact_speed_mps",
+        *,
+        tol: float | None = None,
+        rel_tol: float | None = None,
+        statistic: str | Callable[..., Any] = "mean",
+        level: float = 0.95,
+        min_n: int = 1000,
+        step: int | None = None,
+        max_n: int = 100_000,
+        n_resamples: int = 1000,
+        threads: int | None = None,
+        chunk_size: int = 1000,
+        executor: Executor | None = None,
+        out: str | Path | None = None,
+        progress: bool = False,
+        resume: bool = True,
+        fmt: str | None = None,
+        on_chunk: Callable[[int, int], Any] | None = None,
+    ) -> MonteCarloResult:
+        """Runs ``min_n`` samples, then ``step`` (default ``chunk_size``) more at a time until
+        the bootstrap confidence interval (``level``) of ``statistic`` (``"mean"``,
+        ``"median"``, ``"std"``, ``"p99"``... or a callable taking ``axis``) of ``output``
+        over the successful samples has a half width <= ``tol`` (absolute) and/or
+        <= ``rel_tol * |statistic|``, or ``max_n`` is reached. The result's
+        :attr:`~MonteCarloResult.convergence` holds the history."""
+        if tol is None and rel_tol is None:
+            raise ValueError("give tol and/or rel_tol")
+        if output not in self.output_names:
+            raise ValueError(f"output {output!r} is not one of {self.output_names}")
+        max_n = _check_int("max_n", max_n, 2)
+        min_n = min(_check_int("min_n", min_n, 2), max_n)
+        chunk_size = _check_int("chunk_size", chunk_size, 1)
+        step = _check_int("step", step if step is not None else chunk_size, 1)
+        if threads is not None:
+            threads = _check_int("threads", threads, 1)
+        stat = _statistic(statistic)
+        _core.validate_dispersions(self.scenario_json, self.dispersions_json, max_n)
+        sink = self._sink(out, fmt, resume)
+        bar = self._progress(progress, max_n)
+        history: list[dict[str, Any]] = []
+        n = min_n
+        t0 = time.perf_counter()
+        ran = 0
+        converged = False
+        try:
+            while True:
+                ran += self._execute(
+                    sink,
+                    n,
+                    threads=threads,
+                    chunk_size=chunk_size,
+                    executor=executor,
+                    max_pending=None,
+                    bar=bar,
+                    on_chunk=on_chunk,
+                )
+                status = sink.column("status", n)
+                vals = sink.column(output, n)[status == 0]
+                vals = vals[np.isfinite(vals)]
+                if vals.size >= 2:
+                    center = float(stat(vals))
+                    hw = st.ci_half_width(vals, stat, level, n_resamples, seed=0)
+                else:
+                    center, hw = math.nan, math.inf
+                limit = math.inf if tol is None else float(tol)
+                if rel_tol is not None and math.isfinite(center):
+                    limit = min(limit, float(rel_tol) * abs(center))
+                history.append({"n": n, "n_ok": int(vals.size), "value": center, "half_width": hw})
+                if hw <= limit:
+                    converged = True
+                    break
+                if n >= max_n:
+                    break
+                n = min(n + step, max_n)
+        finally:
+            if bar is not None:
+                bar.close()
+        wall = time.perf_counter() - t0
+        result = MonteCarloResult(
+            sink.finish(n), self._manifest(), wall_time_s=wall, n_run=ran, path=_result_path(sink)
+        )
+        result.convergence = {
+            "output": output,
+            "statistic": statistic
+            if isinstance(statistic, str)
+            else getattr(statistic, "__name__", "callable"),
+            "level": level,
+            "tol": tol,
+            "rel_tol": rel_tol,
+            "converged": converged,
+            "n": n,
+            "value": history[-1]["value"],
+            "half_width": history[-1]["half_width"],
+            "history": history,
+        }
+        return result
+
+
+def _result_path(sink: Any) -> Path | None:
+    return sink.final if isinstance(sink, _DiskSink) else None
+
+
+def _dispersion_from_core(d: Mapping[str, Any]) -> Dispersion:
+    """A Dispersion from the core's JSON dict (for results loaded from files)."""
+    from . import dispersions as dm
+
+    dist = dict(d["dist"])
+    kind = dist.pop("kind")
+    cls = {
+        "normal": dm.Normal,
+        "truncated_normal": dm.TruncatedNormal,
+        "uniform": dm.Uniform,
+        "log_normal": dm.LogNormal,
+        "triangular": dm.Triangular,
+        "samples": dm.Samples,
+    }[kind]
+    path = d.get("path", d.get("paths"))
+    return Dispersion(path, cls(**dist), apply=d.get("apply", "delta"), name=d.get("name"))
+
+
+# ---------------------------------------------------------------------------------------------
+# Results
+
+
+def _jsonable(x: Any) -> Any:
+    """NaN/inf -> None, numpy scalars -> Python (for JSON)."""
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        v = float(x)
+        return v if math.isfinite(v) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    return x
+
+
+class MonteCarloResult:
+    """The rows of a Monte Carlo run, as columns (loaded from memory or file on demand).
+
+    ``table`` (all columns), ``[name]`` / :meth:`column` (one), ``ok`` (mask of samples that
+    reached the ground), ``n``, ``n_failed``, :meth:`failed_by_status`, :meth:`statistics`,
+    :meth:`footprint`, :meth:`sensitivity`, plots, :meth:`to_pandas`, :meth:`rerun`.
+    """
+
+    def __init__(
+        self,
+        reader: Any,
+        manifest: Mapping[str, Any],
+        *,
+        wall_time_s: float | None = None,
+        n_run: int | None = None,
+        path: Path | None = None,
+    ) -> None:
+        self._reader = reader
+        self.manifest = dict(manifest)
+        self.n: int = int(reader.n)
+        self.seed: int = int(manifest["seed"])
+        self.input_names: list[str] = list(manifest["input_names"])
+        self.output_names: list[str] = list(manifest["output_names"])
+        self.wall_time_s = wall_time_s
+        self.n_run = n_run
+        self.path = path
+        self.convergence: dict[str, Any] | None = None
+        self._cache: dict[str, np.ndarray] = {}
+
+    def __repr__(self) -> str:
+        return f"MonteCarloResult(n={self.n}, n_failed={self.n_failed}, seed={self.seed})"
+
+    # -- columns ----------------------------------------------------------------------------
+
+    @property
+    def columns(self) -> list[str]:
+        return [*_META_COLUMNS, *self.input_names, *self.output_names]
+
+    def column(self, name: str) -> np.ndarray:
+        """One column (cached)."""
+        if name not in self._cache:
+            if name not in self.columns:
+                raise KeyError(f"no column {name!r}; columns are {self.columns}")
+            col = self._reader.column(name)
+            if isinstance(col, np.ndarray):
+                col.setflags(write=False)
+            self._cache[name] = col
+        return self._cache[name]
+
+    __getitem__ = column
+
+    @property
+    def table(self) -> dict[str, np.ndarray]:
+        """Every column: ``index``, ``status``, ``message``, ``n_steps``, inputs, outputs."""
+        return {name: self.column(name) for name in self.columns}
+
+    @property
+    def ok(self) -> np.ndarray:
+        """Mask of the samples that reached the ground (status ``impact``)."""
+        return np.asarray(self.column("status") == 0)
+
+    @property
+    def n_failed(self) -> int:
+        return int(self.n - np.count_nonzero(self.ok))
+
+    @property
+    def aim(self) -> tuple[float, float] | None:
+        """Nominal impact point (the aim point), or None if the nominal failed."""
+        nom = self.manifest.get("nominal") or {}
+        if nom.get("status") != "impact":
+            return None
+        return (float(nom["impact_downrange_m"]), float(nom["impact_crossrange_m"]))
+
+    @property
+    def samples_per_s(self) -> float | None:
+        if not self.wall_time_s or not self.n_run:
+            return None
+        return self.n_run / self.wall_time_s
+
+    def status_counts(self) -> dict[str, int]:
+        """Samples per status name (every status that occurs)."""
+        codes, counts = np.unique(self.column("status"), return_counts=True)
+        return {STATUS_NAMES[int(c)]: int(k) for c, k in zip(codes, counts)}
+
+    def failed_by_status(self) -> dict[str, int]:
+        """Failed samples per status name (statuses other than ``impact``)."""
+        return {k: v for k, v in self.status_counts().items() if k != "impact"}
+
+    def failures(self, limit: int | None = 20) -> list[tuple[int, str, str]]:
+        """(index, status, message) of failed samples (the first ``limit``)."""
+        bad = np.flatnonzero(~self.ok)
+        if limit is not None:
+            bad = bad[:limit]
+        idx, status, msg = self.column("index"), self.column("status"), self.column("message")
+        return [(int(idx[i]), STATUS_NAMES[int(status[i])], str(msg[i])) for i in bad]
+
+    def inputs(self, ok_only: bool = False) -> dict[str, np.ndarray]:
+        mask = self.ok if ok_only else slice(None)
+        return {k: self.column(k)[mask] for k in self.input_names}
+
+    def outputs(self, ok_only: bool = False) -> dict[str, np.ndarray]:
+        mask = self.ok if ok_only else slice(None)
+        return {k: self.column(k)[mask] for k in self.output_names}
+
+    def _ok_values(self, name: str) -> np.ndarray:
+        v = self.column(name)[self.ok]
+        return v[np.isfinite(v)]
+
+    # -- statistics -------------------------------------------------------------------------
+
+    def footprint(self, aim: Sequence[float] | None = None) -> dict[str, Any]:
+        """:func:`chutesim.statistics.footprint_summary` of the successful impacts about the
+        aim point (default: the nominal impact): ellipses, CEP50/90 about the mean and the
+        aim."""
+        ok = self.ok
+        x = self.column("impact_downrange_m")[ok]
+        y = self.column("impact_crossrange_m")[ok]
+        if aim is None:
+            aim = self.aim or (0.0, 0.0)
+        return st.footprint_summary(x, y, aim=aim)
+
+    def statistics(
+        self,
+        *,
+        percentiles: Sequence[float] = (1, 5, 50, 95, 99),
+        ci: Sequence[str] = (
+            "impact_downrange_m",
+            "impact_crossrange_m",
+            "impact_speed_mps",
+            "apex_alt_m",
+        ),
+        level: float = 0.95,
+        n_resamples: int = 1000,
+    ) -> dict[str, Any]:
+        """Statistics of the successful samples: ``n``, ``n_ok``, ``n_failed``,
+        ``failed_by_status``; ``cep50_m`` / ``cep90_m`` (about the mean impact),
+        ``cep50_aim_m`` / ``cep90_aim_m`` and ``mean_miss_m`` (about the aim point = the
+        nominal impact), ``cep50_ci_m`` (bootstrap CI of CEP50), ``footprint`` (with the
+        1/2/3-sigma ellipses); per output ``{n, mean, std, min, max, p1 ... p99}`` with
+        ``mean_ci`` (bootstrap, ``level``) for the outputs in ``ci``; ``wall_time_s``,
+        ``samples_per_s``. Values are plain floats (NaN where undefined)."""
+        out: dict[str, Any] = {
+            "n": self.n,
+            "n_ok": self.n - self.n_failed,
+            "n_failed": self.n_failed,
+            "failed_by_status": self.failed_by_status(),
+            "seed": self.seed,
+            "aim_m": list(self.aim) if self.aim else None,
+        }
+        ok = self.ok
+        n_ok = int(np.count_nonzero(ok))
+        if n_ok >= 2:
+            fp = self.footprint()
+            for k in ("cep50_m", "cep90_m", "cep50_aim_m", "cep90_aim_m", "mean_miss_m"):
+                out[k] = fp[k]
+            x = self.column("impact_downrange_m")[ok]
+            y = self.column("impact_crossrange_m")[ok]
+            r = np.hypot(x - x.mean(), y - y.mean())
+            if np.ptp(r) > 0.0:
+                out["cep50_ci_m"] = list(
+                    st.bootstrap_ci(r, np.median, level=level, n_resamples=n_resamples)
+                )
+            out["footprint"] = fp
+        else:
+            for k in ("cep50_m", "cep90_m", "cep50_aim_m", "cep90_aim_m", "mean_miss_m"):
+                out[k] = math.nan
+        for name in self.output_names:
+            v = self._ok_values(name)
+            if v.size == 0:
+                out[name] = {"n": 0}
+                continue
+            d = st.describe(v, percentiles)
+            if name in ci and v.size >= 2 and np.ptp(v) > 0.0:
+                d["mean_ci"] = list(st.bootstrap_ci(v, np.mean, level, n_resamples))
+            out[name] = d
+        out["wall_time_s"] = self.wall_time_s
+        out["samples_per_s"] = self.samples_per_s
+        return out
+
+    def sensitivity(
+        self,
+        outputs: Sequence[str] | None = None,
+        inputs: Sequence[str] | None = None,
+        max_n: int | None = 200_000,
+    ) -> dict[str, dict[str, float]]:
+        """Spearman rank correlation ``[input][output]`` of every dispersed input with every
+        output over the successful samples (the first ``max_n`` of them; None: all).
+        Outputs default to those finite for every successful sample."""
+        ok = np.flatnonzero(self.ok)
+        if max_n is not None:
+            ok = ok[:max_n]
+        if ok.size < 3:
+            raise ValueError(f"sensitivity needs at least 3 successful samples, got {ok.size}")
+        names_in = list(inputs) if inputs is not None else self.input_names
+        if not names_in:
+            raise ValueError("no dispersed inputs")
+        outs = {}
+        for name in outputs if outputs is not None else self.output_names:
+            v = self.column(name)[ok]
+            if np.isfinite(v).all():
+                outs[name] = v
+            elif outputs is not None:
+                raise ValueError(f"output {name!r} is not finite for every successful sample")
+        ins = {name: self.column(name)[ok] for name in names_in}
+        return st.rank_correlation(ins, outs)
+
+    # -- plots ------------------------------------------------------------------------------
+
+    def plot_footprint(self, **kwargs: Any) -> Any:
+        """Impact footprint with 1/2/3-sigma ellipses and CEP circles (a matplotlib Figure)."""
+        from .mc_plots import plot_footprint
+
+        ok = self.ok
+        kwargs.setdefault("aim", self.aim or (0.0, 0.0))
+        fig = plot_footprint(
+            self.column("impact_downrange_m")[ok], self.column("impact_crossrange_m")[ok], **kwargs
+        )
+        return fig
+
+    def plot_histograms(self, outputs: Sequence[str] | None = None, **kwargs: Any) -> Any:
+        """Histograms of outputs (default: the key outputs present) over successful samples."""
+        from .mc_plots import plot_histograms
+
+        names = (
+            list(outputs)
+            if outputs is not None
+            else [o for o in KEY_OUTPUTS if o in self.output_names]
+        )
+        data = {name: self._ok_values(name) for name in names}
+        data = {k: v for k, v in data.items() if v.size} if outputs is None else data
+        return plot_histograms(data, **kwargs)
+
+    def plot_tornado(self, output: str = "impact_downrange_m", *, top: int = 15) -> Any:
+        """Tornado chart of the rank correlation of every input with ``output``."""
+        from .mc_plots import plot_tornado
+
+        return plot_tornado(self.sensitivity(outputs=[output]), output, top=top)
+
+    def save_plots(
+        self, directory: str | Path, *, tornado_output: str = "impact_downrange_m", dpi: int = 120
+    ) -> dict[str, Path]:
+        """Writes ``footprint.png``, ``histograms.png`` and ``tornado.png`` into ``directory``;
+        returns their paths."""
+        d = Path(directory)
+        d.mkdir(parents=True, exist_ok=True)
+        paths = {}
+        for name, fig in (
+            ("footprint", self.plot_footprint()),
+            ("histograms", self.plot_histograms()),
+            ("tornado", self.plot_tornado(tornado_output)),
+        ):
+            p = d / f"{name}.png"
+            fig.savefig(p, dpi=dpi)
+            paths[name] = p
+        return paths
+
+    # -- other views ------------------------------------------------------------------------
+
+    def to_pandas(self) -> Any:
+        """A pandas DataFrame of every column (plus ``status_name``, categorical)."""
+        import pandas as pd  # type: ignore[import-untyped,unused-ignore]
+
+        df = pd.DataFrame(self.table)
+        df["message"] = df["message"].astype(str)
+        df.insert(
+            2,
+            "status_name",
+            pd.Categorical.from_codes(df["status"].astype(int), categories=list(STATUS_NAMES)),
+        )
+        return df
+
+    def summary_table(self, outputs: Sequence[str] | None = None) -> str:
+        """A plain-text summary: counts, CEPs and mean/std/p1/p99 of the key outputs."""
+        s = self.statistics(ci=())
+        lines = [
+            f"samples {s['n']}   ok {s['n_ok']}   failed {s['n_failed']}"
+            + (
+                "   (" + ", ".join(f"{k}: {v}" for k, v in s["failed_by_status"].items()) + ")"
+                if s["failed_by_status"]
+                else ""
+            ),
+        ]
+        if self.wall_time_s is not None:
+            rate = self.samples_per_s
+            lines.append(
+                f"wall time {self.wall_time_s:.2f} s"
+                + (f"   {rate:,.0f} samples/s" if rate else "")
+            )
+        aim = s["aim_m"]
+        lines.append(
+            f"CEP50 {s['cep50_m']:.2f} m   CEP90 {s['cep90_m']:.2f} m   (about the mean impact)"
+        )
+        if aim is not None:
+            lines.append(
+                f"CEP50 {s['cep50_aim_m']:.2f} m   CEP90 {s['cep90_aim_m']:.2f} m   "
+                f"(about the aim = nominal impact {aim[0]:.1f}, {aim[1]:.1f} m; "
+                f"mean miss {s['mean_miss_m']:.2f} m)"
+            )
+        names = (
+            list(outputs)
+            if outputs is not None
+            else [o for o in KEY_OUTPUTS if o in self.output_names]
+        )
+        width = max(len(n) for n in names) if names else 10
+        lines.append("")
+        lines.append(f"{'output':<{width}}  {'mean':>12} {'std':>12} {'p1':>12} {'p99':>12}")
+        for name in names:
+            d = s[name]
+            if not d.get("n"):
+                lines.append(f"{name:<{width}}  {'(no data)':>12}")
+                continue
+            lines.append(
+                f"{name:<{width}}  {d['mean']:>12.4g} {d['std']:>12.4g} "
+                f"{d['p1']:>12.4g} {d['p99']:>12.4g}"
+            )
+        return "\n".join(lines)
+
+    def study(self) -> MonteCarlo:
+        """The :class:`MonteCarlo` study that made these results (from the manifest)."""
+        return MonteCarlo._from_manifest(self.manifest)
+
+    def rerun(self, index: int, **kwargs: Any) -> Any:
+        """Re-flies sample ``index`` (see :meth:`MonteCarlo.rerun`)."""
+        return self.study().rerun(index, **kwargs)
+
+
+def load_results(path: str | Path) -> MonteCarloResult:
+    """Loads results written by ``MonteCarlo.run(out=path)``: a directory (merged file or,
+    for a stopped run, its chunks so far), a ``.parquet`` or an ``.npz`` file."""
+    p = Path(path)
+    manifest: dict[str, Any] | None = None
+    parts: list[_Part] = []
+    if p.is_dir():
+        mpath = p / "manifest.json"
+        if mpath.exists():
+            manifest = json.loads(mpath.read_text(encoding="utf-8"))
+        finals = [p / f"results.{f}" for f in _FORMATS if (p / f"results.{f}").exists()]
+        parts = [_Part(f, 0) for f in finals]
+        parts_dir = p
+    else:
+        parts_dir = p.with_name(p.name + ".parts")
+        if p.exists():
+            parts = [_Part(p, 0)]
+        mpath = parts_dir / "manifest.json"
+        if mpath.exists():
+            manifest = json.loads(mpath.read_text(encoding="utf-8"))
+    if parts_dir.is_dir():
+        for f in parts_dir.iterdir():
+            m = _CHUNK_RE.match(f.name)
+            if m:
+                parts.append(_Part(f, int(m.group(1)), int(m.group(2))))
+    if not parts:
+        raise FileNotFoundError(f"no chutesim Monte Carlo results at {p}")
+    if manifest is None:
+        for part in parts:
+            manifest = part.manifest()
+            if manifest:
+                break
+    if manifest is None:
+        raise ChutesimError(f"{p}: results without a manifest")
+    chosen, end = _contiguous(parts)
+    return MonteCarloResult(_PartsReader(chosen, end), manifest, path=p)

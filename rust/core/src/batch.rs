@@ -1,0 +1,463 @@
+//! Monte Carlo batches: samples `[start, start + count)` of a [`Study`] flown on a rayon pool.
+//!
+//! Each sample is independent: its inputs come from its own random stream (see
+//! `crate::dispersion`), its scenario is built from the shared base, and it is flown with
+//! [`OutputMode::None`]. Rows come back in index order as a struct of arrays, so the result
+//! is bit-identical for any number of threads and any split of the index range into batches.
+//! A sample that cannot be built or flown is a row with a status and a message, never an
+//! error of the batch; only settings that would fail every sample (integrator, threads,
+//! index range) are.
+
+use std::collections::HashMap;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::{Arc, Mutex, OnceLock};
+
+use nalgebra::SVector;
+use rayon::prelude::*;
+use rayon::{ThreadPool, ThreadPoolBuilder};
+use serde_json::Value;
+
+use crate::dispersion::Study;
+use crate::error::{CoreError, CoreResult};
+use crate::integrator::{Method, Stepper};
+use crate::mission::{OutputMode, SimOptions, StageSummary, Status, Summary};
+use crate::model::Model;
+use crate::run::fly_model;
+
+/// Summary outputs recorded per sample, in column order (then per stage: [`STAGE_OUTPUTS`]).
+pub const OUTPUTS: [&str; 14] = [
+    "impact_downrange_m",
+    "impact_crossrange_m",
+    "impact_time_s",
+    "impact_speed_mps",
+    "impact_path_angle_deg",
+    "impact_theta_deg",
+    "impact_psi_deg",
+    "impact_phi_deg",
+    "impact_alpha_total_deg",
+    "apex_alt_m",
+    "apex_time_s",
+    "peak_axial_g",
+    "peak_q_pa",
+    "end_time_s",
+];
+
+/// Per-stage outputs, recorded as `<stage name>.<output>`.
+pub const STAGE_OUTPUTS: [&str; 6] = [
+    "line_stretch_time_s",
+    "line_stretch_speed_mps",
+    "peak_riser_force_n",
+    "peak_riser_force_time_s",
+    "peak_canopy_q_pa",
+    "peak_axial_g",
+];
+
+fn summary_values(s: &Summary) -> [f64; 14] {
+    [
+        s.impact_downrange_m,
+        s.impact_crossrange_m,
+        s.impact_time_s,
+        s.impact_speed_mps,
+        s.impact_path_angle_deg,
+        s.impact_theta_deg,
+        s.impact_psi_deg,
+        s.impact_phi_deg,
+        s.impact_alpha_total_deg,
+        s.apex_alt_m,
+        s.apex_time_s,
+        s.peak_axial_g,
+        s.peak_q_pa,
+        s.end_time_s,
+    ]
+}
+
+fn stage_values(s: &StageSummary) -> [f64; 6] {
+    [
+        s.line_stretch_time_s,
+        s.line_stretch_speed_mps,
+        s.peak_riser_force_n,
+        s.peak_riser_force_time_s,
+        s.peak_canopy_q_pa,
+        s.peak_axial_g,
+    ]
+}
+
+/// Output column names for a scenario with these stages.
+pub fn output_names(stage_names: &[String]) -> Vec<String> {
+    let mut names: Vec<String> = OUTPUTS.iter().map(|s| s.to_string()).collect();
+    for stage in stage_names {
+        for o in STAGE_OUTPUTS {
+            names.push(format!("{stage}.{o}"));
+        }
+    }
+    names
+}
+
+/// How a batch is flown.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BatchOptions {
+    pub method: Method,
+    /// Worker threads; `None` uses rayon's global pool (one per core).
+    pub threads: Option<usize>,
+}
+
+/// One row per sample, as columns.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BatchResult {
+    pub start: u64,
+    pub seed: u64,
+    /// `Status` codes.
+    pub status: Vec<u8>,
+    /// Empty for a sample that reached the ground.
+    pub message: Vec<String>,
+    pub n_steps: Vec<u64>,
+    pub input_names: Vec<String>,
+    /// `inputs[k][i]`: dispersion k of sample start + i.
+    pub inputs: Vec<Vec<f64>>,
+    pub output_names: Vec<String>,
+    /// `outputs[j][i]`: output j of sample start + i (NaN where the flight never got there).
+    pub outputs: Vec<Vec<f64>>,
+}
+
+impl BatchResult {
+    pub fn len(&self) -> usize {
+        self.status.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.status.is_empty()
+    }
+}
+
+/// One flown sample.
+#[derive(Clone, Debug)]
+pub struct SampleRow {
+    pub status: Status,
+    pub message: String,
+    pub n_steps: u64,
+    pub inputs: Vec<f64>,
+    pub outputs: Vec<f64>,
+}
+
+fn failed(status: Status, message: String, inputs: Vec<f64>, n_out: usize) -> SampleRow {
+    SampleRow {
+        status,
+        message,
+        n_steps: 0,
+        inputs,
+        outputs: vec![f64::NAN; n_out],
+    }
+}
+
+/// Builds and flies sample `index` in `work` (a copy of `study.base()`, unchanged on return).
+pub fn run_sample(
+    study: &Study,
+    work: &mut Value,
+    seed: u64,
+    index: u64,
+    opts: &SimOptions,
+) -> SampleRow {
+    let n_out = OUTPUTS.len() + STAGE_OUTPUTS.len() * study.stage_names().len();
+    let sample = study.sample_in_place(work, seed, index);
+    let inputs = sample.inputs;
+    let cfg = match sample.config {
+        Ok(cfg) => cfg,
+        Err(e) => return failed(Status::InvalidInput, e.to_string(), inputs, n_out),
+    };
+    let flown = catch_unwind(AssertUnwindSafe(|| {
+        let model = Model::compile(&cfg)?;
+        fly_model(model, opts)
+    }));
+    let result = match flown {
+        Ok(Ok(r)) => r,
+        Ok(Err(e)) => {
+            let status = match e {
+                CoreError::Integration { .. } => Status::IntegratorFailure,
+                _ => Status::InvalidInput,
+            };
+            return failed(status, e.to_string(), inputs, n_out);
+        }
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            return failed(
+                Status::IntegratorFailure,
+                format!("internal error in chutesim core (please report): {what}"),
+                inputs,
+                n_out,
+            );
+        }
+    };
+    let mut outputs = Vec::with_capacity(n_out);
+    outputs.extend(summary_values(&result.summary));
+    for k in 0..study.stage_names().len() {
+        let st = result.summary.stages.get(k).copied().unwrap_or_default();
+        outputs.extend(stage_values(&st));
+    }
+    SampleRow {
+        status: result.status,
+        message: if result.status.is_ok() {
+            String::new()
+        } else {
+            result.message
+        },
+        n_steps: result.summary.n_steps,
+        inputs,
+        outputs,
+    }
+}
+
+/// Checks integrator settings once (they would fail every sample otherwise).
+fn check_method(method: Method) -> CoreResult<()> {
+    Stepper::<1>::new(method, 0.0, SVector::zeros()).map(|_| ())
+}
+
+/// A cached pool per thread count (building one per batch would cost thread spawns).
+fn pool(threads: usize) -> CoreResult<Arc<ThreadPool>> {
+    static POOLS: OnceLock<Mutex<HashMap<usize, Arc<ThreadPool>>>> = OnceLock::new();
+    let pools = POOLS.get_or_init(|| Mutex::new(HashMap::new()));
+    let mut map = pools.lock().unwrap_or_else(|p| p.into_inner());
+    if let Some(p) = map.get(&threads) {
+        return Ok(p.clone());
+    }
+    let p = ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|i| format!("chutesim-mc-{i}"))
+        .build()
+        .map_err(|e| CoreError::value("threads", threads, format!("cannot start pool: {e}")))?;
+    let p = Arc::new(p);
+    map.insert(threads, p.clone());
+    Ok(p)
+}
+
+/// Flies samples `[start, start + count)` of `study` with `seed`.
+pub fn run_batch(
+    study: &Study,
+    seed: u64,
+    start: u64,
+    count: u64,
+    opts: &BatchOptions,
+) -> CoreResult<BatchResult> {
+    check_method(opts.method)?;
+    study.check_indices(start, count)?;
+    let n = usize::try_from(count).map_err(|_| CoreError::value("count", count, "too large"))?;
+    if let Some(t) = opts.threads {
+        if t == 0 {
+            return Err(CoreError::value("threads", t, "must be >= 1"));
+        }
+    }
+    let sim = SimOptions::new(opts.method, OutputMode::None);
+    let fly = || -> Vec<SampleRow> {
+        (0..n)
+            .into_par_iter()
+            .with_min_len(4)
+            .map_init(
+                || study.base().clone(),
+                |work, i| run_sample(study, work, seed, start + i as u64, &sim),
+            )
+            .collect()
+    };
+    let rows = match opts.threads {
+        None => fly(),
+        Some(t) => pool(t)?.install(fly),
+    };
+
+    let input_names = study.input_names();
+    let output_names = output_names(study.stage_names());
+    let mut out = BatchResult {
+        start,
+        seed,
+        status: Vec::with_capacity(n),
+        message: Vec::with_capacity(n),
+        n_steps: Vec::with_capacity(n),
+        inputs: vec![Vec::with_capacity(n); input_names.len()],
+        outputs: vec![Vec::with_capacity(n); output_names.len()],
+        input_names,
+        output_names,
+    };
+    for row in rows {
+        out.status.push(row.status as u8);
+        out.message.push(row.message);
+        out.n_steps.push(row.n_steps);
+        for (col, v) in out.inputs.iter_mut().zip(row.inputs) {
+            col.push(v);
+        }
+        for (col, v) in out.outputs.iter_mut().zip(row.outputs) {
+            col.push(v);
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const BASE: &str = include_str!("../tests/data/notional_laydown.json");
+
+    const SET: &str = r#"{"dispersions": [
+        {"path": "release.mach", "dist": {"kind":"normal","mean":0,"std":0.01}},
+        {"path": "release.q_dps", "dist": {"kind":"normal","mean":0,"std":2}},
+        {"path": "stages.descent.ct_scale", "apply": "scale",
+         "dist": {"kind":"normal","mean":1,"std":0.05}},
+        {"path": "events.release_1.trigger.t_s", "dist": {"kind":"normal","mean":0,"std":0.02}}
+    ]}"#;
+
+    fn opts(threads: Option<usize>) -> BatchOptions {
+        BatchOptions {
+            method: Method::Dopri5 {
+                rtol: 1e-6,
+                atol: 1e-6,
+                h_max: 0.05,
+                h_init: 0.0,
+            },
+            threads,
+        }
+    }
+
+    fn bits(r: &BatchResult) -> Vec<Vec<u64>> {
+        r.inputs
+            .iter()
+            .chain(&r.outputs)
+            .map(|c| c.iter().map(|v| v.to_bits()).collect())
+            .collect()
+    }
+
+    fn concat(parts: &[BatchResult]) -> BatchResult {
+        let mut out = parts[0].clone();
+        for p in &parts[1..] {
+            out.status.extend(&p.status);
+            out.message.extend(p.message.iter().cloned());
+            out.n_steps.extend(&p.n_steps);
+            for (a, b) in out.inputs.iter_mut().zip(&p.inputs) {
+                a.extend(b);
+            }
+            for (a, b) in out.outputs.iter_mut().zip(&p.outputs) {
+                a.extend(b);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn identical_for_any_thread_count_and_chunking() {
+        let study = Study::new(BASE, SET).unwrap();
+        let one = run_batch(&study, 11, 0, 24, &opts(Some(1))).unwrap();
+        let two = run_batch(&study, 11, 0, 24, &opts(Some(2))).unwrap();
+        let global = run_batch(&study, 11, 0, 24, &opts(None)).unwrap();
+        assert_eq!(one.len(), 24);
+        assert!(one.status.iter().all(|&s| s == Status::Impact as u8));
+        assert_eq!(bits(&one), bits(&two));
+        assert_eq!(bits(&one), bits(&global));
+        assert_eq!(one.n_steps, two.n_steps);
+        let parts = [
+            run_batch(&study, 11, 0, 7, &opts(Some(2))).unwrap(),
+            run_batch(&study, 11, 7, 1, &opts(Some(1))).unwrap(),
+            run_batch(&study, 11, 8, 16, &opts(Some(2))).unwrap(),
+        ];
+        let joined = concat(&parts);
+        assert_eq!(bits(&one), bits(&joined));
+        assert_eq!(one.status, joined.status);
+        // A different seed gives different samples.
+        let other = run_batch(&study, 12, 0, 24, &opts(Some(2))).unwrap();
+        assert_ne!(bits(&one), bits(&other));
+    }
+
+    #[test]
+    fn rows_match_single_flights_of_the_sample_json() {
+        let study = Study::new(BASE, SET).unwrap();
+        let batch = run_batch(&study, 3, 100, 3, &opts(Some(2))).unwrap();
+        let names = batch.output_names.clone();
+        let j_speed = names.iter().position(|n| n == "impact_speed_mps").unwrap();
+        let j_riser = names
+            .iter()
+            .position(|n| n == "descent.peak_riser_force_n")
+            .unwrap();
+        for i in 0..3 {
+            let text = study.sample_json(3, 100 + i as u64).unwrap();
+            let cfg = crate::config::ScenarioConfig::from_json(&text).unwrap();
+            let r = crate::run::fly(&cfg, &SimOptions::new(opts(None).method, OutputMode::None))
+                .unwrap();
+            assert_eq!(
+                r.summary.impact_speed_mps.to_bits(),
+                batch.outputs[j_speed][i].to_bits()
+            );
+            assert_eq!(
+                r.summary.stages[1].peak_riser_force_n.to_bits(),
+                batch.outputs[j_riser][i].to_bits()
+            );
+            assert_eq!(r.summary.n_steps, batch.n_steps[i]);
+        }
+    }
+
+    #[test]
+    fn failures_are_rows_with_status_and_message() {
+        // Sample i: negative mass when i % 3 == 0, a 3 s time limit when i % 3 == 1.
+        let mass: Vec<String> = (0..12)
+            .map(|i| if i % 3 == 0 { "-2000" } else { "0" }.to_string())
+            .collect();
+        let t_max: Vec<String> = (0..12)
+            .map(|i| if i % 3 == 1 { "3" } else { "120" }.to_string())
+            .collect();
+        let set = format!(
+            r#"{{"dispersions": [
+            {{"path": "forebody.structure_mass_kg", "dist": {{"kind":"samples","values":[{}]}}}},
+            {{"path": "end.t_max_s", "apply": "absolute",
+              "dist": {{"kind":"samples","values":[{}]}}}}]}}"#,
+            mass.join(","),
+            t_max.join(",")
+        );
+        let study = Study::new(BASE, &set).unwrap();
+        let r = run_batch(&study, 1, 0, 12, &opts(Some(2))).unwrap();
+        for i in 0..12 {
+            match i % 3 {
+                0 => {
+                    assert_eq!(r.status[i], Status::InvalidInput as u8);
+                    assert!(
+                        r.message[i].contains("structure_mass_kg"),
+                        "{}",
+                        r.message[i]
+                    );
+                    assert_eq!(r.inputs[0][i], -960.0);
+                    assert!(r.outputs[0][i].is_nan());
+                }
+                1 => {
+                    assert_eq!(r.status[i], Status::TimeLimit as u8);
+                    assert!(!r.message[i].is_empty());
+                    assert_eq!(r.inputs[1][i], 3.0);
+                    // Outputs reached before the end are kept.
+                    let apex = r
+                        .output_names
+                        .iter()
+                        .position(|n| n == "apex_alt_m")
+                        .unwrap();
+                    assert!(r.outputs[apex][i].is_finite());
+                }
+                _ => {
+                    assert_eq!(r.status[i], Status::Impact as u8);
+                    assert!(r.message[i].is_empty());
+                    assert!(r.outputs[0][i].is_finite());
+                }
+            }
+        }
+        // More samples than rows with pick = "index" is an error of the batch.
+        assert!(run_batch(&study, 1, 10, 3, &opts(None)).is_err());
+    }
+
+    #[test]
+    fn batch_level_errors() {
+        let study = Study::new(BASE, SET).unwrap();
+        let bad = BatchOptions {
+            method: Method::Rk4 { h: -1.0 },
+            threads: None,
+        };
+        assert!(run_batch(&study, 0, 0, 1, &bad).is_err());
+        assert!(run_batch(&study, 0, 0, 1, &opts(Some(0))).is_err());
+        assert!(run_batch(&study, 0, u64::MAX, 2, &opts(None)).is_err());
+        let empty = run_batch(&study, 0, 5, 0, &opts(None)).unwrap();
+        assert!(empty.is_empty());
+        assert_eq!(empty.inputs.len(), 4);
+    }
+}

@@ -1,0 +1,161 @@
+"""``chutesim mc``: the Monte Carlo command line."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Callable
+
+import pytest
+
+from chutesim import cli_mc
+
+
+def _main() -> Callable[[list[str]], int]:
+    try:
+        from chutesim.cli import main
+    except ImportError:  # the main CLI is optional here
+        return cli_mc.main
+    return lambda argv: main(["mc", *argv])
+
+
+main = _main()
+
+
+def test_json_output_has_the_statistics(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["-n", "60", "--seed", "3", "--threads", "2", "--chunk-size", "25", "--json"]) == 0
+    out, err = capsys.readouterr()
+    lines = [line for line in out.splitlines() if line.strip()]
+    assert len(lines) == 1
+    stats = json.loads(lines[0])
+    for key in (
+        "n",
+        "n_failed",
+        "failed_by_status",
+        "cep50_m",
+        "cep90_m",
+        "wall_time_s",
+        "samples_per_s",
+    ):
+        assert key in stats, key
+    assert stats["n"] == 60
+    assert stats["n_failed"] == 0 and stats["failed_by_status"] == {}
+    for key in ("mean", "std", "p99"):
+        assert isinstance(stats["impact_speed_mps"][key], float)
+    for key in ("mean", "std"):
+        assert isinstance(stats["apex_alt_m"][key], float)
+    assert stats["cep90_m"] > stats["cep50_m"] > 0
+    assert stats["samples_per_s"] > 0
+
+
+def test_same_seed_same_statistics(capsys: pytest.CaptureFixture[str]) -> None:
+    runs = []
+    for threads in ("1", "2"):
+        assert main(["-n", "30", "--seed", "9", "--threads", threads, "--json"]) == 0
+        stats = json.loads(capsys.readouterr().out)
+        runs.append({k: v for k, v in stats.items() if k not in ("wall_time_s", "samples_per_s")})
+    assert runs[0] == runs[1]
+
+
+def test_table_output_out_and_plots(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "res"
+    plots = tmp_path / "plots"
+    code = main(
+        [
+            "-n",
+            "40",
+            "--threads",
+            "2",
+            "--out",
+            str(out),
+            "--plots",
+            str(plots),
+            "--chunk-size",
+            "20",
+        ]
+    )
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "CEP50" in text and "impact_speed_mps" in text
+    for name in ("footprint.png", "histograms.png", "tornado.png"):
+        assert (plots / name).stat().st_size > 1000
+    assert (out / "manifest.json").exists()
+    assert list(out.glob("results.*"))
+
+
+def test_scenario_and_dispersion_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    from chutesim import Scenario
+    from chutesim.dispersions import Dispersion, Dispersions, Normal, Uniform
+
+    scen = Scenario.write_default(tmp_path / "scen")
+    disp = Dispersions(
+        [
+            Dispersion("release.mach", Normal(std=0.01)),
+            Dispersion("end.t_max_s", Uniform(13.0, 19.0), apply="absolute"),
+        ]
+    ).to_toml(tmp_path / "d.toml")
+    out = tmp_path / "r.npz"
+    code = main(
+        [
+            str(scen),
+            "-n",
+            "40",
+            "--dispersions",
+            str(disp),
+            "--json",
+            "--out",
+            str(out),
+            "--format",
+            "npz",
+        ]
+    )
+    assert code == 0
+    stats = json.loads(capsys.readouterr().out)
+    assert stats["n_failed"] > 0
+    assert set(stats["failed_by_status"]) == {"time_limit"}
+    assert out.exists()
+
+
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["nope.toml", "-n", "5"], "nope.toml"),
+        (["-n", "5", "--dispersions", "missing.toml"], "missing.toml"),
+    ],
+)
+def test_user_errors_exit_2_with_one_line(
+    argv: list[str], needle: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert needle in err
+
+
+def test_bad_dispersion_parameters_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[[dispersions]]\npath = "release.mach"\ndist = "uniform"\nlow = 2\nhigh = 1\n')
+    assert main(["-n", "5", "--dispersions", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "release.mach" in err
+    bad.write_text('[[dispersions]]\npath = "release.mach_number"\ndist = "normal"\nstd = 1\n')
+    assert main(["-n", "5", "--dispersions", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "release.mach_number" in err
+
+
+def test_bad_arguments_exit_2(capsys: pytest.CaptureFixture[str]) -> None:
+    try:
+        code = main(["-n", "0"])
+    except SystemExit as exc:  # argparse's own exit when run standalone
+        code = int(exc.code or 0)
+    assert code == 2
+
+
+def test_resume_refused_for_other_inputs(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    out = tmp_path / "res"
+    assert main(["-n", "20", "--seed", "1", "--out", str(out), "--json"]) == 0
+    capsys.readouterr()
+    assert main(["-n", "20", "--seed", "2", "--out", str(out), "--json"]) == 2
+    assert "different study" in capsys.readouterr().err
+    assert main(["-n", "20", "--seed", "2", "--out", str(out), "--json", "--no-resume"]) == 0

@@ -1,0 +1,557 @@
+"""Monte Carlo dispersion studies: reproducibility, failures, resume, files, statistics."""
+
+from __future__ import annotations
+
+import json
+import math
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import chutesim
+from chutesim import _core
+from chutesim.dispersions import (
+    Dispersion,
+    Dispersions,
+    LogNormal,
+    Normal,
+    Samples,
+    Triangular,
+    TruncatedNormal,
+    Uniform,
+)
+from chutesim.errors import ChutesimError, DispersionError
+from chutesim.monte_carlo import STATUS_NAMES, MonteCarlo, MonteCarloResult, load_results
+
+N = 120
+
+
+def assert_same(a: MonteCarloResult, b: MonteCarloResult) -> None:
+    """Every column bit-identical."""
+    assert a.n == b.n
+    assert a.columns == b.columns
+    for name in a.columns:
+        x, y = a[name], b[name]
+        if x.dtype == object:
+            assert list(x) == list(y), name
+        else:
+            assert x.dtype == y.dtype, name
+            assert x.tobytes() == y.tobytes(), name
+
+
+@pytest.fixture(scope="module")
+def mc() -> MonteCarlo:
+    return MonteCarlo(seed=7)
+
+
+@pytest.fixture(scope="module")
+def reference(mc: MonteCarlo) -> MonteCarloResult:
+    return mc.run(N, threads=2, chunk_size=1000)
+
+
+# ---------------------------------------------------------------------------------------------
+# Reproducibility
+
+
+def test_default_study_runs_every_sample_to_impact(reference: MonteCarloResult) -> None:
+    assert reference.n == N
+    assert reference.n_failed == 0
+    assert reference.failed_by_status() == {}
+    assert list(reference["index"]) == list(range(N))
+    # Inputs really are dispersed, outputs finite.
+    assert np.std(reference["release.mach"]) > 0.005
+    assert np.isfinite(reference["impact_downrange_m"]).all()
+    assert set(reference.table) == set(reference.columns)
+
+
+def test_threads_one_and_two_are_bit_identical(mc: MonteCarlo, reference: MonteCarloResult):
+    assert_same(mc.run(N, threads=1), reference)
+
+
+def test_chunk_size_does_not_matter(mc: MonteCarlo, reference: MonteCarloResult) -> None:
+    assert_same(mc.run(N, threads=2, chunk_size=7), reference)
+    assert_same(mc.run(N, threads=2, chunk_size=100), reference)
+
+
+def test_thread_pool_executor_is_identical(mc: MonteCarlo, reference: MonteCarloResult) -> None:
+    with ThreadPoolExecutor(max_workers=2) as ex:
+        res = mc.run(N, threads=1, chunk_size=25, executor=ex, max_pending=3)
+    assert_same(res, reference)
+
+
+def test_dask_local_cluster_is_identical(mc: MonteCarlo, reference: MonteCarloResult) -> None:
+    distributed = pytest.importorskip("distributed")
+    with (
+        distributed.LocalCluster(
+            n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        res = mc.run(N, threads=1, chunk_size=40, executor=client.get_executor())
+    assert_same(res, reference)
+
+
+def test_samples_depend_only_on_seed_and_index(mc: MonteCarlo, reference: MonteCarloResult):
+    # A later window of the same study holds the same rows.
+    tail = MonteCarlo(seed=7).run(N + 10, threads=2, chunk_size=50)
+    for name in reference.columns:
+        x, y = reference[name], tail[name][:N]
+        assert list(x) == list(y) if x.dtype == object else x.tobytes() == y.tobytes()
+    row = mc.sample_inputs(17)
+    for name, value in row.items():
+        assert reference[name][17] == value
+    other = MonteCarlo(seed=8).run(10, threads=2)
+    assert not np.array_equal(other["release.mach"], reference["release.mach"][:10])
+
+
+@pytest.mark.parametrize("index", [0, 1, 37, N - 1])
+def test_rerun_equals_the_batch_row(
+    mc: MonteCarlo, reference: MonteCarloResult, index: int
+) -> None:
+    traj = mc.rerun(index)
+    s = traj.summary()
+    assert traj.status == STATUS_NAMES[int(reference["status"][index])]
+    for name in reference.output_names:
+        if "." in name:
+            stage, key = name.split(".", 1)
+            value = next(st for st in s["stages"] if st["name"] == stage)[key]
+        else:
+            value = s[name]
+        col = float(reference[name][index])
+        assert (math.isnan(col) and math.isnan(value)) or col == value, name
+    assert s["n_steps"] == reference["n_steps"][index]
+    # The rerun flew the dispersed scenario.
+    sc = mc.sample_scenario(index)
+    assert sc.release.mach == reference["release.mach"][index]
+    assert sc.get("stages.descent.ct_scale") == reference["stages.descent.ct_scale"][index]
+    # From a result as well.
+    again = reference.rerun(index)
+    assert again.summary()["impact_speed_mps"] == s["impact_speed_mps"]
+
+
+# ---------------------------------------------------------------------------------------------
+# The default set
+
+
+def test_default_dispersions_and_setup() -> None:
+    d = Dispersions.default()
+    assert len(d) >= 25
+    names = d.names
+    for path in (
+        "release.mach",
+        "release.alt_m",
+        "release.alpha_deg",
+        "release.p_dps",
+        "forebody.structure_mass_kg",
+        "forebody.cg_offset_y_m",
+        "forebody.aero.ca_scale",
+        "stages.descent.ct_scale",
+        "stages.lifting.normal_force.trim_alpha_deg",
+        "stages.lifting.inflation.fill_constant",
+        "events.release_1.trigger.t_s",
+        "environment.wind.speed_scale",
+        "environment.wind.direction_offset_deg",
+        "environment.temperature_offset_k",
+    ):
+        assert path in names, path
+    assert d["release.mach"].dist == Normal(std=0.01)
+    prepared = d.prepare(chutesim.Scenario.default())
+    assert prepared.roll_control.active_at_release is True
+    off = prepared.event("roll_control_off")
+    assert off.trigger.kind == "after_event" and off.trigger.event == "release_1"
+    assert off.action.kind == "roll_control_off"
+    assert prepared.environment.wind is not None
+    assert prepared.environment.wind.speed_scale == 0.0
+    # Idempotent.
+    assert d.prepare(prepared) == prepared
+    # Round trip through TOML.
+    assert Dispersions.from_dict(d.to_dict()) == d
+
+
+def test_toml_round_trip(tmp_path: Path) -> None:
+    d = Dispersions(
+        [
+            Dispersion("release.mach", Normal(std=0.01)),
+            Dispersion("release.alt_m", TruncatedNormal(std=3.0, low=-5.0, high=5.0)),
+            Dispersion("stages.descent.ct_scale", LogNormal(sigma=0.05), apply="scale"),
+            Dispersion("release.q_dps", Triangular(-1, 0, 2)),
+            Dispersion("release.r_dps", Samples([1.0, 2.0, 3.0], pick="random")),
+            Dispersion(
+                ["forebody.iyy_kgm2", "forebody.izz_kgm2"], Normal(std=0.02), "scale", name="iyz"
+            ),
+        ],
+        setup={"roll_control.active_at_release": True},
+    )
+    path = d.to_toml(tmp_path / "d.toml")
+    back = Dispersions.from_toml(path)
+    assert back == d
+    assert back.names == [
+        "release.mach",
+        "release.alt_m",
+        "stages.descent.ct_scale",
+        "release.q_dps",
+        "release.r_dps",
+        "iyz",
+    ]
+    # Samples from a CSV file beside the TOML.
+    (tmp_path / "winds.csv").write_text("# wind speeds\nspeed\n1.0\n2.5\n4.0\n")
+    (tmp_path / "w.toml").write_text(
+        '[[dispersions]]\npath = "release.p_dps"\ndist = "samples"\ncsv = "winds.csv"\n'
+        'column = "speed"\napply = "absolute"\n'
+    )
+    w = Dispersions.from_toml(tmp_path / "w.toml")
+    assert list(w[0].dist.values) == [1.0, 2.5, 4.0]
+
+
+# ---------------------------------------------------------------------------------------------
+# Bad declarations
+
+
+def test_unknown_path_raises_dispersion_error_naming_it() -> None:
+    for path in ("release.mac", "stages.nope.ct_scale", "events.release_9.trigger.t_s"):
+        with pytest.raises(DispersionError) as info:
+            MonteCarlo(dispersions=[Dispersion(path, Normal(std=1.0))])
+        assert info.value.field == path
+        assert path in str(info.value)
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: Normal(std=-1.0),
+        lambda: Normal(0.0),
+        lambda: Uniform(2.0, 1.0),
+        lambda: TruncatedNormal(std=1.0, low=1.0, high=0.0),
+        lambda: LogNormal(sigma=-0.1),
+        lambda: Triangular(0.0, 3.0, 2.0),
+        lambda: Samples([]),
+        lambda: Samples([1.0, math.nan]),
+        lambda: Normal(std=math.inf),
+    ],
+)
+def test_bad_parameters_raise(make) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(DispersionError):
+        make()
+
+
+def test_bad_parameters_in_a_file_name_the_path(tmp_path: Path) -> None:
+    p = tmp_path / "bad.toml"
+    p.write_text('[[dispersions]]\npath = "release.mach"\ndist = "normal"\nstd = -0.01\n')
+    with pytest.raises(DispersionError) as info:
+        Dispersions.from_toml(p)
+    assert info.value.field == "release.mach"
+    p.write_text('[[dispersions]]\npath = "release.mach"\ndist = "gauss"\nstd = 0.01\n')
+    with pytest.raises(DispersionError, match="release.mach"):
+        Dispersions.from_toml(p)
+    p.write_text('[[dispersions]]\npath = "release.mach"\ndist = "normal"\nsd = 0.01\n')
+    with pytest.raises(DispersionError, match="release.mach"):
+        Dispersions.from_toml(p)
+
+
+def test_other_declaration_errors() -> None:
+    with pytest.raises(DispersionError, match="absolute"):
+        Dispersion("release.mach", Normal(std=0.1), apply="absolute")
+    with pytest.raises(DispersionError, match="apply"):
+        Dispersion("release.mach", Normal(std=0.1), apply="add")
+    with pytest.raises(DispersionError, match="duplicate"):
+        Dispersions([Dispersion("release.mach", Normal(std=0.1))] * 2)
+    # Unset option: only absolute may set it.
+    with pytest.raises(DispersionError) as info:
+        MonteCarlo(dispersions=[Dispersion("release.speed_mps", Normal(std=1.0))])
+    assert info.value.field == "release.speed_mps"
+    # Samples with pick="index" limit the run length.
+    mc = MonteCarlo(dispersions=[Dispersion("release.q_dps", Samples([0.0, 1.0, 2.0]))])
+    with pytest.raises(DispersionError, match="release.q_dps"):
+        mc.run(4)
+    assert mc.run(3).n == 3
+
+
+# ---------------------------------------------------------------------------------------------
+# Failures
+
+
+def test_time_limit_fraction_is_reported_not_fatal() -> None:
+    # Impact is near t = 14.7 s: a time limit uniform in [13, 19] s stops about a third.
+    disp = Dispersions.default() + Dispersion("end.t_max_s", Uniform(13.0, 19.0), "absolute")
+    res = MonteCarlo(dispersions=disp, seed=2).run(N, threads=2, chunk_size=40)
+    counts = res.failed_by_status()
+    assert set(counts) == {"time_limit"}
+    assert 0.1 * N < counts["time_limit"] < 0.6 * N
+    assert res.n_failed == counts["time_limit"]
+    msgs = res["message"][~res.ok]
+    assert all(m for m in msgs)
+    assert all(m == "" for m in res["message"][res.ok])
+    stats = res.statistics()
+    assert stats["n_failed"] == res.n_failed
+    assert stats["failed_by_status"] == counts
+    assert stats["impact_speed_mps"]["n"] == N - res.n_failed
+    # Reached before the end: apex; never reached: impact.
+    bad = ~res.ok
+    assert np.isfinite(res["apex_alt_m"][bad]).all()
+    assert np.isnan(res["impact_downrange_m"][bad]).all()
+
+
+def test_invalid_dispersed_input_is_a_row_with_its_message() -> None:
+    deltas = [-2000.0 if i % 4 == 0 else 0.0 for i in range(40)]
+    disp = [Dispersion("forebody.structure_mass_kg", Samples(deltas))]
+    mc = MonteCarlo(dispersions=disp, seed=0)
+    res = mc.run(40, threads=2, chunk_size=15)
+    assert res.failed_by_status() == {"invalid_input": 10}
+    bad = np.flatnonzero(~res.ok)
+    assert list(bad) == list(range(0, 40, 4))
+    for i in bad:
+        assert "structure_mass_kg" in res["message"][i]
+        assert res["forebody.structure_mass_kg"][i] == -960.0
+    assert res.failures()[0][:2] == (0, "invalid_input")
+
+
+# ---------------------------------------------------------------------------------------------
+# Files and resume
+
+
+@pytest.mark.parametrize("fmt", ["parquet", "npz"])
+def test_streamed_files_match_memory(
+    tmp_path: Path, mc: MonteCarlo, reference: MonteCarloResult, fmt: str
+) -> None:
+    if fmt == "parquet":
+        pytest.importorskip("pyarrow")
+    out = tmp_path / "run"
+    res = mc.run(N, threads=2, chunk_size=50, out=out, fmt=fmt)
+    assert_same(res, reference)
+    assert (out / f"results.{fmt}").exists()
+    assert (out / "manifest.json").exists()
+    assert not list(out.glob("chunk-*"))
+    loaded = load_results(out)
+    assert_same(loaded, reference)
+    # A single-file output.
+    f = tmp_path / f"single.{fmt}"
+    res = mc.run(N, threads=2, chunk_size=50, out=f)
+    assert f.exists() and not (tmp_path / f"single.{fmt}.parts").exists()
+    assert_same(load_results(f), reference)
+    # Manifest holds what rerun needs.
+    assert load_results(f).rerun(3).summary()["impact_time_s"] == reference["impact_time_s"][3]
+
+
+def test_npz_keeps_failure_messages(tmp_path: Path) -> None:
+    deltas = [-2000.0 if i % 3 == 0 else 0.0 for i in range(12)]
+    mc = MonteCarlo(dispersions=[Dispersion("forebody.structure_mass_kg", Samples(deltas))])
+    mem = mc.run(12, threads=2)
+    res = mc.run(12, threads=2, chunk_size=5, out=tmp_path / "m.npz")
+    assert_same(res, mem)
+    assert_same(load_results(tmp_path / "m.npz"), mem)
+
+
+class Stop(Exception):
+    pass
+
+
+def _stop_after(k: int):  # type: ignore[no-untyped-def]
+    calls = []
+
+    def cb(done: int, n: int) -> None:
+        calls.append(done)
+        if len(calls) == k:
+            raise Stop
+
+    return cb
+
+
+@pytest.mark.parametrize("fmt", ["parquet", "npz"])
+def test_interrupted_run_resumes_to_the_same_results(
+    tmp_path: Path, mc: MonteCarlo, reference: MonteCarloResult, fmt: str
+) -> None:
+    if fmt == "parquet":
+        pytest.importorskip("pyarrow")
+    out = tmp_path / "run"
+    with pytest.raises(Stop):
+        mc.run(N, threads=2, chunk_size=30, out=out, fmt=fmt, on_chunk=_stop_after(2))
+    chunks = sorted(out.glob("chunk-*"))
+    assert len(chunks) == 2
+    # A partial run can be loaded as it stands.
+    assert load_results(out).n == 60
+    done = []
+    res = mc.run(
+        N, threads=1, chunk_size=45, out=out, fmt=fmt, on_chunk=lambda d, n: done.append(d)
+    )
+    assert done[0] == 60 + 45  # only the missing samples ran
+    assert res.n_run == N - 60
+    assert_same(res, reference)
+    # Resuming a complete run runs nothing.
+    res = mc.run(N, out=out, on_chunk=lambda d, n: pytest.fail("nothing to run"))
+    assert_same(res, reference)
+    # Extending it runs only the new samples.
+    longer = mc.run(N + 20, threads=2, chunk_size=50, out=out)
+    assert longer.n_run == 20
+    assert_same(longer, mc.run(N + 20, threads=2))
+
+
+def test_resume_after_lost_chunks(tmp_path: Path, mc: MonteCarlo, reference: MonteCarloResult):
+    out = tmp_path / "run.parquet" if _have_pyarrow() else tmp_path / "run.npz"
+    with pytest.raises(Stop):
+        mc.run(N, threads=2, chunk_size=20, out=out, on_chunk=_stop_after(4))
+    parts = out.with_name(out.name + ".parts")
+    chunks = sorted(parts.glob("chunk-*"))
+    assert len(chunks) == 4
+    chunks[-1].unlink()  # as if the process died while writing the last chunk
+    chunks[1].unlink()
+    (parts / ".chunk-000000000020-000000020.parquet.tmp-1-x").write_bytes(b"garbage")
+    res = mc.run(N, threads=2, chunk_size=20, out=out)
+    assert_same(res, reference)
+    assert not parts.exists()
+
+
+def test_resume_with_other_inputs_is_refused(tmp_path: Path, mc: MonteCarlo) -> None:
+    out = tmp_path / "run"
+    mc.run(30, threads=2, out=out)
+    other = MonteCarlo(seed=8)
+    with pytest.raises(ChutesimError, match="different study"):
+        other.run(30, out=out)
+    with pytest.raises(ChutesimError):
+        MonteCarlo(seed=7, rtol=1e-7).run(30, out=out)
+    # resume=False starts over.
+    res = other.run(30, threads=2, out=out, resume=False)
+    assert_same(res, other.run(30, threads=2))
+    assert json.loads((out / "manifest.json").read_text())["seed"] == 8
+
+
+def _have_pyarrow() -> bool:
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+# ---------------------------------------------------------------------------------------------
+# Statistics, sensitivity, convergence, plots
+
+
+def test_statistics_agree_with_numpy(reference: MonteCarloResult, mc: MonteCarlo) -> None:
+    s = reference.statistics()
+    ok = reference.ok
+    v = reference["impact_speed_mps"][ok]
+    d = s["impact_speed_mps"]
+    assert d["n"] == v.size
+    assert d["mean"] == pytest.approx(np.mean(v), rel=1e-12)
+    assert d["std"] == pytest.approx(np.std(v, ddof=1), rel=1e-12)
+    assert d["p99"] == pytest.approx(np.percentile(v, 99), rel=1e-12)
+    lo, hi = d["mean_ci"]
+    assert lo < d["mean"] < hi
+    x, y = reference["impact_downrange_m"][ok], reference["impact_crossrange_m"][ok]
+    r = np.hypot(x - x.mean(), y - y.mean())
+    assert s["cep50_m"] == pytest.approx(np.quantile(r, 0.5))
+    assert s["cep90_m"] == pytest.approx(np.quantile(r, 0.9))
+    aim = mc.aim
+    assert aim is not None and s["aim_m"] == list(aim)
+    assert aim[0] == mc.nominal()["impact_downrange_m"]
+    ra = np.hypot(x - aim[0], y - aim[1])
+    assert s["cep50_aim_m"] == pytest.approx(np.quantile(ra, 0.5))
+    assert s["cep90_aim_m"] == pytest.approx(np.quantile(ra, 0.9))
+    ell = s["footprint"]["ellipses"]
+    assert set(ell) == {"1sigma", "2sigma", "3sigma"}
+    assert ell["3sigma"]["semi_major_m"] == pytest.approx(3 * ell["1sigma"]["semi_major_m"])
+    assert s["apex_alt_m"]["mean"] == pytest.approx(np.mean(reference["apex_alt_m"][ok]))
+    assert s["n"] == N and s["n_failed"] == 0
+    lo, hi = s["cep50_ci_m"]
+    assert lo <= s["cep50_m"] <= hi
+    json.dumps(s)  # plain Python values
+
+
+def test_sensitivity(reference: MonteCarloResult) -> None:
+    sens = reference.sensitivity()
+    assert set(sens) == set(reference.input_names)
+    row = sens["environment.temperature_offset_k"]
+    assert "impact_downrange_m" in row
+    assert all(-1.0 <= v <= 1.0 for r in sens.values() for v in r.values())
+    # Stage-2 line-stretch time follows the release-event time exactly.
+    assert sens["events.release_1.trigger.t_s"]["descent.line_stretch_time_s"] > 0.99
+
+
+def test_run_until_converged(mc: MonteCarlo) -> None:
+    res = mc.run_until_converged(
+        "impact_speed_mps", tol=0.15, min_n=40, step=40, max_n=400, threads=2, chunk_size=40
+    )
+    conv = res.convergence
+    assert conv is not None and conv["converged"]
+    assert conv["half_width"] <= 0.15
+    assert res.n == conv["n"] == conv["history"][-1]["n"]
+    assert [h["n"] for h in conv["history"]] == list(range(40, res.n + 1, 40))
+    # Not reached within max_n.
+    res = mc.run_until_converged("apex_alt_m", tol=1e-6, min_n=30, step=30, max_n=60, threads=2)
+    assert not res.convergence["converged"] and res.n == 60  # type: ignore[index]
+    # Same rows as a plain run.
+    assert_same(res, mc.run(60, threads=2))
+
+
+def test_plots_and_pandas(tmp_path: Path, reference: MonteCarloResult) -> None:
+    paths = reference.save_plots(tmp_path / "plots")
+    for name in ("footprint", "histograms", "tornado"):
+        p = tmp_path / "plots" / f"{name}.png"
+        assert paths[name] == p and p.stat().st_size > 1000
+    df = reference.to_pandas()
+    assert len(df) == N
+    assert (df["status_name"] == "impact").all()
+    assert df["release.mach"].to_numpy().tobytes() == reference["release.mach"].tobytes()
+
+
+def test_result_columns_are_arrays(reference: MonteCarloResult) -> None:
+    for name in reference.columns:
+        assert isinstance(reference[name], np.ndarray)
+    assert reference["status"].dtype == np.uint8
+    assert reference["index"].dtype == np.int64
+    with pytest.raises(KeyError):
+        reference["nope"]
+
+
+def test_batch_binding_directly() -> None:
+    sc = chutesim.Scenario.default()
+    disp = Dispersions([Dispersion("release.mach", Normal(std=0.01))])
+    raw = _core.run_batch(sc.to_json(), disp.to_json(), 5, 10, 4, threads=2)
+    assert list(raw["index"]) == [10, 11, 12, 13]
+    assert raw["input_names"] == ["release.mach"]
+    assert "descent.peak_riser_force_n" in raw["output_names"]
+    assert raw["message"] == ["", "", "", ""]
+    text = _core.sample_scenario(sc.to_json(), disp.to_json(), 5, 11)
+    assert json.loads(text)["release"]["mach"] == raw["inputs"]["release.mach"][1]
+    with pytest.raises(DispersionError):
+        _core.validate_dispersions(sc.to_json(), '{"dispersions": [{"path": "x.y"}]}')
+    with pytest.raises(ValueError):
+        MonteCarlo(dispersions=disp).run(10, threads=0)
+
+
+def test_wind_profiles_as_joint_samples_and_table_scaling() -> None:
+    north = [[1.0, 2.0, 3.0], [0.0, -1.0, -2.0], [5.0, 5.0, 5.0]]
+    east = [[0.5, 0.5, 0.5], [1.0, 2.0, 4.0], [-3.0, 0.0, 3.0]]
+    disp = Dispersions(
+        [
+            Dispersion(
+                "environment.wind.north_mps", Samples(north, "random", group="w"), "absolute"
+            ),
+            Dispersion("environment.wind.east_mps", Samples(east, "random", group="w"), "absolute"),
+            Dispersion("forebody.aero.ca", Normal(std=0.05), "scale", name="ca_table_scale"),
+        ],
+        setup={
+            "environment.wind": {
+                "alt_m": [0.0, 100.0, 1000.0],
+                "north_mps": [0.0, 0.0, 0.0],
+                "east_mps": [0.0, 0.0, 0.0],
+            }
+        },
+    )
+    mc = MonteCarlo(dispersions=disp, seed=4)
+    res = mc.run(12, threads=2)
+    assert res.n_failed == 0
+    rows = res["environment.wind.north_mps"]
+    assert set(rows) <= {0.0, 1.0, 2.0} and len(set(rows)) > 1
+    assert (rows == res["environment.wind.east_mps"]).all()  # same row for the group
+    base = mc.scenario.forebody.aero.ca
+    for i in (0, 5):
+        sc = mc.sample_scenario(i)
+        r = int(rows[i])
+        assert list(sc.environment.wind.north_mps) == north[r]
+        assert list(sc.environment.wind.east_mps) == east[r]
+        factor = res["ca_table_scale"][i]
+        np.testing.assert_allclose(sc.forebody.aero.ca, base * factor, rtol=1e-15)
+    assert mc.rerun(5).summary()["impact_downrange_m"] == res["impact_downrange_m"][5]
