@@ -3,8 +3,11 @@
 
 use std::hint::black_box;
 
+use chutesim_core::batch::{run_batch, BatchOptions};
 use chutesim_core::config::{ModelKind, ScenarioConfig};
+use chutesim_core::dispersion::Study;
 use chutesim_core::dynamics::nine::NineDof;
+use chutesim_core::dynamics::twelve::TwelveDof;
 use chutesim_core::dynamics::{CanopyMode, Dynamics, Mode};
 use chutesim_core::integrator::Method;
 use chutesim_core::mission::{OutputMode, SimOptions};
@@ -52,18 +55,56 @@ fn rhs_nine(c: &mut Criterion) {
     });
 }
 
+fn rhs_twelve(c: &mut Criterion) {
+    let model = Model::compile(&notional()).expect("compiles");
+    let mut mode = Mode::at_release(&model);
+    let dynamics = TwelveDof::new(model);
+    let y0 = dynamics.initial_state();
+    let y = dynamics.line_stretch(&mode, &y0, 0).expect("line stretch");
+    mode.canopy = Some(CanopyMode {
+        stage: 0,
+        t_line_stretch_s: 0.0,
+        phase: 0,
+        t_phase_s: 0.0,
+        f_start: 0.0,
+        t_fill_s: 0.09,
+    });
+    c.bench_function("rhs_12dof_canopy_attached", |b| {
+        b.iter(|| dynamics.derivative(black_box(&mode), black_box(0.05), black_box(&y)))
+    });
+}
+
+/// The default dispersion study (python/chutesim/data/dispersions_default.toml, as JSON in
+/// tests/data) on 1000 samples, with 1 and 2 threads.
+fn batch(c: &mut Criterion) {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/");
+    let base = std::fs::read_to_string(format!("{dir}mc_default_scenario.json")).expect("base");
+    let disp = std::fs::read_to_string(format!("{dir}mc_default_dispersions.json")).expect("disp");
+    let study = Study::new(&base, &disp).expect("study");
+    let mut group = c.benchmark_group("batch_1000_dispersed");
+    group.sample_size(10);
+    for threads in [1usize, 2] {
+        let opts = BatchOptions {
+            method: opts().method,
+            threads: Some(threads),
+        };
+        group.bench_function(format!("threads_{threads}"), |b| {
+            b.iter(|| run_batch(&study, 1, 0, 1000, &opts).expect("batch"))
+        });
+    }
+    group.finish();
+}
+
 fn trajectory(c: &mut Criterion) {
     let mut cfg = notional();
     c.bench_function("trajectory_9dof_notional", |b| {
         b.iter(|| fly(black_box(&cfg), &opts()).expect("flies"))
     });
     cfg.model = ModelKind::TwelveDof;
-    if fly(&cfg, &opts()).is_ok() {
-        c.bench_function("trajectory_12dof_notional", |b| {
-            b.iter(|| fly(black_box(&cfg), &opts()).expect("flies"))
-        });
-    }
+    c.bench_function("trajectory_12dof_notional", |b| {
+        b.iter(|| fly(black_box(&cfg), &opts()).expect("flies"))
+    });
 }
 
-criterion_group!(benches, rhs_nine, trajectory);
+criterion_group!(benches, rhs_nine, rhs_twelve, trajectory, batch);
 criterion_main!(benches);

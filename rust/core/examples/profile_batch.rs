@@ -1,0 +1,31 @@
+//! Profiling driver for Monte Carlo samples: `profile_batch BASE.json DISPERSIONS.json N`.
+use chutesim_core::batch::{run_batch, BatchOptions};
+use chutesim_core::dispersion::Study;
+use chutesim_core::integrator::Method;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let base = std::fs::read_to_string(&args[1]).expect("base scenario");
+    let disp = std::fs::read_to_string(&args[2]).expect("dispersions");
+    let n: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(200);
+    let threads: usize = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(1);
+    let study = Study::new(&base, &disp).expect("study");
+    let opts = BatchOptions {
+        method: Method::Dopri5 {
+            rtol: 1e-6,
+            atol: 1e-6,
+            h_max: 1.0,
+            h_init: 0.0,
+        },
+        threads: Some(threads),
+    };
+    let t0 = std::time::Instant::now();
+    let r = run_batch(&study, 1, 0, n, &opts).expect("batch");
+    let dt = t0.elapsed().as_secs_f64();
+    let steps: u64 = r.n_steps.iter().sum();
+    println!(
+        "{:.0} samples/s, {:.1} steps/sample",
+        n as f64 / dt,
+        steps as f64 / n as f64
+    );
+}

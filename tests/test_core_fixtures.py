@@ -1,0 +1,27 @@
+"""The JSON fixtures the Rust tests and benches read are the Python defaults (no drift)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import chutesim
+from chutesim.dispersions import Dispersions
+from chutesim.monte_carlo import MonteCarlo
+
+DATA = Path(__file__).resolve().parents[1] / "rust" / "core" / "tests" / "data"
+
+
+def test_notional_fixture_is_the_default_scenario() -> None:
+    fixture = json.loads((DATA / "notional_laydown.json").read_text())
+    assert fixture == chutesim.Scenario.default().to_core_dict()
+
+
+def test_monte_carlo_fixtures_are_the_default_study() -> None:
+    mc = MonteCarlo(chutesim.Scenario.default(), Dispersions.default(), seed=1)
+    assert json.loads((DATA / "mc_default_scenario.json").read_text()) == json.loads(
+        mc.scenario_json
+    )
+    assert json.loads((DATA / "mc_default_dispersions.json").read_text()) == json.loads(
+        mc.dispersions_json
+    )
