@@ -147,11 +147,13 @@ def main(argv: list[str] | None = None) -> int:
     results.update(bench_monte_carlo(args.n_mc, args.rtol))
     results.update(bench_memory(args.mem_n, args.rtol))
     if args.mem_n < 1_000_000:
-        # Memory of the streamed path is per chunk; the result table grows linearly.
-        # Projection, labelled as such: the growth above the interpreter's baseline scaled
-        # linearly to 10^6 (an upper bound: the streamed chunks themselves do not grow).
-        growth = results["mem_peak_mb"] - results["mem_base_mb"]
-        results["mem_1e6_projected_mb"] = results["mem_base_mb"] + growth * 1e6 / args.mem_n
+        # Projection, labelled as such: peak memory measured at two sizes, extended along the
+        # line through them to 10^6 (the imports' fixed cost is in the intercept).
+        small = bench_memory(args.mem_n // 4, args.rtol)
+        slope = (results["mem_peak_mb"] - small["mem_peak_mb"]) / (args.mem_n - small["mem_n"])
+        results["mem_small_n"] = small["mem_n"]
+        results["mem_small_peak_mb"] = small["mem_peak_mb"]
+        results["mem_1e6_projected_mb"] = results["mem_peak_mb"] + slope * (1e6 - args.mem_n)
     results["mc_1e6_projected_min"] = 1_000_000 / (results["mem_n"] / results["mem_wall_s"]) / 60
     results.update(bench_import())
     results["self_peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
@@ -174,6 +176,9 @@ def main(argv: list[str] | None = None) -> int:
             ("NumPy/SciPy oracle (RK45)", f"{results['oracle_s']:.3f} s", ""),
             ("core speed-up over oracle", f"{results['oracle_ratio']:.0f}x", ">= 200x"),
         ]
+    if "mem_small_n" in results:
+        small_label = f"peak memory, {results['mem_small_n']} streamed"
+        rows.append((small_label, f"{results['mem_small_peak_mb']:.0f} MB", ""))
     rows += [
         (f"peak memory, {results['mem_n']} streamed", f"{results['mem_peak_mb']:.0f} MB", ""),
         (f"wall time, {results['mem_n']} streamed (2 t)", f"{results['mem_wall_s']:.1f} s", ""),
