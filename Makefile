@@ -14,6 +14,7 @@ lint:
 	ruff check python tests benches
 	ruff format --check python tests benches
 	python -m mypy.stubtest chutesim._core
+	mypy
 
 format:
 	cargo fmt --all

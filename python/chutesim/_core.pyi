@@ -4,6 +4,18 @@
 from typing import Any
 
 __version__: str
+__all__ = [
+    "__version__",
+    "channels",
+    "run_batch",
+    "sample_inputs",
+    "sample_scenario",
+    "simulate",
+    "state_layout",
+    "status_names",
+    "validate_dispersions",
+    "validate_scenario",
+]
 
 def validate_scenario(scenario_json: str) -> None: ...
 def simulate(
