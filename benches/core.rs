@@ -36,10 +36,9 @@ fn opts() -> SimOptions {
     )
 }
 
-fn rhs_nine(c: &mut Criterion) {
-    let model = Model::compile(&notional()).expect("compiles");
-    let mut mode = Mode::at_release(&model);
-    let dynamics = NineDof::new(model);
+/// One RHS evaluation of `dynamics` just after stage-1 line stretch, during inflation.
+fn bench_rhs<const N: usize, D: Dynamics<N>>(c: &mut Criterion, name: &str, dynamics: D) {
+    let mut mode = Mode::at_release(dynamics.model());
     let y0 = dynamics.initial_state();
     let y = dynamics.line_stretch(&mode, &y0, 0).expect("line stretch");
     mode.canopy = Some(CanopyMode {
@@ -50,28 +49,15 @@ fn rhs_nine(c: &mut Criterion) {
         f_start: 0.0,
         t_fill_s: 0.09,
     });
-    c.bench_function("rhs_9dof_canopy_attached", |b| {
+    c.bench_function(name, |b| {
         b.iter(|| dynamics.derivative(black_box(&mode), black_box(0.05), black_box(&y)))
     });
 }
 
-fn rhs_twelve(c: &mut Criterion) {
+fn rhs(c: &mut Criterion) {
     let model = Model::compile(&notional()).expect("compiles");
-    let mut mode = Mode::at_release(&model);
-    let dynamics = TwelveDof::new(model);
-    let y0 = dynamics.initial_state();
-    let y = dynamics.line_stretch(&mode, &y0, 0).expect("line stretch");
-    mode.canopy = Some(CanopyMode {
-        stage: 0,
-        t_line_stretch_s: 0.0,
-        phase: 0,
-        t_phase_s: 0.0,
-        f_start: 0.0,
-        t_fill_s: 0.09,
-    });
-    c.bench_function("rhs_12dof_canopy_attached", |b| {
-        b.iter(|| dynamics.derivative(black_box(&mode), black_box(0.05), black_box(&y)))
-    });
+    bench_rhs(c, "rhs_9dof_canopy_attached", NineDof::new(model.clone()));
+    bench_rhs(c, "rhs_12dof_canopy_attached", TwelveDof::new(model));
 }
 
 /// The default dispersion study (python/chutesim/data/dispersions_default.toml, as JSON in
@@ -106,5 +92,5 @@ fn trajectory(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, rhs_nine, rhs_twelve, trajectory, batch);
+criterion_group!(benches, rhs, trajectory, batch);
 criterion_main!(benches);

@@ -159,3 +159,17 @@ pub fn canopy_loads(
         drag_area_m2: ct * stage.ref_area_m2 * fraction,
     }
 }
+
+/// Apparent (added) air mass of the inflated canopy: k * rho * (pi/6) * Dp^3 * fraction^1.5,
+/// with the projected diameter Dp = 0.7 D0 (the fraction scales the canopy's area).
+pub fn added_mass(stage: &StageModel, rho: f64, fraction: f64) -> f64 {
+    if stage.added_mass_coeff == 0.0 {
+        return 0.0;
+    }
+    let dp = 0.7 * stage.diameter_m;
+    stage.added_mass_coeff
+        * rho
+        * std::f64::consts::FRAC_PI_6
+        * dp.powi(3)
+        * fraction.max(0.0).powf(1.5)
+}

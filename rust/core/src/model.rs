@@ -404,6 +404,11 @@ fn compile_forebody(cfg: &ScenarioConfig) -> CoreResult<ForebodyModel> {
             format!("must be shorter than forebody.length_m = {length}"),
         ));
     }
+    let inertia_kgm2 = Vector3::new(
+        positive("forebody.ixx_kgm2", f.ixx_kgm2)?,
+        positive("forebody.iyy_kgm2", f.iyy_kgm2)?,
+        positive("forebody.izz_kgm2", f.izz_kgm2)?,
+    );
     // A rigid body's principal inertias obey the triangle inequality.
     let inertia = [
         ("forebody.ixx_kgm2", f.ixx_kgm2),
@@ -445,11 +450,7 @@ fn compile_forebody(cfg: &ScenarioConfig) -> CoreResult<ForebodyModel> {
     let axis_offset = Vector3::new(0.0, -dy, -dz);
     Ok(ForebodyModel {
         structure_mass_kg: positive("forebody.structure_mass_kg", f.structure_mass_kg)?,
-        inertia_kgm2: Vector3::new(
-            positive("forebody.ixx_kgm2", f.ixx_kgm2)?,
-            positive("forebody.iyy_kgm2", f.iyy_kgm2)?,
-            positive("forebody.izz_kgm2", f.izz_kgm2)?,
-        ),
+        inertia_kgm2,
         ref_area_m2: positive("forebody.ref_area_m2", f.ref_area_m2)?,
         ref_length_m: positive("forebody.ref_length_m", f.ref_length_m)?,
         base_m: axis_offset + Vector3::new(-cm_to_base, 0.0, 0.0),

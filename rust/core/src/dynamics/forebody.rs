@@ -7,9 +7,9 @@ use nalgebra::{Matrix3, Quaternion, SVector, Vector3};
 use crate::aero::{forebody_loads, ForebodyLoads};
 use crate::atmosphere::AtmosphereSample;
 use crate::config::ImpactPoint;
-use crate::dynamics::{EventValues, Mode};
+use crate::dynamics::{EventValues, Loads, Mode, Observation};
 use crate::frames::{euler_from_dcm_if, quat_derivative, quat_from_slice};
-use crate::model::Model;
+use crate::model::{Model, ReleaseState};
 use crate::state::fb;
 
 /// The forebody's kinematic state, unpacked once per evaluation.
@@ -155,5 +155,75 @@ pub fn event_values(model: &Model, kin: &Kinematics) -> EventValues {
         q_pa: 0.5 * air.density_kg_m3 * speed * speed,
         vd_mps: (kin.c_if * kin.velocity).z,
         swing_sin2: 0.0,
+    }
+}
+
+/// Writes the forebody block of a state at release (both models start from it).
+pub fn write_release_state<const N: usize>(y: &mut SVector<f64, N>, r: &ReleaseState) {
+    y[fb::X] = r.position_m.x;
+    y[fb::Y] = r.position_m.y;
+    y[fb::Z] = r.position_m.z;
+    y[fb::U] = r.velocity_body_mps.x;
+    y[fb::V] = r.velocity_body_mps.y;
+    y[fb::W] = r.velocity_body_mps.z;
+    let q = r.attitude.quaternion();
+    y[fb::QW] = q.w;
+    y[fb::QX] = q.i;
+    y[fb::QY] = q.j;
+    y[fb::QZ] = q.k;
+    y[fb::P] = r.rates_rps.x;
+    y[fb::Q] = r.rates_rps.y;
+    y[fb::R] = r.rates_rps.z;
+}
+
+/// What the forebody contributes to one evaluation's outputs: its non-gravitational force
+/// (aero + riser) `force`, mass, the riser tension and the attached canopy's q.
+pub struct ForebodyOutputs<'a> {
+    pub kin: &'a Kinematics,
+    pub own: &'a OwnLoads,
+    pub force: Vector3<f64>,
+    pub mass_kg: f64,
+    pub riser_force_n: f64,
+    pub canopy_q_pa: f64,
+}
+
+impl ForebodyOutputs<'_> {
+    /// The loads the summary tracks at every step.
+    #[inline]
+    pub fn loads(&self) -> Loads {
+        Loads {
+            alt_m: self.kin.alt_m,
+            q_pa: self.own.aero.q_pa,
+            // Specific force: everything but gravity, over the forebody's mass.
+            axial_accel_mps2: self.force.x / self.mass_kg,
+            riser_force_n: self.riser_force_n,
+            canopy_q_pa: self.canopy_q_pa,
+        }
+    }
+
+    /// Fills the forebody fields of an observation (the canopy fields are the model's).
+    pub fn fill(&self, mode: &Mode, obs: &mut Observation) {
+        let (kin, own) = (self.kin, self.own);
+        let (theta, psi, phi) = euler_from_dcm_if(&kin.c_if);
+        let v_ned = kin.c_if * kin.velocity;
+        let v_rel = kin.velocity - own.wind_f;
+        let (alpha, beta) = crate::aero::alpha_beta(&v_rel);
+        obs.position_m = [kin.position.x, kin.position.y, kin.position.z];
+        obs.velocity_ned_mps = [v_ned.x, v_ned.y, v_ned.z];
+        obs.velocity_body_mps = [kin.velocity.x, kin.velocity.y, kin.velocity.z];
+        obs.euler_rad = [theta, psi, phi];
+        obs.rates_rps = [kin.omega.x, kin.omega.y, kin.omega.z];
+        obs.airspeed_mps = v_rel.norm();
+        obs.mach = own.aero.mach;
+        obs.q_pa = own.aero.q_pa;
+        obs.alpha_rad = alpha;
+        obs.beta_rad = beta;
+        obs.alpha_total_rad = own.aero.angles.alpha_total;
+        obs.axial_accel_mps2 = self.force.x / self.mass_kg;
+        obs.riser_force_n = self.riser_force_n;
+        obs.forebody_mass_kg = self.mass_kg;
+        if mode.canopy.is_none() {
+            obs.stage = -1.0;
+        }
     }
 }

@@ -8,13 +8,14 @@
 
 use nalgebra::Vector3;
 
-use crate::aero::canopy_loads;
+use crate::aero::{added_mass, canopy_loads};
 use crate::dynamics::forebody::{
-    angular_acceleration, event_values, own_loads, write_rigid_body, Kinematics,
+    angular_acceleration, event_values, own_loads, write_release_state, write_rigid_body,
+    ForebodyOutputs, Kinematics,
 };
 use crate::dynamics::{Dynamics, EventValues, Loads, Mode, Observation};
-use crate::frames::{canopy_angles, dcm_pf_from_gamma, euler_from_dcm_if};
-use crate::model::{Model, StageModel};
+use crate::frames::{canopy_angles, dcm_pf_from_gamma};
+use crate::model::Model;
 use crate::state::{fb, nine, State9};
 
 /// Smallest gamma1^2 used inside the RHS: keeps trial states beyond 90 deg swing finite (the
@@ -174,53 +175,20 @@ impl NineDof {
             &moment,
         );
 
-        if want_obs {
-            let (theta, psi, phi) = euler_from_dcm_if(&kin.c_if);
-            let v_ned = kin.c_if * kin.velocity;
-            let v_rel = kin.velocity - own.wind_f;
-            obs.position_m = [kin.position.x, kin.position.y, kin.position.z];
-            obs.velocity_ned_mps = [v_ned.x, v_ned.y, v_ned.z];
-            obs.velocity_body_mps = [kin.velocity.x, kin.velocity.y, kin.velocity.z];
-            obs.euler_rad = [theta, psi, phi];
-            obs.rates_rps = [kin.omega.x, kin.omega.y, kin.omega.z];
-            obs.airspeed_mps = v_rel.norm();
-            obs.mach = own.aero.mach;
-            obs.q_pa = own.aero.q_pa;
-            let (alpha, beta) = crate::aero::alpha_beta(&(kin.velocity - own.wind_f));
-            obs.alpha_rad = alpha;
-            obs.beta_rad = beta;
-            obs.alpha_total_rad = own.aero.angles.alpha_total;
-            // Specific force: everything but gravity, over the forebody's mass.
-            obs.axial_accel_mps2 = force.x / mf;
-            obs.riser_force_n = riser_force;
-            obs.forebody_mass_kg = mf;
-            if mode.canopy.is_none() {
-                obs.stage = -1.0;
-            }
-        }
-        let loads = Loads {
-            alt_m: kin.alt_m,
-            q_pa: own.aero.q_pa,
-            axial_accel_mps2: force.x / mf,
+        let out = ForebodyOutputs {
+            kin: &kin,
+            own: &own,
+            force,
+            mass_kg: mf,
             riser_force_n: riser_force,
             canopy_q_pa: canopy_q,
         };
+        if want_obs {
+            out.fill(mode, &mut obs);
+        }
+        let loads = out.loads();
         Evaluation { dy, obs, loads }
     }
-}
-
-/// Apparent (added) air mass of the inflated canopy: k * rho * (pi/6) * Dp^3 * fraction^1.5,
-/// with the projected diameter Dp = 0.7 D0 (the fraction scales the canopy's area).
-fn added_mass(stage: &StageModel, rho: f64, fraction: f64) -> f64 {
-    if stage.added_mass_coeff == 0.0 {
-        return 0.0;
-    }
-    let dp = 0.7 * stage.diameter_m;
-    stage.added_mass_coeff
-        * rho
-        * std::f64::consts::FRAC_PI_6
-        * dp.powi(3)
-        * fraction.max(0.0).powf(1.5)
 }
 
 impl Dynamics<{ nine::N }> for NineDof {
@@ -229,22 +197,8 @@ impl Dynamics<{ nine::N }> for NineDof {
     }
 
     fn initial_state(&self) -> State9 {
-        let r = &self.model.release;
         let mut y = State9::zeros();
-        y[fb::X] = r.position_m.x;
-        y[fb::Y] = r.position_m.y;
-        y[fb::Z] = r.position_m.z;
-        y[fb::U] = r.velocity_body_mps.x;
-        y[fb::V] = r.velocity_body_mps.y;
-        y[fb::W] = r.velocity_body_mps.z;
-        let q = r.attitude.quaternion();
-        y[fb::QW] = q.w;
-        y[fb::QX] = q.i;
-        y[fb::QY] = q.j;
-        y[fb::QZ] = q.k;
-        y[fb::P] = r.rates_rps.x;
-        y[fb::Q] = r.rates_rps.y;
-        y[fb::R] = r.rates_rps.z;
+        write_release_state(&mut y, &self.model.release);
         y
     }
 
