@@ -240,3 +240,16 @@ def test_to_dict(traj: Trajectory) -> None:
     assert traj["alt_m"][0] == pytest.approx(60.0)
     text = json.dumps(traj.to_dict(lists=True), allow_nan=False)
     assert '"line_stretch_2"' in text
+
+
+def test_release_from_a_full_body_state_matches_the_derived_release() -> None:
+    """A release given as a full forebody state (velocity, quaternion, rates) flies the same
+    trajectory as the Mach/attitude release it came from."""
+    s = chutesim.Scenario.default()
+    base = chutesim.simulate(s, dt_out=None)
+    body = [float(x) for x in base.states[0][3:13]]
+    s2 = s.with_values({"release.mach": None, "release.body_state": body})
+    other = chutesim.simulate(s2, dt_out=None)
+    assert other.summary()["impact_downrange_m"] == base.summary()["impact_downrange_m"]
+    with pytest.raises(chutesim.ScenarioError, match="body_state"):
+        s.with_values({"release.body_state": body})  # mach still set

@@ -416,8 +416,25 @@ class Release(Node):
     r_dps: float = fld(FloatT(), 0.0)
     downrange_m: float = fld(FloatT(), 0.0)
     crossrange_m: float = fld(FloatT(), 0.0)
+    #: Full forebody state instead of speed/attitude: u, v, w (m/s, body axes), q_IF (w, x, y,
+    #: z), p, q, r (rad/s). Excludes ``mach``/``speed_mps``.
+    body_state: FloatArray | None = fld(ArrayT(1, optional=True), None)
 
     def _check(self) -> None:
+        if self.body_state is not None:
+            if len(self.body_state) != 10:
+                raise ScenarioError.invalid(
+                    "body_state",
+                    self.body_state,
+                    "must hold 10 values: u, v, w (m/s), qw, qx, qy, qz, p, q, r (rad/s)",
+                )
+            if self.mach is not None or self.speed_mps is not None:
+                raise ScenarioError.invalid(
+                    "body_state",
+                    self.body_state,
+                    "a full body state replaces mach and speed_mps: give one or the other",
+                )
+            return
         if (self.mach is None) == (self.speed_mps is None):
             which = "both" if self.mach is not None else "neither"
             raise ScenarioError.invalid(

@@ -350,6 +350,12 @@ pub struct ReleaseConfig {
     pub downrange_m: f64,
     #[serde(default)]
     pub crossrange_m: f64,
+    /// A full forebody state instead of the velocity and attitude fields: inertial velocity
+    /// in body axes (u, v, w) m/s, attitude quaternion q_IF (w, x, y, z), body rates (p, q, r)
+    /// rad/s — the layout of `state::fb` after the position, which stays `downrange_m`,
+    /// `crossrange_m`, `alt_m`. Excludes `mach`/`speed_mps`.
+    #[serde(default)]
+    pub body_state: Option<Vec<f64>>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]

@@ -9,7 +9,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use crate::atmosphere::{Atmosphere, AtmosphereSample, Gravity};
 use crate::config::{
     ActionConfig, CanopyNormalForceConfig, GravityConfig, ImpactPoint, InflationConfig, ModelKind,
-    ScenarioConfig, StageConfig, TriggerConfig,
+    ReleaseConfig, ScenarioConfig, StageConfig, TriggerConfig,
 };
 use crate::error::{finite, non_negative, positive, CoreError, CoreResult};
 use crate::frames::release_attitude;
@@ -617,9 +617,55 @@ fn fraction_table(field: &str, x: &[f64], y: &[f64]) -> CoreResult<Table1> {
     Table1::new(field, x.to_vec(), y.to_vec())
 }
 
+/// A release given as a full forebody state (velocity in body axes, quaternion, rates).
+fn release_from_body_state(r: &ReleaseConfig, alt: f64, v: &[f64]) -> CoreResult<ReleaseState> {
+    if v.len() != 10 {
+        return Err(CoreError::value(
+            "release.body_state",
+            format!("{} values", v.len()),
+            "must hold 10 values: u, v, w (m/s), qw, qx, qy, qz, p, q, r (rad/s)",
+        ));
+    }
+    if let Some((i, x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+        return Err(CoreError::value(
+            format!("release.body_state[{i}]"),
+            x,
+            "must be finite",
+        ));
+    }
+    if r.mach.is_some() || r.speed_mps.is_some() {
+        return Err(CoreError::value(
+            "release.body_state",
+            "given with mach/speed_mps",
+            "a full body state replaces release.mach and release.speed_mps: give one or the other",
+        ));
+    }
+    let q = nalgebra::Quaternion::new(v[3], v[4], v[5], v[6]);
+    if !(q.norm() > 1e-9) {
+        return Err(CoreError::value(
+            "release.body_state[3..7]",
+            q.norm(),
+            "the attitude quaternion must be non-zero",
+        ));
+    }
+    Ok(ReleaseState {
+        position_m: Vector3::new(
+            finite("release.downrange_m", r.downrange_m)?,
+            finite("release.crossrange_m", r.crossrange_m)?,
+            -alt,
+        ),
+        velocity_body_mps: Vector3::new(v[0], v[1], v[2]),
+        attitude: UnitQuaternion::from_quaternion(q),
+        rates_rps: Vector3::new(v[7], v[8], v[9]),
+    })
+}
+
 fn compile_release(cfg: &ScenarioConfig, env: &Environment) -> CoreResult<ReleaseState> {
     let r = &cfg.release;
     let alt = finite("release.alt_m", r.alt_m)?;
+    if let Some(v) = &r.body_state {
+        return release_from_body_state(r, alt, v);
+    }
     let air = env.air(alt);
     let speed = match (r.mach, r.speed_mps) {
         (Some(m), None) => positive("release.mach", m)? * air.speed_of_sound_mps,

@@ -450,3 +450,40 @@ fn extreme_values_never_panic() {
     );
     assert!(panics.is_empty(), "panics: {panics:?}");
 }
+
+/// A release given as a full body state flies exactly like the equivalent derived release,
+/// and a malformed one is refused naming the field.
+#[test]
+fn release_from_a_full_body_state() {
+    let cfg = notional();
+    let model = chutesim_core::model::Model::compile(&cfg).expect("compiles");
+    let r = model.release;
+    let q = r.attitude.quaternion();
+    let state = vec![
+        r.velocity_body_mps.x,
+        r.velocity_body_mps.y,
+        r.velocity_body_mps.z,
+        q.w,
+        q.i,
+        q.j,
+        q.k,
+        r.rates_rps.x,
+        r.rates_rps.y,
+        r.rates_rps.z,
+    ];
+    let mut v: Value = serde_json::to_value(&cfg).expect("to value");
+    v["release"]["mach"] = Value::Null;
+    v["release"]["body_state"] = serde_json::json!(state);
+    let cfg2 = ScenarioConfig::from_json(&v.to_string()).expect("parses");
+    let opts = SimOptions::new(dopri(1e-8), OutputMode::None);
+    let a = fly(&cfg, &opts).expect("flies").summary;
+    let b = fly(&cfg2, &opts).expect("flies").summary;
+    assert_eq!(a.impact_downrange_m, b.impact_downrange_m);
+    assert_eq!(a.impact_time_s, b.impact_time_s);
+
+    v["release"]["body_state"] = serde_json::json!([1.0, 2.0]);
+    assert_value_err(&json_err(&v), "release.body_state");
+    v["release"]["body_state"] = serde_json::json!(state);
+    v["release"]["mach"] = serde_json::json!(0.9);
+    assert_value_err(&json_err(&v), "release.body_state");
+}
