@@ -5,6 +5,7 @@
 
 use nalgebra::SVector;
 
+use crate::config::ModelKind;
 use crate::dynamics::{CanopyMode, Dynamics, EventValues, Loads, Mode, Observation};
 use crate::error::{CoreError, CoreResult};
 use crate::integrator::{find_root, Method, Stepper};
@@ -667,9 +668,15 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
                             break 'flight (
                                 Status::CanopySwingLimit,
                                 format!(
-                                    "canopy swung {:.1} deg from trailing at t = {tc:.4} s \
-                                     (the gamma2/gamma3 parametrisation is singular at 90 deg)",
-                                    obs.swing_rad.to_degrees()
+                                    "canopy swung {:.1} deg from trailing at t = {tc:.4} s, \
+                                     past end.max_canopy_swing_deg{}",
+                                    obs.swing_rad.to_degrees(),
+                                    match model.kind {
+                                        ModelKind::NineDof => {
+                                            " (the 9-DOF gamma2/gamma3 form is singular at 90 deg)"
+                                        }
+                                        ModelKind::TwelveDof => "",
+                                    }
                                 ),
                             );
                         }
