@@ -43,6 +43,13 @@ pub fn euler_from_dcm_if(c_if: &Matrix3<f64>) -> (f64, f64, f64) {
     (theta, psi, phi)
 }
 
+/// The roll phi alone from C_IF (the same formula as `euler_from_dcm_if`), for the roll
+/// control law on the hot path.
+#[inline]
+pub fn roll_from_dcm_if(c_if: &Matrix3<f64>) -> f64 {
+    (-c_if[(1, 2)]).atan2(c_if[(1, 1)])
+}
+
 /// Quaternion q_IF from a 4-slice (w, x, y, z), normalised (the state may drift slightly).
 pub fn quat_from_slice(w: f64, x: f64, y: f64, z: f64) -> UnitQuaternion<f64> {
     UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z))
@@ -133,6 +140,12 @@ mod tests {
             let (a, b, c) = euler_from_dcm_if(&c_fi.transpose());
             assert!(close(a, th, 1e-12) && close(b, ps, 1e-12) && close(c, ph, 1e-12));
         }
+    }
+
+    #[test]
+    fn roll_alone_matches_the_full_extraction() {
+        let c_if = dcm_fi_from_euler(0.4, -0.3, 2.1).transpose();
+        assert_eq!(roll_from_dcm_if(&c_if), euler_from_dcm_if(&c_if).2);
     }
 
     #[test]

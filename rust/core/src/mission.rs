@@ -458,29 +458,20 @@ impl<'a, const N: usize, D: Dynamics<N>> Runner<'a, N, D> {
         }
     }
 
+    /// The crossings watched now (impact always; the swing limit with a canopy attached;
+    /// unfired user crossing triggers) with their values, via `value_of`.
     fn crossing_values(&self, ev: &EventValues, out: &mut Vec<(Crossing, f64)>) {
         out.clear();
-        out.push((Crossing::Impact, ev.impact_alt_m));
+        out.push((Crossing::Impact, self.value_of(Crossing::Impact, ev)));
         if self.mode.canopy.is_some() {
             out.push((
                 Crossing::SwingLimit,
-                self.model.max_swing_sin2 - ev.swing_sin2,
+                self.value_of(Crossing::SwingLimit, ev),
             ));
         }
         for (i, e) in self.model.events.iter().enumerate() {
-            if self.fired_at[i].is_some() {
-                continue;
-            }
-            if let Trigger::Crossing {
-                quantity,
-                threshold,
-                below,
-            } = e.trigger
-            {
-                out.push((
-                    Crossing::User(i),
-                    crossing_value(ev, quantity, threshold, below),
-                ));
+            if self.fired_at[i].is_none() && matches!(e.trigger, Trigger::Crossing { .. }) {
+                out.push((Crossing::User(i), self.value_of(Crossing::User(i), ev)));
             }
         }
     }

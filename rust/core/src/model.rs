@@ -641,7 +641,7 @@ fn release_from_body_state(r: &ReleaseConfig, alt: f64, v: &[f64]) -> CoreResult
         ));
     }
     let q = nalgebra::Quaternion::new(v[3], v[4], v[5], v[6]);
-    if !(q.norm() > 1e-9) {
+    if q.norm() <= 1e-9 {
         return Err(CoreError::value(
             "release.body_state[3..7]",
             q.norm(),

@@ -8,7 +8,7 @@ use crate::aero::{forebody_loads, ForebodyLoads};
 use crate::atmosphere::AtmosphereSample;
 use crate::config::ImpactPoint;
 use crate::dynamics::{EventValues, Loads, Mode, Observation};
-use crate::frames::{euler_from_dcm_if, quat_derivative, quat_from_slice};
+use crate::frames::{euler_from_dcm_if, quat_derivative, quat_from_slice, roll_from_dcm_if};
 use crate::model::{Model, ReleaseState};
 use crate::state::fb;
 
@@ -79,8 +79,9 @@ pub fn own_loads(model: &Model, mode: &Mode, kin: &Kinematics) -> OwnLoads {
     );
     let mut moment = aero.moment;
     if mode.roll_control {
-        let (_, _, phi) = euler_from_dcm_if(&kin.c_if);
-        moment.x += model.roll_control.moment(phi, kin.omega.x);
+        moment.x += model
+            .roll_control
+            .moment(roll_from_dcm_if(&kin.c_if), kin.omega.x);
     }
     let gravity_f = kin.c_fi.column(2) * env.gravity_mps2(kin.alt_m);
     OwnLoads {
