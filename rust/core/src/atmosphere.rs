@@ -162,33 +162,135 @@ impl Atmosphere {
     /// Temperature, pressure, density and speed of sound at a geometric altitude, m.
     ///
     /// Altitudes outside [−5 km, 86 km] are clamped (see the module docs); NaN gives NaN.
-    /// Allocation-free: a clamp, one division for H, a scan over at most 7 layers, one `exp`
-    /// (plus one `ln` in gradient layers, instead of `powf`), one `sqrt`, two divisions.
+    /// The hot path of every right-hand side: instead of the layer formula's `ln` and `exp`
+    /// it expands about the tabulated anchor just below (every 20 m of geopotential altitude,
+    /// computed once per process with the exact formula), where p/p_a = (1 + u)^(−k) (or
+    /// exp(k·dh) in an isothermal layer) is a degree-6 polynomial of a tiny u, evaluated by
+    /// Estrin's scheme. Agrees with [`Atmosphere::sample_exact`] to its own rounding
+    /// (`tests::anchored_sample_matches_exact_formula`).
     #[inline]
     pub fn sample(&self, alt_geometric_m: f64) -> AtmosphereSample {
-        // `clamp` keeps NaN as NaN (unlike max/min), so a bad state is not masked.
         let z = alt_geometric_m.clamp(MIN_ALTITUDE_M, MAX_ALTITUDE_M);
         let h = geopotential_altitude_m(z);
-        let layer = &LAYERS[layer_index(h)];
-        let dh = h - layer.h_base_m;
-        // p/pb = exp(arg) in both kinds of layer. Gradient layers: (Tb/T)^k written as
-        // exp(k·ln(Tb/T)), measured ~15 % faster than powf here and within a few ulps of it
-        // (|k·ln(Tb/T)| < 3 in every layer, so the rounding of ln is not amplified).
-        let (t_std, arg) = if layer.lapse_k_per_m == 0.0 {
-            (layer.t_base_k, layer.k * dh)
-        } else {
-            let t = layer.t_base_k + layer.lapse_k_per_m * dh;
-            (t, layer.k * (layer.t_base_k / t).ln())
-        };
-        let p = layer.p_base_pa * arg.exp();
-        let t = t_std + self.temperature_offset_k;
+        let table = anchor_table();
+        // Saturating cast: NaN gives index 0 and then NaN everywhere below.
+        let i = (((h - ANCHOR_H_MIN_M) / ANCHOR_SPACING_M) as usize).min(table.anchors.len() - 1);
+        let a = &table.anchors[i];
+        let c = &table.coeffs[a.layer];
+        let dh = h - a.h_m;
+        let u = a.u_per_m * dh;
+        let u2 = u * u;
+        let u4 = u2 * u2;
+        let ratio =
+            (c[0] + c[1] * u) + u2 * (c[2] + c[3] * u) + u4 * ((c[4] + c[5] * u) + u2 * c[6]);
+        self.finish(a.t_k + a.lapse_k_per_m * dh, a.p_pa * ratio)
+    }
+
+    /// The same sample from the layer formula itself (one `ln` and one `exp`): the reference
+    /// the anchored [`Atmosphere::sample`] is checked against.
+    pub fn sample_exact(&self, alt_geometric_m: f64) -> AtmosphereSample {
+        let z = alt_geometric_m.clamp(MIN_ALTITUDE_M, MAX_ALTITUDE_M);
+        let (t_std, p) = standard_t_p(geopotential_altitude_m(z));
+        self.finish(t_std, p)
+    }
+
+    #[inline]
+    fn finish(&self, t_std_k: f64, p_pa: f64) -> AtmosphereSample {
+        let t = t_std_k + self.temperature_offset_k;
         AtmosphereSample {
             temperature_k: t,
-            pressure_pa: p,
-            density_kg_m3: p / (R_AIR_J_KG_K * t),
+            pressure_pa: p_pa,
+            density_kg_m3: p_pa / (R_AIR_J_KG_K * t),
             speed_of_sound_mps: (GAMMA_R * t).sqrt(),
         }
     }
+}
+
+/// Standard-day molecular-scale temperature (K) and pressure (Pa) at geopotential altitude
+/// `h` (m), from the layer formulas.
+fn standard_t_p(h: f64) -> (f64, f64) {
+    let layer = &LAYERS[layer_index(h)];
+    let dh = h - layer.h_base_m;
+    // p/pb = exp(arg) in both kinds of layer. Gradient layers: (Tb/T)^k written as
+    // exp(k·ln(Tb/T)) (|k·ln(Tb/T)| < 3 in every layer, so the rounding of ln is not amplified).
+    let (t_std, arg) = if layer.lapse_k_per_m == 0.0 {
+        (layer.t_base_k, layer.k * dh)
+    } else {
+        let t = layer.t_base_k + layer.lapse_k_per_m * dh;
+        (t, layer.k * (layer.t_base_k / t).ln())
+    };
+    (t_std, layer.p_base_pa * arg.exp())
+}
+
+/// Spacing of the anchors in geopotential altitude, m. Every layer base is a multiple of it
+/// above [`ANCHOR_H_MIN_M`], so an anchor and every altitude it serves share one layer.
+const ANCHOR_SPACING_M: f64 = 20.0;
+/// First anchor, m geopotential: just below the model's floor (−5 km geometric = −5003.9 m).
+const ANCHOR_H_MIN_M: f64 = -5_020.0;
+/// Terms of the pressure-ratio polynomial. Over 20 m the largest term left out is below
+/// 2e-21 relative in every layer (u <= 4.6e-4 with |k| <= 5.3 in the troposphere, u <= 9.2e-5
+/// with k = 34.2 in the 20-32 km layer, |k·dh| <= 3.2e-3 isothermal).
+const RATIO_TERMS: usize = 7;
+
+/// A point of the standard day every 20 m: what [`Atmosphere::sample`] expands about.
+#[derive(Clone, Copy, Debug)]
+struct Anchor {
+    h_m: f64,
+    t_k: f64,
+    p_pa: f64,
+    lapse_k_per_m: f64,
+    /// The expansion variable per metre: L/T_a (gradient layers, T/T_a = 1 + u) or 1
+    /// (isothermal layers, u = dh).
+    u_per_m: f64,
+    layer: usize,
+}
+
+struct AnchorTable {
+    anchors: Vec<Anchor>,
+    /// Per layer, p/p_a as a polynomial in u: binomial coefficients of (1 + u)^(−k)
+    /// (gradient) or k^n/n! of exp(k·u) (isothermal).
+    coeffs: [[f64; RATIO_TERMS]; 7],
+}
+
+fn anchor_table() -> &'static AnchorTable {
+    static TABLE: std::sync::OnceLock<AnchorTable> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let mut coeffs = [[0.0; RATIO_TERMS]; 7];
+        for (c, layer) in coeffs.iter_mut().zip(&LAYERS) {
+            c[0] = 1.0;
+            for n in 1..RATIO_TERMS {
+                let nf = n as f64;
+                c[n] = if layer.lapse_k_per_m == 0.0 {
+                    c[n - 1] * layer.k / nf
+                } else {
+                    c[n - 1] * (-layer.k - (nf - 1.0)) / nf
+                };
+            }
+        }
+        let h_top = geopotential_altitude_m(MAX_ALTITUDE_M);
+        let n = ((h_top - ANCHOR_H_MIN_M) / ANCHOR_SPACING_M).ceil() as usize + 1;
+        let anchors = (0..n)
+            .map(|i| {
+                let h = ANCHOR_H_MIN_M + i as f64 * ANCHOR_SPACING_M;
+                let li = layer_index(h);
+                let l = &LAYERS[li];
+                let (t, p) = standard_t_p(h);
+                Anchor {
+                    h_m: h,
+                    t_k: t,
+                    p_pa: p,
+                    lapse_k_per_m: l.lapse_k_per_m,
+                    u_per_m: if l.lapse_k_per_m == 0.0 {
+                        1.0
+                    } else {
+                        l.lapse_k_per_m / t
+                    },
+                    layer: li,
+                }
+            })
+            .collect();
+        AnchorTable { anchors, coeffs }
+    })
 }
 
 /// Index of the layer containing geopotential altitude `h` (m). Linear scan from the ground up:
@@ -357,6 +459,38 @@ mod tests {
             let rho = p * M0_KG_KMOL / (R_STAR_J_KMOL_K * t);
             assert!((s.density_kg_m3 / rho - 1.0).abs() < 1e-13, "rho at {z}");
         }
+    }
+
+    #[test]
+    fn anchored_sample_matches_exact_formula() {
+        // Every layer, with and without an offset, on a sweep that is not commensurate with
+        // the 50 m anchors (so anchor points, mid-cells and cell ends are all visited).
+        for dt in [0.0, -30.0, 25.0] {
+            let atm = Atmosphere::new(dt).unwrap();
+            let mut worst = [0.0_f64; 4];
+            let mut z = MIN_ALTITUDE_M;
+            while z <= MAX_ALTITUDE_M {
+                let (a, b) = (atm.sample(z), atm.sample_exact(z));
+                for (w, (x, y)) in worst.iter_mut().zip([
+                    (a.temperature_k, b.temperature_k),
+                    (a.pressure_pa, b.pressure_pa),
+                    (a.density_kg_m3, b.density_kg_m3),
+                    (a.speed_of_sound_mps, b.speed_of_sound_mps),
+                ]) {
+                    *w = w.max((x / y - 1.0).abs());
+                }
+                z += 0.731;
+            }
+            // T and a to an ulp or two; p and rho to the rounding of the exact formula itself,
+            // whose exp(k·ln(Tb/T)) amplifies the ulp of ln by |k·ln| <= 3 (both stay within
+            // 1e-13 of the 40-digit values below).
+            assert!(worst[0] < 1e-15 && worst[3] < 1e-15, "dT {dt}: {worst:?}");
+            assert!(worst[1] < 2e-14 && worst[2] < 2e-14, "dT {dt}: {worst:?}");
+        }
+        // Exactly at a layer base the anchor is the base itself.
+        let atm = Atmosphere::standard();
+        let z = geometric_altitude_m(11_000.0);
+        assert!((atm.sample(z).pressure_pa / 22_632.063_973_462_93 - 1.0).abs() < 1e-14);
     }
 
     #[test]
