@@ -137,8 +137,27 @@ fn all_finite<const N: usize>(v: &SVector<f64, N>) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
+/// `y + (k_1 a_1 + k_2 a_2 + ...) h`, component by component, summing the terms left to right
+/// as the equivalent nalgebra expression does (so the result is identical to it).
+#[inline(always)]
+fn combine<const N: usize>(
+    y: &SVector<f64, N>,
+    h: f64,
+    terms: &[(&SVector<f64, N>, f64)],
+) -> SVector<f64, N> {
+    let mut out = *y;
+    for i in 0..N {
+        let mut acc = terms[0].0[i] * terms[0].1;
+        for (k, a) in &terms[1..] {
+            acc += k[i] * a;
+        }
+        out[i] = y[i] + acc * h;
+    }
+    out
+}
+
 /// Evaluates the RHS, counts it, and returns `None` if the derivative is not finite.
-#[inline]
+#[inline(always)]
 fn eval_checked<const N: usize, R: Rhs<N>>(
     rhs: &mut R,
     n_rhs: &mut u64,
@@ -410,35 +429,48 @@ impl<const N: usize> Stepper<N> {
                 (h_try, t + h_try)
             };
             let n = &mut self.counters.n_rhs;
-            let trial = (|| {
-                let k2 = eval_checked(rhs, n, t + C2 * h, &(y + k1 * (h * A21)))?;
-                let k3 = eval_checked(rhs, n, t + C3 * h, &(y + (k1 * A31 + k2 * A32) * h))?;
-                let k4 = eval_checked(
-                    rhs,
-                    n,
-                    t + C4 * h,
-                    &(y + (k1 * A41 + k2 * A42 + k3 * A43) * h),
-                )?;
-                let k5 = eval_checked(
-                    rhs,
-                    n,
-                    t + C5 * h,
-                    &(y + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h),
-                )?;
-                let k6 = eval_checked(
-                    rhs,
-                    n,
-                    t_new,
-                    &(y + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h),
-                )?;
-                let y_new = y + (k1 * A71 + k3 * A73 + k4 * A74 + k5 * A75 + k6 * A76) * h;
+            // Stages as fused per-component loops (one pass, no vector temporaries); each
+            // component is computed in the same operation order as the vector expression
+            // y + (k1 a1 + k2 a2 + ...) h, so results are unchanged bit for bit.
+            let trial = 'trial: {
+                let y2 = y + k1 * (h * A21);
+                let Some(k2) = eval_checked(rhs, n, t + C2 * h, &y2) else {
+                    break 'trial None;
+                };
+                let y3 = combine(&y, h, &[(&k1, A31), (&k2, A32)]);
+                let Some(k3) = eval_checked(rhs, n, t + C3 * h, &y3) else {
+                    break 'trial None;
+                };
+                let y4 = combine(&y, h, &[(&k1, A41), (&k2, A42), (&k3, A43)]);
+                let Some(k4) = eval_checked(rhs, n, t + C4 * h, &y4) else {
+                    break 'trial None;
+                };
+                let y5 = combine(&y, h, &[(&k1, A51), (&k2, A52), (&k3, A53), (&k4, A54)]);
+                let Some(k5) = eval_checked(rhs, n, t + C5 * h, &y5) else {
+                    break 'trial None;
+                };
+                let y6 = combine(
+                    &y,
+                    h,
+                    &[(&k1, A61), (&k2, A62), (&k3, A63), (&k4, A64), (&k5, A65)],
+                );
+                let Some(k6) = eval_checked(rhs, n, t_new, &y6) else {
+                    break 'trial None;
+                };
+                let y_new = combine(
+                    &y,
+                    h,
+                    &[(&k1, A71), (&k3, A73), (&k4, A74), (&k5, A75), (&k6, A76)],
+                );
                 if !all_finite(&y_new) {
-                    return None;
+                    break 'trial None;
                 }
-                let k7 = eval_checked(rhs, n, t_new, &y_new)?;
-                Some(([k1, k2, k3, k4, k5, k6, k7], y_new))
-            })();
-            let Some((k, y_new)) = trial else {
+                let Some(k7) = eval_checked(rhs, n, t_new, &y_new) else {
+                    break 'trial None;
+                };
+                Some((k3, k4, k5, k6, k7, y_new))
+            };
+            let Some((k3, k4, k5, k6, k7, y_new)) = trial else {
                 self.counters.n_rejected += 1;
                 rejected = true;
                 nonfinite = true;
@@ -446,13 +478,14 @@ impl<const N: usize> Stepper<N> {
                 continue;
             };
 
-            // Error estimate, RMS over components (Hairer).
-            let err_vec =
-                (k[0] * E1 + k[2] * E3 + k[3] * E4 + k[4] * E5 + k[5] * E6 + k[6] * E7) * h;
+            // Error estimate, RMS over components (Hairer), in one pass.
             let mut sum = 0.0;
             for i in 0..N {
+                let e_i = (k1[i] * E1 + k3[i] * E3 + k4[i] * E4 + k5[i] * E5 + k6[i] * E6
+                    + k7[i] * E7)
+                    * h;
                 let sk = atol + rtol * y[i].abs().max(y_new[i].abs());
-                sum += (err_vec[i] / sk).powi(2);
+                sum += (e_i / sk).powi(2);
             }
             let err = if N == 0 { 0.0 } else { (sum / N as f64).sqrt() };
             let fac11 = err.powf(EXPO1);
@@ -470,14 +503,18 @@ impl<const N: usize> Stepper<N> {
                 } else {
                     self.facold = err.max(1e-4);
                 }
-                self.dcont =
-                    (k[0] * D1 + k[2] * D3 + k[3] * D4 + k[4] * D5 + k[5] * D6 + k[6] * D7) * h;
+                for i in 0..N {
+                    self.dcont[i] = (k1[i] * D1 + k3[i] * D3 + k4[i] * D4 + k5[i] * D5
+                        + k6[i] * D6
+                        + k7[i] * D7)
+                        * h;
+                }
                 self.t_prev = t;
                 self.y_prev = y;
-                self.f_prev = k[0];
+                self.f_prev = k1;
                 self.t = t_new;
                 self.y = y_new;
-                self.f = k[6];
+                self.f = k7;
                 self.f_valid = true;
                 self.dense_valid = true;
                 self.last_h = h;

@@ -63,12 +63,15 @@ fn swing(y: &State9) -> Swing {
 /// Everything one evaluation computes; the RHS keeps `dy`, outputs read the rest.
 struct Evaluation {
     dy: State9,
-    obs: Observation,
+    /// Only when asked for (`WANT_OBS`).
+    obs: Option<Observation>,
     loads: Loads,
 }
 
 impl NineDof {
-    fn evaluate(&self, mode: &Mode, t: f64, y: &State9, want_obs: bool) -> Evaluation {
+    /// `WANT_OBS` is a const parameter so that the RHS path is compiled without any of the
+    /// observation code (and without building the Observation at all).
+    fn evaluate<const WANT_OBS: bool>(&self, mode: &Mode, t: f64, y: &State9) -> Evaluation {
         let m = &self.model;
         let fbm = &m.forebody;
         let kin = Kinematics::from_state(y);
@@ -77,7 +80,11 @@ impl NineDof {
         let mut force = own.force;
         let mut moment = own.moment;
         let mut dy = State9::zeros();
-        let mut obs = Observation::default();
+        let mut obs = if WANT_OBS {
+            Some(Observation::default())
+        } else {
+            None
+        };
         let mut riser_force = 0.0;
         let mut canopy_q = 0.0;
 
@@ -146,7 +153,7 @@ impl NineDof {
             moment += fbm.base_m.cross(&(e * tension));
             riser_force = tension;
 
-            if want_obs {
+            if let Some(obs) = obs.as_mut() {
                 let (sigma, eta) = canopy_angles(e.x, e.y, e.z);
                 obs.sigma_rad = sigma;
                 obs.eta_rad = eta;
@@ -183,8 +190,8 @@ impl NineDof {
             riser_force_n: riser_force,
             canopy_q_pa: canopy_q,
         };
-        if want_obs {
-            out.fill(mode, &mut obs);
+        if let Some(obs) = obs.as_mut() {
+            out.fill(mode, obs);
         }
         let loads = out.loads();
         Evaluation { dy, obs, loads }
@@ -203,12 +210,14 @@ impl Dynamics<{ nine::N }> for NineDof {
     }
 
     fn derivative_with_loads(&self, mode: &Mode, t: f64, y: &State9) -> (State9, Loads) {
-        let ev = self.evaluate(mode, t, y, false);
+        let ev = self.evaluate::<false>(mode, t, y);
         (ev.dy, ev.loads)
     }
 
     fn observe(&self, mode: &Mode, t: f64, y: &State9) -> Observation {
-        self.evaluate(mode, t, y, true).obs
+        self.evaluate::<true>(mode, t, y)
+            .obs
+            .unwrap_or_default()
     }
 
     fn event_values(&self, mode: &Mode, y: &State9) -> EventValues {

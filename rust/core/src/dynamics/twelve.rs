@@ -289,12 +289,15 @@ pub fn canopy_inertia(stage: &StageModel) -> Vector3<f64> {
 
 struct Evaluation {
     dy: State12,
-    obs: Observation,
+    /// Only when asked for (`WANT_OBS`).
+    obs: Option<Observation>,
     loads: Loads,
 }
 
 impl TwelveDof {
-    fn evaluate(&self, mode: &Mode, t: f64, y: &State12, want_obs: bool) -> Evaluation {
+    /// `WANT_OBS` is a const parameter so that the RHS path is compiled without any of the
+    /// observation code (and without building the Observation at all).
+    fn evaluate<const WANT_OBS: bool>(&self, mode: &Mode, t: f64, y: &State12) -> Evaluation {
         let m = &self.model;
         let fbm = &m.forebody;
         let kin = Kinematics::from_state(y);
@@ -303,7 +306,11 @@ impl TwelveDof {
         let mut force = own.force;
         let mut moment = own.moment;
         let mut dy = State12::zeros();
-        let mut obs = Observation::default();
+        let mut obs = if WANT_OBS {
+            Some(Observation::default())
+        } else {
+            None
+        };
         let mut riser_force = 0.0;
         let mut canopy_q = 0.0;
 
@@ -371,7 +378,7 @@ impl TwelveDof {
             dy[twelve::Q] = w_dot_c.y;
             dy[twelve::R] = w_dot_c.z;
 
-            if want_obs {
+            if let Some(obs) = obs.as_mut() {
                 obs.sigma_rad = ang.sigma;
                 obs.eta_rad = ang.eta;
                 obs.xi_rad = xi;
@@ -407,8 +414,8 @@ impl TwelveDof {
             riser_force_n: riser_force,
             canopy_q_pa: canopy_q,
         };
-        if want_obs {
-            out.fill(mode, &mut obs);
+        if let Some(obs) = obs.as_mut() {
+            out.fill(mode, obs);
         }
         let loads = out.loads();
         Evaluation { dy, obs, loads }
@@ -439,12 +446,14 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
     }
 
     fn derivative_with_loads(&self, mode: &Mode, t: f64, y: &State12) -> (State12, Loads) {
-        let ev = self.evaluate(mode, t, y, false);
+        let ev = self.evaluate::<false>(mode, t, y);
         (ev.dy, ev.loads)
     }
 
     fn observe(&self, mode: &Mode, t: f64, y: &State12) -> Observation {
-        self.evaluate(mode, t, y, true).obs
+        self.evaluate::<true>(mode, t, y)
+            .obs
+            .unwrap_or_default()
     }
 
     fn event_values(&self, mode: &Mode, y: &State12) -> EventValues {
