@@ -322,7 +322,9 @@ impl<const N: usize> Stepper<N> {
     }
 
     /// Take one accepted step, never beyond `t_limit` (clipped so that `t == t_limit` exactly
-    /// when reached). Rejected DOPRI5 trials are retried internally.
+    /// when reached). Rejected DOPRI5 trials are retried internally. After a successful step
+    /// the last RHS evaluation made was f(t(), y()) (DOPRI5's FSAL stage, RK4's end
+    /// derivative), so a caller may keep by-products of that evaluation.
     ///
     /// Errors (`CoreError::Integration`, the stepper is left at its last accepted point):
     /// `t_limit` not ahead of `t` (or NaN); non-finite state; non-finite derivative at the
@@ -917,6 +919,30 @@ mod tests {
         assert_eq!(s.counters().n_rhs, 5);
         s.step(&mut oscillator, 1.0).unwrap();
         assert_eq!(s.counters().n_rhs, 9);
+    }
+
+    #[test]
+    fn last_evaluation_of_a_step_is_at_the_accepted_point() {
+        // A far too large initial step makes DOPRI5 reject trials before accepting.
+        let big_first_step = Method::Dopri5 {
+            rtol: 1e-8,
+            atol: 1e-8,
+            h_max: 10.0,
+            h_init: 5.0,
+        };
+        for method in [big_first_step, Method::Rk4 { h: 0.3 }] {
+            let mut s = Stepper::new(method, 0.0, Vector2::new(1.0, 0.0)).unwrap();
+            let last = std::cell::Cell::new((f64::NAN, Vector2::zeros()));
+            let mut rhs = |t: f64, y: &Vector2<f64>| {
+                last.set((t, *y));
+                oscillator(t, y)
+            };
+            for _ in 0..20 {
+                s.step(&mut rhs, 10.0).unwrap();
+                assert_eq!(last.get(), (s.t(), *s.y()));
+            }
+            assert!(s.counters().n_rejected > 0 || matches!(method, Method::Rk4 { .. }));
+        }
     }
 
     #[test]

@@ -569,12 +569,14 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
             // The RHS remembers its last evaluation: DOPRI5's FSAL stage (and RK4's Hermite
             // end derivative) is evaluated at the accepted point, so the step-end loads come
             // free instead of from another evaluation.
-            let mut last: Option<(f64, SVector<f64, N>, Loads)> = None;
+            // (`Stepper::step` guarantees its last evaluation of a successful step is at the
+            // accepted point, so the time is enough to recognise it.)
+            let mut last: Option<(f64, Loads)> = None;
             {
                 let mode = run.mode;
                 let mut rhs = |tt: f64, yy: &SVector<f64, N>| {
                     let (dy, loads) = dynamics.derivative_with_loads(&mode, tt, yy);
-                    last = Some((tt, *yy, loads));
+                    last = Some((tt, loads));
                     dy
                 };
                 if let Err(e) = stepper.step(&mut rhs, deadline) {
@@ -588,6 +590,7 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
                 }
             }
             run.summary.n_steps += 1;
+            let n_events_before = run.events.len();
             let (t0, t1) = (stepper.t_prev(), stepper.t());
             let y1 = *stepper.y();
             if y1.iter().any(|v| !v.is_finite()) {
@@ -689,7 +692,7 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
                     t = t1;
                     y = y1;
                     let loads = match last {
-                        Some((tl, yl, l)) if tl == t1 && yl == y1 => l,
+                        Some((tl, l)) if tl == t1 => l,
                         _ => dynamics.derivative_with_loads(&run.mode, t1, &y1).1,
                     };
                     run.track(t1, &loads);
@@ -712,8 +715,14 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
                     }
                 }
             }
-            ev = dynamics.event_values(&run.mode, &y);
-            run.crossing_values(&ev, &mut crossings);
+            if run.events.len() == n_events_before && y == y1 {
+                // Nothing fired: the step end's values are the next step's start values.
+                ev = ev1;
+                std::mem::swap(&mut crossings, &mut crossings_new);
+            } else {
+                ev = dynamics.event_values(&run.mode, &y);
+                run.crossing_values(&ev, &mut crossings);
+            }
         }
     };
     if status != Status::Impact {
