@@ -31,6 +31,7 @@ fn opts() -> SimOptions {
             atol: 1e-6,
             h_max: 1.0,
             h_init: 0.0,
+            scale_atol: false,
         },
         OutputMode::None,
     )

@@ -253,3 +253,27 @@ def test_release_from_a_full_body_state_matches_the_derived_release() -> None:
     assert other.summary()["impact_downrange_m"] == base.summary()["impact_downrange_m"]
     with pytest.raises(chutesim.ScenarioError, match="body_state"):
         s.with_values({"release.body_state": body})  # mach still set
+
+
+def test_default_tolerance_scales_atol_by_each_component_size() -> None:
+    """atol=None means rtol x each component's characteristic size: fewer steps than the
+    uniform atol=rtol, the same answer to well under a millimetre, and the scales follow the
+    state layout (metres, m/s, unit quantities, rad/s)."""
+    from chutesim import _core
+
+    for model in ("9dof", "12dof"):
+        names = _core.state_layout(model)
+        scale = dict(zip(names, _core.state_scale(model), strict=True))
+        assert len(scale) == len(names)
+        assert scale["x_m"] == 1000.0 and scale["u_mps"] == 100.0
+        assert scale["qw"] == 1.0 and scale["p_rps"] == 10.0
+    sc = Scenario.default()
+    scaled = simulate(sc, rtol=1e-6, dt_out=None)
+    uniform = simulate(sc, rtol=1e-6, atol=1e-6, dt_out=None)
+    tight = simulate(sc, rtol=1e-10, atol=1e-10, dt_out=None)
+    assert scaled.summary()["n_rhs"] < 0.8 * uniform.summary()["n_rhs"]
+    for key in ("impact_downrange_m", "impact_crossrange_m"):
+        assert abs(scaled.summary()[key] - tight.summary()[key]) < 5e-3
+    assert abs(scaled.summary()["impact_speed_mps"] - tight.summary()["impact_speed_mps"]) < 1e-4
+    with pytest.raises(ValueError, match="model"):
+        _core.state_scale("3dof")

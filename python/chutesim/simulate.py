@@ -47,9 +47,17 @@ def simulate(
 
     ``scenario`` is a :class:`Scenario`, a path to a scenario TOML file, or a core-schema dict.
     ``dt_out`` is the output spacing in s (plus every event and the end point); ``None``
-    records every integrator step. ``method`` is ``"dopri5"`` (adaptive: ``rtol``, ``atol``
-    (default ``rtol``), ``h_max``) or ``"rk4"`` (fixed step ``h``). ``model`` (``"9dof"`` or
-    ``"12dof"``) overrides ``scenario.model``.
+    records every integrator step. ``method`` is ``"dopri5"`` (adaptive: ``rtol``, ``atol``,
+    ``h_max``) or ``"rk4"`` (fixed step ``h``). ``model`` (``"9dof"`` or ``"12dof"``) overrides
+    ``scenario.model``.
+
+    Tolerances: each state component's error is held below ``atol_i + rtol * |y_i|``. With
+    ``atol=None`` (the default) ``atol_i`` is ``rtol`` times that component's characteristic
+    size (1 km of position, 100 m/s of velocity, 1 for quaternions, direction cosines and
+    angles, 10 rad/s of rate; ``chutesim._core.state_scale(model)`` lists them in the order
+    of ``state_layout(model)``), so one ``rtol``
+    means the same fraction of every quantity, also where it passes through zero. A number
+    applies that absolute tolerance to every component.
 
     Bad input raises :class:`~chutesim.errors.ScenarioError` (or a subclass) naming the field;
     a flight that ends other than by impact is still returned, with ``traj.ok`` False and

@@ -16,6 +16,7 @@ fn main() {
             atol: 1e-6,
             h_max: 1.0,
             h_init: 0.0,
+            scale_atol: false,
         },
         threads: Some(threads),
     };

@@ -22,6 +22,7 @@ fn main() {
             atol: 1e-6,
             h_max: 1.0,
             h_init: 0.0,
+            scale_atol: false,
         },
         OutputMode::None,
     );

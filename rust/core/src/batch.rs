@@ -312,6 +312,7 @@ mod tests {
                 atol: 1e-6,
                 h_max: 0.05,
                 h_init: 0.0,
+                scale_atol: false,
             },
             threads,
         }

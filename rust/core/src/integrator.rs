@@ -47,9 +47,15 @@ impl<const N: usize, F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>> Rhs<N> 
 /// Integration method and its parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Method {
-    /// Dormand–Prince 5(4), error per component scaled by atol + rtol*max(|y_old|,|y_new|)
+    /// Dormand–Prince 5(4), error per component scaled by atol_i + rtol*max(|y_old|,|y_new|)
     /// (RMS norm like Hairer's DOPRI5), PI step-size control (Hairer's beta = 0.04 style,
     /// safety 0.9, fac in [0.2, 10]), FSAL.
+    ///
+    /// `atol_i = atol` for every component, or, with `scale_atol`, `atol * scale_i` where
+    /// `scale_i` is the characteristic size of component i given to
+    /// [`Stepper::with_atol_scale`] (so that one tolerance means "this fraction of a
+    /// quantity's typical size" for metres, m/s and rad/s alike, also where the quantity
+    /// passes through zero).
     ///
     /// `h_init <= 0` means automatic initial step (Hairer's `hinit`); a positive `h_init` is
     /// clamped to `h_max`. With huge `rtol`/`atol` and `h_init == h_max == h` the method runs at
@@ -59,6 +65,7 @@ pub enum Method {
         atol: f64,
         h_max: f64,
         h_init: f64,
+        scale_atol: bool,
     },
     /// Classical fixed-step RK4 (the last step of an interval is shortened to hit the limit).
     Rk4 { h: f64 },
@@ -204,6 +211,8 @@ pub struct Stepper<const N: usize> {
     last_h: f64,
     /// Previous error ratio of the PI controller.
     facold: f64,
+    /// Absolute tolerance per component (DOPRI5).
+    atol: SVector<f64, N>,
     counters: Counters,
 }
 
@@ -217,6 +226,7 @@ impl<const N: usize> Stepper<N> {
                 atol,
                 h_max,
                 h_init,
+                ..
             } => {
                 positive("rtol", rtol)?;
                 positive("atol", atol)?;
@@ -248,8 +258,39 @@ impl<const N: usize> Stepper<N> {
             h,
             last_h: 0.0,
             facold: 1e-4,
+            atol: SVector::repeat(match method {
+                Method::Dopri5 { atol, .. } => atol,
+                Method::Rk4 { .. } => 0.0,
+            }),
             counters: Counters::default(),
         })
+    }
+
+    /// Gives each component its characteristic size for DOPRI5's `scale_atol`: the absolute
+    /// tolerance of component i becomes `atol * scale[i]` (without `scale_atol`, or for RK4,
+    /// the scale is ignored). Every scale must be finite and > 0.
+    pub fn with_atol_scale(mut self, scale: &SVector<f64, N>) -> CoreResult<Self> {
+        if let Some(bad) = scale.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+            return Err(CoreError::value(
+                "atol_scale",
+                bad,
+                "every component's scale must be finite and > 0",
+            ));
+        }
+        if let Method::Dopri5 {
+            atol,
+            scale_atol: true,
+            ..
+        } = self.method
+        {
+            self.atol = scale * atol;
+        }
+        Ok(self)
+    }
+
+    /// Absolute tolerance of each component (DOPRI5; zeros for RK4).
+    pub fn atol(&self) -> &SVector<f64, N> {
+        &self.atol
     }
 
     /// Current time (end of the last accepted step).
@@ -356,18 +397,16 @@ impl<const N: usize> Stepper<N> {
             }
         }
         match self.method {
-            Method::Dopri5 {
-                rtol, atol, h_max, ..
-            } => self.step_dopri5(rhs, t_limit, rtol, atol, h_max),
+            Method::Dopri5 { rtol, h_max, .. } => self.step_dopri5(rhs, t_limit, rtol, h_max),
             Method::Rk4 { h } => self.step_rk4(rhs, t_limit, h),
         }
     }
 
     /// Hairer's `hinit`: initial step guess from f(t0, y0) and one explicit Euler probe.
-    fn hinit<R: Rhs<N>>(&mut self, rhs: &mut R, rtol: f64, atol: f64, h_max: f64) -> f64 {
+    fn hinit<R: Rhs<N>>(&mut self, rhs: &mut R, rtol: f64, h_max: f64) -> f64 {
         let (mut dnf, mut dny) = (0.0, 0.0);
         for i in 0..N {
-            let sk = atol + rtol * self.y[i].abs();
+            let sk = self.atol[i] + rtol * self.y[i].abs();
             dnf += (self.f[i] / sk).powi(2);
             dny += (self.y[i] / sk).powi(2);
         }
@@ -384,7 +423,7 @@ impl<const N: usize> Stepper<N> {
         };
         let mut der2 = 0.0;
         for i in 0..N {
-            let sk = atol + rtol * self.y[i].abs();
+            let sk = self.atol[i] + rtol * self.y[i].abs();
             der2 += ((f1[i] - self.f[i]) / sk).powi(2);
         }
         let der2 = der2.sqrt() / h;
@@ -402,12 +441,12 @@ impl<const N: usize> Stepper<N> {
         rhs: &mut R,
         t_limit: f64,
         rtol: f64,
-        atol: f64,
         h_max: f64,
     ) -> CoreResult<()> {
         if self.h <= 0.0 {
-            self.h = self.hinit(rhs, rtol, atol, h_max);
+            self.h = self.hinit(rhs, rtol, h_max);
         }
+        let atol = self.atol;
         let t = self.t;
         let y = self.y;
         let k1 = self.f;
@@ -483,10 +522,10 @@ impl<const N: usize> Stepper<N> {
             // Error estimate, RMS over components (Hairer), in one pass.
             let mut sum = 0.0;
             for i in 0..N {
-                let e_i = (k1[i] * E1 + k3[i] * E3 + k4[i] * E4 + k5[i] * E5 + k6[i] * E6
-                    + k7[i] * E7)
-                    * h;
-                let sk = atol + rtol * y[i].abs().max(y_new[i].abs());
+                let e_i =
+                    (k1[i] * E1 + k3[i] * E3 + k4[i] * E4 + k5[i] * E5 + k6[i] * E6 + k7[i] * E7)
+                        * h;
+                let sk = atol[i] + rtol * y[i].abs().max(y_new[i].abs());
                 sum += (e_i / sk).powi(2);
             }
             let err = if N == 0 { 0.0 } else { (sum / N as f64).sqrt() };
@@ -506,7 +545,10 @@ impl<const N: usize> Stepper<N> {
                     self.facold = err.max(1e-4);
                 }
                 for i in 0..N {
-                    self.dcont[i] = (k1[i] * D1 + k3[i] * D3 + k4[i] * D4 + k5[i] * D5
+                    self.dcont[i] = (k1[i] * D1
+                        + k3[i] * D3
+                        + k4[i] * D4
+                        + k5[i] * D5
                         + k6[i] * D6
                         + k7[i] * D7)
                         * h;
@@ -710,6 +752,7 @@ mod tests {
             atol: rtol,
             h_max: 1.0,
             h_init: 0.0,
+            scale_atol: false,
         }
     }
 
@@ -719,6 +762,7 @@ mod tests {
             atol: 1e10,
             h_max: h,
             h_init: h,
+            scale_atol: false,
         }
     }
 
@@ -907,6 +951,7 @@ mod tests {
             atol: 1e-8,
             h_max: 1.0,
             h_init: 1e-3,
+            scale_atol: false,
         };
         let mut s = Stepper::new(m, 0.0, Vector2::new(1.0, 0.0)).unwrap();
         s.step(&mut oscillator, 1.0).unwrap();
@@ -922,6 +967,55 @@ mod tests {
     }
 
     #[test]
+    fn scaled_atol_is_per_component() {
+        // Two decoupled oscillators, the second in units 1000x larger. With the scale, the
+        // error test weighs both alike: the step count equals that of one oscillator in unit
+        // size, and the large one's error relative to its size matches the small one's.
+        let rhs = |_t: f64, y: &SVector<f64, 4>| SVector::<f64, 4>::new(y[1], -y[0], y[3], -y[2]);
+        let m = |scale_atol| Method::Dopri5 {
+            rtol: 1e-6,
+            atol: 1e-6,
+            h_max: 1.0,
+            h_init: 0.0,
+            scale_atol,
+        };
+        let y0 = SVector::<f64, 4>::new(0.0, 1.0, 0.0, 1000.0);
+        let scale = SVector::<f64, 4>::new(1.0, 1.0, 1000.0, 1000.0);
+        let run = |method, scale: &SVector<f64, 4>| {
+            let mut s = Stepper::new(method, 0.0, y0)
+                .unwrap()
+                .with_atol_scale(scale)
+                .unwrap();
+            let mut f = rhs;
+            while s.t() < 20.0 {
+                s.step(&mut f, 20.0).unwrap();
+            }
+            s
+        };
+        let scaled = run(m(true), &scale);
+        assert_eq!(scaled.atol()[2], 1e-3);
+        assert_eq!(scaled.atol()[0], 1e-6);
+        // The scale is ignored without scale_atol.
+        let plain = run(m(false), &scale);
+        assert_eq!(plain.atol()[2], 1e-6);
+        assert!(scaled.counters().n_rhs < plain.counters().n_rhs);
+        let e_small = (scaled.y()[0] - 20f64.sin()).abs();
+        let e_large = (scaled.y()[2] - 1000.0 * 20f64.sin()).abs() / 1000.0;
+        assert!(
+            e_large < 3.0 * e_small + 1e-12,
+            "{e_large:e} vs {e_small:e}"
+        );
+        assert!(e_small < 1e-4);
+        // Bad scales are rejected, naming the field.
+        let bad = SVector::<f64, 4>::new(1.0, 0.0, 1.0, 1.0);
+        let e = Stepper::new(m(true), 0.0, y0)
+            .unwrap()
+            .with_atol_scale(&bad)
+            .unwrap_err();
+        assert!(e.to_string().contains("atol_scale"), "{e}");
+    }
+
+    #[test]
     fn last_evaluation_of_a_step_is_at_the_accepted_point() {
         // A far too large initial step makes DOPRI5 reject trials before accepting.
         let big_first_step = Method::Dopri5 {
@@ -929,6 +1023,7 @@ mod tests {
             atol: 1e-8,
             h_max: 10.0,
             h_init: 5.0,
+            scale_atol: false,
         };
         for method in [big_first_step, Method::Rk4 { h: 0.3 }] {
             let mut s = Stepper::new(method, 0.0, Vector2::new(1.0, 0.0)).unwrap();
@@ -1185,6 +1280,7 @@ mod tests {
             atol: 1e-9,
             h_max: 1.0,
             h_init: 0.0,
+            scale_atol: false,
         };
         assert!(Stepper::new(ok, 0.0, Vector1::new(1.0)).is_ok());
         let with = |rtol, atol, h_max, h_init| Method::Dopri5 {
@@ -1192,6 +1288,7 @@ mod tests {
             atol,
             h_max,
             h_init,
+            scale_atol: false,
         };
         assert_eq!(field(with(0.0, 1e-9, 1.0, 0.0)), "rtol");
         assert_eq!(field(with(f64::NAN, 1e-9, 1.0, 0.0)), "rtol");

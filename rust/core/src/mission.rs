@@ -505,7 +505,8 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
         }
     }
     let y0 = dynamics.initial_state();
-    let mut stepper = Stepper::new(opts.method, 0.0, y0)?;
+    let mut stepper =
+        Stepper::new(opts.method, 0.0, y0)?.with_atol_scale(&dynamics.state_scale())?;
     let recording = match opts.output {
         OutputMode::None => None,
         _ => Some(Recording {

@@ -24,6 +24,22 @@ pub mod fb {
     pub const Q: usize = 11;
     pub const R: usize = 12;
     pub const LEN: usize = 13;
+    /// Characteristic size of each component (what "small" is measured against when the
+    /// integrator's absolute tolerance is scaled, `Method::Dopri5 { scale_atol: true }`):
+    /// 1 km of position, 100 m/s of velocity, the unit quaternion, 10 rad/s of rate.
+    pub const SCALE: [f64; LEN] = {
+        use super::scale::{POSITION_M as L, RATE_RPS as W, UNIT as U, VELOCITY_MPS as V};
+        [L, L, L, V, V, V, U, U, U, U, W, W, W]
+    };
+}
+
+/// Characteristic sizes in the same units: 1 km, 100 m/s, 1 (quaternion, direction cosine,
+/// rad), 10 rad/s.
+pub mod scale {
+    pub const POSITION_M: f64 = 1000.0;
+    pub const VELOCITY_MPS: f64 = 100.0;
+    pub const UNIT: f64 = 1.0;
+    pub const RATE_RPS: f64 = 10.0;
 }
 
 /// 9-DOF canopy block after the forebody: the canopy swing (gamma2, gamma3 and their rates),
@@ -37,6 +53,22 @@ pub mod nine {
     /// Canopy spin rate about x_P relative to inertial space, rad/s.
     pub const SPIN: usize = 18;
     pub const N: usize = 19;
+    /// Characteristic sizes (see `fb::SCALE`): direction cosines and xi 1, rates 10 rad/s.
+    pub const SCALE: [f64; N] = {
+        let mut s = [0.0; N];
+        let mut i = 0;
+        while i < super::fb::LEN {
+            s[i] = super::fb::SCALE[i];
+            i += 1;
+        }
+        s[G2] = super::scale::UNIT;
+        s[G3] = super::scale::UNIT;
+        s[G2_DOT] = super::scale::RATE_RPS;
+        s[G3_DOT] = super::scale::RATE_RPS;
+        s[XI] = super::scale::UNIT;
+        s[SPIN] = super::scale::RATE_RPS;
+        s
+    };
 }
 
 /// 12-DOF canopy block: a second rigid body.
@@ -60,7 +92,43 @@ pub mod twelve {
     pub const Q: usize = 24;
     pub const R: usize = 25;
     pub const N: usize = 26;
+    /// Characteristic sizes (see `fb::SCALE`), the canopy body like the forebody.
+    pub const SCALE: [f64; N] = {
+        let mut s = [0.0; N];
+        let mut i = 0;
+        while i < super::fb::LEN {
+            s[i] = super::fb::SCALE[i];
+            s[X + i] = super::fb::SCALE[i];
+            i += 1;
+        }
+        s
+    };
 }
 
 pub type State9 = SVector<f64, { nine::N }>;
 pub type State12 = SVector<f64, { twelve::N }>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scales_follow_the_layouts() {
+        // The fb block's scales by quantity.
+        let s = fb::SCALE;
+        assert!(s[fb::X..=fb::Z].iter().all(|v| *v == scale::POSITION_M));
+        assert!(s[fb::U..=fb::W].iter().all(|v| *v == scale::VELOCITY_MPS));
+        assert!(s[fb::QW..=fb::QZ].iter().all(|v| *v == scale::UNIT));
+        assert!(s[fb::P..=fb::R].iter().all(|v| *v == scale::RATE_RPS));
+        assert_eq!(nine::SCALE[..fb::LEN], fb::SCALE);
+        assert_eq!(twelve::SCALE[..fb::LEN], fb::SCALE);
+        // The 12-DOF canopy block mirrors the forebody's (position, velocity, quaternion, rates).
+        assert_eq!(twelve::SCALE[twelve::X..], fb::SCALE);
+        assert_eq!(twelve::VX - twelve::X, fb::U - fb::X);
+        assert_eq!(twelve::QW - twelve::X, fb::QW - fb::X);
+        assert_eq!(twelve::P - twelve::X, fb::P - fb::X);
+        assert!(nine::SCALE.iter().chain(&twelve::SCALE).all(|v| *v > 0.0));
+        assert_eq!(nine::SCALE[nine::G3_DOT], scale::RATE_RPS);
+        assert_eq!(nine::SCALE[nine::G3], scale::UNIT);
+    }
+}

@@ -34,6 +34,7 @@ fn dopri(rtol: f64, atol: f64, h_max: f64) -> Method {
         atol,
         h_max,
         h_init: 0.0,
+        scale_atol: false,
     }
 }
 

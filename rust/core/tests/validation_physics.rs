@@ -291,6 +291,47 @@ fn dopri5_impact_point_converges_with_tolerance() {
     assert!(d_bc < d_ab, "no convergence: {d_ab:e} then {d_bc:e}");
 }
 
+/// The default tolerance of the Python API (rtol with each component's absolute tolerance
+/// rtol x its characteristic size) keeps the nominal answers at the accuracy of the uniform
+/// rtol = atol setting, for fewer evaluations, and converges as rtol shrinks.
+#[test]
+fn scaled_absolute_tolerance_keeps_the_answers() {
+    let cfg = notional();
+    let method = |rtol: f64, scale_atol: bool| Method::Dopri5 {
+        rtol,
+        atol: rtol,
+        h_max: 1.0,
+        h_init: 0.0,
+        scale_atol,
+    };
+    let reference = fly_with(&cfg, dopri(1e-11), OutputMode::None);
+    let r0 = impact_point(&reference);
+    let miss = |res: &SimResult| {
+        let p = impact_point(res);
+        (p.0 - r0.0).hypot(p.1 - r0.1)
+    };
+    let uniform = fly_with(&cfg, method(1e-6, false), OutputMode::None);
+    let scaled = fly_with(&cfg, method(1e-6, true), OutputMode::None);
+    let scaled_tight = fly_with(&cfg, method(1e-9, true), OutputMode::None);
+    let (s, u) = (&scaled.summary, &uniform.summary);
+    eprintln!(
+        "rtol 1e-6: uniform atol {} RHS, impact off {:.2e} m; scaled atol {} RHS, impact off          {:.2e} m, impact speed off {:.1e} m/s, apex off {:.1e} m; scaled rtol 1e-9 {:.2e} m",
+        u.n_rhs,
+        miss(&uniform),
+        s.n_rhs,
+        miss(&scaled),
+        s.impact_speed_mps - reference.summary.impact_speed_mps,
+        s.apex_alt_m - reference.summary.apex_alt_m,
+        miss(&scaled_tight)
+    );
+    assert!(miss(&scaled) < 5e-3, "impact off by {} m", miss(&scaled));
+    assert!((s.impact_speed_mps - reference.summary.impact_speed_mps).abs() < 1e-4);
+    assert!((s.apex_alt_m - reference.summary.apex_alt_m).abs() < 1e-2);
+    assert!((s.impact_time_s - reference.summary.impact_time_s).abs() < 1e-3);
+    assert!(s.n_rhs * 4 < u.n_rhs * 3, "{} vs {} RHS", s.n_rhs, u.n_rhs);
+    assert!(miss(&scaled_tight) < 1e-4, "{}", miss(&scaled_tight));
+}
+
 /// Observed order log2(|y(h) - y(h/2)| / |y(h/2) - y(h/4)|).
 fn observed_order(y: &[f64; 3]) -> f64 {
     ((y[0] - y[1]) / (y[1] - y[2])).abs().log2()

@@ -26,11 +26,14 @@ pub fn method_from(
     h: f64,
 ) -> Result<Method, CoreError> {
     match method {
+        // Without an explicit atol, each component's absolute tolerance is rtol times its
+        // characteristic size (state::*::SCALE): 1 mm of 1 km, 0.1 mm/s of 100 m/s, ...
         "dopri5" => Ok(Method::Dopri5 {
             rtol,
             atol: atol.unwrap_or(rtol),
             h_max,
             h_init: 0.0,
+            scale_atol: atol.is_none(),
         }),
         "rk4" => Ok(Method::Rk4 { h }),
         other => Err(CoreError::value(
@@ -105,6 +108,19 @@ fn state_layout(model: &str) -> PyResult<Vec<&'static str>> {
     }
 }
 
+/// Characteristic size of each state component, in the order of `state_layout` (the
+/// integrator's absolute tolerance per component is rtol times this when atol is not given).
+#[pyfunction]
+fn state_scale(model: &str) -> PyResult<Vec<f64>> {
+    match model {
+        "9dof" => Ok(nine::SCALE.to_vec()),
+        "12dof" => Ok(twelve::SCALE.to_vec()),
+        other => Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "model must be \"9dof\" or \"12dof\", got {other:?}"
+        ))),
+    }
+}
+
 /// Trajectory status names by their numeric code.
 #[pyfunction]
 fn status_names() -> Vec<&'static str> {
@@ -118,6 +134,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(channels, m)?)?;
     m.add_function(wrap_pyfunction!(state_layout, m)?)?;
+    m.add_function(wrap_pyfunction!(state_scale, m)?)?;
     m.add_function(wrap_pyfunction!(status_names, m)?)?;
     batch::register(m)?;
     Ok(())

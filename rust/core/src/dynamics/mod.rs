@@ -135,6 +135,9 @@ impl Loads {
 pub trait Dynamics<const N: usize>: Sync {
     fn model(&self) -> &Model;
     fn initial_state(&self) -> SVector<f64, N>;
+    /// Characteristic size of each state component (`state::nine::SCALE` or
+    /// `state::twelve::SCALE`), for the integrator's scaled absolute tolerance.
+    fn state_scale(&self) -> SVector<f64, N>;
     /// The state derivative, with the tracked loads of the same evaluation.
     fn derivative_with_loads(
         &self,

@@ -203,6 +203,10 @@ impl Dynamics<{ nine::N }> for NineDof {
         &self.model
     }
 
+    fn state_scale(&self) -> State9 {
+        State9::from_row_slice(&nine::SCALE)
+    }
+
     fn initial_state(&self) -> State9 {
         let mut y = State9::zeros();
         write_release_state(&mut y, &self.model.release);
@@ -215,9 +219,7 @@ impl Dynamics<{ nine::N }> for NineDof {
     }
 
     fn observe(&self, mode: &Mode, t: f64, y: &State9) -> Observation {
-        self.evaluate::<true>(mode, t, y)
-            .obs
-            .unwrap_or_default()
+        self.evaluate::<true>(mode, t, y).obs.unwrap_or_default()
     }
 
     fn event_values(&self, mode: &Mode, y: &State9) -> EventValues {

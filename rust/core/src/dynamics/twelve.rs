@@ -439,6 +439,10 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
         &self.model
     }
 
+    fn state_scale(&self) -> State12 {
+        State12::from_row_slice(&twelve::SCALE)
+    }
+
     fn initial_state(&self) -> State12 {
         let mut y = State12::zeros();
         write_release_state(&mut y, &self.model.release);
@@ -451,9 +455,7 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
     }
 
     fn observe(&self, mode: &Mode, t: f64, y: &State12) -> Observation {
-        self.evaluate::<true>(mode, t, y)
-            .obs
-            .unwrap_or_default()
+        self.evaluate::<true>(mode, t, y).obs.unwrap_or_default()
     }
 
     fn event_values(&self, mode: &Mode, y: &State12) -> EventValues {

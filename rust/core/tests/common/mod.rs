@@ -145,6 +145,7 @@ pub fn dopri(rtol: f64) -> Method {
         atol: rtol * 1e-3,
         h_max: 0.5,
         h_init: 0.0,
+        scale_atol: false,
     }
 }
 
