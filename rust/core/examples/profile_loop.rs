@@ -1,5 +1,7 @@
 //! Profiling driver: flies the notional case N times without output (for callgrind / perf).
-//! `cargo run --release --example profile_loop -- 200`
+//! `cargo run --release --example profile_loop -- 200` (rtol = atol = 1e-6 on every
+//! component), `-- 200 scaled` (rtol 1e-6 with the scaled absolute tolerance, the Python
+//! API's default).
 use chutesim_core::config::ScenarioConfig;
 use chutesim_core::integrator::Method;
 use chutesim_core::mission::{OutputMode, SimOptions};
@@ -10,6 +12,7 @@ fn main() {
         .nth(1)
         .and_then(|s| s.parse().ok())
         .unwrap_or(100);
+    let scale_atol = std::env::args().nth(2).as_deref() == Some("scaled");
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/tests/data/notional_laydown.json"
@@ -22,7 +25,7 @@ fn main() {
             atol: 1e-6,
             h_max: 1.0,
             h_init: 0.0,
-            scale_atol: false,
+            scale_atol,
         },
         OutputMode::None,
     );

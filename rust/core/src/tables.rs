@@ -15,8 +15,11 @@ use crate::error::{CoreError, CoreResult};
 /// nodes and the fraction `t ∈ [0, 1]` from node i to node j, clamped at both ends. For a
 /// single-point grid `i == j == 0`. For NaN `t` is NaN.
 ///
-/// Binary search (`partition_point`) over the interior nodes: a handful of compares for the
-/// ≤ 40-point grids of aero and wind data.
+/// Largest interior-node count searched by counting rather than bisection.
+const LINEAR_SEARCH_MAX: usize = 32;
+
+/// Counts the interior nodes at or below `x` (grids up to [`LINEAR_SEARCH_MAX`] interior
+/// nodes, the usual aero and wind tables) or bisects (`partition_point`) larger ones.
 #[inline]
 fn locate(grid: &[f64], x: f64) -> (usize, usize, f64) {
     let n = grid.len();
@@ -27,8 +30,14 @@ fn locate(grid: &[f64], x: f64) -> (usize, usize, f64) {
         return (n - 2, n - 1, 1.0);
     }
     // Number of interior nodes <= x; the interval is [i, i + 1] with i in 0..=n-2.
-    // (A NaN x fails every comparison: i = 0 and t = NaN.)
-    let i = grid[1..n - 1].partition_point(|&g| g <= x);
+    // (A NaN x fails every comparison: i = 0 and t = NaN.) Small grids count branch-free
+    // (vectorised compares, no mispredicted branches); large ones bisect.
+    let interior = &grid[1..n - 1];
+    let i = if interior.len() <= LINEAR_SEARCH_MAX {
+        interior.iter().map(|&g| usize::from(g <= x)).sum()
+    } else {
+        interior.partition_point(|&g| g <= x)
+    };
     let (a, b) = (grid[i], grid[i + 1]);
     (i, i + 1, (x - a) / (b - a))
 }
@@ -349,6 +358,33 @@ impl WindProfile {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn counting_and_bisection_locate_alike() {
+        // Non-uniform grids on both sides of LINEAR_SEARCH_MAX, probed at nodes, between
+        // nodes, outside and with NaN: the interval and fraction are the bisection's.
+        for n in [2usize, 3, 10, LINEAR_SEARCH_MAX + 1, LINEAR_SEARCH_MAX + 2, 90] {
+            let grid: Vec<f64> = (0..n).map(|i| (i as f64).powf(1.3) - 2.0).collect();
+            let bisect = |x: f64| {
+                let i = grid[1..n - 1].partition_point(|&g| g <= x);
+                (i, i + 1, (x - grid[i]) / (grid[i + 1] - grid[i]))
+            };
+            let mut x = grid[0] - 1.0;
+            while x < grid[n - 1] + 1.0 {
+                for probe in [x, grid[((x.max(0.0)) as usize).min(n - 1)]] {
+                    let got = locate(&grid, probe);
+                    if probe > grid[0] && probe < grid[n - 1] {
+                        assert_eq!(got, bisect(probe), "n {n} x {probe}");
+                    }
+                    assert!(got.1 == got.0 + 1 || n < 2);
+                }
+                x += 0.37;
+            }
+            let (i, _, t) = locate(&grid, f64::NAN);
+            assert_eq!(i, 0);
+            assert!(t.is_nan());
+        }
+    }
 
     fn err(r: CoreResult<impl std::fmt::Debug>) -> String {
         r.unwrap_err().to_string()
