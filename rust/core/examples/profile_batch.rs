@@ -1,4 +1,6 @@
-//! Profiling driver for Monte Carlo samples: `profile_batch BASE.json DISPERSIONS.json N`.
+//! Profiling driver for Monte Carlo samples:
+//! `profile_batch BASE.json DISPERSIONS.json N [THREADS] [uniform]` (rtol 1e-6 with the
+//! scaled absolute tolerance, the Python default, unless `uniform`: atol 1e-6 everywhere).
 use chutesim_core::batch::{run_batch, BatchOptions};
 use chutesim_core::dispersion::Study;
 use chutesim_core::integrator::Method;
@@ -9,6 +11,7 @@ fn main() {
     let disp = std::fs::read_to_string(&args[2]).expect("dispersions");
     let n: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(200);
     let threads: usize = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(1);
+    let scale_atol = args.get(5).map(String::as_str) != Some("uniform");
     let study = Study::new(&base, &disp).expect("study");
     let opts = BatchOptions {
         method: Method::Dopri5 {
@@ -16,7 +19,7 @@ fn main() {
             atol: 1e-6,
             h_max: 1.0,
             h_init: 0.0,
-            scale_atol: false,
+            scale_atol,
         },
         threads: Some(threads),
     };

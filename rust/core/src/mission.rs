@@ -9,7 +9,7 @@ use crate::config::ModelKind;
 use crate::dynamics::{CanopyMode, Dynamics, EventValues, Loads, Mode, Observation};
 use crate::error::{CoreError, CoreResult};
 use crate::integrator::{find_root, Method, Stepper};
-use crate::model::{Action, Model, Quantity, Trigger};
+use crate::model::{Action, InflationShape, Model, Quantity, Trigger};
 
 /// g0 for reporting accelerations in g.
 pub const G0: f64 = 9.80665;
@@ -283,8 +283,26 @@ impl<'a, const N: usize, D: Dynamics<N>> Runner<'a, N, D> {
             .map(|d| cm.t_line_stretch_s + d)
     }
 
-    fn next_deadline(&self) -> f64 {
+    /// The next breakpoint of the attached canopy's inflation history after `t`: the drag
+    /// area is piecewise linear in time there, a kink in the RHS that a step straddling it
+    /// would resolve only by rejections. Landing a step on it costs nothing (the state and
+    /// the derivative are continuous, so no restart).
+    fn next_inflation_kink(&self, t: f64) -> Option<f64> {
+        let cm = self.mode.canopy?;
+        let (grid, t_unit) = match &self.model.stages[cm.stage].inflation {
+            InflationShape::Tau { shape, .. } => (shape.x(), cm.t_fill_s),
+            InflationShape::Time { shape } => (shape.x(), 1.0),
+        };
+        grid.iter()
+            .map(|x| cm.t_phase_s + x * t_unit)
+            .find(|&tk| tk > t * (1.0 + 1e-12) + 1e-12)
+    }
+
+    fn next_deadline(&self, t_now: f64) -> f64 {
         let mut t = self.model.t_max_s;
+        if let Some(tk) = self.next_inflation_kink(t_now) {
+            t = t.min(tk);
+        }
         for i in 0..self.model.events.len() {
             if let Some(ti) = self.due_time(i) {
                 t = t.min(ti);
@@ -566,7 +584,7 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
                     format!("more than {} steps", opts.max_steps),
                 );
             }
-            let deadline = run.next_deadline();
+            let deadline = run.next_deadline(t);
             // The RHS remembers its last evaluation: DOPRI5's FSAL stage (and RK4's Hermite
             // end derivative) is evaluated at the accepted point, so the step-end loads come
             // free instead of from another evaluation.

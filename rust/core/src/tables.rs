@@ -363,7 +363,14 @@ mod tests {
     fn counting_and_bisection_locate_alike() {
         // Non-uniform grids on both sides of LINEAR_SEARCH_MAX, probed at nodes, between
         // nodes, outside and with NaN: the interval and fraction are the bisection's.
-        for n in [2usize, 3, 10, LINEAR_SEARCH_MAX + 1, LINEAR_SEARCH_MAX + 2, 90] {
+        for n in [
+            2usize,
+            3,
+            10,
+            LINEAR_SEARCH_MAX + 1,
+            LINEAR_SEARCH_MAX + 2,
+            90,
+        ] {
             let grid: Vec<f64> = (0..n).map(|i| (i as f64).powf(1.3) - 2.0).collect();
             let bisect = |x: f64| {
                 let i = grid[1..n - 1].partition_point(|&g| g <= x);

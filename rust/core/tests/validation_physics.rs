@@ -332,6 +332,33 @@ fn scaled_absolute_tolerance_keeps_the_answers() {
     assert!(miss(&scaled_tight) < 1e-4, "{}", miss(&scaled_tight));
 }
 
+/// The inflation histories are piecewise linear in time: steps land on their breakpoints
+/// (t_ls + tau_k t_fill) instead of straddling the kinks, which saves the rejected trials.
+#[test]
+fn steps_land_on_the_inflation_breakpoints() {
+    let cfg = notional();
+    let res = fly_with(&cfg, dopri(1e-6), OutputMode::Steps);
+    let times = &res.recording.as_ref().expect("recorded").t_s;
+    let json = notional_json();
+    for (k, stage) in res.summary.stages.iter().enumerate() {
+        let st = &json["stages"][k];
+        let t_fill = st["inflation"]["fill_constant"].as_f64().unwrap()
+            * st["diameter_m"].as_f64().unwrap()
+            / stage.line_stretch_speed_mps;
+        for tau in st["inflation"]["tau"].as_array().unwrap() {
+            let tk = stage.line_stretch_time_s + tau.as_f64().unwrap() * t_fill;
+            let nearest = times
+                .iter()
+                .map(|t| (t - tk).abs())
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                nearest < 1e-9,
+                "stage {k}: no step at {tk} s (nearest {nearest:e})"
+            );
+        }
+    }
+}
+
 /// Observed order log2(|y(h) - y(h/2)| / |y(h/2) - y(h/4)|).
 fn observed_order(y: &[f64; 3]) -> f64 {
     ((y[0] - y[1]) / (y[1] - y[2])).abs().log2()
