@@ -51,12 +51,17 @@ def bench_trajectory(rtol: float) -> dict:
 
 def bench_oracle(rtol: float) -> dict:
     sys.path.insert(0, str(ROOT / "tests"))
+    import numpy as np
     from oracle import ninedof_numpy
 
+    from chutesim import _core
+
     scenario = ninedof_numpy.load_notional()
-    # RK45 is solve_ivp's Dormand-Prince 5(4): the same method as the core.
+    # RK45 is solve_ivp's Dormand-Prince 5(4): the same method as the core, at the same
+    # tolerance (the core's default: atol of each component = rtol x its characteristic size).
+    atol = rtol * np.array(_core.state_scale("9dof"))
     t0 = time.perf_counter()
-    out = ninedof_numpy.fly(scenario, rtol=rtol, atol=rtol, method="RK45")
+    out = ninedof_numpy.fly(scenario, rtol=rtol, atol=atol, method="RK45")
     return {"oracle_s": time.perf_counter() - t0, "oracle_n_rhs": out.get("n_rhs")}
 
 

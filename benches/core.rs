@@ -1,5 +1,9 @@
 //! Criterion benches of the core: one right-hand-side evaluation, one nominal trajectory
-//! release-to-impact, per model. Run: `cargo bench -p chutesim-core`.
+//! release-to-impact, per model, and a dispersed batch. Run: `cargo bench -p chutesim-core`.
+//!
+//! Tolerance: rtol 1e-6 with the scaled absolute tolerance (each component's atol is rtol x
+//! its characteristic size), the default of the Python API; the `_uniform_atol` variant
+//! holds every component to atol = 1e-6 as well.
 
 use std::hint::black_box;
 
@@ -24,17 +28,21 @@ fn notional() -> ScenarioConfig {
         .expect("notional case parses")
 }
 
-fn opts() -> SimOptions {
+fn opts_with(scale_atol: bool) -> SimOptions {
     SimOptions::new(
         Method::Dopri5 {
             rtol: 1e-6,
             atol: 1e-6,
             h_max: 1.0,
             h_init: 0.0,
-            scale_atol: false,
+            scale_atol,
         },
         OutputMode::None,
     )
+}
+
+fn opts() -> SimOptions {
+    opts_with(true)
 }
 
 /// One RHS evaluation of `dynamics` just after stage-1 line stretch, during inflation.
@@ -86,6 +94,9 @@ fn trajectory(c: &mut Criterion) {
     let mut cfg = notional();
     c.bench_function("trajectory_9dof_notional", |b| {
         b.iter(|| fly(black_box(&cfg), &opts()).expect("flies"))
+    });
+    c.bench_function("trajectory_9dof_notional_uniform_atol", |b| {
+        b.iter(|| fly(black_box(&cfg), &opts_with(false)).expect("flies"))
     });
     cfg.model = ModelKind::TwelveDof;
     c.bench_function("trajectory_12dof_notional", |b| {

@@ -555,9 +555,12 @@ def impact_altitude(m: Model, y) -> float:
     return -y[Z]
 
 
-def fly(scenario: dict, rtol: float = 1e-10, atol: float = 1e-10, method: str = "DOP853") -> dict:
-    """Flies one trajectory. Returns t_s, states (n x 19), impact_time_s (NaN without impact),
-    final_state, status, apex_alt_m / apex_time_s, the fired events, n_rhs."""
+def fly(
+    scenario: dict, rtol: float = 1e-10, atol: float | np.ndarray = 1e-10, method: str = "DOP853"
+) -> dict:
+    """Flies one trajectory (``atol`` a number or one value per state component). Returns
+    t_s, states (n x 19), impact_time_s (NaN without impact), final_state, status,
+    apex_alt_m / apex_time_s, the fired events, n_rhs."""
     m = Model(scenario)
     y = m.initial_state()
     mode = Mode(m.release_mass(), m.rc_at_release)
