@@ -315,7 +315,8 @@ fn scaled_absolute_tolerance_keeps_the_answers() {
     let scaled_tight = fly_with(&cfg, method(1e-9, true), OutputMode::None);
     let (s, u) = (&scaled.summary, &uniform.summary);
     eprintln!(
-        "rtol 1e-6: uniform atol {} RHS, impact off {:.2e} m; scaled atol {} RHS, impact off          {:.2e} m, impact speed off {:.1e} m/s, apex off {:.1e} m; scaled rtol 1e-9 {:.2e} m",
+        "rtol 1e-6: uniform atol {} RHS, impact off {:.2e} m; scaled atol {} RHS, impact off \
+         {:.2e} m, impact speed off {:.1e} m/s, apex off {:.1e} m; scaled rtol 1e-9 {:.2e} m",
         u.n_rhs,
         miss(&uniform),
         s.n_rhs,
