@@ -115,9 +115,21 @@ pub fn write_rigid_body<const N: usize>(
     force: &Vector3<f64>,
     moment: &Vector3<f64>,
 ) {
+    let dw = angular_acceleration(inertia, &kin.omega, moment);
+    write_rigid_body_rates(dy, kin, mass_kg, force, &dw);
+}
+
+/// As [`write_rigid_body`], with the angular acceleration already known.
+#[inline]
+pub fn write_rigid_body_rates<const N: usize>(
+    dy: &mut SVector<f64, N>,
+    kin: &Kinematics,
+    mass_kg: f64,
+    force: &Vector3<f64>,
+    dw: &Vector3<f64>,
+) {
     let dr = kin.c_if * kin.velocity;
     let dv = force / mass_kg - kin.omega.cross(&kin.velocity);
-    let dw = angular_acceleration(inertia, &kin.omega, moment);
     let dq = quat_derivative(&kin.quat, &kin.omega);
     dy[fb::X] = dr.x;
     dy[fb::Y] = dr.y;

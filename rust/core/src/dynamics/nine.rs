@@ -11,7 +11,7 @@ use nalgebra::Vector3;
 use crate::aero::{added_mass, canopy_loads};
 use crate::dynamics::forebody::{
     angular_acceleration, event_values, own_loads, write_release_state, write_rigid_body,
-    ForebodyOutputs, Kinematics,
+    write_rigid_body_rates, ForebodyOutputs, Kinematics,
 };
 use crate::dynamics::{Dynamics, EventValues, Loads, Mode, Observation};
 use crate::frames::{canopy_angles, dcm_pf_from_gamma};
@@ -87,6 +87,7 @@ impl NineDof {
         };
         let mut riser_force = 0.0;
         let mut canopy_q = 0.0;
+        let mut w_dot = None;
 
         if let Some(cm) = mode.canopy {
             let stage = &m.stages[cm.stage];
@@ -151,6 +152,8 @@ impl NineDof {
 
             force += e * tension;
             moment += fbm.base_m.cross(&(e * tension));
+            // The Euler equations are linear in the moment: T's share is c_vec T.
+            w_dot = Some(wd0 + c_vec * tension);
             riser_force = tension;
 
             if let Some(obs) = obs.as_mut() {
@@ -173,14 +176,11 @@ impl NineDof {
             }
         }
 
-        write_rigid_body(
-            &mut dy,
-            &kin,
-            mf,
-            &fbm.inertia_kgm2,
-            &(force + own.gravity_f * mf),
-            &moment,
-        );
+        let total_force = force + own.gravity_f * mf;
+        match w_dot {
+            Some(dw) => write_rigid_body_rates(&mut dy, &kin, mf, &total_force, &dw),
+            None => write_rigid_body(&mut dy, &kin, mf, &fbm.inertia_kgm2, &total_force, &moment),
+        }
 
         let out = ForebodyOutputs {
             kin: &kin,
