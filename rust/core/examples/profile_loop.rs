@@ -31,15 +31,17 @@ fn main() {
     );
     let t0 = std::time::Instant::now();
     let mut x = 0.0;
-    let mut n_rhs = 0;
+    let (mut n_rhs, mut n_rhs_peaks) = (0, 0);
     for _ in 0..n {
         let r = fly(&cfg, &opts).expect("flies");
         x += r.summary.impact_downrange_m;
         n_rhs = r.summary.n_rhs;
+        n_rhs_peaks = r.summary.n_rhs_peaks;
     }
     let dt = t0.elapsed().as_secs_f64() / n as f64;
     println!(
-        "{:.1} us per trajectory, {n_rhs} RHS (checksum {x:.6})",
+        "{:.1} us per trajectory, {n_rhs} RHS ({n_rhs_peaks} of them locating peaks; \
+         checksum {x:.6})",
         dt * 1e6
     );
 }

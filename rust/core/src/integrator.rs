@@ -5,7 +5,8 @@
 //! * [`Stepper::step`] never passes `t_limit`; when the limit is reached the new time is
 //!   *exactly* `t_limit`, so time-triggered events are hit by clipping.
 //! * [`Stepper::dense`] evaluates the continuous extension anywhere inside the last accepted
-//!   step `[t_prev, t]` (output sampling, state-event root finding with [`find_root`]).
+//!   step `[t_prev, t]` (output sampling, state-event root finding with [`find_root`], peak
+//!   location with [`find_max`]).
 //! * [`Stepper::reset`] restarts after a discontinuity (an event action changed the state or the
 //!   right-hand side): FSAL and dense data are dropped, the step-size hint is kept.
 //!
@@ -26,7 +27,7 @@
 //!
 //! References: E. Hairer, S. P. Nørsett, G. Wanner, *Solving Ordinary Differential Equations I*,
 //! 2nd ed., Springer 1993, §II.4–II.6 and the DOPRI5 Fortran code; R. P. Brent, *Algorithms for
-//! Minimization without Derivatives*, 1973, ch. 4 (zeroin).
+//! Minimization without Derivatives*, 1973, ch. 4 (zeroin) and ch. 5 (localmin).
 
 use nalgebra::SVector;
 
@@ -741,6 +742,98 @@ pub fn find_root(
     Some(b)
 }
 
+/// Maximum of `f` on `[a, b]` by Brent's method (localmin: golden section with parabolic
+/// interpolation, here on `-f`), started from the interior point `x0` with `f(x0) = f0` (a
+/// bracket when `f(x0)` is above `f` at both ends; otherwise the search still converges to a
+/// local maximum or an end). Stops when the bracket around the best point is within
+/// `2 tol` with `tol = max(tol_t, 4 eps |x|)`. Returns `(x, f(x))` of the best point evaluated,
+/// so `f(x) >= f0` always. A NaN value of `f` counts as below everything. Never panics;
+/// needs `a <= x0 <= b` (otherwise returns `(x0, f0)`).
+pub fn find_max(
+    mut f: impl FnMut(f64) -> f64,
+    a: f64,
+    b: f64,
+    x0: f64,
+    f0: f64,
+    tol_t: f64,
+) -> (f64, f64) {
+    /// (3 - sqrt 5) / 2.
+    const CGOLD: f64 = 0.381_966_011_250_105_1;
+    if !(a <= x0 && x0 <= b && a.is_finite() && b.is_finite()) || f0.is_nan() {
+        return (x0, f0);
+    }
+    let tol = if tol_t > 0.0 { tol_t } else { 0.0 };
+    // Minimise g = -f.
+    let g = |v: f64| if v.is_nan() { f64::INFINITY } else { -v };
+    let (mut a, mut b) = (a, b);
+    let (mut x, mut w, mut v) = (x0, x0, x0);
+    let (mut fx, mut fw, mut fv) = (-f0, -f0, -f0);
+    let (mut d, mut e) = (0.0_f64, 0.0_f64);
+    for _ in 0..200 {
+        let xm = 0.5 * (a + b);
+        let tol1 = tol.max(4.0 * f64::EPSILON * x.abs());
+        let tol2 = 2.0 * tol1;
+        if (x - xm).abs() <= tol2 - 0.5 * (b - a) {
+            break;
+        }
+        let mut golden = true;
+        if e.abs() > tol1 {
+            // Parabola through (x, fx), (w, fw), (v, fv).
+            let r = (x - w) * (fx - fv);
+            let mut q = (x - v) * (fx - fw);
+            let mut p = (x - v) * q - (x - w) * r;
+            q = 2.0 * (q - r);
+            if q > 0.0 {
+                p = -p;
+            }
+            q = q.abs();
+            let e_old = e;
+            e = d;
+            if p.abs() < (0.5 * q * e_old).abs() && p > q * (a - x) && p < q * (b - x) {
+                d = p / q;
+                let u = x + d;
+                if u - a < tol2 || b - u < tol2 {
+                    d = tol1.copysign(xm - x);
+                }
+                golden = false;
+            }
+        }
+        if golden {
+            e = if x >= xm { a - x } else { b - x };
+            d = CGOLD * e;
+        }
+        let u = if d.abs() >= tol1 {
+            x + d
+        } else {
+            x + tol1.copysign(d)
+        };
+        let fu = g(f(u));
+        if fu <= fx {
+            if u >= x {
+                a = x;
+            } else {
+                b = x;
+            }
+            (v, fv) = (w, fw);
+            (w, fw) = (x, fx);
+            (x, fx) = (u, fu);
+        } else {
+            if u < x {
+                a = u;
+            } else {
+                b = u;
+            }
+            if fu <= fw || w == x {
+                (v, fv) = (w, fw);
+                (w, fw) = (u, fu);
+            } else if fu <= fv || v == x || v == w {
+                (v, fv) = (u, fu);
+            }
+        }
+    }
+    (x, -fx)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1182,6 +1275,38 @@ mod tests {
             find_root(cubic, f64::NEG_INFINITY, -1.0, 3.0, 1.0, 1e-9),
             None
         );
+    }
+
+    #[test]
+    fn find_max_smooth_kinked_and_degenerate() {
+        let mut n = 0;
+        // cos near 2 pi from a bracketing interior point: parabolic convergence.
+        let (x, v) = find_max(
+            |t| {
+                n += 1;
+                t.cos()
+            },
+            5.5,
+            7.0,
+            6.0,
+            6.0f64.cos(),
+            1e-10,
+        );
+        assert!((x - std::f64::consts::TAU).abs() < 1e-7, "{x}");
+        assert!(v >= 6.0f64.cos() && (v - 1.0).abs() < 1e-15, "{v}");
+        assert!(n < 20, "{n} evaluations");
+        // A corner maximum (|t| kink): golden-section fallback still converges.
+        let (x, v) = find_max(|t| -(t - 0.3).abs(), 0.0, 1.0, 0.5, -0.2, 1e-9);
+        assert!((x - 0.3).abs() < 1e-8 && v >= -1e-8, "{x} {v}");
+        // Maximum at an end point, search started at the other end.
+        let (x, _) = find_max(|t| t, 0.0, 1.0, 0.0, 0.0, 1e-9);
+        assert!(x > 1.0 - 1e-8, "{x}");
+        // Never below the start value, even when f is NaN everywhere else.
+        assert_eq!(find_max(|_| f64::NAN, 0.0, 1.0, 0.5, 2.0, 1e-9), (0.5, 2.0));
+        // Start point outside the interval, NaN start value: returned unchanged.
+        assert_eq!(find_max(f64::sin, 0.0, 1.0, 2.0, 0.9, 1e-9), (2.0, 0.9));
+        let (x, v) = find_max(f64::sin, 0.0, 1.0, 0.5, f64::NAN, 1e-9);
+        assert!(x == 0.5 && v.is_nan());
     }
 
     /// Event location: integrate a falling body and locate y = 0 on the dense output.

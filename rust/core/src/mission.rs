@@ -8,7 +8,7 @@ use nalgebra::SVector;
 use crate::config::ModelKind;
 use crate::dynamics::{CanopyMode, Dynamics, EventValues, Loads, Mode, Observation};
 use crate::error::{CoreError, CoreResult};
-use crate::integrator::{find_root, Method, Stepper};
+use crate::integrator::{find_max, find_root, Method, Stepper};
 use crate::model::{Action, InflationShape, Model, Quantity, Trigger};
 
 /// g0 for reporting accelerations in g.
@@ -30,6 +30,22 @@ pub struct SimOptions {
     pub output: OutputMode,
     /// Upper bound on accepted steps, a guard against a stalled integration.
     pub max_steps: u64,
+    /// Locate the summary's peak loads (axial g, q; per stage riser force and its time,
+    /// canopy q, axial g) on the continuous solution (the default), so that they do not
+    /// depend on where the steps fall; false keeps the maxima over the accepted step ends and
+    /// the events (for comparison).
+    ///
+    /// When a step end raised a peak (at t0) and the next step end (t1) is lower, the maximum
+    /// lies in (t0 - h_prev, t1); it is located there by Brent's method ([`find_max`]) on the
+    /// loads of `derivative_with_loads` at the dense-output state (the previous step's, from
+    /// a copy of the stepper taken only when a step end raises a peak, for t < t0). At an
+    /// inflation breakpoint t0 (a corner in time) each side is searched on its own, only if
+    /// it rises from t0. The refined value is never below the sampled one, and the
+    /// trajectory is unchanged. Nothing is searched across an event: a peak set by an
+    /// event's sample, or by the last sample before an event, keeps its sampled value (a
+    /// hump inside the first or last step of a stretch, above both its ends, is not
+    /// searched). Cost: the RHS evaluations in [`Summary::n_rhs_peaks`].
+    pub refine_peaks: bool,
 }
 
 impl SimOptions {
@@ -38,6 +54,7 @@ impl SimOptions {
             method,
             output,
             max_steps: 2_000_000,
+            refine_peaks: true,
         }
     }
 }
@@ -135,7 +152,12 @@ pub struct Summary {
     pub peak_q_pa: f64,
     pub stages: Vec<StageSummary>,
     pub n_steps: u64,
+    /// RHS evaluations: the integrator's plus `n_rhs_peaks`.
     pub n_rhs: u64,
+    /// RHS evaluations spent locating peaks on the continuous solution
+    /// ([`SimOptions::refine_peaks`]): the searches, and the loads just before each
+    /// state-triggered event (impact included).
+    pub n_rhs_peaks: u64,
 }
 
 /// Output samples: time, observation and the raw state at each.
@@ -164,6 +186,58 @@ fn raise_peak(peak: &mut f64, v: f64) -> bool {
     } else {
         false
     }
+}
+
+/// Bits of a running-peak set (which summary peaks a sample raised).
+const PK_AXIAL_G: u8 = 1;
+const PK_Q: u8 = 2;
+const PK_STAGE_RISER: u8 = 4;
+const PK_STAGE_CANOPY_Q: u8 = 8;
+const PK_STAGE_AXIAL_G: u8 = 16;
+
+/// A load quantity whose running peak(s) the summary tracks and refines (see
+/// [`SimOptions::refine_peaks`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum PeakLoad {
+    AxialG,
+    Q,
+    RiserForce,
+    CanopyQ,
+}
+
+impl PeakLoad {
+    const ALL: [PeakLoad; 4] = [
+        PeakLoad::AxialG,
+        PeakLoad::Q,
+        PeakLoad::RiserForce,
+        PeakLoad::CanopyQ,
+    ];
+
+    fn of(self, l: &Loads) -> f64 {
+        match self {
+            PeakLoad::AxialG => l.axial_accel_mps2.abs() / G0,
+            PeakLoad::Q => l.q_pa,
+            PeakLoad::RiserForce => l.riser_force_n,
+            PeakLoad::CanopyQ => l.canopy_q_pa,
+        }
+    }
+
+    /// The summary peaks (`PK_*`) of this quantity.
+    fn peaks(self) -> u8 {
+        match self {
+            PeakLoad::AxialG => PK_AXIAL_G | PK_STAGE_AXIAL_G,
+            PeakLoad::Q => PK_Q,
+            PeakLoad::RiserForce => PK_STAGE_RISER,
+            PeakLoad::CanopyQ => PK_STAGE_CANOPY_Q,
+        }
+    }
+}
+
+/// Time tolerance of the peak search near time t: 1e-8 relative, about where a smooth
+/// maximum's value stops changing in double precision (a time error dt costs
+/// |v''| dt^2 / 2 of the value).
+fn peak_tol_s(t: f64) -> f64 {
+    1e-8 * t.abs().max(1.0)
 }
 
 /// Something found inside a step that interrupts it.
@@ -209,21 +283,40 @@ struct Runner<'a, const N: usize, D: Dynamics<N>> {
     summary: Summary,
     recording: Option<Recording>,
     next_out_index: u64,
+    /// Peaks (`PK_*`) raised by the last step-end sample, at `raised_t` with `raised_loads`,
+    /// with no event since (0 otherwise).
+    raised: u8,
+    raised_t: f64,
+    raised_loads: Loads,
+    /// Whether `raised_t` is an inflation breakpoint (the step was landed on it).
+    raised_on_kink: bool,
+    /// The stepper right after the step that ended at `raised_t` (its dense output), when
+    /// `raised != 0`.
+    snap: Option<Stepper<N>>,
 }
 
 impl<'a, const N: usize, D: Dynamics<N>> Runner<'a, N, D> {
+    /// Tracks an event's (or the end's) sample; it starts or ends a stretch, so nothing is
+    /// refined across it.
     fn observe_and_track(&mut self, t: f64, y: &SVector<f64, N>) -> Observation {
         let obs = self.dynamics.observe(&self.mode, t, y);
         self.track(t, &Loads::from_observation(&obs));
+        self.raised = 0;
         obs
     }
 
-    /// Updates the running peaks and apex with the loads at time t.
-    fn track(&mut self, t: f64, loads: &Loads) {
+    /// Updates the running peaks and apex with the loads at time t; returns the peaks
+    /// (`PK_*`) raised.
+    fn track(&mut self, t: f64, loads: &Loads) -> u8 {
         let s = &mut self.summary;
-        let g = loads.axial_accel_mps2.abs() / G0;
-        raise_peak(&mut s.peak_axial_g, g);
-        raise_peak(&mut s.peak_q_pa, loads.q_pa);
+        let g = PeakLoad::AxialG.of(loads);
+        let mut raised = 0;
+        if raise_peak(&mut s.peak_axial_g, g) {
+            raised |= PK_AXIAL_G;
+        }
+        if raise_peak(&mut s.peak_q_pa, loads.q_pa) {
+            raised |= PK_Q;
+        }
         if raise_peak(&mut s.apex_alt_m, loads.alt_m) {
             s.apex_time_s = t;
         }
@@ -231,10 +324,110 @@ impl<'a, const N: usize, D: Dynamics<N>> Runner<'a, N, D> {
             let st = &mut s.stages[cm.stage];
             if raise_peak(&mut st.peak_riser_force_n, loads.riser_force_n) {
                 st.peak_riser_force_time_s = t;
+                raised |= PK_STAGE_RISER;
             }
-            raise_peak(&mut st.peak_canopy_q_pa, loads.canopy_q_pa);
-            raise_peak(&mut st.peak_axial_g, g);
+            if raise_peak(&mut st.peak_canopy_q_pa, loads.canopy_q_pa) {
+                raised |= PK_STAGE_CANOPY_Q;
+            }
+            if raise_peak(&mut st.peak_axial_g, g) {
+                raised |= PK_STAGE_AXIAL_G;
+            }
         }
+        raised
+    }
+
+    /// Raises the peaks in `which` (`PK_*`) to `v` found at time t.
+    fn raise_to(&mut self, which: u8, t: f64, v: f64) {
+        let s = &mut self.summary;
+        if which & PK_AXIAL_G != 0 {
+            raise_peak(&mut s.peak_axial_g, v);
+        }
+        if which & PK_Q != 0 {
+            raise_peak(&mut s.peak_q_pa, v);
+        }
+        if let Some(cm) = self.mode.canopy {
+            let st = &mut s.stages[cm.stage];
+            if which & PK_STAGE_RISER != 0 && raise_peak(&mut st.peak_riser_force_n, v) {
+                st.peak_riser_force_time_s = t;
+            }
+            if which & PK_STAGE_CANOPY_Q != 0 {
+                raise_peak(&mut st.peak_canopy_q_pa, v);
+            }
+            if which & PK_STAGE_AXIAL_G != 0 {
+                raise_peak(&mut st.peak_axial_g, v);
+            }
+        }
+    }
+
+    /// A sample at time t1 inside the stepper's last accepted step `[t0, t1']` (t1 <= t1',
+    /// the mode unchanged since t0): refines the peaks raised at t0 that this sample no
+    /// longer raises (see [`SimOptions::refine_peaks`]), then tracks it. Returns the RHS evaluations spent.
+    fn track_step_end(&mut self, stepper: &Stepper<N>, t1: f64, loads: &Loads) -> u64 {
+        let t0 = stepper.t_prev();
+        let mut n_rhs = 0;
+        if !self.opts.refine_peaks {
+            self.track(t1, loads);
+            return 0;
+        }
+        if self.raised != 0 && self.raised_t == t0 && stepper.has_dense() {
+            if let Some(snap) = self.snap.as_ref() {
+                let (dynamics, mode) = (self.dynamics, self.mode);
+                let mut found = [(0u8, 0.0, 0.0); PeakLoad::ALL.len()];
+                for (k, q) in PeakLoad::ALL.into_iter().enumerate() {
+                    let which = self.raised & q.peaks();
+                    let v0 = q.of(&self.raised_loads);
+                    // Only a peak that this sample no longer raises (NaN: nothing to do).
+                    let falling = q.of(loads) < v0;
+                    if which == 0 || !falling {
+                        continue;
+                    }
+                    let mut f = |t: f64| {
+                        let y = if t < t0 {
+                            snap.dense(t)
+                        } else {
+                            stepper.dense(t)
+                        };
+                        n_rhs += 1;
+                        q.of(&dynamics.derivative_with_loads(&mode, t, &y).1)
+                    };
+                    let (ta, tol) = (snap.t_prev(), peak_tol_s(t0));
+                    let (tm, vm) = if self.raised_on_kink {
+                        // t0 is an inflation breakpoint, a corner of the loads in time (often
+                        // the peak itself, where a search across it would crawl to t0 by
+                        // golden sections): probe just beside t0 and search only a side
+                        // that rises from it.
+                        let d = 1e-6 * (t0 - ta).min(t1 - t0);
+                        let mut best = (t0, v0);
+                        for (lo, hi, tp) in [(ta, t0, t0 - d), (t0, t1, t0 + d)] {
+                            let vp = f(tp);
+                            if vp > v0 {
+                                let r = find_max(&mut f, lo, hi, tp, vp, tol);
+                                if r.1 > best.1 {
+                                    best = r;
+                                }
+                            }
+                        }
+                        best
+                    } else {
+                        find_max(f, ta, t1, t0, v0, tol)
+                    };
+                    found[k] = (which, tm, vm);
+                }
+                for (which, tm, vm) in found {
+                    if which != 0 {
+                        self.raise_to(which, tm, vm);
+                    }
+                }
+            }
+        }
+        self.raised = self.track(t1, loads);
+        if self.raised != 0 {
+            self.raised_t = t1;
+            self.raised_loads = *loads;
+            self.raised_on_kink = self.next_inflation_kink(t0) == Some(t1);
+            self.snap = Some(stepper.clone());
+        }
+        n_rhs
     }
 
     fn record(&mut self, t: f64, y: &SVector<f64, N>, obs: Observation) {
@@ -557,9 +750,15 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
             stages: vec![StageSummary::default(); model.stages.len()],
             n_steps: 0,
             n_rhs: 0,
+            n_rhs_peaks: 0,
         },
         recording,
         next_out_index: 0,
+        raised: 0,
+        raised_t: f64::NAN,
+        raised_loads: Loads::default(),
+        raised_on_kink: false,
+        snap: None,
     };
 
     let mut y = y0;
@@ -652,6 +851,12 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
                     run.record_grid(&stepper, tc);
                     let yc = stepper.dense(tc);
                     t = tc;
+                    if opts.refine_peaks {
+                        // The loads just before the event end this stretch's samples (and may
+                        // close a peak bracket opened at t0).
+                        let loads = dynamics.derivative_with_loads(&run.mode, tc, &yc).1;
+                        run.summary.n_rhs_peaks += 1 + run.track_step_end(&stepper, tc, &loads);
+                    }
                     match c {
                         Crossing::Impact => {
                             let obs = run.push_event("impact".into(), "impact".into(), tc, &yc);
@@ -671,6 +876,7 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
                             break 'flight (Status::Impact, String::new());
                         }
                         Crossing::SwingLimit => {
+                            y = yc; // the end sample below is at (tc, yc)
                             let obs = run.push_event(
                                 "canopy_swing_limit".into(),
                                 "canopy_swing_limit".into(),
@@ -714,7 +920,7 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
                         Some((tl, l)) if tl == t1 => l,
                         _ => dynamics.derivative_with_loads(&run.mode, t1, &y1).1,
                     };
-                    run.track(t1, &loads);
+                    run.summary.n_rhs_peaks += run.track_step_end(&stepper, t1, &loads);
                     if run.opts.output == OutputMode::Steps {
                         let obs = dynamics.observe(&run.mode, t1, &y1);
                         run.record(t1, &y1, obs);
@@ -752,7 +958,7 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
         }
     }
     let c = stepper.counters();
-    run.summary.n_rhs = c.n_rhs;
+    run.summary.n_rhs = c.n_rhs + run.summary.n_rhs_peaks;
     run.summary.end_time_s = t;
     Ok(SimResult {
         status,
