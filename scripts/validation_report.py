@@ -1562,8 +1562,9 @@ def section_core(ctx: Context, cargo: CargoRun | None) -> tuple[str, dict[str, A
     lines += [
         "### 2.4 Convergence and integration order",
         "",
-        "Impact point of the notional case against the DOPRI5 tolerance (atol = rtol; "
-        "dense-output root-found impact):",
+        "Impact point of the notional case against the DOPRI5 tolerance (the default "
+        "absolute tolerance: rtol x each component's characteristic size; dense-output "
+        "root-found impact):",
         "",
         md_table(
             [
@@ -2082,8 +2083,9 @@ def section_measured(ctx: Context) -> tuple[str, dict[str, Any]]:
         "reports RMS and maximum differences and the differences at the trajectory's events. "
         "No flight-test data of the notional vehicle exists, so the demonstration uses the "
         "NESC check-case 4 histories of two of the study's simulation tools as the "
-        '"measurements": the sphere of 2.2, flown at rtol 1e-12 (atol = rtol, as the '
-        f"command line does) with output every 0.01 s to {NESC_T_MAX_S:g} s (tool 06's last "
+        '"measurements": the sphere of 2.2, flown at rtol 1e-12 (with the default '
+        "absolute tolerance, as the command line does) with output every 0.01 s to "
+        f"{NESC_T_MAX_S:g} s (tool 06's last "
         f"row is at t = {t_last6!r} s), against tool 05 (every 0.01 s) and tool 06 (every "
         f"0.1 s).",
         "",
