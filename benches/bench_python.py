@@ -190,7 +190,11 @@ def main(argv: list[str] | None = None) -> int:
     ]
     if "mem_1e6_projected_mb" in results:
         rows.append(
-            ("10^6 peak memory, projected", f"{results['mem_1e6_projected_mb']:.0f} MB", "<= 1 GB")
+            (
+                "10^6 peak memory, projected (run only)",
+                f"{results['mem_1e6_projected_mb']:.0f} MB",
+                "<= 1 GB",
+            )
         )
     rows.append(
         ("10^6 samples, projected wall", f"{results['mc_1e6_projected_min']:.1f} min", "<= 6 min")
