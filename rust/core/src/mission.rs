@@ -486,9 +486,12 @@ impl<'a, const N: usize, D: Dynamics<N>> Runner<'a, N, D> {
             InflationShape::Tau { shape, .. } => (shape.x(), cm.t_fill_s),
             InflationShape::Time { shape } => (shape.x(), 1.0),
         };
-        grid.iter()
-            .map(|x| cm.t_phase_s + x * t_unit)
-            .find(|&tk| tk > t * (1.0 + 1e-12) + 1e-12)
+        // The breakpoint times increase with the grid (t_unit > 0): bisect for the first one
+        // ahead of t (by a margin, so that a step never has to be of zero length).
+        let at = |x: f64| cm.t_phase_s + x * t_unit;
+        let after = t * (1.0 + 1e-12) + 1e-12;
+        let i = grid.partition_point(|&x| at(x) <= after);
+        grid.get(i).map(|&x| at(x))
     }
 
     fn next_deadline(&self, t_now: f64) -> f64 {
