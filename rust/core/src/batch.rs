@@ -171,6 +171,9 @@ pub fn run_sample(
         Ok(Ok(r)) => r,
         Ok(Err(e)) => {
             let status = match e {
+                CoreError::Integration {
+                    non_finite: true, ..
+                } => Status::NonFinite,
                 CoreError::Integration { .. } => Status::IntegratorFailure,
                 _ => Status::InvalidInput,
             };

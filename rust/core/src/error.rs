@@ -24,9 +24,15 @@ pub enum CoreError {
     /// A dispersion declaration that does not apply (unknown path, bad distribution parameters).
     #[error("invalid dispersion `{field}`: {reason}")]
     InvalidDispersion { field: String, reason: String },
-    /// The integrator could not continue (step size underflow, too many steps).
+    /// The integrator could not continue (step size underflow, too many steps). `non_finite`
+    /// says the cause was a NaN or infinite state or derivative (a trajectory status of its
+    /// own), rather than the step control giving up.
     #[error("integration failed at t = {t_s} s: {reason}")]
-    Integration { t_s: f64, reason: String },
+    Integration {
+        t_s: f64,
+        reason: String,
+        non_finite: bool,
+    },
 }
 
 pub type CoreResult<T> = Result<T, CoreError>;

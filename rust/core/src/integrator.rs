@@ -185,6 +185,16 @@ fn integration_error(t_s: f64, reason: impl Into<String>) -> CoreError {
     CoreError::Integration {
         t_s,
         reason: reason.into(),
+        non_finite: false,
+    }
+}
+
+/// An integration error caused by a non-finite state or derivative.
+fn non_finite_error(t_s: f64, reason: impl Into<String>) -> CoreError {
+    CoreError::Integration {
+        t_s,
+        reason: reason.into(),
+        non_finite: true,
     }
 }
 
@@ -381,7 +391,7 @@ impl<const N: usize> Stepper<N> {
             ));
         }
         if !all_finite(&self.y) {
-            return Err(integration_error(self.t, "non-finite state"));
+            return Err(non_finite_error(self.t, "non-finite state"));
         }
         if !self.f_valid {
             match eval_checked(rhs, &mut self.counters.n_rhs, self.t, &self.y) {
@@ -390,7 +400,7 @@ impl<const N: usize> Stepper<N> {
                     self.f_valid = true;
                 }
                 None => {
-                    return Err(integration_error(
+                    return Err(non_finite_error(
                         self.t,
                         "non-finite derivative at the current state",
                     ))
@@ -457,12 +467,17 @@ impl<const N: usize> Stepper<N> {
         let mut nonfinite = false;
         loop {
             if h_try.is_nan() || h_try < h_min {
-                let why = if nonfinite {
-                    "step size underflow while retrying trial steps with non-finite derivatives"
+                return Err(if nonfinite {
+                    non_finite_error(
+                        t,
+                        format!(
+                            "step size underflow while retrying trial steps with non-finite \
+                             derivatives (h = {h_try:e})"
+                        ),
+                    )
                 } else {
-                    "step size underflow"
-                };
-                return Err(integration_error(t, format!("{why} (h = {h_try:e})")));
+                    integration_error(t, format!("step size underflow (h = {h_try:e})"))
+                });
             }
             let clipped = t + DOPRI5_CLIP_MARGIN * h_try >= t_limit;
             let (h, t_new) = if clipped {
@@ -604,7 +619,7 @@ impl<const N: usize> Stepper<N> {
             Some((y_new, f_new))
         })();
         let Some((y_new, f_new)) = trial else {
-            return Err(integration_error(
+            return Err(non_finite_error(
                 t,
                 format!("non-finite derivative or state in RK4 step (h = {h:e})"),
             ));
@@ -1359,7 +1374,16 @@ mod tests {
                 &mut |_t: f64, _y: &Vector1<f64>| Vector1::new(f64::NAN),
                 1.0,
             );
-            assert!(matches!(r, Err(CoreError::Integration { .. })), "{r:?}");
+            assert!(
+                matches!(
+                    r,
+                    Err(CoreError::Integration {
+                        non_finite: true,
+                        ..
+                    })
+                ),
+                "{r:?}"
+            );
             assert_eq!(s.t(), 0.0);
         }
         // NaN only beyond y = 1.5 (y = t): DOPRI5 retries smaller steps, then fails cleanly.
@@ -1375,7 +1399,13 @@ mod tests {
         }
         let err = result.unwrap_err();
         eprintln!("{err} after {:?}", s.counters());
-        assert!(matches!(err, CoreError::Integration { .. }));
+        assert!(matches!(
+            err,
+            CoreError::Integration {
+                non_finite: true,
+                ..
+            }
+        ));
         assert!(s.t() <= 1.5 && s.t() > 1.4, "t = {}", s.t());
         // RK4 crossing into the NaN region errors immediately.
         let mut s = Stepper::new(Method::Rk4 { h: 0.1 }, 0.0, Vector1::new(0.0)).unwrap();
@@ -1386,12 +1416,45 @@ mod tests {
                 Err(e) => break e,
             }
         };
-        assert!(matches!(err, CoreError::Integration { .. }));
+        assert!(matches!(
+            err,
+            CoreError::Integration {
+                non_finite: true,
+                ..
+            }
+        ));
         assert!(n <= 15);
         // A non-finite state handed to reset is reported, not integrated.
         let mut s = Stepper::new(dopri(1e-6), 0.0, Vector1::new(1.0)).unwrap();
         s.reset(0.0, Vector1::new(f64::NAN));
-        assert!(s.step(&mut decay, 1.0).is_err());
+        assert!(matches!(
+            s.step(&mut decay, 1.0),
+            Err(CoreError::Integration {
+                non_finite: true,
+                ..
+            })
+        ));
+        // A step-size underflow on finite values is a failure of the step control instead: a
+        // derivative of 1e20 with a sign that flips with the last bits of t is never
+        // integrated to 1e-6, at any step.
+        let mut noisy = |t: f64, _y: &Vector1<f64>| {
+            Vector1::new(if t.to_bits() & 8 == 0 { 1e20 } else { -1e20 })
+        };
+        let mut s = Stepper::new(dopri(1e-6), 0.0, Vector1::new(1.0)).unwrap();
+        let err = loop {
+            if let Err(e) = s.step(&mut noisy, 1.0) {
+                break e;
+            }
+            assert!(s.counters().n_accepted < 1000, "never underflowed");
+        };
+        assert!(err.to_string().contains("underflow"), "{err}");
+        assert!(matches!(
+            err,
+            CoreError::Integration {
+                non_finite: false,
+                ..
+            }
+        ));
     }
 
     #[test]

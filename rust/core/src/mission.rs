@@ -801,13 +801,13 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
                     dy
                 };
                 if let Err(e) = stepper.step(&mut rhs, deadline) {
-                    let msg = e.to_string();
-                    let status = if msg.contains("finite") {
-                        Status::NonFinite
-                    } else {
-                        Status::IntegratorFailure
+                    let status = match e {
+                        CoreError::Integration {
+                            non_finite: true, ..
+                        } => Status::NonFinite,
+                        _ => Status::IntegratorFailure,
                     };
-                    break 'flight (status, msg);
+                    break 'flight (status, e.to_string());
                 }
             }
             run.summary.n_steps += 1;

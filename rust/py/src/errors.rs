@@ -90,6 +90,7 @@ mod tests {
                 CoreError::Integration {
                     t_s: 1.0,
                     reason: "x".into(),
+                    non_finite: false,
                 },
                 "IntegrationError",
             ),
