@@ -194,6 +194,7 @@ const PK_Q: u8 = 2;
 const PK_STAGE_RISER: u8 = 4;
 const PK_STAGE_CANOPY_Q: u8 = 8;
 const PK_STAGE_AXIAL_G: u8 = 16;
+const PK_ALL: u8 = PK_AXIAL_G | PK_Q | PK_STAGE_RISER | PK_STAGE_CANOPY_Q | PK_STAGE_AXIAL_G;
 
 /// A load quantity whose running peak(s) the summary tracks and refines (see
 /// [`SimOptions::refine_peaks`]).
@@ -308,55 +309,42 @@ impl<'a, const N: usize, D: Dynamics<N>> Runner<'a, N, D> {
     /// Updates the running peaks and apex with the loads at time t; returns the peaks
     /// (`PK_*`) raised.
     fn track(&mut self, t: f64, loads: &Loads) -> u8 {
+        if raise_peak(&mut self.summary.apex_alt_m, loads.alt_m) {
+            self.summary.apex_time_s = t;
+        }
+        self.raise_peaks(PK_ALL, t, |q| q.of(loads))
+    }
+
+    /// Raises the summary peaks in `which` (`PK_*`; the per-stage ones only while a canopy
+    /// is attached) to `value` of their quantity found at time t; returns those raised.
+    fn raise_peaks(&mut self, which: u8, t: f64, value: impl Fn(PeakLoad) -> f64) -> u8 {
         let s = &mut self.summary;
-        let g = PeakLoad::AxialG.of(loads);
         let mut raised = 0;
-        if raise_peak(&mut s.peak_axial_g, g) {
-            raised |= PK_AXIAL_G;
-        }
-        if raise_peak(&mut s.peak_q_pa, loads.q_pa) {
-            raised |= PK_Q;
-        }
-        if raise_peak(&mut s.apex_alt_m, loads.alt_m) {
-            s.apex_time_s = t;
-        }
+        let mut raise = |bit: u8, peak: &mut f64, q: PeakLoad| {
+            if which & bit != 0 && raise_peak(peak, value(q)) {
+                raised |= bit;
+            }
+        };
+        raise(PK_AXIAL_G, &mut s.peak_axial_g, PeakLoad::AxialG);
+        raise(PK_Q, &mut s.peak_q_pa, PeakLoad::Q);
         if let Some(cm) = self.mode.canopy {
             let st = &mut s.stages[cm.stage];
-            if raise_peak(&mut st.peak_riser_force_n, loads.riser_force_n) {
+            raise(
+                PK_STAGE_RISER,
+                &mut st.peak_riser_force_n,
+                PeakLoad::RiserForce,
+            );
+            raise(
+                PK_STAGE_CANOPY_Q,
+                &mut st.peak_canopy_q_pa,
+                PeakLoad::CanopyQ,
+            );
+            raise(PK_STAGE_AXIAL_G, &mut st.peak_axial_g, PeakLoad::AxialG);
+            if raised & PK_STAGE_RISER != 0 {
                 st.peak_riser_force_time_s = t;
-                raised |= PK_STAGE_RISER;
-            }
-            if raise_peak(&mut st.peak_canopy_q_pa, loads.canopy_q_pa) {
-                raised |= PK_STAGE_CANOPY_Q;
-            }
-            if raise_peak(&mut st.peak_axial_g, g) {
-                raised |= PK_STAGE_AXIAL_G;
             }
         }
         raised
-    }
-
-    /// Raises the peaks in `which` (`PK_*`) to `v` found at time t.
-    fn raise_to(&mut self, which: u8, t: f64, v: f64) {
-        let s = &mut self.summary;
-        if which & PK_AXIAL_G != 0 {
-            raise_peak(&mut s.peak_axial_g, v);
-        }
-        if which & PK_Q != 0 {
-            raise_peak(&mut s.peak_q_pa, v);
-        }
-        if let Some(cm) = self.mode.canopy {
-            let st = &mut s.stages[cm.stage];
-            if which & PK_STAGE_RISER != 0 && raise_peak(&mut st.peak_riser_force_n, v) {
-                st.peak_riser_force_time_s = t;
-            }
-            if which & PK_STAGE_CANOPY_Q != 0 {
-                raise_peak(&mut st.peak_canopy_q_pa, v);
-            }
-            if which & PK_STAGE_AXIAL_G != 0 {
-                raise_peak(&mut st.peak_axial_g, v);
-            }
-        }
     }
 
     /// A sample at time t1 inside the stepper's last accepted step `[t0, t1']` (t1 <= t1',
@@ -415,7 +403,7 @@ impl<'a, const N: usize, D: Dynamics<N>> Runner<'a, N, D> {
                 }
                 for (which, tm, vm) in found {
                     if which != 0 {
-                        self.raise_to(which, tm, vm);
+                        self.raise_peaks(which, tm, |_| vm);
                     }
                 }
             }
