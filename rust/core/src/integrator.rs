@@ -142,7 +142,8 @@ const H_MIN_REL: f64 = 1e-14;
 
 #[inline]
 fn all_finite<const N: usize>(v: &SVector<f64, N>) -> bool {
-    v.iter().all(|x| x.is_finite())
+    // No early exit: the compares vectorise (this runs on every stage of every step).
+    !v.iter().fold(false, |bad, x| bad | !x.is_finite())
 }
 
 /// `y + (k_1 a_1 + k_2 a_2 + ...) h`, component by component, summing the terms left to right
@@ -164,6 +165,18 @@ fn combine<const N: usize>(
     out
 }
 
+/// Evaluates the RHS and counts it.
+#[inline(always)]
+fn eval_counted<const N: usize, R: Rhs<N>>(
+    rhs: &mut R,
+    n_rhs: &mut u64,
+    t: f64,
+    y: &SVector<f64, N>,
+) -> SVector<f64, N> {
+    *n_rhs += 1;
+    rhs.eval(t, y)
+}
+
 /// Evaluates the RHS, counts it, and returns `None` if the derivative is not finite.
 #[inline(always)]
 fn eval_checked<const N: usize, R: Rhs<N>>(
@@ -172,8 +185,7 @@ fn eval_checked<const N: usize, R: Rhs<N>>(
     t: f64,
     y: &SVector<f64, N>,
 ) -> Option<SVector<f64, N>> {
-    *n_rhs += 1;
-    let f = rhs.eval(t, y);
+    let f = eval_counted(rhs, n_rhs, t, y);
     if all_finite(&f) {
         Some(f)
     } else {
@@ -485,55 +497,51 @@ impl<const N: usize> Stepper<N> {
             } else {
                 (h_try, t + h_try)
             };
-            let n = &mut self.counters.n_rhs;
             // Stages as fused per-component loops (one pass, no vector temporaries); each
             // component is computed in the same operation order as the vector expression
-            // y + (k1 a1 + k2 a2 + ...) h, so results are unchanged bit for bit.
-            let trial = 'trial: {
-                let y2 = y + k1 * (h * A21);
-                let Some(k2) = eval_checked(rhs, n, t + C2 * h, &y2) else {
-                    break 'trial None;
-                };
-                let y3 = combine(&y, h, &[(&k1, A31), (&k2, A32)]);
-                let Some(k3) = eval_checked(rhs, n, t + C3 * h, &y3) else {
-                    break 'trial None;
-                };
-                let y4 = combine(&y, h, &[(&k1, A41), (&k2, A42), (&k3, A43)]);
-                let Some(k4) = eval_checked(rhs, n, t + C4 * h, &y4) else {
-                    break 'trial None;
-                };
-                let y5 = combine(&y, h, &[(&k1, A51), (&k2, A52), (&k3, A53), (&k4, A54)]);
-                let Some(k5) = eval_checked(rhs, n, t + C5 * h, &y5) else {
-                    break 'trial None;
-                };
-                let y6 = combine(
-                    &y,
-                    h,
-                    &[(&k1, A61), (&k2, A62), (&k3, A63), (&k4, A64), (&k5, A65)],
-                );
-                let Some(k6) = eval_checked(rhs, n, t_new, &y6) else {
-                    break 'trial None;
-                };
-                let y_new = combine(
-                    &y,
-                    h,
-                    &[(&k1, A71), (&k3, A73), (&k4, A74), (&k5, A75), (&k6, A76)],
-                );
-                if !all_finite(&y_new) {
-                    break 'trial None;
-                }
-                let Some(k7) = eval_checked(rhs, n, t_new, &y_new) else {
-                    break 'trial None;
-                };
-                Some((k3, k4, k5, k6, k7, y_new))
-            };
-            let Some((k3, k4, k5, k6, k7, y_new)) = trial else {
-                self.counters.n_rejected += 1;
-                rejected = true;
-                nonfinite = true;
-                h_try = h * 0.2;
-                continue;
-            };
+            // y + (k1 a1 + k2 a2 + ...) h, so results are unchanged bit for bit. A stage with a
+            // non-finite derivative (or a non-finite new state) rejects the trial at once.
+            macro_rules! reject_non_finite {
+                () => {{
+                    self.counters.n_rejected += 1;
+                    rejected = true;
+                    nonfinite = true;
+                    h_try = h * 0.2;
+                    continue;
+                }};
+            }
+            macro_rules! stage {
+                ($t:expr, $y:expr) => {{
+                    let f = eval_counted(rhs, &mut self.counters.n_rhs, $t, &$y);
+                    if !all_finite(&f) {
+                        reject_non_finite!();
+                    }
+                    f
+                }};
+            }
+            let y2 = y + k1 * (h * A21);
+            let k2 = stage!(t + C2 * h, y2);
+            let y3 = combine(&y, h, &[(&k1, A31), (&k2, A32)]);
+            let k3 = stage!(t + C3 * h, y3);
+            let y4 = combine(&y, h, &[(&k1, A41), (&k2, A42), (&k3, A43)]);
+            let k4 = stage!(t + C4 * h, y4);
+            let y5 = combine(&y, h, &[(&k1, A51), (&k2, A52), (&k3, A53), (&k4, A54)]);
+            let k5 = stage!(t + C5 * h, y5);
+            let y6 = combine(
+                &y,
+                h,
+                &[(&k1, A61), (&k2, A62), (&k3, A63), (&k4, A64), (&k5, A65)],
+            );
+            let k6 = stage!(t_new, y6);
+            let y_new = combine(
+                &y,
+                h,
+                &[(&k1, A71), (&k3, A73), (&k4, A74), (&k5, A75), (&k6, A76)],
+            );
+            if !all_finite(&y_new) {
+                reject_non_finite!();
+            }
+            let k7 = stage!(t_new, y_new);
 
             // Error estimate, RMS over components (Hairer), in one pass.
             let mut sum = 0.0;
