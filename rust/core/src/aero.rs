@@ -4,6 +4,7 @@
 
 use nalgebra::Vector3;
 
+use crate::fastmath::atan2;
 use crate::model::{CanopyNormalForce, ForebodyModel, StageModel};
 
 /// Below this air speed the aerodynamic angles are undefined and the loads are dropped.
@@ -43,7 +44,7 @@ pub struct ForebodyLoads {
 ///
 /// CN acts in the plane of total angle of attack against the lateral velocity; Cm (about the
 /// aerodynamic reference point) in that plane, negative restoring; damping on q d / 2V.
-#[inline]
+#[inline(always)]
 pub fn forebody_loads(
     fb: &ForebodyModel,
     rho: f64,
@@ -56,7 +57,7 @@ pub fn forebody_loads(
         return ForebodyLoads::default();
     }
     let lateral = (v_rel.y * v_rel.y + v_rel.z * v_rel.z).sqrt();
-    let alpha_total = lateral.atan2(v_rel.x);
+    let alpha_total = atan2(lateral, v_rel.x);
     let alpha_deg = alpha_total.to_degrees();
     let mach = speed / sound_mps;
     let q = 0.5 * rho * speed * speed;
@@ -70,7 +71,8 @@ pub fn forebody_loads(
     let mut force = Vector3::new(-ca * qs, 0.0, 0.0);
     let mut moment = Vector3::zeros();
     if lateral > 1e-12 * speed {
-        let (ny, nz) = (v_rel.y / lateral, v_rel.z / lateral);
+        let inv_lateral = 1.0 / lateral;
+        let (ny, nz) = (v_rel.y * inv_lateral, v_rel.z * inv_lateral);
         force.y = -cn * qs * ny;
         force.z = -cn * qs * nz;
         // Moment axis e_x x n rotated: positive Cm pitches the nose away from the wind.
@@ -107,7 +109,7 @@ pub struct CanopyLoads {
 
 /// Canopy loads for its air-relative velocity in P axes (x_P points from the canopy toward the
 /// forebody, so a trailing canopy sees u > 0). `fraction` is the inflated drag-area fraction.
-#[inline]
+#[inline(always)]
 pub fn canopy_loads(
     stage: &StageModel,
     rho: f64,
@@ -129,7 +131,7 @@ pub fn canopy_loads(
     let alpha = match stage.normal_force {
         CanopyNormalForce::Axisymmetric { cn_alpha_per_rad } => {
             let lateral = (v * v + w * w).sqrt();
-            let alpha_total = lateral.atan2(u);
+            let alpha_total = atan2(lateral, u);
             if lateral > 1e-12 * speed {
                 let n = -cn_alpha_per_rad * alpha_total * qsf / lateral;
                 force.y = n * v;
@@ -144,8 +146,8 @@ pub fn canopy_loads(
         } => {
             // In the lift plane (x_P, z_P) the canopy trims at alpha_z = trim (axis below the
             // wind); out of plane it restores toward trailing.
-            let alpha_z = w.atan2(u);
-            let beta = v.atan2(u);
+            let alpha_z = atan2(w, u);
+            let beta = atan2(v, u);
             force.z = -cn_alpha_per_rad * (alpha_z - trim_alpha_rad) * qsf;
             force.y = -cy_beta_per_rad * beta * qsf;
             alpha_z
@@ -167,9 +169,7 @@ pub fn added_mass(stage: &StageModel, rho: f64, fraction: f64) -> f64 {
         return 0.0;
     }
     let dp = 0.7 * stage.diameter_m;
-    stage.added_mass_coeff
-        * rho
-        * std::f64::consts::FRAC_PI_6
-        * dp.powi(3)
-        * fraction.max(0.0).powf(1.5)
+    let f = fraction.max(0.0);
+    // f^1.5 as f sqrt(f): pow() was 5 % of a trajectory.
+    stage.added_mass_coeff * rho * std::f64::consts::FRAC_PI_6 * dp.powi(3) * (f * f.sqrt())
 }

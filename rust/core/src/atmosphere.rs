@@ -168,7 +168,7 @@ impl Atmosphere {
     /// exp(k·dh) in an isothermal layer) is a degree-6 polynomial of a tiny u, evaluated by
     /// Estrin's scheme. Agrees with [`Atmosphere::sample_exact`] to its own rounding
     /// (`tests::anchored_sample_matches_exact_formula`).
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, alt_geometric_m: f64) -> AtmosphereSample {
         let z = alt_geometric_m.clamp(MIN_ALTITUDE_M, MAX_ALTITUDE_M);
         let h = geopotential_altitude_m(z);

@@ -47,12 +47,14 @@ pub fn euler_from_dcm_if(c_if: &Matrix3<f64>) -> (f64, f64, f64) {
 /// control law on the hot path.
 #[inline]
 pub fn roll_from_dcm_if(c_if: &Matrix3<f64>) -> f64 {
-    (-c_if[(1, 2)]).atan2(c_if[(1, 1)])
+    crate::fastmath::atan2(-c_if[(1, 2)], c_if[(1, 1)])
 }
 
 /// Quaternion q_IF from a 4-slice (w, x, y, z), normalised (the state may drift slightly).
 pub fn quat_from_slice(w: f64, x: f64, y: f64, z: f64) -> UnitQuaternion<f64> {
-    UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z))
+    // One division for the four components (nalgebra's normalisation divides each).
+    let inv_norm = 1.0 / (w * w + x * x + y * y + z * z).sqrt();
+    UnitQuaternion::new_unchecked(Quaternion::new(w, x, y, z) * inv_norm)
 }
 
 /// Time derivative (w, x, y, z) of q_IF for body rates omega (F components), with a gentle
@@ -145,7 +147,8 @@ mod tests {
     #[test]
     fn roll_alone_matches_the_full_extraction() {
         let c_if = dcm_fi_from_euler(0.4, -0.3, 2.1).transpose();
-        assert_eq!(roll_from_dcm_if(&c_if), euler_from_dcm_if(&c_if).2);
+        // The hot-path atan2 (fastmath) against libm's.
+        assert!((roll_from_dcm_if(&c_if) - euler_from_dcm_if(&c_if).2).abs() <= 1e-15);
     }
 
     #[test]

@@ -10,6 +10,7 @@ pub mod config;
 pub mod dispersion;
 pub mod dynamics;
 pub mod error;
+pub mod fastmath;
 pub mod frames;
 pub mod integrator;
 pub mod mission;

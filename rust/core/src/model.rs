@@ -52,6 +52,8 @@ impl Environment {
 pub struct ForebodyModel {
     pub structure_mass_kg: f64,
     pub inertia_kgm2: Vector3<f64>,
+    /// Reciprocals of `inertia_kgm2` (the Euler equations multiply by them).
+    pub inv_inertia_kgm2: Vector3<f64>,
     pub ref_area_m2: f64,
     pub ref_length_m: f64,
     /// Riser attachment (base centre) relative to the CM, F axes.
@@ -451,6 +453,7 @@ fn compile_forebody(cfg: &ScenarioConfig) -> CoreResult<ForebodyModel> {
     Ok(ForebodyModel {
         structure_mass_kg: positive("forebody.structure_mass_kg", f.structure_mass_kg)?,
         inertia_kgm2,
+        inv_inertia_kgm2: inertia_kgm2.map(|v| 1.0 / v),
         ref_area_m2: positive("forebody.ref_area_m2", f.ref_area_m2)?,
         ref_length_m: positive("forebody.ref_length_m", f.ref_length_m)?,
         base_m: axis_offset + Vector3::new(-cm_to_base, 0.0, 0.0),

@@ -20,7 +20,7 @@ const LINEAR_SEARCH_MAX: usize = 32;
 
 /// Counts the interior nodes at or below `x` (grids up to [`LINEAR_SEARCH_MAX`] interior
 /// nodes, the usual aero and wind tables) or bisects (`partition_point`) larger ones.
-#[inline]
+#[inline(always)]
 fn locate(grid: &[f64], x: f64) -> (usize, usize, f64) {
     let n = grid.len();
     if n < 2 || x <= grid[0] {
@@ -118,7 +118,7 @@ impl Table1 {
     }
 
     /// Value at `x`: linear interpolation, clamped to the end values outside the grid.
-    #[inline]
+    #[inline(always)]
     pub fn eval(&self, x: f64) -> f64 {
         let (i, j, t) = locate(&self.x, x);
         lerp(self.y[i], self.y[j], t)
@@ -330,7 +330,7 @@ impl WindProfile {
     }
 
     /// (north, east) wind at `alt_m`, m/s: one interval search for both components.
-    #[inline]
+    #[inline(always)]
     pub fn at(&self, alt_m: f64) -> (f64, f64) {
         let (i, j, t) = locate(&self.alt_m, alt_m);
         (

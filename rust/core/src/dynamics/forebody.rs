@@ -60,7 +60,7 @@ pub struct OwnLoads {
     pub wind_f: Vector3<f64>,
 }
 
-#[inline]
+#[inline(always)]
 pub fn own_loads(model: &Model, mode: &Mode, kin: &Kinematics) -> OwnLoads {
     let env = &model.env;
     let air = env.air(kin.alt_m);
@@ -94,15 +94,17 @@ pub fn own_loads(model: &Model, mode: &Mode, kin: &Kinematics) -> OwnLoads {
     }
 }
 
-/// Angular acceleration from the general Euler equations with diagonal inertia.
+/// Angular acceleration from the general Euler equations with diagonal inertia (`inv_inertia`
+/// holds the reciprocals: multiplying is far cheaper than dividing on the hot path).
 #[inline]
 pub fn angular_acceleration(
     inertia: &Vector3<f64>,
+    inv_inertia: &Vector3<f64>,
     omega: &Vector3<f64>,
     moment: &Vector3<f64>,
 ) -> Vector3<f64> {
     let h = inertia.component_mul(omega);
-    (moment - omega.cross(&h)).component_div(inertia)
+    (moment - omega.cross(&h)).component_mul(inv_inertia)
 }
 
 /// Writes the forebody block of dy: total force (including gravity) and moment about the CM.
@@ -112,10 +114,11 @@ pub fn write_rigid_body<const N: usize>(
     kin: &Kinematics,
     mass_kg: f64,
     inertia: &Vector3<f64>,
+    inv_inertia: &Vector3<f64>,
     force: &Vector3<f64>,
     moment: &Vector3<f64>,
 ) {
-    let dw = angular_acceleration(inertia, &kin.omega, moment);
+    let dw = angular_acceleration(inertia, inv_inertia, &kin.omega, moment);
     write_rigid_body_rates(dy, kin, mass_kg, force, &dw);
 }
 
@@ -129,7 +132,7 @@ pub fn write_rigid_body_rates<const N: usize>(
     dw: &Vector3<f64>,
 ) {
     let dr = kin.c_if * kin.velocity;
-    let dv = force / mass_kg - kin.omega.cross(&kin.velocity);
+    let dv = force * (1.0 / mass_kg) - kin.omega.cross(&kin.velocity);
     let dq = quat_derivative(&kin.quat, &kin.omega);
     dy[fb::X] = dr.x;
     dy[fb::Y] = dr.y;

@@ -121,8 +121,9 @@ impl NineDof {
             canopy_q = loads.q_pa;
             let m_eff = stage.mass_kg + added_mass(stage, air_p.density_kg_m3, fraction);
             // Specific external forces (gravity acts on the canopy's own mass only).
-            let a_p_ext = (f_p + own.gravity_f * stage.mass_kg) / m_eff;
-            let a_f_ext = (force + own.gravity_f * mf) / mf;
+            let (inv_m_eff, inv_mf) = (1.0 / m_eff, 1.0 / mf);
+            let a_p_ext = (f_p + own.gravity_f * stage.mass_kg) * inv_m_eff;
+            let a_f_ext = (force + own.gravity_f * mf) * inv_mf;
 
             // Riser torsion on the relative roll. Spin about x_P = -e is
             // Omega = omega.x_P + xi_dot + sigma_dot sin(eta) (yaw-pitch-roll rates).
@@ -132,16 +133,16 @@ impl NineDof {
 
             // Riser tension T from the constraint e . e_ddot = -|e_dot|^2, with the angular
             // acceleration T itself induces through its moment about the CM.
-            let wd0 = angular_acceleration(&fbm.inertia_kgm2, &w, &moment);
-            let c_vec = fbm.base_m.cross(&e).component_div(&fbm.inertia_kgm2);
+            let wd0 = angular_acceleration(&fbm.inertia_kgm2, &fbm.inv_inertia_kgm2, &w, &moment);
+            let c_vec = fbm.base_m.cross(&e).component_mul(&fbm.inv_inertia_kgm2);
             let a0 = a_p_ext
                 - a_f_ext
                 - wd0.cross(&rho_vec)
                 - w.cross(&w.cross(&rho_vec))
                 - w.cross(&e_dot) * (2.0 * l);
-            let b = e * (1.0 / m_eff + 1.0 / mf) + c_vec.cross(&rho_vec);
+            let b = e * (inv_m_eff + inv_mf) + c_vec.cross(&rho_vec);
             let tension = (e.dot(&a0) + l * e_dot.norm_squared()) / e.dot(&b);
-            let e_ddot = (a0 - b * tension) / l;
+            let e_ddot = (a0 - b * tension) * (1.0 / l);
 
             dy[nine::G2] = y[nine::G2_DOT];
             dy[nine::G3] = y[nine::G3_DOT];
@@ -179,7 +180,15 @@ impl NineDof {
         let total_force = force + own.gravity_f * mf;
         match w_dot {
             Some(dw) => write_rigid_body_rates(&mut dy, &kin, mf, &total_force, &dw),
-            None => write_rigid_body(&mut dy, &kin, mf, &fbm.inertia_kgm2, &total_force, &moment),
+            None => write_rigid_body(
+                &mut dy,
+                &kin,
+                mf,
+                &fbm.inertia_kgm2,
+                &fbm.inv_inertia_kgm2,
+                &total_force,
+                &moment,
+            ),
         }
 
         let out = ForebodyOutputs {

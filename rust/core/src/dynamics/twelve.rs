@@ -402,6 +402,7 @@ impl TwelveDof {
             &kin,
             mf,
             &fbm.inertia_kgm2,
+            &fbm.inv_inertia_kgm2,
             &(force + own.gravity_f * mf),
             &moment,
         );

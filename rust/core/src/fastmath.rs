@@ -1,0 +1,162 @@
+//! Inverse tangent for the right-hand side.
+//!
+//! glibc's `atan2` is the IBM Accurate Mathematical Library's, about 110 instructions a call
+//! behind a PLT jump and an errno wrapper; the RHS calls it three or four times per
+//! evaluation, which made it 11 % of a trajectory's instructions. This is Cephes' `atan`
+//! (S. L. Moshier, 1984-2000): reduction to |t| <= tan(pi/8) by the identities
+//! atan(t) = pi/2 - atan(1/t) and pi/4 + atan((t-1)/(t+1)), then a (4, 5) rational
+//! approximation with a peak relative error of 1.8e-16 over the reduced range. Here the
+//! reduction is done on |y| and |x| directly, so atan2 costs one division for the reduced
+//! argument and one for the rational. The tests compare it with `f64::atan2` over every
+//! octant and at the special values.
+
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+
+/// tan(3 pi / 8) = 1 + sqrt(2): above it the argument is reflected about pi/2.
+const TAN_3PI_8: f64 = 2.414_213_562_373_095;
+/// Below 0.66 |x| the argument is used as it is (Cephes' split; tan(pi/8) = 0.414 would be the
+/// symmetric one, 0.66 balances the two reduced ranges' errors).
+const SPLIT_LOW: f64 = 0.66;
+/// The low part of pi/2 (pi/2 - FRAC_PI_2 in exact arithmetic), added back after a reflection.
+const PIO2_LO: f64 = 6.123_233_995_736_766e-17;
+
+/// Numerator coefficients of atan(t) = t + t^3 P(t^2) / Q(t^2), highest power first.
+const P: [f64; 5] = [
+    -8.750_608_600_031_904e-1,
+    -1.615_753_718_733_365e1,
+    -7.500_855_792_314_705e1,
+    -1.228_866_684_490_136e2,
+    -6.485_021_904_942_025e1,
+];
+/// Denominator coefficients (monic: the leading 1 is implied), highest power first.
+const Q: [f64; 5] = [
+    2.485_846_490_142_306e1,
+    1.650_270_098_316_988e2,
+    4.328_810_604_912_903e2,
+    4.853_903_996_359_137e2,
+    1.945_506_571_482_614e2,
+];
+
+/// atan(t) for |t| <= 0.66 (the reduced argument), with `lo` added before the final sum.
+#[inline(always)]
+fn atan_reduced(t: f64, hi: f64, lo: f64) -> f64 {
+    let z = t * t;
+    // Estrin-style pairs keep the dependency chain short; the value is the same polynomial.
+    let z2 = z * z;
+    let p = (P[0] * z + P[1]) * z2 * z + (P[2] * z2 + P[3] * z + P[4]);
+    let q = (z + Q[0]) * z2 * z2 + (Q[1] * z2 * z + Q[2] * z2) + (Q[3] * z + Q[4]);
+    hi + ((t * z * p / q + lo) + t)
+}
+
+/// The angle of the point (x, y) from the positive x axis, in (-pi, pi]: `y.atan2(x)` to
+/// within 1.5 ulp of the result (and 1.2e-16 absolute near zero); NaN in gives NaN out. (Both
+/// arguments infinite give NaN where libm gives an odd multiple of pi/4: the integrator stops
+/// at a non-finite state before any RHS sees one.)
+#[inline]
+pub fn atan2(y: f64, x: f64) -> f64 {
+    let (ay, ax) = (y.abs(), x.abs());
+    // atan(ay / ax) in [0, pi/2].
+    let first_quadrant = if ay > TAN_3PI_8 * ax {
+        atan_reduced(-ax / ay, FRAC_PI_2, PIO2_LO)
+    } else if ay <= SPLIT_LOW * ax {
+        if ay == 0.0 {
+            // Also (0, 0): the angle of the origin is 0 (or pi), as libm's.
+            0.0
+        } else {
+            atan_reduced(ay / ax, 0.0, 0.0)
+        }
+    } else {
+        atan_reduced((ay - ax) / (ay + ax), FRAC_PI_4, 0.5 * PIO2_LO)
+    };
+    let r = if x.is_sign_negative() {
+        PI - first_quadrant
+    } else {
+        first_quadrant
+    };
+    r.copysign(y)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Distance in units in the last place of the reference.
+    fn ulps(got: f64, want: f64) -> f64 {
+        if got == want {
+            return 0.0;
+        }
+        let ulp = f64::EPSILON * want.abs().max(f64::MIN_POSITIVE);
+        (got - want).abs() / ulp
+    }
+
+    #[test]
+    fn matches_libm_over_every_octant() {
+        // Angles swept densely around the circle, at radii over many decades, plus the
+        // neighbourhoods of the reduction boundaries where a wrong branch would show.
+        let mut worst = (0.0, 0.0, 0.0);
+        let mut check = |y: f64, x: f64| {
+            let (got, want) = (atan2(y, x), y.atan2(x));
+            let e = ulps(got, want);
+            let abs = (got - want).abs();
+            assert!(
+                e <= 1.5 || abs <= 1.2e-16,
+                "atan2({y:e}, {x:e}) = {got:e}, libm {want:e}: {e} ulp"
+            );
+            if e > worst.0 {
+                worst = (e, y, x);
+            }
+        };
+        let n = 200_000;
+        for i in 0..n {
+            let a = -PI + 2.0 * PI * (i as f64 + 0.5) / n as f64;
+            for r in [1e-300, 1e-8, 1.0, 37.5, 1e12, 1e300] {
+                check(r * a.sin(), r * a.cos());
+            }
+        }
+        for t in [TAN_3PI_8, SPLIT_LOW, 1.0, 0.414_213_562_373_095] {
+            for k in -64i32..=64 {
+                let ratio = t * (1.0 + k as f64 * f64::EPSILON);
+                for (sy, sx) in [(1.0, 1.0), (-1.0, 1.0), (1.0, -1.0), (-1.0, -1.0)] {
+                    check(sy * ratio, sx * 1.0);
+                    check(sy * 1.0, sx / ratio);
+                }
+            }
+        }
+        // Small angles (the aerodynamic angles near trim) relative to 1 ulp of the angle.
+        for k in 0..2000 {
+            let t = 1e-10 * 1.01f64.powi(k);
+            check(t, 1.0);
+            check(-t, 3.0);
+        }
+        assert!(worst.0 <= 1.5, "worst {worst:?}");
+    }
+
+    #[test]
+    fn special_values_as_libm() {
+        let cases = [
+            (0.0, 1.0),
+            (-0.0, 1.0),
+            (0.0, -1.0),
+            (-0.0, -1.0),
+            (1.0, 0.0),
+            (-1.0, 0.0),
+            (1.0, -0.0),
+            (0.0, 0.0),
+            (-0.0, 0.0),
+            (0.0, -0.0),
+            (-0.0, -0.0),
+            (2.0, 2.0),
+            (-2.0, -2.0),
+        ];
+        for (y, x) in cases {
+            let (got, want) = (atan2(y, x), f64::atan2(y, x));
+            assert!(
+                ulps(got, want) <= 1.0 && got.is_sign_negative() == want.is_sign_negative(),
+                "atan2({y}, {x}) = {got}, libm {want}"
+            );
+        }
+        assert!(atan2(f64::NAN, 1.0).is_nan());
+        assert!(atan2(1.0, f64::NAN).is_nan());
+        assert!(atan2(f64::NAN, f64::NAN).is_nan());
+    }
+}
