@@ -157,7 +157,7 @@ impl NineDof {
             w_dot = Some(wd0 + c_vec * tension);
             riser_force = tension;
 
-            if let Some(obs) = obs.as_mut() {
+            if let Some(obs) = obs.as_mut().filter(|_| WANT_OBS) {
                 let (sigma, eta) = canopy_angles(e.x, e.y, e.z);
                 obs.sigma_rad = sigma;
                 obs.eta_rad = eta;
@@ -199,7 +199,7 @@ impl NineDof {
             riser_force_n: riser_force,
             canopy_q_pa: canopy_q,
         };
-        if let Some(obs) = obs.as_mut() {
+        if let Some(obs) = obs.as_mut().filter(|_| WANT_OBS) {
             out.fill(mode, obs);
         }
         let loads = out.loads();

@@ -378,7 +378,7 @@ impl TwelveDof {
             dy[twelve::Q] = w_dot_c.y;
             dy[twelve::R] = w_dot_c.z;
 
-            if let Some(obs) = obs.as_mut() {
+            if let Some(obs) = obs.as_mut().filter(|_| WANT_OBS) {
                 obs.sigma_rad = ang.sigma;
                 obs.eta_rad = ang.eta;
                 obs.xi_rad = xi;
@@ -415,7 +415,7 @@ impl TwelveDof {
             riser_force_n: riser_force,
             canopy_q_pa: canopy_q,
         };
-        if let Some(obs) = obs.as_mut() {
+        if let Some(obs) = obs.as_mut().filter(|_| WANT_OBS) {
             out.fill(mode, obs);
         }
         let loads = out.loads();
