@@ -163,11 +163,24 @@ impl RollControl {
 }
 
 /// Angle wrapped into (-pi, pi].
+#[inline]
 pub fn wrap_pi(a: f64) -> f64 {
-    let tau = std::f64::consts::TAU;
-    let w = a - tau * (a / tau).round();
-    if w <= -std::f64::consts::PI {
-        w + tau
+    use std::f64::consts::{PI, TAU};
+    // The roll-control case, a difference of two angles in (-pi, pi]: at most one shift by
+    // 2 pi, the same value as the general form below without its libm round() call.
+    let w = if a > PI {
+        a - TAU
+    } else if a <= -PI {
+        a + TAU
+    } else {
+        a
+    };
+    if w > -PI && w <= PI {
+        return w;
+    }
+    let w = a - TAU * (a / TAU).round();
+    if w <= -PI {
+        w + TAU
     } else {
         w
     }
@@ -910,4 +923,38 @@ fn check_event_order(events: &[Event]) -> CoreResult<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::wrap_pi;
+    use std::f64::consts::{PI, TAU};
+
+    #[test]
+    fn wrap_pi_into_half_open_interval() {
+        // The general form, as the reference for the fast path.
+        let general = |a: f64| {
+            let w = a - TAU * (a / TAU).round();
+            if w <= -PI {
+                w + TAU
+            } else {
+                w
+            }
+        };
+        let mut a = -40.0;
+        while a < 40.0 {
+            let w = wrap_pi(a);
+            assert!(w > -PI && w <= PI, "wrap_pi({a}) = {w}");
+            assert_eq!(w, general(a), "a = {a}");
+            // Same angle: a differs from w by a whole number of turns.
+            let turns = (a - w) / TAU;
+            assert!((turns - turns.round()).abs() < 1e-12, "a = {a}");
+            a += 0.0137;
+        }
+        assert_eq!(wrap_pi(PI), PI);
+        assert_eq!(wrap_pi(-PI), PI);
+        assert_eq!(wrap_pi(0.0), 0.0);
+        assert!((wrap_pi(3.0 * PI) - PI).abs() < 1e-15);
+        assert!(wrap_pi(f64::NAN).is_nan());
+    }
 }
