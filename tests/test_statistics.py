@@ -219,6 +219,98 @@ def test_footprint_summary_constant_coordinate_has_zero_correlation():
     assert fp["corr_xy"] == 0.0 and fp["std_y_m"] == 0.0
 
 
+# --------------------------------------------------------------------------- analytic CIs
+
+
+def _binom_coverage(n, q, lo_rank, hi_rank):
+    """P(X(lo) <= true q-quantile <= X(hi)) for 1-based ranks: P(lo <= B < hi)."""
+    return sps.binom.cdf(hi_rank - 1, n, q) - sps.binom.cdf(lo_rank - 1, n, q)
+
+
+@pytest.mark.parametrize(("n", "q", "level"), [(51, 0.5, 0.95), (200, 0.5, 0.9), (400, 0.9, 0.95)])
+def test_quantile_ci_is_the_tightest_order_statistic_interval(n, q, level):
+    v = np.random.default_rng(n).exponential(2.0, n)
+    low, high = st.quantile_ci(v, q, level)
+    srt = np.sort(v)
+    lo_rank = int(np.flatnonzero(srt == low)[0]) + 1
+    hi_rank = int(np.flatnonzero(srt == high)[0]) + 1
+    a = 1.0 - level
+    # Each tail holds at most a/2 of the binomial mass, and one rank further in would not.
+    assert sps.binom.cdf(lo_rank - 1, n, q) <= a / 2 < sps.binom.cdf(lo_rank, n, q)
+    assert sps.binom.sf(hi_rank - 1, n, q) <= a / 2 < sps.binom.sf(hi_rank - 2, n, q)
+    assert _binom_coverage(n, q, lo_rank, hi_rank) >= level
+    assert low <= np.quantile(v, q) <= high
+
+
+def test_quantile_ci_coverage_over_replications():
+    # Exact coverage for n = 51 at 95 %: P(19 <= B < 33) = 0.9511; one rank narrower on
+    # either side would give 0.9296.
+    n, reps = 51, 4000
+    rng = np.random.default_rng(13)
+    true_median = math.log(2.0)  # exponential(1)
+    hits = sum(
+        lo <= true_median <= hi
+        for lo, hi in (st.quantile_ci(rng.exponential(1.0, n)) for _ in range(reps))
+    )
+    # Binomial sd over 4000 replications is 0.34 points.
+    assert 0.941 <= hits / reps <= 0.961
+
+
+@pytest.mark.parametrize(("n", "n_resamples"), [(2000, 2000), (20000, 1000)])
+def test_quantile_ci_agrees_with_scipy_bootstrap_of_the_median(n, n_resamples):
+    rng = np.random.default_rng(n)
+    x, y = rng.normal(0.0, 40.0, n), rng.normal(0.0, 30.0, n)
+    r = np.hypot(x - x.mean(), y - y.mean())  # radial miss, as for the CEP50
+    low, high = st.quantile_ci(r, 0.5, 0.95)
+    # scipy.stats.bootstrap, percentile method (through the package's seeded wrapper).
+    b_low, b_high = st.bootstrap_ci(r, np.median, 0.95, n_resamples, seed=0)
+    cep50 = np.median(r)
+    assert low < cep50 < high
+    assert b_low == pytest.approx(low, rel=0.01) and b_high == pytest.approx(high, rel=0.01)
+    width = high - low
+    assert abs(b_low - low) < 0.1 * width and abs(b_high - high) < 0.1 * width
+
+
+def test_quantile_ci_small_n_and_degenerate():
+    v = np.array([3.0, 1.0, 2.0, 5.0, 4.0])
+    assert st.quantile_ci(v) == (1.0, 5.0)  # n <= 5 cannot reach 95 %: clipped to the range
+    assert st.quantile_ci(np.full(50, 7.0)) == (7.0, 7.0)
+    six = np.arange(6.0)
+    assert st.quantile_ci(six) == (0.0, 5.0)  # n = 6: ranks 1 and 6, coverage 1 - 2/64
+
+
+def test_mean_ci_is_the_student_t_interval():
+    v = np.array([9.1, 10.4, 9.8, 11.2, 10.0, 8.7, 10.9, 9.5, 10.3, 10.6])
+    low, high = st.mean_ci(v, 0.95)
+    t975_9 = 2.2621571627982055  # Student t, 9 degrees of freedom, 97.5 % quantile (mpmath)
+    half = t975_9 * np.std(v, ddof=1) / math.sqrt(v.size)
+    assert low == pytest.approx(np.mean(v) - half, rel=1e-12)
+    assert high == pytest.approx(np.mean(v) + half, rel=1e-12)
+    lo90, hi90 = st.mean_ci(v, 0.9)
+    assert low < lo90 < hi90 < high
+    assert st.mean_ci(np.full(20, 3.0)) == (3.0, 3.0)
+
+
+def test_mean_ci_coverage_over_replications():
+    # Normal samples of 8: the t interval covers 95 %; a normal-quantile one only ~92 %.
+    mu, sigma, n, reps = 10.0, 2.0, 8, 4000
+    rng = np.random.default_rng(14)
+    hits = sum(
+        lo < mu < hi for lo, hi in (st.mean_ci(rng.normal(mu, sigma, n)) for _ in range(reps))
+    )
+    assert 0.94 <= hits / reps <= 0.96
+
+
+@pytest.mark.parametrize("n", [2000, 20000])
+def test_mean_ci_agrees_with_scipy_bootstrap(n):
+    v = np.random.default_rng(n).exponential(3.0, n)  # skewed
+    low, high = st.mean_ci(v)
+    b_low, b_high = st.bootstrap_ci(v, np.mean, 0.95, 2000, seed=0)  # scipy, percentile
+    width = high - low
+    assert width == pytest.approx(2 * 1.96 * 3.0 / math.sqrt(n), rel=0.08)  # sigma = 3
+    assert abs(b_low - low) < 0.08 * width and abs(b_high - high) < 0.08 * width
+
+
 # --------------------------------------------------------------------------- bootstrap
 
 
@@ -330,6 +422,14 @@ _ERROR_CASES = [
     ("boot-one", lambda: st.bootstrap_ci([1.0]), r"values: need at least 2"),
     ("boot-level", lambda: st.bootstrap_ci(_OK, level=0.0), r"level"),
     ("halfwidth-nan", lambda: st.ci_half_width(_NAN), r"values: .*NaN"),
+    ("qci-empty", lambda: st.quantile_ci(_EMPTY), r"values: empty"),
+    ("qci-nan", lambda: st.quantile_ci(_NAN), r"values: .*NaN"),
+    ("qci-one", lambda: st.quantile_ci([1.0]), r"values: need at least 2"),
+    ("qci-q", lambda: st.quantile_ci(_OK, q=1.0), r"q: must be strictly"),
+    ("qci-level", lambda: st.quantile_ci(_OK, level=1.0), r"level"),
+    ("meanci-nan", lambda: st.mean_ci(_NAN), r"values: .*NaN"),
+    ("meanci-one", lambda: st.mean_ci([1.0]), r"values: need at least 2"),
+    ("meanci-level", lambda: st.mean_ci(_OK, level=0.0), r"level"),
     ("rank-empty-in", lambda: st.rank_correlation({}, {"o": _OK}), r"inputs: empty"),
     ("rank-empty-out", lambda: st.rank_correlation({"i": _OK}, {}), r"outputs: empty"),
     ("rank-empty-arr", lambda: st.rank_correlation({"i": _EMPTY}, {"o": _OK}), r"inputs\['i'\]"),

@@ -9,8 +9,15 @@ Units are SI throughout; names carry their unit (``semi_major_m``,
 ``cep50_m``...). Impact coordinates are ``x`` = downrange and ``y`` =
 crossrange, both in metres; angles are measured from +x toward +y.
 
-``scipy`` is only needed by :func:`bootstrap_ci`, :func:`ci_half_width` and
-:func:`rank_correlation`, and is imported lazily by them.
+Confidence intervals: :func:`quantile_ci` (a median or any quantile, exact and
+distribution-free from order statistics, O(n)) and :func:`mean_ci` (Student t) are what
+:meth:`chutesim.monte_carlo.MonteCarloResult.statistics` reports; :func:`bootstrap_ci`
+(scipy's bootstrap) serves any other statistic but costs ``n_resamples`` passes over the
+data.
+
+``scipy`` is only needed by :func:`bootstrap_ci`, :func:`ci_half_width`,
+:func:`quantile_ci`, :func:`mean_ci` and :func:`rank_correlation`, and is imported lazily by
+them.
 """
 
 from __future__ import annotations
@@ -31,6 +38,8 @@ __all__ = [
     "covariance_ellipse",
     "describe",
     "footprint_summary",
+    "mean_ci",
+    "quantile_ci",
     "rank_correlation",
 ]
 
@@ -285,6 +294,75 @@ def cep(x: np.ndarray, y: np.ndarray, level: float = 0.5, about: About = "mean")
     xa, ya = _xy(x, y)
     p = _check_level(level)
     return float(np.quantile(_radial_miss_m(xa, ya, about), p))
+
+
+# --------------------------------------------------------------------------- analytic CIs
+
+
+def quantile_ci(values: np.ndarray, q: float = 0.5, level: float = 0.95) -> tuple[float, float]:
+    """Distribution-free confidence interval ``(low, high)`` of the ``q`` quantile.
+
+    The classical order-statistic interval: with ``B ~ Binomial(n, q)`` the number of
+    samples below the true quantile, ``low`` is the order statistic of (1-based) rank
+    ``l = B.ppf((1 - level) / 2)`` and ``high`` the one of rank ``u = B.ppf((1 + level) / 2)
+    + 1``. For any continuous distribution the true quantile lies in
+    ``[X(l), X(u)]`` with probability ``P(l <= B < u) >= level`` exactly (not only
+    asymptotically; with ties the coverage can only be higher), so the interval is valid
+    at every n and needs no resampling or seed. The two order statistics come from one
+    ``np.partition`` (O(n) time, one copy of ``values``).
+
+    When n is too small for the level (``l`` would be 0 or ``u`` would exceed n: for the
+    median at 95 % that is n <= 5), the bound is clipped to the sample minimum / maximum,
+    whose coverage is then below ``level``: ``1 - 2 * 0.5**n`` for the median.
+
+    Parameters
+    ----------
+    values:
+        One value per sample (at least 2).
+    q:
+        Quantile, strictly between 0 and 1 (0.5: the median).
+    level:
+        Confidence level, strictly between 0 and 1.
+    """
+    from scipy import stats
+
+    v = _as_samples(values, "values", min_n=2)
+    p = _check_level(q, "q")
+    a = 1.0 - _check_level(level)
+    n = int(v.size)
+    lo_rank = int(stats.binom.ppf(0.5 * a, n, p))  # 1-based rank of the lower bound
+    hi_rank = int(stats.binom.ppf(1.0 - 0.5 * a, n, p)) + 1  # 1-based rank of the upper
+    lo = min(max(lo_rank, 1), n) - 1
+    hi = max(min(hi_rank, n), 1) - 1
+    part = np.partition(v, [lo, hi] if lo != hi else [lo])
+    return float(part[lo]), float(part[hi])
+
+
+def mean_ci(values: np.ndarray, level: float = 0.95) -> tuple[float, float]:
+    """Student-t confidence interval ``(low, high)`` of the mean.
+
+    ``mean -+ t * s / sqrt(n)`` with ``s`` the sample standard deviation (ddof=1) and ``t``
+    the ``(1 + level) / 2`` quantile of Student's t with n - 1 degrees of freedom. Exact
+    for normal samples, asymptotically exact for any finite-variance distribution (central
+    limit theorem); at Monte Carlo sizes it equals the bootstrap percentile interval to
+    within the bootstrap's own resampling noise, in one pass over the data. Constant
+    values give ``(mean, mean)``.
+
+    Parameters
+    ----------
+    values:
+        One value per sample (at least 2).
+    level:
+        Confidence level, strictly between 0 and 1.
+    """
+    from scipy import stats
+
+    v = _as_samples(values, "values", min_n=2)
+    p = _check_level(level)
+    n = int(v.size)
+    m = float(np.mean(v))
+    half = float(stats.t.ppf(0.5 * (1.0 + p), n - 1)) * float(np.std(v, ddof=1)) / math.sqrt(n)
+    return m - half, m + half
 
 
 # --------------------------------------------------------------------------- bootstrap
