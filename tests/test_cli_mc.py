@@ -46,6 +46,10 @@ def test_json_output_has_the_statistics(capsys: pytest.CaptureFixture[str]) -> N
         assert isinstance(stats["apex_alt_m"][key], float)
     assert stats["cep90_m"] > stats["cep50_m"] > 0
     assert stats["samples_per_s"] > 0
+    lo, hi = stats["cep50_ci_m"]  # order-statistic interval of the CEP50
+    assert lo <= stats["cep50_m"] <= hi
+    lo, hi = stats["impact_speed_mps"]["mean_ci"]  # Student t
+    assert lo < stats["impact_speed_mps"]["mean"] < hi
 
 
 def test_same_seed_same_statistics(capsys: pytest.CaptureFixture[str]) -> None:

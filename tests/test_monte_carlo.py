@@ -459,6 +459,113 @@ def test_statistics_agree_with_numpy(reference: MonteCarloResult, mc: MonteCarlo
     json.dumps(s)  # plain Python values
 
 
+_STATISTICS_KEYS = {
+    "n",
+    "n_ok",
+    "n_failed",
+    "failed_by_status",
+    "seed",
+    "aim_m",
+    "cep50_m",
+    "cep90_m",
+    "cep50_aim_m",
+    "cep90_aim_m",
+    "mean_miss_m",
+    "cep50_ci_m",
+    "footprint",
+    "wall_time_s",
+    "samples_per_s",
+}
+_DESCRIBE_KEYS = {"n", "mean", "std", "min", "max", "p1", "p5", "p50", "p95", "p99"}
+_CI_OUTPUTS = ("impact_downrange_m", "impact_crossrange_m", "impact_speed_mps", "apex_alt_m")
+
+
+def _order_statistic_median_ci(v: np.ndarray, level: float) -> tuple[float, float]:
+    """The order-statistic CI of the median, by a full sort (independent of quantile_ci)."""
+    from scipy import stats
+
+    n = v.size
+    srt = np.sort(v)
+    lo_rank = int(stats.binom.ppf((1 - level) / 2, n, 0.5))
+    hi_rank = int(stats.binom.ppf((1 + level) / 2, n, 0.5)) + 1
+    return float(srt[lo_rank - 1]), float(srt[hi_rank - 1])
+
+
+def _t_mean_ci(v: np.ndarray, level: float) -> tuple[float, float]:
+    from scipy import stats
+
+    half = stats.t.ppf((1 + level) / 2, v.size - 1) * np.std(v, ddof=1) / math.sqrt(v.size)
+    return float(np.mean(v) - half), float(np.mean(v) + half)
+
+
+def test_statistics_keys_and_intervals(reference: MonteCarloResult) -> None:
+    s = reference.statistics()
+    assert set(s) == _STATISTICS_KEYS | set(reference.output_names)
+    for name in reference.output_names:
+        want = _DESCRIBE_KEYS | ({"mean_ci"} if name in _CI_OUTPUTS else set())
+        assert set(s[name]) == want, name
+    ok = reference.ok
+    x, y = reference["impact_downrange_m"][ok], reference["impact_crossrange_m"][ok]
+    r = np.hypot(x - x.mean(), y - y.mean())
+    assert s["cep50_ci_m"] == pytest.approx(_order_statistic_median_ci(r, 0.95), rel=1e-12)
+    v = reference["impact_speed_mps"][ok]
+    assert s["impact_speed_mps"]["mean_ci"] == pytest.approx(_t_mean_ci(v, 0.95), rel=1e-12)
+    s90 = reference.statistics(level=0.9)
+    assert s90["cep50_ci_m"] == pytest.approx(_order_statistic_median_ci(r, 0.9), rel=1e-12)
+    lo, hi = s["impact_speed_mps"]["mean_ci"]
+    lo90, hi90 = s90["impact_speed_mps"]["mean_ci"]
+    assert lo < lo90 < hi90 < hi
+
+
+def test_statistics_n_resamples_is_ignored_with_a_warning(reference: MonteCarloResult) -> None:
+    with pytest.warns(DeprecationWarning, match="n_resamples"):
+        s = reference.statistics(n_resamples=50)
+    assert s["cep50_ci_m"] == reference.statistics()["cep50_ci_m"]
+
+
+def _synthetic(reference: MonteCarloResult, n: int, seed: int = 0) -> MonteCarloResult:
+    """A result of ``n`` rows: the reference rows resampled, every float output jittered by
+    5 % of its standard deviation (no ties); a few rows marked failed."""
+    from chutesim.monte_carlo import _MemoryReader
+
+    rng = np.random.default_rng(seed)
+    rows = rng.integers(0, reference.n, n)
+    cols: dict[str, np.ndarray] = {"index": np.arange(n, dtype=np.int64)}
+    status = reference["status"][rows].copy()
+    status[rng.integers(0, n, 50)] = STATUS_NAMES.index("time_limit")
+    cols["status"] = status
+    cols["n_steps"] = reference["n_steps"][rows]
+    cols["message"] = np.where(status == 0, "", "time limit").astype(object)
+    for name in reference.input_names + reference.output_names:
+        v = reference[name][rows]
+        finite = np.isfinite(v)
+        sd = float(np.std(v[finite])) if finite.any() else 0.0
+        cols[name] = v + 0.05 * sd * rng.standard_normal(n)
+    return MonteCarloResult(_MemoryReader(cols, n), reference.manifest)
+
+
+def test_statistics_of_a_large_result_match_direct_computation(
+    reference: MonteCarloResult,
+) -> None:
+    res = _synthetic(reference, 200_000)
+    s = res.statistics()
+    ok = res.ok
+    assert s["n"] == 200_000 and s["n_failed"] == 200_000 - int(ok.sum()) > 0
+    x, y = res["impact_downrange_m"][ok], res["impact_crossrange_m"][ok]
+    r = np.hypot(x - x.mean(), y - y.mean())
+    low, high = _order_statistic_median_ci(r, 0.95)
+    assert s["cep50_ci_m"] == [low, high]  # the order statistics themselves, exactly
+    assert s["cep50_m"] == pytest.approx(np.median(r), rel=1e-12)
+    assert low < s["cep50_m"] < high
+    # About 2 * 1.96 * sqrt(n) / 2 ranks wide: a narrow interval, a fraction of a percent.
+    assert 0.0 < (high - low) / s["cep50_m"] < 0.02
+    for name in _CI_OUTPUTS:
+        v = res[name][ok]
+        assert s[name]["mean_ci"] == pytest.approx(_t_mean_ci(v, 0.95), rel=1e-12), name
+        assert s[name]["p99"] == pytest.approx(np.percentile(v, 99), rel=1e-12), name
+        assert s[name]["std"] == pytest.approx(np.std(v, ddof=1), rel=1e-12), name
+
+
 def test_sensitivity(reference: MonteCarloResult) -> None:
     sens = reference.sensitivity()
     assert set(sens) == set(reference.input_names)

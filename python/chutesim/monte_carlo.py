@@ -60,6 +60,7 @@ import shutil
 import sys
 import time
 import uuid
+import warnings
 import zipfile
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
@@ -1244,15 +1245,29 @@ class MonteCarloResult:
             "apex_alt_m",
         ),
         level: float = 0.95,
-        n_resamples: int = 1000,
+        n_resamples: int | None = None,
     ) -> dict[str, Any]:
         """Statistics of the successful samples: ``n``, ``n_ok``, ``n_failed``,
         ``failed_by_status``; ``cep50_m`` / ``cep90_m`` (about the mean impact),
         ``cep50_aim_m`` / ``cep90_aim_m`` and ``mean_miss_m`` (about the aim point = the
-        nominal impact), ``cep50_ci_m`` (bootstrap CI of CEP50), ``footprint`` (with the
-        1/2/3-sigma ellipses); per output ``{n, mean, std, min, max, p1 ... p99}`` with
-        ``mean_ci`` (bootstrap, ``level``) for the outputs in ``ci``; ``wall_time_s``,
-        ``samples_per_s``. Values are plain floats (NaN where undefined)."""
+        nominal impact), ``cep50_ci_m`` (``level`` confidence interval of CEP50: the exact
+        distribution-free order-statistic interval of the median radial miss,
+        :func:`~chutesim.statistics.quantile_ci`), ``footprint`` (with the 1/2/3-sigma
+        ellipses); per output ``{n, mean, std, min, max, p1 ... p99}`` with ``mean_ci``
+        (Student t, ``level``: :func:`~chutesim.statistics.mean_ci`) for the outputs in
+        ``ci``; ``wall_time_s``, ``samples_per_s``. Values are plain floats (NaN where
+        undefined). Every interval is analytic, O(n): no resampling, no seed.
+
+        ``n_resamples`` is accepted for compatibility and ignored (the intervals used to be
+        bootstrapped); passing it warns (``DeprecationWarning``). For a bootstrap of another
+        statistic use :func:`chutesim.statistics.bootstrap_ci`."""
+        if n_resamples is not None:
+            warnings.warn(
+                "MonteCarloResult.statistics(n_resamples=...) is ignored: the confidence "
+                "intervals are analytic (order statistics for CEP50, Student t for means)",
+                DeprecationWarning,
+                stacklevel=2,
+            )
         out: dict[str, Any] = {
             "n": self.n,
             "n_ok": self.n - self.n_failed,
@@ -1269,11 +1284,10 @@ class MonteCarloResult:
                 out[k] = fp[k]
             x = self.column("impact_downrange_m")[ok]
             y = self.column("impact_crossrange_m")[ok]
-            r = np.hypot(x - x.mean(), y - y.mean())
+            r = np.hypot(x - fp["mean_x_m"], y - fp["mean_y_m"])
             if np.ptp(r) > 0.0:
-                out["cep50_ci_m"] = list(
-                    st.bootstrap_ci(r, np.median, level=level, n_resamples=n_resamples)
-                )
+                out["cep50_ci_m"] = list(st.quantile_ci(r, 0.5, level))
+            del x, y, r
             out["footprint"] = fp
         else:
             for k in ("cep50_m", "cep90_m", "cep50_aim_m", "cep90_aim_m", "mean_miss_m"):
@@ -1285,7 +1299,7 @@ class MonteCarloResult:
                 continue
             d = st.describe(v, percentiles)
             if name in ci and v.size >= 2 and np.ptp(v) > 0.0:
-                d["mean_ci"] = list(st.bootstrap_ci(v, np.mean, level, n_resamples))
+                d["mean_ci"] = list(st.mean_ci(v, level))
             out[name] = d
         out["wall_time_s"] = self.wall_time_s
         out["samples_per_s"] = self.samples_per_s
