@@ -566,6 +566,21 @@ def test_statistics_of_a_large_result_match_direct_computation(
         assert s[name]["std"] == pytest.approx(np.std(v, ddof=1), rel=1e-12), name
 
 
+def test_statistics_pass_holds_one_output_column_at_a_time(
+    tmp_path: Path, mc: MonteCarlo, reference: MonteCarloResult
+) -> None:
+    mc.run(N, threads=2, chunk_size=50, out=tmp_path / "run")
+    res = load_results(tmp_path / "run")
+    s = res.statistics()
+    # Only the footprint's columns (and the status) stay cached; the outputs were read,
+    # summarised and dropped one by one.
+    assert set(res._cache) <= {"status", "impact_downrange_m", "impact_crossrange_m"}
+    want = reference.statistics()
+    for key in ("wall_time_s", "samples_per_s"):
+        s.pop(key), want.pop(key)
+    assert s == want
+
+
 def test_sensitivity(reference: MonteCarloResult) -> None:
     sens = reference.sensitivity()
     assert set(sens) == set(reference.input_names)

@@ -1154,13 +1154,21 @@ class MonteCarloResult:
     def column(self, name: str) -> np.ndarray:
         """One column (cached)."""
         if name not in self._cache:
-            if name not in self.columns:
-                raise KeyError(f"no column {name!r}; columns are {self.columns}")
-            col = self._reader.column(name)
-            if isinstance(col, np.ndarray):
-                col.setflags(write=False)
-            self._cache[name] = col
+            self._cache[name] = self._peek(name)
         return self._cache[name]
+
+    def _peek(self, name: str) -> np.ndarray:
+        """One column without adding it to the cache (the cached array if there is one): for
+        passes over many columns that need each only once, so that memory holds one column at
+        a time instead of all of them (26 outputs are 208 MB at n = 10^6)."""
+        if name in self._cache:
+            return self._cache[name]
+        if name not in self.columns:
+            raise KeyError(f"no column {name!r}; columns are {self.columns}")
+        col = self._reader.column(name)
+        if isinstance(col, np.ndarray):
+            col.setflags(write=False)
+        return col  # type: ignore[no-any-return]
 
     __getitem__ = column
 
@@ -1217,9 +1225,17 @@ class MonteCarloResult:
         mask = self.ok if ok_only else slice(None)
         return {k: self.column(k)[mask] for k in self.output_names}
 
-    def _ok_values(self, name: str) -> np.ndarray:
-        v = self.column(name)[self.ok]
-        return v[np.isfinite(v)]
+    def _ok_values(
+        self, name: str, ok: np.ndarray | None = None, *, cache: bool = True
+    ) -> np.ndarray:
+        """The finite values of column ``name`` over the successful samples (mask ``ok``,
+        default :attr:`ok`): the column itself, not a copy, when every entry qualifies."""
+        col = self.column(name) if cache else self._peek(name)
+        if ok is None:
+            ok = self.ok
+        v = col if ok.all() else col[ok]
+        finite = np.isfinite(v)
+        return v if finite.all() else v[finite]
 
     # -- statistics -------------------------------------------------------------------------
 
@@ -1227,12 +1243,15 @@ class MonteCarloResult:
         """:func:`chutesim.statistics.footprint_summary` of the successful impacts about the
         aim point (default: the nominal impact): ellipses, CEP50/90 about the mean and the
         aim."""
-        ok = self.ok
-        x = self.column("impact_downrange_m")[ok]
-        y = self.column("impact_crossrange_m")[ok]
+        x, y = self._impacts(self.ok)
         if aim is None:
             aim = self.aim or (0.0, 0.0)
         return st.footprint_summary(x, y, aim=aim)
+
+    def _impacts(self, ok: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Impact downrange and crossrange of the samples in ``ok`` (views if all are)."""
+        x, y = self.column("impact_downrange_m"), self.column("impact_crossrange_m")
+        return (x, y) if ok.all() else (x[ok], y[ok])
 
     def statistics(
         self,
@@ -1282,8 +1301,7 @@ class MonteCarloResult:
             fp = self.footprint()
             for k in ("cep50_m", "cep90_m", "cep50_aim_m", "cep90_aim_m", "mean_miss_m"):
                 out[k] = fp[k]
-            x = self.column("impact_downrange_m")[ok]
-            y = self.column("impact_crossrange_m")[ok]
+            x, y = self._impacts(ok)
             r = np.hypot(x - fp["mean_x_m"], y - fp["mean_y_m"])
             if np.ptp(r) > 0.0:
                 out["cep50_ci_m"] = list(st.quantile_ci(r, 0.5, level))
@@ -1293,7 +1311,8 @@ class MonteCarloResult:
             for k in ("cep50_m", "cep90_m", "cep50_aim_m", "cep90_aim_m", "mean_miss_m"):
                 out[k] = math.nan
         for name in self.output_names:
-            v = self._ok_values(name)
+            # One output at a time, not cached: the pass never holds every column at once.
+            v = self._ok_values(name, ok, cache=False)
             if v.size == 0:
                 out[name] = {"n": 0}
                 continue
