@@ -416,6 +416,23 @@ def test_resume_with_other_inputs_is_refused(tmp_path: Path, mc: MonteCarlo) -> 
     assert json.loads((out / "manifest.json").read_text())["seed"] == 8
 
 
+def test_loaded_result_reads_a_replaced_file_afresh(tmp_path: Path, mc: MonteCarlo) -> None:
+    # A loaded result keeps its file's parsed Parquet footer between column reads; when the
+    # file is replaced (a new run into the same place) the footer is parsed again.
+    if not _have_pyarrow():
+        pytest.skip("needs pyarrow")
+    out = tmp_path / "run"
+    mc.run(60, threads=2, chunk_size=20, out=out)
+    res = load_results(out)
+    first = res._reader.column("apex_alt_m")
+    assert first.tobytes() == mc.run(60, threads=2)["apex_alt_m"].tobytes()
+    other = MonteCarlo(seed=8)
+    other.run(60, threads=2, chunk_size=30, out=out, resume=False)
+    again = res._reader.column("apex_alt_m")
+    assert again.tobytes() == other.run(60, threads=2)["apex_alt_m"].tobytes()
+    assert again.tobytes() != first.tobytes()
+
+
 def _have_pyarrow() -> bool:
     try:
         import pyarrow  # noqa: F401

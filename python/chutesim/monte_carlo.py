@@ -250,14 +250,28 @@ class _Part:
         self.path = path
         self.start = start
         self._count = count
+        self._meta: Any = None
+        self._meta_key: tuple[int, int, int] | None = None
+
+    def _parquet_metadata(self) -> Any:
+        """The Parquet footer, parsed once per version of the file (size, mtime, inode).
+
+        A merged 10^6-row file has a thousand row groups and a footer of several MB; parsing
+        it for every column read cost more than reading the column."""
+        import pyarrow.parquet as pq  # type: ignore[import-untyped,unused-ignore]
+
+        s = os.stat(self.path)
+        key = (s.st_size, s.st_mtime_ns, s.st_ino)
+        if self._meta is None or key != self._meta_key:
+            self._meta = pq.read_metadata(self.path)
+            self._meta_key = key
+        return self._meta
 
     @property
     def count(self) -> int:
         if self._count is None:
             if self.path.suffix == ".parquet":
-                import pyarrow.parquet as pq  # type: ignore[import-untyped,unused-ignore]
-
-                self._count = int(pq.ParquetFile(self.path).metadata.num_rows)
+                self._count = int(self._parquet_metadata().num_rows)
             else:
                 with np.load(self.path, allow_pickle=False) as z:
                     self._count = int(z["index"].shape[0])
@@ -272,7 +286,13 @@ class _Part:
         if self.path.suffix == ".parquet":
             import pyarrow.parquet as pq  # type: ignore[import-untyped,unused-ignore]
 
-            table = pq.read_table(self.path, columns=list(names) if names is not None else None)
+            with pq.ParquetFile(self.path, metadata=self._parquet_metadata()) as f:
+                if names is None:
+                    table = f.read()
+                else:
+                    # ParquetFile.read also takes a dotted name as a prefix ("a" reads "a.b"):
+                    # keep exactly the columns asked for.
+                    table = f.read(columns=list(names)).select(list(names))
             out: dict[str, Any] = {}
             for name in table.column_names:
                 col = table.column(name)
