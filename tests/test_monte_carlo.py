@@ -583,7 +583,7 @@ def test_statistics_of_a_large_result_match_direct_computation(
         assert s[name]["std"] == pytest.approx(np.std(v, ddof=1), rel=1e-12), name
 
 
-def test_statistics_pass_holds_one_output_column_at_a_time(
+def test_statistics_and_sensitivity_hold_one_column_at_a_time(
     tmp_path: Path, mc: MonteCarlo, reference: MonteCarloResult
 ) -> None:
     mc.run(N, threads=2, chunk_size=50, out=tmp_path / "run")
@@ -596,6 +596,10 @@ def test_statistics_pass_holds_one_output_column_at_a_time(
     for key in ("wall_time_s", "samples_per_s"):
         s.pop(key), want.pop(key)
     assert s == want
+    # sensitivity() takes the first max_n rows of every column without caching them.
+    sens = res.sensitivity(max_n=100)
+    assert set(res._cache) <= {"status", "impact_downrange_m", "impact_crossrange_m"}
+    assert sens == reference.sensitivity(max_n=100)
 
 
 def test_sensitivity(reference: MonteCarloResult) -> None:

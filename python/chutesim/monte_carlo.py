@@ -1361,14 +1361,16 @@ class MonteCarloResult:
         names_in = list(inputs) if inputs is not None else self.input_names
         if not names_in:
             raise ValueError("no dispersed inputs")
+        # The first max_n rows of each column, read without caching the whole column: at
+        # n = 10^6 caching every input would hold 8 MB per column for 1.6 MB used.
         outs = {}
         for name in outputs if outputs is not None else self.output_names:
-            v = self.column(name)[ok]
+            v = self._peek(name)[ok]
             if np.isfinite(v).all():
                 outs[name] = v
             elif outputs is not None:
                 raise ValueError(f"output {name!r} is not finite for every successful sample")
-        ins = {name: self.column(name)[ok] for name in names_in}
+        ins = {name: self._peek(name)[ok] for name in names_in}
         return st.rank_correlation(ins, outs)
 
     # -- plots ------------------------------------------------------------------------------
