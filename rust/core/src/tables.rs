@@ -11,122 +11,35 @@
 
 use crate::error::{CoreError, CoreResult};
 
-/// Most bins a grid's lookup index may have (per grid node, and in all); a grid whose
-/// smallest spacing would need more (a long measured history with one tight pair of nodes)
-/// is searched by bisection instead.
-const MAX_BINS_PER_NODE: usize = 64;
-const MAX_BINS: usize = 1 << 16;
-
-/// A strictly increasing grid with an O(1) lookup index.
+/// Position of `x` in `grid` (non-empty, strictly increasing): indices `(i, j)` of the bracketing
+/// nodes and the fraction `t ∈ [0, 1]` from node i to node j, clamped at both ends. For a
+/// single-point grid `i == j == 0`. For NaN `t` is NaN.
 ///
-/// The span is cut into equal bins no wider than the smallest node spacing, and each bin
-/// stores the interval that holds its left edge; a point's interval is then its bin's, moved
-/// by at most one node (a bin holds at most one node inside it). The answer is the same as a
-/// search over the nodes (`tests::binned_locate_matches_bisection`), for a constant cost of a
-/// multiply, a load and two compares. (Counting the nodes below x cost ~40 instructions for the
-/// 19-node angle-of-attack grid; this was the largest single item of the forebody aerodynamics.)
-#[derive(Clone, Debug)]
-pub struct Grid {
-    nodes: Vec<f64>,
-    /// `bins[k]`: interval index (number of interior nodes <= edge) at the left edge of bin k.
-    /// Empty: bisect.
-    bins: Vec<u32>,
-    inv_bin_width: f64,
-}
+/// Largest interior-node count searched by counting rather than bisection.
+const LINEAR_SEARCH_MAX: usize = 32;
 
-impl PartialEq for Grid {
-    fn eq(&self, other: &Self) -> bool {
-        // The index is a function of the nodes.
-        self.nodes == other.nodes
+/// Counts the interior nodes at or below `x` (grids up to [`LINEAR_SEARCH_MAX`] interior
+/// nodes, the usual aero and wind tables) or bisects (`partition_point`) larger ones.
+#[inline(always)]
+fn locate(grid: &[f64], x: f64) -> (usize, usize, f64) {
+    let n = grid.len();
+    if n < 2 || x <= grid[0] {
+        return (0, if n < 2 { 0 } else { 1 }, 0.0);
     }
-}
-
-impl Grid {
-    /// Builds the index of an already checked grid (non-empty, finite, strictly increasing).
-    fn new(nodes: Vec<f64>) -> Grid {
-        let n = nodes.len();
-        let mut grid = Grid {
-            nodes,
-            bins: Vec::new(),
-            inv_bin_width: 0.0,
-        };
-        if n < 3 {
-            return grid; // at most one interval: nothing to search
-        }
-        let nodes = &grid.nodes;
-        let span = nodes[n - 1] - nodes[0];
-        let min_gap = nodes
-            .windows(2)
-            .map(|w| w[1] - w[0])
-            .fold(f64::INFINITY, f64::min);
-        let n_bins = (span / min_gap).ceil();
-        if !(n_bins.is_finite() && n_bins >= 1.0) {
-            return grid;
-        }
-        let n_bins = n_bins as usize;
-        if n_bins > MAX_BINS.min(MAX_BINS_PER_NODE * n) {
-            return grid;
-        }
-        let width = span / n_bins as f64;
-        let interior = &nodes[1..n - 1];
-        let bins = (0..n_bins)
-            .map(|k| {
-                let edge = nodes[0] + k as f64 * width;
-                interior.partition_point(|&g| g <= edge) as u32
-            })
-            .collect();
-        grid.bins = bins;
-        grid.inv_bin_width = 1.0 / width;
-        grid
+    if x >= grid[n - 1] {
+        return (n - 2, n - 1, 1.0);
     }
-
-    /// The nodes.
-    #[inline]
-    pub fn nodes(&self) -> &[f64] {
-        &self.nodes
-    }
-
-    #[inline]
-    pub fn len(&self) -> usize {
-        self.nodes.len()
-    }
-
-    #[inline]
-    pub fn is_empty(&self) -> bool {
-        self.nodes.is_empty()
-    }
-
-    /// Position of `x`: indices `(i, j)` of the bracketing nodes and the fraction `t ∈ [0, 1]`
-    /// from node i to node j, clamped at both ends. For a single-point grid `i == j == 0`.
-    /// For NaN `t` is NaN. Inside, `i` is the number of interior nodes at or below `x`.
-    #[inline(always)]
-    pub fn locate(&self, x: f64) -> (usize, usize, f64) {
-        let g = &self.nodes[..];
-        let n = g.len();
-        if n < 2 || x <= g[0] {
-            return (0, if n < 2 { 0 } else { 1 }, 0.0);
-        }
-        if x >= g[n - 1] {
-            return (n - 2, n - 1, 1.0);
-        }
-        let i = if self.bins.is_empty() {
-            // n == 2 (one interval) or a grid too uneven to bin. (A NaN x fails every
-            // comparison: i = 0 and t = NaN.)
-            g[1..n - 1].partition_point(|&v| v <= x)
-        } else {
-            // x is inside (g[0], g[n-1]): k is in range but for rounding at the top edge; a
-            // NaN x casts to bin 0.
-            let k = (((x - g[0]) * self.inv_bin_width) as usize).min(self.bins.len() - 1);
-            let i = self.bins[k] as usize;
-            // The bin's left edge and x may differ by one node (or, from the rounding of k at
-            // a bin edge, the other way by one). Branch-free: which way is data-dependent.
-            // Both indices are in range: bins hold at most n - 2, and g[0] < x < g[n-1] rules
-            // out stepping below 0 or past n - 2.
-            i + usize::from(x >= g[i + 1]) - usize::from(x < g[i])
-        };
-        let (a, b) = (g[i], g[i + 1]);
-        (i, i + 1, (x - a) / (b - a))
-    }
+    // Number of interior nodes <= x; the interval is [i, i + 1] with i in 0..=n-2.
+    // (A NaN x fails every comparison: i = 0 and t = NaN.) Small grids count branch-free
+    // (vectorised compares, no mispredicted branches); large ones bisect.
+    let interior = &grid[1..n - 1];
+    let i = if interior.len() <= LINEAR_SEARCH_MAX {
+        interior.iter().map(|&g| usize::from(g <= x)).sum()
+    } else {
+        interior.partition_point(|&g| g <= x)
+    };
+    let (a, b) = (grid[i], grid[i + 1]);
+    (i, i + 1, (x - a) / (b - a))
 }
 
 /// Linear interpolation, exact at t = 0 and t = 1.
@@ -182,7 +95,7 @@ fn check_len(field: &str, grid: &str, n: usize, name: &str, m: usize) -> CoreRes
 /// A single-point table is a constant.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Table1 {
-    x: Grid,
+    x: Vec<f64>,
     y: Vec<f64>,
 }
 
@@ -193,13 +106,13 @@ impl Table1 {
         check_grid(field, "x", &x)?;
         check_len(field, "x", x.len(), "y", y.len())?;
         check_finite(field, "y", &y)?;
-        Ok(Table1 { x: Grid::new(x), y })
+        Ok(Table1 { x, y })
     }
 
     /// A table that is `v` everywhere. `v` is not checked (use [`Table1::new`] for user data).
     pub fn constant(v: f64) -> Self {
         Table1 {
-            x: Grid::new(vec![0.0]),
+            x: vec![0.0],
             y: vec![v],
         }
     }
@@ -207,13 +120,13 @@ impl Table1 {
     /// Value at `x`: linear interpolation, clamped to the end values outside the grid.
     #[inline(always)]
     pub fn eval(&self, x: f64) -> f64 {
-        let (i, j, t) = self.x.locate(x);
+        let (i, j, t) = locate(&self.x, x);
         lerp(self.y[i], self.y[j], t)
     }
 
     /// The grid.
     pub fn x(&self) -> &[f64] {
-        self.x.nodes()
+        &self.x
     }
 
     /// The values at the grid points.
@@ -235,8 +148,8 @@ impl Table1 {
 /// allowed (the table is then linear in the other coordinate only).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Table2 {
-    rows: Grid,
-    cols: Grid,
+    rows: Vec<f64>,
+    cols: Vec<f64>,
     /// Row-major: `values[r * cols.len() + c]`.
     values: Vec<f64>,
 }
@@ -286,8 +199,8 @@ impl Table2 {
             flat.extend_from_slice(row);
         }
         Ok(Table2 {
-            rows: Grid::new(rows),
-            cols: Grid::new(cols),
+            rows,
+            cols,
             values: flat,
         })
     }
@@ -296,8 +209,8 @@ impl Table2 {
     /// with the same grids (one search for several coefficients).
     #[inline]
     pub fn cell(&self, row: f64, col: f64) -> Cell {
-        let (r0, r1, tr) = self.rows.locate(row);
-        let (c0, c1, tc) = self.cols.locate(col);
+        let (r0, r1, tr) = locate(&self.rows, row);
+        let (c0, c1, tc) = locate(&self.cols, col);
         Cell {
             r0,
             r1,
@@ -328,8 +241,8 @@ impl Table2 {
     /// Bilinear value at `(row, col)`, each coordinate clamped to its grid.
     #[inline]
     pub fn eval(&self, row: f64, col: f64) -> f64 {
-        let (r0, r1, tr) = self.rows.locate(row);
-        let (c0, c1, tc) = self.cols.locate(col);
+        let (r0, r1, tr) = locate(&self.rows, row);
+        let (c0, c1, tc) = locate(&self.cols, col);
         let nc = self.cols.len();
         let v = |r: usize, c: usize| self.values[r * nc + c];
         lerp(
@@ -341,12 +254,12 @@ impl Table2 {
 
     /// The row grid.
     pub fn rows(&self) -> &[f64] {
-        self.rows.nodes()
+        &self.rows
     }
 
     /// The column grid.
     pub fn cols(&self) -> &[f64] {
-        self.cols.nodes()
+        &self.cols
     }
 
     /// The values, row-major (`[r * cols().len() + c]`).
@@ -381,7 +294,7 @@ pub struct Cell {
 /// local north-east frame.
 #[derive(Clone, Debug, PartialEq)]
 pub struct WindProfile {
-    alt_m: Grid,
+    alt_m: Vec<f64>,
     north_mps: Vec<f64>,
     east_mps: Vec<f64>,
 }
@@ -401,7 +314,7 @@ impl WindProfile {
         check_finite(field, "north_mps", &north_mps)?;
         check_finite(field, "east_mps", &east_mps)?;
         Ok(WindProfile {
-            alt_m: Grid::new(alt_m),
+            alt_m,
             north_mps,
             east_mps,
         })
@@ -410,7 +323,7 @@ impl WindProfile {
     /// No wind at any altitude.
     pub fn calm() -> Self {
         WindProfile {
-            alt_m: Grid::new(vec![0.0]),
+            alt_m: vec![0.0],
             north_mps: vec![0.0],
             east_mps: vec![0.0],
         }
@@ -419,7 +332,7 @@ impl WindProfile {
     /// (north, east) wind at `alt_m`, m/s: one interval search for both components.
     #[inline(always)]
     pub fn at(&self, alt_m: f64) -> (f64, f64) {
-        let (i, j, t) = self.alt_m.locate(alt_m);
+        let (i, j, t) = locate(&self.alt_m, alt_m);
         (
             lerp(self.north_mps[i], self.north_mps[j], t),
             lerp(self.east_mps[i], self.east_mps[j], t),
@@ -428,7 +341,7 @@ impl WindProfile {
 
     /// The altitude grid, m.
     pub fn alt_m(&self) -> &[f64] {
-        self.alt_m.nodes()
+        &self.alt_m
     }
 
     /// North components at the grid altitudes, m/s.
@@ -446,81 +359,38 @@ impl WindProfile {
 mod tests {
     use super::*;
 
-    /// The reference: bisection over the interior nodes.
-    fn bisect(grid: &[f64], x: f64) -> (usize, usize, f64) {
-        let n = grid.len();
-        let i = grid[1..n - 1].partition_point(|&g| g <= x);
-        (i, i + 1, (x - grid[i]) / (grid[i + 1] - grid[i]))
-    }
-
     #[test]
-    fn binned_locate_matches_bisection() {
-        // Uniform grids (nodes on bin edges), uneven ones (the notional alpha grid, powers,
-        // a pseudo-random one), one with a tight pair that exceeds the bin cap (bisection), and
-        // probes at every node, one ulp either side of it, between nodes, outside and NaN.
-        let mut grids: Vec<Vec<f64>> = vec![
-            vec![0.0, 1.0],
-            vec![0.0, 0.5, 1.0],
-            (0..=90).map(|i| i as f64 * 2.0).collect(),
-            (0..=40).map(|i| -3.0 + i as f64 * 0.1).collect(),
-            vec![
-                0.0, 2.0, 4.0, 6.0, 8.0, 10.0, 15.0, 20.0, 30.0, 45.0, 60.0, 75.0, 90.0, 105.0,
-                120.0, 135.0, 150.0, 165.0, 180.0,
-            ],
-            vec![0.0, 0.4, 0.6, 0.8, 0.9, 0.95, 1.0, 1.1, 1.2],
-            (0..90).map(|i| (i as f64).powf(1.3) - 2.0).collect(),
-            vec![0.0, 1.0, 1.0 + 1e-9, 2.0, 3.0],
-        ];
-        let mut v = 0.0;
-        let mut state = 12345u64;
-        grids.push(
-            (0..200)
-                .map(|_| {
-                    state = state.wrapping_mul(6364136223846793005).wrapping_add(1);
-                    v += 0.01 + (state >> 11) as f64 / (1u64 << 53) as f64;
-                    v
-                })
-                .collect(),
-        );
-        for grid in grids {
-            let n = grid.len();
-            let g = Grid::new(grid.clone());
-            assert_eq!(
-                g.bins.is_empty(),
-                n < 3 || grid[2] - grid[1] < 1e-6,
-                "{grid:?}"
-            );
-            let mut probes: Vec<f64> = Vec::new();
-            for &x in &grid {
-                probes.extend([x, x.next_up(), x.next_down(), x + 1e-7, x - 1e-7]);
-            }
-            for w in grid.windows(2) {
-                for f in [0.1, 0.25, 0.5, 0.75, 0.9] {
-                    probes.push(w[0] + f * (w[1] - w[0]));
+    fn counting_and_bisection_locate_alike() {
+        // Non-uniform grids on both sides of LINEAR_SEARCH_MAX, probed at nodes, between
+        // nodes, outside and with NaN: the interval and fraction are the bisection's.
+        for n in [
+            2usize,
+            3,
+            10,
+            LINEAR_SEARCH_MAX + 1,
+            LINEAR_SEARCH_MAX + 2,
+            90,
+        ] {
+            let grid: Vec<f64> = (0..n).map(|i| (i as f64).powf(1.3) - 2.0).collect();
+            let bisect = |x: f64| {
+                let i = grid[1..n - 1].partition_point(|&g| g <= x);
+                (i, i + 1, (x - grid[i]) / (grid[i + 1] - grid[i]))
+            };
+            let mut x = grid[0] - 1.0;
+            while x < grid[n - 1] + 1.0 {
+                for probe in [x, grid[((x.max(0.0)) as usize).min(n - 1)]] {
+                    let got = locate(&grid, probe);
+                    if probe > grid[0] && probe < grid[n - 1] {
+                        assert_eq!(got, bisect(probe), "n {n} x {probe}");
+                    }
+                    assert!(got.1 == got.0 + 1 || n < 2);
                 }
+                x += 0.37;
             }
-            probes.extend([grid[0] - 1.0, grid[n - 1] + 1.0]);
-            for x in probes {
-                let got = g.locate(x);
-                if x > grid[0] && x < grid[n - 1] {
-                    assert_eq!(
-                        got,
-                        bisect(&grid, x),
-                        "grid of {n} from {} at x {x}",
-                        grid[0]
-                    );
-                } else if x <= grid[0] {
-                    assert_eq!(got, (0, 1, 0.0));
-                } else {
-                    assert_eq!(got, (n - 2, n - 1, 1.0));
-                }
-            }
-            let (i, _, t) = g.locate(f64::NAN);
+            let (i, _, t) = locate(&grid, f64::NAN);
             assert_eq!(i, 0);
             assert!(t.is_nan());
         }
-        // A single node: a constant.
-        assert_eq!(Grid::new(vec![3.0]).locate(7.0), (0, 0, 0.0));
     }
 
     fn err(r: CoreResult<impl std::fmt::Debug>) -> String {
