@@ -57,6 +57,30 @@ pub fn quat_from_slice(w: f64, x: f64, y: f64, z: f64) -> UnitQuaternion<f64> {
     UnitQuaternion::new_unchecked(Quaternion::new(w, x, y, z) * inv_norm)
 }
 
+/// The rotation matrix of the quaternion (w, x, y, z) normalised, i.e. R(q) / |q|^2 from the
+/// quadratic form: one division and no square root (the state's quaternion drifts slightly
+/// from unit norm). The matrix rotates body components into the reference frame (C_IF for
+/// q_IF). This sits at the head of the RHS's longest dependency chain (attitude, canopy
+/// position, canopy air data, canopy loads, riser tension), so its latency counts.
+#[inline]
+pub fn dcm_from_quat(w: f64, x: f64, y: f64, z: f64) -> Matrix3<f64> {
+    let s = 2.0 / (w * w + x * x + y * y + z * z);
+    let (xx, yy, zz) = (x * x * s, y * y * s, z * z * s);
+    let (xy, xz, yz) = (x * y * s, x * z * s, y * z * s);
+    let (wx, wy, wz) = (w * x * s, w * y * s, w * z * s);
+    Matrix3::new(
+        1.0 - (yy + zz),
+        xy - wz,
+        xz + wy,
+        xy + wz,
+        1.0 - (xx + zz),
+        yz - wx,
+        xz - wy,
+        yz + wx,
+        1.0 - (xx + yy),
+    )
+}
+
 /// Time derivative (w, x, y, z) of q_IF for body rates omega (F components), with a gentle
 /// pull back onto the unit sphere so the stored quaternion does not drift in norm.
 pub fn quat_derivative(q: &Quaternion<f64>, omega: &Vector3<f64>) -> Quaternion<f64> {
@@ -132,6 +156,29 @@ mod tests {
     mod approx_eq {
         pub fn close(a: f64, b: f64, tol: f64) -> bool {
             (a - b).abs() <= tol
+        }
+    }
+
+    #[test]
+    fn dcm_from_quat_is_the_normalised_rotation() {
+        // Non-unit quaternions (the integrated state drifts) in every quadrant of attitude.
+        for (i, &(w, x, y, z)) in [
+            (1.0, 0.0, 0.0, 0.0),
+            (0.3, -0.5, 0.7, 0.1),
+            (-0.9, 0.2, 0.05, -0.4),
+            (0.0, 0.0, 0.0, 1.0),
+        ]
+        .iter()
+        .enumerate()
+        {
+            let scale = 1.0 + 1e-3 * (i as f64 - 1.5);
+            let (w, x, y, z) = (w * scale, x * scale, y * scale, z * scale);
+            let want = UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z))
+                .to_rotation_matrix()
+                .into_inner();
+            let got = dcm_from_quat(w, x, y, z);
+            assert!((got - want).abs().max() < 1e-15, "{got} vs {want}");
+            assert!((got * got.transpose() - Matrix3::identity()).abs().max() < 1e-15);
         }
     }
 

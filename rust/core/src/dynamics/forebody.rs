@@ -8,7 +8,7 @@ use crate::aero::{forebody_loads, ForebodyLoads};
 use crate::atmosphere::AtmosphereSample;
 use crate::config::ImpactPoint;
 use crate::dynamics::{EventValues, Loads, Mode, Observation};
-use crate::frames::{euler_from_dcm_if, quat_derivative, quat_from_slice, roll_from_dcm_if};
+use crate::frames::{dcm_from_quat, euler_from_dcm_if, quat_derivative, roll_from_dcm_if};
 use crate::model::{Model, ReleaseState};
 use crate::state::fb;
 
@@ -28,8 +28,7 @@ pub struct Kinematics {
 
 impl Kinematics {
     pub fn from_state<const N: usize>(y: &SVector<f64, N>) -> Kinematics {
-        let q = quat_from_slice(y[fb::QW], y[fb::QX], y[fb::QY], y[fb::QZ]);
-        let c_if = q.to_rotation_matrix().into_inner();
+        let c_if = dcm_from_quat(y[fb::QW], y[fb::QX], y[fb::QY], y[fb::QZ]);
         Kinematics {
             position: Vector3::new(y[fb::X], y[fb::Y], y[fb::Z]),
             velocity: Vector3::new(y[fb::U], y[fb::V], y[fb::W]),

@@ -72,7 +72,7 @@ use crate::dynamics::forebody::{
     event_values, own_loads, write_release_state, write_rigid_body, ForebodyOutputs, Kinematics,
 };
 use crate::dynamics::{CanopyMode, Dynamics, EventValues, Loads, Mode, Observation};
-use crate::frames::{canopy_angles, dcm_pf, quat_derivative, quat_from_slice};
+use crate::frames::{canopy_angles, dcm_from_quat, dcm_pf, quat_derivative};
 use crate::model::{Model, StageModel};
 use crate::state::{fb, twelve, State12};
 
@@ -183,8 +183,7 @@ pub struct CanopyKinematics {
 
 impl CanopyKinematics {
     pub fn from_state(y: &State12) -> CanopyKinematics {
-        let q = quat_from_slice(y[twelve::QW], y[twelve::QX], y[twelve::QY], y[twelve::QZ]);
-        let c_ic = q.to_rotation_matrix().into_inner();
+        let c_ic = dcm_from_quat(y[twelve::QW], y[twelve::QX], y[twelve::QY], y[twelve::QZ]);
         CanopyKinematics {
             position: Vector3::new(y[twelve::X], y[twelve::Y], y[twelve::Z]),
             velocity: Vector3::new(y[twelve::VX], y[twelve::VY], y[twelve::VZ]),
@@ -662,8 +661,12 @@ mod tests {
         set_vec(&mut y, twelve::X, &(r_c + Vector3::new(-0.05, 0.3, -0.2)));
         let v_c = Vector3::new(y[twelve::VX], y[twelve::VY], y[twelve::VZ]);
         set_vec(&mut y, twelve::VX, &(v_c + Vector3::new(-1.5, 2.0, 0.7)));
-        let q = quat_from_slice(y[twelve::QW], y[twelve::QX], y[twelve::QY], y[twelve::QZ])
-            * UnitQuaternion::from_euler_angles(0.4, 0.05, -0.08);
+        let q = crate::frames::quat_from_slice(
+            y[twelve::QW],
+            y[twelve::QX],
+            y[twelve::QY],
+            y[twelve::QZ],
+        ) * UnitQuaternion::from_euler_angles(0.4, 0.05, -0.08);
         y[twelve::QW] = q.w;
         y[twelve::QX] = q.i;
         y[twelve::QY] = q.j;
@@ -763,8 +766,12 @@ mod tests {
         let mut y = dy
             .line_stretch(&Mode::at_release(&dy.model), &forebody_state(&dy), 0)
             .unwrap();
-        let q = quat_from_slice(y[twelve::QW], y[twelve::QX], y[twelve::QY], y[twelve::QZ])
-            * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.3);
+        let q = crate::frames::quat_from_slice(
+            y[twelve::QW],
+            y[twelve::QX],
+            y[twelve::QY],
+            y[twelve::QZ],
+        ) * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.3);
         y[twelve::QW] = q.w;
         y[twelve::QX] = q.i;
         y[twelve::QY] = q.j;
