@@ -173,8 +173,11 @@ impl Atmosphere {
         let z = alt_geometric_m.clamp(MIN_ALTITUDE_M, MAX_ALTITUDE_M);
         let h = geopotential_altitude_m(z);
         let table = anchor_table();
-        // Saturating cast: NaN gives index 0 and then NaN everywhere below.
-        let i = (((h - ANCHOR_H_MIN_M) / ANCHOR_SPACING_M) as usize).min(table.anchors.len() - 1);
+        // Saturating cast: NaN gives index 0 and then NaN everywhere below. A multiply, not a
+        // division (this is on the RHS's critical path): at an exact anchor altitude the
+        // rounding may pick the anchor below, whose expansion holds to its full 20 m.
+        let i = (((h - ANCHOR_H_MIN_M) * (1.0 / ANCHOR_SPACING_M)) as usize)
+            .min(table.anchors.len() - 1);
         let a = &table.anchors[i];
         let c = &table.coeffs[a.layer];
         let dh = h - a.h_m;
@@ -197,10 +200,12 @@ impl Atmosphere {
     #[inline]
     fn finish(&self, t_std_k: f64, p_pa: f64) -> AtmosphereSample {
         let t = t_std_k + self.temperature_offset_k;
+        // 1/(R T) does not wait for the pressure polynomial: it runs beside it.
+        let inv_rt = 1.0 / (R_AIR_J_KG_K * t);
         AtmosphereSample {
             temperature_k: t,
             pressure_pa: p_pa,
-            density_kg_m3: p_pa / (R_AIR_J_KG_K * t),
+            density_kg_m3: p_pa * inv_rt,
             speed_of_sound_mps: (GAMMA_R * t).sqrt(),
         }
     }

@@ -141,7 +141,10 @@ impl NineDof {
                 - w.cross(&w.cross(&rho_vec))
                 - w.cross(&e_dot) * (2.0 * l);
             let b = e * (inv_m_eff + inv_mf) + c_vec.cross(&rho_vec);
-            let tension = (e.dot(&a0) + l * e_dot.norm_squared()) / e.dot(&b);
+            // The reciprocal first: e.b is ready long before a0 (which waits on the canopy's
+            // air data and loads), so the division leaves the critical path.
+            let inv_eb = 1.0 / e.dot(&b);
+            let tension = (e.dot(&a0) + l * e_dot.norm_squared()) * inv_eb;
             let e_ddot = (a0 - b * tension) * (1.0 / l);
 
             dy[nine::G2] = y[nine::G2_DOT];
