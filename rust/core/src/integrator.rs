@@ -127,6 +127,8 @@ const D7: f64 = 69997945.0 / 29380423.0;
 // Step-size control (Hairer's defaults).
 const SAFE: f64 = 0.9;
 const BETA: f64 = 0.04;
+/// Hairer's starting (and post-reset) facold: no memory of a previous error.
+const FACOLD_RESET: f64 = 1e-4;
 const EXPO1: f64 = 0.2 - BETA * 0.75;
 /// 1/fac1: the step shrinks at most by 0.2 ...
 const FACC1: f64 = 1.0 / 0.2;
@@ -232,8 +234,10 @@ pub struct Stepper<const N: usize> {
     h: f64,
     /// Size of the last accepted step (0 before the first).
     last_h: f64,
-    /// Previous error ratio of the PI controller.
-    facold: f64,
+    /// `facold^BETA` of the PI controller (Hairer's facold = the last accepted error, >= 1e-4),
+    /// kept raised to the power: computed when a step is accepted, off the critical path that
+    /// runs from one step's error through the next step size into the next step's stages.
+    facold_beta: f64,
     /// Absolute tolerance per component (DOPRI5).
     atol: SVector<f64, N>,
     counters: Counters,
@@ -280,7 +284,7 @@ impl<const N: usize> Stepper<N> {
             dense_valid: false,
             h,
             last_h: 0.0,
-            facold: 1e-4,
+            facold_beta: FACOLD_RESET.powf(BETA),
             atol: SVector::repeat(match method {
                 Method::Dopri5 { atol, .. } => atol,
                 Method::Rk4 { .. } => 0.0,
@@ -382,7 +386,7 @@ impl<const N: usize> Stepper<N> {
         self.y_prev = y;
         self.f_valid = false;
         self.dense_valid = false;
-        self.facold = 1e-4;
+        self.facold_beta = FACOLD_RESET.powf(BETA);
     }
 
     /// Take one accepted step, never beyond `t_limit` (clipped so that `t == t_limit` exactly
@@ -557,7 +561,7 @@ impl<const N: usize> Stepper<N> {
 
             if err <= 1.0 {
                 // Accepted. Lund stabilisation (PI control).
-                let fac = (fac11 / self.facold.powf(BETA) / SAFE).clamp(FACC2, FACC1);
+                let fac = (fac11 / self.facold_beta / SAFE).clamp(FACC2, FACC1);
                 let mut h_new = h / fac;
                 if rejected {
                     h_new = h_new.min(h);
@@ -566,7 +570,7 @@ impl<const N: usize> Stepper<N> {
                     // A step shortened to hit the limit must not shrink the next one.
                     h_new = h_new.max(h_try);
                 } else {
-                    self.facold = err.max(1e-4);
+                    self.facold_beta = err.max(FACOLD_RESET).powf(BETA);
                 }
                 for i in 0..N {
                     self.dcont[i] = (k1[i] * D1
