@@ -63,7 +63,7 @@ import uuid
 import warnings
 import zipfile
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, ThreadPoolExecutor, wait
 from pathlib import Path
 from typing import Any
 
@@ -894,8 +894,25 @@ class MonteCarlo:
                 on_chunk(done, n)
 
         if executor is None:
-            for start, count in todo:
-                finished(start, run_chunk(*args, start, count, threads, self.integrator))
+            # One chunk ahead: the next chunk flies on a helper thread (the core releases the
+            # GIL) while this thread writes the finished one, so the cores never wait for the
+            # disk (at the default chunk size a 10^6 run writes 1000 parts). Chunks still
+            # finish, and are written, in order.
+            with ThreadPoolExecutor(max_workers=1, thread_name_prefix="chutesim-mc") as ahead:
+                flying: tuple[int, Future[Any]] | None = None
+                try:
+                    for start, count in todo:
+                        nxt = ahead.submit(run_chunk, *args, start, count, threads, self.integrator)
+                        if flying is not None:
+                            finished(flying[0], flying[1].result())
+                        flying = (start, nxt)
+                    if flying is not None:
+                        finished(flying[0], flying[1].result())
+                except BaseException:
+                    # An interrupt or a failed write: drop the chunk in flight (a resume
+                    # re-runs it).
+                    ahead.shutdown(wait=True, cancel_futures=True)
+                    raise
             return ran
 
         limit = max_pending or 16
