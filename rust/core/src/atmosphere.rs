@@ -174,8 +174,11 @@ impl Atmosphere {
         let h = geopotential_altitude_m(z);
         let table = anchor_table();
         // Saturating cast: NaN gives index 0 and then NaN everywhere below. A multiply, not a
-        // division (this is on the RHS's critical path): at an exact anchor altitude the
-        // rounding may pick the anchor below, whose expansion holds to its full 20 m.
+        // division (this is on the RHS's critical path). fl(1/20) > 1/20, so an exact anchor
+        // altitude always picks its own anchor; an altitude an ulp or so below an anchor may
+        // pick that anchor (dh of about -1e-12 m, across a layer base the upper layer's
+        // expansion), which agrees with the exact formula to rounding
+        // (`tests::every_anchor_and_its_neighbours`).
         let i = (((h - ANCHOR_H_MIN_M) * (1.0 / ANCHOR_SPACING_M)) as usize)
             .min(table.anchors.len() - 1);
         let a = &table.anchors[i];
@@ -496,6 +499,63 @@ mod tests {
         let atm = Atmosphere::standard();
         let z = geometric_altitude_m(11_000.0);
         assert!((atm.sample(z).pressure_pa / 22_632.063_973_462_93 - 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn every_anchor_and_its_neighbours() {
+        // The anchor index where it changes: at each anchor and a few ulps either side of it
+        // (the altitude is geometric, so step z; H follows monotonically), and at the clamp
+        // limits. Every sample must agree with the exact formula.
+        fn step(x: f64, up: bool) -> f64 {
+            if x == 0.0 {
+                let tiny = f64::from_bits(1);
+                return if up { tiny } else { -tiny };
+            }
+            let b = x.to_bits();
+            f64::from_bits(if (x > 0.0) == up { b + 1 } else { b - 1 })
+        }
+        let atm = Atmosphere::standard();
+        let table = anchor_table();
+        let check = |z: f64| {
+            let (a, b) = (atm.sample(z), atm.sample_exact(z));
+            assert!(
+                (a.temperature_k / b.temperature_k - 1.0).abs() < 1e-15,
+                "T at z = {z}"
+            );
+            assert!(
+                (a.pressure_pa / b.pressure_pa - 1.0).abs() < 2e-14,
+                "p at z = {z}"
+            );
+        };
+        let (h_lo, h_hi) = (
+            geopotential_altitude_m(MIN_ALTITUDE_M),
+            geopotential_altitude_m(MAX_ALTITUDE_M),
+        );
+        for a in &table.anchors {
+            // Exactly at an anchor the index is that anchor's own (fl(1/20) > 1/20).
+            let i = ((a.h_m - ANCHOR_H_MIN_M) * (1.0 / ANCHOR_SPACING_M)) as usize;
+            assert_eq!(table.anchors[i].h_m, a.h_m);
+            if a.h_m < h_lo || a.h_m > h_hi {
+                continue;
+            }
+            let z0 = geometric_altitude_m(a.h_m);
+            for up in [false, true] {
+                let mut z = z0;
+                for _ in 0..6 {
+                    check(z);
+                    z = step(z, up);
+                }
+            }
+        }
+        for z in [MIN_ALTITUDE_M, MAX_ALTITUDE_M] {
+            let h = geopotential_altitude_m(z);
+            let i = ((h - ANCHOR_H_MIN_M) * (1.0 / ANCHOR_SPACING_M)) as usize;
+            assert!(
+                i < table.anchors.len() && table.anchors[i].h_m <= h,
+                "z = {z}"
+            );
+            check(z);
+        }
     }
 
     #[test]

@@ -48,10 +48,14 @@ fn atan_reduced(t: f64, hi: f64, lo: f64) -> f64 {
     hi + ((t * z * p / q + lo) + t)
 }
 
-/// The angle of the point (x, y) from the positive x axis, in (-pi, pi]: `y.atan2(x)` to
-/// within 1.5 ulp of the result (and 1.2e-16 absolute near zero); NaN in gives NaN out. (Both
-/// arguments infinite give NaN where libm gives an odd multiple of pi/4: the integrator stops
-/// at a non-finite state before any RHS sees one.)
+/// The angle of the point (x, y) from the positive x axis, in [-pi, pi] (-pi for y = -0,
+/// x < 0, as libm): `y.atan2(x)` to within 2 ulp of the result (a relative error of at most
+/// 1.05 `f64::EPSILON`); NaN in gives NaN out. Outside the RHS's range the reduction is not
+/// guarded: both arguments infinite give NaN where libm gives an odd multiple of pi/4,
+/// |x| + |y| overflowing (|y/x| in 0.66..2.41) gives pi/4, and both
+/// arguments within a few subnormal units of zero can take the wrong branch (an error up to
+/// ~1e-10). A non-finite stage state makes the derivative non-finite and the trial is
+/// rejected either way.
 #[inline]
 pub fn atan2(y: f64, x: f64) -> f64 {
     let (ay, ax) = (y.abs(), x.abs());
@@ -80,13 +84,27 @@ pub fn atan2(y: f64, x: f64) -> f64 {
 mod tests {
     use super::*;
 
-    /// Distance in units in the last place of the reference.
+    /// Distance in units in the last place of the reference (the spacing of doubles at
+    /// |want|, not EPSILON |want|, which is up to twice that and would halve the count).
     fn ulps(got: f64, want: f64) -> f64 {
         if got == want {
             return 0.0;
         }
-        let ulp = f64::EPSILON * want.abs().max(f64::MIN_POSITIVE);
+        let a = want.abs();
+        let ulp = if a == 0.0 {
+            f64::from_bits(1)
+        } else {
+            f64::from_bits(a.to_bits() + 1) - a
+        };
         (got - want).abs() / ulp
+    }
+
+    /// |got - want| in units of EPSILON |want| (the relative error the docs quote).
+    fn rel_eps(got: f64, want: f64) -> f64 {
+        if got == want {
+            return 0.0;
+        }
+        (got - want).abs() / (f64::EPSILON * want.abs())
     }
 
     #[test]
@@ -94,14 +112,15 @@ mod tests {
         // Angles swept densely around the circle, at radii over many decades, plus the
         // neighbourhoods of the reduction boundaries where a wrong branch would show.
         let mut worst = (0.0, 0.0, 0.0);
+        let mut worst_rel = 0.0_f64;
         let mut check = |y: f64, x: f64| {
             let (got, want) = (atan2(y, x), y.atan2(x));
             let e = ulps(got, want);
-            let abs = (got - want).abs();
             assert!(
-                e <= 1.5 || abs <= 1.2e-16,
+                e <= 2.0,
                 "atan2({y:e}, {x:e}) = {got:e}, libm {want:e}: {e} ulp"
             );
+            worst_rel = worst_rel.max(rel_eps(got, want));
             if e > worst.0 {
                 worst = (e, y, x);
             }
@@ -128,7 +147,8 @@ mod tests {
             check(t, 1.0);
             check(-t, 3.0);
         }
-        assert!(worst.0 <= 1.5, "worst {worst:?}");
+        assert!(worst.0 <= 2.0, "worst {worst:?}");
+        assert!(worst_rel <= 1.1, "worst relative error {worst_rel} eps");
     }
 
     #[test]
@@ -158,5 +178,19 @@ mod tests {
         assert!(atan2(f64::NAN, 1.0).is_nan());
         assert!(atan2(1.0, f64::NAN).is_nan());
         assert!(atan2(f64::NAN, f64::NAN).is_nan());
+        // One argument infinite: as libm (both infinite is the documented exception).
+        for (y, x) in [
+            (f64::INFINITY, 1.0),
+            (f64::NEG_INFINITY, -1.0),
+            (1.0, f64::INFINITY),
+            (-1.0, f64::NEG_INFINITY),
+            (0.0, f64::NEG_INFINITY),
+        ] {
+            let (got, want) = (atan2(y, x), f64::atan2(y, x));
+            assert!(
+                ulps(got, want) <= 1.0 && got.is_sign_negative() == want.is_sign_negative(),
+                "atan2({y}, {x}) = {got}, libm {want}"
+            );
+        }
     }
 }
