@@ -73,6 +73,10 @@ def test_summary_keys_types_and_reference_bands(traj: Trajectory) -> None:
     assert descent["line_stretch_time_s"] == pytest.approx(5.1)
     assert lifting["peak_axial_g"] == pytest.approx(s["peak_axial_g"])
     assert lifting["peak_riser_force_n"] > descent["peak_riser_force_n"] > 0.0
+    # Work counters: the peak search on the continuous solution is a small part of the RHS
+    # evaluations (each accepted DOPRI5 step takes at least six).
+    assert 0 < s["n_rhs_peaks"] < 0.05 * s["n_rhs"]
+    assert s["n_rhs"] >= 6 * s["n_steps"]
     # Plain JSON.
     back = json.loads(traj.summary_json())
     assert back["impact_speed_mps"] == pytest.approx(s["impact_speed_mps"])

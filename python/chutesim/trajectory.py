@@ -290,8 +290,9 @@ class Trajectory:
     def summary(self) -> dict[str, Any]:
         """The summary as plain Python values: the :data:`SUMMARY_KEYS` (floats, NaN where not
         reached, e.g. impact values of a trajectory that did not impact), ``status``,
-        ``message``, ``model``, ``n_steps``, ``n_rhs`` and ``stages`` (one dict per stage with
-        the :data:`STAGE_KEYS`)."""
+        ``message``, ``model``, ``n_steps``, ``n_rhs`` (every right-hand-side evaluation),
+        ``n_rhs_peaks`` (those of them spent locating peak loads on the continuous solution) and
+        ``stages`` (one dict per stage with the :data:`STAGE_KEYS`)."""
         raw = self._raw_summary
         out: dict[str, Any] = {k: _float(raw.get(k)) for k in SUMMARY_KEYS}
         out["status"] = self.status
@@ -299,6 +300,7 @@ class Trajectory:
         out["model"] = self.model
         out["n_steps"] = int(raw.get("n_steps", 0))
         out["n_rhs"] = int(raw.get("n_rhs", 0))
+        out["n_rhs_peaks"] = int(raw.get("n_rhs_peaks", 0))
         stages = []
         for st in raw.get("stages", []):
             d: dict[str, Any] = {"name": str(st.get("name", ""))}

@@ -44,6 +44,7 @@ pub fn summary<'py>(
     d.set_item("peak_q_pa", s.peak_q_pa)?;
     d.set_item("n_steps", s.n_steps)?;
     d.set_item("n_rhs", s.n_rhs)?;
+    d.set_item("n_rhs_peaks", s.n_rhs_peaks)?;
     let stages = PyList::empty(py);
     for (name, st) in stage_names.iter().zip(&s.stages) {
         stages.append(stage_summary(py, name, st)?)?;
