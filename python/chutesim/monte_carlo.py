@@ -909,8 +909,10 @@ class MonteCarlo:
                     if flying is not None:
                         finished(flying[0], flying[1].result())
                 except BaseException:
-                    # An interrupt or a failed write: drop the chunk in flight (a resume
-                    # re-runs it).
+                    # An interrupt, a raising on_chunk or a failed write: the chunk in flight
+                    # cannot be stopped inside the core, so this waits for it (at most one
+                    # chunk's flight, ~0.4 s at the default size on 2 cores) and drops it
+                    # unwritten (a resume re-runs it).
                     ahead.shutdown(wait=True, cancel_futures=True)
                     raise
             return ran

@@ -43,8 +43,8 @@ pub fn euler_from_dcm_if(c_if: &Matrix3<f64>) -> (f64, f64, f64) {
     (theta, psi, phi)
 }
 
-/// The roll phi alone from C_IF (the same formula as `euler_from_dcm_if`), for the roll
-/// control law on the hot path.
+/// The roll phi alone from C_IF (the formula of `euler_from_dcm_if`, but with the hot path's
+/// atan2 from `fastmath`: within 2 ulp of the reported roll), for the roll control law.
 #[inline]
 pub fn roll_from_dcm_if(c_if: &Matrix3<f64>) -> f64 {
     crate::fastmath::atan2(-c_if[(1, 2)], c_if[(1, 1)])
