@@ -12,6 +12,7 @@ import pytest
 
 import chutesim
 from chutesim import _core
+from chutesim import statistics as st
 from chutesim.dispersions import (
     Dispersion,
     Dispersions,
@@ -621,6 +622,15 @@ def test_run_until_converged(mc: MonteCarlo) -> None:
     assert conv["half_width"] <= 0.15
     assert res.n == conv["n"] == conv["history"][-1]["n"]
     assert [h["n"] for h in conv["history"]] == list(range(40, res.n + 1, 40))
+    # The half width is the exact interval's for the mean and quantiles (t, order statistics).
+    ok = res.column("impact_speed_mps")[res.ok]
+    low, high = st.mean_ci(ok)
+    assert conv["half_width"] == pytest.approx(0.5 * (high - low), rel=1e-12)
+    med = mc.run_until_converged(
+        "impact_speed_mps", statistic="p90", tol=10.0, min_n=40, max_n=40, chunk_size=40
+    )
+    low, high = st.quantile_ci(med.column("impact_speed_mps")[med.ok], 0.9)
+    assert med.convergence["half_width"] == pytest.approx(0.5 * (high - low))  # type: ignore[index]
     # Not reached within max_n.
     res = mc.run_until_converged("apex_alt_m", tol=1e-6, min_n=30, step=30, max_n=60, threads=2)
     assert not res.convergence["converged"] and res.n == 60  # type: ignore[index]

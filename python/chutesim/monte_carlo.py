@@ -676,6 +676,31 @@ _STATISTICS: dict[str, Callable[..., Any]] = {
 }
 
 
+def _half_width(
+    vals: np.ndarray,
+    statistic: str | Callable[..., Any],
+    stat: Callable[..., Any],
+    level: float,
+    n_resamples: int,
+) -> float:
+    """Half width of the ``level`` confidence interval of ``statistic`` over ``vals``: the
+    Student-t interval for ``"mean"``, the exact order-statistic interval for ``"median"`` and
+    ``"p<q>"`` (as :meth:`MonteCarloResult.statistics`), scipy's bootstrap (``n_resamples``,
+    seed 0) for ``"std"`` and callables."""
+    if statistic == "mean":
+        low, high = st.mean_ci(vals, level)
+    elif statistic == "median":
+        low, high = st.quantile_ci(vals, 0.5, level)
+    elif isinstance(statistic, str) and (m := re.fullmatch(r"p(\d+(?:\.\d+)?)", statistic)):
+        q = float(m.group(1)) / 100.0
+        if not 0.0 < q < 1.0:
+            return st.ci_half_width(vals, stat, level, n_resamples, seed=0)
+        low, high = st.quantile_ci(vals, q, level)
+    else:
+        return st.ci_half_width(vals, stat, level, n_resamples, seed=0)
+    return 0.5 * (high - low)
+
+
 def _statistic(statistic: str | Callable[..., Any]) -> Callable[..., Any]:
     if callable(statistic):
         return statistic
@@ -1034,10 +1059,12 @@ class MonteCarlo:
         on_chunk: Callable[[int, int], Any] | None = None,
     ) -> MonteCarloResult:
         """Runs ``min_n`` samples, then ``step`` (default ``chunk_size``) more at a time until
-        the bootstrap confidence interval (``level``) of ``statistic`` (``"mean"``,
-        ``"median"``, ``"std"``, ``"p99"``... or a callable taking ``axis``) of ``output``
-        over the successful samples has a half width <= ``tol`` (absolute) and/or
-        <= ``rel_tol * |statistic|``, or ``max_n`` is reached. The result's
+        the confidence interval (``level``) of ``statistic`` (``"mean"``, ``"median"``,
+        ``"std"``, ``"p99"``... or a callable taking ``axis``) of ``output`` over the
+        successful samples has a half width <= ``tol`` (absolute) and/or
+        <= ``rel_tol * |statistic|``, or ``max_n`` is reached. The interval is Student t for
+        the mean, the exact order-statistic one for the median and percentiles, and scipy's
+        bootstrap (``n_resamples``) for ``"std"`` and callables. The result's
         :attr:`~MonteCarloResult.convergence` holds the history."""
         if tol is None and rel_tol is None:
             raise ValueError("give tol and/or rel_tol")
@@ -1075,7 +1102,7 @@ class MonteCarlo:
                 vals = vals[np.isfinite(vals)]
                 if vals.size >= 2:
                     center = float(stat(vals))
-                    hw = st.ci_half_width(vals, stat, level, n_resamples, seed=0)
+                    hw = _half_width(vals, statistic, stat, level, n_resamples)
                 else:
                     center, hw = math.nan, math.inf
                 limit = math.inf if tol is None else float(tol)
