@@ -691,14 +691,17 @@ def _half_width(
         low, high = st.mean_ci(vals, level)
     elif statistic == "median":
         low, high = st.quantile_ci(vals, 0.5, level)
-    elif isinstance(statistic, str) and (m := re.fullmatch(r"p(\d+(?:\.\d+)?)", statistic)):
-        q = float(m.group(1)) / 100.0
-        if not 0.0 < q < 1.0:
-            return st.ci_half_width(vals, stat, level, n_resamples, seed=0)
-        low, high = st.quantile_ci(vals, q, level)
+    elif (pct := _percentile(statistic)) is not None and 0.0 < pct < 100.0:
+        low, high = st.quantile_ci(vals, pct / 100.0, level)
     else:
         return st.ci_half_width(vals, stat, level, n_resamples, seed=0)
     return 0.5 * (high - low)
+
+
+def _percentile(statistic: str | Callable[..., Any]) -> float | None:
+    """The q of a ``"p<q>"`` statistic name (percent), else None."""
+    m = re.fullmatch(r"p(\d+(?:\.\d+)?)", statistic) if isinstance(statistic, str) else None
+    return float(m.group(1)) if m else None
 
 
 def _statistic(statistic: str | Callable[..., Any]) -> Callable[..., Any]:
@@ -712,9 +715,8 @@ def _statistic(statistic: str | Callable[..., Any]) -> Callable[..., Any]:
             return np.std(v, axis=axis, ddof=1)
 
         return std
-    m = re.fullmatch(r"p(\d+(?:\.\d+)?)", str(statistic))
-    if m:
-        q = float(m.group(1))
+    q = _percentile(statistic)
+    if q is not None:
 
         def pct(v: np.ndarray, axis: int = -1) -> Any:
             return np.percentile(v, q, axis=axis)

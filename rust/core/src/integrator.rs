@@ -235,8 +235,9 @@ pub struct Stepper<const N: usize> {
     /// Size of the last accepted step (0 before the first).
     last_h: f64,
     /// `facold^BETA` of the PI controller (facold = the error of the last accepted step that was
-    /// not shortened to hit a limit, at least 1e-4; 1e-4 after a reset), kept raised to the power: computed when a step is accepted, off the critical path that
-    /// runs from one step's error through the next step size into the next step's stages.
+    /// not shortened to hit a limit, at least 1e-4; 1e-4 after a reset), kept raised to the
+    /// power: computed when a step is accepted, off the critical path that runs from one
+    /// step's error through the next step size into the next step's stages.
     facold_beta: f64,
     /// Absolute tolerance per component (DOPRI5).
     atol: SVector<f64, N>,

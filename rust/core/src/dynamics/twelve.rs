@@ -295,7 +295,8 @@ struct Evaluation {
 
 impl TwelveDof {
     /// `WANT_OBS` is a const parameter so that the RHS path is compiled without any of the
-    /// observation code (and without building the Observation at all).
+    /// observation code (and without building the Observation at all). The blocks test
+    /// `filter(|_| WANT_OBS)`, not only the Option: with the Option alone LLVM kept them.
     fn evaluate<const WANT_OBS: bool>(&self, mode: &Mode, t: f64, y: &State12) -> Evaluation {
         let m = &self.model;
         let fbm = &m.forebody;
