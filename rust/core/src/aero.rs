@@ -124,16 +124,19 @@ pub fn canopy_loads(
     let mach = speed / sound_mps;
     let q = 0.5 * rho * speed * speed;
     let qsf = q * stage.ref_area_m2 * fraction;
-    let ct = stage.ct.eval(mach);
-    // Tangential force along -x_P: it pulls the canopy away from the forebody.
-    let mut force = Vector3::new(-ct * qsf, 0.0, 0.0);
     let (u, v, w) = (v_rel_p.x, v_rel_p.y, v_rel_p.z);
+    let ct = stage.ct.eval(mach) * tangential_factor(u / speed);
+    // Tangential force along -x_P: it pulls the canopy away from the forebody (toward it, in
+    // reversed flow: `tangential_factor` < 0).
+    let mut force = Vector3::new(-ct * qsf, 0.0, 0.0);
     let alpha = match stage.normal_force {
         CanopyNormalForce::Axisymmetric { cn_alpha_per_rad } => {
             let lateral = (v * v + w * w).sqrt();
             let alpha_total = atan2(lateral, u);
             if lateral > 1e-12 * speed {
-                let n = -cn_alpha_per_rad * alpha_total * qsf / lateral;
+                // Symmetric about 90 deg: no normal force in axial flow from either side.
+                let alpha_n = alpha_total.min(std::f64::consts::PI - alpha_total);
+                let n = -cn_alpha_per_rad * alpha_n * qsf / lateral;
                 force.y = n * v;
                 force.z = n * w;
             }
@@ -159,6 +162,33 @@ pub fn canopy_loads(
         mach,
         q_pa: q,
         drag_area_m2: ct * stage.ref_area_m2 * fraction,
+    }
+}
+
+/// cos of the total angle of attack up to which the canopy's tangential coefficient is its
+/// tabulated CT (60 deg: beyond the swing of a stable canopy, and beyond the notional flights,
+/// which stay below 36 deg, so their results do not change).
+pub const CT_FULL_COS_ALPHA: f64 = 0.5;
+/// Tangential coefficient in flow from behind (alpha = 180 deg) over CT at alpha = 0: the
+/// hollow hemisphere's drag with its convex side to the flow over its concave side,
+/// 0.38 / 1.42 (the values usually quoted from Hoerner, Fluid-Dynamic Drag, 1965, ch. 3).
+pub const CT_REVERSED_RATIO: f64 = 0.38 / 1.42;
+
+/// Share of the tabulated CT that acts along -x_P at a total angle of attack alpha, from
+/// `cos_alpha` = u / V: 1 up to 60 deg, falling smoothly (a C1 smoothstep in cos alpha) to 0
+/// broadside (90 deg) and reversing to -`CT_REVERSED_RATIO` in flow from behind (180 deg).
+/// It has the sign of cos alpha, so the tangential force never does positive work on the
+/// canopy relative to the air: -CT f(cos a) q S u <= 0 for every alpha (docs/model.md §6).
+#[inline(always)]
+pub fn tangential_factor(cos_alpha: f64) -> f64 {
+    if cos_alpha >= CT_FULL_COS_ALPHA {
+        return 1.0;
+    }
+    let smoothstep = |s: f64| s * s * (3.0 - 2.0 * s);
+    if cos_alpha >= 0.0 {
+        smoothstep(cos_alpha / CT_FULL_COS_ALPHA)
+    } else {
+        -CT_REVERSED_RATIO * smoothstep((-cos_alpha).min(1.0))
     }
 }
 
