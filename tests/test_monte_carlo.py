@@ -482,6 +482,7 @@ _STATISTICS_KEYS = {
     "n_ok",
     "n_failed",
     "failed_by_status",
+    "warnings",
     "seed",
     "aim_m",
     "cep50_m",
@@ -553,6 +554,7 @@ def _synthetic(reference: MonteCarloResult, n: int, seed: int = 0) -> MonteCarlo
     status[rng.integers(0, n, 50)] = STATUS_NAMES.index("time_limit")
     cols["status"] = status
     cols["n_steps"] = reference["n_steps"][rows]
+    cols["warning_flags"] = reference["warning_flags"][rows]
     cols["message"] = np.where(status == 0, "", "time limit").astype(object)
     for name in reference.input_names + reference.output_names:
         v = reference[name][rows]

@@ -108,6 +108,8 @@ def _parse_config_rs() -> dict[str, Any]:
         fname, rtype, body = m.groups()
         if rtype == "f64":
             fns[fname] = float(body.replace("_", ""))
+        elif rtype == "u64":
+            fns[fname] = int(body.replace("_", ""))
         elif rtype == "String":
             sm = re.fullmatch(r'"(.*)"\.to_string\(\)', body)
             if sm:
@@ -157,6 +159,8 @@ def _check_against_rust(value: Any, rtype: str, path: str) -> None:
         assert isinstance(value, float) and not isinstance(value, bool), (path, value)
     elif rtype == "String":
         assert isinstance(value, str), path
+    elif rtype == "u64":
+        assert isinstance(value, int) and not isinstance(value, bool) and value >= 0, path
     elif rtype == "bool":
         assert isinstance(value, bool), path
     elif rtype in RUST["structs"]:

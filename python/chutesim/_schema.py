@@ -51,6 +51,7 @@ _RULES: dict[str, tuple[Callable[[float], bool], str]] = {
     "[-80,80]": (lambda v: -80.0 <= v <= 80.0, "must be in [-80, 80] deg"),
     "[-90,90]": (lambda v: -90.0 <= v <= 90.0, "must be in [-90, 90] deg"),
     "[0,180]": (lambda v: 0.0 <= v <= 180.0, "must be in [0, 180] deg"),
+    "[1,180]": (lambda v: 1.0 <= v <= 180.0, "must be within [1, 180] deg"),
 }
 
 
@@ -119,6 +120,26 @@ class BoolT(FieldType):
         if not isinstance(value, (bool, np.bool_)):
             raise err.invalid(name, value, "must be true or false")
         return bool(value)
+
+
+class IntT(FieldType):
+    """A whole number >= ``low`` (floats with an integral value are accepted)."""
+
+    def __init__(self, low: int = 0) -> None:
+        self.low = low
+
+    def coerce(self, value: Any, name: str, err: type[ScenarioError]) -> int:
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+            raise err.invalid(name, value, "must be a whole number")
+        if isinstance(value, numbers.Integral):
+            v = int(value)
+        elif math.isfinite(float(value)) and float(value).is_integer():
+            v = int(float(value))
+        else:
+            raise err.invalid(name, value, "must be a whole number")
+        if v < self.low or v >= 2**63:
+            raise err.invalid(name, v, f"must be a whole number in [{self.low}, 2^63)")
+        return v
 
 
 class ArrayT(FieldType):

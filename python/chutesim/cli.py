@@ -190,6 +190,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     traj = _simulate(args, scenario)
     if args.json:
         print(traj.summary_json())
+        # The text report lists the warnings; beside JSON they go to stderr.
+        for w in traj.summary()["warnings"]:
+            print(f"{PROG}: warning: {w}", file=sys.stderr)
     else:
         print(traj.report())
     if args.csv is not None:

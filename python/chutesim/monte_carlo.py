@@ -77,6 +77,7 @@ from .scenario import Scenario
 
 __all__ = [
     "STATUS_NAMES",
+    "WARNING_CODES",
     "MonteCarlo",
     "MonteCarloResult",
     "load_results",
@@ -85,12 +86,14 @@ __all__ = [
 
 #: Trajectory status names by code (``status`` column).
 STATUS_NAMES: tuple[str, ...] = tuple(_core.status_names())
+#: Warning codes by flag bit of the ``warning_flags`` column.
+WARNING_CODES: tuple[str, ...] = tuple(_core.warning_names())
 
 #: Version of the result file layout (in the manifest).
 FORMAT_VERSION = 1
 
 _EMPTY_SET = '{"version":1,"dispersions":[]}'
-_META_COLUMNS = ("index", "status", "message", "n_steps")
+_META_COLUMNS = ("index", "status", "message", "n_steps", "warning_flags")
 _CHUNK_RE = re.compile(r"^chunk-(\d{12})-(\d{9})\.(parquet|npz)$")
 _FORMATS = ("parquet", "npz")
 
@@ -145,6 +148,7 @@ def _columns_from_raw(raw: Mapping[str, Any]) -> dict[str, Any]:
         "status": np.asarray(raw["status"], dtype=np.uint8),
         "message": np.array(raw["message"], dtype=object),
         "n_steps": np.asarray(raw["n_steps"]).astype(np.int64),
+        "warning_flags": np.asarray(raw["warning_flags"]).astype(np.int64),
     }
     if cols["message"].shape != cols["index"].shape:  # an empty list gives shape (0,) anyway
         cols["message"] = np.empty(len(cols["index"]), dtype=object)
@@ -1277,6 +1281,18 @@ class MonteCarloResult:
         """Failed samples per status name (statuses other than ``impact``)."""
         return {k: v for k, v in self.status_counts().items() if k != "impact"}
 
+    def warnings_by_code(self) -> dict[str, int]:
+        """Samples (of all, ok or not) with each warning code (``WARNING_CODES``; codes no
+        sample had are left out). Warnings do not make a sample fail: a ``table_clamped``
+        sample is in the statistics, counted here."""
+        # Read, not cached: the statistics pass holds one column at a time.
+        flags = self._peek("warning_flags").astype(np.int64)
+        return {
+            code: int(np.count_nonzero(flags & (1 << bit)))
+            for bit, code in enumerate(WARNING_CODES)
+            if np.any(flags & (1 << bit))
+        }
+
     def failures(self, limit: int | None = 20) -> list[tuple[int, str, str]]:
         """(index, status, message) of failed samples (the first ``limit``)."""
         bad = np.flatnonzero(~self.ok)
@@ -1335,7 +1351,8 @@ class MonteCarloResult:
         n_resamples: int | None = None,
     ) -> dict[str, Any]:
         """Statistics of the successful samples: ``n``, ``n_ok``, ``n_failed``,
-        ``failed_by_status``; ``cep50_m`` / ``cep90_m`` (about the mean impact),
+        ``failed_by_status``, ``warnings`` (samples with each warning code, all samples;
+        :meth:`warnings_by_code`); ``cep50_m`` / ``cep90_m`` (about the mean impact),
         ``cep50_aim_m`` / ``cep90_aim_m`` and ``mean_miss_m`` (about the aim point = the
         nominal impact), ``cep50_ci_m`` (``level`` confidence interval of CEP50: the exact
         distribution-free order-statistic interval of the median radial miss,
@@ -1360,6 +1377,7 @@ class MonteCarloResult:
             "n_ok": self.n - self.n_failed,
             "n_failed": self.n_failed,
             "failed_by_status": self.failed_by_status(),
+            "warnings": self.warnings_by_code(),
             "seed": self.seed,
             "aim_m": list(self.aim) if self.aim else None,
         }

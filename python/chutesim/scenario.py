@@ -36,6 +36,7 @@ from ._schema import (
     BoolT,
     FloatArray,
     FloatT,
+    IntT,
     Node,
     NodeT,
     SeqT,
@@ -552,11 +553,15 @@ class Event(Node):
 
 @dataclass(frozen=True, eq=False)
 class End(Node):
-    """When a trajectory ends (besides a failure): ground impact, time limit, canopy swing."""
+    """When a trajectory ends (besides a failure): ground impact, time limit, canopy swing, a
+    canopy in reversed flow, the step budget, the energy audit (docs/model.md)."""
 
     t_max_s: float = fld(FloatT(">0"), 120.0)
     impact_point: str = fld(StrT(choices=("cm", "nose")), "cm")
     max_canopy_swing_deg: float = fld(FloatT("[1,89.9]"), 85.0)
+    max_canopy_alpha_deg: float = fld(FloatT("[1,180]"), 90.0)
+    max_steps: int = fld(IntT(low=1), 200_000)
+    energy_tolerance: float = fld(FloatT(">=0"), 1e-3)
 
 
 # ---------------------------------------------------------------------------------------------

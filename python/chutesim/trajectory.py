@@ -27,12 +27,17 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from . import _core
+
 if TYPE_CHECKING:  # pragma: no cover
     import pandas  # type: ignore[import-untyped,unused-ignore]
 
     from .scenario import Scenario
 
-__all__ = ["FiredEvent", "Trajectory", "SUMMARY_KEYS", "STAGE_KEYS"]
+__all__ = ["FiredEvent", "Trajectory", "SUMMARY_KEYS", "STAGE_KEYS", "WARNING_CODES"]
+
+#: Warning codes by flag bit (bit k of a ``warning_flags`` value is code k).
+WARNING_CODES: tuple[str, ...] = tuple(_core.warning_names())
 
 #: Scalar keys of :meth:`Trajectory.summary` (besides ``stages``), in display order.
 SUMMARY_KEYS: tuple[str, ...] = (
@@ -291,7 +296,10 @@ class Trajectory:
         """The summary as plain Python values: the :data:`SUMMARY_KEYS` (floats, NaN where not
         reached, e.g. impact values of a trajectory that did not impact), ``status``,
         ``message``, ``model``, ``n_steps``, ``n_rhs`` (every right-hand-side evaluation),
-        ``n_rhs_peaks`` (those of them spent locating peak loads on the continuous solution) and
+        ``n_rhs_peaks`` (those of them spent locating peak loads on the continuous solution),
+        ``warnings`` (a list of strings, each starting with a stable code such as
+        ``table_clamped:``; see :data:`WARNING_CODES`), ``warning_flags`` (their bits),
+        ``energy_rise`` (the energy audit's largest rise over its stretch's energy) and
         ``stages`` (one dict per stage with the :data:`STAGE_KEYS`)."""
         raw = self._raw_summary
         out: dict[str, Any] = {k: _float(raw.get(k)) for k in SUMMARY_KEYS}
@@ -301,6 +309,9 @@ class Trajectory:
         out["n_steps"] = int(raw.get("n_steps", 0))
         out["n_rhs"] = int(raw.get("n_rhs", 0))
         out["n_rhs_peaks"] = int(raw.get("n_rhs_peaks", 0))
+        out["warnings"] = [str(w) for w in raw.get("warnings", [])]
+        out["warning_flags"] = int(raw.get("warning_flags", 0))
+        out["energy_rise"] = _float(raw.get("energy_rise"))
         stages = []
         for st in raw.get("stages", []):
             d: dict[str, Any] = {"name": str(st.get("name", ""))}
@@ -400,9 +411,11 @@ class Trajectory:
             detail = f"h={opts['h']:g} s"
         head = f"chutesim trajectory {self.name!r}: {self.model}, {method}"
         head += f" ({detail})" if detail else ""
-        return "\n".join(
-            [head, "", "Events", self.event_table(), "", "Summary", self.summary_text()]
-        )
+        parts = [head, "", "Events", self.event_table(), "", "Summary", self.summary_text()]
+        warnings = self.summary()["warnings"]
+        if warnings:
+            parts += ["", f"Warnings ({len(warnings)})", *(f"  {w}" for w in warnings)]
+        return "\n".join(parts)
 
     def __str__(self) -> str:
         return self.report()

@@ -385,6 +385,17 @@ impl Gravity {
         })
     }
 
+    /// Gravitational potential per unit mass at altitude `alt_m`, relative to altitude 0,
+    /// J/kg (g h, or mu/R - mu/(R + h)).
+    pub fn potential_j_per_kg(&self, alt_m: f64) -> f64 {
+        match *self {
+            Gravity::Constant { g_mps2 } => g_mps2 * alt_m,
+            Gravity::InverseSquare { mu_m3_s2, radius_m } => {
+                mu_m3_s2 * alt_m / (radius_m * (radius_m + alt_m))
+            }
+        }
+    }
+
     /// Magnitude of the gravitational acceleration at altitude `alt_m` (m), m/s².
     #[inline]
     pub fn accel_mps2(&self, alt_m: f64) -> f64 {

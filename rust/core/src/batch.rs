@@ -111,6 +111,8 @@ pub struct BatchResult {
     /// Empty for a sample that reached the ground.
     pub message: Vec<String>,
     pub n_steps: Vec<u64>,
+    /// Each sample's warning flag bits (`audit::WarningCode::bit`).
+    pub warning_flags: Vec<u32>,
     pub input_names: Vec<String>,
     /// `inputs[k][i]`: dispersion k of sample start + i.
     pub inputs: Vec<Vec<f64>>,
@@ -134,6 +136,7 @@ pub struct SampleRow {
     pub status: Status,
     pub message: String,
     pub n_steps: u64,
+    pub warning_flags: u32,
     pub inputs: Vec<f64>,
     pub outputs: Vec<f64>,
 }
@@ -143,6 +146,7 @@ fn failed(status: Status, message: String, inputs: Vec<f64>, n_out: usize) -> Sa
         status,
         message,
         n_steps: 0,
+        warning_flags: 0,
         inputs,
         outputs: vec![f64::NAN; n_out],
     }
@@ -207,6 +211,7 @@ pub fn run_sample(
             result.message
         },
         n_steps: result.summary.n_steps,
+        warning_flags: result.summary.warning_flags(),
         inputs,
         outputs,
     }
@@ -275,6 +280,7 @@ pub fn run_batch(
         status: Vec::with_capacity(n),
         message: Vec::with_capacity(n),
         n_steps: Vec::with_capacity(n),
+        warning_flags: Vec::with_capacity(n),
         inputs: vec![Vec::with_capacity(n); input_names.len()],
         outputs: vec![Vec::with_capacity(n); output_names.len()],
         input_names,
@@ -284,6 +290,7 @@ pub fn run_batch(
         out.status.push(row.status as u8);
         out.message.push(row.message);
         out.n_steps.push(row.n_steps);
+        out.warning_flags.push(row.warning_flags);
         for (col, v) in out.inputs.iter_mut().zip(row.inputs) {
             col.push(v);
         }

@@ -432,6 +432,19 @@ pub struct EndConfig {
     /// Canopy swing beyond this angle from trailing ends the run (gamma_1 -> 0 is singular).
     #[serde(default = "default_max_swing")]
     pub max_canopy_swing_deg: f64,
+    /// A canopy whose total angle of attack (between its axis and its own relative wind)
+    /// exceeds this ends the run as `canopy_reversed` (past 90 deg the air meets the canopy
+    /// from behind).
+    #[serde(default = "default_max_canopy_alpha")]
+    pub max_canopy_alpha_deg: f64,
+    /// Step budget: a run that needs more accepted integrator steps ends as `step_limit`.
+    #[serde(default = "default_max_steps")]
+    pub max_steps: u64,
+    /// Energy audit: a rise of the mechanical energy relative to the air, beyond what the
+    /// modelled sources can supply, by more than this fraction of the stretch's largest
+    /// energy ends the run as `energy_gain` (0 switches the audit off).
+    #[serde(default = "default_energy_tolerance")]
+    pub energy_tolerance: f64,
 }
 
 impl Default for EndConfig {
@@ -440,6 +453,9 @@ impl Default for EndConfig {
             t_max_s: default_t_max(),
             impact_point: ImpactPoint::Cm,
             max_canopy_swing_deg: default_max_swing(),
+            max_canopy_alpha_deg: default_max_canopy_alpha(),
+            max_steps: default_max_steps(),
+            energy_tolerance: default_energy_tolerance(),
         }
     }
 }
@@ -449,6 +465,15 @@ fn default_t_max() -> f64 {
 }
 fn default_max_swing() -> f64 {
     85.0
+}
+fn default_max_canopy_alpha() -> f64 {
+    90.0
+}
+fn default_max_steps() -> u64 {
+    200_000
+}
+fn default_energy_tolerance() -> f64 {
+    1e-3
 }
 
 impl ScenarioConfig {

@@ -5,6 +5,7 @@
 
 pub mod aero;
 pub mod atmosphere;
+pub mod audit;
 pub mod batch;
 pub mod config;
 pub mod dispersion;

@@ -5,6 +5,7 @@
 
 use nalgebra::SVector;
 
+use crate::audit::{warning_flags, ClampRecord, EnergyAudit, Warning};
 use crate::config::ModelKind;
 use crate::dynamics::{CanopyMode, Dynamics, EventValues, Loads, Mode, Observation};
 use crate::error::{CoreError, CoreResult};
@@ -70,10 +71,18 @@ pub enum Status {
     IntegratorFailure = 4,
     StageConflict = 5,
     InvalidInput = 6,
+    /// The canopy's total angle of attack passed `end.max_canopy_alpha_deg`.
+    CanopyReversed = 7,
+    /// The ground was reached before a declared line stretch fired.
+    EarlyImpact = 8,
+    /// The energy audit found energy that no modelled source supplies.
+    EnergyGain = 9,
+    /// More than `end.max_steps` integrator steps.
+    StepLimit = 10,
 }
 
 impl Status {
-    pub const ALL: [Status; 7] = [
+    pub const ALL: [Status; 11] = [
         Status::Impact,
         Status::TimeLimit,
         Status::CanopySwingLimit,
@@ -81,6 +90,10 @@ impl Status {
         Status::IntegratorFailure,
         Status::StageConflict,
         Status::InvalidInput,
+        Status::CanopyReversed,
+        Status::EarlyImpact,
+        Status::EnergyGain,
+        Status::StepLimit,
     ];
     pub fn name(self) -> &'static str {
         match self {
@@ -91,6 +104,10 @@ impl Status {
             Status::IntegratorFailure => "integrator_failure",
             Status::StageConflict => "stage_conflict",
             Status::InvalidInput => "invalid_input",
+            Status::CanopyReversed => "canopy_reversed",
+            Status::EarlyImpact => "early_impact",
+            Status::EnergyGain => "energy_gain",
+            Status::StepLimit => "step_limit",
         }
     }
     pub fn is_ok(self) -> bool {
@@ -154,10 +171,22 @@ pub struct Summary {
     pub n_steps: u64,
     /// RHS evaluations: the integrator's plus `n_rhs_peaks`.
     pub n_rhs: u64,
-    /// RHS evaluations spent locating peaks on the continuous solution
-    /// ([`SimOptions::refine_peaks`]): the searches, and the loads just before each
-    /// state-triggered event (impact included).
+    /// RHS evaluations beyond the integrator's: the loads just before each state-triggered
+    /// event (impact included; they also feed the table record and the energy audit), and the
+    /// searches locating peaks on the continuous solution ([`SimOptions::refine_peaks`]).
     pub n_rhs_peaks: u64,
+    /// Warnings (each starts with its code, `audit::WarningCode`): the scenario's own, and
+    /// every table lookup outside its grid.
+    pub warnings: Vec<Warning>,
+    /// The energy audit's largest rise, over its stretch's energy (0 if it never rose).
+    pub energy_rise: f64,
+}
+
+impl Summary {
+    /// The flag bits of the warnings (`audit::WarningCode::bit`).
+    pub fn warning_flags(&self) -> u32 {
+        warning_flags(&self.warnings)
+    }
 }
 
 /// Output samples: time, observation and the raw state at each.
@@ -246,6 +275,7 @@ fn peak_tol_s(t: f64) -> f64 {
 enum Crossing {
     Impact,
     SwingLimit,
+    CanopyReversed,
     User(usize),
 }
 
@@ -294,6 +324,8 @@ struct Runner<'a, const N: usize, D: Dynamics<N>> {
     /// The stepper right after the step that ended at `raised_t` (its dense output), when
     /// `raised != 0`.
     snap: Option<Stepper<N>>,
+    audit: EnergyAudit,
+    clamps: ClampRecord,
 }
 
 impl<'a, const N: usize, D: Dynamics<N>> Runner<'a, N, D> {
@@ -631,6 +663,8 @@ impl<'a, const N: usize, D: Dynamics<N>> Runner<'a, N, D> {
             }
         };
         let y_new = self.apply(action, t, y)?;
+        self.audit
+            .restart(t, self.dynamics.energy(&self.mode, t, &y_new));
         let kind = action_kind(self.model, action);
         let obs = self.push_event(name, kind, t, &y_new);
         self.record(t, &y_new, obs);
@@ -666,10 +700,9 @@ impl<'a, const N: usize, D: Dynamics<N>> Runner<'a, N, D> {
         out.clear();
         out.push((Crossing::Impact, self.value_of(Crossing::Impact, ev)));
         if self.mode.canopy.is_some() {
-            out.push((
-                Crossing::SwingLimit,
-                self.value_of(Crossing::SwingLimit, ev),
-            ));
+            for c in [Crossing::SwingLimit, Crossing::CanopyReversed] {
+                out.push((c, self.value_of(c, ev)));
+            }
         }
         for (i, e) in self.model.events.iter().enumerate() {
             if self.fired_at[i].is_none() && matches!(e.trigger, Trigger::Crossing { .. }) {
@@ -682,6 +715,7 @@ impl<'a, const N: usize, D: Dynamics<N>> Runner<'a, N, D> {
         match c {
             Crossing::Impact => ev.impact_alt_m,
             Crossing::SwingLimit => self.model.max_swing_sin2 - ev.swing_sin2,
+            Crossing::CanopyReversed => ev.canopy_cos_alpha - self.model.max_canopy_alpha_cos,
             Crossing::User(i) => match self.model.events[i].trigger {
                 Trigger::Crossing {
                     quantity,
@@ -742,6 +776,8 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
             n_steps: 0,
             n_rhs: 0,
             n_rhs_peaks: 0,
+            warnings: model.warnings.clone(),
+            energy_rise: 0.0,
         },
         recording,
         next_out_index: 0,
@@ -750,6 +786,12 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
         raised_loads: Loads::default(),
         raised_on_kink: false,
         snap: None,
+        audit: EnergyAudit::new(
+            model.energy_tolerance,
+            0.0,
+            dynamics.energy(&Mode::at_release(model), 0.0, &y0),
+        ),
+        clamps: ClampRecord::new(model),
     };
 
     let mut y = y0;
@@ -768,10 +810,11 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
         let mut ev = dynamics.event_values(&run.mode, &y);
         run.crossing_values(&ev, &mut crossings);
         loop {
-            if run.summary.n_steps >= opts.max_steps {
+            let max_steps = model.max_steps.min(opts.max_steps);
+            if run.summary.n_steps >= max_steps {
                 break 'flight (
-                    Status::IntegratorFailure,
-                    format!("more than {} steps", opts.max_steps),
+                    Status::StepLimit,
+                    format!("more than {max_steps} integrator steps (end.max_steps)"),
                 );
             }
             let deadline = run.next_deadline(t);
@@ -842,11 +885,18 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
                     run.record_grid(&stepper, tc);
                     let yc = stepper.dense(tc);
                     t = tc;
+                    // The loads just before the event end this stretch's samples (and may
+                    // close a peak bracket opened at t0).
+                    let loads = dynamics.derivative_with_loads(&run.mode, tc, &yc).1;
+                    run.summary.n_rhs_peaks += 1;
                     if opts.refine_peaks {
-                        // The loads just before the event end this stretch's samples (and may
-                        // close a peak bracket opened at t0).
-                        let loads = dynamics.derivative_with_loads(&run.mode, tc, &yc).1;
-                        run.summary.n_rhs_peaks += 1 + run.track_step_end(&stepper, tc, &loads);
+                        run.summary.n_rhs_peaks += run.track_step_end(&stepper, tc, &loads);
+                    }
+                    let stage = run.mode.canopy.map(|cm| cm.stage);
+                    run.clamps.observe(model, stage, tc - t0, &loads);
+                    if let Err(m) = run.audit.advance(tc, dynamics.energy(&run.mode, tc, &yc)) {
+                        y = yc;
+                        break 'flight (Status::EnergyGain, m);
                     }
                     match c {
                         Crossing::Impact => {
@@ -864,7 +914,54 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
                             s.impact_psi_deg = obs.euler_rad[1].to_degrees();
                             s.impact_phi_deg = obs.euler_rad[2].to_degrees();
                             s.impact_alpha_total_deg = obs.alpha_total_rad.to_degrees();
+                            let unfired = |stretch_only: bool| -> Vec<&str> {
+                                model
+                                    .events
+                                    .iter()
+                                    .zip(&run.fired_at)
+                                    .filter(|(e, fired)| {
+                                        fired.is_none()
+                                            && (!stretch_only
+                                                || matches!(e.action, Action::LineStretch(_)))
+                                    })
+                                    .map(|(e, _)| e.name.as_str())
+                                    .collect()
+                            };
+                            if !unfired(true).is_empty() {
+                                break 'flight (
+                                    Status::EarlyImpact,
+                                    format!(
+                                        "impact at t = {tc:.4} s before a declared line stretch \
+                                         fired; events that did not fire: {}",
+                                        unfired(false).join(", ")
+                                    ),
+                                );
+                            }
                             break 'flight (Status::Impact, String::new());
+                        }
+                        Crossing::CanopyReversed => {
+                            y = yc;
+                            let obs = run.push_event(
+                                "canopy_reversed".into(),
+                                "canopy_reversed".into(),
+                                tc,
+                                &yc,
+                            );
+                            run.record(tc, &yc, obs);
+                            let cos_alpha = dynamics.event_values(&run.mode, &yc).canopy_cos_alpha;
+                            let stage = run
+                                .mode
+                                .canopy
+                                .map_or("", |cm| model.stages[cm.stage].name.as_str());
+                            break 'flight (
+                                Status::CanopyReversed,
+                                format!(
+                                    "canopy `{stage}` reached a total angle of attack of {:.1} \
+                                     deg at t = {tc:.4} s, past end.max_canopy_alpha_deg (the \
+                                     air meets the canopy from behind)",
+                                    cos_alpha.clamp(-1.0, 1.0).acos().to_degrees()
+                                ),
+                            );
                         }
                         Crossing::SwingLimit => {
                             y = yc; // the end sample below is at (tc, yc)
@@ -912,6 +1009,11 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
                         _ => dynamics.derivative_with_loads(&run.mode, t1, &y1).1,
                     };
                     run.summary.n_rhs_peaks += run.track_step_end(&stepper, t1, &loads);
+                    let stage = run.mode.canopy.map(|cm| cm.stage);
+                    run.clamps.observe(model, stage, t1 - t0, &loads);
+                    if let Err(m) = run.audit.advance(t1, dynamics.energy(&run.mode, t1, &y1)) {
+                        break 'flight (Status::EnergyGain, m);
+                    }
                     if run.opts.output == OutputMode::Steps {
                         let obs = dynamics.observe(&run.mode, t1, &y1);
                         run.record(t1, &y1, obs);
@@ -941,9 +1043,9 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
             }
         }
     };
-    if status != Status::Impact {
+    if !matches!(status, Status::Impact | Status::EarlyImpact) {
         let obs = run.observe_and_track(t, &y);
-        if !matches!(status, Status::CanopySwingLimit) {
+        if !matches!(status, Status::CanopySwingLimit | Status::CanopyReversed) {
             run.push_event(status.name().into(), status.name().into(), t, &y);
             run.record(t, &y, obs);
         }
@@ -951,6 +1053,8 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
     let c = stepper.counters();
     run.summary.n_rhs = c.n_rhs + run.summary.n_rhs_peaks;
     run.summary.end_time_s = t;
+    run.summary.warnings.extend(run.clamps.warnings());
+    run.summary.energy_rise = run.audit.worst_rise;
     Ok(SimResult {
         status,
         message,

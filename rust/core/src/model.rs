@@ -46,6 +46,14 @@ impl Environment {
     pub fn gravity_mps2(&self, alt_agl_m: f64) -> f64 {
         self.gravity.accel_mps2(alt_agl_m + self.ground_msl_m)
     }
+    /// Gravitational potential energy per kg at an altitude above ground, relative to the
+    /// ground, J/kg.
+    #[inline]
+    pub fn potential_j_per_kg(&self, alt_agl_m: f64) -> f64 {
+        let g = self.gravity;
+        g.potential_j_per_kg(alt_agl_m + self.ground_msl_m)
+            - g.potential_j_per_kg(self.ground_msl_m)
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -248,6 +256,14 @@ pub struct Model {
     pub impact_point: ImpactPoint,
     /// sin^2 of the largest canopy swing from trailing before the run ends.
     pub max_swing_sin2: f64,
+    /// cos of the largest canopy total angle of attack before the run ends (`canopy_reversed`).
+    pub max_canopy_alpha_cos: f64,
+    /// Step budget (`step_limit`).
+    pub max_steps: u64,
+    /// The energy audit's tolerance (`audit::EnergyAudit`; 0: off).
+    pub energy_tolerance: f64,
+    /// Warnings about the scenario itself (`audit::scenario_warnings`).
+    pub warnings: Vec<crate::audit::Warning>,
 }
 
 impl Model {
@@ -292,6 +308,18 @@ impl Model {
                 "must be within [1, 89.9] deg (90 deg is the singular gamma1 = 0)",
             ));
         }
+        let max_alpha = finite("end.max_canopy_alpha_deg", end.max_canopy_alpha_deg)?;
+        if !(1.0..=180.0).contains(&max_alpha) {
+            return Err(CoreError::value(
+                "end.max_canopy_alpha_deg",
+                max_alpha,
+                "must be within [1, 180] deg",
+            ));
+        }
+        if end.max_steps == 0 {
+            return Err(CoreError::value("end.max_steps", 0, "must be >= 1"));
+        }
+        let energy_tolerance = non_negative("end.energy_tolerance", end.energy_tolerance)?;
         if release.position_m.z >= 0.0 {
             return Err(CoreError::value(
                 "release.alt_m",
@@ -299,7 +327,7 @@ impl Model {
                 "must be above the ground (> 0)",
             ));
         }
-        Ok(Model {
+        let mut model = Model {
             kind: cfg.model,
             env,
             forebody,
@@ -310,7 +338,13 @@ impl Model {
             t_max_s,
             impact_point: end.impact_point,
             max_swing_sin2: swing.to_radians().sin().powi(2),
-        })
+            max_canopy_alpha_cos: max_alpha.to_radians().cos(),
+            max_steps: end.max_steps,
+            energy_tolerance,
+            warnings: Vec::new(),
+        };
+        model.warnings = crate::audit::scenario_warnings(&model);
+        Ok(model)
     }
 }
 
@@ -814,7 +848,16 @@ fn compile_events(cfg: &ScenarioConfig) -> CoreResult<Vec<Event>> {
         let action = match &e.action {
             ActionConfig::LineStretch { stage: s } => Action::LineStretch(stage(s)?),
             ActionConfig::Release { stage: s } => Action::Release(stage(s)?),
-            ActionConfig::Disreef { stage: s } => Action::Disreef(stage(s)?),
+            ActionConfig::Disreef { stage: s } => {
+                let k = stage(s)?;
+                if cfg.stages[k].reefing.is_empty() {
+                    return Err(CoreError::events(
+                        format!("{p}.action.stage"),
+                        format!("stage `{s}` has no reefing to disreef"),
+                    ));
+                }
+                Action::Disreef(k)
+            }
             ActionConfig::RollControlOn => Action::RollControlOn,
             ActionConfig::RollControlOff => Action::RollControlOff,
         };
@@ -825,7 +868,47 @@ fn compile_events(cfg: &ScenarioConfig) -> CoreResult<Vec<Event>> {
         });
     }
     check_event_order(&events)?;
+    let names: Vec<&str> = cfg.stages.iter().map(|s| s.name.as_str()).collect();
+    check_one_canopy_attached(&events, &names)?;
     Ok(events)
+}
+
+/// Where the times are known statically: no line stretch while another stage's canopy is
+/// still attached (that stage not released at or before it).
+fn check_one_canopy_attached(events: &[Event], stage_names: &[&str]) -> CoreResult<()> {
+    let times = static_fire_times(events)?;
+    let stretches = || {
+        events
+            .iter()
+            .enumerate()
+            .filter_map(|(i, e)| match e.action {
+                Action::LineStretch(s) => times[i].map(|t| (i, s, t)),
+                _ => None,
+            })
+    };
+    for (j, sj, tj) in stretches() {
+        for (_, si, ti) in stretches() {
+            if si == sj || ti > tj {
+                continue;
+            }
+            // Released before tj by some event; unknown (a state trigger) counts as released.
+            let released = events.iter().enumerate().any(|(k, e)| {
+                matches!(e.action, Action::Release(s) if s == si)
+                    && times[k].is_none_or(|tk| tk <= tj)
+            });
+            if !released {
+                return Err(CoreError::events(
+                    format!("events[{j}].action.stage"),
+                    format!(
+                        "line stretch of `{}` at t = {tj} s while stage `{}` (line stretch at \
+                         t = {ti} s) is still attached: no release before it",
+                        stage_names[sj], stage_names[si]
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Fire time of each event when it follows from time triggers alone (None if it depends on a

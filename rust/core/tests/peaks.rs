@@ -179,10 +179,16 @@ fn refined_peaks_are_never_below_the_sampled_ones_and_leave_the_flight_alone() {
         }
         // The flight itself is untouched.
         assert_eq!(sa.n_steps, sb.n_steps, "{what}");
-        assert_eq!(sa.n_rhs, sb.n_rhs + sa.n_rhs_peaks, "{what}");
-        assert_eq!(sb.n_rhs_peaks, 0);
+        assert_eq!(
+            sa.n_rhs - sa.n_rhs_peaks,
+            sb.n_rhs - sb.n_rhs_peaks,
+            "{what}"
+        );
+        // Without refinement only the loads at the one state crossing (the impact) are
+        // evaluated beyond the integrator's (they feed the table record and the energy audit).
+        assert_eq!(sb.n_rhs_peaks, 1);
         assert!(
-            sa.n_rhs_peaks > 0 && sa.n_rhs_peaks * 10 < sb.n_rhs,
+            sa.n_rhs_peaks > 1 && sa.n_rhs_peaks * 10 < sb.n_rhs,
             "{what}"
         );
         for (x, y) in [

@@ -13,7 +13,7 @@ use crate::method_from;
 /// Flies samples `[start, start + count)` of the study (base scenario JSON of the core schema,
 /// dispersion set JSON) with `seed` on `threads` rayon threads (None: one per core), and
 /// returns a dict: `index` (int64), `status` (uint8 codes, see `status_names()`), `n_steps`
-/// (uint64), `message` (list of str, empty when the sample reached the ground),
+/// (uint64), `warning_flags` (uint32 bits, see `warning_names()`), `message` (list of str, empty when the sample reached the ground),
 /// `input_names`, `output_names` (lists of str), `inputs` and `outputs` (dicts name -> float64
 /// array). Identical for any `threads` and any split of the index range.
 #[pyfunction]
@@ -48,6 +48,10 @@ fn run_batch<'py>(
     d.set_item("index", PyArray1::from_vec(py, index))?;
     d.set_item("status", PyArray1::from_vec(py, result.status))?;
     d.set_item("n_steps", PyArray1::from_vec(py, result.n_steps))?;
+    d.set_item(
+        "warning_flags",
+        PyArray1::from_vec(py, result.warning_flags),
+    )?;
     d.set_item("message", PyList::new(py, &result.message)?)?;
     d.set_item("input_names", PyList::new(py, &result.input_names)?)?;
     d.set_item("output_names", PyList::new(py, &result.output_names)?)?;

@@ -45,6 +45,10 @@ pub fn summary<'py>(
     d.set_item("n_steps", s.n_steps)?;
     d.set_item("n_rhs", s.n_rhs)?;
     d.set_item("n_rhs_peaks", s.n_rhs_peaks)?;
+    let warnings: Vec<&str> = s.warnings.iter().map(|w| w.text.as_str()).collect();
+    d.set_item("warnings", PyList::new(py, warnings)?)?;
+    d.set_item("warning_flags", s.warning_flags())?;
+    d.set_item("energy_rise", s.energy_rise)?;
     let stages = PyList::empty(py);
     for (name, st) in stage_names.iter().zip(&s.stages) {
         stages.append(stage_summary(py, name, st)?)?;

@@ -6,6 +6,7 @@ mod batch;
 mod convert;
 mod errors;
 
+use chutesim_core::audit::WarningCode;
 use chutesim_core::config::ScenarioConfig;
 use chutesim_core::integrator::Method;
 use chutesim_core::mission::{OutputMode, SimOptions, Status};
@@ -127,6 +128,12 @@ fn status_names() -> Vec<&'static str> {
     Status::ALL.iter().map(|s| s.name()).collect()
 }
 
+/// Warning codes by their flag bit (bit k of `warning_flags` is name k).
+#[pyfunction]
+fn warning_names() -> Vec<&'static str> {
+    WarningCode::ALL.iter().map(|w| w.name()).collect()
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
@@ -136,6 +143,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(state_layout, m)?)?;
     m.add_function(wrap_pyfunction!(state_scale, m)?)?;
     m.add_function(wrap_pyfunction!(status_names, m)?)?;
+    m.add_function(wrap_pyfunction!(warning_names, m)?)?;
     batch::register(m)?;
     Ok(())
 }

@@ -7,7 +7,7 @@ use nalgebra::{Matrix3, Quaternion, SVector, Vector3};
 use crate::aero::{forebody_loads, ForebodyLoads};
 use crate::atmosphere::AtmosphereSample;
 use crate::config::ImpactPoint;
-use crate::dynamics::{EventValues, Loads, Mode, Observation};
+use crate::dynamics::{EnergyTerms, EventValues, Loads, Mode, Observation};
 use crate::frames::{dcm_from_quat, euler_from_dcm_if, quat_derivative, roll_from_dcm_if};
 use crate::model::{Model, ReleaseState};
 use crate::state::fb;
@@ -170,6 +170,67 @@ pub fn event_values(model: &Model, kin: &Kinematics) -> EventValues {
         q_pa: 0.5 * air.density_kg_m3 * speed * speed,
         vd_mps: (kin.c_if * kin.velocity).z,
         swing_sin2: 0.0,
+        canopy_cos_alpha: 1.0,
+    }
+}
+
+/// The forebody's part of the energy audit, and what the canopy's part needs.
+pub struct ForebodyEnergy {
+    pub terms: EnergyTerms,
+    /// The reference air's velocity (wind at the forebody's altitude), inertial axes.
+    pub wind_ref: Vector3<f64>,
+    /// Vertical gradient of the wind there (per metre of altitude) times the climb rate.
+    pub wind_rate: Vector3<f64>,
+}
+
+/// Energy-audit terms of the forebody alone (`EnergyTerms`): its kinetic and potential
+/// energy relative to the reference air, and the positive power of roll control, of its
+/// static aerodynamic moment and of the wind shear on its own mass.
+pub fn forebody_energy(model: &Model, mode: &Mode, kin: &Kinematics) -> ForebodyEnergy {
+    let env = &model.env;
+    let fbm = &model.forebody;
+    let mf = mode.forebody_mass_kg;
+    let wind_ref = env.wind_ned(kin.alt_m);
+    let v_ned = kin.c_if * kin.velocity;
+    let v_rel = v_ned - wind_ref;
+    let w = kin.omega;
+    let rot = 0.5 * w.component_mul(&w).dot(&fbm.inertia_kgm2);
+    let mechanical_j =
+        0.5 * mf * v_rel.norm_squared() + rot + mf * env.potential_j_per_kg(kin.alt_m);
+    // The static moment: the loads with the rates (hence the damping) left out.
+    let air = env.air(kin.alt_m);
+    let stat = forebody_loads(
+        fbm,
+        air.density_kg_m3,
+        air.speed_of_sound_mps,
+        &(kin.c_fi * v_rel),
+        &Vector3::zeros(),
+    );
+    let mut source_w = stat.moment.dot(&w).max(0.0);
+    if mode.roll_control {
+        let m_rc = model
+            .roll_control
+            .moment(roll_from_dcm_if(&kin.c_if), kin.omega.x);
+        source_w += (m_rc * w.x).max(0.0);
+    }
+    // dW/dt along the climb, by a central difference of the (piecewise linear) profile.
+    let wind_rate = if env.wind.is_some() {
+        let dh = 0.5;
+        let grad = (env.wind_ned(kin.alt_m + dh) - env.wind_ned(kin.alt_m - dh)) / (2.0 * dh);
+        grad * -v_ned.z
+    } else {
+        Vector3::zeros()
+    };
+    source_w += (-mf * v_rel.dot(&wind_rate)).max(0.0);
+    ForebodyEnergy {
+        terms: EnergyTerms {
+            mechanical_j,
+            source_w,
+            added_mass_kg: 0.0,
+            canopy_speed2: 0.0,
+        },
+        wind_ref,
+        wind_rate,
     }
 }
 
@@ -213,6 +274,9 @@ impl ForebodyOutputs<'_> {
             axial_accel_mps2: self.force.x / self.mass_kg,
             riser_force_n: self.riser_force_n,
             canopy_q_pa: self.canopy_q_pa,
+            alpha_total_rad: self.own.aero.angles.alpha_total,
+            mach: self.own.aero.mach,
+            canopy_mach: 0.0,
         }
     }
 

@@ -67,6 +67,8 @@ pub struct EventValues {
     pub vd_mps: f64,
     /// Canopy swing from trailing, as sin^2 (0 with no canopy attached).
     pub swing_sin2: f64,
+    /// cos of the attached canopy's total angle of attack (1 with none attached).
+    pub canopy_cos_alpha: f64,
 }
 
 /// Derived outputs at one instant (SI; angles in radians here, degrees in the output table).
@@ -117,6 +119,11 @@ pub struct Loads {
     pub axial_accel_mps2: f64,
     pub riser_force_n: f64,
     pub canopy_q_pa: f64,
+    /// The table coordinates, for the record of lookups outside a table (`mission`):
+    /// forebody total angle of attack and Mach, canopy Mach (0 with none attached).
+    pub alpha_total_rad: f64,
+    pub mach: f64,
+    pub canopy_mach: f64,
 }
 
 impl Loads {
@@ -127,8 +134,33 @@ impl Loads {
             axial_accel_mps2: o.axial_accel_mps2,
             riser_force_n: o.riser_force_n,
             canopy_q_pa: o.canopy_q_pa,
+            alpha_total_rad: o.alpha_total_rad,
+            mach: o.mach,
+            canopy_mach: o.canopy_mach,
         }
     }
+}
+
+/// One instant's terms of the energy audit (`crate::audit`). Energies are relative to the
+/// reference air, the wind at the forebody's altitude: in a uniform wind that frame is
+/// inertial and drag can only take energy out of it.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct EnergyTerms {
+    /// Kinetic (translation relative to the reference air, the canopy's with its added air
+    /// mass; rotation), gravitational potential above the ground, riser strain and torsion
+    /// energy, J.
+    pub mechanical_j: f64,
+    /// Power that the model's non-thrust sources can put in at this instant, each counted only
+    /// where positive, W: roll control, the forebody's static aerodynamic moment (a
+    /// quasi-steady stiffness whose potential is not tracked), wind shear and the wind
+    /// difference between the bodies (the air doing work, as in dynamic soaring), and the
+    /// torsion couple's work on the swinging riser frame.
+    pub source_w: f64,
+    /// The attached canopy's added air mass and its squared speed relative to the reference
+    /// air: the equations give the added mass no momentum term, so its growth brings in
+    /// dm v^2 / 2.
+    pub added_mass_kg: f64,
+    pub canopy_speed2: f64,
 }
 
 /// A model of the forebody-canopy system with an N-component state.
@@ -150,6 +182,8 @@ pub trait Dynamics<const N: usize>: Sync {
     }
     fn observe(&self, mode: &Mode, t: f64, y: &SVector<f64, N>) -> Observation;
     fn event_values(&self, mode: &Mode, y: &SVector<f64, N>) -> EventValues;
+    /// The energy audit's terms at (t, y).
+    fn energy(&self, mode: &Mode, t: f64, y: &SVector<f64, N>) -> EnergyTerms;
     /// The state just after `stage`'s canopy appears at line stretch (trailing along the local
     /// relative wind behind the base, moving with the base), or a reason it cannot.
     fn line_stretch(

@@ -10,10 +10,10 @@ use nalgebra::Vector3;
 
 use crate::aero::{added_mass, canopy_loads};
 use crate::dynamics::forebody::{
-    angular_acceleration, event_values, own_loads, write_release_state, write_rigid_body,
-    write_rigid_body_rates, ForebodyOutputs, Kinematics,
+    angular_acceleration, event_values, forebody_energy, own_loads, write_release_state,
+    write_rigid_body, write_rigid_body_rates, ForebodyOutputs, Kinematics,
 };
-use crate::dynamics::{Dynamics, EventValues, Loads, Mode, Observation};
+use crate::dynamics::{Dynamics, EnergyTerms, EventValues, Loads, Mode, Observation};
 use crate::frames::{canopy_angles, dcm_pf_from_gamma};
 use crate::model::Model;
 use crate::state::{fb, nine, State9};
@@ -60,6 +60,26 @@ fn swing(y: &State9) -> Swing {
     }
 }
 
+/// The attached canopy's position and motion, for the event values and the energy audit
+/// (the RHS computes the same inline).
+struct CanopyPoint {
+    sw: Swing,
+    /// Inertial position and velocity, inertial axes.
+    position: Vector3<f64>,
+    velocity: Vector3<f64>,
+}
+
+fn canopy_point(m: &Model, kin: &Kinematics, y: &State9, l: f64) -> CanopyPoint {
+    let sw = swing(y);
+    let rho_vec = m.forebody.base_m + sw.e * l;
+    let v_p = kin.velocity + kin.omega.cross(&rho_vec) + sw.e_dot * l;
+    CanopyPoint {
+        sw,
+        position: kin.point_position(&rho_vec),
+        velocity: kin.c_if * v_p,
+    }
+}
+
 /// Everything one evaluation computes; the RHS keeps `dy`, outputs read the rest.
 struct Evaluation {
     dy: State9,
@@ -88,6 +108,7 @@ impl NineDof {
         };
         let mut riser_force = 0.0;
         let mut canopy_q = 0.0;
+        let mut canopy_mach = 0.0;
         let mut w_dot = None;
 
         if let Some(cm) = mode.canopy {
@@ -120,6 +141,7 @@ impl NineDof {
             );
             let f_p = c_pf.transpose() * loads.force;
             canopy_q = loads.q_pa;
+            canopy_mach = loads.mach;
             let m_eff = stage.mass_kg + added_mass(stage, air_p.density_kg_m3, fraction);
             // Specific external forces (gravity acts on the canopy's own mass only).
             let (inv_m_eff, inv_mf) = (1.0 / m_eff, 1.0 / mf);
@@ -206,7 +228,8 @@ impl NineDof {
         if let Some(obs) = obs.as_mut().filter(|_| WANT_OBS) {
             out.fill(mode, obs);
         }
-        let loads = out.loads();
+        let mut loads = out.loads();
+        loads.canopy_mach = canopy_mach;
         Evaluation { dy, obs, loads }
     }
 }
@@ -238,10 +261,60 @@ impl Dynamics<{ nine::N }> for NineDof {
     fn event_values(&self, mode: &Mode, y: &State9) -> EventValues {
         let kin = Kinematics::from_state(y);
         let mut ev = event_values(&self.model, &kin);
-        if mode.canopy.is_some() {
+        if let Some(cm) = mode.canopy {
+            let m = &self.model;
             ev.swing_sin2 = y[nine::G2] * y[nine::G2] + y[nine::G3] * y[nine::G3];
+            let l = m.stages[cm.stage].riser_length_m;
+            let p = canopy_point(m, &kin, y, l);
+            let v_rel = p.velocity - m.env.wind_ned(-p.position.z);
+            // x_P = -e: the canopy's axis, toward the forebody.
+            let u = -(kin.c_if * p.sw.e).dot(&v_rel);
+            let speed = v_rel.norm();
+            ev.canopy_cos_alpha = if speed > 0.0 { u / speed } else { 1.0 };
         }
         ev
+    }
+
+    fn energy(&self, mode: &Mode, t: f64, y: &State9) -> EnergyTerms {
+        let m = &self.model;
+        let kin = Kinematics::from_state(y);
+        let fe = forebody_energy(m, mode, &kin);
+        let mut terms = fe.terms;
+        let Some(cm) = mode.canopy else {
+            return terms;
+        };
+        let stage = &m.stages[cm.stage];
+        let p = canopy_point(m, &kin, y, stage.riser_length_m);
+        let alt_p = -p.position.z;
+        let air_p = m.env.air(alt_p);
+        let wind_p = m.env.wind_ned(alt_p);
+        let fraction = cm.fraction(stage, t);
+        let xi = y[nine::XI];
+        let c_pi = dcm_pf_from_gamma(&p.sw.e, xi) * kin.c_fi;
+        let loads = canopy_loads(
+            stage,
+            air_p.density_kg_m3,
+            air_p.speed_of_sound_mps,
+            &(c_pi * (p.velocity - wind_p)),
+            fraction,
+        );
+        let f_aero = c_pi.transpose() * loads.force;
+        let m_a = added_mass(stage, air_p.density_kg_m3, fraction);
+        let m_eff = stage.mass_kg + m_a;
+        let v_rel = p.velocity - fe.wind_ref;
+        let spin = y[nine::SPIN];
+        let xi_dot = spin + kin.omega.dot(&p.sw.e) - p.sw.sigma_dot * p.sw.sin_eta();
+        let tau = -stage.torsion_stiffness * xi - stage.torsion_damping * xi_dot;
+        terms.mechanical_j += 0.5 * m_eff * v_rel.norm_squared()
+            + 0.5 * stage.roll_inertia_kgm2 * spin * spin
+            + 0.5 * stage.torsion_stiffness * xi * xi
+            + stage.mass_kg * m.env.potential_j_per_kg(alt_p);
+        terms.source_w += (f_aero.dot(&(wind_p - fe.wind_ref))).max(0.0)
+            + (-m_eff * v_rel.dot(&fe.wind_rate)).max(0.0)
+            + (tau * p.sw.sigma_dot * p.sw.sin_eta()).max(0.0);
+        terms.added_mass_kg = m_a;
+        terms.canopy_speed2 = v_rel.norm_squared();
+        terms
     }
 
     fn line_stretch(&self, _mode: &Mode, y: &State9, _stage: usize) -> Result<State9, String> {

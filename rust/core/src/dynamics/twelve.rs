@@ -69,9 +69,10 @@ use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
 
 use crate::aero::{added_mass, canopy_loads};
 use crate::dynamics::forebody::{
-    event_values, own_loads, write_release_state, write_rigid_body, ForebodyOutputs, Kinematics,
+    event_values, forebody_energy, own_loads, write_release_state, write_rigid_body,
+    ForebodyOutputs, Kinematics,
 };
-use crate::dynamics::{CanopyMode, Dynamics, EventValues, Loads, Mode, Observation};
+use crate::dynamics::{CanopyMode, Dynamics, EnergyTerms, EventValues, Loads, Mode, Observation};
 use crate::frames::{canopy_angles, dcm_from_quat, dcm_pf, quat_derivative};
 use crate::model::{Model, StageModel};
 use crate::state::{fb, twelve, State12};
@@ -313,6 +314,7 @@ impl TwelveDof {
         };
         let mut riser_force = 0.0;
         let mut canopy_q = 0.0;
+        let mut canopy_mach = 0.0;
 
         if let Some(cm) = mode.canopy {
             let stage = &m.stages[cm.stage];
@@ -340,6 +342,7 @@ impl TwelveDof {
             );
             let m_eff = stage.mass_kg + added_mass(stage, air_c.density_kg_m3, fraction);
             canopy_q = loads.q_pa;
+            canopy_mach = loads.mach;
 
             // Riser tension: +T u on the forebody, -T u on the canopy.
             let tension = riser.tension(geo.d, geo.d_dot);
@@ -418,7 +421,8 @@ impl TwelveDof {
         if let Some(obs) = obs.as_mut().filter(|_| WANT_OBS) {
             out.fill(mode, obs);
         }
-        let loads = out.loads();
+        let mut loads = out.loads();
+        loads.canopy_mach = canopy_mach;
         Evaluation { dy, obs, loads }
     }
 
@@ -466,8 +470,56 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
             // sin^2 of the riser direction's angle from -x_F (the 9-DOF's g2^2 + g3^2).
             let e = self.riser_direction_f(&cm, y);
             ev.swing_sin2 = e.y * e.y + e.z * e.z;
+            let can = CanopyKinematics::from_state(y);
+            let v_rel = can.c_ci * (can.velocity - self.model.env.wind_ned(-can.position.z));
+            let speed = v_rel.norm();
+            ev.canopy_cos_alpha = if speed > 0.0 { v_rel.x / speed } else { 1.0 };
         }
         ev
+    }
+
+    fn energy(&self, mode: &Mode, t: f64, y: &State12) -> EnergyTerms {
+        let m = &self.model;
+        let kin = Kinematics::from_state(y);
+        let fe = forebody_energy(m, mode, &kin);
+        let mut terms = fe.terms;
+        let Some(cm) = mode.canopy else {
+            return terms;
+        };
+        let stage = &m.stages[cm.stage];
+        let riser = self.riser(stage, mode.forebody_mass_kg);
+        let can = CanopyKinematics::from_state(y);
+        let geo = riser_geometry(&kin, &m.forebody.base_m, &can, &riser);
+        let ang = riser_angles(&kin, &geo);
+        let alt_c = -can.position.z;
+        let air_c = m.env.air(alt_c);
+        let wind_c = m.env.wind_ned(alt_c);
+        let fraction = cm.fraction(stage, t);
+        let loads = canopy_loads(
+            stage,
+            air_c.density_kg_m3,
+            air_c.speed_of_sound_mps,
+            &(can.c_ci * (can.velocity - wind_c)),
+            fraction,
+        );
+        let f_aero = can.c_ic * loads.force;
+        let m_a = added_mass(stage, air_c.density_kg_m3, fraction);
+        let m_eff = stage.mass_kg + m_a;
+        let v_rel = can.velocity - fe.wind_ref;
+        let inertia_c = canopy_inertia(stage);
+        let (xi, xi_dot) = relative_roll(&kin, &can, &ang);
+        let tau = -stage.torsion_stiffness * xi - stage.torsion_damping * xi_dot;
+        terms.mechanical_j += 0.5 * m_eff * v_rel.norm_squared()
+            + 0.5 * can.omega.component_mul(&can.omega).dot(&inertia_c)
+            + riser.strain_energy(geo.d)
+            + 0.5 * stage.torsion_stiffness * xi * xi
+            + stage.mass_kg * m.env.potential_j_per_kg(alt_c);
+        terms.source_w += (f_aero.dot(&(wind_c - fe.wind_ref))).max(0.0)
+            + (-m_eff * v_rel.dot(&fe.wind_rate)).max(0.0)
+            + (tau * ang.sigma_dot * ang.eta.sin()).max(0.0);
+        terms.added_mass_kg = m_a;
+        terms.canopy_speed2 = v_rel.norm_squared();
+        terms
     }
 
     /// The canopy appears with its CM at l behind the base along the local relative wind, its
