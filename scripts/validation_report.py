@@ -22,9 +22,9 @@ Sections:
 
 Data read (all inside the repository unless said): ``rust/core/tests/data/us76_table_points.csv``
 and ``rust/core/tests/data/nesc/Atmos_0{2,3,4}_sim_05.csv`` (NESC tool 05),
-``tests/data/Atmos_04_sim_06.csv`` (NESC tool 06), and the Knacke canopy table from
-``../shared/reference/parachute/knacke_canopy_data_transcribed.csv`` (the two rows used are
-embedded below as a fallback when the shared folder is absent).
+``tests/data/Atmos_04_sim_06.csv`` (NESC tool 06), and the Knacke canopy table
+``tests/data/knacke_canopy_data_transcribed.csv`` (a third-party transcription; its header
+names the source).
 """
 
 from __future__ import annotations
@@ -60,11 +60,10 @@ from chutesim.compare import Measured, compare, load_measured, plot_comparison  
 from chutesim.plots import mark_events, plot_comparison_set  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-SHARED_REF = ROOT.parent / "shared" / "reference"
 NESC_DIR = ROOT / "rust" / "core" / "tests" / "data" / "nesc"
 US76_CSV = ROOT / "rust" / "core" / "tests" / "data" / "us76_table_points.csv"
 TOOL06_CASE4 = ROOT / "tests" / "data" / "Atmos_04_sim_06.csv"
-KNACKE_CSV = SHARED_REF / "parachute" / "knacke_canopy_data_transcribed.csv"
+KNACKE_CSV = ROOT / "tests" / "data" / "knacke_canopy_data_transcribed.csv"
 
 FT = 0.3048
 SLUG = 14.5939029
@@ -79,26 +78,6 @@ R0_US76 = 6_356_766.0
 #: ``release.speed_mps > 0``; 1e-9 m/s is below the core's 1e-6 m/s air-speed floor for aero
 #: loads and moves the body 3e-8 m in 30 s.
 REST_SPEED_MPS = 1e-9
-
-#: The Knacke rows used (canopy type -> row), used only when the shared CSV is absent. Values
-#: as transcribed (with page citations) from Knacke, Parachute Recovery Systems Design Manual,
-#: NWC TP 6575 (1991), Tables 5-1/5-2/5-6 and Fig. 5-51, by nrdptel/hpr-sim (recovery.rs).
-KNACKE_FALLBACK = {
-    "flat_circular": {
-        "CD0_min": "0.75",
-        "CD0_max": "0.80",
-        "fill_constant_n_unreefed": "8.0",
-        "growth_exponent_j": "2",
-        "Cx_infinite_mass": "1.7",
-    },
-    "extended_skirt_10pct_flat": {
-        "CD0_min": "0.78",
-        "CD0_max": "0.87",
-        "fill_constant_n_unreefed": "10.0",
-        "growth_exponent_j": "2",
-        "Cx_infinite_mass": "1.4",
-    },
-}
 
 #: Knacke canopy type chosen for each notional stage (see section 3 for why).
 KNACKE_CHOICE = {"lifting": "extended_skirt_10pct_flat", "descent": "flat_circular"}
@@ -1691,10 +1670,8 @@ def section_cargo(cargo: CargoRun | None) -> list[str]:
 
 def load_knacke(path: Path = KNACKE_CSV) -> tuple[dict[str, dict[str, str]], str]:
     """Knacke's canopy table by canopy type, and where it came from."""
-    if path.is_file():
-        rows = read_csv_rows(path)
-        return {r["canopy_type"].strip(): r for r in rows}, rel_path(path, ROOT)
-    return dict(KNACKE_FALLBACK), "embedded copy of two rows (shared reference folder absent)"
+    rows = read_csv_rows(path)
+    return {r["canopy_type"].strip(): r for r in rows}, rel_path(path, ROOT)
 
 
 def pflanz_x1(j: float, ballistic: float, n: int = 20001) -> float:

@@ -440,10 +440,6 @@ def test_default_events(default: Scenario) -> None:
 
 
 def test_default_matches_its_data_files(default: Scenario) -> None:
-    shared = ROOT.parent / "shared" / "reference" / "notional-laydown"
-    if shared.exists():  # the CSVs are copies of the reference files
-        for name in sorted(p.name for p in shared.glob("*.csv")):
-            assert (DATA / name).read_bytes() == (shared / name).read_bytes(), name
     assert Scenario.from_toml(DATA / "scenario.toml") == default
     assert Scenario.default() is default  # cached; immutable, so safe to share
 

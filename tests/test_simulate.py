@@ -51,7 +51,7 @@ def test_summary_keys_types_and_reference_bands(traj: Trajectory) -> None:
     for k in SUMMARY_KEYS:
         assert type(s[k]) is float, k
     assert s["status"] == "impact"
-    # Rough bands of shared/reference/notional-laydown/README.md.
+    # Rough bands of docs/notional-laydown.md.
     assert 120.0 <= s["apex_alt_m"] <= 200.0
     assert 5.0 <= s["apex_time_s"] <= 7.0
     assert 13.0 <= s["impact_time_s"] <= 17.0
