@@ -5,6 +5,7 @@
 //! where the name ends in `_deg` (`_dps` = degrees per second). Validation with field names
 //! happens when the scenario is compiled into a model (`crate::model`), before integration.
 
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{CoreError, CoreResult};
@@ -452,9 +453,10 @@ fn default_max_swing() -> f64 {
 }
 
 impl ScenarioConfig {
-    /// Parses a scenario from its JSON text; unknown fields and wrong types are errors.
+    /// Parses a scenario from its JSON text; unknown fields and wrong types are errors, which
+    /// name the JSON path of the offending element (`stages[1].normal_force.kind`).
     pub fn from_json(text: &str) -> CoreResult<Self> {
-        serde_json::from_str(text).map_err(|e| CoreError::Parse(e.to_string()))
+        parse_json(text).map_err(|(field, reason)| CoreError::parse(field, reason))
     }
 
     pub fn to_json(&self) -> String {
@@ -464,5 +466,117 @@ impl ScenarioConfig {
 
     pub fn stage_index(&self, name: &str) -> Option<usize> {
         self.stages.iter().position(|s| s.name == name)
+    }
+}
+
+/// Deserialises JSON text, tracking where an error happens: `Err((path, message))` with the
+/// dotted JSON path of the offending element (`stages[1].normal_force.kind`; `None` when the
+/// error is about the document as a whole: not JSON, truncated, trailing characters).
+pub fn parse_json<T: DeserializeOwned>(text: &str) -> Result<T, (Option<String>, String)> {
+    let mut de = serde_json::Deserializer::from_str(text);
+    let value = serde_path_to_error::deserialize(&mut de)
+        .map_err(|e| (json_path(e.path()), e.into_inner().to_string()))?;
+    // Trailing characters after the document.
+    de.end().map_err(|e| (None, e.to_string()))?;
+    Ok(value)
+}
+
+/// A serde path as `stages[1].normal_force.kind`, up to its first unknown segment (a key not
+/// yet read); `None` if that leaves nothing (an error about the document as a whole).
+pub fn json_path(path: &serde_path_to_error::Path) -> Option<String> {
+    use serde_path_to_error::Segment;
+    let mut out = String::new();
+    for segment in path {
+        match segment {
+            Segment::Seq { index } => out.push_str(&format!("[{index}]")),
+            Segment::Map { key } | Segment::Enum { variant: key } => {
+                if !out.is_empty() {
+                    out.push('.');
+                }
+                out.push_str(key);
+            }
+            Segment::Unknown => break,
+        }
+    }
+    (!out.is_empty()).then_some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::{json, Value};
+
+    const BASE: &str = include_str!("../tests/data/notional_laydown.json");
+
+    fn parse_err(text: &str) -> CoreError {
+        ScenarioConfig::from_json(text).unwrap_err()
+    }
+
+    /// The fixture scenario with one edit at a JSON pointer.
+    fn edited(pointer: &str, value: Value) -> String {
+        let mut doc: Value = serde_json::from_str(BASE).unwrap();
+        *doc.pointer_mut(pointer)
+            .unwrap_or_else(|| panic!("{pointer}")) = value;
+        doc.to_string()
+    }
+
+    fn field_of(text: &str) -> Option<String> {
+        match parse_err(text) {
+            CoreError::Parse { field, .. } => field,
+            other => panic!("{text}: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn parse_errors_name_the_json_path() {
+        assert!(ScenarioConfig::from_json(BASE).is_ok());
+        let cases = [
+            ("/release/alt_m", json!("high"), "release.alt_m"),
+            ("/stages/1/name", json!(3), "stages[1].name"),
+            (
+                "/stages/1/normal_force",
+                json!({"kind": "nope"}),
+                "stages[1].normal_force.kind",
+            ),
+            (
+                "/stages/1/reefing",
+                json!([{"fraction": 0.5}, {"fraction": [1]}]),
+                "stages[1].reefing[1].fraction",
+            ),
+            ("/events", json!(5), "events"),
+            ("/model", json!("6dof"), "model"),
+        ];
+        for (pointer, value, want) in cases {
+            let text = edited(pointer, value);
+            assert_eq!(field_of(&text).as_deref(), Some(want), "{pointer}");
+        }
+        // An unknown key is named by the path of the table that holds it.
+        let mut doc: Value = serde_json::from_str(BASE).unwrap();
+        doc["stages"][1]["riser"]["typo_n"] = json!(1.0);
+        let text = doc.to_string();
+        assert_eq!(field_of(&text).as_deref(), Some("stages[1].riser.typo_n"));
+        match parse_err(&text) {
+            CoreError::Parse { reason, .. } => assert!(reason.contains("typo_n"), "{reason}"),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn whole_document_errors_have_no_path() {
+        for text in ["", "not json", "{", "3", &format!("{BASE} x")] {
+            assert_eq!(field_of(text), None, "{text:?}");
+        }
+    }
+
+    #[test]
+    fn message_names_the_path() {
+        let e = parse_err(&edited("/release/alt_m", json!("high")));
+        assert!(
+            e.to_string()
+                .starts_with("invalid scenario at `release.alt_m`: "),
+            "{e}"
+        );
+        let e = parse_err("{");
+        assert!(e.to_string().starts_with("invalid scenario: "), "{e}");
     }
 }

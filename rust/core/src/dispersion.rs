@@ -50,7 +50,7 @@ use rand_distr::{Distribution, Exp1, StandardNormal};
 use serde::Deserialize;
 use serde_json::{Number, Value};
 
-use crate::config::ScenarioConfig;
+use crate::config::{json_path, parse_json, ScenarioConfig};
 use crate::error::{CoreError, CoreResult};
 
 // ---------------------------------------------------------------------------------------------
@@ -849,11 +849,15 @@ impl Study {
         let stage_names = cfg.stages.iter().map(|s| s.name.clone()).collect();
         // Canonical document: every field present (defaults filled), unset options null.
         let mut base =
-            serde_json::to_value(&cfg).map_err(|e| CoreError::Parse(format!("base: {e}")))?;
+            serde_json::to_value(&cfg).map_err(|e| CoreError::parse(None, format!("base: {e}")))?;
         snap_all(&mut base);
 
-        let doc: DispersionSetDoc = serde_json::from_str(dispersions_json)
-            .map_err(|e| derr("dispersions", format!("not a valid dispersion set: {e}")))?;
+        let doc: DispersionSetDoc = parse_json(dispersions_json).map_err(|(path, e)| {
+            derr(
+                path.as_deref().unwrap_or("dispersions"),
+                format!("not a valid dispersion set: {e}"),
+            )
+        })?;
         let mut dispersions: Vec<Dispersion> = Vec::with_capacity(doc.dispersions.len());
         let mut groups: HashMap<String, (usize, usize, Pick)> = HashMap::new();
         let mut seen_pointers: HashMap<String, String> = HashMap::new();
@@ -1178,9 +1182,8 @@ impl Study {
         let mut undo = Vec::with_capacity(self.dispersions.len());
         let (inputs, applied) = self.apply(work, seed, index, &mut undo);
         let config = match applied {
-            Ok(()) => ScenarioConfig::deserialize(&*work)
-                .map_err(|e| CoreError::Parse(format!("dispersed scenario: {e}"))),
-            Err(m) => Err(CoreError::Parse(m)),
+            Ok(()) => ScenarioConfig::deserialize(&*work).map_err(|_| dispersed_parse_error(work)),
+            Err(m) => Err(CoreError::parse(None, m)),
         };
         self.restore(work, &mut undo);
         Sample { inputs, config }
@@ -1213,7 +1216,19 @@ impl Study {
     /// Sample `index`'s dispersed scenario as JSON text of [`ScenarioConfig`].
     pub fn sample_json(&self, seed: u64, index: u64) -> CoreResult<String> {
         let doc = self.sample_value(seed, index)?;
-        serde_json::to_string(&doc).map_err(|e| CoreError::Parse(e.to_string()))
+        serde_json::to_string(&doc).map_err(|e| CoreError::parse(None, e.to_string()))
+    }
+}
+
+/// The parse error of a dispersed scenario document that failed to deserialise, with its path
+/// (found by deserialising once more with path tracking: the cost is paid only on failure).
+fn dispersed_parse_error(doc: &Value) -> CoreError {
+    match serde_path_to_error::deserialize::<_, ScenarioConfig>(doc) {
+        Ok(_) => CoreError::parse(None, "dispersed scenario: does not parse"),
+        Err(e) => CoreError::parse(
+            json_path(e.path()),
+            format!("dispersed scenario: {}", e.into_inner()),
+        ),
     }
 }
 
@@ -1424,6 +1439,26 @@ mod tests {
     }
 
     #[test]
+    fn parse_errors_of_the_set_name_the_json_path() {
+        let cases = [
+            (
+                one("release.mach", "delta", r#"{"kind":"weibull"}"#),
+                "dispersions[0].dist.kind",
+            ),
+            (
+                one("release.mach", "sideways", r#"{"kind":"normal","std":1}"#),
+                "dispersions[0].apply",
+            ),
+            (r#"{"dispersions": 3}"#.to_string(), "dispersions"),
+            (r#"{"dispersions": [], "extra": 1}"#.to_string(), "extra"),
+            ("{".to_string(), "dispersions"),
+        ];
+        for (doc, want) in cases {
+            assert_eq!(field_of(study(&doc).unwrap_err()), want, "{doc}");
+        }
+    }
+
+    #[test]
     fn bad_parameters_are_named() {
         let cases = [
             r#"{"kind":"normal","mean":0,"std":-1}"#,
@@ -1441,7 +1476,7 @@ mod tests {
             match e {
                 CoreError::InvalidDispersion { field, .. } => {
                     assert!(
-                        field == "release.mach" || field == "dispersions",
+                        field == "release.mach" || field.starts_with("dispersions[0]"),
                         "{dist}: {field}"
                     )
                 }

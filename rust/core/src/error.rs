@@ -18,9 +18,14 @@ pub enum CoreError {
     /// An event sequence that cannot be executed (unknown stage or event, stage 2 before 1, ...).
     #[error("invalid event sequence at `{field}`: {reason}")]
     InvalidEvents { field: String, reason: String },
-    /// A scenario document that does not parse (unknown field, wrong type).
-    #[error("invalid scenario: {0}")]
-    Parse(String),
+    /// A scenario document that does not parse (unknown field, wrong type). `field` is the
+    /// JSON path of the offending element (`stages[1].normal_force.kind`), `None` when the
+    /// error is about the document as a whole (not JSON, truncated).
+    #[error("invalid scenario{}: {reason}", at_field(.field))]
+    Parse {
+        field: Option<String>,
+        reason: String,
+    },
     /// A dispersion declaration that does not apply (unknown path, bad distribution parameters).
     #[error("invalid dispersion `{field}`: {reason}")]
     InvalidDispersion { field: String, reason: String },
@@ -37,6 +42,13 @@ pub enum CoreError {
 
 pub type CoreResult<T> = Result<T, CoreError>;
 
+fn at_field(field: &Option<String>) -> String {
+    match field {
+        Some(f) => format!(" at `{f}`"),
+        None => String::new(),
+    }
+}
+
 impl CoreError {
     pub fn value(
         field: impl Into<String>,
@@ -52,6 +64,13 @@ impl CoreError {
     pub fn table(field: impl Into<String>, reason: impl Into<String>) -> Self {
         CoreError::InvalidTable {
             field: field.into(),
+            reason: reason.into(),
+        }
+    }
+    /// A parse error of the scenario document, at `field` (a JSON path) if known.
+    pub fn parse(field: Option<String>, reason: impl Into<String>) -> Self {
+        CoreError::Parse {
+            field,
             reason: reason.into(),
         }
     }

@@ -79,7 +79,9 @@ fn assert_events_err(e: &CoreError, field: &str, reason_has: &str) {
 
 fn assert_parse_err(e: &CoreError, has: &str) {
     match e {
-        CoreError::Parse(m) => assert!(m.contains(has), "parse message `{m}` lacks `{has}`"),
+        CoreError::Parse { reason: m, .. } => {
+            assert!(m.contains(has), "parse message `{m}` lacks `{has}`")
+        }
         _ => panic!("expected Parse, got {e:?}"),
     }
 }
@@ -106,7 +108,7 @@ fn nan_mass() {
     assert!(text.contains("NaN"));
     assert!(matches!(
         ScenarioConfig::from_json(&text),
-        Err(CoreError::Parse(_))
+        Err(CoreError::Parse { .. })
     ));
     let mut v = notional_json();
     v["forebody"]["structure_mass_kg"] = Value::Null;
@@ -216,9 +218,13 @@ fn unknown_field_is_a_parse_error() {
     let mut v = notional_json();
     v["release"]["alt_m"] = json!("sixty");
     assert_parse_err(&json_err(&v), "invalid type");
+    assert!(
+        matches!(json_err(&v), CoreError::Parse { field: Some(f), .. } if f == "release.alt_m"),
+        "the parse error names its JSON path"
+    );
     assert!(matches!(
         ScenarioConfig::from_json("{ not json"),
-        Err(CoreError::Parse(_))
+        Err(CoreError::Parse { .. })
     ));
 }
 

@@ -13,7 +13,7 @@ pub fn classify(e: &CoreError) -> (&'static str, Option<String>, Option<String>)
         }
         CoreError::InvalidTable { field, .. } => ("TableError", Some(field.clone()), None),
         CoreError::InvalidEvents { field, .. } => ("EventError", Some(field.clone()), None),
-        CoreError::Parse(_) => ("ScenarioError", None, None),
+        CoreError::Parse { field, .. } => ("ScenarioError", field.clone(), None),
         CoreError::InvalidDispersion { field, .. } => {
             ("DispersionError", Some(field.clone()), None)
         }
@@ -78,7 +78,14 @@ mod tests {
                 CoreError::events("events[1].action.stage", "x"),
                 "EventError",
             ),
-            (CoreError::Parse("unknown field".into()), "ScenarioError"),
+            (
+                CoreError::parse(
+                    Some("stages[1].normal_force.kind".into()),
+                    "unknown variant",
+                ),
+                "ScenarioError",
+            ),
+            (CoreError::parse(None, "EOF while parsing"), "ScenarioError"),
             (
                 CoreError::InvalidDispersion {
                     field: "release.mach".into(),
@@ -98,8 +105,12 @@ mod tests {
         for (e, want) in cases {
             let (class, field, _) = classify(&e);
             assert_eq!(class, want);
-            if let CoreError::InvalidValue { field: f, .. } = &e {
-                assert_eq!(field.as_deref(), Some(f.as_str()));
+            match &e {
+                CoreError::InvalidValue { field: f, .. } => {
+                    assert_eq!(field.as_deref(), Some(f.as_str()));
+                }
+                CoreError::Parse { field: f, .. } => assert_eq!(&field, f),
+                _ => {}
             }
         }
     }

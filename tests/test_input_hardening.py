@@ -1,0 +1,95 @@
+"""Input hardening (issue 11, item 6): hostile or malformed input gives a typed error naming
+the field (API) or exit status 2 with one line and no traceback (CLI), never a traceback, a
+hang, an abort or unbounded memory."""
+
+from __future__ import annotations
+
+import json
+import os
+import threading
+from pathlib import Path
+
+import pytest
+
+from chutesim import Scenario, _core, cli
+from chutesim.errors import DispersionError, ScenarioError
+
+HUGE = 10**400  # a Python int no float holds
+
+
+def _error_line(err: str) -> str:
+    assert "Traceback" not in err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1, err
+    assert lines[0].startswith(("chutesim: error: ", "chutesim mc: error: "))
+    return lines[0]
+
+
+def _cli_error(argv: list[str], capsys: pytest.CaptureFixture[str]) -> str:
+    assert cli.main(argv) == 2
+    return _error_line(capsys.readouterr().err)
+
+
+@pytest.fixture
+def scenario_dir(tmp_path: Path) -> Path:
+    Scenario.write_default(tmp_path / "sc")
+    return tmp_path / "sc"
+
+
+def _edit(toml: Path, old: str, new: str) -> Path:
+    text = toml.read_text()
+    assert old in text
+    toml.write_text(text.replace(old, new, 1))
+    return toml
+
+
+@pytest.fixture
+def fifo(tmp_path: Path):
+    """A FIFO with no writer. A watchdog opens its write end after a while should anything
+    block reading it, so that a regression fails (EOF, a different error) instead of hanging."""
+    path = tmp_path / "pipe.csv"
+    os.mkfifo(path)
+    stop = threading.Event()
+
+    def unblock() -> None:
+        while not stop.wait(20.0):
+            try:
+                fd = os.open(path, os.O_WRONLY | os.O_NONBLOCK)  # only if a reader waits
+            except OSError:
+                continue
+            os.close(fd)
+
+    watchdog = threading.Thread(target=unblock, daemon=True)
+    watchdog.start()
+    yield path
+    stop.set()
+    watchdog.join()
+
+
+# ---------------------------------------------------------------------------------------------
+# Parse errors of the core name their JSON path
+
+
+def test_core_parse_error_names_the_json_path() -> None:
+    doc = Scenario.default().to_dict()
+    doc["stages"][1]["normal_force"]["kind"] = "nope"
+    with pytest.raises(ScenarioError) as info:
+        _core.validate_scenario(json.dumps(doc))
+    assert info.value.field == "stages[1].normal_force.kind"
+    assert "`stages[1].normal_force.kind`" in str(info.value)
+    doc = Scenario.default().to_dict()
+    doc["release"]["alt_m"] = "high"
+    with pytest.raises(ScenarioError) as info2:
+        _core.simulate(json.dumps(doc))
+    assert info2.value.field == "release.alt_m"
+    with pytest.raises(ScenarioError) as info3:
+        _core.validate_scenario("{")
+    assert info3.value.field is None and "invalid scenario" in str(info3.value)
+
+
+def test_core_dispersion_parse_error_names_the_json_path() -> None:
+    base = Scenario.default().to_json()
+    bad = {"dispersions": [{"path": "release.mach", "apply": "delta", "dist": {"kind": "weibull"}}]}
+    with pytest.raises(DispersionError) as info:
+        _core.validate_dispersions(base, json.dumps(bad))
+    assert info.value.field == "dispersions[0].dist.kind"
