@@ -6,13 +6,16 @@ from __future__ import annotations
 
 import json
 import os
+import subprocess
+import sys
 import threading
 from pathlib import Path
 
 import pytest
 
-from chutesim import Scenario, _core, cli
+from chutesim import Scenario, _core, cli, simulate
 from chutesim.errors import DispersionError, ScenarioError
+from chutesim.simulate import MAX_OUTPUT_SAMPLES, check_output_size
 
 HUGE = 10**400  # a Python int no float holds
 
@@ -64,6 +67,72 @@ def fifo(tmp_path: Path):
     yield path
     stop.set()
     watchdog.join()
+
+
+# ---------------------------------------------------------------------------------------------
+# The output size bound
+
+
+def test_dt_out_too_fine_is_refused_up_front(capsys) -> None:
+    with pytest.raises(ScenarioError) as info:
+        simulate(Scenario.default(), dt_out=1e-9)
+    assert info.value.field == "dt_out"
+    assert "1.200e+11 output samples" in str(info.value)
+    assert str(MAX_OUTPUT_SAMPLES) in str(info.value)
+    line = _cli_error(["run", "--dt-out", "1e-9"], capsys)
+    assert "dt_out" in line and str(MAX_OUTPUT_SAMPLES) in line
+
+
+def test_output_size_check_bounds() -> None:
+    assert MAX_OUTPUT_SAMPLES == _core.MAX_OUTPUT_SAMPLES == 10**7
+    check_output_size(1e7, 1.0)  # exactly at the cap
+    check_output_size(120.0, None)  # every step: bounded by the step budget
+    for dt in (0.999999, 1e-300, 5e-324, 0.0, -1.0):
+        with pytest.raises(ScenarioError) as info:
+            check_output_size(1e7, dt)
+        assert info.value.field == "dt_out"
+
+
+_CORE_PROBE = """
+import resource, sys
+limit = 8 * 1024**3
+resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+from chutesim import Scenario, _core
+from chutesim.errors import ScenarioError
+try:
+    _core.simulate(Scenario.default().to_json(), dt_out=float(sys.argv[1]))
+except ScenarioError as exc:
+    print(exc.field)
+    print(exc)
+"""
+
+
+def test_core_refuses_a_huge_recording_itself() -> None:
+    """Past the Python check, the binding refuses too (in a child with a memory limit, so a
+    regression fails fast instead of exhausting the machine)."""
+    proc = subprocess.run(
+        [sys.executable, "-c", _CORE_PROBE, "1e-9"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    field, message = proc.stdout.splitlines()[:2]
+    assert field == "dt_out"
+    assert "1.200e11 output samples" in message and "10000000" in message
+
+
+def test_cli_dt_out_subprocess_exits_2() -> None:
+    proc = subprocess.run(
+        [sys.executable, "-m", "chutesim", "run", "--dt-out", "1e-9"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert proc.returncode == 2, proc.stderr
+    assert "dt_out" in _error_line(proc.stderr)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -4,7 +4,9 @@
 from typing import Any
 
 __version__: str
+MAX_OUTPUT_SAMPLES: int
 __all__ = [
+    "MAX_OUTPUT_SAMPLES",
     "__version__",
     "channels",
     "run_batch",

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import math
+import numbers
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Union
+
+import numpy as np
 
 from . import _core
 from .errors import ScenarioError
@@ -17,6 +21,47 @@ MODELS = ("9dof", "12dof")
 METHODS = ("dopri5", "rk4")
 
 ScenarioLike = Union[Scenario, str, Path, Mapping[str, Any]]
+
+#: Most samples a recording on a uniform grid may have: ``end.t_max_s / dt_out`` above this is
+#: refused before flying (a ScenarioError naming ``dt_out``), so that a tiny ``dt_out`` cannot
+#: exhaust memory. The core enforces the same bound.
+MAX_OUTPUT_SAMPLES: int = _core.MAX_OUTPUT_SAMPLES
+
+
+def _option(name: str, value: Any, finite: bool = False) -> float:
+    """A numeric option as a float (a 0-d array as its scalar); a ScenarioError naming it if
+    it is not a number (or, with ``finite``, not finite; the core checks the ranges)."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise ScenarioError.invalid(name, value, "must be a number")
+    try:
+        v = float(value)
+    except OverflowError:
+        raise ScenarioError.invalid(
+            name, value, "too large for a float: magnitude over 1.8e308"
+        ) from None
+    if finite and not math.isfinite(v):
+        raise ScenarioError.invalid(name, v, "must be finite")
+    return v
+
+
+def check_output_size(t_max_s: float, dt_out: float | None) -> None:
+    """Refuses a ``dt_out`` whose grid over ``t_max_s`` has more than
+    :data:`MAX_OUTPUT_SAMPLES` samples (or that is not > 0)."""
+    if dt_out is None:
+        return
+    if not dt_out > 0.0:
+        raise ScenarioError.invalid("dt_out", dt_out, "must be finite and > 0")
+    samples = t_max_s / dt_out
+    if not samples <= MAX_OUTPUT_SAMPLES:
+        raise ScenarioError.invalid(
+            "dt_out",
+            dt_out,
+            f"end.t_max_s / dt_out = {t_max_s!r} s / {dt_out!r} s = {samples:.3e} output "
+            f"samples, more than the limit of {MAX_OUTPUT_SAMPLES}; use dt_out >= "
+            f"{t_max_s / MAX_OUTPUT_SAMPLES!r} s",
+        )
 
 
 def load_scenario(scenario: ScenarioLike) -> Scenario:
@@ -46,8 +91,9 @@ def simulate(
     """Flies ``scenario`` from release to its end and returns the :class:`Trajectory`.
 
     ``scenario`` is a :class:`Scenario`, a path to a scenario TOML file, or a core-schema dict.
-    ``dt_out`` is the output spacing in s (plus every event and the end point); ``None``
-    records every integrator step. ``method`` is ``"dopri5"`` (adaptive: ``rtol``, ``atol``,
+    ``dt_out`` is the output spacing in s (plus every event and the end point), at most
+    :data:`MAX_OUTPUT_SAMPLES` samples over ``end.t_max_s``; ``None`` records every
+    integrator step. ``method`` is ``"dopri5"`` (adaptive: ``rtol``, ``atol``,
     ``h_max``) or ``"rk4"`` (fixed step ``h``). ``model`` (``"9dof"`` or ``"12dof"``) overrides
     ``scenario.model``.
 
@@ -72,14 +118,19 @@ def simulate(
     if method not in METHODS:
         raise ScenarioError.invalid("method", method, f"must be one of {', '.join(METHODS)}")
     if dt_out is not None:
-        dt_out = float(dt_out)
+        dt_out = _option("dt_out", dt_out, finite=True)
+    check_output_size(sc.end.t_max_s, dt_out)
+    rtol = _option("rtol", rtol)
+    atol = None if atol is None else _option("atol", atol)
+    h_max = _option("h_max", h_max)
+    h = _option("h", h)
     result = _core.simulate(
         sc.to_json(),
         method=method,
-        rtol=float(rtol),
-        atol=None if atol is None else float(atol),
-        h_max=float(h_max),
-        h=float(h),
+        rtol=rtol,
+        atol=atol,
+        h_max=h_max,
+        h=h,
         dt_out=dt_out,
         record=True,
     )
@@ -89,7 +140,7 @@ def simulate(
         "model": sc.model,
     }
     if method == "dopri5":
-        options.update(rtol=float(rtol), atol=atol, h_max=float(h_max))
+        options.update(rtol=rtol, atol=atol, h_max=h_max)
     else:
-        options.update(h=float(h))
+        options.update(h=h)
     return Trajectory(result, sc, options=options)

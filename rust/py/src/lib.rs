@@ -11,7 +11,7 @@ use chutesim_core::integrator::Method;
 use chutesim_core::mission::{OutputMode, SimOptions, Status};
 use chutesim_core::model::Model;
 use chutesim_core::output::state_names;
-use chutesim_core::run::fly_model;
+use chutesim_core::run::{fly_model, MAX_OUTPUT_SAMPLES};
 use chutesim_core::state::{nine, twelve};
 use chutesim_core::CoreError;
 use pyo3::prelude::*;
@@ -56,7 +56,9 @@ fn validate_scenario(py: Python<'_>, scenario_json: &str) -> PyResult<()> {
 
 /// Flies one trajectory and returns a dict: status, message, summary, events, and (unless
 /// `record=False`) t_s, channels (dict of arrays), states (n x N) and state_names.
-/// `dt_out=None` records every integrator step; a number records that uniform grid.
+/// `dt_out=None` records every integrator step; a number records that uniform grid, of at
+/// most `MAX_OUTPUT_SAMPLES` samples over `end.t_max_s` (a larger one is a ScenarioError
+/// naming `dt_out`, raised before anything is flown).
 #[pyfunction]
 #[pyo3(signature = (scenario_json, *, method="dopri5", rtol=1e-6, atol=None, h_max=1.0, h=1e-3, dt_out=None, record=true))]
 #[allow(clippy::too_many_arguments)]
@@ -130,6 +132,7 @@ fn status_names() -> Vec<&'static str> {
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("MAX_OUTPUT_SAMPLES", MAX_OUTPUT_SAMPLES)?;
     m.add_function(wrap_pyfunction!(validate_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(channels, m)?)?;
