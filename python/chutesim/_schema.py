@@ -54,6 +54,37 @@ _RULES: dict[str, tuple[Callable[[float], bool], str]] = {
 }
 
 
+def scalar(value: Any) -> Any:
+    """A 0-d numpy array as its element (a numpy scalar), anything else unchanged: where a
+    scalar is expected, ``np.array(1.0)`` is taken as ``1.0``."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        return value[()]
+    return value
+
+
+def key_label(key: Any) -> str:
+    """A dict key as a field name for an error: never empty (``'' (empty key)``)."""
+    if isinstance(key, str):
+        return key if key else "'' (empty key)"
+    return repr(key)
+
+
+def _huge_int_index(value: Any, depth: int) -> list[int] | None:
+    """The index of the first Python int in ``value`` (nested lists) that no float holds."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        try:
+            float(value)
+        except OverflowError:
+            return []
+        return None
+    if depth > 0 and isinstance(value, (list, tuple)):
+        for i, item in enumerate(value):
+            sub = _huge_int_index(item, depth - 1)
+            if sub is not None:
+                return [i, *sub]
+    return None
+
+
 class FieldType:
     """How one field is coerced, checked, built from a dict and emitted."""
 
@@ -75,13 +106,19 @@ class FloatT(FieldType):
         self.optional = optional
 
     def coerce(self, value: Any, name: str, err: type[ScenarioError]) -> float | None:
+        value = scalar(value)
         if value is None:
             if self.optional:
                 return None
             raise err.invalid(name, None, "a number is required")
         if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
             raise err.invalid(name, value, "must be a number")
-        v = float(value)
+        try:
+            v = float(value)
+        except OverflowError:
+            raise err.invalid(
+                name, value, "too large for a float: magnitude over 1.8e308"
+            ) from None
         if not math.isfinite(v):
             raise err.invalid(name, v, "must be finite")
         ok, reason = _RULES[self.rule]
@@ -102,10 +139,12 @@ class StrT(FieldType):
         self.optional = optional
 
     def coerce(self, value: Any, name: str, err: type[ScenarioError]) -> str | None:
+        value = scalar(value)
         if value is None and self.optional:
             return None
         if not isinstance(value, str):
             raise err.invalid(name, value, "must be a string")
+        value = str(value)  # a numpy str_ as a plain str
         if self.choices is not None and value not in self.choices:
             expected = ", ".join(repr(c) for c in self.choices)
             raise err.invalid(name, value, f"unknown value; expected one of {expected}")
@@ -116,6 +155,7 @@ class StrT(FieldType):
 
 class BoolT(FieldType):
     def coerce(self, value: Any, name: str, err: type[ScenarioError]) -> bool:
+        value = scalar(value)
         if not isinstance(value, (bool, np.bool_)):
             raise err.invalid(name, value, "must be true or false")
         return bool(value)
@@ -177,6 +217,12 @@ class ArrayT(FieldType):
             return self._checked(value, name)  # one of ours: immutable, share it
         try:
             arr = np.array(value, dtype=float)
+        except OverflowError:
+            idx = _huge_int_index(value, self.ndim)
+            where = f"entry {idx}" if idx else "an entry"
+            raise TableError.invalid(
+                name, None, f"{where} is too large for a float: magnitude over 1.8e308"
+            ) from None
         except (TypeError, ValueError):
             raise TableError.invalid(
                 name, value, f"must be a {self.ndim}-D array of numbers (rectangular)"
@@ -223,6 +269,7 @@ class NodeT(FieldType):
         self.optional = optional
 
     def coerce(self, value: Any, name: str, err: type[ScenarioError]) -> Any:
+        value = scalar(value)
         if value is None and self.optional:
             return None
         if not isinstance(value, self.cls):
@@ -243,9 +290,15 @@ class SeqT(FieldType):
         self.cls = cls
 
     def coerce(self, value: Any, name: str, err: type[ScenarioError]) -> tuple[Any, ...]:
+        expected = f"must be a sequence of {self.cls.__name__}"
+        if isinstance(value, np.ndarray) and value.ndim == 0:
+            raise err.invalid(name, value, f"{expected}, not a 0-d array")
         if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__iter__"):
-            raise err.invalid(name, value, f"must be a sequence of {self.cls.__name__}")
-        items = tuple(value)
+            raise err.invalid(name, value, expected)
+        try:
+            items = tuple(value)
+        except TypeError:
+            raise err.invalid(name, value, expected) from None
         for i, item in enumerate(items):
             if not isinstance(item, self.cls):
                 raise err.invalid(f"{name}[{i}]", item, f"must be a {self.cls.__name__}")
@@ -346,7 +399,7 @@ class Node:
         for key in raw:
             if key not in allowed:
                 raise err.invalid(
-                    join_path(path, str(key)),
+                    join_path(path, key_label(key)),
                     raw[key],
                     f"unknown key for {cls.__name__}; expected one of: {', '.join(allowed)}",
                 )
@@ -506,7 +559,10 @@ class Tagged(Node):
 
     def _prepare(self) -> None:
         err = self._err
-        kind = self.kind
+        kind = scalar(self.kind)
+        if isinstance(kind, str):
+            kind = str(kind)
+            object.__setattr__(self, "kind", kind)
         expected = ", ".join(repr(k) for k in self._KINDS)
         if kind is REQUIRED:
             raise err.invalid("kind", None, f"required; expected one of {expected}")
@@ -531,7 +587,7 @@ class Tagged(Node):
 
     @classmethod
     def _allowed_keys(cls, raw: Mapping[str, Any], path: str) -> list[str]:
-        kind = raw.get("kind")
+        kind = scalar(raw.get("kind"))
         if kind is None:
             default = next(f.default for f in fields(cls) if f.name == "kind")  # type: ignore[arg-type]
             if default is REQUIRED:
@@ -662,8 +718,14 @@ def _assign(root: _Edit, tokens: list[str | int], value: Any, path: str) -> None
             raise _unknown(path, walked, f"{type(cur).__name__} has no field {tok!r}")
         walked = _join_tok(walked, tok)
         if depth == len(tokens) - 1:
+            if isinstance(holder, np.ndarray):
+                value = scalar(value)
             try:
                 holder[key] = value
+            except OverflowError:
+                raise ScenarioError.invalid(
+                    path, value, "too large for a float: magnitude over 1.8e308"
+                ) from None
             except (TypeError, ValueError):
                 raise ScenarioError.invalid(path, value, "must be a number") from None
             return

@@ -75,10 +75,16 @@ def _num(path: str, name: str, value: Any, *, optional: bool = False) -> float |
         if optional:
             return None
         raise DispersionError.invalid(path, None, f"`{name}` is required")
-    if isinstance(value, bool):
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
+    if isinstance(value, (bool, np.bool_)):
         raise DispersionError.invalid(path, value, f"`{name}` must be a number")
     try:
         x = float(value)
+    except OverflowError:
+        raise DispersionError.invalid(
+            path, value, f"`{name}` is too large for a float: magnitude over 1.8e308"
+        ) from None
     except (TypeError, ValueError):
         raise DispersionError.invalid(path, value, f"`{name}` must be a number") from None
     if not math.isfinite(x):
@@ -329,6 +335,10 @@ class Samples(Distribution):
     def __init__(self, values: Any, pick: str = "index", group: str | None = None) -> None:
         try:
             arr = np.array(values, dtype=float)
+        except OverflowError:
+            raise DispersionError.invalid(
+                "Samples", None, "a value is too large for a float: magnitude over 1.8e308"
+            ) from None
         except (TypeError, ValueError):
             raise DispersionError.invalid(
                 "Samples", None, "values must be numbers or equal-shape arrays of numbers"
@@ -397,7 +407,11 @@ class Dispersion:
         apply: str = "delta",
         name: str | None = None,
     ) -> None:
-        paths = (path,) if isinstance(path, str) else tuple(path)
+        path, apply, name = _scalar(path), _scalar(apply), _scalar(name)
+        try:
+            paths = (path,) if isinstance(path, str) else tuple(_scalar(p) for p in path)
+        except TypeError:
+            paths = ()
         if not paths or not all(isinstance(p, str) and p for p in paths):
             raise DispersionError.invalid(
                 str(path), path, "path must be a non-empty string or list of them"
@@ -407,7 +421,7 @@ class Dispersion:
             raise DispersionError.invalid(
                 first, dist, "dist must be a chutesim.dispersions distribution"
             )
-        if apply not in APPLY_MODES:
+        if not isinstance(apply, str) or apply not in APPLY_MODES:
             raise DispersionError.invalid(first, apply, f"apply must be one of {APPLY_MODES}")
         if name is not None and (not isinstance(name, str) or not name):
             raise DispersionError.invalid(first, name, "name must be a non-empty string")
@@ -469,14 +483,18 @@ class Dispersion:
     def from_dict(cls, d: Mapping[str, Any], base_dir: Path | None = None) -> Dispersion:
         """From the TOML/dict form: ``{path, dist = "<kind>", apply?, name?, <params>}`` (for
         ``samples``: ``values`` or ``csv`` + ``column``, read relative to ``base_dir``)."""
+        if not isinstance(d, Mapping):
+            raise DispersionError.invalid(
+                "dispersions", d, "each dispersion must be a table (path, dist, ...)"
+            )
         d = dict(d)
         path = d.pop("path", None)
         paths = d.pop("paths", None)
         label = str(path if path is not None else (paths or ["?"])[0])
         if (path is None) == (paths is None):
             raise DispersionError.invalid(label, None, "give exactly one of `path` and `paths`")
-        kind = d.pop("dist", None)
-        if kind not in _KINDS:
+        kind = _scalar(d.pop("dist", None))
+        if not isinstance(kind, str) or kind not in _KINDS:
             raise DispersionError.invalid(label, kind, f"`dist` must be one of {sorted(_KINDS)}")
         apply = d.pop("apply", "delta")
         name = d.pop("name", None)
@@ -528,6 +546,13 @@ def _renamed(exc: DispersionError, path: str) -> DispersionError:
         return exc
     reason = exc.reason or exc.message
     return DispersionError.invalid(path, exc.value, reason)
+
+
+def _scalar(value: Any) -> Any:
+    """A 0-d numpy array as its element, anything else unchanged."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        return value[()].item() if isinstance(value[()], np.generic) else value[()]
+    return value
 
 
 def _read_csv_column(label: str, file: Path, column: str | None) -> list[float]:

@@ -27,6 +27,8 @@ All of them pickle (Monte Carlo workers send them between processes).
 
 from __future__ import annotations
 
+import math
+import reprlib
 from typing import Any, TypeVar
 
 import numpy as np
@@ -45,13 +47,31 @@ _E = TypeVar("_E", bound="_FieldError")
 _NO_VALUE: Any = None
 
 
+_REPR = reprlib.Repr()
+_REPR.maxlevel = 4
+_REPR.maxstring = 60
+_REPR.maxother = 60
+_REPR.maxlong = 60
+for _attr in ("maxlist", "maxtuple", "maxdict", "maxset", "maxfrozenset", "maxdeque"):
+    setattr(_REPR, _attr, 8)
+
+
 def _format_value(value: Any) -> str:
-    """Short, unambiguous text of an offending value for a message."""
-    if isinstance(value, np.ndarray):
-        return np.array2string(value, threshold=12, edgeitems=3, separator=", ")
-    if isinstance(value, (float, np.floating)):
-        return repr(float(value))
-    text = repr(value)
+    """Short, unambiguous text of an offending value for a message (also for values that
+    are huge, deeply nested, or whose repr fails)."""
+    try:
+        if isinstance(value, np.ndarray) and value.ndim == 0:
+            return f"array({_format_value(value.item())})"
+        if isinstance(value, np.ndarray):
+            return np.array2string(value, threshold=12, edgeitems=3, separator=", ")
+        if isinstance(value, (float, np.floating)):
+            return repr(float(value))
+        if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 200:
+            digits = int(value.bit_length() * math.log10(2)) + 1
+            return f"{'-' if value < 0 else ''}<integer of about {digits} digits>"
+        text = _REPR.repr(value)
+    except Exception:  # a repr that fails (or recurses too deeply) must not hide the error
+        text = f"<{type(value).__name__} object>"
     if len(text) > 200:
         text = text[:197] + "..."
     return text
@@ -86,6 +106,8 @@ class _FieldError(ChutesimError):
         reason: str | None = None,
     ) -> None:
         message = str(message)
+        if field is not None and not str(field):
+            field = "(unnamed field)"  # a field name in an error is never empty
         if field is not None and field not in message:
             extra = f"field `{field}`"
             if value is not None:
