@@ -15,6 +15,8 @@ import numpy as np
 import pytest
 
 from chutesim import Scenario, _core, cli, simulate
+from chutesim._files import MAX_INPUT_BYTES
+from chutesim.compare import MeasuredDataError, load_measured
 from chutesim.dispersions import Dispersion, Dispersions, Normal, Samples
 from chutesim.errors import DispersionError, ScenarioError, TableError
 from chutesim.simulate import MAX_OUTPUT_SAMPLES, check_output_size
@@ -183,6 +185,179 @@ def test_zero_d_arrays_in_dispersions() -> None:
 
 
 # ---------------------------------------------------------------------------------------------
+# Malformed files: encodings, nesting
+
+
+_BAD_BYTES = {
+    "utf16_bom": ("utf16", "UTF-16"),
+    "utf16_no_bom": ("utf-16-le", "NUL character"),
+    "utf32": ("utf32", "UTF-32"),
+    "latin1": ("latin-1", "not UTF-8 text"),
+}
+
+
+def _encoded(text: str, how: str) -> bytes:
+    encoding = _BAD_BYTES[how][0]
+    if how == "latin1":
+        text = "# caf\xe9\n" + text
+    return text.encode(encoding)
+
+
+@pytest.mark.parametrize("how", list(_BAD_BYTES))
+def test_scenario_toml_not_utf8(scenario_dir: Path, how: str, capsys) -> None:
+    toml = scenario_dir / "scenario.toml"
+    toml.write_bytes(_encoded(toml.read_text(), how))
+    with pytest.raises(ScenarioError, match=_BAD_BYTES[how][1]) as info:
+        Scenario.from_toml(toml)
+    assert info.value.field == str(toml)
+    line = _cli_error(["run", str(toml)], capsys)
+    assert _BAD_BYTES[how][1] in line and "scenario.toml" in line
+
+
+def test_utf8_bom_is_accepted(scenario_dir: Path) -> None:
+    toml = scenario_dir / "scenario.toml"
+    toml.write_bytes(b"\xef\xbb\xbf" + toml.read_bytes())
+    assert Scenario.from_toml(toml) == Scenario.default()
+
+
+@pytest.mark.parametrize("nest", ["array", "inline_table"])
+def test_deeply_nested_toml(tmp_path: Path, nest: str, capsys) -> None:
+    n = 100_000
+    body = "[" * n + "]" * n if nest == "array" else "{a = " * n + "1" + "}" * n
+    toml = tmp_path / "deep.toml"
+    toml.write_text(f"name = {body}\n")
+    with pytest.raises(ScenarioError, match="nested too deeply"):
+        Scenario.from_toml(toml)
+    assert "nested too deeply" in _cli_error(["run", str(toml)], capsys)
+    with pytest.raises(DispersionError, match="nested too deeply"):
+        Dispersions.from_toml(toml)
+    with pytest.raises(ScenarioError, match="nested too deeply"):
+        Scenario.from_json("[" * n + "]" * n)
+
+
+def test_deeply_nested_dotted_keys(tmp_path: Path) -> None:
+    """Dotted keys nest without recursion in the parser; the error must still be short."""
+    toml = tmp_path / "dotted.toml"
+    toml.write_text(".".join(["k"] * 5000) + " = 1\n")
+    with pytest.raises(ScenarioError) as info:
+        Scenario.from_toml(toml)
+    assert info.value.field == "k" and len(str(info.value)) < 400
+
+
+@pytest.mark.parametrize("how", ["utf16_bom", "latin1"])
+def test_dispersion_toml_and_measured_csv_not_utf8(
+    scenario_dir: Path, tmp_path: Path, how: str, capsys
+) -> None:
+    disp = tmp_path / "disp.toml"
+    disp.write_bytes(
+        _encoded('[[dispersions]]\npath = "release.mach"\ndist = "normal"\nstd = 0.01\n', how)
+    )
+    with pytest.raises(DispersionError, match=_BAD_BYTES[how][1]):
+        Dispersions.from_toml(disp)
+    line = _cli_error(["mc", "-n", "2", "--dispersions", str(disp), "--no-progress"], capsys)
+    assert _BAD_BYTES[how][1] in line
+    meas = tmp_path / "meas.csv"
+    meas.write_bytes(_encoded("time,alt_m\n0,1\n1,2\n", how))
+    with pytest.raises(MeasuredDataError, match=_BAD_BYTES[how][1]):
+        load_measured(meas)
+    line = _cli_error(["compare", str(scenario_dir / "scenario.toml"), str(meas)], capsys)
+    assert _BAD_BYTES[how][1] in line
+
+
+def test_table_csv_not_utf8(scenario_dir: Path) -> None:
+    ct = scenario_dir / "parachute_CT.csv"
+    ct.write_bytes(ct.read_text().encode("utf16"))
+    with pytest.raises(TableError, match="UTF-16") as info:
+        Scenario.from_toml(scenario_dir / "scenario.toml")
+    assert info.value.field == "stages[0].ct"
+
+
+# ---------------------------------------------------------------------------------------------
+# Special files and the size cap
+
+
+def _ct_ref(scenario_dir: Path, target: str) -> Path:
+    return _edit(
+        scenario_dir / "scenario.toml",
+        'ct = { csv = "parachute_CT.csv", column = "stage1_lifting" }',
+        f'ct = {{ csv = "{target}", column = "stage1_lifting" }}',
+    )
+
+
+def test_csv_reference_to_a_fifo(scenario_dir: Path, fifo: Path, capsys) -> None:
+    toml = _ct_ref(scenario_dir, str(fifo))
+    with pytest.raises(TableError, match="FIFO") as info:
+        Scenario.from_toml(toml)
+    assert info.value.field == "stages[0].ct"
+    assert "FIFO" in _cli_error(["run", str(toml)], capsys)
+
+
+def test_csv_reference_to_dev_zero(scenario_dir: Path, capsys) -> None:
+    toml = _ct_ref(scenario_dir, "/dev/zero")
+    with pytest.raises(TableError, match="character device") as info:
+        Scenario.from_toml(toml)
+    assert info.value.field == "stages[0].ct"
+    assert "character device" in _cli_error(["run", str(toml)], capsys)
+
+
+def test_csv_reference_to_a_directory(scenario_dir: Path) -> None:
+    (scenario_dir / "adir").mkdir()
+    with pytest.raises(TableError, match="directory"):
+        Scenario.from_toml(_ct_ref(scenario_dir, "adir"))
+
+
+def test_input_files_over_the_size_cap(scenario_dir: Path, tmp_path: Path, capsys) -> None:
+    big = scenario_dir / "big.csv"
+    with open(big, "wb") as fh:
+        fh.truncate(MAX_INPUT_BYTES + 1)  # sparse: costs no disk
+    toml = _ct_ref(scenario_dir, "big.csv")
+    with pytest.raises(TableError, match="more than the limit") as info:
+        Scenario.from_toml(toml)
+    assert info.value.field == "stages[0].ct"
+    assert "64 MiB" in str(info.value)
+    line = _cli_error(["run", str(big)], capsys)
+    assert "more than the limit" in line
+    with pytest.raises(MeasuredDataError, match="more than the limit"):
+        load_measured(big)
+    with pytest.raises(DispersionError, match="more than the limit"):
+        Dispersions.from_toml(big)
+
+
+def test_scenario_measured_and_dispersion_files_that_are_special(
+    scenario_dir: Path, fifo: Path, capsys
+) -> None:
+    toml = str(scenario_dir / "scenario.toml")
+    for argv in (
+        ["run", str(fifo)],
+        ["run", "/dev/zero"],
+        ["compare", toml, str(fifo)],
+        ["compare", toml, "/dev/zero"],
+        ["mc", "-n", "2", "--dispersions", str(fifo), "--no-progress"],
+        ["mc", "-n", "2", "--dispersions", "/dev/zero", "--no-progress"],
+    ):
+        assert "not a regular file" in _cli_error(argv, capsys), argv
+    with pytest.raises(ScenarioError, match="FIFO"):
+        Scenario.from_toml(fifo)
+    with pytest.raises(MeasuredDataError, match="FIFO"):
+        load_measured(fifo)
+    with pytest.raises(DispersionError, match="FIFO"):
+        Dispersions.from_toml(fifo)
+
+
+def test_cli_fifo_subprocess_does_not_hang(scenario_dir: Path, fifo: Path) -> None:
+    toml = _ct_ref(scenario_dir, str(fifo))
+    proc = subprocess.run(
+        [sys.executable, "-m", "chutesim", "run", str(toml)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert proc.returncode == 2, proc.stderr
+    assert "FIFO" in _error_line(proc.stderr)
+
+
+# ---------------------------------------------------------------------------------------------
 # The output size bound
 
 
@@ -246,6 +421,103 @@ def test_cli_dt_out_subprocess_exits_2() -> None:
     )
     assert proc.returncode == 2, proc.stderr
     assert "dt_out" in _error_line(proc.stderr)
+
+
+# ---------------------------------------------------------------------------------------------
+# Table references outside the scenario's folder; excerpts of file contents
+
+
+def test_relative_csv_path_leaving_the_folder(scenario_dir: Path, capsys) -> None:
+    outside = scenario_dir.parent / "outside.csv"
+    outside.write_text((scenario_dir / "parachute_CT.csv").read_text())
+    for ref in ("../outside.csv", "../../etc/passwd", "sub/../../outside.csv"):
+        toml = scenario_dir / "scenario.toml"
+        text = (scenario_dir / "scenario.toml").read_text()
+        toml2 = scenario_dir / "s2.toml"
+        toml2.write_text(
+            text.replace(
+                'csv = "parachute_CT.csv", column = "stage1_lifting"',
+                f'csv = "{ref}", column = "stage1_lifting"',
+            )
+        )
+        assert toml2.read_text() != text
+        with pytest.raises(TableError, match="inside the scenario's folder") as info:
+            Scenario.from_toml(toml2)
+        assert info.value.field == "stages[0].ct.csv"
+        line = _cli_error(["run", str(toml2)], capsys)
+        assert "stages[0].ct.csv" in line and "root:" not in line
+        assert toml.exists()
+
+
+def test_csv_paths_inside_the_folder_and_absolute_ones_are_read(scenario_dir: Path) -> None:
+    (scenario_dir / "sub").mkdir()
+    outside = scenario_dir.parent / "elsewhere" / "ct.csv"
+    outside.parent.mkdir()
+    outside.write_text((scenario_dir / "parachute_CT.csv").read_text())
+    for ref in ("sub/../parachute_CT.csv", "./parachute_CT.csv", str(outside)):
+        toml = scenario_dir / "s2.toml"
+        toml.write_text(
+            (scenario_dir / "scenario.toml")
+            .read_text()
+            .replace(
+                'csv = "parachute_CT.csv", column = "stage1_lifting"',
+                f'csv = "{ref}", column = "stage1_lifting"',
+            )
+        )
+        assert Scenario.from_toml(toml) == Scenario.default(), ref
+
+
+def test_errors_show_only_a_short_excerpt_of_a_file(
+    scenario_dir: Path, tmp_path: Path, capsys
+) -> None:
+    secret = tmp_path / "secret.txt"
+    secret.write_text("root:x:0:0:" + "S" * 200 + "\n" + "line two\n")
+    toml = _ct_ref(scenario_dir, str(secret))
+    with pytest.raises(TableError) as info:
+        Scenario.from_toml(toml)
+    message = str(info.value)
+    # The excerpt: the first 40 characters of the line and "...", escaped (repr).
+    assert "'root:x:0:0:" + "S" * 29 + "...'" in message
+    assert "S" * 30 not in message and "line two" not in message
+    line = _cli_error(["run", str(toml)], capsys)
+    assert "S" * 30 not in line
+    # A header of many long names, in a table and in measured data.
+    wide = tmp_path / "wide.csv"
+    wide.write_text(",".join("time" if i == 0 else "c" * 100 + str(i) for i in range(50)) + "\n")
+    wide.write_text(wide.read_text() + ",".join(["x"] * 50) + "\n")
+    Scenario.write_default(scenario_dir, overwrite=True)
+    toml = _ct_ref(scenario_dir, str(wide))
+    with pytest.raises(TableError) as info2:
+        Scenario.from_toml(toml)
+    assert "c" * 41 not in str(info2.value) and len(str(info2.value)) < 1000
+    meas = tmp_path / "meas.csv"
+    meas.write_text("t_s," + "P" * 300 + "\n0,1\n1,oops" + "Q" * 300 + "\n")
+    with pytest.raises(MeasuredDataError) as info3:
+        load_measured(meas)
+    assert "Q" * 41 not in str(info3.value) and "P" * 41 not in str(info3.value)
+    meas.write_text("x" * 300 + ",y\n0,1\n")
+    with pytest.raises(MeasuredDataError) as info4:
+        load_measured(meas)
+    assert "x" * 41 not in str(info4.value)
+
+
+def test_dispersion_samples_csv_outside_the_folder(tmp_path: Path) -> None:
+    inner = tmp_path / "inner"
+    inner.mkdir()
+    (tmp_path / "samples.csv").write_text("mach\n0.9\n0.95\n")
+    (inner / "samples.csv").write_text("mach\n0.9\n0.95\n")
+    ref = {"path": "release.mach", "dist": "samples", "apply": "absolute", "column": "mach"}
+    with pytest.raises(DispersionError, match="inside the dispersion file's folder") as info:
+        Dispersion.from_dict({**ref, "csv": "../samples.csv"}, inner)
+    assert info.value.field == "release.mach"
+    ok = Dispersion.from_dict({**ref, "csv": "samples.csv"}, inner)
+    assert list(ok.dist.values) == [0.9, 0.95]  # type: ignore[attr-defined]
+    ok2 = Dispersion.from_dict({**ref, "csv": str(tmp_path / "samples.csv")}, inner)
+    assert list(ok2.dist.values) == [0.9, 0.95]  # type: ignore[attr-defined]
+    (inner / "bad.csv").write_text("mach\n" + "Z" * 300 + "\n")
+    with pytest.raises(DispersionError) as info2:
+        Dispersion.from_dict({**ref, "csv": "bad.csv"}, inner)
+    assert "Z" * 41 not in str(info2.value)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
+from ._files import InputFileError, excerpt, read_input_text
 from .errors import ChutesimError
 from .trajectory import Trajectory, _fmt, _json_safe, channel_units
 
@@ -391,6 +392,13 @@ def _split(line: str, delim: str | None) -> list[str]:
     return next(csv.reader([line], delimiter=delim))
 
 
+def _names(names: Sequence[str], limit: int = 12) -> str:
+    """Column names of a file for a message, at most ``limit``: each as it is if short and
+    printable, else as a short escaped excerpt."""
+    shown = ", ".join(n if len(n) <= 40 and n.isprintable() else excerpt(n) for n in names[:limit])
+    return shown + (f", ... ({len(names)} in all)" if len(names) > limit else "")
+
+
 def load_measured(
     path: str | Path,
     mapping: Mapping[str, str] | None = None,
@@ -402,11 +410,18 @@ def load_measured(
     is not one of ``time``, ``t_s``, ``t``, ``time_s`` (with any time unit)."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8-sig")
-    except OSError as exc:
+        text = read_input_text(p)
+    except InputFileError as exc:
         raise MeasuredDataError(f"cannot read measured data {str(p)!r}: {exc}") from None
-    except UnicodeDecodeError as exc:
-        raise MeasuredDataError(f"{p}: not a text CSV file ({exc})") from None
+    try:
+        return _parse_measured(p, text, mapping, time_column)
+    except csv.Error as exc:
+        raise MeasuredDataError(f"{p}: not a CSV file ({exc})") from None
+
+
+def _parse_measured(
+    p: Path, text: str, mapping: Mapping[str, str] | None, time_column: str | None
+) -> Measured:
     lines = [
         (i + 1, ln)
         for i, ln in enumerate(text.splitlines())
@@ -436,7 +451,7 @@ def load_measured(
         want = [i for i, (n, b, _) in enumerate(parsed) if time_column in (n, b, heads[i])]
         if not want:
             raise MeasuredDataError(
-                f"{p}: no time column {time_column!r}; columns are: {', '.join(names)}"
+                f"{p}: no time column {time_column!r}; columns are: {_names(names)}"
             )
         ti = want[0]
     else:
@@ -449,7 +464,7 @@ def load_measured(
     if ti is None:
         raise MeasuredDataError(
             f"{p}: no time column (expected `time` or `t_s`, e.g. `time [s]`); "
-            f"columns are: {', '.join(names)}"
+            f"columns are: {_names(names)}"
         )
 
     rows: list[list[float]] = []
@@ -469,7 +484,7 @@ def load_measured(
                 row.append(float(c))
             except ValueError:
                 raise MeasuredDataError(
-                    f"{p}:{no}: column {names[j]!r}: not a number: {c!r}"
+                    f"{p}:{no}: column {excerpt(names[j])}: not a number: {excerpt(c)}"
                 ) from None
         rows.append(row)
     if not rows:
@@ -481,7 +496,9 @@ def load_measured(
     if tunit is not None:
         info = unit_info(tunit)
         if info is None or info[0] != "time":
-            raise MeasuredDataError(f"{p}: time column {tname!r} has a non-time unit {tunit!r}")
+            raise MeasuredDataError(
+                f"{p}: time column {excerpt(tname)} has a non-time unit {excerpt(tunit)}"
+            )
         t = t * info[1]
     if not np.all(np.isfinite(t)):
         bad = int(np.flatnonzero(~np.isfinite(t))[0])

@@ -42,13 +42,14 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any, ClassVar, Union
 
 import numpy as np
 
-from .errors import DispersionError
+from .errors import DispersionError, ScenarioError
 
 __all__ = [
     "APPLY_MODES",
@@ -505,7 +506,9 @@ class Dispersion:
             if csv_file is not None:
                 if "values" in d:
                     raise DispersionError.invalid(label, None, "give `values` or `csv`, not both")
-                d["values"] = _read_csv_column(label, Path(base_dir or ".") / csv_file, column)
+                d["values"] = _read_csv_column(
+                    label, _samples_file(label, base_dir, csv_file), column
+                )
         allowed = set(dcls._params)
         unknown = sorted(set(d) - allowed)
         if unknown:
@@ -555,12 +558,38 @@ def _scalar(value: Any) -> Any:
     return value
 
 
+def _samples_file(label: str, base_dir: Path | None, name: Any) -> Path:
+    """The samples CSV ``name``: an absolute path as given, a relative one inside ``base_dir``
+    (the dispersion file's folder; leaving it with ``..`` is an error)."""
+    name = _scalar(name)
+    if not isinstance(name, str) or not name:
+        raise DispersionError.invalid(label, name, "`csv` must be the name of a CSV file")
+    if os.path.isabs(name):
+        return Path(name)
+    norm = os.path.normpath(name)
+    if norm == os.pardir or norm.startswith(os.pardir + os.sep):
+        raise DispersionError.invalid(
+            label,
+            name,
+            "`csv`: a relative path must stay inside the dispersion file's folder (it leaves "
+            "it with '..'); give an absolute path to read samples from elsewhere",
+        )
+    return Path(base_dir or ".") / name
+
+
 def _read_csv_column(label: str, file: Path, column: str | None) -> list[float]:
+    from ._files import InputFileError, excerpt, read_input_text
+
     try:
-        text = file.read_text(encoding="utf-8")
-    except OSError as exc:
+        text = read_input_text(file)
+    except InputFileError as exc:
         raise DispersionError.invalid(label, str(file), f"cannot read samples: {exc}") from None
-    rows = [r for r in csv.reader(line for line in text.splitlines() if not line.startswith("#"))]
+    try:
+        rows = [
+            r for r in csv.reader(line for line in text.splitlines() if not line.startswith("#"))
+        ]
+    except csv.Error as exc:
+        raise DispersionError.invalid(label, str(file), f"bad samples file: {exc}") from None
     rows = [r for r in rows if r]
     if not rows:
         raise DispersionError.invalid(label, str(file), "empty samples file")
@@ -573,10 +602,19 @@ def _read_csv_column(label: str, file: Path, column: str | None) -> list[float]:
         j = header.index(column)
     else:
         raise DispersionError.invalid(label, column, f"no column of that name in {file}")
-    try:
-        return [float(r[j]) for r in rows[1:]]
-    except (ValueError, IndexError) as exc:
-        raise DispersionError.invalid(label, str(file), f"bad samples file: {exc}") from None
+    out = []
+    for k, r in enumerate(rows[1:], start=1):
+        try:
+            out.append(float(r[j]))
+        except IndexError:
+            raise DispersionError.invalid(
+                label, str(file), f"bad samples file: data row {k} has no column {j + 1}"
+            ) from None
+        except ValueError:
+            raise DispersionError.invalid(
+                label, str(file), f"bad samples file: data row {k}: not a number: {excerpt(r[j])}"
+            ) from None
+    return out
 
 
 _Item = Union[Dispersion, Mapping[str, Any]]
@@ -706,8 +744,6 @@ class Dispersions:
     def prepare(self, scenario: Any) -> Any:
         """The scenario with the setup applied (idempotent): setup values set, setup events
         added (replacing events of the same name)."""
-        from .errors import ScenarioError
-
         s = scenario
         if self.setup:
             try:
@@ -776,19 +812,20 @@ class Dispersions:
     @classmethod
     def from_toml(cls, path: str | Path) -> Dispersions:
         """Reads a dispersion file (format: ``chutesim/data/dispersions_default.toml``)."""
+        from ._files import InputFileError, read_input_text
         from .toml_io import parse_toml_text
 
         p = Path(path)
         try:
-            text = p.read_text(encoding="utf-8")
-        except OSError as exc:
+            text = read_input_text(p)
+        except InputFileError as exc:
             raise DispersionError.invalid(
                 str(p), None, f"cannot read the dispersion file: {exc}"
             ) from None
         try:
             doc = parse_toml_text(text, str(p))
-        except Exception as exc:  # a ScenarioError from the TOML reader
-            raise DispersionError.invalid(str(p), None, str(exc)) from None
+        except ScenarioError as exc:  # the TOML reader's syntax error
+            raise DispersionError.invalid(str(p), None, exc.reason or str(exc)) from None
         return cls.from_dict(doc, p.parent)
 
     def to_toml(self, path: str | Path) -> Path:

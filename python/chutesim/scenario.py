@@ -611,6 +611,8 @@ class Scenario(Node):
             data = json.loads(text)
         except json.JSONDecodeError as exc:
             raise ScenarioError.invalid("json", None, f"not valid JSON: {exc}") from None
+        except RecursionError:
+            raise ScenarioError.invalid("json", None, "not valid JSON: nested too deeply") from None
         return cls.from_dict(data)
 
     # -- lookups -------------------------------------------------------------------------------

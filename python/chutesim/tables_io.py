@@ -20,6 +20,9 @@ too), then one header line, then rows of numbers:
       0,0.280,0.280,0.380
       2,0.279,0.279,0.379
 
+Errors name the field, the file and the line, and show at most a short escaped excerpt of a
+line (never a whole line of an arbitrary file).
+
 Numbers are written with Python's shortest round-trip form (``repr``), so a table written and read
 back is bit-identical. Grids must be strictly increasing (checked where the table is used).
 """
@@ -34,6 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
+from ._files import excerpt
 from .errors import TableError
 
 __all__ = [
@@ -65,9 +69,9 @@ class CsvTable:
         try:
             return self.columns[name]
         except KeyError:
-            known = ", ".join(repr(c) for c in [self.grid_name, *self.columns])
+            known = _names([self.grid_name, *self.columns])
             raise TableError.invalid(
-                field_path, name, f"no column {name!r} in {self.source}; columns are {known}"
+                field_path, name, f"no column {excerpt(name)} in {self.source}; columns are {known}"
             ) from None
 
     def as_2d(self, field_path: str) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -92,9 +96,20 @@ def parse_mach_header(name: str, source: str, field_path: str) -> float:
             pass
     raise TableError.invalid(
         field_path,
-        name,
+        _short(name),
         f"column header in {source} must encode Mach as 'M<number>' (e.g. 'M0.95')",
     )
+
+
+def _short(text: str) -> str:
+    """The value an error shows for a piece of a file: at most a short excerpt of it."""
+    return text if len(text) <= 40 else text[:40] + "..."
+
+
+def _names(names: Sequence[str], limit: int = 12) -> str:
+    """Column names for a message: short excerpts, at most ``limit`` of them."""
+    shown = ", ".join(excerpt(n) for n in names[:limit])
+    return shown + (f", ... ({len(names)} in all)" if len(names) > limit else "")
 
 
 def format_number(x: float) -> str:
@@ -122,30 +137,37 @@ def parse_csv(text: str, source: str, field_path: str) -> CsvTable:
         if stripped.startswith("#"):
             comments.append(stripped[1:].strip())
             continue
-        cells = next(csv.reader([stripped]))
+        try:
+            cells = next(csv.reader([stripped]))
+        except csv.Error as exc:
+            raise TableError.invalid(
+                field_path, _short(stripped), f"{source}:{lineno}: not CSV ({exc})"
+            ) from None
         cells = [c.strip() for c in cells]
         if header is None:
             header = cells
             if len(header) < 2:
                 raise TableError.invalid(
-                    field_path, stripped, f"{source}:{lineno}: the header needs at least 2 columns"
+                    field_path,
+                    _short(stripped),
+                    f"{source}:{lineno}: the header needs at least 2 columns",
                 )
             if len(set(header)) != len(header):
                 raise TableError.invalid(
-                    field_path, stripped, f"{source}:{lineno}: duplicate column names"
+                    field_path, _short(stripped), f"{source}:{lineno}: duplicate column names"
                 )
             continue
         if len(cells) != len(header):
             raise TableError.invalid(
                 field_path,
-                stripped,
+                _short(stripped),
                 f"{source}:{lineno}: {len(cells)} cells, the header has {len(header)}",
             )
         try:
             rows.append([float(c) for c in cells])
         except ValueError:
             raise TableError.invalid(
-                field_path, stripped, f"{source}:{lineno}: a cell is not a number"
+                field_path, _short(stripped), f"{source}:{lineno}: a cell is not a number"
             ) from None
     if header is None or not rows:
         raise TableError.invalid(field_path, source, "the CSV file has no header or no rows")

@@ -8,7 +8,10 @@ Optional values (``release.speed_mps``, ``stages[].transverse_inertia_kgm2``, ..
 giving them and unset by leaving them out.
 
 Tables are either inline TOML arrays, or references to CSV files resolved relative to the TOML
-file's directory (format: :mod:`chutesim.tables_io`):
+file's directory (format: :mod:`chutesim.tables_io`). A relative reference must stay inside
+that directory (``csv = "../x.csv"``, which leaves it, is an error naming the field); an
+absolute path (``csv = "/data/tables/ca.csv"``) is read where it points. Only regular files of
+at most 64 MiB of UTF-8 text are read, the TOML file too (:mod:`chutesim._files`).
 
 - a 2-D table (``forebody.aero.ca`` / ``cn`` / ``cm``, rows alpha_deg, columns Mach)::
 
@@ -81,6 +84,7 @@ written gives an equal scenario (numbers are written in their shortest exact for
 
 from __future__ import annotations
 
+import os
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -90,6 +94,7 @@ from typing import Any, Protocol
 import numpy as np
 import numpy.typing as npt
 
+from ._files import InputFileError, read_input_text
 from .errors import ScenarioError, TableError
 from .tables_io import CsvTable, format_csv, mach_header, parse_csv
 
@@ -125,21 +130,27 @@ class CsvSpec:
 
 
 def read_toml_document(path: str | Path) -> dict[str, Any]:
-    """Reads a TOML file into a dict; syntax errors become :class:`ScenarioError`."""
+    """Reads a TOML file into a dict; an unreadable file (missing, not a regular file, over
+    64 MiB, not UTF-8) and syntax errors become :class:`ScenarioError` naming the file."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ScenarioError.invalid(str(p), None, f"cannot read the scenario file: {exc}") from exc
+        text = read_input_text(p)
+    except InputFileError as exc:
+        raise ScenarioError.invalid(str(p), None, f"cannot read the scenario file: {exc}") from None
     return parse_toml_text(text, str(p))
 
 
 def parse_toml_text(text: str, source: str) -> dict[str, Any]:
-    """Parses TOML text; syntax errors become :class:`ScenarioError` naming ``source``."""
+    """Parses TOML text; syntax errors (and nesting too deep for the parser) become
+    :class:`ScenarioError` naming ``source``."""
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError.invalid(source, None, f"TOML syntax error: {exc}") from None
+    except RecursionError:
+        raise ScenarioError.invalid(
+            source, None, "TOML syntax error: arrays or inline tables nested too deeply"
+        ) from None
 
 
 def write_toml_document(path: str | Path, doc: Mapping[str, Any], header: str = "") -> None:
@@ -160,15 +171,32 @@ class CsvResolver:
         self.base: _Readable = base if base is not None else Path.cwd()
         self._cache: dict[str, CsvTable] = {}
 
+    def _read(self, name: str, field_path: str) -> str:
+        """The text of the CSV file ``name``: an absolute path as given, a relative one inside
+        the base directory (leaving it with ``..`` is an error)."""
+        if os.path.isabs(name):
+            target: Any = Path(name)
+        else:
+            norm = os.path.normpath(name)
+            if norm == os.pardir or norm.startswith(os.pardir + os.sep):
+                raise TableError.invalid(
+                    f"{field_path}.csv",
+                    name,
+                    "a relative CSV path must stay inside the scenario's folder (it leaves it "
+                    "with '..'); give an absolute path to read a table from elsewhere",
+                )
+            target = self.base.joinpath(name)
+        try:
+            if isinstance(target, Path):
+                return read_input_text(target)
+            # A packaged resource (the embedded default): trusted, read as it is.
+            return target.read_text(encoding="utf-8")  # type: ignore[no-any-return]
+        except (InputFileError, OSError, UnicodeDecodeError) as exc:
+            raise TableError.invalid(field_path, name, f"cannot read the CSV file: {exc}") from None
+
     def _table(self, name: str, field_path: str) -> CsvTable:
         if name not in self._cache:
-            try:
-                text = self.base.joinpath(name).read_text(encoding="utf-8")
-            except (OSError, UnicodeDecodeError) as exc:
-                raise TableError.invalid(
-                    field_path, name, f"cannot read the CSV file: {exc}"
-                ) from None
-            self._cache[name] = parse_csv(text, name, field_path)
+            self._cache[name] = parse_csv(self._read(name, field_path), name, field_path)
         return self._cache[name]
 
     def resolve(
