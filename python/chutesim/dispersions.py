@@ -42,13 +42,14 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any, ClassVar, Union
 
 import numpy as np
 
-from .errors import DispersionError
+from .errors import DispersionError, ScenarioError
 
 __all__ = [
     "APPLY_MODES",
@@ -75,10 +76,16 @@ def _num(path: str, name: str, value: Any, *, optional: bool = False) -> float |
         if optional:
             return None
         raise DispersionError.invalid(path, None, f"`{name}` is required")
-    if isinstance(value, bool):
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
+    if isinstance(value, (bool, np.bool_)):
         raise DispersionError.invalid(path, value, f"`{name}` must be a number")
     try:
         x = float(value)
+    except OverflowError:
+        raise DispersionError.invalid(
+            path, value, f"`{name}` is too large for a float: magnitude over 1.8e308"
+        ) from None
     except (TypeError, ValueError):
         raise DispersionError.invalid(path, value, f"`{name}` must be a number") from None
     if not math.isfinite(x):
@@ -329,6 +336,10 @@ class Samples(Distribution):
     def __init__(self, values: Any, pick: str = "index", group: str | None = None) -> None:
         try:
             arr = np.array(values, dtype=float)
+        except OverflowError:
+            raise DispersionError.invalid(
+                "Samples", None, "a value is too large for a float: magnitude over 1.8e308"
+            ) from None
         except (TypeError, ValueError):
             raise DispersionError.invalid(
                 "Samples", None, "values must be numbers or equal-shape arrays of numbers"
@@ -397,7 +408,11 @@ class Dispersion:
         apply: str = "delta",
         name: str | None = None,
     ) -> None:
-        paths = (path,) if isinstance(path, str) else tuple(path)
+        path, apply, name = _scalar(path), _scalar(apply), _scalar(name)
+        try:
+            paths = (path,) if isinstance(path, str) else tuple(_scalar(p) for p in path)
+        except TypeError:
+            paths = ()
         if not paths or not all(isinstance(p, str) and p for p in paths):
             raise DispersionError.invalid(
                 str(path), path, "path must be a non-empty string or list of them"
@@ -407,7 +422,7 @@ class Dispersion:
             raise DispersionError.invalid(
                 first, dist, "dist must be a chutesim.dispersions distribution"
             )
-        if apply not in APPLY_MODES:
+        if not isinstance(apply, str) or apply not in APPLY_MODES:
             raise DispersionError.invalid(first, apply, f"apply must be one of {APPLY_MODES}")
         if name is not None and (not isinstance(name, str) or not name):
             raise DispersionError.invalid(first, name, "name must be a non-empty string")
@@ -469,14 +484,18 @@ class Dispersion:
     def from_dict(cls, d: Mapping[str, Any], base_dir: Path | None = None) -> Dispersion:
         """From the TOML/dict form: ``{path, dist = "<kind>", apply?, name?, <params>}`` (for
         ``samples``: ``values`` or ``csv`` + ``column``, read relative to ``base_dir``)."""
+        if not isinstance(d, Mapping):
+            raise DispersionError.invalid(
+                "dispersions", d, "each dispersion must be a table (path, dist, ...)"
+            )
         d = dict(d)
         path = d.pop("path", None)
         paths = d.pop("paths", None)
         label = str(path if path is not None else (paths or ["?"])[0])
         if (path is None) == (paths is None):
             raise DispersionError.invalid(label, None, "give exactly one of `path` and `paths`")
-        kind = d.pop("dist", None)
-        if kind not in _KINDS:
+        kind = _scalar(d.pop("dist", None))
+        if not isinstance(kind, str) or kind not in _KINDS:
             raise DispersionError.invalid(label, kind, f"`dist` must be one of {sorted(_KINDS)}")
         apply = d.pop("apply", "delta")
         name = d.pop("name", None)
@@ -487,7 +506,9 @@ class Dispersion:
             if csv_file is not None:
                 if "values" in d:
                     raise DispersionError.invalid(label, None, "give `values` or `csv`, not both")
-                d["values"] = _read_csv_column(label, Path(base_dir or ".") / csv_file, column)
+                d["values"] = _read_csv_column(
+                    label, _samples_file(label, base_dir, csv_file), column
+                )
         allowed = set(dcls._params)
         unknown = sorted(set(d) - allowed)
         if unknown:
@@ -530,12 +551,45 @@ def _renamed(exc: DispersionError, path: str) -> DispersionError:
     return DispersionError.invalid(path, exc.value, reason)
 
 
+def _scalar(value: Any) -> Any:
+    """A 0-d numpy array as its element, anything else unchanged."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        return value[()].item() if isinstance(value[()], np.generic) else value[()]
+    return value
+
+
+def _samples_file(label: str, base_dir: Path | None, name: Any) -> Path:
+    """The samples CSV ``name``: an absolute path as given, a relative one inside ``base_dir``
+    (the dispersion file's folder; leaving it with ``..`` is an error)."""
+    name = _scalar(name)
+    if not isinstance(name, str) or not name:
+        raise DispersionError.invalid(label, name, "`csv` must be the name of a CSV file")
+    if os.path.isabs(name):
+        return Path(name)
+    norm = os.path.normpath(name)
+    if norm == os.pardir or norm.startswith(os.pardir + os.sep):
+        raise DispersionError.invalid(
+            label,
+            name,
+            "`csv`: a relative path must stay inside the dispersion file's folder (it leaves "
+            "it with '..'); give an absolute path to read samples from elsewhere",
+        )
+    return Path(base_dir or ".") / name
+
+
 def _read_csv_column(label: str, file: Path, column: str | None) -> list[float]:
+    from ._files import InputFileError, excerpt, read_input_text
+
     try:
-        text = file.read_text(encoding="utf-8")
-    except OSError as exc:
+        text = read_input_text(file)
+    except InputFileError as exc:
         raise DispersionError.invalid(label, str(file), f"cannot read samples: {exc}") from None
-    rows = [r for r in csv.reader(line for line in text.splitlines() if not line.startswith("#"))]
+    try:
+        rows = [
+            r for r in csv.reader(line for line in text.splitlines() if not line.startswith("#"))
+        ]
+    except csv.Error as exc:
+        raise DispersionError.invalid(label, str(file), f"bad samples file: {exc}") from None
     rows = [r for r in rows if r]
     if not rows:
         raise DispersionError.invalid(label, str(file), "empty samples file")
@@ -548,10 +602,19 @@ def _read_csv_column(label: str, file: Path, column: str | None) -> list[float]:
         j = header.index(column)
     else:
         raise DispersionError.invalid(label, column, f"no column of that name in {file}")
-    try:
-        return [float(r[j]) for r in rows[1:]]
-    except (ValueError, IndexError) as exc:
-        raise DispersionError.invalid(label, str(file), f"bad samples file: {exc}") from None
+    out = []
+    for k, r in enumerate(rows[1:], start=1):
+        try:
+            out.append(float(r[j]))
+        except IndexError:
+            raise DispersionError.invalid(
+                label, str(file), f"bad samples file: data row {k} has no column {j + 1}"
+            ) from None
+        except ValueError:
+            raise DispersionError.invalid(
+                label, str(file), f"bad samples file: data row {k}: not a number: {excerpt(r[j])}"
+            ) from None
+    return out
 
 
 _Item = Union[Dispersion, Mapping[str, Any]]
@@ -681,8 +744,6 @@ class Dispersions:
     def prepare(self, scenario: Any) -> Any:
         """The scenario with the setup applied (idempotent): setup values set, setup events
         added (replacing events of the same name)."""
-        from .errors import ScenarioError
-
         s = scenario
         if self.setup:
             try:
@@ -751,19 +812,20 @@ class Dispersions:
     @classmethod
     def from_toml(cls, path: str | Path) -> Dispersions:
         """Reads a dispersion file (format: ``chutesim/data/dispersions_default.toml``)."""
+        from ._files import InputFileError, read_input_text
         from .toml_io import parse_toml_text
 
         p = Path(path)
         try:
-            text = p.read_text(encoding="utf-8")
-        except OSError as exc:
+            text = read_input_text(p)
+        except InputFileError as exc:
             raise DispersionError.invalid(
                 str(p), None, f"cannot read the dispersion file: {exc}"
             ) from None
         try:
             doc = parse_toml_text(text, str(p))
-        except Exception as exc:  # a ScenarioError from the TOML reader
-            raise DispersionError.invalid(str(p), None, str(exc)) from None
+        except ScenarioError as exc:  # the TOML reader's syntax error
+            raise DispersionError.invalid(str(p), None, exc.reason or str(exc)) from None
         return cls.from_dict(doc, p.parent)
 
     def to_toml(self, path: str | Path) -> Path:
