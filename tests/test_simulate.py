@@ -281,3 +281,45 @@ def test_default_tolerance_scales_atol_by_each_component_size() -> None:
     assert abs(scaled.summary()["impact_speed_mps"] - tight.summary()["impact_speed_mps"]) < 1e-4
     with pytest.raises(ValueError, match="model"):
         _core.state_scale("3dof")
+
+
+def _wind(east: float, north: float = 0.0) -> dict[str, list[float]]:
+    return {"alt_m": [0.0, 1000.0], "north_mps": [north, north], "east_mps": [east, east]}
+
+
+def test_wind_perturbation_adds_a_uniform_wind(traj: Trajectory) -> None:
+    base = Scenario.default()
+    assert base.environment.wind_perturbation.speed_mps == 0.0  # the default adds nothing
+    east = simulate(base.with_value("environment.wind", _wind(10.0))).summary()
+    assert east["impact_crossrange_m"] > 100.0  # a 10 m/s east wind drifts it well east
+    # On calm air the perturbation is the whole wind: 10 m/s toward east (90 deg).
+    calm = base.with_values(
+        {
+            "environment.wind_perturbation.speed_mps": 10.0,
+            "environment.wind_perturbation.toward_deg": 90.0,
+        }
+    )
+    got = simulate(calm).summary()
+    for key in ("impact_downrange_m", "impact_crossrange_m", "impact_speed_mps"):
+        assert got[key] == pytest.approx(east[key], rel=1e-9, abs=1e-6), key
+    # On a profile it is added: 10 m/s toward west cancels the 10 m/s east profile.
+    cancel = calm.with_values(
+        {"environment.wind": _wind(10.0), "environment.wind_perturbation.toward_deg": 270.0}
+    )
+    back = simulate(cancel).summary()
+    ref = traj.summary()
+    for key in ("impact_downrange_m", "impact_speed_mps"):
+        assert back[key] == pytest.approx(ref[key], rel=1e-9), key
+    assert abs(back["impact_crossrange_m"]) < 1e-6
+    # A zero perturbation of any direction changes nothing, bit for bit.
+    zero = simulate(base.with_value("environment.wind_perturbation.toward_deg", 123.0)).summary()
+    assert zero == ref
+
+
+def test_bad_wind_perturbation_names_the_field() -> None:
+    with pytest.raises(ScenarioError) as info:
+        Scenario.default().with_value("environment.wind_perturbation.speed_mps", -1.0)
+    assert info.value.field == "environment.wind_perturbation.speed_mps"
+    with pytest.raises(ScenarioError) as info:
+        Scenario.default().with_value("environment.wind_perturbation.toward_deg", math.inf)
+    assert info.value.field == "environment.wind_perturbation.toward_deg"

@@ -39,6 +39,7 @@ from .scenario import (
     Stage,
     Trigger,
     Wind,
+    WindPerturbation,
 )
 from .simulate import simulate
 from .trajectory import Trajectory
@@ -68,6 +69,7 @@ __all__ = [
     "Trajectory",
     "Trigger",
     "Wind",
+    "WindPerturbation",
     "__version__",
     "simulate",
 ]

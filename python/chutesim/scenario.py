@@ -71,6 +71,7 @@ __all__ = [
     "Stage",
     "Trigger",
     "Wind",
+    "WindPerturbation",
 ]
 
 G0_MPS2 = 9.80665
@@ -130,13 +131,26 @@ class Wind(Node):
 
 
 @dataclass(frozen=True, eq=False)
+class WindPerturbation(Node):
+    """A uniform wind added at every altitude on top of ``environment.wind`` (on calm air when
+    there is none): ``speed_mps`` (>= 0) toward ``toward_deg`` (clockwise from north, 90 =
+    toward east). Zero by default; the handle a dispersion study uses to perturb the
+    scenario's own wind."""
+
+    speed_mps: float = fld(FloatT(">=0"), 0.0)
+    toward_deg: float = fld(FloatT(), 0.0)
+
+
+@dataclass(frozen=True, eq=False)
 class Environment(Node):
-    """US76 atmosphere with a temperature offset, flat ground, gravity, optional wind."""
+    """US76 atmosphere with a temperature offset, flat ground, gravity, optional wind (plus an
+    optional uniform ``wind_perturbation``)."""
 
     temperature_offset_k: float = fld(FloatT(), 0.0)
     ground_alt_msl_m: float = fld(FloatT(), 0.0)
     gravity: Gravity = fld(NodeT(Gravity), factory=Gravity)
     wind: Wind | None = fld(NodeT(Wind, optional=True), None)
+    wind_perturbation: WindPerturbation = fld(NodeT(WindPerturbation), factory=WindPerturbation)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -58,6 +58,11 @@ pub struct EnvironmentConfig {
     /// Wind toward which the air moves, (north, east) components vs altitude above ground.
     #[serde(default)]
     pub wind: Option<WindConfig>,
+    /// A uniform wind added at every altitude on top of `wind` (on calm air when `wind` is
+    /// unset): the handle by which a dispersion study perturbs the scenario's own wind. Zero by
+    /// default, which leaves the scenario's wind exactly as it is.
+    #[serde(default)]
+    pub wind_perturbation: WindPerturbationConfig,
 }
 
 impl Default for EnvironmentConfig {
@@ -67,6 +72,7 @@ impl Default for EnvironmentConfig {
             ground_alt_msl_m: 0.0,
             gravity: GravityConfig::default(),
             wind: None,
+            wind_perturbation: WindPerturbationConfig::default(),
         }
     }
 }
@@ -120,6 +126,19 @@ pub struct WindConfig {
 
 fn one() -> f64 {
     1.0
+}
+
+/// A horizontal wind of the same speed and direction at every altitude, added to the profile.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct WindPerturbationConfig {
+    /// Speed of the added wind, m/s (>= 0; 0 adds nothing).
+    #[serde(default)]
+    pub speed_mps: f64,
+    /// Direction the added wind blows TOWARD, degrees clockwise from north (90 = toward east),
+    /// the convention of the profile's (north, east) components.
+    #[serde(default)]
+    pub toward_deg: f64,
 }
 
 /// Aerodynamic tables: rows are total angle of attack (deg), columns Mach.

@@ -8,8 +8,8 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::atmosphere::{Atmosphere, AtmosphereSample, Gravity};
 use crate::config::{
-    ActionConfig, CanopyNormalForceConfig, GravityConfig, ImpactPoint, InflationConfig, ModelKind,
-    ReleaseConfig, ScenarioConfig, StageConfig, TriggerConfig,
+    ActionConfig, CanopyNormalForceConfig, EnvironmentConfig, GravityConfig, ImpactPoint,
+    InflationConfig, ModelKind, ReleaseConfig, ScenarioConfig, StageConfig, TriggerConfig,
 };
 use crate::error::{finite, non_negative, positive, CoreError, CoreResult};
 use crate::frames::release_attitude;
@@ -364,12 +364,39 @@ fn compile_environment(cfg: &ScenarioConfig) -> CoreResult<Environment> {
             )?)
         }
     };
+    let wind = perturb_wind(e, wind)?;
     Ok(Environment {
         atmosphere,
         gravity,
         wind,
         ground_msl_m: finite("environment.ground_alt_msl_m", e.ground_alt_msl_m)?,
     })
+}
+
+/// Adds `environment.wind_perturbation` (a uniform wind) to the compiled profile, or makes it
+/// the whole wind when the scenario has none. A zero speed leaves the profile untouched (so a
+/// scenario without a perturbation flies bit-for-bit as before).
+fn perturb_wind(
+    e: &EnvironmentConfig,
+    wind: Option<WindProfile>,
+) -> CoreResult<Option<WindProfile>> {
+    let p = &e.wind_perturbation;
+    let speed = non_negative("environment.wind_perturbation.speed_mps", p.speed_mps)?;
+    let toward = finite("environment.wind_perturbation.toward_deg", p.toward_deg)?;
+    if speed == 0.0 {
+        return Ok(wind);
+    }
+    let (s, c) = toward.to_radians().sin_cos();
+    let (dn, de) = (speed * c, speed * s);
+    let field = "environment.wind_perturbation";
+    Ok(Some(match wind {
+        None => WindProfile::new(field, vec![0.0], vec![dn], vec![de])?,
+        Some(w) => {
+            let north = w.north_mps().iter().map(|v| v + dn).collect();
+            let east = w.east_mps().iter().map(|v| v + de).collect();
+            WindProfile::new(field, w.alt_m().to_vec(), north, east)?
+        }
+    }))
 }
 
 fn compile_forebody(cfg: &ScenarioConfig) -> CoreResult<ForebodyModel> {
@@ -927,8 +954,83 @@ fn check_event_order(events: &[Event]) -> CoreResult<()> {
 
 #[cfg(test)]
 mod tests {
-    use super::wrap_pi;
+    use super::{perturb_wind, wrap_pi};
+    use crate::config::{EnvironmentConfig, WindPerturbationConfig};
+    use crate::error::CoreError;
+    use crate::tables::WindProfile;
     use std::f64::consts::{PI, TAU};
+
+    fn env(speed_mps: f64, toward_deg: f64) -> EnvironmentConfig {
+        EnvironmentConfig {
+            wind_perturbation: WindPerturbationConfig {
+                speed_mps,
+                toward_deg,
+            },
+            ..EnvironmentConfig::default()
+        }
+    }
+
+    fn profile() -> WindProfile {
+        WindProfile::new(
+            "w",
+            vec![0.0, 100.0, 1000.0],
+            vec![1.0, 2.0, -3.0],
+            vec![0.5, 4.0, 6.0],
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn zero_wind_perturbation_leaves_the_wind_as_it_is() {
+        assert_eq!(perturb_wind(&env(0.0, 0.0), None).unwrap(), None);
+        // The direction of a zero perturbation does not matter either.
+        assert_eq!(perturb_wind(&env(0.0, 123.0), None).unwrap(), None);
+        let w = profile();
+        assert_eq!(
+            perturb_wind(&env(0.0, 45.0), Some(w.clone())).unwrap(),
+            Some(w)
+        );
+    }
+
+    #[test]
+    fn wind_perturbation_is_added_at_every_altitude() {
+        // On calm air it is the whole wind: 10 m/s toward east.
+        let calm = perturb_wind(&env(10.0, 90.0), None).unwrap().unwrap();
+        for alt in [-5.0, 0.0, 60.0, 5000.0] {
+            let (n, e) = calm.at(alt);
+            assert!(
+                n.abs() < 1e-14 && (e - 10.0).abs() < 1e-14,
+                "{alt}: {n}, {e}"
+            );
+        }
+        // On a profile, added to it: 4 m/s toward south-west.
+        let w = profile();
+        let p = perturb_wind(&env(4.0, 225.0), Some(w.clone()))
+            .unwrap()
+            .unwrap();
+        let d = 4.0 * std::f64::consts::FRAC_1_SQRT_2;
+        for alt in [-5.0, 0.0, 50.0, 100.0, 640.0, 2000.0] {
+            let (n0, e0) = w.at(alt);
+            let (n, e) = p.at(alt);
+            assert!((n - (n0 - d)).abs() < 1e-12, "{alt}: {n} vs {n0}");
+            assert!((e - (e0 - d)).abs() < 1e-12, "{alt}: {e} vs {e0}");
+        }
+        assert_eq!(p.alt_m(), w.alt_m());
+    }
+
+    #[test]
+    fn bad_wind_perturbation_names_the_field() {
+        let field = |e: CoreError| match e {
+            CoreError::InvalidValue { field, .. } => field,
+            other => panic!("{other:?}"),
+        };
+        let e = perturb_wind(&env(-1.0, 0.0), None).unwrap_err();
+        assert_eq!(field(e), "environment.wind_perturbation.speed_mps");
+        let e = perturb_wind(&env(f64::NAN, 0.0), None).unwrap_err();
+        assert_eq!(field(e), "environment.wind_perturbation.speed_mps");
+        let e = perturb_wind(&env(1.0, f64::INFINITY), None).unwrap_err();
+        assert_eq!(field(e), "environment.wind_perturbation.toward_deg");
+    }
 
     #[test]
     fn wrap_pi_into_half_open_interval() {
