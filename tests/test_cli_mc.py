@@ -163,3 +163,47 @@ def test_resume_refused_for_other_inputs(tmp_path: Path, capsys: pytest.CaptureF
     assert main(["-n", "20", "--seed", "2", "--out", str(out), "--json"]) == 2
     assert "different study" in capsys.readouterr().err
     assert main(["-n", "20", "--seed", "2", "--out", str(out), "--json", "--no-resume"]) == 0
+
+
+def test_setup_changes_are_printed_before_running_and_recorded(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    disp = tmp_path / "d.toml"
+    disp.write_text(
+        '[setup]\n"roll_control.active_at_release" = true\n'
+        '"environment.wind" = { alt_m = [0.0, 1000.0], north_mps = [0.0, 0.0], '
+        "east_mps = [10.0, 10.0] }\n"
+        '[[setup_events]]\nname = "roll_control_off"\n'
+        'trigger = { kind = "after_event", event = "release_1", dt_s = 0.0 }\n'
+        'action = { kind = "roll_control_off" }\n'
+        '[[dispersions]]\npath = "release.mach"\ndist = "normal"\nstd = 0.01\n'
+    )
+    out = tmp_path / "res"
+    argv = ["-n", "8", "--dispersions", str(disp), "--out", str(out), "--chunk-size", "4"]
+    assert main(argv) == 0
+    text = capsys.readouterr().out.splitlines()
+    setup = [line for line in text if line.startswith("chutesim mc: setup: ")]
+    from chutesim import Scenario
+    from chutesim.dispersions import Dispersions
+
+    want = Dispersions.from_toml(disp).setup_changes(Scenario.default())
+    assert len(want) == 3
+    assert setup == [f"chutesim mc: setup: {c}" for c in want]
+    assert text[:3] == setup  # printed first, before the summary
+    assert setup[0] == "chutesim mc: setup: roll_control.active_at_release: false -> true"
+    assert setup[1].startswith("chutesim mc: setup: environment.wind: (unset) -> {")
+    assert setup[2].startswith("chutesim mc: setup: events.roll_control_off: (unset) -> {")
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["setup_changes"] == [c.to_dict() for c in want]
+    # With --json: the lines go to stderr, the object lists the changes.
+    assert main([*argv, "--json", "--no-resume"]) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["setup_changes"] == [c.to_dict() for c in want]
+    assert [line for line in captured.err.splitlines() if "setup:" in line] == setup
+
+
+def test_default_set_prints_no_setup_changes(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["-n", "4", "--json"]) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["setup_changes"] == []
+    assert "setup:" not in captured.err

@@ -136,7 +136,7 @@ def test_rerun_equals_the_batch_row(
 # The default set
 
 
-def test_default_dispersions_and_setup() -> None:
+def test_default_dispersions_fly_the_scenario_as_written() -> None:
     d = Dispersions.default()
     assert len(d) >= 25
     names = d.names
@@ -152,23 +152,122 @@ def test_default_dispersions_and_setup() -> None:
         "stages.lifting.normal_force.trim_alpha_deg",
         "stages.lifting.inflation.fill_constant",
         "events.release_1.trigger.t_s",
-        "environment.wind.speed_scale",
-        "environment.wind.direction_offset_deg",
+        "environment.wind_perturbation.speed_mps",
+        "environment.wind_perturbation.toward_deg",
         "environment.temperature_offset_k",
     ):
         assert path in names, path
     assert d["release.mach"].dist == Normal(std=0.01)
-    prepared = d.prepare(chutesim.Scenario.default())
-    assert prepared.roll_control.active_at_release is True
-    off = prepared.event("roll_control_off")
-    assert off.trigger.kind == "after_event" and off.trigger.event == "release_1"
-    assert off.action.kind == "roll_control_off"
-    assert prepared.environment.wind is not None
-    assert prepared.environment.wind.speed_scale == 0.0
-    # Idempotent.
-    assert d.prepare(prepared) == prepared
+    # No setup: the study's nominal is the scenario itself, and nothing is reported changed.
+    assert d.setup == {} and d.events == ()
+    base = chutesim.Scenario.default()
+    assert d.prepare(base) == base
+    assert d.setup_changes(base) == []
+    # The wind dispersions are deltas on the scenario's (zero) perturbation, never a
+    # replacement of its wind.
+    for path in (
+        "environment.wind_perturbation.speed_mps",
+        "environment.wind_perturbation.toward_deg",
+    ):
+        assert d[path].apply == "delta", path
+    assert not any(p.startswith("environment.wind.") for p in names)
     # Round trip through TOML.
     assert Dispersions.from_dict(d.to_dict()) == d
+
+
+_EAST_10 = {"alt_m": [0.0, 1000.0], "north_mps": [0.0, 0.0], "east_mps": [10.0, 10.0]}
+
+
+def test_a_study_disperses_the_scenarios_own_wind() -> None:
+    # Issue 11 item 4: a scenario with a 10 m/s wind toward east drifts ~147 m east; the
+    # default study used to replace its wind by calm air (mean crossrange ~0).
+    windy = chutesim.Scenario.default().with_value("environment.wind", _EAST_10)
+    single = chutesim.simulate(windy).summary()
+    assert single["impact_crossrange_m"] > 140.0
+    n = 200
+    mc = MonteCarlo(windy, seed=3)
+    assert mc.scenario == windy and mc.setup_changes == []
+    assert mc.aim == (single["impact_downrange_m"], single["impact_crossrange_m"])
+    res = mc.run(n, threads=2, chunk_size=100)
+    assert res.n_failed == 0 and res.setup_changes == []
+    # Every sample flies the scenario's wind plus its perturbation: against the same samples
+    # in calm air its impact is moved by exactly the scenario wind times its flight time (a
+    # uniform wind only carries the air, and everything in it, along), to the integrator's
+    # tolerance (its steps differ with the absolute velocities).
+    calm = MonteCarlo(seed=3).run(n, threads=2, chunk_size=100)
+    shift = res["impact_crossrange_m"] - calm["impact_crossrange_m"]
+    np.testing.assert_allclose(shift, 10.0 * res["impact_time_s"], atol=0.02)
+    np.testing.assert_allclose(res["impact_time_s"], calm["impact_time_s"], rtol=1e-5)
+    for i in (0, 7):
+        sc = mc.sample_scenario(i)
+        assert list(sc.environment.wind.east_mps) == [10.0, 10.0]
+        assert (
+            sc.environment.wind_perturbation.speed_mps
+            == res["environment.wind_perturbation.speed_mps"][i]
+        )
+    # The mean drift is the single run's when the flight time does not shift under the
+    # dispersions: with roll control written into the scenario (without it, rolled samples
+    # of the lifting canopy fly ~2 s shorter than the un-rolled nominal, and the mean drift
+    # is shorter in proportion).
+    controlled = windy.with_values(
+        {
+            "roll_control.active_at_release": True,
+            "events": [
+                *windy.events,
+                {
+                    "name": "roll_control_off",
+                    "trigger": {"kind": "after_event", "event": "release_1", "dt_s": 0.0},
+                    "action": {"kind": "roll_control_off"},
+                },
+            ],
+        }
+    )
+    single = chutesim.simulate(controlled).summary()
+    res = MonteCarlo(controlled, seed=3).run(n, threads=2, chunk_size=100)
+    mean = float(np.mean(res["impact_crossrange_m"][res.ok]))
+    assert abs(mean - single["impact_crossrange_m"]) < 4.0, (mean, single)
+
+
+_ROLL_SETUP = Dispersions(
+    [Dispersion("release.mach", Normal(std=0.01))],
+    setup={"roll_control.active_at_release": True, "environment.wind": _EAST_10},
+    events=[
+        {
+            "name": "roll_control_off",
+            "trigger": {"kind": "after_event", "event": "release_1", "dt_s": 0.0},
+            "action": {"kind": "roll_control_off"},
+        }
+    ],
+)
+
+
+def test_setup_changes_are_listed_recorded_and_kept_in_results(tmp_path: Path) -> None:
+    base = chutesim.Scenario.default()
+    changes = _ROLL_SETUP.setup_changes(base)
+    assert [c.path for c in changes] == [
+        "roll_control.active_at_release",
+        "environment.wind",
+        "events.roll_control_off",
+    ]
+    assert (changes[0].scenario, changes[0].setup) == (False, True)
+    assert str(changes[0]) == "roll_control.active_at_release: false -> true"
+    assert changes[1].scenario is None
+    assert changes[1].setup["east_mps"] == [10.0, 10.0]
+    assert str(changes[1]).startswith("environment.wind: (unset) -> {")
+    assert changes[2].scenario is None and changes[2].setup["action"] == {
+        "kind": "roll_control_off"
+    }
+    # A setup value equal to the scenario's is no change.
+    same = Dispersions(setup={"release.mach": base.release.mach})
+    assert same.setup_changes(base) == []
+    mc = MonteCarlo(base, _ROLL_SETUP, seed=1)
+    assert mc.setup_changes == changes
+    res = mc.run(6, threads=2, out=tmp_path / "run")
+    assert res.setup_changes == changes
+    manifest = json.loads((tmp_path / "run" / "manifest.json").read_text())
+    assert manifest["setup_changes"] == [c.to_dict() for c in changes]
+    assert load_results(tmp_path / "run").setup_changes == changes
+    assert res.study().setup_changes == changes
 
 
 def test_toml_round_trip(tmp_path: Path) -> None:

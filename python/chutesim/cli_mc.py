@@ -6,11 +6,13 @@
                 [--dispersions FILE] [--chunk-size C] [--plots DIR] [--json]
 
 Without a scenario the embedded notional laydown scenario is used, without ``--dispersions``
-the default dispersion set. A tqdm progress bar (samples/s, ETA) goes to stderr when it is a
-terminal (not with ``--json``); then a summary table, or with ``--json`` the statistics as
-one JSON object on stdout. Exit status 0 on success (failed samples are results, not
-errors), 2 with a one-line message for user errors (bad path, bad distribution parameters,
-a resume with different inputs).
+the default dispersion set. Each change the dispersion set's ``[setup]`` makes to the scenario
+is printed first, one line ``chutesim mc: setup: PATH: SCENARIO_VALUE -> SETUP_VALUE`` each
+(on stderr with ``--json``, whose object lists them as ``setup_changes``). A tqdm progress
+bar (samples/s, ETA) goes to stderr when it is a terminal (not with ``--json``); then a
+summary table, or with ``--json`` the statistics as one JSON object on stdout. Exit status 0
+on success (failed samples are results, not errors), 2 with a one-line message for user
+errors (bad path, bad distribution parameters, a resume with different inputs).
 
 The main CLI (``chutesim.cli``) registers this subcommand with :func:`add_parser` and calls
 :func:`run`; :func:`main` runs it on its own.
@@ -153,6 +155,7 @@ def _json_stats(result: Any) -> dict[str, Any]:
         "wall_time_s": s["wall_time_s"],
         "samples_per_s": s["samples_per_s"],
         "out": str(result.path) if result.path is not None else None,
+        "setup_changes": [c.to_dict() for c in result.setup_changes],
     }
     for name in result.output_names:
         keep[name] = s[name]
@@ -175,6 +178,11 @@ def run(args: argparse.Namespace) -> int:
             method=args.method,
             rtol=args.rtol,
         )
+        # A dispersion set's setup changes the scenario before dispersing it: say so, one
+        # line per change, before anything runs (stderr with --json: stdout is the JSON).
+        info = sys.stderr if args.json else sys.stdout
+        for change in mc.setup_changes:
+            print(f"{PROG}: setup: {change}", file=info, flush=True)
         progress = not args.json and not args.no_progress and sys.stderr.isatty()
         result = mc.run(
             args.n,

@@ -21,13 +21,17 @@ anything else: measured wind profiles, a bootstrap of test data...). For ``Norma
     d = Dispersions([
         Dispersion("release.mach", Normal(std=0.01)),                      # +- 0.01 (1 sigma)
         Dispersion("stages.descent.ct_scale", Normal(std=0.05), apply="scale"),
-        Dispersion("environment.wind.direction_offset_deg", Uniform(0, 360), apply="absolute"),
+        Dispersion("environment.wind_perturbation.toward_deg", Uniform(0, 360)),
     ])
 
 :class:`Dispersions` is the ordered collection (the order fixes each dispersion's random
 stream, see :mod:`chutesim.monte_carlo`), plus an optional *setup*: nominal changes made to the
 scenario before dispersing it (``setup={"roll_control.active_at_release": True}``, and events
-added or replaced by name) — e.g. the unit wind profile that the wind dispersions scale.
+added or replaced by name). A setup never acts silently: :meth:`Dispersions.setup_changes`
+lists every value it changes (:class:`SetupChange`: path, the scenario's value, the setup's),
+which ``MonteCarlo`` records in its manifest and results and ``chutesim mc`` prints. The default
+set has no setup: it flies the scenario as written and disperses the scenario's own wind through
+``environment.wind_perturbation`` (a uniform wind added on top of its profile).
 :meth:`Dispersions.default` is the set for the notional laydown system
 (``chutesim/data/dispersions_default.toml``, documented in ``docs/dispersions.md``);
 :meth:`Dispersions.from_toml` reads a file of the same format.
@@ -58,6 +62,7 @@ __all__ = [
     "LogNormal",
     "Normal",
     "Samples",
+    "SetupChange",
     "Triangular",
     "TruncatedNormal",
     "Uniform",
@@ -557,6 +562,65 @@ def _read_csv_column(label: str, file: Path, column: str | None) -> list[float]:
 _Item = Union[Dispersion, Mapping[str, Any]]
 
 
+class SetupChange:
+    """One change a dispersion set's setup makes to the scenario before dispersing it:
+    ``path`` (a dotted path, or ``events.<name>`` for an event added or replaced), the
+    scenario's value ``scenario`` and the setup's ``setup``, both plain JSON values (``None``:
+    unset, or no event of that name). ``str()`` is the line ``chutesim mc`` prints:
+    ``roll_control.active_at_release: false -> true``."""
+
+    __slots__ = ("path", "scenario", "setup")
+
+    path: str
+    scenario: Any
+    setup: Any
+
+    def __init__(self, path: str, scenario: Any, setup: Any) -> None:
+        object.__setattr__(self, "path", str(path))
+        object.__setattr__(self, "scenario", _plain(scenario))
+        object.__setattr__(self, "setup", _plain(setup))
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError("SetupChange is immutable")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"path": self.path, "scenario": self.scenario, "setup": self.setup}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> SetupChange:
+        return cls(d["path"], d.get("scenario"), d.get("setup"))
+
+    def __str__(self) -> str:
+        return f"{self.path}: {_show(self.scenario)} -> {_show(self.setup)}"
+
+    def __repr__(self) -> str:
+        return f"SetupChange({self.path!r}, {self.scenario!r}, {self.setup!r})"
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, SetupChange):
+            return NotImplemented
+        return self.to_dict() == other.to_dict()
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+def _show(value: Any) -> str:
+    """A value as compact JSON text (``(unset)`` for None)."""
+    if value is None:
+        return "(unset)"
+    return json.dumps(value, separators=(", ", ": "), allow_nan=True)
+
+
+def _value_at(scenario: Any, path: str) -> Any:
+    """The scenario's value at ``path`` as plain data (None where a parent is unset)."""
+    from .errors import ScenarioError
+
+    try:
+        return _plain(scenario.get(path))
+    except ScenarioError:
+        return None
+
+
 class Dispersions:
     """An ordered set of dispersions plus the study setup (nominal changes made first).
 
@@ -703,6 +767,29 @@ class Dispersions:
                 ) from None
         return s
 
+    def setup_changes(self, scenario: Any) -> list[SetupChange]:
+        """What :meth:`prepare` changes in ``scenario``: one :class:`SetupChange` per setup
+        value that differs from the scenario's (in declared order), then one per setup event
+        added or replacing a different one (path ``events.<name>``). Empty when the setup
+        changes nothing (the default set has no setup)."""
+        prepared = self.prepare(scenario)
+        changes: list[SetupChange] = []
+        for path in self.setup:
+            before, after = _value_at(scenario, path), _value_at(prepared, path)
+            if _canonical(before) != _canonical(after):
+                changes.append(SetupChange(path, before, after))
+        seen: set[str] = set()
+        for e in self.events:
+            name = _event_dict(e)["name"]
+            if name in seen:
+                continue
+            seen.add(name)
+            old = next((ev.to_dict() for ev in scenario.events if ev.name == name), None)
+            new = next(ev.to_dict() for ev in prepared.events if ev.name == name)
+            if _canonical(old) != _canonical(new):
+                changes.append(SetupChange(f"events.{name}", old, new))
+        return changes
+
     def validate(self, scenario: Any, n: int | None = None) -> tuple[list[str], list[str]]:
         """Checks every path and parameter against the prepared scenario (and that samples
         ``0..n`` exist); returns ``(input_names, output_names)``."""
@@ -802,6 +889,10 @@ def _event_dict(e: Any) -> dict[str, Any]:
     if to_dict is None:
         raise DispersionError.invalid("setup_events", e, "events must be dicts or chutesim.Event")
     return to_dict()  # type: ignore[no-any-return]
+
+
+def _canonical(x: Any) -> str:
+    return json.dumps(_plain(x), sort_keys=True, allow_nan=True)
 
 
 def _plain(x: Any) -> Any:

@@ -71,7 +71,7 @@ import numpy as np
 
 from . import _core
 from . import statistics as st
-from .dispersions import Dispersion, Dispersions
+from .dispersions import Dispersion, Dispersions, SetupChange
 from .errors import ChutesimError, DispersionError
 from .scenario import Scenario
 
@@ -738,6 +738,11 @@ class MonteCarlo:
     (:attr:`scenario` is the study's nominal). Paths and parameters are checked here
     (:class:`~chutesim.errors.DispersionError` naming the path). The integrator settings are
     those of :func:`chutesim.simulate`.
+
+    :attr:`setup_changes` lists what the setup changed in the scenario
+    (:class:`~chutesim.dispersions.SetupChange`: path, scenario value, setup value); it is
+    recorded in the manifest and the results. Empty for the default set, which flies the
+    scenario as written.
     """
 
     def __init__(
@@ -755,6 +760,7 @@ class MonteCarlo:
         self.seed = _check_int("seed", seed, 0, 2**64 - 1)
         self.dispersions = _as_dispersions(dispersions)
         base = _as_scenario(scenario)
+        self.setup_changes: list[SetupChange] = self.dispersions.setup_changes(base)
         self.scenario: Scenario = self.dispersions.prepare(base)
         self.scenario_json = self.scenario.to_json()
         self.dispersions_json = self.dispersions.to_json()
@@ -788,6 +794,7 @@ class MonteCarlo:
             [_dispersion_from_core(d) for d in json.loads(self.dispersions_json)["dispersions"]]
         )
         self.integrator = dict(m["integrator"])
+        self.setup_changes = _setup_changes(m)
         self.input_names = list(m["input_names"])
         self.output_names = list(m["output_names"])
         self._nominal = dict(m["nominal"]) if m.get("nominal") else None
@@ -825,6 +832,7 @@ class MonteCarlo:
             "output_names": self.output_names,
             "status_names": list(STATUS_NAMES),
             "nominal": self.nominal(),
+            "setup_changes": [c.to_dict() for c in self.setup_changes],
             "scenario_json": self.scenario_json,
             "dispersions_json": self.dispersions_json,
         }
@@ -1141,6 +1149,10 @@ class MonteCarlo:
         return result
 
 
+def _setup_changes(manifest: Mapping[str, Any]) -> list[SetupChange]:
+    return [SetupChange.from_dict(d) for d in manifest.get("setup_changes") or []]
+
+
 def _result_path(sink: Any) -> Path | None:
     return sink.final if isinstance(sink, _DiskSink) else None
 
@@ -1204,6 +1216,8 @@ class MonteCarloResult:
         self.seed: int = int(manifest["seed"])
         self.input_names: list[str] = list(manifest["input_names"])
         self.output_names: list[str] = list(manifest["output_names"])
+        #: What the dispersion set's setup changed in the scenario before dispersing it.
+        self.setup_changes: list[SetupChange] = _setup_changes(manifest)
         self.wall_time_s = wall_time_s
         self.n_run = n_run
         self.path = path
