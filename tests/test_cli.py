@@ -79,6 +79,8 @@ def test_init_then_run(tmp_path, capsys) -> None:
     out = capsys.readouterr().out
     assert "scenario.toml" in out and "forebody_CA.csv" in out
     assert (target / "scenario.toml").is_file() and (target / "parachute_CT.csv").is_file()
+    assert "dispersions.toml" in out and (target / "dispersions.toml").is_file()
+    assert f"--dispersions {target / 'dispersions.toml'}" in out
     assert cli.main(["run", str(target / "scenario.toml"), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     ref = simulate(Scenario.default()).summary()
@@ -89,6 +91,34 @@ def test_init_then_run(tmp_path, capsys) -> None:
     assert "--force" in line and "scenario.toml" in line
     assert cli.main(["init", str(target), "--force"]) == 0
     assert "(overwritten)" in capsys.readouterr().out
+
+
+def test_init_writes_the_default_dispersion_set(tmp_path, capsys) -> None:
+    from chutesim.dispersions import Dispersions
+    from chutesim.monte_carlo import MonteCarlo
+
+    target = tmp_path / "mine"
+    assert cli.main(["init", str(target)]) == 0
+    capsys.readouterr()
+    written = target / "dispersions.toml"
+    assert Dispersions.from_toml(written) == Dispersions.default()
+    assert MonteCarlo(dispersions=written).study_hash == MonteCarlo().study_hash
+    # The CLI study with the written file is the default study, exactly.
+    runs = []
+    for extra in ([], ["--dispersions", str(written)]):
+        argv = ["mc", str(target / "scenario.toml"), "-n", "6", "--threads", "2", "--json"]
+        assert cli.main([*argv, *extra]) == 0
+        stats = json.loads(capsys.readouterr().out)
+        runs.append({k: v for k, v in stats.items() if k not in ("wall_time_s", "samples_per_s")})
+    assert runs[0] == runs[1]
+    # An existing dispersions.toml alone is refused too (nothing is written), --force overwrites.
+    (target / "scenario.toml").unlink()
+    written.write_text("# mine\n")
+    assert cli.main(["init", str(target)]) == 2
+    assert "dispersions.toml" in _error_line(capsys.readouterr().err)
+    assert not (target / "scenario.toml").exists() and written.read_text() == "# mine\n"
+    assert cli.main(["init", str(target), "--force"]) == 0
+    assert Dispersions.from_toml(written) == Dispersions.default()
 
 
 def test_run_options(capsys) -> None:

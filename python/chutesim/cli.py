@@ -4,7 +4,7 @@
 
     chutesim run [SCENARIO.toml] [--plots DIR] [--csv FILE] [--json] [--model 9dof|12dof]
                  [--dt-out S] [--rtol X] [--method dopri5|rk4]
-    chutesim init DIR [--force]
+    chutesim init DIR [--force]         (scenario.toml + CSV tables + dispersions.toml)
     chutesim compare SCENARIO.toml MEASURED.csv [--plots DIR] [--map MEASURED=CHANNEL ...] [--json]
     chutesim mc ...                        (Monte Carlo; see ``chutesim mc --help``)
 
@@ -106,9 +106,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     init = sub.add_parser(
         "init",
-        help="write the default scenario (TOML and CSV tables) into a directory",
+        help="write the default scenario (TOML and CSV tables) and dispersion set into a directory",
         description="Write the embedded default scenario (scenario.toml and its CSV tables) "
-        "into DIR, as a starting point for your own.",
+        "and the default Monte Carlo dispersion set (dispersions.toml) into DIR, as a starting "
+        "point for your own.",
     )
     init.add_argument("directory", type=Path, metavar="DIR")
     init.add_argument("--force", action="store_true", help="overwrite existing files")
@@ -208,6 +209,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_init(args: argparse.Namespace) -> int:
+    from .dispersions import Dispersions
     from .scenario import Scenario
 
     out: Path = args.directory
@@ -218,12 +220,17 @@ def _cmd_init(args: argparse.Namespace) -> int:
     names = sorted(
         r.name for r in _default_resources().iterdir() if r.name.endswith((".toml", ".csv"))
     )
-    existed = {n for n in names if (out / n).exists()}
+    disp_name = "dispersions.toml"
+    existed = {n for n in [*names, disp_name] if (out / n).exists()}
+    if existed and not args.force:
+        raise FileExistsError(f"would overwrite {', '.join(sorted(existed))} in {out}")
     toml = Scenario.write_default(out, overwrite=args.force)
-    print(f"wrote the default scenario ({len(names)} files) to {out}:")
-    for n in names:
+    disp = Dispersions.write_default(out / disp_name, overwrite=args.force)
+    print(f"wrote the default scenario ({len(names)} files) and dispersion set to {out}:")
+    for n in [*names, disp_name]:
         print(f"  {n}" + (" (overwritten)" if n in existed else ""))
     print(f"fly it with: {PROG} run {toml}")
+    print(f"run the default dispersion study with: {PROG} mc {toml} --dispersions {disp}")
     return 0
 
 

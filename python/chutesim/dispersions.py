@@ -874,6 +874,23 @@ class Dispersions:
         )
         return cls.from_dict(doc)
 
+    @staticmethod
+    def write_default(path: str | Path, overwrite: bool = False) -> Path:
+        """Writes the default set's TOML file (with its comments) to ``path`` (a file, or a
+        directory to put ``dispersions.toml`` in); returns the file's path. Reading it back
+        with :meth:`from_toml` gives :meth:`default` exactly. An existing file is an error
+        (``FileExistsError``) unless ``overwrite``."""
+        from importlib.resources import files
+
+        p = Path(path)
+        if p.is_dir():
+            p = p / "dispersions.toml"
+        if p.exists() and not overwrite:
+            raise FileExistsError(f"would overwrite {p}")
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_bytes(files(_DEFAULT_PACKAGE).joinpath(_DEFAULT_FILE).read_bytes())
+        return p
+
     @classmethod
     def none(cls) -> Dispersions:
         """The empty set (every sample is the nominal)."""
