@@ -207,3 +207,91 @@ def test_default_set_prints_no_setup_changes(capsys: pytest.CaptureFixture[str])
     captured = capsys.readouterr()
     assert json.loads(captured.out)["setup_changes"] == []
     assert "setup:" not in captured.err
+
+
+def _stopped_run(out: Path, n: int, chunk_size: int, k: int) -> list[Path]:
+    """A run of the CLI's default study (seed 0) stopped after ``k`` chunks."""
+    from chutesim.monte_carlo import MonteCarlo
+
+    class Stop(Exception):
+        pass
+
+    def stop(done: int, total: int) -> None:
+        if done >= k * chunk_size:
+            raise Stop
+
+    with pytest.raises(Stop):
+        MonteCarlo(seed=0).run(n, chunk_size=chunk_size, out=out, fmt="npz", on_chunk=stop)
+    return sorted(out.glob("chunk-*"))
+
+
+def test_a_damaged_chunk_is_named_on_one_line_and_run_again(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "res"
+    chunks = _stopped_run(out, 40, 10, 3)
+    chunks[1].write_bytes(chunks[1].read_bytes()[:-64])  # truncated
+    argv = ["-n", "40", "--chunk-size", "10", "--out", str(out), "--json"]
+    assert main(argv) == 0
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1
+    lead = f"chutesim mc: warning: damaged Monte Carlo results file {chunks[1]}: "
+    assert lines[0].startswith(lead)
+    assert "rows 10..19 will be run again" in lines[0]
+    assert json.loads(captured.out)["n"] == 40
+    assert main(argv) == 0  # repaired: the next resume is clean
+    assert capsys.readouterr().err == ""
+
+
+def test_a_damaged_manifest_exits_2_naming_it(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "res"
+    _stopped_run(out, 40, 10, 2)
+    (out / "manifest.json").write_text("not json")
+    assert main(["-n", "40", "--chunk-size", "10", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert str(out / "manifest.json") in err and "--no-resume" in err
+    assert main(["-n", "40", "--chunk-size", "10", "--out", str(out), "--no-resume"]) == 0
+
+
+_HOLD_LOCK = (
+    "import sys\n"
+    "from pathlib import Path\n"
+    "from chutesim.monte_carlo import _FolderLock\n"
+    "lock = _FolderLock(Path(sys.argv[1]))\n"
+    "lock.acquire()\n"
+    "print('locked', flush=True)\n"
+    "sys.stdin.read()\n"
+)
+
+
+def test_a_second_writer_exits_2_naming_the_holder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import subprocess
+    import sys
+
+    out = tmp_path / "res"
+    out.mkdir()
+    with subprocess.Popen(
+        [sys.executable, "-c", _HOLD_LOCK, str(out)],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    ) as holder:
+        assert holder.stdin is not None and holder.stdout is not None
+        try:
+            assert holder.stdout.readline().strip() == "locked"
+            assert main(["-n", "20", "--out", str(out), "--json"]) == 2
+            err = capsys.readouterr().err.strip()
+            assert len(err.splitlines()) == 1
+            assert "in use by another chutesim Monte Carlo run" in err
+            assert f"pid {holder.pid}" in err and str(out) in err
+            assert not list(out.glob("chunk-*")) and not (out / "manifest.json").exists()
+        finally:
+            holder.stdin.close()
+            holder.wait(timeout=60)
+    assert main(["-n", "20", "--out", str(out), "--json"]) == 0

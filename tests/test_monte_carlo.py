@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
 import json
 import math
+import subprocess
+import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -23,8 +27,20 @@ from chutesim.dispersions import (
     TruncatedNormal,
     Uniform,
 )
-from chutesim.errors import ChutesimError, DispersionError
-from chutesim.monte_carlo import STATUS_NAMES, MonteCarlo, MonteCarloResult, load_results
+from chutesim.errors import (
+    ChutesimError,
+    DamagedResultsError,
+    DamagedResultsWarning,
+    DispersionError,
+    OutputInUseError,
+)
+from chutesim.monte_carlo import (
+    LOCK_FILE,
+    STATUS_NAMES,
+    MonteCarlo,
+    MonteCarloResult,
+    load_results,
+)
 
 N = 120
 
@@ -496,10 +512,224 @@ def test_resume_after_lost_chunks(tmp_path: Path, mc: MonteCarlo, reference: Mon
     assert len(chunks) == 4
     chunks[-1].unlink()  # as if the process died while writing the last chunk
     chunks[1].unlink()
-    (parts / ".chunk-000000000020-000000020.parquet.tmp-1-x").write_bytes(b"garbage")
+    # A temporary file of another run (another pid) is not this run's to delete.
+    foreign = parts / ".chunk-000000000020-000000020.parquet.tmp-1-x"
+    foreign.write_bytes(b"garbage")
     res = mc.run(N, threads=2, chunk_size=20, out=out)
     assert_same(res, reference)
-    assert not parts.exists()
+    assert [f.name for f in parts.iterdir()] == [foreign.name]
+    foreign.unlink()
+    # Without it the emptied parts directory goes away after the merge.
+    res = mc.run(N + 20, threads=2, chunk_size=20, out=out)
+    assert res.n_run == 20 and not parts.exists()
+
+
+# ---------------------------------------------------------------------------------------------
+# Damaged results and concurrent writers (issue 11 item 5)
+
+
+def _stopped(mc: MonteCarlo, out: Path, fmt: str, k: int = 4) -> list[Path]:
+    """A run of N samples in chunks of 20, stopped after ``k`` chunks; its chunk files."""
+    with pytest.raises(Stop):
+        mc.run(N, threads=2, chunk_size=20, out=out, fmt=fmt, on_chunk=_stop_after(k))
+    chunks = sorted(out.glob("chunk-*"))
+    assert len(chunks) == k
+    return chunks
+
+
+def _fmt(fmt: str) -> str:
+    if fmt == "parquet":
+        pytest.importorskip("pyarrow")
+    return fmt
+
+
+def _resume_logged(mc: MonteCarlo, out: Path, n: int = N, **kw):  # type: ignore[no-untyped-def]
+    """Resumes the run; returns the result and the ordered log of warnings and chunks."""
+    import warnings
+
+    log: list[tuple[str, str]] = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("always")
+        warnings.showwarning = lambda msg, cat, *a, **k: log.append((cat.__name__, str(msg)))
+        res = mc.run(
+            n,
+            threads=2,
+            chunk_size=20,
+            out=out,
+            on_chunk=lambda done, total: log.append(("chunk", str(done))),
+            **kw,
+        )
+    return res, log
+
+
+@pytest.mark.parametrize("fmt", ["parquet", "npz"])
+def test_flipped_bytes_in_a_chunk_are_named_and_run_again_first(
+    tmp_path: Path, mc: MonteCarlo, reference: MonteCarloResult, fmt: str
+) -> None:
+    # (a) 64 bytes flipped in a chunk: the resume used to merge 9 silently wrong rows.
+    out = tmp_path / "run"
+    chunks = _stopped(mc, out, _fmt(fmt))
+    data = bytearray(chunks[1].read_bytes())
+    mid = len(data) // 2
+    data[mid : mid + 64] = bytes(b ^ 0xFF for b in data[mid : mid + 64])
+    chunks[1].write_bytes(bytes(data))
+    res, log = _resume_logged(mc, out)
+    assert_same(res, reference)
+    warned = [m for c, m in log if c == "DamagedResultsWarning"]
+    assert len(warned) == 1 and str(chunks[1]) in warned[0] and "checksum mismatch" in warned[0]
+    assert log[0][0] == "DamagedResultsWarning"  # before any sampling
+    assert all(c == "chunk" for c, _ in log[1:])
+    assert res.n_run == N - 60  # the damaged chunk and the two never run
+
+
+def test_a_chunk_copied_over_another_is_named_and_run_again(
+    tmp_path: Path, mc: MonteCarlo, reference: MonteCarloResult
+) -> None:
+    # (b) chunk 0 copied over another (the resume used to hold index 0..19 twice), and a copy
+    # under a name the manifest never recorded.
+    out = tmp_path / "run"
+    chunks = _stopped(mc, out, "npz")
+    chunks[3].write_bytes(chunks[0].read_bytes())
+    stray = out / "chunk-000000000100-000000020.npz"
+    stray.write_bytes(chunks[0].read_bytes())
+    res, log = _resume_logged(mc, out)
+    assert_same(res, reference)
+    assert list(res["index"]) == list(range(N))
+    warned = sorted(m for c, m in log if c == "DamagedResultsWarning")
+    assert len(warned) == 2
+    assert str(chunks[3]) in warned[0] and "holds 20 rows 0..19, not rows 60..79" in warned[0]
+    assert str(stray) in warned[1] and "not recorded in the manifest" in warned[1]
+    assert [c for c, _ in log[:2]] == ["DamagedResultsWarning"] * 2
+
+
+@pytest.mark.parametrize("fmt", ["parquet", "npz"])
+def test_a_truncated_chunk_is_named_before_sampling_and_stays_repaired(
+    tmp_path: Path, mc: MonteCarlo, reference: MonteCarloResult, fmt: str
+) -> None:
+    # (c) a truncated chunk: the error used to come only after the other chunks had run, did
+    # not name the file, and came back on every resume.
+    import warnings
+
+    out = tmp_path / "run"
+    chunks = _stopped(mc, out, _fmt(fmt))
+    chunks[2].write_bytes(chunks[2].read_bytes()[:300])
+    res, log = _resume_logged(mc, out)
+    assert_same(res, reference)
+    assert log[0][0] == "DamagedResultsWarning" and str(chunks[2]) in log[0][1]
+    assert "rows 40..59 will be run again" in log[0][1]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DamagedResultsWarning)
+        again = mc.run(N, out=out, on_chunk=lambda d, n: pytest.fail("nothing to run"))
+    assert_same(again, reference)
+
+
+def test_a_damaged_merged_file_is_run_again(
+    tmp_path: Path, mc: MonteCarlo, reference: MonteCarloResult
+) -> None:
+    out = tmp_path / "run"
+    mc.run(N, threads=2, chunk_size=40, out=out, fmt="npz")
+    final = out / "results.npz"
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["final"]["sha256"] == hashlib.sha256(final.read_bytes()).hexdigest()
+    assert manifest["chunks"] == {}
+    data = bytearray(final.read_bytes())
+    data[-200:-100] = bytes(100)
+    final.write_bytes(bytes(data))
+    res, log = _resume_logged(mc, out, N + 20)
+    assert log[0][0] == "DamagedResultsWarning" and str(final) in log[0][1]
+    assert res.n_run == N + 20
+    assert_same(res, mc.run(N + 20, threads=2))
+
+
+def test_a_damaged_manifest_stops_at_once_naming_it(tmp_path: Path, mc: MonteCarlo) -> None:
+    out = tmp_path / "run"
+    chunks = _stopped(mc, out, "npz")
+    before = {c.name: c.read_bytes() for c in chunks}
+    (out / "manifest.json").write_text('{"hash": ')
+    with pytest.raises(DamagedResultsError) as info:
+        mc.run(N, out=out, on_chunk=lambda d, n: pytest.fail("nothing may run"))
+    assert info.value.path == str(out / "manifest.json")
+    assert "manifest.json" in str(info.value) and "--no-resume" in str(info.value)
+    assert {c.name: c.read_bytes() for c in sorted(out.glob("chunk-*"))} == before
+    # A missing manifest beside chunks cannot be verified either.
+    (out / "manifest.json").unlink()
+    with pytest.raises(DamagedResultsError, match="manifest is missing"):
+        mc.run(N, out=out)
+    # resume=False starts over.
+    assert mc.run(30, threads=2, out=out, resume=False).n_run == 30
+
+
+def test_load_results_names_a_damaged_chunk(tmp_path: Path, mc: MonteCarlo) -> None:
+    out = tmp_path / "run"
+    chunks = _stopped(mc, out, "npz")
+    assert load_results(out).n == 80
+    chunks[1].write_bytes(chunks[1].read_bytes()[:-10])
+    with pytest.raises(DamagedResultsError) as info:
+        load_results(out)
+    assert info.value.path == str(chunks[1])
+
+
+_HOLD_LOCK = (
+    "import sys\n"
+    "from pathlib import Path\n"
+    "from chutesim.monte_carlo import _FolderLock\n"
+    "lock = _FolderLock(Path(sys.argv[1]))\n"
+    "lock.acquire()\n"
+    "print('locked', flush=True)\n"
+    "sys.stdin.read()\n"
+)
+
+
+@contextlib.contextmanager
+def hold_lock(folder: Path):  # type: ignore[no-untyped-def]
+    """Another process holding the output folder's lock; yields its pid."""
+    folder.mkdir(parents=True, exist_ok=True)
+    with subprocess.Popen(
+        [sys.executable, "-c", _HOLD_LOCK, str(folder)],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    ) as proc:
+        assert proc.stdin is not None and proc.stdout is not None
+        try:
+            assert proc.stdout.readline().strip() == "locked"
+            yield proc.pid
+        finally:
+            proc.stdin.close()  # the holder exits, and its lock goes with it
+            proc.wait(timeout=60)
+
+
+def test_a_second_writer_is_refused_while_the_folder_is_locked(
+    tmp_path: Path, mc: MonteCarlo
+) -> None:
+    # (d) two writers on one output used to both succeed, leaving a stray chunk.
+    out = tmp_path / "run"
+    mc.run(40, threads=2, chunk_size=20, out=out)
+    before = sorted((p.name, p.read_bytes()) for p in out.iterdir())
+    with hold_lock(out) as pid:
+        for kwargs in ({}, {"resume": False}):
+            with pytest.raises(OutputInUseError) as info:
+                mc.run(60, out=out, on_chunk=lambda d, n: pytest.fail("nothing may run"), **kwargs)
+            assert info.value.pid == pid and info.value.path == str(out)
+            assert f"pid {pid}" in str(info.value) and "in use" in str(info.value)
+        # Nothing of the folder was touched (the lock file is the holder's).
+        after = sorted((p.name, p.read_bytes()) for p in out.iterdir() if p.name != LOCK_FILE)
+        assert after == before
+    # Once it lets go, the run goes ahead, and lets go of the lock itself when done.
+    assert mc.run(60, threads=2, chunk_size=20, out=out).n_run == 20
+    assert not (out / LOCK_FILE).exists()
+
+
+def test_the_lock_is_released_when_a_run_stops(tmp_path: Path, mc: MonteCarlo) -> None:
+    out = tmp_path / "run.npz"
+    with pytest.raises(Stop):
+        mc.run(N, chunk_size=20, out=out, on_chunk=_stop_after(1))
+    parts = out.with_name(out.name + ".parts")
+    assert not (parts / LOCK_FILE).exists()
+    with hold_lock(parts):
+        with pytest.raises(OutputInUseError):
+            mc.run(N, out=out)
+    assert mc.run(N, threads=2, chunk_size=20, out=out).n_run == N - 20
 
 
 def test_resume_with_other_inputs_is_refused(tmp_path: Path, mc: MonteCarlo) -> None:

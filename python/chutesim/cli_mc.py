@@ -12,7 +12,10 @@ is printed first, one line ``chutesim mc: setup: PATH: SCENARIO_VALUE -> SETUP_V
 bar (samples/s, ETA) goes to stderr when it is a terminal (not with ``--json``); then a
 summary table, or with ``--json`` the statistics as one JSON object on stdout. Exit status 0
 on success (failed samples are results, not errors), 2 with a one-line message for user
-errors (bad path, bad distribution parameters, a resume with different inputs).
+errors (bad path, bad distribution parameters, a resume with different inputs, an output
+folder in use by another run, results that cannot be verified). A damaged chunk found when
+resuming is named on stderr (``chutesim mc: warning: damaged Monte Carlo results file ...``),
+deleted and run again before anything new runs.
 
 The main CLI (``chutesim.cli``) registers this subcommand with :func:`add_parser` and calls
 :func:`run`; :func:`main` runs it on its own.
@@ -23,8 +26,11 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import warnings
 from collections.abc import Sequence
 from typing import Any
+
+from .errors import DamagedResultsWarning
 
 __all__ = ["add_parser", "main", "run"]
 
@@ -164,8 +170,29 @@ def _json_stats(result: Any) -> dict[str, Any]:
     return _jsonable(keep)  # type: ignore[no-any-return]
 
 
+def _warning_line(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: Any = None,
+    line: str | None = None,
+) -> None:
+    """Shows a warning as one ``chutesim mc: warning: ...`` line on stderr."""
+    text = " ".join(str(message).split())
+    print(f"{PROG}: warning: {text}", file=sys.stderr, flush=True)
+
+
 def run(args: argparse.Namespace) -> int:
     """Runs the study described by parsed arguments; returns the exit status."""
+    with warnings.catch_warnings():
+        # Damaged chunks found on resume are named, one line each, as they are repaired.
+        warnings.simplefilter("always", DamagedResultsWarning)
+        warnings.showwarning = _warning_line
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
     from .errors import ChutesimError
 
     try:

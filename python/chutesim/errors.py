@@ -7,7 +7,14 @@ Every error chutesim raises on purpose is a :class:`ChutesimError`::
     │   ├── TableError(ScenarioError)                 bad table (grid, shape, entries)
     │   └── EventError(ScenarioError)                 bad event sequence
     ├── DispersionError(ChutesimError, ValueError)    bad dispersion declaration: .field, .value
-    └── IntegrationError(ChutesimError, RuntimeError) the integrator could not continue: .t_s
+    ├── IntegrationError(ChutesimError, RuntimeError) the integrator could not continue: .t_s
+    ├── DamagedResultsError(ChutesimError)            Monte Carlo results that cannot be
+    │                                                 repaired by re-running them: .path
+    └── OutputInUseError(ChutesimError)               a Monte Carlo output folder is locked by
+                                                      another run: .path, .pid, .host
+
+and one warning, :class:`DamagedResultsWarning` (a damaged Monte Carlo chunk found, deleted and
+run again).
 
 The field errors (:class:`ScenarioError` and its subclasses, :class:`DispersionError`) carry
 
@@ -33,9 +40,12 @@ import numpy as np
 
 __all__ = [
     "ChutesimError",
+    "DamagedResultsError",
+    "DamagedResultsWarning",
     "DispersionError",
     "EventError",
     "IntegrationError",
+    "OutputInUseError",
     "ScenarioError",
     "TableError",
 ]
@@ -168,3 +178,51 @@ class IntegrationError(ChutesimError, RuntimeError):
 
     def __reduce__(self) -> tuple[Any, ...]:
         return (type(self), (self.message, self.t_s))
+
+
+class DamagedResultsError(ChutesimError):
+    """Monte Carlo results on disk that cannot be verified or repaired by re-running them (a
+    damaged manifest, chunks without one, a chunk damaged again after being re-run). The
+    message names the file (``path``) and how to repair it."""
+
+    def __init__(self, message: str = "", path: str | None = None) -> None:
+        message = str(message)
+        super().__init__(message)
+        self.message = message
+        self.path = path
+
+    def __str__(self) -> str:
+        return self.message
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (type(self), (self.message, self.path))
+
+
+class OutputInUseError(ChutesimError):
+    """A Monte Carlo output folder is locked by another run (``pid`` on ``host``, when known):
+    two writers would overwrite each other's chunks."""
+
+    def __init__(
+        self,
+        message: str = "",
+        path: str | None = None,
+        pid: int | None = None,
+        host: str | None = None,
+    ) -> None:
+        message = str(message)
+        super().__init__(message)
+        self.message = message
+        self.path = path
+        self.pid = pid
+        self.host = host
+
+    def __str__(self) -> str:
+        return self.message
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (type(self), (self.message, self.path, self.pid, self.host))
+
+
+class DamagedResultsWarning(UserWarning):
+    """A damaged Monte Carlo chunk (checksum mismatch, unreadable, wrong index range, not
+    recorded in the manifest) was found, deleted and is run again; the message names it."""

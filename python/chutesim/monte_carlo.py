@@ -32,13 +32,22 @@ and message; the run goes on, and :meth:`MonteCarloResult.failed_by_status` coun
 Files. With ``out`` the chunks stream to disk (Parquet when pyarrow is installed, else
 ``.npz``; ``fmt="npz"`` forces it), each written atomically (temp file + rename), next to a
 ``manifest.json`` holding a hash of (scenario, dispersions, seed, integrator settings, core
-version). A run that stops (crash, Ctrl-C, a raising ``on_chunk``) resumes where it stopped
+version) and each chunk's SHA-256 and row range, recorded before the chunk is renamed into
+place. A run that stops (crash, Ctrl-C, a raising ``on_chunk``) resumes where it stopped
 when called again with the same ``out`` and ends with the same results; a resume with other
-inputs is refused. When the run completes the chunks are merged into one file (streamed, so
-memory stays bounded): ``out/results.parquet`` if ``out`` is a directory, or ``out`` itself
-if it ends in ``.parquet`` / ``.npz`` (working files in ``<out>.parts/`` meanwhile). Results
-hold columns, never per-sample Python objects, and are read back column by column
-(:func:`load_results`).
+inputs is refused. Before a resume runs anything, and again before the merge, every chunk is
+checked (checksum, ``index`` column = the rows its name says): a damaged one (changed bytes,
+truncated, a copy of another, not in the manifest) is named in a
+:class:`~chutesim.errors.DamagedResultsWarning`, deleted and run again; results that cannot
+be verified (a damaged or missing manifest) stop the run at once with
+:class:`~chutesim.errors.DamagedResultsError` naming the file. The output folder is locked
+for the run (``fcntl.flock`` on ``.chutesim.lock`` in it, holding the holder's pid and host):
+a second run on it raises :class:`~chutesim.errors.OutputInUseError` naming the holder. A run
+removes only its own temporary files. When the run completes the chunks are merged into one
+file (streamed, so memory stays bounded): ``out/results.parquet`` if ``out`` is a directory,
+or ``out`` itself if it ends in ``.parquet`` / ``.npz`` (working files in ``<out>.parts/``
+meanwhile). Results hold columns, never per-sample Python objects, and are read back column
+by column (:func:`load_results`).
 
 Columns, one row per sample: ``index``, ``status`` (code; names in ``STATUS_NAMES``),
 ``message`` ("" when it reached the ground), ``n_steps``, every dispersed input (named by its
@@ -51,12 +60,14 @@ peak axial g and dynamic pressure, end time, and per stage ``<stage>.line_stretc
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import math
 import os
 import re
 import shutil
+import socket
 import sys
 import time
 import uuid
@@ -72,7 +83,13 @@ import numpy as np
 from . import _core
 from . import statistics as st
 from .dispersions import Dispersion, Dispersions, SetupChange
-from .errors import ChutesimError, DispersionError
+from .errors import (
+    ChutesimError,
+    DamagedResultsError,
+    DamagedResultsWarning,
+    DispersionError,
+    OutputInUseError,
+)
 from .scenario import Scenario
 
 __all__ = [
@@ -87,7 +104,10 @@ __all__ = [
 STATUS_NAMES: tuple[str, ...] = tuple(_core.status_names())
 
 #: Version of the result file layout (in the manifest).
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+
+#: The lock file inside an output folder (held with ``fcntl.flock`` for a run).
+LOCK_FILE = ".chutesim.lock"
 
 _EMPTY_SET = '{"version":1,"dispersions":[]}'
 _META_COLUMNS = ("index", "status", "message", "n_steps")
@@ -185,8 +205,24 @@ def _resolve_fmt(fmt: str | None) -> str:
     return fmt
 
 
-def _tmp_path(path: Path) -> Path:
-    return path.with_name(f".{path.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}")
+def _run_tag() -> str:
+    """A tag naming one run's temporary files: its pid and a random part."""
+    return f"{os.getpid()}-{uuid.uuid4().hex[:8]}"
+
+
+def _tmp_path(path: Path, tag: str | None = None) -> Path:
+    """A temporary name beside ``path``, ``.<name>.tmp-<tag>-<random>`` (``tag``: the run's,
+    so that a run cleans up only its own temporary files)."""
+    return path.with_name(f".{path.name}.tmp-{tag or _run_tag()}-{uuid.uuid4().hex[:8]}")
+
+
+def _sha256(path: Path) -> str:
+    """SHA-256 of a file's bytes (hex), read in blocks."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
 
 
 def _arrow_table(cols: Mapping[str, Any], manifest: str | None = None) -> Any:
@@ -224,23 +260,22 @@ def _write_npz(path: Path, members: Iterable[tuple[str, np.ndarray]]) -> None:
                 np.lib.format.write_array(fh, np.ascontiguousarray(arr), allow_pickle=False)
 
 
-def _write_part(path: Path, cols: Mapping[str, Any], manifest: str | None = None) -> None:
-    """Writes one chunk (or merged) file atomically: temp file, then rename."""
-    tmp = _tmp_path(path)
-    try:
-        if path.suffix == ".parquet":
-            import pyarrow.parquet as pq  # type: ignore[import-untyped,unused-ignore]
+def _write_file(path: Path, suffix: str, cols: Mapping[str, Any]) -> None:
+    """Writes the columns to ``path`` in the format of ``suffix`` (``.parquet`` / ``.npz``)."""
+    if suffix == ".parquet":
+        import pyarrow.parquet as pq  # type: ignore[import-untyped,unused-ignore]
 
-            pq.write_table(_arrow_table(cols, manifest), tmp)
-        else:
-            members = list(_npz_members(cols))
-            if manifest is not None:
-                members.append(("__manifest__", np.array(manifest)))
-            _write_npz(tmp, members)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+        pq.write_table(_arrow_table(cols), path)
+    else:
+        _write_npz(path, _npz_members(cols))
+
+
+@contextlib.contextmanager
+def _open_npz(path: Path) -> Iterator[Any]:
+    """``np.load`` of an ``.npz`` file whose handle is closed even when the file is damaged
+    (``np.load(path)`` leaves it open when the zip cannot be read)."""
+    with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as z:
+        yield z
 
 
 class _Part:
@@ -273,7 +308,7 @@ class _Part:
             if self.path.suffix == ".parquet":
                 self._count = int(self._parquet_metadata().num_rows)
             else:
-                with np.load(self.path, allow_pickle=False) as z:
+                with _open_npz(self.path) as z:
                     self._count = int(z["index"].shape[0])
         return self._count
 
@@ -303,7 +338,7 @@ class _Part:
                 else:
                     out[name] = col.to_numpy()
             return out
-        with np.load(self.path, allow_pickle=False) as z:
+        with _open_npz(self.path) as z:
             keys = [k for k in z.files if not k.startswith("__")]
             want = keys + ["message"] if names is None else list(names)
             out = {}
@@ -329,7 +364,7 @@ class _Part:
                 meta = pq.read_schema(self.path).metadata or {}
                 text = meta.get(b"chutesim")
                 return json.loads(text) if text else None
-            with np.load(self.path, allow_pickle=False) as z:
+            with _open_npz(self.path) as z:
                 if "__manifest__" not in z.files:
                     return None
                 return json.loads(str(z["__manifest__"]))
@@ -368,6 +403,134 @@ def _gather(parts: Sequence[_Part], name: str, n: int) -> np.ndarray:
     return np.concatenate(pieces)
 
 
+def _index_problem(part: _Part, start: int, count: int) -> str | None:
+    """Why ``part`` does not hold exactly rows ``start .. start + count - 1`` in its ``index``
+    column (or cannot be read), or None if it does."""
+    if part.path.suffix == ".parquet" and not _have_pyarrow():
+        raise ImportError(f"reading {part.path} needs pyarrow: pip install pyarrow")
+    try:
+        idx = np.asarray(part.columns(["index"])["index"])
+    except Exception as exc:  # any failure to read it is damage: truncated, not a zip...
+        return f"unreadable ({type(exc).__name__}: {' '.join(str(exc).split())})"
+    want = np.arange(start, start + count, dtype=np.int64)
+    if idx.shape == want.shape and np.array_equal(idx, want):
+        return None
+    held = f"{int(idx.min())}..{int(idx.max())}" if idx.size else "nothing"
+    return (
+        f"its index column holds {idx.size} rows {held}, not rows {start}..{start + count - 1} "
+        "as its name and the manifest say (a chunk copied over another?)"
+    )
+
+
+def _record_problem(part: _Part, record: Mapping[str, Any] | None) -> str | None:
+    """Why a chunk or merged file does not match its manifest record (checksum, range,
+    readable index column), or None if it does."""
+    if record is None:
+        return (
+            "not recorded in the manifest (a file copied in, or written by another study), "
+            "so it cannot be verified"
+        )
+    if record.get("start") != part.start or record.get("count") != part.count:
+        return (
+            f"the manifest records rows {record.get('start')}+{record.get('count')} for it, "
+            f"its name {part.start}+{part.count}"
+        )
+    try:
+        digest = _sha256(part.path)
+    except OSError as exc:
+        return f"unreadable ({exc.strerror or exc})"
+    rows = _index_problem(part, part.start, part.count)
+    if digest != record.get("sha256"):
+        why = "checksum mismatch: its bytes changed after it was written (SHA-256 differs)"
+        return why if rows is None else f"{why}; {rows}"
+    return rows
+
+
+# ---------------------------------------------------------------------------------------------
+# The output-folder lock
+
+
+class _FolderLock:
+    """An exclusive lock on an output folder, held for a run: ``fcntl.flock`` on
+    ``<folder>/.chutesim.lock``, which holds the holder's pid and host (JSON). A second run
+    gets :class:`~chutesim.errors.OutputInUseError` at once (it does not wait). The lock dies
+    with its process, so a crashed run leaves no stale lock. (``flock`` locks are local to a
+    machine on some network file systems.) Without ``fcntl`` (Windows) the lock file is
+    created exclusively instead."""
+
+    def __init__(self, folder: Path) -> None:
+        self.folder = folder
+        self.path = folder / LOCK_FILE
+        self._fd: int | None = None
+
+    def acquire(self) -> None:
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - not on POSIX
+            fcntl = None  # type: ignore[assignment]
+        for _ in range(20):
+            if fcntl is None:  # pragma: no cover
+                try:
+                    fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_EXCL, 0o644)
+                except FileExistsError:
+                    raise self._in_use() from None
+                break
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                os.close(fd)
+                raise self._in_use() from None
+            # The previous holder removes the file as it lets go: if that happened between
+            # our open and our lock, we hold a lock on a file nobody else sees. Start again.
+            try:
+                same = os.fstat(fd).st_ino == os.stat(self.path).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                break
+            os.close(fd)
+        else:  # pragma: no cover - needs 20 lost races in a row
+            raise OutputInUseError(
+                f"{self.folder}: could not lock the output folder (its lock file keeps being "
+                "replaced by other runs)",
+                str(self.folder),
+            )
+        info = {
+            "pid": os.getpid(),
+            "host": socket.gethostname(),
+            "since": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        }
+        os.ftruncate(fd, 0)
+        os.write(fd, json.dumps(info).encode())
+        self._fd = fd
+
+    def _in_use(self) -> OutputInUseError:
+        try:
+            info = json.loads(self.path.read_text(encoding="utf-8"))
+            pid, host, since = int(info["pid"]), str(info["host"]), str(info.get("since", "?"))
+            who = f"pid {pid} on host {host}, since {since}"
+        except (OSError, ValueError, KeyError, TypeError):
+            pid, host, who = None, None, "a process that has not written its pid yet"
+        return OutputInUseError(
+            f"{self.folder} is in use by another chutesim Monte Carlo run ({who}; lock file "
+            f"{self.path}): wait for it to finish, or write to another output",
+            str(self.folder),
+            pid,
+            host,
+        )
+
+    def release(self) -> None:
+        if self._fd is None:
+            return
+        try:
+            self.path.unlink()
+        except FileNotFoundError:
+            pass
+        os.close(self._fd)  # releases the flock
+        self._fd = None
+
+
 # ---------------------------------------------------------------------------------------------
 # Readers (column stores behind a result)
 
@@ -392,6 +555,13 @@ class _PartsReader:
 
 # ---------------------------------------------------------------------------------------------
 # Sinks: where a run's chunks go
+
+
+def _range_problem(idx: np.ndarray, start: int, count: int) -> str | None:
+    want = np.arange(start, start + count, dtype=np.int64)
+    if idx.shape == want.shape and np.array_equal(idx, want):
+        return None
+    return f"its index column is not rows {start}..{start + count - 1}"
 
 
 def _gaps(covered: Iterable[tuple[int, int]], n: int) -> list[tuple[int, int]]:
@@ -427,6 +597,12 @@ class _MemorySink:
         pieces = [self._parts[s][name] for s in sorted(self._parts)]
         return np.concatenate(pieces)[:n] if pieces else np.zeros(0)
 
+    def verify(self) -> list[str]:
+        return []
+
+    def close(self) -> None:
+        pass
+
     def finish(self, n: int) -> _MemoryReader:
         starts = sorted(self._parts)
         names = list(self._parts[starts[0]]) if starts else []
@@ -434,8 +610,24 @@ class _MemorySink:
         return _MemoryReader(cols, n)
 
 
+class _Damaged:
+    """An existing manifest that cannot be used: the file and why."""
+
+    def __init__(self, path: Path, reason: str) -> None:
+        self.path = path
+        self.reason = reason
+
+
 class _DiskSink:
-    """Chunk files + manifest in a parts directory, merged into one file at the end."""
+    """Chunk files + manifest in a parts directory, merged into one file at the end.
+
+    The folder is locked for the sink's life (:class:`_FolderLock`; :meth:`close` lets go).
+    Each chunk's SHA-256 and row range are recorded in ``manifest.json`` (key ``chunks``)
+    before the chunk is renamed into place; on resume (at construction, before anything
+    runs) and before the merge, :meth:`verify` checks every chunk and the merged file
+    against their records and their ``index`` column, and deletes the damaged ones with a
+    :class:`~chutesim.errors.DamagedResultsWarning` naming each, so that they run again.
+    Temporary files carry this sink's tag; only those are ever cleaned up."""
 
     def __init__(self, out: str | Path, fmt: str | None, manifest: dict[str, Any], resume: bool):
         out = Path(out)
@@ -448,14 +640,37 @@ class _DiskSink:
             self.dir_mode = False
         else:
             self.parts_dir = out
+            # Resuming without a format keeps the one already there (merged file or chunks).
             existing = [out / f"results.{f}" for f in _FORMATS if (out / f"results.{f}").exists()]
+            existing += [p.path for p in self._chunk_files()]
             self.fmt = _resolve_fmt(fmt) if not existing or fmt else existing[0].suffix[1:]
             self.final = out / f"results.{self.fmt}"
             self.dir_mode = True
-        self.manifest = manifest
+        self.tag = _run_tag()
+        self.manifest = {**manifest, "chunks": {}, "final": None}
         self.manifest_path = self.parts_dir / "manifest.json"
+        self._finished = False
+        self.parts_dir.mkdir(parents=True, exist_ok=True)
+        self.lock = _FolderLock(self.parts_dir)
+        self.lock.acquire()
+        try:
+            self._open(out, resume)
+        except BaseException:
+            self.close()
+            raise
+
+    def _open(self, out: Path, resume: bool) -> None:
         old = self._existing_manifest()
-        if old is not None and old.get("hash") != manifest["hash"]:
+        if isinstance(old, _Damaged):
+            if resume:
+                raise DamagedResultsError(
+                    f"{old.path}: {old.reason}, so the results in {out} cannot be verified "
+                    f"and resumed. To start over, run with --no-resume (resume=False) or "
+                    f"delete {self.parts_dir if self.dir_mode else out}",
+                    str(old.path),
+                )
+            self._clear()
+        elif old is not None and old.get("hash") != self.manifest["hash"]:
             if resume:
                 raise ChutesimError(
                     f"{out} holds results of a different study (scenario, dispersions, seed, "
@@ -465,27 +680,47 @@ class _DiskSink:
             self._clear()
         elif not resume:
             self._clear()
-        self.parts_dir.mkdir(parents=True, exist_ok=True)
-        for stale in self.parts_dir.glob(".*.tmp-*"):
-            stale.unlink()
+        elif old is not None:
+            chunks = old.get("chunks")
+            self.manifest["chunks"] = dict(chunks) if isinstance(chunks, Mapping) else {}
+            final = old.get("final")
+            self.manifest["final"] = dict(final) if isinstance(final, Mapping) else None
         self._write_manifest()
+        self.verify()
 
     # -- manifest ---------------------------------------------------------------------------
 
-    def _existing_manifest(self) -> dict[str, Any] | None:
+    def _existing_manifest(self) -> dict[str, Any] | _Damaged | None:
         if self.manifest_path.exists():
             try:
-                return json.loads(self.manifest_path.read_text(encoding="utf-8"))  # type: ignore[no-any-return]
-            except (OSError, ValueError):
-                return {"hash": None}
+                m = json.loads(self.manifest_path.read_text(encoding="utf-8"))
+            except (OSError, ValueError) as exc:
+                return _Damaged(self.manifest_path, f"the manifest is unreadable ({exc})")
+            if not isinstance(m, dict) or not isinstance(m.get("hash"), str):
+                return _Damaged(self.manifest_path, "the manifest is damaged (no study hash)")
+            return m
         for f in self._finals():
-            return _Part(f, 0).manifest() or {"hash": None}
+            m = _Part(f, 0).manifest()
+            if m is None or not isinstance(m.get("hash"), str):
+                return _Damaged(f, "its embedded manifest is missing or unreadable")
+            return m
+        chunks = self._chunk_files()
+        if chunks:
+            return _Damaged(
+                self.manifest_path,
+                f"the manifest is missing beside {len(chunks)} chunk file(s) "
+                f"(e.g. {chunks[0].path.name})",
+            )
         return None
 
     def _write_manifest(self) -> None:
-        tmp = _tmp_path(self.manifest_path)
+        tmp = _tmp_path(self.manifest_path, self.tag)
         tmp.write_text(json.dumps(self.manifest, indent=1), encoding="utf-8")
         os.replace(tmp, self.manifest_path)
+
+    def _embedded_manifest(self) -> str:
+        """The manifest stored inside the merged file (without the file records)."""
+        return json.dumps({k: v for k, v in self.manifest.items() if k not in ("chunks", "final")})
 
     def _finals(self) -> list[Path]:
         if self.dir_mode:
@@ -509,6 +744,59 @@ class _DiskSink:
             p.path.unlink()
         if self.manifest_path.exists():
             self.manifest_path.unlink()
+        self.manifest["chunks"] = {}
+        self.manifest["final"] = None
+
+    # -- verification -----------------------------------------------------------------------
+
+    def verify(self) -> list[str]:
+        """Checks every chunk (checksum and range against its manifest record, its ``index``
+        column against its name) and the merged file; deletes each damaged one with a
+        :class:`~chutesim.errors.DamagedResultsWarning` naming it (its rows then run again)
+        and returns their paths. Records of files that are gone are dropped."""
+        records: dict[str, Any] = self.manifest["chunks"]
+        damaged: list[tuple[_Part, str]] = []
+        present = set()
+        for part in sorted(self._chunk_files(), key=lambda p: p.start):
+            present.add(part.path.name)
+            reason = _record_problem(part, records.get(part.path.name))
+            if reason is not None:
+                damaged.append((part, reason))
+        changed = False
+        for name in [k for k in records if k not in present]:
+            del records[name]  # lost (e.g. the run died before renaming it): rows run again
+            changed = True
+        finals = self._finals()
+        for f in finals:
+            rec = self.manifest["final"]
+            part = _Part(f, 0, rec.get("count") if rec and rec.get("file") == f.name else None)
+            try:
+                count = part.count
+            except Exception as exc:  # unreadable footer / header
+                damaged.append((_Part(f, 0, 0), f"unreadable ({type(exc).__name__}: {exc})"))
+                continue
+            if rec is not None and rec.get("file") == f.name:
+                reason = _record_problem(part, {"start": 0, **rec})
+            else:  # a merged single file carries no checksum of itself: check its rows
+                reason = _index_problem(part, 0, count)
+            if reason is not None:
+                damaged.append((part, reason))
+        for part, reason in damaged:
+            rows = f"rows {part.start}..{part.end - 1}" if part.count else "its rows"
+            warnings.warn(
+                f"damaged Monte Carlo results file {part.path}: {reason}; deleted, {rows} "
+                "will be run again",
+                DamagedResultsWarning,
+                stacklevel=4,
+            )
+            part.path.unlink()
+            records.pop(part.path.name, None)
+            if part.path in finals:
+                self.manifest["final"] = None
+            changed = True
+        if changed:
+            self._write_manifest()
+        return [str(p.path) for p, _ in damaged]
 
     # -- rows -------------------------------------------------------------------------------
 
@@ -519,17 +807,35 @@ class _DiskSink:
         return [(p.start, p.count) for p in self._parts()]
 
     def add(self, start: int, cols: Mapping[str, Any]) -> None:
+        """Writes one chunk: temp file, its checksum recorded in the manifest, then renamed
+        into place (a chunk file on disk always has its record)."""
         count = len(cols["index"])
+        problem = _range_problem(np.asarray(cols["index"]), start, count)
+        if problem is not None:  # the core's rows are its index: never expected
+            raise ChutesimError(f"chunk at sample {start}: {problem}")
         path = self.parts_dir / f"chunk-{start:012d}-{count:09d}.{self.fmt}"
-        _write_part(path, _strip(cols))
+        tmp = _tmp_path(path, self.tag)
+        try:
+            _write_file(tmp, path.suffix, _strip(cols))
+            self.manifest["chunks"][path.name] = {
+                "start": start,
+                "count": count,
+                "sha256": _sha256(tmp),
+            }
+            self._write_manifest()
+            os.replace(tmp, path)
+        finally:
+            if tmp.exists():
+                tmp.unlink()
 
     def column(self, name: str, n: int) -> np.ndarray:
         parts, _ = _contiguous(self._parts())
         return _gather(parts, name, n)
 
     def finish(self, n: int) -> _PartsReader:
-        """Merges the contiguous rows into the final file (streamed, atomic); returns a reader
-        of its first ``n`` rows."""
+        """Merges the contiguous rows into the final file (streamed, atomic; its checksum is
+        recorded in the manifest in directory mode); returns a reader of its first ``n``
+        rows. Call :meth:`verify` first."""
         parts, end = _contiguous(self._parts())
         chunks = [p for p in parts if p.path != self.final]
         if chunks or not self.final.exists():
@@ -538,24 +844,44 @@ class _DiskSink:
             for p in self._chunk_files():
                 if p.path in merged:
                     p.path.unlink()
+                    self.manifest["chunks"].pop(p.path.name, None)
             for f in self._finals():
                 if f != self.final:
                     f.unlink()
-            if not self.dir_mode:
-                if self.manifest_path.exists():
-                    self.manifest_path.unlink()
-                if self.parts_dir.exists() and not any(self.parts_dir.iterdir()):
-                    self.parts_dir.rmdir()
+        if self.dir_mode:
+            self._write_manifest()
+        elif self.manifest_path.exists() and not self._chunk_files():
+            self.manifest_path.unlink()  # the merged file carries it
+        self._finished = True
         return _PartsReader([_Part(self.final, 0, end)], min(n, end))
 
-    def _merge(self, parts: Sequence[_Part], end: int) -> None:
-        manifest = json.dumps(self.manifest)
-        tmp = _tmp_path(self.final)
+    def close(self) -> None:
+        """Removes this run's temporary files, lets go of the folder lock and, for a
+        single-file output whose merge is done, removes the emptied parts directory."""
+        if self.parts_dir.is_dir():
+            for tmp in self.parts_dir.glob(f".*.tmp-{self.tag}-*"):
+                tmp.unlink()
+        self.lock.release()
+        if not self.dir_mode and self._finished and self.parts_dir.is_dir():
+            if not any(self.parts_dir.iterdir()):
+                self.parts_dir.rmdir()
+
+    def _merge(self, parts: Sequence[_Part], end: int) -> str:
+        """Writes the merged file; returns its SHA-256."""
+        manifest = self._embedded_manifest()
+        tmp = _tmp_path(self.final, self.tag)
 
         def pieces() -> Iterator[dict[str, Any]]:
             pos = 0
             for p in parts:
                 cols = p.columns()
+                problem = _range_problem(np.asarray(cols["index"]), p.start, p.count)
+                if problem is not None:
+                    raise DamagedResultsError(
+                        f"{p.path} changed while the run was merging it ({problem}): run the "
+                        "same command again, the resume will find it and run it again",
+                        str(p.path),
+                    )
                 lo = pos - p.start
                 if lo:
                     cols = {k: v[lo:] for k, v in cols.items()}
@@ -580,16 +906,21 @@ class _DiskSink:
                         writer.close()
             else:
                 self._merge_npz(pieces(), end, tmp, manifest)
+            digest = _sha256(tmp)
+            if self.dir_mode:
+                self.manifest["final"] = {"file": self.final.name, "count": end, "sha256": digest}
+                self._write_manifest()
             os.replace(tmp, self.final)
         finally:
             if tmp.exists():
                 tmp.unlink()
+        return digest
 
     def _merge_npz(
         self, pieces: Iterator[dict[str, Any]], end: int, tmp: Path, manifest: str
     ) -> None:
         """Streams chunks into per-column .npy memmaps, then zips them (bounded memory)."""
-        work = self.parts_dir / f".merge-{uuid.uuid4().hex[:8]}"
+        work = self.parts_dir / f".merge-{self.tag}-{uuid.uuid4().hex[:8]}"
         work.mkdir()
         try:
             maps: dict[str, Any] = {}
@@ -979,6 +1310,21 @@ class MonteCarlo:
                 fut.cancel()
         return ran
 
+    def _verify_before_merge(self, sink: _MemorySink | _DiskSink, fill: Callable[[], int]) -> int:
+        """Checks the chunks on disk once more before they are merged; damaged ones (deleted,
+        with a warning) are run again by ``fill`` once. Returns the samples ``fill`` ran."""
+        if not sink.verify():
+            return 0
+        ran = fill()
+        again = sink.verify()
+        if again:
+            raise DamagedResultsError(
+                f"{again[0]} was damaged again right after it was run again: the disk (or "
+                "another program) is changing the output folder; check it and run again",
+                again[0],
+            )
+        return ran
+
     def _progress(self, progress: bool, n: int) -> Any:
         if not progress:
             return None
@@ -1024,25 +1370,35 @@ class MonteCarlo:
         if threads is not None:
             threads = _check_int("threads", threads, 1)
         _core.validate_dispersions(self.scenario_json, self.dispersions_json, n)
+        # On disk: locks the folder, then verifies what a resume reuses (damaged chunks are
+        # named, deleted and so run again below) before anything new runs.
         sink = self._sink(out, fmt, resume)
-        bar = self._progress(progress, n)
-        t0 = time.perf_counter()
         try:
-            ran = self._execute(
-                sink,
-                n,
-                threads=threads,
-                chunk_size=chunk_size,
-                executor=executor,
-                max_pending=max_pending,
-                bar=bar,
-                on_chunk=on_chunk,
-            )
+            bar = self._progress(progress, n)
+            t0 = time.perf_counter()
+
+            def fill() -> int:
+                return self._execute(
+                    sink,
+                    n,
+                    threads=threads,
+                    chunk_size=chunk_size,
+                    executor=executor,
+                    max_pending=max_pending,
+                    bar=bar,
+                    on_chunk=on_chunk,
+                )
+
+            try:
+                ran = fill()
+                ran += self._verify_before_merge(sink, fill)
+            finally:
+                if bar is not None:
+                    bar.close()
+            wall = time.perf_counter() - t0
+            reader = sink.finish(n)
         finally:
-            if bar is not None:
-                bar.close()
-        wall = time.perf_counter() - t0
-        reader = sink.finish(n)
+            sink.close()
         return MonteCarloResult(
             reader, self._manifest(), wall_time_s=wall, n_run=ran, path=_result_path(sink)
         )
@@ -1089,24 +1445,70 @@ class MonteCarlo:
         stat = _statistic(statistic)
         _core.validate_dispersions(self.scenario_json, self.dispersions_json, max_n)
         sink = self._sink(out, fmt, resume)
+        try:
+            return self._converge(
+                sink,
+                output,
+                tol=tol,
+                rel_tol=rel_tol,
+                statistic=statistic,
+                stat=stat,
+                level=level,
+                min_n=min_n,
+                step=step,
+                max_n=max_n,
+                n_resamples=n_resamples,
+                threads=threads,
+                chunk_size=chunk_size,
+                executor=executor,
+                progress=progress,
+                on_chunk=on_chunk,
+            )
+        finally:
+            sink.close()
+
+    def _converge(
+        self,
+        sink: _MemorySink | _DiskSink,
+        output: str,
+        *,
+        tol: float | None,
+        rel_tol: float | None,
+        statistic: str | Callable[..., Any],
+        stat: Callable[..., Any],
+        level: float,
+        min_n: int,
+        step: int,
+        max_n: int,
+        n_resamples: int,
+        threads: int | None,
+        chunk_size: int,
+        executor: Executor | None,
+        progress: bool,
+        on_chunk: Callable[[int, int], Any] | None,
+    ) -> MonteCarloResult:
         bar = self._progress(progress, max_n)
         history: list[dict[str, Any]] = []
         n = min_n
         t0 = time.perf_counter()
         ran = 0
         converged = False
+
+        def fill() -> int:
+            return self._execute(
+                sink,
+                n,
+                threads=threads,
+                chunk_size=chunk_size,
+                executor=executor,
+                max_pending=None,
+                bar=bar,
+                on_chunk=on_chunk,
+            )
+
         try:
             while True:
-                ran += self._execute(
-                    sink,
-                    n,
-                    threads=threads,
-                    chunk_size=chunk_size,
-                    executor=executor,
-                    max_pending=None,
-                    bar=bar,
-                    on_chunk=on_chunk,
-                )
+                ran += fill()
                 status = sink.column("status", n)
                 vals = sink.column(output, n)[status == 0]
                 vals = vals[np.isfinite(vals)]
@@ -1125,6 +1527,7 @@ class MonteCarlo:
                 if n >= max_n:
                     break
                 n = min(n + step, max_n)
+            ran += self._verify_before_merge(sink, fill)
         finally:
             if bar is not None:
                 bar.close()
@@ -1557,37 +1960,70 @@ class MonteCarloResult:
 
 def load_results(path: str | Path) -> MonteCarloResult:
     """Loads results written by ``MonteCarlo.run(out=path)``: a directory (merged file or,
-    for a stopped run, its chunks so far), a ``.parquet`` or an ``.npz`` file."""
+    for a stopped run, its chunks so far), a ``.parquet`` or an ``.npz`` file. Every chunk
+    (and a directory's merged file) is checked against the checksum its manifest records,
+    and its ``index`` column against its name: a damaged one raises
+    :class:`~chutesim.errors.DamagedResultsError` naming it (resuming the run repairs it)."""
     p = Path(path)
     manifest: dict[str, Any] | None = None
     parts: list[_Part] = []
     if p.is_dir():
-        mpath = p / "manifest.json"
-        if mpath.exists():
-            manifest = json.loads(mpath.read_text(encoding="utf-8"))
-        finals = [p / f"results.{f}" for f in _FORMATS if (p / f"results.{f}").exists()]
-        parts = [_Part(f, 0) for f in finals]
         parts_dir = p
+        finals = [p / f"results.{f}" for f in _FORMATS if (p / f"results.{f}").exists()]
     else:
         parts_dir = p.with_name(p.name + ".parts")
-        if p.exists():
-            parts = [_Part(p, 0)]
-        mpath = parts_dir / "manifest.json"
-        if mpath.exists():
-            manifest = json.loads(mpath.read_text(encoding="utf-8"))
+        finals = [p] if p.exists() else []
+    # The files first, then the manifest: a running study records a chunk before renaming
+    # it into place, so every chunk listed here is in the manifest read after.
     if parts_dir.is_dir():
         for f in parts_dir.iterdir():
             m = _CHUNK_RE.match(f.name)
             if m:
                 parts.append(_Part(f, int(m.group(1)), int(m.group(2))))
-    if not parts:
+    mpath = parts_dir / "manifest.json"
+    if mpath.exists():
+        try:
+            manifest = json.loads(mpath.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as exc:
+            raise DamagedResultsError(
+                f"{mpath}: the manifest is unreadable ({exc}): the results cannot be verified",
+                str(mpath),
+            ) from None
+    if not parts and not finals:
         raise FileNotFoundError(f"no chutesim Monte Carlo results at {p}")
     if manifest is None:
-        for part in parts:
-            manifest = part.manifest()
+        for f in finals:
+            manifest = _Part(f, 0).manifest()
             if manifest:
                 break
     if manifest is None:
         raise ChutesimError(f"{p}: results without a manifest")
-    chosen, end = _contiguous(parts)
+    records = manifest.get("chunks")
+    final_rec = manifest.get("final")
+    checked: list[_Part] = []
+    for f in finals:
+        part = _Part(f, 0)
+        if isinstance(final_rec, Mapping) and final_rec.get("file") == f.name and p.is_dir():
+            problem = _record_problem(part, {"start": 0, **final_rec})
+        else:
+            problem = _index_problem(part, 0, part.count)
+        checked.append(part)
+        _raise_damaged(part, problem)
+    for part in sorted(parts, key=lambda q: q.start):
+        if isinstance(records, Mapping):  # format 2: every chunk has a checksum
+            problem = _record_problem(part, records.get(part.path.name))
+        else:
+            problem = _index_problem(part, part.start, part.count)
+        _raise_damaged(part, problem)
+        checked.append(part)
+    chosen, end = _contiguous(checked)
     return MonteCarloResult(_PartsReader(chosen, end), manifest, path=p)
+
+
+def _raise_damaged(part: _Part, problem: str | None) -> None:
+    if problem is not None:
+        raise DamagedResultsError(
+            f"damaged Monte Carlo results file {part.path}: {problem}; resume the run "
+            "(MonteCarlo.run or chutesim mc with the same --out) to delete and run it again",
+            str(part.path),
+        )
