@@ -202,11 +202,22 @@ def test_setup_changes_are_printed_before_running_and_recorded(
     assert [line for line in captured.err.splitlines() if "setup:" in line] == setup
 
 
-def test_default_set_prints_no_setup_changes(capsys: pytest.CaptureFixture[str]) -> None:
+def _messages(err: str) -> list[str]:
+    """stderr lines other than the setup changes printed before every run."""
+    return [ln for ln in err.strip().splitlines() if not ln.startswith("chutesim mc: setup: ")]
+
+
+def test_default_set_prints_its_setup_changes(capsys: pytest.CaptureFixture[str]) -> None:
+    # The default study turns roll control on (the reference vehicle's dispersion studies):
+    # said before running, and recorded.
     assert main(["-n", "4", "--json"]) == 0
     captured = capsys.readouterr()
-    assert json.loads(captured.out)["setup_changes"] == []
-    assert "setup:" not in captured.err
+    changes = json.loads(captured.out)["setup_changes"]
+    assert [c["path"] for c in changes] == [
+        "roll_control.active_at_release",
+        "events.roll_control_off",
+    ]
+    assert "chutesim mc: setup: roll_control.active_at_release: false -> true" in captured.err
 
 
 def _stopped_run(out: Path, n: int, chunk_size: int, k: int) -> list[Path]:
@@ -234,14 +245,14 @@ def test_a_damaged_chunk_is_named_on_one_line_and_run_again(
     argv = ["-n", "40", "--chunk-size", "10", "--out", str(out), "--json"]
     assert main(argv) == 0
     captured = capsys.readouterr()
-    lines = captured.err.strip().splitlines()
+    lines = _messages(captured.err)
     assert len(lines) == 1
     lead = f"chutesim mc: warning: damaged Monte Carlo results file {chunks[1]}: "
     assert lines[0].startswith(lead)
     assert "rows 10..19 will be run again" in lines[0]
     assert json.loads(captured.out)["n"] == 40
     assert main(argv) == 0  # repaired: the next resume is clean
-    assert capsys.readouterr().err == ""
+    assert _messages(capsys.readouterr().err) == []
 
 
 def test_a_damaged_manifest_exits_2_naming_it(
@@ -286,7 +297,7 @@ def test_a_second_writer_exits_2_naming_the_holder(
         try:
             assert holder.stdout.readline().strip() == "locked"
             assert main(["-n", "20", "--out", str(out), "--json"]) == 2
-            err = capsys.readouterr().err.strip()
+            err = "\n".join(_messages(capsys.readouterr().err))
             assert len(err.splitlines()) == 1
             assert "in use by another chutesim Monte Carlo run" in err
             assert f"pid {holder.pid}" in err and str(out) in err

@@ -174,11 +174,19 @@ def test_default_dispersions_fly_the_scenario_as_written() -> None:
     ):
         assert path in names, path
     assert d["release.mach"].dist == Normal(std=0.01)
-    # No setup: the study's nominal is the scenario itself, and nothing is reported changed.
-    assert d.setup == {} and d.events == ()
+    # The one setup: roll control on from release to stage-2 line stretch, as the reference
+    # vehicle's dispersion studies fly; reported as changes to the scenario.
+    assert d.setup == {"roll_control.active_at_release": True}
+    assert [e["name"] if isinstance(e, dict) else e.name for e in d.events] == [
+        "roll_control_off"
+    ]
     base = chutesim.Scenario.default()
-    assert d.prepare(base) == base
-    assert d.setup_changes(base) == []
+    prepared = d.prepare(base)
+    assert prepared.roll_control.active_at_release and prepared.events[:3] == base.events
+    assert [c.path for c in d.setup_changes(base)] == [
+        "roll_control.active_at_release",
+        "events.roll_control_off",
+    ]
     # The wind dispersions are deltas on the scenario's (zero) perturbation, never a
     # replacement of its wind.
     for path in (
@@ -202,10 +210,17 @@ def test_a_study_disperses_the_scenarios_own_wind() -> None:
     assert single["impact_crossrange_m"] > 140.0
     n = 200
     mc = MonteCarlo(windy, seed=3)
-    assert mc.scenario == windy and mc.setup_changes == []
-    assert mc.aim == (single["impact_downrange_m"], single["impact_crossrange_m"])
+    # The setup turns roll control on and leaves the wind alone.
+    assert mc.scenario.environment.wind == windy.environment.wind
+    assert [c.path for c in mc.setup_changes] == [
+        "roll_control.active_at_release",
+        "events.roll_control_off",
+    ]
+    # (Roll control at zero roll changes the nominal only at rounding level.)
+    aim = (single["impact_downrange_m"], single["impact_crossrange_m"])
+    assert mc.aim == pytest.approx(aim, rel=1e-12)
     res = mc.run(n, threads=2, chunk_size=100)
-    assert res.n_failed == 0 and res.setup_changes == []
+    assert res.n_failed == 0 and res.setup_changes == mc.setup_changes
     # Every sample flies the scenario's wind plus its perturbation: against the same samples
     # in calm air its impact is moved by exactly the scenario wind times its flight time (a
     # uniform wind only carries the air, and everything in it, along), to the integrator's
@@ -221,25 +236,8 @@ def test_a_study_disperses_the_scenarios_own_wind() -> None:
             sc.environment.wind_perturbation.speed_mps
             == res["environment.wind_perturbation.speed_mps"][i]
         )
-    # The mean drift is the single run's when the flight time does not shift under the
-    # dispersions: with roll control written into the scenario (without it, rolled samples
-    # of the lifting canopy fly ~2 s shorter than the un-rolled nominal, and the mean drift
-    # is shorter in proportion).
-    controlled = windy.with_values(
-        {
-            "roll_control.active_at_release": True,
-            "events": [
-                *windy.events,
-                {
-                    "name": "roll_control_off",
-                    "trigger": {"kind": "after_event", "event": "release_1", "dt_s": 0.0},
-                    "action": {"kind": "roll_control_off"},
-                },
-            ],
-        }
-    )
-    single = chutesim.simulate(controlled).summary()
-    res = MonteCarlo(controlled, seed=3).run(n, threads=2, chunk_size=100)
+    # With roll control the flight time hardly shifts under the dispersions, so the mean
+    # drift is the single run's (it was -1.5 m about an aim of 0 before the fix).
     mean = float(np.mean(res["impact_crossrange_m"][res.ok]))
     assert abs(mean - single["impact_crossrange_m"]) < 4.0, (mean, single)
 
