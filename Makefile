@@ -21,5 +21,5 @@ format:
 	ruff format python tests benches
 
 bench:
-	cargo bench -p chutesim-core
+	cargo bench -p chutesim-bench
 	python benches/bench_python.py

@@ -1,5 +1,5 @@
 //! Criterion benches of the core: one right-hand-side evaluation, one nominal trajectory
-//! release-to-impact, per model, and a dispersed batch. Run: `cargo bench -p chutesim-core`.
+//! release-to-impact, per model, and a dispersed batch. Run: `cargo bench -p chutesim-bench`.
 //!
 //! Tolerance: rtol 1e-6 with the scaled absolute tolerance (each component's atol is rtol x
 //! its characteristic size), the default of the Python API; the `_uniform_atol` variant
@@ -22,7 +22,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 fn notional() -> ScenarioConfig {
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/notional_laydown.json"
+        "/../rust/core/tests/data/notional_laydown.json"
     );
     ScenarioConfig::from_json(&std::fs::read_to_string(path).expect("notional case"))
         .expect("notional case parses")
@@ -72,7 +72,7 @@ fn rhs(c: &mut Criterion) {
 /// The default dispersion study (python/chutesim/data/dispersions_default.toml, as JSON in
 /// tests/data) on 1000 samples, with 1 and 2 threads.
 fn batch(c: &mut Criterion) {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/");
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../rust/core/tests/data/");
     let base = std::fs::read_to_string(format!("{dir}mc_default_scenario.json")).expect("base");
     let disp = std::fs::read_to_string(format!("{dir}mc_default_dispersions.json")).expect("disp");
     let study = Study::new(&base, &disp).expect("study");
