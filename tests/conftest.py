@@ -1,0 +1,35 @@
+"""Shared pytest configuration.
+
+Hypothesis runs deterministically by default (profile ``ci``: ``derandomize=True``, no example
+database, no deadline), so the property tests give the same examples on every machine and in
+CI. ``CHUTESIM_HYPOTHESIS_PROFILE=explore`` draws fresh random examples (and more of them) for
+hunting new counterexamples locally; pin what it finds in ``tests/data/property_reproducers.json``.
+"""
+
+from __future__ import annotations
+
+import os
+
+try:
+    from hypothesis import HealthCheck, settings
+except ImportError:  # pragma: no cover - hypothesis is in the `test` extra
+    settings = None
+
+if settings is not None:
+    settings.register_profile(
+        "ci",
+        derandomize=True,
+        database=None,
+        deadline=None,
+        print_blob=True,
+        suppress_health_check=[HealthCheck.too_slow],
+    )
+    settings.register_profile(
+        "explore",
+        derandomize=False,
+        database=None,
+        deadline=None,
+        max_examples=2000,
+        suppress_health_check=[HealthCheck.too_slow],
+    )
+    settings.load_profile(os.environ.get("CHUTESIM_HYPOTHESIS_PROFILE", "ci"))
