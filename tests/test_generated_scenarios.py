@@ -340,7 +340,12 @@ def edits(draw: Any) -> dict[str, Any]:
             if choice <= 5:
                 out[path] = draw(valid)
             elif choice <= 8 or not huge:
-                out[path] = draw(OUT_OF_DOMAIN)
+                bad = OUT_OF_DOMAIN
+                if path.endswith("cn_alpha_per_rad"):
+                    # 0 and tiny slopes are the canopy reversal: the xfail batch and the
+                    # corpus have them (and on the lifting stage they take seconds each).
+                    bad = bad.filter(lambda v: not (isinstance(v, float) and 0 <= v < 0.05))
+                out[path] = draw(bad)
             else:
                 out[path] = draw(HUGE)
         elif kind == 7:
