@@ -198,8 +198,12 @@ def test_batch_valid_domain() -> None:
     raw = run_batch(base_scenario(), VALID, n)
     problems, counts = batch_problems(raw, n)
     assert not problems, "\n".join(problems[:20])
-    # The domain is worth the name: most samples fly to the ground.
-    assert counts.get("impact", 0) > n // 2, counts
+    # The energy invariant: no generated flight gains energy that no source supplies.
+    assert counts.get("energy_gain", 0) == 0, counts
+    # The domain is worth the name: most samples fly to the ground (a steep release or a late
+    # line stretch reaches it before the canopies open: early_impact, not ok).
+    assert counts.get("impact", 0) + counts.get("early_impact", 0) > n // 2, counts
+    assert counts.get("impact", 0) > n // 3, counts
 
 
 def test_batch_domain_edges() -> None:
@@ -222,18 +226,18 @@ def test_batch_domain_edges() -> None:
     assert 0 < n_bad < n and counts.get("impact", 0) > 0, counts
 
 
-@pytest.mark.xfail(
-    strict=True, raises=AssertionError, reason="issue 11 item 1: canopy in reversed flow"
-)
 def test_batch_descent_normal_force_near_zero() -> None:
-    """Descent canopy normal-force slopes in [0, 0.01]/rad: on main a canopy without enough
-    restoring force turns into reversed flow, where its CT pushes: 'impact' at thousands of
-    m/s (sample values: tests/data/property_reproducers.json)."""
+    """Descent canopy normal-force slopes in [0, 0.01]/rad: a canopy without enough restoring
+    force turns into reversed flow. Before issue 11 its CT pushed there ('impact' at thousands
+    of m/s; sample values: tests/data/property_reproducers.json); now the run ends as
+    canopy_reversed, or flies within the energy bounds."""
     n = 300
     items = [_abs("stages.descent.normal_force.cn_alpha_per_rad", Uniform(0.0, 0.01))]
     raw = run_batch(base_scenario(), items, n)
-    problems, _ = batch_problems(raw, n)
+    problems, counts = batch_problems(raw, n)
     assert not problems, "\n".join(problems[:20])
+    assert counts.get("energy_gain", 0) == 0, counts
+    assert counts.get("canopy_reversed", 0) > 0, counts
 
 
 # ---------------------------------------------------------------------------------------------
