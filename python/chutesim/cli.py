@@ -7,6 +7,7 @@
     chutesim init DIR [--force]         (scenario.toml + CSV tables + dispersions.toml)
     chutesim compare SCENARIO.toml MEASURED.csv [--plots DIR] [--map MEASURED=CHANNEL ...] [--json]
     chutesim mc ...                        (Monte Carlo; see ``chutesim mc --help``)
+    chutesim schema [scenario|dispersions] (the JSON Schema of the document, from the core)
 
 Exit status: 0 success; 1 the trajectory ended other than by impact (its status is printed);
 2 a usage or input error (one ``chutesim: error: ...`` line on stderr, never a traceback).
@@ -136,6 +137,23 @@ def build_parser() -> argparse.ArgumentParser:
     _sim_options(cmp)
     cmp.set_defaults(func=_cmd_compare)
 
+    schema = sub.add_parser(
+        "schema",
+        help="print the JSON Schema of the scenario document (or of the dispersion set)",
+        description="Prints the JSON Schema, generated from the core's own types, of the "
+        "scenario document (the JSON the core reads; a scenario TOML file has the same "
+        "structure, with tables inline or as CSV references) or of the dispersion-set "
+        "document. Unknown keys are rejected (additionalProperties: false).",
+    )
+    schema.add_argument(
+        "document",
+        nargs="?",
+        choices=("scenario", "dispersions"),
+        default="scenario",
+        help="which document (default: scenario)",
+    )
+    schema.set_defaults(func=_cmd_schema)
+
     if importlib.util.find_spec(f"{__package__}.cli_mc") is not None:
         from . import cli_mc  # type: ignore[attr-defined]
 
@@ -234,6 +252,13 @@ def _cmd_init(args: argparse.Namespace) -> int:
         print(f"  {n}" + (" (overwritten)" if n in existed else ""))
     print(f"fly it with: {PROG} run {toml}")
     print(f"run the default dispersion study with: {PROG} mc {toml} --dispersions {disp}")
+    return 0
+
+
+def _cmd_schema(args: argparse.Namespace) -> int:
+    from . import _core
+
+    print(_core.json_schema(args.document))
     return 0
 
 

@@ -5,12 +5,13 @@
 //! where the name ends in `_deg` (`_dps` = degrees per second). Validation with field names
 //! happens when the scenario is compiled into a model (`crate::model`), before integration.
 
+use schemars::JsonSchema;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{CoreError, CoreResult};
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioConfig {
     #[serde(default = "default_name")]
@@ -36,7 +37,7 @@ fn default_name() -> String {
     "scenario".to_string()
 }
 
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Eq, Default)]
 pub enum ModelKind {
     #[default]
     #[serde(rename = "9dof")]
@@ -45,7 +46,7 @@ pub enum ModelKind {
     TwelveDof,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct EnvironmentConfig {
     /// Added to the US76 temperature at every altitude (pressure stays the standard day's).
@@ -78,7 +79,7 @@ impl Default for EnvironmentConfig {
     }
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum GravityConfig {
     Constant {
@@ -111,7 +112,7 @@ fn default_earth_radius() -> f64 {
     6_371_007.180_9
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct WindConfig {
     pub alt_m: Vec<f64>,
@@ -130,7 +131,7 @@ fn one() -> f64 {
 }
 
 /// A horizontal wind of the same speed and direction at every altitude, added to the profile.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Default)]
 #[serde(deny_unknown_fields)]
 pub struct WindPerturbationConfig {
     /// Speed of the added wind, m/s (>= 0; 0 adds nothing).
@@ -143,7 +144,7 @@ pub struct WindPerturbationConfig {
 }
 
 /// Aerodynamic tables: rows are total angle of attack (deg), columns Mach.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ForebodyAeroConfig {
     pub alpha_deg: Vec<f64>,
@@ -172,7 +173,7 @@ pub struct ForebodyAeroConfig {
     pub cm_scale: f64,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ForebodyConfig {
     /// Mass without the packed canopies (each stage's `mass_kg` rides in the forebody until its
@@ -195,7 +196,7 @@ pub struct ForebodyConfig {
     pub aero: ForebodyAeroConfig,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum CanopyNormalForceConfig {
     /// Axisymmetric canopy: normal force CN_alpha*alpha_P in the plane of total angle of attack,
@@ -210,7 +211,7 @@ pub enum CanopyNormalForceConfig {
     },
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum InflationConfig {
     /// Normalised drag-area shape over tau = (t - t_ls)/t_fill, t_fill = n*D0/V at line stretch.
@@ -223,7 +224,7 @@ pub enum InflationConfig {
     Time { t_s: Vec<f64>, fraction: Vec<f64> },
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ReefStageConfig {
     /// Drag-area fraction of the full canopy held by this reefing stage.
@@ -233,7 +234,7 @@ pub struct ReefStageConfig {
     pub disreef_after_s: Option<f64>,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct RiserConfig {
     /// Axial stiffness EA of the riser and suspension lines, N (strain 1 doubles the length).
@@ -260,7 +261,7 @@ fn default_riser_zeta() -> f64 {
     0.2
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct StageConfig {
     pub name: String,
@@ -299,7 +300,7 @@ pub struct StageConfig {
     pub riser: RiserConfig,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct RollControlConfig {
     #[serde(default = "default_kp")]
@@ -337,7 +338,7 @@ fn default_max_moment() -> f64 {
     600.0
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ReleaseConfig {
     /// Altitude of the forebody CM above ground.
@@ -378,7 +379,7 @@ pub struct ReleaseConfig {
     pub body_state: Option<Vec<f64>>,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct EventConfig {
     pub name: String,
@@ -387,7 +388,7 @@ pub struct EventConfig {
 }
 
 /// What makes an event fire. Each event fires at most once.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum TriggerConfig {
     /// Time since release.
@@ -422,7 +423,7 @@ pub enum TriggerConfig {
     },
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ActionConfig {
     LineStretch { stage: String },
@@ -432,7 +433,7 @@ pub enum ActionConfig {
     RollControlOff,
 }
 
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Eq, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum ImpactPoint {
     /// The forebody CM reaches the ground.
@@ -442,7 +443,7 @@ pub enum ImpactPoint {
     Nose,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct EndConfig {
     #[serde(default = "default_t_max")]
@@ -623,4 +624,11 @@ mod tests {
         let e = parse_err("{");
         assert!(e.to_string().starts_with("invalid scenario: "), "{e}");
     }
+}
+
+/// The JSON Schema of the scenario document (generated from these types, so it cannot drift):
+/// what `chutesim schema` prints. Numbers are plain JSON numbers; the value rules (ranges,
+/// event order) are the core's checks at compile, reported with the field's path.
+pub fn scenario_schema() -> serde_json::Value {
+    serde_json::to_value(schemars::schema_for!(ScenarioConfig)).unwrap_or_default()
 }

@@ -47,6 +47,7 @@ use std::collections::HashMap;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Exp1, StandardNormal};
+use schemars::JsonSchema;
 use serde::Deserialize;
 use serde_json::{Number, Value};
 
@@ -56,7 +57,14 @@ use crate::error::{CoreError, CoreResult};
 // ---------------------------------------------------------------------------------------------
 // Declaration documents
 
-#[derive(Deserialize)]
+/// The JSON Schema of the dispersion-set document the core reads (generated from these types):
+/// what `chutesim schema dispersions` prints. In a dispersion TOML file each entry's
+/// distribution parameters sit beside `dist = "<kind>"`; here they are nested under `dist`.
+pub fn dispersion_schema() -> Value {
+    serde_json::to_value(schemars::schema_for!(DispersionSetDoc)).unwrap_or_default()
+}
+
+#[derive(Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct DispersionSetDoc {
     #[serde(default)]
@@ -65,7 +73,7 @@ struct DispersionSetDoc {
     dispersions: Vec<DispersionDoc>,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct DispersionDoc {
     #[serde(default)]
@@ -83,7 +91,7 @@ fn default_apply() -> Apply {
     Apply::Delta
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 enum DistDoc {
     Normal {
@@ -121,7 +129,7 @@ enum DistDoc {
 }
 
 /// How a dispersion's draw combines with the nominal value.
-#[derive(Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Deserialize, JsonSchema, Clone, Copy, Debug, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum Apply {
     /// nominal + draw
@@ -151,7 +159,7 @@ impl Apply {
 }
 
 /// Which row of a `samples` dispersion a sample takes.
-#[derive(Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(Deserialize, JsonSchema, Clone, Copy, Debug, PartialEq, Eq, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum Pick {
     /// Row i for sample i.

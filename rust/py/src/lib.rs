@@ -130,6 +130,22 @@ fn status_names() -> Vec<&'static str> {
     Status::ALL.iter().map(|s| s.name()).collect()
 }
 
+/// The JSON Schema of the scenario document (`"scenario"`) or of the dispersion-set document
+/// (`"dispersions"`), generated from the core's types, as JSON text.
+#[pyfunction]
+fn json_schema(document: &str) -> PyResult<String> {
+    let schema = match document {
+        "scenario" => chutesim_core::config::scenario_schema(),
+        "dispersions" => chutesim_core::dispersion::dispersion_schema(),
+        other => {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "no schema for {other:?}; documents are 'scenario' and 'dispersions'"
+            )))
+        }
+    };
+    Ok(serde_json::to_string_pretty(&schema).unwrap_or_default())
+}
+
 /// Warning codes by their flag bit (bit k of `warning_flags` is name k).
 #[pyfunction]
 fn warning_names() -> Vec<&'static str> {
@@ -147,6 +163,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(state_scale, m)?)?;
     m.add_function(wrap_pyfunction!(status_names, m)?)?;
     m.add_function(wrap_pyfunction!(warning_names, m)?)?;
+    m.add_function(wrap_pyfunction!(json_schema, m)?)?;
     batch::register(m)?;
     Ok(())
 }
