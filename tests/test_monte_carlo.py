@@ -177,9 +177,7 @@ def test_default_dispersions_fly_the_scenario_as_written() -> None:
     # The one setup: roll control on from release to stage-2 line stretch, as the reference
     # vehicle's dispersion studies fly; reported as changes to the scenario.
     assert d.setup == {"roll_control.active_at_release": True}
-    assert [e["name"] if isinstance(e, dict) else e.name for e in d.events] == [
-        "roll_control_off"
-    ]
+    assert [e["name"] if isinstance(e, dict) else e.name for e in d.events] == ["roll_control_off"]
     base = chutesim.Scenario.default()
     prepared = d.prepare(base)
     assert prepared.roll_control.active_at_release and prepared.events[:3] == base.events
