@@ -236,10 +236,10 @@ def _cmd_init(args: argparse.Namespace) -> int:
     out: Path = args.directory
     if out.exists() and not out.is_dir():
         raise _UsageError(f"{out} exists and is not a directory")
-    from .scenario import _default_resources
+    from .scenario import default_resources
 
     names = sorted(
-        r.name for r in _default_resources().iterdir() if r.name.endswith((".toml", ".csv"))
+        r.name for r in default_resources().iterdir() if r.name.endswith((".toml", ".csv"))
     )
     disp_name = "dispersions.toml"
     existed = {n for n in [*names, disp_name] if (out / n).exists()}

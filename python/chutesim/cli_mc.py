@@ -142,7 +142,7 @@ def _error(message: str) -> int:
 
 
 def _json_stats(result: Any) -> dict[str, Any]:
-    from .monte_carlo import _jsonable
+    from .formatting import json_safe
 
     s = result.statistics()
     keep = {
@@ -167,7 +167,7 @@ def _json_stats(result: Any) -> dict[str, Any]:
         keep[name] = s[name]
     if "footprint" in s:
         keep["footprint"] = s["footprint"]
-    return _jsonable(keep)  # type: ignore[no-any-return]
+    return json_safe(keep)  # type: ignore[no-any-return]
 
 
 def _warning_line(

@@ -38,7 +38,9 @@ from matplotlib.figure import Figure
 
 from ._files import InputFileError, excerpt, read_input_text
 from .errors import ChutesimError
-from .trajectory import Trajectory, _fmt, _json_safe, channel_units
+from .formatting import format_number as _fmt
+from .formatting import json_safe as _json_safe
+from .trajectory import Trajectory, channel_units
 
 __all__ = [
     "UNITS",

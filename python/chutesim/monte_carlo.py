@@ -1586,20 +1586,6 @@ def _dispersion_from_core(d: Mapping[str, Any]) -> Dispersion:
 # Results
 
 
-def _jsonable(x: Any) -> Any:
-    """NaN/inf -> None, numpy scalars -> Python (for JSON)."""
-    if isinstance(x, dict):
-        return {k: _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, (np.floating, float)):
-        v = float(x)
-        return v if math.isfinite(v) else None
-    if isinstance(x, np.integer):
-        return int(x)
-    return x
-
-
 class MonteCarloResult:
     """The rows of a Monte Carlo run, as columns (loaded from memory or file on demand).
 

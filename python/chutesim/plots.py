@@ -19,13 +19,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Optional
+from typing import TYPE_CHECKING, Any, Optional
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from .trajectory import Trajectory
+if TYPE_CHECKING:  # pragma: no cover - annotations only: trajectory imports this module
+    from .trajectory import Trajectory
 
 __all__ = [
     "PNG_NAMES",
@@ -68,9 +69,15 @@ _LABELS: dict[str, str] = {
 }
 
 
+def _is_trajectory(obj: Any) -> bool:
+    """A chutesim Trajectory (checked by its shape, so that this module need not import
+    :mod:`chutesim.trajectory`, which imports it)."""
+    return hasattr(obj, "events") and hasattr(obj, "channels") and hasattr(obj, "t")
+
+
 def _series(obj: Any, channel: str) -> tuple[np.ndarray, np.ndarray] | None:
     """(t, y) of ``channel`` in ``obj``, or None if it lacks the channel."""
-    if isinstance(obj, Trajectory):
+    if _is_trajectory(obj):
         return (obj.t, obj[channel]) if channel in obj.channels else None
     as_channels = getattr(obj, "as_channels", None)  # compare.Measured
     if callable(as_channels):
@@ -152,7 +159,7 @@ def _history(
             if s is None:
                 continue
             color = f"C{j + 1}"
-            if isinstance(obj, Trajectory):
+            if _is_trajectory(obj):
                 ax.plot(*s, ls=styles[k % 4], color=color, lw=1.1, label=f"{olabel}{suffix}")
             else:
                 ax.plot(*s, ls="none", marker=".", ms=2.5, color=color, label=f"{olabel}{suffix}")
@@ -170,7 +177,7 @@ def _trajectory_panel(ax: Axes, traj: Trajectory, label: str, others: Others) ->
         x, z = _series(obj, "downrange_m"), _series(obj, "alt_m")
         if x is None or z is None:
             continue
-        if isinstance(obj, Trajectory):
+        if _is_trajectory(obj):
             ax.plot(x[1], z[1], color=f"C{j + 1}", lw=1.1, label=olabel)
         else:
             ax.plot(x[1], z[1], ls="none", marker=".", ms=2.5, color=f"C{j + 1}", label=olabel)

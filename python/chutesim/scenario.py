@@ -696,7 +696,7 @@ class Scenario(Node):
         out = Path(directory)
         names = [
             res.name
-            for res in _default_resources().iterdir()
+            for res in default_resources().iterdir()
             if res.name.endswith((".toml", ".csv"))
         ]
         if not overwrite:
@@ -705,12 +705,14 @@ class Scenario(Node):
                 raise FileExistsError(f"would overwrite {', '.join(clash)} in {out}")
         out.mkdir(parents=True, exist_ok=True)
         for name in names:
-            data = _default_resources().joinpath(name).read_bytes()
+            data = default_resources().joinpath(name).read_bytes()
             (out / name).write_bytes(data)
         return out / _DEFAULT_FILE
 
 
-def _default_resources() -> Any:
+def default_resources() -> Any:
+    """The packaged default scenario's folder (an importlib.resources Traversable): its
+    scenario.toml and CSV tables, as ``chutesim init`` copies them."""
     from importlib.resources import files
 
     return files(_DEFAULT_PACKAGE).joinpath(_DEFAULT_DIR)
@@ -718,7 +720,7 @@ def _default_resources() -> Any:
 
 @functools.lru_cache(maxsize=1)
 def _default_scenario() -> Scenario:
-    base = _default_resources()
+    base = default_resources()
     text = base.joinpath(_DEFAULT_FILE).read_text(encoding="utf-8")
     doc = parse_toml_text(text, f"{_DEFAULT_PACKAGE}/{_DEFAULT_DIR}/{_DEFAULT_FILE}")
     return Scenario._build(doc, "", CsvResolver(base))

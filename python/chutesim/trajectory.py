@@ -28,6 +28,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import _core
+from .formatting import format_number as _fmt
+from .formatting import json_safe as _json_safe
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas  # type: ignore[import-untyped,unused-ignore]
@@ -81,28 +83,6 @@ def channel_units() -> dict[str, str]:
 
 def _float(x: Any) -> float:
     return float(x) if x is not None else math.nan
-
-
-def _fmt(v: float, fmt: str, width: int = 0) -> str:
-    """Formats a number ("-" for NaN/inf, no negative zero), right-aligned to ``width``."""
-    if not math.isfinite(v):
-        text = "-"
-    else:
-        text = format(v, fmt)
-        if text.startswith("-") and float(text) == 0.0:
-            text = text[1:]
-    return f"{text:>{width}}"
-
-
-def _json_safe(obj: Any) -> Any:
-    """A copy with NaN/inf floats replaced by None (strict JSON)."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, Mapping):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_json_safe(v) for v in obj]
-    return obj
 
 
 @dataclass(frozen=True)
