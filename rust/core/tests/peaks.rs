@@ -216,7 +216,9 @@ fn refined_peaks_are_never_below_the_sampled_ones_and_leave_the_flight_alone() {
 /// search's time tolerance), by at most the grid's resolution, at the grid maximum's time.
 #[test]
 fn refined_peaks_match_a_fine_output_grid() {
-    let cfg = notional_model(ModelKind::NineDof);
+    let mut cfg = notional_model(ModelKind::NineDof);
+    // The flight lasts 15 s; the output bound counts samples up to end.t_max_s.
+    cfg.end.t_max_s = 20.0;
     let a = run(&cfg, scaled(1e-6), OutputMode::Interval(1e-5), true);
     let rec = a.recording.as_ref().unwrap();
     let (mut f_max, mut t_f_max, mut g_max) = (f64::NEG_INFINITY, f64::NAN, 0.0_f64);
