@@ -13,6 +13,7 @@ See the README and docs/model.md.
 from __future__ import annotations
 
 from ._core import __version__
+from .atmosphere import atmosphere
 from .errors import (
     ChutesimError,
     DispersionError,
@@ -46,6 +47,7 @@ from .trajectory import Trajectory
 
 __all__ = [
     "Action",
+    "atmosphere",
     "ChutesimError",
     "DispersionError",
     "End",

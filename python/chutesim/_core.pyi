@@ -8,15 +8,18 @@ MAX_OUTPUT_SAMPLES: int
 __all__ = [
     "MAX_OUTPUT_SAMPLES",
     "__version__",
+    "atmosphere",
     "channels",
     "json_schema",
     "run_batch",
     "sample_inputs",
     "sample_scenario",
     "simulate",
+    "stage_fields",
     "state_layout",
     "state_scale",
     "status_names",
+    "summary_fields",
     "warning_names",
     "validate_dispersions",
     "validate_scenario",
@@ -39,6 +42,11 @@ def state_layout(model: str) -> list[str]: ...
 def state_scale(model: str) -> list[float]: ...
 def status_names() -> list[str]: ...
 def warning_names() -> list[str]: ...
+def summary_fields() -> list[tuple[str, str]]: ...
+def stage_fields() -> list[tuple[str, str]]: ...
+def atmosphere(
+    alt_m: list[float], temperature_offset_k: float = 0.0
+) -> list[tuple[float, float, float, float]]: ...
 def json_schema(document: str) -> str: ...
 def run_batch(
     scenario_json: str,

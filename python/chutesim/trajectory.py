@@ -36,39 +36,28 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from .scenario import Scenario
 
-__all__ = ["FiredEvent", "Trajectory", "SUMMARY_KEYS", "STAGE_KEYS", "WARNING_CODES"]
+__all__ = [
+    "FiredEvent",
+    "Trajectory",
+    "SUMMARY_KEYS",
+    "SUMMARY_UNITS",
+    "STAGE_KEYS",
+    "STAGE_UNITS",
+    "WARNING_CODES",
+]
 
 #: Warning codes by flag bit (bit k of a ``warning_flags`` value is code k).
 WARNING_CODES: tuple[str, ...] = tuple(_core.warning_names())
 
-#: Scalar keys of :meth:`Trajectory.summary` (besides ``stages``), in display order.
-SUMMARY_KEYS: tuple[str, ...] = (
-    "apex_alt_m",
-    "apex_time_s",
-    "impact_time_s",
-    "impact_downrange_m",
-    "impact_crossrange_m",
-    "impact_speed_mps",
-    "impact_path_angle_deg",
-    "impact_theta_deg",
-    "impact_psi_deg",
-    "impact_phi_deg",
-    "impact_alpha_total_deg",
-    "peak_axial_g",
-    "peak_q_pa",
-    "end_time_s",
-)
+#: Scalar keys of :meth:`Trajectory.summary` (besides ``stages``), as the core declares them
+#: (``_core.summary_fields()``, also the Monte Carlo output columns), and their units.
+SUMMARY_UNITS: dict[str, str] = dict(_core.summary_fields())
+SUMMARY_KEYS: tuple[str, ...] = tuple(SUMMARY_UNITS)
 
-#: Keys of each per-stage entry of ``summary()["stages"]``.
-STAGE_KEYS: tuple[str, ...] = (
-    "name",
-    "line_stretch_time_s",
-    "line_stretch_speed_mps",
-    "peak_riser_force_n",
-    "peak_riser_force_time_s",
-    "peak_canopy_q_pa",
-    "peak_axial_g",
-)
+#: Keys of each per-stage entry of ``summary()["stages"]`` (``name``, then
+#: ``_core.stage_fields()``), and the units of the per-stage fields.
+STAGE_UNITS: dict[str, str] = dict(_core.stage_fields())
+STAGE_KEYS: tuple[str, ...] = ("name", *STAGE_UNITS)
 
 _TIME_NAMES = ("t_s", "t", "time")
 

@@ -20,74 +20,17 @@ use serde_json::Value;
 use crate::dispersion::Study;
 use crate::error::{CoreError, CoreResult};
 use crate::integrator::{Method, Stepper};
-use crate::mission::{OutputMode, SimOptions, StageSummary, Status, Summary};
+use crate::mission::{OutputMode, SimOptions, Status};
 use crate::model::Model;
+use crate::output::{STAGE_FIELDS, SUMMARY_FIELDS};
 use crate::run::fly_model;
-
-/// Summary outputs recorded per sample, in column order (then per stage: [`STAGE_OUTPUTS`]).
-pub const OUTPUTS: [&str; 14] = [
-    "impact_downrange_m",
-    "impact_crossrange_m",
-    "impact_time_s",
-    "impact_speed_mps",
-    "impact_path_angle_deg",
-    "impact_theta_deg",
-    "impact_psi_deg",
-    "impact_phi_deg",
-    "impact_alpha_total_deg",
-    "apex_alt_m",
-    "apex_time_s",
-    "peak_axial_g",
-    "peak_q_pa",
-    "end_time_s",
-];
-
-/// Per-stage outputs, recorded as `<stage name>.<output>`.
-pub const STAGE_OUTPUTS: [&str; 6] = [
-    "line_stretch_time_s",
-    "line_stretch_speed_mps",
-    "peak_riser_force_n",
-    "peak_riser_force_time_s",
-    "peak_canopy_q_pa",
-    "peak_axial_g",
-];
-
-fn summary_values(s: &Summary) -> [f64; 14] {
-    [
-        s.impact_downrange_m,
-        s.impact_crossrange_m,
-        s.impact_time_s,
-        s.impact_speed_mps,
-        s.impact_path_angle_deg,
-        s.impact_theta_deg,
-        s.impact_psi_deg,
-        s.impact_phi_deg,
-        s.impact_alpha_total_deg,
-        s.apex_alt_m,
-        s.apex_time_s,
-        s.peak_axial_g,
-        s.peak_q_pa,
-        s.end_time_s,
-    ]
-}
-
-fn stage_values(s: &StageSummary) -> [f64; 6] {
-    [
-        s.line_stretch_time_s,
-        s.line_stretch_speed_mps,
-        s.peak_riser_force_n,
-        s.peak_riser_force_time_s,
-        s.peak_canopy_q_pa,
-        s.peak_axial_g,
-    ]
-}
 
 /// Output column names for a scenario with these stages.
 pub fn output_names(stage_names: &[String]) -> Vec<String> {
-    let mut names: Vec<String> = OUTPUTS.iter().map(|s| s.to_string()).collect();
+    let mut names: Vec<String> = SUMMARY_FIELDS.iter().map(|f| f.name.to_string()).collect();
     for stage in stage_names {
-        for o in STAGE_OUTPUTS {
-            names.push(format!("{stage}.{o}"));
+        for f in STAGE_FIELDS {
+            names.push(format!("{stage}.{}", f.name));
         }
     }
     names
@@ -160,7 +103,7 @@ pub fn run_sample(
     index: u64,
     opts: &SimOptions,
 ) -> SampleRow {
-    let n_out = OUTPUTS.len() + STAGE_OUTPUTS.len() * study.stage_names().len();
+    let n_out = SUMMARY_FIELDS.len() + STAGE_FIELDS.len() * study.stage_names().len();
     let sample = study.sample_in_place(work, seed, index);
     let inputs = sample.inputs;
     let cfg = match sample.config {
@@ -198,10 +141,10 @@ pub fn run_sample(
         }
     };
     let mut outputs = Vec::with_capacity(n_out);
-    outputs.extend(summary_values(&result.summary));
+    outputs.extend(SUMMARY_FIELDS.iter().map(|f| (f.get)(&result.summary)));
     for k in 0..study.stage_names().len() {
         let st = result.summary.stages.get(k).copied().unwrap_or_default();
-        outputs.extend(stage_values(&st));
+        outputs.extend(STAGE_FIELDS.iter().map(|f| (f.get)(&st)));
     }
     SampleRow {
         status: result.status,

@@ -546,6 +546,13 @@ pub fn json_path(path: &serde_path_to_error::Path) -> Option<String> {
     (!out.is_empty()).then_some(out)
 }
 
+/// The JSON Schema of the scenario document (generated from these types, so it cannot drift):
+/// what `chutesim schema` prints. Numbers are plain JSON numbers; the value rules (ranges,
+/// event order) are the core's checks at compile, reported with the field's path.
+pub fn scenario_schema() -> serde_json::Value {
+    serde_json::to_value(schemars::schema_for!(ScenarioConfig)).unwrap_or_default()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -624,11 +631,4 @@ mod tests {
         let e = parse_err("{");
         assert!(e.to_string().starts_with("invalid scenario: "), "{e}");
     }
-}
-
-/// The JSON Schema of the scenario document (generated from these types, so it cannot drift):
-/// what `chutesim schema` prints. Numbers are plain JSON numbers; the value rules (ranges,
-/// event order) are the core's checks at compile, reported with the field's path.
-pub fn scenario_schema() -> serde_json::Value {
-    serde_json::to_value(schemars::schema_for!(ScenarioConfig)).unwrap_or_default()
 }

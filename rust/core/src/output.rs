@@ -1,7 +1,66 @@
-//! The output channels of a trajectory: one table of (name, unit, accessor), the only place
-//! that says which derived quantity is published under which name.
+//! The outputs of a trajectory, each declared once as (name, unit, accessor): the channels of
+//! its time history, and the summary's scalar fields and per-stage fields. The bindings, the
+//! Monte Carlo batch columns and the Python layer all take their names from these tables.
 
 use crate::dynamics::Observation;
+use crate::mission::{StageSummary, Summary};
+
+/// A scalar field of the trajectory summary (a Monte Carlo output column).
+pub struct SummaryField {
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub get: fn(&Summary) -> f64,
+}
+
+/// A per-stage field of the summary (Monte Carlo column `<stage>.<name>`).
+pub struct StageField {
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub get: fn(&StageSummary) -> f64,
+}
+
+const fn sf(name: &'static str, unit: &'static str, get: fn(&Summary) -> f64) -> SummaryField {
+    SummaryField { name, unit, get }
+}
+
+const fn stf(name: &'static str, unit: &'static str, get: fn(&StageSummary) -> f64) -> StageField {
+    StageField { name, unit, get }
+}
+
+/// The summary's scalar fields, in Monte Carlo column order (NaN where the flight never got
+/// there).
+pub const SUMMARY_FIELDS: &[SummaryField] = &[
+    sf("impact_downrange_m", "m", |s| s.impact_downrange_m),
+    sf("impact_crossrange_m", "m", |s| s.impact_crossrange_m),
+    sf("impact_time_s", "s", |s| s.impact_time_s),
+    sf("impact_speed_mps", "m/s", |s| s.impact_speed_mps),
+    sf("impact_path_angle_deg", "deg", |s| s.impact_path_angle_deg),
+    sf("impact_theta_deg", "deg", |s| s.impact_theta_deg),
+    sf("impact_psi_deg", "deg", |s| s.impact_psi_deg),
+    sf("impact_phi_deg", "deg", |s| s.impact_phi_deg),
+    sf("impact_alpha_total_deg", "deg", |s| {
+        s.impact_alpha_total_deg
+    }),
+    sf("apex_alt_m", "m", |s| s.apex_alt_m),
+    sf("apex_time_s", "s", |s| s.apex_time_s),
+    sf("peak_axial_g", "g", |s| s.peak_axial_g),
+    sf("peak_q_pa", "Pa", |s| s.peak_q_pa),
+    sf("end_time_s", "s", |s| s.end_time_s),
+];
+
+/// The per-stage fields of the summary.
+pub const STAGE_FIELDS: &[StageField] = &[
+    stf("line_stretch_time_s", "s", |s| s.line_stretch_time_s),
+    stf("line_stretch_speed_mps", "m/s", |s| {
+        s.line_stretch_speed_mps
+    }),
+    stf("peak_riser_force_n", "N", |s| s.peak_riser_force_n),
+    stf("peak_riser_force_time_s", "s", |s| {
+        s.peak_riser_force_time_s
+    }),
+    stf("peak_canopy_q_pa", "Pa", |s| s.peak_canopy_q_pa),
+    stf("peak_axial_g", "g", |s| s.peak_axial_g),
+];
 
 pub struct Channel {
     pub name: &'static str,

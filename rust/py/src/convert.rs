@@ -1,7 +1,7 @@
 //! Core results as Python objects: dicts of floats and numpy arrays.
 
 use chutesim_core::mission::{FiredEvent, Recording, SimResult, StageSummary, Summary};
-use chutesim_core::output::{channel_values, state_names, CHANNELS};
+use chutesim_core::output::{channel_values, state_names, CHANNELS, STAGE_FIELDS, SUMMARY_FIELDS};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -13,12 +13,9 @@ pub fn stage_summary<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("name", name)?;
-    d.set_item("line_stretch_time_s", s.line_stretch_time_s)?;
-    d.set_item("line_stretch_speed_mps", s.line_stretch_speed_mps)?;
-    d.set_item("peak_riser_force_n", s.peak_riser_force_n)?;
-    d.set_item("peak_riser_force_time_s", s.peak_riser_force_time_s)?;
-    d.set_item("peak_canopy_q_pa", s.peak_canopy_q_pa)?;
-    d.set_item("peak_axial_g", s.peak_axial_g)?;
+    for f in STAGE_FIELDS {
+        d.set_item(f.name, (f.get)(s))?;
+    }
     Ok(d)
 }
 
@@ -28,20 +25,9 @@ pub fn summary<'py>(
     stage_names: &[String],
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("apex_alt_m", s.apex_alt_m)?;
-    d.set_item("apex_time_s", s.apex_time_s)?;
-    d.set_item("end_time_s", s.end_time_s)?;
-    d.set_item("impact_time_s", s.impact_time_s)?;
-    d.set_item("impact_downrange_m", s.impact_downrange_m)?;
-    d.set_item("impact_crossrange_m", s.impact_crossrange_m)?;
-    d.set_item("impact_speed_mps", s.impact_speed_mps)?;
-    d.set_item("impact_path_angle_deg", s.impact_path_angle_deg)?;
-    d.set_item("impact_theta_deg", s.impact_theta_deg)?;
-    d.set_item("impact_psi_deg", s.impact_psi_deg)?;
-    d.set_item("impact_phi_deg", s.impact_phi_deg)?;
-    d.set_item("impact_alpha_total_deg", s.impact_alpha_total_deg)?;
-    d.set_item("peak_axial_g", s.peak_axial_g)?;
-    d.set_item("peak_q_pa", s.peak_q_pa)?;
+    for f in SUMMARY_FIELDS {
+        d.set_item(f.name, (f.get)(s))?;
+    }
     d.set_item("n_steps", s.n_steps)?;
     d.set_item("n_rhs", s.n_rhs)?;
     d.set_item("n_rhs_peaks", s.n_rhs_peaks)?;

@@ -6,12 +6,13 @@ mod batch;
 mod convert;
 mod errors;
 
+use chutesim_core::atmosphere::Atmosphere;
 use chutesim_core::audit::WarningCode;
 use chutesim_core::config::ScenarioConfig;
 use chutesim_core::integrator::Method;
 use chutesim_core::mission::{OutputMode, SimOptions, Status};
 use chutesim_core::model::Model;
-use chutesim_core::output::state_names;
+use chutesim_core::output::{state_names, STAGE_FIELDS, SUMMARY_FIELDS};
 use chutesim_core::run::{fly_model, MAX_OUTPUT_SAMPLES};
 use chutesim_core::state::{nine, twelve};
 use chutesim_core::CoreError;
@@ -99,6 +100,43 @@ fn channels() -> Vec<(&'static str, &'static str)> {
     convert::channel_units()
 }
 
+/// (name, unit) of the summary's scalar fields (the Monte Carlo output columns), in order.
+#[pyfunction]
+fn summary_fields() -> Vec<(&'static str, &'static str)> {
+    SUMMARY_FIELDS.iter().map(|f| (f.name, f.unit)).collect()
+}
+
+/// (name, unit) of the summary's per-stage fields, in order.
+#[pyfunction]
+fn stage_fields() -> Vec<(&'static str, &'static str)> {
+    STAGE_FIELDS.iter().map(|f| (f.name, f.unit)).collect()
+}
+
+/// The atmosphere the simulation uses (US76 with a temperature offset) at geometric altitudes
+/// `alt_m` above mean sea level: (temperature K, pressure Pa, density kg/m^3, speed of sound
+/// m/s) per altitude. Altitudes outside [-5 km, 86 km] are clamped, as in flight.
+#[pyfunction]
+#[pyo3(signature = (alt_m, temperature_offset_k=0.0))]
+fn atmosphere(
+    py: Python<'_>,
+    alt_m: Vec<f64>,
+    temperature_offset_k: f64,
+) -> PyResult<Vec<(f64, f64, f64, f64)>> {
+    let atm = Atmosphere::new(temperature_offset_k).map_err(|e| errors::to_py_err(py, e))?;
+    Ok(alt_m
+        .iter()
+        .map(|&z| {
+            let a = atm.sample(z);
+            (
+                a.temperature_k,
+                a.pressure_pa,
+                a.density_kg_m3,
+                a.speed_of_sound_mps,
+            )
+        })
+        .collect())
+}
+
 /// Names of the state components for "9dof" or "12dof".
 #[pyfunction]
 fn state_layout(model: &str) -> PyResult<Vec<&'static str>> {
@@ -164,6 +202,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(status_names, m)?)?;
     m.add_function(wrap_pyfunction!(warning_names, m)?)?;
     m.add_function(wrap_pyfunction!(json_schema, m)?)?;
+    m.add_function(wrap_pyfunction!(summary_fields, m)?)?;
+    m.add_function(wrap_pyfunction!(stage_fields, m)?)?;
+    m.add_function(wrap_pyfunction!(atmosphere, m)?)?;
     batch::register(m)?;
     Ok(())
 }
