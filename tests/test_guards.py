@@ -69,7 +69,7 @@ def test_energy_audit_catches_a_thrusting_table(nominal: Scenario) -> None:
     assert "rose by" in traj.message
     off = simulate(nominal.with_values({"forebody.aero.ca": ca, "end.energy_tolerance": 0.0}))
     assert off.status != "energy_gain"
-    assert off.summary()["energy_rise"] > 1e-3
+    assert math.isnan(off.summary()["energy_rise"])  # not audited
 
 
 def test_nominal_summary_has_no_warnings_and_no_energy_rise(nominal: Scenario) -> None:

@@ -1,7 +1,7 @@
 //! Profiling driver: flies the notional case N times without output (for callgrind / perf).
 //! `cargo run --release --example profile_loop -- 200` (rtol = atol = 1e-6 on every
 //! component), `-- 200 scaled` (rtol 1e-6 with the scaled absolute tolerance, the Python
-//! API's default).
+//! API's default); a third argument `noaudit` switches the energy audit off.
 use chutesim_core::config::ScenarioConfig;
 use chutesim_core::integrator::Method;
 use chutesim_core::mission::{OutputMode, SimOptions};
@@ -18,7 +18,10 @@ fn main() {
         "/tests/data/notional_laydown.json"
     );
     let text = std::fs::read_to_string(path).expect("notional case");
-    let cfg = ScenarioConfig::from_json(&text).expect("parses");
+    let mut cfg = ScenarioConfig::from_json(&text).expect("parses");
+    if std::env::args().nth(3).as_deref() == Some("noaudit") {
+        cfg.end.energy_tolerance = 0.0;
+    }
     let opts = SimOptions::new(
         Method::Dopri5 {
             rtol: 1e-6,

@@ -273,19 +273,28 @@ pub struct EnergyAudit {
 }
 
 impl EnergyAudit {
-    pub fn new(tolerance: f64, t_s: f64, terms: EnergyTerms) -> Self {
+    /// The audit with its tolerance (0: off, and `terms` is never called: the energy is not
+    /// even computed), starting a stretch at t_s.
+    pub fn new(tolerance: f64, t_s: f64, terms: impl FnOnce() -> EnergyTerms) -> Self {
         let mut a = EnergyAudit {
             tolerance,
             t_s,
-            prev: terms,
+            prev: EnergyTerms::default(),
             supplied_j: 0.0,
             lowest_net_j: 0.0,
             lowest_t_s: t_s,
             scale_j: 0.0,
             worst_rise: 0.0,
         };
-        a.restart(t_s, terms);
+        if a.is_on() {
+            a.restart(t_s, terms());
+        }
         a
+    }
+
+    /// Whether the audit runs (a tolerance > 0).
+    pub fn is_on(&self) -> bool {
+        self.tolerance > 0.0
     }
 
     /// Starts a new stretch at (t, terms): after an event.
@@ -318,7 +327,7 @@ impl EnergyAudit {
         }
         let rise = (net - self.lowest_net_j) / self.scale_j;
         self.worst_rise = self.worst_rise.max(rise);
-        if self.tolerance > 0.0 && rise > self.tolerance {
+        if rise > self.tolerance {
             return Err(format!(
                 "the mechanical energy relative to the air rose by {:.4e} J ({:.3}% of {:.4e} \
                  J, beyond end.energy_tolerance = {}) between t = {:.4} s and t = {t_s:.4} s, \
@@ -349,7 +358,7 @@ mod tests {
 
     #[test]
     fn a_falling_energy_passes_and_a_rise_beyond_tolerance_fails() {
-        let mut a = EnergyAudit::new(1e-3, 0.0, terms(1000.0, 0.0));
+        let mut a = EnergyAudit::new(1e-3, 0.0, || terms(1000.0, 0.0));
         assert!(a.advance(1.0, terms(900.0, 0.0)).is_ok());
         // A rise of 0.09% of the 1000 J scale is inside the tolerance...
         assert!(a.advance(2.0, terms(900.9, 0.0)).is_ok());
@@ -361,7 +370,7 @@ mod tests {
 
     #[test]
     fn a_rise_the_sources_supply_passes() {
-        let mut a = EnergyAudit::new(1e-3, 0.0, terms(1000.0, 100.0));
+        let mut a = EnergyAudit::new(1e-3, 0.0, || terms(1000.0, 100.0));
         // 100 W for 1 s supplies 100 J.
         assert!(a.advance(1.0, terms(1099.0, 100.0)).is_ok());
         assert!(a.advance(2.0, terms(1210.0, 0.0)).is_err());
@@ -369,7 +378,7 @@ mod tests {
 
     #[test]
     fn growing_added_mass_supplies_half_dm_v2() {
-        let mut a = EnergyAudit::new(1e-6, 0.0, terms(1000.0, 0.0));
+        let mut a = EnergyAudit::new(1e-6, 0.0, || terms(1000.0, 0.0));
         let grown = EnergyTerms {
             mechanical_j: 1000.0 + 0.5 * 2.0 * 100.0,
             added_mass_kg: 2.0,
@@ -384,7 +393,7 @@ mod tests {
 
     #[test]
     fn a_restart_forgets_the_previous_stretch() {
-        let mut a = EnergyAudit::new(1e-3, 0.0, terms(1000.0, 0.0));
+        let mut a = EnergyAudit::new(1e-3, 0.0, || terms(1000.0, 0.0));
         assert!(a.advance(1.0, terms(10.0, 0.0)).is_ok());
         a.restart(1.0, terms(500.0, 0.0));
         assert!(a.advance(2.0, terms(500.4, 0.0)).is_ok());
@@ -393,8 +402,8 @@ mod tests {
 
     #[test]
     fn zero_tolerance_switches_the_audit_off() {
-        let mut a = EnergyAudit::new(0.0, 0.0, terms(1.0, 0.0));
-        assert!(a.advance(1.0, terms(1e9, 0.0)).is_ok());
+        let a = EnergyAudit::new(0.0, 0.0, || unreachable!("no energy computed when off"));
+        assert!(!a.is_on());
     }
 
     #[test]

@@ -663,8 +663,10 @@ impl<'a, const N: usize, D: Dynamics<N>> Runner<'a, N, D> {
             }
         };
         let y_new = self.apply(action, t, y)?;
-        self.audit
-            .restart(t, self.dynamics.energy(&self.mode, t, &y_new));
+        if self.audit.is_on() {
+            let terms = self.dynamics.energy(&self.mode, t, &y_new);
+            self.audit.restart(t, terms);
+        }
         let kind = action_kind(self.model, action);
         let obs = self.push_event(name, kind, t, &y_new);
         self.record(t, &y_new, obs);
@@ -786,11 +788,9 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
         raised_loads: Loads::default(),
         raised_on_kink: false,
         snap: None,
-        audit: EnergyAudit::new(
-            model.energy_tolerance,
-            0.0,
-            dynamics.energy(&Mode::at_release(model), 0.0, &y0),
-        ),
+        audit: EnergyAudit::new(model.energy_tolerance, 0.0, || {
+            dynamics.energy(&Mode::at_release(model), 0.0, &y0)
+        }),
         clamps: ClampRecord::new(model),
     };
 
@@ -894,9 +894,12 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
                     }
                     let stage = run.mode.canopy.map(|cm| cm.stage);
                     run.clamps.observe(model, stage, tc - t0, &loads);
-                    if let Err(m) = run.audit.advance(tc, dynamics.energy(&run.mode, tc, &yc)) {
-                        y = yc;
-                        break 'flight (Status::EnergyGain, m);
+                    if run.audit.is_on() {
+                        let terms = dynamics.energy(&run.mode, tc, &yc);
+                        if let Err(m) = run.audit.advance(tc, terms) {
+                            y = yc;
+                            break 'flight (Status::EnergyGain, m);
+                        }
                     }
                     match c {
                         Crossing::Impact => {
@@ -1011,8 +1014,11 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
                     run.summary.n_rhs_peaks += run.track_step_end(&stepper, t1, &loads);
                     let stage = run.mode.canopy.map(|cm| cm.stage);
                     run.clamps.observe(model, stage, t1 - t0, &loads);
-                    if let Err(m) = run.audit.advance(t1, dynamics.energy(&run.mode, t1, &y1)) {
-                        break 'flight (Status::EnergyGain, m);
+                    if run.audit.is_on() {
+                        let terms = dynamics.energy(&run.mode, t1, &y1);
+                        if let Err(m) = run.audit.advance(t1, terms) {
+                            break 'flight (Status::EnergyGain, m);
+                        }
                     }
                     if run.opts.output == OutputMode::Steps {
                         let obs = dynamics.observe(&run.mode, t1, &y1);
@@ -1054,7 +1060,11 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
     run.summary.n_rhs = c.n_rhs + run.summary.n_rhs_peaks;
     run.summary.end_time_s = t;
     run.summary.warnings.extend(run.clamps.warnings());
-    run.summary.energy_rise = run.audit.worst_rise;
+    run.summary.energy_rise = if run.audit.is_on() {
+        run.audit.worst_rise
+    } else {
+        f64::NAN
+    };
     Ok(SimResult {
         status,
         message,

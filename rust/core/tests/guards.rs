@@ -163,11 +163,11 @@ fn a_thrusting_axial_table_fails_the_energy_audit() {
         let r = fly_json(&v, kind);
         assert_eq!(r.status, Status::EnergyGain, "{kind:?}: {}", r.message);
         assert!(r.message.contains("rose by"), "{}", r.message);
-        // Switched off, the same input flies on (and gains energy).
+        // Switched off, the same input flies on, unaudited.
         v["end"]["energy_tolerance"] = json!(0.0);
         let r = fly_json(&v, kind);
         assert_ne!(r.status, Status::EnergyGain);
-        assert!(r.summary.energy_rise > 1e-3);
+        assert!(r.summary.energy_rise.is_nan());
     }
 }
 

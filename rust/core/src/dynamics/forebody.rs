@@ -4,7 +4,7 @@
 
 use nalgebra::{Matrix3, Quaternion, SVector, Vector3};
 
-use crate::aero::{forebody_loads, ForebodyLoads};
+use crate::aero::{added_mass, canopy_loads, forebody_loads, ForebodyLoads};
 use crate::atmosphere::AtmosphereSample;
 use crate::config::ImpactPoint;
 use crate::dynamics::{EnergyTerms, EventValues, Loads, Mode, Observation};
@@ -305,4 +305,53 @@ impl ForebodyOutputs<'_> {
             obs.stage = -1.0;
         }
     }
+}
+
+/// The attached canopy's motion and loads that the energy audit needs (both models).
+pub struct CanopyEnergyInput<'a> {
+    pub stage: &'a crate::model::StageModel,
+    /// CM position and inertial velocity, inertial axes.
+    pub position: Vector3<f64>,
+    pub velocity: Vector3<f64>,
+    /// Inertial to canopy (P or C) axes.
+    pub c_ci: Matrix3<f64>,
+    pub fraction: f64,
+    /// Relative roll and the torsion couple about the canopy axis.
+    pub xi: f64,
+    pub tau: f64,
+    /// sigma_dot sin(eta): the swinging riser frame's rate about the canopy axis.
+    pub frame_spin_rps: f64,
+}
+
+/// Adds the canopy's common energy terms to the forebody's: its translation relative to the
+/// reference air with the added air mass, its weight, the torsion spring; as sources the
+/// canopy force's work on the wind difference, the shear's on its mass and the torsion
+/// couple's on the riser frame; and its added mass and speed (`EnergyTerms`). The model adds
+/// its own (the spin, or the 12-DOF's rotation and riser strain).
+pub fn add_canopy_energy(model: &Model, fe: &ForebodyEnergy, c: &CanopyEnergyInput) -> EnergyTerms {
+    let mut terms = fe.terms;
+    let stage = c.stage;
+    let alt = -c.position.z;
+    let air = model.env.air(alt);
+    let wind = model.env.wind_ned(alt);
+    let loads = canopy_loads(
+        stage,
+        air.density_kg_m3,
+        air.speed_of_sound_mps,
+        &(c.c_ci * (c.velocity - wind)),
+        c.fraction,
+    );
+    let f_aero = c.c_ci.transpose() * loads.force;
+    let m_a = added_mass(stage, air.density_kg_m3, c.fraction);
+    let m_eff = stage.mass_kg + m_a;
+    let v_rel = c.velocity - fe.wind_ref;
+    terms.mechanical_j += 0.5 * m_eff * v_rel.norm_squared()
+        + 0.5 * stage.torsion_stiffness * c.xi * c.xi
+        + stage.mass_kg * model.env.potential_j_per_kg(alt);
+    terms.source_w += (f_aero.dot(&(wind - fe.wind_ref))).max(0.0)
+        + (-m_eff * v_rel.dot(&fe.wind_rate)).max(0.0)
+        + (c.tau * c.frame_spin_rps).max(0.0);
+    terms.added_mass_kg = m_a;
+    terms.canopy_speed2 = v_rel.norm_squared();
+    terms
 }

@@ -10,8 +10,9 @@ use nalgebra::Vector3;
 
 use crate::aero::{added_mass, canopy_loads};
 use crate::dynamics::forebody::{
-    angular_acceleration, event_values, forebody_energy, own_loads, write_release_state,
-    write_rigid_body, write_rigid_body_rates, ForebodyOutputs, Kinematics,
+    add_canopy_energy, angular_acceleration, event_values, forebody_energy, own_loads,
+    write_release_state, write_rigid_body, write_rigid_body_rates, CanopyEnergyInput,
+    ForebodyOutputs, Kinematics,
 };
 use crate::dynamics::{Dynamics, EnergyTerms, EventValues, Loads, Mode, Observation};
 use crate::frames::{canopy_angles, dcm_pf_from_gamma};
@@ -279,41 +280,29 @@ impl Dynamics<{ nine::N }> for NineDof {
         let m = &self.model;
         let kin = Kinematics::from_state(y);
         let fe = forebody_energy(m, mode, &kin);
-        let mut terms = fe.terms;
         let Some(cm) = mode.canopy else {
-            return terms;
+            return fe.terms;
         };
         let stage = &m.stages[cm.stage];
         let p = canopy_point(m, &kin, y, stage.riser_length_m);
-        let alt_p = -p.position.z;
-        let air_p = m.env.air(alt_p);
-        let wind_p = m.env.wind_ned(alt_p);
-        let fraction = cm.fraction(stage, t);
-        let xi = y[nine::XI];
-        let c_pi = dcm_pf_from_gamma(&p.sw.e, xi) * kin.c_fi;
-        let loads = canopy_loads(
-            stage,
-            air_p.density_kg_m3,
-            air_p.speed_of_sound_mps,
-            &(c_pi * (p.velocity - wind_p)),
-            fraction,
+        let (xi, spin) = (y[nine::XI], y[nine::SPIN]);
+        let frame_spin_rps = p.sw.sigma_dot * p.sw.sin_eta();
+        let xi_dot = spin + kin.omega.dot(&p.sw.e) - frame_spin_rps;
+        let mut terms = add_canopy_energy(
+            m,
+            &fe,
+            &CanopyEnergyInput {
+                stage,
+                position: p.position,
+                velocity: p.velocity,
+                c_ci: dcm_pf_from_gamma(&p.sw.e, xi) * kin.c_fi,
+                fraction: cm.fraction(stage, t),
+                xi,
+                tau: -stage.torsion_stiffness * xi - stage.torsion_damping * xi_dot,
+                frame_spin_rps,
+            },
         );
-        let f_aero = c_pi.transpose() * loads.force;
-        let m_a = added_mass(stage, air_p.density_kg_m3, fraction);
-        let m_eff = stage.mass_kg + m_a;
-        let v_rel = p.velocity - fe.wind_ref;
-        let spin = y[nine::SPIN];
-        let xi_dot = spin + kin.omega.dot(&p.sw.e) - p.sw.sigma_dot * p.sw.sin_eta();
-        let tau = -stage.torsion_stiffness * xi - stage.torsion_damping * xi_dot;
-        terms.mechanical_j += 0.5 * m_eff * v_rel.norm_squared()
-            + 0.5 * stage.roll_inertia_kgm2 * spin * spin
-            + 0.5 * stage.torsion_stiffness * xi * xi
-            + stage.mass_kg * m.env.potential_j_per_kg(alt_p);
-        terms.source_w += (f_aero.dot(&(wind_p - fe.wind_ref))).max(0.0)
-            + (-m_eff * v_rel.dot(&fe.wind_rate)).max(0.0)
-            + (tau * p.sw.sigma_dot * p.sw.sin_eta()).max(0.0);
-        terms.added_mass_kg = m_a;
-        terms.canopy_speed2 = v_rel.norm_squared();
+        terms.mechanical_j += 0.5 * stage.roll_inertia_kgm2 * spin * spin;
         terms
     }
 

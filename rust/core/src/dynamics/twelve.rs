@@ -69,8 +69,8 @@ use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
 
 use crate::aero::{added_mass, canopy_loads};
 use crate::dynamics::forebody::{
-    event_values, forebody_energy, own_loads, write_release_state, write_rigid_body,
-    ForebodyOutputs, Kinematics,
+    add_canopy_energy, event_values, forebody_energy, own_loads, write_release_state,
+    write_rigid_body, CanopyEnergyInput, ForebodyOutputs, Kinematics,
 };
 use crate::dynamics::{CanopyMode, Dynamics, EnergyTerms, EventValues, Loads, Mode, Observation};
 use crate::frames::{canopy_angles, dcm_from_quat, dcm_pf, quat_derivative};
@@ -482,43 +482,32 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
         let m = &self.model;
         let kin = Kinematics::from_state(y);
         let fe = forebody_energy(m, mode, &kin);
-        let mut terms = fe.terms;
         let Some(cm) = mode.canopy else {
-            return terms;
+            return fe.terms;
         };
         let stage = &m.stages[cm.stage];
         let riser = self.riser(stage, mode.forebody_mass_kg);
         let can = CanopyKinematics::from_state(y);
         let geo = riser_geometry(&kin, &m.forebody.base_m, &can, &riser);
         let ang = riser_angles(&kin, &geo);
-        let alt_c = -can.position.z;
-        let air_c = m.env.air(alt_c);
-        let wind_c = m.env.wind_ned(alt_c);
-        let fraction = cm.fraction(stage, t);
-        let loads = canopy_loads(
-            stage,
-            air_c.density_kg_m3,
-            air_c.speed_of_sound_mps,
-            &(can.c_ci * (can.velocity - wind_c)),
-            fraction,
-        );
-        let f_aero = can.c_ic * loads.force;
-        let m_a = added_mass(stage, air_c.density_kg_m3, fraction);
-        let m_eff = stage.mass_kg + m_a;
-        let v_rel = can.velocity - fe.wind_ref;
-        let inertia_c = canopy_inertia(stage);
         let (xi, xi_dot) = relative_roll(&kin, &can, &ang);
-        let tau = -stage.torsion_stiffness * xi - stage.torsion_damping * xi_dot;
-        terms.mechanical_j += 0.5 * m_eff * v_rel.norm_squared()
-            + 0.5 * can.omega.component_mul(&can.omega).dot(&inertia_c)
-            + riser.strain_energy(geo.d)
-            + 0.5 * stage.torsion_stiffness * xi * xi
-            + stage.mass_kg * m.env.potential_j_per_kg(alt_c);
-        terms.source_w += (f_aero.dot(&(wind_c - fe.wind_ref))).max(0.0)
-            + (-m_eff * v_rel.dot(&fe.wind_rate)).max(0.0)
-            + (tau * ang.sigma_dot * ang.eta.sin()).max(0.0);
-        terms.added_mass_kg = m_a;
-        terms.canopy_speed2 = v_rel.norm_squared();
+        let mut terms = add_canopy_energy(
+            m,
+            &fe,
+            &CanopyEnergyInput {
+                stage,
+                position: can.position,
+                velocity: can.velocity,
+                c_ci: can.c_ci,
+                fraction: cm.fraction(stage, t),
+                xi,
+                tau: -stage.torsion_stiffness * xi - stage.torsion_damping * xi_dot,
+                frame_spin_rps: ang.sigma_dot * ang.eta.sin(),
+            },
+        );
+        let inertia_c = canopy_inertia(stage);
+        terms.mechanical_j +=
+            0.5 * can.omega.component_mul(&can.omega).dot(&inertia_c) + riser.strain_energy(geo.d);
         terms
     }
 
