@@ -1,5 +1,8 @@
 """Shared pytest configuration.
 
+The tests' own helper modules (``oracle/``, ``flight_bounds.py``) are imported by name: this
+folder is put on ``sys.path`` here, once, whatever pytest's import mode.
+
 Hypothesis runs deterministically by default (profile ``ci``: ``derandomize=True``, no example
 database, no deadline), so the property tests give the same examples on every machine and in
 CI. ``CHUTESIM_HYPOTHESIS_PROFILE=explore`` draws fresh random examples (and more of them) for
@@ -9,6 +12,12 @@ hunting new counterexamples locally; pin what it finds in ``tests/data/property_
 from __future__ import annotations
 
 import os
+import sys
+from pathlib import Path
+
+_HERE = str(Path(__file__).resolve().parent)
+if _HERE not in sys.path:
+    sys.path.insert(0, _HERE)
 
 try:
     from hypothesis import HealthCheck, settings

@@ -36,12 +36,11 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 import warnings
-from pathlib import Path
 from typing import Any
 
 import numpy as np
+from flight_bounds import SUMMARY_OUTPUTS, impact_problems
 from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
@@ -50,12 +49,6 @@ from chutesim import _core
 from chutesim.dispersions import Dispersion, Dispersions, Samples, Uniform
 from chutesim.errors import ChutesimError
 from chutesim.monte_carlo import STATUS_NAMES
-
-_HERE = Path(__file__).resolve().parent
-if str(_HERE) not in sys.path:
-    sys.path.insert(0, str(_HERE))
-
-from flight_bounds import SUMMARY_OUTPUTS, impact_problems  # noqa: E402
 
 SEED = 20260111
 THREADS = 2

@@ -6,17 +6,10 @@ from __future__ import annotations
 import copy
 import json
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
-
-_HERE = Path(__file__).resolve().parent
-if str(_HERE) not in sys.path:
-    sys.path.insert(0, str(_HERE))
-
-from oracle import derivation_check, ninedof_numpy  # noqa: E402
+from oracle import derivation_check, ninedof_numpy
 
 TIGHT = 1e-10
 

@@ -17,22 +17,18 @@ turn into failures (XPASS) once fixed, which is the signal to drop the mark.
 from __future__ import annotations
 
 import json
-import sys
 import warnings
 from pathlib import Path
 from typing import Any
 
 import pytest
+from flight_bounds import impact_problems
 
 import chutesim
 from chutesim.errors import ChutesimError
 from chutesim.monte_carlo import STATUS_NAMES
 
 _HERE = Path(__file__).resolve().parent
-if str(_HERE) not in sys.path:
-    sys.path.insert(0, str(_HERE))
-
-from flight_bounds import impact_problems  # noqa: E402
 
 CORPUS = _HERE / "data" / "property_reproducers.json"
 PROPERTIES = ("energy_bounded", "flagged")
