@@ -7,16 +7,16 @@
 
 use std::hint::black_box;
 
-use chutesim_core::batch::{run_batch, BatchOptions};
 use chutesim_core::config::{ModelKind, ScenarioConfig};
-use chutesim_core::dispersion::Study;
 use chutesim_core::dynamics::nine::NineDof;
 use chutesim_core::dynamics::twelve::TwelveDof;
 use chutesim_core::dynamics::{CanopyMode, Dynamics, Mode};
 use chutesim_core::integrator::Method;
+use chutesim_core::mc::batch::{run_batch, BatchOptions};
+use chutesim_core::mc::dispersion::Study;
+use chutesim_core::mission::run::fly;
 use chutesim_core::mission::{OutputMode, SimOptions};
 use chutesim_core::model::Model;
-use chutesim_core::run::fly;
 use criterion::{criterion_group, criterion_main, Criterion};
 
 fn notional() -> ScenarioConfig {

@@ -1,9 +1,9 @@
 //! Profiling driver for Monte Carlo samples:
 //! `profile_batch BASE.json DISPERSIONS.json N [THREADS] [uniform]` (rtol 1e-6 with the
 //! scaled absolute tolerance, the Python default, unless `uniform`: atol 1e-6 everywhere).
-use chutesim_core::batch::{run_batch, BatchOptions};
-use chutesim_core::dispersion::Study;
 use chutesim_core::integrator::Method;
+use chutesim_core::mc::batch::{run_batch, BatchOptions};
+use chutesim_core::mc::dispersion::Study;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

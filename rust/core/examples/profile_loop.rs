@@ -4,8 +4,8 @@
 //! API's default); a third argument `noaudit` switches the energy audit off.
 use chutesim_core::config::ScenarioConfig;
 use chutesim_core::integrator::Method;
+use chutesim_core::mission::run::fly;
 use chutesim_core::mission::{OutputMode, SimOptions};
-use chutesim_core::run::fly;
 
 fn main() {
     let n: usize = std::env::args()

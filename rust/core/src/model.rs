@@ -6,14 +6,14 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use crate::atmosphere::{Atmosphere, AtmosphereSample, Gravity};
 use crate::config::{
     ActionConfig, CanopyNormalForceConfig, EnvironmentConfig, GravityConfig, ImpactPoint,
     InflationConfig, ModelKind, ReleaseConfig, ScenarioConfig, StageConfig, TriggerConfig,
 };
 use crate::error::{finite, non_negative, positive, CoreError, CoreResult};
-use crate::frames::release_attitude;
-use crate::tables::{Table1, Table2, WindProfile};
+use crate::physics::atmosphere::{Atmosphere, AtmosphereSample, Gravity};
+use crate::physics::frames::release_attitude;
+use crate::physics::tables::{Table1, Table2, WindProfile};
 
 /// Air, wind and gravity, as the dynamics see them.
 #[derive(Clone, Debug)]
@@ -263,7 +263,7 @@ pub struct Model {
     /// The energy audit's tolerance (`audit::EnergyAudit`; 0: off).
     pub energy_tolerance: f64,
     /// Warnings about the scenario itself (`audit::scenario_warnings`).
-    pub warnings: Vec<crate::audit::Warning>,
+    pub warnings: Vec<crate::mission::audit::Warning>,
 }
 
 impl Model {
@@ -343,7 +343,7 @@ impl Model {
             energy_tolerance,
             warnings: Vec::new(),
         };
-        model.warnings = crate::audit::scenario_warnings(&model);
+        model.warnings = crate::mission::audit::scenario_warnings(&model);
         Ok(model)
     }
 }
@@ -1040,7 +1040,7 @@ mod tests {
     use super::{perturb_wind, wrap_pi};
     use crate::config::{EnvironmentConfig, WindPerturbationConfig};
     use crate::error::CoreError;
-    use crate::tables::WindProfile;
+    use crate::physics::tables::WindProfile;
     use std::f64::consts::{PI, TAU};
 
     fn env(speed_mps: f64, toward_deg: f64) -> EnvironmentConfig {

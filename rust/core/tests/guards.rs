@@ -5,10 +5,10 @@
 
 mod common;
 
-use chutesim_core::aero::{tangential_factor, CT_REVERSED_RATIO};
 use chutesim_core::config::ModelKind;
+use chutesim_core::dynamics::canopy::{tangential_factor, CT_REVERSED_RATIO};
+use chutesim_core::mission::run::fly;
 use chutesim_core::mission::{OutputMode, SimOptions, SimResult, Status};
-use chutesim_core::run::fly;
 use chutesim_core::CoreError;
 use common::{dopri, notional_json, scenario};
 use serde_json::{json, Value};
@@ -32,7 +32,7 @@ fn energy_bound_mps(r: &SimResult, v0: f64, alt0: f64) -> f64 {
 
 /// Release speed of the notional case (Mach 0.95 at 60 m, US76).
 fn release_speed() -> f64 {
-    let a = chutesim_core::atmosphere::Atmosphere::standard().sample(60.0);
+    let a = chutesim_core::physics::atmosphere::Atmosphere::standard().sample(60.0);
     0.95 * a.speed_of_sound_mps
 }
 
@@ -107,7 +107,7 @@ fn the_compact_drag_only_case_no_longer_climbs() {
             fly(&c, &SimOptions::new(dopri(1e-6), OutputMode::None)).unwrap()
         };
         let v0 = {
-            let a = chutesim_core::atmosphere::Atmosphere::standard().sample(300.0);
+            let a = chutesim_core::physics::atmosphere::Atmosphere::standard().sample(300.0);
             0.95 * a.speed_of_sound_mps
         };
         let top = 300.0 + v0 * v0 / (2.0 * G0);

@@ -6,8 +6,8 @@ mod common;
 
 use chutesim_core::config::{ModelKind, ScenarioConfig};
 use chutesim_core::integrator::Method;
+use chutesim_core::mission::run::fly;
 use chutesim_core::mission::{OutputMode, SimOptions, SimResult, Summary, G0};
-use chutesim_core::run::fly;
 use common::{notional, rel};
 
 /// DOPRI5 as the Python API runs it by default: rtol with the scaled absolute tolerance.

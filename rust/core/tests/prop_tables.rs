@@ -1,4 +1,4 @@
-//! Property tests of the interpolation tables (`chutesim_core::tables`): what the module
+//! Property tests of the interpolation tables (`chutesim_core::physics::tables`): what the module
 //! documentation promises, on generated grids and values.
 //!
 //! - clamping: outside the grid the value IS the edge value (per axis for `Table2`);
@@ -15,7 +15,7 @@
 //! Deterministic: a fixed number of cases from a fixed seed, no failure persistence (a
 //! counterexample found here is to be pinned as an ordinary `#[test]`).
 
-use chutesim_core::tables::{Table1, Table2, WindProfile};
+use chutesim_core::physics::tables::{Table1, Table2, WindProfile};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 

@@ -2,15 +2,15 @@
 //! of the free two-body system, the slack riser, and the notional laydown case against the
 //! 9-DOF (nominal and very stiff riser).
 
-use chutesim_core::atmosphere::Gravity;
 use chutesim_core::config::ScenarioConfig;
 use chutesim_core::dynamics::twelve::{canopy_inertia, TwelveDof};
 use chutesim_core::dynamics::{CanopyMode, Dynamics, Mode};
-use chutesim_core::frames::quat_from_slice;
 use chutesim_core::integrator::{Method, Stepper};
+use chutesim_core::mission::run::fly;
 use chutesim_core::mission::{OutputMode, SimOptions, SimResult, Status, Summary};
 use chutesim_core::model::Model;
-use chutesim_core::run::fly;
+use chutesim_core::physics::atmosphere::Gravity;
+use chutesim_core::physics::frames::quat_from_slice;
 use chutesim_core::state::{fb, twelve};
 use nalgebra::{SVector, Vector3};
 use serde_json::{json, Value};

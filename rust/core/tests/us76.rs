@@ -1,6 +1,6 @@
 //! U.S. Standard Atmosphere 1976: the model against published table values (tests/data/README.md).
 
-use chutesim_core::atmosphere::{
+use chutesim_core::physics::atmosphere::{
     geometric_altitude_m, geopotential_altitude_m, Atmosphere, Gravity,
 };
 use std::collections::HashMap;

@@ -7,8 +7,8 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use chutesim_core::config::ScenarioConfig;
 use chutesim_core::integrator::Method;
+use chutesim_core::mission::run::fly;
 use chutesim_core::mission::{OutputMode, SimOptions};
-use chutesim_core::run::fly;
 use chutesim_core::CoreError;
 use common::*;
 use serde_json::{json, Value};

@@ -4,10 +4,10 @@
 
 mod common;
 
-use chutesim_core::atmosphere::Atmosphere;
 use chutesim_core::integrator::Method;
+use chutesim_core::mission::output::channel_values;
 use chutesim_core::mission::{OutputMode, SimResult, Status};
-use chutesim_core::output::channel_values;
+use chutesim_core::physics::atmosphere::Atmosphere;
 use chutesim_core::state::fb;
 use common::*;
 use nalgebra::{Matrix3, Vector3};

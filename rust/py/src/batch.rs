@@ -1,8 +1,8 @@
 //! Monte Carlo batch bindings (registered by `register`): sampling and flight of a whole batch
 //! inside Rust on rayon threads with the GIL released; results as numpy columns.
 
-use chutesim_core::batch::{output_names, run_batch as core_run_batch, BatchOptions};
-use chutesim_core::dispersion::Study;
+use chutesim_core::mc::batch::{output_names, run_batch as core_run_batch, BatchOptions};
+use chutesim_core::mc::dispersion::Study;
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};

@@ -1,7 +1,9 @@
 //! Core results as Python objects: dicts of floats and numpy arrays.
 
+use chutesim_core::mission::output::{
+    channel_values, state_names, CHANNELS, STAGE_FIELDS, SUMMARY_FIELDS,
+};
 use chutesim_core::mission::{FiredEvent, Recording, SimResult, StageSummary, Summary};
-use chutesim_core::output::{channel_values, state_names, CHANNELS, STAGE_FIELDS, SUMMARY_FIELDS};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};

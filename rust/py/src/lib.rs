@@ -6,14 +6,14 @@ mod batch;
 mod convert;
 mod errors;
 
-use chutesim_core::atmosphere::Atmosphere;
-use chutesim_core::audit::WarningCode;
 use chutesim_core::config::ScenarioConfig;
 use chutesim_core::integrator::Method;
+use chutesim_core::mission::audit::WarningCode;
+use chutesim_core::mission::output::{state_names, STAGE_FIELDS, SUMMARY_FIELDS};
+use chutesim_core::mission::run::{fly_model, MAX_OUTPUT_SAMPLES};
 use chutesim_core::mission::{OutputMode, SimOptions, Status};
 use chutesim_core::model::Model;
-use chutesim_core::output::{state_names, STAGE_FIELDS, SUMMARY_FIELDS};
-use chutesim_core::run::{fly_model, MAX_OUTPUT_SAMPLES};
+use chutesim_core::physics::atmosphere::Atmosphere;
 use chutesim_core::state::{nine, twelve};
 use chutesim_core::CoreError;
 use pyo3::prelude::*;
@@ -174,7 +174,7 @@ fn status_names() -> Vec<&'static str> {
 fn json_schema(document: &str) -> PyResult<String> {
     let schema = match document {
         "scenario" => chutesim_core::config::scenario_schema(),
-        "dispersions" => chutesim_core::dispersion::dispersion_schema(),
+        "dispersions" => chutesim_core::mc::dispersion::dispersion_schema(),
         other => {
             return Err(pyo3::exceptions::PyValueError::new_err(format!(
                 "no schema for {other:?}; documents are 'scenario' and 'dispersions'"

@@ -4,12 +4,13 @@
 
 use nalgebra::{Matrix3, Quaternion, SVector, Vector3};
 
-use crate::aero::{added_mass, canopy_loads, forebody_loads, ForebodyLoads};
-use crate::atmosphere::AtmosphereSample;
 use crate::config::ImpactPoint;
+use crate::dynamics::canopy::{added_mass, canopy_loads};
 use crate::dynamics::{EnergyTerms, EventValues, Loads, Mode, Observation};
-use crate::frames::{dcm_from_quat, euler_from_dcm_if, quat_derivative, roll_from_dcm_if};
 use crate::model::{Model, ReleaseState};
+use crate::physics::aero::{forebody_loads, ForebodyLoads};
+use crate::physics::atmosphere::AtmosphereSample;
+use crate::physics::frames::{dcm_from_quat, euler_from_dcm_if, quat_derivative, roll_from_dcm_if};
 use crate::state::fb;
 
 /// The forebody's kinematic state, unpacked once per evaluation.
@@ -286,7 +287,7 @@ impl ForebodyOutputs<'_> {
         let (theta, psi, phi) = euler_from_dcm_if(&kin.c_if);
         let v_ned = kin.c_if * kin.velocity;
         let v_rel = kin.velocity - own.wind_f;
-        let (alpha, beta) = crate::aero::alpha_beta(&v_rel);
+        let (alpha, beta) = crate::physics::aero::alpha_beta(&v_rel);
         obs.position_m = [kin.position.x, kin.position.y, kin.position.z];
         obs.velocity_ned_mps = [v_ned.x, v_ned.y, v_ned.z];
         obs.velocity_body_mps = [kin.velocity.x, kin.velocity.y, kin.velocity.z];

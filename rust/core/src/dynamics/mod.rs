@@ -3,38 +3,16 @@
 //! the flight `Mode` (what is attached, inflation phase, masses) and the `Observation` of
 //! derived outputs, so the mission loop drives either one.
 
+pub mod canopy;
 pub mod forebody;
 pub mod nine;
 pub mod twelve;
 
+pub use canopy::CanopyMode;
+
 use nalgebra::SVector;
 
-use crate::model::{Model, StageModel};
-
-/// The attached canopy's bookkeeping (inflation phase and the times it started).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CanopyMode {
-    pub stage: usize,
-    pub t_line_stretch_s: f64,
-    /// Index into the reefing stages; `reefing.len()` is the final, full inflation.
-    pub phase: usize,
-    pub t_phase_s: f64,
-    /// Drag-area fraction when the phase began.
-    pub f_start: f64,
-    pub t_fill_s: f64,
-}
-
-impl CanopyMode {
-    /// Drag-area fraction CdS(t)/CdS_full at time t.
-    #[inline]
-    pub fn fraction(&self, stage: &StageModel, t: f64) -> f64 {
-        let target = stage.phase_target(self.phase);
-        let s = stage
-            .inflation
-            .progress((t - self.t_phase_s).max(0.0), self.t_fill_s);
-        self.f_start + (target - self.f_start) * s
-    }
-}
+use crate::model::Model;
 
 /// Everything about the flight that changes only at events.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -141,7 +119,7 @@ impl Loads {
     }
 }
 
-/// One instant's terms of the energy audit (`crate::audit`). Energies are relative to the
+/// One instant's terms of the energy audit (`crate::mission::audit`). Energies are relative to the
 /// reference air, the wind at the forebody's altitude: in a uniform wind that frame is
 /// inertial and drag can only take energy out of it.
 #[derive(Clone, Copy, Debug, Default)]

@@ -8,15 +8,15 @@
 
 use nalgebra::Vector3;
 
-use crate::aero::{added_mass, canopy_loads};
+use crate::dynamics::canopy::{added_mass, canopy_loads};
 use crate::dynamics::forebody::{
     add_canopy_energy, angular_acceleration, event_values, forebody_energy, own_loads,
     write_release_state, write_rigid_body, write_rigid_body_rates, CanopyEnergyInput,
     ForebodyOutputs, Kinematics,
 };
 use crate::dynamics::{Dynamics, EnergyTerms, EventValues, Loads, Mode, Observation};
-use crate::frames::{canopy_angles, dcm_pf_from_gamma};
 use crate::model::Model;
+use crate::physics::frames::{canopy_angles, dcm_pf_from_gamma};
 use crate::state::{fb, nine, State9};
 
 /// Smallest gamma1^2 used inside the RHS: keeps trial states beyond 90 deg swing finite (the

@@ -49,7 +49,7 @@
 //! couple: angular momentum is conserved).
 //!
 //! # Canopy aerodynamics
-//! As the 9-DOF: `aero::canopy_loads` with the air-relative velocity of the canopy CM in C
+//! As the 9-DOF: `canopy::canopy_loads` with the air-relative velocity of the canopy CM in C
 //! axes (wind and air at the canopy's altitude), the force applied at the CM, no aerodynamic
 //! moment and no rate damping of the canopy's own rotation. Gravity on each body at its own
 //! altitude.
@@ -67,14 +67,14 @@
 
 use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
 
-use crate::aero::{added_mass, canopy_loads};
+use crate::dynamics::canopy::{added_mass, canopy_loads};
 use crate::dynamics::forebody::{
     add_canopy_energy, event_values, forebody_energy, own_loads, write_release_state,
     write_rigid_body, CanopyEnergyInput, ForebodyOutputs, Kinematics,
 };
 use crate::dynamics::{CanopyMode, Dynamics, EnergyTerms, EventValues, Loads, Mode, Observation};
-use crate::frames::{canopy_angles, dcm_from_quat, dcm_pf, quat_derivative};
 use crate::model::{Model, StageModel};
+use crate::physics::frames::{canopy_angles, dcm_from_quat, dcm_pf, quat_derivative};
 use crate::state::{fb, twelve, State12};
 
 /// Default confluence point: half the base-to-canopy-CM length ahead of the canopy CM (for the
@@ -582,10 +582,10 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::atmosphere::Gravity;
     use crate::config::ScenarioConfig;
     use crate::dynamics::nine::NineDof;
     use crate::model::CanopyNormalForce;
+    use crate::physics::atmosphere::Gravity;
     use crate::state::{nine, State9};
 
     const NOTIONAL: &str = include_str!("../../tests/data/notional_laydown.json");
@@ -703,7 +703,7 @@ mod tests {
         set_vec(&mut y, twelve::X, &(r_c + Vector3::new(-0.05, 0.3, -0.2)));
         let v_c = Vector3::new(y[twelve::VX], y[twelve::VY], y[twelve::VZ]);
         set_vec(&mut y, twelve::VX, &(v_c + Vector3::new(-1.5, 2.0, 0.7)));
-        let q = crate::frames::quat_from_slice(
+        let q = crate::physics::frames::quat_from_slice(
             y[twelve::QW],
             y[twelve::QX],
             y[twelve::QY],
@@ -808,7 +808,7 @@ mod tests {
         let mut y = dy
             .line_stretch(&Mode::at_release(&dy.model), &forebody_state(&dy), 0)
             .unwrap();
-        let q = crate::frames::quat_from_slice(
+        let q = crate::physics::frames::quat_from_slice(
             y[twelve::QW],
             y[twelve::QX],
             y[twelve::QY],

@@ -9,8 +9,8 @@ use std::path::PathBuf;
 
 use chutesim_core::config::ScenarioConfig;
 use chutesim_core::integrator::Method;
+use chutesim_core::mission::run::fly;
 use chutesim_core::mission::{OutputMode, SimOptions, SimResult};
-use chutesim_core::run::fly;
 use chutesim_core::state::fb;
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 use serde_json::{json, Value};

@@ -47,7 +47,7 @@ pub fn euler_from_dcm_if(c_if: &Matrix3<f64>) -> (f64, f64, f64) {
 /// atan2 from `fastmath`: within 2 ulp of the reported roll), for the roll control law.
 #[inline]
 pub fn roll_from_dcm_if(c_if: &Matrix3<f64>) -> f64 {
-    crate::fastmath::atan2(-c_if[(1, 2)], c_if[(1, 1)])
+    crate::physics::fastmath::atan2(-c_if[(1, 2)], c_if[(1, 1)])
 }
 
 /// Quaternion q_IF from a 4-slice (w, x, y, z), normalised (the state may drift slightly).

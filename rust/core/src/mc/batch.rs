@@ -1,7 +1,7 @@
 //! Monte Carlo batches: samples `[start, start + count)` of a [`Study`] flown on a rayon pool.
 //!
 //! Each sample is independent: its inputs come from its own random stream (see
-//! `crate::dispersion`), its scenario is built from the shared base, and it is flown with
+//! `crate::mc::dispersion`), its scenario is built from the shared base, and it is flown with
 //! [`OutputMode::None`]. Rows come back in index order as a struct of arrays, so the result
 //! is bit-identical for any number of threads and any split of the index range into batches.
 //! A sample that cannot be built or flown is a row with a status and a message, never an
@@ -17,13 +17,13 @@ use rayon::prelude::*;
 use rayon::{ThreadPool, ThreadPoolBuilder};
 use serde_json::Value;
 
-use crate::dispersion::Study;
 use crate::error::{CoreError, CoreResult};
 use crate::integrator::{Method, Stepper};
+use crate::mc::dispersion::Study;
+use crate::mission::output::{STAGE_FIELDS, SUMMARY_FIELDS};
+use crate::mission::run::fly_model;
 use crate::mission::{OutputMode, SimOptions, Status};
 use crate::model::Model;
-use crate::output::{STAGE_FIELDS, SUMMARY_FIELDS};
-use crate::run::fly_model;
 
 /// Output column names for a scenario with these stages.
 pub fn output_names(stage_names: &[String]) -> Vec<String> {
@@ -248,7 +248,7 @@ pub fn run_batch(
 mod tests {
     use super::*;
 
-    const BASE: &str = include_str!("../tests/data/notional_laydown.json");
+    const BASE: &str = include_str!("../../tests/data/notional_laydown.json");
 
     const SET: &str = r#"{"dispersions": [
         {"path": "release.mach", "dist": {"kind":"normal","mean":0,"std":0.01}},
@@ -332,8 +332,11 @@ mod tests {
         for i in 0..3 {
             let text = study.sample_json(3, 100 + i as u64).unwrap();
             let cfg = crate::config::ScenarioConfig::from_json(&text).unwrap();
-            let r = crate::run::fly(&cfg, &SimOptions::new(opts(None).method, OutputMode::None))
-                .unwrap();
+            let r = crate::mission::run::fly(
+                &cfg,
+                &SimOptions::new(opts(None).method, OutputMode::None),
+            )
+            .unwrap();
             assert_eq!(
                 r.summary.impact_speed_mps.to_bits(),
                 batch.outputs[j_speed][i].to_bits()

@@ -4,9 +4,9 @@
 //! Warnings are strings that start with a stable code (`table_clamped: ...`); each code has
 //! a bit in a sample's `warning_flags`, so a Monte Carlo study can count them.
 
-use crate::atmosphere::{MAX_ALTITUDE_M, MIN_ALTITUDE_M};
 use crate::dynamics::{EnergyTerms, Loads};
 use crate::model::Model;
+use crate::physics::atmosphere::{MAX_ALTITUDE_M, MIN_ALTITUDE_M};
 
 /// The kinds of warning, with stable names and flag bits (stored in result files).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -3,13 +3,17 @@
 //! root-found on the dense output) and restarting the integrator after each discontinuity.
 //! A whole trajectory runs here without returning to Python.
 
+pub mod audit;
+pub mod output;
+pub mod run;
+
 use nalgebra::SVector;
 
-use crate::audit::{warning_flags, ClampRecord, EnergyAudit, Warning};
 use crate::config::ModelKind;
 use crate::dynamics::{CanopyMode, Dynamics, EventValues, Loads, Mode, Observation};
 use crate::error::{CoreError, CoreResult};
 use crate::integrator::{find_max, find_root, Method, Stepper};
+use crate::mission::audit::{warning_flags, ClampRecord, EnergyAudit, Warning};
 use crate::model::{Action, InflationShape, Model, Quantity, Trigger};
 
 /// g0 for reporting accelerations in g.

@@ -1244,7 +1244,7 @@ fn dispersed_parse_error(doc: &Value) -> CoreError {
 mod tests {
     use super::*;
 
-    const BASE: &str = include_str!("../tests/data/notional_laydown.json");
+    const BASE: &str = include_str!("../../tests/data/notional_laydown.json");
 
     fn study(disp: &str) -> CoreResult<Study> {
         Study::new(BASE, disp)

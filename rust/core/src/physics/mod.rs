@@ -1,0 +1,9 @@
+//! The physics the dynamics call on: the atmosphere and gravity, the aerodynamic tables and
+//! loads of the forebody (and the canopy's force model), the frames and their conventions, and
+//! the fast elementary functions of the hot path.
+
+pub mod aero;
+pub mod atmosphere;
+pub mod fastmath;
+pub mod frames;
+pub mod tables;
