@@ -42,6 +42,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from chutesim.trajectory import SUMMARY_KEYS
+
 #: Relative and absolute margins of the bounds.
 REL = 0.02
 ABS_SPEED = 2.0
@@ -62,23 +64,9 @@ _LAYERS = (
     (71e3, 214.65, -2e-3),
 )
 
-#: Top-level summary outputs (the Monte Carlo columns) that must be finite after an impact.
-SUMMARY_OUTPUTS = (
-    "impact_downrange_m",
-    "impact_crossrange_m",
-    "impact_time_s",
-    "impact_speed_mps",
-    "impact_path_angle_deg",
-    "impact_theta_deg",
-    "impact_psi_deg",
-    "impact_phi_deg",
-    "impact_alpha_total_deg",
-    "apex_alt_m",
-    "apex_time_s",
-    "peak_axial_g",
-    "peak_q_pa",
-    "end_time_s",
-)
+#: Top-level summary outputs (the Monte Carlo columns) that must be finite after an impact:
+#: the core's one list.
+SUMMARY_OUTPUTS = SUMMARY_KEYS
 
 
 def temperature_k(z_msl: float) -> float:

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Callable
 
 import pytest
+from lock_holder import hold_lock
 
 from chutesim import cli_mc
 
@@ -268,41 +269,15 @@ def test_a_damaged_manifest_exits_2_naming_it(
     assert main(["-n", "40", "--chunk-size", "10", "--out", str(out), "--no-resume"]) == 0
 
 
-_HOLD_LOCK = (
-    "import sys\n"
-    "from pathlib import Path\n"
-    "from chutesim.monte_carlo import _FolderLock\n"
-    "lock = _FolderLock(Path(sys.argv[1]))\n"
-    "lock.acquire()\n"
-    "print('locked', flush=True)\n"
-    "sys.stdin.read()\n"
-)
-
-
 def test_a_second_writer_exits_2_naming_the_holder(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    import subprocess
-    import sys
-
     out = tmp_path / "res"
-    out.mkdir()
-    with subprocess.Popen(
-        [sys.executable, "-c", _HOLD_LOCK, str(out)],
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        text=True,
-    ) as holder:
-        assert holder.stdin is not None and holder.stdout is not None
-        try:
-            assert holder.stdout.readline().strip() == "locked"
-            assert main(["-n", "20", "--out", str(out), "--json"]) == 2
-            err = "\n".join(_messages(capsys.readouterr().err))
-            assert len(err.splitlines()) == 1
-            assert "in use by another chutesim Monte Carlo run" in err
-            assert f"pid {holder.pid}" in err and str(out) in err
-            assert not list(out.glob("chunk-*")) and not (out / "manifest.json").exists()
-        finally:
-            holder.stdin.close()
-            holder.wait(timeout=60)
+    with hold_lock(out) as pid:
+        assert main(["-n", "20", "--out", str(out), "--json"]) == 2
+        err = "\n".join(_messages(capsys.readouterr().err))
+        assert len(err.splitlines()) == 1
+        assert "in use by another chutesim Monte Carlo run" in err
+        assert f"pid {pid}" in err and str(out) in err
+        assert not list(out.glob("chunk-*")) and not (out / "manifest.json").exists()
     assert main(["-n", "20", "--out", str(out), "--json"]) == 0

@@ -2,17 +2,15 @@
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import json
 import math
-import subprocess
-import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 import pytest
+from lock_holder import hold_lock
 
 import chutesim
 from chutesim import _core
@@ -663,36 +661,6 @@ def test_load_results_names_a_damaged_chunk(tmp_path: Path, mc: MonteCarlo) -> N
     with pytest.raises(DamagedResultsError) as info:
         load_results(out)
     assert info.value.path == str(chunks[1])
-
-
-_HOLD_LOCK = (
-    "import sys\n"
-    "from pathlib import Path\n"
-    "from chutesim.monte_carlo import _FolderLock\n"
-    "lock = _FolderLock(Path(sys.argv[1]))\n"
-    "lock.acquire()\n"
-    "print('locked', flush=True)\n"
-    "sys.stdin.read()\n"
-)
-
-
-@contextlib.contextmanager
-def hold_lock(folder: Path):  # type: ignore[no-untyped-def]
-    """Another process holding the output folder's lock; yields its pid."""
-    folder.mkdir(parents=True, exist_ok=True)
-    with subprocess.Popen(
-        [sys.executable, "-c", _HOLD_LOCK, str(folder)],
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        text=True,
-    ) as proc:
-        assert proc.stdin is not None and proc.stdout is not None
-        try:
-            assert proc.stdout.readline().strip() == "locked"
-            yield proc.pid
-        finally:
-            proc.stdin.close()  # the holder exits, and its lock goes with it
-            proc.wait(timeout=60)
 
 
 def test_a_second_writer_is_refused_while_the_folder_is_locked(
