@@ -63,6 +63,21 @@ def scalar(value: Any) -> Any:
     return value
 
 
+def to_float(value: Any, name: str, err: type[ScenarioError], *, finite: bool = True) -> float:
+    """``value`` as a float (a 0-d array as its scalar), or ``err`` naming the field: not a
+    number (a bool is not one), too large for a float, or (with ``finite``) NaN or infinite."""
+    value = scalar(value)
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise err.invalid(name, value, "must be a number")
+    try:
+        v = float(value)
+    except OverflowError:
+        raise err.invalid(name, value, "too large for a float: magnitude over 1.8e308") from None
+    if finite and not math.isfinite(v):
+        raise err.invalid(name, v, "must be finite")
+    return v
+
+
 def key_label(key: Any) -> str:
     """A dict key as a field name for an error: never empty (``'' (empty key)``)."""
     if isinstance(key, str):
@@ -112,16 +127,7 @@ class FloatT(FieldType):
             if self.optional:
                 return None
             raise err.invalid(name, None, "a number is required")
-        if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-            raise err.invalid(name, value, "must be a number")
-        try:
-            v = float(value)
-        except OverflowError:
-            raise err.invalid(
-                name, value, "too large for a float: magnitude over 1.8e308"
-            ) from None
-        if not math.isfinite(v):
-            raise err.invalid(name, v, "must be finite")
+        v = to_float(value, name, err)
         ok, reason = _RULES[self.rule]
         if not ok(v):
             raise err.invalid(name, v, reason)

@@ -2,15 +2,12 @@
 
 from __future__ import annotations
 
-import math
-import numbers
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Union
 
-import numpy as np
-
 from . import _core
+from ._schema import to_float
 from .errors import ScenarioError
 from .scenario import Scenario
 from .trajectory import Trajectory
@@ -31,19 +28,7 @@ MAX_OUTPUT_SAMPLES: int = _core.MAX_OUTPUT_SAMPLES
 def _option(name: str, value: Any, finite: bool = False) -> float:
     """A numeric option as a float (a 0-d array as its scalar); a ScenarioError naming it if
     it is not a number (or, with ``finite``, not finite; the core checks the ranges)."""
-    if isinstance(value, np.ndarray) and value.ndim == 0:
-        value = value[()]
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise ScenarioError.invalid(name, value, "must be a number")
-    try:
-        v = float(value)
-    except OverflowError:
-        raise ScenarioError.invalid(
-            name, value, "too large for a float: magnitude over 1.8e308"
-        ) from None
-    if finite and not math.isfinite(v):
-        raise ScenarioError.invalid(name, v, "must be finite")
-    return v
+    return to_float(value, name, ScenarioError, finite=finite)
 
 
 def check_output_size(t_max_s: float, dt_out: float | None) -> None:
