@@ -340,14 +340,16 @@ class SeqT(FieldType):
         return [item.to_dict() for item in value]
 
 
-def fld(ftype: FieldType, default: Any = REQUIRED, factory: Callable[[], Any] | None = None) -> Any:
+def typed_field(
+    ftype: FieldType, default: Any = REQUIRED, factory: Callable[[], Any] | None = None
+) -> Any:
     """A dataclass field with its field type in the metadata."""
     if factory is not None:
         return field(default_factory=factory, metadata={"type": ftype})
     return field(default=default, metadata={"type": ftype})
 
 
-def _ftype(f: Field[Any]) -> FieldType:
+def _type_of(f: Field[Any]) -> FieldType:
     t = f.metadata["type"]
     assert isinstance(t, FieldType)
     return t
@@ -397,7 +399,7 @@ class Node:
             value = getattr(self, f.name)
             if value is REQUIRED:
                 raise self._err.invalid(f.name, None, "required field is missing")
-            object.__setattr__(self, f.name, _ftype(f).coerce(value, f.name, self._err))
+            object.__setattr__(self, f.name, _type_of(f).coerce(value, f.name, self._err))
         self._check()
 
     def _prepare(self) -> None:
@@ -408,7 +410,7 @@ class Node:
 
     @classmethod
     def _field_types(cls) -> dict[str, FieldType]:
-        return {f.name: _ftype(f) for f in fields(cls)}  # type: ignore[arg-type]
+        return {f.name: _type_of(f) for f in fields(cls)}  # type: ignore[arg-type]
 
     @classmethod
     def _allowed_keys(cls, raw: Mapping[str, Any], path: str) -> list[str]:
@@ -556,7 +558,7 @@ class Node:
     def with_values(self: _N, changes: Mapping[str, Any]) -> _N:
         """A copy with several values replaced at once, validated once at the end (so e.g.
         ``{"release.mach": None, "release.speed_mps": 300.0}`` works)."""
-        root = _Edit(self)
+        root = _EditedNode(self)
         for path, value in changes.items():
             _assign(root, parse_path(path), value, path)
         out = _finish(root, "", None)
@@ -666,7 +668,11 @@ def _unknown(path: str, walked: str, what: str) -> ScenarioError:
 
 def _named_index(items: Any, tok: str) -> int:
     for i, item in enumerate(items):
-        name = item.values.get("name") if isinstance(item, _Edit) else getattr(item, "name", None)
+        name = (
+            item.values.get("name")
+            if isinstance(item, _EditedNode)
+            else getattr(item, "name", None)
+        )
         if name == tok:
             return i
     return -1
@@ -700,7 +706,7 @@ def _step(obj: Any, tok: str | int, walked: str, path: str) -> Any:
     raise _unknown(path, walked, f"{type(obj).__name__} has no field {tok!r}")
 
 
-class _Edit:
+class _EditedNode:
     """A node being edited by :meth:`Node.with_values`: its field values, expanded lazily."""
 
     def __init__(self, obj: Node) -> None:
@@ -712,13 +718,13 @@ class _Edit:
         self.dirty = False
 
 
-def _assign(root: _Edit, tokens: list[str | int], value: Any, path: str) -> None:
+def _assign(root: _EditedNode, tokens: list[str | int], value: Any, path: str) -> None:
     cur: Any = root
     walked = ""
     for depth, tok in enumerate(tokens):
         holder: Any
         key: Any
-        if isinstance(cur, _Edit):
+        if isinstance(cur, _EditedNode):
             cur.dirty = True
             if isinstance(tok, int):
                 raise _unknown(path, walked, f"cannot index a {type(cur.obj).__name__}")
@@ -758,7 +764,7 @@ def _assign(root: _Edit, tokens: list[str | int], value: Any, path: str) -> None
             return
         child = holder[key]
         if isinstance(child, Node):
-            child = _Edit(child)
+            child = _EditedNode(child)
             holder[key] = child
         elif isinstance(child, tuple):
             child = list(child)
@@ -770,7 +776,7 @@ def _assign(root: _Edit, tokens: list[str | int], value: Any, path: str) -> None
 
 
 def _finish(x: Any, path: str, ftype: FieldType | None) -> Any:
-    if isinstance(x, _Edit):
+    if isinstance(x, _EditedNode):
         if not x.dirty:
             return x.obj
         cls = type(x.obj)

@@ -42,7 +42,7 @@ from ._schema import (
     SeqT,
     StrT,
     Tagged,
-    fld,
+    typed_field,
 )
 from .errors import EventError, ScenarioError, TableError
 from .toml_io import (
@@ -87,10 +87,10 @@ EARTH_RADIUS_M = 6_371_007.1809
 class Gravity(Tagged):
     """``kind="constant"`` (``g_mps2``) or ``"inverse_square"`` (``mu_m3_s2``, ``radius_m``)."""
 
-    kind: str = fld(StrT(), "constant")
-    g_mps2: float | None = fld(FloatT(">=0", optional=True), None)
-    mu_m3_s2: float | None = fld(FloatT(">0", optional=True), None)
-    radius_m: float | None = fld(FloatT(">0", optional=True), None)
+    kind: str = typed_field(StrT(), "constant")
+    g_mps2: float | None = typed_field(FloatT(">=0", optional=True), None)
+    mu_m3_s2: float | None = typed_field(FloatT(">0", optional=True), None)
+    radius_m: float | None = typed_field(FloatT(">0", optional=True), None)
 
     _KINDS: ClassVar[dict[str, dict[str, Any]]] = {
         "constant": {"g_mps2": G0_MPS2},
@@ -120,11 +120,11 @@ _WIND_CSV = CsvSpec(
 class Wind(Node):
     """Wind profile (north, east components toward which the air moves) vs altitude AGL."""
 
-    alt_m: FloatArray = fld(ArrayT(1, increasing=True))
-    north_mps: FloatArray = fld(ArrayT(1, grid="alt_m", csv=_WIND_CSV))
-    east_mps: FloatArray = fld(ArrayT(1, grid="alt_m", csv=_WIND_CSV))
-    speed_scale: float = fld(FloatT(">=0"), 1.0)
-    direction_offset_deg: float = fld(FloatT(), 0.0)
+    alt_m: FloatArray = typed_field(ArrayT(1, increasing=True))
+    north_mps: FloatArray = typed_field(ArrayT(1, grid="alt_m", csv=_WIND_CSV))
+    east_mps: FloatArray = typed_field(ArrayT(1, grid="alt_m", csv=_WIND_CSV))
+    speed_scale: float = typed_field(FloatT(">=0"), 1.0)
+    direction_offset_deg: float = typed_field(FloatT(), 0.0)
 
     def _check(self) -> None:
         for name in ("north_mps", "east_mps"):
@@ -138,8 +138,8 @@ class WindPerturbation(Node):
     toward east). Zero by default; the handle a dispersion study uses to perturb the
     scenario's own wind."""
 
-    speed_mps: float = fld(FloatT(">=0"), 0.0)
-    toward_deg: float = fld(FloatT(), 0.0)
+    speed_mps: float = typed_field(FloatT(">=0"), 0.0)
+    toward_deg: float = typed_field(FloatT(), 0.0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -147,11 +147,13 @@ class Environment(Node):
     """US76 atmosphere with a temperature offset, flat ground, gravity, optional wind (plus an
     optional uniform ``wind_perturbation``)."""
 
-    temperature_offset_k: float = fld(FloatT(), 0.0)
-    ground_alt_msl_m: float = fld(FloatT(), 0.0)
-    gravity: Gravity = fld(NodeT(Gravity), factory=Gravity)
-    wind: Wind | None = fld(NodeT(Wind, optional=True), None)
-    wind_perturbation: WindPerturbation = fld(NodeT(WindPerturbation), factory=WindPerturbation)
+    temperature_offset_k: float = typed_field(FloatT(), 0.0)
+    ground_alt_msl_m: float = typed_field(FloatT(), 0.0)
+    gravity: Gravity = typed_field(NodeT(Gravity), factory=Gravity)
+    wind: Wind | None = typed_field(NodeT(Wind, optional=True), None)
+    wind_perturbation: WindPerturbation = typed_field(
+        NodeT(WindPerturbation), factory=WindPerturbation
+    )
 
 
 # ---------------------------------------------------------------------------------------------
@@ -166,27 +168,27 @@ def _aero_csv(group: str, what: str) -> CsvSpec:
 class ForebodyAero(Node):
     """Forebody aerodynamic tables ``[alpha][mach]`` (total angle of attack 0-180 deg)."""
 
-    alpha_deg: FloatArray = fld(ArrayT(1, rule="[0,180]", increasing=True))
-    mach: FloatArray = fld(ArrayT(1, rule=">=0", increasing=True))
-    ca: FloatArray = fld(
+    alpha_deg: FloatArray = typed_field(ArrayT(1, rule="[0,180]", increasing=True))
+    mach: FloatArray = typed_field(ArrayT(1, rule=">=0", increasing=True))
+    ca: FloatArray = typed_field(
         ArrayT(2, grid=("alpha_deg", "mach"), csv=_aero_csv("forebody_CA", "axial force CA"))
     )
-    cn: FloatArray = fld(
+    cn: FloatArray = typed_field(
         ArrayT(2, grid=("alpha_deg", "mach"), csv=_aero_csv("forebody_CN", "normal force CN"))
     )
-    cm: FloatArray = fld(
+    cm: FloatArray = typed_field(
         ArrayT(
             2,
             grid=("alpha_deg", "mach"),
             csv=_aero_csv("forebody_Cm", "pitching moment Cm about the CM"),
         )
     )
-    cmq_per_rad: float = fld(FloatT(), 0.0)
-    clp_per_rad: float = fld(FloatT(), 0.0)
-    cnr_per_rad: float | None = fld(FloatT(optional=True), None)
-    ca_scale: float = fld(FloatT(">=0"), 1.0)
-    cn_scale: float = fld(FloatT(">=0"), 1.0)
-    cm_scale: float = fld(FloatT(">=0"), 1.0)
+    cmq_per_rad: float = typed_field(FloatT(), 0.0)
+    clp_per_rad: float = typed_field(FloatT(), 0.0)
+    cnr_per_rad: float | None = typed_field(FloatT(optional=True), None)
+    ca_scale: float = typed_field(FloatT(">=0"), 1.0)
+    cn_scale: float = typed_field(FloatT(">=0"), 1.0)
+    cm_scale: float = typed_field(FloatT(">=0"), 1.0)
 
     def _check(self) -> None:
         shape = (len(self.alpha_deg), len(self.mach))
@@ -204,18 +206,18 @@ class ForebodyAero(Node):
 class Forebody(Node):
     """The forebody (released vehicle) without its packed canopies."""
 
-    structure_mass_kg: float = fld(FloatT(">0"))
-    ixx_kgm2: float = fld(FloatT(">0"))
-    iyy_kgm2: float = fld(FloatT(">0"))
-    izz_kgm2: float = fld(FloatT(">0"))
-    length_m: float = fld(FloatT(">0"))
-    diameter_m: float = fld(FloatT(">0"))
-    ref_area_m2: float = fld(FloatT(">0"))
-    ref_length_m: float = fld(FloatT(">0"))
-    cm_to_base_m: float = fld(FloatT(">0"))
-    cg_offset_y_m: float = fld(FloatT(), 0.0)
-    cg_offset_z_m: float = fld(FloatT(), 0.0)
-    aero: ForebodyAero = fld(NodeT(ForebodyAero))
+    structure_mass_kg: float = typed_field(FloatT(">0"))
+    ixx_kgm2: float = typed_field(FloatT(">0"))
+    iyy_kgm2: float = typed_field(FloatT(">0"))
+    izz_kgm2: float = typed_field(FloatT(">0"))
+    length_m: float = typed_field(FloatT(">0"))
+    diameter_m: float = typed_field(FloatT(">0"))
+    ref_area_m2: float = typed_field(FloatT(">0"))
+    ref_length_m: float = typed_field(FloatT(">0"))
+    cm_to_base_m: float = typed_field(FloatT(">0"))
+    cg_offset_y_m: float = typed_field(FloatT(), 0.0)
+    cg_offset_z_m: float = typed_field(FloatT(), 0.0)
+    aero: ForebodyAero = typed_field(NodeT(ForebodyAero))
 
     def _check(self) -> None:
         if self.cm_to_base_m >= self.length_m:
@@ -245,10 +247,10 @@ class NormalForce(Tagged):
     """Canopy normal force: ``kind="axisymmetric"`` (``cn_alpha_per_rad``) or ``"lifting"``
     (``cn_alpha_per_rad``, ``trim_alpha_deg``, ``cy_beta_per_rad``)."""
 
-    kind: str = fld(StrT())
-    cn_alpha_per_rad: float | None = fld(FloatT(">=0", optional=True), None)
-    trim_alpha_deg: float | None = fld(FloatT("[-80,80]", optional=True), None)
-    cy_beta_per_rad: float | None = fld(FloatT(">=0", optional=True), None)
+    kind: str = typed_field(StrT())
+    cn_alpha_per_rad: float | None = typed_field(FloatT(">=0", optional=True), None)
+    trim_alpha_deg: float | None = typed_field(FloatT("[-80,80]", optional=True), None)
+    cy_beta_per_rad: float | None = typed_field(FloatT(">=0", optional=True), None)
 
     _KINDS: ClassVar[dict[str, dict[str, Any]]] = {
         "axisymmetric": {"cn_alpha_per_rad": REQUIRED},
@@ -297,11 +299,15 @@ class Inflation(Tagged):
     """Drag-area history: ``kind="shape"`` (``fill_constant``, ``tau``, ``fraction``) or
     ``"time"`` (``t_s``, ``fraction``)."""
 
-    kind: str = fld(StrT())
-    fill_constant: float | None = fld(FloatT(">0", optional=True), None)
-    tau: FloatArray | None = fld(ArrayT(1, rule=">=0", increasing=True, optional=True), None)
-    t_s: FloatArray | None = fld(ArrayT(1, rule=">=0", increasing=True, optional=True), None)
-    fraction: FloatArray | None = fld(
+    kind: str = typed_field(StrT())
+    fill_constant: float | None = typed_field(FloatT(">0", optional=True), None)
+    tau: FloatArray | None = typed_field(
+        ArrayT(1, rule=">=0", increasing=True, optional=True), None
+    )
+    t_s: FloatArray | None = typed_field(
+        ArrayT(1, rule=">=0", increasing=True, optional=True), None
+    )
+    fraction: FloatArray | None = typed_field(
         ArrayT(
             1,
             rule=">=0",
@@ -334,16 +340,16 @@ class Inflation(Tagged):
 class ReefStage(Node):
     """One reefed stage: its drag-area fraction, and when it disreefs (``None``: by event)."""
 
-    fraction: float = fld(FloatT("[0,1]"))
-    disreef_after_s: float | None = fld(FloatT(">0", optional=True), None)
+    fraction: float = typed_field(FloatT("[0,1]"))
+    disreef_after_s: float | None = typed_field(FloatT(">0", optional=True), None)
 
 
 @dataclass(frozen=True, eq=False)
 class Riser(Node):
     """Riser and suspension lines (the 12-DOF model's elastic link)."""
 
-    ea_n: float = fld(FloatT(">0"), 2.0e6)
-    damping_ratio: float = fld(FloatT(">=0"), 0.2)
+    ea_n: float = typed_field(FloatT(">0"), 2.0e6)
+    damping_ratio: float = typed_field(FloatT(">=0"), 0.2)
 
 
 _CT_CSV = CsvSpec(
@@ -355,23 +361,23 @@ _CT_CSV = CsvSpec(
 class Stage(Node):
     """One parachute stage (canopy)."""
 
-    name: str = fld(StrT(name_like=True))
-    diameter_m: float = fld(FloatT(">0"))
-    ref_area_m2: float = fld(FloatT(">0"))
-    mass_kg: float = fld(FloatT(">0"))
-    roll_inertia_kgm2: float = fld(FloatT(">0"))
-    transverse_inertia_kgm2: float | None = fld(FloatT(">0", optional=True), None)
-    riser_length_m: float = fld(FloatT(">0"))
-    ct_mach: FloatArray = fld(ArrayT(1, rule=">=0", increasing=True))
-    ct: FloatArray = fld(ArrayT(1, rule=">=0", grid="ct_mach", csv=_CT_CSV))
-    ct_scale: float = fld(FloatT(">=0"), 1.0)
-    normal_force: NormalForce = fld(NodeT(NormalForce))
-    torsion_stiffness_nm_per_rad: float = fld(FloatT(">=0"), 0.0)
-    torsion_damping_nms_per_rad: float = fld(FloatT(">=0"), 0.0)
-    inflation: Inflation = fld(NodeT(Inflation))
-    reefing: tuple[ReefStage, ...] = fld(SeqT(ReefStage), ())
-    added_mass_coeff: float = fld(FloatT(">=0"), 0.0)
-    riser: Riser = fld(NodeT(Riser), factory=Riser)
+    name: str = typed_field(StrT(name_like=True))
+    diameter_m: float = typed_field(FloatT(">0"))
+    ref_area_m2: float = typed_field(FloatT(">0"))
+    mass_kg: float = typed_field(FloatT(">0"))
+    roll_inertia_kgm2: float = typed_field(FloatT(">0"))
+    transverse_inertia_kgm2: float | None = typed_field(FloatT(">0", optional=True), None)
+    riser_length_m: float = typed_field(FloatT(">0"))
+    ct_mach: FloatArray = typed_field(ArrayT(1, rule=">=0", increasing=True))
+    ct: FloatArray = typed_field(ArrayT(1, rule=">=0", grid="ct_mach", csv=_CT_CSV))
+    ct_scale: float = typed_field(FloatT(">=0"), 1.0)
+    normal_force: NormalForce = typed_field(NodeT(NormalForce))
+    torsion_stiffness_nm_per_rad: float = typed_field(FloatT(">=0"), 0.0)
+    torsion_damping_nms_per_rad: float = typed_field(FloatT(">=0"), 0.0)
+    inflation: Inflation = typed_field(NodeT(Inflation))
+    reefing: tuple[ReefStage, ...] = typed_field(SeqT(ReefStage), ())
+    added_mass_coeff: float = typed_field(FloatT(">=0"), 0.0)
+    riser: Riser = typed_field(NodeT(Riser), factory=Riser)
 
     _label_field: ClassVar[str | None] = "name"
 
@@ -407,33 +413,33 @@ class Stage(Node):
 class RollControl(Node):
     """Saturating PD roll control on the forebody roll angle."""
 
-    kp_nm_per_rad: float = fld(FloatT(">=0"), 2000.0)
-    kd_nms_per_rad: float = fld(FloatT(">=0"), 400.0)
-    max_moment_nm: float = fld(FloatT(">=0"), 600.0)
-    phi_cmd_deg: float = fld(FloatT(), 0.0)
-    active_at_release: bool = fld(BoolT(), False)
+    kp_nm_per_rad: float = typed_field(FloatT(">=0"), 2000.0)
+    kd_nms_per_rad: float = typed_field(FloatT(">=0"), 400.0)
+    max_moment_nm: float = typed_field(FloatT(">=0"), 600.0)
+    phi_cmd_deg: float = typed_field(FloatT(), 0.0)
+    active_at_release: bool = typed_field(BoolT(), False)
 
 
 @dataclass(frozen=True, eq=False)
 class Release(Node):
     """Release state; exactly one of ``mach`` and ``speed_mps`` (air-relative speed)."""
 
-    alt_m: float = fld(FloatT(">0"))
-    mach: float | None = fld(FloatT(">0", optional=True), None)
-    speed_mps: float | None = fld(FloatT(">=0", optional=True), None)
-    flight_path_deg: float = fld(FloatT("[-90,90]"), 0.0)
-    heading_deg: float = fld(FloatT(), 0.0)
-    alpha_deg: float = fld(FloatT(), 0.0)
-    beta_deg: float = fld(FloatT(), 0.0)
-    roll_deg: float = fld(FloatT(), 0.0)
-    p_dps: float = fld(FloatT(), 0.0)
-    q_dps: float = fld(FloatT(), 0.0)
-    r_dps: float = fld(FloatT(), 0.0)
-    downrange_m: float = fld(FloatT(), 0.0)
-    crossrange_m: float = fld(FloatT(), 0.0)
+    alt_m: float = typed_field(FloatT(">0"))
+    mach: float | None = typed_field(FloatT(">0", optional=True), None)
+    speed_mps: float | None = typed_field(FloatT(">=0", optional=True), None)
+    flight_path_deg: float = typed_field(FloatT("[-90,90]"), 0.0)
+    heading_deg: float = typed_field(FloatT(), 0.0)
+    alpha_deg: float = typed_field(FloatT(), 0.0)
+    beta_deg: float = typed_field(FloatT(), 0.0)
+    roll_deg: float = typed_field(FloatT(), 0.0)
+    p_dps: float = typed_field(FloatT(), 0.0)
+    q_dps: float = typed_field(FloatT(), 0.0)
+    r_dps: float = typed_field(FloatT(), 0.0)
+    downrange_m: float = typed_field(FloatT(), 0.0)
+    crossrange_m: float = typed_field(FloatT(), 0.0)
     #: Full forebody state instead of speed/attitude: u, v, w (m/s, body axes), q_IF (w, x, y,
     #: z), p, q, r (rad/s). Excludes ``mach``/``speed_mps``.
-    body_state: FloatArray | None = fld(ArrayT(1, optional=True), None)
+    body_state: FloatArray | None = typed_field(ArrayT(1, optional=True), None)
 
     def _check(self) -> None:
         if self.body_state is not None:
@@ -463,13 +469,13 @@ class Release(Node):
 class Trigger(Tagged):
     """What makes an event fire (each event fires at most once)."""
 
-    kind: str = fld(StrT())
-    t_s: float | None = fld(FloatT(">=0", optional=True), None)
-    event: str | None = fld(StrT(name_like=True, optional=True), None)
-    dt_s: float | None = fld(FloatT(">=0", optional=True), None)
-    alt_m: float | None = fld(FloatT(optional=True), None)
-    q_pa: float | None = fld(FloatT(">=0", optional=True), None)
-    speed_mps: float | None = fld(FloatT(">=0", optional=True), None)
+    kind: str = typed_field(StrT())
+    t_s: float | None = typed_field(FloatT(">=0", optional=True), None)
+    event: str | None = typed_field(StrT(name_like=True, optional=True), None)
+    dt_s: float | None = typed_field(FloatT(">=0", optional=True), None)
+    alt_m: float | None = typed_field(FloatT(optional=True), None)
+    q_pa: float | None = typed_field(FloatT(">=0", optional=True), None)
+    speed_mps: float | None = typed_field(FloatT(">=0", optional=True), None)
 
     _err: ClassVar[type[ScenarioError]] = EventError
     _KINDS: ClassVar[dict[str, dict[str, Any]]] = {
@@ -521,8 +527,8 @@ class Action(Tagged):
     """What an event does: ``line_stretch`` / ``release`` / ``disreef`` a stage, or
     ``roll_control_on`` / ``roll_control_off``."""
 
-    kind: str = fld(StrT())
-    stage: str | None = fld(StrT(name_like=True, optional=True), None)
+    kind: str = typed_field(StrT())
+    stage: str | None = typed_field(StrT(name_like=True, optional=True), None)
 
     _err: ClassVar[type[ScenarioError]] = EventError
     _KINDS: ClassVar[dict[str, dict[str, Any]]] = {
@@ -558,9 +564,9 @@ class Action(Tagged):
 class Event(Node):
     """A named event: when (``trigger``) and what (``action``)."""
 
-    name: str = fld(StrT(name_like=True))
-    trigger: Trigger = fld(NodeT(Trigger))
-    action: Action = fld(NodeT(Action))
+    name: str = typed_field(StrT(name_like=True))
+    trigger: Trigger = typed_field(NodeT(Trigger))
+    action: Action = typed_field(NodeT(Action))
 
     _err: ClassVar[type[ScenarioError]] = EventError
 
@@ -570,12 +576,12 @@ class End(Node):
     """When a trajectory ends (besides a failure): ground impact, time limit, canopy swing, a
     canopy in reversed flow, the step budget, the energy audit (docs/model.md)."""
 
-    t_max_s: float = fld(FloatT(">0"), 120.0)
-    impact_point: str = fld(StrT(choices=("cm", "nose")), "cm")
-    max_canopy_swing_deg: float = fld(FloatT("[1,89.9]"), 85.0)
-    max_canopy_alpha_deg: float = fld(FloatT("[1,180]"), 90.0)
-    max_steps: int = fld(IntT(low=1), 200_000)
-    energy_tolerance: float = fld(FloatT(">=0"), 1e-3)
+    t_max_s: float = typed_field(FloatT(">0"), 120.0)
+    impact_point: str = typed_field(StrT(choices=("cm", "nose")), "cm")
+    max_canopy_swing_deg: float = typed_field(FloatT("[1,89.9]"), 85.0)
+    max_canopy_alpha_deg: float = typed_field(FloatT("[1,180]"), 90.0)
+    max_steps: int = typed_field(IntT(low=1), 200_000)
+    energy_tolerance: float = typed_field(FloatT(">=0"), 1e-3)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -591,15 +597,15 @@ _DEFAULT_FILE = "scenario.toml"
 class Scenario(Node):
     """A complete scenario: vehicle, parachute stages, release, event sequence, end."""
 
-    name: str = fld(StrT(), "scenario")
-    model: str = fld(StrT(choices=("9dof", "12dof")), "9dof")
-    environment: Environment = fld(NodeT(Environment), factory=Environment)
-    forebody: Forebody = fld(NodeT(Forebody))
-    stages: tuple[Stage, ...] = fld(SeqT(Stage), ())
-    roll_control: RollControl = fld(NodeT(RollControl), factory=RollControl)
-    release: Release = fld(NodeT(Release))
-    events: tuple[Event, ...] = fld(SeqT(Event), ())
-    end: End = fld(NodeT(End), factory=End)
+    name: str = typed_field(StrT(), "scenario")
+    model: str = typed_field(StrT(choices=("9dof", "12dof")), "9dof")
+    environment: Environment = typed_field(NodeT(Environment), factory=Environment)
+    forebody: Forebody = typed_field(NodeT(Forebody))
+    stages: tuple[Stage, ...] = typed_field(SeqT(Stage), ())
+    roll_control: RollControl = typed_field(NodeT(RollControl), factory=RollControl)
+    release: Release = typed_field(NodeT(Release))
+    events: tuple[Event, ...] = typed_field(SeqT(Event), ())
+    end: End = typed_field(NodeT(End), factory=End)
 
     def _check(self) -> None:
         seen: dict[str, int] = {}

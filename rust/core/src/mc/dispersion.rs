@@ -343,14 +343,14 @@ impl Dist {
 // Paths
 
 #[derive(Clone, Debug, PartialEq)]
-enum Tok {
+enum PathStep {
     Key(String),
     Index(usize),
 }
 
 /// `"stages[0].inflation.tau[2]"` -> `[Key(stages), Index(0), Key(inflation), Key(tau), Index(2)]`
 /// (the grammar of the Python `chutesim._schema.parse_path`).
-fn parse_path(path: &str) -> Result<Vec<Tok>, String> {
+fn parse_path(path: &str) -> Result<Vec<PathStep>, String> {
     if path.is_empty() {
         return Err("a path must be a non-empty string".into());
     }
@@ -364,7 +364,7 @@ fn parse_path(path: &str) -> Result<Vec<Tok>, String> {
             return Err(format!("malformed path (segment {seg:?})"));
         }
         if !name.is_empty() {
-            toks.push(Tok::Key(name.to_string()));
+            toks.push(PathStep::Key(name.to_string()));
         }
         while !rest.is_empty() {
             let close = rest
@@ -380,7 +380,7 @@ fn parse_path(path: &str) -> Result<Vec<Tok>, String> {
             let i = digits
                 .parse::<usize>()
                 .map_err(|_| format!("malformed path (segment {seg:?})"))?;
-            toks.push(Tok::Index(i));
+            toks.push(PathStep::Index(i));
             rest = &rest[close + 1..];
         }
     }
@@ -398,11 +398,11 @@ fn describe(v: &Value) -> &'static str {
     }
 }
 
-fn join_walked(walked: &str, tok: &Tok) -> String {
+fn join_walked(walked: &str, tok: &PathStep) -> String {
     match tok {
-        Tok::Index(i) => format!("{walked}[{i}]"),
-        Tok::Key(k) if walked.is_empty() => k.clone(),
-        Tok::Key(k) => format!("{walked}.{k}"),
+        PathStep::Index(i) => format!("{walked}[{i}]"),
+        PathStep::Key(k) if walked.is_empty() => k.clone(),
+        PathStep::Key(k) => format!("{walked}.{k}"),
     }
 }
 
@@ -411,12 +411,12 @@ fn escape_pointer(key: &str) -> String {
 }
 
 /// The value at resolved steps (faster than `Value::pointer_mut`, which re-parses the pointer).
-fn slot_mut<'a>(root: &'a mut Value, steps: &[Tok]) -> Option<&'a mut Value> {
+fn slot_mut<'a>(root: &'a mut Value, steps: &[PathStep]) -> Option<&'a mut Value> {
     let mut cur = root;
     for step in steps {
         cur = match (cur, step) {
-            (Value::Object(map), Tok::Key(k)) => map.get_mut(k)?,
-            (Value::Array(items), Tok::Index(i)) => items.get_mut(*i)?,
+            (Value::Object(map), PathStep::Key(k)) => map.get_mut(k)?,
+            (Value::Array(items), PathStep::Index(i)) => items.get_mut(*i)?,
             _ => return None,
         };
     }
@@ -425,7 +425,7 @@ fn slot_mut<'a>(root: &'a mut Value, steps: &[Tok]) -> Option<&'a mut Value> {
 
 /// Resolves a dotted path in the canonical document: its JSON pointer, its steps (list items
 /// named by `name` resolved to indices) and the value there.
-fn resolve<'a>(root: &'a Value, path: &str) -> Result<(String, Vec<Tok>, &'a Value), String> {
+fn resolve<'a>(root: &'a Value, path: &str) -> Result<(String, Vec<PathStep>, &'a Value), String> {
     let toks = parse_path(path)?;
     let mut cur = root;
     let mut steps = Vec::with_capacity(toks.len());
@@ -437,9 +437,9 @@ fn resolve<'a>(root: &'a Value, path: &str) -> Result<(String, Vec<Tok>, &'a Val
         } else {
             format!(" in `{walked}`")
         };
-        let next: (&Value, String, Tok) = match (cur, tok) {
-            (Value::Object(map), Tok::Key(k)) => match map.get(k) {
-                Some(v) => (v, escape_pointer(k), Tok::Key(k.clone())),
+        let next: (&Value, String, PathStep) = match (cur, tok) {
+            (Value::Object(map), PathStep::Key(k)) => match map.get(k) {
+                Some(v) => (v, escape_pointer(k), PathStep::Key(k.clone())),
                 None => {
                     let mut keys: Vec<&str> = map.keys().map(|s| s.as_str()).collect();
                     keys.sort_unstable();
@@ -449,12 +449,12 @@ fn resolve<'a>(root: &'a Value, path: &str) -> Result<(String, Vec<Tok>, &'a Val
                     ));
                 }
             },
-            (Value::Array(items), Tok::Key(k)) => {
+            (Value::Array(items), PathStep::Key(k)) => {
                 match items
                     .iter()
                     .position(|it| it.get("name").and_then(Value::as_str) == Some(k.as_str()))
                 {
-                    Some(i) => (&items[i], i.to_string(), Tok::Index(i)),
+                    Some(i) => (&items[i], i.to_string(), PathStep::Index(i)),
                     None => {
                         let names: Vec<&str> = items
                             .iter()
@@ -471,8 +471,8 @@ fn resolve<'a>(root: &'a Value, path: &str) -> Result<(String, Vec<Tok>, &'a Val
                     }
                 }
             }
-            (Value::Array(items), Tok::Index(i)) => match items.get(*i) {
-                Some(v) => (v, i.to_string(), Tok::Index(*i)),
+            (Value::Array(items), PathStep::Index(i)) => match items.get(*i) {
+                Some(v) => (v, i.to_string(), PathStep::Index(*i)),
                 None => {
                     return Err(format!(
                         "unknown path: index {i} out of range (length {}){where_}",
@@ -485,8 +485,8 @@ fn resolve<'a>(root: &'a Value, path: &str) -> Result<(String, Vec<Tok>, &'a Val
             }
             (other, tok) => {
                 let what = match tok {
-                    Tok::Key(k) => format!("field {k:?}"),
-                    Tok::Index(i) => format!("index {i}"),
+                    PathStep::Key(k) => format!("field {k:?}"),
+                    PathStep::Index(i) => format!("index {i}"),
                 };
                 return Err(format!(
                     "unknown path: a {} has no {what}{where_}",
@@ -539,7 +539,7 @@ fn all_finite(v: &Value) -> bool {
 /// for 17-digit numbers), so a value written to text and read back by the core may move; a
 /// fixed point does not. Python's float text round trip is exact, so a snapped value also
 /// survives a trip through Python. A no-op when serde_json parses exactly.
-pub fn snap(x: f64) -> f64 {
+pub fn json_fixed_point(x: f64) -> f64 {
     if !x.is_finite() {
         return x;
     }
@@ -569,7 +569,10 @@ fn number(x: f64) -> Option<Value> {
 fn snap_all(v: &mut Value) {
     match v {
         Value::Number(n) if n.is_f64() => {
-            if let Some(s) = n.as_f64().and_then(|x| Number::from_f64(snap(x))) {
+            if let Some(s) = n
+                .as_f64()
+                .and_then(|x| Number::from_f64(json_fixed_point(x)))
+            {
                 *n = s;
             }
         }
@@ -583,7 +586,7 @@ fn snap_all(v: &mut Value) {
 fn combine_elementwise(nominal: &Value, apply: Apply, x: f64) -> Result<Value, f64> {
     match nominal {
         Value::Number(n) => {
-            let v = snap(apply.combine(n.as_f64().unwrap_or(f64::NAN), x));
+            let v = json_fixed_point(apply.combine(n.as_f64().unwrap_or(f64::NAN), x));
             number(v).ok_or(v)
         }
         Value::Array(items) => items
@@ -602,12 +605,12 @@ fn combine_rows(nominal: &Value, apply: Apply, row: &Value) -> Result<Value, f64
             let r = r.as_f64().unwrap_or(f64::NAN);
             match nominal {
                 Value::Number(n) => {
-                    let v = snap(apply.combine(n.as_f64().unwrap_or(f64::NAN), r));
+                    let v = json_fixed_point(apply.combine(n.as_f64().unwrap_or(f64::NAN), r));
                     number(v).ok_or(v)
                 }
                 // Absolute onto an unset value.
                 _ => {
-                    let v = snap(r);
+                    let v = json_fixed_point(r);
                     number(v).ok_or(v)
                 }
             }
@@ -641,7 +644,7 @@ enum TargetKind {
 struct Target {
     path: String,
     /// The resolved steps to the value (keys, and indices of arrays).
-    steps: Vec<Tok>,
+    steps: Vec<PathStep>,
     nominal: Value,
     kind: TargetKind,
 }
@@ -674,8 +677,8 @@ impl Dispersion {
         match (value, draw) {
             (Some(x), _) => match (self.targets.as_slice(), self.apply) {
                 ([t], apply) => match t.kind {
-                    TargetKind::Scalar(nominal) => snap(apply.combine(nominal, x)),
-                    TargetKind::Unset => snap(x),
+                    TargetKind::Scalar(nominal) => json_fixed_point(apply.combine(nominal, x)),
+                    TargetKind::Unset => json_fixed_point(x),
                     TargetKind::Array(_) => x,
                 },
                 _ => x,
@@ -686,7 +689,7 @@ impl Dispersion {
     }
 }
 
-fn derr(field: &str, reason: impl Into<String>) -> CoreError {
+fn dispersion_error(field: &str, reason: impl Into<String>) -> CoreError {
     CoreError::InvalidDispersion {
         field: field.to_string(),
         reason: reason.into(),
@@ -698,14 +701,20 @@ fn check_dist(field: &str, doc: DistDoc) -> CoreResult<Dist> {
         if v.is_finite() {
             Ok(v)
         } else {
-            Err(derr(field, format!("{name} = {v} must be finite")))
+            Err(dispersion_error(
+                field,
+                format!("{name} = {v} must be finite"),
+            ))
         }
     };
     let std_ok = |name: &str, v: f64| -> CoreResult<f64> {
         if v.is_finite() && v >= 0.0 {
             Ok(v)
         } else {
-            Err(derr(field, format!("{name} = {v} must be finite and >= 0")))
+            Err(dispersion_error(
+                field,
+                format!("{name} = {v} must be finite and >= 0"),
+            ))
         }
     };
     Ok(match doc {
@@ -730,13 +739,13 @@ fn check_dist(field: &str, doc: DistDoc) -> CoreResult<Dist> {
                 None => f64::INFINITY,
             };
             if low >= high {
-                return Err(derr(
+                return Err(dispersion_error(
                     field,
                     format!("truncated_normal needs low < high, got low = {low}, high = {high}"),
                 ));
             }
             if std == 0.0 && !(low..=high).contains(&mean) {
-                return Err(derr(
+                return Err(dispersion_error(
                     field,
                     format!(
                         "truncated_normal with std = 0 needs low <= mean <= high, got mean = {mean}"
@@ -746,7 +755,7 @@ fn check_dist(field: &str, doc: DistDoc) -> CoreResult<Dist> {
             if std > 0.0 {
                 for (name, bound) in [("low", low), ("high", high)] {
                     if bound.is_finite() && ((bound - mean) / std).abs() > 1e6 {
-                        return Err(derr(
+                        return Err(dispersion_error(
                             field,
                             format!(
                                 "truncated_normal {name} = {bound} is more than 1e6 std from the \
@@ -766,7 +775,7 @@ fn check_dist(field: &str, doc: DistDoc) -> CoreResult<Dist> {
         DistDoc::Uniform { low, high } => {
             let (low, high) = (fin("low", low)?, fin("high", high)?);
             if low >= high {
-                return Err(derr(
+                return Err(dispersion_error(
                     field,
                     format!("uniform needs low < high, got low = {low}, high = {high}"),
                 ));
@@ -780,7 +789,7 @@ fn check_dist(field: &str, doc: DistDoc) -> CoreResult<Dist> {
         DistDoc::Triangular { low, mode, high } => {
             let (low, mode, high) = (fin("low", low)?, fin("mode", mode)?, fin("high", high)?);
             if !(low < high && low <= mode && mode <= high) {
-                return Err(derr(
+                return Err(dispersion_error(
                     field,
                     format!(
                         "triangular needs low <= mode <= high and low < high, got low = {low}, \
@@ -796,29 +805,32 @@ fn check_dist(field: &str, doc: DistDoc) -> CoreResult<Dist> {
             group,
         } => {
             if values.is_empty() {
-                return Err(derr(field, "samples needs at least one value"));
+                return Err(dispersion_error(field, "samples needs at least one value"));
             }
             let shape = numeric_shape(&values[0]).ok_or_else(|| {
-                derr(
+                dispersion_error(
                     field,
                     "samples values must be numbers or (rectangular) arrays of numbers",
                 )
             })?;
             for (i, v) in values.iter().enumerate() {
                 if numeric_shape(v).as_ref() != Some(&shape) {
-                    return Err(derr(
+                    return Err(dispersion_error(
                         field,
                         format!("samples value [{i}] does not have the shape of value [0]"),
                     ));
                 }
                 if !all_finite(v) {
-                    return Err(derr(field, format!("samples value [{i}] is not finite")));
+                    return Err(dispersion_error(
+                        field,
+                        format!("samples value [{i}] is not finite"),
+                    ));
                 }
             }
             let rows = if shape.is_empty() {
                 let mut out = Vec::with_capacity(values.len());
                 for v in &values {
-                    out.push(snap(v.as_f64().unwrap_or(f64::NAN)));
+                    out.push(json_fixed_point(v.as_f64().unwrap_or(f64::NAN)));
                 }
                 Rows::Scalar(out)
             } else {
@@ -861,7 +873,7 @@ impl Study {
         snap_all(&mut base);
 
         let doc: DispersionSetDoc = parse_json(dispersions_json).map_err(|(path, e)| {
-            derr(
+            dispersion_error(
                 path.as_deref().unwrap_or("dispersions"),
                 format!("not a valid dispersion set: {e}"),
             )
@@ -874,17 +886,25 @@ impl Study {
                 (Some(p), None) => vec![p],
                 (None, Some(ps)) if !ps.is_empty() => ps,
                 (Some(_), Some(_)) => {
-                    return Err(derr(
+                    return Err(dispersion_error(
                         &format!("dispersions[{k}]"),
                         "give one of `path` and `paths`, not both",
                     ))
                 }
-                _ => return Err(derr(&format!("dispersions[{k}]"), "needs a `path`")),
+                _ => {
+                    return Err(dispersion_error(
+                        &format!("dispersions[{k}]"),
+                        "needs a `path`",
+                    ))
+                }
             };
             let name = d.name.unwrap_or_else(|| paths.join("+"));
             let field = paths[0].clone();
             if name.is_empty() {
-                return Err(derr(&field, "the column name must not be empty"));
+                return Err(dispersion_error(
+                    &field,
+                    "the column name must not be empty",
+                ));
             }
             let dist = check_dist(&field, d.dist)?;
             let row_shape: Option<Vec<usize>> = match &dist {
@@ -897,20 +917,21 @@ impl Study {
             };
             let mut targets = Vec::with_capacity(paths.len());
             for path in &paths {
-                let (pointer, steps, value) = resolve(&base, path).map_err(|r| derr(path, r))?;
+                let (pointer, steps, value) =
+                    resolve(&base, path).map_err(|r| dispersion_error(path, r))?;
                 let kind = match value {
                     Value::Number(n) => TargetKind::Scalar(n.as_f64().unwrap_or(f64::NAN)),
                     Value::Null => TargetKind::Unset,
                     v @ Value::Array(_) => {
                         TargetKind::Array(numeric_shape(v).ok_or_else(|| {
-                            derr(
+                            dispersion_error(
                             path,
                             "the value there is an array that is not all numbers: not dispersible",
                         )
                         })?)
                     }
                     other => {
-                        return Err(derr(
+                        return Err(dispersion_error(
                             path,
                             format!(
                                 "the value there is a {}, not a number: not dispersible",
@@ -921,7 +942,7 @@ impl Study {
                 };
                 match (&kind, &row_shape) {
                     (TargetKind::Unset, _) if d.apply != Apply::Absolute => {
-                        return Err(derr(
+                        return Err(dispersion_error(
                             path,
                             format!(
                                 "the value is unset (null) in the base scenario: only \
@@ -931,14 +952,14 @@ impl Study {
                         ))
                     }
                     (TargetKind::Array(_), None) if d.apply == Apply::Absolute => {
-                        return Err(derr(
+                        return Err(dispersion_error(
                             path,
                             "the value is an array: apply = \"absolute\" needs samples rows \
                              of its shape (delta and scale act elementwise)",
                         ))
                     }
                     (TargetKind::Array(shape), Some(rs)) if !rs.is_empty() && rs != shape => {
-                        return Err(derr(
+                        return Err(dispersion_error(
                             path,
                             format!(
                                 "samples rows have shape {rs:?} but the value there has shape \
@@ -947,7 +968,7 @@ impl Study {
                         ))
                     }
                     (TargetKind::Scalar(_), Some(rs)) if !rs.is_empty() => {
-                        return Err(derr(
+                        return Err(dispersion_error(
                             path,
                             format!(
                                 "samples rows have shape {rs:?} but the value there is a number"
@@ -957,7 +978,7 @@ impl Study {
                     _ => {}
                 }
                 if let Some(prev) = seen_pointers.insert(pointer, path.clone()) {
-                    return Err(derr(
+                    return Err(dispersion_error(
                         path,
                         format!("dispersed twice (also by `{prev}`); combine them into one"),
                     ));
@@ -970,7 +991,10 @@ impl Study {
                 });
             }
             if dispersions.iter().any(|o| o.name == name) {
-                return Err(derr(&field, format!("duplicate column name {name:?}")));
+                return Err(dispersion_error(
+                    &field,
+                    format!("duplicate column name {name:?}"),
+                ));
             }
             let group = match &dist {
                 Dist::Samples {
@@ -981,7 +1005,7 @@ impl Study {
                     let next = groups.len();
                     let entry = groups.entry(g.clone()).or_insert((next, rows.len(), *pick));
                     if entry.1 != rows.len() || entry.2 != *pick {
-                        return Err(derr(
+                        return Err(dispersion_error(
                             &field,
                             format!(
                                 "samples group {g:?}: every member needs the same number of rows \
@@ -1033,7 +1057,7 @@ impl Study {
     pub fn check_indices(&self, start: u64, count: u64) -> CoreResult<()> {
         let end = start
             .checked_add(count)
-            .ok_or_else(|| derr("index", "start + count overflows"))?;
+            .ok_or_else(|| dispersion_error("index", "start + count overflows"))?;
         for d in &self.dispersions {
             if let Dist::Samples {
                 rows,
@@ -1042,7 +1066,7 @@ impl Study {
             } = &d.dist
             {
                 if end > rows.len() as u64 {
-                    return Err(derr(
+                    return Err(dispersion_error(
                         &d.paths[0],
                         format!(
                             "has {} sample values (pick = \"index\"), sample index {} needs at \
@@ -1135,7 +1159,7 @@ impl Study {
                 let new = match (*draw, &d.dist) {
                     (Draw::Value(x), _) => match t.kind {
                         TargetKind::Unset => {
-                            let v = snap(x);
+                            let v = json_fixed_point(x);
                             number(v).ok_or(v)
                         }
                         _ => combine_elementwise(&t.nominal, d.apply, x),
@@ -1216,7 +1240,7 @@ impl Study {
                 .find(|d| m.contains(&format!("`{}`", d.paths[0])))
                 .map(|d| d.paths[0].clone())
                 .unwrap_or_else(|| "dispersions".into());
-            derr(&field, m)
+            dispersion_error(&field, m)
         })?;
         Ok(doc)
     }
@@ -1414,7 +1438,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         for _ in 0..20_000 {
             let z: f64 = StandardNormal.sample(&mut rng);
-            let x = snap(0.95 + 0.01 * z);
+            let x = json_fixed_point(0.95 + 0.01 * z);
             let back: f64 = serde_json::from_str(&serde_json::to_string(&x).unwrap()).unwrap();
             assert_eq!(back.to_bits(), x.to_bits());
         }
@@ -1564,8 +1588,8 @@ mod tests {
         let cfg = sample.config.unwrap();
         let x = &sample.inputs;
         assert_eq!(cfg.release.mach, Some(x[0]));
-        assert_eq!(cfg.forebody.iyy_kgm2, snap(1150.0 * x[1]));
-        assert_eq!(cfg.forebody.izz_kgm2, snap(1150.0 * x[1]));
+        assert_eq!(cfg.forebody.iyy_kgm2, json_fixed_point(1150.0 * x[1]));
+        assert_eq!(cfg.forebody.izz_kgm2, json_fixed_point(1150.0 * x[1]));
         assert_eq!(cfg.stages[1].ct_scale, x[2]);
         assert!(x[2] >= 0.9);
         assert_eq!(cfg.events[1].trigger, {
@@ -1573,7 +1597,7 @@ mod tests {
         });
         assert_eq!(
             cfg.forebody.aero.ca[3][2],
-            snap(nominal.forebody.aero.ca[3][2] * x[5])
+            json_fixed_point(nominal.forebody.aero.ca[3][2] * x[5])
         );
         assert!([55.0, 60.0, 65.0].contains(&cfg.release.alt_m));
         // Untouched values stay nominal.

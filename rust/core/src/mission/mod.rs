@@ -327,7 +327,7 @@ struct Runner<'a, const N: usize, D: Dynamics<N>> {
     raised_on_kink: bool,
     /// The stepper right after the step that ended at `raised_t` (its dense output), when
     /// `raised != 0`.
-    snap: Option<Stepper<N>>,
+    raised_stepper: Option<Stepper<N>>,
     audit: EnergyAudit,
     clamps: ClampRecord,
 }
@@ -394,7 +394,7 @@ impl<'a, const N: usize, D: Dynamics<N>> Runner<'a, N, D> {
             return 0;
         }
         if self.raised != 0 && self.raised_t == t0 && stepper.has_dense() {
-            if let Some(snap) = self.snap.as_ref() {
+            if let Some(raised_stepper) = self.raised_stepper.as_ref() {
                 let (dynamics, mode) = (self.dynamics, self.mode);
                 let mut found = [(0u8, 0.0, 0.0); PeakLoad::ALL.len()];
                 for (k, q) in PeakLoad::ALL.into_iter().enumerate() {
@@ -407,14 +407,14 @@ impl<'a, const N: usize, D: Dynamics<N>> Runner<'a, N, D> {
                     }
                     let mut f = |t: f64| {
                         let y = if t < t0 {
-                            snap.dense(t)
+                            raised_stepper.dense(t)
                         } else {
                             stepper.dense(t)
                         };
                         n_rhs += 1;
                         q.of(&dynamics.derivative_with_loads(&mode, t, &y).1)
                     };
-                    let (ta, tol) = (snap.t_prev(), peak_tol_s(t0));
+                    let (ta, tol) = (raised_stepper.t_prev(), peak_tol_s(t0));
                     let (tm, vm) = if self.raised_on_kink {
                         // t0 is an inflation breakpoint, a corner of the loads in time (often
                         // the peak itself, where a search across it would crawl to t0 by
@@ -449,7 +449,7 @@ impl<'a, const N: usize, D: Dynamics<N>> Runner<'a, N, D> {
             self.raised_t = t1;
             self.raised_loads = *loads;
             self.raised_on_kink = self.next_inflation_kink(t0) == Some(t1);
-            self.snap = Some(stepper.clone());
+            self.raised_stepper = Some(stepper.clone());
         }
         n_rhs
     }
@@ -791,7 +791,7 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
         raised_t: f64::NAN,
         raised_loads: Loads::default(),
         raised_on_kink: false,
-        snap: None,
+        raised_stepper: None,
         audit: EnergyAudit::new(model.energy_tolerance, 0.0, || {
             dynamics.energy(&Mode::at_release(model), 0.0, &y0)
         }),

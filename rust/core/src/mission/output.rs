@@ -73,7 +73,7 @@ const fn ch(name: &'static str, unit: &'static str, get: fn(&Observation) -> f64
 }
 
 /// Degrees from radians, for the published angle channels.
-fn d(rad: f64) -> f64 {
+fn deg(rad: f64) -> f64 {
     rad.to_degrees()
 }
 
@@ -94,38 +94,38 @@ pub const CHANNELS: &[Channel] = &[
     ch("airspeed_mps", "m/s", |o| o.airspeed_mps),
     ch("flight_path_deg", "deg", |o| {
         let v = o.velocity_ned_mps;
-        d((-v[2]).atan2(v[0].hypot(v[1])))
+        deg((-v[2]).atan2(v[0].hypot(v[1])))
     }),
     ch("mach", "-", |o| o.mach),
     ch("q_pa", "Pa", |o| o.q_pa),
-    ch("alpha_deg", "deg", |o| d(o.alpha_rad)),
-    ch("beta_deg", "deg", |o| d(o.beta_rad)),
-    ch("alpha_total_deg", "deg", |o| d(o.alpha_total_rad)),
-    ch("theta_deg", "deg", |o| d(o.euler_rad[0])),
-    ch("psi_deg", "deg", |o| d(o.euler_rad[1])),
-    ch("phi_deg", "deg", |o| d(o.euler_rad[2])),
-    ch("p_dps", "deg/s", |o| d(o.rates_rps[0])),
-    ch("q_dps", "deg/s", |o| d(o.rates_rps[1])),
-    ch("r_dps", "deg/s", |o| d(o.rates_rps[2])),
+    ch("alpha_deg", "deg", |o| deg(o.alpha_rad)),
+    ch("beta_deg", "deg", |o| deg(o.beta_rad)),
+    ch("alpha_total_deg", "deg", |o| deg(o.alpha_total_rad)),
+    ch("theta_deg", "deg", |o| deg(o.euler_rad[0])),
+    ch("psi_deg", "deg", |o| deg(o.euler_rad[1])),
+    ch("phi_deg", "deg", |o| deg(o.euler_rad[2])),
+    ch("p_dps", "deg/s", |o| deg(o.rates_rps[0])),
+    ch("q_dps", "deg/s", |o| deg(o.rates_rps[1])),
+    ch("r_dps", "deg/s", |o| deg(o.rates_rps[2])),
     ch("axial_accel_mps2", "m/s^2", |o| o.axial_accel_mps2),
     ch("axial_g", "g", |o| o.axial_accel_mps2 / crate::mission::G0),
     ch("riser_force_n", "N", |o| o.riser_force_n),
     ch("riser_strain", "-", |o| o.riser_strain),
     ch("forebody_mass_kg", "kg", |o| o.forebody_mass_kg),
     ch("stage", "-", |o| o.stage),
-    ch("sigma_deg", "deg", |o| d(o.sigma_rad)),
-    ch("eta_deg", "deg", |o| d(o.eta_rad)),
-    ch("xi_deg", "deg", |o| d(o.xi_rad)),
-    ch("sigma_dot_dps", "deg/s", |o| d(o.sigma_dot_rps)),
-    ch("eta_dot_dps", "deg/s", |o| d(o.eta_dot_rps)),
-    ch("xi_dot_dps", "deg/s", |o| d(o.xi_dot_rps)),
-    ch("swing_deg", "deg", |o| d(o.swing_rad)),
+    ch("sigma_deg", "deg", |o| deg(o.sigma_rad)),
+    ch("eta_deg", "deg", |o| deg(o.eta_rad)),
+    ch("xi_deg", "deg", |o| deg(o.xi_rad)),
+    ch("sigma_dot_dps", "deg/s", |o| deg(o.sigma_dot_rps)),
+    ch("eta_dot_dps", "deg/s", |o| deg(o.eta_dot_rps)),
+    ch("xi_dot_dps", "deg/s", |o| deg(o.xi_dot_rps)),
+    ch("swing_deg", "deg", |o| deg(o.swing_rad)),
     ch("canopy_downrange_m", "m", |o| o.canopy_position_m[0]),
     ch("canopy_crossrange_m", "m", |o| o.canopy_position_m[1]),
     ch("canopy_alt_m", "m", |o| -o.canopy_position_m[2]),
     ch("canopy_mach", "-", |o| o.canopy_mach),
     ch("canopy_q_pa", "Pa", |o| o.canopy_q_pa),
-    ch("canopy_alpha_deg", "deg", |o| d(o.canopy_alpha_rad)),
+    ch("canopy_alpha_deg", "deg", |o| deg(o.canopy_alpha_rad)),
     ch("drag_area_m2", "m^2", |o| o.drag_area_m2),
     ch("inflation_fraction", "-", |o| o.inflation_fraction),
 ];
