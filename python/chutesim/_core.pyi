@@ -9,6 +9,7 @@ __all__ = [
     "MAX_OUTPUT_SAMPLES",
     "__version__",
     "atmosphere",
+    "cancel_batches",
     "channels",
     "json_schema",
     "run_batch",
@@ -48,6 +49,7 @@ def atmosphere(
     alt_m: list[float], temperature_offset_k: float = 0.0
 ) -> list[tuple[float, float, float, float]]: ...
 def json_schema(document: str) -> str: ...
+def cancel_batches() -> None: ...
 def run_batch(
     scenario_json: str,
     dispersions_json: str,

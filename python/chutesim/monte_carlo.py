@@ -1280,9 +1280,9 @@ class MonteCarlo:
                         finished(flying[0], flying[1].result())
                 except BaseException:
                     # An interrupt, a raising on_chunk or a failed write: the chunk in flight
-                    # cannot be stopped inside the core, so this waits for it (at most one
-                    # chunk's flight, ~0.4 s at the default size on 2 cores) and drops it
-                    # unwritten (a resume re-runs it).
+                    # is cancelled inside the core (its flights stop within one integrator
+                    # step), waited for and dropped unwritten (a resume re-runs it).
+                    _core.cancel_batches()
                     ahead.shutdown(wait=True, cancel_futures=True)
                     raise
             return ran

@@ -38,6 +38,9 @@ pub enum CoreError {
         reason: String,
         non_finite: bool,
     },
+    /// The run was asked to stop (`mc::batch::request_cancel`, Ctrl-C in Python).
+    #[error("cancelled")]
+    Cancelled,
 }
 
 pub type CoreResult<T> = Result<T, CoreError>;

@@ -1,7 +1,9 @@
 //! Monte Carlo batch bindings (registered by `register`): sampling and flight of a whole batch
 //! inside Rust on rayon threads with the GIL released; results as numpy columns.
 
-use chutesim_core::mc::batch::{output_names, run_batch as core_run_batch, BatchOptions};
+use chutesim_core::mc::batch::{
+    clear_cancel, output_names, request_cancel, run_batch as core_run_batch, BatchOptions,
+};
 use chutesim_core::mc::dispersion::Study;
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -33,14 +35,15 @@ fn run_batch<'py>(
     h_max: f64,
     h: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let result = errors::run_detached(py, || {
+    let work = || {
         let study = Study::new(scenario_json, dispersions_json)?;
         let opts = BatchOptions {
             method: method_from(method, rtol, atol, h_max, h)?,
             threads,
         };
         core_run_batch(&study, seed, start, count, &opts)
-    })?;
+    };
+    let result = run_interruptible(py, work)?;
     let d = PyDict::new(py);
     let index: Vec<i64> = (0..result.len() as u64)
         .map(|i| (start + i) as i64)
@@ -66,6 +69,46 @@ fn run_batch<'py>(
     }
     d.set_item("outputs", outputs)?;
     Ok(d)
+}
+
+/// Runs a batch on a thread of its own with the GIL released, while this (the calling) thread
+/// looks for signals every 50 ms: on Ctrl-C the batch is cancelled, every flight in progress
+/// stops within one integrator step, and the KeyboardInterrupt is raised here. Panics are
+/// caught as in `errors::run_detached`.
+fn run_interruptible<T: Send>(
+    py: Python<'_>,
+    work: impl FnOnce() -> Result<T, chutesim_core::CoreError> + Send,
+) -> PyResult<T> {
+    clear_cancel();
+    std::thread::scope(|scope| {
+        let handle = scope.spawn(|| errors::catch_panic(work));
+        let mut interrupt = None;
+        while !handle.is_finished() {
+            py.detach(|| std::thread::sleep(std::time::Duration::from_millis(50)));
+            if interrupt.is_none() {
+                if let Err(e) = py.check_signals() {
+                    request_cancel();
+                    interrupt = Some(e);
+                }
+            }
+        }
+        let out = handle
+            .join()
+            .unwrap_or_else(|_| Err(errors::Failure::Panic("batch thread".into())));
+        clear_cancel();
+        match interrupt {
+            Some(e) => Err(e),
+            None => out.map_err(|e| errors::into_py_err(py, e)),
+        }
+    })
+}
+
+/// Cancels every batch running in this process (from any thread): their flights stop within
+/// one integrator step and each `run_batch` call raises KeyboardInterrupt. For a caller whose
+/// batch runs on another thread (where Python delivers no signal).
+#[pyfunction]
+fn cancel_batches() {
+    request_cancel();
 }
 
 /// The dispersed scenario of sample `index` as JSON text of the core schema (fly it to get
@@ -121,6 +164,7 @@ fn validate_dispersions(
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(cancel_batches, m)?)?;
     m.add_function(wrap_pyfunction!(sample_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(sample_inputs, m)?)?;
     m.add_function(wrap_pyfunction!(validate_dispersions, m)?)?;

@@ -10,6 +10,7 @@
 
 use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 
 use nalgebra::SVector;
@@ -24,6 +25,25 @@ use crate::mission::output::{STAGE_FIELDS, SUMMARY_FIELDS};
 use crate::mission::run::fly_model;
 use crate::mission::{OutputMode, SimOptions, Status};
 use crate::model::Model;
+
+/// Asks every running batch to stop: each flight in progress ends within one integrator step
+/// (`SimOptions::watch_cancel`), no new sample starts, and the batches return
+/// `CoreError::Cancelled`. Process-wide, so that an interrupt stops them all.
+static CANCEL: AtomicBool = AtomicBool::new(false);
+
+pub fn request_cancel() {
+    CANCEL.store(true, Ordering::Relaxed);
+}
+
+/// Clears a cancel request (before a new batch starts).
+pub fn clear_cancel() {
+    CANCEL.store(false, Ordering::Relaxed);
+}
+
+#[inline]
+pub fn cancel_requested() -> bool {
+    CANCEL.load(Ordering::Relaxed)
+}
 
 /// Output column names for a scenario with these stages.
 pub fn output_names(stage_names: &[String]) -> Vec<String> {
@@ -104,6 +124,10 @@ pub fn run_sample(
     opts: &SimOptions,
 ) -> SampleRow {
     let n_out = SUMMARY_FIELDS.len() + STAGE_FIELDS.len() * study.stage_names().len();
+    if cancel_requested() {
+        // The batch is being cancelled: its rows are dropped, so start nothing new.
+        return failed(Status::InvalidInput, "cancelled".into(), Vec::new(), 0);
+    }
     let sample = study.sample_in_place(work, seed, index);
     let inputs = sample.inputs;
     let cfg = match sample.config {
@@ -199,7 +223,8 @@ pub fn run_batch(
             return Err(CoreError::value("threads", t, "must be >= 1"));
         }
     }
-    let sim = SimOptions::new(opts.method, OutputMode::None);
+    let mut sim = SimOptions::new(opts.method, OutputMode::None);
+    sim.watch_cancel = true;
     let fly = || -> Vec<SampleRow> {
         (0..n)
             .into_par_iter()
@@ -214,6 +239,9 @@ pub fn run_batch(
         None => fly(),
         Some(t) => pool(t)?.install(fly),
     };
+    if cancel_requested() {
+        return Err(CoreError::Cancelled);
+    }
 
     let input_names = study.input_names();
     let output_names = output_names(study.stage_names());

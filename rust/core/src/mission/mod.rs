@@ -51,6 +51,9 @@ pub struct SimOptions {
     /// hump inside the first or last step of a stretch, above both its ends, is not
     /// searched). Cost: the RHS evaluations in [`Summary::n_rhs_peaks`].
     pub refine_peaks: bool,
+    /// Stop with `CoreError::Cancelled` at the next step once `mc::batch::request_cancel` is
+    /// called (batches set it; single flights do not watch).
+    pub watch_cancel: bool,
 }
 
 impl SimOptions {
@@ -60,6 +63,7 @@ impl SimOptions {
             output,
             max_steps: 2_000_000,
             refine_peaks: true,
+            watch_cancel: false,
         }
     }
 }
@@ -814,6 +818,9 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
         let mut ev = dynamics.event_values(&run.mode, &y);
         run.crossing_values(&ev, &mut crossings);
         loop {
+            if opts.watch_cancel && crate::mc::batch::cancel_requested() {
+                return Err(CoreError::Cancelled);
+            }
             let max_steps = model.max_steps.min(opts.max_steps);
             if run.summary.n_steps >= max_steps {
                 break 'flight (

@@ -1,0 +1,93 @@
+"""Ctrl-C stops a Monte Carlo batch within a sample: the core's batch runs on a thread of its
+own while the calling thread watches for signals; on SIGINT every flight in progress stops at
+its next integrator step and KeyboardInterrupt is raised in Python."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+# A batch of 10^6 samples in one call: minutes of work on this machine, so a prompt return
+# after SIGINT can only come from the cancel.
+_SCRIPT = textwrap.dedent(
+    """
+    import sys
+    import chutesim
+    from chutesim import _core
+    from chutesim.dispersions import Dispersions
+    s = Dispersions.default().prepare(chutesim.Scenario.default())
+    print("start", flush=True)
+    try:
+        _core.run_batch(s.to_json(), Dispersions.default().to_json(), 1, 0, 1_000_000, threads=2)
+    except KeyboardInterrupt:
+        print("interrupted", flush=True)
+        sys.exit(7)
+    print("finished", flush=True)
+    """
+)
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+def test_sigint_cancels_a_running_batch() -> None:
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _SCRIPT], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    assert proc.stdout is not None
+    try:
+        assert proc.stdout.readline().strip() == "start"
+        # Let it get going inside the core, then interrupt.
+        try:
+            proc.wait(timeout=2.0)
+        except subprocess.TimeoutExpired:
+            pass
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 7, (out, err)
+    assert "interrupted" in out and "finished" not in out
+
+
+def test_a_batch_after_a_cancel_runs_normally() -> None:
+    """The cancel request is cleared: the next batch in the same process completes."""
+    import chutesim
+    from chutesim import _core
+
+    s = chutesim.Scenario.default()
+    raw = _core.run_batch(s.to_json(), '{"dispersions": []}', 1, 0, 3, threads=2)
+    assert list(raw["status"]) == [0, 0, 0]
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+def test_cli_interrupt_stops_the_chunk_in_flight(tmp_path) -> None:
+    """chutesim mc flies the next chunk on a helper thread, where Python delivers no signal:
+    the main thread cancels it in the core (a chunk of 5*10^5 samples would take minutes)."""
+    proc = subprocess.Popen(
+        [
+            *(sys.executable, "-m", "chutesim", "mc", "-n", "1000000"),
+            *("--chunk-size", "500000", "--threads", "2", "--out", str(tmp_path / "run")),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        try:
+            proc.wait(timeout=4.0)
+        except subprocess.TimeoutExpired:
+            pass
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130, err
+    assert "interrupted" in err
+    assert not list((tmp_path / "run").glob("chunk-*"))  # the chunk in flight is dropped
