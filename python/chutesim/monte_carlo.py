@@ -50,7 +50,8 @@ meanwhile). Results hold columns, never per-sample Python objects, and are read 
 by column (:func:`load_results`).
 
 Columns, one row per sample: ``index``, ``status`` (code; names in ``STATUS_NAMES``),
-``message`` ("" when it reached the ground), ``n_steps``, every dispersed input (named by its
+``message`` ("" when it reached the ground), ``n_steps``, ``warning_flags`` (bits of
+``WARNING_CODES``, counted by ``statistics()["warnings"]``), every dispersed input (named by its
 path), and the outputs: impact point ``impact_downrange_m`` / ``impact_crossrange_m``, time,
 speed, path angle, attitude θ ψ φ and total angle of attack at impact, apex altitude and time,
 peak axial g and dynamic pressure, end time, and per stage ``<stage>.line_stretch_time_s``,
