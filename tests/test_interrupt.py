@@ -31,25 +31,30 @@ _SCRIPT = textwrap.dedent(
 )
 
 
+def _interrupt(proc: subprocess.Popen, after_s: float) -> tuple[str, str]:
+    """Sends SIGINT to ``proc`` after ``after_s`` s (or when it has ended) and returns its
+    output; a process that outlives the interrupt by 60 s is killed (and fails the test)."""
+    try:
+        try:
+            proc.wait(timeout=after_s)
+        except subprocess.TimeoutExpired:
+            pass
+        proc.send_signal(signal.SIGINT)
+        return proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 def test_sigint_cancels_a_running_batch() -> None:
     proc = subprocess.Popen(
         [sys.executable, "-c", _SCRIPT], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
     assert proc.stdout is not None
-    try:
-        assert proc.stdout.readline().strip() == "start"
-        # Let it get going inside the core, then interrupt.
-        try:
-            proc.wait(timeout=2.0)
-        except subprocess.TimeoutExpired:
-            pass
-        proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
+    assert proc.stdout.readline().strip() == "start"
+    out, err = _interrupt(proc, 2.0)  # let it get going inside the core first
     assert proc.returncode == 7, (out, err)
     assert "interrupted" in out and "finished" not in out
 
@@ -77,17 +82,7 @@ def test_cli_interrupt_stops_the_chunk_in_flight(tmp_path) -> None:
         stderr=subprocess.PIPE,
         text=True,
     )
-    try:
-        try:
-            proc.wait(timeout=4.0)
-        except subprocess.TimeoutExpired:
-            pass
-        proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
+    _, err = _interrupt(proc, 4.0)
     assert proc.returncode == 130, err
     assert "interrupted" in err
     assert not list((tmp_path / "run").glob("chunk-*"))  # the chunk in flight is dropped
