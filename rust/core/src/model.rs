@@ -260,9 +260,9 @@ pub struct Model {
     pub max_canopy_alpha_cos: f64,
     /// Step budget (`step_limit`).
     pub max_steps: u64,
-    /// The energy audit's tolerance (`audit::EnergyAudit`; 0: off).
+    /// The energy audit's tolerance (`mission::audit::EnergyAudit`; 0: off).
     pub energy_tolerance: f64,
-    /// Warnings about the scenario itself (`audit::scenario_warnings`).
+    /// Warnings about the scenario itself (`mission::audit::scenario_warnings`).
     pub warnings: Vec<crate::mission::audit::Warning>,
 }
 

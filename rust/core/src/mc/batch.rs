@@ -74,7 +74,7 @@ pub struct BatchResult {
     /// Empty for a sample that reached the ground.
     pub message: Vec<String>,
     pub n_steps: Vec<u64>,
-    /// Each sample's warning flag bits (`audit::WarningCode::bit`).
+    /// Each sample's warning flag bits (`mission::audit::WarningCode::bit`).
     pub warning_flags: Vec<u32>,
     pub input_names: Vec<String>,
     /// `inputs[k][i]`: dispersion k of sample start + i.
