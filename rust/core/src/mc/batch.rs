@@ -125,8 +125,10 @@ pub fn run_sample(
 ) -> SampleRow {
     let n_out = SUMMARY_FIELDS.len() + STAGE_FIELDS.len() * study.stage_names().len();
     if cancel_requested() {
-        // The batch is being cancelled: its rows are dropped, so start nothing new.
-        return failed(Status::InvalidInput, "cancelled".into(), Vec::new(), 0);
+        // The batch is being cancelled: start nothing new. The row keeps the batch's shape
+        // (NaN inputs and outputs), so a batch that still returned rows would stay aligned.
+        let inputs = vec![f64::NAN; study.input_names().len()];
+        return failed(Status::InvalidInput, "cancelled".into(), inputs, n_out);
     }
     let sample = study.sample_in_place(work, seed, index);
     let inputs = sample.inputs;
