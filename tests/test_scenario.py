@@ -13,7 +13,17 @@ from typing import Any
 import numpy as np
 import pytest
 
-from chutesim._schema import REQUIRED, Node
+from chutesim._schema import (
+    REQUIRED,
+    FloatT,
+    IntT,
+    Node,
+    StrT,
+    Tagged,
+    core_document,
+    core_schema,
+    typed_field,
+)
 from chutesim.errors import (
     ChutesimError,
     DispersionError,
@@ -27,8 +37,6 @@ from chutesim.scenario import (
     End,
     Environment,
     Event,
-    Forebody,
-    ForebodyAero,
     Gravity,
     Inflation,
     NormalForce,
@@ -37,150 +45,19 @@ from chutesim.scenario import (
     Riser,
     RollControl,
     Scenario,
-    Stage,
     Trigger,
     Wind,
+    WindPerturbation,
 )
 from chutesim.tables_io import format_csv, parse_csv
 
 ROOT = Path(__file__).resolve().parents[1]
-CONFIG_RS = ROOT / "rust" / "core" / "src" / "config.rs"
 DATA = ROOT / "python" / "chutesim" / "data" / "notional_laydown"
 
 
 @pytest.fixture(scope="module")
 def default() -> Scenario:
     return Scenario.default()
-
-
-# ---------------------------------------------------------------------------------------------
-# A crude parser of config.rs, so that these tests fail when the schemas drift apart.
-
-
-def _snake(name: str) -> str:
-    return re.sub(r"(?<!^)(?=[A-Z])", "_", name).lower()
-
-
-def _parse_fields(body: str) -> dict[str, tuple[str, str | None]]:
-    """Field name -> (Rust type, serde default: None = required, "" = Default, else fn name)."""
-    out: dict[str, tuple[str, str | None]] = {}
-    pending: str | None = None
-    for raw in body.splitlines():
-        line = raw.strip()
-        m = re.match(r'#\[serde\(default(?:\s*=\s*"(\w+)")?\)\]', line)
-        if m:
-            pending = m.group(1) or ""
-            continue
-        m = re.match(r"(?:pub )?(\w+)\s*:\s*([\w<>]+(?:<[\w<>]+>)?)", line)
-        if m and not line.startswith("//"):
-            out[m.group(1)] = (m.group(2), pending)
-            pending = None
-    return out
-
-
-def _parse_config_rs() -> dict[str, Any]:
-    text = CONFIG_RS.read_text(encoding="utf-8")
-    text = re.sub(r"^\s*///.*$", "", text, flags=re.M)
-    structs = {
-        m.group(1): _parse_fields(m.group(2))
-        for m in re.finditer(r"pub struct (\w+)\s*\{(.*?)\n\}", text, re.S)
-    }
-    tagged: dict[str, dict[str, dict[str, tuple[str, str | None]]]] = {}
-    units: dict[str, list[str]] = {}
-    for m in re.finditer(r"#\[serde\(([^\]]*)\)\]\s*pub enum (\w+)\s*\{(.*?)\n\}", text, re.S):
-        attrs, name, body = m.group(1), m.group(2), m.group(3)
-        variants = re.findall(r"(?:#\[[^\]]*\]\s*)*([A-Z]\w*)\s*(?:\{([^{}]*)\})?\s*,?", body)
-        if 'tag = "kind"' in attrs:
-            tagged[name] = {
-                _snake(v): _parse_fields(inner.replace(",", ",\n")) for v, inner in variants
-            }
-    for m in re.finditer(r"pub enum (\w+)\s*\{(.*?)\n\}", text, re.S):
-        name, body = m.group(1), m.group(2)
-        if name in tagged:
-            continue
-        values = []
-        for vm in re.finditer(r"((?:#\[[^\]]*\]\s*)*)([A-Z]\w*)\s*,", body):
-            rename = re.search(r'rename = "([^"]+)"', vm.group(1))
-            values.append(rename.group(1) if rename else _snake(vm.group(2)))
-        units[name] = values
-    fns = {}
-    for m in re.finditer(r"fn (\w+)\(\) -> (\w+) \{\s*(.*?)\s*\}", text, re.S):
-        fname, rtype, body = m.groups()
-        if rtype == "f64":
-            fns[fname] = float(body.replace("_", ""))
-        elif rtype == "u64":
-            fns[fname] = int(body.replace("_", ""))
-        elif rtype == "String":
-            sm = re.fullmatch(r'"(.*)"\.to_string\(\)', body)
-            if sm:
-                fns[fname] = sm.group(1)
-    return {"structs": structs, "tagged": tagged, "units": units, "fns": fns}
-
-
-RUST = _parse_config_rs()
-
-STRUCT_CLASSES: dict[str, type[Node]] = {
-    "ScenarioConfig": Scenario,
-    "EnvironmentConfig": Environment,
-    "WindConfig": Wind,
-    "ForebodyAeroConfig": ForebodyAero,
-    "ForebodyConfig": Forebody,
-    "ReefStageConfig": ReefStage,
-    "RiserConfig": Riser,
-    "StageConfig": Stage,
-    "RollControlConfig": RollControl,
-    "ReleaseConfig": Release,
-    "EventConfig": Event,
-    "EndConfig": End,
-}
-TAGGED_CLASSES: dict[str, Any] = {
-    "GravityConfig": Gravity,
-    "CanopyNormalForceConfig": NormalForce,
-    "InflationConfig": Inflation,
-    "TriggerConfig": Trigger,
-    "ActionConfig": Action,
-}
-
-
-def _check_against_rust(value: Any, rtype: str, path: str) -> None:
-    """Asserts that ``value`` (from to_core_dict) is exactly what serde expects for ``rtype``."""
-    m = re.fullmatch(r"Option<(.+)>", rtype)
-    if m:
-        if value is not None:
-            _check_against_rust(value, m.group(1), path)
-        return
-    m = re.fullmatch(r"Vec<(.+)>", rtype)
-    if m:
-        assert isinstance(value, list), path
-        for i, item in enumerate(value):
-            _check_against_rust(item, m.group(1), f"{path}[{i}]")
-        return
-    if rtype == "f64":
-        assert isinstance(value, float) and not isinstance(value, bool), (path, value)
-    elif rtype == "String":
-        assert isinstance(value, str), path
-    elif rtype == "u64":
-        assert isinstance(value, int) and not isinstance(value, bool) and value >= 0, path
-    elif rtype == "bool":
-        assert isinstance(value, bool), path
-    elif rtype in RUST["structs"]:
-        fields = RUST["structs"][rtype]
-        assert isinstance(value, dict), path
-        assert set(value) == set(fields), (path, set(value) ^ set(fields))
-        for key, item in value.items():
-            _check_against_rust(item, fields[key][0], f"{path}.{key}")
-    elif rtype in RUST["tagged"]:
-        variants = RUST["tagged"][rtype]
-        assert isinstance(value, dict) and value.get("kind") in variants, (path, value)
-        fields = variants[value["kind"]]
-        assert set(value) == {"kind", *fields}, (path, set(value) ^ {"kind", *fields})
-        for key, item in value.items():
-            if key != "kind":
-                _check_against_rust(item, fields[key][0], f"{path}.{key}")
-    elif rtype in RUST["units"]:
-        assert value in RUST["units"][rtype], (path, value)
-    else:  # pragma: no cover - a new Rust type this test does not know
-        raise AssertionError(f"unknown Rust type {rtype} at {path}")
 
 
 def _full_featured() -> Scenario:
@@ -287,66 +164,84 @@ def test_integration_error() -> None:
 
 
 # ---------------------------------------------------------------------------------------------
-# The schema against config.rs
+# The typed classes against the core's schema (the core owns the document)
 
 
-def test_core_dict_keys_match_config_rs(default: Scenario) -> None:
-    _check_against_rust(default.to_core_dict(), "ScenarioConfig", "")
-    _check_against_rust(_full_featured().to_core_dict(), "ScenarioConfig", "")
+def test_full_featured_scenario_is_a_core_document() -> None:
+    jsonschema = pytest.importorskip("jsonschema")
+    jsonschema.validate(_full_featured().to_core_dict(), core_schema())
 
 
-@pytest.mark.parametrize("rust_name", sorted(STRUCT_CLASSES))
-def test_struct_fields_and_defaults_match_config_rs(rust_name: str) -> None:
-    cls = STRUCT_CLASSES[rust_name]
-    rust_fields = RUST["structs"][rust_name]
-    py_fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
-    assert list(py_fields) == list(rust_fields)
-    for name, (rtype, default) in rust_fields.items():
-        f = py_fields[name]
-        py_default = (
-            f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
-        )
-        if default is None:
-            assert py_default is REQUIRED, name
-        elif default:
-            assert py_default == RUST["fns"][default], name
-        elif rtype == "f64":
-            assert py_default == 0.0 and isinstance(py_default, float), name
-        elif rtype == "bool":
-            assert py_default is False, name
-        elif rtype.startswith("Option<"):
-            assert py_default is None, name
-        elif rtype.startswith("Vec<"):
-            assert py_default == (), name
-        elif rtype == "ModelKind":
-            assert py_default == "9dof"
-        elif rtype == "ImpactPoint":
-            assert py_default == "cm"
-        elif rtype == "GravityConfig":
-            assert py_default == Gravity.constant(RUST["fns"]["default_g0"])
-        else:
-            # A struct with an impl Default built from the same serde defaults.
-            assert py_default == f.default_factory(), name  # type: ignore[misc]
+def _schema_default(*path: str) -> Any:
+    node: Any = core_schema()
+    for i, key in enumerate(path):
+        if i > 0:
+            ref = node["$ref"].rsplit("/", 1)[-1]
+            node = core_schema()["$defs"][ref]
+        node = node["properties"][key]
+    return node["default"]
 
 
-@pytest.mark.parametrize("rust_name", sorted(TAGGED_CLASSES))
-def test_tagged_variants_match_config_rs(rust_name: str) -> None:
-    cls = TAGGED_CLASSES[rust_name]
-    variants = RUST["tagged"][rust_name]
-    assert list(cls._KINDS) == list(variants)
-    for kind, fields in variants.items():
-        assert list(cls._KINDS[kind]) == list(fields), kind
-        for name, (_, default) in fields.items():
-            expected = REQUIRED if default is None else RUST["fns"][default]
-            assert cls._KINDS[kind][name] == expected or cls._KINDS[kind][name] is expected
+@pytest.mark.parametrize(
+    ("cls", "path"),
+    [
+        (Environment, ("environment",)),
+        (Gravity, ("environment", "gravity")),
+        (WindPerturbation, ("environment", "wind_perturbation")),
+        (RollControl, ("roll_control",)),
+        (End, ("end",)),
+    ],
+)
+def test_node_defaults_are_the_core_schema_defaults(cls: Any, path: tuple[str, ...]) -> None:
+    assert cls().to_dict() == _schema_default(*path)
 
 
-def test_unit_enums_match_config_rs() -> None:
-    assert RUST["units"]["ModelKind"] == ["9dof", "12dof"]
-    model_choices = dataclasses.fields(Scenario)[1].metadata["type"].choices
-    assert list(model_choices) == RUST["units"]["ModelKind"]
-    impact = [f for f in dataclasses.fields(End) if f.name == "impact_point"][0]
-    assert list(impact.metadata["type"].choices) == RUST["units"]["ImpactPoint"]
+def test_tagged_kinds_come_from_the_core_schema() -> None:
+    assert list(Gravity._KINDS) == ["constant", "inverse_square"]
+    assert Gravity.constant().g_mps2 == 9.80665
+    assert Gravity.inverse_square().to_dict() == {
+        "kind": "inverse_square",
+        "mu_m3_s2": 3.986004418e14,
+        "radius_m": 6371007.1809,
+    }
+    assert list(Trigger._KINDS["after_event"]) == ["event", "dt_s"]
+    assert all(v is REQUIRED for v in NormalForce._KINDS["lifting"].values())
+
+
+def test_a_class_that_is_not_the_cores_is_refused_at_import() -> None:
+    with pytest.raises(TypeError, match=r"missing \['t_max_s'\]"):
+
+        @dataclasses.dataclass(frozen=True, eq=False)
+        @core_document("EndConfig")
+        class NoTimeLimit(Node):
+            impact_point: str = typed_field(StrT())
+            max_canopy_swing_deg: float = typed_field(FloatT())
+            max_canopy_alpha_deg: float = typed_field(FloatT())
+            max_steps: int = typed_field(IntT())
+            energy_tolerance: float = typed_field(FloatT())
+
+    with pytest.raises(TypeError, match=r"not the core's \['colour'\]"):
+
+        @dataclasses.dataclass(frozen=True, eq=False)
+        @core_document("RiserConfig")
+        class ColouredRiser(Node):
+            ea_n: float = typed_field(FloatT())
+            damping_ratio: float = typed_field(FloatT())
+            colour: str = typed_field(StrT(), "red")
+
+    with pytest.raises(TypeError, match=r"fields \['stage'\] are not the core's"):
+
+        @dataclasses.dataclass(frozen=True, eq=False)
+        @core_document("TriggerConfig")
+        class StagedTrigger(Tagged):
+            kind: str = typed_field(StrT())
+            t_s: float | None = typed_field(FloatT(optional=True), None)
+            event: str | None = typed_field(StrT(optional=True), None)
+            dt_s: float | None = typed_field(FloatT(optional=True), None)
+            alt_m: float | None = typed_field(FloatT(optional=True), None)
+            q_pa: float | None = typed_field(FloatT(optional=True), None)
+            speed_mps: float | None = typed_field(FloatT(optional=True), None)
+            stage: str | None = typed_field(StrT(optional=True), None)
 
 
 def test_minimal_dict_takes_the_core_defaults(default: Scenario) -> None:
@@ -462,64 +357,159 @@ def test_write_default(tmp_path: Path, default: Scenario) -> None:
 NAN, INF = float("nan"), float("inf")
 
 BAD_VALUES = [
-    ("forebody.structure_mass_kg", -1.0, ScenarioError, r"`forebody\.structure_mass_kg`: -1\.0"),
+    (
+        "forebody.structure_mass_kg",
+        -1.0,
+        ScenarioError,
+        r"`forebody\.structure_mass_kg`: -1\.0 \(must be finite and > 0\)",
+    ),
     ("forebody.ixx_kgm2", NAN, ScenarioError, r"`forebody\.ixx_kgm2`: nan"),
     ("forebody.ref_area_m2", INF, ScenarioError, r"`forebody\.ref_area_m2`: inf"),
-    ("forebody.length_m", 0.0, ScenarioError, r"`forebody\.length_m`: 0\.0"),
-    ("forebody.cm_to_base_m", 4.0, ScenarioError, r"`forebody\.cm_to_base_m`: 4\.0.*shorter"),
-    ("forebody.ixx_kgm2", 3000.0, ScenarioError, r"`forebody\.ixx_kgm2`: 3000\.0.*triangle"),
-    ("stages[1].riser_length_m", 0.0, ScenarioError, r"`stages\[1\]\.riser_length_m`: 0\.0"),
-    ("stages[0].riser_length_m", -6.0, ScenarioError, r"`stages\[0\]\.riser_length_m`: -6\.0"),
-    ("stages.descent.mass_kg", -38.0, ScenarioError, r"`stages\[1\]\.mass_kg`: -38\.0"),
+    ("forebody.length_m", 0.0, ScenarioError, r"`forebody\.length_m`: 0\.0 "),
+    ("forebody.cm_to_base_m", 4.0, ScenarioError, r"`forebody\.cm_to_base_m`: 4\.0 .*shorter"),
+    ("forebody.ixx_kgm2", 3000.0, ScenarioError, r"`forebody\.ixx_kgm2`: 3000\.0 .*triangle"),
+    ("stages[1].riser_length_m", 0.0, ScenarioError, r"`stages\[1\]\.riser_length_m`: 0\.0 "),
+    ("stages[0].riser_length_m", -6.0, ScenarioError, r"`stages\[0\]\.riser_length_m`: -6\.0 "),
+    ("stages.descent.mass_kg", -38.0, ScenarioError, r"`stages\[1\]\.mass_kg`: -38\.0 "),
     ("stages[0].roll_inertia_kgm2", -4.0, ScenarioError, r"`stages\[0\]\.roll_inertia_kgm2`"),
     ("stages[0].diameter_m", NAN, ScenarioError, r"`stages\[0\]\.diameter_m`: nan"),
-    ("stages[1].ref_area_m2", -1.0, ScenarioError, r"`stages\[1\]\.ref_area_m2`: -1\.0"),
+    ("stages[1].ref_area_m2", -1.0, ScenarioError, r"`stages\[1\]\.ref_area_m2`: -1\.0 "),
     ("stages[1].ct_scale", -0.1, ScenarioError, r"`stages\[1\]\.ct_scale`: -0\.1"),
     ("stages[1].added_mass_coeff", INF, ScenarioError, r"`stages\[1\]\.added_mass_coeff`"),
-    ("stages[1].riser.ea_n", 0.0, ScenarioError, r"`stages\[1\]\.riser\.ea_n`: 0\.0"),
+    ("stages[1].riser.ea_n", 0.0, ScenarioError, r"`stages\[1\]\.riser\.ea_n`: 0\.0 "),
     ("stages[1].transverse_inertia_kgm2", -1.0, ScenarioError, r"transverse_inertia_kgm2`: -1"),
-    ("stages[0].normal_force.trim_alpha_deg", 95.0, ScenarioError, r"trim_alpha_deg`: 95\.0"),
-    ("stages[0].inflation.fill_constant", 0.0, ScenarioError, r"inflation\.fill_constant`: 0\.0"),
+    (
+        "stages[0].normal_force.trim_alpha_deg",
+        95.0,
+        ScenarioError,
+        r"trim_alpha_deg`: 95\.0 \(must be within \[-80, 80\] deg\)",
+    ),
+    ("stages[0].inflation.fill_constant", 0.0, ScenarioError, r"inflation\.fill_constant`: 0\.0 "),
     ("stages[0].mass_kg", "heavy", ScenarioError, r"`stages\[0\]\.mass_kg`: 'heavy'.*number"),
     ("stages[0].mass_kg", True, ScenarioError, r"`stages\[0\]\.mass_kg`: True.*number"),
-    ("stages[0].name", "main.chute", ScenarioError, r"`stages\[0\]\.name`: 'main\.chute'"),
+    (
+        "stages[0].name",
+        "main.chute",
+        ScenarioError,
+        r"`stages\[0\]\.name`: \"main\.chute\".*non-empty without '\.'",
+    ),
     ("environment.gravity.g_mps2", -9.8, ScenarioError, r"`environment\.gravity\.g_mps2`: -9\.8"),
     ("environment.gravity.kind", "moon", ScenarioError, r"`environment\.gravity\.kind`: 'moon'"),
     ("environment.temperature_offset_k", NAN, ScenarioError, r"temperature_offset_k`: nan"),
-    ("model", "6dof", ScenarioError, r"`model`: '6dof'"),
-    ("end.impact_point", "tail", ScenarioError, r"`end\.impact_point`: 'tail'"),
-    ("end.max_canopy_swing_deg", 90.0, ScenarioError, r"`end\.max_canopy_swing_deg`: 90\.0"),
-    ("end.t_max_s", 0.0, ScenarioError, r"`end\.t_max_s`: 0\.0"),
-    ("roll_control.kp_nm_per_rad", -1.0, ScenarioError, r"`roll_control\.kp_nm_per_rad`: -1\.0"),
+    ("model", "6dof", ScenarioError, r"`model`: unknown value; expected one of: '9dof', '12dof'"),
+    (
+        "end.impact_point",
+        "tail",
+        ScenarioError,
+        r"`end\.impact_point`: unknown value; expected one of: 'cm', 'nose'",
+    ),
+    (
+        "end.max_canopy_swing_deg",
+        90.0,
+        ScenarioError,
+        r"`end\.max_canopy_swing_deg`: 90\.0 \(must be within \[1, 89\.9\]",
+    ),
+    ("end.t_max_s", 0.0, ScenarioError, r"`end\.t_max_s`: 0\.0 "),
+    ("roll_control.kp_nm_per_rad", -1.0, ScenarioError, r"`roll_control\.kp_nm_per_rad`: -1\.0 "),
     ("roll_control.active_at_release", 1, ScenarioError, r"active_at_release`: 1"),
-    ("release.alt_m", -5.0, ScenarioError, r"`release\.alt_m`: -5\.0"),
+    ("release.alt_m", -5.0, ScenarioError, r"`release\.alt_m`: -5\.0 \(must be above the ground"),
     ("release.mach", -0.5, ScenarioError, r"`release\.mach`: -0\.5"),
-    ("release.flight_path_deg", 95.0, ScenarioError, r"`release\.flight_path_deg`: 95\.0"),
-    ("release.speed_mps", 300.0, ScenarioError, r"`release\.mach`.*speed_mps.*got both"),
-    ("release.mach", None, ScenarioError, r"`release\.mach`.*speed_mps.*got neither"),
+    ("release.flight_path_deg", 95.0, ScenarioError, r"`release\.flight_path_deg`: 95\.0 "),
+    (
+        "release.speed_mps",
+        300.0,
+        ScenarioError,
+        r"`release\.mach`: 0\.95 \(give exactly one of release\.mach and release\.speed_mps",
+    ),
+    (
+        "release.mach",
+        None,
+        ScenarioError,
+        r"`release\.mach`: none \(give exactly one of release\.mach and release\.speed_mps",
+    ),
     # tables
-    ("forebody.aero.mach[4]", 0.8, TableError, r"`forebody\.aero\.mach`: 0\.8.*index 4"),
-    ("forebody.aero.alpha_deg[1]", 0.0, TableError, r"`forebody\.aero\.alpha_deg`.*index 1"),
-    ("forebody.aero.alpha_deg[18]", 190.0, TableError, r"`forebody\.aero\.alpha_deg`: 190\.0"),
-    ("forebody.aero.ca", [[0.3] * 8] * 19, TableError, r"`forebody\.aero\.ca`: \(19, 8\).*shape"),
+    (
+        "forebody.aero.mach[4]",
+        0.8,
+        TableError,
+        r"`forebody\.aero\.mach`: .*not strictly increasing: mach\[4\] = 0\.8",
+    ),
+    (
+        "forebody.aero.alpha_deg[1]",
+        0.0,
+        TableError,
+        r"`forebody\.aero\.alpha_deg`: .*alpha_deg\[1\] = 0 ",
+    ),
+    (
+        "forebody.aero.alpha_deg[18]",
+        190.0,
+        TableError,
+        r"`forebody\.aero\.alpha_deg\[18\]`: 190\.0 ",
+    ),
+    (
+        "forebody.aero.ca",
+        [[0.3] * 8] * 19,
+        TableError,
+        r"`forebody\.aero\.ca`: values\[0\] has 8 entries, expected 9",
+    ),
     ("forebody.aero.cm", [0.1] * 19, TableError, r"`forebody\.aero\.cm`.*2-D"),
     ("forebody.aero.cn[2][3]", NAN, TableError, r"`forebody\.aero\.cn`: nan.*\[2, 3\]"),
     ("forebody.aero.cn", [[1.0, 2.0], [3.0]], TableError, r"`forebody\.aero\.cn`"),
-    ("stages[0].ct", [0.5, 0.5], TableError, r"`stages\[0\]\.ct`: 2.*length"),
-    ("stages[0].ct[3]", -0.5, TableError, r"`stages\[0\]\.ct`: -0\.5"),
-    ("stages[1].ct_mach[2]", 0.0, TableError, r"`stages\[1\]\.ct_mach`.*index 2"),
-    ("stages[0].ct_mach", [], TableError, r"`stages\[0\]\.ct_mach`.*empty"),
-    ("stages[0].inflation.tau[2]", 0.1, TableError, r"`stages\[0\]\.inflation\.tau`.*index 2"),
-    ("stages[1].inflation.fraction", [0, 1], TableError, r"stages\[1\]\.inflation\.fraction`"),
+    (
+        "stages[0].ct",
+        [0.5, 0.5],
+        TableError,
+        r"`stages\[0\]\.ct`: has 2 values; its length must equal len\(ct_mach\) = 9",
+    ),
+    ("stages[0].ct[3]", -0.5, TableError, r"`stages\[0\]\.ct\[3\]`: -0\.5 \(CT must be >= 0\)"),
+    ("stages[1].ct_mach[2]", 0.0, TableError, r"`stages\[1\]\.ct_mach`: .*ct_mach\[2\] = 0 "),
+    ("stages[0].ct_mach", [], TableError, r"`stages\[0\]\.ct_mach`: ct_mach grid is empty"),
+    (
+        "stages[0].inflation.tau[2]",
+        0.1,
+        TableError,
+        r"`stages\[0\]\.inflation\.tau`: .*tau\[2\] = 0\.1 ",
+    ),
+    (
+        "stages[1].inflation.fraction",
+        [0, 1],
+        TableError,
+        r"stages\[1\]\.inflation\.fraction`: has 2 values",
+    ),
     # events
-    ("events[0].trigger.t_s", -1.0, EventError, r"`events\[0\]\.trigger\.t_s`: -1\.0"),
+    (
+        "events[0].trigger.t_s",
+        -1.0,
+        EventError,
+        r"`events\[0\]\.trigger\.t_s`: -1\.0 \(must be finite and >= 0\)",
+    ),
     ("events[2].trigger.dt_s", -0.1, EventError, r"`events\[2\]\.trigger\.dt_s`: -0\.1"),
-    ("events[0].action.stage", "main", EventError, r"`events\[0\]\.action\.stage`: 'main'"),
-    ("events[2].trigger.event", "nope", EventError, r"`events\[2\]\.trigger\.event`: 'nope'"),
-    ("events[2].trigger.event", "line_stretch_2", EventError, r"follow itself"),
+    (
+        "events[0].action.stage",
+        "main",
+        EventError,
+        r"`events\[0\]\.action\.stage`: unknown stage `main`",
+    ),
+    (
+        "events[2].trigger.event",
+        "nope",
+        EventError,
+        r"`events\[2\]\.trigger\.event`: unknown event `nope`",
+    ),
+    ("events[2].trigger.event", "line_stretch_2", EventError, r"an event cannot wait for itself"),
     ("events[0].trigger.kind", "sometime", EventError, r"`events\[0\]\.trigger\.kind`"),
-    ("events[1].name", "line_stretch_1", EventError, r"`events\[1\]\.name`.*duplicate"),
-    ("events[0].trigger.t_s", 6.0, EventError, r"release of `lifting` at t = 5\.1 s before"),
+    (
+        "events[1].name",
+        "line_stretch_1",
+        EventError,
+        r"`events\[1\]\.name`: event name `line_stretch_1` is used twice",
+    ),
+    (
+        "events[0].trigger.t_s",
+        6.0,
+        EventError,
+        r"`events\[2\]\.action\.stage`: line stretch of stage-2 `descent` at t = 5\.1 s comes before",  # noqa: E501  # noqa: E501
+    ),
 ]
 
 
@@ -546,8 +536,8 @@ def test_reef_fraction_outside_unit_interval(default: Scenario) -> None:
             "stages[0].reefing",
             [{"fraction": 0.3, "disreef_after_s": 0.2}, {"fraction": 0.5, "disreef_after_s": 0.1}],
         )
-    with pytest.raises(ScenarioError, match=r"`fraction`: 1\.5"):
-        ReefStage(1.5)
+    # A part alone holds values of the document's types; its rules apply in a scenario.
+    assert ReefStage(1.5).fraction == 1.5
 
 
 def test_stage_two_before_stage_one(default: Scenario) -> None:
@@ -611,7 +601,9 @@ def test_after_event_cycle(default: Scenario) -> None:
 
 
 def test_duplicate_stage_names(default: Scenario) -> None:
-    with pytest.raises(ScenarioError, match=r"`stages\[1\]\.name`: 'lifting'.*duplicate"):
+    with pytest.raises(
+        ScenarioError, match=r"`stages\[1\]\.name`: \"lifting\" \(stage names must be unique\)"
+    ):
         default.with_value("stages[1].name", "lifting")
 
 
@@ -626,36 +618,42 @@ def test_direct_construction_errors() -> None:
         Trigger("time", t_s=1.0, alt_m=3.0)
     with pytest.raises(EventError, match=r"`stage`: 'x'.*does not apply"):
         Action("roll_control_on", stage="x")
-    with pytest.raises(EventError, match=r"`t_s`: -0\.5"):
-        Trigger.time(-0.5)
+    # Rules are the core's and apply to a scenario, not to its parts alone.
+    early = Trigger.time(-0.5)
+    assert early.t_s == -0.5
+    with pytest.raises(EventError, match=r"`events\[0\]\.trigger\.t_s`: -0\.5"):
+        Scenario.default().with_value("events[0].trigger", early)
     with pytest.raises(ScenarioError, match=r"`forebody`.*required"):
         Scenario(release=Release(alt_m=10.0, mach=0.5))
     with pytest.raises(ScenarioError, match=r"`stages\[0\]`.*must be a Stage"):
         Scenario.default().replace(stages=["lifting"])
-    with pytest.raises(TableError, match=r"`east_mps`: 1.*length"):
-        Wind([0.0, 10.0], [1.0, 2.0], [1.0])
-    with pytest.raises(TableError, match=r"`north_mps`: 3.*length"):
-        Wind([0.0, 10.0], [1.0, 2.0, 3.0], [1.0, 2.0])
-    with pytest.raises(TableError, match=r"`t_s`.*index 1"):
-        Inflation.time([0.0, 0.0], [0.0, 1.0])
+    with pytest.raises(TableError, match=r"`environment\.wind`: .*same length \(got 2, 2, 1\)"):
+        Scenario.default().with_value("environment.wind", Wind([0.0, 10.0], [1.0, 2.0], [1.0]))
+    with pytest.raises(TableError, match=r"`stages\[0\]\.inflation\.t_s`: .*t_s\[1\] = 0 "):
+        Scenario.default().with_value("stages[0].inflation", Inflation.time([0.0, 0.0], [0.0, 1.0]))
 
 
 def test_unknown_and_missing_keys_in_dicts(default: Scenario) -> None:
     d = default.to_core_dict()
     d["stages"][1]["riser_lenght_m"] = 13.0
-    with pytest.raises(ScenarioError, match=r"`stages\[1\]\.riser_lenght_m`.*unknown key"):
+    with pytest.raises(
+        ScenarioError, match=r"`stages\[1\]\.riser_lenght_m`.*unknown field; expected one of: name,"
+    ):
         Scenario.from_dict(d)
     d = default.to_core_dict()
     d["colour"] = "red"
-    with pytest.raises(ScenarioError, match=r"`colour`: 'red'.*unknown key"):
+    with pytest.raises(ScenarioError, match=r"`colour`: 'red'.*unknown field"):
         Scenario.from_dict(d)
     d = default.to_core_dict()
     d["events"][0]["trigger"]["alt_m"] = 3.0
-    with pytest.raises(EventError, match=r"`events\[0\]\.trigger\.alt_m`.*unknown key"):
+    with pytest.raises(
+        EventError,
+        match=r"`events\[0\]\.trigger\.alt_m`.*unknown field; expected one of: kind, t_s",
+    ):
         Scenario.from_dict(d)
     d = default.to_core_dict()
     d["environment"]["gravity"]["radius_m"] = 6.4e6
-    with pytest.raises(ScenarioError, match=r"`environment\.gravity\.radius_m`.*unknown key"):
+    with pytest.raises(ScenarioError, match=r"`environment\.gravity\.radius_m`.*unknown field"):
         Scenario.from_dict(d)
     d = default.to_core_dict()
     del d["release"]["alt_m"]
@@ -673,7 +671,7 @@ def test_unknown_key_in_toml(tmp_path: Path, default: Scenario) -> None:
     path = default.to_toml(tmp_path / "s.toml", tables="inline")
     text = path.read_text().replace("roll_inertia_kgm2 = 60.0", "roll_inertia = 60.0")
     path.write_text(text)
-    with pytest.raises(ScenarioError, match=r"`stages\[1\]\.roll_inertia`.*unknown key"):
+    with pytest.raises(ScenarioError, match=r"`stages\[1\]\.roll_inertia`.*unknown field"):
         Scenario.from_toml(path)
     path.write_text("name = [")
     with pytest.raises(ScenarioError, match="TOML syntax"):
@@ -803,7 +801,7 @@ def test_csv_references_and_their_errors(tmp_path: Path, default: Scenario) -> N
         Scenario.from_toml(_write_aero_toml(tmp_path, bad))
     # An inline table mixed with CSV ones must have the CSV's shape.
     mixed = ok.replace('cn = { csv = "forebody_CN.csv" }', "cn = [[0.0, 1.0]]")
-    with pytest.raises(TableError, match=r"`forebody\.aero\.cn`.*shape"):
+    with pytest.raises(TableError, match=r"`forebody\.aero\.cn`: values has 1 rows but"):
         Scenario.from_toml(_write_aero_toml(tmp_path, mixed))
     missing = ok.replace("forebody_CN.csv", "nope.csv")
     with pytest.raises(TableError, match=r"`forebody\.aero\.cn`: 'nope\.csv'.*cannot read"):

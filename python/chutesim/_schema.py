@@ -1,19 +1,32 @@
-"""Machinery behind the scenario dataclasses: typed fields, validation, dict/TOML building and
-emission, dotted paths. The classes themselves are in :mod:`chutesim.scenario`.
+"""Machinery behind the scenario dataclasses: typed fields, dict/TOML building and emission,
+dotted paths. The classes themselves are in :mod:`chutesim.scenario`.
 
-Each dataclass field carries a field type (``_FloatT``, ``_ArrayT``, ``_NodeT``, ...) in its
-metadata; one generic ``__post_init__`` coerces and checks every field with it (naming the field),
-then runs the class's own ``_check``. Building from a dict checks keys (unknown keys are errors)
-and prefixes every error with the dotted path of where it happened.
+The core owns the scenario document: its serde types (``rust/core/src/config.rs``) declare the
+fields and defaults, and its compiler (``model.rs``) holds every rule (ranges, grids, shapes,
+the event sequence). The Python classes are thin typed containers over that document:
+
+- each dataclass field carries a field type (``FloatT``, ``ArrayT``, ``NodeT``, ...) in its
+  metadata, which only turns a Python value into the JSON type the core expects (a number, a
+  read-only numpy table, a node) and says so in the core's words when it cannot;
+- :func:`core_document` fills the defaults, and a tagged class's kinds, from the core's JSON
+  Schema (``_core.json_schema("scenario")``), and refuses at import a class whose fields are
+  not exactly the core's: the two cannot drift;
+- the scenario as a whole is validated once, by the core, when a :class:`~chutesim.scenario.
+  Scenario` is built; its errors name the field by its dotted path.
+
+Building from a dict checks keys (unknown keys are errors) and prefixes every error with the
+dotted path of where it happened.
 """
 
 from __future__ import annotations
 
+import functools
+import json
 import math
 import numbers
 import re
 from collections.abc import Callable, Mapping
-from dataclasses import Field, field, fields
+from dataclasses import MISSING, Field, field, fields
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -35,24 +48,18 @@ class _Required:
 
 REQUIRED: Any = _Required()
 
+
+class _FromCore:
+    """Marker default of a field whose default the core's schema gives (see core_document)."""
+
+    def __repr__(self) -> str:
+        return "<core default>"
+
+
+CORE: Any = _FromCore()
+
 # ---------------------------------------------------------------------------------------------
 # Field types
-
-
-_RULES: dict[str, tuple[Callable[[float], bool], str]] = {
-    "finite": (lambda v: True, "must be finite"),
-    ">0": (lambda v: v > 0.0, "must be finite and > 0"),
-    ">=0": (lambda v: v >= 0.0, "must be finite and >= 0"),
-    "[0,1]": (lambda v: 0.0 <= v <= 1.0, "must be a fraction in [0, 1]"),
-    "[1,89.9]": (
-        lambda v: 1.0 <= v <= 89.9,
-        "must be in [1, 89.9] deg (90 deg is the singular gamma1 = 0)",
-    ),
-    "[-80,80]": (lambda v: -80.0 <= v <= 80.0, "must be in [-80, 80] deg"),
-    "[-90,90]": (lambda v: -90.0 <= v <= 90.0, "must be in [-90, 90] deg"),
-    "[0,180]": (lambda v: 0.0 <= v <= 180.0, "must be in [0, 180] deg"),
-    "[1,180]": (lambda v: 1.0 <= v <= 180.0, "must be within [1, 180] deg"),
-}
 
 
 def scalar(value: Any) -> Any:
@@ -117,8 +124,9 @@ class FieldType:
 
 
 class FloatT(FieldType):
-    def __init__(self, rule: str = "finite", optional: bool = False) -> None:
-        self.rule = rule
+    """A JSON number: finite (JSON has no NaN); its range is the core's rule."""
+
+    def __init__(self, optional: bool = False) -> None:
         self.optional = optional
 
     def coerce(self, value: Any, name: str, err: type[ScenarioError]) -> float | None:
@@ -126,23 +134,14 @@ class FloatT(FieldType):
         if value is None:
             if self.optional:
                 return None
-            raise err.invalid(name, None, "a number is required")
-        v = to_float(value, name, err)
-        ok, reason = _RULES[self.rule]
-        if not ok(v):
-            raise err.invalid(name, v, reason)
-        return v
+            raise err.invalid(name, None, "required field is missing")
+        return to_float(value, name, err)
 
 
 class StrT(FieldType):
-    def __init__(
-        self,
-        choices: tuple[str, ...] | None = None,
-        name_like: bool = False,
-        optional: bool = False,
-    ) -> None:
-        self.choices = choices
-        self.name_like = name_like
+    """A JSON string (which strings the field accepts is the core's rule)."""
+
+    def __init__(self, optional: bool = False) -> None:
         self.optional = optional
 
     def coerce(self, value: Any, name: str, err: type[ScenarioError]) -> str | None:
@@ -151,13 +150,7 @@ class StrT(FieldType):
             return None
         if not isinstance(value, str):
             raise err.invalid(name, value, "must be a string")
-        value = str(value)  # a numpy str_ as a plain str
-        if self.choices is not None and value not in self.choices:
-            expected = ", ".join(repr(c) for c in self.choices)
-            raise err.invalid(name, value, f"unknown value; expected one of {expected}")
-        if self.name_like and (not value or any(c in value for c in ".[]")):
-            raise err.invalid(name, value, "names must be non-empty without '.', '[' or ']'")
-        return value
+        return str(value)  # a numpy str_ as a plain str
 
 
 class BoolT(FieldType):
@@ -169,10 +162,8 @@ class BoolT(FieldType):
 
 
 class IntT(FieldType):
-    """A whole number >= ``low`` (floats with an integral value are accepted)."""
-
-    def __init__(self, low: int = 0) -> None:
-        self.low = low
+    """A whole JSON number that fits the core's u64 (floats with an integral value are
+    accepted); its range is the core's rule."""
 
     def coerce(self, value: Any, name: str, err: type[ScenarioError]) -> int:
         if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
@@ -183,27 +174,25 @@ class IntT(FieldType):
             v = int(float(value))
         else:
             raise err.invalid(name, value, "must be a whole number")
-        if v < self.low or v >= 2**63:
-            raise err.invalid(name, v, f"must be a whole number in [{self.low}, 2^63)")
+        if v < 0 or v >= 2**63:
+            raise err.invalid(name, v, "must be a whole number in [0, 2^63)")
         return v
 
 
 class ArrayT(FieldType):
-    """A float table (numpy, read-only). ``grid`` names the field(s) a CSV reference supplies
-    (row grid first), per ``kind`` for tagged classes; ``csv`` where it goes when written."""
+    """A float table (numpy, read-only) of ``ndim`` dimensions, finite (JSON has no NaN); its
+    grids, shapes and ranges are the core's rules. ``grid`` names the field(s) a CSV reference
+    supplies (row grid first), per ``kind`` for tagged classes; ``csv`` where it goes when
+    written (both are about files, not the document)."""
 
     def __init__(
         self,
         ndim: int,
-        rule: str = "finite",
-        increasing: bool = False,
         optional: bool = False,
         grid: str | tuple[str, ...] | dict[str, str] | None = None,
         csv: CsvSpec | dict[str, CsvSpec] | None = None,
     ) -> None:
         self.ndim = ndim
-        self.rule = rule
-        self.increasing = increasing
         self.optional = optional
         self._grid = grid
         self._csv = csv
@@ -226,7 +215,7 @@ class ArrayT(FieldType):
         if value is None:
             if self.optional:
                 return None
-            raise TableError.invalid(name, None, "a table is required")
+            raise TableError.invalid(name, None, "required field is missing")
         if isinstance(value, Mapping):
             raise TableError.invalid(
                 name,
@@ -263,27 +252,10 @@ class ArrayT(FieldType):
             raise TableError.invalid(
                 name, arr.shape, f"must be a {self.ndim}-D table, got shape {arr.shape}"
             )
-        if arr.size == 0:
-            raise TableError.invalid(name, arr.shape, "must not be empty")
         bad = ~np.isfinite(arr)
         if bad.any():
             idx = tuple(int(i) for i in np.argwhere(bad)[0])
             raise TableError.invalid(name, float(arr[idx]), f"entry {list(idx)} is not finite")
-        ok, reason = _RULES[self.rule]
-        if self.rule != "finite":
-            for idx in np.ndindex(arr.shape):
-                if not ok(float(arr[idx])):
-                    raise TableError.invalid(name, float(arr[idx]), f"entry {list(idx)} {reason}")
-        if self.increasing and arr.ndim == 1:
-            steps = np.diff(arr)
-            if (steps <= 0).any():
-                i = int(np.argmax(steps <= 0)) + 1
-                raise TableError.invalid(
-                    name,
-                    float(arr[i]),
-                    f"grid not strictly increasing at index {i} "
-                    f"({float(arr[i])!r} after {float(arr[i - 1])!r})",
-                )
         return arr
 
     def emit(self, value: Any) -> Any:
@@ -341,9 +313,10 @@ class SeqT(FieldType):
 
 
 def typed_field(
-    ftype: FieldType, default: Any = REQUIRED, factory: Callable[[], Any] | None = None
+    ftype: FieldType, default: Any = CORE, factory: Callable[[], Any] | None = None
 ) -> Any:
-    """A dataclass field with its field type in the metadata."""
+    """A dataclass field with its field type in the metadata; its default is the core's
+    (filled in by :func:`core_document`) unless given."""
     if factory is not None:
         return field(default_factory=factory, metadata={"type": ftype})
     return field(default=default, metadata={"type": ftype})
@@ -353,6 +326,95 @@ def _type_of(f: Field[Any]) -> FieldType:
     t = f.metadata["type"]
     assert isinstance(t, FieldType)
     return t
+
+
+# ---------------------------------------------------------------------------------------------
+# The core's schema: defaults, kinds, and the check that the classes name the core's fields
+
+
+@functools.lru_cache(maxsize=1)
+def core_schema() -> dict[str, Any]:
+    """The core's JSON Schema of the scenario document (generated from its serde types)."""
+    from . import _core
+
+    schema: dict[str, Any] = json.loads(_core.json_schema("scenario"))
+    return schema
+
+
+def _definition(name: str | None) -> dict[str, Any]:
+    schema = core_schema()
+    if name is None:
+        return schema
+    definition: dict[str, Any] = schema["$defs"][name]
+    return definition
+
+
+def _schema_default(prop: Mapping[str, Any], required: bool) -> Any:
+    if required:
+        return REQUIRED
+    default = prop.get("default")
+    if isinstance(default, list):
+        if default:
+            raise TypeError(f"a non-empty list default ({default!r}) needs a factory")
+        return ()
+    if isinstance(default, dict):
+        raise TypeError(f"a table default ({default!r}) needs a factory")
+    return default
+
+
+_C = TypeVar("_C", bound=type)
+
+
+def core_document(definition: str | None) -> Callable[[_C], _C]:
+    """Class decorator, applied under ``@dataclass``: ties the class to the core's schema
+    definition ``definition`` (``None``: the document's root). Fields left at :data:`CORE`
+    take the core's default (or become required); a :class:`Tagged` class gets its kinds,
+    each with its fields and defaults. A class whose fields are not exactly the core's raises
+    ``TypeError`` at import."""
+
+    def apply(cls: _C) -> _C:
+        d = _definition(definition)
+        declared = {name: value for name, value in vars(cls).items() if isinstance(value, Field)}
+        where = f"{cls.__name__} (core schema {definition or 'root'})"
+        if "oneOf" in d:
+            kinds: dict[str, dict[str, Any]] = {}
+            used: set[str] = {"kind"}
+            for variant in d["oneOf"]:
+                props = variant["properties"]
+                required = set(variant.get("required", ()))
+                extra = set(props) - set(declared)
+                if extra:
+                    raise TypeError(f"{where}: the core has fields {sorted(extra)} not declared")
+                kinds[props["kind"]["const"]] = {
+                    name: _schema_default(props[name], name in required)
+                    for name in declared
+                    if name in props and name != "kind"
+                }
+                used.update(props)
+            unused = set(declared) - used
+            if unused:
+                raise TypeError(f"{where}: fields {sorted(unused)} are not the core's")
+            cls._KINDS = kinds  # type: ignore[attr-defined]
+            for f in declared.values():
+                if f.default is CORE:  # the tag itself: required unless the class names one
+                    f.default = REQUIRED
+        else:
+            props = d["properties"]
+            required = set(d.get("required", ()))
+            if set(props) != set(declared):
+                raise TypeError(
+                    f"{where}: fields differ from the core's: "
+                    f"missing {sorted(set(props) - set(declared))}, "
+                    f"not the core's {sorted(set(declared) - set(props))}"
+                )
+            for name, f in declared.items():
+                if f.default is CORE:
+                    f.default = _schema_default(props[name], name in required)
+                elif f.default is MISSING and f.default_factory is MISSING:
+                    raise TypeError(f"{where}: field {name} needs a default")
+        return cls
+
+    return apply
 
 
 # ---------------------------------------------------------------------------------------------
@@ -430,7 +492,7 @@ class Node:
                 raise err.invalid(
                     join_path(path, key_label(key)),
                     raw[key],
-                    f"unknown key for {cls.__name__}; expected one of: {', '.join(allowed)}",
+                    f"unknown field; expected one of: {', '.join(allowed)}",
                 )
         types = cls._field_types()
         kind = raw.get("kind") if "kind" in types else None
@@ -596,7 +658,7 @@ class Tagged(Node):
         if kind is REQUIRED:
             raise err.invalid("kind", None, f"required; expected one of {expected}")
         if not isinstance(kind, str) or kind not in self._KINDS:
-            raise err.invalid("kind", kind, f"unknown kind; expected one of {expected}")
+            raise err.invalid("kind", kind, f"unknown kind; expected one of: {expected}")
         applicable = self._KINDS[kind]
         for f in fields(self):  # type: ignore[arg-type]
             if f.name == "kind":
@@ -628,7 +690,7 @@ class Tagged(Node):
         if not isinstance(kind, str) or kind not in cls._KINDS:
             expected = ", ".join(repr(k) for k in cls._KINDS)
             raise cls._err.invalid(
-                join_path(path, "kind"), kind, f"unknown kind; expected one of {expected}"
+                join_path(path, "kind"), kind, f"unknown kind; expected one of: {expected}"
             )
         return ["kind", *cls._KINDS[kind]]
 

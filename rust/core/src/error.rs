@@ -52,15 +52,62 @@ fn at_field(field: &Option<String>) -> String {
     }
 }
 
+/// How an offending value is written in a message: a float as Python writes it (`-5.0`,
+/// `0.95`, `inf`), so that the message shows the number the user typed; text as it is.
+pub trait ValueText {
+    fn value_text(&self) -> String;
+}
+
+impl ValueText for f64 {
+    fn value_text(&self) -> String {
+        if self.is_nan() {
+            "nan".into()
+        } else if self.is_infinite() {
+            if *self > 0.0 { "inf" } else { "-inf" }.into()
+        } else {
+            format!("{self:?}")
+        }
+    }
+}
+
+impl<T: ValueText + ?Sized> ValueText for &T {
+    fn value_text(&self) -> String {
+        (**self).value_text()
+    }
+}
+
+impl ValueText for str {
+    fn value_text(&self) -> String {
+        self.to_string()
+    }
+}
+
+impl ValueText for String {
+    fn value_text(&self) -> String {
+        self.clone()
+    }
+}
+
+macro_rules! integer_value_text {
+    ($($t:ty),*) => {$(
+        impl ValueText for $t {
+            fn value_text(&self) -> String {
+                self.to_string()
+            }
+        }
+    )*};
+}
+integer_value_text!(usize, u64, u32, i64, i32);
+
 impl CoreError {
     pub fn value(
         field: impl Into<String>,
-        value: impl ToString,
+        value: impl ValueText,
         reason: impl Into<String>,
     ) -> Self {
         CoreError::InvalidValue {
             field: field.into(),
-            value: value.to_string(),
+            value: value.value_text(),
             reason: reason.into(),
         }
     }

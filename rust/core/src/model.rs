@@ -10,10 +10,10 @@ use crate::config::{
     ActionConfig, CanopyNormalForceConfig, EnvironmentConfig, GravityConfig, ImpactPoint,
     InflationConfig, ModelKind, ReleaseConfig, ScenarioConfig, StageConfig, TriggerConfig,
 };
-use crate::error::{finite, non_negative, positive, CoreError, CoreResult};
+use crate::error::{finite, non_negative, positive, CoreError, CoreResult, ValueText};
 use crate::physics::atmosphere::{Atmosphere, AtmosphereSample, Gravity};
 use crate::physics::frames::release_attitude;
-use crate::physics::tables::{Table1, Table2, WindProfile};
+use crate::physics::tables::{check_grid_field, check_len_field, Table1, Table2, WindProfile};
 
 /// Air, wind and gravity, as the dynamics see them.
 #[derive(Clone, Debug)]
@@ -280,10 +280,11 @@ impl Model {
             stages.push(compile_stage(&format!("stages[{i}]"), s)?);
         }
         for (i, s) in cfg.stages.iter().enumerate() {
+            check_name(&format!("stages[{i}].name"), &s.name)?;
             if cfg.stages[..i].iter().any(|o| o.name == s.name) {
                 return Err(CoreError::value(
                     format!("stages[{i}].name"),
-                    &s.name,
+                    format!("{:?}", s.name),
                     "stage names must be unique",
                 ));
             }
@@ -365,7 +366,7 @@ fn compile_environment(cfg: &ScenarioConfig) -> CoreResult<Environment> {
     let wind = match &e.wind {
         None => None,
         Some(w) => {
-            let scale = finite("environment.wind.speed_scale", w.speed_scale)?;
+            let scale = non_negative("environment.wind.speed_scale", w.speed_scale)?;
             let turn = finite(
                 "environment.wind.direction_offset_deg",
                 w.direction_offset_deg,
@@ -443,6 +444,8 @@ fn compile_forebody(cfg: &ScenarioConfig) -> CoreResult<ForebodyModel> {
         }
         Ok(k)
     };
+    check_grid_field("forebody.aero.alpha_deg", &a.alpha_deg)?;
+    check_grid_field("forebody.aero.mach", &a.mach)?;
     let ca = Table2::new(
         "forebody.aero.ca",
         a.alpha_deg.clone(),
@@ -508,14 +511,14 @@ fn compile_forebody(cfg: &ScenarioConfig) -> CoreResult<ForebodyModel> {
         .enumerate()
         .find(|(_, a)| !(0.0..=180.0).contains(*a))
     {
-        return Err(CoreError::value(
+        return Err(table_entry(
             format!("forebody.aero.alpha_deg[{i}]"),
             a,
             "total angle of attack grid must lie within [0, 180] deg",
         ));
     }
     if let Some((i, m)) = a.mach.iter().enumerate().find(|(_, m)| **m < 0.0) {
-        return Err(CoreError::value(
+        return Err(table_entry(
             format!("forebody.aero.mach[{i}]"),
             m,
             "Mach grid must be >= 0",
@@ -552,12 +555,10 @@ fn compile_stage(p: &str, s: &StageConfig) -> CoreResult<StageModel> {
         return Err(CoreError::value(f("ct_scale"), ct_scale, "must be >= 0"));
     }
     if let Some((i, v)) = s.ct.iter().enumerate().find(|(_, v)| **v < 0.0) {
-        return Err(CoreError::value(
-            format!("{p}.ct[{i}]"),
-            v,
-            "CT must be >= 0",
-        ));
+        return Err(table_entry(format!("{p}.ct[{i}]"), v, "CT must be >= 0"));
     }
+    check_grid_field(&f("ct_mach"), &s.ct_mach)?;
+    check_len_field(&f("ct"), s.ct.len(), &f("ct_mach"), s.ct_mach.len())?;
     let ct = Table1::new(&f("ct"), s.ct_mach.clone(), s.ct.clone())?.scaled(ct_scale);
     let normal_force = match s.normal_force {
         CanopyNormalForceConfig::Axisymmetric { cn_alpha_per_rad } => {
@@ -598,10 +599,18 @@ fn compile_stage(p: &str, s: &StageConfig) -> CoreResult<StageModel> {
             fraction,
         } => InflationShape::Tau {
             fill_constant: positive(&f("inflation.fill_constant"), *fill_constant)?,
-            shape: fraction_table(&f("inflation"), tau, fraction)?,
+            shape: {
+                check_grid_field(&f("inflation.tau"), tau)?;
+                check_len_field(&f("inflation.fraction"), fraction.len(), "tau", tau.len())?;
+                fraction_table(&f("inflation"), "tau", tau, fraction)?
+            },
         },
         InflationConfig::Time { t_s, fraction } => InflationShape::Time {
-            shape: fraction_table(&f("inflation"), t_s, fraction)?,
+            shape: {
+                check_grid_field(&f("inflation.t_s"), t_s)?;
+                check_len_field(&f("inflation.fraction"), fraction.len(), "t_s", t_s.len())?;
+                fraction_table(&f("inflation"), "t_s", t_s, fraction)?
+            },
         },
     };
     let mut reefing = Vec::with_capacity(s.reefing.len());
@@ -674,9 +683,15 @@ fn compile_stage(p: &str, s: &StageConfig) -> CoreResult<StageModel> {
     })
 }
 
-fn fraction_table(field: &str, x: &[f64], y: &[f64]) -> CoreResult<Table1> {
+/// An out-of-range entry of a table (a [`CoreError::InvalidTable`] naming the entry).
+fn table_entry(field: String, value: impl ValueText, reason: &str) -> CoreError {
+    CoreError::table(field, format!("{} ({reason})", value.value_text()))
+}
+
+/// The inflation table of `field` (`stages[0].inflation`) on its grid `grid` (`tau`, `t_s`).
+fn fraction_table(field: &str, grid: &str, x: &[f64], y: &[f64]) -> CoreResult<Table1> {
     if let Some((i, v)) = y.iter().enumerate().find(|(_, v)| v.is_nan() || **v < 0.0) {
-        return Err(CoreError::value(
+        return Err(table_entry(
             format!("{field}.fraction[{i}]"),
             v,
             "drag-area fractions must be finite and >= 0",
@@ -684,8 +699,8 @@ fn fraction_table(field: &str, x: &[f64], y: &[f64]) -> CoreResult<Table1> {
     }
     if let Some(&x0) = x.first() {
         if x0 < 0.0 {
-            return Err(CoreError::value(
-                format!("{field}[0]"),
+            return Err(table_entry(
+                format!("{field}.{grid}[0]"),
                 x0,
                 "inflation grid starts at line stretch (>= 0)",
             ));
@@ -798,10 +813,24 @@ fn compile_release(cfg: &ScenarioConfig, env: &Environment) -> CoreResult<Releas
     })
 }
 
+/// Stage and event names are path segments (`stages.descent.ct_scale`), so they must be
+/// non-empty and free of the path syntax.
+fn check_name(field: &str, name: &str) -> CoreResult<()> {
+    if name.is_empty() || name.contains(['.', '[', ']']) {
+        return Err(CoreError::value(
+            field,
+            format!("{name:?}"),
+            "names must be non-empty without '.', '[' or ']'",
+        ));
+    }
+    Ok(())
+}
+
 fn compile_events(cfg: &ScenarioConfig) -> CoreResult<Vec<Event>> {
     let mut events = Vec::with_capacity(cfg.events.len());
     for (i, e) in cfg.events.iter().enumerate() {
         let p = format!("events[{i}]");
+        check_name(&format!("{p}.name"), &e.name)?;
         if cfg.events[..i].iter().any(|o| o.name == e.name) {
             return Err(CoreError::events(
                 format!("{p}.name"),
@@ -817,8 +846,14 @@ fn compile_events(cfg: &ScenarioConfig) -> CoreResult<Vec<Event>> {
             })
         };
         let t_nonneg = |field: &str, v: f64| -> CoreResult<f64> {
-            non_negative(&format!("{p}.trigger.{field}"), v)
-                .map_err(|e| CoreError::events(format!("{p}.trigger.{field}"), e.to_string()))
+            non_negative(&format!("{p}.trigger.{field}"), v).map_err(|e| match e {
+                CoreError::InvalidValue {
+                    field,
+                    value,
+                    reason,
+                } => CoreError::events(field, format!("{value} ({reason})")),
+                other => other,
+            })
         };
         let crossing = |field: &str, q: Quantity, v: f64, below: bool| -> CoreResult<Trigger> {
             Ok(Trigger::Crossing {
@@ -894,8 +929,8 @@ fn compile_events(cfg: &ScenarioConfig) -> CoreResult<Vec<Event>> {
             action,
         });
     }
-    check_event_order(&events)?;
     let names: Vec<&str> = cfg.stages.iter().map(|s| s.name.as_str()).collect();
+    check_event_order(&events, &names)?;
     check_one_canopy_attached(&events, &names)?;
     Ok(events)
 }
@@ -951,13 +986,15 @@ pub fn static_fire_times(events: &[Event]) -> CoreResult<Vec<Option<f64>>> {
             if let Some(t) = times[k] {
                 break t;
             }
-            if chain.contains(&k) {
+            if let Some(at) = chain.iter().position(|&c| c == k) {
+                let names: Vec<&str> = chain[at..]
+                    .iter()
+                    .chain([&k])
+                    .map(|&c| events[c].name.as_str())
+                    .collect();
                 return Err(CoreError::events(
                     format!("events[{start}].trigger.event"),
-                    format!(
-                        "after_event triggers form a cycle through `{}`",
-                        events[k].name
-                    ),
+                    format!("after_event cycle: {}", names.join(" -> ")),
                 ));
             }
             chain.push(k);
@@ -980,18 +1017,20 @@ pub fn static_fire_times(events: &[Event]) -> CoreResult<Vec<Option<f64>>> {
 }
 
 /// Static checks of the staging: stages line-stretch in their declared order and once each,
-/// and a stage is not released before its line stretch (where times are known statically).
-fn check_event_order(events: &[Event]) -> CoreResult<()> {
+/// and a stage is released or disreefed after its line stretch and not after its release
+/// (where the times are known statically). Errors name the event's `action.stage`.
+fn check_event_order(events: &[Event], stage_names: &[&str]) -> CoreResult<()> {
     let times = static_fire_times(events)?;
+    let at = |i: usize| format!("events[{i}].action.stage");
     let mut seen_ls: Vec<(usize, usize)> = Vec::new();
     for (i, e) in events.iter().enumerate() {
         if let Action::LineStretch(s) = e.action {
             if let Some(&(j, _)) = seen_ls.iter().find(|(_, st)| *st == s) {
                 return Err(CoreError::events(
-                    format!("events[{i}].action"),
+                    at(i),
                     format!(
-                        "stage {s} is line-stretched twice (also by `{}`)",
-                        events[j].name
+                        "stage `{}` is line-stretched twice (also by events[{j}] `{}`)",
+                        stage_names[s], events[j].name
                     ),
                 ));
             }
@@ -1004,9 +1043,16 @@ fn check_event_order(events: &[Event]) -> CoreResult<()> {
                 if let (Some(ti), Some(tj)) = (times[i], times[j]) {
                     if tj < ti {
                         return Err(CoreError::events(
-                            format!("events[{j}].trigger"),
+                            at(j),
                             format!(
-                                "stage {sj} line stretch at {tj} s comes before stage {si}'s at {ti} s"
+                                "line stretch of stage-{} `{}` at t = {tj} s comes before that \
+                                 of stage-{} `{}` at t = {ti} s (stage-{} before stage-{})",
+                                sj + 1,
+                                stage_names[sj],
+                                si + 1,
+                                stage_names[si],
+                                sj + 1,
+                                si + 1
                             ),
                         ));
                     }
@@ -1015,21 +1061,43 @@ fn check_event_order(events: &[Event]) -> CoreResult<()> {
         }
     }
     for (i, e) in events.iter().enumerate() {
-        if let Action::Release(s) | Action::Disreef(s) = e.action {
-            let Some(&(j, _)) = seen_ls.iter().find(|(_, st)| *st == s) else {
+        let (s, what) = match e.action {
+            Action::Release(s) => (s, "release"),
+            Action::Disreef(s) => (s, "disreef"),
+            _ => continue,
+        };
+        let name = stage_names[s];
+        let Some(&(j, _)) = seen_ls.iter().find(|(_, st)| *st == s) else {
+            return Err(CoreError::events(
+                at(i),
+                format!("{what} of stage `{name}`, which is never line-stretched"),
+            ));
+        };
+        let Some(ti) = times[i] else { continue };
+        if let Some(tj) = times[j] {
+            if ti < tj {
                 return Err(CoreError::events(
-                    format!("events[{i}].action"),
-                    format!("stage {s} is released or disreefed but never line-stretched"),
+                    at(i),
+                    format!(
+                        "{what} of `{name}` at t = {ti} s before its line stretch at t = {tj} s"
+                    ),
                 ));
-            };
-            if let (Some(ti), Some(tj)) = (times[i], times[j]) {
-                if ti < tj {
-                    return Err(CoreError::events(
-                        format!("events[{i}].trigger"),
-                        format!("acts on stage {s} at {ti} s, before its line stretch at {tj} s"),
-                    ));
-                }
             }
+        }
+        // After the stage's release (by another event) there is nothing left to act on.
+        let released = events.iter().enumerate().find(|&(k, o)| {
+            k != i
+                && matches!(o.action, Action::Release(r) if r == s)
+                && times[k].is_some_and(|tk| tk < ti)
+        });
+        if let Some((k, _)) = released {
+            return Err(CoreError::events(
+                at(i),
+                format!(
+                    "{what} of `{name}` at t = {ti} s after its release by events[{k}] `{}`",
+                    events[k].name
+                ),
+            ));
         }
     }
     Ok(())

@@ -79,7 +79,8 @@ fn assert_events_err(e: &CoreError, field: &str, reason_has: &str) {
 
 fn assert_parse_err(e: &CoreError, has: &str) {
     match e {
-        CoreError::Parse { reason: m, .. } => {
+        CoreError::Parse { .. } => {
+            let m = e.to_string();
             assert!(m.contains(has), "parse message `{m}` lacks `{has}`")
         }
         _ => panic!("expected Parse, got {e:?}"),
@@ -135,30 +136,34 @@ fn negative_or_zero_inertia() {
 
 #[test]
 fn non_increasing_table_grid() {
-    // A repeated alpha (row) node: the first table built on the grid, CA, reports it.
+    // A repeated alpha (row) node: the error names the grid's own field and the index.
     let mut v = notional_json();
     v["forebody"]["aero"]["alpha_deg"][3] = json!(4.0);
     let e = json_err(&v);
     assert_table_err(
         &e,
-        "forebody.aero.ca",
-        "row grid is not strictly increasing",
+        "forebody.aero.alpha_deg",
+        "alpha_deg grid is not strictly increasing",
     );
-    assert!(e.to_string().contains("row[3]"), "{e}");
+    assert!(e.to_string().contains("alpha_deg[3]"), "{e}");
     // A decreasing Mach (column) node.
     let mut v = notional_json();
     v["forebody"]["aero"]["mach"][8] = json!(1.05);
-    assert_table_err(&json_err(&v), "forebody.aero.ca", "column grid");
+    assert_table_err(&json_err(&v), "forebody.aero.mach", "mach[8]");
     // The canopy's CT Mach grid.
     let mut v = notional_json();
     v["stages"][1]["ct_mach"][2] = json!(0.3);
-    assert_table_err(&json_err(&v), "stages[1].ct", "not strictly increasing");
+    assert_table_err(
+        &json_err(&v),
+        "stages[1].ct_mach",
+        "not strictly increasing",
+    );
     // The inflation shape's tau grid.
     let mut v = notional_json();
     v["stages"][0]["inflation"]["tau"][4] = json!(0.6);
     assert_table_err(
         &json_err(&v),
-        "stages[0].inflation",
+        "stages[0].inflation.tau",
         "not strictly increasing",
     );
 }
@@ -185,7 +190,7 @@ fn wrong_table_shape() {
     let mut v = notional_json();
     v["forebody"]["aero"]["alpha_deg"] = json!([]);
     v["forebody"]["aero"]["ca"] = json!([]);
-    assert_table_err(&json_err(&v), "forebody.aero.ca", "empty");
+    assert_table_err(&json_err(&v), "forebody.aero.alpha_deg", "empty");
 }
 
 #[test]
@@ -217,7 +222,7 @@ fn unknown_field_is_a_parse_error() {
     assert_parse_err(&json_err(&v), "ixx_kgm2");
     let mut v = notional_json();
     v["release"]["alt_m"] = json!("sixty");
-    assert_parse_err(&json_err(&v), "invalid type");
+    assert_parse_err(&json_err(&v), "must be a number");
     assert!(
         matches!(json_err(&v), CoreError::Parse { field: Some(f), .. } if f == "release.alt_m"),
         "the parse error names its JSON path"
@@ -243,20 +248,24 @@ fn stage_two_line_stretch_before_stage_one() {
     let mut v = notional_json();
     // The descent canopy (stage 1) before the lifting one (stage 0, at 0.7 s).
     v["events"][2]["trigger"] = json!({"kind": "time", "t_s": 0.5});
-    assert_events_err(&json_err(&v), "events[2].trigger", "comes before");
+    assert_events_err(
+        &json_err(&v),
+        "events[2].action.stage",
+        "stage-2 before stage-1",
+    );
     // A stage released before its own line stretch.
     let mut v = notional_json();
     v["events"][1]["trigger"] = json!({"kind": "time", "t_s": 0.3});
     v["events"][2]["trigger"] = json!({"kind": "time", "t_s": 5.1});
     assert_events_err(
         &json_err(&v),
-        "events[1].trigger",
+        "events[1].action.stage",
         "before its line stretch",
     );
     // The same stage line-stretched twice.
     let mut v = notional_json();
     v["events"][2]["action"]["stage"] = json!("lifting");
-    assert_events_err(&json_err(&v), "events[2].action", "twice");
+    assert_events_err(&json_err(&v), "events[2].action.stage", "twice");
 }
 
 #[test]
@@ -495,4 +504,34 @@ fn release_from_a_full_body_state() {
     v["release"]["body_state"] = serde_json::json!(state);
     v["release"]["mach"] = serde_json::json!(0.9);
     assert_value_err(&json_err(&v), "release.body_state");
+}
+
+#[test]
+fn names_are_path_segments() {
+    for bad in ["", "main.chute", "x[1]"] {
+        let mut v = notional_json();
+        v["stages"][1]["name"] = json!(bad);
+        assert_value_err(&json_err(&v), "stages[1].name");
+        let mut v = notional_json();
+        v["events"][0]["name"] = json!(bad);
+        assert_value_err(&json_err(&v), "events[0].name");
+    }
+}
+
+#[test]
+fn wind_speed_scale_is_not_negative() {
+    let mut v = notional_json();
+    v["environment"]["wind"] = json!({"alt_m": [0.0, 100.0], "north_mps": [1.0, 2.0], "east_mps": [0.0, 0.0], "speed_scale": -1.0});
+    assert_value_err(&json_err(&v), "environment.wind.speed_scale");
+}
+
+#[test]
+fn nothing_acts_on_a_stage_after_its_release() {
+    // A second release of the lifting canopy after the first one (at 5.1 s).
+    let mut v = notional_json();
+    v["events"].as_array_mut().unwrap().push(
+        json!({"name": "again", "trigger": {"kind": "time", "t_s": 6.0},
+                     "action": {"kind": "release", "stage": "lifting"}}),
+    );
+    assert_events_err(&json_err(&v), "events[3].action.stage", "after its release");
 }

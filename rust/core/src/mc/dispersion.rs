@@ -51,7 +51,7 @@ use schemars::JsonSchema;
 use serde::Deserialize;
 use serde_json::{Number, Value};
 
-use crate::config::{json_path, parse_json, ScenarioConfig};
+use crate::config::{json_path, parse_json, plain_reason, ScenarioConfig};
 use crate::error::{CoreError, CoreResult};
 
 // ---------------------------------------------------------------------------------------------
@@ -1257,10 +1257,11 @@ impl Study {
 fn dispersed_parse_error(doc: &Value) -> CoreError {
     match serde_path_to_error::deserialize::<_, ScenarioConfig>(doc) {
         Ok(_) => CoreError::parse(None, "dispersed scenario: does not parse"),
-        Err(e) => CoreError::parse(
-            json_path(e.path()),
-            format!("dispersed scenario: {}", e.into_inner()),
-        ),
+        Err(e) => {
+            let path = json_path(e.path());
+            let reason = plain_reason(&e.into_inner().to_string(), path.as_deref());
+            CoreError::parse(path, format!("dispersed scenario: {reason}"))
+        }
     }
 }
 

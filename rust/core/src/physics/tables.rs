@@ -48,6 +48,32 @@ fn lerp(a: f64, b: f64, t: f64) -> f64 {
     (1.0 - t) * a + t * b
 }
 
+/// Checks the grid held by the scenario field `field` (`stages[1].ct_mach`): non-empty, finite,
+/// strictly increasing. Called before a table is built on it, so that the error names the
+/// grid's own field rather than the table's.
+pub fn check_grid_field(field: &str, grid: &[f64]) -> CoreResult<()> {
+    let name = field.rsplit('.').next().unwrap_or(field);
+    check_grid(field, name, grid)
+}
+
+/// Checks that the table held by `field` has one value per point of the grid held by
+/// `grid_field` (both scenario fields), naming the table's field.
+pub fn check_len_field(
+    field: &str,
+    values: usize,
+    grid_field: &str,
+    grid: usize,
+) -> CoreResult<()> {
+    if values == grid {
+        return Ok(());
+    }
+    let grid_name = grid_field.rsplit('.').next().unwrap_or(grid_field);
+    Err(CoreError::table(
+        field,
+        format!("has {values} values; its length must equal len({grid_name}) = {grid}"),
+    ))
+}
+
 /// Checks a grid: non-empty, finite, strictly increasing. `name` is the grid's name in messages.
 fn check_grid(field: &str, name: &str, grid: &[f64]) -> CoreResult<()> {
     if grid.is_empty() {
