@@ -342,8 +342,16 @@ def test_unknown_path_raises_dispersion_error_naming_it() -> None:
     ],
 )
 def test_bad_parameters_raise(make) -> None:  # type: ignore[no-untyped-def]
-    with pytest.raises(DispersionError):
-        make()
+    # A value that is not of the document's types (missing, not finite) is refused at once;
+    # the rules on the parameters are the core's, checked once the distribution is declared
+    # for a path, which the error names.
+    try:
+        dist = make()
+    except DispersionError:
+        return
+    with pytest.raises(DispersionError) as info:
+        Dispersion("release.mach", dist)
+    assert info.value.field == "release.mach"
 
 
 def test_bad_parameters_in_a_file_name_the_path(tmp_path: Path) -> None:

@@ -11,6 +11,7 @@ __all__ = [
     "atmosphere",
     "cancel_batches",
     "channels",
+    "check_dispersion",
     "json_schema",
     "run_batch",
     "sample_inputs",
@@ -68,6 +69,7 @@ def sample_scenario(scenario_json: str, dispersions_json: str, seed: int, index:
 def sample_inputs(
     scenario_json: str, dispersions_json: str, seed: int, index: int
 ) -> list[float]: ...
+def check_dispersion(entry_json: str) -> None: ...
 def validate_dispersions(
     scenario_json: str, dispersions_json: str, n: int | None = None
 ) -> tuple[list[str], list[str]]: ...

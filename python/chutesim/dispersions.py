@@ -53,6 +53,7 @@ from typing import Any, ClassVar, Union
 
 import numpy as np
 
+from . import _core
 from .errors import DispersionError, ScenarioError
 
 __all__ = [
@@ -154,13 +155,13 @@ class Distribution:
 def _neutral_mean(mean: float | None, path: str, apply: str, what: str) -> float:
     if mean is not None:
         return mean
-    if apply == "delta":
-        return 0.0
     if apply == "scale":
         return 1.0
-    raise DispersionError.invalid(
-        path, None, f"{what} with apply='absolute' needs an explicit `mean`"
-    )
+    if apply == "absolute":
+        raise DispersionError.invalid(
+            path, None, f"{what} with apply='absolute' needs an explicit `mean`"
+        )
+    return 0.0  # delta (an unknown apply mode is the core's error to report)
 
 
 def _fmt(x: float) -> str:
@@ -176,8 +177,6 @@ class Normal(Distribution):
     def __init__(self, mean: float | None = None, std: float | None = None) -> None:
         self.mean = _num("Normal", "mean", mean, optional=True)
         self.std = _num("Normal", "std", std)
-        if self.std is not None and self.std < 0.0:
-            raise DispersionError.invalid("Normal", self.std, "`std` must be >= 0")
         self._freeze()
 
     def _check(self, path: str, apply: str) -> None:
@@ -214,26 +213,12 @@ class TruncatedNormal(Distribution):
         self.std = _num("TruncatedNormal", "std", std)
         self.low = _num("TruncatedNormal", "low", low, optional=True)
         self.high = _num("TruncatedNormal", "high", high, optional=True)
-        if self.std is not None and self.std < 0.0:
-            raise DispersionError.invalid("TruncatedNormal", self.std, "`std` must be >= 0")
-        if self.low is not None and self.high is not None and not self.low < self.high:
-            raise DispersionError.invalid(
-                "TruncatedNormal", (self.low, self.high), "needs low < high"
-            )
         self._freeze()
 
     def _check(self, path: str, apply: str) -> None:
-        mean = _neutral_mean(self.mean, path, apply, "TruncatedNormal")
-        if self.std == 0.0:
-            lo = -math.inf if self.low is None else self.low
-            hi = math.inf if self.high is None else self.high
-            if not lo <= mean <= hi:
-                raise DispersionError.invalid(
-                    path, mean, "TruncatedNormal with std = 0 needs low <= mean <= high"
-                )
+        _neutral_mean(self.mean, path, apply, "TruncatedNormal")
 
     def to_core(self, path: str, apply: str) -> dict[str, Any]:
-        self._check(path, apply)
         out: dict[str, Any] = {
             "kind": self.kind,
             "mean": _neutral_mean(self.mean, path, apply, "TruncatedNormal"),
@@ -262,8 +247,6 @@ class Uniform(Distribution):
     def __init__(self, low: float, high: float) -> None:
         self.low = _num("Uniform", "low", low)
         self.high = _num("Uniform", "high", high)
-        if not self.low < self.high:  # type: ignore[operator]
-            raise DispersionError.invalid("Uniform", (self.low, self.high), "needs low < high")
         self._freeze()
 
     def describe(self, apply: str = "delta") -> str:
@@ -281,8 +264,6 @@ class LogNormal(Distribution):
     def __init__(self, mu: float = 0.0, sigma: float | None = None) -> None:
         self.mu = _num("LogNormal", "mu", mu)
         self.sigma = _num("LogNormal", "sigma", sigma)
-        if self.sigma is not None and self.sigma < 0.0:
-            raise DispersionError.invalid("LogNormal", self.sigma, "`sigma` must be >= 0")
         self._freeze()
 
     @classmethod
@@ -317,12 +298,6 @@ class Triangular(Distribution):
         self.low = _num("Triangular", "low", low)
         self.mode = _num("Triangular", "mode", mode)
         self.high = _num("Triangular", "high", high)
-        if not (self.low < self.high and self.low <= self.mode <= self.high):  # type: ignore[operator]
-            raise DispersionError.invalid(
-                "Triangular",
-                (self.low, self.mode, self.high),
-                "needs low <= mode <= high and low < high",
-            )
         self._freeze()
 
     def describe(self, apply: str = "delta") -> str:
@@ -349,14 +324,13 @@ class Samples(Distribution):
             raise DispersionError.invalid(
                 "Samples", None, "values must be numbers or equal-shape arrays of numbers"
             ) from None
-        if arr.ndim == 0 or arr.shape[0] == 0:
-            raise DispersionError.invalid("Samples", None, "needs at least one value")
+        # The document's types (a list of finite JSON numbers); the rules are the core's.
+        if arr.ndim == 0:
+            raise DispersionError.invalid(
+                "Samples", None, "needs at least one value: a list, not a single number"
+            )
         if not np.isfinite(arr).all():
             raise DispersionError.invalid("Samples", None, "values must be finite")
-        if pick not in ("index", "random"):
-            raise DispersionError.invalid("Samples", pick, "pick must be 'index' or 'random'")
-        if group is not None and not isinstance(group, str):
-            raise DispersionError.invalid("Samples", group, "group must be a string")
         arr.setflags(write=False)
         self.values = arr
         self.pick = pick
@@ -427,10 +401,10 @@ class Dispersion:
             raise DispersionError.invalid(
                 first, dist, "dist must be a chutesim.dispersions distribution"
             )
-        if not isinstance(apply, str) or apply not in APPLY_MODES:
-            raise DispersionError.invalid(first, apply, f"apply must be one of {APPLY_MODES}")
-        if name is not None and (not isinstance(name, str) or not name):
-            raise DispersionError.invalid(first, name, "name must be a non-empty string")
+        if not isinstance(apply, str):
+            raise DispersionError.invalid(first, apply, "apply must be a string")
+        if name is not None and not isinstance(name, str):
+            raise DispersionError.invalid(first, name, "name must be a string")
         try:
             dist._check(first, apply)
         except DispersionError as exc:
@@ -439,6 +413,8 @@ class Dispersion:
         object.__setattr__(self, "dist", dist)
         object.__setattr__(self, "apply", apply)
         object.__setattr__(self, "name", name if name is not None else "+".join(paths))
+        # The rules (apply modes, parameters, names) are the core's: one check, there.
+        _core.check_dispersion(json.dumps(self.to_core(), allow_nan=False))
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError("Dispersion is immutable")

@@ -4,7 +4,7 @@
 use chutesim_core::mc::batch::{
     clear_cancel, output_names, request_cancel, run_batch as core_run_batch, BatchOptions,
 };
-use chutesim_core::mc::dispersion::Study;
+use chutesim_core::mc::dispersion::{check_dispersion_entry, Study};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -162,7 +162,15 @@ fn validate_dispersions(
     })
 }
 
+/// Checks one dispersion declaration (JSON of an entry of the dispersion set: path, apply,
+/// dist) without a scenario; raises `DispersionError` naming its path.
+#[pyfunction]
+fn check_dispersion(py: Python<'_>, entry_json: &str) -> PyResult<()> {
+    errors::run_detached(py, || check_dispersion_entry(entry_json))
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(check_dispersion, m)?)?;
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(cancel_batches, m)?)?;
     m.add_function(wrap_pyfunction!(sample_scenario, m)?)?;

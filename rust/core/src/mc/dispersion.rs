@@ -843,6 +843,37 @@ fn check_dist(field: &str, doc: DistDoc) -> CoreResult<Dist> {
     })
 }
 
+/// Checks one dispersion declaration on its own (its apply mode and its distribution's
+/// parameters, not its path, which needs a scenario): the Python layer's check of a
+/// `Dispersion` when it is built, so that both layers apply the core's one rule set. Errors
+/// are `InvalidDispersion` naming the (first) path.
+pub fn check_dispersion_entry(entry_json: &str) -> CoreResult<()> {
+    let field_of = |text: &str| -> String {
+        serde_json::from_str::<Value>(text)
+            .ok()
+            .and_then(|v| {
+                v.get("path")
+                    .and_then(Value::as_str)
+                    .or_else(|| v.pointer("/paths/0").and_then(Value::as_str))
+                    .map(str::to_string)
+            })
+            .unwrap_or_else(|| "dispersion".to_string())
+    };
+    let doc: DispersionDoc = parse_json(entry_json).map_err(|(path, e)| {
+        let at = path.map(|p| format!(" at `{p}`")).unwrap_or_default();
+        dispersion_error(
+            &field_of(entry_json),
+            format!("not a valid dispersion{at}: {e}"),
+        )
+    })?;
+    let field = doc
+        .path
+        .clone()
+        .or_else(|| doc.paths.as_ref().and_then(|p| p.first().cloned()))
+        .unwrap_or_else(|| "dispersion".to_string());
+    check_dist(&field, doc.dist).map(|_| ())
+}
+
 /// A base scenario with its validated dispersions: draws and builds each sample's scenario.
 #[derive(Clone, Debug)]
 pub struct Study {
