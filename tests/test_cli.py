@@ -11,17 +11,7 @@ import numpy as np
 import pytest
 
 from chutesim import Scenario, cli, simulate
-
-SUMMARY_KEYS = {
-    "apex_alt_m",
-    "apex_time_s",
-    "impact_time_s",
-    "impact_downrange_m",
-    "impact_crossrange_m",
-    "impact_speed_mps",
-    "impact_path_angle_deg",
-    "peak_axial_g",
-}
+from chutesim.trajectory import SUMMARY_KEYS
 
 
 def _error_line(err: str) -> str:
@@ -53,7 +43,7 @@ def test_run_json(capsys) -> None:
     out = capsys.readouterr().out
     assert len(out.strip().splitlines()) == 1
     doc = json.loads(out)
-    assert SUMMARY_KEYS <= set(doc)
+    assert set(SUMMARY_KEYS) <= set(doc)
     assert doc["status"] == "impact"
     assert 13.0 < doc["impact_time_s"] < 17.0
     assert [s["name"] for s in doc["stages"]] == ["lifting", "descent"]
@@ -226,4 +216,4 @@ def test_python_m_chutesim_subprocess(tmp_path) -> None:
     )
     assert proc.returncode == 0, proc.stderr
     doc = json.loads(proc.stdout)
-    assert SUMMARY_KEYS <= set(doc)
+    assert set(SUMMARY_KEYS) <= set(doc)

@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+import time
 
 import pytest
 
@@ -82,7 +83,14 @@ def test_cli_interrupt_stops_the_chunk_in_flight(tmp_path) -> None:
         stderr=subprocess.PIPE,
         text=True,
     )
-    _, err = _interrupt(proc, 4.0)
+    # Interrupt once the study has started (its manifest written), not while Python is still
+    # importing: on a loaded machine that can take seconds.
+    deadline = time.monotonic() + 120.0
+    while proc.poll() is None and time.monotonic() < deadline:
+        if list((tmp_path / "run").rglob("manifest.json")):
+            break
+        time.sleep(0.05)
+    _, err = _interrupt(proc, 2.0)
     assert proc.returncode == 130, err
     assert "interrupted" in err
     assert not list((tmp_path / "run").glob("chunk-*"))  # the chunk in flight is dropped

@@ -1,9 +1,5 @@
 """Tests of chutesim.mc_plots: figures, artists and PNG output, headless."""
 
-import importlib
-import pathlib
-import sys
-import types
 from concurrent.futures import ThreadPoolExecutor
 
 import matplotlib
@@ -15,23 +11,8 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-
-def _load(name):
-    """Import python/chutesim/<name>.py without running chutesim/__init__.py.
-
-    The compiled extension may not be built yet, so the source directory is
-    mounted as a bare stub package; relative imports between modules still work.
-    """
-    pkg = "_chutesim_src_under_test"
-    if pkg not in sys.modules:
-        stub = types.ModuleType(pkg)
-        stub.__path__ = [str(pathlib.Path(__file__).resolve().parents[1] / "python" / "chutesim")]
-        sys.modules[pkg] = stub
-    return importlib.import_module(f"{pkg}.{name}")
-
-
-mp = _load("mc_plots")  # once the package builds: `from chutesim import mc_plots as mp`
-st = _load("statistics")  # once the package builds: `from chutesim import statistics as st`
+from chutesim import mc_plots as mp  # noqa: E402
+from chutesim import statistics as st  # noqa: E402
 
 
 @pytest.fixture

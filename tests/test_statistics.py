@@ -1,33 +1,14 @@
 """Tests of chutesim.statistics against numpy / scipy on samples with known answers."""
 
-import importlib
 import json
 import math
-import pathlib
-import sys
-import types
 import warnings
 
 import numpy as np
 import pytest
 from scipy import stats as sps
 
-
-def _load(name):
-    """Import python/chutesim/<name>.py without running chutesim/__init__.py.
-
-    The compiled extension may not be built yet, so the source directory is
-    mounted as a bare stub package; relative imports between modules still work.
-    """
-    pkg = "_chutesim_src_under_test"
-    if pkg not in sys.modules:
-        stub = types.ModuleType(pkg)
-        stub.__path__ = [str(pathlib.Path(__file__).resolve().parents[1] / "python" / "chutesim")]
-        sys.modules[pkg] = stub
-    return importlib.import_module(f"{pkg}.{name}")
-
-
-st = _load("statistics")  # once the package builds: `from chutesim import statistics as st`
+from chutesim import statistics as st
 
 
 def _gaussian_2d(n, sigma_major, sigma_minor, angle_deg, center=(0.0, 0.0), seed=0):
