@@ -175,7 +175,7 @@ def test_setup_changes_are_printed_before_running_and_recorded(
         '"environment.wind" = { alt_m = [0.0, 1000.0], north_mps = [0.0, 0.0], '
         "east_mps = [10.0, 10.0] }\n"
         '[[setup_events]]\nname = "roll_control_off"\n'
-        'trigger = { kind = "after_event", event = "release_1", dt_s = 0.0 }\n'
+        'trigger = { kind = "after_event", event = "stage1_cut_away", dt_s = 0.0 }\n'
         'action = { kind = "roll_control_off" }\n'
         '[[dispersions]]\npath = "release.mach"\ndist = "normal"\nstd = 0.01\n'
     )

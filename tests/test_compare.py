@@ -135,10 +135,10 @@ def test_compare_recovers_offsets_and_noise(traj: Trajectory, synthetic) -> None
     assert ax.rms == pytest.approx(AXIAL_BIAS_G, abs=0.05)
     assert report["q_pa"].rms < 20.0  # exact apart from interpolation
     # At the events.
-    ev = alt.events["line_stretch_2"]
+    ev = alt.events["stage2_line_stretch"]
     assert ev["t_s"] == pytest.approx(5.1)
     assert ev["diff"] == pytest.approx(-ALT_OFFSET_M, abs=0.05)
-    assert ev["simulated"] == pytest.approx(traj.event("line_stretch_2")["alt_m"], abs=0.01)
+    assert ev["simulated"] == pytest.approx(traj.event("stage2_line_stretch")["alt_m"], abs=0.01)
     assert math.isnan(alt.events["release"]["diff"])  # t = 0 is before the measured data
     assert report.overlap_s[0] == pytest.approx(0.005)
     with pytest.raises(KeyError, match="compared"):
@@ -151,7 +151,7 @@ def test_report_outputs(traj: Trajectory, synthetic) -> None:
     md = report.to_markdown()
     assert "| channel | measured column | unit | n | RMS | max abs |" in md
     assert "| alt_m | alt_ft | m |" in md
-    assert "| line_stretch_2 | 5.100 |" in md
+    assert "| stage2_line_stretch | 5.100 |" in md
     d = report.to_dict()
     text = json.dumps(d, allow_nan=False)
     assert json.loads(text)["channels"]["alt_m"]["rms"] == pytest.approx(report["alt_m"].rms)

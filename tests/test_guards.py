@@ -81,7 +81,7 @@ def test_nominal_summary_has_no_warnings_and_no_energy_rise(nominal: Scenario) -
 def test_early_impact_is_reported_and_named(nominal: Scenario) -> None:
     traj = simulate(nominal.with_values({"release.flight_path_deg": -20.0}))
     assert traj.status == "early_impact" and not traj.ok
-    for name in ("line_stretch_1", "release_1", "line_stretch_2"):
+    for name in ("stage1_line_stretch", "stage1_cut_away", "stage2_line_stretch"):
         assert name in traj.message
     s = traj.summary()
     assert s["impact_time_s"] == pytest.approx(0.532, abs=0.01)
@@ -93,7 +93,7 @@ def test_cli_early_impact_exits_1_naming_the_events(tmp_path: Path, capsys) -> N
     assert cli.main(["run", str(path)]) == 1
     err = capsys.readouterr().err
     assert "status early_impact" in err
-    for name in ("line_stretch_1", "release_1", "line_stretch_2"):
+    for name in ("stage1_line_stretch", "stage1_cut_away", "stage2_line_stretch"):
         assert name in err
 
 

@@ -165,7 +165,7 @@ def test_default_dispersions_fly_the_scenario_as_written() -> None:
         "stages.descent.ct_scale",
         "stages.lifting.normal_force.trim_alpha_deg",
         "stages.lifting.inflation.fill_constant",
-        "events.release_1.trigger.t_s",
+        "events.stage1_cut_away.trigger.t_s",
         "environment.wind_perturbation.speed_mps",
         "environment.wind_perturbation.toward_deg",
         "environment.temperature_offset_k",
@@ -244,7 +244,7 @@ _ROLL_SETUP = Dispersions(
     events=[
         {
             "name": "roll_control_off",
-            "trigger": {"kind": "after_event", "event": "release_1", "dt_s": 0.0},
+            "trigger": {"kind": "after_event", "event": "stage1_cut_away", "dt_s": 0.0},
             "action": {"kind": "roll_control_off"},
         }
     ],
@@ -905,7 +905,7 @@ def test_sensitivity(reference: MonteCarloResult) -> None:
     assert "impact_downrange_m" in row
     assert all(-1.0 <= v <= 1.0 for r in sens.values() for v in r.values())
     # Stage-2 line-stretch time follows the release-event time exactly.
-    assert sens["events.release_1.trigger.t_s"]["descent.line_stretch_time_s"] > 0.99
+    assert sens["events.stage1_cut_away.trigger.t_s"]["descent.line_stretch_time_s"] > 0.99
 
 
 def test_run_until_converged(mc: MonteCarlo) -> None:

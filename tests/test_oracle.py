@@ -88,7 +88,7 @@ def _variant(notional: dict) -> dict:
     sc["events"].append(
         {
             "name": "rc_off",
-            "trigger": {"kind": "after_event", "event": "line_stretch_2", "dt_s": 0.0},
+            "trigger": {"kind": "after_event", "event": "stage2_line_stretch", "dt_s": 0.0},
             "action": {"kind": "roll_control_off"},
         }
     )
@@ -116,9 +116,9 @@ def test_oracle_notional_is_in_the_expected_envelope(oracle_tight):
     assert 5.0 <= out["apex_time_s"] <= 7.0
     assert [name for name, _ in out["events"]] == [
         "release",
-        "line_stretch_1",
-        "release_1",
-        "line_stretch_2",
+        "stage1_line_stretch",
+        "stage1_cut_away",
+        "stage2_line_stretch",
         "impact",
     ]
     assert np.all(np.isfinite(out["states"]))

@@ -44,8 +44,8 @@ def test_plot_builds_with_event_markers(traj: Trajectory, make, n_axes: int) -> 
     assert isinstance(fig, Figure)
     assert len(fig.axes) == n_axes
     texts = _texts(fig)
-    assert "line_stretch_1" in texts and "impact" in texts
-    assert "release_1 / line_stretch_2" in texts  # simultaneous events share a label
+    assert "stage1_line_stretch" in texts and "impact" in texts
+    assert "stage1_cut_away / stage2_line_stretch" in texts  # simultaneous events share a label
     for ax in fig.axes:
         assert ax.get_ylabel()
         assert len(ax.lines) >= 1
@@ -100,4 +100,4 @@ def test_non_impact_trajectory_plots() -> None:
     t = simulate(Scenario.default().with_value("end.t_max_s", 2.0), dt_out=0.05)
     fig = plots.plot_comparison_set(t)
     assert "time_limit" in fig.get_suptitle()
-    assert "line_stretch_2" not in _texts(fig)
+    assert "stage2_line_stretch" not in _texts(fig)

@@ -431,11 +431,15 @@ def test_default_stages(default: Scenario) -> None:
 
 
 def test_default_events(default: Scenario) -> None:
-    assert [e.name for e in default.events] == ["line_stretch_1", "release_1", "line_stretch_2"]
+    assert [e.name for e in default.events] == [
+        "stage1_line_stretch",
+        "stage1_cut_away",
+        "stage2_line_stretch",
+    ]
     ls1, rel1, ls2 = default.events
     assert ls1.trigger == Trigger.time(0.7) and ls1.action == Action.line_stretch("lifting")
     assert rel1.trigger == Trigger.time(5.1) and rel1.action == Action.release("lifting")
-    assert ls2.trigger == Trigger.after_event("release_1", 0.0)
+    assert ls2.trigger == Trigger.after_event("stage1_cut_away", 0.0)
     assert ls2.action == Action.line_stretch("descent")
 
 
@@ -516,9 +520,9 @@ BAD_VALUES = [
     ("events[2].trigger.dt_s", -0.1, EventError, r"`events\[2\]\.trigger\.dt_s`: -0\.1"),
     ("events[0].action.stage", "main", EventError, r"`events\[0\]\.action\.stage`: 'main'"),
     ("events[2].trigger.event", "nope", EventError, r"`events\[2\]\.trigger\.event`: 'nope'"),
-    ("events[2].trigger.event", "line_stretch_2", EventError, r"follow itself"),
+    ("events[2].trigger.event", "stage2_line_stretch", EventError, r"follow itself"),
     ("events[0].trigger.kind", "sometime", EventError, r"`events\[0\]\.trigger\.kind`"),
-    ("events[1].name", "line_stretch_1", EventError, r"`events\[1\]\.name`.*duplicate"),
+    ("events[1].name", "stage1_line_stretch", EventError, r"`events\[1\]\.name`.*duplicate"),
     ("events[0].trigger.t_s", 6.0, EventError, r"release of `lifting` at t = 5\.1 s before"),
 ]
 
@@ -606,8 +610,10 @@ def test_twice_and_after_release(default: Scenario) -> None:
 
 
 def test_after_event_cycle(default: Scenario) -> None:
-    with pytest.raises(EventError, match=r"after_event cycle: release_1 -> line_stretch_2"):
-        default.with_value("events[1].trigger", Trigger.after_event("line_stretch_2", 0.1))
+    with pytest.raises(
+        EventError, match=r"after_event cycle: stage1_cut_away -> stage2_line_stretch"
+    ):
+        default.with_value("events[1].trigger", Trigger.after_event("stage2_line_stretch", 0.1))
 
 
 def test_duplicate_stage_names(default: Scenario) -> None:
@@ -699,7 +705,11 @@ def test_dict_and_json_round_trip(default: Scenario) -> None:
         "trim_alpha_deg": 30.0,
         "cy_beta_per_rad": 0.8,
     }
-    assert d["events"][2]["trigger"] == {"kind": "after_event", "event": "release_1", "dt_s": 0.0}
+    assert d["events"][2]["trigger"] == {
+        "kind": "after_event",
+        "event": "stage1_cut_away",
+        "dt_s": 0.0,
+    }
     assert d["events"][0]["action"] == {"kind": "line_stretch", "stage": "lifting"}
     assert len(d["forebody"]["aero"]["ca"]) == 19 and len(d["forebody"]["aero"]["ca"][0]) == 9
 
@@ -853,7 +863,7 @@ def test_get_paths(default: Scenario) -> None:
     assert default.get("stages[0].mass_kg") == 12.0
     assert default.get("stages.descent.ct_scale") == 1.0
     assert default.get("stages.descent") is default.stages[1]
-    assert default.get("events.release_1.trigger.t_s") == 5.1
+    assert default.get("events.stage1_cut_away.trigger.t_s") == 5.1
     assert default.get("events[2].action.stage") == "descent"
     assert default.get("forebody.aero.ca[0][5]") == 0.38
     assert isinstance(default.get("forebody.aero.ca[0][5]"), float)
@@ -896,8 +906,8 @@ def test_with_value(default: Scenario) -> None:
     assert s.forebody.aero.cn is default.forebody.aero.cn
     s = default.with_values({"release.mach": None, "release.speed_mps": 320.0})
     assert s.release.mach is None and s.release.speed_mps == 320.0
-    s = default.with_value("events.release_1.trigger.t_s", 4.0)
-    assert s.event("release_1").trigger.t_s == 4.0
+    s = default.with_value("events.stage1_cut_away.trigger.t_s", 4.0)
+    assert s.event("stage1_cut_away").trigger.t_s == 4.0
     s = default.with_value(
         "environment.wind", {"alt_m": [0.0], "north_mps": [3.0], "east_mps": [0.0]}
     )

@@ -186,9 +186,9 @@ def number_edits(s: Scenario) -> list[tuple[str, st.SearchStrategy]]:
         ("release.q_dps", any_finite),
         ("release.r_dps", any_finite),
         ("release.downrange_m", any_finite),
-        ("events.line_stretch_1.trigger.t_s", finite(0.0, 5.0)),
-        ("events.release_1.trigger.t_s", finite(0.8, 1e4)),
-        ("events.line_stretch_2.trigger.dt_s", finite(0.0, 1e4)),
+        ("events.stage1_line_stretch.trigger.t_s", finite(0.0, 5.0)),
+        ("events.stage1_cut_away.trigger.t_s", finite(0.8, 1e4)),
+        ("events.stage2_line_stretch.trigger.dt_s", finite(0.0, 1e4)),
         ("end.t_max_s", positive),
         ("end.max_canopy_swing_deg", finite(1.0, 89.9)),
         ("end.impact_point", st.sampled_from(["cm", "nose"])),
@@ -281,7 +281,7 @@ def test_toml_round_trip(s: Scenario, tables: str) -> None:
 
 
 def _csv_round_trip(name: str) -> Scenario:
-    s = BASE.with_values({"stages[1].name": name, "events.line_stretch_2.action.stage": name})
+    s = BASE.with_values({"stages[1].name": name, "events.stage2_line_stretch.action.stage": name})
     with tempfile.TemporaryDirectory() as tmp:
         back = Scenario.from_toml(s.to_toml(Path(tmp) / "s.toml", tables="csv"))
     assert back == s

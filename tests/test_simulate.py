@@ -114,18 +114,24 @@ def test_channel_access(traj: Trajectory) -> None:
 
 def test_events(traj: Trajectory) -> None:
     names = [e.name for e in traj.events]
-    assert names == ["release", "line_stretch_1", "release_1", "line_stretch_2", "impact"]
+    assert names == [
+        "release",
+        "stage1_line_stretch",
+        "stage1_cut_away",
+        "stage2_line_stretch",
+        "impact",
+    ]
     assert all(isinstance(e, FiredEvent) for e in traj.events)
-    ls2 = traj.event("line_stretch_2")
+    ls2 = traj.event("stage2_line_stretch")
     assert ls2.kind == "line_stretch:descent"
     assert ls2.t_s == pytest.approx(5.1)
     assert ls2["speed_mps"] == pytest.approx(traj.summary()["stages"][1]["line_stretch_speed_mps"])
     assert ls2.state.shape == (19,)
-    assert traj.event("release:lifting").name == "release_1"  # by kind
+    assert traj.event("release:lifting").name == "stage1_cut_away"  # by kind
     imp = traj.event("impact")
     assert imp.t_s == pytest.approx(traj.summary()["impact_time_s"])
     assert imp.values["alt_m"] == pytest.approx(0.0, abs=1e-6)
-    with pytest.raises(KeyError, match="events are: release, line_stretch_1"):
+    with pytest.raises(KeyError, match="events are: release, stage1_line_stretch"):
         traj.event("deploy")
     with pytest.raises(KeyError, match="channels are"):
         ls2["nope"]
@@ -202,7 +208,14 @@ def test_non_impact_status_returns() -> None:
 def test_text_output(traj: Trajectory, capsys) -> None:
     traj.all_info()
     out = capsys.readouterr().out
-    for piece in ("Events", "line_stretch_2", "t [s]", "apex altitude [m]", "peak axial", "Stages"):
+    for piece in (
+        "Events",
+        "stage2_line_stretch",
+        "t [s]",
+        "apex altitude [m]",
+        "peak axial",
+        "Stages",
+    ):
         assert piece in out
     assert "-0.0 " not in out
     traj.info()
@@ -243,7 +256,7 @@ def test_to_dict(traj: Trajectory) -> None:
     d["channels"]["alt_m"][0] = -1.0  # a copy
     assert traj["alt_m"][0] == pytest.approx(60.0)
     text = json.dumps(traj.to_dict(lists=True), allow_nan=False)
-    assert '"line_stretch_2"' in text
+    assert '"stage2_line_stretch"' in text
 
 
 def test_release_from_a_full_body_state_matches_the_derived_release() -> None:

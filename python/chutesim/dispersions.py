@@ -3,7 +3,7 @@
 A :class:`Dispersion` perturbs one scenario value (or several with one draw) named by its
 dotted path, the syntax of :meth:`chutesim.Scenario.get`: ``release.mach``,
 ``stages[0].mass_kg``, ``stages.descent.ct_scale`` (a stage by name),
-``events.release_1.trigger.t_s`` (an event by name), ``forebody.aero.ca[3][2]`` (a table
+``events.stage1_cut_away.trigger.t_s`` (an event by name), ``forebody.aero.ca[3][2]`` (a table
 entry) or ``forebody.aero.ca`` (a whole table, elementwise). Each draw is applied as
 
 - ``"delta"``: nominal + draw (the default),

@@ -6,7 +6,7 @@ A :class:`Trajectory` is what :func:`chutesim.simulate` returns::
     traj = chutesim.simulate(chutesim.Scenario.default())
     traj.t                      # time, s
     traj["alt_m"]               # any channel by name (traj.channels, traj.units)
-    traj.event("line_stretch_2").values["speed_mps"]
+    traj.event("stage2_line_stretch").values["speed_mps"]
     traj.summary()["impact_speed_mps"]
     traj.all_info()             # event table and summary, printed
     traj.to_csv("run.csv"); df = traj.to_pandas()

@@ -209,7 +209,11 @@ fn hitting_the_ground_before_the_parachutes_open_is_an_early_impact() {
         let r = fly_json(&v, kind);
         assert_eq!(r.status, Status::EarlyImpact, "{kind:?}");
         assert!(!r.status.is_ok());
-        for name in ["line_stretch_1", "release_1", "line_stretch_2"] {
+        for name in [
+            "stage1_line_stretch",
+            "stage1_cut_away",
+            "stage2_line_stretch",
+        ] {
             assert!(r.message.contains(name), "{}", r.message);
         }
         // The impact itself is still reported.

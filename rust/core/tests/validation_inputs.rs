@@ -263,7 +263,7 @@ fn stage_two_line_stretch_before_stage_one() {
 fn after_event_cycle() {
     let mut v = notional_json();
     v["events"][1]["trigger"] =
-        json!({"kind": "after_event", "event": "line_stretch_2", "dt_s": 0.1});
+        json!({"kind": "after_event", "event": "stage2_line_stretch", "dt_s": 0.1});
     let e = json_err(&v);
     match &e {
         CoreError::InvalidEvents { field, reason } => {
@@ -277,7 +277,7 @@ fn after_event_cycle() {
     }
     // An event waiting for itself.
     let mut v = notional_json();
-    v["events"][2]["trigger"]["event"] = json!("line_stretch_2");
+    v["events"][2]["trigger"]["event"] = json!("stage2_line_stretch");
     assert_events_err(&json_err(&v), "events[2].trigger.event", "itself");
 }
 

@@ -441,11 +441,11 @@ fn events_fire_exactly_and_impact_is_on_the_ground() {
             .unwrap_or_else(|| panic!("event {name} did not fire"))
     };
     // Time triggers are hit by clipping the step: the declared times, bit for bit.
-    assert_eq!(find("line_stretch_1").t_s, 0.7);
-    assert_eq!(find("release_1").t_s, 5.1);
-    assert_eq!(find("line_stretch_2").t_s, 5.1);
-    assert_eq!(find("line_stretch_1").kind, "line_stretch:lifting");
-    assert_eq!(find("line_stretch_2").kind, "line_stretch:descent");
+    assert_eq!(find("stage1_line_stretch").t_s, 0.7);
+    assert_eq!(find("stage1_cut_away").t_s, 5.1);
+    assert_eq!(find("stage2_line_stretch").t_s, 5.1);
+    assert_eq!(find("stage1_line_stretch").kind, "line_stretch:lifting");
+    assert_eq!(find("stage2_line_stretch").kind, "line_stretch:descent");
     let impact = find("impact");
     let alt_event = -impact.state[fb::Z];
     let rec = res.recording.as_ref().unwrap();
@@ -464,9 +464,9 @@ fn events_fire_exactly_and_impact_is_on_the_ground() {
         "events: line stretches at {} s and {} s, release at {} s (declared 0.7, 5.1, 5.1); \
          impact altitude {alt_event:.2e} m (event), {alt_rec:.2e} m (recording), nose impact \
          altitude {:.2e} m (req 1e-6), CM then {:.3} m up",
-        find("line_stretch_1").t_s,
-        find("line_stretch_2").t_s,
-        find("release_1").t_s,
+        find("stage1_line_stretch").t_s,
+        find("stage2_line_stretch").t_s,
+        find("stage1_cut_away").t_s,
         -nose.z,
         -y[fb::Z]
     );

@@ -285,7 +285,7 @@ mod tests {
         {"path": "release.q_dps", "dist": {"kind":"normal","mean":0,"std":2}},
         {"path": "stages.descent.ct_scale", "apply": "scale",
          "dist": {"kind":"normal","mean":1,"std":0.05}},
-        {"path": "events.release_1.trigger.t_s", "dist": {"kind":"normal","mean":0,"std":0.02}}
+        {"path": "events.stage1_cut_away.trigger.t_s", "dist": {"kind":"normal","mean":0,"std":0.02}}
     ]}"#;
 
     fn opts(threads: Option<usize>) -> BatchOptions {

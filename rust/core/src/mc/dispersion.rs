@@ -14,8 +14,8 @@
 //!
 //! - `path`: a dotted path into the scenario document, the same syntax as the Python
 //!   `Scenario.get`: `release.mach`, `stages[0].mass_kg`, `stages.descent.ct_scale` (a list item
-//!   by its `name`), `events.release_1.trigger.t_s`, `forebody.aero.ca[3][2]`. `paths` applies
-//!   one draw to several values (e.g. both transverse inertias). A path may end on a number, on a
+//!   by its `name`), `events.stage1_cut_away.trigger.t_s`, `forebody.aero.ca[3][2]`. `paths`
+//!   applies one draw to several values (e.g. both transverse inertias). A path may end on a number, on a
 //!   (nested) array of numbers (a table, a wind profile: delta and scale act elementwise) or, for
 //!   `absolute` only, on an unset option (`null`).
 //! - `apply`: `delta` (nominal + draw), `scale` (nominal * draw), `absolute` (draw).
@@ -1450,7 +1450,7 @@ mod tests {
             "release.mac",
             "stages.nope.ct_scale",
             "stages[5].mass_kg",
-            "events.release_1.trigger.dt_s",
+            "events.stage1_cut_away.trigger.dt_s",
             "environment.wind.speed_scale",
             "release.mach.x",
             "release..mach",
@@ -1549,7 +1549,7 @@ mod tests {
          "apply": "scale", "dist": {"kind":"normal","mean":1,"std":0.02}},
         {"path": "stages.descent.ct_scale", "apply": "scale",
          "dist": {"kind":"truncated_normal","mean":1,"std":0.05,"low":0.9}},
-        {"path": "events.release_1.trigger.t_s", "dist": {"kind":"uniform","low":-0.02,"high":0.02}},
+        {"path": "events.stage1_cut_away.trigger.t_s", "dist": {"kind":"uniform","low":-0.02,"high":0.02}},
         {"path": "stages.lifting.inflation.fill_constant", "apply": "scale",
          "dist": {"kind":"log_normal","mu":0,"sigma":0.1}},
         {"path": "forebody.aero.ca", "apply": "scale",
