@@ -24,6 +24,7 @@ from chutesim.compare import (  # noqa: E402
     load_measured,
     parse_column_name,
     plot_comparison,
+    plot_comparison_pages,
 )
 
 DATA = Path(__file__).parent / "data"
@@ -193,6 +194,38 @@ def test_plot_comparison(traj: Trajectory, synthetic) -> None:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=30)
     assert buf.getvalue()[:4] == b"\x89PNG"
+
+
+def test_comparison_pages_and_ignored_columns(traj: Trajectory, tmp_path) -> None:
+    """A wide CSV: pages of at most 3 channels (6 panels), and the columns that match no
+    channel are listed in the report (text and JSON), in file order."""
+    t = np.arange(0.0, 14.0, 0.05)
+    chans = ["alt_m", "speed_mps", "q_pa", "mach", "theta_deg", "alpha_deg", "riser_force_n"]
+    junk = [f"strain_gauge_{k}" for k in range(9)]
+    path = tmp_path / "wide.csv"
+    with path.open("w") as f:
+        f.write("t_s," + ",".join(chans) + "," + ",".join(junk) + "\n")
+        for k, tk in enumerate(t):
+            vals = [traj.interp(c, tk) for c in chans] + [float(k)] * len(junk)
+            f.write(f"{tk:.6g}," + ",".join(f"{v:.8g}" for v in vals) + "\n")
+    m = load_measured(path)
+    assert m.unmatched == junk
+    report = compare(traj, m)
+    assert report.ignored == junk
+    assert report.to_dict()["ignored_columns"] == junk
+    assert "Measured columns not compared (9" in report.to_markdown()
+    assert ", ".join(junk) in report.to_markdown()
+    pages = plot_comparison_pages(traj, m, report)
+    assert [len(fig.axes) for fig in pages] == [6, 6, 2]
+    assert "page 3 of 3" in pages[-1].get_suptitle()
+    drawn = [ax.get_ylabel() for fig in pages for ax in fig.axes[::2]]
+    assert drawn[-1] == "riser force [kN]"  # the plots' convention
+    np.testing.assert_allclose(
+        pages[-1].axes[0].lines[0].get_ydata(), traj["riser_force_n"] / 1000.0
+    )
+    with pytest.raises(ValueError, match="per_page"):
+        plot_comparison_pages(traj, m, report, per_page=0)
+    assert compare(traj, load_measured(path, {"strain_gauge_0": "stage"})).ignored == junk[1:]
 
 
 # ------------------------------------------------------------------------------ bad files

@@ -141,6 +141,34 @@ def test_plot_histograms_rejects_bad_input():
         mp.plot_histograms({"a": np.ones(3), "b": np.array([1.0, np.nan])})
 
 
+def test_plot_histograms_with_names_and_units():
+    """Titles in words, the unit on the axis, forces shown in kN (the summary's unit), few
+    enough x ticks that their labels cannot collide."""
+    from chutesim.labels import output_display
+
+    rng = np.random.default_rng(4)
+    outputs = {
+        "impact_speed_mps": rng.normal(21.0, 0.7, 800),
+        "lifting.peak_riser_force_n": rng.normal(2.17e5, 1.7e4, 800),
+    }
+    labels = {k: output_display(k) for k in outputs}
+    fig = mp.plot_histograms(outputs, labels=labels)
+    speed, force = fig.axes
+    assert speed.get_title() == "impact speed" and speed.get_xlabel() == "impact speed [m/s]"
+    assert force.get_title() == "lifting stage: peak riser force"
+    assert force.get_xlabel() == "lifting stage: peak riser force [kN]"
+    mean_line = force.lines[0].get_xdata()[0]
+    assert mean_line == pytest.approx(np.mean(outputs["lifting.peak_riser_force_n"]) / 1000.0)
+    fig.draw_without_rendering()
+    for ax in fig.axes:
+        assert not ax.xaxis.get_offset_text().get_text()  # no "1e5" offset
+        boxes = [t.get_window_extent() for t in ax.get_xticklabels() if t.get_text()]
+        boxes = [b for b in boxes if ax.get_window_extent().x0 - 1 <= b.x0]
+        assert len(boxes) <= 7
+        for a, b in zip(boxes, boxes[1:]):
+            assert a.x1 < b.x0, [t.get_text() for t in ax.get_xticklabels()]
+
+
 # --------------------------------------------------------------------------- tornado
 
 
@@ -185,6 +213,28 @@ def test_plot_tornado_rejects_bad_input():
         mp.plot_tornado({}, "x")
     with pytest.raises(ValueError, match="non-finite"):
         mp.plot_tornado({"a": {"x": float("nan")}}, "x")
+
+
+def test_plot_tornado_several_outputs_and_title_inside_the_figure():
+    rng = np.random.default_rng(5)
+    names = [f"forebody.aero.a_very_long_input_name_{i:02d}" for i in range(12)]
+    sens = {n: {"impact_downrange_m": rng.uniform(-1, 1), "impact_speed_mps": 0.1} for n in names}
+    from chutesim.labels import output_display
+
+    outs = ["impact_downrange_m", "impact_speed_mps"]
+    fig = mp.plot_tornado(sens, outs, top=8, labels={o: output_display(o) for o in outs})
+    assert len(fig.axes) == 2 and all(len(ax.patches) == 8 for ax in fig.axes)
+    assert fig.axes[0].get_title(loc="left").startswith("Sensitivity of impact downrange")
+    assert fig.axes[1].get_xlabel() == "Spearman rank correlation with impact speed"
+    fig.draw_without_rendering()
+    width = fig.bbox.width
+    for ax in fig.axes:  # titles and value labels inside the figure (the old title ran off)
+        for t in [ax.title, ax._left_title, *ax.texts]:  # noqa: SLF001
+            if t.get_text():
+                b = t.get_window_extent()
+                assert 0 <= b.x0 and b.x1 <= width, t.get_text()
+    with pytest.raises(ValueError, match="no output"):
+        mp.plot_tornado(sens, [])
 
 
 # --------------------------------------------------------------------------- headless / threads

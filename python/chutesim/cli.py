@@ -125,7 +125,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     cmp.add_argument("scenario", type=Path, help="scenario TOML file")
     cmp.add_argument("measured", type=Path, help="measured-data CSV file")
-    cmp.add_argument("--plots", type=Path, metavar="DIR", help="write comparison.png here")
+    cmp.add_argument(
+        "--plots",
+        type=Path,
+        metavar="DIR",
+        help="write comparison.png (comparison_2.png, ...: 3 channels a page) and the "
+        "standard plots with the measured data overlaid here",
+    )
     cmp.add_argument(
         "--map",
         action="append",
@@ -273,7 +279,7 @@ def _parse_map(items: Sequence[str]) -> dict[str, str]:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from .compare import compare, load_measured, plot_comparison
+    from .compare import compare, load_measured, plot_comparison_pages
     from .scenario import Scenario
 
     mapping = _parse_map(args.map)
@@ -287,11 +293,13 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         print(report.to_markdown())
     if args.plots is not None:
         args.plots.mkdir(parents=True, exist_ok=True)
-        path = args.plots / "comparison.png"
-        plot_comparison(traj, measured, report).savefig(path, dpi=110)
+        pages = []
+        for k, fig in enumerate(plot_comparison_pages(traj, measured, report), start=1):
+            pages.append(args.plots / ("comparison.png" if k == 1 else f"comparison_{k}.png"))
+            fig.savefig(pages[-1], dpi=110)
         from .plots import save_all
 
-        paths = [path, *save_all(traj, args.plots, others=[("measured", measured)])]
+        paths = [*pages, *save_all(traj, args.plots, others=[("measured", measured)])]
         _note(args, "wrote plots:\n" + "\n".join(f"  {p}" for p in paths))
     if not traj.ok:
         print(_status_line(traj), file=sys.stderr)

@@ -40,6 +40,7 @@ from ._files import InputFileError, excerpt, read_input_text
 from .errors import ChutesimError
 from .formatting import format_number as _fmt
 from .formatting import json_safe as _json_safe
+from .labels import channel_display
 from .trajectory import Trajectory, channel_units
 
 __all__ = [
@@ -54,6 +55,7 @@ __all__ = [
     "load_measured",
     "parse_column_name",
     "plot_comparison",
+    "plot_comparison_pages",
 ]
 
 _FT = 0.3048
@@ -326,6 +328,12 @@ class Measured:
     def __contains__(self, name: object) -> bool:
         return name in self.columns or name in self.as_channels()
 
+    @property
+    def unmatched(self) -> list[str]:
+        """Measured columns that map to no chutesim channel (so are not compared), in file
+        order."""
+        return [n for n in self.columns if n not in self.mapping]
+
     def __repr__(self) -> str:
         src = f" from {self.source.name}" if self.source else ""
         return f"<Measured{src}: {len(self.t)} rows, columns {self.names}, mapping {self.mapping}>"
@@ -569,6 +577,9 @@ class ComparisonReport:
     overlap_s: tuple[float, float]
     channels: dict[str, ChannelComparison]
     event_times: dict[str, float]
+    #: Measured columns not compared: they match no chutesim channel (map them with
+    #: ``mapping`` / ``--map MEASURED=CHANNEL``).
+    ignored: list[str] = field(default_factory=list)
 
     def __getitem__(self, channel: str) -> ChannelComparison:
         try:
@@ -587,6 +598,7 @@ class ComparisonReport:
                 "overlap_s": list(self.overlap_s),
                 "event_times_s": dict(self.event_times),
                 "channels": {k: v.to_dict() for k, v in self.channels.items()},
+                "ignored_columns": list(self.ignored),
             }
         )
         return out
@@ -618,6 +630,12 @@ class ComparisonReport:
             for ev, t in self.event_times.items():
                 cells = [_num(c.events.get(ev, {}).get("diff", math.nan)) for c in chans]
                 lines.append(f"| {ev} | {_fmt(t, '.3f')} | " + " | ".join(cells) + " |")
+        if self.ignored:
+            lines += [
+                "",
+                f"Measured columns not compared ({len(self.ignored)}: no matching chutesim "
+                "channel; map one with --map MEASURED=CHANNEL): " + ", ".join(self.ignored),
+            ]
         return "\n".join(lines)
 
     def __str__(self) -> str:
@@ -698,7 +716,36 @@ def compare(
         overlap_s=(t0, t1),
         channels=out,
         event_times=events,
+        ignored=[n for n in measured.names if n not in m],
     )
+
+
+#: Channels (rows of two panels) per page of :func:`plot_comparison_pages`.
+CHANNELS_PER_PAGE = 3
+
+
+def plot_comparison_pages(
+    traj: Trajectory,
+    measured: Measured,
+    report: ComparisonReport | None = None,
+    *,
+    channels: Sequence[str] | None = None,
+    per_page: int = CHANNELS_PER_PAGE,
+) -> list[Figure]:
+    """:func:`plot_comparison` paged: at most ``per_page`` channels (``2 * per_page``
+    panels) a figure, titled ``page k of n``."""
+    if int(per_page) < 1:
+        raise ValueError(f"per_page: must be >= 1, got {per_page}")
+    rep = report if report is not None else compare(traj, measured)
+    chans = [c for c in (channels or rep.channels) if c in rep.channels]
+    if not chans:
+        raise MeasuredDataError("nothing to plot: no compared channels")
+    size = int(per_page)
+    pages = [chans[i : i + size] for i in range(0, len(chans), size)]
+    return [
+        plot_comparison(traj, measured, rep, channels=page, page=(k + 1, len(pages)))
+        for k, page in enumerate(pages)
+    ]
 
 
 def plot_comparison(
@@ -707,10 +754,12 @@ def plot_comparison(
     report: ComparisonReport | None = None,
     *,
     channels: Sequence[str] | None = None,
+    page: tuple[int, int] | None = None,
 ) -> Figure:
     """One row per compared channel: simulated and measured histories (left) and their
-    difference simulated - measured (right), with the trajectory's events marked."""
-    from .plots import mark_events
+    difference simulated - measured (right), with the trajectory's events marked. All the
+    channels in one figure: for many, see :func:`plot_comparison_pages`."""
+    from .plots import event_key, mark_events
 
     rep = report if report is not None else compare(traj, measured)
     chans = [c for c in (channels or rep.channels) if c in rep.channels]
@@ -721,23 +770,23 @@ def plot_comparison(
     data = measured.as_channels()
     for row, ch in enumerate(chans):
         c = rep.channels[ch]
+        d = channel_display(ch)  # the other plots' unit and sign (kN, deceleration)
         left, right = axs[row, 0], axs[row, 1]
-        left.plot(traj.t, traj[ch], color="C0", lw=1.4, label=f"chutesim {traj.model}")
+        left.plot(traj.t, d.values(traj[ch]), color="C0", lw=1.4, label=f"chutesim {traj.model}")
         y = data.get(ch)
-        if y is None:  # mapped only for this report
-            left.plot(c.t, c.measured, ls="none", marker=".", ms=3, color="C3", label="measured")
-        else:
-            left.plot(measured.t, y, ls="none", marker=".", ms=3, color="C3", label="measured")
-        unit = f" [{c.unit}]" if c.unit else ""
-        left.set_ylabel(f"{ch}{unit}")
+        tm, ym = (c.t, c.measured) if y is None else (measured.t, y)  # None: mapped for rep
+        left.plot(tm, d.values(ym), ls="none", marker=".", ms=3, color="C3", label="measured")
+        unit = f" [{d.unit}]" if d.unit not in ("", "-") else ""
+        left.set_ylabel(d.axis_label)
         left.legend(fontsize=7, loc="best")
-        right.plot(c.t, c.diff, color="C2", lw=1.0)
+        right.plot(c.t, d.values(c.diff), color="C2", lw=1.0)
         right.axhline(0.0, color="0.6", lw=0.8)
         right.set_ylabel(f"sim - measured{unit}")
+        k = abs(d.scale)
         right.text(
             0.01,
             0.97,
-            f"RMS {_fmt(c.rms, '.3g')}, max |d| {_fmt(c.max_abs, '.3g')}",
+            f"RMS {_fmt(k * c.rms, '.3g')}, max |d| {_fmt(k * c.max_abs, '.3g')}",
             transform=right.transAxes,
             va="top",
             fontsize=8,
@@ -749,5 +798,10 @@ def plot_comparison(
     for ax in axs[-1]:
         ax.set_xlabel("time since release [s]")
     src = measured.source.name if measured.source is not None else "measured data"
-    fig.suptitle(f"{traj.name} ({traj.model}) vs {src}", fontsize=11)
+    of = f", page {page[0]} of {page[1]}" if page is not None and page[1] > 1 else ""
+    key = "   ".join(event_key(traj))
+    fig.suptitle(
+        f"{traj.name} ({traj.model}) vs {src}{of}" + (f"\nevents: {key}" if key else ""),
+        fontsize=10,
+    )
     return fig

@@ -11,13 +11,18 @@ The statistics drawn (ellipses, CEP, percentiles) come from
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from . import statistics as st
+
+if TYPE_CHECKING:  # pragma: no cover - annotations only (this module needs no extension)
+    from .labels import Display
 
 __all__ = ["plot_footprint", "plot_histograms", "plot_tornado"]
 
@@ -124,50 +129,75 @@ def plot_footprint(
     return fig
 
 
+def _axis(d: Display | None, name: str) -> tuple[str, str, float]:
+    """(title, x label, scale) of an output shown with display ``d`` (None: its raw name,
+    unit unknown)."""
+    if d is None:
+        return name, name, 1.0
+    return d.label, d.axis_label, d.scale
+
+
 def plot_histograms(
-    outputs: dict[str, np.ndarray], *, bins: int | str | Sequence[float] = 50
+    outputs: dict[str, np.ndarray],
+    *,
+    bins: int | str | Sequence[float] = 50,
+    labels: Mapping[str, Display] | None = None,
 ) -> Figure:
     """Grid of histograms, one per output, with mean and p1 / p99 lines.
 
     Parameters
     ----------
     outputs:
-        Output name (used as the subplot title; put the unit in it, e.g.
-        ``"impact_speed_m_s"``) -> one value per sample.
+        Output name -> one value per sample.
     bins:
         Passed to :meth:`matplotlib.axes.Axes.hist` (count, rule name or edges).
+    labels:
+        Output name -> :class:`chutesim.labels.Display` (words, unit and display scale, e.g.
+        N shown as kN); an output without one is titled by its name. ``MonteCarloResult``
+        passes the core's names and units (:func:`chutesim.labels.output_display`).
 
     Returns
     -------
     Figure
-        One Axes per output, in the order of ``outputs``, up to 3 per row.
-        Each holds the histogram bars and three vertical lines: mean, p1, p99.
+        One Axes per output, in the order of ``outputs``, up to 3 per row, each titled with
+        the output's words and its x axis labelled with its unit. Each holds the histogram
+        bars and three vertical lines: mean, p1, p99 (in the display unit).
     """
     if not outputs:
         raise ValueError("outputs: empty (nothing to plot)")
-    stats = {
-        name: st.describe(st._as_samples(v, f"outputs[{name!r}]"), percentiles=(1, 99))
-        for name, v in outputs.items()
-    }
+    arrays = {name: st._as_samples(v, f"outputs[{name!r}]") for name, v in outputs.items()}
     n = len(outputs)
     ncols = min(3, n)
     nrows = math.ceil(n / ncols)
-    fig = Figure(figsize=(4.2 * ncols, 3.2 * nrows), layout="constrained")
-    for i, (name, values) in enumerate(outputs.items()):
+    fig = Figure(figsize=(4.6 * ncols, 3.3 * nrows), layout="constrained")
+    for i, (name, values) in enumerate(arrays.items()):
         ax = fig.add_subplot(nrows, ncols, i + 1)
-        d = stats[name]
-        ax.hist(np.asarray(values, dtype=float), bins=bins, color="C0", alpha=0.75)
+        title, xlabel, scale = _axis((labels or {}).get(name), name)
+        shown = np.asarray(values, dtype=float) * scale
+        d = st.describe(shown, percentiles=(1, 99))
+        ax.hist(shown, bins=bins, color="C0", alpha=0.75)
         ax.axvline(d["mean"], color="k", lw=1.5, label=f"mean {d['mean']:.4g}")
         ax.axvline(d["p1"], color="tab:red", ls="--", lw=1.0, label=f"p1 {d['p1']:.4g}")
         ax.axvline(d["p99"], color="tab:red", ls=":", lw=1.0, label=f"p99 {d['p99']:.4g}")
-        ax.set_title(name)
+        ax.set_title(title, fontsize="medium")
+        ax.set_xlabel(xlabel, fontsize="small")
         ax.set_ylabel("count")
+        # At most 5 x ticks, never in offset / scientific notation: labels cannot collide.
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=5))
+        ax.ticklabel_format(axis="x", style="plain", useOffset=False)
         ax.legend(loc="upper right", fontsize="x-small")
     return fig
 
 
-def plot_tornado(sensitivity: dict[str, dict[str, float]], output: str, *, top: int = 15) -> Figure:
-    """Tornado chart: rank correlation of each input with one output.
+def plot_tornado(
+    sensitivity: dict[str, dict[str, float]],
+    output: str | Sequence[str],
+    *,
+    top: int = 15,
+    labels: Mapping[str, Display] | None = None,
+) -> Figure:
+    """Tornado chart: rank correlation of each input with one output (or, for a sequence of
+    outputs, one chart per output, stacked).
 
     Parameters
     ----------
@@ -175,43 +205,59 @@ def plot_tornado(sensitivity: dict[str, dict[str, float]], output: str, *, top: 
         ``sensitivity[input_name][output_name]``, as returned by
         :func:`chutesim.statistics.rank_correlation`.
     output:
-        The output to show.
+        The output (or outputs) to show.
     top:
-        Show only the ``top`` inputs with the largest ``|correlation|``.
+        Show only the ``top`` inputs with the largest ``|correlation|``, per output.
+    labels:
+        Output name -> :class:`chutesim.labels.Display`, for the titles (default: the name).
 
     Returns
     -------
     Figure
-        One Axes with one horizontal bar per shown input, largest ``|value|`` on
+        One Axes per output with one horizontal bar per shown input, largest ``|value|`` on
         top (positive red, negative blue), annotated with the value.
     """
+    outs = [output] if isinstance(output, str) else list(output)
     if not sensitivity:
         raise ValueError("sensitivity: empty (no inputs)")
+    if not outs:
+        raise ValueError("output: no output given")
     if int(top) < 1:
         raise ValueError(f"top: must be >= 1, got {top}")
-    missing = [name for name, row in sensitivity.items() if output not in row]
-    if missing:
-        available = sorted({o for row in sensitivity.values() for o in row})
-        raise ValueError(
-            f"output: {output!r} not in sensitivity for input(s) {missing}; "
-            f"available outputs: {available}"
+    ranked_by: dict[str, list[tuple[str, float]]] = {}
+    for out in outs:
+        missing = [name for name, row in sensitivity.items() if out not in row]
+        if missing:
+            available = sorted({o for row in sensitivity.values() for o in row})
+            raise ValueError(
+                f"output: {out!r} not in sensitivity for input(s) {missing}; "
+                f"available outputs: {available}"
+            )
+        values = {name: float(row[out]) for name, row in sensitivity.items()}
+        bad = [name for name, v in values.items() if not math.isfinite(v)]
+        if bad:
+            raise ValueError(f"sensitivity: non-finite correlation for input(s) {bad}")
+        ranked_by[out] = sorted(values.items(), key=lambda kv: abs(kv[1]), reverse=True)[: int(top)]
+
+    heights = [0.9 + 0.36 * len(r) for r in ranked_by.values()]
+    fig = Figure(figsize=(9.0, 0.4 + sum(heights)), layout="constrained")
+    axs = fig.subplots(len(outs), 1, squeeze=False, height_ratios=heights)[:, 0]
+    for ax, (out, ranked) in zip(axs, ranked_by.items()):
+        names = [k for k, _ in ranked][::-1]  # barh draws bottom-up: largest last = on top
+        vals = np.array([v for _, v in ranked][::-1])
+        bars = ax.barh(names, vals, color=np.where(vals >= 0.0, "tab:red", "tab:blue"))
+        ax.bar_label(bars, fmt="%+.2f", padding=3, fontsize="small")
+        ax.axvline(0.0, color="k", lw=0.8)
+        ax.set_xlim(-1.15, 1.15)
+        d = (labels or {}).get(out)
+        words = d.label if d is not None else out
+        ax.set_xlabel(f"Spearman rank correlation with {words}")
+        # Left-aligned: long input names make the axes narrow, and a title centred over
+        # them would run off the figure.
+        ax.set_title(
+            f"Sensitivity of {words} (top {len(names)} of {len(sensitivity)} inputs)",
+            loc="left",
+            fontsize="medium",
         )
-    values = {name: float(row[output]) for name, row in sensitivity.items()}
-    bad = [name for name, v in values.items() if not math.isfinite(v)]
-    if bad:
-        raise ValueError(f"sensitivity: non-finite correlation for input(s) {bad}")
-
-    ranked = sorted(values.items(), key=lambda kv: abs(kv[1]), reverse=True)[: int(top)]
-    names = [k for k, _ in ranked][::-1]  # barh draws bottom-up: largest last = on top
-    vals = np.array([v for _, v in ranked][::-1])
-
-    fig = Figure(figsize=(7.5, 1.2 + 0.38 * len(names)), layout="constrained")
-    ax = fig.add_subplot()
-    bars = ax.barh(names, vals, color=np.where(vals >= 0.0, "tab:red", "tab:blue"))
-    ax.bar_label(bars, fmt="%+.2f", padding=3, fontsize="small")
-    ax.axvline(0.0, color="k", lw=0.8)
-    ax.set_xlim(-1.15, 1.15)
-    ax.set_xlabel(f"Spearman rank correlation with {output}")
-    ax.set_title(f"Sensitivity of {output} (top {len(names)} of {len(values)} inputs)")
-    ax.grid(True, axis="x", lw=0.5, alpha=0.5)
+        ax.grid(True, axis="x", lw=0.5, alpha=0.5)
     return fig

@@ -91,6 +91,7 @@ from .errors import (
     DispersionError,
     OutputInUseError,
 )
+from .labels import output_display
 from .scenario import Scenario
 
 __all__ = [
@@ -1867,19 +1868,36 @@ class MonteCarloResult:
         )
         data = {name: self._ok_values(name) for name in names}
         data = {k: v for k, v in data.items() if v.size} if outputs is None else data
+        kwargs.setdefault("labels", {name: output_display(name) for name in data})
         return plot_histograms(data, **kwargs)
 
-    def plot_tornado(self, output: str = "impact_downrange_m", *, top: int = 15) -> Any:
-        """Tornado chart of the rank correlation of every input with ``output``."""
+    def plot_tornado(
+        self, output: str | Sequence[str] = "impact_downrange_m", *, top: int = 15
+    ) -> Any:
+        """Tornado chart of the rank correlation of every input with ``output`` (or, for a
+        sequence of outputs, one chart per output)."""
         from .mc_plots import plot_tornado
 
-        return plot_tornado(self.sensitivity(outputs=[output]), output, top=top)
+        outs = [output] if isinstance(output, str) else list(output)
+        unknown = [o for o in outs if o not in self.output_names]
+        if unknown:
+            raise ValueError(
+                f"tornado output {unknown[0]!r} is not an output of this study; outputs are: "
+                f"{', '.join(self.output_names)}"
+            )
+        labels = {o: output_display(o) for o in outs}
+        return plot_tornado(self.sensitivity(outputs=outs), outs, top=top, labels=labels)
 
     def save_plots(
-        self, directory: str | Path, *, tornado_output: str = "impact_downrange_m", dpi: int = 120
+        self,
+        directory: str | Path,
+        *,
+        tornado_output: str | Sequence[str] = "impact_downrange_m",
+        dpi: int = 120,
     ) -> dict[str, Path]:
-        """Writes ``footprint.png``, ``histograms.png`` and ``tornado.png`` into ``directory``;
-        returns their paths."""
+        """Writes ``footprint.png``, ``histograms.png`` and ``tornado.png`` (the sensitivities
+        of ``tornado_output``, one output or several) into ``directory``; returns their
+        paths."""
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         paths = {}
@@ -1897,7 +1915,13 @@ class MonteCarloResult:
 
     def to_pandas(self) -> Any:
         """A pandas DataFrame of every column (plus ``status_name``, categorical)."""
-        import pandas as pd  # type: ignore[import-untyped,unused-ignore]
+        try:
+            import pandas as pd  # type: ignore[import-untyped,unused-ignore]
+        except ImportError as exc:
+            raise ImportError(
+                "MonteCarloResult.to_pandas() needs pandas, which is not installed: "
+                "pip install pandas"
+            ) from exc
 
         df = pd.DataFrame(self.table)
         df["message"] = df["message"].astype(str)

@@ -4,11 +4,21 @@ Every function builds a :class:`matplotlib.figure.Figure` directly (never pyplot
 headless, under the Agg backend and from threads; nothing is shown. Save a figure with
 ``fig.savefig("x.png")`` or write the standard set with :func:`save_all`.
 
-Time histories carry the trajectory's events as labelled vertical lines (line stretch, stage
-release, impact). ``others`` overlays more data: a sequence of ``(label, obj)`` where ``obj`` is
-a :class:`~chutesim.trajectory.Trajectory`, a :class:`~chutesim.compare.Measured`, or any
+Conventions (see :mod:`chutesim.labels`): riser force in kN, as in the summary; the axial
+acceleration drawn as the **axial deceleration** ``-axial_g`` (positive while the forebody
+slows), the sign of the summary's "peak axial deceleration"; speed is the inertial speed |V|
+(airspeed is drawn beside it when a wind makes them differ). Paths over the ground are drawn
+to scale (equal axes), never stretched.
+
+Time histories carry the trajectory's events as numbered tags above the plotting area (never
+over a curve) on dotted vertical lines, keyed below the figure (``1 stage1_line_stretch
+0.700 s``, ...); the paths mark them with the same numbers. Panels whose data are zero
+throughout (yaw and roll in a planar flight) are not drawn; the figure says which.
+
+``others`` overlays more data: a sequence of ``(label, obj)`` where ``obj`` is a
+:class:`~chutesim.trajectory.Trajectory`, a :class:`~chutesim.compare.Measured`, or any
 mapping / object with a time (``t_s``, ``t`` or ``time``) and channels by chutesim name
-(``obj["alt_m"]``); channels it lacks are skipped::
+(``obj["alt_m"]``, SI units); channels it lacks are skipped::
 
     t9 = chutesim.simulate(s, model="9dof")
     t12 = chutesim.simulate(s, model="12dof")
@@ -17,22 +27,32 @@ mapping / object with a time (``t_s``, ``t`` or ``time``) and channels by chutes
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Optional
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Rectangle
+
+from .labels import channel_display
 
 if TYPE_CHECKING:  # pragma: no cover - annotations only: trajectory imports this module
     from .trajectory import Trajectory
 
 __all__ = [
     "PNG_NAMES",
+    "event_groups",
+    "mark_events",
     "plot_attitude",
     "plot_canopy",
     "plot_comparison_set",
+    "plot_flight",
+    "plot_flight_path",
     "plot_loads",
     "save_all",
 ]
@@ -42,31 +62,15 @@ Others = Optional[Sequence[tuple[str, Any]]]
 #: File names written by :func:`save_all`, by plot.
 PNG_NAMES: dict[str, str] = {
     "comparison_set": "trajectory.png",
+    "flight_path": "flight_path.png",
+    "flight": "flight.png",
     "attitude": "attitude.png",
     "canopy": "canopy.png",
     "loads": "loads.png",
 }
 
-_LABELS: dict[str, str] = {
-    "speed_mps": "speed",
-    "airspeed_mps": "airspeed",
-    "q_pa": "dynamic pressure q",
-    "axial_g": "axial acceleration",
-    "alt_m": "altitude",
-    "downrange_m": "downrange",
-    "theta_deg": "pitch θ",
-    "psi_deg": "yaw ψ",
-    "phi_deg": "roll φ",
-    "alpha_deg": "angle of attack α",
-    "alpha_total_deg": "total angle of attack",
-    "sigma_deg": "canopy yaw σ",
-    "eta_deg": "canopy pitch η",
-    "xi_deg": "canopy relative roll ξ",
-    "swing_deg": "canopy swing from trailing",
-    "riser_force_n": "riser force",
-    "drag_area_m2": "canopy drag area CdS",
-    "canopy_q_pa": "canopy dynamic pressure",
-}
+_TIME_LABEL = "time since release [s]"
+_GROUND = "#e8dcc8"
 
 
 def _is_trajectory(obj: Any) -> bool:
@@ -76,7 +80,7 @@ def _is_trajectory(obj: Any) -> bool:
 
 
 def _series(obj: Any, channel: str) -> tuple[np.ndarray, np.ndarray] | None:
-    """(t, y) of ``channel`` in ``obj``, or None if it lacks the channel."""
+    """(t, y) of ``channel`` in ``obj`` (SI), or None if it lacks the channel."""
     if _is_trajectory(obj):
         return (obj.t, obj[channel]) if channel in obj.channels else None
     as_channels = getattr(obj, "as_channels", None)  # compare.Measured
@@ -103,13 +107,25 @@ def _series(obj: Any, channel: str) -> tuple[np.ndarray, np.ndarray] | None:
     return t, y
 
 
-def _ylabel(traj: Trajectory, channel: str) -> str:
-    unit = traj.units.get(channel, "")
-    return f"{_LABELS.get(channel, channel)} [{unit}]" if unit else _LABELS.get(channel, channel)
+# ---------------------------------------------------------------------------------------------
+# Events
 
 
-def _event_groups(traj: Trajectory) -> list[tuple[float, str]]:
-    """Event times (after release at t = 0) with the names of the events at each."""
+@dataclass(frozen=True)
+class EventGroup:
+    """Events at one time (after the aircraft release at t = 0), numbered from 1."""
+
+    number: int
+    t_s: float
+    names: tuple[str, ...]
+
+    @property
+    def text(self) -> str:
+        return " + ".join(self.names)
+
+
+def event_groups(traj: Trajectory) -> list[EventGroup]:
+    """The trajectory's events after release, simultaneous ones grouped, numbered 1, 2, ..."""
     groups: list[tuple[float, list[str]]] = []
     for ev in traj.events:
         if ev.kind == "release" and ev.t_s == 0.0:
@@ -118,160 +134,409 @@ def _event_groups(traj: Trajectory) -> list[tuple[float, str]]:
             groups[-1][1].append(ev.name)
         else:
             groups.append((ev.t_s, [ev.name]))
-    return [(t, " / ".join(names)) for t, names in groups]
+    return [EventGroup(k + 1, t, tuple(n)) for k, (t, n) in enumerate(groups)]
+
+
+def event_key(traj: Trajectory) -> list[str]:
+    """One line per event group: ``1  stage1_line_stretch  t = 0.700 s``."""
+    return [f"{g.number}  {g.text}  t = {g.t_s:.3f} s" for g in event_groups(traj)]
+
+
+def _tag_positions(groups: Sequence[EventGroup], span: float) -> list[tuple[float, str]]:
+    """Tags ``(t, "1")``; groups closer than 2.5 % of the time span share one tag ("2,3")."""
+    out: list[tuple[list[float], list[str]]] = []
+    for g in groups:
+        if out and span > 0 and g.t_s - out[-1][0][-1] < 0.025 * span:
+            out[-1][0].append(g.t_s)
+            out[-1][1].append(str(g.number))
+        else:
+            out.append(([g.t_s], [str(g.number)]))
+    return [(float(np.mean(ts)), ",".join(ns)) for ts, ns in out]
 
 
 def mark_events(ax: Axes, traj: Trajectory, labels: bool = True) -> None:
-    """Draws the trajectory's events on a time axis as labelled vertical lines."""
-    for t, text in _event_groups(traj):
-        ax.axvline(t, color="0.5", lw=0.8, ls=":", zorder=0.5)
-        if labels:
-            ax.text(
-                t,
-                0.98,
-                f" {text}",
-                transform=ax.get_xaxis_transform(),
-                rotation=90,
-                va="top",
-                ha="right",
-                fontsize=7,
-                color="0.35",
-            )
+    """Draws the trajectory's events on a time axis as dotted vertical lines, with their
+    numbers (see :func:`event_key`) just above the plotting area if ``labels``."""
+    groups = event_groups(traj)
+    for g in groups:
+        ax.axvline(g.t_s, color="0.5", lw=0.8, ls=":", zorder=0.5)
+    if not labels or not groups:
+        return
+    t = np.asarray(traj.t, dtype=float)
+    span = float(t[-1] - t[0]) if t.size > 1 else 1.0
+    for x, text in _tag_positions(groups, span):
+        ax.text(
+            x,
+            1.0,
+            text,
+            transform=ax.get_xaxis_transform(),
+            ha="center",
+            va="bottom",
+            fontsize=7,
+            color="0.25",
+            clip_on=False,
+            bbox={"boxstyle": "round,pad=0.15", "facecolor": "white", "edgecolor": "0.6"},
+        )
 
 
-def _history(
-    ax: Axes,
-    traj: Trajectory,
-    channels: Sequence[str],
-    label: str,
-    others: Others,
-    event_labels: bool = True,
-) -> None:
-    """Draws channels vs time for the trajectory and the overlays."""
+def _event_legend(fig: Figure, traj: Trajectory) -> None:
+    """The key of the event numbers, as a legend below the axes."""
+    lines = event_key(traj)
+    if not lines:
+        return
+    handles = [Line2D([], [], ls="none") for _ in lines]
+    fig.legend(
+        handles,
+        lines,
+        loc="outside lower center",
+        ncols=min(len(lines), 3),
+        fontsize=8,
+        handlelength=0,
+        handletextpad=0,
+        frameon=False,
+        title="events",
+        title_fontsize=8,
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# Panels
+
+
+@dataclass(frozen=True)
+class Panel:
+    """One time-history panel: channels drawn (first solid, then dashed ...) and its y label
+    (default: the first channel's)."""
+
+    channels: tuple[str, ...]
+    ylabel: str | None = None
+    event_labels: bool = True
+
+    def label(self) -> str:
+        return self.ylabel or channel_display(self.channels[0]).axis_label
+
+
+def _all_zero(traj: Trajectory, panel: Panel, others: Others) -> bool:
+    """Whether every series the panel would draw is zero throughout (or absent)."""
+    for ch in panel.channels:
+        series = [traj[ch]] if ch in traj.channels else []
+        for _, obj in others or ():
+            s = _series(obj, ch)
+            if s is not None:
+                series.append(s[1])
+        for y in series:
+            y = np.asarray(y, dtype=float)
+            if np.any((y != 0.0) & ~np.isnan(y)):
+                return False
+    return True
+
+
+def _history(ax: Axes, traj: Trajectory, panel: Panel, label: str, others: Others) -> None:
+    """Draws the panel's channels vs time for the trajectory and the overlays."""
     styles = ["-", "--", "-.", ":"]
-    for k, ch in enumerate(channels):
+    several = len(panel.channels) > 1
+    for k, ch in enumerate(panel.channels):
         if ch not in traj.channels:
             continue
-        suffix = f" {_LABELS.get(ch, ch)}" if len(channels) > 1 else ""
-        ax.plot(traj.t, traj[ch], ls=styles[k % 4], color="C0", lw=1.4, label=f"{label}{suffix}")
+        d = channel_display(ch)
+        suffix = f" {d.label}" if several else ""
+        ax.plot(
+            traj.t,
+            d.values(traj[ch]),
+            ls=styles[k % 4],
+            color="C0",
+            lw=1.4,
+            label=f"{label}{suffix}",
+        )
         for j, (olabel, obj) in enumerate(others or ()):
             s = _series(obj, ch)
             if s is None:
                 continue
             color = f"C{j + 1}"
+            y = d.values(s[1])
             if _is_trajectory(obj):
-                ax.plot(*s, ls=styles[k % 4], color=color, lw=1.1, label=f"{olabel}{suffix}")
+                ax.plot(s[0], y, ls=styles[k % 4], color=color, lw=1.1, label=f"{olabel}{suffix}")
             else:
-                ax.plot(*s, ls="none", marker=".", ms=2.5, color=color, label=f"{olabel}{suffix}")
-    ax.set_xlabel("time since release [s]")
-    ax.set_ylabel(_ylabel(traj, channels[0]))
+                ax.plot(
+                    s[0], y, ls="none", marker=".", ms=2.5, color=color, label=f"{olabel}{suffix}"
+                )
+    ax.set_xlabel(_TIME_LABEL)
+    ax.set_ylabel(panel.label())
     ax.grid(True, alpha=0.3)
-    mark_events(ax, traj, labels=event_labels)
-    if others or len(channels) > 1:
+    mark_events(ax, traj, labels=panel.event_labels)
+    if others or several:
         ax.legend(fontsize=7, loc="best")
 
 
-def _trajectory_panel(ax: Axes, traj: Trajectory, label: str, others: Others) -> None:
-    ax.plot(traj["downrange_m"], traj["alt_m"], color="C0", lw=1.4, label=label)
-    for j, (olabel, obj) in enumerate(others or ()):
-        x, z = _series(obj, "downrange_m"), _series(obj, "alt_m")
-        if x is None or z is None:
-            continue
-        if _is_trajectory(obj):
-            ax.plot(x[1], z[1], color=f"C{j + 1}", lw=1.1, label=olabel)
-        else:
-            ax.plot(x[1], z[1], ls="none", marker=".", ms=2.5, color=f"C{j + 1}", label=olabel)
-    for t, text in _event_groups(traj):
-        x0, z0 = traj.interp("downrange_m", t), traj.interp("alt_m", t)
-        ax.plot([x0], [z0], marker="o", ms=4, color="k", zorder=3)
-        ax.annotate(
-            text,
-            (x0, z0),
-            xytext=(4, 4),
-            textcoords="offset points",
-            fontsize=7,
-            color="0.3",
-        )
-    ax.set_xlabel("downrange [m]")
-    ax.set_ylabel("altitude above ground [m]")
-    ax.set_ylim(bottom=min(0.0, ax.get_ylim()[0]))
-    ax.grid(True, alpha=0.3)
-    if others:
-        ax.legend(fontsize=7, loc="best")
+def _differs(traj: Trajectory, a: str, b: str) -> bool:
+    if a not in traj.channels or b not in traj.channels:
+        return False
+    x, y = np.asarray(traj[a]), np.asarray(traj[b])
+    scale = max(1.0, float(np.nanmax(np.abs(x))) if x.size else 1.0)
+    return bool(x.size) and float(np.nanmax(np.abs(x - y))) > 1e-6 * scale
 
 
-def _outer(axs: Any) -> None:
-    """Drops the x labels of all but the bottom row (shared time axis)."""
-    rows = np.atleast_2d(np.asarray(axs, dtype=object).reshape(len(axs), -1))
-    for ax in np.ravel(rows[:-1]):
-        ax.set_xlabel("")
+def _speed_panel(traj: Trajectory) -> Panel:
+    """Inertial speed; with airspeed beside it when a wind makes them differ."""
+    if _differs(traj, "speed_mps", "airspeed_mps"):
+        return Panel(("speed_mps", "airspeed_mps"), "speed: inertial |V| and airspeed [m/s]")
+    return Panel(("speed_mps",), "inertial speed |V| (= airspeed: no wind) [m/s]")
+
+
+def _grid(
+    traj: Trajectory,
+    panels: Sequence[Panel],
+    label: str | None,
+    others: Others,
+    what: str,
+    *,
+    width: float = 11.0,
+) -> Figure:
+    """A figure of the panels whose data are not all zero, sharing the time axis; the others
+    are named in the title."""
+    shown = [p for p in panels if not _all_zero(traj, p, others)]
+    dropped = [p for p in panels if p not in shown]
+    n = max(1, len(shown))
+    ncols = 2 if n >= 4 else 1
+    nrows = math.ceil(n / ncols)
+    fig = Figure(figsize=(width, 2.7 * nrows + 1.6), layout="constrained")
+    axs = np.atleast_1d(fig.subplots(nrows, ncols, sharex=True, squeeze=False)).ravel()
+    lab = _label(traj, label)
+    for ax, panel in zip(axs, shown):
+        _history(ax, traj, panel, lab, others)
+    for ax in axs[len(shown) :]:
+        ax.set_visible(False)
+    for i, ax in enumerate(axs[: len(shown)]):
+        if i < len(shown) - ncols:
+            ax.set_xlabel("")
+    note = ""
+    if dropped:
+        names = ", ".join(channel_display(p.channels[0]).label for p in dropped)
+        note = f"\nnot drawn, zero throughout: {names}"
+    _title(fig, traj, what + note)
+    _event_legend(fig, traj)
+    return fig
 
 
 def _title(fig: Figure, traj: Trajectory, what: str) -> None:
     status = "" if traj.ok else f" — status {traj.status}"
-    fig.suptitle(f"{traj.name} ({traj.model}): {what}{status}", fontsize=11)
+    head, _, rest = what.partition("\n")
+    fig.suptitle(
+        f"{traj.name} ({traj.model}): {head}{status}" + (f"\n{rest}" if rest else ""), fontsize=11
+    )
 
 
 def _label(traj: Trajectory, label: str | None) -> str:
     return label if label is not None else f"chutesim {traj.model}"
 
 
+# ---------------------------------------------------------------------------------------------
+# Paths over the ground, to scale
+
+
+def _span_limits(lo: float, hi: float, pad: float) -> tuple[float, float]:
+    return lo - pad, hi + pad
+
+
+def _scaled_limits(
+    x: np.ndarray, y: np.ndarray, *, ground: bool, min_ratio: float = 0.12, max_ratio: float = 1.0
+) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Limits with equal metres on both axes whose height/width ratio lies in
+    [min_ratio, max_ratio]: the shorter side is widened (altitude upward from the ground with
+    ``ground``, otherwise about its middle), never the data squeezed."""
+    xs, ys = x[np.isfinite(x)], y[np.isfinite(y)]
+    x0, x1 = (float(xs.min()), float(xs.max())) if xs.size else (0.0, 1.0)
+    y0, y1 = (float(ys.min()), float(ys.max())) if ys.size else (0.0, 1.0)
+    if ground:
+        y0 = min(y0, 0.0)
+    w = max(x1 - x0, 1.0)
+    h = max(y1 - y0, 1e-9)
+    pad = 0.04 * max(w, h)
+    x0, x1 = _span_limits(x0, x1, pad)
+    y0, y1 = (y0 - 0.5 * pad, y1 + pad) if ground else _span_limits(y0, y1, pad)
+    w, h = x1 - x0, y1 - y0
+    if h < min_ratio * w:
+        extra = min_ratio * w - h
+        y0, y1 = (y0, y1 + extra) if ground else (y0 - extra / 2, y1 + extra / 2)
+    elif h > max_ratio * w:
+        extra = h / max_ratio - w
+        x0, x1 = x0 - extra / 2, x1 + extra / 2
+    return (x0, x1), (y0, y1)
+
+
+def _path_panel(
+    ax: Axes,
+    traj: Trajectory,
+    ych: str,
+    label: str,
+    others: Others,
+    *,
+    xlim: tuple[float, float] | None = None,
+) -> None:
+    """``ych`` against downrange, to scale, with the events numbered along the path."""
+    ground = ych == "alt_m"
+    x, y = np.asarray(traj["downrange_m"]), np.asarray(traj[ych])
+    ax.plot(x, y, color="C0", lw=1.4, label=label)
+    for j, (olabel, obj) in enumerate(others or ()):
+        xs, ys = _series(obj, "downrange_m"), _series(obj, ych)
+        if xs is None or ys is None:
+            continue
+        if _is_trajectory(obj):
+            ax.plot(xs[1], ys[1], color=f"C{j + 1}", lw=1.1, label=olabel)
+        else:
+            ax.plot(xs[1], ys[1], ls="none", marker=".", ms=2.5, color=f"C{j + 1}", label=olabel)
+    ax.plot([x[0]], [y[0]], marker="s", ms=4, color="k", zorder=3)
+    ax.annotate(
+        "release", (x[0], y[0]), xytext=(4, 4), textcoords="offset points", fontsize=7, color="0.3"
+    )
+    for g in event_groups(traj):
+        x0, y0 = traj.interp("downrange_m", g.t_s), traj.interp(ych, g.t_s)
+        if not (math.isfinite(x0) and math.isfinite(y0)):
+            continue
+        ax.plot([x0], [y0], marker="o", ms=4, color="k", zorder=3)
+        ax.annotate(
+            str(g.number),
+            (x0, y0),
+            xytext=(5, 5),
+            textcoords="offset points",
+            fontsize=7,
+            color="0.25",
+            bbox={"boxstyle": "round,pad=0.15", "facecolor": "white", "edgecolor": "0.6"},
+        )
+    xl, yl = _scaled_limits(x, y, ground=ground)
+    if xlim is not None:
+        xl = xlim
+        _, yl = _scaled_limits(np.array(xlim), y, ground=ground)
+    ax.set_xlim(*xl)
+    ax.set_ylim(*yl)
+    ax.set_aspect("equal", adjustable="box")
+    if ground:
+        ax.add_artist(
+            Rectangle(
+                (0.0, yl[0]),
+                1.0,
+                -yl[0],
+                transform=ax.get_yaxis_transform(),
+                facecolor=_GROUND,
+                edgecolor="none",
+                zorder=0,
+            )
+        )
+        ax.axhline(0.0, color="0.45", lw=0.8, zorder=0.6)
+    ax.set_xlabel("downrange [m]")
+    ax.set_ylabel(channel_display(ych).axis_label)
+    ax.grid(True, alpha=0.3)
+    if others:
+        ax.legend(fontsize=7, loc="best")
+
+
 def plot_comparison_set(
     traj: Trajectory, *, others: Others = None, label: str | None = None
 ) -> Figure:
-    """The seed paper's comparison set (2×2): velocity, dynamic pressure and axial acceleration
-    histories, and the trajectory (altitude vs downrange)."""
-    fig = Figure(figsize=(11, 8), layout="constrained")
-    axs = fig.subplots(2, 2)
+    """The seed paper's comparison set: inertial speed, dynamic pressure and axial
+    deceleration histories (top row), and the trajectory, altitude against downrange drawn to
+    scale (bottom)."""
+    fig = Figure(figsize=(14, 8), layout="constrained")
+    gs = fig.add_gridspec(2, 3, height_ratios=[1.15, 1.0])
     lab = _label(traj, label)
-    _history(axs[0, 0], traj, ["speed_mps"], lab, others)
-    _history(axs[0, 1], traj, ["q_pa"], lab, others)
-    _history(axs[1, 0], traj, ["axial_g"], lab, others)
-    _trajectory_panel(axs[1, 1], traj, lab, others)
-    _title(fig, traj, "velocity, dynamic pressure, axial acceleration, trajectory")
+    top = [fig.add_subplot(gs[0, k]) for k in range(3)]
+    _history(top[0], traj, _speed_panel(traj), lab, others)
+    _history(top[1], traj, Panel(("q_pa",)), lab, others)
+    _history(top[2], traj, Panel(("axial_g",)), lab, others)
+    _path_panel(fig.add_subplot(gs[1, :]), traj, "alt_m", lab, others)
+    _title(fig, traj, "velocity, dynamic pressure, axial deceleration, trajectory (to scale)")
+    _event_legend(fig, traj)
     return fig
+
+
+def plot_flight_path(
+    traj: Trajectory, *, others: Others = None, label: str | None = None
+) -> Figure:
+    """The path over the ground, to scale and on one downrange axis: the side view (altitude
+    against downrange) above the ground track (crossrange against downrange), with the impact
+    point's drift."""
+    lab = _label(traj, label)
+    x = np.asarray(traj["downrange_m"])
+    (x0, x1), (a0, a1) = _scaled_limits(x, np.asarray(traj["alt_m"]), ground=True)
+    _, (c0, c1) = _scaled_limits(np.array([x0, x1]), np.asarray(traj["crossrange_m"]), ground=False)
+    ratios = [(a1 - a0) / (x1 - x0), (c1 - c0) / (x1 - x0)]
+    fig = Figure(figsize=(11, 1.8 + 9.6 * sum(ratios) + 1.2), layout="constrained")
+    axs = fig.subplots(2, 1, height_ratios=ratios)
+    _path_panel(axs[0], traj, "alt_m", lab, others, xlim=(x0, x1))
+    _path_panel(axs[1], traj, "crossrange_m", lab, others, xlim=(x0, x1))
+    axs[0].set_title("side view", fontsize=9, loc="left")
+    axs[1].set_title("ground track (downrange + north, crossrange + east)", fontsize=9, loc="left")
+    s = traj.summary()
+    drift = ""
+    if math.isfinite(s["impact_downrange_m"]):
+        drift = (
+            f": impact {s['impact_downrange_m']:.1f} m downrange, "
+            f"{s['impact_crossrange_m']:.1f} m crossrange"
+        )
+    _title(fig, traj, "flight path to scale" + drift)
+    _event_legend(fig, traj)
+    return fig
+
+
+# ---------------------------------------------------------------------------------------------
+# Time histories
+
+
+def plot_flight(traj: Trajectory, *, others: Others = None, label: str | None = None) -> Figure:
+    """Flight condition against time: altitude, Mach number, flight-path angle and dynamic
+    pressure."""
+    panels = [
+        Panel(("alt_m",)),
+        Panel(("mach",)),
+        Panel(("flight_path_deg",)),
+        Panel(("q_pa",)),
+    ]
+    return _grid(traj, panels, label, others, "altitude, Mach, flight-path angle, dynamic pressure")
 
 
 def plot_attitude(traj: Trajectory, *, others: Others = None, label: str | None = None) -> Figure:
-    """Forebody attitude: pitch θ, yaw ψ, roll φ and angle of attack α (with total α)."""
-    fig = Figure(figsize=(11, 8), layout="constrained")
-    axs = fig.subplots(2, 2, sharex=True)
-    lab = _label(traj, label)
-    _history(axs[0, 0], traj, ["theta_deg"], lab, others)
-    _history(axs[0, 1], traj, ["psi_deg"], lab, others)
-    _history(axs[1, 0], traj, ["phi_deg"], lab, others)
-    _history(axs[1, 1], traj, ["alpha_deg", "alpha_total_deg"], lab, others)
-    _outer(axs)
-    _title(fig, traj, "forebody attitude")
-    return fig
+    """Forebody attitude: pitch θ, yaw ψ, roll φ and angle of attack α (with total α); panels
+    zero throughout are left out."""
+    panels = [
+        Panel(("theta_deg",)),
+        Panel(("psi_deg",)),
+        Panel(("phi_deg",)),
+        Panel(("alpha_deg", "alpha_total_deg"), "angle of attack [deg]"),
+    ]
+    return _grid(traj, panels, label, others, "forebody attitude")
 
 
 def plot_canopy(traj: Trajectory, *, others: Others = None, label: str | None = None) -> Figure:
     """Canopy orientation relative to the forebody: yaw σ, pitch η, relative roll ξ, and the
-    swing angle from the trailing position."""
-    fig = Figure(figsize=(11, 8), layout="constrained")
-    axs = fig.subplots(2, 2, sharex=True)
-    lab = _label(traj, label)
-    _history(axs[0, 0], traj, ["sigma_deg"], lab, others)
-    _history(axs[0, 1], traj, ["eta_deg"], lab, others)
-    _history(axs[1, 0], traj, ["xi_deg"], lab, others)
-    _history(axs[1, 1], traj, ["swing_deg"], lab, others)
-    _outer(axs)
-    _title(fig, traj, "canopy angles")
-    return fig
+    swing angle from the trailing position; panels zero throughout are left out."""
+    panels = [
+        Panel(("sigma_deg",)),
+        Panel(("eta_deg",)),
+        Panel(("xi_deg",)),
+        Panel(("swing_deg",)),
+    ]
+    return _grid(traj, panels, label, others, "canopy angles")
 
 
 def plot_loads(traj: Trajectory, *, others: Others = None, label: str | None = None) -> Figure:
-    """Loads: riser force, canopy drag area and axial acceleration histories."""
-    fig = Figure(figsize=(9, 9), layout="constrained")
-    axs = fig.subplots(3, 1, sharex=True)
-    lab = _label(traj, label)
-    _history(axs[0], traj, ["riser_force_n"], lab, others)
-    _history(axs[1], traj, ["drag_area_m2"], lab, others, event_labels=False)
-    _history(axs[2], traj, ["axial_g"], lab, others, event_labels=False)
-    _outer(axs)
-    _title(fig, traj, "loads")
-    return fig
+    """Loads: riser force (kN), canopy drag area and axial deceleration histories."""
+    panels = [
+        Panel(("riser_force_n",)),
+        Panel(("drag_area_m2",), event_labels=False),
+        Panel(("axial_g",), event_labels=False),
+    ]
+    return _grid(traj, panels, label, others, "loads", width=9.0)
+
+
+#: The plot of each :data:`PNG_NAMES` key.
+PLOTS = {
+    "comparison_set": plot_comparison_set,
+    "flight_path": plot_flight_path,
+    "flight": plot_flight,
+    "attitude": plot_attitude,
+    "canopy": plot_canopy,
+    "loads": plot_loads,
+}
 
 
 def save_all(
@@ -282,18 +547,12 @@ def save_all(
     label: str | None = None,
     dpi: int = 110,
 ) -> list[Path]:
-    """Writes ``trajectory.png`` (the comparison set), ``attitude.png``, ``canopy.png`` and
-    ``loads.png`` into ``directory`` (created if needed); returns their paths."""
+    """Writes the :data:`PNG_NAMES` figures (``trajectory.png`` is the comparison set) into
+    ``directory`` (created if needed); returns their paths."""
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
-    makers = {
-        "comparison_set": plot_comparison_set,
-        "attitude": plot_attitude,
-        "canopy": plot_canopy,
-        "loads": plot_loads,
-    }
     paths = []
-    for key, make in makers.items():
+    for key, make in PLOTS.items():
         fig = make(traj, others=others, label=label)
         path = out / PNG_NAMES[key]
         fig.savefig(path, dpi=dpi)
