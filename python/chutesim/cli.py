@@ -2,8 +2,8 @@
 
 ::
 
-    chutesim run [SCENARIO.toml] [--plots DIR] [--csv FILE] [--json] [--model 9dof|12dof]
-                 [--dt-out S] [--rtol X] [--method dopri5|rk4]
+    chutesim run [SCENARIO.toml] [--plots DIR] [--csv FILE] [--report FILE.html] [--json]
+                 [--model 9dof|12dof] [--dt-out S] [--rtol X] [--method dopri5|rk4]
     chutesim init DIR [--force]         (scenario.toml + CSV tables + dispersions.toml)
     chutesim compare SCENARIO.toml MEASURED.csv [--plots DIR] [--map MEASURED=CHANNEL ...] [--json]
     chutesim mc ...                        (Monte Carlo; see ``chutesim mc --help``)
@@ -99,6 +99,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("scenario", nargs="?", type=Path, help="scenario TOML file")
     run.add_argument("--plots", type=Path, metavar="DIR", help="write the standard PNGs here")
     run.add_argument("--csv", type=Path, metavar="FILE", help="write the time histories as CSV")
+    run.add_argument(
+        "--report",
+        type=Path,
+        metavar="FILE.html",
+        help="write a self-contained HTML report (summary, warnings, events, figures, inputs)",
+    )
     run.add_argument(
         "--json", action="store_true", help="print only the summary, as one JSON object"
     )
@@ -229,6 +235,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
         paths = save_all(traj, args.plots)
         _note(args, "wrote plots:\n" + "\n".join(f"  {p}" for p in paths))
+    if args.report is not None:
+        from .report import write_run_report
+
+        _parent_ok(args.report)
+        write_run_report(traj, args.report)
+        _note(args, f"wrote report {args.report}")
     if not traj.ok:
         print(_status_line(traj), file=sys.stderr)
         return 1

@@ -3,7 +3,8 @@
 ::
 
     chutesim mc [SCENARIO.toml] -n N --seed S --threads T --out FILE_OR_DIR
-                [--dispersions FILE] [--chunk-size C] [--plots DIR] [--json]
+                [--dispersions FILE] [--chunk-size C] [--plots DIR] [--report FILE.html]
+                [--tornado OUTPUT ...] [--json]
 
 Without a scenario the embedded notional laydown scenario is used, without ``--dispersions``
 the default dispersion set. Each change the dispersion set's ``[setup]`` makes to the scenario
@@ -28,9 +29,11 @@ import json
 import sys
 import warnings
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 from .errors import DamagedResultsWarning
+from .formatting import json_safe as _json_safe
 
 __all__ = ["add_parser", "main", "run"]
 
@@ -99,6 +102,21 @@ def configure(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
         default=None,
         metavar="DIR",
         help="write footprint.png, histograms.png and tornado.png into DIR",
+    )
+    p.add_argument(
+        "--report",
+        default=None,
+        metavar="FILE.html",
+        help="write a self-contained HTML report (statistics with confidence intervals, "
+        "footprint, sensitivities, histograms, dispersions, inputs)",
+    )
+    p.add_argument(
+        "--tornado",
+        action="append",
+        default=None,
+        metavar="OUTPUT",
+        help="the output whose sensitivities tornado.png and the report show, and that are "
+        "printed (repeatable; default impact_downrange_m in the plots and report)",
     )
     p.add_argument(
         "--json",
@@ -207,6 +225,17 @@ def _run(args: argparse.Namespace) -> int:
         )
         # A dispersion set's setup changes the scenario before dispersing it: say so, one
         # line per change, before anything runs (stderr with --json: stdout is the JSON).
+        tornado = list(args.tornado or [])
+        unknown = [o for o in tornado if o not in mc.output_names]
+        if unknown:  # before anything runs
+            return _error(
+                f"--tornado {unknown[0]}: not an output of this study; outputs are: "
+                f"{', '.join(mc.output_names)}"
+            )
+        if args.report is not None and not Path(args.report).parent.is_dir():
+            return _error(
+                f"cannot write {args.report}: directory {Path(args.report).parent} does not exist"
+            )
         info = sys.stderr if args.json else sys.stdout
         for change in mc.setup_changes:
             print(f"{PROG}: setup: {change}", file=info, flush=True)
@@ -220,21 +249,43 @@ def _run(args: argparse.Namespace) -> int:
             resume=not args.no_resume,
             fmt=args.fmt,
         )
-        plots = result.save_plots(args.plots) if args.plots else {}
+        shown = tornado or ["impact_downrange_m"]
+        plots = result.save_plots(args.plots, tornado_output=shown) if args.plots else {}
+        report = result.write_report(args.report, tornado=shown) if args.report else None
+        sens = result.sensitivity(outputs=tornado) if tornado else None
     except (ChutesimError, OSError, ValueError, ImportError) as exc:
         return _error(str(exc))
     if args.json:
         stats = _json_stats(result)
         if plots:
             stats["plots"] = {k: str(v) for k, v in plots.items()}
-        print(json.dumps(stats, allow_nan=False))
+        if report is not None:
+            stats["report"] = str(report)
+        if sens is not None:
+            stats["sensitivity"] = {o: {i: row[o] for i, row in sens.items()} for o in tornado}
+        print(json.dumps(_json_safe(stats), allow_nan=False))
     else:
         print(result.summary_table())
+        if sens is not None:
+            print("\n" + _sensitivity_text(sens, tornado))
         if result.path is not None:
             print(f"\nresults: {result.path}")
         for name, path in plots.items():
             print(f"plot {name}: {path}")
+        if report is not None:
+            print(f"report: {report}")
     return 0
+
+
+def _sensitivity_text(sens: dict[str, dict[str, float]], outputs: Sequence[str]) -> str:
+    """The ten strongest rank correlations with each output, as text."""
+    lines = []
+    for out in outputs:
+        ranked = sorted(sens, key=lambda k: abs(sens[k][out]), reverse=True)[:10]
+        width = max(len(k) for k in ranked)
+        lines.append(f"sensitivity of {out} (Spearman rank correlation, strongest 10):")
+        lines += [f"  {k:<{width}}  {sens[k][out]:+.3f}" for k in ranked]
+    return "\n".join(lines)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1622,6 +1622,22 @@ class MonteCarloResult:
     def __repr__(self) -> str:
         return f"MonteCarloResult(n={self.n}, n_failed={self.n_failed}, seed={self.seed})"
 
+    def _repr_html_(self) -> str:
+        """Compact HTML for notebooks (:func:`chutesim.report.result_html`)."""
+        from .report import result_html
+
+        return result_html(self)
+
+    def write_report(
+        self, path: str | Path, *, tornado: str | Sequence[str] = "impact_downrange_m"
+    ) -> Path:
+        """Writes the self-contained HTML report of the study (statistics with confidence
+        intervals, footprint, sensitivities of ``tornado``, histograms, dispersions, inputs;
+        :func:`chutesim.report.write_study_report`)."""
+        from .report import write_study_report
+
+        return write_study_report(self, path, tornado=tornado)
+
     # -- columns ----------------------------------------------------------------------------
 
     @property
@@ -1966,15 +1982,19 @@ class MonteCarloResult:
         )
         width = max(len(n) for n in names) if names else 10
         lines.append("")
-        lines.append(f"{'output':<{width}}  {'mean':>12} {'std':>12} {'p1':>12} {'p99':>12}")
+        lines.append(
+            f"{'output':<{width}}  {'unit':<5} {'mean':>12} {'std':>12} {'p1':>12} {'p99':>12}"
+        )
         for name in names:
             d = s[name]
+            shown = output_display(name)  # forces in kN, as the trajectory summary gives them
             if not d.get("n"):
-                lines.append(f"{name:<{width}}  {'(no data)':>12}")
+                lines.append(f"{name:<{width}}  {shown.unit:<5} {'(no data)':>12}")
                 continue
+            v = {k: shown.value(d[k]) for k in ("mean", "std", "p1", "p99")}
             lines.append(
-                f"{name:<{width}}  {d['mean']:>12.4g} {d['std']:>12.4g} "
-                f"{d['p1']:>12.4g} {d['p99']:>12.4g}"
+                f"{name:<{width}}  {shown.unit:<5} {v['mean']:>12.5g} {v['std']:>12.5g} "
+                f"{v['p1']:>12.5g} {v['p99']:>12.5g}"
             )
         return "\n".join(lines)
 

@@ -640,6 +640,12 @@ class Scenario(Node):
             raise ScenarioError.invalid("json", None, "not valid JSON: nested too deeply") from None
         return cls.from_dict(data)
 
+    def _repr_html_(self) -> str:
+        """Compact HTML for notebooks (:func:`chutesim.report.scenario_html`)."""
+        from .report import scenario_html
+
+        return scenario_html(self)
+
     # -- lookups -------------------------------------------------------------------------------
 
     def stage(self, name: str) -> Stage:

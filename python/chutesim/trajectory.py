@@ -389,6 +389,19 @@ class Trajectory:
     def __str__(self) -> str:
         return self.report()
 
+    def _repr_html_(self) -> str:
+        """Compact HTML for notebooks (:func:`chutesim.report.trajectory_html`)."""
+        from .report import trajectory_html
+
+        return trajectory_html(self)
+
+    def write_report(self, path: str | Path) -> Path:
+        """Writes the self-contained HTML report of this run (summary, warnings, events,
+        figures, scenario inputs; :func:`chutesim.report.write_run_report`)."""
+        from .report import write_run_report
+
+        return write_run_report(self, path)
+
     def info(self) -> None:
         """Prints the summary."""
         print(self.summary_text())

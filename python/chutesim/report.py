@@ -1,0 +1,659 @@
+"""Self-contained HTML reports of a run and of a Monte Carlo study, and the compact HTML
+tables notebooks show (``_repr_html_`` of :class:`~chutesim.Scenario`,
+:class:`~chutesim.Trajectory` and :class:`~chutesim.monte_carlo.MonteCarloResult`).
+
+A report is one HTML file that opens offline: the figures are PNGs embedded as ``data:``
+URIs, the style is inline, and nothing refers to another file or to the network. The page is
+a :class:`string.Template` filled with sections built here (every text escaped)::
+
+    write_run_report(traj, "run.html")          # chutesim run --report run.html
+    write_study_report(result, "study.html")    # chutesim mc ... --report study.html
+
+A run's report holds the summary and its warnings, the per-stage loads, the event sequence,
+every standard figure (:mod:`chutesim.plots`) and the scenario's inputs. A study's holds the
+counts, failures and warnings, the statistics of every output with the confidence interval of
+its mean, the footprint (CEP50 with its interval, the dispersion ellipses), the sensitivities
+(rank correlations, tornado), the histograms, the dispersions and the nominal scenario.
+Quantities are shown as the figures show them (:mod:`chutesim.labels`: forces in kN).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import json
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from string import Template
+from typing import TYPE_CHECKING, Any
+
+from .formatting import format_number
+from .labels import channel_display, output_display
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
+
+    from .monte_carlo import MonteCarloResult
+    from .scenario import Scenario
+    from .trajectory import Trajectory
+
+__all__ = [
+    "result_html",
+    "run_report",
+    "scenario_html",
+    "study_report",
+    "trajectory_html",
+    "write_run_report",
+    "write_study_report",
+]
+
+_CSS = """
+body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; margin: 1.5em auto;
+       max-width: 84em; padding: 0 1em; color: #222; line-height: 1.35; }
+h1 { font-size: 1.5em; margin-bottom: 0.2em; } h2 { font-size: 1.2em; margin-top: 1.6em;
+     border-bottom: 1px solid #ccc; } h3 { font-size: 1.0em; }
+table.cs { border-collapse: collapse; margin: 0.4em 0; font-size: 0.9em; }
+table.cs th, table.cs td { border: 1px solid #ddd; padding: 0.2em 0.55em; }
+table.cs th { background: #f3f3f3; text-align: left; }
+table.cs td.n { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
+.id { color: #777; font-size: 0.8em; font-family: ui-monospace, monospace; }
+.meta { color: #555; } .warn { color: #8a4b00; } .bad { color: #a00000; }
+figure { margin: 0.8em 0; } figure img { max-width: 100%; border: 1px solid #eee; }
+figcaption { font-size: 0.85em; color: #555; }
+nav a { margin-right: 1em; } details summary { cursor: pointer; color: #335; }
+pre { background: #f7f7f7; padding: 0.6em; overflow-x: auto; font-size: 0.8em; }
+"""
+
+_PAGE = Template(
+    """<!DOCTYPE html>
+<html lang="en">
+<head>
+<meta charset="utf-8">
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<title>$title</title>
+<style>$css</style>
+</head>
+<body>
+<h1>$title</h1>
+<p class="meta">$meta</p>
+<nav>$nav</nav>
+$body
+<p class="meta">Written by chutesim $version. Self-contained: figures embedded, no links.</p>
+</body>
+</html>
+"""
+)
+
+
+# ---------------------------------------------------------------------------------------------
+# Building blocks
+
+
+def _e(text: Any) -> str:
+    return html.escape(str(text), quote=True)
+
+
+def _num(v: Any, fmt: str = ".4g") -> str:
+    if v is None:
+        return "–"
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        return _e(v)
+    if not math.isfinite(x):
+        return "–"
+    return format_number(x, fmt)
+
+
+def _table(
+    header: Sequence[str], rows: Iterable[Sequence[Any]], numeric: Sequence[bool] | None = None
+) -> str:
+    """A table; cells are escaped unless given as ``_Raw``."""
+    num = list(numeric) if numeric is not None else [False] * len(header)
+    out = ['<table class="cs">', "<tr>" + "".join(f"<th>{_e(h)}</th>" for h in header) + "</tr>"]
+    for row in rows:
+        cells = []
+        for k, cell in enumerate(row):
+            text = cell.html if isinstance(cell, _Raw) else _e(cell)
+            cls = ' class="n"' if k < len(num) and num[k] else ""
+            cells.append(f"<td{cls}>{text}</td>")
+        out.append("<tr>" + "".join(cells) + "</tr>")
+    out.append("</table>")
+    return "\n".join(out)
+
+
+class _Raw:
+    """A table cell already in HTML."""
+
+    def __init__(self, html_text: str) -> None:
+        self.html = html_text
+
+
+def _png(fig: Figure, dpi: int = 90) -> str:
+    """The figure as a base64 PNG ``data:`` URI."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _figure(fig: Figure, caption: str, dpi: int = 90) -> str:
+    return (
+        f'<figure><img alt="{_e(caption)}" src="{_png(fig, dpi)}">'
+        f"<figcaption>{_e(caption)}</figcaption></figure>"
+    )
+
+
+def _section(anchor: str, title: str, body: str) -> str:
+    return f'<section id="{_e(anchor)}"><h2>{_e(title)}</h2>\n{body}\n</section>'
+
+
+def _page(title: str, meta: str, sections: Sequence[tuple[str, str, str]]) -> str:
+    from . import __version__
+
+    nav = " ".join(f'<a href="#{_e(a)}">{_e(t)}</a>' for a, t, _ in sections)
+    body = "\n".join(_section(a, t, b) for a, t, b in sections)
+    return _PAGE.substitute(
+        title=_e(title), css=_CSS, meta=meta, nav=nav, body=body, version=_e(__version__)
+    )
+
+
+def _write(text: str, path: str | Path) -> Path:
+    p = Path(path)
+    if not p.parent.is_dir():
+        raise FileNotFoundError(2, "directory does not exist", str(p.parent))
+    p.write_text(text, encoding="utf-8")
+    return p
+
+
+def _warnings(items: Sequence[str]) -> str:
+    if not items:
+        return "<p>No warnings.</p>"
+    return '<ul class="warn">' + "".join(f"<li>{_e(w)}</li>" for w in items) + "</ul>"
+
+
+# ---------------------------------------------------------------------------------------------
+# Scenario inputs
+
+
+def _is_table(v: Any) -> bool:
+    return isinstance(v, list) and bool(v) and all(isinstance(x, (int, float)) for x in v)
+
+
+def _is_matrix(v: Any) -> bool:
+    return isinstance(v, list) and bool(v) and all(_is_table(r) for r in v)
+
+
+def _describe_array(v: list[Any]) -> str:
+    if _is_matrix(v):
+        flat = [x for r in v for x in r]
+        return f"table {len(v)}×{len(v[0])}, {_num(min(flat))} … {_num(max(flat))}"
+    if len(v) <= 10:
+        return "[" + ", ".join(_num(x) for x in v) + "]"
+    return f"{len(v)} values, {_num(min(v))} … {_num(max(v))}"
+
+
+def _flatten(value: Any, path: str = "") -> Iterable[tuple[str, str]]:
+    """(dotted path, shown value) of a scenario document, list items by ``name`` where they
+    have one (the syntax of ``Scenario.get``)."""
+    if isinstance(value, Mapping):
+        for k, v in value.items():
+            yield from _flatten(v, f"{path}.{k}" if path else str(k))
+    elif isinstance(value, list) and value and all(isinstance(x, Mapping) for x in value):
+        for i, item in enumerate(value):
+            key = item.get("name") if isinstance(item.get("name"), str) else None
+            yield from _flatten(item, f"{path}.{key}" if key else f"{path}[{i}]")
+    elif _is_table(value) or _is_matrix(value):
+        yield path, _describe_array(value)
+    elif isinstance(value, list):
+        yield path, "[]" if not value else json.dumps(value)
+    elif value is None:
+        yield path, "(unset)"
+    elif isinstance(value, float):
+        yield path, _num(value, ".10g")
+    else:
+        yield path, str(value)
+
+
+def _scenario_inputs(scenario: Scenario) -> str:
+    doc = scenario.to_core_dict()
+    rows = [(p, v) for p, v in _flatten(doc) if p not in ("name",)]
+    full = json.dumps(doc, indent=1)
+    return (
+        _table(("input", "value"), rows)
+        + "<details><summary>the whole scenario document (JSON, as the core reads it)"
+        + f"</summary><pre>{_e(full)}</pre></details>"
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# A run
+
+
+_EVENT_COLS = (
+    ("alt_m", ".1f"),
+    ("downrange_m", ".1f"),
+    ("crossrange_m", ".1f"),
+    ("speed_mps", ".2f"),
+    ("mach", ".3f"),
+    ("q_pa", ".0f"),
+    ("theta_deg", ".2f"),
+)
+
+
+def _events(traj: Trajectory) -> str:
+    heads = ["#", "event", "kind", "t [s]"]
+    heads += [channel_display(c).axis_label for c, _ in _EVENT_COLS]
+    rows = []
+    number = 0
+    last_t = None
+    for ev in traj.events:
+        if not (ev.kind == "release" and ev.t_s == 0.0) and ev.t_s != last_t:
+            number += 1
+        last_t = ev.t_s
+        tag = "" if ev.kind == "release" and ev.t_s == 0.0 else str(number)
+        rows.append(
+            [tag, ev.name, ev.kind, _num(ev.t_s, ".3f")]
+            + [
+                _num(channel_display(c).value(ev.values.get(c, math.nan)), fmt)
+                for c, fmt in _EVENT_COLS
+            ]
+        )
+    return _table(heads, rows, [False, False, False, True] + [True] * len(_EVENT_COLS))
+
+
+def _summary_rows(traj: Trajectory) -> list[tuple[str, str]]:
+    from .trajectory import SUMMARY_KEYS
+
+    s = traj.summary()
+    rows = [("status", s["status"] + (f" ({s['message']})" if s["message"] else ""))]
+    for key in SUMMARY_KEYS:
+        d = output_display(key)
+        rows.append((d.axis_label, _num(d.value(s[key]), ".6g")))
+    rows.append(("integrator steps / right-hand-side calls", f"{s['n_steps']} / {s['n_rhs']}"))
+    return rows
+
+
+def _stages(traj: Trajectory) -> str:
+    from .trajectory import STAGE_KEYS
+
+    stages = traj.summary()["stages"]
+    if not stages:
+        return "<p>No stage deployed.</p>"
+    keys = list(STAGE_KEYS[1:])
+    heads = ["stage"] + [output_display(k).axis_label for k in keys]
+    rows = [
+        [st["name"]] + [_num(output_display(k).value(st[k]), ".5g") for k in keys] for st in stages
+    ]
+    return _table(heads, rows, [False] + [True] * len(keys))
+
+
+def trajectory_html(traj: Trajectory) -> str:
+    """Compact HTML of a trajectory (its notebook view): status, key summary values, the event
+    sequence."""
+    s = traj.summary()
+    keys = (
+        "impact_downrange_m",
+        "impact_crossrange_m",
+        "impact_speed_mps",
+        "impact_time_s",
+        "apex_alt_m",
+        "peak_axial_g",
+        "peak_q_pa",
+    )
+    rows = [
+        (output_display(k).axis_label, _num(output_display(k).value(s[k]), ".6g")) for k in keys
+    ]
+    cls = "" if traj.ok else ' class="bad"'
+    warn = f'<p class="warn">{len(s["warnings"])} warning(s)</p>' if s["warnings"] else ""
+    return (
+        f"<div><p{cls}><b>Trajectory {_e(traj.name)}</b> ({_e(traj.model)}): status "
+        f"{_e(traj.status)}, {len(traj.t)} points, t = 0…{_num(traj.end_time_s, '.3f')} s</p>"
+        + _table(("summary", "value"), rows, [False, True])
+        + _events(traj)
+        + warn
+        + "</div>"
+    )
+
+
+def run_report(traj: Trajectory, *, dpi: int = 90) -> str:
+    """The self-contained HTML report of one run (see the module docstring)."""
+    from .plots import PLOTS, PNG_NAMES
+
+    opts = traj.options
+    method = opts.get("method", "dopri5")
+    detail = f", rtol {opts['rtol']:g}" if method == "dopri5" and "rtol" in opts else ""
+    status = _e(traj.status) if traj.ok else f'<span class="bad">{_e(traj.status)}</span>'
+    meta = (
+        f"{_e(traj.model)}, {_e(method)}{_e(detail)}; status {status}"
+        + (f": {_e(traj.message)}" if traj.message else "")
+        + f"; {len(traj.t)} output points"
+    )
+    s = traj.summary()
+    captions = {
+        "comparison_set": "The seed paper's comparison set: inertial speed, dynamic pressure, "
+        "axial deceleration, and the trajectory to scale.",
+        "flight_path": "The flight path to scale: side view and ground track.",
+        "flight": "Altitude, Mach number, flight-path angle and dynamic pressure.",
+        "attitude": "Forebody attitude.",
+        "canopy": "Canopy angles relative to the forebody.",
+        "loads": "Riser force, canopy drag area and axial deceleration.",
+    }
+    figures = "\n".join(
+        _figure(make(traj), f"{PNG_NAMES[key]}: {captions[key]}", dpi)
+        for key, make in PLOTS.items()
+    )
+    sections = [
+        (
+            "summary",
+            "Summary",
+            _table(("quantity", "value"), _summary_rows(traj), [False, True])
+            + "<h3>Stages</h3>"
+            + _stages(traj),
+        ),
+        ("warnings", f"Warnings ({len(s['warnings'])})", _warnings(s["warnings"])),
+        ("events", "Event sequence", _events(traj)),
+        ("figures", "Figures", figures),
+    ]
+    if traj.scenario is not None:
+        sections.append(("inputs", "Scenario inputs", _scenario_inputs(traj.scenario)))
+    return _page(f"chutesim run: {traj.name}", meta, sections)
+
+
+def write_run_report(traj: Trajectory, path: str | Path, *, dpi: int = 90) -> Path:
+    """Writes :func:`run_report` to ``path`` (its directory must exist); returns the path."""
+    return _write(run_report(traj, dpi=dpi), path)
+
+
+# ---------------------------------------------------------------------------------------------
+# A scenario
+
+
+def scenario_html(scenario: Scenario) -> str:
+    """Compact HTML of a scenario (its notebook view): release, stages, events."""
+    r = scenario.release
+    speed = f"Mach {_num(r.mach)}" if r.mach is not None else f"{_num(r.speed_mps)} m/s"
+    head = (
+        f"<p><b>Scenario {_e(scenario.name)}</b> ({_e(scenario.model)}): release at "
+        f"{_num(r.alt_m)} m above ground, {_e(speed)}, flight path {_num(r.flight_path_deg)}°, "
+        f"heading {_num(r.heading_deg)}°</p>"
+    )
+    stages = _table(
+        ("stage", "diameter [m]", "reference area [m^2]", "mass [kg]", "riser length [m]"),
+        [
+            (
+                st.name,
+                _num(st.diameter_m),
+                _num(st.ref_area_m2),
+                _num(st.mass_kg),
+                _num(st.riser_length_m),
+            )
+            for st in scenario.stages
+        ],
+        [False, True, True, True, True],
+    )
+    events = _table(
+        ("event", "trigger", "action"),
+        [
+            (ev.name, _compact(ev.trigger.to_dict()), _compact(ev.action.to_dict()))
+            for ev in scenario.events
+        ],
+    )
+    return f"<div>{head}{stages}{events}</div>"
+
+
+def _compact(d: Mapping[str, Any]) -> str:
+    kind = d.get("kind", "")
+    rest = ", ".join(f"{k} = {v}" for k, v in d.items() if k != "kind")
+    return f"{kind} ({rest})" if rest else str(kind)
+
+
+# ---------------------------------------------------------------------------------------------
+# A study
+
+_KEY_STATS = ("mean", "std", "p1", "p5", "p50", "p95", "p99")
+
+
+def _stat_rows(result: MonteCarloResult, stats: Mapping[str, Any]) -> list[list[Any]]:
+    rows = []
+    for name in result.output_names:
+        d = stats.get(name) or {}
+        disp = output_display(name)
+        label = _Raw(f'{_e(disp.axis_label)}<br><span class="id">{_e(name)}</span>')
+        if not d.get("n"):
+            rows.append([label, 0] + ["–"] * (len(_KEY_STATS) + 1))
+            continue
+        ci = d.get("mean_ci")
+        lo, hi = (sorted(disp.value(v) for v in ci)) if ci else (math.nan, math.nan)
+        ci_text = f"{_num(lo, '.5g')} … {_num(hi, '.5g')}" if ci else "–"
+        rows.append(
+            [label, d["n"], _num(disp.value(d["mean"]), ".5g"), ci_text]
+            + [_num(disp.value(d[k]), ".5g") for k in _KEY_STATS[1:]]
+        )
+    return rows
+
+
+def _footprint_section(result: MonteCarloResult, stats: Mapping[str, Any], dpi: int) -> str:
+    fp = stats.get("footprint")
+    if not fp:
+        return "<p>Fewer than two samples reached the ground: no footprint.</p>"
+    ci = stats.get("cep50_ci_m")
+    ci_text = f"{_num(ci[0])} … {_num(ci[1])}" if ci else "–"
+    aim = stats.get("aim_m")
+    rows = [
+        (
+            "mean impact (downrange, crossrange) [m]",
+            f"{_num(fp['mean_x_m'])}, {_num(fp['mean_y_m'])}",
+        ),
+        (
+            "standard deviation (downrange, crossrange) [m]",
+            f"{_num(fp['std_x_m'])}, {_num(fp['std_y_m'])}",
+        ),
+        ("correlation downrange–crossrange", _num(fp["corr_xy"], ".3f")),
+        ("CEP50 about the mean impact [m]", _num(stats["cep50_m"])),
+        ("CEP50 95 % confidence interval [m]", ci_text),
+        ("CEP90 about the mean impact [m]", _num(stats["cep90_m"])),
+    ]
+    if aim:
+        rows += [
+            ("aim = nominal impact (downrange, crossrange) [m]", f"{_num(aim[0])}, {_num(aim[1])}"),
+            ("mean miss from the aim [m]", _num(stats["mean_miss_m"])),
+            (
+                "CEP50 / CEP90 about the aim [m]",
+                f"{_num(stats['cep50_aim_m'])} / {_num(stats['cep90_aim_m'])}",
+            ),
+        ]
+    ell = _table(
+        ("ellipse", "probability", "semi-major [m]", "semi-minor [m]", "angle [deg]"),
+        [
+            (
+                k,
+                _num(e["probability"], ".3f"),
+                _num(e["semi_major_m"]),
+                _num(e["semi_minor_m"]),
+                _num(e["angle_deg"], ".2f"),
+            )
+            for k, e in fp["ellipses"].items()
+        ],
+        [False, True, True, True, True],
+    )
+    return (
+        _table(("quantity", "value"), rows, [False, True])
+        + ell
+        + _figure(
+            result.plot_footprint(),
+            "Impact footprint: impacts, dispersion ellipses, CEP50 and CEP90 circles, aim point.",
+            dpi,
+        )
+    )
+
+
+def _sensitivity_section(result: MonteCarloResult, outputs: Sequence[str], dpi: int) -> str:
+    try:
+        sens = result.sensitivity(outputs=list(outputs))
+        fig = result.plot_tornado(list(outputs))
+    except ValueError as exc:  # too few samples reached the ground, or constant outputs
+        return f'<p class="warn">No sensitivities: {_e(exc)}</p>'
+    parts = []
+    for out in outputs:
+        ranked = sorted(sens, key=lambda k: abs(sens[k][out]), reverse=True)[:10]
+        parts.append(f"<h3>{_e(output_display(out).label)} ({_e(out)})</h3>")
+        parts.append(
+            _table(
+                ("input", "Spearman rank correlation"),
+                [(k, _num(sens[k][out], "+.3f")) for k in ranked],
+                [False, True],
+            )
+        )
+    return (
+        "<p>Spearman rank correlation of each dispersed input with the output, over the "
+        "samples that reached the ground (the ten strongest listed).</p>"
+        + "".join(parts)
+        + _figure(fig, "Tornado: rank correlations, strongest on top.", dpi)
+    )
+
+
+def _histograms(result: MonteCarloResult, stats: Mapping[str, Any], dpi: int) -> str:
+    if stats["n_ok"] < 2:
+        return "<p>Fewer than two samples reached the ground: no histograms.</p>"
+    return _figure(
+        result.plot_histograms(),
+        "Histograms of the key outputs, with the mean and the 1st and 99th percentiles.",
+        dpi,
+    )
+
+
+def _dispersions(result: MonteCarloResult) -> str:
+    doc = json.loads(result.manifest.get("dispersions_json") or "{}")
+    rows = []
+    for d in doc.get("dispersions", []):
+        target = d.get("path") or ", ".join(d.get("paths", []))
+        dist = dict(d.get("dist", {}))
+        kind = dist.pop("kind", "")
+        rows.append(
+            (d.get("name", target), target, d.get("apply", ""), _compact({"kind": kind, **dist}))
+        )
+    return _table(("name", "path(s)", "applied as", "distribution"), rows)
+
+
+def study_report(
+    result: MonteCarloResult,
+    *,
+    tornado: str | Sequence[str] = "impact_downrange_m",
+    level: float = 0.95,
+    dpi: int = 90,
+) -> str:
+    """The self-contained HTML report of a Monte Carlo study (see the module docstring);
+    ``tornado``: the output(s) whose sensitivities are shown."""
+    from .scenario import Scenario
+
+    outs = [tornado] if isinstance(tornado, str) else list(tornado)
+    unknown = [o for o in outs if o not in result.output_names]
+    if unknown:
+        raise ValueError(
+            f"tornado output {unknown[0]!r} is not an output of this study; outputs are: "
+            f"{', '.join(result.output_names)}"
+        )
+    stats = result.statistics(ci=result.output_names, level=level)
+    rate = result.samples_per_s
+    meta = (
+        f"{stats['n']} samples, seed {stats['seed']}: {stats['n_ok']} reached the ground, "
+        f"{stats['n_failed']} failed"
+        + (f"; {result.wall_time_s:.2f} s wall time, {rate:,.0f} samples/s" if rate else "")
+        + (f"; results in {_e(result.path)}" if result.path is not None else "")
+    )
+    counts = _table(
+        ("samples", "reached the ground", "failed"),
+        [(stats["n"], stats["n_ok"], stats["n_failed"])],
+        [True, True, True],
+    )
+    failed = stats["failed_by_status"]
+    fail_html = (
+        _table(("status", "samples"), list(failed.items()), [False, True])
+        + _table(("sample", "status", "message"), result.failures(limit=20))
+        if failed
+        else "<p>No sample failed.</p>"
+    )
+    warn = stats["warnings"]
+    warn_html = (
+        "<p>Samples with each warning (a warning does not fail a sample):</p>"
+        + _table(("warning", "samples"), list(warn.items()), [False, True])
+        if warn
+        else "<p>No warnings.</p>"
+    )
+    setup = (
+        "<ul>" + "".join(f"<li>{_e(c)}</li>" for c in result.setup_changes) + "</ul>"
+        if result.setup_changes
+        else "<p>The dispersion set changed nothing in the scenario before dispersing it.</p>"
+    )
+    pct = f"{level:.0%}"
+    stat_table = _table(
+        ["output", "n", "mean", f"mean {pct} CI", *_KEY_STATS[1:]],
+        _stat_rows(result, stats),
+        [False, True, True, True] + [True] * (len(_KEY_STATS) - 1),
+    )
+    sections = [
+        ("counts", "Samples", counts + "<h3>Failures</h3>" + fail_html),
+        ("warnings", "Warnings", warn_html),
+        (
+            "statistics",
+            "Statistics",
+            f"<p>Over the samples that reached the ground; the confidence interval is that of "
+            f"the mean (Student t, {pct}).</p>" + stat_table,
+        ),
+        ("footprint", "Footprint", _footprint_section(result, stats, dpi)),
+        ("sensitivities", "Sensitivities", _sensitivity_section(result, outs, dpi)),
+        ("histograms", "Histograms", _histograms(result, stats, dpi)),
+        ("dispersions", "Dispersions", setup + _dispersions(result)),
+    ]
+    scenario_json = result.manifest.get("scenario_json")
+    if scenario_json:
+        sections.append(
+            (
+                "inputs",
+                "Scenario inputs (nominal)",
+                _scenario_inputs(Scenario.from_json(scenario_json)),
+            )
+        )
+    title = "chutesim Monte Carlo study"
+    if scenario_json:
+        title += f": {json.loads(scenario_json).get('name', '')}"
+    return _page(title, meta, sections)
+
+
+def write_study_report(
+    result: MonteCarloResult,
+    path: str | Path,
+    *,
+    tornado: str | Sequence[str] = "impact_downrange_m",
+    dpi: int = 90,
+) -> Path:
+    """Writes :func:`study_report` to ``path`` (its directory must exist); returns the path."""
+    return _write(study_report(result, tornado=tornado, dpi=dpi), path)
+
+
+def result_html(result: MonteCarloResult) -> str:
+    """Compact HTML of Monte Carlo results (their notebook view): counts, CEPs, and mean, std,
+    p1 and p99 of the key outputs."""
+    from .monte_carlo import KEY_OUTPUTS
+
+    s = result.statistics(ci=())
+    head = (
+        f"<p><b>Monte Carlo results</b>: {s['n']} samples, seed {s['seed']}, "
+        f"{s['n_ok']} reached the ground, {s['n_failed']} failed; CEP50 "
+        f"{_num(s['cep50_m'])} m, CEP90 {_num(s['cep90_m'])} m (about the mean impact)</p>"
+    )
+    rows = []
+    for name in [o for o in KEY_OUTPUTS if o in result.output_names]:
+        d, disp = s[name], output_display(name)
+        if d.get("n"):
+            rows.append(
+                [disp.axis_label] + [_num(disp.value(d[k])) for k in ("mean", "std", "p1", "p99")]
+            )
+    return (
+        "<div>"
+        + head
+        + _table(("output", "mean", "std", "p1", "p99"), rows, [False, True, True, True, True])
+        + "</div>"
+    )
