@@ -70,7 +70,7 @@ def test_run_plots_csv_with_json(tmp_path, capsys) -> None:
     for name in names:
         assert (plots / name).stat().st_size > 1000
         assert name in captured.err
-    assert csv.read_text().startswith("t_s [s],")
+    assert csv.read_text().startswith("t_s,downrange_m,")
 
 
 def test_init_then_run(tmp_path, capsys) -> None:

@@ -82,7 +82,12 @@ def test_cli_interrupt_stops_the_chunk_in_flight(tmp_path) -> None:
         stderr=subprocess.PIPE,
         text=True,
     )
+    assert proc.stdout is not None
+    assert proc.stdout.readline().startswith("chutesim mc: setup:")  # the study is starting
     _, err = _interrupt(proc, 4.0)
     assert proc.returncode == 130, err
     assert "interrupted" in err
+    # It says what it kept and how to go on.
+    assert f"0 of 1000000 samples kept in {tmp_path / 'run'}" in err, err
+    assert "run the same command again to resume" in err
     assert not list((tmp_path / "run").glob("chunk-*"))  # the chunk in flight is dropped

@@ -225,12 +225,19 @@ def test_text_output(traj: Trajectory, capsys) -> None:
 def test_to_csv(tmp_path, traj: Trajectory) -> None:
     path = traj.to_csv(tmp_path / "run.csv")
     header = path.read_text().splitlines()[0].split(",")
-    assert header[0] == "t_s [s]" and "alt_m [m]" in header and "q_pa [Pa]" in header
+    # The names carry their units: no "t_s [s]" repeating them.
+    assert header == ["t_s", *traj.channels]
     data = np.loadtxt(path, delimiter=",", skiprows=1)
     assert data.shape == (len(traj.t), 1 + len(traj.channels))
-    np.testing.assert_allclose(data[:, header.index("alt_m [m]")], traj["alt_m"], rtol=1e-10)
+    np.testing.assert_allclose(data[:, header.index("alt_m")], traj["alt_m"], rtol=1e-10)
     sub = traj.to_csv(tmp_path / "sub.csv", channels=["alt_m", "speed_mps"])
-    assert sub.read_text().splitlines()[0] == "t_s [s],alt_m [m],speed_mps [m/s]"
+    assert sub.read_text().splitlines()[0] == "t_s,alt_m,speed_mps"
+    # Read back as measured data, every channel matches itself, in its unit.
+    from chutesim.compare import load_measured
+
+    m = load_measured(path)
+    assert m.mapping == {c: c for c in traj.channels}
+    np.testing.assert_allclose(m.as_channels()["riser_force_n"], traj["riser_force_n"])
     with pytest.raises(KeyError):
         traj.to_csv(tmp_path / "bad.csv", channels=["nope"])
 

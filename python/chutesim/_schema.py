@@ -9,6 +9,7 @@ and prefixes every error with the dotted path of where it happened.
 
 from __future__ import annotations
 
+import difflib
 import math
 import numbers
 import re
@@ -427,10 +428,16 @@ class Node:
         allowed = cls._allowed_keys(raw, path)
         for key in raw:
             if key not in allowed:
+                # A table's or an array's value is not shown: a mistyped [[stages]] would
+                # be a page of it.
+                value = raw[key]
+                shown = None if isinstance(value, (Mapping, list, tuple)) else value
+                near = difflib.get_close_matches(str(key), allowed, n=1)
+                hint = f" (did you mean `{near[0]}`?)" if near else ""
                 raise err.invalid(
                     join_path(path, key_label(key)),
-                    raw[key],
-                    f"unknown key for {cls.__name__}; expected one of: {', '.join(allowed)}",
+                    shown,
+                    f"unknown key for {cls.__name__}{hint}; expected one of: " + ", ".join(allowed),
                 )
         types = cls._field_types()
         kind = raw.get("kind") if "kind" in types else None

@@ -19,6 +19,7 @@ import argparse
 import importlib.util
 import json
 import math
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -218,6 +219,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
         scenario = Scenario.default()
     else:
         scenario = Scenario.from_toml(_existing(args.scenario, "scenario"))
+    if args.plots is not None:
+        _plot_dir(args.plots)
+    for out in (args.csv, args.report):
+        if out is not None:
+            _parent_ok(out)
     traj = _simulate(args, scenario)
     if args.json:
         print(traj.summary_json())
@@ -233,7 +239,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.plots is not None:
         from .plots import save_all
 
-        paths = save_all(traj, args.plots)
+        paths = save_all(traj, _plot_dir(args.plots))
         _note(args, "wrote plots:\n" + "\n".join(f"  {p}" for p in paths))
     if args.report is not None:
         from .report import write_run_report
@@ -262,7 +268,9 @@ def _cmd_init(args: argparse.Namespace) -> int:
     disp_name = "dispersions.toml"
     existed = {n for n in [*names, disp_name] if (out / n).exists()}
     if existed and not args.force:
-        raise FileExistsError(f"would overwrite {', '.join(sorted(existed))} in {out}")
+        raise _UsageError(
+            f"would overwrite {', '.join(sorted(existed))} in {out} (use --force to overwrite)"
+        )
     toml = Scenario.write_default(out, overwrite=args.force)
     disp = Dispersions.write_default(out / disp_name, overwrite=args.force)
     print(f"wrote the default scenario ({len(names)} files) and dispersion set to {out}:")
@@ -297,6 +305,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     mapping = _parse_map(args.map)
     scenario = Scenario.from_toml(_existing(args.scenario, "scenario"))
     measured = load_measured(_existing(args.measured, "measured-data"), mapping)
+    if args.plots is not None:
+        _plot_dir(args.plots)
     traj = _simulate(args, scenario)
     report = compare(traj, measured)
     if args.json:
@@ -319,6 +329,13 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _plot_dir(path: Path) -> Path:
+    """The --plots directory (created if needed); an existing file there is a usage error."""
+    if path.exists() and not path.is_dir():
+        raise _UsageError(f"--plots {path}: exists and is not a directory (give a directory)")
+    return path
+
+
 def _parent_ok(path: Path) -> None:
     parent = path.parent
     if not parent.is_dir():
@@ -333,6 +350,19 @@ def _error(message: str, stream: TextIO | None = None) -> int:
     text = " ".join(str(message).split()) or "unknown error"
     print(f"{PROG}: error: {text}", file=stream or sys.stderr)
     return 2
+
+
+def _broken_pipe() -> int:
+    """The reader of stdout went away (``chutesim run | head``): stop quietly, as a command
+    killed by SIGPIPE would, with status 141 and no message. Further writes (the interpreter
+    flushes stdout at exit) go to /dev/null."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):  # stdout without a file descriptor (captured): nothing to do
+        pass
+    return 141
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -350,11 +380,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         except SystemExit as exc:  # --help, --version, usage errors (argparse printed them)
             code = exc.code
             return code if isinstance(code, int) else (0 if code is None else 2)
-        return int(args.func(args))
+        status = int(args.func(args))
+        sys.stdout.flush()  # here, where a reader that went away is handled quietly
+        return status
     except (ChutesimError, _UsageError) as exc:
         return _error(str(exc))
-    except FileExistsError as exc:
-        return _error(f"{exc} (use --force to overwrite)")
+    except BrokenPipeError:
+        return _broken_pipe()
     except OSError as exc:
         where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
         return _error(f"{exc.strerror or exc}{where}")

@@ -142,14 +142,36 @@ def configure(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     return p
 
 
+#: ``chutesim mc --help``: plain text (the module docstring is reStructuredText).
+DESCRIPTION = """\
+Run a Monte Carlo dispersion study: fly N samples of the scenario (default: the
+embedded notional laydown), each with its inputs drawn from the dispersion set
+(default: the default set), and print the statistics."""
+EPILOG = """\
+The dispersion set's [setup] changes to the scenario are printed first, one line each.
+A progress bar (samples/s, time left) goes to stderr when it is a terminal.
+
+With --out the results are written chunk by chunk: a stopped run (Ctrl-C, a crash) keeps
+the chunks it finished and says how many samples it kept. Run the same command again to
+resume it; a larger -n extends the study with more samples (same seed: same samples);
+--no-resume starts over.
+
+Exit status: 0 on success (failed samples are results, not errors); 2 with one line for a
+user error; 130 when interrupted."""
+
+
+def _parser_kwargs() -> dict[str, Any]:
+    return {
+        "description": DESCRIPTION,
+        "epilog": EPILOG,
+        "formatter_class": argparse.RawDescriptionHelpFormatter,
+    }
+
+
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Registers ``mc`` on an ``argparse`` subparsers object; returns its parser (whose
     ``func`` default is :func:`run`)."""
-    p = subparsers.add_parser(
-        "mc",
-        help="run a Monte Carlo dispersion study",
-        description=(__doc__ or "").split("\n\n")[0],
-    )
+    p = subparsers.add_parser("mc", help="run a Monte Carlo dispersion study", **_parser_kwargs())
     return configure(p)
 
 
@@ -240,19 +262,28 @@ def _run(args: argparse.Namespace) -> int:
         for change in mc.setup_changes:
             print(f"{PROG}: setup: {change}", file=info, flush=True)
         progress = not args.json and not args.no_progress and sys.stderr.isatty()
-        result = mc.run(
-            args.n,
-            threads=args.threads,
-            chunk_size=args.chunk_size,
-            out=args.out,
-            progress=progress,
-            resume=not args.no_resume,
-            fmt=args.fmt,
-        )
+        track = _Tracker(args, info)
+        try:
+            result = mc.run(
+                args.n,
+                threads=args.threads,
+                chunk_size=args.chunk_size,
+                out=args.out,
+                progress=progress,
+                resume=not args.no_resume,
+                fmt=args.fmt,
+                on_start=track.start,
+                on_chunk=track.chunk,
+            )
+        except KeyboardInterrupt:
+            print(f"{PROG}: {track.interrupted()}", file=sys.stderr, flush=True)
+            return 130
         shown = tornado or ["impact_downrange_m"]
         plots = result.save_plots(args.plots, tornado_output=shown) if args.plots else {}
         report = result.write_report(args.report, tornado=shown) if args.report else None
         sens = result.sensitivity(outputs=tornado) if tornado else None
+    except BrokenPipeError:
+        raise  # the caller stops quietly (chutesim.cli)
     except (ChutesimError, OSError, ValueError, ImportError) as exc:
         return _error(str(exc))
     if args.json:
@@ -277,6 +308,47 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Tracker:
+    """Follows a run's progress for the resume and interrupt messages."""
+
+    def __init__(self, args: argparse.Namespace, info: Any) -> None:
+        self.args = args
+        self.info = info
+        self.kept = 0
+        self.started = False
+
+    def start(self, done: int, n: int) -> None:
+        self.kept = done
+        if self.started:  # a damaged chunk run again before the merge: said already
+            return
+        self.started = True
+        if done and self.args.out is not None:
+            what = (
+                f"all {n} samples are there already: nothing to run"
+                if done >= n
+                else f"{done} of {n} samples are there already; running the other {n - done}"
+            )
+            print(f"{PROG}: resuming {self.args.out}: {what}", file=self.info, flush=True)
+
+    def chunk(self, done: int, n: int) -> None:
+        self.kept = done
+
+    def interrupted(self) -> str:
+        n = self.args.n
+        if not self.started:
+            again = "; run the same command again to start it" if self.args.out else ""
+            return f"interrupted before any sample ran{again}"
+        if self.args.out is None:
+            return (
+                "interrupted: no samples kept (results were in memory; with --out DIR the "
+                "finished chunks are kept and the run can be resumed)"
+            )
+        return (
+            f"interrupted: {self.kept} of {n} samples kept in {self.args.out}; run the same "
+            f"command again to resume (a larger -n extends the study, --no-resume starts over)"
+        )
+
+
 def _sensitivity_text(sens: dict[str, dict[str, float]], outputs: Sequence[str]) -> str:
     """The ten strongest rank correlations with each output, as text."""
     lines = []
@@ -290,9 +362,7 @@ def _sensitivity_text(sens: dict[str, dict[str, float]], outputs: Sequence[str])
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Runs ``chutesim mc`` on its own: ``main(["-n", "100", "--json"])``."""
-    parser = configure(
-        argparse.ArgumentParser(prog=PROG, description=(__doc__ or "").split("\n\n")[0])
-    )
+    parser = configure(argparse.ArgumentParser(prog=PROG, **_parser_kwargs()))
     args = parser.parse_args(argv)
     return run(args)
 

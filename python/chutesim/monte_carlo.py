@@ -680,8 +680,8 @@ class _DiskSink:
             if resume:
                 raise ChutesimError(
                     f"{out} holds results of a different study (scenario, dispersions, seed, "
-                    "integrator settings or chutesim version differ): use resume=False to "
-                    "overwrite them, or another output"
+                    "integrator settings or chutesim version differ): run with --no-resume "
+                    "(resume=False) to overwrite them, or give another output"
                 )
             self._clear()
         elif not resume:
@@ -1244,12 +1244,15 @@ class MonteCarlo:
         max_pending: int | None,
         bar: Any,
         on_chunk: Callable[[int, int], Any] | None,
+        on_start: Callable[[int, int], Any] | None = None,
     ) -> int:
         """Runs the chunks [0, n) lacks; returns how many samples it ran."""
         todo = _chunk_ranges(_gaps(sink.covered(), n), chunk_size)
         args = (self.scenario_json, self.dispersions_json, self.seed)
         done = n - sum(c for _, c in todo)
         ran = 0
+        if on_start is not None:
+            on_start(done, n)
         if bar is not None:
             bar.reset(total=n)
             bar.update(done)
@@ -1338,8 +1341,9 @@ class MonteCarlo:
 
         return tqdm(
             total=n,
-            unit="samples",
-            unit_scale=True,
+            # " samples", unscaled: "1450.31 samples/s", never "1.45ksamples/s".
+            unit=" samples",
+            unit_scale=False,
             dynamic_ncols=True,
             smoothing=0.3,
             file=sys.stderr,
@@ -1359,6 +1363,7 @@ class MonteCarlo:
         fmt: str | None = None,
         on_chunk: Callable[[int, int], Any] | None = None,
         max_pending: int | None = None,
+        on_start: Callable[[int, int], Any] | None = None,
     ) -> MonteCarloResult:
         """Runs samples ``0..n-1``.
 
@@ -1369,7 +1374,8 @@ class MonteCarlo:
         file to stream results to (None: in memory); ``fmt``: ``"parquet"``, ``"npz"`` or
         None (Parquet if pyarrow is installed). ``resume``: continue a stopped run in ``out``
         (False: overwrite it). ``progress``: a tqdm bar on stderr. ``on_chunk(done, n)`` is
-        called after each chunk (raising from it stops the run; the chunks written stay).
+        called after each chunk (raising from it stops the run; the chunks written stay);
+        ``on_start(done, n)`` before the first, with the samples a resume found already done.
         """
         n = _check_int("n", n, 1)
         chunk_size = _check_int("chunk_size", chunk_size, 1)
@@ -1393,6 +1399,7 @@ class MonteCarlo:
                     max_pending=max_pending,
                     bar=bar,
                     on_chunk=on_chunk,
+                    on_start=on_start,
                 )
 
             try:

@@ -714,7 +714,7 @@ class Scenario(Node):
         if not overwrite:
             clash = [n for n in names if (out / n).exists()]
             if clash:
-                raise FileExistsError(f"would overwrite {', '.join(clash)} in {out}")
+                raise FileExistsError(f"would overwrite {', '.join(sorted(clash))} in {out}")
         out.mkdir(parents=True, exist_ok=True)
         for name in names:
             data = default_resources().joinpath(name).read_bytes()

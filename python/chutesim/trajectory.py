@@ -70,6 +70,29 @@ def channel_units() -> dict[str, str]:
     return {name: unit for name, unit in _core.channels()}
 
 
+#: The name suffix of each unit (chutesim's names carry their units: ``alt_m``, ``q_pa``).
+_UNIT_SUFFIX: dict[str, str] = {
+    "s": "_s",
+    "m": "_m",
+    "m/s": "_mps",
+    "m/s^2": "_mps2",
+    "m^2": "_m2",
+    "deg": "_deg",
+    "deg/s": "_dps",
+    "Pa": "_pa",
+    "N": "_n",
+    "kg": "_kg",
+    "g": "_g",
+}
+
+
+def _csv_name(name: str, unit: str) -> str:
+    """A CSV header cell: the name, and the unit in brackets only if the name lacks it."""
+    if unit in ("", "-") or name.endswith(_UNIT_SUFFIX.get(unit, "\0")):
+        return name
+    return f"{name} [{unit}]"
+
+
 def _float(x: Any) -> float:
     return float(x) if x is not None else math.nan
 
@@ -446,8 +469,9 @@ class Trajectory:
         return _json_safe(out) if lists else out
 
     def to_csv(self, path: str | Path, channels: Sequence[str] | None = None) -> Path:
-        """Writes ``t_s`` and the channels (default: all) as CSV with a ``name [unit]`` header
-        line; returns the path."""
+        """Writes ``t_s`` and the channels (default: all) as CSV with a header line of the
+        channel names, which carry their units (``t_s,alt_m,speed_mps,...``; a name that did
+        not would be written ``name [unit]``); returns the path."""
         names = list(channels) if channels is not None else self.channels
         for n in names:
             self[n]  # KeyError naming the available channels
@@ -455,7 +479,7 @@ class Trajectory:
         p = Path(path)
         data = np.column_stack([self._t, *(self._channels[n] for n in names)])
         units = self.units
-        header = ",".join(f"{n} [{units[n]}]" for n in ["t_s", *names])
+        header = ",".join(_csv_name(n, units[n]) for n in ["t_s", *names])
         np.savetxt(p, data, delimiter=",", header=header, comments="", fmt="%.12g")
         return p
 
