@@ -204,8 +204,10 @@ def test_setup_changes_are_printed_before_running_and_recorded(
 
 
 def _messages(err: str) -> list[str]:
-    """stderr lines other than the setup changes printed before every run."""
-    return [ln for ln in err.strip().splitlines() if not ln.startswith("chutesim mc: setup: ")]
+    """stderr lines other than the setup changes printed before every run and the line that
+    says what a resume found."""
+    info = ("chutesim mc: setup: ", "chutesim mc: resuming ")
+    return [ln for ln in err.strip().splitlines() if not ln.startswith(info)]
 
 
 def test_default_set_prints_its_setup_changes(capsys: pytest.CaptureFixture[str]) -> None:
@@ -251,6 +253,8 @@ def test_a_damaged_chunk_is_named_on_one_line_and_run_again(
     lead = f"chutesim mc: warning: damaged Monte Carlo results file {chunks[1]}: "
     assert lines[0].startswith(lead)
     assert "rows 10..19 will be run again" in lines[0]
+    # The damaged chunk is not counted as kept (stderr: stdout is the JSON).
+    assert f"resuming {out}: 20 of 40 samples are there already" in captured.err
     assert json.loads(captured.out)["n"] == 40
     assert main(argv) == 0  # repaired: the next resume is clean
     assert _messages(capsys.readouterr().err) == []
