@@ -12,6 +12,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (only to check that no pyplot figure appears)
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as hs  # noqa: E402
+from hypothesis.extra.numpy import arrays  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from chutesim import Scenario, Trajectory, _core, labels, plots, simulate  # noqa: E402
@@ -262,3 +265,26 @@ def test_every_output_has_words_and_the_core_unit() -> None:
         assert d.unit == ("kN" if unit == "N" else unit)
     assert labels.output_display("lifting.peak_riser_force_n").scale == 1e-3
     assert labels.output_display("peak_axial_g").label == "peak axial deceleration"
+
+
+_coords = arrays(
+    float,
+    hs.integers(1, 40),
+    elements=hs.floats(-1e5, 1e5, allow_nan=False, allow_infinity=False),
+)
+
+
+@settings(max_examples=200, deadline=None)
+@given(x=_coords, y=_coords, ground=hs.booleans())
+def test_scaled_limits_hold_the_path_in_a_bounded_frame(x, y, ground: bool) -> None:
+    """Whatever the path: every point inside, the frame's height/width within [0.12, 1] (so
+    an equal-aspect panel is neither a sliver nor a tower), and the ground in view."""
+    n = min(len(x), len(y))
+    x, y = x[:n], y[:n]
+    (x0, x1), (y0, y1) = plots._scaled_limits(x, y, ground=ground)
+    assert x0 <= x.min() and x.max() <= x1
+    assert y0 <= y.min() and y.max() <= y1
+    ratio = (y1 - y0) / (x1 - x0)
+    assert 0.12 * (1 - 1e-9) <= ratio <= 1.0 * (1 + 1e-9)
+    if ground:
+        assert y0 <= 0.0
