@@ -32,7 +32,7 @@ def test_run_default_prints_events_and_summary(capsys) -> None:
     assert cli.main(["run"]) == 0
     out = capsys.readouterr().out
     assert "notional_laydown" in out and "9dof" in out
-    for piece in ("Events", "line_stretch_1", "impact", "t [s]", "alt [m]"):
+    for piece in ("Events", "stage1_line_stretch", "impact", "t [s]", "alt [m]"):
         assert piece in out
     for label in ("apex altitude [m]", "impact speed [m/s]", "peak axial deceleration [g]"):
         assert label in out
@@ -60,7 +60,7 @@ def test_run_plots_csv_with_json(tmp_path, capsys) -> None:
     for name in names:
         assert (plots / name).stat().st_size > 1000
         assert name in captured.err
-    assert csv.read_text().startswith("t_s [s],")
+    assert csv.read_text().startswith("t_s,downrange_m,")
 
 
 def test_init_then_run(tmp_path, capsys) -> None:

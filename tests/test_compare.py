@@ -24,6 +24,7 @@ from chutesim.compare import (  # noqa: E402
     load_measured,
     parse_column_name,
     plot_comparison,
+    plot_comparison_pages,
 )
 
 DATA = Path(__file__).parent / "data"
@@ -135,10 +136,10 @@ def test_compare_recovers_offsets_and_noise(traj: Trajectory, synthetic) -> None
     assert ax.rms == pytest.approx(AXIAL_BIAS_G, abs=0.05)
     assert report["q_pa"].rms < 20.0  # exact apart from interpolation
     # At the events.
-    ev = alt.events["line_stretch_2"]
+    ev = alt.events["stage2_line_stretch"]
     assert ev["t_s"] == pytest.approx(5.1)
     assert ev["diff"] == pytest.approx(-ALT_OFFSET_M, abs=0.05)
-    assert ev["simulated"] == pytest.approx(traj.event("line_stretch_2")["alt_m"], abs=0.01)
+    assert ev["simulated"] == pytest.approx(traj.event("stage2_line_stretch")["alt_m"], abs=0.01)
     assert math.isnan(alt.events["release"]["diff"])  # t = 0 is before the measured data
     assert report.overlap_s[0] == pytest.approx(0.005)
     with pytest.raises(KeyError, match="compared"):
@@ -151,7 +152,7 @@ def test_report_outputs(traj: Trajectory, synthetic) -> None:
     md = report.to_markdown()
     assert "| channel | measured column | unit | n | RMS | max abs |" in md
     assert "| alt_m | alt_ft | m |" in md
-    assert "| line_stretch_2 | 5.100 |" in md
+    assert "| stage2_line_stretch | 5.100 |" in md
     d = report.to_dict()
     text = json.dumps(d, allow_nan=False)
     assert json.loads(text)["channels"]["alt_m"]["rms"] == pytest.approx(report["alt_m"].rms)
@@ -193,6 +194,38 @@ def test_plot_comparison(traj: Trajectory, synthetic) -> None:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=30)
     assert buf.getvalue()[:4] == b"\x89PNG"
+
+
+def test_comparison_pages_and_ignored_columns(traj: Trajectory, tmp_path) -> None:
+    """A wide CSV: pages of at most 3 channels (6 panels), and the columns that match no
+    channel are listed in the report (text and JSON), in file order."""
+    t = np.arange(0.0, 14.0, 0.05)
+    chans = ["alt_m", "speed_mps", "q_pa", "mach", "theta_deg", "alpha_deg", "riser_force_n"]
+    junk = [f"strain_gauge_{k}" for k in range(9)]
+    path = tmp_path / "wide.csv"
+    with path.open("w") as f:
+        f.write("t_s," + ",".join(chans) + "," + ",".join(junk) + "\n")
+        for k, tk in enumerate(t):
+            vals = [traj.interp(c, tk) for c in chans] + [float(k)] * len(junk)
+            f.write(f"{tk:.6g}," + ",".join(f"{v:.8g}" for v in vals) + "\n")
+    m = load_measured(path)
+    assert m.unmatched == junk
+    report = compare(traj, m)
+    assert report.ignored == junk
+    assert report.to_dict()["ignored_columns"] == junk
+    assert "Measured columns not compared (9" in report.to_markdown()
+    assert ", ".join(junk) in report.to_markdown()
+    pages = plot_comparison_pages(traj, m, report)
+    assert [len(fig.axes) for fig in pages] == [6, 6, 2]
+    assert "page 3 of 3" in pages[-1].get_suptitle()
+    drawn = [ax.get_ylabel() for fig in pages for ax in fig.axes[::2]]
+    assert drawn[-1] == "riser force [kN]"  # the plots' convention
+    np.testing.assert_allclose(
+        pages[-1].axes[0].lines[0].get_ydata(), traj["riser_force_n"] / 1000.0
+    )
+    with pytest.raises(ValueError, match="per_page"):
+        plot_comparison_pages(traj, m, report, per_page=0)
+    assert compare(traj, load_measured(path, {"strain_gauge_0": "stage"})).ignored == junk[1:]
 
 
 # ------------------------------------------------------------------------------ bad files

@@ -2,8 +2,8 @@
 
 ::
 
-    chutesim run [SCENARIO.toml] [--plots DIR] [--csv FILE] [--json] [--model 9dof|12dof]
-                 [--dt-out S] [--rtol X] [--method dopri5|rk4]
+    chutesim run [SCENARIO.toml] [--plots DIR] [--csv FILE] [--report FILE.html] [--json]
+                 [--model 9dof|12dof] [--dt-out S] [--rtol X] [--method dopri5|rk4]
     chutesim init DIR [--force]         (scenario.toml + CSV tables + dispersions.toml)
     chutesim compare SCENARIO.toml MEASURED.csv [--plots DIR] [--map MEASURED=CHANNEL ...] [--json]
     chutesim mc ...                        (Monte Carlo; see ``chutesim mc --help``)
@@ -19,6 +19,7 @@ import argparse
 import importlib.util
 import json
 import math
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -100,6 +101,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--plots", type=Path, metavar="DIR", help="write the standard PNGs here")
     run.add_argument("--csv", type=Path, metavar="FILE", help="write the time histories as CSV")
     run.add_argument(
+        "--report",
+        type=Path,
+        metavar="FILE.html",
+        help="write a self-contained HTML report (summary, warnings, events, figures, inputs)",
+    )
+    run.add_argument(
         "--json", action="store_true", help="print only the summary, as one JSON object"
     )
     _sim_options(run)
@@ -125,7 +132,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     cmp.add_argument("scenario", type=Path, help="scenario TOML file")
     cmp.add_argument("measured", type=Path, help="measured-data CSV file")
-    cmp.add_argument("--plots", type=Path, metavar="DIR", help="write comparison.png here")
+    cmp.add_argument(
+        "--plots",
+        type=Path,
+        metavar="DIR",
+        help="write comparison.png (comparison_2.png, ...: 3 channels a page) and the "
+        "standard plots with the measured data overlaid here",
+    )
     cmp.add_argument(
         "--map",
         action="append",
@@ -206,6 +219,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
         scenario = Scenario.default()
     else:
         scenario = Scenario.from_toml(_existing(args.scenario, "scenario"))
+    if args.plots is not None:
+        _plot_dir(args.plots)
+    for out in (args.csv, args.report):
+        if out is not None:
+            _parent_ok(out)
     traj = _simulate(args, scenario)
     if args.json:
         print(traj.summary_json())
@@ -221,8 +239,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.plots is not None:
         from .plots import save_all
 
-        paths = save_all(traj, args.plots)
+        paths = save_all(traj, _plot_dir(args.plots))
         _note(args, "wrote plots:\n" + "\n".join(f"  {p}" for p in paths))
+    if args.report is not None:
+        from .report import write_run_report
+
+        _parent_ok(args.report)
+        write_run_report(traj, args.report)
+        _note(args, f"wrote report {args.report}")
     if not traj.ok:
         print(_status_line(traj), file=sys.stderr)
         return 1
@@ -244,7 +268,9 @@ def _cmd_init(args: argparse.Namespace) -> int:
     disp_name = "dispersions.toml"
     existed = {n for n in [*names, disp_name] if (out / n).exists()}
     if existed and not args.force:
-        raise FileExistsError(f"would overwrite {', '.join(sorted(existed))} in {out}")
+        raise _UsageError(
+            f"would overwrite {', '.join(sorted(existed))} in {out} (use --force to overwrite)"
+        )
     toml = Scenario.write_default(out, overwrite=args.force)
     disp = Dispersions.write_default(out / disp_name, overwrite=args.force)
     print(f"wrote the default scenario ({len(names)} files) and dispersion set to {out}:")
@@ -273,12 +299,14 @@ def _parse_map(items: Sequence[str]) -> dict[str, str]:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from .compare import compare, load_measured, plot_comparison
+    from .compare import compare, load_measured, plot_comparison_pages
     from .scenario import Scenario
 
     mapping = _parse_map(args.map)
     scenario = Scenario.from_toml(_existing(args.scenario, "scenario"))
     measured = load_measured(_existing(args.measured, "measured-data"), mapping)
+    if args.plots is not None:
+        _plot_dir(args.plots)
     traj = _simulate(args, scenario)
     report = compare(traj, measured)
     if args.json:
@@ -287,16 +315,25 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         print(report.to_markdown())
     if args.plots is not None:
         args.plots.mkdir(parents=True, exist_ok=True)
-        path = args.plots / "comparison.png"
-        plot_comparison(traj, measured, report).savefig(path, dpi=110)
+        pages = []
+        for k, fig in enumerate(plot_comparison_pages(traj, measured, report), start=1):
+            pages.append(args.plots / ("comparison.png" if k == 1 else f"comparison_{k}.png"))
+            fig.savefig(pages[-1], dpi=110)
         from .plots import save_all
 
-        paths = [path, *save_all(traj, args.plots, others=[("measured", measured)])]
+        paths = [*pages, *save_all(traj, args.plots, others=[("measured", measured)])]
         _note(args, "wrote plots:\n" + "\n".join(f"  {p}" for p in paths))
     if not traj.ok:
         print(_status_line(traj), file=sys.stderr)
         return 1
     return 0
+
+
+def _plot_dir(path: Path) -> Path:
+    """The --plots directory (created if needed); an existing file there is a usage error."""
+    if path.exists() and not path.is_dir():
+        raise _UsageError(f"--plots {path}: exists and is not a directory (give a directory)")
+    return path
 
 
 def _parent_ok(path: Path) -> None:
@@ -315,6 +352,19 @@ def _error(message: str, stream: TextIO | None = None) -> int:
     return 2
 
 
+def _broken_pipe() -> int:
+    """The reader of stdout went away (``chutesim run | head``): stop quietly, as a command
+    killed by SIGPIPE would, with status 141 and no message. Further writes (the interpreter
+    flushes stdout at exit) go to /dev/null."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):  # stdout without a file descriptor (captured): nothing to do
+        pass
+    return 141
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Runs the command line; returns the exit status (never raises for user errors)."""
     import matplotlib
@@ -330,11 +380,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         except SystemExit as exc:  # --help, --version, usage errors (argparse printed them)
             code = exc.code
             return code if isinstance(code, int) else (0 if code is None else 2)
-        return int(args.func(args))
+        status = int(args.func(args))
+        sys.stdout.flush()  # here, where a reader that went away is handled quietly
+        return status
     except (ChutesimError, _UsageError) as exc:
         return _error(str(exc))
-    except FileExistsError as exc:
-        return _error(f"{exc} (use --force to overwrite)")
+    except BrokenPipeError:
+        return _broken_pipe()
     except OSError as exc:
         where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
         return _error(f"{exc.strerror or exc}{where}")

@@ -538,6 +538,12 @@ class Scenario(Node):
             raise ScenarioError.invalid("json", None, "not valid JSON: nested too deeply") from None
         return cls.from_dict(data)
 
+    def _repr_html_(self) -> str:
+        """Compact HTML for notebooks (:func:`chutesim.report.scenario_html`)."""
+        from .report import scenario_html
+
+        return scenario_html(self)
+
     # -- lookups -------------------------------------------------------------------------------
 
     def stage(self, name: str) -> Stage:
@@ -606,7 +612,7 @@ class Scenario(Node):
         if not overwrite:
             clash = [n for n in names if (out / n).exists()]
             if clash:
-                raise FileExistsError(f"would overwrite {', '.join(clash)} in {out}")
+                raise FileExistsError(f"would overwrite {', '.join(sorted(clash))} in {out}")
         out.mkdir(parents=True, exist_ok=True)
         for name in names:
             data = default_resources().joinpath(name).read_bytes()

@@ -6,7 +6,7 @@ A :class:`Trajectory` is what :func:`chutesim.simulate` returns::
     traj = chutesim.simulate(chutesim.Scenario.default())
     traj.t                      # time, s
     traj["alt_m"]               # any channel by name (traj.channels, traj.units)
-    traj.event("line_stretch_2").values["speed_mps"]
+    traj.event("stage2_line_stretch").values["speed_mps"]
     traj.summary()["impact_speed_mps"]
     traj.all_info()             # event table and summary, printed
     traj.to_csv("run.csv"); df = traj.to_pandas()
@@ -68,6 +68,29 @@ def channel_units() -> dict[str, str]:
     from . import _core
 
     return {name: unit for name, unit in _core.channels()}
+
+
+#: The name suffix of each unit (chutesim's names carry their units: ``alt_m``, ``q_pa``).
+_UNIT_SUFFIX: dict[str, str] = {
+    "s": "_s",
+    "m": "_m",
+    "m/s": "_mps",
+    "m/s^2": "_mps2",
+    "m^2": "_m2",
+    "deg": "_deg",
+    "deg/s": "_dps",
+    "Pa": "_pa",
+    "N": "_n",
+    "kg": "_kg",
+    "g": "_g",
+}
+
+
+def _csv_name(name: str, unit: str) -> str:
+    """A CSV header cell: the name, and the unit in brackets only if the name lacks it."""
+    if unit in ("", "-") or name.endswith(_UNIT_SUFFIX.get(unit, "\0")):
+        return name
+    return f"{name} [{unit}]"
 
 
 def _float(x: Any) -> float:
@@ -389,6 +412,19 @@ class Trajectory:
     def __str__(self) -> str:
         return self.report()
 
+    def _repr_html_(self) -> str:
+        """Compact HTML for notebooks (:func:`chutesim.report.trajectory_html`)."""
+        from .report import trajectory_html
+
+        return trajectory_html(self)
+
+    def write_report(self, path: str | Path) -> Path:
+        """Writes the self-contained HTML report of this run (summary, warnings, events,
+        figures, scenario inputs; :func:`chutesim.report.write_run_report`)."""
+        from .report import write_run_report
+
+        return write_run_report(self, path)
+
     def info(self) -> None:
         """Prints the summary."""
         print(self.summary_text())
@@ -433,8 +469,9 @@ class Trajectory:
         return _json_safe(out) if lists else out
 
     def to_csv(self, path: str | Path, channels: Sequence[str] | None = None) -> Path:
-        """Writes ``t_s`` and the channels (default: all) as CSV with a ``name [unit]`` header
-        line; returns the path."""
+        """Writes ``t_s`` and the channels (default: all) as CSV with a header line of the
+        channel names, which carry their units (``t_s,alt_m,speed_mps,...``; a name that did
+        not would be written ``name [unit]``); returns the path."""
         names = list(channels) if channels is not None else self.channels
         for n in names:
             self[n]  # KeyError naming the available channels
@@ -442,7 +479,7 @@ class Trajectory:
         p = Path(path)
         data = np.column_stack([self._t, *(self._channels[n] for n in names)])
         units = self.units
-        header = ",".join(f"{n} [{units[n]}]" for n in ["t_s", *names])
+        header = ",".join(_csv_name(n, units[n]) for n in ["t_s", *names])
         np.savetxt(p, data, delimiter=",", header=header, comments="", fmt="%.12g")
         return p
 
