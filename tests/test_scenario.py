@@ -649,7 +649,7 @@ def test_unknown_and_missing_keys_in_dicts(default: Scenario) -> None:
     d["stages"][1]["riser_lenght_m"] = 13.0
     with pytest.raises(
         ScenarioError,
-        match=r"`stages\[1\]\.riser_lenght_m`.*unknown field \(did you mean `riser_length_m`\?\); expected one of: name,",
+        match=r"`stages\[1\]\.riser_lenght_m`.*unknown field \(did you mean `riser_length_m`\?\); expected one of: name,",  # noqa: E501
     ):
         Scenario.from_dict(d)
     d = default.to_core_dict()
