@@ -8,6 +8,7 @@
     chutesim compare SCENARIO.toml MEASURED.csv [--plots DIR] [--map MEASURED=CHANNEL ...] [--json]
     chutesim mc ...                        (Monte Carlo; see ``chutesim mc --help``)
     chutesim schema [scenario|dispersions] (the JSON Schema of the document, from the core)
+    chutesim explore [SCENARIO.toml] [--port P] [--no-browser]  (live explorer on 127.0.0.1)
 
 Exit status: 0 success; 1 the trajectory ended other than by impact (its status is printed);
 2 a usage or input error (one ``chutesim: error: ...`` line on stderr, never a traceback).
@@ -153,6 +154,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="which document (default: scenario)",
     )
     schema.set_defaults(func=_cmd_schema)
+
+    from .explore import cli as explore_cli
+
+    explore_cli.add_parser(sub)
 
     if importlib.util.find_spec(f"{__package__}.cli_mc") is not None:
         from . import cli_mc  # type: ignore[attr-defined]

@@ -1,0 +1,478 @@
+// chutesim explore: the page. Controls -> POST /api/fly -> SVG plots drawn here (no library).
+"use strict";
+(function () {
+  const PLOTS = [
+    { id: "traj", title: "Trajectory", x: "downrange_m", xlabel: "downrange [m]",
+      ylabel: "altitude above ground [m]", xy: true,
+      series: [{ ch: "alt_m", label: "forebody CM" }] },
+    { id: "track", title: "Ground track", x: "downrange_m", xlabel: "downrange [m]",
+      ylabel: "crossrange [m]", xy: true,
+      series: [{ ch: "crossrange_m", label: "forebody CM" }] },
+    { id: "speed", title: "Speed", ylabel: "m/s",
+      series: [{ ch: "speed_mps", label: "inertial speed" }, { ch: "airspeed_mps", label: "airspeed" }] },
+    { id: "q", title: "Dynamic pressure", ylabel: "kPa",
+      series: [{ ch: "q_pa", label: "forebody q", scale: 1e-3 }] },
+    { id: "decel", title: "Deceleration (= \u2212axial acceleration)", ylabel: "g",
+      series: [{ ch: "axial_g", label: "deceleration", scale: -1 }] },
+    { id: "riser", title: "Riser force", ylabel: "kN",
+      series: [{ ch: "riser_force_n", label: "riser force", scale: 1e-3 }] },
+    { id: "att", title: "Forebody attitude", ylabel: "deg",
+      series: [{ ch: "theta_deg", label: "pitch \u03b8" }, { ch: "psi_deg", label: "yaw \u03c8" },
+               { ch: "phi_deg", label: "roll \u03c6" }, { ch: "alpha_total_deg", label: "total \u03b1" }] },
+    { id: "canopy", title: "Canopy angles", ylabel: "deg",
+      series: [{ ch: "sigma_deg", label: "\u03c3" }, { ch: "eta_deg", label: "\u03b7" },
+               { ch: "xi_deg", label: "\u03be" }, { ch: "swing_deg", label: "swing" },
+               { ch: "canopy_alpha_deg", label: "canopy \u03b1" }] },
+  ];
+  const COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e"];
+  const W = 480, H = 250, ML = 56, MR = 12, MT = 16, MB = 36;
+  const SUMMARY_ROWS = [
+    "impact_downrange_m", "impact_crossrange_m", "impact_time_s", "impact_speed_mps",
+    "impact_path_angle_deg", "impact_theta_deg", "impact_psi_deg", "impact_phi_deg",
+    "impact_alpha_total_deg", "apex_alt_m", "apex_time_s", "peak_axial_g", "peak_q_pa",
+    "end_time_s",
+  ];
+
+  // State, visible to tests and benches as window.chutesimExplore.
+  const S = {
+    config: null, params: [], values: {}, model: null,
+    current: null, baseline: null, baselineValues: {}, overlay: false,
+    inflight: false, pending: null, flights: 0, errors: 0, latencies: [], lastError: null,
+  };
+  window.chutesimExplore = S;
+
+  const $ = (id) => document.getElementById(id);
+  const esc = (s) => String(s).replace(/[&<>"]/g, (c) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;" }[c]));
+
+  function f32(b64) {
+    const bin = atob(b64);
+    const bytes = new Uint8Array(bin.length);
+    for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
+    return new Float32Array(bytes.buffer);
+  }
+
+  function decode(flight) {
+    const ch = {};
+    for (const [name, b64] of Object.entries(flight.channels)) ch[name] = f32(b64);
+    return Object.assign({}, flight, { t: f32(flight.t_s), ch: ch });
+  }
+
+  function fmt(v, digits) {
+    if (v === null || v === undefined || !isFinite(v)) return "\u2013";
+    const a = Math.abs(v);
+    let s;
+    if (digits !== undefined) s = v.toFixed(digits);
+    else if (a >= 1e9) s = v.toExponential(3);
+    else if (a >= 1e4) s = v.toFixed(0);
+    else if (a >= 100) s = v.toFixed(1);
+    else if (a >= 1) s = v.toFixed(3);
+    else s = v.toPrecision(4);
+    return /^-0(\.0*)?$/.test(s) ? s.slice(1) : s;
+  }
+
+  // -- axes -------------------------------------------------------------------------------
+  function niceStep(span, n) {
+    const raw = span / n;
+    const p = Math.pow(10, Math.floor(Math.log10(raw)));
+    const m = raw / p;
+    return (m < 1.5 ? 1 : m < 3 ? 2 : m < 7 ? 5 : 10) * p;
+  }
+
+  function axisRange(lo, hi, n) {
+    if (!isFinite(lo) || !isFinite(hi)) { lo = 0; hi = 1; }
+    if (hi - lo < 1e-9 * Math.max(1, Math.abs(lo), Math.abs(hi))) {
+      const d = Math.max(1, Math.abs(lo) * 0.1);
+      lo -= d; hi += d;
+    }
+    const step = niceStep(hi - lo, n);
+    lo = Math.floor(lo / step + 1e-9) * step;
+    hi = Math.ceil(hi / step - 1e-9) * step;
+    const ticks = [];
+    for (let v = lo; v <= hi + step * 1e-6; v += step) ticks.push(Math.abs(v) < step * 1e-6 ? 0 : v);
+    const digits = Math.max(0, -Math.floor(Math.log10(step) + 1e-9));
+    return { lo: lo, hi: hi, ticks: ticks, digits: Math.min(digits, 6) };
+  }
+
+  function seriesData(flight, spec, s) {
+    const y = flight.ch[s.ch];
+    if (!y) return null;
+    const x = spec.xy ? flight.ch[spec.x] : flight.t;
+    const k = s.scale || 1;
+    return { x: x, y: y, k: k };
+  }
+
+  function extent(list) {
+    let xlo = Infinity, xhi = -Infinity, ylo = Infinity, yhi = -Infinity;
+    for (const d of list) {
+      for (let i = 0; i < d.y.length; i++) {
+        const xv = d.x[i], yv = d.y[i] * d.k;
+        if (!isFinite(xv) || !isFinite(yv)) continue;
+        if (xv < xlo) xlo = xv; if (xv > xhi) xhi = xv;
+        if (yv < ylo) ylo = yv; if (yv > yhi) yhi = yv;
+      }
+    }
+    return [xlo, xhi, ylo, yhi];
+  }
+
+  function pathOf(d, sx, sy) {
+    const parts = [];
+    let pen = false;
+    for (let i = 0; i < d.y.length; i++) {
+      const xv = d.x[i], yv = d.y[i] * d.k;
+      if (!isFinite(xv) || !isFinite(yv)) { pen = false; continue; }
+      parts.push((pen ? "L" : "M") + sx(xv).toFixed(1) + " " + sy(yv).toFixed(1));
+      pen = true;
+    }
+    return parts.join("");
+  }
+
+  function allZero(d) {
+    for (let i = 0; i < d.y.length; i++) if (d.y[i] !== 0 && !isNaN(d.y[i])) return false;
+    return true;
+  }
+
+  // -- one plot ---------------------------------------------------------------------------
+  function drawPlot(spec) {
+    const fig = $("fig-" + spec.id);
+    const cur = S.current;
+    const base = S.overlay && S.baseline ? S.baseline : null;
+    const drawn = [];
+    const keys = [];
+    spec.series.forEach((s, i) => {
+      const dc = seriesData(cur, spec, s);
+      if (!dc) return;
+      const db = base ? seriesData(base, spec, s) : null;
+      const color = COLORS[i % COLORS.length];
+      if (!spec.xy && allZero(dc) && (!db || allZero(db))) {
+        keys.push('<span class="key zero" title="identically zero: not drawn">' + esc(s.label) + " \u2261 0</span>");
+        return;
+      }
+      drawn.push({ s: s, i: i, color: color, dc: dc, db: db });
+      keys.push('<span class="key"><i style="border-color:' + color + '"></i>' + esc(s.label) + "</span>");
+    });
+    const all = [];
+    for (const d of drawn) { all.push(d.dc); if (d.db) all.push(d.db); }
+    const [xlo0, xhi0, ylo0, yhi0] = extent(all);
+    const xa = axisRange(spec.xy ? Math.min(0, xlo0) : 0, xhi0, 6);
+    const ya = axisRange(spec.id === "traj" ? 0 : ylo0, yhi0, 5);
+    const pw = W - ML - MR, ph = H - MT - MB;
+    const sx = (v) => ML + (v - xa.lo) / (xa.hi - xa.lo) * pw;
+    const sy = (v) => MT + ph - (v - ya.lo) / (ya.hi - ya.lo) * ph;
+    const out = [];
+    for (const v of xa.ticks) {
+      const X = sx(v).toFixed(1);
+      out.push('<line class="grid" x1="' + X + '" x2="' + X + '" y1="' + MT + '" y2="' + (MT + ph) + '"/>');
+      out.push('<text x="' + X + '" y="' + (MT + ph + 14) + '" text-anchor="middle">' + fmt(v, xa.digits) + "</text>");
+    }
+    for (const v of ya.ticks) {
+      const Y = sy(v).toFixed(1);
+      out.push('<line class="grid" x1="' + ML + '" x2="' + (ML + pw) + '" y1="' + Y + '" y2="' + Y + '"/>');
+      out.push('<text x="' + (ML - 4) + '" y="' + (sy(v) + 4).toFixed(1) + '" text-anchor="end">' + fmt(v, ya.digits) + "</text>");
+    }
+    out.push('<rect class="axis" x="' + ML + '" y="' + MT + '" width="' + pw + '" height="' + ph + '"/>');
+    out.push('<text x="' + (ML + pw / 2) + '" y="' + (H - 4) + '" text-anchor="middle">' + esc(spec.xy ? spec.xlabel : "time [s]") + "</text>");
+    out.push('<text transform="translate(12,' + (MT + ph / 2) + ') rotate(-90)" text-anchor="middle">' + esc(spec.ylabel) + "</text>");
+    if (!spec.xy) {  // event times, labels staggered so that they do not overlap
+      let lastX = -1e9, row = 0;
+      for (const ev of cur.events) {
+        if (ev.kind === "release" || ev.kind === "impact") continue;
+        const X = sx(ev.t_s);
+        if (X < ML || X > ML + pw) continue;
+        row = X - lastX < 70 ? row + 1 : 0;
+        lastX = X;
+        out.push('<line class="ev" x1="' + X.toFixed(1) + '" x2="' + X.toFixed(1) + '" y1="' + MT + '" y2="' + (MT + ph) + '"><title>' + esc(ev.name + " (" + ev.kind + ") at " + fmt(ev.t_s) + " s") + "</title></line>");
+        out.push('<text class="evl" x="' + (X + 3).toFixed(1) + '" y="' + (MT + 10 + 11 * (row % 3)) + '">' + esc(ev.name) + "</text>");
+      }
+    }
+    for (const d of drawn) {
+      if (d.db) out.push('<path class="base" stroke="' + d.color + '" d="' + pathOf(d.db, sx, sy) + '"/>');
+    }
+    for (const d of drawn) {
+      out.push('<path class="cur" id="' + spec.id + "-cur-" + d.i + '" stroke="' + d.color + '" d="' + pathOf(d.dc, sx, sy) + '"/>');
+    }
+    let note = "";
+    if (spec.xy) {
+      const n = cur.t.length;
+      const yc = cur.ch[spec.series[0].ch], xc = cur.ch[spec.x];
+      if (n > 0 && cur.ok) {
+        const X = sx(xc[n - 1]), Y = sy(yc[n - 1]);
+        out.push('<circle cx="' + X.toFixed(1) + '" cy="' + Y.toFixed(1) + '" r="3.5" fill="#000"><title>impact</title></circle>');
+      }
+      const exag = (ph / (ya.hi - ya.lo)) / (pw / (xa.hi - xa.lo));
+      note = '<span class="note">vertical scale \u00d7' + fmt(exag, exag < 10 ? 1 : 0) + " of horizontal</span>";
+    }
+    out.push('<line class="hair" id="' + spec.id + '-hair" x1="0" x2="0" y1="' + MT + '" y2="' + (MT + ph) + '" visibility="hidden"/>');
+    if (base) keys.push('<span class="note">dashed: baseline</span>');
+    fig.querySelector("figcaption").innerHTML =
+      '<span class="title">' + esc(spec.title) + "</span>" + keys.join("") + note +
+      '<span class="readout" id="' + spec.id + '-readout"></span>';
+    const svg = fig.querySelector("svg");
+    svg.innerHTML = out.join("");
+    svg.__scale = { sx: sx, xa: xa, pw: pw, drawn: drawn };
+  }
+
+  // Hover readout on the time plots: values of every curve at the pointer's time.
+  function onHover(spec, evt) {
+    const svg = $("fig-" + spec.id).querySelector("svg");
+    const sc = svg.__scale;
+    if (!sc || spec.xy || !S.current) return;
+    const r = svg.getBoundingClientRect();
+    const px = (evt.clientX - r.left) * (W / r.width);
+    const tv = sc.xa.lo + (px - ML) / sc.pw * (sc.xa.hi - sc.xa.lo);
+    const hair = $(spec.id + "-hair");
+    const t = S.current.t;
+    if (px < ML || px > ML + sc.pw || t.length === 0) { hair.setAttribute("visibility", "hidden"); return; }
+    let lo = 0, hi = t.length - 1;
+    while (hi - lo > 1) { const mid = (lo + hi) >> 1; if (t[mid] < tv) lo = mid; else hi = mid; }
+    const i = Math.abs(t[hi] - tv) < Math.abs(t[lo] - tv) ? hi : lo;
+    hair.setAttribute("x1", sc.sx(t[i]).toFixed(1));
+    hair.setAttribute("x2", sc.sx(t[i]).toFixed(1));
+    hair.setAttribute("visibility", "visible");
+    const parts = ["t = " + fmt(t[i], 3) + " s"];
+    for (const d of sc.drawn) parts.push(d.s.label + " " + fmt(d.dc.y[i] * d.dc.k) + " " + spec.ylabel);
+    $(spec.id + "-readout").textContent = parts.join(", ");
+  }
+
+  // -- summary, events, status --------------------------------------------------------------
+  function summaryTable() {
+    const cur = S.current.summary, base = S.overlay && S.baseline ? S.baseline.summary : null;
+    const units = S.config.summary_units;
+    let h = "<tr><th>quantity</th><th>value</th><th></th>" + (base ? "<th>baseline</th><th>\u0394</th>" : "") + "</tr>";
+    for (const k of SUMMARY_ROWS) {
+      if (!(k in cur)) continue;
+      h += "<tr><td>" + esc(k) + "</td><td>" + fmt(cur[k]) + '</td><td class="unit">' + esc(units[k] || "") + "</td>";
+      if (base) {
+        const d = cur[k] !== null && base[k] !== null ? cur[k] - base[k] : null;
+        const cls = d === null || Math.abs(d) < 1e-12 ? "" : d > 0 ? "up" : "down";
+        h += "<td>" + fmt(base[k]) + '</td><td class="' + cls + '">' + (d === null ? "\u2013" : (d > 0 ? "+" : "") + fmt(d)) + "</td>";
+      }
+      h += "</tr>";
+    }
+    $("summary").innerHTML = h;
+    const w = S.current.summary.warnings || [];
+    $("warnings").innerHTML = w.length
+      ? w.map((x) => '<div class="warn">warning: ' + esc(x) + "</div>").join("")
+      : '<div class="none">no warnings</div>';
+    const su = S.config.stage_units;
+    const stages = cur.stages || [];
+    const bstages = base ? base.stages || [] : [];
+    let st = "<tr><th>quantity</th>";
+    for (const s of stages) st += "<th>" + esc(s.name) + "</th>" + (base ? "<th>\u0394</th>" : "");
+    st += "<th></th></tr>";
+    for (const f of Object.keys(su)) {
+      st += "<tr><td>" + esc(f) + "</td>";
+      stages.forEach((s, j) => {
+        st += "<td>" + fmt(s[f]) + "</td>";
+        if (base) {
+          const b = bstages[j] && bstages[j].name === s.name ? bstages[j][f] : null;
+          const d = s[f] !== null && b !== null && b !== undefined ? s[f] - b : null;
+          const cls = d === null || Math.abs(d) < 1e-12 ? "" : d > 0 ? "up" : "down";
+          st += '<td class="' + cls + '">' + (d === null ? "\u2013" : (d > 0 ? "+" : "") + fmt(d)) + "</td>";
+        }
+      });
+      st += '<td class="unit">' + esc(su[f]) + "</td></tr>";
+    }
+    $("stages").innerHTML = st;
+    let ev = "<tr><th>event</th><th>kind</th><th>t [s]</th></tr>";
+    for (const e of S.current.events) ev += "<tr><td>" + esc(e.name) + "</td><td>" + esc(e.kind) + "</td><td>" + fmt(e.t_s, 3) + "</td></tr>";
+    $("events").innerHTML = ev;
+  }
+
+  function statusLine() {
+    const c = S.current;
+    const st = $("status");
+    st.textContent = "status: " + c.status + (c.message ? " \u2013 " + c.message : "") + " (" + c.model + ")";
+    st.className = "status" + (c.ok ? "" : " bad");
+    const s = c.summary;
+    $("impact").textContent = c.ok
+      ? "impact: downrange " + fmt(s.impact_downrange_m, 1) + " m, crossrange " + fmt(s.impact_crossrange_m, 1) +
+        " m, at " + fmt(s.impact_time_s, 2) + " s, " + fmt(s.impact_speed_mps, 2) + " m/s"
+      : "no impact";
+  }
+
+  function redraw() {
+    for (const spec of PLOTS) drawPlot(spec);
+    summaryTable();
+    statusLine();
+    $("plots").classList.remove("stale");
+  }
+
+  // -- errors -----------------------------------------------------------------------------
+  function clearError() {
+    S.lastError = null;
+    $("error").hidden = true;
+    for (const el of document.querySelectorAll(".ctl.invalid")) el.classList.remove("invalid");
+  }
+
+  function showError(err) {
+    S.lastError = err;
+    S.errors += 1;
+    const box = $("error");
+    box.innerHTML = "<b>" + esc(err.type) + "</b>" +
+      (err.field ? ' in <span class="field">' + esc(err.field) + "</span>" : "") +
+      ": " + esc(err.message) + "<br><small>The plots show the last flight that could be flown.</small>";
+    box.hidden = false;
+    for (const el of document.querySelectorAll(".ctl.invalid")) el.classList.remove("invalid");
+    if (err.field) {
+      const top = err.field.split(".")[0];
+      for (const el of document.querySelectorAll(".ctl")) {
+        const p = el.dataset.path;
+        if (p === err.field || (!S.params.some((q) => q.path === err.field) && p.split(".")[0] === top)) {
+          el.classList.add("invalid");
+        }
+      }
+    }
+    $("plots").classList.add("stale");
+  }
+
+  // -- flying -----------------------------------------------------------------------------
+  function frame() { return new Promise((r) => requestAnimationFrame(() => r())); }
+
+  function requestFly(t0) {
+    S.pending = { values: Object.assign({}, S.values), model: S.model, t0: t0 };
+    if (!S.inflight) pump();
+  }
+
+  async function pump() {
+    const job = S.pending;
+    S.pending = null;
+    S.inflight = true;
+    const tSent = performance.now();
+    try {
+      const resp = await fetch("/api/fly", {
+        method: "POST",
+        headers: { "Content-Type": "application/json" },
+        body: JSON.stringify({ values: job.values, model: job.model }),
+      });
+      const data = await resp.json();
+      const tFetched = performance.now();
+      let flight = null, tDrawn = tFetched;
+      if (data.error) showError(data.error);
+      else {
+        flight = data.flight;
+        S.current = decode(flight);
+        clearError();
+        redraw();
+        S.flights += 1;
+        tDrawn = performance.now();
+      }
+      if (job.t0 !== null) {
+        await frame();
+        const tEnd = performance.now();
+        const ms = tEnd - job.t0;
+        const tm = flight ? flight.timing : null;
+        S.latencies.push({ ms: ms, cached: flight ? flight.cached : null, error: !flight,
+                           fetch_ms: tFetched - tSent, draw_ms: tDrawn - tFetched,
+                           frame_ms: tEnd - tDrawn, queued_ms: tSent - job.t0,
+                           simulate_ms: tm ? tm.simulate_ms : null,
+                           server_ms: tm ? tm.scenario_ms + tm.simulate_ms + tm.encode_ms : null });
+        if (S.latencies.length > 1000) S.latencies.shift();
+        $("latency").textContent = "redrawn " + ms.toFixed(0) + " ms after the change" +
+          (flight && flight.timing ? " (flight " + flight.timing.simulate_ms.toFixed(1) + " ms)" : "");
+      }
+    } catch (e) {
+      showError({ type: "ConnectionError", message: "the explorer server did not answer (" + e + ")" });
+    } finally {
+      S.inflight = false;
+      if (S.pending) pump();
+    }
+  }
+
+  // -- controls ---------------------------------------------------------------------------
+  function buildControls() {
+    const form = $("params");
+    S.params.forEach((p, i) => {
+      const div = document.createElement("div");
+      div.className = "ctl";
+      div.dataset.path = p.path;
+      div.innerHTML =
+        '<label for="num-' + i + '" title="' + esc(p.path) + '">' + esc(p.label) +
+        ' <span class="unit">[' + esc(p.unit) + "]</span></label>" +
+        '<div class="row"><input type="range" id="rng-' + i + '" min="' + p.min + '" max="' + p.max +
+        '" step="' + p.step + '" value="' + p.value + '" aria-label="' + esc(p.label) + '">' +
+        '<input type="text" inputmode="decimal" id="num-' + i + '" value="' + p.value + '"></div>' +
+        '<div class="base">' + esc(p.path) + " = " + p.value + "</div>";
+      form.appendChild(div);
+      const rng = div.querySelector("input[type=range]"), num = div.querySelector("input[type=text]");
+      const set = (text) => {
+        if (Number(text) === p.value && String(text).trim() !== "") delete S.values[p.path];
+        else S.values[p.path] = String(text);
+        div.classList.toggle("changed", p.path in S.values);
+      };
+      rng.addEventListener("input", () => { num.value = rng.value; set(rng.value); requestFly(null); });
+      rng.addEventListener("change", () => { num.value = rng.value; set(rng.value); requestFly(performance.now()); });
+      num.addEventListener("change", () => {
+        set(num.value);
+        const v = Number(num.value);
+        if (num.value.trim() !== "" && isFinite(v)) rng.value = v;
+        requestFly(performance.now());
+      });
+      num.addEventListener("keydown", (e) => { if (e.key === "Enter") { e.preventDefault(); num.blur(); num.focus(); } });
+    });
+  }
+
+  function setControls(values) {
+    S.params.forEach((p, i) => {
+      const v = p.path in values ? values[p.path] : String(p.value);
+      $("rng-" + i).value = v;
+      $("num-" + i).value = v;
+      $("rng-" + i).parentNode.parentNode.classList.toggle("changed", p.path in values);
+    });
+  }
+
+  function buildPlots() {
+    const sec = $("plots");
+    for (const spec of PLOTS) {
+      const fig = document.createElement("figure");
+      fig.id = "fig-" + spec.id;
+      fig.innerHTML = "<figcaption></figcaption>" +
+        '<svg class="plot" viewBox="0 0 ' + W + " " + H + '" xmlns="http://www.w3.org/2000/svg"></svg>';
+      sec.appendChild(fig);
+      const svg = fig.querySelector("svg");
+      svg.addEventListener("mousemove", (e) => onHover(spec, e));
+      svg.addEventListener("mouseleave", () => {
+        const hair = $(spec.id + "-hair");
+        if (hair) hair.setAttribute("visibility", "hidden");
+      });
+    }
+  }
+
+  async function init() {
+    const resp = await fetch("/api/config");
+    const cfg = await resp.json();
+    S.config = cfg;
+    S.params = cfg.parameters;
+    S.model = cfg.model;
+    $("scenario-name").textContent = cfg.scenario;
+    document.title = "chutesim explore: " + cfg.scenario;
+    const sel = $("model");
+    for (const m of cfg.models) {
+      const o = document.createElement("option");
+      o.value = m; o.textContent = m; o.selected = m === cfg.model;
+      sel.appendChild(o);
+    }
+    sel.addEventListener("change", () => { S.model = sel.value; requestFly(performance.now()); });
+    $("overlay").addEventListener("change", (e) => { S.overlay = e.target.checked; if (S.current) redraw(); });
+    $("set-baseline").addEventListener("click", () => {
+      if (!S.current || S.lastError) return;
+      S.baseline = S.current;
+      S.baselineValues = Object.assign({}, S.values);
+      redraw();
+    });
+    $("reset").addEventListener("click", () => {
+      S.values = {};
+      setControls({});
+      requestFly(performance.now());
+    });
+    S._redraw = redraw;  // for benches
+    S._decode = decode;
+    buildControls();
+    buildPlots();
+    S.baseline = decode(cfg.baseline);
+    S.current = S.baseline;
+    redraw();
+    S.ready = true;
+  }
+
+  init().catch((e) => showError({ type: "ConnectionError", message: "could not load the explorer (" + e + ")" }));
+})();

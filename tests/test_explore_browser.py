@@ -1,0 +1,190 @@
+"""`chutesim explore` in a real browser: headless Chromium (Debian's), driven by Selenium.
+
+A missing browser FAILS these tests (CI installs it in .ci/run); they skip only when
+CHUTESIM_NO_BROWSER=1 is set deliberately. The measured latencies (slider released -> plots
+redrawn, performance.now() in the page) are printed, not asserted: the speed target is
+checked by benches/bench_explore.py.
+"""
+
+from __future__ import annotations
+
+import statistics
+
+import pytest
+from browser import BrowserMissing, browser_opt_out, chrome_driver, open_page, served, wait_for
+
+from chutesim import Scenario
+from chutesim.explore import Explorer, default_parameters
+
+
+@pytest.fixture(scope="module")
+def driver():
+    try:
+        d = chrome_driver()
+    except BrowserMissing as exc:
+        if browser_opt_out():
+            pytest.skip(f"CHUTESIM_NO_BROWSER=1: {exc}")
+        pytest.fail(f"browser test cannot run: {exc}")
+    try:
+        yield d
+    finally:
+        d.quit()
+
+
+@pytest.fixture(scope="module")
+def server():
+    sc = Scenario.default()
+    with served(Explorer(sc, default_parameters(sc))) as srv:
+        yield srv
+
+
+@pytest.fixture
+def page(driver, server):
+    open_page(driver, server.url)
+    return driver
+
+
+def _index(driver, path: str) -> int:
+    paths = driver.execute_script("return window.chutesimExplore.params.map(p => p.path)")
+    return paths.index(path)
+
+
+def _impact(driver) -> str:
+    return driver.find_element("id", "impact").text
+
+
+def _traj_path(driver) -> str:
+    return driver.find_element("id", "traj-cur-0").get_attribute("d")
+
+
+def test_page_loads_with_controls_plots_and_summary(page):
+    labels = page.execute_script("return window.chutesimExplore.params.map(p => p.path)")
+    assert "release.mach" in labels and "environment.wind_perturbation.toward_deg" in labels
+    for plot in ("traj", "track", "speed", "q", "decel", "riser", "att", "canopy"):
+        assert page.find_element("id", f"fig-{plot}").find_elements("css selector", "path.cur")
+    assert _impact(page).startswith("impact: downrange 1014.2 m, crossrange 0.0 m")
+    assert "20.77 m/s" in _impact(page)
+    assert page.find_element("id", "warnings").text == "no warnings"
+    summary = page.find_element("id", "summary").text
+    assert "impact_speed_mps" in summary and "peak_axial_g" in summary
+    # nothing fetched from anywhere but the server
+    hosts = page.execute_script(
+        "return performance.getEntriesByType('resource').map(e => new URL(e.name).host)"
+    )
+    assert set(hosts) <= {page.current_url.split("/")[2]}
+
+
+def test_dragging_a_slider_reflies_and_redraws(page):
+    from selenium.webdriver.common.action_chains import ActionChains
+
+    i = _index(page, "release.mach")
+    before_path, before_impact = _traj_path(page), _impact(page)
+    n0 = page.execute_script("return window.chutesimExplore.latencies.length")
+    slider = page.find_element("id", f"rng-{i}")
+    # press on the thumb's side, drag left, release: the browser's own input/change events
+    ActionChains(page).click_and_hold(slider).move_by_offset(-60, 0).release().perform()
+    wait_for(page, "window.chutesimExplore.latencies.length > arguments[0]", 20, n0)
+    wait_for(page, "!window.chutesimExplore.inflight && !window.chutesimExplore.pending")
+    value = float(page.find_element("id", f"num-{i}").get_attribute("value"))
+    assert value != 0.95 and 0.1 <= value <= 1.2
+    assert _traj_path(page) != before_path
+    assert _impact(page) != before_impact and _impact(page).startswith("impact: downrange")
+    assert page.find_element("id", "error").get_attribute("hidden") is not None
+
+
+def test_wind_moves_the_impact_point_across(page):
+    speed = _index(page, "environment.wind_perturbation.speed_mps")
+    toward = _index(page, "environment.wind_perturbation.toward_deg")
+    before = _impact(page)
+    track_before = page.find_element("id", "track-cur-0").get_attribute("d")
+    for idx, value in ((toward, "90"), (speed, "10")):
+        box = page.find_element("id", f"num-{idx}")
+        box.clear()
+        box.send_keys(value + "\n")
+    wait_for(page, "document.getElementById('impact').textContent !== arguments[0]", 20, before)
+    wait_for(page, "!window.chutesimExplore.inflight && !window.chutesimExplore.pending")
+    text = _impact(page)
+    crossrange = float(text.split("crossrange ")[1].split(" m")[0])
+    assert crossrange > 10.0  # drifted east, toward 90 deg
+    assert page.find_element("id", "track-cur-0").get_attribute("d") != track_before
+
+
+def test_bad_value_shows_the_typed_error_naming_the_field(page):
+    i = _index(page, "release.mach")
+    box = page.find_element("id", f"num-{i}")
+    box.clear()
+    box.send_keys("-1\n")
+    wait_for(page, "!document.getElementById('error').hidden")
+    text = page.find_element("id", "error").text
+    assert "ScenarioError" in text and "release.mach" in text and "must be finite and > 0" in text
+    ctl = page.find_element("css selector", f".ctl[data-path='release.mach']")
+    assert "invalid" in ctl.get_attribute("class")
+    assert page.execute_script("return window.chutesimExplore.lastError.field") == "release.mach"
+    # a word instead of a number: the same check, naming that field
+    j = _index(page, "stages[0].ct_scale")
+    other = page.find_element("id", f"num-{j}")
+    other.clear()
+    other.send_keys("abc\n")
+    wait_for(page, "window.chutesimExplore.lastError.field === 'stages[0].ct_scale'")
+    assert "must be a number" in page.find_element("id", "error").text
+    # fixing both clears it
+    for el, good in ((box, "0.9"), (other, "1")):
+        el.clear()
+        el.send_keys(good + "\n")
+    wait_for(page, "document.getElementById('error').hidden")
+    assert not page.find_elements("css selector", ".ctl.invalid")
+
+
+def test_cross_field_error_is_shown_too(page):
+    # the cut-away before its stage's line stretch: the event check names the event's field
+    i = next(
+        k
+        for k, p in enumerate(page.execute_script("return window.chutesimExplore.params"))
+        if p["label"].startswith("cut-away")
+    )
+    box = page.find_element("id", f"num-{i}")
+    box.clear()
+    box.send_keys("0.1\n")
+    wait_for(page, "!document.getElementById('error').hidden")
+    assert "EventError" in page.find_element("id", "error").text
+    assert page.execute_script("return window.chutesimExplore.lastError.field").startswith(
+        "events["
+    )
+
+
+def test_overlay_draws_the_baseline_under_the_change(page):
+    i = _index(page, "stages[0].ct_scale")
+    box = page.find_element("id", f"num-{i}")
+    box.clear()
+    box.send_keys("1.3\n")
+    wait_for(page, "window.chutesimExplore.current.summary.stages[0].peak_riser_force_n > 2.2e5")
+    assert not page.find_elements("css selector", "#fig-riser path.base")
+    page.find_element("id", "overlay").click()
+    base = page.find_elements("css selector", "#fig-riser path.base")
+    cur = page.find_elements("css selector", "#fig-riser path.cur")
+    assert base and cur and base[0].get_attribute("d") != cur[0].get_attribute("d")
+    assert "baseline" in page.find_element("id", "summary").text
+    page.find_element("id", "overlay").click()
+
+
+def test_latency_release_to_redraw_is_measured(page, capsys):
+    """Releases the Mach slider at 20 values not flown before (no cache hits) and reports
+    the page's own measurement of release -> redrawn (printed; the bench checks it)."""
+    i = _index(page, "release.mach")
+    n0 = page.execute_script("return window.chutesimExplore.latencies.length")
+    for k in range(20):
+        page.execute_script(
+            "const r = document.getElementById(arguments[0]); r.value = arguments[1];"
+            "r.dispatchEvent(new Event('change'));",
+            f"rng-{i}",
+            0.6 + 0.013 * k,
+        )
+        wait_for(page, "window.chutesimExplore.latencies.length > arguments[0]", 20, n0 + k)
+    lat = page.execute_script("return window.chutesimExplore.latencies")[n0:]
+    assert len(lat) == 20 and not any(x["cached"] or x["error"] for x in lat)
+    ms = [x["ms"] for x in lat]
+    with capsys.disabled():
+        print(
+            f"\nexplore latency release->redraw over {len(ms)} fresh flights: median "
+            f"{statistics.median(ms):.0f} ms, max {max(ms):.0f} ms"
+        )
