@@ -117,7 +117,7 @@ def test_bad_value_shows_the_typed_error_naming_the_field(page):
     wait_for(page, "!document.getElementById('error').hidden")
     text = page.find_element("id", "error").text
     assert "ScenarioError" in text and "release.mach" in text and "must be finite and > 0" in text
-    ctl = page.find_element("css selector", f".ctl[data-path='release.mach']")
+    ctl = page.find_element("css selector", ".ctl[data-path='release.mach']")
     assert "invalid" in ctl.get_attribute("class")
     assert page.execute_script("return window.chutesimExplore.lastError.field") == "release.mach"
     # a word instead of a number: the same check, naming that field

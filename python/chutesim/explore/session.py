@@ -22,11 +22,11 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ChutesimError, ScenarioError
+from ..errors import ScenarioError
 from ..formatting import json_safe
 from ..scenario import Scenario
 from ..simulate import MODELS, simulate
-from ..trajectory import SUMMARY_UNITS, STAGE_UNITS, Trajectory
+from ..trajectory import STAGE_UNITS, SUMMARY_UNITS, Trajectory
 from .params import Parameter
 
 __all__ = ["CHANNELS", "Explorer", "error_payload"]
@@ -190,4 +190,3 @@ class Explorer:
             while len(self._cache) > CACHE_SIZE:
                 self._cache.popitem(last=False)
         return {**payload, "cached": False}
-

@@ -115,15 +115,16 @@
   }
 
   function pathOf(d, sx, sy) {
-    const parts = [];
+    // Number formatting by hand (0.1 px): several times faster than toFixed on 1000s of points.
+    let out = "";
     let pen = false;
     for (let i = 0; i < d.y.length; i++) {
       const xv = d.x[i], yv = d.y[i] * d.k;
       if (!isFinite(xv) || !isFinite(yv)) { pen = false; continue; }
-      parts.push((pen ? "L" : "M") + sx(xv).toFixed(1) + " " + sy(yv).toFixed(1));
+      out += (pen ? "L" : "M") + Math.round(sx(xv) * 10) / 10 + " " + Math.round(sy(yv) * 10) / 10;
       pen = true;
     }
-    return parts.join("");
+    return out;
   }
 
   function allZero(d) {
@@ -132,8 +133,29 @@
   }
 
   // -- one plot ---------------------------------------------------------------------------
+  // Each plot's SVG keeps its elements: a redraw rewrites the axes, event marks and caption
+  // only when they change and otherwise sets the curves' path data (less DOM work, less
+  // style and layout work for the browser).
+  const SVGNS = "http://www.w3.org/2000/svg";
+
+  function setHTML(el, html) {
+    if (el.__html !== html) { el.innerHTML = html; el.__html = html; }
+  }
+
+  function setPaths(group, cls, items) {
+    while (group.childNodes.length > items.length) group.removeChild(group.lastChild);
+    items.forEach((it, k) => {
+      let el = group.childNodes[k];
+      if (!el) { el = document.createElementNS(SVGNS, "path"); el.setAttribute("class", cls); group.appendChild(el); }
+      if (el.id !== it.id) el.id = it.id;
+      if (el.getAttribute("stroke") !== it.color) el.setAttribute("stroke", it.color);
+      el.setAttribute("d", it.d);
+    });
+  }
+
   function drawPlot(spec) {
     const fig = $("fig-" + spec.id);
+    const g = fig.__g;
     const cur = S.current;
     const base = S.overlay && S.baseline ? S.baseline : null;
     const drawn = [];
@@ -154,83 +176,82 @@
     for (const d of drawn) { all.push(d.dc); if (d.db) all.push(d.db); }
     const [xlo0, xhi0, ylo0, yhi0] = extent(all);
     const xa = axisRange(spec.xy ? Math.min(0, xlo0) : 0, xhi0, 6);
-    const ya = axisRange(spec.id === "traj" ? 0 : ylo0, yhi0, 5);
+    let ylo = spec.id === "traj" ? 0 : ylo0, yhi = yhi0;
+    if (spec.id === "track") {  // crossrange at least +-5 % of the downrange span, centred on 0
+      const r = Math.max(0.05 * (xhi0 - Math.min(0, xlo0)), Math.abs(ylo0), Math.abs(yhi0));
+      ylo = -r; yhi = r;
+    }
+    const ya = axisRange(ylo, yhi, 5);
     const pw = W - ML - MR, ph = H - MT - MB;
     const sx = (v) => ML + (v - xa.lo) / (xa.hi - xa.lo) * pw;
     const sy = (v) => MT + ph - (v - ya.lo) / (ya.hi - ya.lo) * ph;
-    const out = [];
+    const ax = [];
     for (const v of xa.ticks) {
       const X = sx(v).toFixed(1);
-      out.push('<line class="grid" x1="' + X + '" x2="' + X + '" y1="' + MT + '" y2="' + (MT + ph) + '"/>');
-      out.push('<text x="' + X + '" y="' + (MT + ph + 14) + '" text-anchor="middle">' + fmt(v, xa.digits) + "</text>");
+      ax.push('<line class="grid" x1="' + X + '" x2="' + X + '" y1="' + MT + '" y2="' + (MT + ph) + '"/>');
+      ax.push('<text x="' + X + '" y="' + (MT + ph + 14) + '" text-anchor="middle">' + fmt(v, xa.digits) + "</text>");
     }
     for (const v of ya.ticks) {
       const Y = sy(v).toFixed(1);
-      out.push('<line class="grid" x1="' + ML + '" x2="' + (ML + pw) + '" y1="' + Y + '" y2="' + Y + '"/>');
-      out.push('<text x="' + (ML - 4) + '" y="' + (sy(v) + 4).toFixed(1) + '" text-anchor="end">' + fmt(v, ya.digits) + "</text>");
+      ax.push('<line class="grid" x1="' + ML + '" x2="' + (ML + pw) + '" y1="' + Y + '" y2="' + Y + '"/>');
+      ax.push('<text x="' + (ML - 4) + '" y="' + (sy(v) + 4).toFixed(1) + '" text-anchor="end">' + fmt(v, ya.digits) + "</text>");
     }
-    out.push('<rect class="axis" x="' + ML + '" y="' + MT + '" width="' + pw + '" height="' + ph + '"/>');
-    out.push('<text x="' + (ML + pw / 2) + '" y="' + (H - 4) + '" text-anchor="middle">' + esc(spec.xy ? spec.xlabel : "time [s]") + "</text>");
-    out.push('<text transform="translate(12,' + (MT + ph / 2) + ') rotate(-90)" text-anchor="middle">' + esc(spec.ylabel) + "</text>");
+    ax.push('<rect class="axis" x="' + ML + '" y="' + MT + '" width="' + pw + '" height="' + ph + '"/>');
+    ax.push('<text x="' + (ML + pw / 2) + '" y="' + (H - 4) + '" text-anchor="middle">' + esc(spec.xy ? spec.xlabel : "time [s]") + "</text>");
+    ax.push('<text transform="translate(12,' + (MT + ph / 2) + ') rotate(-90)" text-anchor="middle">' + esc(spec.ylabel) + "</text>");
+    setHTML(g.axes, ax.join(""));
+    const ev = [];
     if (!spec.xy) {  // event times, labels staggered so that they do not overlap
       let lastX = -1e9, row = 0;
-      for (const ev of cur.events) {
-        if (ev.kind === "release" || ev.kind === "impact") continue;
-        const X = sx(ev.t_s);
+      for (const e of cur.events) {
+        if (e.kind === "release" || e.kind === "impact") continue;
+        const X = sx(e.t_s);
         if (X < ML || X > ML + pw) continue;
         row = X - lastX < 70 ? row + 1 : 0;
         lastX = X;
-        out.push('<line class="ev" x1="' + X.toFixed(1) + '" x2="' + X.toFixed(1) + '" y1="' + MT + '" y2="' + (MT + ph) + '"><title>' + esc(ev.name + " (" + ev.kind + ") at " + fmt(ev.t_s) + " s") + "</title></line>");
-        out.push('<text class="evl" x="' + (X + 3).toFixed(1) + '" y="' + (MT + 10 + 11 * (row % 3)) + '">' + esc(ev.name) + "</text>");
+        ev.push('<line class="ev" x1="' + X.toFixed(1) + '" x2="' + X.toFixed(1) + '" y1="' + MT + '" y2="' + (MT + ph) + '"><title>' + esc(e.name + " (" + e.kind + ") at " + fmt(e.t_s) + " s") + "</title></line>");
+        ev.push('<text class="evl" x="' + (X + 3).toFixed(1) + '" y="' + (MT + 10 + 11 * (row % 3)) + '">' + esc(e.name) + "</text>");
       }
     }
-    for (const d of drawn) {
-      if (d.db) out.push('<path class="base" stroke="' + d.color + '" d="' + pathOf(d.db, sx, sy) + '"/>');
-    }
-    for (const d of drawn) {
-      out.push('<path class="cur" id="' + spec.id + "-cur-" + d.i + '" stroke="' + d.color + '" d="' + pathOf(d.dc, sx, sy) + '"/>');
-    }
-    let note = "";
+    setHTML(g.events, ev.join(""));
+    setPaths(g.base, "base", drawn.filter((d) => d.db).map((d) => ({ id: spec.id + "-base-" + d.i, color: d.color, d: pathOf(d.db, sx, sy) })));
+    setPaths(g.cur, "cur", drawn.map((d) => ({ id: spec.id + "-cur-" + d.i, color: d.color, d: pathOf(d.dc, sx, sy) })));
+    let note = "", marks = "";
     if (spec.xy) {
       const n = cur.t.length;
       const yc = cur.ch[spec.series[0].ch], xc = cur.ch[spec.x];
       if (n > 0 && cur.ok) {
-        const X = sx(xc[n - 1]), Y = sy(yc[n - 1]);
-        out.push('<circle cx="' + X.toFixed(1) + '" cy="' + Y.toFixed(1) + '" r="3.5" fill="#000"><title>impact</title></circle>');
+        marks = '<circle cx="' + sx(xc[n - 1]).toFixed(1) + '" cy="' + sy(yc[n - 1]).toFixed(1) + '" r="3.5" fill="#000"><title>impact</title></circle>';
       }
       const exag = (ph / (ya.hi - ya.lo)) / (pw / (xa.hi - xa.lo));
       note = '<span class="note">vertical scale \u00d7' + fmt(exag, exag < 10 ? 1 : 0) + " of horizontal</span>";
     }
-    out.push('<line class="hair" id="' + spec.id + '-hair" x1="0" x2="0" y1="' + MT + '" y2="' + (MT + ph) + '" visibility="hidden"/>');
+    setHTML(g.marks, marks);
     if (base) keys.push('<span class="note">dashed: baseline</span>');
-    fig.querySelector("figcaption").innerHTML =
-      '<span class="title">' + esc(spec.title) + "</span>" + keys.join("") + note +
-      '<span class="readout" id="' + spec.id + '-readout"></span>';
-    const svg = fig.querySelector("svg");
-    svg.innerHTML = out.join("");
-    svg.__scale = { sx: sx, xa: xa, pw: pw, drawn: drawn };
+    const cap = '<span class="title">' + esc(spec.title) + "</span>" + keys.join("") + note;
+    setHTML(g.caption, cap);
+    g.scale = { sx: sx, xa: xa, pw: pw, drawn: drawn };
   }
 
   // Hover readout on the time plots: values of every curve at the pointer's time.
   function onHover(spec, evt) {
-    const svg = $("fig-" + spec.id).querySelector("svg");
-    const sc = svg.__scale;
+    const fig = $("fig-" + spec.id);
+    const g = fig.__g, sc = g.scale;
     if (!sc || spec.xy || !S.current) return;
-    const r = svg.getBoundingClientRect();
+    const r = g.svg.getBoundingClientRect();
     const px = (evt.clientX - r.left) * (W / r.width);
     const tv = sc.xa.lo + (px - ML) / sc.pw * (sc.xa.hi - sc.xa.lo);
-    const hair = $(spec.id + "-hair");
     const t = S.current.t;
-    if (px < ML || px > ML + sc.pw || t.length === 0) { hair.setAttribute("visibility", "hidden"); return; }
+    if (px < ML || px > ML + sc.pw || t.length === 0) { g.hair.setAttribute("visibility", "hidden"); return; }
     let lo = 0, hi = t.length - 1;
     while (hi - lo > 1) { const mid = (lo + hi) >> 1; if (t[mid] < tv) lo = mid; else hi = mid; }
     const i = Math.abs(t[hi] - tv) < Math.abs(t[lo] - tv) ? hi : lo;
-    hair.setAttribute("x1", sc.sx(t[i]).toFixed(1));
-    hair.setAttribute("x2", sc.sx(t[i]).toFixed(1));
-    hair.setAttribute("visibility", "visible");
+    g.hair.setAttribute("x1", sc.sx(t[i]).toFixed(1));
+    g.hair.setAttribute("x2", sc.sx(t[i]).toFixed(1));
+    g.hair.setAttribute("visibility", "visible");
     const parts = ["t = " + fmt(t[i], 3) + " s"];
     for (const d of sc.drawn) parts.push(d.s.label + " " + fmt(d.dc.y[i] * d.dc.k) + " " + spec.ylabel);
-    $(spec.id + "-readout").textContent = parts.join(", ");
+    g.readout.textContent = parts.join(", ");
   }
 
   // -- summary, events, status --------------------------------------------------------------
@@ -248,11 +269,11 @@
       }
       h += "</tr>";
     }
-    $("summary").innerHTML = h;
+    setHTML($("summary"), h);
     const w = S.current.summary.warnings || [];
-    $("warnings").innerHTML = w.length
+    setHTML($("warnings"), w.length
       ? w.map((x) => '<div class="warn">warning: ' + esc(x) + "</div>").join("")
-      : '<div class="none">no warnings</div>';
+      : '<div class="none">no warnings</div>');
     const su = S.config.stage_units;
     const stages = cur.stages || [];
     const bstages = base ? base.stages || [] : [];
@@ -272,10 +293,10 @@
       });
       st += '<td class="unit">' + esc(su[f]) + "</td></tr>";
     }
-    $("stages").innerHTML = st;
+    setHTML($("stages"), st);
     let ev = "<tr><th>event</th><th>kind</th><th>t [s]</th></tr>";
     for (const e of S.current.events) ev += "<tr><td>" + esc(e.name) + "</td><td>" + esc(e.kind) + "</td><td>" + fmt(e.t_s, 3) + "</td></tr>";
-    $("events").innerHTML = ev;
+    setHTML($("events"), ev);
   }
 
   function statusLine() {
@@ -326,7 +347,15 @@
   }
 
   // -- flying -----------------------------------------------------------------------------
-  function frame() { return new Promise((r) => requestAnimationFrame(() => r())); }
+  // Resolves after the next frame has been rendered: requestAnimationFrame runs just before
+  // style, layout and paint; a message posted from it is handled after them.
+  function frame() {
+    return new Promise((resolve) => requestAnimationFrame(() => {
+      const ch = new MessageChannel();
+      ch.port1.onmessage = () => resolve();
+      ch.port2.postMessage(null);
+    }));
+  }
 
   function requestFly(t0) {
     S.pending = { values: Object.assign({}, S.values), model: S.model, t0: t0 };
@@ -425,15 +454,21 @@
     for (const spec of PLOTS) {
       const fig = document.createElement("figure");
       fig.id = "fig-" + spec.id;
-      fig.innerHTML = "<figcaption></figcaption>" +
-        '<svg class="plot" viewBox="0 0 ' + W + " " + H + '" xmlns="http://www.w3.org/2000/svg"></svg>';
+      fig.innerHTML = '<figcaption><span class="cap"></span><span class="readout"></span></figcaption>' +
+        '<svg class="plot" viewBox="0 0 ' + W + " " + H + '" xmlns="http://www.w3.org/2000/svg">' +
+        '<g class="axes"></g><g class="events"></g><g class="bases"></g><g class="curs"></g><g class="marks"></g>' +
+        '<line class="hair" x1="0" x2="0" y1="' + MT + '" y2="' + (H - MB) + '" visibility="hidden"/></svg>';
       sec.appendChild(fig);
       const svg = fig.querySelector("svg");
+      fig.__g = {
+        svg: svg, axes: svg.querySelector(".axes"), events: svg.querySelector(".events"),
+        base: svg.querySelector(".bases"), cur: svg.querySelector(".curs"),
+        marks: svg.querySelector(".marks"), hair: svg.querySelector(".hair"),
+        caption: fig.querySelector(".cap"), readout: fig.querySelector(".readout"), scale: null,
+      };
+      fig.querySelector(".readout").id = spec.id + "-readout";
       svg.addEventListener("mousemove", (e) => onHover(spec, e));
-      svg.addEventListener("mouseleave", () => {
-        const hair = $(spec.id + "-hair");
-        if (hair) hair.setAttribute("visibility", "hidden");
-      });
+      svg.addEventListener("mouseleave", () => fig.__g.hair.setAttribute("visibility", "hidden"));
     }
   }
 
