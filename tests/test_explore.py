@@ -406,3 +406,21 @@ def test_explore_serves_until_interrupted(tmp_path):
             proc.communicate()
     assert proc.returncode == 0, err
     assert "stopped" in out and "Traceback" not in err
+
+
+def test_browser_is_opened_only_on_a_desktop(monkeypatch, capsys):
+    from chutesim.explore import cli as explore_cli
+
+    opened = []
+    monkeypatch.setattr(explore_cli.webbrowser, "open", lambda url: opened.append(url))
+    monkeypatch.setattr(explore_cli.sys, "platform", "linux")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    explore_cli._open_browser("http://127.0.0.1:1/")
+    assert "open the address in a browser" in capsys.readouterr().out and not opened
+    monkeypatch.setenv("DISPLAY", ":0")
+    explore_cli._open_browser("http://127.0.0.1:1/")
+    deadline = time.monotonic() + 5
+    while not opened and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert opened == ["http://127.0.0.1:1/"]

@@ -8,6 +8,7 @@ A port in use is one ``chutesim: error: ...`` line and exit status 2, as is a ba
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import threading
 import webbrowser
@@ -63,6 +64,19 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     return p
 
 
+def _open_browser(url: str) -> None:
+    """Opens ``url`` in the desktop's browser, if there is a desktop (on a terminal-only
+    machine Python's ``webbrowser`` would start a text browser in this terminal instead)."""
+    if (
+        sys.platform in ("darwin", "win32")
+        or os.environ.get("DISPLAY")
+        or os.environ.get("WAYLAND_DISPLAY")
+    ):
+        threading.Thread(target=webbrowser.open, args=(url,), daemon=True).start()
+    else:
+        print("chutesim explore: no desktop display here; open the address in a browser")
+
+
 def run(args: argparse.Namespace) -> int:
     from ..errors import ScenarioError
     from ..scenario import Scenario
@@ -85,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"chutesim explore: serving {scenario.name!r} on {server.url} (Ctrl-C stops)")
     sys.stdout.flush()
     if not args.no_browser:
-        threading.Thread(target=webbrowser.open, args=(server.url,), daemon=True).start()
+        _open_browser(server.url)
     try:
         server.serve_forever()
     except KeyboardInterrupt:

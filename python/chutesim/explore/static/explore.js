@@ -114,16 +114,35 @@
     return [xlo, xhi, ylo, yhi];
   }
 
+  // Path data of one curve, at most four points per pixel column (the first, lowest, highest
+  // and last of each run of points in one column: what the eye sees of them, so peaks stay
+  // exact), numbers rounded to 0.1 px by hand (much faster than toFixed).
   function pathOf(d, sx, sy) {
-    // Number formatting by hand (0.1 px): several times faster than toFixed on 1000s of points.
     let out = "";
-    let pen = false;
+    let pen = false, col = NaN, n = 0;
+    let fx = 0, fy = 0, lx = 0, ly = 0, loy = 0, hiy = 0, lox = 0, hix = 0, loI = 0, hiI = 0;
+    const r = (v) => Math.round(v * 10) / 10;
+    const flush = () => {
+      if (n === 0) return;
+      out += (pen ? "L" : "M") + r(fx) + " " + r(fy);
+      pen = true;
+      if (n > 2) {
+        const a = loI <= hiI ? [lox, loy, hix, hiy] : [hix, hiy, lox, loy];
+        out += "L" + r(a[0]) + " " + r(a[1]) + "L" + r(a[2]) + " " + r(a[3]);
+      }
+      if (n > 1) out += "L" + r(lx) + " " + r(ly);
+      n = 0;
+    };
     for (let i = 0; i < d.y.length; i++) {
       const xv = d.x[i], yv = d.y[i] * d.k;
-      if (!isFinite(xv) || !isFinite(yv)) { pen = false; continue; }
-      out += (pen ? "L" : "M") + Math.round(sx(xv) * 10) / 10 + " " + Math.round(sy(yv) * 10) / 10;
-      pen = true;
+      if (!isFinite(xv) || !isFinite(yv)) { flush(); pen = false; col = NaN; continue; }
+      const X = sx(xv), Y = sy(yv), c = Math.round(X);
+      if (c !== col) { flush(); col = c; fx = lx = lox = hix = X; fy = ly = loy = hiy = Y; loI = hiI = i; n = 1; continue; }
+      n += 1; lx = X; ly = Y;
+      if (Y < loy) { loy = Y; lox = X; loI = i; }
+      if (Y > hiy) { hiy = Y; hix = X; hiI = i; }
     }
+    flush();
     return out;
   }
 
