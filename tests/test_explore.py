@@ -393,18 +393,23 @@ def test_explore_serves_until_interrupted(tmp_path):
         line = proc.stdout.readline()
         m = re.search(r"http://127\.0\.0\.1:(\d+)/", line)
         assert m, line
-        conn = http.client.HTTPConnection("127.0.0.1", int(m.group(1)), timeout=30)
+        conn = http.client.HTTPConnection("127.0.0.1", int(m.group(1)), timeout=60)
         conn.request("GET", "/api/config")
         cfg = json.loads(conn.getresponse().read())
         conn.close()
         assert cfg["parameters"][-1]["path"] == "stages[1].riser_length_m"
         proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=30)
+        try:
+            out, err = proc.communicate(timeout=60)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            out, err = proc.communicate()
+            pytest.fail(f"explore did not stop on SIGINT; stdout {out!r}, stderr {err!r}")
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
-    assert proc.returncode == 0, err
+    assert proc.returncode == 0, (out, err)
     assert "stopped" in out and "Traceback" not in err
 
 

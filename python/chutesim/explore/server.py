@@ -146,6 +146,9 @@ class _Handler(BaseHTTPRequestHandler):
     protocol_version = "HTTP/1.1"
     server_version = "chutesim-explore"
     timeout = SOCKET_TIMEOUT_S
+    # No Nagle's algorithm (TCP_NODELAY): on a kept-alive connection the body's write after
+    # the headers' would otherwise wait for the client's delayed ACK (up to 40 ms on Linux).
+    disable_nagle_algorithm = True
 
     # -- responses -------------------------------------------------------------------------
 
