@@ -381,11 +381,13 @@
     if (!S.inflight) pump();
   }
 
+  // One request at a time; the newest waiting values go next (older ones are dropped).
   async function pump() {
     const job = S.pending;
     S.pending = null;
     S.inflight = true;
     const tSent = performance.now();
+    let flight = null, tFetched = tSent, tDrawn = tSent;
     try {
       const resp = await fetch("/api/fly", {
         method: "POST",
@@ -393,8 +395,7 @@
         body: JSON.stringify({ values: job.values, model: job.model }),
       });
       const data = await resp.json();
-      const tFetched = performance.now();
-      let flight = null, tDrawn = tFetched;
+      tFetched = performance.now();
       if (data.error) showError(data.error);
       else {
         flight = data.flight;
@@ -402,28 +403,27 @@
         clearError();
         redraw();
         S.flights += 1;
-        tDrawn = performance.now();
       }
-      if (job.t0 !== null) {
-        await frame();
-        const tEnd = performance.now();
-        const ms = tEnd - job.t0;
-        const tm = flight ? flight.timing : null;
-        S.latencies.push({ ms: ms, cached: flight ? flight.cached : null, error: !flight,
-                           fetch_ms: tFetched - tSent, draw_ms: tDrawn - tFetched,
-                           frame_ms: tEnd - tDrawn, queued_ms: tSent - job.t0,
-                           simulate_ms: tm ? tm.simulate_ms : null,
-                           server_ms: tm ? tm.scenario_ms + tm.simulate_ms + tm.encode_ms : null });
-        if (S.latencies.length > 1000) S.latencies.shift();
-        $("latency").textContent = "redrawn " + ms.toFixed(0) + " ms after the change" +
-          (flight && flight.timing ? " (flight " + flight.timing.simulate_ms.toFixed(1) + " ms)" : "");
-      }
+      tDrawn = performance.now();
     } catch (e) {
       showError({ type: "ConnectionError", message: "the explorer server did not answer (" + e + ")" });
     } finally {
       S.inflight = false;
       if (S.pending) pump();
     }
+    if (job.t0 === null) return;
+    await frame();  // a hidden page renders no frames: nothing waits on this but the record
+    const tEnd = performance.now();
+    const ms = tEnd - job.t0;
+    const tm = flight ? flight.timing : null;
+    S.latencies.push({ ms: ms, cached: flight ? flight.cached : null, error: !flight,
+                       fetch_ms: tFetched - tSent, draw_ms: tDrawn - tFetched,
+                       frame_ms: tEnd - tDrawn, queued_ms: tSent - job.t0,
+                       simulate_ms: tm ? tm.simulate_ms : null,
+                       server_ms: tm ? tm.scenario_ms + tm.simulate_ms + tm.encode_ms : null });
+    if (S.latencies.length > 1000) S.latencies.shift();
+    $("latency").textContent = "redrawn " + ms.toFixed(0) + " ms after the change" +
+      (tm ? " (flight " + tm.simulate_ms.toFixed(1) + " ms)" : "");
   }
 
   // -- controls ---------------------------------------------------------------------------
