@@ -41,7 +41,10 @@ TARGET_MS = 100.0
 def _stats(xs: list[float]) -> str:
     xs = sorted(xs)
     p95 = xs[min(len(xs) - 1, round(0.95 * (len(xs) - 1)))]
-    return f"median {statistics.median(xs):6.1f}  p95 {p95:6.1f}  max {xs[-1]:6.1f} ms"
+    return (
+        f"min {xs[0]:6.1f}  median {statistics.median(xs):6.1f}  p95 {p95:6.1f}  "
+        f"max {xs[-1]:6.1f} ms"
+    )
 
 
 def _p95(xs: list[float]) -> float:

@@ -376,8 +376,22 @@
     }));
   }
 
+  function sameJob(job, values, model) {
+    if (!job || job.model !== model) return false;
+    const a = Object.keys(job.values), b = Object.keys(values);
+    return a.length === b.length && a.every((k) => job.values[k] === values[k]);
+  }
+
+  // A slider's release usually repeats the values its last drag step already sent: then the
+  // request under way (or waiting) is the one whose redraw the release waits for.
   function requestFly(t0) {
-    S.pending = { values: Object.assign({}, S.values), model: S.model, t0: t0 };
+    const values = Object.assign({}, S.values);
+    const last = S.pending || (S.inflight ? S.current_job : null);
+    if (last && sameJob(last, values, S.model)) {
+      if (t0 !== null && last.t0 === null) last.t0 = t0;
+      return;
+    }
+    S.pending = { values: values, model: S.model, t0: t0 };
     if (!S.inflight) pump();
   }
 
@@ -386,6 +400,7 @@
     const job = S.pending;
     S.pending = null;
     S.inflight = true;
+    S.current_job = job;
     const tSent = performance.now();
     let flight = null, tFetched = tSent, tDrawn = tSent;
     try {
@@ -418,7 +433,7 @@
     const tm = flight ? flight.timing : null;
     S.latencies.push({ ms: ms, cached: flight ? flight.cached : null, error: !flight,
                        fetch_ms: tFetched - tSent, draw_ms: tDrawn - tFetched,
-                       frame_ms: tEnd - tDrawn, queued_ms: tSent - job.t0,
+                       frame_ms: tEnd - tDrawn, queued_ms: Math.max(0, tSent - job.t0),
                        simulate_ms: tm ? tm.simulate_ms : null,
                        server_ms: tm ? tm.scenario_ms + tm.simulate_ms + tm.encode_ms : null });
     if (S.latencies.length > 1000) S.latencies.shift();
