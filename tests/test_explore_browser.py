@@ -53,15 +53,32 @@ def _impact(driver) -> str:
     return driver.find_element("id", "impact").text
 
 
-def _traj_path(driver) -> str:
-    return driver.find_element("id", "traj-cur-0").get_attribute("d")
+def _pixels(driver, plot: str) -> str:
+    """The plot's curves as drawn: its canvas's pixels (a PNG data URL)."""
+    return driver.execute_script(
+        "return document.getElementById(arguments[0]).toDataURL()", f"{plot}-canvas"
+    )
+
+
+def _curves(driver, plot: str) -> list[str]:
+    """The curves drawn on the plot's canvas last: "cur:K" / "base:K" (series K)."""
+    el = driver.find_element("id", f"{plot}-canvas")
+    return (el.get_attribute("data-curves") or "").split()
 
 
 def test_page_loads_with_controls_plots_and_summary(page):
     labels = page.execute_script("return window.chutesimExplore.params.map(p => p.path)")
     assert "release.mach" in labels and "environment.wind_perturbation.toward_deg" in labels
+    blank = page.execute_script(
+        "const c = document.createElement('canvas'); const o = document.getElementById"
+        "('traj-canvas'); c.width = o.width; c.height = o.height; return c.toDataURL()"
+    )
     for plot in ("traj", "track", "speed", "q", "decel", "riser", "att", "canopy"):
-        assert page.find_element("id", f"fig-{plot}").find_elements("css selector", "path.cur")
+        assert "cur:0" in _curves(page, plot) or "cur:1" in _curves(page, plot)
+        assert _pixels(page, plot) != blank, plot
+    # identically zero curves are listed, not drawn: yaw and roll of this planar case
+    att = page.find_element("id", "fig-att").find_element("tag name", "figcaption").text
+    assert "yaw ψ ≡ 0" in att and "roll φ ≡ 0" in att and _curves(page, "att") == ["cur:0", "cur:3"]
     assert _impact(page).startswith("impact: downrange 1014.2 m, crossrange 0.0 m")
     assert "20.77 m/s" in _impact(page)
     assert page.find_element("id", "warnings").text == "no warnings"
@@ -78,7 +95,7 @@ def test_dragging_a_slider_reflies_and_redraws(page):
     from selenium.webdriver.common.action_chains import ActionChains
 
     i = _index(page, "release.mach")
-    before_path, before_impact = _traj_path(page), _impact(page)
+    before_pixels, before_impact = _pixels(page, "traj"), _impact(page)
     n0 = page.execute_script("return window.chutesimExplore.latencies.length")
     slider = page.find_element("id", f"rng-{i}")
     # press on the thumb's side, drag left, release: the browser's own input/change events
@@ -87,7 +104,7 @@ def test_dragging_a_slider_reflies_and_redraws(page):
     wait_for(page, "!window.chutesimExplore.inflight && !window.chutesimExplore.pending")
     value = float(page.find_element("id", f"num-{i}").get_attribute("value"))
     assert value != 0.95 and 0.1 <= value <= 1.2
-    assert _traj_path(page) != before_path
+    assert _pixels(page, "traj") != before_pixels
     assert _impact(page) != before_impact and _impact(page).startswith("impact: downrange")
     assert page.find_element("id", "error").get_attribute("hidden") is not None
 
@@ -96,7 +113,7 @@ def test_wind_moves_the_impact_point_across(page):
     speed = _index(page, "environment.wind_perturbation.speed_mps")
     toward = _index(page, "environment.wind_perturbation.toward_deg")
     before = _impact(page)
-    track_before = page.find_element("id", "track-cur-0").get_attribute("d")
+    track_before = _pixels(page, "track")
     for idx, value in ((toward, "90"), (speed, "10")):
         box = page.find_element("id", f"num-{idx}")
         box.clear()
@@ -106,7 +123,7 @@ def test_wind_moves_the_impact_point_across(page):
     text = _impact(page)
     crossrange = float(text.split("crossrange ")[1].split(" m")[0])
     assert crossrange > 10.0  # drifted east, toward 90 deg
-    assert page.find_element("id", "track-cur-0").get_attribute("d") != track_before
+    assert _pixels(page, "track") != track_before
 
 
 def test_bad_value_shows_the_typed_error_naming_the_field(page):
@@ -158,11 +175,11 @@ def test_overlay_draws_the_baseline_under_the_change(page):
     box.clear()
     box.send_keys("1.3\n")
     wait_for(page, "window.chutesimExplore.current.summary.stages[0].peak_riser_force_n > 2.2e5")
-    assert not page.find_elements("css selector", "#fig-riser path.base")
+    assert _curves(page, "riser") == ["cur:0"]
+    alone = _pixels(page, "riser")
     page.find_element("id", "overlay").click()
-    base = page.find_elements("css selector", "#fig-riser path.base")
-    cur = page.find_elements("css selector", "#fig-riser path.cur")
-    assert base and cur and base[0].get_attribute("d") != cur[0].get_attribute("d")
+    assert _curves(page, "riser") == ["base:0", "cur:0"]
+    assert _pixels(page, "riser") != alone
     assert "baseline" in page.find_element("id", "summary").text
     page.find_element("id", "overlay").click()
 

@@ -114,36 +114,64 @@
     return [xlo, xhi, ylo, yhi];
   }
 
-  // Path data of one curve, at most four points per pixel column (the first, lowest, highest
-  // and last of each run of points in one column: what the eye sees of them, so peaks stay
-  // exact), numbers rounded to 0.1 px by hand (much faster than toFixed).
-  function pathOf(d, sx, sy) {
-    let out = "";
+  // One curve on a canvas, at most four points per device-pixel column (the first, lowest,
+  // highest and last of each run of points in one column: what the eye sees of them, so peaks
+  // stay exact). X and Y map data to canvas pixels.
+  function strokeCurve(ctx, d, X, Y) {
     let pen = false, col = NaN, n = 0;
     let fx = 0, fy = 0, lx = 0, ly = 0, loy = 0, hiy = 0, lox = 0, hix = 0, loI = 0, hiI = 0;
-    const r = (v) => Math.round(v * 10) / 10;
     const flush = () => {
       if (n === 0) return;
-      out += (pen ? "L" : "M") + r(fx) + " " + r(fy);
+      if (pen) ctx.lineTo(fx, fy); else ctx.moveTo(fx, fy);
       pen = true;
       if (n > 2) {
-        const a = loI <= hiI ? [lox, loy, hix, hiy] : [hix, hiy, lox, loy];
-        out += "L" + r(a[0]) + " " + r(a[1]) + "L" + r(a[2]) + " " + r(a[3]);
+        if (loI <= hiI) { ctx.lineTo(lox, loy); ctx.lineTo(hix, hiy); }
+        else { ctx.lineTo(hix, hiy); ctx.lineTo(lox, loy); }
       }
-      if (n > 1) out += "L" + r(lx) + " " + r(ly);
+      if (n > 1) ctx.lineTo(lx, ly);
       n = 0;
     };
+    ctx.beginPath();
     for (let i = 0; i < d.y.length; i++) {
       const xv = d.x[i], yv = d.y[i] * d.k;
       if (!isFinite(xv) || !isFinite(yv)) { flush(); pen = false; col = NaN; continue; }
-      const X = sx(xv), Y = sy(yv), c = Math.round(X);
-      if (c !== col) { flush(); col = c; fx = lx = lox = hix = X; fy = ly = loy = hiy = Y; loI = hiI = i; n = 1; continue; }
-      n += 1; lx = X; ly = Y;
-      if (Y < loy) { loy = Y; lox = X; loI = i; }
-      if (Y > hiy) { hiy = Y; hix = X; hiI = i; }
+      const px = X(xv), py = Y(yv), c = Math.round(px);
+      if (c !== col) { flush(); col = c; fx = lx = lox = hix = px; fy = ly = loy = hiy = py; loI = hiI = i; n = 1; continue; }
+      n += 1; lx = px; ly = py;
+      if (py < loy) { loy = py; lox = px; loI = i; }
+      if (py > hiy) { hiy = py; hix = px; hiI = i; }
     }
     flush();
-    return out;
+    ctx.stroke();
+  }
+
+  // Sizes the canvas's backing store to its displayed size (read once per resize, not per
+  // redraw: reading layout sizes in a redraw would force a layout).
+  function sizeCanvas(g) {
+    const dpr = window.devicePixelRatio || 1;
+    const w = Math.max(1, Math.round(g.canvas.clientWidth * dpr));
+    const h = Math.max(1, Math.round(g.canvas.clientHeight * dpr));
+    if (g.canvas.width !== w || g.canvas.height !== h) { g.canvas.width = w; g.canvas.height = h; }
+  }
+
+  function drawCurves(g, drawn, xa, ya) {
+    const cv = g.canvas, ctx = g.ctx, w = cv.width, h = cv.height;
+    ctx.setTransform(1, 0, 0, 1, 0, 0);
+    ctx.clearRect(0, 0, w, h);
+    const X = (v) => (v - xa.lo) / (xa.hi - xa.lo) * w;
+    const Y = (v) => h - (v - ya.lo) / (ya.hi - ya.lo) * h;
+    const names = [];
+    const unit = w / (W - ML - MR);  // canvas pixels per SVG unit: line widths match the axes'
+    ctx.lineJoin = "round";
+    ctx.globalAlpha = 0.5;
+    ctx.lineWidth = 1.4 * unit;
+    ctx.setLineDash([5 * unit, 3 * unit]);
+    for (const d of drawn) if (d.db) { ctx.strokeStyle = d.color; strokeCurve(ctx, d.db, X, Y); names.push("base:" + d.i); }
+    ctx.globalAlpha = 1;
+    ctx.setLineDash([]);
+    ctx.lineWidth = 1.6 * unit;
+    for (const d of drawn) { ctx.strokeStyle = d.color; strokeCurve(ctx, d.dc, X, Y); names.push("cur:" + d.i); }
+    cv.dataset.curves = names.join(" ");
   }
 
   function allZero(d) {
@@ -152,24 +180,12 @@
   }
 
   // -- one plot ---------------------------------------------------------------------------
-  // Each plot's SVG keeps its elements: a redraw rewrites the axes, event marks and caption
-  // only when they change and otherwise sets the curves' path data (less DOM work, less
-  // style and layout work for the browser).
-  const SVGNS = "http://www.w3.org/2000/svg";
+  // Each plot is an SVG (axes, labels, event marks, impact point: rewritten only when they
+  // change) with a canvas over its plot area for the curves: thousands of points per redraw
+  // cost the browser no DOM, style or layout work on a canvas.
 
   function setHTML(el, html) {
     if (el.__html !== html) { el.innerHTML = html; el.__html = html; }
-  }
-
-  function setPaths(group, cls, items) {
-    while (group.childNodes.length > items.length) group.removeChild(group.lastChild);
-    items.forEach((it, k) => {
-      let el = group.childNodes[k];
-      if (!el) { el = document.createElementNS(SVGNS, "path"); el.setAttribute("class", cls); group.appendChild(el); }
-      if (el.id !== it.id) el.id = it.id;
-      if (el.getAttribute("stroke") !== it.color) el.setAttribute("stroke", it.color);
-      el.setAttribute("d", it.d);
-    });
   }
 
   function drawPlot(spec) {
@@ -233,8 +249,7 @@
       }
     }
     setHTML(g.events, ev.join(""));
-    setPaths(g.base, "base", drawn.filter((d) => d.db).map((d) => ({ id: spec.id + "-base-" + d.i, color: d.color, d: pathOf(d.db, sx, sy) })));
-    setPaths(g.cur, "cur", drawn.map((d) => ({ id: spec.id + "-cur-" + d.i, color: d.color, d: pathOf(d.dc, sx, sy) })));
+    drawCurves(g, drawn, xa, ya);
     let note = "", marks = "";
     if (spec.xy) {
       const n = cur.t.length;
@@ -249,7 +264,7 @@
     if (base) keys.push('<span class="note">dashed: baseline</span>');
     const cap = '<span class="title">' + esc(spec.title) + "</span>" + keys.join("") + note;
     setHTML(g.caption, cap);
-    g.scale = { sx: sx, xa: xa, pw: pw, drawn: drawn };
+    g.scale = { sx: sx, xa: xa, ya: ya, pw: pw, drawn: drawn };
   }
 
   // Hover readout on the time plots: values of every curve at the pointer's time.
@@ -485,24 +500,35 @@
 
   function buildPlots() {
     const sec = $("plots");
+    const pct = (v, of) => (100 * v / of).toFixed(4) + "%";
     for (const spec of PLOTS) {
       const fig = document.createElement("figure");
       fig.id = "fig-" + spec.id;
       fig.innerHTML = '<figcaption><span class="cap"></span><span class="readout"></span></figcaption>' +
-        '<svg class="plot" viewBox="0 0 ' + W + " " + H + '" xmlns="http://www.w3.org/2000/svg">' +
-        '<g class="axes"></g><g class="events"></g><g class="bases"></g><g class="curs"></g><g class="marks"></g>' +
-        '<line class="hair" x1="0" x2="0" y1="' + MT + '" y2="' + (H - MB) + '" visibility="hidden"/></svg>';
+        '<div class="plotbox"><svg class="plot" viewBox="0 0 ' + W + " " + H + '" xmlns="http://www.w3.org/2000/svg">' +
+        '<g class="axes"></g><g class="events"></g><g class="marks"></g>' +
+        '<line class="hair" x1="0" x2="0" y1="' + MT + '" y2="' + (H - MB) + '" visibility="hidden"/></svg>' +
+        '<canvas class="curves" id="' + spec.id + '-canvas" style="left:' + pct(ML, W) + ";top:" + pct(MT, H) +
+        ";width:" + pct(W - ML - MR, W) + ";height:" + pct(H - MT - MB, H) + '"></canvas></div>';
       sec.appendChild(fig);
       const svg = fig.querySelector("svg");
+      const canvas = fig.querySelector("canvas");
       fig.__g = {
         svg: svg, axes: svg.querySelector(".axes"), events: svg.querySelector(".events"),
-        base: svg.querySelector(".bases"), cur: svg.querySelector(".curs"),
         marks: svg.querySelector(".marks"), hair: svg.querySelector(".hair"),
+        canvas: canvas, ctx: canvas.getContext("2d"),
         caption: fig.querySelector(".cap"), readout: fig.querySelector(".readout"), scale: null,
       };
       fig.querySelector(".readout").id = spec.id + "-readout";
-      svg.addEventListener("mousemove", (e) => onHover(spec, e));
-      svg.addEventListener("mouseleave", () => fig.__g.hair.setAttribute("visibility", "hidden"));
+      const box = fig.querySelector(".plotbox");
+      box.addEventListener("mousemove", (e) => onHover(spec, e));
+      box.addEventListener("mouseleave", () => fig.__g.hair.setAttribute("visibility", "hidden"));
+      new ResizeObserver(() => {
+        sizeCanvas(fig.__g);
+        const sc = fig.__g.scale;
+        if (sc) drawCurves(fig.__g, sc.drawn, sc.xa, sc.ya);
+      }).observe(canvas);
+      sizeCanvas(fig.__g);
     }
   }
 
