@@ -49,6 +49,18 @@ def _index(driver, path: str) -> int:
     return paths.index(path)
 
 
+def _settle(driver) -> None:
+    """Waits until no request is under way or waiting (every change so far is drawn)."""
+    wait_for(driver, "!window.chutesimExplore.inflight && !window.chutesimExplore.pending")
+
+
+def _enter(driver, element, text: str) -> None:
+    """Types ``text`` into a control's box and presses Enter; waits until it is flown."""
+    element.clear()  # (fires a change of its own: flown too, then superseded)
+    element.send_keys(text + "\n")
+    _settle(driver)
+
+
 def _impact(driver) -> str:
     return driver.find_element("id", "impact").text
 
@@ -116,8 +128,7 @@ def test_wind_moves_the_impact_point_across(page):
     track_before = _pixels(page, "track")
     for idx, value in ((toward, "90"), (speed, "10")):
         box = page.find_element("id", f"num-{idx}")
-        box.clear()
-        box.send_keys(value + "\n")
+        _enter(page, box, value)
     wait_for(page, "document.getElementById('impact').textContent !== arguments[0]", 20, before)
     wait_for(page, "!window.chutesimExplore.inflight && !window.chutesimExplore.pending")
     text = _impact(page)
@@ -129,8 +140,7 @@ def test_wind_moves_the_impact_point_across(page):
 def test_bad_value_shows_the_typed_error_naming_the_field(page):
     i = _index(page, "release.mach")
     box = page.find_element("id", f"num-{i}")
-    box.clear()
-    box.send_keys("-1\n")
+    _enter(page, box, "-1")
     wait_for(page, "!document.getElementById('error').hidden")
     text = page.find_element("id", "error").text
     assert "ScenarioError" in text and "release.mach" in text and "must be finite and > 0" in text
@@ -140,14 +150,12 @@ def test_bad_value_shows_the_typed_error_naming_the_field(page):
     # a word instead of a number: the same check, naming that field
     j = _index(page, "stages[0].ct_scale")
     other = page.find_element("id", f"num-{j}")
-    other.clear()
-    other.send_keys("abc\n")
+    _enter(page, other, "abc")
     wait_for(page, "window.chutesimExplore.lastError.field === 'stages[0].ct_scale'")
     assert "must be a number" in page.find_element("id", "error").text
     # fixing both clears it
     for el, good in ((box, "0.9"), (other, "1")):
-        el.clear()
-        el.send_keys(good + "\n")
+        _enter(page, el, good)
     wait_for(page, "document.getElementById('error').hidden")
     assert not page.find_elements("css selector", ".ctl.invalid")
 
@@ -160,8 +168,7 @@ def test_cross_field_error_is_shown_too(page):
         if p["label"].startswith("cut-away")
     )
     box = page.find_element("id", f"num-{i}")
-    box.clear()
-    box.send_keys("0.1\n")
+    _enter(page, box, "0.1")
     wait_for(page, "!document.getElementById('error').hidden")
     assert "EventError" in page.find_element("id", "error").text
     assert page.execute_script("return window.chutesimExplore.lastError.field").startswith(
@@ -172,8 +179,7 @@ def test_cross_field_error_is_shown_too(page):
 def test_overlay_draws_the_baseline_under_the_change(page):
     i = _index(page, "stages[0].ct_scale")
     box = page.find_element("id", f"num-{i}")
-    box.clear()
-    box.send_keys("1.3\n")
+    _enter(page, box, "1.3")
     wait_for(page, "window.chutesimExplore.current.summary.stages[0].peak_riser_force_n > 2.2e5")
     assert _curves(page, "riser") == ["cur:0"]
     alone = _pixels(page, "riser")
