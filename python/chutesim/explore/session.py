@@ -38,7 +38,6 @@ CHANNELS: tuple[str, ...] = (
     "alt_m",
     "speed_mps",
     "airspeed_mps",
-    "mach",
     "q_pa",
     "axial_g",
     "riser_force_n",
