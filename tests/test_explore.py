@@ -8,6 +8,7 @@ from __future__ import annotations
 import base64
 import http.client
 import json
+import os
 import re
 import signal
 import socket
@@ -370,7 +371,8 @@ def test_bad_port_is_a_usage_error(capsys):
     assert "--port" in capsys.readouterr().err
 
 
-def test_explore_serves_until_interrupted(tmp_path):
+@pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM])
+def test_explore_serves_until_interrupted(tmp_path, stop):
     Scenario.write_default(tmp_path)
     proc = subprocess.Popen(
         [
@@ -388,6 +390,10 @@ def test_explore_serves_until_interrupted(tmp_path):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        env={**os.environ, "PYTHONFAULTHANDLER": "1"},
+        # Ctrl-C as at a terminal, even if this test runs where SIGINT is ignored (a
+        # background job): Python then would not turn it into KeyboardInterrupt
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         line = proc.stdout.readline()
@@ -398,13 +404,13 @@ def test_explore_serves_until_interrupted(tmp_path):
         cfg = json.loads(conn.getresponse().read())
         conn.close()
         assert cfg["parameters"][-1]["path"] == "stages[1].riser_length_m"
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(stop)
         try:
             out, err = proc.communicate(timeout=60)
         except subprocess.TimeoutExpired:
-            proc.kill()
-            out, err = proc.communicate()
-            pytest.fail(f"explore did not stop on SIGINT; stdout {out!r}, stderr {err!r}")
+            proc.send_signal(signal.SIGABRT)  # faulthandler prints every thread's stack
+            out, err = proc.communicate(timeout=30)
+            pytest.fail(f"explore did not stop on {stop!r}; stdout {out!r}, stderr {err}")
     finally:
         if proc.poll() is None:
             proc.kill()

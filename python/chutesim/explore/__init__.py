@@ -1,7 +1,8 @@
 """``chutesim explore``: a live explorer in the browser.
 
-A page served on 127.0.0.1 (standard-library HTTP server; the page draws its own SVG, so it
-needs no plotting library and nothing from the internet) with a slider and an input for each
+A page served on 127.0.0.1 (standard-library HTTP server; the page draws its own plots, SVG
+axes and canvas curves, so it needs no plotting library and nothing from the internet) with a
+slider and an input for each
 of a set of scenario inputs (:mod:`chutesim.explore.params`). Every change re-flies the
 scenario (:func:`chutesim.simulate`, a few milliseconds for the 9-DOF default) and redraws the
 trajectory, ground track, speed, dynamic pressure, deceleration, riser force, attitude and

@@ -1,6 +1,7 @@
 """``chutesim explore [SCENARIO] [--port P] [--no-browser] [--param PATH[=LO:HI] ...]``.
 
-Serves the live explorer on http://127.0.0.1:P/ until interrupted (Ctrl-C, exit status 0).
+Serves the live explorer on http://127.0.0.1:P/ until interrupted (Ctrl-C or SIGTERM, exit
+status 0).
 A port in use is one ``chutesim: error: ...`` line and exit status 2, as is a bad scenario or
 ``--param``. The main CLI (:mod:`chutesim.cli`) registers it with :func:`add_parser`.
 """
@@ -9,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 import threading
 import webbrowser
@@ -100,10 +102,16 @@ def run(args: argparse.Namespace) -> int:
     sys.stdout.flush()
     if not args.no_browser:
         _open_browser(server.url)
+    previous = signal.signal(signal.SIGTERM, _stop)  # `kill PID` stops it as Ctrl-C does
     try:
         server.serve_forever()
     except KeyboardInterrupt:
         print("chutesim explore: stopped")
     finally:
+        signal.signal(signal.SIGTERM, previous)
         server.server_close()
     return 0
+
+
+def _stop(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt
