@@ -197,3 +197,17 @@ def test_monte_carlo_keeps_non_nominal_samples_out_and_counts_warnings() -> None
     assert st["n_ok"] == int(np.count_nonzero(ok))
     flags = res.column("warning_flags")
     assert flags.dtype.kind in "iu" and np.all(flags & 1)
+
+
+def test_a_uniform_wind_is_not_a_short_wind_table() -> None:
+    # A wind_perturbation on a scenario without a wind table is a uniform wind: no table top
+    # to run past, so no wind_table_short warning (a two-point table ending low still warns).
+    calm = chutesim.Scenario.default()
+    windy = calm.with_value("environment.wind_perturbation.speed_mps", 5.0)
+    codes = [w.split(":")[0] for w in chutesim.simulate(windy).summary()["warnings"]]
+    assert "wind_table_short" not in codes
+    short = calm.with_value(
+        "environment.wind", {"alt_m": [0.0, 10.0], "north_mps": [1.0, 1.0], "east_mps": [0.0, 0.0]}
+    )
+    codes = [w.split(":")[0] for w in chutesim.simulate(short).summary()["warnings"]]
+    assert "wind_table_short" in codes

@@ -84,7 +84,9 @@ pub fn scenario_warnings(model: &Model) -> Vec<Warning> {
     if let Some(w) = &model.env.wind {
         let top = w.alt_m().last().copied().unwrap_or(0.0);
         let release_alt = -model.release.position_m.z;
-        if top < release_alt {
+        // A one-point profile is a uniform wind (e.g. a wind_perturbation on calm air): there
+        // is no top to run past.
+        if w.alt_m().len() > 1 && top < release_alt {
             out.push(Warning::new(
                 WarningCode::WindTableShort,
                 format!(
