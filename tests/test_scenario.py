@@ -517,7 +517,7 @@ BAD_VALUES = [
         "events[0].trigger.t_s",
         6.0,
         EventError,
-        r"`events\[2\]\.action\.stage`: line stretch of stage-2 `descent` at t = 5\.1 s comes before",  # noqa: E501
+        r"`events\[1\]\.action\.stage`: release of `lifting` at t = 5\.1 s before its line stretch",
     ),
 ]
 

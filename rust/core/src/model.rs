@@ -1016,9 +1016,10 @@ pub fn static_fire_times(events: &[Event]) -> CoreResult<Vec<Option<f64>>> {
     Ok(times.into_iter().map(|t| t.flatten()).collect())
 }
 
-/// Static checks of the staging: stages line-stretch in their declared order and once each,
-/// and a stage is released or disreefed after its line stretch and not after its release
-/// (where the times are known statically). Errors name the event's `action.stage`.
+/// Static checks of the staging: stages line-stretch once each, a stage is released or
+/// disreefed after its line stretch and not after its release, and stages line-stretch in their
+/// declared order (where the times are known statically; checked in that order, so that a
+/// moved cut-away is reported at its own event). Errors name the event's `action.stage`.
 fn check_event_order(events: &[Event], stage_names: &[&str]) -> CoreResult<()> {
     let times = static_fire_times(events)?;
     let at = |i: usize| format!("events[{i}].action.stage");
@@ -1035,29 +1036,6 @@ fn check_event_order(events: &[Event], stage_names: &[&str]) -> CoreResult<()> {
                 ));
             }
             seen_ls.push((i, s));
-        }
-    }
-    for &(i, si) in &seen_ls {
-        for &(j, sj) in &seen_ls {
-            if si < sj {
-                if let (Some(ti), Some(tj)) = (times[i], times[j]) {
-                    if tj < ti {
-                        return Err(CoreError::events(
-                            at(j),
-                            format!(
-                                "line stretch of stage-{} `{}` at t = {tj} s comes before that \
-                                 of stage-{} `{}` at t = {ti} s (stage-{} before stage-{})",
-                                sj + 1,
-                                stage_names[sj],
-                                si + 1,
-                                stage_names[si],
-                                sj + 1,
-                                si + 1
-                            ),
-                        ));
-                    }
-                }
-            }
         }
     }
     for (i, e) in events.iter().enumerate() {
@@ -1098,6 +1076,29 @@ fn check_event_order(events: &[Event], stage_names: &[&str]) -> CoreResult<()> {
                     events[k].name
                 ),
             ));
+        }
+    }
+    for &(i, si) in &seen_ls {
+        for &(j, sj) in &seen_ls {
+            if si < sj {
+                if let (Some(ti), Some(tj)) = (times[i], times[j]) {
+                    if tj < ti {
+                        return Err(CoreError::events(
+                            at(j),
+                            format!(
+                                "line stretch of stage-{} `{}` at t = {tj} s comes before that \
+                                 of stage-{} `{}` at t = {ti} s (stage-{} before stage-{})",
+                                sj + 1,
+                                stage_names[sj],
+                                si + 1,
+                                stage_names[si],
+                                sj + 1,
+                                si + 1
+                            ),
+                        ));
+                    }
+                }
+            }
         }
     }
     Ok(())
