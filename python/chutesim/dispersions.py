@@ -36,6 +36,16 @@ set has no setup: it flies the scenario as written and disperses the scenario's 
 (``chutesim/data/dispersions_default.toml``, documented in ``docs/dispersions.md``);
 :meth:`Dispersions.from_toml` reads a file of the same format.
 
+Correlated normals: ``correlations`` (a constructor argument, and ``[[correlations]]`` tables
+in a dispersion file) are blocks of ``Normal`` / ``LogNormal`` dispersions with their
+correlation (or covariance) matrix, e.g. release Mach and flight-path angle::
+
+    Dispersions([...], correlations=[{"inputs": ["release.mach", "release.flight_path_deg"],
+                                      "correlation": [[1.0, -0.6], [-0.6, 1.0]]}])
+
+The core validates and samples them (Cholesky factor, errors naming
+``correlations[i].correlation``; see ``docs/dispersions.md``).
+
 Parameters are checked on construction (:class:`~chutesim.errors.DispersionError` naming the
 path); paths are checked against a scenario by :meth:`Dispersions.validate` (the core does it,
 so Python and Rust agree on what a path means).
@@ -700,6 +710,7 @@ class Dispersions:
         *,
         setup: Mapping[str, Any] | None = None,
         events: Iterable[Any] = (),
+        correlations: Iterable[Mapping[str, Any]] = (),
     ) -> None:
         disp: list[Dispersion] = []
         for it in items:
@@ -714,6 +725,8 @@ class Dispersions:
         self._items: tuple[Dispersion, ...] = tuple(disp)
         self.setup: dict[str, Any] = dict(setup or {})
         self.events: tuple[Any, ...] = tuple(events)
+        #: Blocks of correlated normals, in the core's form (validated by the core).
+        self.correlations: tuple[dict[str, Any], ...] = _correlations(correlations)
 
     # -- collection ---------------------------------------------------------------------------
 
@@ -737,15 +750,20 @@ class Dispersions:
         return [d.name for d in self._items]
 
     def __add__(self, other: Dispersions | Dispersion | Iterable[Dispersion]) -> Dispersions:
+        corr: tuple[dict[str, Any], ...] = ()
         if isinstance(other, Dispersion):
             extra: list[Any] = [other]
             setup, events = {}, ()
         elif isinstance(other, Dispersions):
             extra, setup, events = list(other), other.setup, other.events
+            corr = other.correlations
         else:
             extra, setup, events = list(other), {}, ()
         return Dispersions(
-            [*self._items, *extra], setup={**self.setup, **setup}, events=(*self.events, *events)
+            [*self._items, *extra],
+            setup={**self.setup, **setup},
+            events=(*self.events, *events),
+            correlations=(*self.correlations, *corr),
         )
 
     def replace(self, dispersion: Dispersion) -> Dispersions:
@@ -757,7 +775,9 @@ class Dispersions:
                 break
         else:
             items.append(dispersion)
-        return Dispersions(items, setup=self.setup, events=self.events)
+        return Dispersions(
+            items, setup=self.setup, events=self.events, correlations=self.correlations
+        )
 
     def without(self, *names: str) -> Dispersions:
         """A copy without the dispersions named (by column name or path)."""
@@ -766,7 +786,9 @@ class Dispersions:
         if missing:
             raise KeyError(missing)
         items = [d for d in self._items if d.name not in drop and not (drop & set(d.paths))]
-        return Dispersions(items, setup=self.setup, events=self.events)
+        return Dispersions(
+            items, setup=self.setup, events=self.events, correlations=self.correlations
+        )
 
     def with_setup(
         self, setup: Mapping[str, Any] | None = None, events: Iterable[Any] = ()
@@ -776,6 +798,7 @@ class Dispersions:
             self._items,
             setup={**self.setup, **(setup or {})},
             events=(*self.events, *events),
+            correlations=self.correlations,
         )
 
     def __repr__(self) -> str:
@@ -797,7 +820,10 @@ class Dispersions:
     # -- the core's document ------------------------------------------------------------------
 
     def to_core_dict(self) -> dict[str, Any]:
-        return {"version": 1, "dispersions": [d.to_core() for d in self._items]}
+        out: dict[str, Any] = {"version": 1, "dispersions": [d.to_core() for d in self._items]}
+        if self.correlations:  # absent when empty: the document (and study hash) of a set
+            out["correlations"] = [dict(c) for c in self.correlations]  # without is unchanged
+        return out
 
     def to_json(self) -> str:
         """The dispersion set as the core's JSON (setup excluded: it is applied in Python)."""
@@ -865,13 +891,14 @@ class Dispersions:
     @classmethod
     def from_dict(cls, doc: Mapping[str, Any], base_dir: Path | None = None) -> Dispersions:
         """From the TOML document form: ``setup`` (table of path = value), ``setup_events``
-        (array of event tables), ``dispersions`` (array of dispersion tables)."""
-        unknown = sorted(set(doc) - {"setup", "setup_events", "dispersions"})
+        (array of event tables), ``dispersions`` (array of dispersion tables), ``correlations``
+        (array of correlation blocks: ``inputs`` and ``correlation`` or ``covariance``)."""
+        unknown = sorted(set(doc) - {"setup", "setup_events", "dispersions", "correlations"})
         if unknown:
             raise DispersionError.invalid(
                 "dispersions",
                 unknown,
-                "unknown top-level key(s); allowed: setup, setup_events, dispersions",
+                "unknown top-level key(s); allowed: setup, setup_events, dispersions, correlations",
             )
         items = doc.get("dispersions", [])
         if not isinstance(items, list):
@@ -885,7 +912,7 @@ class Dispersions:
             raise DispersionError.invalid(
                 "setup", None, "`setup` must be a table, `setup_events` an array of tables"
             )
-        return cls(disp, setup=setup, events=events)
+        return cls(disp, setup=setup, events=events, correlations=doc.get("correlations", ()))
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {}
@@ -894,6 +921,8 @@ class Dispersions:
         if self.events:
             out["setup_events"] = [_event_dict(e) for e in self.events]
         out["dispersions"] = [d.to_dict() for d in self._items]
+        if self.correlations:
+            out["correlations"] = [dict(c) for c in self.correlations]
         return out
 
     @classmethod
@@ -957,6 +986,22 @@ class Dispersions:
     def none(cls) -> Dispersions:
         """The empty set (every sample is the nominal)."""
         return cls()
+
+
+def _correlations(blocks: Any) -> tuple[dict[str, Any], ...]:
+    """Correlation blocks as plain dicts (their content is validated by the core)."""
+    if isinstance(blocks, Mapping) or not isinstance(blocks, Iterable):
+        raise DispersionError.invalid(
+            "correlations", None, "`correlations` must be an array of tables"
+        )
+    out = []
+    for i, b in enumerate(blocks):
+        if not isinstance(b, Mapping):
+            raise DispersionError.invalid(
+                f"correlations[{i}]", b, "a correlation block is a table (inputs, correlation)"
+            )
+        out.append(_plain(b))
+    return tuple(out)
 
 
 def _event_dict(e: Any) -> dict[str, Any]:

@@ -1126,8 +1126,10 @@ class MonteCarlo:
         self.scenario_json = m["scenario_json"]
         self.dispersions_json = m["dispersions_json"]
         self.scenario = Scenario.from_json(self.scenario_json)
+        core_doc = json.loads(self.dispersions_json)
         self.dispersions = Dispersions(
-            [_dispersion_from_core(d) for d in json.loads(self.dispersions_json)["dispersions"]]
+            [_dispersion_from_core(d) for d in core_doc["dispersions"]],
+            correlations=core_doc.get("correlations", ()),
         )
         self.integrator = dict(m["integrator"])
         self.setup_changes = _setup_changes(m)

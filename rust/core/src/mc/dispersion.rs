@@ -27,6 +27,24 @@
 //!   the number of rows), `"random"` a uniformly random row; dispersions sharing a `group` take
 //!   the same row (a joint draw, e.g. matching north and east wind profiles).
 //!
+//! Correlated normals: an optional `correlations` list of blocks, each naming `normal` or
+//! `log_normal` dispersions by column name (or path) with their correlation matrix, or their
+//! covariance matrix (whose diagonal must then be the members' variances, `std²` or `sigma²`):
+//!
+//! ```json
+//! {"dispersions": [...],
+//!  "correlations": [{"inputs": ["release.mach", "release.flight_path_deg"],
+//!                    "correlation": [[1.0, -0.6], [-0.6, 1.0]]}]}
+//! ```
+//!
+//! The members' standard normals `z` (each drawn from its own position in the sample's stream,
+//! as if independent) are combined as `y = L z` with `L` the Cholesky factor of the
+//! correlation matrix; a member's value is then `mean + std * y` (`exp(mu + sigma * y)`). A
+//! log-normal member's correlation is that of its logarithm. The first member of a block
+//! keeps its independent draw, and an identity matrix changes no draw at all. The matrix must
+//! be symmetric with a unit diagonal and positive definite (errors name
+//! `correlations[b].correlation`, or `.covariance`, or `.inputs`).
+//!
 //! Every path and parameter is checked against the base scenario up front
 //! ([`Study::new`]); errors are [`CoreError::InvalidDispersion`] naming the path.
 //!
@@ -71,6 +89,25 @@ struct DispersionSetDoc {
     #[allow(dead_code)]
     version: Option<u32>,
     dispersions: Vec<DispersionDoc>,
+    /// Blocks of correlated `normal` / `log_normal` dispersions.
+    #[serde(default)]
+    correlations: Vec<CorrelationDoc>,
+}
+
+/// A block of correlated normal dispersions: give `correlation` or `covariance`.
+#[derive(Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+struct CorrelationDoc {
+    /// The member dispersions, by column name (`name`, or the path), at least two.
+    inputs: Vec<String>,
+    /// Correlation matrix in the order of `inputs`: symmetric, unit diagonal, positive
+    /// definite.
+    #[serde(default)]
+    correlation: Option<Vec<Vec<f64>>>,
+    /// Covariance matrix in the order of `inputs`; its diagonal must equal the members'
+    /// variances (`std²` of a normal, `sigma²` of a log-normal).
+    #[serde(default)]
+    covariance: Option<Vec<Vec<f64>>>,
 }
 
 #[derive(Deserialize, JsonSchema)]
@@ -660,6 +697,249 @@ pub struct Dispersion {
     targets: Vec<Target>,
     /// Index of its `samples` group (None: not grouped).
     group: Option<usize>,
+    /// Its correlation block and position in it (None: independent).
+    corr: Option<(usize, usize)>,
+}
+
+/// A validated block of correlated normal dispersions.
+#[derive(Clone, Debug)]
+struct Block {
+    /// Member dispersion indices, in the order of the block's `inputs`.
+    members: Vec<usize>,
+    /// Lower-triangular Cholesky factor of the correlation matrix (row-major, n x n).
+    chol: Vec<f64>,
+}
+
+impl Block {
+    /// `y = L z` (row `i` of the correlated standard normals).
+    fn correlate(&self, z: &[f64]) -> Vec<f64> {
+        let n = self.members.len();
+        (0..n)
+            .map(|i| {
+                let mut y = 0.0;
+                for (l, zj) in self.chol[i * n..i * n + i + 1].iter().zip(z) {
+                    y += l * zj;
+                }
+                y
+            })
+            .collect()
+    }
+}
+
+/// The standard deviation of a correlatable member's underlying normal.
+fn normal_scale(dist: &Dist) -> Option<f64> {
+    match *dist {
+        Dist::Normal { std, .. } => Some(std),
+        Dist::LogNormal { sigma, .. } => Some(sigma),
+        _ => None,
+    }
+}
+
+/// Tolerance of the symmetry, unit-diagonal and variance checks (relative).
+const MATRIX_TOL: f64 = 1e-9;
+
+/// Smallest Cholesky pivot (of a correlation matrix) accepted as positive definite.
+const MIN_PIVOT: f64 = 1e-10;
+
+/// Validates correlation block `b` against the dispersions (`taken[k]`: the block that
+/// already holds dispersion `k`).
+fn check_block(
+    b: usize,
+    doc: CorrelationDoc,
+    dispersions: &[Dispersion],
+    taken: &mut [Option<usize>],
+) -> CoreResult<Block> {
+    let inputs_field = format!("correlations[{b}].inputs");
+    let n = doc.inputs.len();
+    if n < 2 {
+        return Err(dispersion_error(
+            &inputs_field,
+            format!("a correlation block needs at least two inputs, got {n}"),
+        ));
+    }
+    let mut members = Vec::with_capacity(n);
+    for name in &doc.inputs {
+        let k = dispersions
+            .iter()
+            .position(|d| &d.name == name)
+            .or_else(|| dispersions.iter().position(|d| d.paths.contains(name)))
+            .ok_or_else(|| {
+                let names: Vec<&str> = dispersions.iter().map(|d| d.name.as_str()).collect();
+                dispersion_error(
+                    &inputs_field,
+                    format!(
+                        "no dispersion named {name:?}; dispersions are {}",
+                        if names.is_empty() {
+                            "(none)".to_string()
+                        } else {
+                            names.join(", ")
+                        }
+                    ),
+                )
+            })?;
+        if members.contains(&k) {
+            return Err(dispersion_error(
+                &inputs_field,
+                format!("{name:?} is listed twice"),
+            ));
+        }
+        if let Some(other) = taken[k] {
+            return Err(dispersion_error(
+                &inputs_field,
+                format!("{name:?} is already in correlations[{other}]; merge the two blocks"),
+            ));
+        }
+        if normal_scale(&dispersions[k].dist).is_none() {
+            return Err(dispersion_error(
+                &inputs_field,
+                format!(
+                    "{name:?} has a {} distribution: only normal and log_normal dispersions can \
+                     be correlated",
+                    dispersions[k].dist.kind()
+                ),
+            ));
+        }
+        members.push(k);
+    }
+    let (which, matrix, is_cov) = match (doc.correlation, doc.covariance) {
+        (Some(m), None) => ("correlation", m, false),
+        (None, Some(m)) => ("covariance", m, true),
+        _ => {
+            return Err(dispersion_error(
+                &format!("correlations[{b}]"),
+                "give one of `correlation` and `covariance`",
+            ))
+        }
+    };
+    let field = format!("correlations[{b}].{which}");
+    if matrix.len() != n || matrix.iter().any(|row| row.len() != n) {
+        let shape: Vec<String> = matrix.iter().map(|r| r.len().to_string()).collect();
+        return Err(dispersion_error(
+            &field,
+            format!(
+                "must be a {n} x {n} matrix (one row and column per input), got {} rows of \
+                 lengths [{}]",
+                matrix.len(),
+                shape.join(", ")
+            ),
+        ));
+    }
+    let at = |i: usize, j: usize| format!("{field}[{i}][{j}]");
+    for (i, row) in matrix.iter().enumerate() {
+        for (j, v) in row.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(dispersion_error(&at(i, j), format!("{v} must be finite")));
+            }
+        }
+    }
+    for i in 0..n {
+        for j in 0..i {
+            let (a, c) = (matrix[i][j], matrix[j][i]);
+            if (a - c).abs() > MATRIX_TOL * a.abs().max(c.abs()).max(f64::MIN_POSITIVE) {
+                return Err(dispersion_error(
+                    &at(i, j),
+                    format!("the matrix must be symmetric: [{i}][{j}] = {a} but [{j}][{i}] = {c}"),
+                ));
+            }
+        }
+    }
+    // The correlation matrix.
+    let mut r = vec![0.0; n * n];
+    if is_cov {
+        let scales: Vec<f64> = members
+            .iter()
+            .map(|&k| normal_scale(&dispersions[k].dist).unwrap_or(f64::NAN))
+            .collect();
+        for (i, &s) in scales.iter().enumerate() {
+            let var = s * s;
+            let c = matrix[i][i];
+            if s == 0.0 {
+                return Err(dispersion_error(
+                    &at(i, i),
+                    format!(
+                        "input {:?} has std 0: a constant has no correlation",
+                        doc.inputs[i]
+                    ),
+                ));
+            }
+            if (c - var).abs() > MATRIX_TOL * var {
+                return Err(dispersion_error(
+                    &at(i, i),
+                    format!(
+                        "the variance {c} does not match input {:?}'s std^2 = {var} (std {s}): \
+                         the diagonal of a covariance is the members' variances",
+                        doc.inputs[i]
+                    ),
+                ));
+            }
+        }
+        for i in 0..n {
+            for j in 0..n {
+                r[i * n + j] = if i == j {
+                    1.0
+                } else {
+                    matrix[i][j] / (scales[i] * scales[j])
+                };
+            }
+        }
+    } else {
+        for i in 0..n {
+            for j in 0..n {
+                let v = matrix[i][j];
+                if i == j && (v - 1.0).abs() > MATRIX_TOL {
+                    return Err(dispersion_error(
+                        &at(i, i),
+                        format!("{v}: the diagonal of a correlation matrix is 1"),
+                    ));
+                }
+                r[i * n + j] = if i == j { 1.0 } else { v };
+            }
+        }
+    }
+    for i in 0..n {
+        for j in 0..n {
+            let v = r[i * n + j];
+            if v.abs() > 1.0 + MATRIX_TOL {
+                return Err(dispersion_error(
+                    &at(i, j),
+                    format!("correlation {v} is outside [-1, 1]"),
+                ));
+            }
+        }
+    }
+    // Cholesky: r = L L^T.
+    let mut chol = vec![0.0; n * n];
+    for j in 0..n {
+        let mut d = r[j * n + j];
+        for k in 0..j {
+            d -= chol[j * n + k] * chol[j * n + k];
+        }
+        if !(d > MIN_PIVOT) {
+            return Err(dispersion_error(
+                &field,
+                format!(
+                    "is not positive definite (Cholesky pivot {d:.3e} at input {:?}): a \
+                     correlation of +-1, or inconsistent correlations, make an input a \
+                     combination of the others (for one draw applied to several values use \
+                     `paths`)",
+                    doc.inputs[j]
+                ),
+            ));
+        }
+        let ljj = d.sqrt();
+        chol[j * n + j] = ljj;
+        for i in j + 1..n {
+            let mut v = r[i * n + j];
+            for k in 0..j {
+                v -= chol[i * n + k] * chol[j * n + k];
+            }
+            chol[i * n + j] = v / ljj;
+        }
+    }
+    for &k in &members {
+        taken[k] = Some(b);
+    }
+    Ok(Block { members, chol })
 }
 
 impl Dispersion {
@@ -848,6 +1128,7 @@ fn check_dist(field: &str, doc: DistDoc) -> CoreResult<Dist> {
 pub struct Study {
     base: Value,
     dispersions: Vec<Dispersion>,
+    blocks: Vec<Block>,
     n_groups: usize,
     stage_names: Vec<String>,
 }
@@ -878,10 +1159,15 @@ impl Study {
                 format!("not a valid dispersion set: {e}"),
             )
         })?;
-        let mut dispersions: Vec<Dispersion> = Vec::with_capacity(doc.dispersions.len());
+        let DispersionSetDoc {
+            dispersions: docs,
+            correlations,
+            ..
+        } = doc;
+        let mut dispersions: Vec<Dispersion> = Vec::with_capacity(docs.len());
         let mut groups: HashMap<String, (usize, usize, Pick)> = HashMap::new();
         let mut seen_pointers: HashMap<String, String> = HashMap::new();
-        for (k, d) in doc.dispersions.into_iter().enumerate() {
+        for (k, d) in docs.into_iter().enumerate() {
             let paths = match (d.path, d.paths) {
                 (Some(p), None) => vec![p],
                 (None, Some(ps)) if !ps.is_empty() => ps,
@@ -1024,11 +1310,22 @@ impl Study {
                 dist,
                 targets,
                 group,
+                corr: None,
             });
+        }
+        let mut taken = vec![None; dispersions.len()];
+        let mut blocks = Vec::with_capacity(correlations.len());
+        for (b, c) in correlations.into_iter().enumerate() {
+            let block = check_block(b, c, &dispersions, &mut taken)?;
+            for (j, &k) in block.members.iter().enumerate() {
+                dispersions[k].corr = Some((b, j));
+            }
+            blocks.push(block);
         }
         Ok(Study {
             base,
             dispersions,
+            blocks,
             n_groups: groups.len(),
             stage_names,
         })
@@ -1087,8 +1384,19 @@ impl Study {
         rng.set_stream(index);
         let mut group_rows: Vec<Option<usize>> = vec![None; self.n_groups];
         let mut out = Vec::with_capacity(self.dispersions.len());
+        // The standard normals of the correlated members, per block.
+        let mut z: Vec<Vec<f64>> = self
+            .blocks
+            .iter()
+            .map(|b| vec![0.0; b.members.len()])
+            .collect();
         for (k, d) in self.dispersions.iter().enumerate() {
             rng.set_word_pos((k as u128) << 32);
+            if let Some((b, j)) = d.corr {
+                z[b][j] = StandardNormal.sample(&mut rng);
+                out.push(Draw::Value(f64::NAN)); // set below, from the block
+                continue;
+            }
             let draw = match &d.dist {
                 Dist::Samples {
                     pick: Pick::Index, ..
@@ -1111,6 +1419,16 @@ impl Study {
                 dist => dist.sample(&mut rng),
             };
             out.push(draw);
+        }
+        for (block, z) in self.blocks.iter().zip(&z) {
+            for (&k, y) in block.members.iter().zip(block.correlate(z)) {
+                // The same arithmetic as an independent draw (`Dist::sample`) with z = y.
+                out[k] = Draw::Value(match self.dispersions[k].dist {
+                    Dist::Normal { mean, std } => mean + std * y,
+                    Dist::LogNormal { mu, sigma } => (mu + sigma * y).exp(),
+                    _ => f64::NAN,
+                });
+            }
         }
         out
     }
@@ -1638,6 +1956,224 @@ mod tests {
             "dist": {"kind":"samples","values":[[1,2],[3,4]]}}]}"#;
         let e = study(set).unwrap_err();
         assert_eq!(field_of(e), "forebody.aero.mach");
+    }
+
+    const CORR_SET: &str = r#"{"dispersions": [
+        {"path": "release.mach", "apply": "delta", "dist": {"kind":"normal","mean":0,"std":0.01}},
+        {"path": "release.alt_m", "apply": "delta", "dist": {"kind":"uniform","low":-1,"high":1}},
+        {"path": "release.flight_path_deg", "apply": "delta",
+         "dist": {"kind":"normal","mean":0,"std":0.5}},
+        {"path": "stages.descent.ct_scale", "name": "ct", "apply": "scale",
+         "dist": {"kind":"log_normal","mu":0,"sigma":0.05}}
+    ], "correlations": [CORR]}"#;
+
+    fn corr_set(block: &str) -> String {
+        CORR_SET.replace("CORR", block)
+    }
+
+    fn field_of_block(block: &str) -> String {
+        field_of(study(&corr_set(block)).unwrap_err())
+    }
+
+    /// Sample correlation of two columns.
+    fn pearson(a: &[f64], b: &[f64]) -> f64 {
+        let n = a.len() as f64;
+        let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+        let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+        for (x, y) in a.iter().zip(b) {
+            sab += (x - ma) * (y - mb);
+            saa += (x - ma) * (x - ma);
+            sbb += (y - mb) * (y - mb);
+        }
+        sab / (saa * sbb).sqrt()
+    }
+
+    #[test]
+    fn correlated_normals_have_the_declared_correlation() {
+        let rho = [[1.0, -0.6, 0.3], [-0.6, 1.0, 0.2], [0.3, 0.2, 1.0]];
+        let s = study(&corr_set(
+            r#"{"inputs": ["release.mach", "release.flight_path_deg", "ct"],
+                "correlation": [[1, -0.6, 0.3], [-0.6, 1, 0.2], [0.3, 0.2, 1]]}"#,
+        ))
+        .unwrap();
+        let n = 20_000usize;
+        let rows: Vec<Vec<f64>> = (0..n as u64).map(|i| s.inputs(11, i)).collect();
+        // Correlated values: mach and flight path (delta), ln of the scale factor's value.
+        let cols: Vec<Vec<f64>> = [0usize, 2, 3]
+            .iter()
+            .map(|&c| {
+                rows.iter()
+                    .map(|r| if c == 3 { r[c].ln() } else { r[c] })
+                    .collect()
+            })
+            .collect();
+        // Fisher's z: atanh(r) has standard error 1/sqrt(n - 3); 4.5 of them (a false
+        // alarm about once in 10^5 per pair).
+        let se = 1.0 / ((n - 3) as f64).sqrt();
+        for i in 0..3 {
+            for j in 0..i {
+                let r = pearson(&cols[i], &cols[j]);
+                let want: f64 = rho[i][j];
+                assert!(
+                    (r.atanh() - want.atanh()).abs() < 4.5 * se,
+                    "corr[{i}][{j}] = {r}, declared {want}"
+                );
+            }
+        }
+        // The marginals keep their spread (std within 3 %).
+        let alt: Vec<f64> = rows.iter().map(|r| r[1]).collect();
+        assert!(
+            pearson(&alt, &cols[0]).abs() < 4.5 * se,
+            "uniform member uncorrelated"
+        );
+        for (c, std) in [(0usize, 0.01), (1, 0.5), (2, 0.05)] {
+            let m = cols[c].iter().sum::<f64>() / n as f64;
+            let sd =
+                (cols[c].iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n as f64 - 1.0)).sqrt();
+            assert!(
+                (sd / std - 1.0).abs() < 0.03,
+                "std of column {c}: {sd} vs {std}"
+            );
+        }
+        // Reproducible, and the sample's scenario carries the correlated values.
+        assert_eq!(s.inputs(11, 7), rows[7]);
+        let cfg = s.sample(11, 7).config.unwrap();
+        assert_eq!(cfg.release.mach, Some(rows[7][0]));
+        assert_eq!(cfg.release.flight_path_deg, rows[7][2]);
+    }
+
+    #[test]
+    fn an_identity_block_changes_no_draw_and_the_first_member_keeps_its_own() {
+        let plain = study(&CORR_SET.replace(r#", "correlations": [CORR]"#, "")).unwrap();
+        let identity = study(&corr_set(
+            r#"{"inputs": ["release.mach", "release.flight_path_deg", "ct"],
+                "correlation": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}"#,
+        ))
+        .unwrap();
+        let correlated = study(&corr_set(
+            r#"{"inputs": ["release.flight_path_deg", "release.mach"],
+                "correlation": [[1, 0.8], [0.8, 1]]}"#,
+        ))
+        .unwrap();
+        for i in 0..50 {
+            let (a, b, c) = (
+                plain.inputs(3, i),
+                identity.inputs(3, i),
+                correlated.inputs(3, i),
+            );
+            assert_eq!(a, b);
+            // Flight path is first in its block: unchanged; so are the others outside it.
+            assert_eq!(a[1..], c[1..]);
+            assert_ne!(a[0], c[0]);
+        }
+    }
+
+    #[test]
+    fn a_covariance_block_equals_its_correlation_block() {
+        // std 0.01 and 0.5: cov = rho * 0.01 * 0.5.
+        let cov = study(&corr_set(
+            r#"{"inputs": ["release.mach", "release.flight_path_deg"],
+                "covariance": [[1e-4, -0.003], [-0.003, 0.25]]}"#,
+        ))
+        .unwrap();
+        let cor = study(&corr_set(
+            r#"{"inputs": ["release.mach", "release.flight_path_deg"],
+                "correlation": [[1, -0.6], [-0.6, 1]]}"#,
+        ))
+        .unwrap();
+        for i in 0..50 {
+            let (a, b) = (cov.inputs(5, i), cor.inputs(5, i));
+            for (x, y) in a.iter().zip(&b) {
+                assert!((x - y).abs() <= 1e-12 * x.abs().max(1.0), "{a:?} {b:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn bad_correlation_blocks_are_named() {
+        let ok_inputs = r#""inputs": ["release.mach", "release.flight_path_deg"]"#;
+        let cases = [
+            // Not positive definite (|rho| = 1, and an inconsistent 3 x 3).
+            (
+                format!(r#"{{{ok_inputs}, "correlation": [[1, 1], [1, 1]]}}"#),
+                "correlations[0].correlation",
+            ),
+            (
+                r#"{"inputs": ["release.mach", "release.flight_path_deg", "ct"],
+                    "correlation": [[1, 0.9, -0.9], [0.9, 1, 0.9], [-0.9, 0.9, 1]]}"#
+                    .to_string(),
+                "correlations[0].correlation",
+            ),
+            (
+                format!(r#"{{{ok_inputs}, "correlation": [[1, 0.5], [0.4, 1]]}}"#),
+                "correlations[0].correlation[1][0]",
+            ),
+            (
+                format!(r#"{{{ok_inputs}, "correlation": [[2, 0.5], [0.5, 1]]}}"#),
+                "correlations[0].correlation[0][0]",
+            ),
+            (
+                format!(r#"{{{ok_inputs}, "correlation": [[1, 1.5], [1.5, 1]]}}"#),
+                "correlations[0].correlation[0][1]",
+            ),
+            (
+                format!(r#"{{{ok_inputs}, "correlation": [[1, 0.5, 0], [0.5, 1, 0]]}}"#),
+                "correlations[0].correlation",
+            ),
+            (
+                format!(r#"{{{ok_inputs}, "covariance": [[2e-4, 0], [0, 0.25]]}}"#),
+                "correlations[0].covariance[0][0]",
+            ),
+            (format!(r#"{{{ok_inputs}}}"#), "correlations[0]"),
+            (
+                format!(
+                    r#"{{{ok_inputs}, "correlation": [[1, 0], [0, 1]],
+                        "covariance": [[1e-4, 0], [0, 0.25]]}}"#
+                ),
+                "correlations[0]",
+            ),
+            (
+                r#"{"inputs": ["release.mach"], "correlation": [[1]]}"#.to_string(),
+                "correlations[0].inputs",
+            ),
+            (
+                r#"{"inputs": ["release.mach", "release.nope"], "correlation": [[1, 0], [0, 1]]}"#
+                    .to_string(),
+                "correlations[0].inputs",
+            ),
+            (
+                r#"{"inputs": ["release.mach", "release.mach"], "correlation": [[1, 0], [0, 1]]}"#
+                    .to_string(),
+                "correlations[0].inputs",
+            ),
+            // A uniform member.
+            (
+                r#"{"inputs": ["release.mach", "release.alt_m"], "correlation": [[1, 0], [0, 1]]}"#
+                    .to_string(),
+                "correlations[0].inputs",
+            ),
+            // The same member in two blocks.
+            (
+                format!(
+                    r#"{{{ok_inputs}, "correlation": [[1, 0], [0, 1]]}},
+                       {{"inputs": ["ct", "release.mach"], "correlation": [[1, 0], [0, 1]]}}"#
+                ),
+                "correlations[1].inputs",
+            ),
+            (
+                format!(r#"{{{ok_inputs}, "correlation": [[1, 0], [0, 1]], "rho": 0.5}}"#),
+                "correlations[0].rho",
+            ),
+        ];
+        for (block, want) in cases {
+            assert_eq!(field_of_block(&block), want, "{block}");
+        }
+        // The message says why.
+        let e = study(&corr_set(&format!(
+            r#"{{{ok_inputs}, "correlation": [[1, 1], [1, 1]]}}"#
+        )))
+        .unwrap_err();
+        assert!(e.to_string().contains("not positive definite"), "{e}");
     }
 
     #[test]
