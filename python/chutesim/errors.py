@@ -7,16 +7,20 @@ Every error chutesim raises on purpose is a :class:`ChutesimError`::
     │   ├── TableError(ScenarioError)                 bad table (grid, shape, entries)
     │   └── EventError(ScenarioError)                 bad event sequence
     ├── DispersionError(ChutesimError, ValueError)    bad dispersion declaration: .field, .value
+    ├── DesignError(ChutesimError, ValueError)        bad optimisation / calibration input
+    │                                                 (vary, objective, params...): .field
     ├── IntegrationError(ChutesimError, RuntimeError) the integrator could not continue: .t_s
     ├── DamagedResultsError(ChutesimError)            Monte Carlo results that cannot be
     │                                                 repaired by re-running them: .path
     └── OutputInUseError(ChutesimError)               a Monte Carlo output folder is locked by
                                                       another run: .path, .pid, .host
 
-and one warning, :class:`DamagedResultsWarning` (a damaged Monte Carlo chunk found, deleted and
-run again).
+and two warnings, :class:`DamagedResultsWarning` (a damaged Monte Carlo chunk found, deleted and
+run again) and :class:`IdentifiabilityWarning` (a calibration whose parameters cannot be told
+apart).
 
-The field errors (:class:`ScenarioError` and its subclasses, :class:`DispersionError`) carry
+The field errors (:class:`ScenarioError` and its subclasses, :class:`DispersionError`,
+:class:`DesignError`) carry
 
 - ``field``: the dotted path of the offending input, e.g. ``stages[1].riser_length_m`` or
   ``forebody.aero.ca`` (``None`` if unknown, e.g. for a parse error of the core);
@@ -44,8 +48,10 @@ __all__ = [
     "ChutesimError",
     "DamagedResultsError",
     "DamagedResultsWarning",
+    "DesignError",
     "DispersionError",
     "EventError",
+    "IdentifiabilityWarning",
     "IntegrationError",
     "OutputInUseError",
     "ScenarioError",
@@ -184,6 +190,14 @@ class DispersionError(_FieldError, ValueError):
     _lead = "invalid dispersion"
 
 
+class DesignError(_FieldError, ValueError):
+    """A design-study input is invalid: a varied path or its bounds, an objective, a
+    constraint, a fitted parameter, an optimisation spec file. ``field`` names it (``vary``,
+    ``objective``, ``constraints[1]``, ``params[0]``, ``robust.n``, ...)."""
+
+    _lead = "invalid design input"
+
+
 class IntegrationError(ChutesimError, RuntimeError):
     """The integrator could not continue (step size underflow, too many steps)."""
 
@@ -248,3 +262,8 @@ class OutputInUseError(ChutesimError):
 class DamagedResultsWarning(UserWarning):
     """A damaged Monte Carlo chunk (checksum mismatch, unreadable, wrong index range, not
     recorded in the manifest) was found, deleted and is run again; the message names it."""
+
+
+class IdentifiabilityWarning(UserWarning):
+    """A calibration (:func:`chutesim.fit`) whose parameters cannot be told apart from the data:
+    two of them correlated to nearly +-1, or one without effect. The message names them."""
