@@ -14,8 +14,11 @@ from __future__ import annotations
 
 from ._core import __version__
 from .atmosphere import atmosphere
+from .design.fit import fit
+from .design.optimize import optimize
 from .errors import (
     ChutesimError,
+    DesignError,
     DispersionError,
     EventError,
     IntegrationError,
@@ -49,17 +52,20 @@ __all__ = [
     "Action",
     "atmosphere",
     "ChutesimError",
+    "DesignError",
     "DispersionError",
     "End",
     "Environment",
     "Event",
     "EventError",
+    "fit",
     "Forebody",
     "ForebodyAero",
     "Gravity",
     "Inflation",
     "IntegrationError",
     "NormalForce",
+    "optimize",
     "ReefStage",
     "Release",
     "Riser",

@@ -8,6 +8,8 @@
     chutesim compare SCENARIO.toml MEASURED.csv [--plots DIR] [--map MEASURED=CHANNEL ...] [--json]
     chutesim mc ...                        (Monte Carlo; see ``chutesim mc --help``)
     chutesim schema [scenario|dispersions] (the JSON Schema of the document, from the core)
+    chutesim optimize SPEC.toml / chutesim fit SCENARIO MEASURED.csv --param PATH ...
+                                           (design studies; see ``chutesim.cli_optimize``)
 
 Exit status: 0 success; 1 the trajectory ended other than by impact (its status is printed);
 2 a usage or input error (one ``chutesim: error: ...`` line on stderr, never a traceback).
@@ -161,6 +163,9 @@ def build_parser() -> argparse.ArgumentParser:
         mc = sub.choices.get("mc")
         if mc is not None and mc.get_default("func") is None:
             mc.set_defaults(func=cli_mc.run)
+    from . import cli_optimize
+
+    cli_optimize.add_parsers(sub)
     return parser
 
 
