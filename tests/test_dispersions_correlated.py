@@ -154,3 +154,13 @@ def test_cli_mc_reads_correlations(tmp_path: Path, capsys: pytest.CaptureFixture
     p.write_text(TOML.replace("-0.6, 1.0, 0.0]", "-0.6, 1.0, 0.99]"))  # not symmetric
     assert cli.main(["mc", "-n", "4", "--dispersions", str(p), "--json"]) == 2
     assert "correlations[0].correlation" in capsys.readouterr().err
+
+
+def test_results_keep_the_blocks_and_rerun_a_sample(study: MonteCarlo, tmp_path: Path) -> None:
+    from chutesim.monte_carlo import load_results
+
+    res = study.run(6, threads=1, out=tmp_path / "run")
+    back = load_results(tmp_path / "run")
+    assert back.study().dispersions.correlations == study.dispersions.correlations
+    traj = back.rerun(4)
+    assert traj.summary()["impact_speed_mps"] == res["impact_speed_mps"][4]

@@ -17,8 +17,11 @@ different units count by their own scatter.
 Uncertainty: the covariance ``s^2 (J^T J)^-1`` of the weighted problem at the optimum (``J``
 by finite differences, ``s^2`` the weighted residual variance ``sum r^2 / (m - p)``), the
 standard deviation its diagonal's root and the 95 % interval ``value +- t(0.975, m - p) std``
-(Student t). These are the linearised (Gauss-Newton) intervals: right when the model is
-nearly linear in the parameters over the interval and the noise independent. An
+(Student t). When every noise level is known (``sigma=``, or scalar targets) ``s^2 = 1`` and
+the interval is normal (``+- 1.96 std``); ``chi2 = 2 cost`` then tests whether the model can
+explain the data at all (compare with ``dof``). These are the linearised (Gauss-Newton)
+intervals: right when the model is nearly linear in the parameters over the interval and the
+noise independent. An
 :class:`~chutesim.errors.IdentifiabilityWarning` names parameters that cannot be told apart
 (a correlation beyond ``corr_limit``) or that the data does not constrain (``J`` rank
 deficient).
@@ -190,8 +193,14 @@ def _load(measured: Any, mapping: Mapping[str, str] | None) -> Any:
     from ..compare import Measured, load_measured
 
     if isinstance(measured, Measured):
-        if mapping:
-            measured.mapping = measured.resolve_mapping(mapping)
+        if mapping:  # a copy: the caller's object keeps its mapping
+            return Measured(
+                measured.t,
+                measured.columns,
+                {**measured.mapping, **mapping},
+                source=measured.source,
+                time_column=measured.time_column,
+            )
         return measured
     if isinstance(measured, (str, Path)):
         return load_measured(measured, mapping)
@@ -442,7 +451,16 @@ def fit(
     u = np.zeros(len(names))
     res = None
     messages = []
-    n_pass = 1 if all(ch in known_sigma for ch, _ in blocks) else 2
+    all_known = all(ch in known_sigma for ch, _ in blocks)
+    n_pass = 1 if all_known else 2
+    n_values = sum(n for _, n in blocks)
+    if n_values < len(names) + (0 if all_known else 1):
+        raise DesignError.invalid(
+            "params",
+            names,
+            f"{len(names)} parameters but only {n_values} measured values: too few to fit "
+            + ("them" if all_known else "them and estimate the noise (give sigma=)"),
+        )
     for _ in range(n_pass):
         w = weights(sig)
 
@@ -472,15 +490,12 @@ def fit(
     traj, r = simulate_at(u)
     w = weights(sig)
     rw = r * w
-    m, p = len(rw), len(names)
-    dof = m - p
-    if dof < 1:
-        raise DesignError.invalid(
-            "params", names, f"{p} parameters but only {m} measured values: nothing to fit"
-        )
+    dof = len(rw) - len(names)
     # Jacobian of the final weighted residuals (fresh: least_squares' last one may be stale).
     jac = _jacobian(lambda uu: simulate_at(uu)[1] * w, u, rw, fd_step, u_lo, u_hi)
-    s2 = float(rw @ rw) / dof
+    # Known noise levels: the weighted residuals have unit variance by construction (and the
+    # interval is normal); estimated ones: scale by the residual variance (Student t).
+    s2 = 1.0 if all_known else float(rw @ rw) / dof
     cov_u, rank, sv = _covariance(jac)
     cov = cov_u * s2 * np.outer(scale, scale)
     std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
@@ -488,7 +503,7 @@ def fit(
         corr = cov / np.outer(std, std)
     corr[~np.isfinite(corr)] = np.nan
     np.fill_diagonal(corr, 1.0)
-    tq = float(stats.t.ppf(0.975, dof))
+    tq = float(stats.norm.ppf(0.975) if all_known else stats.t.ppf(0.975, dof))
     value = start + scale * u
     warns = _identifiability(names, corr, rank, sv, jac, corr_limit)
     for text in warns:

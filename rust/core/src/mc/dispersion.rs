@@ -832,9 +832,9 @@ fn check_block(
             }
         }
     }
-    for i in 0..n {
-        for j in 0..i {
-            let (a, c) = (matrix[i][j], matrix[j][i]);
+    for (i, row) in matrix.iter().enumerate() {
+        for (j, &a) in row.iter().enumerate().take(i) {
+            let c = matrix[j][i];
             if (a - c).abs() > MATRIX_TOL * a.abs().max(c.abs()).max(f64::MIN_POSITIVE) {
                 return Err(dispersion_error(
                     &at(i, j),
@@ -914,7 +914,7 @@ fn check_block(
         for k in 0..j {
             d -= chol[j * n + k] * chol[j * n + k];
         }
-        if !(d > MIN_PIVOT) {
+        if d.is_nan() || d <= MIN_PIVOT {
             return Err(dispersion_error(
                 &field,
                 format!(
