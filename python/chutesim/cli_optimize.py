@@ -76,7 +76,7 @@ def add_parsers(sub: Any) -> None:
         "fit",
         help="calibrate scenario values to a measured flight (weighted least squares)",
         description="Fit scenario values (--param) so that the simulated channels match a "
-        "measured-data CSV (the format of chutesim compare), with 95 %% confidence intervals.",
+        "measured-data CSV (the format of chutesim compare), with 95 % confidence intervals.",
     )
     fit.add_argument("scenario", type=Path, metavar="SCENARIO.toml")
     fit.add_argument("measured", type=Path, metavar="MEASURED.csv")
