@@ -49,7 +49,11 @@ pub enum ModelKind {
 #[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct EnvironmentConfig {
-    /// Added to the US76 temperature at every altitude (pressure stays the standard day's).
+    /// Temperature and pressure: US76 (default) or a sounding's profile.
+    #[serde(default)]
+    pub atmosphere: AtmosphereConfig,
+    /// Added to the atmosphere's temperature at every altitude (US76's or the sounding's;
+    /// the pressure is kept).
     #[serde(default)]
     pub temperature_offset_k: f64,
     /// Height of the (flat) ground above mean sea level; altitudes above ground are outputs.
@@ -65,18 +69,97 @@ pub struct EnvironmentConfig {
     /// default, which leaves the scenario's wind exactly as it is.
     #[serde(default)]
     pub wind_perturbation: WindPerturbationConfig,
+    /// Turbulence (a frozen gust field added to the wind); none by default.
+    #[serde(default)]
+    pub turbulence: Option<TurbulenceConfig>,
 }
 
 impl Default for EnvironmentConfig {
     fn default() -> Self {
         EnvironmentConfig {
+            atmosphere: AtmosphereConfig::default(),
             temperature_offset_k: 0.0,
             ground_alt_msl_m: 0.0,
             gravity: GravityConfig::default(),
             wind: None,
             wind_perturbation: WindPerturbationConfig::default(),
+            turbulence: None,
         }
     }
+}
+
+/// The air's temperature and pressure (hence density and speed of sound), and a sounding's
+/// wind.
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Default)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum AtmosphereConfig {
+    /// U.S. Standard Atmosphere 1976.
+    #[default]
+    Us76,
+    /// A measured or forecast profile (a radiosonde sounding, a model column), as the Python
+    /// layer reads it from a file. Temperature linear and pressure hydrostatic between levels,
+    /// isothermal below the lowest level, blended into US76 above the top
+    /// (`physics::sounding`).
+    Sounding {
+        /// Geometric altitude of each level above mean sea level, m (strictly increasing).
+        alt_m: Vec<f64>,
+        temperature_k: Vec<f64>,
+        pressure_pa: Vec<f64>,
+        /// The wind TOWARD which the air moves, north and east components per level, m/s
+        /// (both or neither). Used unless `environment.wind` is given (which then wins, with
+        /// a `wind_overridden` warning).
+        #[serde(default)]
+        wind_north_mps: Option<Vec<f64>>,
+        #[serde(default)]
+        wind_east_mps: Option<Vec<f64>>,
+        /// Depth over which the profile blends into US76 above its top, m.
+        #[serde(default = "default_blend_depth")]
+        blend_depth_m: f64,
+        /// Where the profile came from (informational: `"wyoming:file.txt"`); never read.
+        #[serde(default)]
+        source: Option<String>,
+    },
+}
+
+fn default_blend_depth() -> f64 {
+    crate::physics::sounding::DEFAULT_BLEND_DEPTH_M
+}
+
+/// The turbulence's spectral form (MIL-HDBK-1797).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum TurbulenceKind {
+    Dryden,
+    VonKarman,
+}
+
+/// MIL-HDBK-1797 turbulence severity: W20 = 15 / 30 / 45 kt at low altitude, exceedance
+/// probability 1e-2 / 1e-3 / 1e-5 above 2000 ft.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum TurbulenceSeverity {
+    #[default]
+    Light,
+    Moderate,
+    Severe,
+}
+
+/// A frozen field of horizontal gusts vs altitude above ground (`physics::turbulence`),
+/// added to the wind. One realisation per (`seed`, `realization`); a Monte Carlo study sets
+/// both per sample (its seed and the sample index), so each sample meets its own gusts.
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TurbulenceConfig {
+    pub kind: TurbulenceKind,
+    #[serde(default)]
+    pub severity: TurbulenceSeverity,
+    /// Wind speed at 20 ft of the low-altitude model, m/s (>= 0); none takes the severity's.
+    #[serde(default)]
+    pub wind_speed_20ft_mps: Option<f64>,
+    #[serde(default)]
+    pub seed: u64,
+    #[serde(default)]
+    pub realization: u64,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]

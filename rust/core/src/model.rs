@@ -7,21 +7,35 @@
 use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::config::{
-    ActionConfig, CanopyNormalForceConfig, EnvironmentConfig, GravityConfig, ImpactPoint,
-    InflationConfig, ModelKind, ReleaseConfig, ScenarioConfig, StageConfig, TriggerConfig,
+    ActionConfig, AtmosphereConfig, CanopyNormalForceConfig, EnvironmentConfig, GravityConfig,
+    ImpactPoint, InflationConfig, ModelKind, ReleaseConfig, ScenarioConfig, StageConfig,
+    TriggerConfig, TurbulenceConfig, TurbulenceKind, TurbulenceSeverity,
 };
 use crate::error::{finite, non_negative, positive, CoreError, CoreResult};
 use crate::physics::atmosphere::{Atmosphere, AtmosphereSample, Gravity};
 use crate::physics::frames::release_attitude;
+use crate::physics::sounding::Sounding;
 use crate::physics::tables::{Table1, Table2, WindProfile};
+use crate::physics::turbulence::{Severity, Spectrum, Turbulence};
 
 /// Air, wind and gravity, as the dynamics see them.
 #[derive(Clone, Debug)]
 pub struct Environment {
+    /// US76 and the temperature offset (which a sounding's temperature gets too).
     pub atmosphere: Atmosphere,
+    /// A sounding's temperature and pressure instead of US76's (blended into US76 above it).
+    pub sounding: Option<Sounding>,
     pub gravity: Gravity,
-    /// None is calm air (skips the lookup on the hot path).
+    /// None is calm air (skips the lookup on the hot path). The wind table (or the sounding's
+    /// wind), plus the uniform perturbation, plus the turbulence's gusts.
     pub wind: Option<WindProfile>,
+    /// What the wind's profile came from, for messages: `environment.wind` or
+    /// `environment.atmosphere` (a sounding's wind).
+    pub wind_source: &'static str,
+    /// Top of the wind table or sounding wind (before gusts are added), m above ground.
+    pub wind_table_top_m: Option<f64>,
+    /// The sounding has a wind that `environment.wind` overrides.
+    pub sounding_wind_ignored: bool,
     pub ground_msl_m: f64,
 }
 
@@ -29,7 +43,11 @@ impl Environment {
     /// Air at an altitude above ground.
     #[inline]
     pub fn air(&self, alt_agl_m: f64) -> AtmosphereSample {
-        self.atmosphere.sample(alt_agl_m + self.ground_msl_m)
+        let z = alt_agl_m + self.ground_msl_m;
+        match &self.sounding {
+            None => self.atmosphere.sample(z),
+            Some(s) => s.sample(&self.atmosphere, z),
+        }
     }
     /// Wind velocity (north, east, down = 0) in inertial axes.
     #[inline]
@@ -362,8 +380,16 @@ fn compile_environment(cfg: &ScenarioConfig) -> CoreResult<Environment> {
             Gravity::inverse_square("environment.gravity", mu_m3_s2, radius_m)?
         }
     };
+    let ground_msl_m = finite("environment.ground_alt_msl_m", e.ground_alt_msl_m)?;
+    let (sounding, sounding_wind) = compile_sounding(&e.atmosphere, ground_msl_m)?;
+    let sounding_wind_ignored = e.wind.is_some() && sounding_wind.is_some();
+    let wind_source = if e.wind.is_none() && sounding_wind.is_some() {
+        "environment.atmosphere"
+    } else {
+        "environment.wind"
+    };
     let wind = match &e.wind {
-        None => None,
+        None => sounding_wind,
         Some(w) => {
             let scale = finite("environment.wind.speed_scale", w.speed_scale)?;
             let turn = finite(
@@ -398,13 +424,129 @@ fn compile_environment(cfg: &ScenarioConfig) -> CoreResult<Environment> {
             )?)
         }
     };
+    let wind_table_top_m = wind.as_ref().and_then(|w| w.alt_m().last().copied());
     let wind = perturb_wind(e, wind)?;
+    let wind = match &e.turbulence {
+        None => wind,
+        Some(t) => Some(add_gusts(t, cfg.release.alt_m, wind)?),
+    };
     Ok(Environment {
         atmosphere,
+        sounding,
         gravity,
         wind,
-        ground_msl_m: finite("environment.ground_alt_msl_m", e.ground_alt_msl_m)?,
+        wind_source,
+        wind_table_top_m,
+        sounding_wind_ignored,
+        ground_msl_m,
     })
+}
+
+/// The sounding's profile and, if it has one, its wind as a profile vs altitude above ground.
+fn compile_sounding(
+    a: &AtmosphereConfig,
+    ground_msl_m: f64,
+) -> CoreResult<(Option<Sounding>, Option<WindProfile>)> {
+    let field = "environment.atmosphere";
+    match a {
+        AtmosphereConfig::Us76 => Ok((None, None)),
+        AtmosphereConfig::Sounding {
+            alt_m,
+            temperature_k,
+            pressure_pa,
+            wind_north_mps,
+            wind_east_mps,
+            blend_depth_m,
+            source: _,
+        } => {
+            let s = Sounding::new(
+                field,
+                alt_m.clone(),
+                temperature_k.clone(),
+                pressure_pa.clone(),
+                *blend_depth_m,
+            )?;
+            let wind = match (wind_north_mps, wind_east_mps) {
+                (None, None) => None,
+                (Some(n), Some(e)) => {
+                    if n.len() != alt_m.len() || e.len() != alt_m.len() {
+                        return Err(CoreError::table(
+                            field,
+                            format!(
+                                "alt_m, wind_north_mps and wind_east_mps must have the same \
+                                 length (got {}, {}, {})",
+                                alt_m.len(),
+                                n.len(),
+                                e.len()
+                            ),
+                        ));
+                    }
+                    let mut agl: Vec<f64> = alt_m.iter().map(|z| z - ground_msl_m).collect();
+                    let (mut n, mut e) = (n.clone(), e.clone());
+                    // Below the lowest level the wind is held (as the profile holds its ends);
+                    // a node 50 m under the ground (or under the lowest level) says so, so the
+                    // last steps to the ground are not reported as a clamped lookup. A ground
+                    // far below the lowest level warns `sounding_short` instead.
+                    if let (Some(&a0), Some(&n0), Some(&e0)) = (agl.first(), n.first(), e.first()) {
+                        agl.insert(0, a0.min(0.0) + GUST_FLOOR_M);
+                        n.insert(0, n0);
+                        e.insert(0, e0);
+                    }
+                    Some(WindProfile::new(field, agl, n, e)?)
+                }
+                _ => {
+                    return Err(CoreError::table(
+                        field,
+                        "give both wind_north_mps and wind_east_mps, or neither",
+                    ))
+                }
+            };
+            Ok((Some(s), wind))
+        }
+    }
+}
+
+/// Margin of the gust field below the ground, m (so the last steps before impact stay inside).
+const GUST_FLOOR_M: f64 = -50.0;
+
+/// Adds one realisation of the turbulence's gusts to the wind (calm when none): the sum on the
+/// union of both altitude grids. The field spans from below the ground to 1.5 times the
+/// release altitude (at least 300 m above it); beyond, its end values are held.
+fn add_gusts(
+    t: &TurbulenceConfig,
+    release_alt_m: f64,
+    wind: Option<WindProfile>,
+) -> CoreResult<WindProfile> {
+    let field = "environment.turbulence";
+    let spectrum = match t.kind {
+        TurbulenceKind::Dryden => Spectrum::Dryden,
+        TurbulenceKind::VonKarman => Spectrum::VonKarman,
+    };
+    let severity = match t.severity {
+        TurbulenceSeverity::Light => Severity::Light,
+        TurbulenceSeverity::Moderate => Severity::Moderate,
+        TurbulenceSeverity::Severe => Severity::Severe,
+    };
+    let model = Turbulence::new(field, spectrum, severity, t.wind_speed_20ft_mps)?;
+    let release = finite("release.alt_m", release_alt_m)?;
+    let top = (1.5 * release).max(release + 300.0);
+    let g = model.field(GUST_FLOOR_M, top, t.seed, t.realization);
+    let gusts = WindProfile::new(field, g.alt_m, g.north_mps, g.east_mps)?;
+    let base = match wind {
+        None => return Ok(gusts),
+        Some(w) => w,
+    };
+    let mut alt: Vec<f64> = base.alt_m().iter().chain(gusts.alt_m()).copied().collect();
+    alt.sort_by(f64::total_cmp);
+    alt.dedup();
+    let (mut north, mut east) = (Vec::with_capacity(alt.len()), Vec::with_capacity(alt.len()));
+    for &h in &alt {
+        let (bn, be) = base.at(h);
+        let (gn, ge) = gusts.at(h);
+        north.push(bn + gn);
+        east.push(be + ge);
+    }
+    WindProfile::new(field, alt, north, east)
 }
 
 /// Adds `environment.wind_perturbation` (a uniform wind) to the compiled profile, or makes it

@@ -137,6 +137,52 @@ fn atmosphere(
         .collect())
 }
 
+/// The compiled environment of a scenario (JSON of the core schema) at altitudes above
+/// ground: a dict of lists `temperature_k`, `pressure_pa`, `density_kg_m3`,
+/// `speed_of_sound_mps`, `wind_north_mps`, `wind_east_mps` (the wind toward which the air
+/// moves, gusts included), one value per altitude; and `warnings`, the scenario's warnings.
+#[pyfunction]
+fn environment_profile<'py>(
+    py: Python<'py>,
+    scenario_json: &str,
+    alt_agl_m: Vec<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let (cols, warnings) = errors::run_detached(py, || {
+        let model = compile(scenario_json)?;
+        let mut cols: [Vec<f64>; 6] = Default::default();
+        for &h in &alt_agl_m {
+            let a = model.env.air(h);
+            let w = model.env.wind_ned(h);
+            for (c, v) in cols.iter_mut().zip([
+                a.temperature_k,
+                a.pressure_pa,
+                a.density_kg_m3,
+                a.speed_of_sound_mps,
+                w.x,
+                w.y,
+            ]) {
+                c.push(v);
+            }
+        }
+        let warnings: Vec<String> = model.warnings.iter().map(|w| w.text.clone()).collect();
+        Ok((cols, warnings))
+    })?;
+    let out = PyDict::new(py);
+    let names = [
+        "temperature_k",
+        "pressure_pa",
+        "density_kg_m3",
+        "speed_of_sound_mps",
+        "wind_north_mps",
+        "wind_east_mps",
+    ];
+    for (name, col) in names.iter().zip(cols) {
+        out.set_item(name, col)?;
+    }
+    out.set_item("warnings", warnings)?;
+    Ok(out)
+}
+
 /// Names of the state components for "9dof" or "12dof".
 #[pyfunction]
 fn state_layout(model: &str) -> PyResult<Vec<&'static str>> {
@@ -205,6 +251,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(summary_fields, m)?)?;
     m.add_function(wrap_pyfunction!(stage_fields, m)?)?;
     m.add_function(wrap_pyfunction!(atmosphere, m)?)?;
+    m.add_function(wrap_pyfunction!(environment_profile, m)?)?;
     batch::register(m)?;
     Ok(())
 }

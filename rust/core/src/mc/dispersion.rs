@@ -36,6 +36,11 @@
 //! (seed, sample index, its position), not on how many words the others consumed. Nothing
 //! depends on threads or chunking.
 //!
+//! Turbulence: when the base scenario has `environment.turbulence`, sample `i` gets
+//! `seed` = the study's seed and `realization` = `i` there, so each sample meets its own gust
+//! field, drawn from the turbulence's own stream (`physics::turbulence`), whatever the
+//! dispersions and however the batch is split (those two fields cannot be dispersed).
+//!
 //! Per sample the base document (parsed and canonicalised once) is modified in place at the
 //! declared pointers, deserialised into a [`ScenarioConfig`] and restored. Every number of the
 //! base document and every dispersed value is snapped to a fixed point of the core's own JSON
@@ -850,7 +855,13 @@ pub struct Study {
     dispersions: Vec<Dispersion>,
     n_groups: usize,
     stage_names: Vec<String>,
+    /// The base has `environment.turbulence`: each sample sets its seed and realization.
+    turbulence: bool,
 }
+
+/// The keys of `environment.turbulence` a sample sets.
+const TURBULENCE_SEED: &str = "seed";
+const TURBULENCE_REALIZATION: &str = "realization";
 
 /// A sample's dispersed inputs and its scenario (or why it could not be built).
 #[derive(Clone, Debug)]
@@ -977,6 +988,15 @@ impl Study {
                     }
                     _ => {}
                 }
+                if pointer == "/environment/turbulence/seed"
+                    || pointer == "/environment/turbulence/realization"
+                {
+                    return Err(dispersion_error(
+                        path,
+                        "set per sample by the study (its seed and the sample index): not \
+                         dispersible",
+                    ));
+                }
                 if let Some(prev) = seen_pointers.insert(pointer, path.clone()) {
                     return Err(dispersion_error(
                         path,
@@ -1026,12 +1046,44 @@ impl Study {
                 group,
             });
         }
+        let turbulence = base
+            .pointer("/environment/turbulence")
+            .is_some_and(Value::is_object);
         Ok(Study {
             base,
             dispersions,
             n_groups: groups.len(),
             stage_names,
+            turbulence,
         })
+    }
+
+    /// Sets sample `index`'s turbulence seed and realization in `doc` (when the base has
+    /// turbulence); returns the values they replace, for [`Study::unset_turbulence`].
+    fn set_turbulence(&self, doc: &mut Value, seed: u64, index: u64) -> Option<[Value; 2]> {
+        if !self.turbulence {
+            return None;
+        }
+        let t = doc
+            .pointer_mut("/environment/turbulence")?
+            .as_object_mut()?;
+        let old_seed = t.insert(TURBULENCE_SEED.into(), Value::from(seed));
+        let old_real = t.insert(TURBULENCE_REALIZATION.into(), Value::from(index));
+        Some([
+            old_seed.unwrap_or(Value::Null),
+            old_real.unwrap_or(Value::Null),
+        ])
+    }
+
+    fn unset_turbulence(&self, doc: &mut Value, old: Option<[Value; 2]>) {
+        if let (Some([s, r]), Some(t)) = (
+            old,
+            doc.pointer_mut("/environment/turbulence")
+                .and_then(Value::as_object_mut),
+        ) {
+            t.insert(TURBULENCE_SEED.into(), s);
+            t.insert(TURBULENCE_REALIZATION.into(), r);
+        }
     }
 
     /// Input column names, one per dispersion in declared order.
@@ -1213,10 +1265,12 @@ impl Study {
     pub fn sample_in_place(&self, work: &mut Value, seed: u64, index: u64) -> Sample {
         let mut undo = Vec::with_capacity(self.dispersions.len());
         let (inputs, applied) = self.apply(work, seed, index, &mut undo);
+        let turbulence = self.set_turbulence(work, seed, index);
         let config = match applied {
             Ok(()) => ScenarioConfig::deserialize(&*work).map_err(|_| dispersed_parse_error(work)),
             Err(m) => Err(CoreError::parse(None, m)),
         };
+        self.unset_turbulence(work, turbulence);
         self.restore(work, &mut undo);
         Sample { inputs, config }
     }
@@ -1242,6 +1296,7 @@ impl Study {
                 .unwrap_or_else(|| "dispersions".into());
             dispersion_error(&field, m)
         })?;
+        self.set_turbulence(&mut doc, seed, index);
         Ok(doc)
     }
 
@@ -1272,6 +1327,39 @@ mod tests {
 
     fn study(disp: &str) -> CoreResult<Study> {
         Study::new(BASE, disp)
+    }
+
+    #[test]
+    fn each_sample_gets_its_own_turbulence_realisation() {
+        let mut doc: Value = serde_json::from_str(BASE).unwrap();
+        doc["environment"]["turbulence"] = serde_json::json!({"kind": "dryden", "seed": 99});
+        let base = doc.to_string();
+        let disp = one(
+            "release.mach",
+            "delta",
+            r#"{"kind": "normal", "mean": 0, "std": 0.01}"#,
+        );
+        let st = Study::new(&base, &disp).unwrap();
+        for (seed, index) in [(7u64, 0u64), (7, 5), (u64::MAX, 3)] {
+            let cfg = st.sample(seed, index).config.unwrap();
+            let t = cfg.environment.turbulence.unwrap();
+            assert_eq!((t.seed, t.realization), (seed, index));
+            // The re-run document says the same, and the base is left as it was.
+            let v = st.sample_value(seed, index).unwrap();
+            assert_eq!(v["environment"]["turbulence"]["realization"], index);
+            assert_eq!(st.base()["environment"]["turbulence"]["seed"], 99);
+        }
+        // The dispersions' draws do not depend on the turbulence.
+        let calm = Study::new(BASE, &disp).unwrap();
+        assert_eq!(calm.inputs(7, 5), st.inputs(7, 5));
+        // Its seed and realization are not dispersible.
+        let bad = one(
+            "environment.turbulence.realization",
+            "absolute",
+            r#"{"kind": "uniform", "low": 0, "high": 9}"#,
+        );
+        let e = Study::new(&base, &bad).unwrap_err();
+        assert_eq!(field_of(e), "environment.turbulence.realization");
     }
 
     fn one(path: &str, apply: &str, dist: &str) -> String {

@@ -18,19 +18,28 @@ pub enum WarningCode {
     RefAreaMismatch = 1,
     /// The wind table ends below the release altitude: its top value is held above.
     WindTableShort = 2,
+    /// An explicit `environment.wind` table overrides the sounding's own wind.
+    WindOverridden = 3,
+    /// The flight leaves the sounding's levels: above its top the air blends into US76, below
+    /// its lowest level it is extrapolated (isothermal, hydrostatic).
+    SoundingShort = 4,
 }
 
 impl WarningCode {
-    pub const ALL: [WarningCode; 3] = [
+    pub const ALL: [WarningCode; 5] = [
         WarningCode::TableClamped,
         WarningCode::RefAreaMismatch,
         WarningCode::WindTableShort,
+        WarningCode::WindOverridden,
+        WarningCode::SoundingShort,
     ];
     pub fn name(self) -> &'static str {
         match self {
             WarningCode::TableClamped => "table_clamped",
             WarningCode::RefAreaMismatch => "ref_area_mismatch",
             WarningCode::WindTableShort => "wind_table_short",
+            WarningCode::WindOverridden => "wind_overridden",
+            WarningCode::SoundingShort => "sounding_short",
         }
     }
     pub fn bit(self) -> u32 {
@@ -62,6 +71,11 @@ pub fn warning_flags(warnings: &[Warning]) -> u32 {
 /// Relative difference between `ref_area_m2` and pi D0^2 / 4 beyond which a stage warns.
 pub const REF_AREA_TOLERANCE: f64 = 0.25;
 
+/// How far the ground may lie below a sounding's lowest level without a `sounding_short`
+/// warning, m (a station's geopotential height converted to geometric altitude is a few mm
+/// above the same number as a ground height).
+pub const SOUNDING_GROUND_TOLERANCE_M: f64 = 1.0;
+
 /// Warnings about fields that silently override what a user would expect.
 pub fn scenario_warnings(model: &Model) -> Vec<Warning> {
     let mut out = Vec::new();
@@ -81,15 +95,51 @@ pub fn scenario_warnings(model: &Model) -> Vec<Warning> {
             ));
         }
     }
-    if let Some(w) = &model.env.wind {
-        let top = w.alt_m().last().copied().unwrap_or(0.0);
-        let release_alt = -model.release.position_m.z;
+    let env = &model.env;
+    let release_alt = -model.release.position_m.z;
+    if let Some(top) = env.wind_table_top_m {
         if top < release_alt {
+            let what = if env.wind_source == "environment.wind" {
+                "environment.wind"
+            } else {
+                "the sounding's wind (environment.atmosphere)"
+            };
             out.push(Warning::new(
                 WarningCode::WindTableShort,
                 format!(
-                    "environment.wind ends at {top:.1} m, below the release altitude \
+                    "{what} ends at {top:.1} m above ground, below the release altitude \
                      {release_alt:.1} m: its top value is held above"
+                ),
+            ));
+        }
+    }
+    if env.sounding_wind_ignored {
+        out.push(Warning::new(
+            WarningCode::WindOverridden,
+            "environment.wind overrides the sounding's wind (environment.atmosphere): the \
+             sounding gives the temperature and pressure only",
+        ));
+    }
+    if let Some(s) = &env.sounding {
+        let (bottom, top) = s.range_m();
+        let release_msl = release_alt + env.ground_msl_m;
+        if release_msl > top {
+            out.push(Warning::new(
+                WarningCode::SoundingShort,
+                format!(
+                    "the release at {release_msl:.1} m MSL is above the sounding's top \
+                     {top:.1} m: the air there blends into US76 (over {:.0} m)",
+                    s.blend_depth_m()
+                ),
+            ));
+        }
+        if env.ground_msl_m < bottom - SOUNDING_GROUND_TOLERANCE_M {
+            out.push(Warning::new(
+                WarningCode::SoundingShort,
+                format!(
+                    "the ground at {:.1} m MSL is below the sounding's lowest level \
+                     {bottom:.1} m: the air there is extrapolated (isothermal, hydrostatic)",
+                    env.ground_msl_m
                 ),
             ));
         }
@@ -172,7 +222,7 @@ impl ClampRecord {
         if let Some(w) = &model.env.wind {
             if w.alt_m().len() > 1 {
                 axis(
-                    "environment.wind".into(),
+                    model.env.wind_source.into(),
                     "alt_m",
                     Coordinate::AltAgl,
                     w.alt_m(),

@@ -200,8 +200,12 @@ impl Atmosphere {
         self.finish(t_std, p)
     }
 
+    /// The sample of a base temperature (K, before the offset) and a pressure (Pa): the offset
+    /// added to the temperature, density from the gas law, speed of sound from the temperature.
+    /// What [`Atmosphere::sample`] finishes with, and what a sounding's profile goes through
+    /// (`crate::physics::sounding`), so both treat `temperature_offset_k` alike.
     #[inline]
-    fn finish(&self, t_std_k: f64, p_pa: f64) -> AtmosphereSample {
+    pub fn finish(&self, t_std_k: f64, p_pa: f64) -> AtmosphereSample {
         let t = t_std_k + self.temperature_offset_k;
         // 1/(R T) does not wait for the pressure polynomial: it runs beside it.
         let inv_rt = 1.0 / (R_AIR_J_KG_K * t);

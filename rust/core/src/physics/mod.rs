@@ -6,4 +6,6 @@ pub mod aero;
 pub mod atmosphere;
 pub mod fastmath;
 pub mod frames;
+pub mod sounding;
 pub mod tables;
+pub mod turbulence;

@@ -21,7 +21,7 @@ const LINEAR_SEARCH_MAX: usize = 32;
 /// Counts the interior nodes at or below `x` (grids up to [`LINEAR_SEARCH_MAX`] interior
 /// nodes, the usual aero and wind tables) or bisects (`partition_point`) larger ones.
 #[inline(always)]
-fn locate(grid: &[f64], x: f64) -> (usize, usize, f64) {
+pub(crate) fn locate(grid: &[f64], x: f64) -> (usize, usize, f64) {
     let n = grid.len();
     if n < 2 || x <= grid[0] {
         return (0, if n < 2 { 0 } else { 1 }, 0.0);
@@ -44,12 +44,12 @@ fn locate(grid: &[f64], x: f64) -> (usize, usize, f64) {
 
 /// Linear interpolation, exact at t = 0 and t = 1.
 #[inline]
-fn lerp(a: f64, b: f64, t: f64) -> f64 {
+pub(crate) fn lerp(a: f64, b: f64, t: f64) -> f64 {
     (1.0 - t) * a + t * b
 }
 
 /// Checks a grid: non-empty, finite, strictly increasing. `name` is the grid's name in messages.
-fn check_grid(field: &str, name: &str, grid: &[f64]) -> CoreResult<()> {
+pub(crate) fn check_grid(field: &str, name: &str, grid: &[f64]) -> CoreResult<()> {
     if grid.is_empty() {
         return Err(CoreError::table(field, format!("{name} grid is empty")));
     }
