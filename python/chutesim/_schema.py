@@ -171,8 +171,9 @@ class BoolT(FieldType):
 class IntT(FieldType):
     """A whole number >= ``low`` (floats with an integral value are accepted)."""
 
-    def __init__(self, low: int = 0) -> None:
+    def __init__(self, low: int = 0, high: int = 2**63) -> None:
         self.low = low
+        self.high = high
 
     def coerce(self, value: Any, name: str, err: type[ScenarioError]) -> int:
         if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
@@ -183,8 +184,9 @@ class IntT(FieldType):
             v = int(float(value))
         else:
             raise err.invalid(name, value, "must be a whole number")
-        if v < self.low or v >= 2**63:
-            raise err.invalid(name, v, f"must be a whole number in [{self.low}, 2^63)")
+        if v < self.low or v >= self.high:
+            top = "2^64" if self.high == 2**64 else "2^63" if self.high == 2**63 else self.high
+            raise err.invalid(name, v, f"must be a whole number in [{self.low}, {top})")
         return v
 
 

@@ -866,12 +866,12 @@ class Dispersions:
     def from_dict(cls, doc: Mapping[str, Any], base_dir: Path | None = None) -> Dispersions:
         """From the TOML document form: ``setup`` (table of path = value), ``setup_events``
         (array of event tables), ``dispersions`` (array of dispersion tables)."""
-        unknown = sorted(set(doc) - {"setup", "setup_events", "dispersions"})
+        unknown = sorted(set(doc) - {"setup", "setup_events", "dispersions", "weather"})
         if unknown:
             raise DispersionError.invalid(
                 "dispersions",
                 unknown,
-                "unknown top-level key(s); allowed: setup, setup_events, dispersions",
+                "unknown top-level key(s); allowed: setup, setup_events, dispersions, weather",
             )
         items = doc.get("dispersions", [])
         if not isinstance(items, list):
@@ -885,7 +885,16 @@ class Dispersions:
             raise DispersionError.invalid(
                 "setup", None, "`setup` must be a table, `setup_events` an array of tables"
             )
-        return cls(disp, setup=setup, events=events)
+        out = cls(disp, setup=setup, events=events)
+        if "weather" in doc:
+            # An ensemble of profiles (chutesim.weather): its setup and samples dispersions.
+            from .weather import ensemble_from_spec
+
+            spec = doc["weather"]
+            if not isinstance(spec, Mapping):
+                raise DispersionError.invalid("weather", spec, "`weather` must be a table")
+            out = ensemble_from_spec(spec, base_dir) + out
+        return out
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {}

@@ -56,6 +56,7 @@ from .toml_io import (
 
 __all__ = [
     "Action",
+    "Atmosphere",
     "End",
     "Environment",
     "Event",
@@ -71,6 +72,7 @@ __all__ = [
     "Scenario",
     "Stage",
     "Trigger",
+    "Turbulence",
     "Wind",
     "WindPerturbation",
 ]
@@ -142,11 +144,86 @@ class WindPerturbation(Node):
     toward_deg: float = typed_field(FloatT(), 0.0)
 
 
+_SOUNDING_CSV = CsvSpec(
+    "sounding",
+    "alt_m",
+    "field",
+    "sounding: temperature_k, pressure_pa and the wind toward which the air moves "
+    "(wind_north_mps, wind_east_mps) vs geometric altitude above mean sea level",
+)
+
+
+@dataclass(frozen=True, eq=False)
+class Atmosphere(Tagged):
+    """``kind="us76"`` (the default) or ``"sounding"``: a profile vs geometric altitude above
+    mean sea level (``alt_m``, ``temperature_k``, ``pressure_pa``, optional ``wind_north_mps``
+    / ``wind_east_mps`` toward which the air moves, ``blend_depth_m`` of the blend into US76
+    above its top, informational ``source``). In a TOML file (or :meth:`from_dict`),
+    ``file`` and ``format`` (``"wyoming"``, ``"igra2"``, ``"csv"``) read the arrays from a
+    sounding file beside the scenario (:mod:`chutesim.soundings`)."""
+
+    kind: str = typed_field(StrT(), "us76")
+    alt_m: FloatArray | None = typed_field(ArrayT(1, increasing=True, optional=True), None)
+    temperature_k: FloatArray | None = typed_field(
+        ArrayT(1, optional=True, grid="alt_m", csv=_SOUNDING_CSV), None
+    )
+    pressure_pa: FloatArray | None = typed_field(
+        ArrayT(1, optional=True, grid="alt_m", csv=_SOUNDING_CSV), None
+    )
+    wind_north_mps: FloatArray | None = typed_field(
+        ArrayT(1, optional=True, grid="alt_m", csv=_SOUNDING_CSV), None
+    )
+    wind_east_mps: FloatArray | None = typed_field(
+        ArrayT(1, optional=True, grid="alt_m", csv=_SOUNDING_CSV), None
+    )
+    blend_depth_m: float | None = typed_field(FloatT(optional=True), None)
+    source: str | None = typed_field(StrT(optional=True), None)
+
+    _KINDS: ClassVar[dict[str, dict[str, Any]]] = {
+        "us76": {},
+        "sounding": {
+            "alt_m": REQUIRED,
+            "temperature_k": REQUIRED,
+            "pressure_pa": REQUIRED,
+            "wind_north_mps": None,
+            "wind_east_mps": None,
+            "blend_depth_m": 5000.0,
+            "source": None,
+        },
+    }
+
+    @classmethod
+    def _build(cls, raw: Any, path: str, ctx: CsvResolver) -> Atmosphere:
+        from .soundings import sounding_reference
+
+        return super()._build(sounding_reference(raw, path, ctx), path, ctx)
+
+    def _check(self) -> None:
+        if self.kind == "sounding":
+            for name in ("temperature_k", "pressure_pa", "wind_north_mps", "wind_east_mps"):
+                _same_length(name, getattr(self, name), "alt_m", self.alt_m)
+
+
+@dataclass(frozen=True, eq=False)
+class Turbulence(Node):
+    """MIL-HDBK-1797 turbulence: a frozen field of horizontal gusts vs altitude above ground
+    (``kind`` ``"dryden"`` or ``"von_karman"``, ``severity`` ``"light"``/``"moderate"``/
+    ``"severe"``, optional ``wind_speed_20ft_mps``), realisation ``(seed, realization)``; a
+    Monte Carlo study sets both per sample."""
+
+    kind: str = typed_field(StrT(choices=("dryden", "von_karman")))
+    severity: str = typed_field(StrT(choices=("light", "moderate", "severe")), "light")
+    wind_speed_20ft_mps: float | None = typed_field(FloatT(optional=True), None)
+    seed: int = typed_field(IntT(high=2**64), 0)
+    realization: int = typed_field(IntT(high=2**64), 0)
+
+
 @dataclass(frozen=True, eq=False)
 class Environment(Node):
-    """US76 atmosphere with a temperature offset, flat ground, gravity, optional wind (plus an
-    optional uniform ``wind_perturbation``)."""
+    """Atmosphere (US76 or a sounding) with a temperature offset, flat ground, gravity,
+    optional wind (plus an optional uniform ``wind_perturbation``) and turbulence."""
 
+    atmosphere: Atmosphere = typed_field(NodeT(Atmosphere), factory=Atmosphere)
     temperature_offset_k: float = typed_field(FloatT(), 0.0)
     ground_alt_msl_m: float = typed_field(FloatT(), 0.0)
     gravity: Gravity = typed_field(NodeT(Gravity), factory=Gravity)
@@ -154,6 +231,7 @@ class Environment(Node):
     wind_perturbation: WindPerturbation = typed_field(
         NodeT(WindPerturbation), factory=WindPerturbation
     )
+    turbulence: Turbulence | None = typed_field(NodeT(Turbulence, optional=True), None)
 
 
 # ---------------------------------------------------------------------------------------------

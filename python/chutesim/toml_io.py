@@ -194,6 +194,11 @@ class CsvResolver:
         except (InputFileError, OSError, UnicodeDecodeError) as exc:
             raise TableError.invalid(field_path, name, f"cannot read the CSV file: {exc}") from None
 
+    def read_text(self, name: str, field_path: str) -> str:
+        """The text of a file referenced by the scenario (a sounding, ...): the same path
+        rules as a CSV table (relative inside the base directory, or absolute)."""
+        return self._read(name, field_path)
+
     def _table(self, name: str, field_path: str) -> CsvTable:
         if name not in self._cache:
             self._cache[name] = parse_csv(self._read(name, field_path), name, field_path)

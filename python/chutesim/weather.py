@@ -1,0 +1,163 @@
+"""Monte Carlo of the weather: one member of an ensemble of profiles per sample.
+
+An ensemble is a list of :class:`~chutesim.soundings.Sounding` profiles: a folder of sounding
+files (:func:`load_ensemble` with ``format = "wyoming" | "igra2" | "csv"``; every file of the
+folder, in name order), every sounding of an IGRA 2 station file, or the members of a NetCDF
+ensemble (``format = "netcdf"``, :mod:`chutesim.weather_netcdf`).
+
+:func:`ensemble_dispersions` turns it into a :class:`~chutesim.dispersions.Dispersions` set:
+
+- every member is resampled onto one altitude grid (``step_m`` apart, over the altitudes all
+  members cover), with the core's own interpolation (:meth:`Sounding.on_grid`);
+- the setup makes the scenario's atmosphere the ensemble mean on that grid (temperature, ln p
+  and wind averaged): the nominal trajectory flies the mean, and `chutesim mc` prints the
+  change; it also clears ``environment.wind`` (an explicit wind table would override the
+  members' winds);
+- one ``samples`` dispersion per profile array (``environment.atmosphere.temperature_k``,
+  ``pressure_pa``, ``wind_north_mps``, ``wind_east_mps``), all in one ``group``, so a sample
+  takes every array of the same member. With ``pick = "random"`` (the default) the member is
+  drawn uniformly from the sample's own random stream (``rust/core/src/mc/dispersion.rs``):
+  reproducible, whatever the thread count or chunking; ``pick = "index"`` flies member i in
+  sample i. The input column ``weather_member`` records the member of each sample.
+
+A dispersion file declares it with a ``[weather]`` table::
+
+    [weather]
+    ensemble = "soundings/"      # a folder (or a NetCDF / IGRA 2 file), beside the file
+    format = "wyoming"           # wyoming | igra2 | csv | netcdf
+    pick = "random"              # or "index"
+    step_m = 100.0               # resampling grid
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import DispersionError
+from .soundings import FORMATS, Sounding, read_igra2_all, read_sounding
+
+__all__ = ["ensemble_dispersions", "ensemble_from_spec", "ensemble_mean", "load_ensemble"]
+
+_ARRAYS = ("temperature_k", "pressure_pa", "wind_north_mps", "wind_east_mps")
+
+
+def load_ensemble(source: str | Path, fmt: str, **netcdf: Any) -> list[Sounding]:
+    """The members of an ensemble: a folder of sounding files of format ``fmt`` (every
+    regular file not starting with '.', in name order), an IGRA 2 file (all its soundings),
+    or a NetCDF file (``fmt = "netcdf"``; keyword arguments go to
+    :func:`chutesim.weather_netcdf.read_netcdf`)."""
+    p = Path(source)
+    if fmt == "netcdf":
+        from .weather_netcdf import read_netcdf
+
+        return read_netcdf(p, **netcdf)
+    if fmt not in FORMATS:
+        raise DispersionError.invalid(
+            "weather.format", fmt, f"expected one of {(*FORMATS, 'netcdf')}"
+        )
+    if p.is_dir():
+        files = sorted(f for f in p.iterdir() if f.is_file() and not f.name.startswith("."))
+        if not files:
+            raise DispersionError.invalid("weather.ensemble", str(p), "the folder has no files")
+        return [read_sounding(f, fmt) for f in files]
+    if fmt == "igra2":
+        return read_igra2_all(p)
+    return [read_sounding(p, fmt)]
+
+
+def _common_grid(members: Sequence[Sounding], step_m: float) -> np.ndarray:
+    lo = max(float(m.alt_msl_m[0]) for m in members)
+    hi = min(float(m.alt_msl_m[-1]) for m in members)
+    if not hi > lo:
+        raise DispersionError.invalid(
+            "weather.ensemble", None, f"the members share no altitudes (common range {lo}..{hi} m)"
+        )
+    n = max(int(np.floor((hi - lo) / step_m)), 1)
+    grid = lo + step_m * np.arange(n + 1)
+    if hi - grid[-1] > 1e-6:
+        grid = np.append(grid, hi)
+    return grid
+
+
+def ensemble_mean(members: Sequence[Sounding]) -> Sounding:
+    """The mean of members on one grid: temperature, ln(pressure) and wind averaged."""
+    z = members[0].alt_msl_m
+    t = np.mean([m.temperature_k for m in members], axis=0)
+    p = np.exp(np.mean([np.log(m.pressure_pa) for m in members], axis=0))
+    wn = we = None
+    north = [m.wind_north_mps for m in members if m.wind_north_mps is not None]
+    east = [m.wind_east_mps for m in members if m.wind_east_mps is not None]
+    if len(north) == len(east) == len(members):
+        wn = np.mean(north, axis=0)
+        we = np.mean(east, axis=0)
+    return Sounding(z, t, p, wn, we, f"mean of {len(members)} members")
+
+
+def ensemble_dispersions(
+    members: Sequence[Sounding],
+    *,
+    pick: str = "random",
+    group: str = "weather",
+    step_m: float = 100.0,
+) -> Any:
+    """The dispersion set of an ensemble (see the module docs)."""
+    from .dispersions import Dispersion, Dispersions, Samples
+
+    if len(members) < 1:
+        raise DispersionError.invalid("weather.ensemble", None, "an ensemble needs members")
+    if not (np.isfinite(step_m) and step_m > 0):
+        raise DispersionError.invalid("weather.step_m", step_m, "must be > 0")
+    grid = _common_grid(members, float(step_m))
+    on = [m.on_grid(grid) for m in members]
+    has_wind = all(m.wind_north_mps is not None for m in on)
+    mean = ensemble_mean(on)
+    setup = {
+        "environment.atmosphere": mean.atmosphere_dict(),
+        "environment.wind": None,
+    }
+    items = []
+    for name in _ARRAYS:
+        if name.startswith("wind") and not has_wind:
+            continue
+        rows = np.array([getattr(m, name) for m in on])
+        items.append(
+            Dispersion(
+                f"environment.atmosphere.{name}",
+                Samples(rows, pick=pick, group=group),
+                apply="absolute",
+                name="weather_member" if name == "temperature_k" else f"weather.{name}",
+            )
+        )
+    return Dispersions(items, setup=setup)
+
+
+def ensemble_from_spec(spec: Mapping[str, Any], base_dir: Path | None) -> Any:
+    """The dispersion set of a dispersion file's ``[weather]`` table (see the module docs)."""
+    allowed = {"ensemble", "format", "pick", "step_m", "lat_deg", "lon_deg", "time"}
+    unknown = sorted(set(spec) - allowed)
+    if unknown:
+        raise DispersionError.invalid(
+            f"weather.{unknown[0]}", spec[unknown[0]], f"unknown key; allowed: {sorted(allowed)}"
+        )
+    src = spec.get("ensemble")
+    if not isinstance(src, str) or not src:
+        raise DispersionError.invalid(
+            "weather.ensemble", src, "the folder or file of the ensemble's profiles"
+        )
+    path = Path(src)
+    if not path.is_absolute():
+        path = Path(base_dir or ".") / path
+    fmt = spec.get("format")
+    kw = {k: spec[k] for k in ("lat_deg", "lon_deg", "time") if k in spec}
+    if kw and fmt != "netcdf":
+        raise DispersionError.invalid(
+            f"weather.{next(iter(kw))}", None, "lat_deg, lon_deg and time are for netcdf"
+        )
+    members = load_ensemble(path, str(fmt), **kw)
+    return ensemble_dispersions(
+        members, pick=str(spec.get("pick", "random")), step_m=float(spec.get("step_m", 100.0))
+    )
