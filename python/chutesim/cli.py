@@ -100,6 +100,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--plots", type=Path, metavar="DIR", help="write the standard PNGs here")
     run.add_argument("--csv", type=Path, metavar="FILE", help="write the time histories as CSV")
     run.add_argument(
+        "--geojson", type=Path, metavar="FILE", help="write the trajectory and events as GeoJSON"
+    )
+    run.add_argument(
+        "--kml", type=Path, metavar="FILE", help="write the trajectory and events as KML"
+    )
+    run.add_argument(
         "--json", action="store_true", help="print only the summary, as one JSON object"
     )
     _sim_options(run)
@@ -218,6 +224,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         _parent_ok(args.csv)
         traj.to_csv(args.csv)
         _note(args, f"wrote {args.csv}")
+    for path in (args.geojson, args.kml):
+        if path is not None:
+            _parent_ok(path)
+    if args.geojson is not None or args.kml is not None:
+        from .geo_export import export_trajectory
+
+        for path in export_trajectory(traj, scenario, geojson=args.geojson, kml=args.kml):
+            _note(args, f"wrote {path}")
     if args.plots is not None:
         from .plots import save_all
 

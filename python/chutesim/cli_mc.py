@@ -106,6 +106,14 @@ def configure(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
         help="print the statistics as one JSON object (no progress bar)",
     )
     p.add_argument(
+        "--geojson",
+        default=None,
+        metavar="FILE",
+        help="write the impacts, mean impact, 1/2/3-sigma ellipses, CEP50/90 circles and the "
+        "nominal ground track as GeoJSON",
+    )
+    p.add_argument("--kml", default=None, metavar="FILE", help="write the same map as KML")
+    p.add_argument(
         "--format",
         dest="fmt",
         choices=("parquet", "npz"),
@@ -221,6 +229,7 @@ def _run(args: argparse.Namespace) -> int:
             fmt=args.fmt,
         )
         plots = result.save_plots(args.plots) if args.plots else {}
+        maps = _write_maps(mc, result, args)
     except (ChutesimError, OSError, ValueError, ImportError) as exc:
         return _error(str(exc))
     if args.json:
@@ -234,7 +243,20 @@ def _run(args: argparse.Namespace) -> int:
             print(f"\nresults: {result.path}")
         for name, path in plots.items():
             print(f"plot {name}: {path}")
+        for path in maps:
+            print(f"map: {path}")
     return 0
+
+
+def _write_maps(mc: Any, result: Any, args: argparse.Namespace) -> list[Any]:
+    """The --geojson / --kml files: the footprint and the nominal's ground track."""
+    if args.geojson is None and args.kml is None:
+        return []
+    from .geo_export import export_footprint
+    from .simulate import simulate
+
+    nominal = simulate(mc.scenario, method=args.method, rtol=args.rtol)
+    return export_footprint(result, mc.scenario, nominal, geojson=args.geojson, kml=args.kml)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

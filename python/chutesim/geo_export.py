@@ -1,0 +1,368 @@
+"""Map exports: GeoJSON (RFC 7946) and KML 2.2 files of trajectories and impact footprints.
+
+- :func:`trajectory_features` / ``chutesim run ... --geojson FILE --kml FILE``: the trajectory
+  as a 3-D line (longitude, latitude, height) and each event as a point at its position.
+- :func:`footprint_features` / ``chutesim mc ... --geojson FILE --kml FILE``: every impact
+  point (with its sample index), the mean impact point, the 1, 2 and 3 sigma covariance
+  ellipses and the CEP50 and CEP90 circles about the mean as polygons, and the nominal
+  trajectory's ground track as a line.
+
+Both formats are written from the same features (GeoJSON-like dicts), so they always agree.
+Positions are converted from the local north/east plane with :mod:`chutesim.geo` (about the
+release point's latitude and longitude). Heights are ``environment.ground_alt_msl_m`` plus the
+altitude above ground: metres above mean sea level, written as GeoJSON's third coordinate and
+as KML ``altitudeMode`` ``absolute`` (flat ground: the geoid's height above the ellipsoid is
+not modelled). Polygons are closed rings wound counter-clockwise (the right-hand rule of
+RFC 7946), sampled with :data:`POLYGON_POINTS` vertices.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import xml.etree.ElementTree as ET
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .geo import local_to_geodetic, release_origin
+
+__all__ = [
+    "KML_NAMESPACE",
+    "POLYGON_POINTS",
+    "export_footprint",
+    "export_trajectory",
+    "feature_collection",
+    "footprint_features",
+    "to_kml",
+    "trajectory_features",
+    "write_geojson",
+    "write_kml",
+]
+
+KML_NAMESPACE = "http://www.opengis.net/kml/2.2"
+#: Vertices of an ellipse or circle polygon (the ring has one more: it closes).
+POLYGON_POINTS = 128
+
+Feature = dict[str, Any]
+
+
+def _ground_msl(scenario: Any) -> float:
+    env = getattr(scenario, "environment", None)
+    return float(getattr(env, "ground_alt_msl_m", 0.0) or 0.0)
+
+
+def _lonlat(scenario: Any, north: Any, east: Any) -> tuple[np.ndarray, np.ndarray]:
+    lat0, lon0 = release_origin(scenario)
+    lat, lon = local_to_geodetic(north, east, lat0, lon0)
+    return np.atleast_1d(lon), np.atleast_1d(lat)
+
+
+def _point(
+    scenario: Any, north: float, east: float, props: dict[str, Any], alt: float | None = None
+) -> Feature:
+    lon, lat = _lonlat(scenario, north, east)
+    coords = [float(lon[0]), float(lat[0])]
+    if alt is not None:
+        coords.append(float(alt))
+    return {
+        "type": "Feature",
+        "geometry": {"type": "Point", "coordinates": coords},
+        "properties": props,
+    }
+
+
+def _line(scenario: Any, north: Any, east: Any, props: dict[str, Any], alt: Any = None) -> Feature:
+    lon, lat = _lonlat(scenario, north, east)
+    if alt is None:
+        coords = [[float(a), float(b)] for a, b in zip(lon, lat)]
+    else:
+        coords = [[float(a), float(b), float(h)] for a, b, h in zip(lon, lat, np.asarray(alt))]
+    return {
+        "type": "Feature",
+        "geometry": {"type": "LineString", "coordinates": coords},
+        "properties": props,
+    }
+
+
+def _ring(scenario: Any, north: np.ndarray, east: np.ndarray, props: dict[str, Any]) -> Feature:
+    lon, lat = _lonlat(scenario, north, east)
+    ring = [[float(a), float(b)] for a, b in zip(lon, lat)]
+    ring[-1] = ring[0]  # closed exactly
+    # Shoelace area in (lon, lat): negative = clockwise; RFC 7946 wants exterior rings CCW.
+    area = sum(x0 * y1 - x1 * y0 for (x0, y0), (x1, y1) in zip(ring[:-1], ring[1:]))
+    if area < 0:
+        ring.reverse()
+    return {
+        "type": "Feature",
+        "geometry": {"type": "Polygon", "coordinates": [ring]},
+        "properties": props,
+    }
+
+
+def _finite(*arrays: np.ndarray) -> np.ndarray:
+    ok = np.ones(len(arrays[0]), dtype=bool)
+    for a in arrays:
+        ok &= np.isfinite(a)
+    return ok
+
+
+def trajectory_features(traj: Any, scenario: Any) -> list[Feature]:
+    """The trajectory as a 3-D LineString (``kind = "trajectory"``) and its events as Points
+    (``kind = "event"``, with ``name``, ``event_kind`` and ``t_s``)."""
+    north = np.asarray(traj["downrange_m"], dtype=float)
+    east = np.asarray(traj["crossrange_m"], dtype=float)
+    h = np.asarray(traj["alt_m"], dtype=float) + _ground_msl(scenario)
+    ok = _finite(north, east, h)
+    feats = [
+        _line(
+            scenario,
+            north[ok],
+            east[ok],
+            {
+                "kind": "trajectory",
+                "name": f"{traj.name} trajectory",
+                "status": traj.status,
+                "height": "m above mean sea level",
+            },
+            h[ok],
+        )
+    ]
+    for ev in traj.events:
+        vals = ev.values
+        try:
+            n, e, a = float(vals["downrange_m"]), float(vals["crossrange_m"]), float(vals["alt_m"])
+        except KeyError:
+            continue
+        if not all(math.isfinite(v) for v in (n, e, a)):
+            continue
+        feats.append(
+            _point(
+                scenario,
+                n,
+                e,
+                {"kind": "event", "name": ev.name, "event_kind": ev.kind, "t_s": float(ev.t_s)},
+                a + _ground_msl(scenario),
+            )
+        )
+    return feats
+
+
+def _circle(center: Sequence[float], radius: float) -> tuple[np.ndarray, np.ndarray]:
+    t = np.linspace(0.0, 2.0 * np.pi, POLYGON_POINTS + 1)
+    return center[0] + radius * np.cos(t), center[1] + radius * np.sin(t)
+
+
+def footprint_features(
+    north: Any,
+    east: Any,
+    scenario: Any,
+    *,
+    index: Any = None,
+    nominal: Any = None,
+) -> list[Feature]:
+    """The footprint of impact points (``north``/``east`` m: downrange/crossrange; non-finite
+    ones are left out): one Point per impact (``kind = "impact"``, its ``index``), the mean
+    impact (``kind = "mean_impact"``), the 1/2/3 sigma ellipses (``kind = "ellipse"``,
+    ``n_sigma``, ``probability``) and the CEP50/CEP90 circles about the mean (``kind =
+    "cep"``, ``level``, ``radius_m``) as Polygons, and, given the ``nominal`` trajectory, its
+    ground track (``kind = "ground_track"``)."""
+    from .statistics import Ellipse, footprint_summary
+
+    x = np.asarray(north, dtype=float)
+    y = np.asarray(east, dtype=float)
+    idx = np.arange(len(x)) if index is None else np.asarray(index)
+    ok = _finite(x, y)
+    x, y, idx = x[ok], y[ok], idx[ok]
+    feats: list[Feature] = []
+    for xi, yi, i in zip(x, y, idx):
+        feats.append(_point(scenario, float(xi), float(yi), {"kind": "impact", "index": int(i)}))
+    if len(x) >= 2:
+        fp = footprint_summary(x, y)
+        mx, my = fp["mean_x_m"], fp["mean_y_m"]
+        feats.append(
+            _point(
+                scenario,
+                mx,
+                my,
+                {"kind": "mean_impact", "n": fp["n"], "downrange_m": mx, "crossrange_m": my},
+            )
+        )
+        for key, d in fp["ellipses"].items():
+            ell = Ellipse(**{**d, "center": tuple(d["center"])})
+            ex, ey = ell.points(POLYGON_POINTS + 1)
+            props = {
+                "kind": "ellipse",
+                "name": key,
+                "n_sigma": ell.n_sigma,
+                "probability": ell.probability,
+                "semi_major_m": ell.semi_major_m,
+                "semi_minor_m": ell.semi_minor_m,
+                "angle_deg": ell.angle_deg,
+            }
+            feats.append(_ring(scenario, ex, ey, props))
+        for level in (50, 90):
+            r = fp[f"cep{level}_m"]
+            cx, cy = _circle((mx, my), r)
+            feats.append(
+                _ring(
+                    scenario,
+                    cx,
+                    cy,
+                    {"kind": "cep", "name": f"CEP{level}", "level": level / 100, "radius_m": r},
+                )
+            )
+    if nominal is not None:
+        n = np.asarray(nominal["downrange_m"], dtype=float)
+        e = np.asarray(nominal["crossrange_m"], dtype=float)
+        good = _finite(n, e)
+        feats.append(
+            _line(
+                scenario, n[good], e[good], {"kind": "ground_track", "name": "nominal ground track"}
+            )
+        )
+    return feats
+
+
+def feature_collection(features: Iterable[Feature], name: str = "chutesim") -> dict[str, Any]:
+    """A GeoJSON FeatureCollection of the features."""
+    return {"type": "FeatureCollection", "name": name, "features": list(features)}
+
+
+def write_geojson(path: str | Path, features: Iterable[Feature], name: str = "chutesim") -> Path:
+    """Writes the features as a GeoJSON FeatureCollection (RFC 7946)."""
+    p = Path(path)
+    fc = feature_collection(features, name)
+    p.write_text(json.dumps(fc, allow_nan=False, indent=1) + "\n", encoding="utf-8")
+    return p
+
+
+# ---------------------------------------------------------------------------------------------
+# KML
+
+_STYLES = {
+    "trajectory": ("ff0000ff", None),
+    "ground_track": ("ff00a5ff", None),
+    "ellipse": ("ffff0000", "33ff0000"),
+    "cep": ("ff00ff00", "2200ff00"),
+}
+
+
+def _coords(points: Iterable[Sequence[float]]) -> str:
+    return " ".join(",".join(repr(float(c)) for c in p) for p in points)
+
+
+def _kml_name(f: Feature) -> str:
+    p = f["properties"]
+    kind = p.get("kind", "")
+    if kind == "impact":
+        return f"impact {p['index']}"
+    if kind == "mean_impact":
+        return "mean impact"
+    return str(p.get("name", kind))
+
+
+def to_kml(features: Iterable[Feature], name: str = "chutesim") -> str:
+    """The features as a KML 2.2 document: one Placemark each (Point, LineString or Polygon;
+    3-D coordinates with ``altitudeMode`` ``absolute``, 2-D ones clamped to the ground),
+    its properties as ``ExtendedData``, in Folders by kind."""
+    ET.register_namespace("", KML_NAMESPACE)
+
+    def q(tag: str) -> str:
+        return f"{{{KML_NAMESPACE}}}{tag}"
+
+    root = ET.Element(q("kml"))
+    doc = ET.SubElement(root, q("Document"))
+    ET.SubElement(doc, q("name")).text = name
+    for kind, (line, fill) in _STYLES.items():
+        style = ET.SubElement(doc, q("Style"), id=kind)
+        ls = ET.SubElement(style, q("LineStyle"))
+        ET.SubElement(ls, q("color")).text = line
+        ET.SubElement(ls, q("width")).text = "2"
+        if fill is not None:
+            ps = ET.SubElement(style, q("PolyStyle"))
+            ET.SubElement(ps, q("color")).text = fill
+    folders: dict[str, ET.Element] = {}
+    for f in features:
+        kind = str(f["properties"].get("kind", "feature"))
+        if kind not in folders:
+            folders[kind] = ET.SubElement(doc, q("Folder"))
+            ET.SubElement(folders[kind], q("name")).text = kind
+        pm = ET.SubElement(folders[kind], q("Placemark"))
+        ET.SubElement(pm, q("name")).text = _kml_name(f)
+        if kind in _STYLES:
+            ET.SubElement(pm, q("styleUrl")).text = f"#{kind}"
+        ext = ET.SubElement(pm, q("ExtendedData"))
+        for k, v in f["properties"].items():
+            data = ET.SubElement(ext, q("Data"), name=str(k))
+            ET.SubElement(data, q("value")).text = str(v)
+        geom = f["geometry"]
+        gtype, coords = geom["type"], geom["coordinates"]
+        if gtype == "Point":
+            g = ET.SubElement(pm, q("Point"))
+            pts = [coords]
+        elif gtype == "LineString":
+            g = ET.SubElement(pm, q("LineString"))
+            pts = coords
+        elif gtype == "Polygon":
+            g = ET.SubElement(pm, q("Polygon"))
+            pts = coords[0]
+        else:  # pragma: no cover - only the three kinds are made here
+            raise ValueError(f"unsupported geometry {gtype!r}")
+        three_d = len(pts[0]) == 3
+        ET.SubElement(g, q("altitudeMode")).text = "absolute" if three_d else "clampToGround"
+        if gtype == "Polygon":
+            ring = ET.SubElement(ET.SubElement(g, q("outerBoundaryIs")), q("LinearRing"))
+            ET.SubElement(ring, q("coordinates")).text = _coords(pts)
+        else:
+            ET.SubElement(g, q("coordinates")).text = _coords(pts)
+    ET.indent(root)
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode")
+
+
+def write_kml(path: str | Path, features: Iterable[Feature], name: str = "chutesim") -> Path:
+    """Writes the features as a KML 2.2 file (:func:`to_kml`)."""
+    p = Path(path)
+    p.write_text(to_kml(features, name) + "\n", encoding="utf-8")
+    return p
+
+
+def _write(features: list[Feature], name: str, geojson: Any, kml: Any) -> list[Path]:
+    out = []
+    if geojson is not None:
+        out.append(write_geojson(geojson, features, name))
+    if kml is not None:
+        out.append(write_kml(kml, features, name))
+    return out
+
+
+def export_trajectory(
+    traj: Any, scenario: Any = None, *, geojson: Any = None, kml: Any = None
+) -> list[Path]:
+    """Writes a trajectory's map files (what ``chutesim run --geojson/--kml`` writes); the
+    scenario defaults to the one the trajectory was flown from. Returns the paths written."""
+    scenario = scenario if scenario is not None else traj.scenario
+    return _write(trajectory_features(traj, scenario), traj.name, geojson, kml)
+
+
+def export_footprint(
+    result: Any,
+    scenario: Any,
+    nominal: Any = None,
+    *,
+    geojson: Any = None,
+    kml: Any = None,
+) -> list[Path]:
+    """Writes a Monte Carlo result's map files (what ``chutesim mc --geojson/--kml`` writes):
+    the successful samples' impacts, their statistics and ``nominal``'s ground track."""
+    ok = np.asarray(result.ok)
+    feats = footprint_features(
+        np.asarray(result.column("impact_downrange_m"))[ok],
+        np.asarray(result.column("impact_crossrange_m"))[ok],
+        scenario,
+        index=np.asarray(result.column("index"))[ok],
+        nominal=nominal,
+    )
+    return _write(feats, f"{getattr(scenario, 'name', 'chutesim')} Monte Carlo", geojson, kml)
