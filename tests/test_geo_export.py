@@ -154,3 +154,12 @@ def test_footprint_features_skip_non_finite_and_keep_indices():
     imp = [f for f in feats if f["properties"]["kind"] == "impact"]
     assert [f["properties"]["index"] for f in imp] == [10, 13]
     assert sum(f["properties"]["kind"] == "ellipse" for f in feats) == 3
+
+
+def test_bad_map_paths_fail_before_flying(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+    missing = tmp_path / "no" / "x.geojson"
+    assert main(["run", "--geojson", str(missing)]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert main(["mc", "-n", "3", "--no-progress", "--kml", str(missing)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "does not exist" in err[0]

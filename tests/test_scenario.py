@@ -23,6 +23,8 @@ from chutesim.errors import (
     TableError,
 )
 from chutesim.scenario import (
+    Atmosphere,
+    Turbulence,
     Action,
     End,
     Environment,
@@ -132,8 +134,10 @@ STRUCT_CLASSES: dict[str, type[Node]] = {
     "ReleaseConfig": Release,
     "EventConfig": Event,
     "EndConfig": End,
+    "TurbulenceConfig": Turbulence,
 }
 TAGGED_CLASSES: dict[str, Any] = {
+    "AtmosphereConfig": Atmosphere,
     "GravityConfig": Gravity,
     "CanopyNormalForceConfig": NormalForce,
     "InflationConfig": Inflation,
@@ -193,6 +197,17 @@ def _full_featured() -> Scenario:
         model="12dof",
         forebody=dataclasses.replace(base.forebody, aero=aero, cg_offset_y_m=0.01),
         environment=Environment(
+            atmosphere=Atmosphere(
+                "sounding",
+                alt_m=[1000.0, 2000.0, 5000.0],
+                temperature_k=[280.0, 275.0, 255.0],
+                pressure_pa=[89_000.0, 79_000.0, 54_000.0],
+                wind_north_mps=[1.0, 2.0, 3.0],
+                wind_east_mps=[0.0, -1.0, -2.0],
+                blend_depth_m=3000.0,
+                source="csv:test.csv",
+            ),
+            turbulence=Turbulence("von_karman", "severe", 10.0, seed=2**64 - 1, realization=3),
             temperature_offset_k=-5.0,
             ground_alt_msl_m=1200.0,
             gravity=Gravity.inverse_square(),
@@ -324,6 +339,12 @@ def test_struct_fields_and_defaults_match_config_rs(rust_name: str) -> None:
             assert py_default == "cm"
         elif rtype == "GravityConfig":
             assert py_default == Gravity.constant(RUST["fns"]["default_g0"])
+        elif rtype == "AtmosphereConfig":
+            assert py_default == Atmosphere("us76")
+        elif rtype == "TurbulenceSeverity":
+            assert py_default == RUST["units"]["TurbulenceSeverity"][0] == "light"
+        elif rtype == "u64":
+            assert py_default == 0 and isinstance(py_default, int), name
         else:
             # A struct with an impl Default built from the same serde defaults.
             assert py_default == f.default_factory(), name  # type: ignore[misc]
@@ -336,8 +357,11 @@ def test_tagged_variants_match_config_rs(rust_name: str) -> None:
     assert list(cls._KINDS) == list(variants)
     for kind, fields in variants.items():
         assert list(cls._KINDS[kind]) == list(fields), kind
-        for name, (_, default) in fields.items():
-            expected = REQUIRED if default is None else RUST["fns"][default]
+        for name, (rtype, default) in fields.items():
+            if default == "" and rtype.startswith("Option<"):
+                expected = None
+            else:
+                expected = REQUIRED if default is None else RUST["fns"][default]
             assert cls._KINDS[kind][name] == expected or cls._KINDS[kind][name] is expected
 
 
@@ -347,6 +371,9 @@ def test_unit_enums_match_config_rs() -> None:
     assert list(model_choices) == RUST["units"]["ModelKind"]
     impact = [f for f in dataclasses.fields(End) if f.name == "impact_point"][0]
     assert list(impact.metadata["type"].choices) == RUST["units"]["ImpactPoint"]
+    turb = {f.name: f.metadata["type"] for f in dataclasses.fields(Turbulence)}
+    assert list(turb["kind"].choices) == RUST["units"]["TurbulenceKind"]
+    assert list(turb["severity"].choices) == RUST["units"]["TurbulenceSeverity"]
 
 
 def test_minimal_dict_takes_the_core_defaults(default: Scenario) -> None:
@@ -743,6 +770,7 @@ def test_toml_round_trip(tmp_path: Path, default: Scenario, tables: str) -> None
             "inflation_time.csv",
             "parachute_CT.csv",
             "parachute_CT_2.csv",
+            "sounding.csv",
             "wind.csv",
         ]
         text = (tmp_path / "notional_laydown" / "scenario.toml").read_text()

@@ -212,6 +212,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
         scenario = Scenario.default()
     else:
         scenario = Scenario.from_toml(_existing(args.scenario, "scenario"))
+    for path in (args.geojson, args.kml):
+        if path is not None:
+            _parent_ok(path)
     traj = _simulate(args, scenario)
     if args.json:
         print(traj.summary_json())
@@ -224,9 +227,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
         _parent_ok(args.csv)
         traj.to_csv(args.csv)
         _note(args, f"wrote {args.csv}")
-    for path in (args.geojson, args.kml):
-        if path is not None:
-            _parent_ok(path)
     if args.geojson is not None or args.kml is not None:
         from .geo_export import export_trajectory
 

@@ -28,6 +28,7 @@ import json
 import sys
 import warnings
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 from .errors import DamagedResultsWarning
@@ -213,6 +214,9 @@ def _run(args: argparse.Namespace) -> int:
             method=args.method,
             rtol=args.rtol,
         )
+        for path in (args.geojson, args.kml):
+            if path is not None and not Path(path).parent.is_dir():
+                return _error(f"cannot write {path}: directory {Path(path).parent} does not exist")
         # A dispersion set's setup changes the scenario before dispersing it: say so, one
         # line per change, before anything runs (stderr with --json: stdout is the JSON).
         info = sys.stderr if args.json else sys.stdout

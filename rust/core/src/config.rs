@@ -121,8 +121,9 @@ pub enum AtmosphereConfig {
     },
 }
 
+/// `physics::sounding::DEFAULT_BLEND_DEPTH_M` (`tests::blend_depth_default_is_the_physics_one`).
 fn default_blend_depth() -> f64 {
-    crate::physics::sounding::DEFAULT_BLEND_DEPTH_M
+    5_000.0
 }
 
 /// The turbulence's spectral form (MIL-HDBK-1797).
@@ -694,6 +695,14 @@ mod tests {
             CoreError::Parse { reason, .. } => assert!(reason.contains("typo_n"), "{reason}"),
             other => panic!("{other:?}"),
         }
+    }
+
+    #[test]
+    fn blend_depth_default_is_the_physics_one() {
+        assert_eq!(
+            default_blend_depth(),
+            crate::physics::sounding::DEFAULT_BLEND_DEPTH_M
+        );
     }
 
     #[test]
