@@ -221,6 +221,10 @@ class Model:
         if sc.get("model", "9dof") != "9dof":
             raise NotImplementedError("the oracle implements the 9-DOF model only")
         env = sc.get("environment", {})
+        if (env.get("atmosphere") or {"kind": "us76"}).get("kind") != "us76":
+            raise NotImplementedError("the oracle implements the US76 atmosphere only")
+        if env.get("turbulence") is not None:
+            raise NotImplementedError("the oracle has no turbulence")
         self.atm = Atmosphere(
             env.get("temperature_offset_k", 0.0), env.get("ground_alt_msl_m", 0.0)
         )
