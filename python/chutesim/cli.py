@@ -110,6 +110,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="write a self-contained HTML report (summary, warnings, events, figures, inputs)",
     )
     run.add_argument(
+        "--geojson", type=Path, metavar="FILE", help="write the trajectory and events as GeoJSON"
+    )
+    run.add_argument(
+        "--kml", type=Path, metavar="FILE", help="write the trajectory and events as KML"
+    )
+    run.add_argument(
         "--json", action="store_true", help="print only the summary, as one JSON object"
     )
     _sim_options(run)
@@ -231,7 +237,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         scenario = Scenario.from_toml(_existing(args.scenario, "scenario"))
     if args.plots is not None:
         _plot_dir(args.plots)
-    for out in (args.csv, args.report):
+    for out in (args.csv, args.report, args.geojson, args.kml):
         if out is not None:
             _parent_ok(out)
     traj = _simulate(args, scenario)
@@ -246,6 +252,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
         _parent_ok(args.csv)
         traj.to_csv(args.csv)
         _note(args, f"wrote {args.csv}")
+    if args.geojson is not None or args.kml is not None:
+        from .geo_export import export_trajectory
+
+        for path in export_trajectory(traj, scenario, geojson=args.geojson, kml=args.kml):
+            _note(args, f"wrote {path}")
     if args.plots is not None:
         from .plots import save_all
 
