@@ -1,8 +1,10 @@
-//! Monte Carlo batches: samples `[start, start + count)` of a [`Study`] flown on a rayon pool.
+//! Batches: rows `[start, start + count)` of a [`Source`] flown on a rayon pool. A source is a
+//! Monte Carlo [`Study`] (dispersed samples) or a set of explicit design [`Points`]
+//! (`crate::mc::points`: sweeps); both share everything here (workers, pools, cancel, rows).
 //!
 //! Each sample is independent: its inputs come from its own random stream (see
-//! `crate::mc::dispersion`), its scenario is built from the shared base, and it is flown with
-//! [`OutputMode::None`]. Rows come back in index order as a struct of arrays, so the result
+//! `crate::mc::dispersion`) or its row of the points matrix, its scenario is built from the
+//! shared base, and it is flown with [`OutputMode::None`]. Rows come back in index order as a struct of arrays, so the result
 //! is bit-identical for any number of threads and any split of the index range into batches.
 //! A sample that cannot be built or flown is a row with a status and a message, never an
 //! error of the batch; only settings that would fail every sample (integrator, threads,
@@ -20,7 +22,8 @@ use serde_json::Value;
 
 use crate::error::{CoreError, CoreResult};
 use crate::integrator::{Method, Stepper};
-use crate::mc::dispersion::Study;
+use crate::mc::dispersion::{Sample, Study};
+use crate::mc::points::Points;
 use crate::mission::output::{STAGE_FIELDS, SUMMARY_FIELDS};
 use crate::mission::run::fly_model;
 use crate::mission::{OutputMode, SimOptions, Status};
@@ -43,6 +46,58 @@ pub fn clear_cancel() {
 #[inline]
 pub fn cancel_requested() -> bool {
     CANCEL.load(Ordering::Relaxed)
+}
+
+/// What a batch flies: a canonical base document (see `dispersion::canonical_base`) and, per
+/// row index, the inputs written into a working copy of it. A source's rows must depend only
+/// on (seed, index), never on the thread or the batch split that builds them.
+pub trait Source: Sync {
+    /// The base document; each worker thread works on its own copy.
+    fn base(&self) -> &Value;
+    /// Input column names, one per value a row writes.
+    fn input_names(&self) -> Vec<String>;
+    fn stage_names(&self) -> &[String];
+    /// Checks that rows `[start, start + count)` exist.
+    fn check_indices(&self, start: u64, count: u64) -> CoreResult<()>;
+    /// Row `index`'s inputs and scenario, built in `work` (a copy of `base()`, left unchanged
+    /// on return).
+    fn sample_in_place(&self, work: &mut Value, seed: u64, index: u64) -> Sample;
+}
+
+impl Source for Study {
+    fn base(&self) -> &Value {
+        Study::base(self)
+    }
+    fn input_names(&self) -> Vec<String> {
+        Study::input_names(self)
+    }
+    fn stage_names(&self) -> &[String] {
+        Study::stage_names(self)
+    }
+    fn check_indices(&self, start: u64, count: u64) -> CoreResult<()> {
+        Study::check_indices(self, start, count)
+    }
+    fn sample_in_place(&self, work: &mut Value, seed: u64, index: u64) -> Sample {
+        Study::sample_in_place(self, work, seed, index)
+    }
+}
+
+impl Source for Points {
+    fn base(&self) -> &Value {
+        Points::base(self)
+    }
+    fn input_names(&self) -> Vec<String> {
+        Points::input_names(self)
+    }
+    fn stage_names(&self) -> &[String] {
+        Points::stage_names(self)
+    }
+    fn check_indices(&self, start: u64, count: u64) -> CoreResult<()> {
+        Points::check_indices(self, start, count)
+    }
+    fn sample_in_place(&self, work: &mut Value, _seed: u64, index: u64) -> Sample {
+        Points::sample_in_place(self, work, index)
+    }
 }
 
 /// Output column names for a scenario with these stages.
@@ -115,9 +170,10 @@ fn failed(status: Status, message: String, inputs: Vec<f64>, n_out: usize) -> Sa
     }
 }
 
-/// Builds and flies sample `index` in `work` (a copy of `study.base()`, unchanged on return).
-pub fn run_sample(
-    study: &Study,
+/// Builds and flies row `index` of `study` in `work` (a copy of `study.base()`, unchanged on
+/// return).
+pub fn run_sample<S: Source + ?Sized>(
+    study: &S,
     work: &mut Value,
     seed: u64,
     index: u64,
@@ -209,9 +265,10 @@ fn pool(threads: usize) -> CoreResult<Arc<ThreadPool>> {
     Ok(p)
 }
 
-/// Flies samples `[start, start + count)` of `study` with `seed`.
-pub fn run_batch(
-    study: &Study,
+/// Flies rows `[start, start + count)` of `study` (a [`Study`] or [`Points`]) with `seed` (not
+/// used by points).
+pub fn run_batch<S: Source + ?Sized>(
+    study: &S,
     seed: u64,
     start: u64,
     count: u64,

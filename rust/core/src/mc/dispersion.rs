@@ -343,7 +343,7 @@ impl Dist {
 // Paths
 
 #[derive(Clone, Debug, PartialEq)]
-enum PathStep {
+pub(crate) enum PathStep {
     Key(String),
     Index(usize),
 }
@@ -387,7 +387,7 @@ fn parse_path(path: &str) -> Result<Vec<PathStep>, String> {
     Ok(toks)
 }
 
-fn describe(v: &Value) -> &'static str {
+pub(crate) fn describe(v: &Value) -> &'static str {
     match v {
         Value::Null => "null",
         Value::Bool(_) => "bool",
@@ -411,7 +411,7 @@ fn escape_pointer(key: &str) -> String {
 }
 
 /// The value at resolved steps (faster than `Value::pointer_mut`, which re-parses the pointer).
-fn slot_mut<'a>(root: &'a mut Value, steps: &[PathStep]) -> Option<&'a mut Value> {
+pub(crate) fn slot_mut<'a>(root: &'a mut Value, steps: &[PathStep]) -> Option<&'a mut Value> {
     let mut cur = root;
     for step in steps {
         cur = match (cur, step) {
@@ -425,7 +425,10 @@ fn slot_mut<'a>(root: &'a mut Value, steps: &[PathStep]) -> Option<&'a mut Value
 
 /// Resolves a dotted path in the canonical document: its JSON pointer, its steps (list items
 /// named by `name` resolved to indices) and the value there.
-fn resolve<'a>(root: &'a Value, path: &str) -> Result<(String, Vec<PathStep>, &'a Value), String> {
+pub(crate) fn resolve<'a>(
+    root: &'a Value,
+    path: &str,
+) -> Result<(String, Vec<PathStep>, &'a Value), String> {
     let toks = parse_path(path)?;
     let mut cur = root;
     let mut steps = Vec::with_capacity(toks.len());
@@ -561,7 +564,7 @@ pub fn json_fixed_point(x: f64) -> f64 {
     x
 }
 
-fn number(x: f64) -> Option<Value> {
+pub(crate) fn number(x: f64) -> Option<Value> {
     Number::from_f64(x).map(Value::Number)
 }
 
@@ -843,6 +846,18 @@ fn check_dist(field: &str, doc: DistDoc) -> CoreResult<Dist> {
     })
 }
 
+/// The canonical document of a base scenario (every field present with its default, unset
+/// options null, every number snapped by [`json_fixed_point`]) and its stage names: what a
+/// batch modifies in place per sample.
+pub(crate) fn canonical_base(base_json: &str) -> CoreResult<(Value, Vec<String>)> {
+    let cfg = ScenarioConfig::from_json(base_json)?;
+    let stage_names = cfg.stages.iter().map(|s| s.name.clone()).collect();
+    let mut base =
+        serde_json::to_value(&cfg).map_err(|e| CoreError::parse(None, format!("base: {e}")))?;
+    snap_all(&mut base);
+    Ok((base, stage_names))
+}
+
 /// A base scenario with its validated dispersions: draws and builds each sample's scenario.
 #[derive(Clone, Debug)]
 pub struct Study {
@@ -865,12 +880,7 @@ impl Study {
     /// every path and parameter. The base must parse; it is not compiled here (a study over an
     /// invalid base reports `invalid_input` per sample).
     pub fn new(base_json: &str, dispersions_json: &str) -> CoreResult<Study> {
-        let cfg = ScenarioConfig::from_json(base_json)?;
-        let stage_names = cfg.stages.iter().map(|s| s.name.clone()).collect();
-        // Canonical document: every field present (defaults filled), unset options null.
-        let mut base =
-            serde_json::to_value(&cfg).map_err(|e| CoreError::parse(None, format!("base: {e}")))?;
-        snap_all(&mut base);
+        let (base, stage_names) = canonical_base(base_json)?;
 
         let doc: DispersionSetDoc = parse_json(dispersions_json).map_err(|(path, e)| {
             dispersion_error(
@@ -1254,7 +1264,7 @@ impl Study {
 
 /// The parse error of a dispersed scenario document that failed to deserialise, with its path
 /// (found by deserialising once more with path tracking: the cost is paid only on failure).
-fn dispersed_parse_error(doc: &Value) -> CoreError {
+pub(crate) fn dispersed_parse_error(doc: &Value) -> CoreError {
     match serde_path_to_error::deserialize::<_, ScenarioConfig>(doc) {
         Ok(_) => CoreError::parse(None, "dispersed scenario: does not parse"),
         Err(e) => CoreError::parse(
