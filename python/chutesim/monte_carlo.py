@@ -971,6 +971,132 @@ class _DiskSink:
 
 
 # ---------------------------------------------------------------------------------------------
+# Running chunks into a sink (shared by Monte Carlo studies and design sweeps)
+
+#: A chunk's work: ``job(start, count)`` gives a picklable function and its arguments, whose
+#: call returns the chunk's columns (as :func:`run_chunk` does).
+ChunkJob = Callable[[int, int], tuple[Callable[..., Any], tuple[Any, ...]]]
+
+
+def execute_chunks(
+    sink: _MemorySink | _DiskSink,
+    n: int,
+    job: ChunkJob,
+    *,
+    chunk_size: int,
+    executor: Executor | None = None,
+    max_pending: int | None = None,
+    bar: Any = None,
+    on_chunk: Callable[[int, int], Any] | None = None,
+) -> int:
+    """Runs the chunks of rows [0, n) that ``sink`` lacks (``job(start, count)`` names each
+    chunk's call) and adds them to it in order; returns how many rows it ran. Locally one
+    chunk flies ahead on a helper thread while the finished one is written; on an
+    ``executor`` at most ``max_pending`` (default 16) are in flight. An interrupt cancels
+    the chunk in flight inside the core."""
+    todo = _chunk_ranges(_gaps(sink.covered(), n), chunk_size)
+    done = n - sum(c for _, c in todo)
+    ran = 0
+    if bar is not None:
+        bar.reset(total=n)
+        bar.update(done)
+
+    def finished(start: int, cols: Mapping[str, Any]) -> None:
+        nonlocal done, ran
+        sink.add(start, cols)
+        k = len(cols["index"])
+        done += k
+        ran += k
+        if bar is not None:
+            bar.update(k)
+        if on_chunk is not None:
+            on_chunk(done, n)
+
+    if executor is None:
+        # One chunk ahead: the next chunk flies on a helper thread (the core releases the
+        # GIL) while this thread writes the finished one, so the cores never wait for the
+        # disk (at the default chunk size a 10^6 run writes 1000 parts). Chunks still
+        # finish, and are written, in order.
+        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="chutesim-mc") as ahead:
+            flying: tuple[int, Future[Any]] | None = None
+            try:
+                for start, count in todo:
+                    fn, fargs = job(start, count)
+                    nxt = ahead.submit(fn, *fargs)
+                    if flying is not None:
+                        finished(flying[0], flying[1].result())
+                    flying = (start, nxt)
+                if flying is not None:
+                    finished(flying[0], flying[1].result())
+            except BaseException:
+                # An interrupt, a raising on_chunk or a failed write: the chunk in flight
+                # is cancelled inside the core (its flights stop within one integrator
+                # step), waited for and dropped unwritten (a resume re-runs it).
+                _core.cancel_batches()
+                ahead.shutdown(wait=True, cancel_futures=True)
+                raise
+        return ran
+
+    limit = max_pending or 16
+    pending: dict[Future[Any], int] = {}
+    queue = iter(todo)
+
+    def refill() -> None:
+        while len(pending) < limit:
+            nxt = next(queue, None)
+            if nxt is None:
+                return
+            fn, fargs = job(*nxt)
+            pending[executor.submit(fn, *fargs)] = nxt[0]
+
+    try:
+        refill()
+        while pending:
+            ready, _ = wait(list(pending), return_when=FIRST_COMPLETED)
+            for fut in sorted(ready, key=lambda f: pending[f]):
+                start = pending.pop(fut)
+                finished(start, fut.result())
+            refill()
+    finally:
+        for fut in pending:
+            fut.cancel()
+    return ran
+
+
+def verify_before_merge(sink: _MemorySink | _DiskSink, fill: Callable[[], int]) -> int:
+    """Checks the chunks on disk once more before they are merged; damaged ones (deleted,
+    with a warning) are run again by ``fill`` once. Returns the rows ``fill`` ran."""
+    if not sink.verify():
+        return 0
+    ran = fill()
+    again = sink.verify()
+    if again:
+        raise DamagedResultsError(
+            f"{again[0]} was damaged again right after it was run again: the disk (or "
+            "another program) is changing the output folder; check it and run again",
+            again[0],
+        )
+    return ran
+
+
+def progress_bar(progress: bool, n: int, desc: str) -> Any:
+    """A tqdm bar on stderr (None unless ``progress``)."""
+    if not progress:
+        return None
+    from tqdm import tqdm  # type: ignore[import-untyped,unused-ignore]
+
+    return tqdm(
+        total=n,
+        unit="samples",
+        unit_scale=True,
+        dynamic_ncols=True,
+        smoothing=0.3,
+        file=sys.stderr,
+        desc=desc,
+    )
+
+
+# ---------------------------------------------------------------------------------------------
 # The study
 
 
@@ -1245,105 +1371,27 @@ class MonteCarlo:
         on_chunk: Callable[[int, int], Any] | None,
     ) -> int:
         """Runs the chunks [0, n) lacks; returns how many samples it ran."""
-        todo = _chunk_ranges(_gaps(sink.covered(), n), chunk_size)
         args = (self.scenario_json, self.dispersions_json, self.seed)
-        done = n - sum(c for _, c in todo)
-        ran = 0
-        if bar is not None:
-            bar.reset(total=n)
-            bar.update(done)
 
-        def finished(start: int, cols: Mapping[str, Any]) -> None:
-            nonlocal done, ran
-            sink.add(start, cols)
-            k = len(cols["index"])
-            done += k
-            ran += k
-            if bar is not None:
-                bar.update(k)
-            if on_chunk is not None:
-                on_chunk(done, n)
+        def job(start: int, count: int) -> tuple[Callable[..., Any], tuple[Any, ...]]:
+            return run_chunk, (*args, start, count, threads, dict(self.integrator))
 
-        if executor is None:
-            # One chunk ahead: the next chunk flies on a helper thread (the core releases the
-            # GIL) while this thread writes the finished one, so the cores never wait for the
-            # disk (at the default chunk size a 10^6 run writes 1000 parts). Chunks still
-            # finish, and are written, in order.
-            with ThreadPoolExecutor(max_workers=1, thread_name_prefix="chutesim-mc") as ahead:
-                flying: tuple[int, Future[Any]] | None = None
-                try:
-                    for start, count in todo:
-                        nxt = ahead.submit(run_chunk, *args, start, count, threads, self.integrator)
-                        if flying is not None:
-                            finished(flying[0], flying[1].result())
-                        flying = (start, nxt)
-                    if flying is not None:
-                        finished(flying[0], flying[1].result())
-                except BaseException:
-                    # An interrupt, a raising on_chunk or a failed write: the chunk in flight
-                    # is cancelled inside the core (its flights stop within one integrator
-                    # step), waited for and dropped unwritten (a resume re-runs it).
-                    _core.cancel_batches()
-                    ahead.shutdown(wait=True, cancel_futures=True)
-                    raise
-            return ran
-
-        limit = max_pending or 16
-        pending: dict[Future[Any], int] = {}
-        queue = iter(todo)
-
-        def refill() -> None:
-            while len(pending) < limit:
-                nxt = next(queue, None)
-                if nxt is None:
-                    return
-                fut = executor.submit(
-                    run_chunk, *args, nxt[0], nxt[1], threads, dict(self.integrator)
-                )
-                pending[fut] = nxt[0]
-
-        try:
-            refill()
-            while pending:
-                ready, _ = wait(list(pending), return_when=FIRST_COMPLETED)
-                for fut in sorted(ready, key=lambda f: pending[f]):
-                    start = pending.pop(fut)
-                    finished(start, fut.result())
-                refill()
-        finally:
-            for fut in pending:
-                fut.cancel()
-        return ran
+        return execute_chunks(
+            sink,
+            n,
+            job,
+            chunk_size=chunk_size,
+            executor=executor,
+            max_pending=max_pending,
+            bar=bar,
+            on_chunk=on_chunk,
+        )
 
     def _verify_before_merge(self, sink: _MemorySink | _DiskSink, fill: Callable[[], int]) -> int:
-        """Checks the chunks on disk once more before they are merged; damaged ones (deleted,
-        with a warning) are run again by ``fill`` once. Returns the samples ``fill`` ran."""
-        if not sink.verify():
-            return 0
-        ran = fill()
-        again = sink.verify()
-        if again:
-            raise DamagedResultsError(
-                f"{again[0]} was damaged again right after it was run again: the disk (or "
-                "another program) is changing the output folder; check it and run again",
-                again[0],
-            )
-        return ran
+        return verify_before_merge(sink, fill)
 
     def _progress(self, progress: bool, n: int) -> Any:
-        if not progress:
-            return None
-        from tqdm import tqdm  # type: ignore[import-untyped,unused-ignore]
-
-        return tqdm(
-            total=n,
-            unit="samples",
-            unit_scale=True,
-            dynamic_ncols=True,
-            smoothing=0.3,
-            file=sys.stderr,
-            desc="chutesim mc",
-        )
+        return progress_bar(progress, n, "chutesim mc")
 
     def run(
         self,
@@ -1969,6 +2017,18 @@ def load_results(path: str | Path) -> MonteCarloResult:
     (and a directory's merged file) is checked against the checksum its manifest records,
     and its ``index`` column against its name: a damaged one raises
     :class:`~chutesim.errors.DamagedResultsError` naming it (resuming the run repairs it)."""
+    reader, manifest = load_store(path)
+    if manifest.get("kind", "monte_carlo") != "monte_carlo":
+        raise ChutesimError(
+            f"{path} holds {manifest['kind']} results, not a Monte Carlo study "
+            "(load a sweep with chutesim.load_sweep)"
+        )
+    return MonteCarloResult(reader, manifest, path=Path(path))
+
+
+def load_store(path: str | Path) -> tuple[_PartsReader, dict[str, Any]]:
+    """The verified rows (a column reader) and the manifest of a results store (as
+    :func:`load_results` reads it; for any kind of batch: Monte Carlo, sweep)."""
     p = Path(path)
     manifest: dict[str, Any] | None = None
     parts: list[_Part] = []
@@ -2022,7 +2082,7 @@ def load_results(path: str | Path) -> MonteCarloResult:
         _raise_damaged(part, problem)
         checked.append(part)
     chosen, end = _contiguous(checked)
-    return MonteCarloResult(_PartsReader(chosen, end), manifest, path=p)
+    return _PartsReader(chosen, end), manifest
 
 
 def _raise_damaged(part: _Part, problem: str | None) -> None:
