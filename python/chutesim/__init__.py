@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from ._core import __version__
 from .atmosphere import atmosphere
+from .compiled import CompiledScenario, compile
 from .errors import (
     ChutesimError,
     DispersionError,
@@ -49,6 +50,8 @@ __all__ = [
     "Action",
     "atmosphere",
     "ChutesimError",
+    "CompiledScenario",
+    "compile",
     "DispersionError",
     "End",
     "Environment",

@@ -1,18 +1,24 @@
 """Type stub of the compiled extension ``chutesim._core`` (rust/py). Checked by
 ``python -m mypy.stubtest chutesim._core``."""
 
-from typing import Any
+from typing import Any, final
+
+import numpy as np
+import numpy.typing as npt
 
 __version__: str
 MAX_OUTPUT_SAMPLES: int
 __all__ = [
+    "CompiledModel",
     "MAX_OUTPUT_SAMPLES",
     "__version__",
     "atmosphere",
     "cancel_batches",
     "channels",
     "json_schema",
+    "point_scenario",
     "run_batch",
+    "run_points",
     "sample_inputs",
     "sample_scenario",
     "simulate",
@@ -23,6 +29,7 @@ __all__ = [
     "summary_fields",
     "warning_names",
     "validate_dispersions",
+    "validate_points",
     "validate_scenario",
 ]
 
@@ -37,7 +44,29 @@ def simulate(
     h: float = 0.001,
     dt_out: float | None = None,
     record: bool = True,
+    channels: list[str] | None = None,
 ) -> dict[str, Any]: ...
+
+@final
+class CompiledModel:
+    def __new__(cls, scenario_json: str) -> CompiledModel: ...
+    @property
+    def stage_names(self) -> list[str]: ...
+    @property
+    def t_max_s(self) -> float: ...
+    def simulate(
+        self,
+        *,
+        method: str = "dopri5",
+        rtol: float = 1e-06,
+        atol: float | None = None,
+        h_max: float = 1.0,
+        h: float = 0.001,
+        dt_out: float | None = None,
+        record: bool = True,
+        channels: list[str] | None = None,
+    ) -> dict[str, Any]: ...
+
 def channels() -> list[tuple[str, str]]: ...
 def state_layout(model: str) -> list[str]: ...
 def state_scale(model: str) -> list[float]: ...
@@ -71,3 +100,18 @@ def sample_inputs(
 def validate_dispersions(
     scenario_json: str, dispersions_json: str, n: int | None = None
 ) -> tuple[list[str], list[str]]: ...
+def run_points(
+    scenario_json: str,
+    paths: list[str],
+    values: npt.NDArray[np.float64],
+    start: int,
+    *,
+    threads: int | None = None,
+    method: str = "dopri5",
+    rtol: float = 1e-06,
+    atol: float | None = None,
+    h_max: float = 1.0,
+    h: float = 0.001,
+) -> dict[str, Any]: ...
+def point_scenario(scenario_json: str, paths: list[str], values: list[float]) -> str: ...
+def validate_points(scenario_json: str, paths: list[str]) -> tuple[list[str], list[str]]: ...

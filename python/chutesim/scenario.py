@@ -626,8 +626,16 @@ class Scenario(Node):
         return self.to_dict()
 
     def to_json(self, **kwargs: Any) -> str:
-        """``json.dumps(self.to_core_dict())`` (keyword arguments go to ``json.dumps``)."""
-        return json.dumps(self.to_core_dict(), allow_nan=False, **kwargs)
+        """``json.dumps(self.to_core_dict())`` (keyword arguments go to ``json.dumps``). The
+        scenario is immutable, so the text without keyword arguments is emitted once per object
+        and cached on it (what every ``simulate`` call sends to the core)."""
+        if kwargs:
+            return json.dumps(self.to_core_dict(), allow_nan=False, **kwargs)
+        text: str | None = self.__dict__.get("_json_text")
+        if text is None:
+            text = json.dumps(self.to_core_dict(), allow_nan=False)
+            object.__setattr__(self, "_json_text", text)
+        return text
 
     @classmethod
     def from_json(cls, text: str) -> Scenario:

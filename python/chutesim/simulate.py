@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import weakref
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, Union
 
@@ -62,25 +63,120 @@ def load_scenario(scenario: ScenarioLike) -> Scenario:
     )
 
 
+# Compiled core models of the Scenario objects flown, by object: a Scenario is immutable, so its
+# model is compiled once and lives as long as the object (a weak reference drops the entry).
+_MODELS: dict[int, tuple[weakref.ref[Scenario], Any]] = {}
+
+
+def compiled_model(sc: Scenario) -> Any:
+    """The core's compiled model (``_core.CompiledModel``) of ``sc``, compiled on first use and
+    kept while ``sc`` lives (validation errors are raised here, as by ``_core.simulate``)."""
+    key = id(sc)
+    hit = _MODELS.get(key)
+    if hit is not None and hit[0]() is sc:
+        return hit[1]
+    model = _core.CompiledModel(sc.to_json())
+    _MODELS[key] = (weakref.ref(sc, lambda _ref, k=key: _MODELS.pop(k, None)), model)  # type: ignore[misc]
+    return model
+
+
+def _with_model(sc: Scenario, model: str | None) -> Scenario:
+    """``sc`` with ``model`` (``"9dof"`` / ``"12dof"``) if given."""
+    if model is None:
+        return sc
+    if model not in MODELS:
+        raise ScenarioError.invalid("model", model, f"must be one of {', '.join(MODELS)}")
+    return sc if model == sc.model else sc.with_value("model", model)
+
+
+def _channel_list(channels: Sequence[str] | str | None) -> list[str] | None:
+    """The ``channels`` option as a list of names (the core checks that they exist)."""
+    if channels is None:
+        return None
+    if isinstance(channels, str):
+        channels = [channels]
+    names = list(channels)
+    for name in names:
+        if not isinstance(name, str):
+            raise ScenarioError.invalid("channels", name, "channel names must be strings")
+    return names
+
+
+def flight_options(
+    t_max_s: float,
+    *,
+    dt_out: float | None,
+    rtol: float,
+    atol: float | None,
+    method: str,
+    h: float,
+    h_max: float,
+    channels: Sequence[str] | str | None,
+    summary_only: bool,
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Checks the flight options of :func:`simulate`; returns the core's keyword arguments
+    and the :attr:`Trajectory.options` record."""
+    if method not in METHODS:
+        raise ScenarioError.invalid("method", method, f"must be one of {', '.join(METHODS)}")
+    if dt_out is not None:
+        dt_out = _option("dt_out", dt_out, finite=True)
+    record = not summary_only
+    if record:
+        check_output_size(t_max_s, dt_out)
+    names = _channel_list(channels)
+    core: dict[str, Any] = {
+        "method": method,
+        "rtol": _option("rtol", rtol),
+        "atol": None if atol is None else _option("atol", atol),
+        "h_max": _option("h_max", h_max),
+        "h": _option("h", h),
+        "dt_out": dt_out,
+        "record": record,
+        "channels": names,
+    }
+    options: dict[str, Any] = {"method": method, "dt_out": dt_out}
+    if method == "dopri5":
+        options.update(rtol=core["rtol"], atol=core["atol"], h_max=core["h_max"])
+    else:
+        options.update(h=core["h"])
+    if summary_only:
+        options["summary_only"] = True
+    if names is not None:
+        options["channels"] = names
+    return core, options
+
+
 def simulate(
     scenario: ScenarioLike,
     *,
-    dt_out: float | None = 0.01,
+    dt_out: float | None = None,
     rtol: float = 1e-6,
     atol: float | None = None,
     method: str = "dopri5",
     h: float = 1e-3,
     h_max: float = 1.0,
     model: str | None = None,
+    channels: Sequence[str] | None = None,
+    summary_only: bool = False,
 ) -> Trajectory:
     """Flies ``scenario`` from release to its end and returns the :class:`Trajectory`.
 
     ``scenario`` is a :class:`Scenario`, a path to a scenario TOML file, or a core-schema dict.
-    ``dt_out`` is the output spacing in s (plus every event and the end point), at most
-    :data:`MAX_OUTPUT_SAMPLES` samples over ``end.t_max_s``; ``None`` records every
-    integrator step. ``method`` is ``"dopri5"`` (adaptive: ``rtol``, ``atol``,
+    ``dt_out=None`` (the default) records every accepted integrator step and every event:
+    the solution where the integrator computed it, dense where the flight changes fast (about
+    300 rows for the default scenario). A number is the spacing in s of a uniform grid (plus
+    every event and the end point; ``0.01`` is the 100 Hz grid that used to be the default), at
+    most :data:`MAX_OUTPUT_SAMPLES` samples over ``end.t_max_s``. Each recorded row costs about
+    one more evaluation of the equations of motion, so a fine grid can cost more than the
+    flight itself. ``method`` is ``"dopri5"`` (adaptive: ``rtol``, ``atol``,
     ``h_max``) or ``"rk4"`` (fixed step ``h``). ``model`` (``"9dof"`` or ``"12dof"``) overrides
     ``scenario.model``.
+
+    Output: ``channels`` (a list of channel names) records only those channels (an unknown
+    name is a :class:`~chutesim.errors.ScenarioError` naming ``channels``); with
+    ``summary_only=True`` nothing is recorded: the trajectory has its status, events and
+    summary (identical to a recorded flight's) but no time histories, as a Monte Carlo
+    sample. To fly one scenario many times, :func:`chutesim.compile` it once.
 
     Tolerances: each state component's error is held below ``atol_i + rtol * |y_i|``. With
     ``atol=None`` (the default) ``atol_i`` is ``rtol`` times that component's characteristic
@@ -94,38 +190,18 @@ def simulate(
     a flight that ends other than by impact is still returned, with ``traj.ok`` False and
     ``traj.status`` / ``traj.message`` saying how it ended.
     """
-    sc = load_scenario(scenario)
-    if model is not None:
-        if model not in MODELS:
-            raise ScenarioError.invalid("model", model, f"must be one of {', '.join(MODELS)}")
-        if model != sc.model:
-            sc = sc.with_value("model", model)
-    if method not in METHODS:
-        raise ScenarioError.invalid("method", method, f"must be one of {', '.join(METHODS)}")
-    if dt_out is not None:
-        dt_out = _option("dt_out", dt_out, finite=True)
-    check_output_size(sc.end.t_max_s, dt_out)
-    rtol = _option("rtol", rtol)
-    atol = None if atol is None else _option("atol", atol)
-    h_max = _option("h_max", h_max)
-    h = _option("h", h)
-    result = _core.simulate(
-        sc.to_json(),
-        method=method,
+    sc = _with_model(load_scenario(scenario), model)
+    core, options = flight_options(
+        sc.end.t_max_s,
+        dt_out=dt_out,
         rtol=rtol,
         atol=atol,
-        h_max=h_max,
+        method=method,
         h=h,
-        dt_out=dt_out,
-        record=True,
+        h_max=h_max,
+        channels=channels,
+        summary_only=summary_only,
     )
-    options: dict[str, Any] = {
-        "method": method,
-        "dt_out": dt_out,
-        "model": sc.model,
-    }
-    if method == "dopri5":
-        options.update(rtol=rtol, atol=atol, h_max=h_max)
-    else:
-        options.update(h=h)
+    result = compiled_model(sc).simulate(**core)
+    options["model"] = sc.model
     return Trajectory(result, sc, options=options)

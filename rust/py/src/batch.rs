@@ -1,11 +1,13 @@
-//! Monte Carlo batch bindings (registered by `register`): sampling and flight of a whole batch
-//! inside Rust on rayon threads with the GIL released; results as numpy columns.
+//! Batch bindings (registered by `register`): Monte Carlo samples and explicit design points,
+//! built and flown inside Rust on rayon threads with the GIL released; results as numpy columns.
 
 use chutesim_core::mc::batch::{
     clear_cancel, output_names, request_cancel, run_batch as core_run_batch, BatchOptions,
+    BatchResult,
 };
 use chutesim_core::mc::dispersion::Study;
-use numpy::PyArray1;
+use chutesim_core::mc::points::Points;
+use numpy::{PyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -44,6 +46,12 @@ fn run_batch<'py>(
         core_run_batch(&study, seed, start, count, &opts)
     };
     let result = run_interruptible(py, work)?;
+    batch_dict(py, result)
+}
+
+/// A batch's rows as the dict `run_batch` and `run_points` return.
+fn batch_dict(py: Python<'_>, result: BatchResult) -> PyResult<Bound<'_, PyDict>> {
+    let start = result.start;
     let d = PyDict::new(py);
     let index: Vec<i64> = (0..result.len() as u64)
         .map(|i| (start + i) as i64)
@@ -69,6 +77,87 @@ fn run_batch<'py>(
     }
     d.set_item("outputs", outputs)?;
     Ok(d)
+}
+
+/// The rows of a (count x len(paths)) values matrix, row after row.
+fn matrix(values: &PyReadonlyArray2<'_, f64>, k: usize) -> PyResult<Vec<f64>> {
+    let a = values.as_array();
+    if a.ncols() != k {
+        return Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "values must have one column per path ({k}), got {}",
+            a.ncols()
+        )));
+    }
+    Ok(a.iter().copied().collect())
+}
+
+/// Flies explicit design points `start .. start + len(values)` (a sweep's rows): row i of
+/// `values` (a 2-D float64 array, one column per path) replaces the base scenario's values at
+/// `paths` for point `start + i`. Same engine, threads, cancel and dict as `run_batch` (the
+/// inputs are the paths, holding the values flown, snapped to the core's JSON fixed points).
+/// Identical for any `threads` and any split of the rows.
+#[pyfunction]
+#[pyo3(signature = (scenario_json, paths, values, start, *, threads=None, method="dopri5", rtol=1e-6, atol=None, h_max=1.0, h=1e-3))]
+#[allow(clippy::too_many_arguments)]
+fn run_points<'py>(
+    py: Python<'py>,
+    scenario_json: &str,
+    paths: Vec<String>,
+    values: PyReadonlyArray2<'py, f64>,
+    start: u64,
+    threads: Option<usize>,
+    method: &str,
+    rtol: f64,
+    atol: Option<f64>,
+    h_max: f64,
+    h: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let values = matrix(&values, paths.len())?;
+    let work = || {
+        let points = Points::new(scenario_json, paths, values, start)?;
+        let opts = BatchOptions {
+            method: method_from(method, rtol, atol, h_max, h)?,
+            threads,
+        };
+        core_run_batch(&points, 0, start, points.len() as u64, &opts)
+    };
+    let result = run_interruptible(py, work)?;
+    batch_dict(py, result)
+}
+
+/// The scenario of one design point (`values`: one per path) as JSON text of the core schema:
+/// what its row flew (fly it for the full time history; its summary equals the row).
+#[pyfunction]
+fn point_scenario(
+    py: Python<'_>,
+    scenario_json: &str,
+    paths: Vec<String>,
+    values: Vec<f64>,
+) -> PyResult<String> {
+    errors::run_detached(py, || {
+        if values.len() != paths.len() {
+            return Err(chutesim_core::CoreError::value(
+                "values",
+                values.len(),
+                format!("must hold one value per path ({})", paths.len()),
+            ));
+        }
+        Points::new(scenario_json, paths, values, 0)?.point_json(0)
+    })
+}
+
+/// Checks design-point paths against the scenario (ScenarioError naming the path: unknown,
+/// not a number, given twice). Returns `(input_names, output_names)`.
+#[pyfunction]
+fn validate_points(
+    py: Python<'_>,
+    scenario_json: &str,
+    paths: Vec<String>,
+) -> PyResult<(Vec<String>, Vec<String>)> {
+    errors::run_detached(py, || {
+        let points = Points::new(scenario_json, paths, Vec::new(), 0)?;
+        Ok((points.input_names(), output_names(points.stage_names())))
+    })
 }
 
 /// Runs a batch on a thread of its own with the GIL released, while this (the calling) thread
@@ -168,5 +257,8 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sample_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(sample_inputs, m)?)?;
     m.add_function(wrap_pyfunction!(validate_dispersions, m)?)?;
+    m.add_function(wrap_pyfunction!(run_points, m)?)?;
+    m.add_function(wrap_pyfunction!(point_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(validate_points, m)?)?;
     Ok(())
 }

@@ -1,9 +1,10 @@
 //! Core results as Python objects: dicts of floats and numpy arrays.
 
 use chutesim_core::mission::output::{
-    channel_values, state_names, CHANNELS, STAGE_FIELDS, SUMMARY_FIELDS,
+    channel_values, state_names, Channel, CHANNELS, STAGE_FIELDS, SUMMARY_FIELDS,
 };
 use chutesim_core::mission::{FiredEvent, Recording, SimResult, StageSummary, Summary};
+use chutesim_core::CoreError;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -59,12 +60,51 @@ fn event<'py>(py: Python<'py>, e: &FiredEvent) -> PyResult<Bound<'py, PyDict>> {
     Ok(d)
 }
 
-fn recording<'py>(py: Python<'py>, rec: &Recording, out: &Bound<'py, PyDict>) -> PyResult<()> {
+/// The channels a caller asked for, as indices into `CHANNELS` (None: all, in order); an
+/// unknown name is an error naming `channels`.
+pub fn channel_selection(names: Option<&[String]>) -> Result<Option<Vec<usize>>, CoreError> {
+    let Some(names) = names else {
+        return Ok(None);
+    };
+    let mut out = Vec::with_capacity(names.len());
+    for name in names {
+        let Some(i) = CHANNELS.iter().position(|c| c.name == name) else {
+            let known: Vec<&str> = CHANNELS.iter().map(|c| c.name).collect();
+            return Err(CoreError::value(
+                "channels",
+                name,
+                format!("unknown channel; channels are {}", known.join(", ")),
+            ));
+        };
+        if !out.contains(&i) {
+            out.push(i);
+        }
+    }
+    Ok(Some(out))
+}
+
+fn recording<'py>(
+    py: Python<'py>,
+    rec: &Recording,
+    selection: Option<&[usize]>,
+    out: &Bound<'py, PyDict>,
+) -> PyResult<()> {
     let n = rec.t_s.len();
     out.set_item("t_s", PyArray1::from_slice(py, &rec.t_s))?;
+    let chosen: Vec<&Channel> = match selection {
+        None => CHANNELS.iter().collect(),
+        Some(idx) => idx.iter().map(|&i| &CHANNELS[i]).collect(),
+    };
+    // One pass over the observations (each is read once, while it is in cache).
+    // (Not `vec![Vec::with_capacity(n); k]`: its clones would not keep the capacity.)
+    let mut cols: Vec<Vec<f64>> = (0..chosen.len()).map(|_| Vec::with_capacity(n)).collect();
+    for o in &rec.obs {
+        for (col, c) in cols.iter_mut().zip(&chosen) {
+            col.push((c.get)(o));
+        }
+    }
     let channels = PyDict::new(py);
-    for c in CHANNELS {
-        let col: Vec<f64> = rec.obs.iter().map(|o| (c.get)(o)).collect();
+    for (c, col) in chosen.iter().zip(cols) {
         channels.set_item(c.name, PyArray1::from_vec(py, col))?;
     }
     out.set_item("channels", channels)?;
@@ -74,10 +114,13 @@ fn recording<'py>(py: Python<'py>, rec: &Recording, out: &Bound<'py, PyDict>) ->
     Ok(())
 }
 
+/// A flight's result dict; with `selection` (indices into `CHANNELS`) only those channels
+/// are converted.
 pub fn sim_result<'py>(
     py: Python<'py>,
     r: &SimResult,
     stage_names: &[String],
+    selection: Option<&[usize]>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("status", r.status.name())?;
@@ -90,7 +133,7 @@ pub fn sim_result<'py>(
     }
     d.set_item("events", events)?;
     if let Some(rec) = &r.recording {
-        recording(py, rec, &d)?;
+        recording(py, rec, selection, &d)?;
     }
     Ok(d)
 }

@@ -3,6 +3,7 @@
 //! long call releases the GIL and maps errors through `errors::run_detached`.
 
 mod batch;
+mod compiled;
 mod convert;
 mod errors;
 
@@ -56,13 +57,28 @@ fn validate_scenario(py: Python<'_>, scenario_json: &str) -> PyResult<()> {
     errors::run_detached(py, || compile(scenario_json).map(|_| ()))
 }
 
+/// The output mode of `record` / `dt_out` (a bad `dt_out` is an error naming it).
+pub fn output_mode(record: bool, dt_out: Option<f64>) -> Result<OutputMode, CoreError> {
+    match (record, dt_out) {
+        (false, _) => Ok(OutputMode::None),
+        (true, None) => Ok(OutputMode::Steps),
+        (true, Some(dt)) => {
+            if !(dt.is_finite() && dt > 0.0) {
+                return Err(CoreError::value("dt_out", dt, "must be finite and > 0"));
+            }
+            Ok(OutputMode::Interval(dt))
+        }
+    }
+}
+
 /// Flies one trajectory and returns a dict: status, message, summary, events, and (unless
-/// `record=False`) t_s, channels (dict of arrays), states (n x N) and state_names.
+/// `record=False`) t_s, channels (dict of arrays: every channel, or those named in
+/// `channels`), states (n x N) and state_names.
 /// `dt_out=None` records every integrator step; a number records that uniform grid, of at
 /// most `MAX_OUTPUT_SAMPLES` samples over `end.t_max_s` (a larger one is a ScenarioError
 /// naming `dt_out`, raised before anything is flown).
 #[pyfunction]
-#[pyo3(signature = (scenario_json, *, method="dopri5", rtol=1e-6, atol=None, h_max=1.0, h=1e-3, dt_out=None, record=true))]
+#[pyo3(signature = (scenario_json, *, method="dopri5", rtol=1e-6, atol=None, h_max=1.0, h=1e-3, dt_out=None, record=true, channels=None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -74,24 +90,19 @@ fn simulate<'py>(
     h: f64,
     dt_out: Option<f64>,
     record: bool,
+    channels: Option<Vec<String>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let (result, names) = errors::run_detached(py, || {
+    let (result, names, selection) = errors::run_detached(py, || {
+        let selection = convert::channel_selection(channels.as_deref())?;
         let model = compile(scenario_json)?;
-        let output = match (record, dt_out) {
-            (false, _) => OutputMode::None,
-            (true, None) => OutputMode::Steps,
-            (true, Some(dt)) => {
-                if !(dt.is_finite() && dt > 0.0) {
-                    return Err(CoreError::value("dt_out", dt, "must be finite and > 0"));
-                }
-                OutputMode::Interval(dt)
-            }
-        };
-        let opts = SimOptions::new(method_from(method, rtol, atol, h_max, h)?, output);
+        let opts = SimOptions::new(
+            method_from(method, rtol, atol, h_max, h)?,
+            output_mode(record, dt_out)?,
+        );
         let names: Vec<String> = model.stages.iter().map(|s| s.name.clone()).collect();
-        Ok((fly_model(model, &opts)?, names))
+        Ok((fly_model(model, &opts)?, names, selection))
     })?;
-    convert::sim_result(py, &result, &names)
+    convert::sim_result(py, &result, &names, selection.as_deref())
 }
 
 /// (name, unit) of every output channel, in order.
@@ -206,5 +217,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(stage_fields, m)?)?;
     m.add_function(wrap_pyfunction!(atmosphere, m)?)?;
     batch::register(m)?;
+    m.add_class::<compiled::CompiledModel>()?;
     Ok(())
 }

@@ -311,8 +311,12 @@ pub fn run_batch<S: Source + ?Sized>(
         message: Vec::with_capacity(n),
         n_steps: Vec::with_capacity(n),
         warning_flags: Vec::with_capacity(n),
-        inputs: vec![Vec::with_capacity(n); input_names.len()],
-        outputs: vec![Vec::with_capacity(n); output_names.len()],
+        inputs: (0..input_names.len())
+            .map(|_| Vec::with_capacity(n))
+            .collect(),
+        outputs: (0..output_names.len())
+            .map(|_| Vec::with_capacity(n))
+            .collect(),
         input_names,
         output_names,
     };

@@ -753,11 +753,20 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
     let y0 = dynamics.initial_state();
     let mut stepper =
         Stepper::new(opts.method, 0.0, y0)?.with_atol_scale(&dynamics.state_scale())?;
+    // Room for the rows up front (bounded: a long t_max_s may end much earlier), so that the
+    // recording does not copy itself as it grows.
+    let rows = match opts.output {
+        OutputMode::Interval(dt) => ((model.t_max_s / dt) as usize).saturating_add(64),
+        _ => 1024,
+    }
+    .min(1 << 14);
     let recording = match opts.output {
         OutputMode::None => None,
         _ => Some(Recording {
+            t_s: Vec::with_capacity(rows),
+            obs: Vec::with_capacity(rows),
+            states: Vec::with_capacity(rows * N),
             n_state: N,
-            ..Default::default()
         }),
     };
     let mut run = Runner {
