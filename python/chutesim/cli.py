@@ -7,6 +7,7 @@
     chutesim init DIR [--force]         (scenario.toml + CSV tables + dispersions.toml)
     chutesim compare SCENARIO.toml MEASURED.csv [--plots DIR] [--map MEASURED=CHANNEL ...] [--json]
     chutesim mc ...                        (Monte Carlo; see ``chutesim mc --help``)
+    chutesim sweep ...                     (parameter sweeps; see ``chutesim sweep --help``)
     chutesim schema [scenario|dispersions] (the JSON Schema of the document, from the core)
 
 Exit status: 0 success; 1 the trajectory ended other than by impact (its status is printed);
@@ -161,6 +162,9 @@ def build_parser() -> argparse.ArgumentParser:
         mc = sub.choices.get("mc")
         if mc is not None and mc.get_default("func") is None:
             mc.set_defaults(func=cli_mc.run)
+    from .design import cli_sweep
+
+    cli_sweep.add_parser(sub)
     return parser
 
 
