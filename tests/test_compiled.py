@@ -29,6 +29,23 @@ def reference():
     return chutesim.simulate(sc)
 
 
+def test_default_output_is_every_integrator_step_and_every_event(reference):
+    traj = reference
+    s = traj.summary()
+    assert traj.options["dt_out"] is None
+    # One row per accepted step (and the release point), plus the events' own rows.
+    assert s["n_steps"] < len(traj.t) <= s["n_steps"] + 1 + len(traj.events)
+    assert np.all(np.diff(traj.t) >= 0.0)
+    for e in traj.events:
+        assert np.any(traj.t == e.t_s), e.name
+    # The same flight as on a uniform grid: the grid only changes what is recorded.
+    grid = chutesim.simulate(Scenario.default(), dt_out=0.01)
+    assert _bits(grid.summary()) == _bits(s)
+    k = np.searchsorted(grid.t, traj.t[len(traj.t) // 2])
+    assert len(grid.t) > 4 * len(traj.t)
+    assert np.isclose(grid["alt_m"][k], np.interp(grid.t[k], traj.t, traj["alt_m"]), atol=0.05)
+
+
 def test_compiled_equals_simulate_bit_for_bit(reference):
     fast = chutesim.compile(Scenario.default())
     for _ in range(2):  # a compiled model flies any number of times, each from a fresh copy

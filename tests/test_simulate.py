@@ -34,7 +34,7 @@ REQUIRED_KEYS = {
 
 @pytest.fixture(scope="module")
 def traj() -> Trajectory:
-    return simulate(Scenario.default())
+    return simulate(Scenario.default(), dt_out=0.01)
 
 
 def test_default_flies_to_impact(traj: Trajectory) -> None:

@@ -631,10 +631,13 @@ class Scenario(Node):
         and cached on it (what every ``simulate`` call sends to the core)."""
         if kwargs:
             return json.dumps(self.to_core_dict(), allow_nan=False, **kwargs)
-        text: str | None = self.__dict__.get("_json_text")
+        text: str | None = getattr(self, "_json_text", None)
         if text is None:
             text = json.dumps(self.to_core_dict(), allow_nan=False)
-            object.__setattr__(self, "_json_text", text)
+            try:
+                object.__setattr__(self, "_json_text", text)
+            except AttributeError:  # pragma: no cover - a slotted class: no cache
+                pass
         return text
 
     @classmethod
