@@ -163,3 +163,32 @@ def test_failed_base_points_are_left_out_with_a_warning():
             n_resamples=50,
         )
     assert 0 < res.n_used["impact_speed_mps"] < 16
+
+
+try:
+    from hypothesis import given
+    from hypothesis import strategies as hs
+except ImportError:  # pragma: no cover - hypothesis is in the test extra
+    given = None
+
+if given is not None:
+
+    @given(
+        scale=hs.floats(0.01, 100.0) | hs.floats(-100.0, -0.01),
+        shift=hs.floats(-1e4, 1e4),
+        seed=hs.integers(0, 50),
+    )
+    def test_indices_are_invariant_under_affine_maps_of_the_output(scale, shift, seed):
+        rng = np.random.default_rng(seed)
+        f_a, f_b = rng.normal(size=64), rng.normal(size=64)
+        f_ab = rng.normal(size=(3, 64)) + 0.5 * f_a
+        ref = sobol_indices(f_a, f_b, f_ab, n_resamples=20, seed=seed)
+        out = sobol_indices(
+            scale * f_a + shift,
+            scale * f_b + shift,
+            scale * f_ab + shift,
+            n_resamples=20,
+            seed=seed,
+        )
+        for key in ("S1", "ST", "S1_ci", "ST_ci"):
+            np.testing.assert_allclose(out[key], ref[key], rtol=1e-6, atol=1e-9)

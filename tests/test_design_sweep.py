@@ -286,3 +286,32 @@ def test_sweep_object_and_top_level_names(sc):
     assert chutesim.load_sweep is load_sweep
     with pytest.raises(AttributeError):
         chutesim.no_such_name  # noqa: B018
+
+
+try:
+    from hypothesis import given
+    from hypothesis import strategies as hs
+except ImportError:  # pragma: no cover - hypothesis is in the test extra
+    given = None
+
+if given is not None:
+    _axis = hs.lists(hs.floats(-1e3, 1e3), min_size=1, max_size=4)
+
+    @given(hs.lists(_axis, min_size=1, max_size=3))
+    def test_grid_points_hold_every_combination_once(axes):
+        values = [np.array(a) for a in axes]
+        pts = dp.grid_points(values)
+        assert pts.shape == (math.prod(len(a) for a in axes), len(axes))
+        # Row r is the combination of the C-order multi-index of r.
+        for r, idx in enumerate(np.ndindex(*[len(a) for a in axes])):
+            assert pts[r].tolist() == [values[j][i] for j, i in enumerate(idx)]
+
+    @given(hs.lists(_axis, min_size=1, max_size=3), hs.data())
+    def test_oat_points_differ_from_the_nominal_only_where_varied(axes, data):
+        nominal = data.draw(hs.lists(hs.floats(-1e3, 1e3), min_size=len(axes), max_size=len(axes)))
+        pts, varied = dp.oat_points(nominal, [np.array(a) for a in axes])
+        assert len(pts) == 1 + sum(len(a) for a in axes)
+        for row, j in zip(pts, varied):
+            for k, v in enumerate(row):
+                if k != j:
+                    assert v == nominal[k]
