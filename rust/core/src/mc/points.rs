@@ -61,7 +61,7 @@ impl Points {
             ));
         }
         let k = paths.len();
-        if values.len() % k != 0 {
+        if !values.len().is_multiple_of(k) {
             return Err(CoreError::value(
                 "values",
                 values.len(),
