@@ -11,17 +11,7 @@ import numpy as np
 import pytest
 
 from chutesim import Scenario, cli, simulate
-
-SUMMARY_KEYS = {
-    "apex_alt_m",
-    "apex_time_s",
-    "impact_time_s",
-    "impact_downrange_m",
-    "impact_crossrange_m",
-    "impact_speed_mps",
-    "impact_path_angle_deg",
-    "peak_axial_g",
-}
+from chutesim.trajectory import SUMMARY_KEYS
 
 
 def _error_line(err: str) -> str:
@@ -42,7 +32,7 @@ def test_run_default_prints_events_and_summary(capsys) -> None:
     assert cli.main(["run"]) == 0
     out = capsys.readouterr().out
     assert "notional_laydown" in out and "9dof" in out
-    for piece in ("Events", "line_stretch_1", "impact", "t [s]", "alt [m]"):
+    for piece in ("Events", "stage1_line_stretch", "impact", "t [s]", "alt [m]"):
         assert piece in out
     for label in ("apex altitude [m]", "impact speed [m/s]", "peak axial deceleration [g]"):
         assert label in out
@@ -53,7 +43,7 @@ def test_run_json(capsys) -> None:
     out = capsys.readouterr().out
     assert len(out.strip().splitlines()) == 1
     doc = json.loads(out)
-    assert SUMMARY_KEYS <= set(doc)
+    assert set(SUMMARY_KEYS) <= set(doc)
     assert doc["status"] == "impact"
     assert 13.0 < doc["impact_time_s"] < 17.0
     assert [s["name"] for s in doc["stages"]] == ["lifting", "descent"]
@@ -70,7 +60,7 @@ def test_run_plots_csv_with_json(tmp_path, capsys) -> None:
     for name in names:
         assert (plots / name).stat().st_size > 1000
         assert name in captured.err
-    assert csv.read_text().startswith("t_s [s],")
+    assert csv.read_text().startswith("t_s,downrange_m,")
 
 
 def test_init_then_run(tmp_path, capsys) -> None:
@@ -226,4 +216,4 @@ def test_python_m_chutesim_subprocess(tmp_path) -> None:
     )
     assert proc.returncode == 0, proc.stderr
     doc = json.loads(proc.stdout)
-    assert SUMMARY_KEYS <= set(doc)
+    assert set(SUMMARY_KEYS) <= set(doc)

@@ -165,7 +165,7 @@ def test_default_dispersions_fly_the_scenario_as_written() -> None:
         "stages.descent.ct_scale",
         "stages.lifting.normal_force.trim_alpha_deg",
         "stages.lifting.inflation.fill_constant",
-        "events.release_1.trigger.t_s",
+        "events.stage1_cut_away.trigger.t_s",
         "environment.wind_perturbation.speed_mps",
         "environment.wind_perturbation.toward_deg",
         "environment.temperature_offset_k",
@@ -244,7 +244,7 @@ _ROLL_SETUP = Dispersions(
     events=[
         {
             "name": "roll_control_off",
-            "trigger": {"kind": "after_event", "event": "release_1", "dt_s": 0.0},
+            "trigger": {"kind": "after_event", "event": "stage1_cut_away", "dt_s": 0.0},
             "action": {"kind": "roll_control_off"},
         }
     ],
@@ -342,8 +342,16 @@ def test_unknown_path_raises_dispersion_error_naming_it() -> None:
     ],
 )
 def test_bad_parameters_raise(make) -> None:  # type: ignore[no-untyped-def]
-    with pytest.raises(DispersionError):
-        make()
+    # A value that is not of the document's types (missing, not finite) is refused at once;
+    # the rules on the parameters are the core's, checked once the distribution is declared
+    # for a path, which the error names.
+    try:
+        dist = make()
+    except DispersionError:
+        return
+    with pytest.raises(DispersionError) as info:
+        Dispersion("release.mach", dist)
+    assert info.value.field == "release.mach"
 
 
 def test_bad_parameters_in_a_file_name_the_path(tmp_path: Path) -> None:
@@ -905,7 +913,7 @@ def test_sensitivity(reference: MonteCarloResult) -> None:
     assert "impact_downrange_m" in row
     assert all(-1.0 <= v <= 1.0 for r in sens.values() for v in r.values())
     # Stage-2 line-stretch time follows the release-event time exactly.
-    assert sens["events.release_1.trigger.t_s"]["descent.line_stretch_time_s"] > 0.99
+    assert sens["events.stage1_cut_away.trigger.t_s"]["descent.line_stretch_time_s"] > 0.99
 
 
 def test_run_until_converged(mc: MonteCarlo) -> None:

@@ -114,18 +114,24 @@ def test_channel_access(traj: Trajectory) -> None:
 
 def test_events(traj: Trajectory) -> None:
     names = [e.name for e in traj.events]
-    assert names == ["release", "line_stretch_1", "release_1", "line_stretch_2", "impact"]
+    assert names == [
+        "release",
+        "stage1_line_stretch",
+        "stage1_cut_away",
+        "stage2_line_stretch",
+        "impact",
+    ]
     assert all(isinstance(e, FiredEvent) for e in traj.events)
-    ls2 = traj.event("line_stretch_2")
+    ls2 = traj.event("stage2_line_stretch")
     assert ls2.kind == "line_stretch:descent"
     assert ls2.t_s == pytest.approx(5.1)
     assert ls2["speed_mps"] == pytest.approx(traj.summary()["stages"][1]["line_stretch_speed_mps"])
     assert ls2.state.shape == (19,)
-    assert traj.event("release:lifting").name == "release_1"  # by kind
+    assert traj.event("release:lifting").name == "stage1_cut_away"  # by kind
     imp = traj.event("impact")
     assert imp.t_s == pytest.approx(traj.summary()["impact_time_s"])
     assert imp.values["alt_m"] == pytest.approx(0.0, abs=1e-6)
-    with pytest.raises(KeyError, match="events are: release, line_stretch_1"):
+    with pytest.raises(KeyError, match="events are: release, stage1_line_stretch"):
         traj.event("deploy")
     with pytest.raises(KeyError, match="channels are"):
         ls2["nope"]
@@ -202,7 +208,14 @@ def test_non_impact_status_returns() -> None:
 def test_text_output(traj: Trajectory, capsys) -> None:
     traj.all_info()
     out = capsys.readouterr().out
-    for piece in ("Events", "line_stretch_2", "t [s]", "apex altitude [m]", "peak axial", "Stages"):
+    for piece in (
+        "Events",
+        "stage2_line_stretch",
+        "t [s]",
+        "apex altitude [m]",
+        "peak axial",
+        "Stages",
+    ):
         assert piece in out
     assert "-0.0 " not in out
     traj.info()
@@ -212,12 +225,19 @@ def test_text_output(traj: Trajectory, capsys) -> None:
 def test_to_csv(tmp_path, traj: Trajectory) -> None:
     path = traj.to_csv(tmp_path / "run.csv")
     header = path.read_text().splitlines()[0].split(",")
-    assert header[0] == "t_s [s]" and "alt_m [m]" in header and "q_pa [Pa]" in header
+    # The names carry their units: no "t_s [s]" repeating them.
+    assert header == ["t_s", *traj.channels]
     data = np.loadtxt(path, delimiter=",", skiprows=1)
     assert data.shape == (len(traj.t), 1 + len(traj.channels))
-    np.testing.assert_allclose(data[:, header.index("alt_m [m]")], traj["alt_m"], rtol=1e-10)
+    np.testing.assert_allclose(data[:, header.index("alt_m")], traj["alt_m"], rtol=1e-10)
     sub = traj.to_csv(tmp_path / "sub.csv", channels=["alt_m", "speed_mps"])
-    assert sub.read_text().splitlines()[0] == "t_s [s],alt_m [m],speed_mps [m/s]"
+    assert sub.read_text().splitlines()[0] == "t_s,alt_m,speed_mps"
+    # Read back as measured data, every channel matches itself, in its unit.
+    from chutesim.compare import load_measured
+
+    m = load_measured(path)
+    assert m.mapping == {c: c for c in traj.channels}
+    np.testing.assert_allclose(m.as_channels()["riser_force_n"], traj["riser_force_n"])
     with pytest.raises(KeyError):
         traj.to_csv(tmp_path / "bad.csv", channels=["nope"])
 
@@ -243,7 +263,7 @@ def test_to_dict(traj: Trajectory) -> None:
     d["channels"]["alt_m"][0] = -1.0  # a copy
     assert traj["alt_m"][0] == pytest.approx(60.0)
     text = json.dumps(traj.to_dict(lists=True), allow_nan=False)
-    assert '"line_stretch_2"' in text
+    assert '"stage2_line_stretch"' in text
 
 
 def test_release_from_a_full_body_state_matches_the_derived_release() -> None:

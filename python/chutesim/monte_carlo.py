@@ -91,6 +91,7 @@ from .errors import (
     DispersionError,
     OutputInUseError,
 )
+from .labels import output_display
 from .scenario import Scenario
 
 __all__ = [
@@ -679,8 +680,8 @@ class _DiskSink:
             if resume:
                 raise ChutesimError(
                     f"{out} holds results of a different study (scenario, dispersions, seed, "
-                    "integrator settings or chutesim version differ): use resume=False to "
-                    "overwrite them, or another output"
+                    "integrator settings or chutesim version differ): run with --no-resume "
+                    "(resume=False) to overwrite them, or give another output"
                 )
             self._clear()
         elif not resume:
@@ -988,15 +989,19 @@ def execute_chunks(
     max_pending: int | None = None,
     bar: Any = None,
     on_chunk: Callable[[int, int], Any] | None = None,
+    on_start: Callable[[int, int], Any] | None = None,
 ) -> int:
     """Runs the chunks of rows [0, n) that ``sink`` lacks (``job(start, count)`` names each
-    chunk's call) and adds them to it in order; returns how many rows it ran. Locally one
-    chunk flies ahead on a helper thread while the finished one is written; on an
-    ``executor`` at most ``max_pending`` (default 16) are in flight. An interrupt cancels
-    the chunk in flight inside the core."""
+    chunk's call) and adds them to it in order; returns how many rows it ran.
+    ``on_start(done, n)`` is called before the first (with the rows already there),
+    ``on_chunk(done, n)`` after each. Locally one chunk flies ahead on a helper thread while
+    the finished one is written; on an ``executor`` at most ``max_pending`` (default 16) are
+    in flight. An interrupt cancels the chunk in flight inside the core."""
     todo = _chunk_ranges(_gaps(sink.covered(), n), chunk_size)
     done = n - sum(c for _, c in todo)
     ran = 0
+    if on_start is not None:
+        on_start(done, n)
     if bar is not None:
         bar.reset(total=n)
         bar.update(done)
@@ -1087,8 +1092,9 @@ def progress_bar(progress: bool, n: int, desc: str) -> Any:
 
     return tqdm(
         total=n,
-        unit="samples",
-        unit_scale=True,
+        # " samples", unscaled: "1450.31 samples/s", never "1.45ksamples/s".
+        unit=" samples",
+        unit_scale=False,
         dynamic_ncols=True,
         smoothing=0.3,
         file=sys.stderr,
@@ -1369,6 +1375,7 @@ class MonteCarlo:
         max_pending: int | None,
         bar: Any,
         on_chunk: Callable[[int, int], Any] | None,
+        on_start: Callable[[int, int], Any] | None = None,
     ) -> int:
         """Runs the chunks [0, n) lacks; returns how many samples it ran."""
         args = (self.scenario_json, self.dispersions_json, self.seed)
@@ -1385,6 +1392,7 @@ class MonteCarlo:
             max_pending=max_pending,
             bar=bar,
             on_chunk=on_chunk,
+            on_start=on_start,
         )
 
     def _verify_before_merge(self, sink: _MemorySink | _DiskSink, fill: Callable[[], int]) -> int:
@@ -1406,6 +1414,7 @@ class MonteCarlo:
         fmt: str | None = None,
         on_chunk: Callable[[int, int], Any] | None = None,
         max_pending: int | None = None,
+        on_start: Callable[[int, int], Any] | None = None,
     ) -> MonteCarloResult:
         """Runs samples ``0..n-1``.
 
@@ -1416,7 +1425,8 @@ class MonteCarlo:
         file to stream results to (None: in memory); ``fmt``: ``"parquet"``, ``"npz"`` or
         None (Parquet if pyarrow is installed). ``resume``: continue a stopped run in ``out``
         (False: overwrite it). ``progress``: a tqdm bar on stderr. ``on_chunk(done, n)`` is
-        called after each chunk (raising from it stops the run; the chunks written stay).
+        called after each chunk (raising from it stops the run; the chunks written stay);
+        ``on_start(done, n)`` before the first, with the samples a resume found already done.
         """
         n = _check_int("n", n, 1)
         chunk_size = _check_int("chunk_size", chunk_size, 1)
@@ -1440,6 +1450,7 @@ class MonteCarlo:
                     max_pending=max_pending,
                     bar=bar,
                     on_chunk=on_chunk,
+                    on_start=on_start,
                 )
 
             try:
@@ -1668,6 +1679,22 @@ class MonteCarloResult:
 
     def __repr__(self) -> str:
         return f"MonteCarloResult(n={self.n}, n_failed={self.n_failed}, seed={self.seed})"
+
+    def _repr_html_(self) -> str:
+        """Compact HTML for notebooks (:func:`chutesim.report.result_html`)."""
+        from .report import result_html
+
+        return result_html(self)
+
+    def write_report(
+        self, path: str | Path, *, tornado: str | Sequence[str] = "impact_downrange_m"
+    ) -> Path:
+        """Writes the self-contained HTML report of the study (statistics with confidence
+        intervals, footprint, sensitivities of ``tornado``, histograms, dispersions, inputs;
+        :func:`chutesim.report.write_study_report`)."""
+        from .report import write_study_report
+
+        return write_study_report(self, path, tornado=tornado)
 
     # -- columns ----------------------------------------------------------------------------
 
@@ -1915,19 +1942,36 @@ class MonteCarloResult:
         )
         data = {name: self._ok_values(name) for name in names}
         data = {k: v for k, v in data.items() if v.size} if outputs is None else data
+        kwargs.setdefault("labels", {name: output_display(name) for name in data})
         return plot_histograms(data, **kwargs)
 
-    def plot_tornado(self, output: str = "impact_downrange_m", *, top: int = 15) -> Any:
-        """Tornado chart of the rank correlation of every input with ``output``."""
+    def plot_tornado(
+        self, output: str | Sequence[str] = "impact_downrange_m", *, top: int = 15
+    ) -> Any:
+        """Tornado chart of the rank correlation of every input with ``output`` (or, for a
+        sequence of outputs, one chart per output)."""
         from .mc_plots import plot_tornado
 
-        return plot_tornado(self.sensitivity(outputs=[output]), output, top=top)
+        outs = [output] if isinstance(output, str) else list(output)
+        unknown = [o for o in outs if o not in self.output_names]
+        if unknown:
+            raise ValueError(
+                f"tornado output {unknown[0]!r} is not an output of this study; outputs are: "
+                f"{', '.join(self.output_names)}"
+            )
+        labels = {o: output_display(o) for o in outs}
+        return plot_tornado(self.sensitivity(outputs=outs), outs, top=top, labels=labels)
 
     def save_plots(
-        self, directory: str | Path, *, tornado_output: str = "impact_downrange_m", dpi: int = 120
+        self,
+        directory: str | Path,
+        *,
+        tornado_output: str | Sequence[str] = "impact_downrange_m",
+        dpi: int = 120,
     ) -> dict[str, Path]:
-        """Writes ``footprint.png``, ``histograms.png`` and ``tornado.png`` into ``directory``;
-        returns their paths."""
+        """Writes ``footprint.png``, ``histograms.png`` and ``tornado.png`` (the sensitivities
+        of ``tornado_output``, one output or several) into ``directory``; returns their
+        paths."""
         d = Path(directory)
         d.mkdir(parents=True, exist_ok=True)
         paths = {}
@@ -1945,7 +1989,13 @@ class MonteCarloResult:
 
     def to_pandas(self) -> Any:
         """A pandas DataFrame of every column (plus ``status_name``, categorical)."""
-        import pandas as pd  # type: ignore[import-untyped,unused-ignore]
+        try:
+            import pandas as pd  # type: ignore[import-untyped,unused-ignore]
+        except ImportError as exc:
+            raise ImportError(
+                "MonteCarloResult.to_pandas() needs pandas, which is not installed: "
+                "pip install pandas"
+            ) from exc
 
         df = pd.DataFrame(self.table)
         df["message"] = df["message"].astype(str)
@@ -1990,15 +2040,19 @@ class MonteCarloResult:
         )
         width = max(len(n) for n in names) if names else 10
         lines.append("")
-        lines.append(f"{'output':<{width}}  {'mean':>12} {'std':>12} {'p1':>12} {'p99':>12}")
+        lines.append(
+            f"{'output':<{width}}  {'unit':<5} {'mean':>12} {'std':>12} {'p1':>12} {'p99':>12}"
+        )
         for name in names:
             d = s[name]
+            shown = output_display(name)  # forces in kN, as the trajectory summary gives them
             if not d.get("n"):
-                lines.append(f"{name:<{width}}  {'(no data)':>12}")
+                lines.append(f"{name:<{width}}  {shown.unit:<5} {'(no data)':>12}")
                 continue
+            v = {k: shown.value(d[k]) for k in ("mean", "std", "p1", "p99")}
             lines.append(
-                f"{name:<{width}}  {d['mean']:>12.4g} {d['std']:>12.4g} "
-                f"{d['p1']:>12.4g} {d['p99']:>12.4g}"
+                f"{name:<{width}}  {shown.unit:<5} {v['mean']:>12.5g} {v['std']:>12.5g} "
+                f"{v['p1']:>12.5g} {v['p99']:>12.5g}"
             )
         return "\n".join(lines)
 

@@ -14,8 +14,8 @@
 //!
 //! - `path`: a dotted path into the scenario document, the same syntax as the Python
 //!   `Scenario.get`: `release.mach`, `stages[0].mass_kg`, `stages.descent.ct_scale` (a list item
-//!   by its `name`), `events.release_1.trigger.t_s`, `forebody.aero.ca[3][2]`. `paths` applies
-//!   one draw to several values (e.g. both transverse inertias). A path may end on a number, on a
+//!   by its `name`), `events.stage1_cut_away.trigger.t_s`, `forebody.aero.ca[3][2]`. `paths`
+//!   applies one draw to several values (e.g. both transverse inertias). A path may end on a number, on a
 //!   (nested) array of numbers (a table, a wind profile: delta and scale act elementwise) or, for
 //!   `absolute` only, on an unset option (`null`).
 //! - `apply`: `delta` (nominal + draw), `scale` (nominal * draw), `absolute` (draw).
@@ -51,7 +51,7 @@ use schemars::JsonSchema;
 use serde::Deserialize;
 use serde_json::{Number, Value};
 
-use crate::config::{json_path, parse_json, ScenarioConfig};
+use crate::config::{json_path, parse_json, plain_reason, ScenarioConfig};
 use crate::error::{CoreError, CoreResult};
 
 // ---------------------------------------------------------------------------------------------
@@ -858,6 +858,37 @@ pub(crate) fn canonical_base(base_json: &str) -> CoreResult<(Value, Vec<String>)
     Ok((base, stage_names))
 }
 
+/// Checks one dispersion declaration on its own (its apply mode and its distribution's
+/// parameters, not its path, which needs a scenario): the Python layer's check of a
+/// `Dispersion` when it is built, so that both layers apply the core's one rule set. Errors
+/// are `InvalidDispersion` naming the (first) path.
+pub fn check_dispersion_entry(entry_json: &str) -> CoreResult<()> {
+    let field_of = |text: &str| -> String {
+        serde_json::from_str::<Value>(text)
+            .ok()
+            .and_then(|v| {
+                v.get("path")
+                    .and_then(Value::as_str)
+                    .or_else(|| v.pointer("/paths/0").and_then(Value::as_str))
+                    .map(str::to_string)
+            })
+            .unwrap_or_else(|| "dispersion".to_string())
+    };
+    let doc: DispersionDoc = parse_json(entry_json).map_err(|(path, e)| {
+        let at = path.map(|p| format!(" at `{p}`")).unwrap_or_default();
+        dispersion_error(
+            &field_of(entry_json),
+            format!("not a valid dispersion{at}: {e}"),
+        )
+    })?;
+    let field = doc
+        .path
+        .clone()
+        .or_else(|| doc.paths.as_ref().and_then(|p| p.first().cloned()))
+        .unwrap_or_else(|| "dispersion".to_string());
+    check_dist(&field, doc.dist).map(|_| ())
+}
+
 /// A base scenario with its validated dispersions: draws and builds each sample's scenario.
 #[derive(Clone, Debug)]
 pub struct Study {
@@ -1267,10 +1298,11 @@ impl Study {
 pub(crate) fn dispersed_parse_error(doc: &Value) -> CoreError {
     match serde_path_to_error::deserialize::<_, ScenarioConfig>(doc) {
         Ok(_) => CoreError::parse(None, "dispersed scenario: does not parse"),
-        Err(e) => CoreError::parse(
-            json_path(e.path()),
-            format!("dispersed scenario: {}", e.into_inner()),
-        ),
+        Err(e) => {
+            let path = json_path(e.path());
+            let reason = plain_reason(&e.into_inner().to_string(), path.as_deref());
+            CoreError::parse(path, format!("dispersed scenario: {reason}"))
+        }
     }
 }
 
@@ -1460,7 +1492,7 @@ mod tests {
             "release.mac",
             "stages.nope.ct_scale",
             "stages[5].mass_kg",
-            "events.release_1.trigger.dt_s",
+            "events.stage1_cut_away.trigger.dt_s",
             "environment.wind.speed_scale",
             "release.mach.x",
             "release..mach",
@@ -1559,7 +1591,7 @@ mod tests {
          "apply": "scale", "dist": {"kind":"normal","mean":1,"std":0.02}},
         {"path": "stages.descent.ct_scale", "apply": "scale",
          "dist": {"kind":"truncated_normal","mean":1,"std":0.05,"low":0.9}},
-        {"path": "events.release_1.trigger.t_s", "dist": {"kind":"uniform","low":-0.02,"high":0.02}},
+        {"path": "events.stage1_cut_away.trigger.t_s", "dist": {"kind":"uniform","low":-0.02,"high":0.02}},
         {"path": "stages.lifting.inflation.fill_constant", "apply": "scale",
          "dist": {"kind":"log_normal","mu":0,"sigma":0.1}},
         {"path": "forebody.aero.ca", "apply": "scale",
