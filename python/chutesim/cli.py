@@ -7,6 +7,7 @@
     chutesim init DIR [--force]         (scenario.toml + CSV tables + dispersions.toml)
     chutesim compare SCENARIO.toml MEASURED.csv [--plots DIR] [--map MEASURED=CHANNEL ...] [--json]
     chutesim mc ...                        (Monte Carlo; see ``chutesim mc --help``)
+    chutesim sweep ...                     (parameter sweeps; see ``chutesim sweep --help``)
     chutesim schema [scenario|dispersions] (the JSON Schema of the document, from the core)
     chutesim explore [SCENARIO.toml] [--port P] [--no-browser]  (live explorer on 127.0.0.1)
     chutesim optimize SPEC.toml / chutesim fit SCENARIO MEASURED.csv --param PATH ...
@@ -190,6 +191,10 @@ def build_parser() -> argparse.ArgumentParser:
     from . import cli_optimize
 
     cli_optimize.add_parsers(sub)
+
+    from .design import cli_sweep
+
+    cli_sweep.add_parser(sub)
     return parser
 
 

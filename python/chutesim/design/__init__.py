@@ -1,3 +1,35 @@
-"""Design studies on chutesim: optimisation to requirements (:mod:`.optimize`) and calibration
-to a measured flight (:mod:`.fit`). The public functions are exported as ``chutesim.optimize``
-and ``chutesim.fit``."""
+"""Design studies: what does a parameter do, how much of the variance is it, which design meets
+the requirements, and what explains a measured flight?
+
+- :func:`sweep` (:mod:`.sweep`): flights over parameter points (``grid``, ``oat``, ``lhs``,
+  ``sobol``, ``points``) on the Monte Carlo batch engine; a :class:`SweepResult` of columns,
+  resumable on disk (:func:`load_sweep`);
+- :func:`sobol` (:mod:`.sobol`): variance-based sensitivity indices, first and total order,
+  with bootstrap intervals, from a Saltelli design flown as one sweep
+  (:func:`sobol_function` for a Python function);
+- :mod:`.points`: the design matrices; :mod:`.plots`: line, contour and Sobol' plots;
+  :mod:`.cli_sweep`: ``chutesim sweep``.
+
+- :func:`optimize` (:mod:`.optimize`): optimisation to requirements, also on a Monte Carlo
+  statistic; :func:`fit` (:mod:`.fit`): calibration to a measured flight.
+
+``chutesim.sweep``, ``chutesim.sobol``, ``chutesim.load_sweep``, ``chutesim.optimize`` and
+``chutesim.fit`` are these.
+"""
+
+from __future__ import annotations
+
+from .sobol import SobolResult, sobol, sobol_function, sobol_indices
+from .sweep import MODES, Sweep, SweepResult, load_sweep, sweep
+
+__all__ = [
+    "MODES",
+    "SobolResult",
+    "Sweep",
+    "SweepResult",
+    "load_sweep",
+    "sobol",
+    "sobol_function",
+    "sobol_indices",
+    "sweep",
+]

@@ -385,7 +385,7 @@ impl Dist {
 // Paths
 
 #[derive(Clone, Debug, PartialEq)]
-enum PathStep {
+pub(crate) enum PathStep {
     Key(String),
     Index(usize),
 }
@@ -429,7 +429,7 @@ fn parse_path(path: &str) -> Result<Vec<PathStep>, String> {
     Ok(toks)
 }
 
-fn describe(v: &Value) -> &'static str {
+pub(crate) fn describe(v: &Value) -> &'static str {
     match v {
         Value::Null => "null",
         Value::Bool(_) => "bool",
@@ -453,7 +453,7 @@ fn escape_pointer(key: &str) -> String {
 }
 
 /// The value at resolved steps (faster than `Value::pointer_mut`, which re-parses the pointer).
-fn slot_mut<'a>(root: &'a mut Value, steps: &[PathStep]) -> Option<&'a mut Value> {
+pub(crate) fn slot_mut<'a>(root: &'a mut Value, steps: &[PathStep]) -> Option<&'a mut Value> {
     let mut cur = root;
     for step in steps {
         cur = match (cur, step) {
@@ -467,7 +467,10 @@ fn slot_mut<'a>(root: &'a mut Value, steps: &[PathStep]) -> Option<&'a mut Value
 
 /// Resolves a dotted path in the canonical document: its JSON pointer, its steps (list items
 /// named by `name` resolved to indices) and the value there.
-fn resolve<'a>(root: &'a Value, path: &str) -> Result<(String, Vec<PathStep>, &'a Value), String> {
+pub(crate) fn resolve<'a>(
+    root: &'a Value,
+    path: &str,
+) -> Result<(String, Vec<PathStep>, &'a Value), String> {
     let toks = parse_path(path)?;
     let mut cur = root;
     let mut steps = Vec::with_capacity(toks.len());
@@ -603,7 +606,7 @@ pub fn json_fixed_point(x: f64) -> f64 {
     x
 }
 
-fn number(x: f64) -> Option<Value> {
+pub(crate) fn number(x: f64) -> Option<Value> {
     Number::from_f64(x).map(Value::Number)
 }
 
@@ -1128,6 +1131,18 @@ fn check_dist(field: &str, doc: DistDoc) -> CoreResult<Dist> {
     })
 }
 
+/// The canonical document of a base scenario (every field present with its default, unset
+/// options null, every number snapped by [`json_fixed_point`]) and its stage names: what a
+/// batch modifies in place per sample.
+pub(crate) fn canonical_base(base_json: &str) -> CoreResult<(Value, Vec<String>)> {
+    let cfg = ScenarioConfig::from_json(base_json)?;
+    let stage_names = cfg.stages.iter().map(|s| s.name.clone()).collect();
+    let mut base =
+        serde_json::to_value(&cfg).map_err(|e| CoreError::parse(None, format!("base: {e}")))?;
+    snap_all(&mut base);
+    Ok((base, stage_names))
+}
+
 /// Checks one dispersion declaration on its own (its apply mode and its distribution's
 /// parameters, not its path, which needs a scenario): the Python layer's check of a
 /// `Dispersion` when it is built, so that both layers apply the core's one rule set. Errors
@@ -1188,12 +1203,7 @@ impl Study {
     /// every path and parameter. The base must parse; it is not compiled here (a study over an
     /// invalid base reports `invalid_input` per sample).
     pub fn new(base_json: &str, dispersions_json: &str) -> CoreResult<Study> {
-        let cfg = ScenarioConfig::from_json(base_json)?;
-        let stage_names = cfg.stages.iter().map(|s| s.name.clone()).collect();
-        // Canonical document: every field present (defaults filled), unset options null.
-        let mut base =
-            serde_json::to_value(&cfg).map_err(|e| CoreError::parse(None, format!("base: {e}")))?;
-        snap_all(&mut base);
+        let (base, stage_names) = canonical_base(base_json)?;
 
         let doc: DispersionSetDoc = parse_json(dispersions_json).map_err(|(path, e)| {
             dispersion_error(
@@ -1658,7 +1668,7 @@ impl Study {
 
 /// The parse error of a dispersed scenario document that failed to deserialise, with its path
 /// (found by deserialising once more with path tracking: the cost is paid only on failure).
-fn dispersed_parse_error(doc: &Value) -> CoreError {
+pub(crate) fn dispersed_parse_error(doc: &Value) -> CoreError {
     match serde_path_to_error::deserialize::<_, ScenarioConfig>(doc) {
         Ok(_) => CoreError::parse(None, "dispersed scenario: does not parse"),
         Err(e) => {
