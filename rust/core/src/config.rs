@@ -52,7 +52,8 @@ pub struct EnvironmentConfig {
     /// Added to the US76 temperature at every altitude (pressure stays the standard day's).
     #[serde(default)]
     pub temperature_offset_k: f64,
-    /// Height of the (flat) ground above mean sea level; altitudes above ground are outputs.
+    /// Height of the ground above mean sea level (with a round Earth: of the terrain above the
+    /// ellipsoid); altitudes above ground are outputs.
     #[serde(default)]
     pub ground_alt_msl_m: f64,
     #[serde(default)]
@@ -65,6 +66,10 @@ pub struct EnvironmentConfig {
     /// default, which leaves the scenario's wind exactly as it is.
     #[serde(default)]
     pub wind_perturbation: WindPerturbationConfig,
+    /// The Earth: flat and still (the default), or a rotating WGS-84 ellipsoid (or sphere),
+    /// with its own gravity (then `gravity` must stay at its default).
+    #[serde(default)]
+    pub earth: EarthConfig,
 }
 
 impl Default for EnvironmentConfig {
@@ -75,8 +80,41 @@ impl Default for EnvironmentConfig {
             gravity: GravityConfig::default(),
             wind: None,
             wind_perturbation: WindPerturbationConfig::default(),
+            earth: EarthConfig::default(),
         }
     }
+}
+
+/// The Earth model (docs/environment.md). (The field-less kinds are empty structs so that
+/// `deny_unknown_fields` refuses a stray field, which a unit variant would ignore.)
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum EarthConfig {
+    /// Flat, non-rotating ground: positions in the release point's tangent plane, gravity from
+    /// `environment.gravity`; latitude and longitude mapped from the plane (first order).
+    Flat {},
+    /// Rotating WGS-84 ellipsoid with point-mass + J2 gravity (the NESC check cases'):
+    /// Coriolis and centrifugal effects, altitudes above the ellipsoid.
+    Wgs84 {},
+    /// A rotating sphere with point-mass gravity (`rotation_rps` 0: a round, still Earth).
+    Spherical {
+        #[serde(default = "default_earth_radius")]
+        radius_m: f64,
+        #[serde(default = "default_mu")]
+        mu_m3_s2: f64,
+        #[serde(default = "default_earth_rotation")]
+        rotation_rps: f64,
+    },
+}
+
+impl Default for EarthConfig {
+    fn default() -> Self {
+        EarthConfig::Flat {}
+    }
+}
+
+fn default_earth_rotation() -> f64 {
+    7.292_115e-5
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
@@ -341,7 +379,8 @@ fn default_max_moment() -> f64 {
 #[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ReleaseConfig {
-    /// Altitude of the forebody CM above ground.
+    /// Altitude of the forebody CM above ground (above the terrain at
+    /// `environment.ground_alt_msl_m` over the ellipsoid, with a round Earth).
     pub alt_m: f64,
     /// Exactly one of `mach` and `speed_mps` (air-relative speed).
     #[serde(default)]
@@ -367,13 +406,22 @@ pub struct ReleaseConfig {
     pub q_dps: f64,
     #[serde(default)]
     pub r_dps: f64,
+    /// The release point's coordinates in its local tangent plane (north, east), m: where
+    /// `downrange_m`/`crossrange_m` start.
     #[serde(default)]
     pub downrange_m: f64,
     #[serde(default)]
     pub crossrange_m: f64,
-    /// A full forebody state instead of the velocity and attitude fields: inertial velocity
-    /// in body axes (u, v, w) m/s, attitude quaternion q_IF (w, x, y, z), body rates (p, q, r)
-    /// rad/s — the layout of `state::fb` after the position, which stays `downrange_m`,
+    /// Geodetic (WGS-84) latitude of the release point, deg, in [-90, 90].
+    #[serde(default)]
+    pub lat_deg: f64,
+    /// Geodetic longitude of the release point, deg (east positive).
+    #[serde(default)]
+    pub lon_deg: f64,
+    /// A full forebody state instead of the velocity and attitude fields: velocity in body
+    /// axes (u, v, w) m/s, attitude quaternion q_IF (w, x, y, z), body rates (p, q, r) rad/s,
+    /// all relative to the local NED axes at release (on a rotating Earth the core adds the
+    /// Earth's rotation) — the layout of `state::fb` after the position, which stays `downrange_m`,
     /// `crossrange_m`, `alt_m`. Excludes `mach`/`speed_mps`.
     #[serde(default)]
     pub body_state: Option<Vec<f64>>,

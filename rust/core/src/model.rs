@@ -7,15 +7,28 @@
 use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::config::{
-    ActionConfig, CanopyNormalForceConfig, EnvironmentConfig, GravityConfig, ImpactPoint,
-    InflationConfig, ModelKind, ReleaseConfig, ScenarioConfig, StageConfig, TriggerConfig,
+    ActionConfig, CanopyNormalForceConfig, EarthConfig, EnvironmentConfig, GravityConfig,
+    ImpactPoint, InflationConfig, ModelKind, ReleaseConfig, ScenarioConfig, StageConfig,
+    TriggerConfig,
 };
 use crate::error::{finite, non_negative, positive, CoreError, CoreResult};
 use crate::physics::atmosphere::{Atmosphere, AtmosphereSample, Gravity};
+use crate::physics::earth::{Earth, RotatingEarth, Site};
 use crate::physics::frames::release_attitude;
 use crate::physics::tables::{Table1, Table2, WindProfile};
 
-/// Air, wind and gravity, as the dynamics see them.
+/// The Earth the equations of motion fly over.
+#[derive(Clone, Debug, PartialEq)]
+pub enum EarthModel {
+    /// Flat and still: the inertial frame is the ground's, altitude above ground = -z,
+    /// gravity `Environment::gravity` along z.
+    Flat,
+    /// Rotating and round (WGS-84 or a sphere), integrated in the launch-centred inertial
+    /// frame (`physics::earth::RotatingEarth`), with its own gravity.
+    Rotating(RotatingEarth),
+}
+
+/// Air, wind, gravity and the Earth, as the dynamics see them.
 #[derive(Clone, Debug)]
 pub struct Environment {
     pub atmosphere: Atmosphere,
@@ -23,9 +36,77 @@ pub struct Environment {
     /// None is calm air (skips the lookup on the hot path).
     pub wind: Option<WindProfile>,
     pub ground_msl_m: f64,
+    pub earth: EarthModel,
+    /// The release point on the (WGS-84) Earth: latitude and longitude outputs.
+    pub site: Site,
 }
 
 impl Environment {
+    /// The rotating Earth, if the Earth is not flat.
+    #[inline]
+    pub fn rotating(&self) -> Option<&RotatingEarth> {
+        match &self.earth {
+            EarthModel::Flat => None,
+            EarthModel::Rotating(e) => Some(e),
+        }
+    }
+    /// Altitude above ground of the inertial position `r`.
+    #[inline]
+    pub fn alt_agl_m(&self, r: &Vector3<f64>) -> f64 {
+        match &self.earth {
+            EarthModel::Flat => -r.z,
+            EarthModel::Rotating(e) => e.height_m(r) - self.ground_msl_m,
+        }
+    }
+    /// Whether the air moves in the inertial frame (a wind, or a rotating Earth).
+    #[inline]
+    pub fn moving_air(&self) -> bool {
+        self.wind.is_some() || matches!(self.earth, EarthModel::Rotating(_))
+    }
+    /// Velocity of the air at inertial position `r` (altitude `alt_agl_m` above ground),
+    /// inertial axes: the wind, and on a rotating Earth the Earth's own motion there.
+    #[inline]
+    pub fn air_velocity(&self, r: &Vector3<f64>, alt_agl_m: f64) -> Vector3<f64> {
+        match &self.earth {
+            EarthModel::Flat => self.wind_ned(alt_agl_m),
+            EarthModel::Rotating(e) => {
+                let v = e.frame_velocity(r);
+                if self.wind.is_some() {
+                    v + e.local(r).c_in * self.wind_ned(alt_agl_m)
+                } else {
+                    v
+                }
+            }
+        }
+    }
+    /// Wind relative to the Earth at `r`, inertial axes (on a rotating Earth, turned from the
+    /// local NED axes there).
+    #[inline]
+    pub fn wind_inertial(&self, r: &Vector3<f64>, alt_agl_m: f64) -> Vector3<f64> {
+        match (&self.earth, &self.wind) {
+            (_, None) => Vector3::zeros(),
+            (EarthModel::Flat, Some(_)) => self.wind_ned(alt_agl_m),
+            (EarthModel::Rotating(e), Some(_)) => e.local(r).c_in * self.wind_ned(alt_agl_m),
+        }
+    }
+    /// Gravity acceleration at inertial position `r` (altitude `alt_agl_m`), inertial axes.
+    #[inline]
+    pub fn gravity_vector(&self, r: &Vector3<f64>, alt_agl_m: f64) -> Vector3<f64> {
+        match &self.earth {
+            EarthModel::Flat => Vector3::new(0.0, 0.0, self.gravity_mps2(alt_agl_m)),
+            EarthModel::Rotating(e) => e.gravitation(r),
+        }
+    }
+    /// Potential energy per kg at `r` relative to the ground below the release point: on a
+    /// rotating Earth the effective potential of gravity and the centrifugal force (the
+    /// energy audit works in the Earth-fixed frame), J/kg.
+    #[inline]
+    pub fn potential_at(&self, r: &Vector3<f64>, alt_agl_m: f64) -> f64 {
+        match &self.earth {
+            EarthModel::Flat => self.potential_j_per_kg(alt_agl_m),
+            EarthModel::Rotating(e) => e.effective_potential_j_per_kg(r),
+        }
+    }
     /// Air at an altitude above ground.
     #[inline]
     pub fn air(&self, alt_agl_m: f64) -> AtmosphereSample {
@@ -399,12 +480,73 @@ fn compile_environment(cfg: &ScenarioConfig) -> CoreResult<Environment> {
         }
     };
     let wind = perturb_wind(e, wind)?;
+    let ground_msl_m = finite("environment.ground_alt_msl_m", e.ground_alt_msl_m)?;
+    let (site, earth) = compile_earth(cfg, ground_msl_m)?;
     Ok(Environment {
         atmosphere,
         gravity,
         wind,
-        ground_msl_m: finite("environment.ground_alt_msl_m", e.ground_alt_msl_m)?,
+        ground_msl_m,
+        earth,
+        site,
     })
+}
+
+/// The release site (latitude, longitude) and the Earth model.
+fn compile_earth(cfg: &ScenarioConfig, ground_m: f64) -> CoreResult<(Site, EarthModel)> {
+    let r = &cfg.release;
+    let lat = finite("release.lat_deg", r.lat_deg)?;
+    if !(-90.0..=90.0).contains(&lat) {
+        return Err(CoreError::value(
+            "release.lat_deg",
+            lat,
+            "must be within [-90, 90] deg",
+        ));
+    }
+    let lon = finite("release.lon_deg", r.lon_deg)?;
+    // The release's own fields are checked (with their names) in compile_release; a
+    // non-finite value here only places a site that is never flown.
+    let alt = if r.alt_m.is_finite() { r.alt_m } else { 0.0 };
+    let north = if r.downrange_m.is_finite() {
+        r.downrange_m
+    } else {
+        0.0
+    };
+    let east = if r.crossrange_m.is_finite() {
+        r.crossrange_m
+    } else {
+        0.0
+    };
+    let earth = match cfg.environment.earth {
+        EarthConfig::Flat {} => None,
+        EarthConfig::Wgs84 {} => Some(Earth::wgs84()),
+        EarthConfig::Spherical {
+            radius_m,
+            mu_m3_s2,
+            rotation_rps,
+        } => Some(Earth::sphere(
+            positive("environment.earth.radius_m", radius_m)?,
+            positive("environment.earth.mu_m3_s2", mu_m3_s2)?,
+            finite("environment.earth.rotation_rps", rotation_rps)?,
+        )),
+    };
+    if earth.is_some() && cfg.environment.gravity != GravityConfig::default() {
+        return Err(CoreError::value(
+            "environment.gravity",
+            format!("{:?}", cfg.environment.gravity),
+            "applies to the flat Earth only: a round Earth (environment.earth) has its own \
+             gravity; leave environment.gravity unset",
+        ));
+    }
+    let (lat, lon) = (lat.to_radians(), lon.to_radians());
+    // Latitude and longitude refer to WGS-84; a spherical Earth is its own figure.
+    let figure = earth.unwrap_or_else(Earth::wgs84);
+    let site = Site::new(figure, lat, lon, ground_m, alt, north, east);
+    let model = match earth {
+        None => EarthModel::Flat,
+        Some(e) => EarthModel::Rotating(RotatingEarth::new(e, site)),
+    };
+    Ok((site, model))
 }
 
 /// Adds `environment.wind_perturbation` (a uniform wind) to the compiled profile, or makes it
@@ -737,11 +879,23 @@ fn release_from_body_state(r: &ReleaseConfig, alt: f64, v: &[f64]) -> CoreResult
     })
 }
 
+/// On a rotating Earth, the release state given relative to the Earth-fixed local frame
+/// becomes the inertial one: the Earth's velocity at the release point is added to the
+/// velocity, its angular velocity to the rates (I's axes are the local NED at release).
+fn add_earth_motion(env: &Environment, mut r: ReleaseState) -> ReleaseState {
+    if let Some(e) = env.rotating() {
+        let c_fi = r.attitude.inverse();
+        r.velocity_body_mps += c_fi * e.frame_velocity(&r.position_m);
+        r.rates_rps += c_fi * e.omega;
+    }
+    r
+}
+
 fn compile_release(cfg: &ScenarioConfig, env: &Environment) -> CoreResult<ReleaseState> {
     let r = &cfg.release;
     let alt = finite("release.alt_m", r.alt_m)?;
     if let Some(v) = &r.body_state {
-        return release_from_body_state(r, alt, v);
+        return Ok(add_earth_motion(env, release_from_body_state(r, alt, v)?));
     }
     let air = env.air(alt);
     let speed = match (r.mach, r.speed_mps) {
@@ -780,22 +934,25 @@ fn compile_release(cfg: &ScenarioConfig, env: &Environment) -> CoreResult<Releas
     );
     let (a, b) = (r.alpha_deg.to_radians(), r.beta_deg.to_radians());
     let v_air_body = Vector3::new(a.cos() * b.cos(), b.sin(), a.sin() * b.cos()) * speed;
-    // Inertial velocity = air-relative velocity + wind.
+    // Velocity relative to the ground = air-relative velocity + wind (NED at release).
     let v_body = v_air_body + attitude.inverse() * env.wind_ned(alt);
-    Ok(ReleaseState {
-        position_m: Vector3::new(
-            finite("release.downrange_m", r.downrange_m)?,
-            finite("release.crossrange_m", r.crossrange_m)?,
-            -alt,
-        ),
-        velocity_body_mps: v_body,
-        attitude,
-        rates_rps: Vector3::new(
-            deg("release.p_dps", r.p_dps)?,
-            deg("release.q_dps", r.q_dps)?,
-            deg("release.r_dps", r.r_dps)?,
-        ),
-    })
+    Ok(add_earth_motion(
+        env,
+        ReleaseState {
+            position_m: Vector3::new(
+                finite("release.downrange_m", r.downrange_m)?,
+                finite("release.crossrange_m", r.crossrange_m)?,
+                -alt,
+            ),
+            velocity_body_mps: v_body,
+            attitude,
+            rates_rps: Vector3::new(
+                deg("release.p_dps", r.p_dps)?,
+                deg("release.q_dps", r.q_dps)?,
+                deg("release.r_dps", r.r_dps)?,
+            ),
+        },
+    ))
 }
 
 fn compile_events(cfg: &ScenarioConfig) -> CoreResult<Vec<Event>> {

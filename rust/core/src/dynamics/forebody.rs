@@ -7,9 +7,10 @@ use nalgebra::{Matrix3, Quaternion, SVector, Vector3};
 use crate::config::ImpactPoint;
 use crate::dynamics::canopy::{added_mass, canopy_loads};
 use crate::dynamics::{EnergyTerms, EventValues, Loads, Mode, Observation};
-use crate::model::{Model, ReleaseState};
+use crate::model::{Environment, Model, ReleaseState};
 use crate::physics::aero::{forebody_loads, ForebodyLoads};
 use crate::physics::atmosphere::AtmosphereSample;
+use crate::physics::earth::{Local, RotatingEarth};
 use crate::physics::frames::{dcm_from_quat, euler_from_dcm_if, quat_derivative, roll_from_dcm_if};
 use crate::state::fb;
 
@@ -24,20 +25,33 @@ pub struct Kinematics {
     /// Body to inertial.
     pub c_if: Matrix3<f64>,
     pub c_fi: Matrix3<f64>,
+    /// Altitude of the CM above ground.
     pub alt_m: f64,
+    /// On a rotating Earth, the local NED axes at the CM (None with the flat Earth, whose
+    /// local axes are the inertial ones).
+    pub local: Option<Local>,
 }
 
 impl Kinematics {
-    pub fn from_state<const N: usize>(y: &SVector<f64, N>) -> Kinematics {
+    pub fn from_state<const N: usize>(y: &SVector<f64, N>, env: &Environment) -> Kinematics {
         let c_if = dcm_from_quat(y[fb::QW], y[fb::QX], y[fb::QY], y[fb::QZ]);
+        let position = Vector3::new(y[fb::X], y[fb::Y], y[fb::Z]);
+        let (alt_m, local) = match env.rotating() {
+            None => (-y[fb::Z], None),
+            Some(e) => {
+                let l = e.local(&position);
+                (l.h_m - env.ground_msl_m, Some(l))
+            }
+        };
         Kinematics {
-            position: Vector3::new(y[fb::X], y[fb::Y], y[fb::Z]),
+            position,
             velocity: Vector3::new(y[fb::U], y[fb::V], y[fb::W]),
             omega: Vector3::new(y[fb::P], y[fb::Q], y[fb::R]),
             quat: Quaternion::new(y[fb::QW], y[fb::QX], y[fb::QY], y[fb::QZ]),
             c_if,
             c_fi: c_if.transpose(),
-            alt_m: -y[fb::Z],
+            alt_m,
+            local,
         }
     }
 
@@ -45,6 +59,25 @@ impl Kinematics {
     #[inline]
     pub fn point_position(&self, r_body: &Vector3<f64>) -> Vector3<f64> {
         self.position + self.c_if * r_body
+    }
+
+    /// C_NF: body to the local NED axes (the inertial axes with the flat Earth).
+    #[inline]
+    pub fn c_nf(&self) -> Matrix3<f64> {
+        match &self.local {
+            None => self.c_if,
+            Some(l) => l.c_in.transpose() * self.c_if,
+        }
+    }
+}
+
+/// The body rates relative to the Earth (and so to still air), F axes: the inertial ones less
+/// the Earth's rate on a rotating Earth.
+#[inline]
+pub fn earth_relative_rates(env: &Environment, kin: &Kinematics) -> Vector3<f64> {
+    match env.rotating() {
+        None => kin.omega,
+        Some(e) => kin.omega - kin.c_fi * e.omega,
     }
 }
 
@@ -64,33 +97,69 @@ pub struct OwnLoads {
 pub fn own_loads(model: &Model, mode: &Mode, kin: &Kinematics) -> OwnLoads {
     let env = &model.env;
     let air = env.air(kin.alt_m);
-    let wind_f = if env.wind.is_some() {
-        kin.c_fi * env.wind_ned(kin.alt_m)
-    } else {
-        Vector3::zeros()
-    };
-    let v_rel = kin.velocity - wind_f;
-    let aero = forebody_loads(
-        &model.forebody,
-        air.density_kg_m3,
-        air.speed_of_sound_mps,
-        &v_rel,
-        &kin.omega,
-    );
-    let mut moment = aero.moment;
-    if mode.roll_control {
-        moment.x += model
-            .roll_control
-            .moment(roll_from_dcm_if(&kin.c_if), kin.omega.x);
-    }
-    let gravity_f = kin.c_fi.column(2) * env.gravity_mps2(kin.alt_m);
-    OwnLoads {
-        aero,
-        force: aero.force,
-        moment,
-        gravity_f,
-        air,
-        wind_f,
+    match (env.rotating(), &kin.local) {
+        (Some(e), Some(local)) => {
+            // Round, rotating Earth: the air moves with the Earth (and the wind, turned from
+            // the local NED axes), gravity is the field's at the CM, and the aerodynamic
+            // damping acts on the rates relative to the air.
+            let mut air_i = e.frame_velocity(&kin.position);
+            if env.wind.is_some() {
+                air_i += local.c_in * env.wind_ned(kin.alt_m);
+            }
+            let wind_f = kin.c_fi * air_i;
+            let omega_air = kin.omega - kin.c_fi * e.omega;
+            let aero = forebody_loads(
+                &model.forebody,
+                air.density_kg_m3,
+                air.speed_of_sound_mps,
+                &(kin.velocity - wind_f),
+                &omega_air,
+            );
+            let mut moment = aero.moment;
+            if mode.roll_control {
+                moment.x += model
+                    .roll_control
+                    .moment(roll_from_dcm_if(&kin.c_nf()), omega_air.x);
+            }
+            OwnLoads {
+                aero,
+                force: aero.force,
+                moment,
+                gravity_f: kin.c_fi * e.gravitation(&kin.position),
+                air,
+                wind_f,
+            }
+        }
+        _ => {
+            let wind_f = if env.wind.is_some() {
+                kin.c_fi * env.wind_ned(kin.alt_m)
+            } else {
+                Vector3::zeros()
+            };
+            let v_rel = kin.velocity - wind_f;
+            let aero = forebody_loads(
+                &model.forebody,
+                air.density_kg_m3,
+                air.speed_of_sound_mps,
+                &v_rel,
+                &kin.omega,
+            );
+            let mut moment = aero.moment;
+            if mode.roll_control {
+                moment.x += model
+                    .roll_control
+                    .moment(roll_from_dcm_if(&kin.c_if), kin.omega.x);
+            }
+            let gravity_f = kin.c_fi.column(2) * env.gravity_mps2(kin.alt_m);
+            OwnLoads {
+                aero,
+                force: aero.force,
+                moment,
+                gravity_f,
+                air,
+                wind_f,
+            }
+        }
     }
 }
 
@@ -154,22 +223,29 @@ pub fn write_rigid_body_rates<const N: usize>(
 pub fn event_values(model: &Model, kin: &Kinematics) -> EventValues {
     let env = &model.env;
     let air = env.air(kin.alt_m);
-    let wind_f = if env.wind.is_some() {
-        kin.c_fi * env.wind_ned(kin.alt_m)
+    let wind_f = if env.moving_air() {
+        kin.c_fi * env.air_velocity(&kin.position, kin.alt_m)
     } else {
         Vector3::zeros()
     };
     let speed = (kin.velocity - wind_f).norm();
     let impact_alt_m = match model.impact_point {
         ImpactPoint::Cm => kin.alt_m,
-        ImpactPoint::Nose => -kin.point_position(&model.forebody.nose_m).z,
+        ImpactPoint::Nose => env.alt_agl_m(&kin.point_position(&model.forebody.nose_m)),
+    };
+    let vd_mps = match (env.rotating(), &kin.local) {
+        (Some(e), Some(l)) => {
+            let v_rel = kin.c_if * kin.velocity - e.frame_velocity(&kin.position);
+            l.c_in.column(2).dot(&v_rel)
+        }
+        _ => (kin.c_if * kin.velocity).z,
     };
     EventValues {
         alt_m: kin.alt_m,
         impact_alt_m,
         speed_mps: speed,
         q_pa: 0.5 * air.density_kg_m3 * speed * speed,
-        vd_mps: (kin.c_if * kin.velocity).z,
+        vd_mps,
         swing_sin2: 0.0,
         canopy_cos_alpha: 1.0,
     }
@@ -178,9 +254,11 @@ pub fn event_values(model: &Model, kin: &Kinematics) -> EventValues {
 /// The forebody's part of the energy audit, and what the canopy's part needs.
 pub struct ForebodyEnergy {
     pub terms: EnergyTerms,
-    /// The reference air's velocity (wind at the forebody's altitude), inertial axes.
+    /// The reference air's velocity relative to the ground (wind at the forebody), inertial
+    /// axes.
     pub wind_ref: Vector3<f64>,
-    /// Vertical gradient of the wind there (per metre of altitude) times the climb rate.
+    /// Its rate along the forebody's path: the vertical gradient of the wind (per metre of
+    /// altitude) times the climb rate (on a rotating Earth, plus the local axes' turn).
     pub wind_rate: Vector3<f64>,
 }
 
@@ -188,6 +266,9 @@ pub struct ForebodyEnergy {
 /// energy relative to the reference air, and the positive power of roll control, of its
 /// static aerodynamic moment and of the wind shear on its own mass.
 pub fn forebody_energy(model: &Model, mode: &Mode, kin: &Kinematics) -> ForebodyEnergy {
+    if let (Some(e), Some(local)) = (model.env.rotating(), &kin.local) {
+        return rotating_forebody_energy(model, mode, kin, e, local);
+    }
     let env = &model.env;
     let fbm = &model.forebody;
     let mf = mode.forebody_mass_kg;
@@ -223,6 +304,78 @@ pub fn forebody_energy(model: &Model, mode: &Mode, kin: &Kinematics) -> Forebody
         Vector3::zeros()
     };
     source_w += (-mf * v_rel.dot(&wind_rate)).max(0.0);
+    ForebodyEnergy {
+        terms: EnergyTerms {
+            mechanical_j,
+            source_w,
+            added_mass_kg: 0.0,
+            canopy_speed2: 0.0,
+        },
+        wind_ref,
+        wind_rate,
+    }
+}
+
+/// [`forebody_energy`] on a rotating Earth, in the Earth-fixed frame (docs/environment.md):
+/// velocities relative to the Earth (less the reference wind), the effective potential of
+/// gravity and the centrifugal force, and the rotation's Jacobi form
+/// omega.I.omega/2 - Omega.I.omega (Omega the Earth's rate), whose rate is the moment's power
+/// on the rates relative to the Earth. Besides the flat Earth's sources, the Coriolis force
+/// works on the wind frame (2 m W.(Omega x v_r)), gravity on the wind (-m g_eff.W, the
+/// effective gravity not quite normal to the ellipsoid) and the reference wind turns with the
+/// local axes as they move over the Earth (its rate includes the transport rate).
+fn rotating_forebody_energy(
+    model: &Model,
+    mode: &Mode,
+    kin: &Kinematics,
+    e: &RotatingEarth,
+    local: &Local,
+) -> ForebodyEnergy {
+    let env = &model.env;
+    let fbm = &model.forebody;
+    let mf = mode.forebody_mass_kg;
+    let r = kin.position;
+    let w_ned = env.wind_ned(kin.alt_m);
+    let wind_ref = local.c_in * w_ned;
+    let v_r = kin.c_if * kin.velocity - e.frame_velocity(&r);
+    let v_rel = v_r - wind_ref;
+    let w = kin.omega;
+    let h = w.component_mul(&fbm.inertia_kgm2);
+    let omega_e_f = kin.c_fi * e.omega;
+    let rot = 0.5 * w.dot(&h) - omega_e_f.dot(&h);
+    let mechanical_j =
+        0.5 * mf * v_rel.norm_squared() + rot + mf * e.effective_potential_j_per_kg(&r);
+    let air = env.air(kin.alt_m);
+    let stat = forebody_loads(
+        fbm,
+        air.density_kg_m3,
+        air.speed_of_sound_mps,
+        &(kin.c_fi * v_rel),
+        &Vector3::zeros(),
+    );
+    let w_rel = w - omega_e_f;
+    let mut source_w = stat.moment.dot(&w_rel).max(0.0);
+    if mode.roll_control {
+        let m_rc = model
+            .roll_control
+            .moment(roll_from_dcm_if(&kin.c_nf()), w_rel.x);
+        source_w += (m_rc * w_rel.x).max(0.0);
+    }
+    let wind_rate = if env.wind.is_some() {
+        let v_ned = local.c_in.transpose() * v_r;
+        let dh = 0.5;
+        let grad = (env.wind_ned(kin.alt_m + dh) - env.wind_ned(kin.alt_m - dh)) / (2.0 * dh);
+        let turn = e.transport_rate_ned(local, &v_ned).cross(&w_ned);
+        local.c_in * (grad * -v_ned.z + turn)
+    } else {
+        Vector3::zeros()
+    };
+    source_w += (-mf * v_rel.dot(&wind_rate)).max(0.0);
+    if env.wind.is_some() {
+        let coriolis = -2.0 * mf * v_rel.dot(&e.omega.cross(&v_r));
+        let g_eff = e.gravitation(&r) - e.omega.cross(&e.omega.cross(&e.centred(&r)));
+        source_w += coriolis.max(0.0) + (-mf * g_eff.dot(&wind_ref)).max(0.0);
+    }
     ForebodyEnergy {
         terms: EnergyTerms {
             mechanical_j,
@@ -281,17 +434,41 @@ impl ForebodyOutputs<'_> {
         }
     }
 
-    /// Fills the forebody fields of an observation (the canopy fields are the model's).
-    pub fn fill(&self, mode: &Mode, obs: &mut Observation) {
+    /// Fills the forebody fields of an observation at time `t` (the canopy fields are the
+    /// model's). On a rotating Earth the velocities and attitude are relative to the Earth
+    /// and the local NED axes at the CM; the rates stay inertial.
+    pub fn fill(&self, env: &Environment, mode: &Mode, t: f64, obs: &mut Observation) {
         let (kin, own) = (self.kin, self.own);
-        let (theta, psi, phi) = euler_from_dcm_if(&kin.c_if);
-        let v_ned = kin.c_if * kin.velocity;
         let v_rel = kin.velocity - own.wind_f;
         let (alpha, beta) = crate::physics::aero::alpha_beta(&v_rel);
-        obs.position_m = [kin.position.x, kin.position.y, kin.position.z];
-        obs.velocity_ned_mps = [v_ned.x, v_ned.y, v_ned.z];
-        obs.velocity_body_mps = [kin.velocity.x, kin.velocity.y, kin.velocity.z];
-        obs.euler_rad = [theta, psi, phi];
+        match (env.rotating(), &kin.local) {
+            (Some(e), Some(l)) => {
+                let (theta, psi, phi) = euler_from_dcm_if(&kin.c_nf());
+                let v_earth = kin.c_if * kin.velocity - e.frame_velocity(&kin.position);
+                let v_ned = l.c_in.transpose() * v_earth;
+                let v_body = kin.c_fi * v_earth;
+                let plane = e.plane(&kin.position, t);
+                let (lat, lon, _) = e.geodetic(&kin.position, t);
+                obs.position_m = [plane.x, plane.y, plane.z];
+                obs.lat_rad = lat;
+                obs.lon_rad = lon;
+                obs.velocity_ned_mps = [v_ned.x, v_ned.y, v_ned.z];
+                obs.velocity_body_mps = [v_body.x, v_body.y, v_body.z];
+                obs.euler_rad = [theta, psi, phi];
+            }
+            _ => {
+                let (theta, psi, phi) = euler_from_dcm_if(&kin.c_if);
+                let v_ned = kin.c_if * kin.velocity;
+                let (lat, lon) = env.site.flat_lat_lon(kin.position.x, kin.position.y);
+                obs.position_m = [kin.position.x, kin.position.y, kin.position.z];
+                obs.lat_rad = lat;
+                obs.lon_rad = lon;
+                obs.velocity_ned_mps = [v_ned.x, v_ned.y, v_ned.z];
+                obs.velocity_body_mps = [kin.velocity.x, kin.velocity.y, kin.velocity.z];
+                obs.euler_rad = [theta, psi, phi];
+            }
+        }
+        obs.alt_m = kin.alt_m;
         obs.rates_rps = [kin.omega.x, kin.omega.y, kin.omega.z];
         obs.airspeed_mps = v_rel.norm();
         obs.mach = own.aero.mach;
@@ -306,6 +483,19 @@ impl ForebodyOutputs<'_> {
             obs.stage = -1.0;
         }
     }
+}
+
+/// The canopy's position outputs (tangent-plane coordinates and altitude) at inertial
+/// position `r`, time `t`.
+pub fn fill_canopy_position(env: &Environment, t: f64, r: &Vector3<f64>, obs: &mut Observation) {
+    obs.canopy_position_m = match env.rotating() {
+        None => [r.x, r.y, r.z],
+        Some(e) => {
+            let p = e.plane(r, t);
+            [p.x, p.y, p.z]
+        }
+    };
+    obs.canopy_alt_m = env.alt_agl_m(r);
 }
 
 /// The attached canopy's motion and loads that the energy audit needs (both models).
@@ -332,26 +522,42 @@ pub struct CanopyEnergyInput<'a> {
 pub fn add_canopy_energy(model: &Model, fe: &ForebodyEnergy, c: &CanopyEnergyInput) -> EnergyTerms {
     let mut terms = fe.terms;
     let stage = c.stage;
-    let alt = -c.position.z;
-    let air = model.env.air(alt);
-    let wind = model.env.wind_ned(alt);
+    let env = &model.env;
+    let alt = env.alt_agl_m(&c.position);
+    let air = env.air(alt);
+    let (velocity, wind) = match env.rotating() {
+        None => (c.velocity, env.wind_ned(alt)),
+        Some(e) => (
+            c.velocity - e.frame_velocity(&c.position),
+            env.wind_inertial(&c.position, alt),
+        ),
+    };
     let loads = canopy_loads(
         stage,
         air.density_kg_m3,
         air.speed_of_sound_mps,
-        &(c.c_ci * (c.velocity - wind)),
+        &(c.c_ci * (velocity - wind)),
         c.fraction,
     );
     let f_aero = c.c_ci.transpose() * loads.force;
     let m_a = added_mass(stage, air.density_kg_m3, c.fraction);
     let m_eff = stage.mass_kg + m_a;
-    let v_rel = c.velocity - fe.wind_ref;
+    let v_rel = velocity - fe.wind_ref;
     terms.mechanical_j += 0.5 * m_eff * v_rel.norm_squared()
         + 0.5 * stage.torsion_stiffness * c.xi * c.xi
-        + stage.mass_kg * model.env.potential_j_per_kg(alt);
+        + stage.mass_kg * env.potential_at(&c.position, alt);
     terms.source_w += (f_aero.dot(&(wind - fe.wind_ref))).max(0.0)
         + (-m_eff * v_rel.dot(&fe.wind_rate)).max(0.0)
         + (c.tau * c.frame_spin_rps).max(0.0);
+    if let Some(e) = env.rotating() {
+        // In the Earth-fixed frame the canopy feels the Coriolis force on its own and added
+        // mass (the added mass reacts to its acceleration relative to the moving air, see
+        // `RotatingEarth::air_acceleration`); against the reference wind it can work.
+        let coriolis = -2.0 * v_rel.dot(&e.omega.cross(&(velocity * m_eff - wind * m_a)));
+        let g_eff =
+            e.gravitation(&c.position) - e.omega.cross(&e.omega.cross(&e.centred(&c.position)));
+        terms.source_w += coriolis.max(0.0) + (-stage.mass_kg * g_eff.dot(&fe.wind_ref)).max(0.0);
+    }
     terms.added_mass_kg = m_a;
     terms.canopy_speed2 = v_rel.norm_squared();
     terms

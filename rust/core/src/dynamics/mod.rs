@@ -52,10 +52,21 @@ pub struct EventValues {
 /// Derived outputs at one instant (SI; angles in radians here, degrees in the output table).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Observation {
+    /// Forebody CM in the release point's tangent plane (north, east, down), m: with the
+    /// flat Earth the inertial position; on a rotating Earth the Earth-fixed plane's.
     pub position_m: [f64; 3],
+    /// Altitude of the forebody CM above ground (on a round Earth: its height above the
+    /// ellipsoid less the terrain's), m.
+    pub alt_m: f64,
+    /// Geodetic latitude and longitude of the forebody CM, rad.
+    pub lat_rad: f64,
+    pub lon_rad: f64,
+    /// Velocity relative to the ground in local NED axes, and in body axes.
     pub velocity_ned_mps: [f64; 3],
     pub velocity_body_mps: [f64; 3],
+    /// Attitude relative to the local NED axes (the paper's pitch, yaw, roll).
     pub euler_rad: [f64; 3],
+    /// Body rates relative to inertial space.
     pub rates_rps: [f64; 3],
     pub airspeed_mps: f64,
     pub mach: f64,
@@ -78,7 +89,9 @@ pub struct Observation {
     pub eta_dot_rps: f64,
     pub xi_dot_rps: f64,
     pub swing_rad: f64,
+    /// The canopy CM in the tangent plane (as `position_m`) and its altitude above ground.
     pub canopy_position_m: [f64; 3],
+    pub canopy_alt_m: f64,
     pub canopy_mach: f64,
     pub canopy_q_pa: f64,
     pub canopy_alpha_rad: f64,
@@ -107,7 +120,7 @@ pub struct Loads {
 impl Loads {
     pub fn from_observation(o: &Observation) -> Loads {
         Loads {
-            alt_m: -o.position_m[2],
+            alt_m: o.alt_m,
             q_pa: o.q_pa,
             axial_accel_mps2: o.axial_accel_mps2,
             riser_force_n: o.riser_force_n,

@@ -10,8 +10,8 @@ use nalgebra::Vector3;
 
 use crate::dynamics::canopy::{added_mass, canopy_loads};
 use crate::dynamics::forebody::{
-    add_canopy_energy, angular_acceleration, event_values, forebody_energy, own_loads,
-    write_release_state, write_rigid_body, write_rigid_body_rates, CanopyEnergyInput,
+    add_canopy_energy, angular_acceleration, event_values, fill_canopy_position, forebody_energy,
+    own_loads, write_release_state, write_rigid_body, write_rigid_body_rates, CanopyEnergyInput,
     ForebodyOutputs, Kinematics,
 };
 use crate::dynamics::{Dynamics, EnergyTerms, EventValues, Loads, Mode, Observation};
@@ -96,7 +96,7 @@ impl NineDof {
     fn evaluate<const WANT_OBS: bool>(&self, mode: &Mode, t: f64, y: &State9) -> Evaluation {
         let m = &self.model;
         let fbm = &m.forebody;
-        let kin = Kinematics::from_state(y);
+        let kin = Kinematics::from_state(y, &m.env);
         let own = own_loads(m, mode, &kin);
         let mf = mode.forebody_mass_kg;
         let mut force = own.force;
@@ -122,10 +122,10 @@ impl NineDof {
             // Canopy velocity: forebody translation + transport by rotation + relative swing.
             let v_p = kin.velocity + w.cross(&rho_vec) + e_dot * l;
             let r_p = kin.point_position(&rho_vec);
-            let alt_p = -r_p.z;
+            let alt_p = m.env.alt_agl_m(&r_p);
             let air_p = m.env.air(alt_p);
-            let wind_p = if m.env.wind.is_some() {
-                kin.c_fi * m.env.wind_ned(alt_p)
+            let wind_p = if m.env.moving_air() {
+                kin.c_fi * m.env.air_velocity(&r_p, alt_p)
             } else {
                 Vector3::zeros()
             };
@@ -143,10 +143,17 @@ impl NineDof {
             let f_p = c_pf.transpose() * loads.force;
             canopy_q = loads.q_pa;
             canopy_mach = loads.mach;
-            let m_eff = stage.mass_kg + added_mass(stage, air_p.density_kg_m3, fraction);
+            let m_a = added_mass(stage, air_p.density_kg_m3, fraction);
+            let m_eff = stage.mass_kg + m_a;
             // Specific external forces (gravity acts on the canopy's own mass only).
             let (inv_m_eff, inv_mf) = (1.0 / m_eff, 1.0 / mf);
-            let a_p_ext = (f_p + own.gravity_f * stage.mass_kg) * inv_m_eff;
+            let mut a_p_ext = (f_p + own.gravity_f * stage.mass_kg) * inv_m_eff;
+            if let Some(e) = m.env.rotating() {
+                // The added mass reacts to the acceleration relative to the air, which moves
+                // with the rotating Earth.
+                let wind = m.env.wind_inertial(&r_p, alt_p);
+                a_p_ext += kin.c_fi * e.air_acceleration(&r_p, &wind) * (m_a * inv_m_eff);
+            }
             let a_f_ext = (force + own.gravity_f * mf) * inv_mf;
 
             // Riser torsion on the relative roll. Spin about x_P = -e is
@@ -194,7 +201,7 @@ impl NineDof {
                 obs.eta_dot_rps = -e_dot.z / eta.cos().max(1e-12);
                 obs.xi_dot_rps = xi_dot;
                 obs.swing_rad = (-e.x).clamp(-1.0, 1.0).acos();
-                obs.canopy_position_m = [r_p.x, r_p.y, r_p.z];
+                fill_canopy_position(&m.env, t, &r_p, obs);
                 obs.canopy_mach = loads.mach;
                 obs.canopy_q_pa = loads.q_pa;
                 obs.canopy_alpha_rad = loads.alpha;
@@ -227,7 +234,7 @@ impl NineDof {
             canopy_q_pa: canopy_q,
         };
         if let Some(obs) = obs.as_mut().filter(|_| WANT_OBS) {
-            out.fill(mode, obs);
+            out.fill(&m.env, mode, t, obs);
         }
         let mut loads = out.loads();
         loads.canopy_mach = canopy_mach;
@@ -260,14 +267,15 @@ impl Dynamics<{ nine::N }> for NineDof {
     }
 
     fn event_values(&self, mode: &Mode, y: &State9) -> EventValues {
-        let kin = Kinematics::from_state(y);
+        let kin = Kinematics::from_state(y, &self.model.env);
         let mut ev = event_values(&self.model, &kin);
         if let Some(cm) = mode.canopy {
             let m = &self.model;
             ev.swing_sin2 = y[nine::G2] * y[nine::G2] + y[nine::G3] * y[nine::G3];
             let l = m.stages[cm.stage].riser_length_m;
             let p = canopy_point(m, &kin, y, l);
-            let v_rel = p.velocity - m.env.wind_ned(-p.position.z);
+            let alt_p = m.env.alt_agl_m(&p.position);
+            let v_rel = p.velocity - m.env.air_velocity(&p.position, alt_p);
             // x_P = -e: the canopy's axis, toward the forebody.
             let u = -(kin.c_if * p.sw.e).dot(&v_rel);
             let speed = v_rel.norm();
@@ -278,7 +286,7 @@ impl Dynamics<{ nine::N }> for NineDof {
 
     fn energy(&self, mode: &Mode, t: f64, y: &State9) -> EnergyTerms {
         let m = &self.model;
-        let kin = Kinematics::from_state(y);
+        let kin = Kinematics::from_state(y, &m.env);
         let fe = forebody_energy(m, mode, &kin);
         let Some(cm) = mode.canopy else {
             return fe.terms;
@@ -288,6 +296,7 @@ impl Dynamics<{ nine::N }> for NineDof {
         let (xi, spin) = (y[nine::XI], y[nine::SPIN]);
         let frame_spin_rps = p.sw.sigma_dot * p.sw.sin_eta();
         let xi_dot = spin + kin.omega.dot(&p.sw.e) - frame_spin_rps;
+        let tau = -stage.torsion_stiffness * xi - stage.torsion_damping * xi_dot;
         let mut terms = add_canopy_energy(
             m,
             &fe,
@@ -298,21 +307,28 @@ impl Dynamics<{ nine::N }> for NineDof {
                 c_ci: dcm_pf_from_gamma(&p.sw.e, xi) * kin.c_fi,
                 fraction: cm.fraction(stage, t),
                 xi,
-                tau: -stage.torsion_stiffness * xi - stage.torsion_damping * xi_dot,
+                tau,
                 frame_spin_rps,
             },
         );
         terms.mechanical_j += 0.5 * stage.roll_inertia_kgm2 * spin * spin;
+        if let Some(e) = m.env.rotating() {
+            // The canopy's spin energy is the inertial one; the torsion's reaction on the
+            // forebody works on its rates relative to the Earth: the couple's power on the
+            // Earth's rate about the canopy axis x_P = -e is the difference.
+            let x_p = -(kin.c_if * p.sw.e);
+            terms.source_w += (tau * x_p.dot(&e.omega)).max(0.0);
+        }
         terms
     }
 
     fn line_stretch(&self, _mode: &Mode, y: &State9, _stage: usize) -> Result<State9, String> {
         let m = &self.model;
-        let kin = Kinematics::from_state(y);
+        let kin = Kinematics::from_state(y, &m.env);
         let base = m.forebody.base_m;
         let base_pos = kin.point_position(&base);
-        let wind = if m.env.wind.is_some() {
-            kin.c_fi * m.env.wind_ned(-base_pos.z)
+        let wind = if m.env.moving_air() {
+            kin.c_fi * m.env.air_velocity(&base_pos, m.env.alt_agl_m(&base_pos))
         } else {
             Vector3::zeros()
         };

@@ -69,8 +69,8 @@ use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
 
 use crate::dynamics::canopy::{added_mass, canopy_loads};
 use crate::dynamics::forebody::{
-    add_canopy_energy, event_values, forebody_energy, own_loads, write_release_state,
-    write_rigid_body, CanopyEnergyInput, ForebodyOutputs, Kinematics,
+    add_canopy_energy, event_values, fill_canopy_position, forebody_energy, own_loads,
+    write_release_state, write_rigid_body, CanopyEnergyInput, ForebodyOutputs, Kinematics,
 };
 use crate::dynamics::{CanopyMode, Dynamics, EnergyTerms, EventValues, Loads, Mode, Observation};
 use crate::model::{Model, StageModel};
@@ -301,7 +301,7 @@ impl TwelveDof {
     fn evaluate<const WANT_OBS: bool>(&self, mode: &Mode, t: f64, y: &State12) -> Evaluation {
         let m = &self.model;
         let fbm = &m.forebody;
-        let kin = Kinematics::from_state(y);
+        let kin = Kinematics::from_state(y, &m.env);
         let own = own_loads(m, mode, &kin);
         let mf = mode.forebody_mass_kg;
         let mut force = own.force;
@@ -324,10 +324,10 @@ impl TwelveDof {
             let ang = riser_angles(&kin, &geo);
 
             // Canopy aerodynamics at the canopy CM, C axes.
-            let alt_c = -can.position.z;
+            let alt_c = m.env.alt_agl_m(&can.position);
             let air_c = m.env.air(alt_c);
-            let wind_c = if m.env.wind.is_some() {
-                m.env.wind_ned(alt_c)
+            let wind_c = if m.env.moving_air() {
+                m.env.air_velocity(&can.position, alt_c)
             } else {
                 Vector3::zeros()
             };
@@ -340,7 +340,8 @@ impl TwelveDof {
                 &v_rel_c,
                 fraction,
             );
-            let m_eff = stage.mass_kg + added_mass(stage, air_c.density_kg_m3, fraction);
+            let m_a = added_mass(stage, air_c.density_kg_m3, fraction);
+            let m_eff = stage.mass_kg + m_a;
             canopy_q = loads.q_pa;
             canopy_mach = loads.mach;
 
@@ -359,8 +360,21 @@ impl TwelveDof {
             riser_force = tension;
 
             // Canopy translation (inertial axes) and rotation (C axes).
-            let gravity_c = Vector3::new(0.0, 0.0, m.env.gravity_mps2(alt_c) * stage.mass_kg);
-            let a_c = (can.c_ic * loads.force + gravity_c - f_riser_i) / m_eff;
+            let a_c = match m.env.rotating() {
+                None => {
+                    let gravity_c =
+                        Vector3::new(0.0, 0.0, m.env.gravity_mps2(alt_c) * stage.mass_kg);
+                    (can.c_ic * loads.force + gravity_c - f_riser_i) / m_eff
+                }
+                Some(e) => {
+                    // The added mass reacts to the acceleration relative to the air, which
+                    // moves with the rotating Earth.
+                    let gravity_c = e.gravitation(&can.position) * stage.mass_kg;
+                    let wind = m.env.wind_inertial(&can.position, alt_c);
+                    let air_acc = e.air_acceleration(&can.position, &wind) * m_a;
+                    (can.c_ic * loads.force + gravity_c + air_acc - f_riser_i) / m_eff
+                }
+            };
             let k_c = Vector3::new(riser.confluence_m, 0.0, 0.0);
             let moment_c = k_c.cross(&(can.c_ci * -f_riser_i)) + Vector3::x() * tau;
             let inertia_c = canopy_inertia(stage);
@@ -389,7 +403,7 @@ impl TwelveDof {
                 obs.eta_dot_rps = -ang.e_dot.z / ang.eta.cos().max(1e-12);
                 obs.xi_dot_rps = xi_dot;
                 obs.swing_rad = (-ang.e.x).clamp(-1.0, 1.0).acos();
-                obs.canopy_position_m = [can.position.x, can.position.y, can.position.z];
+                fill_canopy_position(&m.env, t, &can.position, obs);
                 obs.canopy_mach = loads.mach;
                 obs.canopy_q_pa = loads.q_pa;
                 obs.canopy_alpha_rad = loads.alpha;
@@ -419,7 +433,7 @@ impl TwelveDof {
             canopy_q_pa: canopy_q,
         };
         if let Some(obs) = obs.as_mut().filter(|_| WANT_OBS) {
-            out.fill(mode, obs);
+            out.fill(&m.env, mode, t, obs);
         }
         let mut loads = out.loads();
         loads.canopy_mach = canopy_mach;
@@ -430,7 +444,7 @@ impl TwelveDof {
     fn riser_direction_f(&self, cm: &CanopyMode, y: &State12) -> Vector3<f64> {
         let m = &self.model;
         let stage = &m.stages[cm.stage];
-        let kin = Kinematics::from_state(y);
+        let kin = Kinematics::from_state(y, &m.env);
         let can = CanopyKinematics::from_state(y);
         // The mass does not enter the geometry.
         let riser = self.riser(stage, 1.0);
@@ -464,14 +478,16 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
     }
 
     fn event_values(&self, mode: &Mode, y: &State12) -> EventValues {
-        let kin = Kinematics::from_state(y);
+        let env = &self.model.env;
+        let kin = Kinematics::from_state(y, env);
         let mut ev = event_values(&self.model, &kin);
         if let Some(cm) = mode.canopy {
             // sin^2 of the riser direction's angle from -x_F (the 9-DOF's g2^2 + g3^2).
             let e = self.riser_direction_f(&cm, y);
             ev.swing_sin2 = e.y * e.y + e.z * e.z;
             let can = CanopyKinematics::from_state(y);
-            let v_rel = can.c_ci * (can.velocity - self.model.env.wind_ned(-can.position.z));
+            let alt_c = env.alt_agl_m(&can.position);
+            let v_rel = can.c_ci * (can.velocity - env.air_velocity(&can.position, alt_c));
             let speed = v_rel.norm();
             ev.canopy_cos_alpha = if speed > 0.0 { v_rel.x / speed } else { 1.0 };
         }
@@ -480,7 +496,7 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
 
     fn energy(&self, mode: &Mode, t: f64, y: &State12) -> EnergyTerms {
         let m = &self.model;
-        let kin = Kinematics::from_state(y);
+        let kin = Kinematics::from_state(y, &m.env);
         let fe = forebody_energy(m, mode, &kin);
         let Some(cm) = mode.canopy else {
             return fe.terms;
@@ -508,6 +524,11 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
         let inertia_c = canopy_inertia(stage);
         terms.mechanical_j +=
             0.5 * can.omega.component_mul(&can.omega).dot(&inertia_c) + riser.strain_energy(geo.d);
+        if let Some(e) = m.env.rotating() {
+            // The rotation's Jacobi form (as the forebody's): less Omega . H_C.
+            let h_c = can.omega.component_mul(&inertia_c);
+            terms.mechanical_j -= (can.c_ci * e.omega).dot(&h_c);
+        }
         terms
     }
 
@@ -518,11 +539,11 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
     /// has no pitch/yaw rate and the spin rate that makes xi_dot = 0.
     fn line_stretch(&self, _mode: &Mode, y: &State12, stage: usize) -> Result<State12, String> {
         let m = &self.model;
-        let kin = Kinematics::from_state(y);
+        let kin = Kinematics::from_state(y, &m.env);
         let base = m.forebody.base_m;
         let base_pos = kin.point_position(&base);
-        let wind = if m.env.wind.is_some() {
-            kin.c_fi * m.env.wind_ned(-base_pos.z)
+        let wind = if m.env.moving_air() {
+            kin.c_fi * m.env.air_velocity(&base_pos, m.env.alt_agl_m(&base_pos))
         } else {
             Vector3::zeros()
         };
@@ -721,7 +742,7 @@ mod tests {
         let m = &dy.model;
         let st = &m.stages[1];
         let (mf, mp) = (mode.forebody_mass_kg, st.mass_kg);
-        let kin = Kinematics::from_state(&y);
+        let kin = Kinematics::from_state(&y, &dy.model.env);
         let can = CanopyKinematics::from_state(&y);
         let v_dot = Vector3::new(d[fb::U], d[fb::V], d[fb::W]);
         let w_dot = Vector3::new(d[fb::P], d[fb::Q], d[fb::R]);
@@ -754,7 +775,7 @@ mod tests {
         let st = &dy.model.stages[0];
         let riser = dy.riser(st, mode.forebody_mass_kg);
         let geo0 = {
-            let kin = Kinematics::from_state(&y_ls);
+            let kin = Kinematics::from_state(&y_ls, &dy.model.env);
             let can = CanopyKinematics::from_state(&y_ls);
             riser_geometry(&kin, &dy.model.forebody.base_m, &can, &riser)
         };

@@ -166,6 +166,9 @@ pub struct Summary {
     pub impact_time_s: f64,
     pub impact_downrange_m: f64,
     pub impact_crossrange_m: f64,
+    /// Geodetic latitude and longitude of the impact point, deg.
+    pub impact_lat_deg: f64,
+    pub impact_lon_deg: f64,
     pub impact_speed_mps: f64,
     /// Angle of the velocity below the horizontal (90 = vertical).
     pub impact_path_angle_deg: f64,
@@ -774,6 +777,8 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
             impact_time_s: f64::NAN,
             impact_downrange_m: f64::NAN,
             impact_crossrange_m: f64::NAN,
+            impact_lat_deg: f64::NAN,
+            impact_lon_deg: f64::NAN,
             impact_speed_mps: f64::NAN,
             impact_path_angle_deg: f64::NAN,
             impact_theta_deg: f64::NAN,
@@ -922,6 +927,8 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
                             s.impact_time_s = tc;
                             s.impact_downrange_m = obs.position_m[0];
                             s.impact_crossrange_m = obs.position_m[1];
+                            s.impact_lat_deg = obs.lat_rad.to_degrees();
+                            s.impact_lon_deg = obs.lon_rad.to_degrees();
                             s.impact_speed_mps = (vh * vh + v[2] * v[2]).sqrt();
                             s.impact_path_angle_deg = v[2].atan2(vh).to_degrees();
                             s.impact_theta_deg = obs.euler_rad[0].to_degrees();

@@ -32,6 +32,8 @@ const fn stf(name: &'static str, unit: &'static str, get: fn(&StageSummary) -> f
 pub const SUMMARY_FIELDS: &[SummaryField] = &[
     sf("impact_downrange_m", "m", |s| s.impact_downrange_m),
     sf("impact_crossrange_m", "m", |s| s.impact_crossrange_m),
+    sf("impact_lat_deg", "deg", |s| s.impact_lat_deg),
+    sf("impact_lon_deg", "deg", |s| s.impact_lon_deg),
     sf("impact_time_s", "s", |s| s.impact_time_s),
     sf("impact_speed_mps", "m/s", |s| s.impact_speed_mps),
     sf("impact_path_angle_deg", "deg", |s| s.impact_path_angle_deg),
@@ -80,7 +82,9 @@ fn deg(rad: f64) -> f64 {
 pub const CHANNELS: &[Channel] = &[
     ch("downrange_m", "m", |o| o.position_m[0]),
     ch("crossrange_m", "m", |o| o.position_m[1]),
-    ch("alt_m", "m", |o| -o.position_m[2]),
+    ch("alt_m", "m", |o| o.alt_m),
+    ch("lat_deg", "deg", |o| deg(o.lat_rad)),
+    ch("lon_deg", "deg", |o| deg(o.lon_rad)),
     ch("vn_mps", "m/s", |o| o.velocity_ned_mps[0]),
     ch("ve_mps", "m/s", |o| o.velocity_ned_mps[1]),
     ch("vd_mps", "m/s", |o| o.velocity_ned_mps[2]),
@@ -122,7 +126,7 @@ pub const CHANNELS: &[Channel] = &[
     ch("swing_deg", "deg", |o| deg(o.swing_rad)),
     ch("canopy_downrange_m", "m", |o| o.canopy_position_m[0]),
     ch("canopy_crossrange_m", "m", |o| o.canopy_position_m[1]),
-    ch("canopy_alt_m", "m", |o| -o.canopy_position_m[2]),
+    ch("canopy_alt_m", "m", |o| o.canopy_alt_m),
     ch("canopy_mach", "-", |o| o.canopy_mach),
     ch("canopy_q_pa", "Pa", |o| o.canopy_q_pa),
     ch("canopy_alpha_deg", "deg", |o| deg(o.canopy_alpha_rad)),

@@ -1,7 +1,11 @@
 //! Frames and attitude conventions (one place for all of them).
 //!
-//! - Inertial I: flat, non-rotating Earth, origin on the ground below the release point,
-//!   x north (downrange), y east (crossrange), z down. Altitude above ground = -z.
+//! - Inertial I: with the flat Earth (the default) the ground's frame, origin on the ground
+//!   below the release point, x north (downrange), y east (crossrange), z down; altitude above
+//!   ground = -z. On a rotating Earth (`physics::earth::RotatingEarth`) the same axes and origin
+//!   at t = 0, fixed in inertial space (the Earth turns under it); altitudes are then heights
+//!   above the ellipsoid less the terrain's, and the local NED axes turn with the Earth and the
+//!   vehicle's position (docs/environment.md).
 //! - Forebody F: origin at the CM, x forward along the axis, z down in level flight.
 //!   Attitude is integrated as the unit quaternion q_IF (rotates F components into I) and
 //!   reported as the paper's ordered rotations pitch theta (about y), then yaw psi (about the
