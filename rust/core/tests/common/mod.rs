@@ -5,6 +5,8 @@
 //! Each test crate uses a different subset of these helpers.
 #![allow(dead_code)]
 
+pub mod nesc;
+
 use std::path::PathBuf;
 
 use chutesim_core::config::ScenarioConfig;
@@ -195,7 +197,11 @@ pub fn rates(y: &[f64]) -> Vector3<f64> {
 /// Aerospace 3-2-1 Euler angles (yaw, pitch, roll), radians, of the attitude in a raw state:
 /// C_IF = R3(yaw)^T R2(pitch)^T R1(roll)^T, i.e. yaw about down, then pitch, then roll.
 pub fn euler_321(y: &[f64]) -> (f64, f64, f64) {
-    let c = c_if(y);
+    euler_321_of(&c_if(y))
+}
+
+/// Aerospace 3-2-1 Euler angles (yaw, pitch, roll), radians, of a body-to-reference DCM.
+pub fn euler_321_of(c: &Matrix3<f64>) -> (f64, f64, f64) {
     let yaw = c[(1, 0)].atan2(c[(0, 0)]);
     let pitch = (-c[(2, 0)]).clamp(-1.0, 1.0).asin();
     let roll = c[(2, 1)].atan2(c[(2, 2)]);
