@@ -24,6 +24,7 @@ from .errors import (
 )
 from .scenario import (
     Action,
+    Earth,
     End,
     Environment,
     Event,
@@ -50,6 +51,7 @@ __all__ = [
     "atmosphere",
     "ChutesimError",
     "DispersionError",
+    "Earth",
     "End",
     "Environment",
     "Event",

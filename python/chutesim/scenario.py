@@ -57,6 +57,7 @@ from .toml_io import (
 __all__ = [
     "Action",
     "End",
+    "Earth",
     "Environment",
     "Event",
     "Forebody",
@@ -78,6 +79,7 @@ __all__ = [
 G0_MPS2 = 9.80665
 MU_EARTH_M3_S2 = 3.986004418e14
 EARTH_RADIUS_M = 6_371_007.1809
+EARTH_ROTATION_RPS = 7.292115e-5
 
 # ---------------------------------------------------------------------------------------------
 # Environment
@@ -106,6 +108,29 @@ class Gravity(Tagged):
         cls, mu_m3_s2: float = MU_EARTH_M3_S2, radius_m: float = EARTH_RADIUS_M
     ) -> Gravity:
         return cls("inverse_square", mu_m3_s2=mu_m3_s2, radius_m=radius_m)
+
+
+@dataclass(frozen=True, eq=False)
+class Earth(Tagged):
+    """The Earth: ``kind="flat"`` (flat and still, the default), ``"wgs84"`` (rotating WGS-84
+    ellipsoid with J2 gravity) or ``"spherical"`` (rotating sphere: ``radius_m``,
+    ``mu_m3_s2``, ``rotation_rps``). A round Earth has its own gravity (leave
+    ``environment.gravity`` unset). See docs/environment.md."""
+
+    kind: str = typed_field(StrT(), "flat")
+    radius_m: float | None = typed_field(FloatT(optional=True), None)
+    mu_m3_s2: float | None = typed_field(FloatT(optional=True), None)
+    rotation_rps: float | None = typed_field(FloatT(optional=True), None)
+
+    _KINDS: ClassVar[dict[str, dict[str, Any]]] = {
+        "flat": {},
+        "wgs84": {},
+        "spherical": {
+            "radius_m": EARTH_RADIUS_M,
+            "mu_m3_s2": MU_EARTH_M3_S2,
+            "rotation_rps": EARTH_ROTATION_RPS,
+        },
+    }
 
 
 _WIND_CSV = CsvSpec(
@@ -144,8 +169,8 @@ class WindPerturbation(Node):
 
 @dataclass(frozen=True, eq=False)
 class Environment(Node):
-    """US76 atmosphere with a temperature offset, flat ground, gravity, optional wind (plus an
-    optional uniform ``wind_perturbation``)."""
+    """US76 atmosphere with a temperature offset, the ground's height, gravity, optional wind
+    (plus an optional uniform ``wind_perturbation``) and the Earth (flat by default)."""
 
     temperature_offset_k: float = typed_field(FloatT(), 0.0)
     ground_alt_msl_m: float = typed_field(FloatT(), 0.0)
@@ -154,6 +179,7 @@ class Environment(Node):
     wind_perturbation: WindPerturbation = typed_field(
         NodeT(WindPerturbation), factory=WindPerturbation
     )
+    earth: Earth = typed_field(NodeT(Earth), factory=Earth)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -437,6 +463,9 @@ class Release(Node):
     r_dps: float = typed_field(FloatT(), 0.0)
     downrange_m: float = typed_field(FloatT(), 0.0)
     crossrange_m: float = typed_field(FloatT(), 0.0)
+    #: Geodetic (WGS-84) latitude and longitude of the release point, deg.
+    lat_deg: float = typed_field(FloatT(), 0.0)
+    lon_deg: float = typed_field(FloatT(), 0.0)
     #: Full forebody state instead of speed/attitude: u, v, w (m/s, body axes), q_IF (w, x, y,
     #: z), p, q, r (rad/s). Excludes ``mach``/``speed_mps``.
     body_state: FloatArray | None = typed_field(ArrayT(1, optional=True), None)

@@ -335,6 +335,10 @@ class Trajectory:
             ("impact time [s]", val(s["impact_time_s"], ".3f")),
             ("impact downrange [m]", val(s["impact_downrange_m"], ".1f")),
             ("impact crossrange [m]", val(s["impact_crossrange_m"], ".1f")),
+            (
+                "impact latitude, longitude [deg]",
+                val(s["impact_lat_deg"], ".6f") + ", " + val(s["impact_lon_deg"], ".6f"),
+            ),
             ("impact speed [m/s]", val(s["impact_speed_mps"], ".2f")),
             ("impact path angle below horizontal [deg]", val(s["impact_path_angle_deg"], ".2f")),
             ("impact pitch theta [deg]", val(s["impact_theta_deg"], ".2f")),
