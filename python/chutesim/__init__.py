@@ -30,6 +30,7 @@ from .errors import (
 )
 from .scenario import (
     Action,
+    Earth,
     End,
     Environment,
     Event,
@@ -59,6 +60,7 @@ __all__ = [
     "compile",
     "DesignError",
     "DispersionError",
+    "Earth",
     "End",
     "Environment",
     "Event",

@@ -64,6 +64,7 @@ __all__ = [
     "Action",
     "Atmosphere",
     "End",
+    "Earth",
     "Environment",
     "Event",
     "Forebody",
@@ -109,6 +110,20 @@ class Gravity(Tagged):
     ) -> Gravity:
         """Point-mass gravity; ``None``: the core's Earth values."""
         return cls("inverse_square", mu_m3_s2=mu_m3_s2, radius_m=radius_m)
+
+
+@dataclass(frozen=True, eq=False)
+@core_document("EarthConfig")
+class Earth(Tagged):
+    """The Earth: ``kind="flat"`` (flat and still, the default), ``"wgs84"`` (rotating WGS-84
+    ellipsoid with J2 gravity) or ``"spherical"`` (rotating sphere: ``radius_m``,
+    ``mu_m3_s2``, ``rotation_rps``). A round Earth has its own gravity (leave
+    ``environment.gravity`` unset). See docs/environment.md."""
+
+    kind: str = typed_field(StrT(), "flat")
+    radius_m: float | None = typed_field(FloatT(optional=True), None)
+    mu_m3_s2: float | None = typed_field(FloatT(optional=True), None)
+    rotation_rps: float | None = typed_field(FloatT(optional=True), None)
 
 
 _WIND_CSV = CsvSpec(
@@ -216,6 +231,7 @@ class Environment(Node):
         NodeT(WindPerturbation), factory=WindPerturbation
     )
     turbulence: Turbulence | None = typed_field(NodeT(Turbulence, optional=True), None)
+    earth: Earth = typed_field(NodeT(Earth), factory=Earth)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -433,6 +449,9 @@ class Release(Node):
     r_dps: float = typed_field(FloatT())
     downrange_m: float = typed_field(FloatT())
     crossrange_m: float = typed_field(FloatT())
+    #: Geodetic (WGS-84) latitude and longitude of the release point, deg.
+    lat_deg: float = typed_field(FloatT())
+    lon_deg: float = typed_field(FloatT())
     #: Full forebody state instead of speed/attitude: u, v, w (m/s, body axes), q_IF (w, x, y,
     #: z), p, q, r (rad/s). Excludes ``mach``/``speed_mps``.
     body_state: FloatArray | None = typed_field(ArrayT(1, optional=True), None)
