@@ -10,6 +10,8 @@
     chutesim sweep ...                     (parameter sweeps; see ``chutesim sweep --help``)
     chutesim schema [scenario|dispersions] (the JSON Schema of the document, from the core)
     chutesim explore [SCENARIO.toml] [--port P] [--no-browser]  (live explorer on 127.0.0.1)
+    chutesim optimize SPEC.toml / chutesim fit SCENARIO MEASURED.csv --param PATH ...
+                                           (design studies; see ``chutesim.cli_optimize``)
 
 Exit status: 0 success; 1 the trajectory ended other than by impact (its status is printed);
 2 a usage or input error (one ``chutesim: error: ...`` line on stderr, never a traceback).
@@ -183,6 +185,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .design import cli_sweep
 
     cli_sweep.add_parser(sub)
+    from . import cli_optimize
+
+    cli_optimize.add_parsers(sub)
     return parser
 
 

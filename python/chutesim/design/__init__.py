@@ -1,4 +1,5 @@
-"""Design studies: what does a parameter do, and how much of the variance is it?
+"""Design studies: what does a parameter do, and how much of the variance is it? What design
+meets the requirements, and what parameters explain a measured flight?
 
 - :func:`sweep` (:mod:`.sweep`): flights over parameter points (``grid``, ``oat``, ``lhs``,
   ``sobol``, ``points``) on the Monte Carlo batch engine; a :class:`SweepResult` of columns,
@@ -9,7 +10,9 @@
 - :mod:`.points`: the design matrices; :mod:`.plots`: line, contour and Sobol' plots;
   :mod:`.cli_sweep`: ``chutesim sweep``.
 
-``chutesim.sweep``, ``chutesim.sobol``, ``chutesim.load_sweep`` are these.
+Optimisation to requirements (:mod:`.optimize`) and calibration to a measured flight
+(:mod:`.fit`) are exported as ``chutesim.optimize`` and ``chutesim.fit``.
+``chutesim.sweep``, ``chutesim.sobol``, ``chutesim.load_sweep`` are the names above.
 """
 
 from __future__ import annotations
