@@ -34,6 +34,7 @@ from chutesim.errors import (
 )
 from chutesim.scenario import (
     Action,
+    Atmosphere,
     End,
     Environment,
     Event,
@@ -46,6 +47,7 @@ from chutesim.scenario import (
     RollControl,
     Scenario,
     Trigger,
+    Turbulence,
     Wind,
     WindPerturbation,
 )
@@ -70,6 +72,17 @@ def _full_featured() -> Scenario:
         model="12dof",
         forebody=dataclasses.replace(base.forebody, aero=aero, cg_offset_y_m=0.01),
         environment=Environment(
+            atmosphere=Atmosphere(
+                "sounding",
+                alt_m=[1000.0, 2000.0, 5000.0],
+                temperature_k=[280.0, 275.0, 255.0],
+                pressure_pa=[89_000.0, 79_000.0, 54_000.0],
+                wind_north_mps=[1.0, 2.0, 3.0],
+                wind_east_mps=[0.0, -1.0, -2.0],
+                blend_depth_m=3000.0,
+                source="csv:test.csv",
+            ),
+            turbulence=Turbulence("von_karman", "severe", 10.0, seed=2**64 - 1, realization=3),
             temperature_offset_k=-5.0,
             ground_alt_msl_m=1200.0,
             gravity=Gravity.inverse_square(),
@@ -757,6 +770,7 @@ def test_toml_round_trip(tmp_path: Path, default: Scenario, tables: str) -> None
             "inflation_time.csv",
             "parachute_CT.csv",
             "parachute_CT_2.csv",
+            "sounding.csv",
             "wind.csv",
         ]
         text = (tmp_path / "notional_laydown" / "scenario.toml").read_text()

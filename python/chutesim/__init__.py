@@ -15,7 +15,6 @@ from __future__ import annotations
 from ._core import __version__
 from .atmosphere import atmosphere
 from .compiled import CompiledScenario, compile
-from .design import SobolResult, SweepResult, load_sweep, sobol, sweep
 from .design.fit import fit
 from .design.optimize import optimize
 from .errors import (

@@ -175,8 +175,8 @@ class IntT(FieldType):
             v = int(float(value))
         else:
             raise err.invalid(name, value, "must be a whole number")
-        if v < 0 or v >= 2**63:
-            raise err.invalid(name, v, "must be a whole number in [0, 2^63)")
+        if v < 0 or v >= 2**64:
+            raise err.invalid(name, v, "must be a whole number in [0, 2^64)")
         return v
 
 

@@ -111,6 +111,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="write a self-contained HTML report (summary, warnings, events, figures, inputs)",
     )
     run.add_argument(
+        "--geojson", type=Path, metavar="FILE", help="write the trajectory and events as GeoJSON"
+    )
+    run.add_argument(
+        "--kml", type=Path, metavar="FILE", help="write the trajectory and events as KML"
+    )
+    run.add_argument(
         "--json", action="store_true", help="print only the summary, as one JSON object"
     )
     _sim_options(run)
@@ -182,12 +188,13 @@ def build_parser() -> argparse.ArgumentParser:
         mc = sub.choices.get("mc")
         if mc is not None and mc.get_default("func") is None:
             mc.set_defaults(func=cli_mc.run)
-    from .design import cli_sweep
-
-    cli_sweep.add_parser(sub)
     from . import cli_optimize
 
     cli_optimize.add_parsers(sub)
+
+    from .design import cli_sweep
+
+    cli_sweep.add_parser(sub)
     return parser
 
 
@@ -235,7 +242,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         scenario = Scenario.from_toml(_existing(args.scenario, "scenario"))
     if args.plots is not None:
         _plot_dir(args.plots)
-    for out in (args.csv, args.report):
+    for out in (args.csv, args.report, args.geojson, args.kml):
         if out is not None:
             _parent_ok(out)
     traj = _simulate(args, scenario)
@@ -250,6 +257,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
         _parent_ok(args.csv)
         traj.to_csv(args.csv)
         _note(args, f"wrote {args.csv}")
+    if args.geojson is not None or args.kml is not None:
+        from .geo_export import export_trajectory
+
+        for path in export_trajectory(traj, scenario, geojson=args.geojson, kml=args.kml):
+            _note(args, f"wrote {path}")
     if args.plots is not None:
         from .plots import save_all
 

@@ -124,6 +124,14 @@ def configure(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
         help="print the statistics as one JSON object (no progress bar)",
     )
     p.add_argument(
+        "--geojson",
+        default=None,
+        metavar="FILE",
+        help="write the impacts, mean impact, 1/2/3-sigma ellipses, CEP50/90 circles and the "
+        "nominal ground track as GeoJSON",
+    )
+    p.add_argument("--kml", default=None, metavar="FILE", help="write the same map as KML")
+    p.add_argument(
         "--format",
         dest="fmt",
         choices=("parquet", "npz"),
@@ -245,6 +253,9 @@ def _run(args: argparse.Namespace) -> int:
             method=args.method,
             rtol=args.rtol,
         )
+        for path in (args.geojson, args.kml):
+            if path is not None and not Path(path).parent.is_dir():
+                return _error(f"cannot write {path}: directory {Path(path).parent} does not exist")
         # A dispersion set's setup changes the scenario before dispersing it: say so, one
         # line per change, before anything runs (stderr with --json: stdout is the JSON).
         tornado = list(args.tornado or [])
@@ -282,6 +293,7 @@ def _run(args: argparse.Namespace) -> int:
         plots = result.save_plots(args.plots, tornado_output=shown) if args.plots else {}
         report = result.write_report(args.report, tornado=shown) if args.report else None
         sens = result.sensitivity(outputs=tornado) if tornado else None
+        maps = _write_maps(mc, result, args)
     except BrokenPipeError:
         raise  # the caller stops quietly (chutesim.cli)
     except (ChutesimError, OSError, ValueError, ImportError) as exc:
@@ -305,6 +317,8 @@ def _run(args: argparse.Namespace) -> int:
             print(f"plot {name}: {path}")
         if report is not None:
             print(f"report: {report}")
+        for path in maps:
+            print(f"map: {path}")
     return 0
 
 
@@ -358,6 +372,17 @@ def _sensitivity_text(sens: dict[str, dict[str, float]], outputs: Sequence[str])
         lines.append(f"sensitivity of {out} (Spearman rank correlation, strongest 10):")
         lines += [f"  {k:<{width}}  {sens[k][out]:+.3f}" for k in ranked]
     return "\n".join(lines)
+
+
+def _write_maps(mc: Any, result: Any, args: argparse.Namespace) -> list[Any]:
+    """The --geojson / --kml files: the footprint and the nominal's ground track."""
+    if args.geojson is None and args.kml is None:
+        return []
+    from .geo_export import export_footprint
+    from .simulate import simulate
+
+    nominal = simulate(mc.scenario, method=args.method, rtol=args.rtol)
+    return export_footprint(result, mc.scenario, nominal, geojson=args.geojson, kml=args.kml)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

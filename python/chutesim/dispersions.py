@@ -868,13 +868,17 @@ class Dispersions:
     def from_dict(cls, doc: Mapping[str, Any], base_dir: Path | None = None) -> Dispersions:
         """From the TOML document form: ``setup`` (table of path = value), ``setup_events``
         (array of event tables), ``dispersions`` (array of dispersion tables), ``correlations``
-        (array of correlation blocks: ``inputs`` and ``correlation`` or ``covariance``)."""
-        unknown = sorted(set(doc) - {"setup", "setup_events", "dispersions", "correlations"})
+        (array of correlation blocks: ``inputs`` and ``correlation`` or ``covariance``),
+        ``weather`` (an ensemble of profiles, :mod:`chutesim.weather`)."""
+        unknown = sorted(
+            set(doc) - {"setup", "setup_events", "dispersions", "correlations", "weather"}
+        )
         if unknown:
             raise DispersionError.invalid(
                 "dispersions",
                 unknown,
-                "unknown top-level key(s); allowed: setup, setup_events, dispersions, correlations",
+                "unknown top-level key(s); allowed: setup, setup_events, dispersions, "
+                "correlations, weather",
             )
         items = doc.get("dispersions", [])
         if not isinstance(items, list):
@@ -888,7 +892,16 @@ class Dispersions:
             raise DispersionError.invalid(
                 "setup", None, "`setup` must be a table, `setup_events` an array of tables"
             )
-        return cls(disp, setup=setup, events=events, correlations=doc.get("correlations", ()))
+        out = cls(disp, setup=setup, events=events, correlations=doc.get("correlations", ()))
+        if "weather" in doc:
+            # An ensemble of profiles (chutesim.weather): its setup and samples dispersions.
+            from .weather import ensemble_from_spec
+
+            spec = doc["weather"]
+            if not isinstance(spec, Mapping):
+                raise DispersionError.invalid("weather", spec, "`weather` must be a table")
+            out = ensemble_from_spec(spec, base_dir) + out
+        return out
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {}

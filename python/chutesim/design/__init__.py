@@ -1,5 +1,5 @@
-"""Design studies: what does a parameter do, and how much of the variance is it? What design
-meets the requirements, and what parameters explain a measured flight?
+"""Design studies: what does a parameter do, how much of the variance is it, which design meets
+the requirements, and what explains a measured flight?
 
 - :func:`sweep` (:mod:`.sweep`): flights over parameter points (``grid``, ``oat``, ``lhs``,
   ``sobol``, ``points``) on the Monte Carlo batch engine; a :class:`SweepResult` of columns,
@@ -10,9 +10,11 @@ meets the requirements, and what parameters explain a measured flight?
 - :mod:`.points`: the design matrices; :mod:`.plots`: line, contour and Sobol' plots;
   :mod:`.cli_sweep`: ``chutesim sweep``.
 
-Optimisation to requirements (:mod:`.optimize`) and calibration to a measured flight
-(:mod:`.fit`) are exported as ``chutesim.optimize`` and ``chutesim.fit``.
-``chutesim.sweep``, ``chutesim.sobol``, ``chutesim.load_sweep`` are the names above.
+- :func:`optimize` (:mod:`.optimize`): optimisation to requirements, also on a Monte Carlo
+  statistic; :func:`fit` (:mod:`.fit`): calibration to a measured flight.
+
+``chutesim.sweep``, ``chutesim.sobol``, ``chutesim.load_sweep``, ``chutesim.optimize`` and
+``chutesim.fit`` are these.
 """
 
 from __future__ import annotations
