@@ -12,6 +12,8 @@ See the README and docs/model.md.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from ._core import __version__
 from .atmosphere import atmosphere
 from .compiled import CompiledScenario, compile
@@ -83,11 +85,23 @@ __all__ = [
     "WindPerturbation",
     "__version__",
     "simulate",
-    "SobolResult",
-    "SweepResult",
-    "load_sweep",
-    "sobol",
-    "sweep",
 ]
 
-# Monte Carlo lives in chutesim.monte_carlo (imported on use: it pulls in more).
+# Monte Carlo lives in chutesim.monte_carlo (imported on use: it pulls in more); the design
+# studies (sweep, sobol, ...) in chutesim.design, loaded on first use of their names here.
+_DESIGN = ("sweep", "sobol", "SweepResult", "SobolResult", "load_sweep")
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .design import SobolResult as SobolResult
+    from .design import SweepResult as SweepResult
+    from .design import load_sweep as load_sweep
+    from .design import sobol as sobol
+    from .design import sweep as sweep
+
+
+def __getattr__(name: str) -> object:
+    if name in _DESIGN:
+        from . import design
+
+        return getattr(design, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
