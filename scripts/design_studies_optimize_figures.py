@@ -1,4 +1,4 @@
-"""Figures and numbers of docs/design-studies-optimize.md (optimisation and calibration).
+"""Figures and numbers of docs/design-studies.md (optimisation and calibration).
 
 Run: ``python scripts/design_studies_optimize_figures.py [--out docs/img] [--threads 2]``.
 Prints the numbers the document quotes (as JSON lines) and writes:

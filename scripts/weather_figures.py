@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Regenerates the figures and numbers of ``docs/environment-weather.md`` (into
+"""Regenerates the figures and numbers of ``docs/environment.md`` (into
 ``docs/img/weather/``): the example sounding against US76 with the blend above its top, the
 turbulence's RMS against MIL-HDBK-1797 and its spectrum against the model's, and the footprint
 of a small weather-ensemble study. Everything goes through chutesim's Python API.

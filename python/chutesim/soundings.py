@@ -8,7 +8,7 @@ A scenario takes its atmosphere from a sounding with::
 The file is read here (relative to the scenario's folder, like its CSV tables) into the profile
 arrays the core receives (:class:`Sounding`: geometric altitude above mean sea level,
 temperature, pressure, and the wind toward which the air moves as north/east components). The
-core interpolates them (``rust/core/src/physics/sounding.rs``; see ``docs/environment-weather.md``).
+core interpolates them (``rust/core/src/physics/sounding.rs``; see ``docs/environment.md``).
 
 Formats (``format =``):
 
