@@ -24,8 +24,9 @@ pub enum EarthModel {
     /// gravity `Environment::gravity` along z.
     Flat,
     /// Rotating and round (WGS-84 or a sphere), integrated in the launch-centred inertial
-    /// frame (`physics::earth::RotatingEarth`), with its own gravity.
-    Rotating(RotatingEarth),
+    /// frame (`physics::earth::RotatingEarth`), with its own gravity. (Boxed: the flat
+    /// Earth's `Environment` stays small.)
+    Rotating(Box<RotatingEarth>),
 }
 
 /// Air, wind, gravity and the Earth, as the dynamics see them.
@@ -544,7 +545,7 @@ fn compile_earth(cfg: &ScenarioConfig, ground_m: f64) -> CoreResult<(Site, Earth
     let site = Site::new(figure, lat, lon, ground_m, alt, north, east);
     let model = match earth {
         None => EarthModel::Flat,
-        Some(e) => EarthModel::Rotating(RotatingEarth::new(e, site)),
+        Some(e) => EarthModel::Rotating(Box::new(RotatingEarth::new(e, site))),
     };
     Ok((site, model))
 }

@@ -27,21 +27,33 @@ pub struct Kinematics {
     pub c_fi: Matrix3<f64>,
     /// Altitude of the CM above ground.
     pub alt_m: f64,
-    /// On a rotating Earth, the local NED axes at the CM (None with the flat Earth, whose
-    /// local axes are the inertial ones).
-    pub local: Option<Local>,
 }
 
 impl Kinematics {
+    /// The flat Earth's kinematics: altitude above ground -z.
+    #[inline(always)]
+    pub fn flat<const N: usize>(y: &SVector<f64, N>) -> Kinematics {
+        let c_if = dcm_from_quat(y[fb::QW], y[fb::QX], y[fb::QY], y[fb::QZ]);
+        Kinematics {
+            position: Vector3::new(y[fb::X], y[fb::Y], y[fb::Z]),
+            velocity: Vector3::new(y[fb::U], y[fb::V], y[fb::W]),
+            omega: Vector3::new(y[fb::P], y[fb::Q], y[fb::R]),
+            quat: Quaternion::new(y[fb::QW], y[fb::QX], y[fb::QY], y[fb::QZ]),
+            c_if,
+            c_fi: c_if.transpose(),
+            alt_m: -y[fb::Z],
+        }
+    }
+
+    /// The kinematics with the altitude of `env`'s Earth. The right-hand sides call
+    /// [`Kinematics::flat`] directly when the Earth is flat (their `ROUND = false` path).
+    #[inline(always)]
     pub fn from_state<const N: usize>(y: &SVector<f64, N>, env: &Environment) -> Kinematics {
         let c_if = dcm_from_quat(y[fb::QW], y[fb::QX], y[fb::QY], y[fb::QZ]);
         let position = Vector3::new(y[fb::X], y[fb::Y], y[fb::Z]);
-        let (alt_m, local) = match env.rotating() {
-            None => (-y[fb::Z], None),
-            Some(e) => {
-                let l = e.local(&position);
-                (l.h_m - env.ground_msl_m, Some(l))
-            }
+        let alt_m = match env.rotating() {
+            None => -y[fb::Z],
+            Some(e) => rotating_alt(e, env.ground_msl_m, &position),
         };
         Kinematics {
             position,
@@ -51,7 +63,6 @@ impl Kinematics {
             c_if,
             c_fi: c_if.transpose(),
             alt_m,
-            local,
         }
     }
 
@@ -61,14 +72,28 @@ impl Kinematics {
         self.position + self.c_if * r_body
     }
 
-    /// C_NF: body to the local NED axes (the inertial axes with the flat Earth).
+    /// On a rotating Earth, the local NED axes (and height) at the CM; None with the flat
+    /// Earth, whose local axes are the inertial ones.
     #[inline]
-    pub fn c_nf(&self) -> Matrix3<f64> {
-        match &self.local {
+    pub fn local<'e>(&self, env: &'e Environment) -> Option<(&'e RotatingEarth, Local)> {
+        env.rotating().map(|e| (e, e.local(&self.position)))
+    }
+
+    /// C_NF: body to the local NED axes `local` (the inertial axes with the flat Earth).
+    #[inline]
+    pub fn c_nf(&self, local: Option<&Local>) -> Matrix3<f64> {
+        match local {
             None => self.c_if,
             Some(l) => l.c_in.transpose() * self.c_if,
         }
     }
+}
+
+/// The altitude at `position` on a rotating Earth (kept out of line: the flat Earth's hot path
+/// inlines `Kinematics::from_state` without it).
+#[inline(never)]
+fn rotating_alt(e: &RotatingEarth, ground_msl_m: f64, position: &Vector3<f64>) -> f64 {
+    e.height_m(position) - ground_msl_m
 }
 
 /// The body rates relative to the Earth (and so to still air), F axes: the inertial ones less
@@ -93,12 +118,25 @@ pub struct OwnLoads {
     pub wind_f: Vector3<f64>,
 }
 
-#[inline(always)]
+/// [`own_loads_in`] for `env`'s Earth.
+#[inline]
 pub fn own_loads(model: &Model, mode: &Mode, kin: &Kinematics) -> OwnLoads {
+    if model.env.rotating().is_some() {
+        own_loads_in::<true>(model, mode, kin)
+    } else {
+        own_loads_in::<false>(model, mode, kin)
+    }
+}
+
+/// The forebody's own loads with a round, rotating Earth (`ROUND`) or the flat one: the
+/// right-hand sides pick the variant once per evaluation, so the flat Earth's path holds
+/// no Earth test at all.
+#[inline(always)]
+pub fn own_loads_in<const ROUND: bool>(model: &Model, mode: &Mode, kin: &Kinematics) -> OwnLoads {
     let env = &model.env;
     let air = env.air(kin.alt_m);
-    match (env.rotating(), &kin.local) {
-        (Some(e), Some(local)) => {
+    match kin.local(env).filter(|_| ROUND) {
+        Some((e, local)) => {
             // Round, rotating Earth: the air moves with the Earth (and the wind, turned from
             // the local NED axes), gravity is the field's at the CM, and the aerodynamic
             // damping acts on the rates relative to the air.
@@ -119,7 +157,7 @@ pub fn own_loads(model: &Model, mode: &Mode, kin: &Kinematics) -> OwnLoads {
             if mode.roll_control {
                 moment.x += model
                     .roll_control
-                    .moment(roll_from_dcm_if(&kin.c_nf()), omega_air.x);
+                    .moment(roll_from_dcm_if(&kin.c_nf(Some(&local))), omega_air.x);
             }
             OwnLoads {
                 aero,
@@ -130,7 +168,7 @@ pub fn own_loads(model: &Model, mode: &Mode, kin: &Kinematics) -> OwnLoads {
                 wind_f,
             }
         }
-        _ => {
+        None => {
             let wind_f = if env.wind.is_some() {
                 kin.c_fi * env.wind_ned(kin.alt_m)
             } else {
@@ -233,12 +271,12 @@ pub fn event_values(model: &Model, kin: &Kinematics) -> EventValues {
         ImpactPoint::Cm => kin.alt_m,
         ImpactPoint::Nose => env.alt_agl_m(&kin.point_position(&model.forebody.nose_m)),
     };
-    let vd_mps = match (env.rotating(), &kin.local) {
-        (Some(e), Some(l)) => {
+    let vd_mps = match kin.local(env) {
+        Some((e, l)) => {
             let v_rel = kin.c_if * kin.velocity - e.frame_velocity(&kin.position);
             l.c_in.column(2).dot(&v_rel)
         }
-        _ => (kin.c_if * kin.velocity).z,
+        None => (kin.c_if * kin.velocity).z,
     };
     EventValues {
         alt_m: kin.alt_m,
@@ -266,8 +304,8 @@ pub struct ForebodyEnergy {
 /// energy relative to the reference air, and the positive power of roll control, of its
 /// static aerodynamic moment and of the wind shear on its own mass.
 pub fn forebody_energy(model: &Model, mode: &Mode, kin: &Kinematics) -> ForebodyEnergy {
-    if let (Some(e), Some(local)) = (model.env.rotating(), &kin.local) {
-        return rotating_forebody_energy(model, mode, kin, e, local);
+    if let Some((e, local)) = kin.local(&model.env) {
+        return rotating_forebody_energy(model, mode, kin, e, &local);
     }
     let env = &model.env;
     let fbm = &model.forebody;
@@ -358,7 +396,7 @@ fn rotating_forebody_energy(
     if mode.roll_control {
         let m_rc = model
             .roll_control
-            .moment(roll_from_dcm_if(&kin.c_nf()), w_rel.x);
+            .moment(roll_from_dcm_if(&kin.c_nf(Some(local))), w_rel.x);
         source_w += (m_rc * w_rel.x).max(0.0);
     }
     let wind_rate = if env.wind.is_some() {
@@ -441,9 +479,9 @@ impl ForebodyOutputs<'_> {
         let (kin, own) = (self.kin, self.own);
         let v_rel = kin.velocity - own.wind_f;
         let (alpha, beta) = crate::physics::aero::alpha_beta(&v_rel);
-        match (env.rotating(), &kin.local) {
-            (Some(e), Some(l)) => {
-                let (theta, psi, phi) = euler_from_dcm_if(&kin.c_nf());
+        match kin.local(env) {
+            Some((e, l)) => {
+                let (theta, psi, phi) = euler_from_dcm_if(&kin.c_nf(Some(&l)));
                 let v_earth = kin.c_if * kin.velocity - e.frame_velocity(&kin.position);
                 let v_ned = l.c_in.transpose() * v_earth;
                 let v_body = kin.c_fi * v_earth;
@@ -456,7 +494,7 @@ impl ForebodyOutputs<'_> {
                 obs.velocity_body_mps = [v_body.x, v_body.y, v_body.z];
                 obs.euler_rad = [theta, psi, phi];
             }
-            _ => {
+            None => {
                 let (theta, psi, phi) = euler_from_dcm_if(&kin.c_if);
                 let v_ned = kin.c_if * kin.velocity;
                 let (lat, lon) = env.site.flat_lat_lon(kin.position.x, kin.position.y);

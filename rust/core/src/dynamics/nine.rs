@@ -11,7 +11,7 @@ use nalgebra::Vector3;
 use crate::dynamics::canopy::{added_mass, canopy_loads};
 use crate::dynamics::forebody::{
     add_canopy_energy, angular_acceleration, event_values, fill_canopy_position, forebody_energy,
-    own_loads, write_release_state, write_rigid_body, write_rigid_body_rates, CanopyEnergyInput,
+    own_loads_in, write_release_state, write_rigid_body, write_rigid_body_rates, CanopyEnergyInput,
     ForebodyOutputs, Kinematics,
 };
 use crate::dynamics::{Dynamics, EnergyTerms, EventValues, Loads, Mode, Observation};
@@ -93,11 +93,22 @@ impl NineDof {
     /// `WANT_OBS` is a const parameter so that the RHS path is compiled without any of the
     /// observation code (and without building the Observation at all). The blocks test
     /// `filter(|_| WANT_OBS)`, not only the Option: with the Option alone LLVM kept them.
-    fn evaluate<const WANT_OBS: bool>(&self, mode: &Mode, t: f64, y: &State9) -> Evaluation {
+    /// `ROUND`: the Earth is round and rotating (`Environment::rotating`); false compiles
+    /// the flat Earth's path without any Earth test (`evaluate`).
+    fn evaluate_in<const WANT_OBS: bool, const ROUND: bool>(
+        &self,
+        mode: &Mode,
+        t: f64,
+        y: &State9,
+    ) -> Evaluation {
         let m = &self.model;
         let fbm = &m.forebody;
-        let kin = Kinematics::from_state(y, &m.env);
-        let own = own_loads(m, mode, &kin);
+        let kin = if ROUND {
+            Kinematics::from_state(y, &m.env)
+        } else {
+            Kinematics::flat(y)
+        };
+        let own = own_loads_in::<ROUND>(m, mode, &kin);
         let mf = mode.forebody_mass_kg;
         let mut force = own.force;
         let mut moment = own.moment;
@@ -122,10 +133,12 @@ impl NineDof {
             // Canopy velocity: forebody translation + transport by rotation + relative swing.
             let v_p = kin.velocity + w.cross(&rho_vec) + e_dot * l;
             let r_p = kin.point_position(&rho_vec);
-            let alt_p = m.env.alt_agl_m(&r_p);
+            let alt_p = if ROUND { m.env.alt_agl_m(&r_p) } else { -r_p.z };
             let air_p = m.env.air(alt_p);
-            let wind_p = if m.env.moving_air() {
+            let wind_p = if ROUND {
                 kin.c_fi * m.env.air_velocity(&r_p, alt_p)
+            } else if m.env.wind.is_some() {
+                kin.c_fi * m.env.wind_ned(alt_p)
             } else {
                 Vector3::zeros()
             };
@@ -148,7 +161,7 @@ impl NineDof {
             // Specific external forces (gravity acts on the canopy's own mass only).
             let (inv_m_eff, inv_mf) = (1.0 / m_eff, 1.0 / mf);
             let mut a_p_ext = (f_p + own.gravity_f * stage.mass_kg) * inv_m_eff;
-            if let Some(e) = m.env.rotating() {
+            if let Some(e) = m.env.rotating().filter(|_| ROUND) {
                 // The added mass reacts to the acceleration relative to the air, which moves
                 // with the rotating Earth.
                 let wind = m.env.wind_inertial(&r_p, alt_p);
@@ -239,6 +252,16 @@ impl NineDof {
         let mut loads = out.loads();
         loads.canopy_mach = canopy_mach;
         Evaluation { dy, obs, loads }
+    }
+
+    /// One evaluation, on the variant of the scenario's Earth.
+    #[inline(always)]
+    fn evaluate<const WANT_OBS: bool>(&self, mode: &Mode, t: f64, y: &State9) -> Evaluation {
+        if self.model.env.rotating().is_some() {
+            self.evaluate_in::<WANT_OBS, true>(mode, t, y)
+        } else {
+            self.evaluate_in::<WANT_OBS, false>(mode, t, y)
+        }
     }
 }
 

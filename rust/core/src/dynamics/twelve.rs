@@ -69,7 +69,7 @@ use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
 
 use crate::dynamics::canopy::{added_mass, canopy_loads};
 use crate::dynamics::forebody::{
-    add_canopy_energy, event_values, fill_canopy_position, forebody_energy, own_loads,
+    add_canopy_energy, event_values, fill_canopy_position, forebody_energy, own_loads_in,
     write_release_state, write_rigid_body, CanopyEnergyInput, ForebodyOutputs, Kinematics,
 };
 use crate::dynamics::{CanopyMode, Dynamics, EnergyTerms, EventValues, Loads, Mode, Observation};
@@ -298,11 +298,32 @@ impl TwelveDof {
     /// `WANT_OBS` is a const parameter so that the RHS path is compiled without any of the
     /// observation code (and without building the Observation at all). The blocks test
     /// `filter(|_| WANT_OBS)`, not only the Option: with the Option alone LLVM kept them.
+    /// One evaluation, on the variant of the scenario's Earth.
+    #[inline(always)]
     fn evaluate<const WANT_OBS: bool>(&self, mode: &Mode, t: f64, y: &State12) -> Evaluation {
+        if self.model.env.rotating().is_some() {
+            self.evaluate_in::<WANT_OBS, true>(mode, t, y)
+        } else {
+            self.evaluate_in::<WANT_OBS, false>(mode, t, y)
+        }
+    }
+
+    /// `ROUND`: the Earth is round and rotating; false compiles the flat Earth's path without
+    /// any Earth test.
+    fn evaluate_in<const WANT_OBS: bool, const ROUND: bool>(
+        &self,
+        mode: &Mode,
+        t: f64,
+        y: &State12,
+    ) -> Evaluation {
         let m = &self.model;
         let fbm = &m.forebody;
-        let kin = Kinematics::from_state(y, &m.env);
-        let own = own_loads(m, mode, &kin);
+        let kin = if ROUND {
+            Kinematics::from_state(y, &m.env)
+        } else {
+            Kinematics::flat(y)
+        };
+        let own = own_loads_in::<ROUND>(m, mode, &kin);
         let mf = mode.forebody_mass_kg;
         let mut force = own.force;
         let mut moment = own.moment;
@@ -324,10 +345,16 @@ impl TwelveDof {
             let ang = riser_angles(&kin, &geo);
 
             // Canopy aerodynamics at the canopy CM, C axes.
-            let alt_c = m.env.alt_agl_m(&can.position);
+            let alt_c = if ROUND {
+                m.env.alt_agl_m(&can.position)
+            } else {
+                -can.position.z
+            };
             let air_c = m.env.air(alt_c);
-            let wind_c = if m.env.moving_air() {
+            let wind_c = if ROUND {
                 m.env.air_velocity(&can.position, alt_c)
+            } else if m.env.wind.is_some() {
+                m.env.wind_ned(alt_c)
             } else {
                 Vector3::zeros()
             };
@@ -360,7 +387,7 @@ impl TwelveDof {
             riser_force = tension;
 
             // Canopy translation (inertial axes) and rotation (C axes).
-            let a_c = match m.env.rotating() {
+            let a_c = match m.env.rotating().filter(|_| ROUND) {
                 None => {
                     let gravity_c =
                         Vector3::new(0.0, 0.0, m.env.gravity_mps2(alt_c) * stage.mass_kg);
