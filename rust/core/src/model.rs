@@ -21,8 +21,6 @@ use crate::physics::turbulence::{Severity, Spectrum, Turbulence};
 
 /// The Earth the equations of motion fly over.
 #[derive(Clone, Debug, PartialEq)]
-// One per model, read on the hot path: kept inline rather than boxed.
-#[allow(clippy::large_enum_variant)]
 pub enum EarthModel {
     /// Flat and still: the inertial frame is the ground's, altitude above ground = -z,
     /// gravity `Environment::gravity` along z.
