@@ -86,14 +86,14 @@ def test_earth_fields_and_their_errors() -> None:
     with pytest.raises(ScenarioError) as err:
         Earth("round")
     assert "kind" in str(err.value)
+    # The core's rules, applied once when the scenario is built.
     with pytest.raises(ScenarioError) as err:
-        simulate(Scenario.default().with_value("release.lat_deg", 91.0))
+        Scenario.default().with_value("release.lat_deg", 91.0)
     assert err.value.field == "release.lat_deg"
-    sc = Scenario.default().with_values(
-        {"environment.earth": Earth("wgs84"), "environment.gravity": Gravity.inverse_square()}
-    )
     with pytest.raises(ScenarioError) as err:
-        simulate(sc)
+        Scenario.default().with_values(
+            {"environment.earth": Earth("wgs84"), "environment.gravity": Gravity.inverse_square()}
+        )
     assert err.value.field == "environment.gravity"
 
 

@@ -68,7 +68,7 @@ def test_run_exports_the_trajectory_and_events(tmp_path: Path, capsys: pytest.Ca
     gj, kml = tmp_path / "run.geojson", tmp_path / "run.kml"
     assert main(["run", "--geojson", str(gj), "--kml", str(kml)]) == 0
     fc = _geojson_ok(gj)
-    traj = simulate(Scenario.default())
+    traj = simulate(Scenario.default(), dt_out=0.01)  # the CLI's --dt-out default
     line = fc["features"][0]
     assert line["geometry"]["type"] == "LineString" and line["properties"]["kind"] == "trajectory"
     coords = np.array(line["geometry"]["coordinates"])

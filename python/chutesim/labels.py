@@ -61,6 +61,8 @@ CHANNEL_LABELS: dict[str, str] = {
     "downrange_m": "downrange",
     "crossrange_m": "crossrange",
     "alt_m": "altitude above ground",
+    "lat_deg": "latitude",
+    "lon_deg": "longitude",
     "vn_mps": "velocity north",
     "ve_mps": "velocity east",
     "vd_mps": "velocity down",
@@ -108,6 +110,8 @@ CHANNEL_LABELS: dict[str, str] = {
 OUTPUT_LABELS: dict[str, str] = {
     "impact_downrange_m": "impact downrange",
     "impact_crossrange_m": "impact crossrange",
+    "impact_lat_deg": "impact latitude",
+    "impact_lon_deg": "impact longitude",
     "impact_time_s": "impact time",
     "impact_speed_mps": "impact speed",
     "impact_path_angle_deg": "impact path angle below horizontal",
