@@ -69,7 +69,7 @@ class CompiledScenario:
         """Flies the compiled scenario; the options and the result are those of
         :func:`chutesim.simulate` (``channels``, ``summary_only`` included)."""
         core, options = flight_options(
-            self._model.t_max_s,
+            self.scenario.end.t_max_s,
             dt_out=dt_out,
             rtol=rtol,
             atol=atol,

@@ -190,9 +190,10 @@ def simulate(
     a flight that ends other than by impact is still returned, with ``traj.ok`` False and
     ``traj.status`` / ``traj.message`` saying how it ended.
     """
-    sc = _with_model(load_scenario(scenario), model)
-    core, options = flight_options(
-        sc.end.t_max_s,
+    # One flight path: the compiled scenario's (its model is cached per Scenario object).
+    from .compiled import CompiledScenario
+
+    return CompiledScenario(scenario, model=model).simulate(
         dt_out=dt_out,
         rtol=rtol,
         atol=atol,
@@ -202,6 +203,3 @@ def simulate(
         channels=channels,
         summary_only=summary_only,
     )
-    result = compiled_model(sc).simulate(**core)
-    options["model"] = sc.model
-    return Trajectory(result, sc, options=options)
