@@ -119,6 +119,17 @@ class Distribution:
     kind: ClassVar[str] = ""
     _params: ClassVar[tuple[str, ...]] = ()
 
+    def _set_params(self, *values: Any, optional: tuple[str, ...] = ()) -> None:
+        """Sets each of :attr:`_params`, in order, to its value checked as a finite number
+        (``None`` allowed for the ``optional`` ones; errors name the class and the parameter),
+        then makes the object immutable."""
+        name = type(self).__name__
+        if len(values) != len(self._params):
+            raise TypeError(f"{name} takes {len(self._params)} parameters, got {len(values)}")
+        for param, value in zip(self._params, values):
+            setattr(self, param, _num(name, param, value, optional=param in optional))
+        self._freeze()
+
     def _check(self, path: str, apply: str) -> None:
         """Checks the parameters for a dispersion at ``path`` (raises DispersionError)."""
 
@@ -183,11 +194,11 @@ class Normal(Distribution):
 
     kind = "normal"
     _params = ("mean", "std")
+    mean: float | None
+    std: float
 
     def __init__(self, mean: float | None = None, std: float | None = None) -> None:
-        self.mean = _num("Normal", "mean", mean, optional=True)
-        self.std = _num("Normal", "std", std)
-        self._freeze()
+        self._set_params(mean, std, optional=("mean",))
 
     def _check(self, path: str, apply: str) -> None:
         _neutral_mean(self.mean, path, apply, "Normal")
@@ -201,7 +212,7 @@ class Normal(Distribution):
 
     def describe(self, apply: str = "delta") -> str:
         mean = _neutral_mean(self.mean, "", apply, "Normal") if apply != "absolute" else self.mean
-        return f"N({_fmt(mean if mean is not None else float('nan'))}, {_fmt(self.std)})"  # type: ignore[arg-type]
+        return f"N({_fmt(mean if mean is not None else float('nan'))}, {_fmt(self.std)})"
 
 
 class TruncatedNormal(Distribution):
@@ -211,6 +222,10 @@ class TruncatedNormal(Distribution):
 
     kind = "truncated_normal"
     _params = ("mean", "std", "low", "high")
+    mean: float | None
+    std: float
+    low: float | None
+    high: float | None
 
     def __init__(
         self,
@@ -219,11 +234,7 @@ class TruncatedNormal(Distribution):
         low: float | None = None,
         high: float | None = None,
     ) -> None:
-        self.mean = _num("TruncatedNormal", "mean", mean, optional=True)
-        self.std = _num("TruncatedNormal", "std", std)
-        self.low = _num("TruncatedNormal", "low", low, optional=True)
-        self.high = _num("TruncatedNormal", "high", high, optional=True)
-        self._freeze()
+        self._set_params(mean, std, low, high, optional=("mean", "low", "high"))
 
     def _check(self, path: str, apply: str) -> None:
         _neutral_mean(self.mean, path, apply, "TruncatedNormal")
@@ -245,7 +256,7 @@ class TruncatedNormal(Distribution):
         lo = "-inf" if self.low is None else _fmt(self.low)
         hi = "inf" if self.high is None else _fmt(self.high)
         m = _fmt(mean) if mean is not None else "?"
-        return f"N({m}, {_fmt(self.std)}) on [{lo}, {hi}]"  # type: ignore[arg-type]
+        return f"N({m}, {_fmt(self.std)}) on [{lo}, {hi}]"
 
 
 class Uniform(Distribution):
@@ -253,14 +264,14 @@ class Uniform(Distribution):
 
     kind = "uniform"
     _params = ("low", "high")
+    low: float
+    high: float
 
     def __init__(self, low: float, high: float) -> None:
-        self.low = _num("Uniform", "low", low)
-        self.high = _num("Uniform", "high", high)
-        self._freeze()
+        self._set_params(low, high)
 
     def describe(self, apply: str = "delta") -> str:
-        return f"U({_fmt(self.low)}, {_fmt(self.high)})"  # type: ignore[arg-type]
+        return f"U({_fmt(self.low)}, {_fmt(self.high)})"
 
 
 class LogNormal(Distribution):
@@ -270,11 +281,11 @@ class LogNormal(Distribution):
 
     kind = "log_normal"
     _params = ("mu", "sigma")
+    mu: float
+    sigma: float
 
     def __init__(self, mu: float = 0.0, sigma: float | None = None) -> None:
-        self.mu = _num("LogNormal", "mu", mu)
-        self.sigma = _num("LogNormal", "sigma", sigma)
-        self._freeze()
+        self._set_params(mu, sigma)
 
     @classmethod
     def from_median(cls, median: float, sigma: float) -> LogNormal:
@@ -295,7 +306,7 @@ class LogNormal(Distribution):
         return cls(math.log(m) - 0.5 * sigma2, math.sqrt(sigma2))
 
     def describe(self, apply: str = "delta") -> str:
-        return f"LogN(mu={_fmt(self.mu)}, sigma={_fmt(self.sigma)})"  # type: ignore[arg-type]
+        return f"LogN(mu={_fmt(self.mu)}, sigma={_fmt(self.sigma)})"
 
 
 class Triangular(Distribution):
@@ -303,15 +314,15 @@ class Triangular(Distribution):
 
     kind = "triangular"
     _params = ("low", "mode", "high")
+    low: float
+    mode: float
+    high: float
 
     def __init__(self, low: float, mode: float, high: float) -> None:
-        self.low = _num("Triangular", "low", low)
-        self.mode = _num("Triangular", "mode", mode)
-        self.high = _num("Triangular", "high", high)
-        self._freeze()
+        self._set_params(low, mode, high)
 
     def describe(self, apply: str = "delta") -> str:
-        return f"Tri({_fmt(self.low)}, {_fmt(self.mode)}, {_fmt(self.high)})"  # type: ignore[arg-type]
+        return f"Tri({_fmt(self.low)}, {_fmt(self.mode)}, {_fmt(self.high)})"
 
 
 class Samples(Distribution):
