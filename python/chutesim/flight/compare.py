@@ -63,112 +63,62 @@ _LBF = 4.4482216152605
 _G0 = 9.80665
 _DEG = math.pi / 180.0
 
+# By dimension: each unit's factor to SI and its spellings.
+_SPELLINGS: dict[str, tuple[tuple[float, tuple[str, ...]], ...]] = {
+    "1": ((1.0, ("-", "1", "nd")),),
+    "time": ((1.0, ("s", "sec")), (1e-3, ("ms",)), (60.0, ("min",))),
+    "length": (
+        (1.0, ("m",)),
+        (1000.0, ("km",)),
+        (_FT, ("ft",)),
+        (1000.0 * _FT, ("kft",)),
+        (0.0254, ("in",)),
+        (1852.0, ("nmi",)),
+    ),
+    "speed": (
+        (1.0, ("m/s", "m_s", "mps")),
+        (_FT, ("ft/s", "ft_s", "fps")),
+        (_FT / 60.0, ("ft/min", "ft_min", "fpm")),
+        (1.0 / 3.6, ("km/h", "km_h", "kph")),
+        (1852.0 / 3600.0, ("kt", "kts", "knots", "kn", "nmi/h", "nmi_h")),
+    ),
+    "acceleration": (
+        (1.0, ("m/s^2", "m/s2", "m/s**2", "m_s2", "mps2")),
+        (_FT, ("ft/s^2", "ft/s2", "ft/s**2", "ft_s2", "fps2")),
+        (_G0, ("g", "gee")),
+    ),
+    "angle": ((_DEG, ("deg", "degree", "degrees")), (1.0, ("rad",))),
+    "angular_rate": ((_DEG, ("deg/s", "deg_s", "dps")), (1.0, ("rad/s", "rad_s", "rps"))),
+    "force": (
+        (1.0, ("N",)),
+        (1000.0, ("kN",)),
+        (_LBF, ("lbf",)),
+        (1000.0 * _LBF, ("klbf",)),
+        (_G0, ("kgf",)),
+    ),
+    "moment": ((1.0, ("N*m", "N_m", "Nm")), (_FT * _LBF, ("ft*lbf", "ftlbf", "ft_lbf"))),
+    "pressure": (
+        (1.0, ("Pa",)),
+        (1000.0, ("kPa",)),
+        (100.0, ("hPa", "mbar")),
+        (1e5, ("bar",)),
+        (_LBF / _FT**2, ("psf", "lbf/ft^2", "lbf/ft2", "lbf_ft2")),
+        (_LBF / 0.0254**2, ("psi", "lbf/in^2", "lbf_in2")),
+    ),
+    "mass": ((1.0, ("kg",)), (0.45359237, ("lb", "lbm")), (_LBF / _FT, ("slug",))),
+    "area": ((1.0, ("m^2", "m2")), (_FT**2, ("ft^2", "ft2"))),
+    # density, temperature (absolute scales only)
+    "density": ((1.0, ("kg/m^3", "kg_m3")), (_LBF / _FT / _FT**3, ("slug/ft^3", "slug_ft3"))),
+    "temperature": ((1.0, ("K",)), (5.0 / 9.0, ("degR", "dgR"))),
+}
+
 #: Known units: spelling -> (dimension, factor to SI). Looked up exactly first, then ignoring
 #: case where that is unambiguous.
 UNITS: dict[str, tuple[str, float]] = {
-    # dimensionless
-    "-": ("1", 1.0),
-    "1": ("1", 1.0),
-    "nd": ("1", 1.0),
-    # time
-    "s": ("time", 1.0),
-    "sec": ("time", 1.0),
-    "ms": ("time", 1e-3),
-    "min": ("time", 60.0),
-    # length
-    "m": ("length", 1.0),
-    "km": ("length", 1000.0),
-    "ft": ("length", _FT),
-    "kft": ("length", 1000.0 * _FT),
-    "in": ("length", 0.0254),
-    "nmi": ("length", 1852.0),
-    # speed
-    "m/s": ("speed", 1.0),
-    "m_s": ("speed", 1.0),
-    "mps": ("speed", 1.0),
-    "ft/s": ("speed", _FT),
-    "ft_s": ("speed", _FT),
-    "fps": ("speed", _FT),
-    "ft/min": ("speed", _FT / 60.0),
-    "ft_min": ("speed", _FT / 60.0),
-    "fpm": ("speed", _FT / 60.0),
-    "km/h": ("speed", 1.0 / 3.6),
-    "km_h": ("speed", 1.0 / 3.6),
-    "kph": ("speed", 1.0 / 3.6),
-    "kt": ("speed", 1852.0 / 3600.0),
-    "kts": ("speed", 1852.0 / 3600.0),
-    "knots": ("speed", 1852.0 / 3600.0),
-    "kn": ("speed", 1852.0 / 3600.0),
-    "nmi/h": ("speed", 1852.0 / 3600.0),
-    "nmi_h": ("speed", 1852.0 / 3600.0),
-    # acceleration
-    "m/s^2": ("acceleration", 1.0),
-    "m/s2": ("acceleration", 1.0),
-    "m/s**2": ("acceleration", 1.0),
-    "m_s2": ("acceleration", 1.0),
-    "mps2": ("acceleration", 1.0),
-    "ft/s^2": ("acceleration", _FT),
-    "ft/s2": ("acceleration", _FT),
-    "ft/s**2": ("acceleration", _FT),
-    "ft_s2": ("acceleration", _FT),
-    "fps2": ("acceleration", _FT),
-    "g": ("acceleration", _G0),
-    "gee": ("acceleration", _G0),
-    # angle and angular rate
-    "deg": ("angle", _DEG),
-    "degree": ("angle", _DEG),
-    "degrees": ("angle", _DEG),
-    "rad": ("angle", 1.0),
-    "deg/s": ("angular_rate", _DEG),
-    "deg_s": ("angular_rate", _DEG),
-    "dps": ("angular_rate", _DEG),
-    "rad/s": ("angular_rate", 1.0),
-    "rad_s": ("angular_rate", 1.0),
-    "rps": ("angular_rate", 1.0),
-    # force
-    "N": ("force", 1.0),
-    "kN": ("force", 1000.0),
-    "lbf": ("force", _LBF),
-    "klbf": ("force", 1000.0 * _LBF),
-    "kgf": ("force", _G0),
-    # moment
-    "N*m": ("moment", 1.0),
-    "N_m": ("moment", 1.0),
-    "Nm": ("moment", 1.0),
-    "ft*lbf": ("moment", _FT * _LBF),
-    "ftlbf": ("moment", _FT * _LBF),
-    "ft_lbf": ("moment", _FT * _LBF),
-    # pressure
-    "Pa": ("pressure", 1.0),
-    "kPa": ("pressure", 1000.0),
-    "hPa": ("pressure", 100.0),
-    "mbar": ("pressure", 100.0),
-    "bar": ("pressure", 1e5),
-    "psf": ("pressure", _LBF / _FT**2),
-    "lbf/ft^2": ("pressure", _LBF / _FT**2),
-    "lbf/ft2": ("pressure", _LBF / _FT**2),
-    "lbf_ft2": ("pressure", _LBF / _FT**2),
-    "psi": ("pressure", _LBF / 0.0254**2),
-    "lbf/in^2": ("pressure", _LBF / 0.0254**2),
-    "lbf_in2": ("pressure", _LBF / 0.0254**2),
-    # mass
-    "kg": ("mass", 1.0),
-    "lb": ("mass", 0.45359237),
-    "lbm": ("mass", 0.45359237),
-    "slug": ("mass", _LBF / _FT),
-    # area
-    "m^2": ("area", 1.0),
-    "m2": ("area", 1.0),
-    "ft^2": ("area", _FT**2),
-    "ft2": ("area", _FT**2),
-    # density, temperature (absolute scales only)
-    "kg/m^3": ("density", 1.0),
-    "kg_m3": ("density", 1.0),
-    "slug/ft^3": ("density", _LBF / _FT / _FT**3),
-    "slug_ft3": ("density", _LBF / _FT / _FT**3),
-    "K": ("temperature", 1.0),
-    "degR": ("temperature", 5.0 / 9.0),
-    "dgR": ("temperature", 5.0 / 9.0),
+    name: (dim, factor)
+    for dim, units in _SPELLINGS.items()
+    for factor, names in units
+    for name in names
 }
 
 _UNITS_CI: dict[str, str] = {}
