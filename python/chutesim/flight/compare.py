@@ -38,7 +38,7 @@ from matplotlib.figure import Figure
 
 from chutesim.errors import ChutesimError
 from chutesim.files import InputFileError, excerpt, read_input_text
-from chutesim.flight.trajectory import Trajectory, channel_units
+from chutesim.flight.trajectory import Trajectory, channel_units, lookup
 from chutesim.formatting import format_number as _fmt
 from chutesim.formatting import json_safe as _json_safe
 from chutesim.plots.labels import channel_display
@@ -532,12 +532,7 @@ class ComparisonReport:
     ignored: list[str] = field(default_factory=list)
 
     def __getitem__(self, channel: str) -> ChannelComparison:
-        try:
-            return self.channels[channel]
-        except KeyError:
-            raise KeyError(
-                f"channel {channel!r} not compared; compared: {', '.join(self.channels)}"
-            ) from None
+        return lookup(self.channels, channel, "channel {key!r} not compared; compared: {known}")
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-Python report (JSON-serialisable; NaN as None)."""

@@ -23,7 +23,7 @@ import math
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
@@ -97,6 +97,18 @@ def _float(x: Any) -> float:
     return float(x) if x is not None else math.nan
 
 
+_V = TypeVar("_V")
+
+
+def lookup(table: Mapping[str, _V], key: str, missing: str) -> _V:
+    """``table[key]``; a missing key raises a KeyError whose message is ``missing`` formatted
+    with ``key`` and ``known`` (the keys there are, comma-separated)."""
+    try:
+        return table[key]
+    except KeyError:
+        raise KeyError(missing.format(key=key, known=", ".join(table))) from None
+
+
 @dataclass(frozen=True)
 class FiredEvent:
     """An event that fired: ``name`` (as declared, or ``release`` / ``impact`` / ...),
@@ -111,12 +123,7 @@ class FiredEvent:
 
     def __getitem__(self, channel: str) -> float:
         """A channel's value at the event."""
-        try:
-            return self.values[channel]
-        except KeyError:
-            raise KeyError(
-                f"no channel {channel!r}; channels are: {', '.join(self.values)}"
-            ) from None
+        return lookup(self.values, channel, "no channel {key!r}; channels are: {known}")
 
     def __repr__(self) -> str:
         return f"FiredEvent(name={self.name!r}, kind={self.kind!r}, t_s={self.t_s!r})"
@@ -231,12 +238,7 @@ class Trajectory:
         """A channel's history (``"t_s"`` or ``"t"``: the time)."""
         if name in _TIME_NAMES:
             return self._t
-        try:
-            return self._channels[name]
-        except KeyError:
-            raise KeyError(
-                f"no channel {name!r}; available: t_s, {', '.join(self._channels)}"
-            ) from None
+        return lookup(self._channels, name, "no channel {key!r}; available: t_s, {known}")
 
     def __contains__(self, name: object) -> bool:
         return name in _TIME_NAMES or name in self._channels
