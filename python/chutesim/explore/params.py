@@ -15,13 +15,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 from chutesim.errors import ScenarioError
 from chutesim.scenario.model import Scenario
 
 __all__ = ["Parameter", "default_parameters", "parameter_for", "parse_param_spec"]
+
+
+#: The JSON names of the :class:`Parameter` fields that the slider calls otherwise.
+_JSON_NAMES = {"lo": "min", "hi": "max"}
 
 
 @dataclass(frozen=True)
@@ -37,15 +41,8 @@ class Parameter:
     step: float
 
     def to_json(self) -> dict[str, Any]:
-        return {
-            "path": self.path,
-            "label": self.label,
-            "unit": self.unit,
-            "value": self.value,
-            "min": self.lo,
-            "max": self.hi,
-            "step": self.step,
-        }
+        """The fields by name, the range as the slider's ``min`` and ``max``."""
+        return {_JSON_NAMES.get(f.name, f.name): getattr(self, f.name) for f in fields(self)}
 
 
 # Slider ranges by the input's leaf name: (lo, hi) or None (derived from the value).

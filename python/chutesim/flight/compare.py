@@ -29,7 +29,7 @@ import csv
 import math
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -503,19 +503,10 @@ class ChannelComparison:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-Python statistics (no arrays)."""
-        return {
-            "channel": self.channel,
-            "measured_name": self.measured_name,
-            "unit": self.unit,
-            "n": self.n,
-            "t_start_s": self.t_start_s,
-            "t_end_s": self.t_end_s,
-            "rms": self.rms,
-            "max_abs": self.max_abs,
-            "t_max_abs_s": self.t_max_abs_s,
-            "mean": self.mean,
-            "events": {k: dict(v) for k, v in self.events.items()},
-        }
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        out = {k: v for k, v in values.items() if not isinstance(v, np.ndarray)}
+        out["events"] = {k: dict(v) for k, v in self.events.items()}
+        return out
 
 
 @dataclass
