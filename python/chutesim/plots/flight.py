@@ -285,17 +285,18 @@ def _speed_panel(traj: Trajectory) -> Panel:
 
 def _grid(
     traj: Trajectory,
-    panels: Sequence[Panel],
+    panels: Sequence[Panel | str],
     label: str | None,
     others: Others,
     what: str,
     *,
     width: float = 11.0,
 ) -> Figure:
-    """A figure of the panels whose data are not all zero, sharing the time axis; the others
-    are named in the title."""
-    shown = [p for p in panels if not _all_zero(traj, p, others)]
-    dropped = [p for p in panels if p not in shown]
+    """A figure of the panels (a channel's name: its panel) whose data are not all zero,
+    sharing the time axis; the others are named in the title."""
+    every = [Panel((p,)) if isinstance(p, str) else p for p in panels]
+    shown = [p for p in every if not _all_zero(traj, p, others)]
+    dropped = [p for p in every if p not in shown]
     n = max(1, len(shown))
     ncols = 2 if n >= 4 else 1
     nrows = math.ceil(n / ncols)
@@ -485,22 +486,17 @@ def plot_flight_path(
 def plot_flight(traj: Trajectory, *, others: Others = None, label: str | None = None) -> Figure:
     """Flight condition against time: altitude, Mach number, flight-path angle and dynamic
     pressure."""
-    panels = [
-        Panel(("alt_m",)),
-        Panel(("mach",)),
-        Panel(("flight_path_deg",)),
-        Panel(("q_pa",)),
-    ]
+    panels = ["alt_m", "mach", "flight_path_deg", "q_pa"]
     return _grid(traj, panels, label, others, "altitude, Mach, flight-path angle, dynamic pressure")
 
 
 def plot_attitude(traj: Trajectory, *, others: Others = None, label: str | None = None) -> Figure:
     """Forebody attitude: pitch θ, yaw ψ, roll φ and angle of attack α (with total α); panels
     zero throughout are left out."""
-    panels = [
-        Panel(("theta_deg",)),
-        Panel(("psi_deg",)),
-        Panel(("phi_deg",)),
+    panels: list[Panel | str] = [
+        "theta_deg",
+        "psi_deg",
+        "phi_deg",
         Panel(("alpha_deg", "alpha_total_deg"), "angle of attack [deg]"),
     ]
     return _grid(traj, panels, label, others, "forebody attitude")
@@ -509,19 +505,14 @@ def plot_attitude(traj: Trajectory, *, others: Others = None, label: str | None 
 def plot_canopy(traj: Trajectory, *, others: Others = None, label: str | None = None) -> Figure:
     """Canopy orientation relative to the forebody: yaw σ, pitch η, relative roll ξ, and the
     swing angle from the trailing position; panels zero throughout are left out."""
-    panels = [
-        Panel(("sigma_deg",)),
-        Panel(("eta_deg",)),
-        Panel(("xi_deg",)),
-        Panel(("swing_deg",)),
-    ]
+    panels = ["sigma_deg", "eta_deg", "xi_deg", "swing_deg"]
     return _grid(traj, panels, label, others, "canopy angles")
 
 
 def plot_loads(traj: Trajectory, *, others: Others = None, label: str | None = None) -> Figure:
     """Loads: riser force (kN), canopy drag area and axial deceleration histories."""
-    panels = [
-        Panel(("riser_force_n",)),
+    panels: list[Panel | str] = [
+        "riser_force_n",
         Panel(("drag_area_m2",), event_labels=False),
         Panel(("axial_g",), event_labels=False),
     ]
