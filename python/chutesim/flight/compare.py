@@ -65,7 +65,7 @@ _DEG = math.pi / 180.0
 
 # By dimension: each unit's factor to SI and its spellings.
 _SPELLINGS: dict[str, tuple[tuple[float, tuple[str, ...]], ...]] = {
-    "1": ((1.0, ("-", "1", "nd")),),
+    "1": ((1.0, ("-", "1", "nd")),),  # dimensionless
     "time": ((1.0, ("s", "sec")), (1e-3, ("ms",)), (60.0, ("min",))),
     "length": (
         (1.0, ("m",)),
@@ -107,9 +107,8 @@ _SPELLINGS: dict[str, tuple[tuple[float, tuple[str, ...]], ...]] = {
     ),
     "mass": ((1.0, ("kg",)), (0.45359237, ("lb", "lbm")), (_LBF / _FT, ("slug",))),
     "area": ((1.0, ("m^2", "m2")), (_FT**2, ("ft^2", "ft2"))),
-    # density, temperature (absolute scales only)
     "density": ((1.0, ("kg/m^3", "kg_m3")), (_LBF / _FT / _FT**3, ("slug/ft^3", "slug_ft3"))),
-    "temperature": ((1.0, ("K",)), (5.0 / 9.0, ("degR", "dgR"))),
+    "temperature": ((1.0, ("K",)), (5.0 / 9.0, ("degR", "dgR"))),  # absolute scales only
 }
 
 #: Known units: spelling -> (dimension, factor to SI). Looked up exactly first, then ignoring
