@@ -38,6 +38,13 @@ fn json_err(v: &Value) -> CoreError {
     }
 }
 
+/// The error of the notional case's JSON after `edit` (see [`json_err`]).
+fn edited_err(edit: impl FnOnce(&mut Value)) -> CoreError {
+    let mut v = notional_json();
+    edit(&mut v);
+    json_err(&v)
+}
+
 /// Asserts an `InvalidValue` naming `field`.
 fn assert_value_err(e: &CoreError, field: &str) {
     match e {
@@ -114,9 +121,8 @@ fn nan_mass() {
         ScenarioConfig::from_json(&text),
         Err(CoreError::Parse { .. })
     ));
-    let mut v = notional_json();
-    v["forebody"]["structure_mass_kg"] = Value::Null;
-    assert_parse_err(&json_err(&v), "null");
+    let e = edited_err(|v| v["forebody"]["structure_mass_kg"] = Value::Null);
+    assert_parse_err(&e, "null");
 }
 
 #[test]
@@ -127,22 +133,17 @@ fn negative_or_zero_inertia() {
         ("izz_kgm2", "forebody.izz_kgm2"),
     ] {
         for bad in [-1.0, 0.0] {
-            let mut v = notional_json();
-            v["forebody"][key] = json!(bad);
-            assert_value_err(&json_err(&v), field);
+            assert_value_err(&edited_err(|v| v["forebody"][key] = json!(bad)), field);
         }
     }
-    let mut v = notional_json();
-    v["stages"][1]["roll_inertia_kgm2"] = json!(-60.0);
-    assert_value_err(&json_err(&v), "stages[1].roll_inertia_kgm2");
+    let e = edited_err(|v| v["stages"][1]["roll_inertia_kgm2"] = json!(-60.0));
+    assert_value_err(&e, "stages[1].roll_inertia_kgm2");
 }
 
 #[test]
 fn non_increasing_table_grid() {
     // A repeated alpha (row) node: the error names the grid's own field and the index.
-    let mut v = notional_json();
-    v["forebody"]["aero"]["alpha_deg"][3] = json!(4.0);
-    let e = json_err(&v);
+    let e = edited_err(|v| v["forebody"]["aero"]["alpha_deg"][3] = json!(4.0));
     assert_table_err(
         &e,
         "forebody.aero.alpha_deg",
@@ -150,58 +151,53 @@ fn non_increasing_table_grid() {
     );
     assert!(e.to_string().contains("alpha_deg[3]"), "{e}");
     // A decreasing Mach (column) node.
-    let mut v = notional_json();
-    v["forebody"]["aero"]["mach"][8] = json!(1.05);
-    assert_table_err(&json_err(&v), "forebody.aero.mach", "mach[8]");
-    // The canopy's CT Mach grid.
-    let mut v = notional_json();
-    v["stages"][1]["ct_mach"][2] = json!(0.3);
-    assert_table_err(
-        &json_err(&v),
-        "stages[1].ct_mach",
-        "not strictly increasing",
-    );
-    // The inflation shape's tau grid.
-    let mut v = notional_json();
-    v["stages"][0]["inflation"]["tau"][4] = json!(0.6);
-    assert_table_err(
-        &json_err(&v),
-        "stages[0].inflation.tau",
-        "not strictly increasing",
-    );
+    let e = edited_err(|v| v["forebody"]["aero"]["mach"][8] = json!(1.05));
+    assert_table_err(&e, "forebody.aero.mach", "mach[8]");
+    // The canopy's CT Mach grid and the inflation shape's tau grid.
+    for (pointer, node, field) in [
+        ("/stages/1/ct_mach/2", 0.3, "stages[1].ct_mach"),
+        ("/stages/0/inflation/tau/4", 0.6, "stages[0].inflation.tau"),
+    ] {
+        let e = edited_err(|v| *v.pointer_mut(pointer).unwrap() = json!(node));
+        assert_table_err(&e, field, "not strictly increasing");
+    }
 }
 
 #[test]
 fn wrong_table_shape() {
-    // CA with one row missing.
-    let mut v = notional_json();
-    v["forebody"]["aero"]["ca"].as_array_mut().unwrap().pop();
-    assert_table_err(&json_err(&v), "forebody.aero.ca", "rows");
-    // CN with one row one entry short.
-    let mut v = notional_json();
-    v["forebody"]["aero"]["cn"][5].as_array_mut().unwrap().pop();
-    assert_table_err(&json_err(&v), "forebody.aero.cn", "values[5]");
-    // CT with one value fewer than its Mach grid.
-    let mut v = notional_json();
-    v["stages"][0]["ct"].as_array_mut().unwrap().pop();
-    assert_table_err(&json_err(&v), "stages[0].ct", "values");
+    // CA with one row missing, CN with one row one entry short, CT with one value fewer than
+    // its Mach grid.
+    for (pointer, field, reason) in [
+        ("/forebody/aero/ca", "forebody.aero.ca", "rows"),
+        ("/forebody/aero/cn/5", "forebody.aero.cn", "values[5]"),
+        ("/stages/0/ct", "stages[0].ct", "values"),
+    ] {
+        let e = edited_err(|v| {
+            v.pointer_mut(pointer)
+                .unwrap()
+                .as_array_mut()
+                .unwrap()
+                .pop();
+        });
+        assert_table_err(&e, field, reason);
+    }
     // A NaN coefficient (from code).
     let mut cfg = notional();
     cfg.forebody.aero.cm[4][2] = f64::NAN;
     assert_table_err(&fly_err(&cfg), "forebody.aero.cm", "values[4][2]");
     // An empty grid.
-    let mut v = notional_json();
-    v["forebody"]["aero"]["alpha_deg"] = json!([]);
-    v["forebody"]["aero"]["ca"] = json!([]);
-    assert_table_err(&json_err(&v), "forebody.aero.alpha_deg", "empty");
+    let e = edited_err(|v| {
+        v["forebody"]["aero"]["alpha_deg"] = json!([]);
+        v["forebody"]["aero"]["ca"] = json!([]);
+    });
+    assert_table_err(&e, "forebody.aero.alpha_deg", "empty");
 }
 
 #[test]
 fn riser_length_not_positive() {
     for bad in [0.0, -13.0] {
-        let mut v = notional_json();
-        v["stages"][1]["riser_length_m"] = json!(bad);
-        assert_value_err(&json_err(&v), "stages[1].riser_length_m");
+        let e = edited_err(|v| v["stages"][1]["riser_length_m"] = json!(bad));
+        assert_value_err(&e, "stages[1].riser_length_m");
     }
     let mut cfg = notional();
     cfg.stages[0].riser_length_m = f64::INFINITY;
@@ -210,24 +206,26 @@ fn riser_length_not_positive() {
 
 #[test]
 fn unknown_field_is_a_parse_error() {
-    let mut v = notional_json();
-    v["stages"][1]["riser_lenght_m"] = json!(13.0);
-    assert_parse_err(&json_err(&v), "riser_lenght_m");
-    let mut v = notional_json();
-    v["release"]["altitude_m"] = json!(60.0);
-    assert_parse_err(&json_err(&v), "altitude_m");
-    let mut v = notional_json();
-    v["colour"] = json!("red");
-    assert_parse_err(&json_err(&v), "colour");
+    for (parent, key, value) in [
+        ("/stages/1", "riser_lenght_m", json!(13.0)),
+        ("/release", "altitude_m", json!(60.0)),
+        ("", "colour", json!("red")),
+    ] {
+        let e = edited_err(|v| {
+            let object = v.pointer_mut(parent).unwrap().as_object_mut().unwrap();
+            object.insert(key.to_owned(), value);
+        });
+        assert_parse_err(&e, key);
+    }
     // A missing required field and a wrong type are parse errors too.
-    let mut v = notional_json();
-    v["forebody"].as_object_mut().unwrap().remove("ixx_kgm2");
-    assert_parse_err(&json_err(&v), "ixx_kgm2");
-    let mut v = notional_json();
-    v["release"]["alt_m"] = json!("sixty");
-    assert_parse_err(&json_err(&v), "must be a number");
+    let e = edited_err(|v| {
+        v["forebody"].as_object_mut().unwrap().remove("ixx_kgm2");
+    });
+    assert_parse_err(&e, "ixx_kgm2");
+    let e = edited_err(|v| v["release"]["alt_m"] = json!("sixty"));
+    assert_parse_err(&e, "must be a number");
     assert!(
-        matches!(json_err(&v), CoreError::Parse { field: Some(f), .. } if f == "release.alt_m"),
+        matches!(e, CoreError::Parse { field: Some(f), .. } if f == "release.alt_m"),
         "the parse error names its JSON path"
     );
     assert!(matches!(
@@ -238,45 +236,43 @@ fn unknown_field_is_a_parse_error() {
 
 #[test]
 fn event_with_unknown_stage() {
-    let mut v = notional_json();
-    v["events"][0]["action"]["stage"] = json!("drogue");
-    assert_events_err(&json_err(&v), "events[0].action.stage", "drogue");
-    let mut v = notional_json();
-    v["events"][2]["trigger"]["event"] = json!("release_9");
-    assert_events_err(&json_err(&v), "events[2].trigger.event", "release_9");
+    // An unknown stage, an unknown event: the error names the field and the name.
+    for (pointer, name, field) in [
+        ("/events/0/action/stage", "drogue", "events[0].action.stage"),
+        (
+            "/events/2/trigger/event",
+            "release_9",
+            "events[2].trigger.event",
+        ),
+    ] {
+        let e = edited_err(|v| *v.pointer_mut(pointer).unwrap() = json!(name));
+        assert_events_err(&e, field, name);
+    }
 }
 
 #[test]
 fn stage_two_line_stretch_before_stage_one() {
-    let mut v = notional_json();
+    let at = |t_s: f64| json!({"kind": "time", "t_s": t_s});
     // The descent canopy (stage 1) before the lifting one (stage 0, at 0.7 s).
-    v["events"][2]["trigger"] = json!({"kind": "time", "t_s": 0.5});
-    assert_events_err(
-        &json_err(&v),
-        "events[2].action.stage",
-        "stage-2 before stage-1",
-    );
+    let e = edited_err(|v| v["events"][2]["trigger"] = at(0.5));
+    assert_events_err(&e, "events[2].action.stage", "stage-2 before stage-1");
     // A stage released before its own line stretch.
-    let mut v = notional_json();
-    v["events"][1]["trigger"] = json!({"kind": "time", "t_s": 0.3});
-    v["events"][2]["trigger"] = json!({"kind": "time", "t_s": 5.1});
-    assert_events_err(
-        &json_err(&v),
-        "events[1].action.stage",
-        "before its line stretch",
-    );
+    let e = edited_err(|v| {
+        v["events"][1]["trigger"] = at(0.3);
+        v["events"][2]["trigger"] = at(5.1);
+    });
+    assert_events_err(&e, "events[1].action.stage", "before its line stretch");
     // The same stage line-stretched twice.
-    let mut v = notional_json();
-    v["events"][2]["action"]["stage"] = json!("lifting");
-    assert_events_err(&json_err(&v), "events[2].action.stage", "twice");
+    let e = edited_err(|v| v["events"][2]["action"]["stage"] = json!("lifting"));
+    assert_events_err(&e, "events[2].action.stage", "twice");
 }
 
 #[test]
 fn after_event_cycle() {
-    let mut v = notional_json();
-    v["events"][1]["trigger"] =
-        json!({"kind": "after_event", "event": "stage2_line_stretch", "dt_s": 0.1});
-    let e = json_err(&v);
+    let e = edited_err(|v| {
+        v["events"][1]["trigger"] =
+            json!({"kind": "after_event", "event": "stage2_line_stretch", "dt_s": 0.1});
+    });
     match &e {
         CoreError::InvalidEvents { field, reason } => {
             assert!(
@@ -288,21 +284,19 @@ fn after_event_cycle() {
         _ => panic!("expected InvalidEvents, got {e:?}"),
     }
     // An event waiting for itself.
-    let mut v = notional_json();
-    v["events"][2]["trigger"]["event"] = json!("stage2_line_stretch");
-    assert_events_err(&json_err(&v), "events[2].trigger.event", "itself");
+    let e = edited_err(|v| v["events"][2]["trigger"]["event"] = json!("stage2_line_stretch"));
+    assert_events_err(&e, "events[2].trigger.event", "itself");
 }
 
 #[test]
 fn both_or_neither_of_mach_and_speed() {
-    let mut v = notional_json();
-    v["release"]["speed_mps"] = json!(320.0);
-    let e = json_err(&v);
+    let e = edited_err(|v| v["release"]["speed_mps"] = json!(320.0));
     assert_value_err(&e, "release.mach");
     assert!(e.to_string().contains("exactly one"), "{e}");
-    let mut v = notional_json();
-    v["release"].as_object_mut().unwrap().remove("mach");
-    assert_value_err(&json_err(&v), "release.mach");
+    let e = edited_err(|v| {
+        v["release"].as_object_mut().unwrap().remove("mach");
+    });
+    assert_value_err(&e, "release.mach");
 }
 
 #[test]
@@ -336,21 +330,17 @@ fn other_out_of_domain_values() {
         ),
     ];
     for (pointer, bad, field) in cases {
-        let mut v = notional_json();
-        let (parent, key) = pointer.rsplit_once('/').unwrap();
-        let target = if parent.is_empty() {
-            &mut v
-        } else {
-            v.pointer_mut(parent).unwrap()
-        };
-        match target {
-            Value::Object(m) => {
-                m.insert(key.to_string(), bad);
+        let e = edited_err(|v| {
+            let (parent, key) = pointer.rsplit_once('/').unwrap();
+            match v.pointer_mut(parent).unwrap() {
+                Value::Object(m) => {
+                    m.insert(key.to_string(), bad);
+                }
+                Value::Array(a) => a[key.parse::<usize>().unwrap()] = bad,
+                _ => unreachable!(),
             }
-            Value::Array(a) => a[key.parse::<usize>().unwrap()] = bad,
-            _ => unreachable!(),
-        }
-        assert_value_err(&json_err(&v), field);
+        });
+        assert_value_err(&e, field);
     }
 }
 
@@ -358,9 +348,8 @@ fn other_out_of_domain_values() {
 /// must name the scenario's field (`environment.temperature_offset_k`).
 #[test]
 fn too_cold_temperature_offset() {
-    let mut v = notional_json();
-    v["environment"] = json!({"temperature_offset_k": -400.0});
-    assert_value_err(&json_err(&v), "environment.temperature_offset_k");
+    let e = edited_err(|v| v["environment"] = json!({"temperature_offset_k": -400.0}));
+    assert_value_err(&e, "environment.temperature_offset_k");
 }
 
 #[test]
@@ -526,12 +515,13 @@ fn names_are_path_segments() {
         "two\nlines",
         "tab\there",
     ] {
-        let mut v = notional_json();
-        v["stages"][1]["name"] = json!(bad);
-        assert_value_err(&json_err(&v), "stages[1].name");
-        let mut v = notional_json();
-        v["events"][0]["name"] = json!(bad);
-        assert_value_err(&json_err(&v), "events[0].name");
+        for (pointer, field) in [
+            ("/stages/1/name", "stages[1].name"),
+            ("/events/0/name", "events[0].name"),
+        ] {
+            let e = edited_err(|v| *v.pointer_mut(pointer).unwrap() = json!(bad));
+            assert_value_err(&e, field);
+        }
     }
     // Inner blanks and other characters are fine.
     let mut v = notional_json();
@@ -541,18 +531,21 @@ fn names_are_path_segments() {
 
 #[test]
 fn wind_speed_scale_is_not_negative() {
-    let mut v = notional_json();
-    v["environment"]["wind"] = json!({"alt_m": [0.0, 100.0], "north_mps": [1.0, 2.0], "east_mps": [0.0, 0.0], "speed_scale": -1.0});
-    assert_value_err(&json_err(&v), "environment.wind.speed_scale");
+    let e = edited_err(|v| {
+        v["environment"]["wind"] = json!({"alt_m": [0.0, 100.0], "north_mps": [1.0, 2.0],
+                                          "east_mps": [0.0, 0.0], "speed_scale": -1.0});
+    });
+    assert_value_err(&e, "environment.wind.speed_scale");
 }
 
 #[test]
 fn nothing_acts_on_a_stage_after_its_release() {
     // A second release of the lifting canopy after the first one (at 5.1 s).
-    let mut v = notional_json();
-    v["events"].as_array_mut().unwrap().push(
-        json!({"name": "again", "trigger": {"kind": "time", "t_s": 6.0},
-                     "action": {"kind": "release", "stage": "lifting"}}),
-    );
-    assert_events_err(&json_err(&v), "events[3].action.stage", "after its release");
+    let e = edited_err(|v| {
+        v["events"].as_array_mut().unwrap().push(
+            json!({"name": "again", "trigger": {"kind": "time", "t_s": 6.0},
+                   "action": {"kind": "release", "stage": "lifting"}}),
+        );
+    });
+    assert_events_err(&e, "events[3].action.stage", "after its release");
 }
