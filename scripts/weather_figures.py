@@ -149,10 +149,17 @@ def spectrum_axes(ax: Axes, xlabel: str, ylabel: str, title: str) -> None:
     ax.grid(alpha=0.3, which="both")
 
 
-def fig_vertical_turbulence(out: Path, n: int) -> dict[str, float]:
+def turbulence_figure(n: int, vertical: bool) -> tuple[Figure, np.ndarray, dict[str, float]]:
+    """A row of three panels: the vertical or horizontal gust's RMS panel on the left (its
+    numbers in the dictionary returned), the spectra of the two kinds to come."""
     numbers: dict[str, float] = {}
     fig, ax = plt.subplots(1, 3, figsize=(14, 4.8))
-    rms_panel(ax[0], n, True, numbers)
+    rms_panel(ax[0], n, vertical, numbers)
+    return fig, ax, numbers
+
+
+def fig_vertical_turbulence(out: Path, n: int) -> dict[str, float]:
+    fig, ax, numbers = turbulence_figure(n, True)
     for j, kind in enumerate(KINDS):
         kap, psd, L = psd_along_altitude(kind, True, n)
         model = L * turbulence.longitudinal_unit_spectrum(kap, kind)
@@ -173,9 +180,7 @@ def fig_vertical_turbulence(out: Path, n: int) -> dict[str, float]:
 
 
 def fig_turbulence(out: Path, n: int) -> dict[str, float]:
-    numbers: dict[str, float] = {}
-    fig, ax = plt.subplots(1, 3, figsize=(14, 4.8))
-    rms_panel(ax[0], n, False, numbers)
+    fig, ax, numbers = turbulence_figure(n, False)
     for j, kind in enumerate(KINDS):
         kap, psd, L = psd_along_altitude(kind, False, n)
         model = L * turbulence.lateral_unit_spectrum(kap, kind)
