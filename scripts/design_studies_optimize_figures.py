@@ -22,6 +22,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Ellipse
 
@@ -67,22 +68,60 @@ def outputs(sc: chutesim.Scenario, x: dict, names: list[str]) -> dict[str, float
     return evaluate(sc, x, qs, integrator=INTEGRATOR_DEFAULTS).values
 
 
+def smallest_descent(
+    sc: chutesim.Scenario,
+    hi: float,
+    speed: str,
+    *,
+    dispersions: Dispersions | None = None,
+    n: int | None = None,
+    seed: int = 0,
+    threads: int | None = None,
+    n_start: int | None = None,
+) -> tuple[OptimizeResult, float]:
+    """The smallest descent-canopy drag scale in [0.6, ``hi``] whose ``speed`` (an output or a
+    statistic of one over the dispersion study of the keyword arguments, as
+    ``chutesim.optimize`` takes them) stays at or below 22 m/s, and the
+    ``time.perf_counter()`` it started at."""
+    t0 = time.perf_counter()
+    res = chutesim.optimize(
+        sc,
+        vary={DESCENT: (0.6, hi)},
+        objective=("min", DESCENT),
+        constraints=[(speed, "<=", 22.0)],
+        dispersions=dispersions,
+        n=n,
+        seed=seed,
+        threads=threads,
+        n_start=n_start,
+    )
+    return res, t0
+
+
+def mark_optimum(
+    ax: Axes, res: OptimizeResult, value: float, what: str, marker: str, color: str, text_y: float
+) -> None:
+    """Marks ``res``'s drag scale at ``value`` and points to it on the 22 m/s line from a label
+    ``what`` at height ``text_y``."""
+    x = res.x[DESCENT]
+    ax.plot(x, value, marker, color=color, ms=8)
+    ax.annotate(
+        f"{what} optimum ct_scale = {x:.4f}",
+        (x, 22.0),
+        (x + 0.05, text_y),
+        arrowprops={"arrowstyle": "->"},
+        fontsize=8,
+    )
+
+
 def fig_1d(out: Path, threads: int) -> None:
     sc = chutesim.Scenario.default()
-    t0 = time.perf_counter()
-    nominal = chutesim.optimize(
-        sc,
-        vary={DESCENT: (0.6, 1.4)},
-        objective=("min", DESCENT),
-        constraints=[("impact_speed_mps", "<=", 22.0)],
-    )
+    nominal, t0 = smallest_descent(sc, 1.4, "impact_speed_mps")
     say_optimum("1d_nominal", nominal, t0, speed=nominal.summary["impact_speed_mps"])
-    t0 = time.perf_counter()
-    robust = chutesim.optimize(
+    robust, t0 = smallest_descent(
         sc,
-        vary={DESCENT: (0.6, 1.6)},
-        objective=("min", DESCENT),
-        constraints=[("p99:impact_speed_mps", "<=", 22.0)],
+        1.6,
+        "p99:impact_speed_mps",
         dispersions=Dispersions.default(),
         n=400,
         seed=1,
@@ -115,22 +154,8 @@ def fig_1d(out: Path, threads: int) -> None:
         label="p99 over the default dispersion set (n = 400, seed 1): the optimiser's points",
     )
     ax.axhline(22.0, color="C3", ls="--", lw=1, label="requirement: 22 m/s")
-    ax.plot(nominal.x[DESCENT], nominal.summary["impact_speed_mps"], "o", color="C0", ms=8)
-    ax.annotate(
-        f"nominal optimum ct_scale = {nominal.x[DESCENT]:.4f}",
-        (nominal.x[DESCENT], 22.0),
-        (nominal.x[DESCENT] + 0.05, 24.5),
-        arrowprops={"arrowstyle": "->"},
-        fontsize=8,
-    )
-    ax.plot(robust.x[DESCENT], robust.constraints[0]["value"], "s", color="C2", ms=8)
-    ax.annotate(
-        f"robust optimum ct_scale = {robust.x[DESCENT]:.4f}",
-        (robust.x[DESCENT], 22.0),
-        (robust.x[DESCENT] + 0.05, 23.5),
-        arrowprops={"arrowstyle": "->"},
-        fontsize=8,
-    )
+    mark_optimum(ax, nominal, nominal.summary["impact_speed_mps"], "nominal", "o", "C0", 24.5)
+    mark_optimum(ax, robust, robust.constraints[0]["value"], "robust", "s", "C2", 23.5)
     ax.set_xlabel("stages.descent.ct_scale (drag scale of the descent canopy)")
     ax.set_ylabel("impact speed [m/s]")
     ax.set_title("Smallest descent canopy landing at or below 22 m/s", fontsize=10)
