@@ -1,7 +1,8 @@
 """Shared pytest configuration.
 
-The tests' own helper modules (``oracle/``, ``flight_bounds.py``) are imported by name: this
-folder is put on ``sys.path`` here, once, whatever pytest's import mode.
+The tests' own helper modules (``oracle/``, ``flight_bounds.py``) and the validation report's
+renderer (``scripts/report_sections/``) are imported by name: this folder and ``scripts/`` are
+put on ``sys.path`` here, once, whatever pytest's import mode.
 
 Hypothesis runs deterministically by default (profile ``ci``: ``derandomize=True``, no example
 database, no deadline), so the property tests give the same examples on every machine and in
@@ -15,9 +16,10 @@ import os
 import sys
 from pathlib import Path
 
-_HERE = str(Path(__file__).resolve().parent)
-if _HERE not in sys.path:
-    sys.path.insert(0, _HERE)
+_HERE = Path(__file__).resolve().parent
+for _path in (str(_HERE.parent / "scripts"), str(_HERE)):
+    if _path not in sys.path:
+        sys.path.insert(0, _path)
 
 try:
     from hypothesis import HealthCheck, settings

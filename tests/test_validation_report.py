@@ -9,7 +9,6 @@ from __future__ import annotations
 import json
 import math
 import re
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -20,8 +19,6 @@ matplotlib.use("Agg")
 import pytest  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT / "scripts") not in sys.path:
-    sys.path.insert(0, str(ROOT / "scripts"))
 
 from report_sections import core  # noqa: E402
 from report_sections.figures import (  # noqa: E402
