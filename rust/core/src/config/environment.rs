@@ -87,9 +87,10 @@ pub enum AtmosphereConfig {
     },
 }
 
-/// `physics::sounding::DEFAULT_BLEND_DEPTH_M` (`tests::blend_depth_default_is_the_physics_one`).
-pub(super) fn default_blend_depth() -> f64 {
-    5_000.0
+serde_defaults! {
+    /// `physics::sounding::DEFAULT_BLEND_DEPTH_M`
+    /// (`tests::blend_depth_default_is_the_physics_one`).
+    pub(super) default_blend_depth: f64 = 5_000.0;
 }
 
 /// The turbulence's spectral form (MIL-HDBK-1797).
@@ -162,11 +163,9 @@ impl Default for EarthConfig {
     }
 }
 
-fn default_true() -> bool {
-    true
-}
-fn default_earth_rotation() -> f64 {
-    7.292_115e-5
+serde_defaults! {
+    default_true: bool = true;
+    default_earth_rotation: f64 = 7.292_115e-5;
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
@@ -192,14 +191,10 @@ impl Default for GravityConfig {
     }
 }
 
-fn default_g0() -> f64 {
-    9.80665
-}
-fn default_mu() -> f64 {
-    3.986004418e14
-}
-fn default_earth_radius() -> f64 {
-    6_371_007.180_9
+serde_defaults! {
+    default_g0: f64 = 9.80665;
+    default_mu: f64 = 3.986004418e14;
+    default_earth_radius: f64 = 6_371_007.180_9;
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]

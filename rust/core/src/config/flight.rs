@@ -157,18 +157,10 @@ impl Default for EndConfig {
     }
 }
 
-fn default_t_max() -> f64 {
-    120.0
-}
-fn default_max_swing() -> f64 {
-    85.0
-}
-fn default_max_canopy_alpha() -> f64 {
-    90.0
-}
-fn default_max_steps() -> u64 {
-    200_000
-}
-fn default_energy_tolerance() -> f64 {
-    1e-3
+serde_defaults! {
+    default_t_max: f64 = 120.0;
+    default_max_swing: f64 = 85.0;
+    default_max_canopy_alpha: f64 = 90.0;
+    default_max_steps: u64 = 200_000;
+    default_energy_tolerance: f64 = 1e-3;
 }

@@ -9,6 +9,15 @@
 //! (release, events, end conditions); `parse` reads JSON text with errors that name the path.
 //! Every type is re-exported here (`config::ScenarioConfig`, `config::StageConfig`, ...).
 
+/// Declares the functions `#[serde(default = "...")]` names, one line each:
+/// `name: Type = value;` becomes `fn name() -> Type { value }` (attributes and a visibility
+/// may precede the name).
+macro_rules! serde_defaults {
+    ($($(#[$attr:meta])* $vis:vis $name:ident: $ty:ty = $value:expr;)*) => {
+        $($(#[$attr])* $vis fn $name() -> $ty { $value })*
+    };
+}
+
 mod environment;
 mod flight;
 mod parse;
@@ -55,13 +64,10 @@ pub struct ScenarioConfig {
     pub end: EndConfig,
 }
 
-/// The default of a factor (a scale of 1).
-fn one() -> f64 {
-    1.0
-}
-
-fn default_name() -> String {
-    "scenario".to_string()
+serde_defaults! {
+    /// The default of a factor (a scale of 1).
+    one: f64 = 1.0;
+    default_name: String = "scenario".to_string();
 }
 
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Eq, Default)]

@@ -118,11 +118,9 @@ impl Default for RiserConfig {
     }
 }
 
-fn default_riser_ea() -> f64 {
-    2.0e6
-}
-fn default_riser_zeta() -> f64 {
-    0.2
+serde_defaults! {
+    default_riser_ea: f64 = 2.0e6;
+    default_riser_zeta: f64 = 0.2;
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
@@ -192,12 +190,8 @@ impl Default for RollControlConfig {
     }
 }
 
-fn default_kp() -> f64 {
-    2000.0
-}
-fn default_kd() -> f64 {
-    400.0
-}
-fn default_max_moment() -> f64 {
-    600.0
+serde_defaults! {
+    default_kp: f64 = 2000.0;
+    default_kd: f64 = 400.0;
+    default_max_moment: f64 = 600.0;
 }
