@@ -11,40 +11,26 @@ use crate::model::Model;
 use crate::physics::atmosphere::{MAX_ALTITUDE_M, MIN_ALTITUDE_M};
 use crate::physics::tables::WindProfile;
 
-/// The kinds of warning, with stable names and flag bits (stored in result files).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum WarningCode {
-    /// A table was looked up outside its grid and its edge value used.
-    TableClamped = 0,
-    /// A stage's `ref_area_m2` is far from pi D0^2 / 4: the drag uses the one, the fill time
-    /// the other.
-    RefAreaMismatch = 1,
-    /// The wind table ends below the release altitude: its top value is held above.
-    WindTableShort = 2,
-    /// An explicit `environment.wind` table overrides the sounding's own wind.
-    WindOverridden = 3,
-    /// The flight leaves the sounding's levels: above its top the air blends into US76, below
-    /// its lowest level it is extrapolated (isothermal, hydrostatic).
-    SoundingShort = 4,
+stable_codes! {
+    /// The kinds of warning, with stable names and flag bits (stored in result files).
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    pub enum WarningCode {
+        /// A table was looked up outside its grid and its edge value used.
+        TableClamped = 0 => "table_clamped",
+        /// A stage's `ref_area_m2` is far from pi D0^2 / 4: the drag uses the one, the fill
+        /// time the other.
+        RefAreaMismatch = 1 => "ref_area_mismatch",
+        /// The wind table ends below the release altitude: its top value is held above.
+        WindTableShort = 2 => "wind_table_short",
+        /// An explicit `environment.wind` table overrides the sounding's own wind.
+        WindOverridden = 3 => "wind_overridden",
+        /// The flight leaves the sounding's levels: above its top the air blends into US76,
+        /// below its lowest level it is extrapolated (isothermal, hydrostatic).
+        SoundingShort = 4 => "sounding_short",
+    }
 }
 
 impl WarningCode {
-    pub const ALL: [WarningCode; 5] = [
-        WarningCode::TableClamped,
-        WarningCode::RefAreaMismatch,
-        WarningCode::WindTableShort,
-        WarningCode::WindOverridden,
-        WarningCode::SoundingShort,
-    ];
-    pub fn name(self) -> &'static str {
-        match self {
-            WarningCode::TableClamped => "table_clamped",
-            WarningCode::RefAreaMismatch => "ref_area_mismatch",
-            WarningCode::WindTableShort => "wind_table_short",
-            WarningCode::WindOverridden => "wind_overridden",
-            WarningCode::SoundingShort => "sounding_short",
-        }
-    }
     pub fn bit(self) -> u32 {
         1 << (self as u32)
     }

@@ -3,6 +3,32 @@
 //! root-found on the dense output) and restarting the integrator after each discontinuity.
 //! A whole trajectory runs here without returning to Python.
 
+/// Declares an enum of stable codes (stored in result files): each variant with its numeric
+/// code and its stable name, listed once; generates `ALL` (every variant, in declaration
+/// order) and `name()`.
+macro_rules! stable_codes {
+    (
+        $(#[$attr:meta])*
+        pub enum $enum:ident {
+            $($(#[$vattr:meta])* $variant:ident = $code:literal => $name:literal,)*
+        }
+    ) => {
+        $(#[$attr])*
+        pub enum $enum {
+            $($(#[$vattr])* $variant = $code,)*
+        }
+
+        impl $enum {
+            pub const ALL: [$enum; [$($code),*].len()] = [$($enum::$variant),*];
+            pub fn name(self) -> &'static str {
+                match self {
+                    $($enum::$variant => $name,)*
+                }
+            }
+        }
+    };
+}
+
 pub mod audit;
 pub mod output;
 pub mod run;
@@ -68,56 +94,30 @@ impl SimOptions {
     }
 }
 
-/// How a trajectory ended. The numeric codes are stable (they are stored in result files).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(u8)]
-pub enum Status {
-    Impact = 0,
-    TimeLimit = 1,
-    CanopySwingLimit = 2,
-    NonFinite = 3,
-    IntegratorFailure = 4,
-    StageConflict = 5,
-    InvalidInput = 6,
-    /// The canopy's total angle of attack passed `end.max_canopy_alpha_deg`.
-    CanopyReversed = 7,
-    /// The ground was reached before a declared line stretch fired.
-    EarlyImpact = 8,
-    /// The energy audit found energy that no modelled source supplies.
-    EnergyGain = 9,
-    /// More than `end.max_steps` integrator steps.
-    StepLimit = 10,
+stable_codes! {
+    /// How a trajectory ended. The numeric codes are stable (they are stored in result files).
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    #[repr(u8)]
+    pub enum Status {
+        Impact = 0 => "impact",
+        TimeLimit = 1 => "time_limit",
+        CanopySwingLimit = 2 => "canopy_swing_limit",
+        NonFinite = 3 => "non_finite",
+        IntegratorFailure = 4 => "integrator_failure",
+        StageConflict = 5 => "stage_conflict",
+        InvalidInput = 6 => "invalid_input",
+        /// The canopy's total angle of attack passed `end.max_canopy_alpha_deg`.
+        CanopyReversed = 7 => "canopy_reversed",
+        /// The ground was reached before a declared line stretch fired.
+        EarlyImpact = 8 => "early_impact",
+        /// The energy audit found energy that no modelled source supplies.
+        EnergyGain = 9 => "energy_gain",
+        /// More than `end.max_steps` integrator steps.
+        StepLimit = 10 => "step_limit",
+    }
 }
 
 impl Status {
-    pub const ALL: [Status; 11] = [
-        Status::Impact,
-        Status::TimeLimit,
-        Status::CanopySwingLimit,
-        Status::NonFinite,
-        Status::IntegratorFailure,
-        Status::StageConflict,
-        Status::InvalidInput,
-        Status::CanopyReversed,
-        Status::EarlyImpact,
-        Status::EnergyGain,
-        Status::StepLimit,
-    ];
-    pub fn name(self) -> &'static str {
-        match self {
-            Status::Impact => "impact",
-            Status::TimeLimit => "time_limit",
-            Status::CanopySwingLimit => "canopy_swing_limit",
-            Status::NonFinite => "non_finite",
-            Status::IntegratorFailure => "integrator_failure",
-            Status::StageConflict => "stage_conflict",
-            Status::InvalidInput => "invalid_input",
-            Status::CanopyReversed => "canopy_reversed",
-            Status::EarlyImpact => "early_impact",
-            Status::EnergyGain => "energy_gain",
-            Status::StepLimit => "step_limit",
-        }
-    }
     pub fn is_ok(self) -> bool {
         self == Status::Impact
     }
