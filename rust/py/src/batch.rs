@@ -3,7 +3,7 @@
 
 use chutesim_core::mc::batch::{
     clear_cancel, output_names, request_cancel, run_batch as core_run_batch, BatchOptions,
-    BatchResult,
+    BatchResult, Source,
 };
 use chutesim_core::mc::points::Points;
 use chutesim_core::mc::study::{check_dispersion_entry, Study};

@@ -1,6 +1,7 @@
 //! Batches: rows `[start, start + count)` of a [`Source`] flown on a rayon pool. A source is a
-//! Monte Carlo [`Study`] (dispersed samples) or a set of explicit design [`Points`]
-//! (`crate::mc::points`: sweeps); both share everything here (workers, pools, cancel, rows).
+//! Monte Carlo [`Study`](crate::mc::study::Study) (dispersed samples) or a set of explicit
+//! design [`Points`](crate::mc::points::Points) (sweeps); both share everything here
+//! (workers, pools, cancel, rows).
 //!
 //! Each sample is independent: its inputs come from its own random stream (see
 //! `crate::mc::dispersion`) or its row of the points matrix, its scenario is built from the
@@ -22,8 +23,7 @@ use serde_json::Value;
 
 use crate::error::{CoreError, CoreResult};
 use crate::integrator::{Method, Stepper};
-use crate::mc::points::Points;
-use crate::mc::study::{Sample, Study};
+use crate::mc::study::Sample;
 use crate::mission::output::{STAGE_FIELDS, SUMMARY_FIELDS};
 use crate::mission::run::fly_model;
 use crate::mission::{OutputMode, SimOptions, Status};
@@ -62,42 +62,6 @@ pub trait Source: Sync {
     /// Row `index`'s inputs and scenario, built in `work` (a copy of `base()`, left unchanged
     /// on return).
     fn sample_in_place(&self, work: &mut Value, seed: u64, index: u64) -> Sample;
-}
-
-impl Source for Study {
-    fn base(&self) -> &Value {
-        Study::base(self)
-    }
-    fn input_names(&self) -> Vec<String> {
-        Study::input_names(self)
-    }
-    fn stage_names(&self) -> &[String] {
-        Study::stage_names(self)
-    }
-    fn check_indices(&self, start: u64, count: u64) -> CoreResult<()> {
-        Study::check_indices(self, start, count)
-    }
-    fn sample_in_place(&self, work: &mut Value, seed: u64, index: u64) -> Sample {
-        Study::sample_in_place(self, work, seed, index)
-    }
-}
-
-impl Source for Points {
-    fn base(&self) -> &Value {
-        Points::base(self)
-    }
-    fn input_names(&self) -> Vec<String> {
-        Points::input_names(self)
-    }
-    fn stage_names(&self) -> &[String] {
-        Points::stage_names(self)
-    }
-    fn check_indices(&self, start: u64, count: u64) -> CoreResult<()> {
-        Points::check_indices(self, start, count)
-    }
-    fn sample_in_place(&self, work: &mut Value, _seed: u64, index: u64) -> Sample {
-        Points::sample_in_place(self, work, index)
-    }
 }
 
 /// Output column names for a scenario with these stages.
@@ -338,6 +302,7 @@ pub fn run_batch<S: Source + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mc::study::Study;
 
     const BASE: &str = include_str!("../../tests/data/notional_laydown.json");
 

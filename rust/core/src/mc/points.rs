@@ -20,6 +20,7 @@ use serde_json::Value;
 
 use crate::config::ScenarioConfig;
 use crate::error::{CoreError, CoreResult};
+use crate::mc::batch::Source;
 use crate::mc::path::{describe, resolve, slot_mut, PathStep};
 use crate::mc::study::{dispersed_parse_error, Sample};
 use crate::mc::values::{canonical_base, json_fixed_point, number};
@@ -129,22 +130,53 @@ impl Points {
         self.first
     }
 
+    /// The values (at their JSON fixed points) of point `index` (which must be held).
+    pub fn row(&self, index: u64) -> &[f64] {
+        let k = self.paths.len();
+        let i = (index - self.first) as usize;
+        &self.values[i * k..(i + 1) * k]
+    }
+
+    fn apply(&self, doc: &mut Value, index: u64, undo: &mut Vec<(usize, Value)>) {
+        for (j, (st, &v)) in self.steps.iter().zip(self.row(index)).enumerate() {
+            if let (Some(slot), Some(new)) = (slot_mut(doc, st), number(v)) {
+                undo.push((j, std::mem::replace(slot, new)));
+            }
+        }
+    }
+
+    /// Point `index`'s scenario document (what a re-run flies).
+    pub fn point_value(&self, index: u64) -> CoreResult<Value> {
+        self.check_indices(index, 1)?;
+        let mut doc = self.base.clone();
+        self.apply(&mut doc, index, &mut Vec::new());
+        Ok(doc)
+    }
+
+    /// Point `index`'s scenario as JSON text of [`ScenarioConfig`].
+    pub fn point_json(&self, index: u64) -> CoreResult<String> {
+        let doc = self.point_value(index)?;
+        serde_json::to_string(&doc).map_err(|e| CoreError::parse(None, e.to_string()))
+    }
+}
+
+impl Source for Points {
     /// The canonical base document.
-    pub fn base(&self) -> &Value {
+    fn base(&self) -> &Value {
         &self.base
     }
 
     /// Input column names: the paths, in order.
-    pub fn input_names(&self) -> Vec<String> {
+    fn input_names(&self) -> Vec<String> {
         self.paths.clone()
     }
 
-    pub fn stage_names(&self) -> &[String] {
+    fn stage_names(&self) -> &[String] {
         &self.stage_names
     }
 
     /// Checks that points `[start, start + count)` are held.
-    pub fn check_indices(&self, start: u64, count: u64) -> CoreResult<()> {
+    fn check_indices(&self, start: u64, count: u64) -> CoreResult<()> {
         let end = start
             .checked_add(count)
             .ok_or_else(|| CoreError::value("count", count, "start + count overflows"))?;
@@ -162,24 +194,9 @@ impl Points {
         Ok(())
     }
 
-    /// The values (at their JSON fixed points) of point `index` (which must be held).
-    pub fn row(&self, index: u64) -> &[f64] {
-        let k = self.paths.len();
-        let i = (index - self.first) as usize;
-        &self.values[i * k..(i + 1) * k]
-    }
-
-    fn apply(&self, doc: &mut Value, index: u64, undo: &mut Vec<(usize, Value)>) {
-        for (j, (st, &v)) in self.steps.iter().zip(self.row(index)).enumerate() {
-            if let (Some(slot), Some(new)) = (slot_mut(doc, st), number(v)) {
-                undo.push((j, std::mem::replace(slot, new)));
-            }
-        }
-    }
-
     /// Point `index`'s inputs and scenario, built in `work` (a copy of [`Points::base`], left
     /// unchanged on return). A point outside the block is a row that cannot be built.
-    pub fn sample_in_place(&self, work: &mut Value, index: u64) -> Sample {
+    fn sample_in_place(&self, work: &mut Value, _seed: u64, index: u64) -> Sample {
         if self.check_indices(index, 1).is_err() {
             return Sample {
                 inputs: vec![f64::NAN; self.paths.len()],
@@ -198,20 +215,6 @@ impl Points {
             inputs: self.row(index).to_vec(),
             config,
         }
-    }
-
-    /// Point `index`'s scenario document (what a re-run flies).
-    pub fn point_value(&self, index: u64) -> CoreResult<Value> {
-        self.check_indices(index, 1)?;
-        let mut doc = self.base.clone();
-        self.apply(&mut doc, index, &mut Vec::new());
-        Ok(doc)
-    }
-
-    /// Point `index`'s scenario as JSON text of [`ScenarioConfig`].
-    pub fn point_json(&self, index: u64) -> CoreResult<String> {
-        let doc = self.point_value(index)?;
-        serde_json::to_string(&doc).map_err(|e| CoreError::parse(None, e.to_string()))
     }
 }
 

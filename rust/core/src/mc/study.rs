@@ -75,6 +75,7 @@ use schemars::JsonSchema;
 use serde::Deserialize;
 use serde_json::Value;
 
+use super::batch::Source;
 use super::correlation::{check_block, Block, CorrelationDoc};
 use super::dispersion_error;
 use super::dist::{check_dist, Apply, Dist, DistDoc, Draw, Pick, Rows};
@@ -461,51 +462,8 @@ impl Study {
         }
     }
 
-    /// Input column names, one per dispersion in declared order.
-    pub fn input_names(&self) -> Vec<String> {
-        self.dispersions.iter().map(|d| d.name.clone()).collect()
-    }
-
     pub fn dispersions(&self) -> &[Dispersion] {
         &self.dispersions
-    }
-
-    pub fn stage_names(&self) -> &[String] {
-        &self.stage_names
-    }
-
-    /// The canonical base document (a per-thread working copy for [`Study::sample_in_place`]).
-    pub fn base(&self) -> &Value {
-        &self.base
-    }
-
-    /// Checks that samples `[start, start + count)` exist (`samples` with `pick = "index"`
-    /// have as many as their rows).
-    pub fn check_indices(&self, start: u64, count: u64) -> CoreResult<()> {
-        let end = start
-            .checked_add(count)
-            .ok_or_else(|| dispersion_error("index", "start + count overflows"))?;
-        for d in &self.dispersions {
-            if let Dist::Samples {
-                rows,
-                pick: Pick::Index,
-                ..
-            } = &d.dist
-            {
-                if end > rows.len() as u64 {
-                    return Err(dispersion_error(
-                        &d.paths[0],
-                        format!(
-                            "has {} sample values (pick = \"index\"), sample index {} needs at \
-                             least {end}",
-                            rows.len(),
-                            end - 1
-                        ),
-                    ));
-                }
-            }
-        }
-        Ok(())
     }
 
     /// The draws of sample `index`, one per dispersion.
@@ -656,21 +614,6 @@ impl Study {
         }
     }
 
-    /// Sample `index`'s inputs and scenario, built in `work` (a copy of [`Study::base`], left
-    /// unchanged on return): the cheap per-sample path of a batch.
-    pub fn sample_in_place(&self, work: &mut Value, seed: u64, index: u64) -> Sample {
-        let mut undo = Vec::with_capacity(self.dispersions.len());
-        let (inputs, applied) = self.apply(work, seed, index, &mut undo);
-        let turbulence = self.set_turbulence(work, seed, index);
-        let config = match applied {
-            Ok(()) => ScenarioConfig::deserialize(&*work).map_err(|_| dispersed_parse_error(work)),
-            Err(m) => Err(CoreError::parse(None, m)),
-        };
-        self.unset_turbulence(work, turbulence);
-        self.restore(work, &mut undo);
-        Sample { inputs, config }
-    }
-
     /// Sample `index`'s inputs and scenario.
     pub fn sample(&self, seed: u64, index: u64) -> Sample {
         let mut work = self.base.clone();
@@ -700,6 +643,66 @@ impl Study {
     pub fn sample_json(&self, seed: u64, index: u64) -> CoreResult<String> {
         let doc = self.sample_value(seed, index)?;
         serde_json::to_string(&doc).map_err(|e| CoreError::parse(None, e.to_string()))
+    }
+}
+
+impl Source for Study {
+    /// Input column names, one per dispersion in declared order.
+    fn input_names(&self) -> Vec<String> {
+        self.dispersions.iter().map(|d| d.name.clone()).collect()
+    }
+
+    fn stage_names(&self) -> &[String] {
+        &self.stage_names
+    }
+
+    /// The canonical base document (a per-thread working copy for [`Study::sample_in_place`]).
+    fn base(&self) -> &Value {
+        &self.base
+    }
+
+    /// Checks that samples `[start, start + count)` exist (`samples` with `pick = "index"`
+    /// have as many as their rows).
+    fn check_indices(&self, start: u64, count: u64) -> CoreResult<()> {
+        let end = start
+            .checked_add(count)
+            .ok_or_else(|| dispersion_error("index", "start + count overflows"))?;
+        for d in &self.dispersions {
+            if let Dist::Samples {
+                rows,
+                pick: Pick::Index,
+                ..
+            } = &d.dist
+            {
+                if end > rows.len() as u64 {
+                    return Err(dispersion_error(
+                        &d.paths[0],
+                        format!(
+                            "has {} sample values (pick = \"index\"), sample index {} needs at \
+                             least {end}",
+                            rows.len(),
+                            end - 1
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Sample `index`'s inputs and scenario, built in `work` (a copy of [`Study::base`], left
+    /// unchanged on return): the cheap per-sample path of a batch.
+    fn sample_in_place(&self, work: &mut Value, seed: u64, index: u64) -> Sample {
+        let mut undo = Vec::with_capacity(self.dispersions.len());
+        let (inputs, applied) = self.apply(work, seed, index, &mut undo);
+        let turbulence = self.set_turbulence(work, seed, index);
+        let config = match applied {
+            Ok(()) => ScenarioConfig::deserialize(&*work).map_err(|_| dispersed_parse_error(work)),
+            Err(m) => Err(CoreError::parse(None, m)),
+        };
+        self.unset_turbulence(work, turbulence);
+        self.restore(work, &mut undo);
+        Sample { inputs, config }
     }
 }
 
