@@ -1179,26 +1179,22 @@ mod tests {
         assert!(e.to_string().contains("not positive definite"), "{e}");
     }
 
+    /// The study of one (valid) dispersion and its sample 0.
+    fn first_sample(path: &str, apply: &str, dist: &str) -> (Study, Sample) {
+        let s = study(&one(path, apply, dist)).unwrap();
+        let sample = s.sample(0, 0);
+        (s, sample)
+    }
+
     #[test]
     fn invalid_dispersed_values_fail_the_sample_not_the_study() {
-        let s = study(&one(
-            "forebody.structure_mass_kg",
-            "delta",
-            r#"{"kind":"uniform","low":-5000,"high":-4000}"#,
-        ))
-        .unwrap();
-        let sample = s.sample(0, 0);
-        let cfg = sample.config.unwrap();
-        let err = crate::model::Model::compile(&cfg).unwrap_err();
+        let uniform = r#"{"kind":"uniform","low":-5000,"high":-4000}"#;
+        let (_, sample) = first_sample("forebody.structure_mass_kg", "delta", uniform);
+        let err = crate::model::Model::compile(&sample.config.unwrap()).unwrap_err();
         assert!(err.to_string().contains("structure_mass_kg"), "{err}");
         // Non-finite draws: the sample fails with a message naming the path.
-        let s = study(&one(
-            "release.mach",
-            "scale",
-            r#"{"kind":"log_normal","mu":800,"sigma":0}"#,
-        ))
-        .unwrap();
-        let sample = s.sample(0, 0);
+        let log_normal = r#"{"kind":"log_normal","mu":800,"sigma":0}"#;
+        let (s, sample) = first_sample("release.mach", "scale", log_normal);
         let msg = sample.config.unwrap_err().to_string();
         assert!(msg.contains("release.mach"), "{msg}");
         assert!(s.sample_json(0, 0).is_err());
