@@ -229,8 +229,8 @@ fn pool(threads: usize) -> CoreResult<Arc<ThreadPool>> {
     Ok(p)
 }
 
-/// Flies rows `[start, start + count)` of `study` (a [`Study`] or [`Points`]) with `seed` (not
-/// used by points).
+/// Flies rows `[start, start + count)` of `study` (a [`Study`](crate::mc::study::Study) or
+/// [`Points`](crate::mc::points::Points)) with `seed` (not used by points).
 pub fn run_batch<S: Source + ?Sized>(
     study: &S,
     seed: u64,
