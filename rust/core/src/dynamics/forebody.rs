@@ -214,24 +214,10 @@ pub fn angular_acceleration(
     (moment - omega.cross(&h)).component_mul(inv_inertia)
 }
 
-/// Writes the forebody block of dy: total force (including gravity) and moment about the CM.
+/// Writes the forebody block of dy: total force (including gravity) and the angular
+/// acceleration `dw` (from [`angular_acceleration`], or the model's own solution).
 #[inline]
 pub fn write_rigid_body<const N: usize>(
-    dy: &mut SVector<f64, N>,
-    kin: &Kinematics,
-    mass_kg: f64,
-    inertia: &Vector3<f64>,
-    inv_inertia: &Vector3<f64>,
-    force: &Vector3<f64>,
-    moment: &Vector3<f64>,
-) {
-    let dw = angular_acceleration(inertia, inv_inertia, &kin.omega, moment);
-    write_rigid_body_rates(dy, kin, mass_kg, force, &dw);
-}
-
-/// As [`write_rigid_body`], with the angular acceleration already known.
-#[inline]
-pub fn write_rigid_body_rates<const N: usize>(
     dy: &mut SVector<f64, N>,
     kin: &Kinematics,
     mass_kg: f64,
@@ -584,19 +570,6 @@ impl ForebodyOutputs<'_> {
             obs.stage = -1.0;
         }
     }
-}
-
-/// The canopy's position outputs (tangent-plane coordinates and altitude) at inertial
-/// position `r`, time `t`.
-pub fn fill_canopy_position(env: &Environment, t: f64, r: &Vector3<f64>, obs: &mut Observation) {
-    obs.canopy_position_m = match env.rotating() {
-        None => [r.x, r.y, r.z],
-        Some(e) => {
-            let p = e.plane(r, t);
-            [p.x, p.y, p.z]
-        }
-    };
-    obs.canopy_alt_m = env.alt_agl_m(r);
 }
 
 /// The attached canopy's motion and loads that the energy audit needs (both models).

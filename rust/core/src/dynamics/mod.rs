@@ -4,6 +4,7 @@
 //! derived outputs, so the mission loop drives either one.
 
 pub mod canopy;
+mod evaluation;
 pub mod forebody;
 pub mod nine;
 pub mod twelve;

@@ -9,10 +9,10 @@
 use nalgebra::Vector3;
 
 use crate::dynamics::canopy::{added_mass, canopy_loads};
+use crate::dynamics::evaluation::{canopy_air, fill_canopy, Evaluation, Pass, RiserAngles};
 use crate::dynamics::forebody::{
-    add_canopy_energy, air_exchange_with, angular_acceleration, event_values, fill_canopy_position,
-    forebody_energy, forebody_only, line_stretch_geometry, own_loads_in, write_rigid_body,
-    write_rigid_body_rates, CanopyEnergyInput, ForebodyOutputs, Kinematics,
+    add_canopy_energy, air_exchange_with, angular_acceleration, event_values, forebody_energy,
+    forebody_only, line_stretch_geometry, CanopyEnergyInput, Kinematics,
 };
 use crate::dynamics::{AirExchange, Dynamics, EnergyTerms, EventValues, Loads, Mode, Observation};
 use crate::model::Model;
@@ -81,14 +81,6 @@ fn canopy_point(m: &Model, kin: &Kinematics, y: &State9, l: f64) -> CanopyPoint 
     }
 }
 
-/// Everything one evaluation computes; the RHS keeps `dy`, outputs read the rest.
-struct Evaluation {
-    dy: State9,
-    /// Only when asked for (`WANT_OBS`).
-    obs: Option<Observation>,
-    loads: Loads,
-}
-
 impl NineDof {
     /// `WANT_OBS` is a const parameter so that the RHS path is compiled without any of the
     /// observation code (and without building the Observation at all). The blocks test
@@ -100,27 +92,11 @@ impl NineDof {
         mode: &Mode,
         t: f64,
         y: &State9,
-    ) -> Evaluation {
+    ) -> Evaluation<{ nine::N }> {
         let m = &self.model;
         let fbm = &m.forebody;
-        let kin = if ROUND {
-            Kinematics::from_state(y, &m.env)
-        } else {
-            Kinematics::flat(y)
-        };
-        let own = own_loads_in::<ROUND>(m, mode, &kin);
-        let mf = mode.forebody_mass_kg;
-        let mut force = own.force;
-        let mut moment = own.moment;
-        let mut dy = State9::zeros();
-        let mut obs = if WANT_OBS {
-            Some(Observation::default())
-        } else {
-            None
-        };
-        let mut riser_force = 0.0;
-        let mut canopy_q = 0.0;
-        let mut canopy_mach = 0.0;
+        let mut pass = Pass::begin::<WANT_OBS, ROUND>(m, mode, y);
+        let (kin, own, mf) = (&pass.kin, &pass.own, pass.mass_kg);
         let mut w_dot = None;
 
         if let Some(cm) = mode.canopy {
@@ -133,15 +109,7 @@ impl NineDof {
             // Canopy velocity: forebody translation + transport by rotation + relative swing.
             let v_p = kin.velocity + w.cross(&rho_vec) + e_dot * l;
             let r_p = kin.point_position(&rho_vec);
-            let alt_p = if ROUND { m.env.alt_agl_m(&r_p) } else { -r_p.z };
-            let air_p = m.env.air(alt_p);
-            let wind_p = if ROUND {
-                kin.c_fi * m.env.air_velocity(&r_p, alt_p)
-            } else if m.env.wind.is_some() {
-                kin.c_fi * m.env.wind_ned(alt_p)
-            } else {
-                Vector3::zeros()
-            };
+            let (alt_p, air_p, wind_p) = canopy_air::<ROUND>(&m.env, &r_p, |v| kin.c_fi * v);
             let xi = y[nine::XI];
             let c_pf = dcm_pf_from_gamma(&e, xi);
             let v_rel_p = c_pf * (v_p - wind_p);
@@ -154,8 +122,8 @@ impl NineDof {
                 fraction,
             );
             let f_p = c_pf.transpose() * loads.force;
-            canopy_q = loads.q_pa;
-            canopy_mach = loads.mach;
+            pass.canopy_q_pa = loads.q_pa;
+            pass.canopy_mach = loads.mach;
             let m_a = added_mass(stage, air_p.density_kg_m3, fraction);
             let m_eff = stage.mass_kg + m_a;
             // Specific external forces (gravity acts on the canopy's own mass only).
@@ -167,17 +135,18 @@ impl NineDof {
                 let wind = m.env.wind_inertial(&r_p, alt_p);
                 a_p_ext += kin.c_fi * e.air_acceleration(&r_p, &wind) * (m_a * inv_m_eff);
             }
-            let a_f_ext = (force + own.gravity_f * mf) * inv_mf;
+            let a_f_ext = (pass.force + own.gravity_f * mf) * inv_mf;
 
             // Riser torsion on the relative roll. Spin about x_P = -e is
             // Omega = omega.x_P + xi_dot + sigma_dot sin(eta) (yaw-pitch-roll rates).
             let xi_dot = y[nine::SPIN] + w.dot(&e) - sw.sigma_dot * sw.sin_eta();
             let tau = -stage.torsion_stiffness * xi - stage.torsion_damping * xi_dot;
-            moment += e * tau; // reaction on the forebody: -tau about x_P
+            pass.moment += e * tau; // reaction on the forebody: -tau about x_P
 
             // Riser tension T from the constraint e . e_ddot = -|e_dot|^2, with the angular
             // acceleration T itself induces through its moment about the CM.
-            let wd0 = angular_acceleration(&fbm.inertia_kgm2, &fbm.inv_inertia_kgm2, &w, &moment);
+            let wd0 =
+                angular_acceleration(&fbm.inertia_kgm2, &fbm.inv_inertia_kgm2, &w, &pass.moment);
             let c_vec = fbm.base_m.cross(&e).component_mul(&fbm.inv_inertia_kgm2);
             let a0 = a_p_ext
                 - a_f_ext
@@ -191,72 +160,43 @@ impl NineDof {
             let tension = (e.dot(&a0) + l * e_dot.norm_squared()) * inv_eb;
             let e_ddot = (a0 - b * tension) * (1.0 / l);
 
-            dy[nine::G2] = y[nine::G2_DOT];
-            dy[nine::G3] = y[nine::G3_DOT];
-            dy[nine::G2_DOT] = e_ddot.y;
-            dy[nine::G3_DOT] = e_ddot.z;
-            dy[nine::XI] = xi_dot;
-            dy[nine::SPIN] = tau / stage.roll_inertia_kgm2;
+            pass.dy[nine::G2] = y[nine::G2_DOT];
+            pass.dy[nine::G3] = y[nine::G3_DOT];
+            pass.dy[nine::G2_DOT] = e_ddot.y;
+            pass.dy[nine::G3_DOT] = e_ddot.z;
+            pass.dy[nine::XI] = xi_dot;
+            pass.dy[nine::SPIN] = tau / stage.roll_inertia_kgm2;
 
-            force += e * tension;
-            moment += fbm.base_m.cross(&(e * tension));
+            pass.force += e * tension;
+            pass.moment += fbm.base_m.cross(&(e * tension));
             // The Euler equations are linear in the moment: T's share is c_vec T.
             w_dot = Some(wd0 + c_vec * tension);
-            riser_force = tension;
+            pass.riser_force_n = tension;
 
-            if let Some(obs) = obs.as_mut().filter(|_| WANT_OBS) {
+            if let Some(obs) = pass.obs.as_mut().filter(|_| WANT_OBS) {
                 let (sigma, eta) = canopy_angles(e.x, e.y, e.z);
-                obs.sigma_rad = sigma;
-                obs.eta_rad = eta;
-                obs.xi_rad = xi;
-                obs.sigma_dot_rps = sw.sigma_dot;
-                // eta = asin(-g3)
-                obs.eta_dot_rps = -e_dot.z / eta.cos().max(1e-12);
-                obs.xi_dot_rps = xi_dot;
-                obs.swing_rad = (-e.x).clamp(-1.0, 1.0).acos();
-                fill_canopy_position(&m.env, t, &r_p, obs);
-                obs.canopy_mach = loads.mach;
-                obs.canopy_q_pa = loads.q_pa;
-                obs.canopy_alpha_rad = loads.alpha;
-                obs.drag_area_m2 = loads.drag_area_m2;
-                obs.inflation_fraction = fraction;
-                obs.stage = cm.stage as f64;
+                let ang = RiserAngles {
+                    e,
+                    e_dot,
+                    sigma,
+                    eta,
+                    sigma_dot: sw.sigma_dot,
+                };
+                ang.fill(xi, xi_dot, obs);
+                fill_canopy(&m.env, t, &r_p, &loads, fraction, cm.stage, obs);
             }
         }
-
-        let total_force = force + own.gravity_f * mf;
-        match w_dot {
-            Some(dw) => write_rigid_body_rates(&mut dy, &kin, mf, &total_force, &dw),
-            None => write_rigid_body(
-                &mut dy,
-                &kin,
-                mf,
-                &fbm.inertia_kgm2,
-                &fbm.inv_inertia_kgm2,
-                &total_force,
-                &moment,
-            ),
-        }
-
-        let out = ForebodyOutputs {
-            kin: &kin,
-            own: &own,
-            force,
-            mass_kg: mf,
-            riser_force_n: riser_force,
-            canopy_q_pa: canopy_q,
-        };
-        if let Some(obs) = obs.as_mut().filter(|_| WANT_OBS) {
-            out.fill(&m.env, mode, t, obs);
-        }
-        let mut loads = out.loads();
-        loads.canopy_mach = canopy_mach;
-        Evaluation { dy, obs, loads }
+        pass.finish::<WANT_OBS>(m, mode, t, w_dot)
     }
 
     /// One evaluation, on the variant of the scenario's Earth.
     #[inline(always)]
-    fn evaluate<const WANT_OBS: bool>(&self, mode: &Mode, t: f64, y: &State9) -> Evaluation {
+    fn evaluate<const WANT_OBS: bool>(
+        &self,
+        mode: &Mode,
+        t: f64,
+        y: &State9,
+    ) -> Evaluation<{ nine::N }> {
         if self.model.env.rotating().is_some() {
             self.evaluate_in::<WANT_OBS, true>(mode, t, y)
         } else {

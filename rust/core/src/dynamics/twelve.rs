@@ -68,10 +68,10 @@
 use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
 
 use crate::dynamics::canopy::{added_mass, canopy_loads};
+use crate::dynamics::evaluation::{canopy_air, fill_canopy, Evaluation, Pass, RiserAngles};
 use crate::dynamics::forebody::{
-    add_canopy_energy, air_exchange_with, event_values, fill_canopy_position, forebody_energy,
-    forebody_only, line_stretch_geometry, own_loads_in, write_rigid_body, CanopyEnergyInput,
-    ForebodyOutputs, Kinematics,
+    add_canopy_energy, air_exchange_with, event_values, forebody_energy, forebody_only,
+    line_stretch_geometry, CanopyEnergyInput, Kinematics,
 };
 use crate::dynamics::{
     AirExchange, CanopyMode, Dynamics, EnergyTerms, EventValues, Loads, Mode, Observation,
@@ -243,17 +243,6 @@ fn riser_geometry(
     }
 }
 
-/// The riser direction relative to the forebody: the 9-DOF angles and rates.
-#[derive(Clone, Copy, Debug)]
-struct RiserAngles {
-    /// e = C_FI u, base toward canopy in F (the 9-DOF's (gamma1, gamma2, gamma3)).
-    e: Vector3<f64>,
-    e_dot: Vector3<f64>,
-    sigma: f64,
-    eta: f64,
-    sigma_dot: f64,
-}
-
 fn riser_angles(kin: &Kinematics, geo: &RiserGeometry) -> RiserAngles {
     let e = kin.c_fi * geo.u;
     // Rate seen in F: d/dt (C_FI u) = C_FI u_dot - omega x e.
@@ -290,20 +279,18 @@ pub fn canopy_inertia(stage: &StageModel) -> Vector3<f64> {
     )
 }
 
-struct Evaluation {
-    dy: State12,
-    /// Only when asked for (`WANT_OBS`).
-    obs: Option<Observation>,
-    loads: Loads,
-}
-
 impl TwelveDof {
     /// `WANT_OBS` is a const parameter so that the RHS path is compiled without any of the
     /// observation code (and without building the Observation at all). The blocks test
     /// `filter(|_| WANT_OBS)`, not only the Option: with the Option alone LLVM kept them.
     /// One evaluation, on the variant of the scenario's Earth.
     #[inline(always)]
-    fn evaluate<const WANT_OBS: bool>(&self, mode: &Mode, t: f64, y: &State12) -> Evaluation {
+    fn evaluate<const WANT_OBS: bool>(
+        &self,
+        mode: &Mode,
+        t: f64,
+        y: &State12,
+    ) -> Evaluation<{ twelve::N }> {
         if self.model.env.rotating().is_some() {
             self.evaluate_in::<WANT_OBS, true>(mode, t, y)
         } else {
@@ -318,27 +305,11 @@ impl TwelveDof {
         mode: &Mode,
         t: f64,
         y: &State12,
-    ) -> Evaluation {
+    ) -> Evaluation<{ twelve::N }> {
         let m = &self.model;
         let fbm = &m.forebody;
-        let kin = if ROUND {
-            Kinematics::from_state(y, &m.env)
-        } else {
-            Kinematics::flat(y)
-        };
-        let own = own_loads_in::<ROUND>(m, mode, &kin);
-        let mf = mode.forebody_mass_kg;
-        let mut force = own.force;
-        let mut moment = own.moment;
-        let mut dy = State12::zeros();
-        let mut obs = if WANT_OBS {
-            Some(Observation::default())
-        } else {
-            None
-        };
-        let mut riser_force = 0.0;
-        let mut canopy_q = 0.0;
-        let mut canopy_mach = 0.0;
+        let mut pass = Pass::begin::<WANT_OBS, ROUND>(m, mode, y);
+        let (kin, mf) = (&pass.kin, pass.mass_kg);
 
         if let Some(cm) = mode.canopy {
             let stage = &m.stages[cm.stage];
@@ -348,19 +319,7 @@ impl TwelveDof {
             let ang = riser_angles(&kin, &geo);
 
             // Canopy aerodynamics at the canopy CM, C axes.
-            let alt_c = if ROUND {
-                m.env.alt_agl_m(&can.position)
-            } else {
-                -can.position.z
-            };
-            let air_c = m.env.air(alt_c);
-            let wind_c = if ROUND {
-                m.env.air_velocity(&can.position, alt_c)
-            } else if m.env.wind.is_some() {
-                m.env.wind_ned(alt_c)
-            } else {
-                Vector3::zeros()
-            };
+            let (alt_c, air_c, wind_c) = canopy_air::<ROUND>(&m.env, &can.position, |v| v);
             let v_rel_c = can.c_ci * (can.velocity - wind_c);
             let fraction = cm.fraction(stage, t);
             let loads = canopy_loads(
@@ -372,8 +331,8 @@ impl TwelveDof {
             );
             let m_a = added_mass(stage, air_c.density_kg_m3, fraction);
             let m_eff = stage.mass_kg + m_a;
-            canopy_q = loads.q_pa;
-            canopy_mach = loads.mach;
+            pass.canopy_q_pa = loads.q_pa;
+            pass.canopy_mach = loads.mach;
 
             // Riser tension: +T u on the forebody, -T u on the canopy.
             let tension = riser.tension(geo.d, geo.d_dot);
@@ -385,9 +344,9 @@ impl TwelveDof {
             let tau = -stage.torsion_stiffness * xi - stage.torsion_damping * xi_dot;
             let x_c_f = kin.c_fi * can.c_ic.column(0);
 
-            force += f_riser_f;
-            moment += fbm.base_m.cross(&f_riser_f) - x_c_f * tau;
-            riser_force = tension;
+            pass.force += f_riser_f;
+            pass.moment += fbm.base_m.cross(&f_riser_f) - x_c_f * tau;
+            pass.riser_force_n = tension;
 
             // Canopy translation (inertial axes) and rotation (C axes).
             let a_c = match m.env.rotating().filter(|_| ROUND) {
@@ -411,63 +370,27 @@ impl TwelveDof {
             let h_c = inertia_c.component_mul(&can.omega);
             let w_dot_c = (moment_c - can.omega.cross(&h_c)).component_div(&inertia_c);
             let dq = quat_derivative(&can.quat, &can.omega);
-            dy[twelve::X] = can.velocity.x;
-            dy[twelve::Y] = can.velocity.y;
-            dy[twelve::Z] = can.velocity.z;
-            dy[twelve::VX] = a_c.x;
-            dy[twelve::VY] = a_c.y;
-            dy[twelve::VZ] = a_c.z;
-            dy[twelve::QW] = dq.w;
-            dy[twelve::QX] = dq.i;
-            dy[twelve::QY] = dq.j;
-            dy[twelve::QZ] = dq.k;
-            dy[twelve::P] = w_dot_c.x;
-            dy[twelve::Q] = w_dot_c.y;
-            dy[twelve::R] = w_dot_c.z;
+            pass.dy[twelve::X] = can.velocity.x;
+            pass.dy[twelve::Y] = can.velocity.y;
+            pass.dy[twelve::Z] = can.velocity.z;
+            pass.dy[twelve::VX] = a_c.x;
+            pass.dy[twelve::VY] = a_c.y;
+            pass.dy[twelve::VZ] = a_c.z;
+            pass.dy[twelve::QW] = dq.w;
+            pass.dy[twelve::QX] = dq.i;
+            pass.dy[twelve::QY] = dq.j;
+            pass.dy[twelve::QZ] = dq.k;
+            pass.dy[twelve::P] = w_dot_c.x;
+            pass.dy[twelve::Q] = w_dot_c.y;
+            pass.dy[twelve::R] = w_dot_c.z;
 
-            if let Some(obs) = obs.as_mut().filter(|_| WANT_OBS) {
-                obs.sigma_rad = ang.sigma;
-                obs.eta_rad = ang.eta;
-                obs.xi_rad = xi;
-                obs.sigma_dot_rps = ang.sigma_dot;
-                obs.eta_dot_rps = -ang.e_dot.z / ang.eta.cos().max(1e-12);
-                obs.xi_dot_rps = xi_dot;
-                obs.swing_rad = (-ang.e.x).clamp(-1.0, 1.0).acos();
-                fill_canopy_position(&m.env, t, &can.position, obs);
-                obs.canopy_mach = loads.mach;
-                obs.canopy_q_pa = loads.q_pa;
-                obs.canopy_alpha_rad = loads.alpha;
-                obs.drag_area_m2 = loads.drag_area_m2;
-                obs.inflation_fraction = fraction;
-                obs.stage = cm.stage as f64;
+            if let Some(obs) = pass.obs.as_mut().filter(|_| WANT_OBS) {
+                ang.fill(xi, xi_dot, obs);
+                fill_canopy(&m.env, t, &can.position, &loads, fraction, cm.stage, obs);
                 obs.riser_strain = (geo.d - riser.l0_m) / riser.length_m;
             }
         }
-
-        write_rigid_body(
-            &mut dy,
-            &kin,
-            mf,
-            &fbm.inertia_kgm2,
-            &fbm.inv_inertia_kgm2,
-            &(force + own.gravity_f * mf),
-            &moment,
-        );
-
-        let out = ForebodyOutputs {
-            kin: &kin,
-            own: &own,
-            force,
-            mass_kg: mf,
-            riser_force_n: riser_force,
-            canopy_q_pa: canopy_q,
-        };
-        if let Some(obs) = obs.as_mut().filter(|_| WANT_OBS) {
-            out.fill(&m.env, mode, t, obs);
-        }
-        let mut loads = out.loads();
-        loads.canopy_mach = canopy_mach;
-        Evaluation { dy, obs, loads }
+        pass.finish::<WANT_OBS>(m, mode, t, None)
     }
 
     /// Riser direction (base toward confluence) of the attached canopy, F axes.
