@@ -341,9 +341,31 @@ pub fn add_canopy_air_exchange(
 /// energy relative to the reference air, the positive power of roll control and of its
 /// static aerodynamic moment, and gravity's on the reference air's vertical motion.
 pub fn forebody_energy(model: &Model, mode: &Mode, kin: &Kinematics) -> ForebodyEnergy {
-    if let Some((e, local)) = kin.local(&model.env) {
-        return rotating_forebody_energy(model, mode, kin, e, &local);
+    let (mechanical_j, source_w, wind_ref, wind_turn_rate) = match kin.local(&model.env) {
+        Some((e, local)) => rotating_forebody_energy(model, mode, kin, e, &local),
+        None => flat_forebody_energy(model, mode, kin),
+    };
+    let (air, c_ni) = forebody_air_exchange(model, mode, kin);
+    ForebodyEnergy {
+        terms: EnergyTerms {
+            mechanical_j,
+            source_w,
+            added_mass_kg: 0.0,
+            canopy_speed2: 0.0,
+            air,
+        },
+        wind_ref,
+        wind_turn_rate,
+        c_ni,
     }
+}
+
+/// What [`forebody_energy`] computes on either Earth: the mechanical energy (J), the source
+/// power (W), the reference wind and its turn rate (inertial axes).
+type OwnEnergy = (f64, f64, Vector3<f64>, Vector3<f64>);
+
+/// [`forebody_energy`] on the flat Earth.
+fn flat_forebody_energy(model: &Model, mode: &Mode, kin: &Kinematics) -> OwnEnergy {
     let env = &model.env;
     let fbm = &model.forebody;
     let mf = mode.forebody_mass_kg;
@@ -363,15 +385,7 @@ pub fn forebody_energy(model: &Model, mode: &Mode, kin: &Kinematics) -> Forebody
     }
     // Gravity on the reference air's vertical motion (turbulence's vertical gust).
     source_w += -mf * env.gravity_mps2(kin.alt_m) * wind_ref.z;
-    ForebodyEnergy::new(
-        model,
-        mode,
-        kin,
-        mechanical_j,
-        source_w,
-        wind_ref,
-        Vector3::zeros(),
-    )
+    (mechanical_j, source_w, wind_ref, Vector3::zeros())
 }
 
 /// [`forebody_energy`] on a rotating Earth, in the Earth-fixed frame (docs/environment.md):
@@ -388,7 +402,7 @@ fn rotating_forebody_energy(
     kin: &Kinematics,
     e: &RotatingEarth,
     local: &Local,
-) -> ForebodyEnergy {
+) -> OwnEnergy {
     let env = &model.env;
     let fbm = &model.forebody;
     let mf = mode.forebody_mass_kg;
@@ -423,15 +437,7 @@ fn rotating_forebody_energy(
         let g_eff = e.gravitation(&r) - e.omega.cross(&e.omega.cross(&e.centred(&r)));
         source_w += coriolis.max(0.0) - mf * g_eff.dot(&wind_ref);
     }
-    ForebodyEnergy::new(
-        model,
-        mode,
-        kin,
-        mechanical_j,
-        source_w,
-        wind_ref,
-        wind_turn_rate,
-    )
+    (mechanical_j, source_w, wind_ref, wind_turn_rate)
 }
 
 /// The static aerodynamic moment at the air-relative velocity `v_rel` (inertial axes): the
@@ -446,33 +452,6 @@ fn static_moment(model: &Model, kin: &Kinematics, v_rel: &Vector3<f64>) -> Vecto
         &Vector3::zeros(),
     )
     .moment
-}
-
-impl ForebodyEnergy {
-    /// The forebody's terms (no canopy yet), with its air exchange.
-    fn new(
-        model: &Model,
-        mode: &Mode,
-        kin: &Kinematics,
-        mechanical_j: f64,
-        source_w: f64,
-        wind_ref: Vector3<f64>,
-        wind_turn_rate: Vector3<f64>,
-    ) -> ForebodyEnergy {
-        let (air, c_ni) = forebody_air_exchange(model, mode, kin);
-        ForebodyEnergy {
-            terms: EnergyTerms {
-                mechanical_j,
-                source_w,
-                added_mass_kg: 0.0,
-                canopy_speed2: 0.0,
-                air,
-            },
-            wind_ref,
-            wind_turn_rate,
-            c_ni,
-        }
-    }
 }
 
 /// Writes the forebody block of a state at release (both models start from it).

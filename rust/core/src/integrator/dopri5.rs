@@ -48,7 +48,7 @@ use super::control::{
     accepted_next_h, error_factor, min_step, rejected_retry_h, BETA, DOPRI5_CLIP_MARGIN,
     FACOLD_RESET,
 };
-use super::{all_finite, eval_counted, integration_error, non_finite_error, Rhs, Stepper};
+use super::{all_finite, eval_checked, integration_error, non_finite_error, Rhs, Stepper};
 use crate::error::CoreResult;
 
 /// `y + (k_1 a_1 + k_2 a_2 + ...) h`, component by component, summing the terms left to right
@@ -126,11 +126,10 @@ impl<const N: usize> Stepper<N> {
             }
             macro_rules! stage {
                 ($t:expr, $y:expr) => {{
-                    let f = eval_counted(rhs, &mut self.counters.n_rhs, $t, &$y);
-                    if !all_finite(&f) {
-                        reject_non_finite!();
+                    match eval_checked(rhs, &mut self.counters.n_rhs, $t, &$y) {
+                        Some(f) => f,
+                        None => reject_non_finite!(),
                     }
-                    f
                 }};
             }
             let y2 = y + k1 * (h * A21);

@@ -118,18 +118,6 @@ fn all_finite<const N: usize>(v: &SVector<f64, N>) -> bool {
     !v.iter().fold(false, |bad, x| bad | !x.is_finite())
 }
 
-/// Evaluates the RHS and counts it.
-#[inline(always)]
-fn eval_counted<const N: usize, R: Rhs<N>>(
-    rhs: &mut R,
-    n_rhs: &mut u64,
-    t: f64,
-    y: &SVector<f64, N>,
-) -> SVector<f64, N> {
-    *n_rhs += 1;
-    rhs.eval(t, y)
-}
-
 /// Evaluates the RHS, counts it, and returns `None` if the derivative is not finite.
 #[inline(always)]
 fn eval_checked<const N: usize, R: Rhs<N>>(
@@ -138,7 +126,8 @@ fn eval_checked<const N: usize, R: Rhs<N>>(
     t: f64,
     y: &SVector<f64, N>,
 ) -> Option<SVector<f64, N>> {
-    let f = eval_counted(rhs, n_rhs, t, y);
+    *n_rhs += 1;
+    let f = rhs.eval(t, y);
     if all_finite(&f) {
         Some(f)
     } else {
