@@ -6,6 +6,7 @@ use nalgebra::Vector3;
 
 use crate::model::{CanopyNormalForce, StageModel};
 use crate::physics::aero::MIN_AIRSPEED_MPS;
+use crate::physics::atmosphere::AtmosphereSample;
 use crate::physics::fastmath::atan2;
 
 /// The attached canopy's bookkeeping (inflation phase and the times it started).
@@ -46,15 +47,16 @@ pub struct CanopyLoads {
 }
 
 /// Canopy loads for its air-relative velocity in P axes (x_P points from the canopy toward the
-/// forebody, so a trailing canopy sees u > 0). `fraction` is the inflated drag-area fraction.
+/// forebody, so a trailing canopy sees u > 0) in the air `air`. `fraction` is the inflated
+/// drag-area fraction.
 #[inline(always)]
 pub fn canopy_loads(
     stage: &StageModel,
-    rho: f64,
-    sound_mps: f64,
+    air: &AtmosphereSample,
     v_rel_p: &Vector3<f64>,
     fraction: f64,
 ) -> CanopyLoads {
+    let (rho, sound_mps) = (air.density_kg_m3, air.speed_of_sound_mps);
     let speed = v_rel_p.norm();
     if speed < MIN_AIRSPEED_MPS {
         return CanopyLoads::default();

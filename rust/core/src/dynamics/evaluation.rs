@@ -1,8 +1,8 @@
 //! What one evaluation of either model's right-hand side shares: the forebody's part before
 //! the canopy (kinematics, own loads, the running force and moment), the rigid body's rates
 //! and the loads and observation after it, the air at the canopy and the canopy's outputs.
-//! Everything here is `#[inline(always)]`: it is the per-step path, and the const parameters
-//! (`WANT_OBS`, `ROUND`) must reach the model's code unchanged.
+//! The right-hand side's pieces are `#[inline(always)]`: they are the per-step path, and the
+//! const parameters (`WANT_OBS`, `ROUND`) must reach the model's code unchanged.
 
 use nalgebra::{SVector, Vector3};
 
@@ -10,17 +10,9 @@ use crate::dynamics::canopy::CanopyLoads;
 use crate::dynamics::forebody::{
     angular_acceleration, own_loads_in, write_rigid_body, ForebodyOutputs, Kinematics, OwnLoads,
 };
-use crate::dynamics::{Loads, Mode, Observation};
+use crate::dynamics::{Evaluation, Mode, Observation};
 use crate::model::{Environment, Model};
 use crate::physics::atmosphere::AtmosphereSample;
-
-/// Everything one evaluation computes; the RHS keeps `dy`, outputs read the rest.
-pub(super) struct Evaluation<const N: usize> {
-    pub(super) dy: SVector<f64, N>,
-    /// Only when asked for (`WANT_OBS`).
-    pub(super) obs: Option<Observation>,
-    pub(super) loads: Loads,
-}
 
 /// One evaluation under way: the forebody's part, to which the model adds its canopy.
 pub(super) struct Pass<const N: usize> {

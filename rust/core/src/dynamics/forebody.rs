@@ -586,13 +586,7 @@ pub fn add_canopy_energy(model: &Model, fe: &ForebodyEnergy, c: &CanopyEnergyInp
             env.wind_inertial(&c.position, alt),
         ),
     };
-    let loads = canopy_loads(
-        stage,
-        air.density_kg_m3,
-        air.speed_of_sound_mps,
-        &(c.c_ci * (velocity - wind)),
-        c.fraction,
-    );
+    let loads = canopy_loads(stage, &air, &(c.c_ci * (velocity - wind)), c.fraction);
     let f_aero = c.c_ci.transpose() * loads.force;
     let m_a = added_mass(stage, air.density_kg_m3, c.fraction);
     let m_eff = stage.mass_kg + m_a;

@@ -176,8 +176,20 @@ pub struct AirExchange {
     pub mass_kg: f64,
 }
 
+/// Everything one evaluation of a model's right-hand side computes; the RHS keeps `dy`,
+/// outputs read the rest.
+pub struct Evaluation<const N: usize> {
+    pub dy: SVector<f64, N>,
+    /// Only when asked for (`WANT_OBS`).
+    pub obs: Option<Observation>,
+    pub loads: Loads,
+}
+
 /// A model of the forebody-canopy system with an N-component state.
 pub trait Dynamics<const N: usize>: Sync {
+    /// Characteristic size of each state component (`state::nine::SCALE` or
+    /// `state::twelve::SCALE`), for the integrator's scaled absolute tolerance.
+    const STATE_SCALE: [f64; N];
     fn model(&self) -> &Model;
     /// The state at release: the forebody block from the model's release state, the rest zero
     /// (the canopy is packed).
@@ -186,20 +198,52 @@ pub trait Dynamics<const N: usize>: Sync {
         forebody::write_release_state(&mut y, &self.model().release);
         y
     }
-    /// Characteristic size of each state component (`state::nine::SCALE` or
-    /// `state::twelve::SCALE`), for the integrator's scaled absolute tolerance.
-    fn state_scale(&self) -> SVector<f64, N>;
+    /// [`Dynamics::STATE_SCALE`] as a state vector.
+    fn state_scale(&self) -> SVector<f64, N> {
+        SVector::from_row_slice(&Self::STATE_SCALE)
+    }
+    /// One evaluation of the right-hand side on a round, rotating Earth (`ROUND`,
+    /// `Environment::rotating`) or the flat one (compiled without any Earth test), with the
+    /// observation only when `WANT_OBS`: it is a const parameter so that the RHS path is
+    /// compiled without any of the observation code (and without building the Observation
+    /// at all). The models' blocks test `filter(|_| WANT_OBS)`, not only the Option: with
+    /// the Option alone LLVM kept them.
+    fn evaluate_in<const WANT_OBS: bool, const ROUND: bool>(
+        &self,
+        mode: &Mode,
+        t: f64,
+        y: &SVector<f64, N>,
+    ) -> Evaluation<N>;
+    /// One evaluation, on the variant of the scenario's Earth.
+    #[inline(always)]
+    fn evaluate<const WANT_OBS: bool>(
+        &self,
+        mode: &Mode,
+        t: f64,
+        y: &SVector<f64, N>,
+    ) -> Evaluation<N> {
+        if self.model().env.rotating().is_some() {
+            self.evaluate_in::<WANT_OBS, true>(mode, t, y)
+        } else {
+            self.evaluate_in::<WANT_OBS, false>(mode, t, y)
+        }
+    }
     /// The state derivative, with the tracked loads of the same evaluation.
     fn derivative_with_loads(
         &self,
         mode: &Mode,
         t: f64,
         y: &SVector<f64, N>,
-    ) -> (SVector<f64, N>, Loads);
+    ) -> (SVector<f64, N>, Loads) {
+        let ev = self.evaluate::<false>(mode, t, y);
+        (ev.dy, ev.loads)
+    }
     fn derivative(&self, mode: &Mode, t: f64, y: &SVector<f64, N>) -> SVector<f64, N> {
         self.derivative_with_loads(mode, t, y).0
     }
-    fn observe(&self, mode: &Mode, t: f64, y: &SVector<f64, N>) -> Observation;
+    fn observe(&self, mode: &Mode, t: f64, y: &SVector<f64, N>) -> Observation {
+        self.evaluate::<true>(mode, t, y).obs.unwrap_or_default()
+    }
     fn event_values(&self, mode: &Mode, y: &SVector<f64, N>) -> EventValues;
     /// The energy audit's terms at (t, y).
     fn energy(&self, mode: &Mode, t: f64, y: &SVector<f64, N>) -> EnergyTerms;

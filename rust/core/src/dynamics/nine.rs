@@ -9,12 +9,12 @@
 use nalgebra::Vector3;
 
 use crate::dynamics::canopy::{added_mass, canopy_loads};
-use crate::dynamics::evaluation::{canopy_air, fill_canopy, Evaluation, Pass, RiserAngles};
+use crate::dynamics::evaluation::{canopy_air, fill_canopy, Pass, RiserAngles};
 use crate::dynamics::forebody::{
     add_canopy_energy, air_exchange_with, angular_acceleration, event_values, forebody_energy,
     forebody_only, line_stretch_geometry, CanopyEnergyInput, Kinematics,
 };
-use crate::dynamics::{AirExchange, Dynamics, EnergyTerms, EventValues, Loads, Mode, Observation};
+use crate::dynamics::{AirExchange, Dynamics, EnergyTerms, Evaluation, EventValues, Mode};
 use crate::model::Model;
 use crate::physics::frames::{canopy_angles, dcm_pf_from_gamma};
 use crate::state::{nine, State9};
@@ -81,12 +81,13 @@ fn canopy_point(m: &Model, kin: &Kinematics, y: &State9, l: f64) -> CanopyPoint 
     }
 }
 
-impl NineDof {
-    /// `WANT_OBS` is a const parameter so that the RHS path is compiled without any of the
-    /// observation code (and without building the Observation at all). The blocks test
-    /// `filter(|_| WANT_OBS)`, not only the Option: with the Option alone LLVM kept them.
-    /// `ROUND`: the Earth is round and rotating (`Environment::rotating`); false compiles
-    /// the flat Earth's path without any Earth test (`evaluate`).
+impl Dynamics<{ nine::N }> for NineDof {
+    const STATE_SCALE: [f64; nine::N] = nine::SCALE;
+
+    fn model(&self) -> &Model {
+        &self.model
+    }
+
     fn evaluate_in<const WANT_OBS: bool, const ROUND: bool>(
         &self,
         mode: &Mode,
@@ -114,13 +115,7 @@ impl NineDof {
             let c_pf = dcm_pf_from_gamma(&e, xi);
             let v_rel_p = c_pf * (v_p - wind_p);
             let fraction = cm.fraction(stage, t);
-            let loads = canopy_loads(
-                stage,
-                air_p.density_kg_m3,
-                air_p.speed_of_sound_mps,
-                &v_rel_p,
-                fraction,
-            );
+            let loads = canopy_loads(stage, &air_p, &v_rel_p, fraction);
             let f_p = c_pf.transpose() * loads.force;
             pass.canopy_q_pa = loads.q_pa;
             pass.canopy_mach = loads.mach;
@@ -187,40 +182,6 @@ impl NineDof {
             }
         }
         pass.finish::<WANT_OBS>(m, mode, t, w_dot)
-    }
-
-    /// One evaluation, on the variant of the scenario's Earth.
-    #[inline(always)]
-    fn evaluate<const WANT_OBS: bool>(
-        &self,
-        mode: &Mode,
-        t: f64,
-        y: &State9,
-    ) -> Evaluation<{ nine::N }> {
-        if self.model.env.rotating().is_some() {
-            self.evaluate_in::<WANT_OBS, true>(mode, t, y)
-        } else {
-            self.evaluate_in::<WANT_OBS, false>(mode, t, y)
-        }
-    }
-}
-
-impl Dynamics<{ nine::N }> for NineDof {
-    fn model(&self) -> &Model {
-        &self.model
-    }
-
-    fn state_scale(&self) -> State9 {
-        State9::from_row_slice(&nine::SCALE)
-    }
-
-    fn derivative_with_loads(&self, mode: &Mode, t: f64, y: &State9) -> (State9, Loads) {
-        let ev = self.evaluate::<false>(mode, t, y);
-        (ev.dy, ev.loads)
-    }
-
-    fn observe(&self, mode: &Mode, t: f64, y: &State9) -> Observation {
-        self.evaluate::<true>(mode, t, y).obs.unwrap_or_default()
     }
 
     fn event_values(&self, mode: &Mode, y: &State9) -> EventValues {

@@ -68,13 +68,13 @@
 use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
 
 use crate::dynamics::canopy::{added_mass, canopy_loads};
-use crate::dynamics::evaluation::{canopy_air, fill_canopy, Evaluation, Pass, RiserAngles};
+use crate::dynamics::evaluation::{canopy_air, fill_canopy, Pass, RiserAngles};
 use crate::dynamics::forebody::{
     add_canopy_energy, air_exchange_with, event_values, forebody_energy, forebody_only,
     line_stretch_geometry, CanopyEnergyInput, Kinematics,
 };
 use crate::dynamics::{
-    AirExchange, CanopyMode, Dynamics, EnergyTerms, EventValues, Loads, Mode, Observation,
+    AirExchange, CanopyMode, Dynamics, EnergyTerms, Evaluation, EventValues, Mode,
 };
 use crate::model::{Model, StageModel};
 use crate::physics::frames::{canopy_angles, dcm_from_quat, dcm_pf, quat_derivative};
@@ -280,26 +280,26 @@ pub fn canopy_inertia(stage: &StageModel) -> Vector3<f64> {
 }
 
 impl TwelveDof {
-    /// `WANT_OBS` is a const parameter so that the RHS path is compiled without any of the
-    /// observation code (and without building the Observation at all). The blocks test
-    /// `filter(|_| WANT_OBS)`, not only the Option: with the Option alone LLVM kept them.
-    /// One evaluation, on the variant of the scenario's Earth.
-    #[inline(always)]
-    fn evaluate<const WANT_OBS: bool>(
-        &self,
-        mode: &Mode,
-        t: f64,
-        y: &State12,
-    ) -> Evaluation<{ twelve::N }> {
-        if self.model.env.rotating().is_some() {
-            self.evaluate_in::<WANT_OBS, true>(mode, t, y)
-        } else {
-            self.evaluate_in::<WANT_OBS, false>(mode, t, y)
-        }
+    /// Riser direction (base toward confluence) of the attached canopy, F axes.
+    fn riser_direction_f(&self, cm: &CanopyMode, y: &State12) -> Vector3<f64> {
+        let m = &self.model;
+        let stage = &m.stages[cm.stage];
+        let kin = Kinematics::from_state(y, &m.env);
+        let can = CanopyKinematics::from_state(y);
+        // The mass does not enter the geometry.
+        let riser = self.riser(stage, 1.0);
+        let geo = riser_geometry(&kin, &m.forebody.base_m, &can, &riser);
+        kin.c_fi * geo.u
+    }
+}
+
+impl Dynamics<{ twelve::N }> for TwelveDof {
+    const STATE_SCALE: [f64; twelve::N] = twelve::SCALE;
+
+    fn model(&self) -> &Model {
+        &self.model
     }
 
-    /// `ROUND`: the Earth is round and rotating; false compiles the flat Earth's path without
-    /// any Earth test.
     fn evaluate_in<const WANT_OBS: bool, const ROUND: bool>(
         &self,
         mode: &Mode,
@@ -315,20 +315,14 @@ impl TwelveDof {
             let stage = &m.stages[cm.stage];
             let riser = self.riser(stage, mf);
             let can = CanopyKinematics::from_state(y);
-            let geo = riser_geometry(&kin, &fbm.base_m, &can, &riser);
-            let ang = riser_angles(&kin, &geo);
+            let geo = riser_geometry(kin, &fbm.base_m, &can, &riser);
+            let ang = riser_angles(kin, &geo);
 
             // Canopy aerodynamics at the canopy CM, C axes.
             let (alt_c, air_c, wind_c) = canopy_air::<ROUND>(&m.env, &can.position, |v| v);
             let v_rel_c = can.c_ci * (can.velocity - wind_c);
             let fraction = cm.fraction(stage, t);
-            let loads = canopy_loads(
-                stage,
-                air_c.density_kg_m3,
-                air_c.speed_of_sound_mps,
-                &v_rel_c,
-                fraction,
-            );
+            let loads = canopy_loads(stage, &air_c, &v_rel_c, fraction);
             let m_a = added_mass(stage, air_c.density_kg_m3, fraction);
             let m_eff = stage.mass_kg + m_a;
             pass.canopy_q_pa = loads.q_pa;
@@ -340,7 +334,7 @@ impl TwelveDof {
             let f_riser_f = kin.c_fi * f_riser_i;
 
             // Torsion couple about the canopy axis.
-            let (xi, xi_dot) = relative_roll(&kin, &can, &ang);
+            let (xi, xi_dot) = relative_roll(kin, &can, &ang);
             let tau = -stage.torsion_stiffness * xi - stage.torsion_damping * xi_dot;
             let x_c_f = kin.c_fi * can.c_ic.column(0);
 
@@ -391,37 +385,6 @@ impl TwelveDof {
             }
         }
         pass.finish::<WANT_OBS>(m, mode, t, None)
-    }
-
-    /// Riser direction (base toward confluence) of the attached canopy, F axes.
-    fn riser_direction_f(&self, cm: &CanopyMode, y: &State12) -> Vector3<f64> {
-        let m = &self.model;
-        let stage = &m.stages[cm.stage];
-        let kin = Kinematics::from_state(y, &m.env);
-        let can = CanopyKinematics::from_state(y);
-        // The mass does not enter the geometry.
-        let riser = self.riser(stage, 1.0);
-        let geo = riser_geometry(&kin, &m.forebody.base_m, &can, &riser);
-        kin.c_fi * geo.u
-    }
-}
-
-impl Dynamics<{ twelve::N }> for TwelveDof {
-    fn model(&self) -> &Model {
-        &self.model
-    }
-
-    fn state_scale(&self) -> State12 {
-        State12::from_row_slice(&twelve::SCALE)
-    }
-
-    fn derivative_with_loads(&self, mode: &Mode, t: f64, y: &State12) -> (State12, Loads) {
-        let ev = self.evaluate::<false>(mode, t, y);
-        (ev.dy, ev.loads)
-    }
-
-    fn observe(&self, mode: &Mode, t: f64, y: &State12) -> Observation {
-        self.evaluate::<true>(mode, t, y).obs.unwrap_or_default()
     }
 
     fn event_values(&self, mode: &Mode, y: &State12) -> EventValues {
