@@ -14,10 +14,10 @@ use crate::dynamics::{Evaluation, Mode, Observation};
 use crate::model::{Environment, Model};
 use crate::physics::atmosphere::AtmosphereSample;
 
-/// One evaluation under way: the forebody's part, to which the model adds its canopy.
+/// One evaluation under way: what the forebody's part has accumulated, to which the model
+/// adds its canopy. (The kinematics and own loads stay the caller's locals: a reference into
+/// this struct passed to a function kept out of line would keep all of it in memory.)
 pub(super) struct Pass<const N: usize> {
-    pub(super) kin: Kinematics,
-    pub(super) own: OwnLoads,
     /// The forebody's mass in this mode.
     pub(super) mass_kg: f64,
     /// Forces and moments on the forebody but gravity, F axes: its own loads, the model
@@ -34,22 +34,20 @@ pub(super) struct Pass<const N: usize> {
 
 impl<const N: usize> Pass<N> {
     /// The forebody's kinematics and own loads at `y` on a round, rotating Earth (`ROUND`)
-    /// or the flat one, nothing attached yet.
+    /// or the flat one, and the evaluation with nothing attached yet.
     #[inline(always)]
     pub(super) fn begin<const WANT_OBS: bool, const ROUND: bool>(
         m: &Model,
         mode: &Mode,
         y: &SVector<f64, N>,
-    ) -> Pass<N> {
+    ) -> (Kinematics, OwnLoads, Pass<N>) {
         let kin = if ROUND {
             Kinematics::from_state(y, &m.env)
         } else {
             Kinematics::flat(y)
         };
         let own = own_loads_in::<ROUND>(m, mode, &kin);
-        Pass {
-            kin,
-            own,
+        let pass = Pass {
             mass_kg: mode.forebody_mass_kg,
             force: own.force,
             moment: own.moment,
@@ -62,23 +60,24 @@ impl<const N: usize> Pass<N> {
             riser_force_n: 0.0,
             canopy_q_pa: 0.0,
             canopy_mach: 0.0,
-        }
+        };
+        (kin, own, pass)
     }
 
-    /// Writes the forebody's rates (its angular acceleration `w_dot` where the model has
-    /// solved it with the riser's constraint, else from the Euler equations), then the
-    /// loads and, with `WANT_OBS`, the forebody's outputs.
+    /// Writes the forebody's rates (`kin` and `own` from [`Pass::begin`]; its angular
+    /// acceleration `w_dot` where the model has solved it with the riser's constraint, else
+    /// from the Euler equations), then the loads and, with `WANT_OBS`, the forebody's outputs.
     #[inline(always)]
     pub(super) fn finish<const WANT_OBS: bool>(
         mut self,
         m: &Model,
         mode: &Mode,
         t: f64,
+        (kin, own): (&Kinematics, &OwnLoads),
         w_dot: Option<Vector3<f64>>,
     ) -> Evaluation<N> {
         let fbm = &m.forebody;
         let mf = self.mass_kg;
-        let kin = &self.kin;
         let dw = match w_dot {
             Some(dw) => dw,
             None => angular_acceleration(
@@ -88,11 +87,11 @@ impl<const N: usize> Pass<N> {
                 &self.moment,
             ),
         };
-        let total_force = self.force + self.own.gravity_f * mf;
+        let total_force = self.force + own.gravity_f * mf;
         write_rigid_body(&mut self.dy, kin, mf, &total_force, &dw);
         let out = ForebodyOutputs {
             kin,
-            own: &self.own,
+            own,
             force: self.force,
             mass_kg: mf,
             riser_force_n: self.riser_force_n,

@@ -96,8 +96,8 @@ impl Dynamics<{ nine::N }> for NineDof {
     ) -> Evaluation<{ nine::N }> {
         let m = &self.model;
         let fbm = &m.forebody;
-        let mut pass = Pass::begin::<WANT_OBS, ROUND>(m, mode, y);
-        let (kin, own, mf) = (&pass.kin, &pass.own, pass.mass_kg);
+        let (kin, own, mut pass) = Pass::begin::<WANT_OBS, ROUND>(m, mode, y);
+        let mf = pass.mass_kg;
         let mut w_dot = None;
 
         if let Some(cm) = mode.canopy {
@@ -181,7 +181,7 @@ impl Dynamics<{ nine::N }> for NineDof {
                 fill_canopy(&m.env, t, &r_p, &loads, fraction, cm.stage, obs);
             }
         }
-        pass.finish::<WANT_OBS>(m, mode, t, w_dot)
+        pass.finish::<WANT_OBS>(m, mode, t, (&kin, &own), w_dot)
     }
 
     fn event_values(&self, mode: &Mode, y: &State9) -> EventValues {

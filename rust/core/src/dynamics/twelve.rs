@@ -308,15 +308,15 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
     ) -> Evaluation<{ twelve::N }> {
         let m = &self.model;
         let fbm = &m.forebody;
-        let mut pass = Pass::begin::<WANT_OBS, ROUND>(m, mode, y);
-        let (kin, mf) = (&pass.kin, pass.mass_kg);
+        let (kin, own, mut pass) = Pass::begin::<WANT_OBS, ROUND>(m, mode, y);
+        let mf = pass.mass_kg;
 
         if let Some(cm) = mode.canopy {
             let stage = &m.stages[cm.stage];
             let riser = self.riser(stage, mf);
             let can = CanopyKinematics::from_state(y);
-            let geo = riser_geometry(kin, &fbm.base_m, &can, &riser);
-            let ang = riser_angles(kin, &geo);
+            let geo = riser_geometry(&kin, &fbm.base_m, &can, &riser);
+            let ang = riser_angles(&kin, &geo);
 
             // Canopy aerodynamics at the canopy CM, C axes.
             let (alt_c, air_c, wind_c) = canopy_air::<ROUND>(&m.env, &can.position, |v| v);
@@ -334,7 +334,7 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
             let f_riser_f = kin.c_fi * f_riser_i;
 
             // Torsion couple about the canopy axis.
-            let (xi, xi_dot) = relative_roll(kin, &can, &ang);
+            let (xi, xi_dot) = relative_roll(&kin, &can, &ang);
             let tau = -stage.torsion_stiffness * xi - stage.torsion_damping * xi_dot;
             let x_c_f = kin.c_fi * can.c_ic.column(0);
 
@@ -384,7 +384,7 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
                 obs.riser_strain = (geo.d - riser.l0_m) / riser.length_m;
             }
         }
-        pass.finish::<WANT_OBS>(m, mode, t, None)
+        pass.finish::<WANT_OBS>(m, mode, t, (&kin, &own), None)
     }
 
     fn event_values(&self, mode: &Mode, y: &State12) -> EventValues {
