@@ -13,6 +13,17 @@ pub enum Quantity {
     Speed,
 }
 
+impl Quantity {
+    /// The field of a crossing trigger that holds its threshold.
+    pub fn field(self) -> &'static str {
+        match self {
+            Quantity::Altitude => "alt_m",
+            Quantity::DynamicPressure => "q_pa",
+            Quantity::Speed => "speed_mps",
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Trigger {
     Time {
@@ -75,10 +86,10 @@ pub(super) fn compile_events(cfg: &ScenarioConfig) -> CoreResult<Vec<Event>> {
                 other => other,
             })
         };
-        let crossing = |field: &str, q: Quantity, v: f64, below: bool| -> CoreResult<Trigger> {
+        let crossing = |q: Quantity, v: f64, below: bool| -> CoreResult<Trigger> {
             Ok(Trigger::Crossing {
                 quantity: q,
-                threshold: finite(&format!("{p}.trigger.{field}"), v)?,
+                threshold: finite(&format!("{p}.trigger.{}", q.field()), v)?,
                 below,
             })
         };
@@ -108,23 +119,17 @@ pub(super) fn compile_events(cfg: &ScenarioConfig) -> CoreResult<Vec<Event>> {
                     dt_s: t_nonneg("dt_s", *dt_s)?,
                 }
             }
-            TriggerConfig::AltitudeBelow { alt_m } => {
-                crossing("alt_m", Quantity::Altitude, *alt_m, true)?
-            }
-            TriggerConfig::AltitudeAbove { alt_m } => {
-                crossing("alt_m", Quantity::Altitude, *alt_m, false)?
-            }
+            TriggerConfig::AltitudeBelow { alt_m } => crossing(Quantity::Altitude, *alt_m, true)?,
+            TriggerConfig::AltitudeAbove { alt_m } => crossing(Quantity::Altitude, *alt_m, false)?,
             TriggerConfig::DynamicPressureBelow { q_pa } => {
-                crossing("q_pa", Quantity::DynamicPressure, *q_pa, true)?
+                crossing(Quantity::DynamicPressure, *q_pa, true)?
             }
             TriggerConfig::DynamicPressureAbove { q_pa } => {
-                crossing("q_pa", Quantity::DynamicPressure, *q_pa, false)?
+                crossing(Quantity::DynamicPressure, *q_pa, false)?
             }
-            TriggerConfig::SpeedBelow { speed_mps } => {
-                crossing("speed_mps", Quantity::Speed, *speed_mps, true)?
-            }
+            TriggerConfig::SpeedBelow { speed_mps } => crossing(Quantity::Speed, *speed_mps, true)?,
             TriggerConfig::SpeedAbove { speed_mps } => {
-                crossing("speed_mps", Quantity::Speed, *speed_mps, false)?
+                crossing(Quantity::Speed, *speed_mps, false)?
             }
         };
         let action = match &e.action {
