@@ -328,3 +328,55 @@ fn check_event_order(events: &[Event], stage_names: &[&str]) -> CoreResult<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const NOTIONAL: &str = include_str!("../../tests/data/notional_laydown.json");
+
+    /// The crossing trigger of `quantity`, downward if `below`, at `v`.
+    fn crossing_trigger(quantity: Quantity, below: bool, v: f64) -> TriggerConfig {
+        match (quantity, below) {
+            (Quantity::Altitude, true) => TriggerConfig::AltitudeBelow { alt_m: v },
+            (Quantity::Altitude, false) => TriggerConfig::AltitudeAbove { alt_m: v },
+            (Quantity::DynamicPressure, true) => TriggerConfig::DynamicPressureBelow { q_pa: v },
+            (Quantity::DynamicPressure, false) => TriggerConfig::DynamicPressureAbove { q_pa: v },
+            (Quantity::Speed, true) => TriggerConfig::SpeedBelow { speed_mps: v },
+            (Quantity::Speed, false) => TriggerConfig::SpeedAbove { speed_mps: v },
+        }
+    }
+
+    /// Every crossing trigger compiles to its quantity and direction, and a non-finite
+    /// threshold is refused naming the trigger's own field.
+    #[test]
+    fn crossing_triggers_name_their_threshold_field() {
+        let mut cfg = ScenarioConfig::from_json(NOTIONAL).unwrap();
+        let last = cfg.events.len() - 1;
+        for (quantity, field) in [
+            (Quantity::Altitude, "alt_m"),
+            (Quantity::DynamicPressure, "q_pa"),
+            (Quantity::Speed, "speed_mps"),
+        ] {
+            for below in [true, false] {
+                cfg.events[last].trigger = crossing_trigger(quantity, below, 1.0);
+                let threshold = 1.0;
+                let want = Trigger::Crossing {
+                    quantity,
+                    threshold,
+                    below,
+                };
+                assert_eq!(compile_events(&cfg).unwrap()[last].trigger, want);
+                for bad in [f64::NAN, f64::INFINITY] {
+                    cfg.events[last].trigger = crossing_trigger(quantity, below, bad);
+                    match compile_events(&cfg) {
+                        Err(CoreError::InvalidValue { field: f, .. }) => {
+                            assert_eq!(f, format!("events[{last}].trigger.{field}"))
+                        }
+                        other => panic!("{field} = {bad}: {other:?}"),
+                    }
+                }
+            }
+        }
+    }
+}
