@@ -13,6 +13,17 @@ pub enum Quantity {
     Speed,
 }
 
+impl Quantity {
+    /// The field of a crossing trigger that holds its threshold.
+    pub fn field(self) -> &'static str {
+        match self {
+            Quantity::Altitude => "alt_m",
+            Quantity::DynamicPressure => "q_pa",
+            Quantity::Speed => "speed_mps",
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Trigger {
     Time {
@@ -75,10 +86,10 @@ pub(super) fn compile_events(cfg: &ScenarioConfig) -> CoreResult<Vec<Event>> {
                 other => other,
             })
         };
-        let crossing = |field: &str, q: Quantity, v: f64, below: bool| -> CoreResult<Trigger> {
+        let crossing = |q: Quantity, v: f64, below: bool| -> CoreResult<Trigger> {
             Ok(Trigger::Crossing {
                 quantity: q,
-                threshold: finite(&format!("{p}.trigger.{field}"), v)?,
+                threshold: finite(&format!("{p}.trigger.{}", q.field()), v)?,
                 below,
             })
         };
@@ -108,23 +119,17 @@ pub(super) fn compile_events(cfg: &ScenarioConfig) -> CoreResult<Vec<Event>> {
                     dt_s: t_nonneg("dt_s", *dt_s)?,
                 }
             }
-            TriggerConfig::AltitudeBelow { alt_m } => {
-                crossing("alt_m", Quantity::Altitude, *alt_m, true)?
-            }
-            TriggerConfig::AltitudeAbove { alt_m } => {
-                crossing("alt_m", Quantity::Altitude, *alt_m, false)?
-            }
+            TriggerConfig::AltitudeBelow { alt_m } => crossing(Quantity::Altitude, *alt_m, true)?,
+            TriggerConfig::AltitudeAbove { alt_m } => crossing(Quantity::Altitude, *alt_m, false)?,
             TriggerConfig::DynamicPressureBelow { q_pa } => {
-                crossing("q_pa", Quantity::DynamicPressure, *q_pa, true)?
+                crossing(Quantity::DynamicPressure, *q_pa, true)?
             }
             TriggerConfig::DynamicPressureAbove { q_pa } => {
-                crossing("q_pa", Quantity::DynamicPressure, *q_pa, false)?
+                crossing(Quantity::DynamicPressure, *q_pa, false)?
             }
-            TriggerConfig::SpeedBelow { speed_mps } => {
-                crossing("speed_mps", Quantity::Speed, *speed_mps, true)?
-            }
+            TriggerConfig::SpeedBelow { speed_mps } => crossing(Quantity::Speed, *speed_mps, true)?,
             TriggerConfig::SpeedAbove { speed_mps } => {
-                crossing("speed_mps", Quantity::Speed, *speed_mps, false)?
+                crossing(Quantity::Speed, *speed_mps, false)?
             }
         };
         let action = match &e.action {
@@ -322,4 +327,56 @@ fn check_event_order(events: &[Event], stage_names: &[&str]) -> CoreResult<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const NOTIONAL: &str = include_str!("../../tests/data/notional_laydown.json");
+
+    /// The crossing trigger of `quantity`, downward if `below`, at `v`.
+    fn crossing_trigger(quantity: Quantity, below: bool, v: f64) -> TriggerConfig {
+        match (quantity, below) {
+            (Quantity::Altitude, true) => TriggerConfig::AltitudeBelow { alt_m: v },
+            (Quantity::Altitude, false) => TriggerConfig::AltitudeAbove { alt_m: v },
+            (Quantity::DynamicPressure, true) => TriggerConfig::DynamicPressureBelow { q_pa: v },
+            (Quantity::DynamicPressure, false) => TriggerConfig::DynamicPressureAbove { q_pa: v },
+            (Quantity::Speed, true) => TriggerConfig::SpeedBelow { speed_mps: v },
+            (Quantity::Speed, false) => TriggerConfig::SpeedAbove { speed_mps: v },
+        }
+    }
+
+    /// Every crossing trigger compiles to its quantity and direction, and a non-finite
+    /// threshold is refused naming the trigger's own field.
+    #[test]
+    fn crossing_triggers_name_their_threshold_field() {
+        let mut cfg = ScenarioConfig::from_json(NOTIONAL).unwrap();
+        let last = cfg.events.len() - 1;
+        for (quantity, field) in [
+            (Quantity::Altitude, "alt_m"),
+            (Quantity::DynamicPressure, "q_pa"),
+            (Quantity::Speed, "speed_mps"),
+        ] {
+            for below in [true, false] {
+                cfg.events[last].trigger = crossing_trigger(quantity, below, 1.0);
+                let threshold = 1.0;
+                let want = Trigger::Crossing {
+                    quantity,
+                    threshold,
+                    below,
+                };
+                assert_eq!(compile_events(&cfg).unwrap()[last].trigger, want);
+                for bad in [f64::NAN, f64::INFINITY] {
+                    cfg.events[last].trigger = crossing_trigger(quantity, below, bad);
+                    match compile_events(&cfg) {
+                        Err(CoreError::InvalidValue { field: f, .. }) => {
+                            assert_eq!(f, format!("events[{last}].trigger.{field}"))
+                        }
+                        other => panic!("{field} = {bad}: {other:?}"),
+                    }
+                }
+            }
+        }
+    }
 }

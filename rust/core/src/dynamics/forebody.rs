@@ -214,24 +214,10 @@ pub fn angular_acceleration(
     (moment - omega.cross(&h)).component_mul(inv_inertia)
 }
 
-/// Writes the forebody block of dy: total force (including gravity) and moment about the CM.
+/// Writes the forebody block of dy: total force (including gravity) and the angular
+/// acceleration `dw` (from [`angular_acceleration`], or the model's own solution).
 #[inline]
 pub fn write_rigid_body<const N: usize>(
-    dy: &mut SVector<f64, N>,
-    kin: &Kinematics,
-    mass_kg: f64,
-    inertia: &Vector3<f64>,
-    inv_inertia: &Vector3<f64>,
-    force: &Vector3<f64>,
-    moment: &Vector3<f64>,
-) {
-    let dw = angular_acceleration(inertia, inv_inertia, &kin.omega, moment);
-    write_rigid_body_rates(dy, kin, mass_kg, force, &dw);
-}
-
-/// As [`write_rigid_body`], with the angular acceleration already known.
-#[inline]
-pub fn write_rigid_body_rates<const N: usize>(
     dy: &mut SVector<f64, N>,
     kin: &Kinematics,
     mass_kg: f64,
@@ -355,9 +341,31 @@ pub fn add_canopy_air_exchange(
 /// energy relative to the reference air, the positive power of roll control and of its
 /// static aerodynamic moment, and gravity's on the reference air's vertical motion.
 pub fn forebody_energy(model: &Model, mode: &Mode, kin: &Kinematics) -> ForebodyEnergy {
-    if let Some((e, local)) = kin.local(&model.env) {
-        return rotating_forebody_energy(model, mode, kin, e, &local);
+    let (mechanical_j, source_w, wind_ref, wind_turn_rate) = match kin.local(&model.env) {
+        Some((e, local)) => rotating_forebody_energy(model, mode, kin, e, &local),
+        None => flat_forebody_energy(model, mode, kin),
+    };
+    let (air, c_ni) = forebody_air_exchange(model, mode, kin);
+    ForebodyEnergy {
+        terms: EnergyTerms {
+            mechanical_j,
+            source_w,
+            added_mass_kg: 0.0,
+            canopy_speed2: 0.0,
+            air,
+        },
+        wind_ref,
+        wind_turn_rate,
+        c_ni,
     }
+}
+
+/// What [`forebody_energy`] computes on either Earth: the mechanical energy (J), the source
+/// power (W), the reference wind and its turn rate (inertial axes).
+type OwnEnergy = (f64, f64, Vector3<f64>, Vector3<f64>);
+
+/// [`forebody_energy`] on the flat Earth.
+fn flat_forebody_energy(model: &Model, mode: &Mode, kin: &Kinematics) -> OwnEnergy {
     let env = &model.env;
     let fbm = &model.forebody;
     let mf = mode.forebody_mass_kg;
@@ -377,15 +385,7 @@ pub fn forebody_energy(model: &Model, mode: &Mode, kin: &Kinematics) -> Forebody
     }
     // Gravity on the reference air's vertical motion (turbulence's vertical gust).
     source_w += -mf * env.gravity_mps2(kin.alt_m) * wind_ref.z;
-    ForebodyEnergy::new(
-        model,
-        mode,
-        kin,
-        mechanical_j,
-        source_w,
-        wind_ref,
-        Vector3::zeros(),
-    )
+    (mechanical_j, source_w, wind_ref, Vector3::zeros())
 }
 
 /// [`forebody_energy`] on a rotating Earth, in the Earth-fixed frame (docs/environment.md):
@@ -402,7 +402,7 @@ fn rotating_forebody_energy(
     kin: &Kinematics,
     e: &RotatingEarth,
     local: &Local,
-) -> ForebodyEnergy {
+) -> OwnEnergy {
     let env = &model.env;
     let fbm = &model.forebody;
     let mf = mode.forebody_mass_kg;
@@ -437,15 +437,7 @@ fn rotating_forebody_energy(
         let g_eff = e.gravitation(&r) - e.omega.cross(&e.omega.cross(&e.centred(&r)));
         source_w += coriolis.max(0.0) - mf * g_eff.dot(&wind_ref);
     }
-    ForebodyEnergy::new(
-        model,
-        mode,
-        kin,
-        mechanical_j,
-        source_w,
-        wind_ref,
-        wind_turn_rate,
-    )
+    (mechanical_j, source_w, wind_ref, wind_turn_rate)
 }
 
 /// The static aerodynamic moment at the air-relative velocity `v_rel` (inertial axes): the
@@ -460,33 +452,6 @@ fn static_moment(model: &Model, kin: &Kinematics, v_rel: &Vector3<f64>) -> Vecto
         &Vector3::zeros(),
     )
     .moment
-}
-
-impl ForebodyEnergy {
-    /// The forebody's terms (no canopy yet), with its air exchange.
-    fn new(
-        model: &Model,
-        mode: &Mode,
-        kin: &Kinematics,
-        mechanical_j: f64,
-        source_w: f64,
-        wind_ref: Vector3<f64>,
-        wind_turn_rate: Vector3<f64>,
-    ) -> ForebodyEnergy {
-        let (air, c_ni) = forebody_air_exchange(model, mode, kin);
-        ForebodyEnergy {
-            terms: EnergyTerms {
-                mechanical_j,
-                source_w,
-                added_mass_kg: 0.0,
-                canopy_speed2: 0.0,
-                air,
-            },
-            wind_ref,
-            wind_turn_rate,
-            c_ni,
-        }
-    }
 }
 
 /// Writes the forebody block of a state at release (both models start from it).
@@ -586,19 +551,6 @@ impl ForebodyOutputs<'_> {
     }
 }
 
-/// The canopy's position outputs (tangent-plane coordinates and altitude) at inertial
-/// position `r`, time `t`.
-pub fn fill_canopy_position(env: &Environment, t: f64, r: &Vector3<f64>, obs: &mut Observation) {
-    obs.canopy_position_m = match env.rotating() {
-        None => [r.x, r.y, r.z],
-        Some(e) => {
-            let p = e.plane(r, t);
-            [p.x, p.y, p.z]
-        }
-    };
-    obs.canopy_alt_m = env.alt_agl_m(r);
-}
-
 /// The attached canopy's motion and loads that the energy audit needs (both models).
 pub struct CanopyEnergyInput<'a> {
     pub stage: &'a crate::model::StageModel,
@@ -634,13 +586,7 @@ pub fn add_canopy_energy(model: &Model, fe: &ForebodyEnergy, c: &CanopyEnergyInp
             env.wind_inertial(&c.position, alt),
         ),
     };
-    let loads = canopy_loads(
-        stage,
-        air.density_kg_m3,
-        air.speed_of_sound_mps,
-        &(c.c_ci * (velocity - wind)),
-        c.fraction,
-    );
+    let loads = canopy_loads(stage, &air, &(c.c_ci * (velocity - wind)), c.fraction);
     let f_aero = c.c_ci.transpose() * loads.force;
     let m_a = added_mass(stage, air.density_kg_m3, c.fraction);
     let m_eff = stage.mass_kg + m_a;
