@@ -333,6 +333,50 @@ def test_connections_beyond_the_cap_get_503(server):
         time.sleep(0.1)
 
 
+def test_an_interrupt_after_the_handler_ran_releases_its_slot_once(explorer, monkeypatch):
+    # Ctrl-C reaches the main thread between bytecodes: under load it can land in
+    # process_request after the handler thread has already served and released the
+    # connection. The slot must be released once: twice raised "Semaphore released too many
+    # times" in place of the KeyboardInterrupt (and a traceback at the explorer's stop).
+    import socketserver
+    import threading
+
+    started: list[threading.Thread] = []
+    real_start = threading.Thread.start
+
+    def start_and_finish(self):
+        real_start(self)
+        started.append(self)
+        self.join()
+
+    def interrupted_process_request(self, request, client_address):
+        monkeypatch.setattr(threading.Thread, "start", start_and_finish)
+        try:
+            original(self, request, client_address)
+        finally:
+            monkeypatch.setattr(threading.Thread, "start", real_start)
+        raise KeyboardInterrupt
+
+    original = socketserver.ThreadingMixIn.process_request
+    monkeypatch.setattr(socketserver.ThreadingMixIn, "process_request", interrupted_process_request)
+    srv = server_mod.make_server(explorer, 0)
+    try:
+        with socket.create_connection(("127.0.0.1", srv.port), timeout=10) as client:
+            request, address = srv.socket.accept()
+            client.sendall(
+                f"GET /api/config HTTP/1.1\r\nHost: 127.0.0.1:{srv.port}\r\n\r\n".encode()
+            )
+            with pytest.raises(KeyboardInterrupt):
+                srv.process_request(request, address)
+            assert len(started) == 1 and not started[0].is_alive()
+            assert client.recv(64).startswith(b"HTTP/1.1 200")
+        # Every slot is free again, and no more than every slot.
+        assert all(srv._slots.acquire(blocking=False) for _ in range(MAX_CONNECTIONS))
+        assert not srv._slots.acquire(blocking=False)
+    finally:
+        srv.server_close()
+
+
 # -- the command line --------------------------------------------------------------------------
 
 

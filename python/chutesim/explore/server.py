@@ -81,6 +81,9 @@ class ExploreServer(ThreadingHTTPServer):
         self.assets = static_assets()
         self.verbose = verbose
         self._slots = threading.BoundedSemaphore(MAX_CONNECTIONS)
+        # The requests holding a slot: whichever of the handler thread and an interrupted
+        # process_request gets to one first releases it (set.remove is atomic).
+        self._holding: set[Any] = set()
         self._config = _json_bytes(explorer.config())
         try:
             super().__init__((HOST, port), _Handler)
@@ -118,17 +121,27 @@ class ExploreServer(ThreadingHTTPServer):
                 pass
             self.shutdown_request(request)
             return
+        self._holding.add(request)
         try:
             super().process_request(request, client_address)
         except BaseException:
-            self._slots.release()
+            # Ctrl-C (or `kill`) can land here after the handler thread has started and even
+            # finished: the slot must still be released once, not twice.
+            self._release_slot(request)
             raise
 
     def process_request_thread(self, request: Any, client_address: Any) -> None:
         try:
             super().process_request_thread(request, client_address)
         finally:
-            self._slots.release()
+            self._release_slot(request)
+
+    def _release_slot(self, request: Any) -> None:
+        try:
+            self._holding.remove(request)
+        except KeyError:
+            return  # the other path has released it
+        self._slots.release()
 
 
 def make_server(explorer: Explorer, port: int = 0, *, verbose: bool = False) -> ExploreServer:
