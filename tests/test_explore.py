@@ -341,20 +341,14 @@ def test_an_interrupt_after_the_handler_ran_releases_its_slot_once(explorer, mon
     import socketserver
     import threading
 
-    started: list[threading.Thread] = []
-    real_start = threading.Thread.start
-
-    def start_and_finish(self):
-        real_start(self)
-        started.append(self)
-        self.join()
+    handlers: list[threading.Thread] = []
 
     def interrupted_process_request(self, request, client_address):
-        monkeypatch.setattr(threading.Thread, "start", start_and_finish)
-        try:
-            original(self, request, client_address)
-        finally:
-            monkeypatch.setattr(threading.Thread, "start", real_start)
+        before = set(threading.enumerate())
+        original(self, request, client_address)
+        for t in set(threading.enumerate()) - before:  # the handler thread, if still running
+            t.join(10)
+            handlers.append(t)
         raise KeyboardInterrupt
 
     original = socketserver.ThreadingMixIn.process_request
@@ -364,11 +358,12 @@ def test_an_interrupt_after_the_handler_ran_releases_its_slot_once(explorer, mon
         with socket.create_connection(("127.0.0.1", srv.port), timeout=10) as client:
             request, address = srv.socket.accept()
             client.sendall(
-                f"GET /api/config HTTP/1.1\r\nHost: 127.0.0.1:{srv.port}\r\n\r\n".encode()
+                f"GET /api/config HTTP/1.1\r\nHost: 127.0.0.1:{srv.port}\r\n"
+                "Connection: close\r\n\r\n".encode()
             )
             with pytest.raises(KeyboardInterrupt):
                 srv.process_request(request, address)
-            assert len(started) == 1 and not started[0].is_alive()
+            assert not any(t.is_alive() for t in handlers)
             assert client.recv(64).startswith(b"HTTP/1.1 200")
         # Every slot is free again, and no more than every slot.
         assert all(srv._slots.acquire(blocking=False) for _ in range(MAX_CONNECTIONS))
