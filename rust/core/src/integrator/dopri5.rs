@@ -32,16 +32,24 @@ const A7: [f64; 5] = [
     -2187.0 / 6784.0,
     11.0 / 84.0,
 ];
-// On k1, k3, k4, k5, k6, k7 (k2 has no weight in either): the error estimate's weight (the
-// difference between the 5th- and 4th-order weights) and the dense output's, Shampine's
-// (1986) as in Hairer's DOPRI5.
-const E_D: [(f64, f64); 6] = [
-    (71.0 / 57600.0, -12715105075.0 / 11282082432.0),
-    (-71.0 / 16695.0, 87487479700.0 / 32700410799.0),
-    (71.0 / 1920.0, -10690763975.0 / 1880347072.0),
-    (-17253.0 / 339200.0, 701980252875.0 / 199316789632.0),
-    (22.0 / 525.0, -1453857185.0 / 822651844.0),
-    (-1.0 / 40.0, 69997945.0 / 29380423.0),
+// On k1, k3, k4, k5, k6, k7 (k2 has no weight in either). The error estimate's weights: the
+// difference between the 5th- and 4th-order weights.
+const E: [f64; 6] = [
+    71.0 / 57600.0,
+    -71.0 / 16695.0,
+    71.0 / 1920.0,
+    -17253.0 / 339200.0,
+    22.0 / 525.0,
+    -1.0 / 40.0,
+];
+// The dense output's weights, Shampine's (1986) as in Hairer's DOPRI5.
+const D: [f64; 6] = [
+    -12715105075.0 / 11282082432.0,
+    87487479700.0 / 32700410799.0,
+    -10690763975.0 / 1880347072.0,
+    701980252875.0 / 199316789632.0,
+    -1453857185.0 / 822651844.0,
+    69997945.0 / 29380423.0,
 ];
 
 use nalgebra::SVector;
@@ -64,21 +72,21 @@ fn combine<const N: usize, const M: usize>(
 ) -> SVector<f64, N> {
     let mut out = *y;
     for i in 0..N {
-        out[i] = y[i] + weighted(&ks, i, |j| a[j]) * h;
+        out[i] = y[i] + weighted(&ks, i, a) * h;
     }
     out
 }
 
-/// `k_1[i] w(0) + k_2[i] w(1) + ...`, summed left to right (as the written-out sum).
+/// `k_1[i] w_1 + k_2[i] w_2 + ...`, summed left to right (as the written-out sum).
 #[inline(always)]
 fn weighted<const N: usize, const M: usize>(
     ks: &[&SVector<f64, N>; M],
     i: usize,
-    w: impl Fn(usize) -> f64,
+    w: &[f64; M],
 ) -> f64 {
-    let mut acc = ks[0][i] * w(0);
-    for (j, k) in ks.iter().enumerate().skip(1) {
-        acc += k[i] * w(j);
+    let mut acc = ks[0][i] * w[0];
+    for (k, wj) in ks.iter().zip(w).skip(1) {
+        acc += k[i] * wj;
     }
     acc
 }
@@ -165,7 +173,7 @@ impl<const N: usize> Stepper<N> {
             let ks = [&k1, &k3, &k4, &k5, &k6, &k7];
             let mut sum = 0.0;
             for i in 0..N {
-                let e_i = weighted(&ks, i, |j| E_D[j].0) * h;
+                let e_i = weighted(&ks, i, &E) * h;
                 let sk = atol[i] + rtol * y[i].abs().max(y_new[i].abs());
                 sum += (e_i / sk).powi(2);
             }
@@ -185,7 +193,7 @@ impl<const N: usize> Stepper<N> {
                     self.facold_beta = err.max(FACOLD_RESET).powf(BETA);
                 }
                 for i in 0..N {
-                    self.dcont[i] = weighted(&ks, i, |j| E_D[j].1) * h;
+                    self.dcont[i] = weighted(&ks, i, &D) * h;
                 }
                 self.accept(t_new, y_new, k7, h);
                 self.h = h_new.min(h_max);
