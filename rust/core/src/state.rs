@@ -31,7 +31,17 @@ pub mod forebody {
         use super::scale::{POSITION_M as L, RATE_RPS as W, UNIT as U, VELOCITY_MPS as V};
         [L, L, L, V, V, V, U, U, U, U, W, W, W]
     };
+    /// The pairs of components that a turn of the whole flight about the vertical (another
+    /// release heading) rotates into each other: the horizontal position (north, east) and,
+    /// since q_IF turns into q_z(H) q_IF, the quaternion's (w, z) and (x, y). The body-axis
+    /// velocity and rates do not change. See `TurnPairs`.
+    pub const TURN_PAIRS: [(usize, usize); 3] = [(X, Y), (QW, QZ), (QX, QY)];
 }
+
+/// The state's turn pairs (`forebody::TURN_PAIRS` and a model's own): the integrator measures
+/// each pair's size by its length, so that its error norm, hence its step sequence, is the same
+/// for a flight turned to any heading (`integrator::Stepper::with_turn_pairs`).
+pub type TurnPairs = &'static [(usize, usize)];
 
 /// Characteristic sizes in the same units: 1 km, 100 m/s, 1 (quaternion, direction cosine,
 /// rad), 10 rad/s.
@@ -69,6 +79,8 @@ pub mod nine {
         s[SPIN] = super::scale::RATE_RPS;
         s
     };
+    /// The forebody's turn pairs: the canopy block is relative to the forebody.
+    pub const TURN_PAIRS: super::TurnPairs = &super::forebody::TURN_PAIRS;
 }
 
 /// 12-DOF canopy block: a second rigid body.
@@ -102,6 +114,12 @@ pub mod twelve {
             i += 1;
         }
         s
+    };
+    /// The forebody's turn pairs and the canopy body's: its horizontal position, its
+    /// velocity (inertial axes) and its quaternion q_IC.
+    pub const TURN_PAIRS: super::TurnPairs = &{
+        let f = super::forebody::TURN_PAIRS;
+        [f[0], f[1], f[2], (X, Y), (VX, VY), (QW, QZ), (QX, QY)]
     };
 }
 
@@ -138,5 +156,17 @@ mod tests {
         assert!(nine::SCALE.iter().chain(&twelve::SCALE).all(|v| *v > 0.0));
         assert_eq!(nine::SCALE[nine::G3_DOT], scale::RATE_RPS);
         assert_eq!(nine::SCALE[nine::G3], scale::UNIT);
+        // A pair shares one scale (its length is measured against it), and no component
+        // belongs to two pairs.
+        for (pairs, scale) in [
+            (nine::TURN_PAIRS, &nine::SCALE[..]),
+            (twelve::TURN_PAIRS, &twelve::SCALE[..]),
+        ] {
+            let mut seen = std::collections::HashSet::new();
+            for &(a, b) in pairs {
+                assert_eq!(scale[a], scale[b]);
+                assert!(seen.insert(a) && seen.insert(b));
+            }
+        }
     }
 }

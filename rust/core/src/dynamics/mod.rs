@@ -190,6 +190,8 @@ pub trait Dynamics<const N: usize>: Sync {
     /// Characteristic size of each state component (`state::nine::SCALE` or
     /// `state::twelve::SCALE`), for the integrator's scaled absolute tolerance.
     const STATE_SCALE: [f64; N];
+    /// The state's turn pairs (`state::nine::TURN_PAIRS` or `state::twelve::TURN_PAIRS`).
+    const TURN_PAIRS: crate::state::TurnPairs;
     fn model(&self) -> &Model;
     /// The state at release: the forebody block from the model's release state, the rest zero
     /// (the canopy is packed).

@@ -83,6 +83,7 @@ fn canopy_point(m: &Model, kin: &Kinematics, y: &State9, l: f64) -> CanopyPoint 
 
 impl Dynamics<{ nine::N }> for NineDof {
     const STATE_SCALE: [f64; nine::N] = nine::SCALE;
+    const TURN_PAIRS: crate::state::TurnPairs = nine::TURN_PAIRS;
 
     fn model(&self) -> &Model {
         &self.model

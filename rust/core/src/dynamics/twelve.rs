@@ -295,6 +295,7 @@ impl TwelveDof {
 
 impl Dynamics<{ twelve::N }> for TwelveDof {
     const STATE_SCALE: [f64; twelve::N] = twelve::SCALE;
+    const TURN_PAIRS: crate::state::TurnPairs = twelve::TURN_PAIRS;
 
     fn model(&self) -> &Model {
         &self.model

@@ -58,8 +58,9 @@ impl<const N: usize> Stepper<N> {
     /// Hairer's `hinit`: initial step guess from f(t0, y0) and one explicit Euler probe.
     pub(super) fn hinit<R: Rhs<N>>(&mut self, rhs: &mut R, rtol: f64, h_max: f64) -> f64 {
         let (mut dnf, mut dny) = (0.0, 0.0);
+        let size = self.magnitudes(&self.y);
         for i in 0..N {
-            let sk = self.atol[i] + rtol * self.y[i].abs();
+            let sk = self.atol[i] + rtol * size[i];
             dnf += (self.f[i] / sk).powi(2);
             dny += (self.y[i] / sk).powi(2);
         }
@@ -76,7 +77,7 @@ impl<const N: usize> Stepper<N> {
         };
         let mut der2 = 0.0;
         for i in 0..N {
-            let sk = self.atol[i] + rtol * self.y[i].abs();
+            let sk = self.atol[i] + rtol * size[i];
             der2 += ((f1[i] - self.f[i]) / sk).powi(2);
         }
         let der2 = der2.sqrt() / h;

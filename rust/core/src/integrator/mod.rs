@@ -46,6 +46,7 @@ pub use roots::{find_max, find_root};
 use nalgebra::SVector;
 
 use crate::error::{finite, positive, CoreError, CoreResult};
+use crate::state::TurnPairs;
 
 /// Right-hand side `y' = f(t, y)`. Implemented for every `FnMut(f64, &SVector) -> SVector`.
 pub trait Rhs<const N: usize> {
@@ -182,6 +183,9 @@ pub struct Stepper<const N: usize> {
     facold_beta: f64,
     /// Absolute tolerance per component (DOPRI5).
     atol: SVector<f64, N>,
+    /// Pairs of components whose relative tolerance is measured against the pair's length
+    /// (`with_turn_pairs`).
+    turn_pairs: TurnPairs,
     counters: Counters,
 }
 
@@ -231,8 +235,54 @@ impl<const N: usize> Stepper<N> {
                 Method::Dopri5 { atol, .. } => atol,
                 Method::Rk4 { .. } => 0.0,
             }),
+            turn_pairs: &[],
             counters: Counters::default(),
         })
+    }
+
+    /// Measures the relative part of each pair's tolerance against the pair's length,
+    /// sqrt(y_a^2 + y_b^2), instead of each component's own size: with pairs that rotate into
+    /// each other under a symmetry of the problem (a turn about the vertical,
+    /// `state::forebody::TURN_PAIRS`), the error norm and the step sequence are then the same
+    /// for the turned flight. A pair with one component zero keeps the other's own size
+    /// exactly (sqrt(x^2) = |x| in IEEE arithmetic), so a flight along the north axis steps
+    /// as without pairs, bit for bit. Both components of a pair must share one absolute
+    /// tolerance; indices must be distinct and below N.
+    pub fn with_turn_pairs(mut self, pairs: TurnPairs) -> CoreResult<Self> {
+        let mut used = [false; N];
+        for &(a, b) in pairs {
+            if a >= N || b >= N || a == b || used[a] || used[b] {
+                return Err(CoreError::value(
+                    "turn_pairs",
+                    (a.max(b)) as f64,
+                    "pair indices must be distinct, below the state size, in one pair each",
+                ));
+            }
+            used[a] = true;
+            used[b] = true;
+            if self.atol[a] != self.atol[b] {
+                return Err(CoreError::value(
+                    "turn_pairs",
+                    a as f64,
+                    "both components of a pair need the same absolute tolerance",
+                ));
+            }
+        }
+        self.turn_pairs = pairs;
+        Ok(self)
+    }
+
+    /// The size each component's relative tolerance is measured against: |y_i|, or the
+    /// length of its turn pair.
+    #[inline(always)]
+    pub(super) fn magnitudes(&self, y: &SVector<f64, N>) -> SVector<f64, N> {
+        let mut m = y.abs();
+        for &(a, b) in self.turn_pairs {
+            let r = (y[a] * y[a] + y[b] * y[b]).sqrt();
+            m[a] = r;
+            m[b] = r;
+        }
+        m
     }
 
     /// Gives each component its characteristic size for DOPRI5's `scale_atol`: the absolute

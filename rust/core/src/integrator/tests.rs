@@ -595,3 +595,97 @@ fn large_state_sizes() {
     check::<19>();
     check::<26>();
 }
+
+/// A damped planar oscillator whose (x, y) and (vx, vy) turn together under a rotation of the
+/// plane, plus a component that does not: the problem is invariant under the turn.
+fn planar(_t: f64, s: &SVector<f64, 5>) -> SVector<f64, 5> {
+    let (x, y, vx, vy, z) = (s[0], s[1], s[2], s[3], s[4]);
+    // A radial spring stiffening with the radius: not separable into x and y alone.
+    let k = 1.0 + x * x + y * y;
+    SVector::from([vx, vy, -k * x - 0.1 * vx, -k * y - 0.1 * vy, -0.5 * z])
+}
+
+fn turned(s: &SVector<f64, 5>, a: f64) -> SVector<f64, 5> {
+    let (sn, cs) = a.sin_cos();
+    SVector::from([
+        cs * s[0] - sn * s[1],
+        sn * s[0] + cs * s[1],
+        cs * s[2] - sn * s[3],
+        sn * s[2] + cs * s[3],
+        s[4],
+    ])
+}
+
+fn planar_run(y0: SVector<f64, 5>, pairs: bool) -> Stepper<5> {
+    const PAIRS: crate::state::TurnPairs = &[(0, 1), (2, 3)];
+    let mut s = Stepper::new(dopri(1e-6), 0.0, y0).unwrap();
+    if pairs {
+        s = s.with_turn_pairs(PAIRS).unwrap();
+    }
+    let mut rhs = planar;
+    while s.t() < 20.0 {
+        s.step(&mut rhs, 20.0).unwrap();
+    }
+    s
+}
+
+#[test]
+fn turn_pairs_make_the_steps_independent_of_the_turn() {
+    let y0 = SVector::from([1.3, 0.0, 0.0, 0.4, 1.0]);
+    let base = planar_run(y0, true);
+    let (mut same, mut differ) = (0, 0);
+    for k in 1..12 {
+        let a = 0.37 * k as f64;
+        let with = planar_run(turned(&y0, a), true);
+        // The same step sequence, so the same answer turned, to rounding.
+        assert_eq!(
+            with.counters().n_accepted,
+            base.counters().n_accepted,
+            "turn {a}"
+        );
+        assert_eq!(with.counters().n_rhs, base.counters().n_rhs, "turn {a}");
+        let back = turned(with.y(), -a);
+        assert!(
+            (back - base.y()).norm() < 1e-12,
+            "turn {a}: {}",
+            (back - base.y()).norm()
+        );
+        // Per-component sizes see the turn: the step sequence changes with it.
+        let without = planar_run(turned(&y0, a), false);
+        if without.counters().n_rhs == planar_run(y0, false).counters().n_rhs {
+            same += 1;
+        } else {
+            differ += 1;
+        }
+    }
+    assert!(differ > 0, "the check must be able to fail ({same} same)");
+}
+
+#[test]
+fn turn_pairs_with_a_zero_partner_step_as_without_pairs_bit_for_bit() {
+    // Along the x axis (y = vy = 0 throughout) a pair's length is the nonzero component's size.
+    let y0 = SVector::from([1.3, 0.0, 0.4, 0.0, 1.0]);
+    let (with, without) = (planar_run(y0, true), planar_run(y0, false));
+    assert_eq!(with.y(), without.y());
+    assert_eq!(with.counters().n_rhs, without.counters().n_rhs);
+}
+
+#[test]
+fn turn_pairs_are_checked() {
+    let s = || Stepper::new(dopri(1e-6), 0.0, SVector::<f64, 3>::zeros()).unwrap();
+    assert!(s().with_turn_pairs(&[(0, 3)]).is_err());
+    assert!(s().with_turn_pairs(&[(1, 1)]).is_err());
+    assert!(s().with_turn_pairs(&[(0, 1), (1, 2)]).is_err());
+    let scaled = s()
+        .with_atol_scale(&SVector::from([1.0, 2.0, 1.0]))
+        .unwrap();
+    assert!(
+        Stepper::new(Method::dopri5(1e-6, true), 0.0, SVector::<f64, 3>::zeros())
+            .unwrap()
+            .with_atol_scale(&SVector::from([1.0, 2.0, 1.0]))
+            .unwrap()
+            .with_turn_pairs(&[(0, 1)])
+            .is_err()
+    );
+    assert!(scaled.with_turn_pairs(&[(0, 2)]).is_ok());
+}

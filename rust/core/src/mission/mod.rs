@@ -786,8 +786,9 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
         }
     }
     let y0 = dynamics.initial_state();
-    let mut stepper =
-        Stepper::new(opts.method, 0.0, y0)?.with_atol_scale(&dynamics.state_scale())?;
+    let mut stepper = Stepper::new(opts.method, 0.0, y0)?
+        .with_atol_scale(&dynamics.state_scale())?
+        .with_turn_pairs(D::TURN_PAIRS)?;
     // Room for the rows up front (bounded: a long t_max_s may end much earlier), so that the
     // recording does not copy itself as it grows.
     let rows = match opts.output {
