@@ -56,7 +56,7 @@ def _variant(notional: dict) -> dict:
         {"izz_kgm2": 1170.0, "cg_offset_y_m": 0.01, "cg_offset_z_m": -0.015}
     )  # Izz <= Ixx + Iyy (a rigid body)
     fb["aero"].update({"cnr_per_rad": -150.0, "cn_scale": 1.1})
-    sc["roll_control"] = {"active_at_release": True, "phi_cmd_deg": 10.0}
+    sc["roll_control"] = {"active_at_release": True, "bank_cmd_deg": 10.0}
     sc["release"].update(
         {
             "heading_deg": 30.0,

@@ -108,7 +108,7 @@ def _full_featured() -> Scenario:
                 ct_scale=0.95,
             ),
         ),
-        roll_control=RollControl(phi_cmd_deg=10.0, active_at_release=True),
+        roll_control=RollControl(bank_cmd_deg=10.0, active_at_release=True),
         release=Release(
             alt_m=300.0,
             speed_mps=250.0,
@@ -305,7 +305,7 @@ def test_default_environment_release_end(default: Scenario) -> None:
     assert (rel.p_dps, rel.q_dps, rel.r_dps) == (0.0, 0.0, 0.0)
     rc = default.roll_control
     assert (rc.kp_nm_per_rad, rc.kd_nms_per_rad, rc.max_moment_nm) == (2000.0, 400.0, 600.0)
-    assert rc.phi_cmd_deg == 0.0 and rc.active_at_release is False
+    assert rc.bank_cmd_deg == 0.0 and rc.active_at_release is False
     assert default.end == End()
 
 

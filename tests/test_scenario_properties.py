@@ -173,7 +173,7 @@ def number_edits(s: Scenario) -> list[tuple[str, st.SearchStrategy]]:
         ("forebody.aero.ca[3][2]", any_finite),
         ("forebody.aero.cnr_per_rad", st.none() | any_finite),
         ("roll_control.kp_nm_per_rad", non_negative),
-        ("roll_control.phi_cmd_deg", any_finite),
+        ("roll_control.bank_cmd_deg", any_finite),
         ("roll_control.active_at_release", st.booleans()),
         ("release.alt_m", positive),
         ("release.mach", positive),

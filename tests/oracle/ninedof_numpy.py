@@ -274,7 +274,7 @@ class Model:
         self.kp = rc.get("kp_nm_per_rad", 2000.0)
         self.kd = rc.get("kd_nms_per_rad", 400.0)
         self.max_moment = rc.get("max_moment_nm", 600.0)
-        self.phi_cmd = math.radians(rc.get("phi_cmd_deg", 0.0))
+        self.bank_cmd = math.radians(rc.get("bank_cmd_deg", 0.0))
         self.rc_at_release = rc.get("active_at_release", False)
         end = sc.get("end", {})
         self.t_max = end.get("t_max_s", 120.0)
@@ -453,8 +453,10 @@ def rhs(m: Model, mode: Mode, t: float, y: np.ndarray, want_tension: bool = Fals
     wind_f = c_fi @ m.wind_ned(alt) if m.has_wind else np.zeros(3)
     force, moment = forebody_aero(m, rho, sound, vel - wind_f, w)
     if mode.roll_control:
-        phi = math.atan2(-c_if[1, 2], c_if[1, 1])
-        err = wrap_pi(phi - m.phi_cmd)
+        # Bank: the body's y and z axes against the local down vector (heading-independent).
+        down = np.array([0.0, 0.0, 1.0])
+        bank = math.atan2(c_if[:, 1] @ down, c_if[:, 2] @ down)
+        err = wrap_pi(bank - m.bank_cmd)
         moment[0] += min(max(-m.kp * err - m.kd * w[0], -m.max_moment), m.max_moment)
     g_f = c_fi[:, 2] * m.gravity(alt)
     mf = mode.mass

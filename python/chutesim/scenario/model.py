@@ -425,12 +425,13 @@ class Stage(Node):
 @dataclass(frozen=True, eq=False)
 @core_document("RollControlConfig")
 class RollControl(Node):
-    """Saturating PD roll control on the forebody roll angle."""
+    """Saturating PD roll control on the forebody's bank about its axis from the local vertical
+    plane (the 3-2-1 bank: heading-independent; docs/model.md §7)."""
 
     kp_nm_per_rad: float = typed_field(FloatT())
     kd_nms_per_rad: float = typed_field(FloatT())
     max_moment_nm: float = typed_field(FloatT())
-    phi_cmd_deg: float = typed_field(FloatT())
+    bank_cmd_deg: float = typed_field(FloatT())
     active_at_release: bool = typed_field(BoolT())
 
 

@@ -17,21 +17,22 @@ pub use super::forebody::ForebodyModel;
 pub use super::release::ReleaseState;
 pub use super::stage::{CanopyNormalForce, InflationShape, ReefStage, StageModel};
 
-/// The compiled roll controller (a PD law on the roll angle, saturated).
+/// The compiled roll controller: a saturated PD law on the forebody's bank about its axis
+/// from the local vertical plane (`frames::bank_from_dcm_nf`, heading-independent).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RollControl {
     pub kp: f64,
     pub kd: f64,
     pub max_moment_nm: f64,
-    pub phi_cmd_rad: f64,
+    pub bank_cmd_rad: f64,
     pub active_at_release: bool,
 }
 
 impl RollControl {
-    /// Saturating PD moment about x_F on the reported roll angle phi and roll rate p.
+    /// Saturating PD moment about x_F on the bank angle and the roll rate p.
     #[inline]
-    pub fn moment(&self, phi: f64, p: f64) -> f64 {
-        let err = wrap_pi(phi - self.phi_cmd_rad);
+    pub fn moment(&self, bank: f64, p: f64) -> f64 {
+        let err = wrap_pi(bank - self.bank_cmd_rad);
         (-self.kp * err - self.kd * p).clamp(-self.max_moment_nm, self.max_moment_nm)
     }
 }
@@ -112,7 +113,7 @@ impl Model {
             kp: non_negative("roll_control.kp_nm_per_rad", rc.kp_nm_per_rad)?,
             kd: non_negative("roll_control.kd_nms_per_rad", rc.kd_nms_per_rad)?,
             max_moment_nm: non_negative("roll_control.max_moment_nm", rc.max_moment_nm)?,
-            phi_cmd_rad: finite("roll_control.phi_cmd_deg", rc.phi_cmd_deg)?.to_radians(),
+            bank_cmd_rad: finite("roll_control.bank_cmd_deg", rc.bank_cmd_deg)?.to_radians(),
             active_at_release: rc.active_at_release,
         };
         let release = compile_release(cfg, &env)?;

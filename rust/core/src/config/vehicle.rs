@@ -171,8 +171,10 @@ pub struct RollControlConfig {
     pub kd_nms_per_rad: f64,
     #[serde(default = "default_max_moment")]
     pub max_moment_nm: f64,
+    /// Commanded bank of the forebody about its x axis from the local vertical plane
+    /// (`frames::bank_from_dcm_nf`: 0 = lift plane vertical, lift up), deg.
     #[serde(default)]
-    pub phi_cmd_deg: f64,
+    pub bank_cmd_deg: f64,
     /// Active at release (later windows by `roll_control_on` / `roll_control_off` events).
     #[serde(default)]
     pub active_at_release: bool,
@@ -184,7 +186,7 @@ impl Default for RollControlConfig {
             kp_nm_per_rad: default_kp(),
             kd_nms_per_rad: default_kd(),
             max_moment_nm: default_max_moment(),
-            phi_cmd_deg: 0.0,
+            bank_cmd_deg: 0.0,
             active_at_release: false,
         }
     }

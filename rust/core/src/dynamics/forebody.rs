@@ -11,7 +11,10 @@ use crate::model::{Environment, Model, ReleaseState};
 use crate::physics::aero::{forebody_loads, ForebodyLoads};
 use crate::physics::atmosphere::AtmosphereSample;
 use crate::physics::earth::{Local, RotatingEarth};
-use crate::physics::frames::{dcm_from_quat, euler_from_dcm_if, quat_derivative, roll_from_dcm_if};
+use crate::physics::frames::{
+    bank_from_dcm_nf, dcm_from_quat, euler_from_dcm_if, heading_pitch_bank_from_dcm_nf,
+    quat_derivative,
+};
 use crate::state::forebody;
 
 /// The forebody's kinematic state, unpacked once per evaluation.
@@ -157,7 +160,7 @@ pub fn own_loads_in<const ROUND: bool>(model: &Model, mode: &Mode, kin: &Kinemat
             if mode.roll_control {
                 moment.x += model
                     .roll_control
-                    .moment(roll_from_dcm_if(&kin.c_nf(Some(&local))), omega_air.x);
+                    .moment(bank_from_dcm_nf(&kin.c_nf(Some(&local))), omega_air.x);
             }
             OwnLoads {
                 aero,
@@ -186,7 +189,7 @@ pub fn own_loads_in<const ROUND: bool>(model: &Model, mode: &Mode, kin: &Kinemat
             if mode.roll_control {
                 moment.x += model
                     .roll_control
-                    .moment(roll_from_dcm_if(&kin.c_if), kin.omega.x);
+                    .moment(bank_from_dcm_nf(&kin.c_if), kin.omega.x);
             }
             let gravity_f = kin.c_fi.column(2) * env.gravity_mps2(kin.alt_m);
             OwnLoads {
@@ -380,7 +383,7 @@ fn flat_forebody_energy(model: &Model, mode: &Mode, kin: &Kinematics) -> OwnEner
     if mode.roll_control {
         let m_rc = model
             .roll_control
-            .moment(roll_from_dcm_if(&kin.c_if), kin.omega.x);
+            .moment(bank_from_dcm_nf(&kin.c_if), kin.omega.x);
         source_w += (m_rc * w.x).max(0.0);
     }
     // Gravity on the reference air's vertical motion (turbulence's vertical gust).
@@ -422,7 +425,7 @@ fn rotating_forebody_energy(
     if mode.roll_control {
         let m_rc = model
             .roll_control
-            .moment(roll_from_dcm_if(&kin.c_nf(Some(local))), w_rel.x);
+            .moment(bank_from_dcm_nf(&kin.c_nf(Some(local))), w_rel.x);
         source_w += (m_rc * w_rel.x).max(0.0);
     }
     let wind_turn_rate = if env.wind.is_some() {
@@ -507,7 +510,13 @@ impl ForebodyOutputs<'_> {
         let (kin, own) = (self.kin, self.own);
         let v_rel = kin.velocity - own.wind_f;
         let (alpha, beta) = crate::physics::aero::alpha_beta(&v_rel);
-        match kin.local(env) {
+        let local = kin.local(env);
+        let (heading, pitch, bank) =
+            heading_pitch_bank_from_dcm_nf(&kin.c_nf(local.as_ref().map(|l| &l.1)));
+        obs.heading_pitch_bank_rad = [heading, pitch, bank];
+        let wind = env.wind_ned(kin.alt_m);
+        obs.wind_ned_mps = [wind.x, wind.y, wind.z];
+        match local {
             Some((e, l)) => {
                 let (theta, psi, phi) = euler_from_dcm_if(&kin.c_nf(Some(&l)));
                 let v_earth = kin.c_if * kin.velocity - e.frame_velocity(&kin.position);

@@ -67,6 +67,12 @@ pub struct Observation {
     pub velocity_body_mps: [f64; 3],
     /// Attitude relative to the local NED axes (the paper's pitch, yaw, roll).
     pub euler_rad: [f64; 3],
+    /// The same attitude as heading, pitch and bank (the aerospace 3-2-1 sequence: heading-
+    /// independent pitch and bank; `frames::heading_pitch_bank_from_dcm_nf`).
+    pub heading_pitch_bank_rad: [f64; 3],
+    /// The air's velocity relative to the ground at the forebody CM, local NED axes: the
+    /// scenario's wind, the sounding's and the turbulence's gusts together.
+    pub wind_ned_mps: [f64; 3],
     /// Body rates relative to inertial space.
     pub rates_rps: [f64; 3],
     pub airspeed_mps: f64,

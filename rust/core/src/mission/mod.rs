@@ -39,8 +39,10 @@ use crate::config::ModelKind;
 use crate::dynamics::{CanopyMode, Dynamics, EventValues, Loads, Mode, Observation};
 use crate::error::{CoreError, CoreResult};
 use crate::integrator::{find_max, find_root, Method, Stepper};
-use crate::mission::audit::{warning_flags, ClampRecord, EnergyAudit, Warning};
+use crate::mission::audit::{warning_flags, ClampRecord, EnergyAudit, RollControlRecord, Warning};
 use crate::model::{Action, InflationShape, Model, Quantity, Trigger};
+use crate::physics::frames::pitch_from_quat;
+use crate::state::forebody::{QW, QX, QY, QZ};
 
 /// g0 for reporting accelerations in g.
 pub const G0: f64 = 9.80665;
@@ -175,6 +177,11 @@ pub struct Summary {
     pub impact_theta_deg: f64,
     pub impact_psi_deg: f64,
     pub impact_phi_deg: f64,
+    /// The impact attitude as heading, pitch and bank (3-2-1, heading-independent pitch and
+    /// bank), deg.
+    pub impact_heading_deg: f64,
+    pub impact_pitch_deg: f64,
+    pub impact_bank_deg: f64,
     pub impact_alpha_total_deg: f64,
     pub peak_axial_g: f64,
     pub peak_q_pa: f64,
@@ -337,6 +344,7 @@ struct Runner<'a, const N: usize, D: Dynamics<N>> {
     raised_stepper: Option<Stepper<N>>,
     audit: EnergyAudit,
     clamps: ClampRecord,
+    roll_control: RollControlRecord,
 }
 
 impl<'a, const N: usize, D: Dynamics<N>> Runner<'a, N, D> {
@@ -404,6 +412,12 @@ impl<'a, const N: usize, D: Dynamics<N>> Runner<'a, N, D> {
         let (dynamics, model) = (self.dynamics, self.model);
         let stage = self.mode.canopy.map(|cm| cm.stage);
         self.clamps.observe(model, stage, t - t0, loads);
+        if self.mode.roll_control {
+            // Against the inertial vertical: on a rotating Earth the local one is within a
+            // fraction of a degree of it over a flight's minutes and kilometres.
+            let pitch = pitch_from_quat(y[QW], y[QX], y[QY], y[QZ]);
+            self.roll_control.observe(t - t0, pitch.to_degrees());
+        }
         if self.audit.is_on() {
             let terms = dynamics.energy(&self.mode, t, y);
             let mode = self.mode;
@@ -826,6 +840,9 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
             impact_theta_deg: f64::NAN,
             impact_psi_deg: f64::NAN,
             impact_phi_deg: f64::NAN,
+            impact_heading_deg: f64::NAN,
+            impact_pitch_deg: f64::NAN,
+            impact_bank_deg: f64::NAN,
             impact_alpha_total_deg: f64::NAN,
             peak_axial_g: f64::NAN,
             peak_q_pa: f64::NAN,
@@ -847,6 +864,7 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
             dynamics.energy(&Mode::at_release(model), 0.0, &y0)
         }),
         clamps: ClampRecord::new(model),
+        roll_control: RollControlRecord::default(),
     };
 
     let mut y = y0;
@@ -969,6 +987,10 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
                             s.impact_theta_deg = obs.euler_rad[0].to_degrees();
                             s.impact_psi_deg = obs.euler_rad[1].to_degrees();
                             s.impact_phi_deg = obs.euler_rad[2].to_degrees();
+                            let [heading, pitch, bank] = obs.heading_pitch_bank_rad;
+                            s.impact_heading_deg = heading.to_degrees();
+                            s.impact_pitch_deg = pitch.to_degrees();
+                            s.impact_bank_deg = bank.to_degrees();
                             s.impact_alpha_total_deg = obs.alpha_total_rad.to_degrees();
                             let unfired = |stretch_only: bool| -> Vec<&str> {
                                 model
@@ -1096,6 +1118,7 @@ pub fn simulate<const N: usize, D: Dynamics<N>>(
     run.summary.n_rhs = c.n_rhs + run.summary.n_rhs_peaks;
     run.summary.end_time_s = t;
     run.summary.warnings.extend(run.clamps.warnings());
+    run.summary.warnings.extend(run.roll_control.warning());
     run.summary.energy_rise = if run.audit.is_on() {
         run.audit.worst_rise
     } else {

@@ -43,6 +43,9 @@ pub const SUMMARY_FIELDS: &[SummaryField] = &[
     sf("impact_theta_deg", "deg", |s| s.impact_theta_deg),
     sf("impact_psi_deg", "deg", |s| s.impact_psi_deg),
     sf("impact_phi_deg", "deg", |s| s.impact_phi_deg),
+    sf("impact_heading_deg", "deg", |s| s.impact_heading_deg),
+    sf("impact_pitch_deg", "deg", |s| s.impact_pitch_deg),
+    sf("impact_bank_deg", "deg", |s| s.impact_bank_deg),
     sf("impact_alpha_total_deg", "deg", |s| {
         s.impact_alpha_total_deg
     }),
@@ -96,6 +99,9 @@ pub const CHANNELS: &[Channel] = &[
         (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
     }),
     ch("airspeed_mps", "m/s", |o| o.airspeed_mps),
+    ch("wind_n_mps", "m/s", |o| o.wind_ned_mps[0]),
+    ch("wind_e_mps", "m/s", |o| o.wind_ned_mps[1]),
+    ch("wind_d_mps", "m/s", |o| o.wind_ned_mps[2]),
     ch("flight_path_deg", "deg", |o| {
         let v = o.velocity_ned_mps;
         deg((-v[2]).atan2(v[0].hypot(v[1])))
@@ -108,6 +114,9 @@ pub const CHANNELS: &[Channel] = &[
     ch("theta_deg", "deg", |o| deg(o.euler_rad[0])),
     ch("psi_deg", "deg", |o| deg(o.euler_rad[1])),
     ch("phi_deg", "deg", |o| deg(o.euler_rad[2])),
+    ch("heading_deg", "deg", |o| deg(o.heading_pitch_bank_rad[0])),
+    ch("pitch_deg", "deg", |o| deg(o.heading_pitch_bank_rad[1])),
+    ch("bank_deg", "deg", |o| deg(o.heading_pitch_bank_rad[2])),
     ch("p_dps", "deg/s", |o| deg(o.rates_rps[0])),
     ch("q_dps", "deg/s", |o| deg(o.rates_rps[1])),
     ch("r_dps", "deg/s", |o| deg(o.rates_rps[2])),

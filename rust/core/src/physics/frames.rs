@@ -47,11 +47,36 @@ pub fn euler_from_dcm_if(c_if: &Matrix3<f64>) -> (f64, f64, f64) {
     (theta, psi, phi)
 }
 
-/// The roll phi alone from C_IF (the formula of `euler_from_dcm_if`, but with the hot path's
-/// atan2 from `fastmath`: within 2 ulp of the reported roll), for the roll control law.
+/// The bank of the body about its x axis, measured from the local vertical plane through
+/// x_F: the roll angle of the aerospace heading-pitch-bank (3-2-1) sequence, from C_NF (body
+/// to local NED). Zero when y_F is horizontal and z_F points below it ("lift up" for a lift
+/// plane x_F-z_F); positive with the right side (y_F) down. Unlike the paper's roll phi, which
+/// is measured against the north axis, it does not depend on the heading: it is what the roll
+/// controller holds. Singular only with x_F vertical (pitch +-90 deg), where no plane through
+/// x_F is "the vertical one". The hot path's atan2 (`fastmath`, within 2 ulp of libm's).
 #[inline]
-pub fn roll_from_dcm_if(c_if: &Matrix3<f64>) -> f64 {
-    crate::physics::fastmath::atan2(-c_if[(1, 2)], c_if[(1, 1)])
+pub fn bank_from_dcm_nf(c_nf: &Matrix3<f64>) -> f64 {
+    crate::physics::fastmath::atan2(c_nf[(2, 1)], c_nf[(2, 2)])
+}
+
+/// (heading, pitch, bank) in radians from C_NF (body to local NED): the aerospace 3-2-1
+/// sequence (heading psi about down, then pitch theta about the new y, then bank phi about
+/// x_F), C_FN = R_x(bank) R_y(pitch) R_z(heading). Heading in [0, 2 pi) clockwise from north,
+/// pitch in [-pi/2, pi/2], bank in (-pi, pi]. Pitch and bank do not depend on the heading.
+pub fn heading_pitch_bank_from_dcm_nf(c_nf: &Matrix3<f64>) -> (f64, f64, f64) {
+    let pitch = (-c_nf[(2, 0)]).clamp(-1.0, 1.0).asin();
+    let heading = c_nf[(1, 0)]
+        .atan2(c_nf[(0, 0)])
+        .rem_euclid(std::f64::consts::TAU);
+    let bank = c_nf[(2, 1)].atan2(c_nf[(2, 2)]);
+    (heading, pitch, bank)
+}
+
+/// The 3-2-1 pitch (rad) of the quaternion q_IF (w, x, y, z), not necessarily of unit norm:
+/// the body axis's elevation above the I frame's horizontal, asin(-C_IF[2][0]).
+pub fn pitch_from_quat(w: f64, x: f64, y: f64, z: f64) -> f64 {
+    let n = w * w + x * x + y * y + z * z;
+    (2.0 * (w * y - x * z) / n).clamp(-1.0, 1.0).asin()
 }
 
 /// Quaternion q_IF from a 4-slice (w, x, y, z), normalised (the state may drift slightly).
@@ -196,10 +221,56 @@ mod tests {
     }
 
     #[test]
-    fn roll_alone_matches_the_full_extraction() {
-        let c_if = dcm_fi_from_euler(0.4, -0.3, 2.1).transpose();
-        // The hot-path atan2 (fastmath) against libm's.
-        assert!((roll_from_dcm_if(&c_if) - euler_from_dcm_if(&c_if).2).abs() <= 1e-15);
+    fn heading_pitch_bank_round_trip_aerospace_order() {
+        for &(h, p, b) in &[
+            (0.3, -0.2, 1.1),
+            (4.0, 0.7, -2.9),
+            (0.0, 0.0, 0.0),
+            (6.2, -1.4, 3.0),
+        ] {
+            let c_fn = rot_x(b) * rot_y(p) * rot_z(h);
+            let (h2, p2, b2) = heading_pitch_bank_from_dcm_nf(&c_fn.transpose());
+            assert!(close(h2, h, 1e-12) && close(p2, p, 1e-12) && close(b2, b, 1e-12));
+            // The hot path's bank agrees with the reported one.
+            assert!((bank_from_dcm_nf(&c_fn.transpose()) - b2).abs() <= 1e-15);
+        }
+    }
+
+    #[test]
+    fn bank_does_not_depend_on_heading() {
+        // The same attitude relative to the velocity's vertical plane, turned to any heading:
+        // the bank stays, the paper's roll phi does not (it is measured against north).
+        let body = rot_x(0.4) * rot_y(0.6);
+        let (b0, phi0) = {
+            let c_if = body.transpose();
+            (bank_from_dcm_nf(&c_if), euler_from_dcm_if(&c_if).2)
+        };
+        assert!(close(b0, 0.4, 1e-12) && close(phi0, 0.4, 1e-12));
+        for k in 1..12 {
+            let c_if = (body * rot_z(k as f64 * 0.5)).transpose();
+            assert!(close(bank_from_dcm_nf(&c_if), 0.4, 1e-12), "heading {k}");
+        }
+        let c_if = (body * rot_z(std::f64::consts::PI)).transpose();
+        assert!(
+            (euler_from_dcm_if(&c_if).2 - 0.4).abs() > 1.0,
+            "phi changes with heading"
+        );
+    }
+
+    #[test]
+    fn pitch_from_the_quaternion_is_the_3_2_1_pitch() {
+        let q = release_attitude(2.0, 0.7, 0.3, 0.1, -0.2);
+        let (w, x, y, z) = (q.w * 1.1, q.i * 1.1, q.j * 1.1, q.k * 1.1);
+        let c_if = dcm_from_quat(w, x, y, z);
+        let (_, pitch, _) = heading_pitch_bank_from_dcm_nf(&c_if);
+        assert!(close(pitch_from_quat(w, x, y, z), pitch, 1e-14));
+    }
+
+    #[test]
+    fn positive_bank_puts_the_right_side_down() {
+        let c_nf = rot_x(0.3).transpose();
+        let right = c_nf * Vector3::y();
+        assert!(right.z > 0.0 && bank_from_dcm_nf(&c_nf) > 0.0);
     }
 
     #[test]
