@@ -366,9 +366,20 @@ class Trajectory:
             ),
             ("impact speed [m/s]", val(s["impact_speed_mps"], ".2f")),
             ("impact path angle below horizontal [deg]", val(s["impact_path_angle_deg"], ".2f")),
-            ("impact pitch theta [deg]", val(s["impact_theta_deg"], ".2f")),
-            ("impact yaw psi [deg]", val(s["impact_psi_deg"], ".2f")),
-            ("impact roll phi [deg]", val(s["impact_phi_deg"], ".2f")),
+            (
+                "impact heading, pitch, bank [deg]",
+                ", ".join(
+                    val(s[k], ".2f")
+                    for k in ("impact_heading_deg", "impact_pitch_deg", "impact_bank_deg")
+                ),
+            ),
+            (
+                "impact paper's theta, psi, phi [deg]",
+                ", ".join(
+                    val(s[k], ".2f")
+                    for k in ("impact_theta_deg", "impact_psi_deg", "impact_phi_deg")
+                ),
+            ),
             ("impact total angle of attack [deg]", val(s["impact_alpha_total_deg"], ".2f")),
             ("peak axial deceleration [g]", val(s["peak_axial_g"], ".2f")),
             ("peak dynamic pressure [Pa]", val(s["peak_q_pa"], ".0f")),

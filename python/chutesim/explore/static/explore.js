@@ -28,7 +28,7 @@
   const W = 480, H = 250, ML = 56, MR = 12, MT = 16, MB = 36;
   const SUMMARY_ROWS = [
     "impact_downrange_m", "impact_crossrange_m", "impact_time_s", "impact_speed_mps",
-    "impact_path_angle_deg", "impact_theta_deg", "impact_psi_deg", "impact_phi_deg",
+    "impact_path_angle_deg", "impact_heading_deg", "impact_pitch_deg", "impact_bank_deg",
     "impact_alpha_total_deg", "apex_alt_m", "apex_time_s", "peak_axial_g", "peak_q_pa",
     "end_time_s",
   ];
