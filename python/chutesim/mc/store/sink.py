@@ -106,7 +106,7 @@ class DiskSink:
             self.final = out / f"results.{self.fmt}"
             self.dir_mode = True
         self.tag = run_tag()
-        self.manifest = {**manifest, "chunks": {}, "final": None}
+        self.manifest: dict[str, Any] = {**manifest, "chunks": {}, "final": None}
         self.manifest_path = self.parts_dir / "manifest.json"
         self._finished = False
         self.parts_dir.mkdir(parents=True, exist_ok=True)
