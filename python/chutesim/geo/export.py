@@ -19,6 +19,12 @@ altitude above ground: metres above mean sea level, written as GeoJSON's third c
 as KML ``altitudeMode`` ``absolute`` (flat ground: the geoid's height above the ellipsoid is
 not modelled). Polygons are closed rings wound counter-clockwise (the right-hand rule of
 RFC 7946), sampled with :data:`POLYGON_POINTS` vertices.
+
+Across the antimeridian (RFC 7946 section 3.1.9) every line and polygon is cut at +-180 deg
+by :mod:`chutesim.geo.antimeridian`: a LineString that crosses is written as a
+MultiLineString, a Polygon as a MultiPolygon (in KML, a MultiGeometry of LineStrings /
+Polygons), each part in [-180, 180]; points are normalised into [-180, 180]. What does not
+cross is written as before.
 """
 
 from __future__ import annotations
@@ -32,7 +38,9 @@ from typing import Any
 
 import numpy as np
 
+from chutesim.geo.antimeridian import cut_geometry
 from chutesim.geo.coords import local_to_geodetic, release_origin
+from chutesim.geo.longitude import wrap
 
 __all__ = [
     "KML_NAMESPACE",
@@ -60,7 +68,7 @@ def _ground_msl(scenario: Any) -> float:
 
 
 def _point(lon: float, lat: float, props: dict[str, Any], alt: float | None = None) -> Feature:
-    coords = [float(lon), float(lat)]
+    coords = [float(wrap(lon)), float(lat)]
     if alt is not None:
         coords.append(float(alt))
     return {
@@ -77,7 +85,7 @@ def _line(lon: Any, lat: Any, props: dict[str, Any], alt: Any = None) -> Feature
         coords = [[float(a), float(b), float(h)] for a, b, h in zip(lon, lat, np.asarray(alt))]
     return {
         "type": "Feature",
-        "geometry": {"type": "LineString", "coordinates": coords},
+        "geometry": cut_geometry({"type": "LineString", "coordinates": coords}),
         "properties": props,
     }
 
@@ -89,13 +97,14 @@ def _ring(
     lat, lon = local_to_geodetic(north, east, *center)
     ring = [[float(a), float(b)] for a, b in zip(lon, lat)]
     ring[-1] = ring[0]  # closed exactly
-    # Shoelace area in (lon, lat): negative = clockwise; RFC 7946 wants exterior rings CCW.
-    area = sum(x0 * y1 - x1 * y0 for (x0, y0), (x1, y1) in zip(ring[:-1], ring[1:]))
-    if area < 0:
+    # Shoelace area in the local (east, north) plane, which does not wrap at +-180 as the
+    # longitudes do: negative = clockwise; RFC 7946 wants exterior rings CCW.
+    e, n = np.asarray(east, dtype=float), np.asarray(north, dtype=float)
+    if float(np.sum(e[:-1] * n[1:] - e[1:] * n[:-1])) < 0:
         ring.reverse()
     return {
         "type": "Feature",
-        "geometry": {"type": "Polygon", "coordinates": [ring]},
+        "geometry": cut_geometry({"type": "Polygon", "coordinates": [ring]}),
         "properties": props,
     }
 
@@ -262,10 +271,40 @@ def _kml_name(f: Feature) -> str:
     return str(p.get("name", kind))
 
 
+def _kml_geometry(parent: ET.Element, geom: dict[str, Any], q: Any) -> None:
+    """The KML of one GeoJSON geometry under ``parent``: a Point, LineString or Polygon, and
+    a MultiLineString / MultiPolygon (a shape cut at the antimeridian) as a MultiGeometry of
+    LineStrings / Polygons."""
+    gtype, coords = geom["type"], geom["coordinates"]
+    if gtype in ("MultiLineString", "MultiPolygon"):
+        multi = ET.SubElement(parent, q("MultiGeometry"))
+        single = gtype[len("Multi") :]
+        for part in coords:
+            _kml_geometry(multi, {"type": single, "coordinates": part}, q)
+        return
+    if gtype == "Point":
+        pts = [coords]
+    elif gtype == "LineString":
+        pts = coords
+    elif gtype == "Polygon":
+        pts = coords[0]
+    else:  # pragma: no cover - only these kinds are made here
+        raise ValueError(f"unsupported geometry {gtype!r}")
+    g = ET.SubElement(parent, q(gtype))
+    three_d = len(pts[0]) == 3
+    ET.SubElement(g, q("altitudeMode")).text = "absolute" if three_d else "clampToGround"
+    if gtype == "Polygon":
+        ring = ET.SubElement(ET.SubElement(g, q("outerBoundaryIs")), q("LinearRing"))
+        ET.SubElement(ring, q("coordinates")).text = _coords(pts)
+    else:
+        ET.SubElement(g, q("coordinates")).text = _coords(pts)
+
+
 def to_kml(features: Iterable[Feature], name: str = "chutesim") -> str:
-    """The features as a KML 2.2 document: one Placemark each (Point, LineString or Polygon;
-    3-D coordinates with ``altitudeMode`` ``absolute``, 2-D ones clamped to the ground),
-    its properties as ``ExtendedData``, in Folders by kind."""
+    """The features as a KML 2.2 document: one Placemark each (Point, LineString or Polygon,
+    or a MultiGeometry of LineStrings / Polygons for a shape cut at the antimeridian; 3-D
+    coordinates with ``altitudeMode`` ``absolute``, 2-D ones clamped to the ground), its
+    properties as ``ExtendedData``, in Folders by kind."""
     ET.register_namespace("", KML_NAMESPACE)
 
     def q(tag: str) -> str:
@@ -296,26 +335,7 @@ def to_kml(features: Iterable[Feature], name: str = "chutesim") -> str:
         for k, v in f["properties"].items():
             data = ET.SubElement(ext, q("Data"), name=str(k))
             ET.SubElement(data, q("value")).text = str(v)
-        geom = f["geometry"]
-        gtype, coords = geom["type"], geom["coordinates"]
-        if gtype == "Point":
-            g = ET.SubElement(pm, q("Point"))
-            pts = [coords]
-        elif gtype == "LineString":
-            g = ET.SubElement(pm, q("LineString"))
-            pts = coords
-        elif gtype == "Polygon":
-            g = ET.SubElement(pm, q("Polygon"))
-            pts = coords[0]
-        else:  # pragma: no cover - only the three kinds are made here
-            raise ValueError(f"unsupported geometry {gtype!r}")
-        three_d = len(pts[0]) == 3
-        ET.SubElement(g, q("altitudeMode")).text = "absolute" if three_d else "clampToGround"
-        if gtype == "Polygon":
-            ring = ET.SubElement(ET.SubElement(g, q("outerBoundaryIs")), q("LinearRing"))
-            ET.SubElement(ring, q("coordinates")).text = _coords(pts)
-        else:
-            ET.SubElement(g, q("coordinates")).text = _coords(pts)
+        _kml_geometry(pm, f["geometry"], q)
     ET.indent(root)
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode")
 
