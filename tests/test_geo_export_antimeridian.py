@@ -175,9 +175,18 @@ def test_any_footprint_exports_valid_polygons(lon, lat, seed, sx, sy):
 
 
 def test_near_a_pole_the_exports_stay_valid(tmp_path: Path):
-    """Over (and next to) a pole: the track is valid and in range, no worse than before."""
+    """Over (and next to) a pole: the track is valid and in range, no worse than before; a
+    footprint shape reaching past the pole is refused loudly (the local plane cannot place
+    it; before, it was written with latitudes beyond 90 deg)."""
     for lat, heading in ((89.9999, 0.0), (89.999, 90.0), (-89.9995, 180.0)):
         sc = _scenario(179.9, heading, lat)
         traj = simulate(sc)
         for f in trajectory_features(traj, sc):
             check_geometry(f["geometry"])
+    with pytest.raises(ValueError, match="past the pole"):
+        local_to_geodetic(np.array([0.0, 2000.0]), np.zeros(2), 89.99, 0.0)
+    rng = np.random.default_rng(3)
+    north, east = rng.normal(0.0, 100.0, 20), rng.normal(0.0, 100.0, 20)
+    la, lo = local_to_geodetic(north, east, 89.997, 179.9)  # the impacts: this side (334 m)
+    with pytest.raises(ValueError, match="past the pole"):
+        footprint_features(north, east, None, lat=la, lon=lo)  # the 3-sigma ellipse: not

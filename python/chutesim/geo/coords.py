@@ -49,12 +49,20 @@ def local_to_geodetic(
     north_m: Any, east_m: Any, lat0_deg: float = 0.0, lon0_deg: float = 0.0
 ) -> tuple[np.ndarray, np.ndarray]:
     """(lat_deg, lon_deg) of points ``north_m`` / ``east_m`` from (lat0_deg, lon0_deg);
-    longitudes wrapped into [-180, 180)."""
+    longitudes wrapped into [-180, 180). Raises ValueError for a point past a pole (a
+    latitude beyond +-90 deg: the plane about lat0 cannot place it)."""
     if not -90.0 < lat0_deg < 90.0:
         raise ValueError(f"the release latitude must be inside (-90, 90) deg, got {lat0_deg}")
     m, n = radii_of_curvature_m(lat0_deg)
     north = np.asarray(north_m, dtype=float)
     east = np.asarray(east_m, dtype=float)
     lat = lat0_deg + np.degrees(north / m)
+    beyond = np.abs(lat[np.isfinite(lat)])
+    if np.any(beyond > 90.0):  # written as is, that would be a latitude beyond the pole
+        raise ValueError(
+            f"points up to {np.nanmax(np.abs(north)):.6g} m north/south of latitude "
+            f"{lat0_deg} deg reach past the pole (latitude {beyond.max():.9g}): the local "
+            "plane cannot place them"
+        )
     lon = lon0_deg + np.degrees(east / (n * math.cos(math.radians(lat0_deg))))
     return lat, (lon + 180.0) % 360.0 - 180.0
