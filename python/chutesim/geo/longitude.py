@@ -31,11 +31,13 @@ def is_longitude(name: str) -> bool:
 
 def wrap(lon: Any) -> np.ndarray:
     """Longitudes normalised into [-180, 180] deg: values already there are returned
-    unchanged (+180 stays +180), the others wrapped into [-180, 180); NaN stays NaN."""
+    unchanged (+180 stays +180), the others shifted by whole turns (``x - 360 k``, exact
+    near +-180; ``(x + 180) % 360 - 180`` would round 180.1 to -179.89999999999998); NaN
+    stays NaN."""
     x = np.array(lon, dtype=float)
     out = (x < -180.0) | (x > 180.0)
     if out.any():
-        x[out] = (x[out] + 180.0) % 360.0 - 180.0
+        x[out] -= 360.0 * np.round(x[out] / 360.0)
     return x
 
 
