@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from chutesim.errors import ChutesimError
+from chutesim.geo.longitude import is_longitude, unwrap_about_mean
 from chutesim.mc import statistics as st
 from chutesim.mc.dispersions import SetupChange
 from chutesim.mc.store import load_store
@@ -23,6 +24,12 @@ if TYPE_CHECKING:  # pragma: no cover
     from chutesim.mc.study import MonteCarlo
 
 __all__ = ["MonteCarloResult", "load_results"]
+
+
+def _ranked(name: str, values: np.ndarray) -> np.ndarray:
+    """Values as they are ranked for a rank correlation: a longitude across the
+    antimeridian as one continuous range (179.9 just west of -179.9, not east of it)."""
+    return unwrap_about_mean(values) if is_longitude(name) else values
 
 
 def setup_changes_from(manifest: Mapping[str, Any]) -> list[SetupChange]:
@@ -137,7 +144,9 @@ class MonteCarloResult(ResultTable):
         nominal impact), ``cep50_ci_m`` (``level`` confidence interval of CEP50: the exact
         distribution-free order-statistic interval of the median radial miss,
         :func:`~chutesim.mc.statistics.quantile_ci`), ``footprint`` (with the 1/2/3-sigma
-        ellipses); per output ``{n, mean, std, min, max, p1 ... p99}`` with ``mean_ci``
+        ellipses); per output ``{n, mean, std, min, max, p1 ... p99}`` (a longitude, such
+        as ``impact_lon_deg``, taken across the antimeridian: ``describe(longitude=True)``,
+        so that 179.9 and -179.9 average to 180, not 0) with ``mean_ci``
         (Student t, ``level``: :func:`~chutesim.mc.statistics.mean_ci`) for the outputs in
         ``ci``; ``wall_time_s``, ``samples_per_s``. Values are plain floats (NaN where
         undefined). Every interval is analytic, O(n): no resampling, no seed.
@@ -182,9 +191,10 @@ class MonteCarloResult(ResultTable):
             if v.size == 0:
                 out[name] = {"n": 0}
                 continue
-            d = st.describe(v, percentiles)
+            lon = is_longitude(name)  # averaged across +-180, not through 0
+            d = st.describe(v, percentiles, longitude=lon)
             if name in ci and v.size >= 2 and np.ptp(v) > 0.0:
-                d["mean_ci"] = list(st.mean_ci(v, level))
+                d["mean_ci"] = list(st.mean_ci(v, level, longitude=lon))
             out[name] = d
         out["wall_time_s"] = self.wall_time_s
         out["samples_per_s"] = self.samples_per_s
@@ -213,10 +223,10 @@ class MonteCarloResult(ResultTable):
         for name in outputs if outputs is not None else self.output_names:
             v = self._peek(name)[ok]
             if np.isfinite(v).all():
-                outs[name] = v
+                outs[name] = _ranked(name, v)
             elif outputs is not None:
                 raise ValueError(f"output {name!r} is not finite for every successful sample")
-        ins = {name: self._peek(name)[ok] for name in names_in}
+        ins = {name: _ranked(name, self._peek(name)[ok]) for name in names_in}
         return st.rank_correlation(ins, outs)
 
     # -- plots ------------------------------------------------------------------------------

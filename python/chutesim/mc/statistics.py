@@ -30,6 +30,8 @@ from typing import Any, Union
 
 import numpy as np
 
+from chutesim.geo.longitude import unwrap_about_mean, wrap
+
 __all__ = [
     "Ellipse",
     "bootstrap_ci",
@@ -112,7 +114,12 @@ def _point(p: Any, name: str) -> tuple[float, float]:
 # --------------------------------------------------------------------------- describe
 
 
-def describe(values: np.ndarray, percentiles: Sequence[float] = (1, 5, 50, 95, 99)) -> dict:
+def describe(
+    values: np.ndarray,
+    percentiles: Sequence[float] = (1, 5, 50, 95, 99),
+    *,
+    longitude: bool = False,
+) -> dict:
     """Summary statistics of one Monte Carlo output.
 
     Parameters
@@ -123,6 +130,14 @@ def describe(values: np.ndarray, percentiles: Sequence[float] = (1, 5, 50, 95, 9
         Percentiles in [0, 100] to report; each becomes a key ``f"p{q:g}"``
         (``p1``, ``p5``, ``p50``, ``p2.5``...), computed with numpy's default
         (linear) interpolation.
+    longitude:
+        The values are longitudes in degrees: a set spanning more than 180 deg is taken
+        as one range across the antimeridian (shifted by whole turns to within 180 deg of
+        its circular mean, :func:`chutesim.geo.longitude.unwrap_about_mean`), so that 179.9
+        and -179.9 average to 180, not 0; ``mean``, ``min`` (the westernmost), ``max`` (the
+        easternmost) and the percentiles are then written in [-180, 180], so across the
+        antimeridian ``min`` > ``max``, as in an RFC 7946 bbox. A set that needs no shift
+        is described exactly as without the flag.
 
     Returns
     -------
@@ -131,6 +146,13 @@ def describe(values: np.ndarray, percentiles: Sequence[float] = (1, 5, 50, 95, 9
         when n == 1), ``min``, ``max`` and one ``p<q>`` entry per percentile,
         all plain Python floats.
     """
+    if longitude:
+        v = _as_samples(values, "values")
+        u = unwrap_about_mean(v)
+        d = describe(u, percentiles)
+        if u is v:
+            return d
+        return {k: x if k in ("n", "std") else float(wrap(x)) for k, x in d.items()}
     v = _as_samples(values, "values")
     q = np.asarray(percentiles, dtype=float).ravel()
     if q.size and (not np.isfinite(q).all() or q.min() < 0.0 or q.max() > 100.0):
@@ -338,8 +360,11 @@ def quantile_ci(values: np.ndarray, q: float = 0.5, level: float = 0.95) -> tupl
     return float(part[lo]), float(part[hi])
 
 
-def mean_ci(values: np.ndarray, level: float = 0.95) -> tuple[float, float]:
-    """Student-t confidence interval ``(low, high)`` of the mean.
+def mean_ci(
+    values: np.ndarray, level: float = 0.95, *, longitude: bool = False
+) -> tuple[float, float]:
+    """Student-t confidence interval ``(low, high)`` of the mean (of longitudes in degrees,
+    with ``longitude``: as :func:`describe` takes them, the ends written in [-180, 180]).
 
     ``mean -+ t * s / sqrt(n)`` with ``s`` the sample standard deviation (ddof=1) and ``t``
     the ``(1 + level) / 2`` quantile of Student's t with n - 1 degrees of freedom. Exact
@@ -358,6 +383,11 @@ def mean_ci(values: np.ndarray, level: float = 0.95) -> tuple[float, float]:
     from scipy import stats
 
     v = _as_samples(values, "values", min_n=2)
+    if longitude:
+        u = unwrap_about_mean(v)
+        if u is not v:
+            lo, hi = mean_ci(u, level)
+            return float(wrap(lo)), float(wrap(hi))
     p = _check_level(level)
     n = int(v.size)
     m = float(np.mean(v))

@@ -80,6 +80,7 @@ import numpy as np
 
 from chutesim import _core
 from chutesim.errors import DispersionError
+from chutesim.geo.longitude import is_longitude, unwrap_about_mean, wrap
 from chutesim.mc.convergence import half_width, statistic_function
 from chutesim.mc.dispersions import Dispersion, Dispersions, SetupChange
 from chutesim.mc.executor import (
@@ -455,8 +456,12 @@ class MonteCarlo:
                 status = sink.column("status", n)
                 vals = sink.column(output, n)[status == 0]
                 vals = vals[np.isfinite(vals)]
+                if is_longitude(output):  # one range across +-180: its mean is not near 0
+                    vals = unwrap_about_mean(vals)
                 if vals.size >= 2:
                     center = float(stat(vals))
+                    if is_longitude(output):
+                        center = float(wrap(center))
                     hw = half_width(vals, statistic, stat, level, n_resamples)
                 else:
                     center, hw = math.nan, math.inf

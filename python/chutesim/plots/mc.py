@@ -19,6 +19,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
+from chutesim.geo.longitude import is_longitude, unwrap_about_mean
 from chutesim.mc import statistics as st
 
 if TYPE_CHECKING:  # pragma: no cover - annotations only (this module needs no extension)
@@ -174,6 +175,11 @@ def plot_histograms(
         ax = fig.add_subplot(nrows, ncols, i + 1)
         title, xlabel, scale = _axis((labels or {}).get(name), name)
         shown = np.asarray(values, dtype=float) * scale
+        if is_longitude(name) and scale == 1.0:
+            # A footprint across +-180 is one clump, not two at the ends of a 360 deg axis.
+            unwrapped = unwrap_about_mean(shown)
+            if unwrapped is not shown:
+                shown, xlabel = unwrapped, f"{xlabel} (continuous across ±180)"
         d = st.describe(shown, percentiles=(1, 99))
         ax.hist(shown, bins=bins, color="C0", alpha=0.75)
         ax.axvline(d["mean"], color="k", lw=1.5, label=f"mean {d['mean']:.4g}")
