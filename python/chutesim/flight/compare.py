@@ -41,6 +41,7 @@ from chutesim.files import InputFileError, excerpt, read_input_text
 from chutesim.flight.trajectory import Trajectory, channel_units, lookup
 from chutesim.formatting import format_number as _fmt
 from chutesim.formatting import json_safe as _json_safe
+from chutesim.geo.longitude import is_longitude, unwrap, wrap
 from chutesim.plots.labels import channel_display
 
 __all__ = [
@@ -577,6 +578,20 @@ class ComparisonReport:
         return self.to_markdown()
 
 
+def _difference(channel: str, simulated: Any, measured: Any) -> np.ndarray:
+    """``simulated - measured``; for a longitude the shorter way round, in [-180, 180]
+    (179.99 - -179.99 is -0.02 deg, not 359.98)."""
+    d = np.asarray(simulated, dtype=float) - np.asarray(measured, dtype=float)
+    return wrap(d) if is_longitude(channel) else d
+
+
+def _interp(channel: str, t: float, tm: np.ndarray, ym: np.ndarray) -> float:
+    """The measured channel at time ``t`` (a longitude the shorter way across +-180)."""
+    if is_longitude(channel):
+        return float(wrap(np.interp(t, tm, unwrap(ym))))
+    return float(np.interp(t, tm, ym))
+
+
 def compare(
     traj: Trajectory, measured: Measured, mapping: Mapping[str, str] | None = None
 ) -> ComparisonReport:
@@ -608,7 +623,7 @@ def compare(
         keep = (measured.t >= t0) & (measured.t <= t1) & np.isfinite(y)
         tm, ym = measured.t[keep], y[keep]
         ys = np.asarray(traj.interp(bare, tm), dtype=float)
-        d = ys - ym
+        d = _difference(bare, ys, ym)
         if len(d):
             k = int(np.argmax(np.abs(d)))
             rms, mx, tmx, mean = (
@@ -625,8 +640,13 @@ def compare(
             # Only inside the measured samples actually used: never hold a value flat.
             if len(tm) and tm[0] - eps <= te <= tm[-1] + eps:
                 s = float(traj.interp(bare, te))
-                mv = float(np.interp(te, tm, ym))
-                ev[en] = {"t_s": te, "simulated": s, "measured": mv, "diff": s - mv}
+                mv = _interp(bare, te, tm, ym)
+                ev[en] = {
+                    "t_s": te,
+                    "simulated": s,
+                    "measured": mv,
+                    "diff": float(_difference(bare, s, mv)),
+                }
             else:
                 ev[en] = {"t_s": te, "simulated": math.nan, "measured": math.nan, "diff": math.nan}
         out[bare] = ChannelComparison(

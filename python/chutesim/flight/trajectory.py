@@ -30,6 +30,7 @@ import numpy as np
 from chutesim import _core
 from chutesim.formatting import format_number as _fmt
 from chutesim.formatting import json_safe as _json_safe
+from chutesim.geo.longitude import is_longitude, unwrap, wrap
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas  # type: ignore[import-untyped,unused-ignore]
@@ -254,9 +255,15 @@ class Trajectory:
         return ["t_s", *self._channels]
 
     def interp(self, name: str, t: float | Sequence[float] | np.ndarray) -> Any:
-        """A channel linearly interpolated at time(s) ``t`` (NaN outside the flight)."""
+        """A channel linearly interpolated at time(s) ``t`` (NaN outside the flight); a
+        longitude (``lon_deg``) the shorter way across +-180 deg, in [-180, 180]."""
         y = self[name]
+        lon = is_longitude(name)
+        if lon:  # between 179.99 and -179.99 is 180, not 0
+            y = unwrap(y)
         out = np.interp(np.asarray(t, dtype=float), self._t, y, left=np.nan, right=np.nan)
+        if lon:
+            out = wrap(out)
         return float(out) if np.ndim(out) == 0 else out
 
     def at(self, t: float) -> dict[str, float]:
