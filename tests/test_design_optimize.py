@@ -17,6 +17,7 @@ from chutesim.errors import DesignError
 from chutesim.mc.dispersions import Dispersion, Dispersions, Normal
 
 CT = "stages.descent.ct_scale"
+FILL = "stages.descent.inflation.fill_constant"
 V = "impact_speed_mps"
 
 
@@ -42,6 +43,7 @@ def test_smallest_descent_canopy_for_22_mps_is_on_the_active_constraint(
     assert res.success, res.message
     (c,) = res.constraints
     assert c["active"], c
+    assert c["margin"] >= 0.0  # on the feasible side (was -1.8e-14)
     assert res.summary[V] == pytest.approx(22.0, abs=2e-3)
     # The same output by bisection: impact speed falls as the canopy grows.
     assert _impact_speed(scenario, 0.7) > 22.0 > _impact_speed(scenario, 1.2)
@@ -54,6 +56,70 @@ def test_smallest_descent_canopy_for_22_mps_is_on_the_active_constraint(
     assert {"explore", "cobyla"} <= stages
     assert "optimisation converged" in res.report()
     json.dumps(res.to_dict(), allow_nan=False)
+
+
+def test_the_two_variable_example_lands_on_the_feasible_side(scenario: chutesim.Scenario) -> None:
+    # Issue 21 section 4: the docs' 2-D example reported success with the active constraint's
+    # margin at -1.1e-5 m. Success now means every margin >= -constraint_tol (default 0).
+    from design_examples import OPTIMIZE_2D
+
+    res = chutesim.optimize(scenario, **OPTIMIZE_2D)
+    assert res.success, res.message
+    assert res.constraint_tol == [0.0, 0.0]
+    speed, down = res.constraints
+    assert down["active"] and not speed["active"]
+    for c in res.constraints:
+        assert c["margin"] >= 0.0 and c["satisfied"] and c["tol"] == 0.0, c
+    # ... and it is still the optimum: on the downrange limit to well within the noise.
+    assert down["margin"] < 1e-6
+    assert res.x[FILL] == 16.0
+    assert res.objective["value"] == pytest.approx(42583.0, abs=1.0)
+    text = res.report()
+    assert "margin" in text and "(tolerance 0)" in text and "VIOLATED" not in text
+    assert "tol 0" in repr(res)
+    d = res.to_dict()
+    assert d["constraint_tol"] == [0.0, 0.0]
+    assert all(c["margin"] >= 0.0 for c in d["constraints"])
+
+
+def test_success_needs_every_margin_above_minus_constraint_tol(
+    scenario: chutesim.Scenario,
+) -> None:
+    # An equality as two inequalities: no point meets both as written (the margins are
+    # -+5e-12 m/s at the root), so success needs a tolerance, which is printed.
+    kw = dict(
+        vary={CT: (0.6, 1.4)},
+        objective=("min", CT),
+        constraints=[(V, "<=", 22.0), (V, ">=", 22.0)],
+    )
+    strict = chutesim.optimize(scenario, **kw)
+    assert not strict.success
+    assert min(c["margin"] for c in strict.constraints) < 0.0
+    assert not all(c["satisfied"] for c in strict.constraints)
+    assert "violated beyond constraint_tol" in strict.message and "VIOLATED" in strict.report()
+    loose = chutesim.optimize(scenario, constraint_tol=1e-6, **kw)
+    assert loose.success, loose.message
+    assert loose.x == strict.x  # the tolerance decides the verdict, not the answer
+    assert all(c["satisfied"] and c["tol"] == 1e-6 for c in loose.constraints)
+    assert "met only to constraint_tol" in loose.message
+    assert "(tolerance 1e-06)" in loose.report() and "tol 1e-06" in repr(loose)
+    assert loose.to_dict()["constraint_tol"] == [1e-6, 1e-6]
+    # One tolerance per constraint.
+    per = chutesim.optimize(scenario, constraint_tol=[1e-6, 0.0], **kw)
+    assert per.constraint_tol == [1e-6, 0.0]
+
+
+def test_an_infeasible_box_is_no_success_whatever_the_tolerance(
+    scenario: chutesim.Scenario,
+) -> None:
+    # No canopy in [0.6, 0.8] lands at 22 m/s: the least violating point, ~1 m/s too fast.
+    kw = dict(vary={CT: (0.6, 0.8)}, objective=("min", CT), constraints=[(V, "<=", 22.0)])
+    for tol in (0.0, 2.0):
+        res = chutesim.optimize(scenario, n_start=4, constraint_tol=tol, **kw)
+        (c,) = res.constraints
+        assert not res.success and -2.0 < c["margin"] < -0.5
+        assert res.x[CT] == pytest.approx(0.8)
+        assert "no point meets every constraint" in res.message
 
 
 def test_failed_design_points_are_penalised_and_counted(scenario: chutesim.Scenario) -> None:
@@ -148,6 +214,10 @@ def test_robust_constraint_on_a_percentile_with_common_random_numbers(
         ({"dispersions": Dispersions.none(), "n": 1}, "n"),
         ({"maxiter": 0}, "maxiter"),
         ({"integrator": {"rtoll": 1e-6}}, "integrator"),
+        ({"constraint_tol": -1.0}, "constraint_tol"),
+        ({"constraint_tol": [0.1, 0.2]}, "constraint_tol"),
+        ({"constraint_tol": float("inf")}, "constraint_tol"),
+        ({"constraint_tol": "0"}, "constraint_tol"),
     ],
 )
 def test_bad_input_names_the_field(scenario: chutesim.Scenario, kwargs: dict, field: str) -> None:
@@ -199,10 +269,15 @@ def test_cli_optimize_spec(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert out["success"] is True
     assert out["constraints"][0]["active"] is True
+    assert out["constraint_tol"] == [0.0] and out["constraints"][0]["margin"] >= 0.0
     assert 0.8 < out["x"][CT] < 1.0
     assert (tmp_path / "p" / "optimize_history.png").is_file()
     assert cli.main(["optimize", str(spec)]) == 0
     assert "constraint: impact_speed_mps" in capsys.readouterr().out
+    # A tolerance in the spec reaches the result and its report.
+    spec.write_text("constraint_tol = 0.5\n" + SPEC)
+    assert cli.main(["optimize", str(spec)]) == 0
+    assert "(tolerance 0.5)" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize(
@@ -218,6 +293,7 @@ def test_cli_optimize_spec(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
         (SPEC + '\n[robust]\ndispersions = "nope.toml"\nn = 10\n', "robust.dispersions"),
         (SPEC + "\n[robust]\nn = 10\n", "robust.dispersions"),
         (SPEC.replace("n_start = 8", "n_start = -1"), "n_start"),
+        ("constraint_tol = -0.1\n" + SPEC, "constraint_tol"),
         ('scenario = "missing.toml"\n' + SPEC, "scenario"),
     ],
 )

@@ -31,6 +31,14 @@ Method (scipy.optimize), in the design variables scaled to the unit box ``[0, 1]
    range, not the sqrt(machine epsilon) default that noise would swamp): where the functions
    are smooth near the optimum it converges quadratically and lands on an active constraint
    to within the noise. It is accepted only if it is feasible and no worse.
+4. **Feasible landing**: a local method ends on an active constraint only to within its
+   tolerance and the noise, possibly a hair on the wrong side (a margin of -1e-5 m on a
+   1040 m limit). Such a point is moved the least distance toward the best feasible point seen
+   that makes every margin >= 0 (:func:`chutesim.design.feasibility.feasible_step`, a few
+   flights). The answer is the best point with every margin >= 0 (else the least violating);
+   ``success`` needs every margin >= ``-constraint_tol`` (default 0: every constraint met as
+   written) and a converged local search. The tolerance never changes the answer, only
+   whether it is called a success.
 
 A design point whose flight does not reach the ground (or that the scenario rejects) is
 penalised: objective one full range above the worst explored value, every constraint violated
@@ -71,23 +79,30 @@ OPS = ("<=", ">=")
 
 #: A constraint counts as active when its margin is within this fraction of its scale.
 ACTIVE_TOL = 1e-3
-#: Largest violation (in units of a constraint's scale) still counted as feasible.
+#: Largest violation (in units of a constraint's scale) of a point the search still ranks as
+#: feasible: the optimisers' own tolerance. The answer is chosen on the margins as written
+#: (>= 0; a nearly feasible optimum is moved onto the feasible side, step 4), and reported a
+#: success when every margin is >= -constraint_tol.
 FEASIBLE_TOL = 1e-6
+#: The default ``constraint_tol``: every constraint met as written (margin >= 0).
+CONSTRAINT_TOL = 0.0
 
 
 class OptimizeResult:
     """The result of :func:`optimize`.
 
     - ``x``: the optimum, ``{path: value}``;
-    - ``success``: the optimum is feasible and the local search converged (``message``
-      says why not);
+    - ``success``: every constraint's margin is >= ``-constraint_tol`` and the local search
+      converged (``message`` says why not);
     - ``objective``: ``{"name", "sense", "value"}``; ``constraints``: one dict per constraint
-      (``name``, ``op``, ``limit``, ``value``, ``margin`` (>= 0 satisfied), ``active``);
+      (``name``, ``op``, ``limit``, ``value``, ``margin`` (>= 0 satisfied), ``tol`` (its
+      ``constraint_tol``), ``satisfied`` (``margin >= -tol``), ``active``);
+    - ``constraint_tol``: the tolerance ``success`` allows on the margins (per constraint);
     - ``summary``: the optimum's flight summary (:meth:`chutesim.Trajectory.summary`),
       ``trajectory`` that flight;
-    - ``history``: one dict per evaluation (``stage``: explore / cobyla / slsqp, ``x``,
-      ``values``, ``ok``, ``feasible``, ``status``); ``n_evaluations``, ``n_failed``,
-      ``wall_time_s``.
+    - ``history``: one dict per evaluation (``stage``: explore / cobyla / slsqp / feasible,
+      ``x``, ``values``, ``ok``, ``feasible`` (every margin >= 0), ``status``);
+      ``n_evaluations``, ``n_failed``, ``wall_time_s``.
     """
 
     def __init__(self, **kw: Any) -> None:
@@ -103,12 +118,16 @@ class OptimizeResult:
         self.n_failed: int = sum(1 for h in self.history if not h["ok"])
         self.wall_time_s: float = kw["wall_time_s"]
         self.robust: dict[str, Any] | None = kw.get("robust")
+        self.constraint_tol: list[float] = [c["tol"] for c in self.constraints]
 
     def __repr__(self) -> str:
         x = ", ".join(f"{k}={v:.6g}" for k, v in self.x.items())
+        margins = "".join(
+            f"; margin {c['name']} {c['margin']:.3g} (tol {c['tol']:.3g})" for c in self.constraints
+        )
         return (
             f"<OptimizeResult success={self.success} {x}; {self.objective['sense']} "
-            f"{self.objective['name']} = {self.objective['value']:.6g}; "
+            f"{self.objective['name']} = {self.objective['value']:.6g}{margins}; "
             f"{self.n_evaluations} evaluations>"
         )
 
@@ -123,6 +142,7 @@ class OptimizeResult:
                 "x": self.x,
                 "objective": self.objective,
                 "constraints": self.constraints,
+                "constraint_tol": self.constraint_tol,
                 "n_evaluations": self.n_evaluations,
                 "n_failed": self.n_failed,
                 "wall_time_s": self.wall_time_s,
@@ -140,10 +160,10 @@ class OptimizeResult:
         o = self.objective
         lines.append(f"  objective: {o['sense']} {o['name']} = {o['value']:.6g}")
         for c in self.constraints:
-            tag = " (active)" if c["active"] else ""
+            tag = (" (active)" if c["active"] else "") + ("" if c["satisfied"] else " VIOLATED")
             lines.append(
                 f"  constraint: {c['name']} = {c['value']:.6g} {c['op']} {c['limit']:.6g}, "
-                f"margin {c['margin']:.3g}{tag}"
+                f"margin {c['margin']:.3g} (tolerance {c['tol']:.3g}){tag}"
             )
         lines.append(
             f"  {self.n_evaluations} evaluations ({self.n_failed} failed), {self.wall_time_s:.2f} s"
@@ -157,7 +177,7 @@ class OptimizeResult:
         names = [self.objective["name"], *(c["name"] for c in self.constraints)]
         fig = Figure(figsize=(7.5, 2.2 * len(names) + 0.6), constrained_layout=True)
         axes = fig.subplots(len(names), 1, sharex=True, squeeze=False)[:, 0]
-        colors = {"explore": "0.6", "cobyla": "C0", "slsqp": "C1"}
+        colors = {"explore": "0.6", "cobyla": "C0", "slsqp": "C1", "feasible": "C2"}
         i = np.arange(len(self.history))
         for ax, name in zip(axes, names):
             for stage, color in colors.items():
@@ -214,6 +234,32 @@ def _check_constraints(constraints: Any) -> list[tuple[Any, str, float]]:
             raise DesignError.invalid(where, value, "the limit must be finite")
         out.append((name, str(op), limit))
     return out
+
+
+def _check_constraint_tol(value: Any, n: int) -> np.ndarray:
+    """``constraint_tol``: one number >= 0 for every constraint, or one per constraint."""
+    many = isinstance(value, Sequence) and not isinstance(value, (str, bytes))
+    items = list(value) if many else [value] * n
+    if many and len(items) != n:
+        raise DesignError.invalid(
+            "constraint_tol", value, f"give one number or one per constraint ({n})"
+        )
+    out = np.empty(n)
+    for i, v in enumerate(items):
+        ok = isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)
+        if not ok or not (math.isfinite(float(v)) and float(v) >= 0.0):
+            raise DesignError.invalid("constraint_tol", value, "must be finite numbers >= 0")
+        out[i] = float(v)
+    return out
+
+
+def _margin_text(prob: _Problem, ev: Evaluation) -> str:
+    """The margins of ``ev``, as ``name margin`` text."""
+    if not ev.ok:
+        return f"not flown: {ev.status}"
+    return ", ".join(
+        f"{q.name} margin {m:.3g}" for (q, _, _), m in zip(prob.cons, prob.margins(ev))
+    )
 
 
 def _scale(values: Sequence[float], fallback: float) -> float:
@@ -273,7 +319,7 @@ class _Problem:
                     "x": ev.x,
                     "values": dict(ev.values),
                     "ok": ev.ok,
-                    "feasible": ev.ok and self.violation(ev) <= FEASIBLE_TOL,
+                    "feasible": self.feasible(ev),
                     "status": ev.status,
                     "n_failed_samples": ev.n_failed_samples,
                 }
@@ -294,6 +340,20 @@ class _Problem:
             return 0.0
         m = self.margins(ev) / self.c_scale
         return float(max(0.0, -np.nanmin(m))) if np.all(np.isfinite(m)) else math.inf
+
+    def slack(self, ev: Evaluation) -> float:
+        """The least margin in units of each constraint's scale: >= 0 when every constraint
+        is met as written (-inf for a failed flight)."""
+        if not ev.ok:
+            return -math.inf
+        if not self.cons:
+            return math.inf
+        m = self.margins(ev) / self.c_scale
+        return float(np.min(m)) if np.all(np.isfinite(m)) else -math.inf
+
+    def feasible(self, ev: Evaluation) -> bool:
+        """Every constraint met as written: every margin >= 0."""
+        return self.slack(ev) >= 0.0
 
     def raw_objective(self, ev: Evaluation) -> float:
         v = ev.values[self.obj.name]
@@ -319,16 +379,48 @@ class _Problem:
         for i, (q, _, limit) in enumerate(self.cons):
             self.c_scale[i] = _scale([e.values[q.name] for e in ok], limit)
         for h, e in zip(self.history, evs):
-            h["feasible"] = e.ok and self.violation(e) <= FEASIBLE_TOL
+            h["feasible"] = self.feasible(e)
 
     def merit(self, ev: Evaluation) -> tuple[int, float]:
-        """Sort key: feasible points first by objective, then by violation."""
+        """Sort key of the search: nearly feasible points (violation <= FEASIBLE_TOL) first
+        by objective, then by violation."""
         if not ev.ok:
             return (2, math.inf)
         viol = self.violation(ev)
         if viol <= FEASIBLE_TOL:
             return (0, self.raw_objective(ev))
         return (1, viol)
+
+    def strict_merit(self, ev: Evaluation) -> tuple[int, float]:
+        """Sort key of the answer: feasible points (every margin >= 0) first by objective,
+        then by violation. ``constraint_tol`` plays no part: it decides only whether the
+        answer is reported a success."""
+        if not ev.ok:
+            return (2, math.inf)
+        if self.feasible(ev):
+            return (0, self.raw_objective(ev))
+        return (1, self.violation(ev))
+
+    def land_feasible(self, ev: Evaluation) -> Evaluation | None:
+        """The nearly feasible ``ev`` moved onto the feasible side, toward the best feasible
+        point seen (:func:`~chutesim.design.feasibility.feasible_step`); None when there is
+        no feasible point to move toward."""
+        from chutesim.design.feasibility import feasible_step
+
+        good = [e for e in self._cache.values() if self.feasible(e)]
+        if not good:
+            return None
+        anchor = min(good, key=self.strict_merit)
+        if self.raw_objective(anchor) <= self.raw_objective(ev) + FEASIBLE_TOL * self.f_scale:
+            return anchor  # a feasible point as good as ev to the search's tolerance
+        u0, u1 = self.u_of(ev.x), self.u_of(anchor.x)
+        self.stage = "feasible"
+
+        def slack(t: float) -> float:
+            return self.slack(self.evaluate(u0 + t * (u1 - u0)))
+
+        t = feasible_step(slack, self.slack(ev), self.slack(anchor), target=FEASIBLE_TOL)
+        return self.evaluate(u0 + t * (u1 - u0))
 
 
 def optimize(
@@ -347,6 +439,7 @@ def optimize(
     fd_step: float = 1e-3,
     polish: bool = True,
     integrator: Mapping[str, Any] | None = None,
+    constraint_tol: float | Sequence[float] = CONSTRAINT_TOL,
 ) -> OptimizeResult:
     """Optimises ``objective`` over the box ``vary`` subject to ``constraints``.
 
@@ -363,6 +456,10 @@ def optimize(
       evaluation budget; ``tol``: its final trust radius in the unit box; ``fd_step``: the
       SLSQP polish's finite-difference step in the unit box; ``polish``: run it.
     - ``integrator``: settings of :func:`chutesim.simulate` (``method``, ``rtol``, ...).
+    - ``constraint_tol``: how far below 0 a margin may be for ``success``, in the constraint's
+      own unit: one number for every constraint or one per constraint (default 0: every
+      constraint met as written; the optimum is moved onto the feasible side of an active
+      constraint, so 0 costs a few flights, not a failure). It does not change the answer.
 
     Bad input raises :class:`~chutesim.errors.DesignError` naming the field. See the module
     docstring for the method.
@@ -391,6 +488,7 @@ def optimize(
     for name, v in (("maxiter", maxiter), ("n_start", n_start)):
         if v is not None and (not isinstance(v, (int, np.integer)) or v < 1):
             raise DesignError.invalid(name, v, "must be an integer >= 1")
+    ctol = _check_constraint_tol(constraint_tol, len(cons))
     for name, f in (("tol", tol), ("fd_step", fd_step)):
         if not (isinstance(f, (int, float)) and 0.0 < float(f) < 0.5):
             raise DesignError.invalid(name, f, "must be a number in (0, 0.5)")
@@ -450,21 +548,33 @@ def optimize(
             message += f"; SLSQP polish not accepted ({pol.message})"
 
     # The best point seen (a polish or an exploration point can beat the last iterate).
-    all_evs = list(prob._cache.values())
-    best = min(all_evs, key=prob.merit)
-    if prob.merit(best) < prob.merit(prob.evaluate(best_u)):
-        best_u = prob.u_of(best.x)
-    final = prob.evaluate(best_u)
-    feasible = final.ok and prob.violation(final) <= FEASIBLE_TOL
+    best = prob.evaluate(best_u)
+    near = min(prob._cache.values(), key=prob.merit)
+    if prob.merit(near) < prob.merit(best):
+        best = near
+    # 4. A nearly feasible optimum a hair on the wrong side of a constraint: onto its side.
+    if best.ok and prob.merit(best)[0] == 0 and not prob.feasible(best):
+        landed = prob.land_feasible(best)
+        if landed is not None:
+            message += (
+                f"; moved onto the feasible side ({_margin_text(prob, best)} -> "
+                f"{_margin_text(prob, landed)})"
+            )
+    final = min(prob._cache.values(), key=prob.strict_merit)
+    margins = prob.margins(final) if cons else np.zeros(0)
+    satisfied = final.ok and bool(np.all(margins >= -ctol))
     if not final.ok:
         message = f"no design point flew: {final.status} {final.message}; " + message
-    elif not feasible:
-        message = "no feasible point found (constraints violated at the best point); " + message
-    success = feasible and converged
+    elif not prob.feasible(final):
+        how = "met only to constraint_tol" if satisfied else "violated beyond constraint_tol"
+        message = (
+            f"no point meets every constraint as written; at the best one they are {how} "
+            f"({_margin_text(prob, final)}); " + message
+        )
+    success = satisfied and converged
 
     sc_opt = sc.with_values(final.x)
     traj = fly(sc_opt, settings, dt_out=0.01)
-    margins = prob.margins(final) if cons else np.zeros(0)
     cons_out = [
         {
             "name": q.name,
@@ -472,6 +582,8 @@ def optimize(
             "limit": limit,
             "value": final.values[q.name],
             "margin": float(margins[i]),
+            "tol": float(ctol[i]),
+            "satisfied": bool(margins[i] >= -ctol[i]),
             "active": bool(abs(margins[i]) <= ACTIVE_TOL * prob.c_scale[i]),
         }
         for i, (q, op, limit) in enumerate(cons)

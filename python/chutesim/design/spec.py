@@ -9,6 +9,8 @@
     n_start = 16                   # optional: exploration points
     maxiter = 200                  # optional: COBYLA evaluation budget
     polish = true                  # optional: SLSQP polish
+    constraint_tol = 0.0           # optional: how far below 0 a margin may be for success, in
+                                   # the constraint's unit (one number, or one per constraint)
 
     [vary]                         # design variables: path = [lo, hi]
     "stages.descent.ct_scale" = [0.5, 1.5]
@@ -51,6 +53,7 @@ _TOP = {
     "polish",
     "tol",
     "fd_step",
+    "constraint_tol",
     "vary",
     "objective",
     "constraints",
@@ -154,6 +157,9 @@ def spec_to_kwargs(doc: Mapping[str, Any], base: Path) -> dict[str, Any]:
         f = _float(doc, key)
         if f is not None:
             kw[key] = f
+    if "constraint_tol" in doc:
+        ct = doc["constraint_tol"]
+        kw["constraint_tol"] = list(ct) if isinstance(ct, list) else ct  # checked by optimize
     if "polish" in doc:
         if not isinstance(doc["polish"], bool):
             raise DesignError.invalid("polish", doc["polish"], "must be true or false")
