@@ -195,6 +195,48 @@ def test_robust_constraint_on_a_percentile_with_common_random_numbers(
     assert res.x[CT] > nominal
 
 
+def test_a_dispersion_study_no_statistic_uses_warns_robust_unused(
+    scenario: chutesim.Scenario,
+) -> None:
+    from chutesim.errors import DesignWarning
+
+    kw = dict(
+        vary={CT: (0.6, 1.4)},
+        objective=("min", CT),
+        constraints=[(V, "<=", 22.0)],
+        dispersions=Dispersions.default(),
+        n=20,
+        n_start=4,
+    )
+    with pytest.warns(DesignWarning, match="^robust_unused: ") as caught:
+        res = chutesim.optimize(scenario, **kw)
+    assert len(caught) == 1
+    assert res.robust is None
+    assert [w.split(":")[0] for w in res.warnings] == ["robust_unused"]
+    assert "warning: robust_unused:" in res.report()
+    assert res.to_dict()["warnings"] == res.warnings
+    # A statistic uses the study: no warning (pytest turns any warning into an error).
+    kw["constraints"] = [("p90:impact_speed_mps", "<=", 22.0)]
+    used = chutesim.optimize(scenario, **{**kw, "n": 8, "maxiter": 8, "polish": False})
+    assert used.warnings == [] and used.robust is not None
+
+
+def test_cli_optimize_prints_robust_unused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    spec = tmp_path / "spec.toml"
+    spec.write_text(SPEC + '\n[robust]\ndispersions = "default"\nn = 10\n')
+    assert cli.main(["optimize", str(spec), "--json"]) == 0
+    cap = capsys.readouterr()
+    err = [line for line in cap.err.splitlines() if line]
+    assert len(err) == 1 and err[0].startswith("chutesim optimize: warning: robust_unused: ")
+    out = json.loads(cap.out.strip().splitlines()[-1])
+    assert [w.split(":")[0] for w in out["warnings"]] == ["robust_unused"]
+    assert cli.main(["optimize", str(spec)]) == 0
+    cap = capsys.readouterr()
+    assert "warning: robust_unused:" in cap.out and "robust_unused" in cap.err
+
+
 @pytest.mark.parametrize(
     ("kwargs", "field"),
     [

@@ -15,9 +15,10 @@ Every error chutesim raises on purpose is a :class:`ChutesimError`::
     └── OutputInUseError(ChutesimError)               a Monte Carlo output folder is locked by
                                                       another run: .path, .pid, .host
 
-and two warnings, :class:`DamagedResultsWarning` (a damaged Monte Carlo chunk found, deleted and
-run again) and :class:`IdentifiabilityWarning` (a calibration whose parameters cannot be told
-apart).
+and three warnings, :class:`DamagedResultsWarning` (a damaged Monte Carlo chunk found, deleted
+and run again), :class:`IdentifiabilityWarning` (a calibration whose parameters cannot be told
+apart) and :class:`DesignWarning` (a design study's input that would mislead, its text starting
+with a stable code such as ``robust_unused:``).
 
 The field errors (:class:`ScenarioError` and its subclasses, :class:`DispersionError`,
 :class:`DesignError`) carry
@@ -49,6 +50,7 @@ __all__ = [
     "DamagedResultsError",
     "DamagedResultsWarning",
     "DesignError",
+    "DesignWarning",
     "DispersionError",
     "EventError",
     "IdentifiabilityWarning",
@@ -263,3 +265,9 @@ class DamagedResultsWarning(UserWarning):
 class IdentifiabilityWarning(UserWarning):
     """A calibration (:func:`chutesim.fit`) whose parameters cannot be told apart from the data:
     two of them correlated to nearly +-1, or one without effect. The message names them."""
+
+
+class DesignWarning(UserWarning):
+    """A design study (:func:`chutesim.optimize`) given an input it does not use, or whose
+    answer needs a caveat. The text starts with a stable code (``robust_unused: ...``), and the
+    result's ``warnings`` list holds the same text."""

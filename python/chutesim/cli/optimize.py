@@ -10,7 +10,9 @@ command line.
 
 ``optimize`` reads the spec file (format: :mod:`chutesim.design.spec`) and prints the optimum
 (or, with ``--json``, one JSON object: ``success``, ``x``, ``objective``, ``constraints``,
-``n_evaluations``, ``n_failed``, ``summary``...). ``fit`` prints the fitted values with their
+``constraint_tol``, ``n_evaluations``, ``n_failed``, ``warnings``, ``summary``...); each of the
+result's warnings (``robust_unused: ...``) also goes to stderr as one line
+``chutesim optimize: warning: ...``. ``fit`` prints the fitted values with their
 95 % intervals, the correlation matrix and the residual RMS per channel (``--json``: one
 object with ``params``, ``correlation``, ``residual_rms``...); a warning that two parameters
 cannot be told apart goes to stderr (``chutesim fit: warning: ...``).
@@ -128,9 +130,15 @@ def _exit_status(res: Any, prog: str) -> int:
 def _cmd_optimize(args: argparse.Namespace) -> int:
     from chutesim.design.optimize import optimize
     from chutesim.design.spec import load_spec
+    from chutesim.errors import DesignWarning
 
     kwargs = load_spec(_file(args.spec, "spec"))
-    res = optimize(**kwargs)
+    with warnings.catch_warnings():
+        # The result holds its warnings (coded texts): printed once, below, not by Python.
+        warnings.simplefilter("ignore", DesignWarning)
+        res = optimize(**kwargs)
+    for w in res.warnings:
+        print(f"chutesim optimize: warning: {w}", file=sys.stderr)
     _print_result(res, args)
     if args.plots is not None:
         from chutesim.plots.flight import save_all

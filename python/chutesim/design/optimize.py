@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -69,7 +70,7 @@ from chutesim.design._eval import (
     parse_quantity,
     varied_values,
 )
-from chutesim.errors import DesignError
+from chutesim.errors import DesignError, DesignWarning
 from chutesim.scenario.model import Scenario
 
 __all__ = ["OptimizeResult", "optimize", "OPS", "SENSES"]
@@ -86,6 +87,13 @@ ACTIVE_TOL = 1e-3
 FEASIBLE_TOL = 1e-6
 #: The default ``constraint_tol``: every constraint met as written (margin >= 0).
 CONSTRAINT_TOL = 0.0
+#: The warning of a dispersion study that no objective or constraint uses.
+ROBUST_UNUSED = (
+    "robust_unused: a dispersion study is given (dispersions= and n=, or [robust]) but neither "
+    "the objective nor any constraint is a statistic over it (mean:, std:, min:, max:, "
+    "median:, pNN:, e.g. p99:impact_speed_mps): it is not flown, and every value is the "
+    "nominal flight's"
+)
 
 
 class OptimizeResult:
@@ -98,6 +106,8 @@ class OptimizeResult:
       (``name``, ``op``, ``limit``, ``value``, ``margin`` (>= 0 satisfied), ``tol`` (its
       ``constraint_tol``), ``satisfied`` (``margin >= -tol``), ``active``);
     - ``constraint_tol``: the tolerance ``success`` allows on the margins (per constraint);
+    - ``warnings``: texts starting with a stable code (``robust_unused:``), also issued as
+      :class:`~chutesim.errors.DesignWarning`;
     - ``summary``: the optimum's flight summary (:meth:`chutesim.Trajectory.summary`),
       ``trajectory`` that flight;
     - ``history``: one dict per evaluation (``stage``: explore / cobyla / slsqp / feasible,
@@ -119,6 +129,7 @@ class OptimizeResult:
         self.wall_time_s: float = kw["wall_time_s"]
         self.robust: dict[str, Any] | None = kw.get("robust")
         self.constraint_tol: list[float] = [c["tol"] for c in self.constraints]
+        self.warnings: list[str] = list(kw.get("warnings", ()))
 
     def __repr__(self) -> str:
         x = ", ".join(f"{k}={v:.6g}" for k, v in self.x.items())
@@ -147,6 +158,7 @@ class OptimizeResult:
                 "n_failed": self.n_failed,
                 "wall_time_s": self.wall_time_s,
                 "robust": self.robust,
+                "warnings": self.warnings,
                 "summary": {k: v for k, v in self.summary.items() if k != "stages"},
                 "stages": self.summary.get("stages", []),
             }
@@ -168,6 +180,7 @@ class OptimizeResult:
         lines.append(
             f"  {self.n_evaluations} evaluations ({self.n_failed} failed), {self.wall_time_s:.2f} s"
         )
+        lines.extend(f"  warning: {w}" for w in self.warnings)
         return "\n".join(lines)
 
     def plot_history(self) -> Any:
@@ -485,6 +498,9 @@ def optimize(
     needs_study = any(q.kind == "stat" for q in [obj_q, *(c[0] for c in cons)])
     if robust:
         disp = _robust_setup(sc, bounds, dispersions, n, needs_study)
+    warns = [ROBUST_UNUSED] if robust and not needs_study else []
+    for text in warns:
+        warnings.warn(text, DesignWarning, stacklevel=2)
     for name, v in (("maxiter", maxiter), ("n_start", n_start)):
         if v is not None and (not isinstance(v, (int, np.integer)) or v < 1):
             raise DesignError.invalid(name, v, "must be an integer >= 1")
@@ -603,6 +619,7 @@ def optimize(
             if needs_study
             else None
         ),
+        warnings=warns,
     )
 
 

@@ -2,7 +2,7 @@
 
 ::
 
-    # Smallest descent canopy that lands below 22 m/s.
+    # Smallest descent canopy that lands below 22 m/s in 99 % of flights.
     scenario = "scenario.toml"     # optional, relative to this file (default: the embedded
                                    # notional laydown scenario)
     seed = 0                       # optional: exploration points and dispersion samples
@@ -19,11 +19,13 @@
     min = "stages.descent.ct_scale"
 
     [[constraints]]                # any number
-    name = "impact_speed_mps"      # a summary output, a scenario path, or a statistic
-    op = "<="                      # "<=" or ">="
+    name = "p99:impact_speed_mps"  # a summary output, a scenario path, or a statistic
+    op = "<="                      # "<=" or ">="  (a statistic needs [robust])
     value = 22.0
 
-    [robust]                       # optional: the dispersion study of statistics (p99:...)
+    [robust]                       # optional: the dispersion study of statistics (p99:...);
+                                   # without one in [objective] or [[constraints]] it is not
+                                   # flown, and the result warns (robust_unused)
     dispersions = "default"        # "default" or a dispersion TOML file (relative to this file)
     n = 200                        # samples (the same at every design point)
     threads = 2                    # optional
