@@ -124,11 +124,28 @@ class FieldType:
         return value
 
 
-class FloatT(FieldType):
-    """A JSON number: finite (JSON has no NaN); its range is the core's rule."""
+class Direction:
+    """Declares a number a compass direction, degrees clockwise from north (90 = east): a
+    value on a circle, where 359 and 1 are 2 apart, so that rank and linear measures take it
+    through its north and east components (:mod:`chutesim.mc.circular`). ``magnitude``: the
+    sibling field that is the length of the vector it points (a wind's speed), if any."""
 
-    def __init__(self, optional: bool = False) -> None:
+    __slots__ = ("magnitude",)
+
+    def __init__(self, magnitude: str | None = None) -> None:
+        self.magnitude = magnitude
+
+    def __repr__(self) -> str:
+        return f"Direction(magnitude={self.magnitude!r})"
+
+
+class FloatT(FieldType):
+    """A JSON number: finite (JSON has no NaN); its range is the core's rule. ``direction``:
+    a :class:`Direction` when the number is a compass direction."""
+
+    def __init__(self, optional: bool = False, direction: Direction | None = None) -> None:
         self.optional = optional
+        self.direction = direction
 
     def coerce(self, value: Any, name: str, err: type[ScenarioError]) -> float | None:
         value = scalar(value)
@@ -707,6 +724,29 @@ class Tagged(Node):
 
 # ---------------------------------------------------------------------------------------------
 # Dotted paths
+
+
+def field_type_at(node: Node, path: str) -> FieldType | None:
+    """The field type of the field that ``path`` names in ``node`` (a field of a node, not an
+    entry of a table: ``forebody.aero.ca[3][2]`` gives None), or None where the path leads
+    nowhere (an unset option, an unknown name)."""
+    try:
+        tokens = parse_path(path)
+    except ScenarioError:
+        return None
+    leaf = tokens[-1]
+    if not isinstance(leaf, str):
+        return None
+    obj: Any = node
+    walked = ""
+    try:
+        for tok in tokens[:-1]:
+            obj = _step(obj, tok, walked, path)
+            walked = _join_tok(walked, tok)
+    except ScenarioError:
+        return None
+    return obj._field_types().get(leaf) if isinstance(obj, Node) else None
+
 
 _SEGMENT = re.compile(r"^([^\[\]]*)((?:\[\d+\])*)$")
 

@@ -41,6 +41,7 @@ from chutesim.errors import EventError, ScenarioError
 from chutesim.scenario.fields import (
     ArrayT,
     BoolT,
+    Direction,
     FloatArray,
     FloatT,
     IntT,
@@ -144,7 +145,7 @@ class Wind(Node):
     north_mps: FloatArray = typed_field(ArrayT(1, grid="alt_m", csv=_WIND_CSV))
     east_mps: FloatArray = typed_field(ArrayT(1, grid="alt_m", csv=_WIND_CSV))
     speed_scale: float = typed_field(FloatT())
-    direction_offset_deg: float = typed_field(FloatT())
+    direction_offset_deg: float = typed_field(FloatT(direction=Direction()))
 
 
 @dataclass(frozen=True, eq=False)
@@ -156,7 +157,7 @@ class WindPerturbation(Node):
     scenario's own wind."""
 
     speed_mps: float = typed_field(FloatT())
-    toward_deg: float = typed_field(FloatT())
+    toward_deg: float = typed_field(FloatT(direction=Direction(magnitude="speed_mps")))
 
 
 _SOUNDING_CSV = CsvSpec(
@@ -443,7 +444,7 @@ class Release(Node):
     mach: float | None = typed_field(FloatT(optional=True), None)
     speed_mps: float | None = typed_field(FloatT(optional=True), None)
     flight_path_deg: float = typed_field(FloatT())
-    heading_deg: float = typed_field(FloatT())
+    heading_deg: float = typed_field(FloatT(direction=Direction()))
     alpha_deg: float = typed_field(FloatT())
     beta_deg: float = typed_field(FloatT())
     roll_deg: float = typed_field(FloatT())
