@@ -903,7 +903,12 @@ def test_statistics_and_sensitivity_hold_one_column_at_a_time(
 
 def test_sensitivity(reference: MonteCarloResult) -> None:
     sens = reference.sensitivity()
-    assert set(sens) == set(reference.input_names)
+    # The wind's direction by its north and east components (chutesim.mc.circular).
+    toward = "environment.wind_perturbation.toward_deg"
+    assert set(sens) == (set(reference.input_names) - {toward}) | {
+        f"{toward}:north",
+        f"{toward}:east",
+    }
     row = sens["environment.temperature_offset_k"]
     assert "impact_downrange_m" in row
     assert all(-1.0 <= v <= 1.0 for r in sens.values() for v in r.values())

@@ -231,6 +231,7 @@ def _run(args: argparse.Namespace) -> int:
         plots = result.save_plots(args.plots, tornado_output=shown) if args.plots else {}
         report = result.write_report(args.report, tornado=shown) if args.report else None
         sens = result.sensitivity(outputs=tornado) if tornado else None
+        dirs = result.directions if tornado else []
         maps = _write_maps(mc, result, args)
     except BrokenPipeError:
         raise  # the caller stops quietly (chutesim.cli.app)
@@ -244,11 +245,12 @@ def _run(args: argparse.Namespace) -> int:
             stats["report"] = str(report)
         if sens is not None:
             stats["sensitivity"] = {o: {i: row[o] for i, row in sens.items()} for o in tornado}
+            stats["sensitivity_directions"] = [d.describe() for d in dirs]
         print(json.dumps(_json_safe(stats), allow_nan=False))
     else:
         print(result.summary_table())
         if sens is not None:
-            print("\n" + _sensitivity_text(sens, tornado))
+            print("\n" + _sensitivity_text(sens, tornado, [d.describe() for d in dirs]))
         if result.path is not None:
             print(f"\nresults: {result.path}")
         for name, path in plots.items():
@@ -301,9 +303,12 @@ class _Tracker:
         )
 
 
-def _sensitivity_text(sens: dict[str, dict[str, float]], outputs: Sequence[str]) -> str:
-    """The ten strongest rank correlations with each output, as text."""
-    lines = []
+def _sensitivity_text(
+    sens: dict[str, dict[str, float]], outputs: Sequence[str], directions: Sequence[str] = ()
+) -> str:
+    """The ten strongest rank correlations with each output, as text; ``directions``: how the
+    study's directions are ranked (their components, :mod:`chutesim.mc.circular`)."""
+    lines = [f"direction ranked by its components: {d}" for d in directions]
     for out in outputs:
         ranked = sorted(sens, key=lambda k: abs(sens[k][out]), reverse=True)[:10]
         width = max(len(k) for k in ranked)

@@ -3,6 +3,7 @@ memory or a results store, statistics, sensitivities, plots) and :func:`load_res
 
 from __future__ import annotations
 
+import json
 import math
 import warnings
 from collections.abc import Mapping, Sequence
@@ -13,6 +14,7 @@ import numpy as np
 
 from chutesim.errors import ChutesimError
 from chutesim.mc import statistics as st
+from chutesim.mc.circular import DirectionInput, direction_inputs, with_components
 from chutesim.mc.dispersions import SetupChange
 from chutesim.mc.store import load_store
 from chutesim.mc.table import KEY_OUTPUTS, ResultTable
@@ -46,6 +48,7 @@ class MonteCarloResult(ResultTable):
         #: What the dispersion set's setup changed in the scenario before dispersing it.
         self.setup_changes: list[SetupChange] = setup_changes_from(manifest)
         self.convergence: dict[str, Any] | None = None
+        self._directions: list[DirectionInput] | None = None
 
     def __repr__(self) -> str:
         return f"MonteCarloResult(n={self.n}, n_failed={self.n_failed}, seed={self.seed})"
@@ -190,6 +193,22 @@ class MonteCarloResult(ResultTable):
         out["samples_per_s"] = self.samples_per_s
         return out
 
+    @property
+    def directions(self) -> list[DirectionInput]:
+        """The dispersed inputs that are directions (:mod:`chutesim.mc.circular`), which
+        :meth:`sensitivity` ranks through their north and east components."""
+        if self._directions is None:
+            from chutesim.scenario.model import Scenario
+
+            doc = json.loads(self.manifest.get("dispersions_json") or "{}")
+            sc_json = self.manifest.get("scenario_json")
+            self._directions = (
+                direction_inputs(Scenario.from_json(sc_json), doc.get("dispersions", []))
+                if sc_json
+                else []
+            )
+        return self._directions
+
     def sensitivity(
         self,
         outputs: Sequence[str] | None = None,
@@ -198,7 +217,13 @@ class MonteCarloResult(ResultTable):
     ) -> dict[str, dict[str, float]]:
         """Spearman rank correlation ``[input][output]`` of every dispersed input with every
         output over the successful samples (the first ``max_n`` of them; None: all).
-        Outputs default to those finite for every successful sample."""
+        Outputs default to those finite for every successful sample.
+
+        A direction (:attr:`directions`: the wind's ``toward_deg``, a heading) is not ranked
+        as an angle on [0, 360), where the rank depends on where the circle is cut, but
+        through its components ``<name>:north`` and ``<name>:east`` (times its vector's
+        length, e.g. the wind speed, where that is dispersed too: the wind's north and east
+        components): those two keys replace its name (:mod:`chutesim.mc.circular`)."""
         ok = np.flatnonzero(self.ok)
         if max_n is not None:
             ok = ok[:max_n]
@@ -217,6 +242,7 @@ class MonteCarloResult(ResultTable):
             elif outputs is not None:
                 raise ValueError(f"output {name!r} is not finite for every successful sample")
         ins = {name: self._peek(name)[ok] for name in names_in}
+        ins = with_components(ins, self.directions, lambda name: self._peek(name)[ok])
         return st.rank_correlation(ins, outs)
 
     # -- plots ------------------------------------------------------------------------------
@@ -262,7 +288,8 @@ class MonteCarloResult(ResultTable):
         self, output: str | Sequence[str] = "impact_downrange_m", *, top: int = 15
     ) -> Any:
         """Tornado chart of the rank correlation of every input with ``output`` (or, for a
-        sequence of outputs, one chart per output)."""
+        sequence of outputs, one chart per output); directions by their north and east
+        components (:meth:`sensitivity`)."""
         from chutesim.plots.mc import plot_tornado
 
         outs = self.tornado_outputs(output)

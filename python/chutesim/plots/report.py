@@ -498,9 +498,19 @@ def _sensitivity_section(result: MonteCarloResult, outputs: Sequence[str], dpi: 
                 [False, True],
             )
         )
+    dirs = result.directions
+    circ = (
+        "<p>A direction is a value on a circle, whose rank would depend on where 0/360° is cut: "
+        "it is ranked through its north and east components instead ("
+        + "; ".join(_e(d.describe()) for d in dirs)
+        + ").</p>"
+        if dirs
+        else ""
+    )
     return (
         "<p>Spearman rank correlation of each dispersed input with the output, over the "
         "samples that reached the ground (the ten strongest listed).</p>"
+        + circ
         + "".join(parts)
         + _figure(fig, "Tornado: rank correlations, strongest on top.", dpi)
     )
