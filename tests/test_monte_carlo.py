@@ -781,6 +781,7 @@ _STATISTICS_KEYS = {
     "warnings",
     "seed",
     "aim_m",
+    "aim_basis",
     "cep50_m",
     "cep90_m",
     "cep50_aim_m",

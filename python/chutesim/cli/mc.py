@@ -158,6 +158,7 @@ def _json_stats(result: Any) -> dict[str, Any]:
         "cep90_aim_m": s["cep90_aim_m"],
         "mean_miss_m": s["mean_miss_m"],
         "aim_m": s["aim_m"],
+        "aim_basis": s["aim_basis"],
         "cep50_ci_m": s.get("cep50_ci_m"),
         "wall_time_s": s["wall_time_s"],
         "samples_per_s": s["samples_per_s"],
@@ -324,7 +325,8 @@ def _write_maps(mc: Any, result: Any, args: argparse.Namespace) -> list[Any]:
     from chutesim.flight.simulate import simulate
     from chutesim.geo.export import export_footprint
 
-    nominal = simulate(mc.scenario, method=args.method, rtol=args.rtol)
+    # The aim's flight: with turbulence, the calm nominal (chutesim.mc.aim).
+    nominal = simulate(mc.aim_scenario, method=args.method, rtol=args.rtol)
     return export_footprint(result, mc.scenario, nominal, geojson=args.geojson, kml=args.kml)
 
 

@@ -14,6 +14,7 @@ import numpy as np
 
 from chutesim.errors import ChutesimError
 from chutesim.mc import statistics as st
+from chutesim.mc.aim import AIM_BASES, aim_basis_of
 from chutesim.mc.circular import DirectionInput, direction_inputs, with_components
 from chutesim.mc.dispersions import SetupChange
 from chutesim.mc.store import load_store
@@ -77,8 +78,21 @@ class MonteCarloResult(ResultTable):
         return [*META_COLUMNS, *self.input_names, *self.output_names]
 
     @property
+    def aim_basis(self) -> str:
+        """Which flight the aim point is, a stable code (:mod:`chutesim.mc.aim`): ``nominal``,
+        ``calm_nominal`` (turbulence off) or ``gust_realisation`` (results stored before the
+        calm aim, with turbulence)."""
+        return aim_basis_of(self.manifest)
+
+    @property
+    def aim_text(self) -> str:
+        """:attr:`aim_basis` in words: ``calm nominal flight (turbulence off)``."""
+        return AIM_BASES.get(self.aim_basis, self.aim_basis)
+
+    @property
     def aim(self) -> tuple[float, float] | None:
-        """Nominal impact point (the aim point), or None if the nominal failed."""
+        """Nominal impact point (the aim point; in calm air when the study has turbulence,
+        :attr:`aim_basis`), or None if the nominal failed."""
         nom = self.manifest.get("nominal") or {}
         if nom.get("status") != "impact":
             return None
@@ -137,7 +151,8 @@ class MonteCarloResult(ResultTable):
         ``failed_by_status``, ``warnings`` (samples with each warning code, all samples;
         :meth:`warnings_by_code`); ``cep50_m`` / ``cep90_m`` (about the mean impact),
         ``cep50_aim_m`` / ``cep90_aim_m`` and ``mean_miss_m`` (about the aim point = the
-        nominal impact), ``cep50_ci_m`` (``level`` confidence interval of CEP50: the exact
+        nominal impact, ``aim_m``, in calm air when the study has turbulence: ``aim_basis``,
+        :mod:`chutesim.mc.aim`), ``cep50_ci_m`` (``level`` confidence interval of CEP50: the exact
         distribution-free order-statistic interval of the median radial miss,
         :func:`~chutesim.mc.statistics.quantile_ci`), ``footprint`` (with the 1/2/3-sigma
         ellipses); per output ``{n, mean, std, min, max, p1 ... p99}`` with ``mean_ci``
@@ -163,6 +178,7 @@ class MonteCarloResult(ResultTable):
             "warnings": self.warnings_by_code(),
             "seed": self.seed,
             "aim_m": list(self.aim) if self.aim else None,
+            "aim_basis": self.aim_basis,
         }
         ok = self.ok
         n_ok = int(np.count_nonzero(ok))
@@ -253,6 +269,7 @@ class MonteCarloResult(ResultTable):
 
         ok = self.ok
         kwargs.setdefault("aim", self.aim or (0.0, 0.0))
+        kwargs.setdefault("aim_label", "aim: " + self.aim_text.split(" (")[0])
         fig = plot_footprint(
             self.column("impact_downrange_m")[ok], self.column("impact_crossrange_m")[ok], **kwargs
         )
@@ -364,9 +381,11 @@ class MonteCarloResult(ResultTable):
         if aim is not None:
             lines.append(
                 f"CEP50 {s['cep50_aim_m']:.2f} m   CEP90 {s['cep90_aim_m']:.2f} m   "
-                f"(about the aim = nominal impact {aim[0]:.1f}, {aim[1]:.1f} m; "
+                f"(about the aim {aim[0]:.1f}, {aim[1]:.1f} m; "
                 f"mean miss {s['mean_miss_m']:.2f} m)"
             )
+            warn = "warning: " if self.aim_basis == "gust_realisation" else ""
+            lines.append(f"{warn}aim: {self.aim_text}")
         names = (
             list(outputs)
             if outputs is not None

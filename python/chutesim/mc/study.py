@@ -80,6 +80,7 @@ import numpy as np
 
 from chutesim import _core
 from chutesim.errors import DispersionError
+from chutesim.mc.aim import aim_basis_of, aim_scenario
 from chutesim.mc.convergence import half_width, statistic_function
 from chutesim.mc.dispersions import Dispersion, Dispersions, SetupChange
 from chutesim.mc.executor import (
@@ -189,6 +190,11 @@ class MonteCarlo:
                 sorted(clash)[0], None, "input name clashes with an output or meta column"
             )
         self._nominal: dict[str, Any] | None = None
+        aim_sc, basis = aim_scenario(self.scenario)
+        #: Which flight the aim point is (:mod:`chutesim.mc.aim`): ``nominal`` or, with
+        #: turbulence, ``calm_nominal``.
+        self.aim_basis: str = basis
+        self._aim_json = self.scenario_json if aim_sc is self.scenario else aim_sc.to_json()
 
     @classmethod
     def from_manifest(cls, m: Mapping[str, Any]) -> MonteCarlo:
@@ -207,6 +213,10 @@ class MonteCarlo:
         self.input_names = list(m["input_names"])
         self.output_names = list(m["output_names"])
         self._nominal = dict(m["nominal"]) if m.get("nominal") else None
+        self.aim_basis = aim_basis_of(m)
+        # Results stored before the calm aim keep theirs (the nominal with its gusts).
+        legacy = self.aim_basis == "gust_realisation"
+        self._aim_json = self.scenario_json if legacy else aim_scenario(self.scenario)[0].to_json()
         return self
 
     def __repr__(self) -> str:
@@ -237,6 +247,7 @@ class MonteCarlo:
             input_names=self.input_names,
             output_names=self.output_names,
             nominal=self.nominal(),
+            aim_basis=self.aim_basis,
             setup_changes=[c.to_dict() for c in self.setup_changes],
             scenario_json=self.scenario_json,
             dispersions_json=self.dispersions_json,
@@ -246,9 +257,12 @@ class MonteCarlo:
 
     def nominal(self) -> dict[str, Any]:
         """The nominal (undispersed) row: status, message and every output; its impact point
-        is the aim point of the footprint statistics."""
+        is the aim point of the footprint statistics. With turbulence in the scenario it is
+        flown in calm air (turbulence off, :attr:`aim_basis` ``calm_nominal``): one gust
+        realisation is a sample like the dispersed ones, not the nominal
+        (:mod:`chutesim.mc.aim`)."""
         if self._nominal is None:
-            cols = run_chunk(self.scenario_json, _EMPTY_SET, 0, 0, 1, 1, self.integrator)
+            cols = run_chunk(self._aim_json, _EMPTY_SET, 0, 0, 1, 1, self.integrator)
             row: dict[str, Any] = {
                 "status": STATUS_NAMES[int(cols["status"][0])],
                 "message": str(cols["message"][0]),
@@ -260,8 +274,14 @@ class MonteCarlo:
         return self._nominal
 
     @property
+    def aim_scenario(self) -> Scenario:
+        """The scenario of the aim point's flight: the nominal, without turbulence."""
+        return Scenario.from_json(self._aim_json)
+
+    @property
     def aim(self) -> tuple[float, float] | None:
-        """Nominal impact point (downrange, crossrange), m; None if the nominal fails."""
+        """Nominal impact point (downrange, crossrange), m, in calm air when the scenario has
+        turbulence; None if the nominal fails."""
         nom = self.nominal()
         if nom["status"] != "impact":
             return None

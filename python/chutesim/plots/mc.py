@@ -48,6 +48,7 @@ def plot_footprint(
     ellipses: Sequence[float] = (1, 2, 3),
     cep: bool = True,
     ax: Axes | None = None,
+    aim_label: str = "aim",
 ) -> Figure:
     """Impact footprint: scatter of impact points with dispersion ellipses and CEP circles.
 
@@ -63,6 +64,8 @@ def plot_footprint(
         Draw the CEP50 and CEP90 circles about the mean impact point.
     ax:
         Axes to draw into; by default a new Figure with one Axes is created.
+    aim_label:
+        The aim point's legend label (followed by its miss distance).
 
     Returns
     -------
@@ -115,7 +118,7 @@ def plot_footprint(
         ms=14,
         mew=2,
         color="tab:red",
-        label=f"aim (miss {fp['mean_miss_m']:.3g} m)",
+        label=f"{aim_label} (miss {fp['mean_miss_m']:.3g} m)",
         zorder=4,
     )
 

@@ -30,6 +30,7 @@ from string import Template
 from typing import TYPE_CHECKING, Any
 
 from chutesim.formatting import format_cell
+from chutesim.mc.aim import AIM_BASES
 from chutesim.plots.labels import channel_display, output_display
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -447,9 +448,18 @@ def _footprint_section(result: MonteCarloResult, stats: Mapping[str, Any], dpi: 
         ("CEP50 95 % confidence interval [m]", ci_text),
         ("CEP90 about the mean impact [m]", _num(stats["cep90_m"])),
     ]
+    basis = stats.get("aim_basis", "nominal")
+    note = (
+        f'<p class="warn">warning: {_e(basis)}: the aim is the {_e(AIM_BASES[basis])}.</p>'
+        if aim and basis == "gust_realisation"
+        else ""
+    )
     if aim:
         rows += [
-            ("aim = nominal impact (downrange, crossrange) [m]", f"{_num(aim[0])}, {_num(aim[1])}"),
+            (
+                f"aim = impact of the {AIM_BASES.get(basis, basis)} (downrange, crossrange) [m]",
+                f"{_num(aim[0])}, {_num(aim[1])}",
+            ),
             ("mean miss from the aim [m]", _num(stats["mean_miss_m"])),
             (
                 "CEP50 / CEP90 about the aim [m]",
@@ -471,7 +481,8 @@ def _footprint_section(result: MonteCarloResult, stats: Mapping[str, Any], dpi: 
         [False, True, True, True, True],
     )
     return (
-        _table(("quantity", "value"), rows, [False, True])
+        note
+        + _table(("quantity", "value"), rows, [False, True])
         + ell
         + _figure(
             result.plot_footprint(),
