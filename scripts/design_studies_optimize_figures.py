@@ -191,7 +191,7 @@ def fig_2d(out: Path) -> None:
     c2 = ax.contour(cts, fcs, grid["impact_downrange_m"], levels=[1040.0], colors="C1")
     ax.clabel(c1, fmt={22.0: "impact 22 m/s"}, fontsize=8)
     ax.clabel(c2, fmt={1040.0: "downrange 1040 m"}, fontsize=8)
-    colors = {"explore": "0.85", "cobyla": "C0", "slsqp": "C6"}
+    colors = {"explore": "0.85", "cobyla": "C0", "slsqp": "C6", "feasible": "C2"}
     for stage, color in colors.items():
         pts = [(h["x"][DESCENT], h["x"][FILL]) for h in res.history if h["stage"] == stage]
         if pts:
