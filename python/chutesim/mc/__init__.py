@@ -1,7 +1,9 @@
 """Monte Carlo dispersion studies: the study (``study``), its chunk work (``worker``), how the
 chunks run (``executor``), its result files (``store``), its results (``result``), the
 stopping rule of a run to convergence (``convergence``), the dispersion declarations
-(``dispersions``) and the statistics of the results (``statistics``).
+(``dispersions``), the statistics of the results (``statistics``), the aim point of the miss
+distances (``aim``) and the directions among the inputs, ranked by their components
+(``circular``).
 
 The names below are loaded on first use, so that importing a scenario does not pull in the
 study's storage libraries."""
