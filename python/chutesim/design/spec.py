@@ -2,13 +2,15 @@
 
 ::
 
-    # Smallest descent canopy that lands below 22 m/s.
+    # Smallest descent canopy that lands below 22 m/s in 99 % of flights.
     scenario = "scenario.toml"     # optional, relative to this file (default: the embedded
                                    # notional laydown scenario)
     seed = 0                       # optional: exploration points and dispersion samples
     n_start = 16                   # optional: exploration points
     maxiter = 200                  # optional: COBYLA evaluation budget
     polish = true                  # optional: SLSQP polish
+    constraint_tol = 0.0           # optional: how far below 0 a margin may be for success, in
+                                   # the constraint's unit (one number, or one per constraint)
 
     [vary]                         # design variables: path = [lo, hi]
     "stages.descent.ct_scale" = [0.5, 1.5]
@@ -17,11 +19,13 @@
     min = "stages.descent.ct_scale"
 
     [[constraints]]                # any number
-    name = "impact_speed_mps"      # a summary output, a scenario path, or a statistic
-    op = "<="                      # "<=" or ">="
+    name = "p99:impact_speed_mps"  # a summary output, a scenario path, or a statistic
+    op = "<="                      # "<=" or ">="  (a statistic needs [robust])
     value = 22.0
 
-    [robust]                       # optional: the dispersion study of statistics (p99:...)
+    [robust]                       # optional: the dispersion study of statistics (p99:...);
+                                   # without one in [objective] or [[constraints]] it is not
+                                   # flown, and the result warns (robust_unused)
     dispersions = "default"        # "default" or a dispersion TOML file (relative to this file)
     n = 200                        # samples (the same at every design point)
     threads = 2                    # optional
@@ -51,6 +55,7 @@ _TOP = {
     "polish",
     "tol",
     "fd_step",
+    "constraint_tol",
     "vary",
     "objective",
     "constraints",
@@ -154,6 +159,9 @@ def spec_to_kwargs(doc: Mapping[str, Any], base: Path) -> dict[str, Any]:
         f = _float(doc, key)
         if f is not None:
             kw[key] = f
+    if "constraint_tol" in doc:
+        ct = doc["constraint_tol"]
+        kw["constraint_tol"] = list(ct) if isinstance(ct, list) else ct  # checked by optimize
     if "polish" in doc:
         if not isinstance(doc["polish"], bool):
             raise DesignError.invalid("polish", doc["polish"], "must be true or false")

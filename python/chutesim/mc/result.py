@@ -3,6 +3,7 @@ memory or a results store, statistics, sensitivities, plots) and :func:`load_res
 
 from __future__ import annotations
 
+import json
 import math
 import warnings
 from collections.abc import Mapping, Sequence
@@ -14,6 +15,8 @@ import numpy as np
 from chutesim.errors import ChutesimError
 from chutesim.geo.longitude import is_longitude, unwrap_about_mean
 from chutesim.mc import statistics as st
+from chutesim.mc.aim import AIM_BASES, aim_basis_of
+from chutesim.mc.circular import DirectionInput, direction_inputs, with_components
 from chutesim.mc.dispersions import SetupChange
 from chutesim.mc.store import load_store
 from chutesim.mc.table import KEY_OUTPUTS, ResultTable
@@ -53,6 +56,7 @@ class MonteCarloResult(ResultTable):
         #: What the dispersion set's setup changed in the scenario before dispersing it.
         self.setup_changes: list[SetupChange] = setup_changes_from(manifest)
         self.convergence: dict[str, Any] | None = None
+        self._directions: list[DirectionInput] | None = None
 
     def __repr__(self) -> str:
         return f"MonteCarloResult(n={self.n}, n_failed={self.n_failed}, seed={self.seed})"
@@ -81,8 +85,21 @@ class MonteCarloResult(ResultTable):
         return [*META_COLUMNS, *self.input_names, *self.output_names]
 
     @property
+    def aim_basis(self) -> str:
+        """Which flight the aim point is, a stable code (:mod:`chutesim.mc.aim`): ``nominal``,
+        ``calm_nominal`` (turbulence off) or ``gust_realisation`` (results stored before the
+        calm aim, with turbulence)."""
+        return aim_basis_of(self.manifest)
+
+    @property
+    def aim_text(self) -> str:
+        """:attr:`aim_basis` in words: ``calm nominal flight (turbulence off)``."""
+        return AIM_BASES.get(self.aim_basis, self.aim_basis)
+
+    @property
     def aim(self) -> tuple[float, float] | None:
-        """Nominal impact point (the aim point), or None if the nominal failed."""
+        """Nominal impact point (the aim point; in calm air when the study has turbulence,
+        :attr:`aim_basis`), or None if the nominal failed."""
         nom = self.manifest.get("nominal") or {}
         if nom.get("status") != "impact":
             return None
@@ -141,7 +158,8 @@ class MonteCarloResult(ResultTable):
         ``failed_by_status``, ``warnings`` (samples with each warning code, all samples;
         :meth:`warnings_by_code`); ``cep50_m`` / ``cep90_m`` (about the mean impact),
         ``cep50_aim_m`` / ``cep90_aim_m`` and ``mean_miss_m`` (about the aim point = the
-        nominal impact), ``cep50_ci_m`` (``level`` confidence interval of CEP50: the exact
+        nominal impact, ``aim_m``, in calm air when the study has turbulence: ``aim_basis``,
+        :mod:`chutesim.mc.aim`), ``cep50_ci_m`` (``level`` confidence interval of CEP50: the exact
         distribution-free order-statistic interval of the median radial miss,
         :func:`~chutesim.mc.statistics.quantile_ci`), ``footprint`` (with the 1/2/3-sigma
         ellipses); per output ``{n, mean, std, min, max, p1 ... p99}`` (a longitude, such
@@ -169,6 +187,7 @@ class MonteCarloResult(ResultTable):
             "warnings": self.warnings_by_code(),
             "seed": self.seed,
             "aim_m": list(self.aim) if self.aim else None,
+            "aim_basis": self.aim_basis,
         }
         ok = self.ok
         n_ok = int(np.count_nonzero(ok))
@@ -200,6 +219,22 @@ class MonteCarloResult(ResultTable):
         out["samples_per_s"] = self.samples_per_s
         return out
 
+    @property
+    def directions(self) -> list[DirectionInput]:
+        """The dispersed inputs that are directions (:mod:`chutesim.mc.circular`), which
+        :meth:`sensitivity` ranks through their north and east components."""
+        if self._directions is None:
+            from chutesim.scenario.model import Scenario
+
+            doc = json.loads(self.manifest.get("dispersions_json") or "{}")
+            sc_json = self.manifest.get("scenario_json")
+            self._directions = (
+                direction_inputs(Scenario.from_json(sc_json), doc.get("dispersions", []))
+                if sc_json
+                else []
+            )
+        return self._directions
+
     def sensitivity(
         self,
         outputs: Sequence[str] | None = None,
@@ -208,7 +243,13 @@ class MonteCarloResult(ResultTable):
     ) -> dict[str, dict[str, float]]:
         """Spearman rank correlation ``[input][output]`` of every dispersed input with every
         output over the successful samples (the first ``max_n`` of them; None: all).
-        Outputs default to those finite for every successful sample."""
+        Outputs default to those finite for every successful sample.
+
+        A direction (:attr:`directions`: the wind's ``toward_deg``, a heading) is not ranked
+        as an angle on [0, 360), where the rank depends on where the circle is cut, but
+        through its components ``<name>:north`` and ``<name>:east`` (times its vector's
+        length, e.g. the wind speed, where that is dispersed too: the wind's north and east
+        components): those two keys replace its name (:mod:`chutesim.mc.circular`)."""
         ok = np.flatnonzero(self.ok)
         if max_n is not None:
             ok = ok[:max_n]
@@ -227,6 +268,7 @@ class MonteCarloResult(ResultTable):
             elif outputs is not None:
                 raise ValueError(f"output {name!r} is not finite for every successful sample")
         ins = {name: _ranked(name, self._peek(name)[ok]) for name in names_in}
+        ins = with_components(ins, self.directions, lambda name: self._peek(name)[ok])
         return st.rank_correlation(ins, outs)
 
     # -- plots ------------------------------------------------------------------------------
@@ -237,6 +279,7 @@ class MonteCarloResult(ResultTable):
 
         ok = self.ok
         kwargs.setdefault("aim", self.aim or (0.0, 0.0))
+        kwargs.setdefault("aim_label", "aim: " + self.aim_text.split(" (")[0])
         fig = plot_footprint(
             self.column("impact_downrange_m")[ok], self.column("impact_crossrange_m")[ok], **kwargs
         )
@@ -272,7 +315,8 @@ class MonteCarloResult(ResultTable):
         self, output: str | Sequence[str] = "impact_downrange_m", *, top: int = 15
     ) -> Any:
         """Tornado chart of the rank correlation of every input with ``output`` (or, for a
-        sequence of outputs, one chart per output)."""
+        sequence of outputs, one chart per output); directions by their north and east
+        components (:meth:`sensitivity`)."""
         from chutesim.plots.mc import plot_tornado
 
         outs = self.tornado_outputs(output)
@@ -347,9 +391,11 @@ class MonteCarloResult(ResultTable):
         if aim is not None:
             lines.append(
                 f"CEP50 {s['cep50_aim_m']:.2f} m   CEP90 {s['cep90_aim_m']:.2f} m   "
-                f"(about the aim = nominal impact {aim[0]:.1f}, {aim[1]:.1f} m; "
+                f"(about the aim {aim[0]:.1f}, {aim[1]:.1f} m; "
                 f"mean miss {s['mean_miss_m']:.2f} m)"
             )
+            warn = "warning: " if self.aim_basis == "gust_realisation" else ""
+            lines.append(f"{warn}aim: {self.aim_text}")
         names = (
             list(outputs)
             if outputs is not None
