@@ -244,3 +244,26 @@ def test_audit_is_quiet_in_turbulence_on_the_rotating_earth(model: str):
     t = simulate(sc)
     assert t.status == "impact", t.message
     assert t.summary()["energy_rise"] < 1e-5
+
+
+def test_the_gusts_a_flight_flew_are_its_wind_channels():
+    """wind_n/e/d_mps are the air at the forebody as it flew: the environment's profile (wind
+    plus turbulence, from _core.environment_profile, a separate path) at the flight's altitudes,
+    and the ground velocity less them has the recorded airspeed."""
+    wind = {"alt_m": [0.0, 100.0], "north_mps": [3.0, 5.0], "east_mps": [-1.0, 1.0]}
+    sc = Scenario.default().with_values(
+        {"environment.wind": wind, "environment.turbulence": {"kind": "dryden", "seed": 5}}
+    )
+    traj = simulate(sc, dt_out=0.05)
+    alt = np.asarray(traj["alt_m"])
+    prof = _core.environment_profile(sc.to_json(), alt.tolist())
+    wind_ned = np.column_stack([traj["wind_n_mps"], traj["wind_e_mps"], traj["wind_d_mps"]])
+    np.testing.assert_allclose(wind_ned[:, 0], prof["wind_north_mps"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(wind_ned[:, 1], prof["wind_east_mps"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(wind_ned[:, 2], prof["wind_down_mps"], rtol=0, atol=1e-9)
+    v = np.column_stack([traj["vn_mps"], traj["ve_mps"], traj["vd_mps"]])
+    airspeed = np.linalg.norm(v - wind_ned, axis=1)
+    np.testing.assert_allclose(airspeed, traj["airspeed_mps"], rtol=1e-9)
+    assert np.std(wind_ned[:, 2]) > 0.01  # the vertical gust is there too
+    calm = simulate(Scenario.default(), dt_out=0.05)
+    assert not np.any(np.column_stack([calm[f"wind_{c}_mps"] for c in "ned"]))
