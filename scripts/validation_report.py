@@ -203,7 +203,7 @@ def render(out: Path, figs: FigureSet, cargo_note: str) -> str:
     pair = fly_pair(Scenario.default())
     s1 = section_nine_twelve(ctx, pair)
     s2, _ = section_core(ctx, figs, cargo_note)
-    trajs = [pair.t9] + ([pair.t12] if pair.t12 is not None else [])
+    trajs = [pair.t9, pair.t12]
     s3, _ = section_knacke(ctx, trajs)
     s4, _ = section_measured(ctx)
     return "\n\n".join([s1, s2, s3, s4]).rstrip() + "\n"

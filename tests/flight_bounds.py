@@ -177,3 +177,38 @@ def impact_problems(
         if math.isinf(float(value)):
             out.append(f"{name} = {value}")
     return out
+
+
+#: Fields tied by one rule of the core: an edit of one may be refused naming another.
+COUPLED_FIELDS: tuple[frozenset[str], ...] = (
+    # The triangle inequality of the principal inertias.
+    frozenset({"forebody.ixx_kgm2", "forebody.iyy_kgm2", "forebody.izz_kgm2"}),
+)
+
+
+def refusal_problem(exc: BaseException, edits: Mapping[str, Any], event_names: list[str]) -> str:
+    """Why a refusal of `edits` is not the expected one ('' if it is): a typed
+    :class:`~chutesim.errors.ScenarioError` whose field is one of the edited values, inside one,
+    or (for an edited event) the event sequence; anything else (another error class, an
+    unrelated field, no field) would let a regression that refuses valid input pass."""
+    from chutesim.errors import ScenarioError
+
+    if not isinstance(exc, ScenarioError):
+        return f"refused with {type(exc).__name__}, not a ScenarioError: {exc}"
+    field = exc.field or ""
+    for path in edits:
+        # Edits name events by name; the core's paths by index.
+        parts = path.split(".")
+        if parts[0] == "events" and len(parts) > 1 and parts[1] in event_names:
+            path = f"events[{event_names.index(parts[1])}]" + "".join(
+                "." + p for p in parts[2:]
+            )
+        if path.startswith("events") and field.startswith("events"):
+            return ""  # an edited event may break the order of the sequence anywhere
+        if field == path or field.startswith((path + ".", path + "[")):
+            return ""
+        if path.startswith((field + ".", field + "[")):
+            return ""
+        if any(path in group and field in group for group in COUPLED_FIELDS):
+            return ""
+    return f"refused naming {field!r}, which no edit touched ({sorted(edits)}): {exc}"

@@ -40,7 +40,7 @@ import warnings
 from typing import Any
 
 import numpy as np
-from flight_bounds import SUMMARY_OUTPUTS, impact_problems
+from flight_bounds import SUMMARY_OUTPUTS, impact_problems, refusal_problem
 from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
@@ -385,8 +385,14 @@ def test_generated_edits_public_api(e: dict[str, Any]) -> None:
             traj = chutesim.simulate(sc, dt_out=None)
         except ChutesimError as exc:
             event(f"refused: {type(exc).__name__}")
+            problem = refusal_problem(exc, e, EVENT_NAMES)
+            assert not problem, problem
             return
     check_result(sc.to_core_dict(), traj.status, traj.summary())
+
+
+#: The default scenario's event names, in order (edits name events, the core indexes them).
+EVENT_NAMES = [ev.name for ev in chutesim.Scenario.default().events]
 
 
 def set_path(doc: Any, path: str, value: Any) -> None:
@@ -418,5 +424,7 @@ def test_generated_edits_core_json(e: dict[str, Any]) -> None:
         result = _core.simulate(text, record=False)
     except ChutesimError as exc:
         event(f"refused: {type(exc).__name__}")
+        problem = refusal_problem(exc, e, EVENT_NAMES)
+        assert not problem, problem
         return
     check_result(doc, result["status"], result["summary"])

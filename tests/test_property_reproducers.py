@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from flight_bounds import impact_problems
+from flight_bounds import impact_problems, refusal_problem
 
 import chutesim
 from chutesim.errors import ChutesimError
@@ -72,8 +72,12 @@ def test_reproducer(case: dict[str, Any]) -> None:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             traj = chutesim.simulate(sc, dt_out=None)
-    except ChutesimError:
-        return  # refused with a typed error: nothing flew
+    except ChutesimError as exc:
+        # Refused before flying: the refusal must name what the case edited.
+        names = [ev.name for ev in chutesim.Scenario.default().events]
+        problem = refusal_problem(exc, case["edits"], names)
+        assert not problem, f"{case['id']}: {problem}"
+        return
     assert traj.status in STATUS_NAMES, traj.status
     summary = traj.summary()
     if traj.status == "impact":

@@ -52,7 +52,6 @@ def comparison_table(
 
 def nine_twelve_figures(ctx: Context, pair: Pair) -> dict[str, str]:
     t9, t12 = pair.t9, pair.t12
-    assert t12 is not None
     figs: dict[str, str] = {}
     fig = plot_comparison_set(t9, others=[("12-DOF", t12)], label="9-DOF")
     fig.suptitle(
@@ -143,14 +142,6 @@ def section_nine_twelve(ctx: Context, pair: Pair) -> str:
         "confluence point). Both at `rtol = 1e-8`, output every 0.5 ms.",
         "",
     ]
-    if t12 is None:
-        lines += [
-            "**Not generated:** the 12-DOF model is not available in this build "
-            f"(`{pair.twelve_error}`). Re-run this script once it lands; the code for this "
-            "section is in place.",
-            "",
-        ]
-        return "\n".join(lines)
     figs = nine_twelve_figures(ctx, pair)
     table, vals = comparison_table(t9, t12, pair.stiff12)
     lines += [
@@ -177,7 +168,7 @@ def section_nine_twelve(ctx: Context, pair: Pair) -> str:
 def explain_nine_twelve(pair: Pair, vals: Mapping[str, tuple[float, float]]) -> list[str]:
     """Bullet points explaining the 9/12 differences with numbers read off the histories."""
     t9, t12 = pair.t9, pair.t12
-    assert t12 is not None and t9.scenario is not None
+    assert t9.scenario is not None
     out: list[str] = []
     t = t12.t
     f12 = np.asarray(t12["riser_force_n"])

@@ -19,21 +19,16 @@ class Pair:
     """The notional case flown by both models (``t12`` None if the 12-DOF is unavailable)."""
 
     t9: Trajectory
-    t12: Trajectory | None
-    twelve_error: str = ""
-    stiff12: Trajectory | None = None
-    light12: Trajectory | None = None
+    t12: Trajectory
+    stiff12: Trajectory
+    light12: Trajectory
 
 
 def fly_pair(scenario: Scenario, *, dt_out: float = 5e-4, rtol: float = 1e-8) -> Pair:
     """Flies ``scenario`` with the 9-DOF and the 12-DOF models (the latter also with a 100x
-    stiffer riser, and with a tenth of the canopies' transverse inertia). A 12-DOF that is not
-    in this build is recorded, not raised."""
+    stiffer riser, and with a tenth of the canopies' transverse inertia)."""
     t9 = simulate(scenario, dt_out=dt_out, rtol=rtol, model="9dof")
-    try:
-        t12 = simulate(scenario, dt_out=dt_out, rtol=rtol, model="12dof")
-    except Exception as exc:  # noqa: BLE001 - reported in the document
-        return Pair(t9, None, f"{type(exc).__name__}: {exc}")
+    t12 = simulate(scenario, dt_out=dt_out, rtol=rtol, model="12dof")
     stiff, light = scenario, scenario
     for i, st in enumerate(scenario.stages):
         stiff = stiff.with_value(f"stages[{i}].riser.ea_n", 100.0 * st.riser.ea_n)
@@ -42,7 +37,7 @@ def fly_pair(scenario: Scenario, *, dt_out: float = 5e-4, rtol: float = 1e-8) ->
         )
     stiff12 = simulate(stiff, dt_out=dt_out, rtol=rtol, model="12dof")
     light12 = simulate(light, dt_out=dt_out, rtol=rtol, model="12dof")
-    return Pair(t9, t12, stiff12=stiff12, light12=light12)
+    return Pair(t9, t12, stiff12, light12)
 
 
 def transverse_inertia(stage: Any) -> float:
