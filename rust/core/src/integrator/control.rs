@@ -58,7 +58,7 @@ impl<const N: usize> Stepper<N> {
     /// Hairer's `hinit`: initial step guess from f(t0, y0) and one explicit Euler probe.
     pub(super) fn hinit<R: Rhs<N>>(&mut self, rhs: &mut R, rtol: f64, h_max: f64) -> f64 {
         let (mut dnf, mut dny) = (0.0, 0.0);
-        let size = self.magnitudes(&self.y);
+        let size = self.step_sizes(&self.y, &self.y);
         for i in 0..N {
             let sk = self.atol[i] + rtol * size[i];
             dnf += (self.f[i] / sk).powi(2);

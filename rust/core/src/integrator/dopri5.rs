@@ -171,11 +171,11 @@ impl<const N: usize> Stepper<N> {
 
             // Error estimate, RMS over components (Hairer), in one pass.
             let ks = [&k1, &k3, &k4, &k5, &k6, &k7];
-            let (size, size_new) = (self.magnitudes(&y), self.magnitudes(&y_new));
+            let size = self.step_sizes(&y, &y_new);
             let mut sum = 0.0;
             for i in 0..N {
                 let e_i = weighted(&ks, i, &E) * h;
-                let sk = atol[i] + rtol * size[i].max(size_new[i]);
+                let sk = atol[i] + rtol * size[i];
                 sum += (e_i / sk).powi(2);
             }
             let err = if N == 0 { 0.0 } else { (sum / N as f64).sqrt() };

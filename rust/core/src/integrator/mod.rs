@@ -272,13 +272,19 @@ impl<const N: usize> Stepper<N> {
         Ok(self)
     }
 
-    /// The size each component's relative tolerance is measured against: |y_i|, or the
-    /// length of its turn pair.
+    /// The size each component's relative tolerance is measured against over a step from `y`
+    /// to `y_new`: max(|y_i|, |y_new_i|), or for a turn pair the larger of the pair's two
+    /// lengths.
     #[inline(always)]
-    pub(super) fn magnitudes(&self, y: &SVector<f64, N>) -> SVector<f64, N> {
-        let mut m = y.abs();
+    pub(super) fn step_sizes(
+        &self,
+        y: &SVector<f64, N>,
+        y_new: &SVector<f64, N>,
+    ) -> SVector<f64, N> {
+        let mut m = y.abs().sup(&y_new.abs());
         for &(a, b) in self.turn_pairs {
-            let r = (y[a] * y[a] + y[b] * y[b]).sqrt();
+            let len = |v: &SVector<f64, N>| (v[a] * v[a] + v[b] * v[b]).sqrt();
+            let r = len(y).max(len(y_new));
             m[a] = r;
             m[b] = r;
         }
