@@ -40,8 +40,10 @@ def bench_trajectory(rtol: float) -> dict:
 
     text = Scenario.default().to_json()
     n = 200
-    dt = _best_of(lambda: [_core.simulate(text, rtol=rtol, record=False) for _ in range(n)], 5)
-    summary = _core.simulate(text, rtol=rtol, record=False)["summary"]
+    dt = _best_of(
+        lambda: [_core.simulate(text, solver={"rtol": rtol}, record=False) for _ in range(n)], 5
+    )
+    summary = _core.simulate(text, solver={"rtol": rtol}, record=False)["summary"]
     return {
         "trajectory_ms": dt / n * 1e3,
         "n_steps": summary["n_steps"],

@@ -200,9 +200,7 @@ def refusal_problem(exc: BaseException, edits: Mapping[str, Any], event_names: l
         # Edits name events by name; the core's paths by index.
         parts = path.split(".")
         if parts[0] == "events" and len(parts) > 1 and parts[1] in event_names:
-            path = f"events[{event_names.index(parts[1])}]" + "".join(
-                "." + p for p in parts[2:]
-            )
+            path = f"events[{event_names.index(parts[1])}]" + "".join("." + p for p in parts[2:])
         if path.startswith("events") and field.startswith("events"):
             return ""  # an edited event may break the order of the sequence anywhere
         if field == path or field.startswith((path + ".", path + "[")):

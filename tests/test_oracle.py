@@ -128,7 +128,8 @@ def _compare_at_impact(scenario: dict, oracle: dict) -> dict:
     """Flies `scenario` in the Rust core at rtol = atol = 1e-10 and asserts that the impact
     time, position and velocity agree with the oracle's to 1e-6 relative."""
     core = pytest.importorskip("chutesim._core")
-    out = core.simulate(json.dumps(scenario), method="dopri5", rtol=TIGHT, atol=TIGHT, dt_out=None)
+    solver = {"method": "dopri5", "rtol": TIGHT, "atol": TIGHT}
+    out = core.simulate(json.dumps(scenario), solver=solver, dt_out=None)
     assert out["status"] == "impact"
     t_rust = out["summary"]["impact_time_s"]
     states = np.asarray(out["states"])

@@ -29,6 +29,7 @@ from chutesim.errors import (
 )
 from chutesim.flight.compiled import CompiledScenario, compile
 from chutesim.flight.simulate import simulate
+from chutesim.flight.solver import SolverOptions
 from chutesim.flight.trajectory import Trajectory
 from chutesim.scenario.model import (
     Action,
@@ -79,6 +80,7 @@ __all__ = [
     "RollControl",
     "Scenario",
     "ScenarioError",
+    "SolverOptions",
     "Stage",
     "TableError",
     "Trajectory",

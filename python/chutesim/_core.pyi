@@ -27,6 +27,9 @@ __all__ = [
     "stage_fields",
     "state_layout",
     "state_scale",
+    "solver_defaults",
+    "solver_method_names",
+    "check_solver",
     "status_names",
     "summary_fields",
     "warning_names",
@@ -36,14 +39,13 @@ __all__ = [
 ]
 
 def validate_scenario(scenario_json: str) -> None: ...
+def solver_defaults() -> dict[str, Any]: ...
+def solver_method_names() -> list[str]: ...
+def check_solver(solver: dict[str, Any]) -> None: ...
 def simulate(
     scenario_json: str,
     *,
-    method: str = "dopri5",
-    rtol: float = 1e-06,
-    atol: float | None = None,
-    h_max: float = 1.0,
-    h: float = 0.001,
+    solver: dict[str, Any] | None = None,
     dt_out: float | None = None,
     record: bool = True,
     channels: list[str] | None = None,
@@ -59,11 +61,7 @@ class CompiledModel:
     def simulate(
         self,
         *,
-        method: str = "dopri5",
-        rtol: float = 1e-06,
-        atol: float | None = None,
-        h_max: float = 1.0,
-        h: float = 0.001,
+        solver: dict[str, Any] | None = None,
         dt_out: float | None = None,
         record: bool = True,
         channels: list[str] | None = None,
@@ -90,11 +88,7 @@ def run_batch(
     count: int,
     *,
     threads: int | None = None,
-    method: str = "dopri5",
-    rtol: float = 1e-06,
-    atol: float | None = None,
-    h_max: float = 1.0,
-    h: float = 0.001,
+    solver: dict[str, Any] | None = None,
 ) -> dict[str, Any]: ...
 def sample_scenario(scenario_json: str, dispersions_json: str, seed: int, index: int) -> str: ...
 def sample_inputs(
@@ -111,11 +105,7 @@ def run_points(
     start: int,
     *,
     threads: int | None = None,
-    method: str = "dopri5",
-    rtol: float = 1e-06,
-    atol: float | None = None,
-    h_max: float = 1.0,
-    h: float = 0.001,
+    solver: dict[str, Any] | None = None,
 ) -> dict[str, Any]: ...
 def point_scenario(scenario_json: str, paths: list[str], values: list[float]) -> str: ...
 def validate_points(scenario_json: str, paths: list[str]) -> tuple[list[str], list[str]]: ...

@@ -28,7 +28,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
-from chutesim.cli.options import argument_type
+from chutesim.cli.options import METHODS, SOLVER_DEFAULTS, argument_type
 
 __all__ = ["main", "build_parser"]
 
@@ -68,11 +68,11 @@ def _sim_options(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--rtol",
         type=_positive,
-        default=1e-6,
+        default=SOLVER_DEFAULTS.rtol,
         metavar="X",
-        help="relative tolerance of dopri5 (default 1e-6)",
+        help=f"relative tolerance of dopri5 (default {SOLVER_DEFAULTS.rtol:g})",
     )
-    g.add_argument("--method", choices=("dopri5", "rk4"), default="dopri5", help="integrator")
+    g.add_argument("--method", choices=METHODS, default=SOLVER_DEFAULTS.method, help="integrator")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -12,6 +12,11 @@ from collections.abc import Callable, Iterator
 from typing import Any, TypeVar
 
 from chutesim.errors import DamagedResultsWarning
+from chutesim.flight.simulate import METHODS
+from chutesim.flight.solver import SolverOptions
+
+#: The integrator's defaults, for the flags' defaults and help.
+SOLVER_DEFAULTS = SolverOptions()
 
 T = TypeVar("T")
 
@@ -82,9 +87,17 @@ def add_batch_options(p: argparse.ArgumentParser, *, rows: str) -> None:
         "--no-resume", action="store_true", help="overwrite results in --out instead of resuming"
     )
     p.add_argument(
-        "--method", choices=("dopri5", "rk4"), default="dopri5", help="integrator (default dopri5)"
+        "--method",
+        choices=METHODS,
+        default=SOLVER_DEFAULTS.method,
+        help=f"integrator (default {SOLVER_DEFAULTS.method})",
     )
-    p.add_argument("--rtol", type=float, default=1e-6, help="dopri5 tolerance (default 1e-6)")
+    p.add_argument(
+        "--rtol",
+        type=float,
+        default=SOLVER_DEFAULTS.rtol,
+        help=f"dopri5 tolerance (default {SOLVER_DEFAULTS.rtol:g})",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 

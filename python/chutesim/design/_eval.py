@@ -25,6 +25,7 @@ import numpy as np
 
 from chutesim.design.points import check_pair
 from chutesim.errors import ChutesimError, DesignError, ScenarioError
+from chutesim.flight.solver import SolverOptions
 from chutesim.flight.trajectory import STAGE_UNITS, SUMMARY_KEYS, Trajectory
 from chutesim.scenario.model import Scenario
 
@@ -41,29 +42,21 @@ __all__ = [
     "varied_values",
 ]
 
-#: The integrator settings of :func:`chutesim.simulate`, with their defaults.
-INTEGRATOR_DEFAULTS: dict[str, Any] = {
-    "method": "dopri5",
-    "rtol": 1e-6,
-    "atol": None,
-    "h_max": 1.0,
-    "h": 1e-3,
-}
+
+#: The integrator settings' defaults (the core's, through :class:`~chutesim.SolverOptions`).
+INTEGRATOR_DEFAULTS: dict[str, Any] = SolverOptions().as_dict()
 
 _STATS = ("mean", "std", "min", "max", "median")
 _PERCENTILE = re.compile(r"^p(\d+(?:\.\d+)?)$")
 
 
 def integrator_settings(overrides: Mapping[str, Any] | None) -> dict[str, Any]:
-    """The integrator settings with ``overrides`` (unknown keys are a DesignError)."""
-    out = dict(INTEGRATOR_DEFAULTS)
-    for k, v in (overrides or {}).items():
-        if k not in out:
-            raise DesignError.invalid(
-                "integrator", k, f"unknown setting; settings are {', '.join(out)}"
-            )
-        out[k] = v
-    return out
+    """The integrator settings (:class:`~chutesim.SolverOptions`, the core's defaults) with
+    ``overrides``; an unknown or bad setting is a DesignError naming ``integrator``."""
+    try:
+        return SolverOptions.of(overrides).as_dict()
+    except ScenarioError as exc:
+        raise DesignError.invalid("integrator", exc.value, exc.reason or str(exc)) from None
 
 
 def output_names(scenario: Scenario) -> list[str]:

@@ -48,6 +48,7 @@ import numpy as np
 from chutesim.design import points as dp
 from chutesim.errors import ScenarioError
 from chutesim.flight.simulate import ScenarioLike, load_scenario
+from chutesim.flight.solver import SolverOptions
 from chutesim.scenario.model import Scenario
 
 __all__ = ["SobolResult", "sobol", "sobol_function", "sobol_indices"]
@@ -319,11 +320,12 @@ def sobol(
     out: str | Path | None = None,
     resume: bool = True,
     progress: bool = False,
-    method: str = "dopri5",
-    rtol: float = 1e-6,
+    solver: SolverOptions | Mapping[str, Any] | None = None,
+    method: str | None = None,
+    rtol: float | None = None,
     atol: float | None = None,
-    h_max: float = 1.0,
-    h: float = 1e-3,
+    h_max: float | None = None,
+    h: float | None = None,
 ) -> SobolResult:
     """Sobol' indices (first and total order, ``level`` bootstrap intervals) of ``outputs``
     (summary output names; default :data:`DEFAULT_OUTPUTS`) of ``scenario`` (default: the
@@ -345,7 +347,16 @@ def sobol(
         "bounds": {p: list(b) for p, b in bnds.items()},
     }
     study = Sweep(
-        sc, paths, x, design=design, method=method, rtol=rtol, atol=atol, h_max=h_max, h=h
+        sc,
+        paths,
+        x,
+        design=design,
+        solver=solver,
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        h_max=h_max,
+        h=h,
     )
     names = (
         list(outputs)

@@ -44,13 +44,14 @@ import numpy as np
 from chutesim import _core
 from chutesim.design import points as dp
 from chutesim.errors import ChutesimError, ScenarioError
-from chutesim.flight.simulate import METHODS, ScenarioLike, load_scenario
+from chutesim.flight.simulate import ScenarioLike, load_scenario
+from chutesim.flight.solver import SolverOptions
 from chutesim.flight.trajectory import Trajectory
 from chutesim.mc.executor import run_into
 from chutesim.mc.store import load_store, make_manifest, study_hash
 from chutesim.mc.study import check_chunking, check_int
 from chutesim.mc.table import KEY_OUTPUTS, ResultTable
-from chutesim.mc.worker import STATUS_NAMES, WARNING_CODES, columns_from_raw, integrator_settings
+from chutesim.mc.worker import STATUS_NAMES, WARNING_CODES, columns_from_raw
 from chutesim.scenario.model import Scenario
 
 __all__ = [
@@ -88,7 +89,7 @@ def run_points_chunk(
         np.ascontiguousarray(values, dtype=np.float64),
         int(start),
         threads=threads,
-        **dict(integrator or {}),
+        solver=dict(integrator or {}),
     )
     return columns_from_raw(raw)
 
@@ -107,11 +108,12 @@ class Sweep:
         points: Any,
         *,
         design: Mapping[str, Any] | None = None,
-        method: str = "dopri5",
-        rtol: float = 1e-6,
+        solver: SolverOptions | Mapping[str, Any] | None = None,
+        method: str | None = None,
+        rtol: float | None = None,
         atol: float | None = None,
-        h_max: float = 1.0,
-        h: float = 1e-3,
+        h_max: float | None = None,
+        h: float | None = None,
     ) -> None:
         self.scenario: Scenario = load_scenario(scenario)
         self.scenario_json = self.scenario.to_json()
@@ -129,9 +131,9 @@ class Sweep:
         pts.setflags(write=False)
         self.points = pts
         self.design: dict[str, Any] = dict(design or {"mode": "points"})
-        if method not in METHODS:
-            raise ScenarioError.invalid("method", method, f"must be one of {', '.join(METHODS)}")
-        self.integrator: dict[str, Any] = integrator_settings(method, rtol, atol, h_max, h)
+        self.integrator: dict[str, Any] = SolverOptions.of(
+            solver, method=method, rtol=rtol, atol=atol, h_max=h_max, h=h
+        ).as_dict()
         names = _core.validate_points(self.scenario_json, self.paths)
         self.output_names: list[str] = list(names[1])
         clash = set(self.paths) & (set(self.output_names) | set(_META) | {"status_code"})
@@ -338,11 +340,12 @@ def sweep(
     progress: bool = False,
     executor: Executor | None = None,
     on_chunk: Callable[[int, int], Any] | None = None,
-    method: str = "dopri5",
-    rtol: float = 1e-6,
+    solver: SolverOptions | Mapping[str, Any] | None = None,
+    method: str | None = None,
+    rtol: float | None = None,
     atol: float | None = None,
-    h_max: float = 1.0,
-    h: float = 1e-3,
+    h_max: float | None = None,
+    h: float | None = None,
 ) -> SweepResult:
     """Flies ``scenario`` (default: the embedded notional laydown) over parameter points.
 
@@ -370,7 +373,16 @@ def sweep(
     seed = check_int("seed", seed, 0)
     paths, pts, design = design_points(sc, params, mode=mode, n=n, bounds=bounds, seed=seed)
     study = Sweep(
-        sc, paths, pts, design=design, method=method, rtol=rtol, atol=atol, h_max=h_max, h=h
+        sc,
+        paths,
+        pts,
+        design=design,
+        solver=solver,
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        h_max=h_max,
+        h=h,
     )
     return study.run(
         threads=threads,

@@ -26,7 +26,7 @@ compiled model.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from chutesim.flight.simulate import (
@@ -36,6 +36,7 @@ from chutesim.flight.simulate import (
     flight_options,
     load_scenario,
 )
+from chutesim.flight.solver import SolverOptions
 from chutesim.flight.trajectory import Trajectory
 from chutesim.scenario.model import Scenario
 
@@ -64,24 +65,22 @@ class CompiledScenario:
         self,
         *,
         dt_out: float | None = None,
-        rtol: float = 1e-6,
+        solver: SolverOptions | Mapping[str, Any] | None = None,
+        rtol: float | None = None,
         atol: float | None = None,
-        method: str = "dopri5",
-        h: float = 1e-3,
-        h_max: float = 1.0,
+        method: str | None = None,
+        h: float | None = None,
+        h_max: float | None = None,
         channels: Sequence[str] | None = None,
         summary_only: bool = False,
     ) -> Trajectory:
         """Flies the compiled scenario; the options and the result are those of
-        :func:`chutesim.simulate` (``channels``, ``summary_only`` included)."""
+        :func:`chutesim.simulate` (``solver`` and its shorthands, ``channels``,
+        ``summary_only`` included)."""
         core, options = flight_options(
             self.scenario.end.t_max_s,
             dt_out=dt_out,
-            rtol=rtol,
-            atol=atol,
-            method=method,
-            h=h,
-            h_max=h_max,
+            solver=SolverOptions.of(solver, method=method, rtol=rtol, atol=atol, h_max=h_max, h=h),
             channels=channels,
             summary_only=summary_only,
         )

@@ -9,14 +9,16 @@ from typing import Any, Union
 
 from chutesim import _core
 from chutesim.errors import ScenarioError
+from chutesim.flight.solver import SolverOptions
 from chutesim.flight.trajectory import Trajectory
 from chutesim.scenario.fields import to_float
 from chutesim.scenario.model import Scenario
 
-__all__ = ["simulate", "load_scenario", "MODELS", "METHODS"]
+__all__ = ["simulate", "load_scenario", "MODELS", "METHODS", "SolverOptions"]
 
 MODELS = ("9dof", "12dof")
-METHODS = ("dopri5", "rk4")
+#: The integrator methods (the core declares them).
+METHODS: tuple[str, ...] = tuple(_core.solver_method_names())
 
 ScenarioLike = Union[Scenario, str, Path, Mapping[str, Any]]
 
@@ -106,39 +108,30 @@ def flight_options(
     t_max_s: float,
     *,
     dt_out: float | None,
-    rtol: float,
-    atol: float | None,
-    method: str,
-    h: float,
-    h_max: float,
+    solver: SolverOptions,
     channels: Sequence[str] | str | None,
     summary_only: bool,
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """Checks the flight options of :func:`simulate`; returns the core's keyword arguments
     and the :attr:`Trajectory.options` record."""
-    if method not in METHODS:
-        raise ScenarioError.invalid("method", method, f"must be one of {', '.join(METHODS)}")
     if dt_out is not None:
         dt_out = _option("dt_out", dt_out, finite=True)
     record = not summary_only
     if record:
         check_output_size(t_max_s, dt_out)
     names = _channel_list(channels)
+    settings = solver.as_dict()
     core: dict[str, Any] = {
-        "method": method,
-        "rtol": _option("rtol", rtol),
-        "atol": None if atol is None else _option("atol", atol),
-        "h_max": _option("h_max", h_max),
-        "h": _option("h", h),
+        "solver": settings,
         "dt_out": dt_out,
         "record": record,
         "channels": names,
     }
-    options: dict[str, Any] = {"method": method, "dt_out": dt_out}
-    if method == "dopri5":
-        options.update(rtol=core["rtol"], atol=core["atol"], h_max=core["h_max"])
+    options: dict[str, Any] = {"method": solver.method, "dt_out": dt_out}
+    if solver.method == "dopri5":
+        options.update(rtol=solver.rtol, atol=solver.atol, h_max=solver.h_max)
     else:
-        options.update(h=core["h"])
+        options.update(h=solver.h)
     if summary_only:
         options["summary_only"] = True
     if names is not None:
@@ -150,11 +143,12 @@ def simulate(
     scenario: ScenarioLike,
     *,
     dt_out: float | None = None,
-    rtol: float = 1e-6,
+    solver: SolverOptions | Mapping[str, Any] | None = None,
+    rtol: float | None = None,
     atol: float | None = None,
-    method: str = "dopri5",
-    h: float = 1e-3,
-    h_max: float = 1.0,
+    method: str | None = None,
+    h: float | None = None,
+    h_max: float | None = None,
     model: str | None = None,
     channels: Sequence[str] | None = None,
     summary_only: bool = False,
@@ -168,8 +162,10 @@ def simulate(
     every event and the end point; ``0.01`` is the 100 Hz grid that used to be the default), at
     most :data:`MAX_OUTPUT_SAMPLES` samples over ``end.t_max_s``. Each recorded row costs about
     one more evaluation of the equations of motion, so a fine grid can cost more than the
-    flight itself. ``method`` is ``"dopri5"`` (adaptive: ``rtol``, ``atol``,
-    ``h_max``) or ``"rk4"`` (fixed step ``h``). ``model`` (``"9dof"`` or ``"12dof"``) overrides
+    flight itself. ``solver`` holds the integrator settings (:class:`SolverOptions`: ``method``
+    ``"dopri5"``, adaptive with ``rtol``, ``atol``, ``h_max``, or ``"rk4"`` at the fixed step
+    ``h``; the core's defaults when not given); the keywords ``method``, ``rtol``, ``atol``,
+    ``h_max``, ``h`` are a shorthand that overrides it. ``model`` (``"9dof"`` or ``"12dof"``) overrides
     ``scenario.model``.
 
     Output: ``channels`` (a list of channel names) records only those channels (an unknown
@@ -195,11 +191,7 @@ def simulate(
 
     return CompiledScenario(scenario, model=model).simulate(
         dt_out=dt_out,
-        rtol=rtol,
-        atol=atol,
-        method=method,
-        h=h,
-        h_max=h_max,
+        solver=SolverOptions.of(solver, method=method, rtol=rtol, atol=atol, h_max=h_max, h=h),
         channels=channels,
         summary_only=summary_only,
     )

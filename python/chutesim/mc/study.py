@@ -80,6 +80,7 @@ import numpy as np
 
 from chutesim import _core
 from chutesim.errors import DispersionError
+from chutesim.flight.solver import SolverOptions
 from chutesim.geo.longitude import is_longitude, unwrap_about_mean, wrap
 from chutesim.mc.aim import aim_basis_of, aim_scenario
 from chutesim.mc.convergence import half_width, statistic_function
@@ -93,7 +94,7 @@ from chutesim.mc.executor import (
 )
 from chutesim.mc.result import MonteCarloResult, setup_changes_from
 from chutesim.mc.store import Sink, make_manifest, open_sink, study_hash
-from chutesim.mc.worker import META_COLUMNS, STATUS_NAMES, integrator_settings, run_chunk
+from chutesim.mc.worker import META_COLUMNS, STATUS_NAMES, run_chunk
 from chutesim.scenario.model import Scenario
 
 __all__ = ["MonteCarlo", "as_dispersions", "check_chunking", "check_int"]
@@ -144,7 +145,8 @@ def check_chunking(chunk_size: Any, threads: Any) -> tuple[int, int | None]:
 
 class MonteCarlo:
     """A dispersion study: ``MonteCarlo(scenario=None, dispersions=None, seed=0, *,
-    method="dopri5", rtol=1e-6, atol=None, h_max=1.0, h=1e-3)``.
+    solver=None, method=None, rtol=None, atol=None, h_max=None, h=None)`` (``solver``: the
+    integrator settings, :class:`~chutesim.SolverOptions`, its keywords a shorthand).
 
     ``scenario``: a :class:`~chutesim.Scenario` or TOML path (default: the embedded notional
     laydown scenario); ``dispersions``: a :class:`~chutesim.mc.dispersions.Dispersions`, a list of
@@ -166,11 +168,12 @@ class MonteCarlo:
         dispersions: Any = None,
         seed: int = 0,
         *,
-        method: str = "dopri5",
-        rtol: float = 1e-6,
+        solver: SolverOptions | Mapping[str, Any] | None = None,
+        method: str | None = None,
+        rtol: float | None = None,
         atol: float | None = None,
-        h_max: float = 1.0,
-        h: float = 1e-3,
+        h_max: float | None = None,
+        h: float | None = None,
     ) -> None:
         self.seed = check_int("seed", seed, 0, 2**64 - 1)
         self.dispersions = as_dispersions(dispersions)
@@ -179,7 +182,9 @@ class MonteCarlo:
         self.scenario: Scenario = self.dispersions.prepare(base)
         self.scenario_json = self.scenario.to_json()
         self.dispersions_json = self.dispersions.to_json()
-        self.integrator: dict[str, Any] = integrator_settings(method, rtol, atol, h_max, h)
+        self.integrator: dict[str, Any] = SolverOptions.of(
+            solver, method=method, rtol=rtol, atol=atol, h_max=h_max, h=h
+        ).as_dict()
         names = _core.validate_dispersions(self.scenario_json, self.dispersions_json)
         self.input_names: list[str] = list(names[0])
         self.output_names: list[str] = list(names[1])

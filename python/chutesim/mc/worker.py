@@ -54,7 +54,7 @@ def run_chunk(
         int(start),
         int(count),
         threads=threads,
-        **dict(integrator or {}),
+        solver=dict(integrator or {}),
     )
     return columns_from_raw(raw)
 
@@ -85,17 +85,3 @@ def data_columns(cols: Mapping[str, Any]) -> dict[str, Any]:
 
 
 # ---------------------------------------------------------------------------------------------
-
-
-def integrator_settings(
-    method: str, rtol: float, atol: float | None, h_max: float, h: float
-) -> dict[str, Any]:
-    """The integrator keywords of :func:`run_chunk` (those of :func:`chutesim.simulate`), as a
-    study records them in its manifest and hash."""
-    return {
-        "method": method,
-        "rtol": float(rtol),
-        "atol": None if atol is None else float(atol),
-        "h_max": float(h_max),
-        "h": float(h),
-    }

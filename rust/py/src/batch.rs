@@ -12,7 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::errors;
-use crate::method_from;
+use crate::solver_from;
 
 /// Flies samples `[start, start + count)` of the study (base scenario JSON of the core schema,
 /// dispersion set JSON) with `seed` on `threads` rayon threads (None: one per core), and
@@ -21,7 +21,7 @@ use crate::method_from;
 /// `input_names`, `output_names` (lists of str), `inputs` and `outputs` (dicts name -> float64
 /// array). Identical for any `threads` and any split of the index range.
 #[pyfunction]
-#[pyo3(signature = (scenario_json, dispersions_json, seed, start, count, *, threads=None, method="dopri5", rtol=1e-6, atol=None, h_max=1.0, h=1e-3))]
+#[pyo3(signature = (scenario_json, dispersions_json, seed, start, count, *, threads=None, solver=None))]
 #[allow(clippy::too_many_arguments)]
 fn run_batch<'py>(
     py: Python<'py>,
@@ -31,16 +31,13 @@ fn run_batch<'py>(
     start: u64,
     count: u64,
     threads: Option<usize>,
-    method: &str,
-    rtol: f64,
-    atol: Option<f64>,
-    h_max: f64,
-    h: f64,
+    solver: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let solver = solver_from(py, solver)?;
     let work = || {
         let study = Study::new(scenario_json, dispersions_json)?;
         let opts = BatchOptions {
-            method: method_from(method, rtol, atol, h_max, h)?,
+            method: solver.method(),
             threads,
         };
         core_run_batch(&study, seed, start, count, &opts)
@@ -97,8 +94,7 @@ fn matrix(values: &PyReadonlyArray2<'_, f64>, k: usize) -> PyResult<Vec<f64>> {
 /// inputs are the paths, holding the values flown, at their JSON fixed points).
 /// Identical for any `threads` and any split of the rows.
 #[pyfunction]
-#[pyo3(signature = (scenario_json, paths, values, start, *, threads=None, method="dopri5", rtol=1e-6, atol=None, h_max=1.0, h=1e-3))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (scenario_json, paths, values, start, *, threads=None, solver=None))]
 fn run_points<'py>(
     py: Python<'py>,
     scenario_json: &str,
@@ -106,17 +102,14 @@ fn run_points<'py>(
     values: PyReadonlyArray2<'py, f64>,
     start: u64,
     threads: Option<usize>,
-    method: &str,
-    rtol: f64,
-    atol: Option<f64>,
-    h_max: f64,
-    h: f64,
+    solver: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let solver = solver_from(py, solver)?;
     let values = matrix(&values, paths.len())?;
     let work = || {
         let points = Points::new(scenario_json, paths, values, start)?;
         let opts = BatchOptions {
-            method: method_from(method, rtol, atol, h_max, h)?,
+            method: solver.method(),
             threads,
         };
         core_run_batch(&points, 0, start, points.len() as u64, &opts)

@@ -8,7 +8,7 @@ use chutesim_core::model::Model;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::{compile, convert, errors, method_from, output_mode};
+use crate::{compile, convert, errors, output_mode, solver_from};
 
 /// A compiled scenario (`CompiledModel(scenario_json)`: parses and validates the JSON of the
 /// core schema, raising the field's ScenarioError as `validate_scenario` does).
@@ -40,26 +40,19 @@ impl CompiledModel {
     }
 
     /// Flies the compiled scenario; arguments and result dict as `simulate`.
-    #[pyo3(signature = (*, method="dopri5", rtol=1e-6, atol=None, h_max=1.0, h=1e-3, dt_out=None, record=true, channels=None))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (*, solver=None, dt_out=None, record=true, channels=None))]
     fn simulate<'py>(
         &self,
         py: Python<'py>,
-        method: &str,
-        rtol: f64,
-        atol: Option<f64>,
-        h_max: f64,
-        h: f64,
+        solver: Option<&Bound<'py, PyDict>>,
         dt_out: Option<f64>,
         record: bool,
         channels: Option<Vec<String>>,
     ) -> PyResult<Bound<'py, PyDict>> {
+        let solver = solver_from(py, solver)?;
         let (result, selection) = errors::run_detached(py, || {
             let selection = convert::channel_selection(channels.as_deref())?;
-            let opts = SimOptions::new(
-                method_from(method, rtol, atol, h_max, h)?,
-                output_mode(record, dt_out)?,
-            );
+            let opts = SimOptions::new(solver.method(), output_mode(record, dt_out)?);
             Ok((fly_model(self.model.clone(), &opts)?, selection))
         })?;
         convert::sim_result(py, &result, &self.stage_names, selection.as_deref())

@@ -8,7 +8,7 @@ mod convert;
 mod errors;
 
 use chutesim_core::config::ScenarioConfig;
-use chutesim_core::integrator::Method;
+use chutesim_core::integrator::{SolverMethod, SolverOptions};
 use chutesim_core::mission::audit::WarningCode;
 use chutesim_core::mission::output::{state_names, STAGE_FIELDS, SUMMARY_FIELDS};
 use chutesim_core::mission::run::{fly_model, MAX_OUTPUT_SAMPLES};
@@ -20,31 +20,70 @@ use chutesim_core::CoreError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-/// Integrator settings from Python keywords (validated by the stepper itself).
-pub fn method_from(
-    method: &str,
-    rtol: f64,
-    atol: Option<f64>,
-    h_max: f64,
-    h: f64,
-) -> Result<Method, CoreError> {
-    match method {
-        // Without an explicit atol, each component's absolute tolerance is rtol times its
-        // characteristic size (state::*::SCALE): 1 mm of 1 km, 0.1 mm/s of 100 m/s, ...
-        "dopri5" => Ok(Method::Dopri5 {
-            rtol,
-            atol: atol.unwrap_or(rtol),
-            h_max,
-            h_init: 0.0,
-            scale_atol: atol.is_none(),
-        }),
-        "rk4" => Ok(Method::Rk4 { h }),
-        other => Err(CoreError::value(
-            "method",
-            other,
-            "must be \"dopri5\" or \"rk4\"",
-        )),
-    }
+/// The integrator settings from Python: `None` (the defaults) or a dict of some of `method`,
+/// `rtol`, `atol`, `h_max`, `h` (`chutesim.SolverOptions.as_dict()`), checked by the core's
+/// rules; a bad or unknown one is an error naming it.
+pub fn solver_from(py: Python<'_>, solver: Option<&Bound<'_, PyDict>>) -> PyResult<SolverOptions> {
+    let read = || -> Result<SolverOptions, CoreError> {
+        let mut o = SolverOptions::default();
+        for (key, value) in solver.into_iter().flat_map(|d| d.iter()) {
+            let key: String = key
+                .extract()
+                .map_err(|_| CoreError::value("solver", key.to_string(), "keys are names"))?;
+            let number = |v: &Bound<'_, PyAny>| -> Result<f64, CoreError> {
+                v.extract::<f64>()
+                    .map_err(|_| CoreError::value(key.as_str(), v.to_string(), "must be a number"))
+            };
+            match key.as_str() {
+                "method" => {
+                    let name: String = value.extract().map_err(|_| {
+                        CoreError::value("method", value.to_string(), "must be a string")
+                    })?;
+                    o.method = SolverMethod::from_name(&name)?;
+                }
+                "rtol" => o.rtol = number(&value)?,
+                "atol" if value.is_none() => o.atol = None,
+                "atol" => o.atol = Some(number(&value)?),
+                "h_max" => o.h_max = number(&value)?,
+                "h" => o.h = number(&value)?,
+                other => {
+                    return Err(CoreError::value(
+                        "solver",
+                        other,
+                        "unknown setting; the settings are method, rtol, atol, h_max, h",
+                    ))
+                }
+            }
+        }
+        o.check()?;
+        Ok(o)
+    };
+    read().map_err(|e| errors::to_py_err(py, e))
+}
+
+/// The integrator settings' defaults (`chutesim.SolverOptions` reads them).
+#[pyfunction]
+fn solver_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let d = SolverOptions::default();
+    let out = PyDict::new(py);
+    out.set_item("method", d.method.name())?;
+    out.set_item("rtol", d.rtol)?;
+    out.set_item("atol", d.atol)?;
+    out.set_item("h_max", d.h_max)?;
+    out.set_item("h", d.h)?;
+    Ok(out)
+}
+
+/// The integrator methods' names.
+#[pyfunction]
+fn solver_method_names() -> Vec<&'static str> {
+    SolverMethod::NAMES.to_vec()
+}
+
+/// Checks integrator settings (a dict as `solver=` takes) without flying.
+#[pyfunction]
+fn check_solver(py: Python<'_>, solver: &Bound<'_, PyDict>) -> PyResult<()> {
+    solver_from(py, Some(solver)).map(|_| ())
 }
 
 fn compile(json: &str) -> Result<Model, CoreError> {
@@ -78,27 +117,20 @@ pub fn output_mode(record: bool, dt_out: Option<f64>) -> Result<OutputMode, Core
 /// most `MAX_OUTPUT_SAMPLES` samples over `end.t_max_s` (a larger one is a ScenarioError
 /// naming `dt_out`, raised before anything is flown).
 #[pyfunction]
-#[pyo3(signature = (scenario_json, *, method="dopri5", rtol=1e-6, atol=None, h_max=1.0, h=1e-3, dt_out=None, record=true, channels=None))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (scenario_json, *, solver=None, dt_out=None, record=true, channels=None))]
 fn simulate<'py>(
     py: Python<'py>,
     scenario_json: &str,
-    method: &str,
-    rtol: f64,
-    atol: Option<f64>,
-    h_max: f64,
-    h: f64,
+    solver: Option<&Bound<'py, PyDict>>,
     dt_out: Option<f64>,
     record: bool,
     channels: Option<Vec<String>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let solver = solver_from(py, solver)?;
     let (result, names, selection) = errors::run_detached(py, || {
         let selection = convert::channel_selection(channels.as_deref())?;
         let model = compile(scenario_json)?;
-        let opts = SimOptions::new(
-            method_from(method, rtol, atol, h_max, h)?,
-            output_mode(record, dt_out)?,
-        );
+        let opts = SimOptions::new(solver.method(), output_mode(record, dt_out)?);
         let names: Vec<String> = model.stages.iter().map(|s| s.name.clone()).collect();
         Ok((fly_model(model, &opts)?, names, selection))
     })?;
@@ -256,6 +288,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MAX_OUTPUT_SAMPLES", MAX_OUTPUT_SAMPLES)?;
     m.add_function(wrap_pyfunction!(validate_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(solver_defaults, m)?)?;
+    m.add_function(wrap_pyfunction!(check_solver, m)?)?;
+    m.add_function(wrap_pyfunction!(solver_method_names, m)?)?;
     m.add_function(wrap_pyfunction!(channels, m)?)?;
     m.add_function(wrap_pyfunction!(state_layout, m)?)?;
     m.add_function(wrap_pyfunction!(state_scale, m)?)?;

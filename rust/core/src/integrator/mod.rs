@@ -36,11 +36,13 @@
 
 mod control;
 mod dopri5;
+mod options;
 mod rk4;
 mod roots;
 #[cfg(test)]
 mod tests;
 
+pub use options::{SolverMethod, SolverOptions};
 pub use roots::{find_max, find_root};
 
 use nalgebra::SVector;
@@ -88,17 +90,16 @@ pub enum Method {
 }
 
 impl Method {
-    /// DOPRI5 at `rtol` with the Python API's other defaults (`simulate(method="dopri5")`):
-    /// atol = rtol, h_max = 1 s, automatic first step; `scale_atol` as in
-    /// [`Method::Dopri5`] (the API's default when no atol is given).
+    /// DOPRI5 at `rtol` with the API's other defaults ([`SolverOptions::default`]): atol =
+    /// rtol on every component, or with `scale_atol` rtol times each component's size.
     pub fn dopri5(rtol: f64, scale_atol: bool) -> Method {
-        Method::Dopri5 {
+        SolverOptions {
+            method: SolverMethod::Dopri5,
             rtol,
-            atol: rtol,
-            h_max: 1.0,
-            h_init: 0.0,
-            scale_atol,
+            atol: (!scale_atol).then_some(rtol),
+            ..SolverOptions::default()
         }
+        .method()
     }
 }
 
