@@ -8,7 +8,9 @@ import numpy.typing as npt
 
 __version__: str
 MAX_OUTPUT_SAMPLES: int
+CONSTANTS: dict[str, float]
 __all__ = [
+    "CONSTANTS",
     "CompiledModel",
     "MAX_OUTPUT_SAMPLES",
     "__version__",

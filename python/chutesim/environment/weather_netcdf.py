@@ -31,8 +31,8 @@ from typing import Any
 
 import numpy as np
 
+from chutesim.constants import G0_MPS2
 from chutesim.environment.soundings import (
-    G0_MPS2,
     Sounding,
     _profile,
     geometric_from_geopotential_m,

@@ -15,12 +15,14 @@
 //! - `mission`: one trajectory from release to its end (the runner, staging, peaks, statuses),
 //!   its `audit` (energy audit, table-clamp record, warnings), `output` (the output names) and
 //!   `run` (compile and fly);
+//! - `constants`: the physical constants (g0, the US76 atmosphere's), declared once;
 //! - `mc`: Monte Carlo: `study` (a base and its dispersions), `dist` (distributions), `path`
 //!   (dotted paths into the document), `values` (JSON fixed points), `correlation`, `points`
 //!   (design points), `batch` (the batch engine).
 
 pub mod compile;
 pub mod config;
+pub mod constants;
 pub mod dynamics;
 pub mod error;
 pub mod integrator;

@@ -8,6 +8,7 @@ mod convert;
 mod errors;
 
 use chutesim_core::config::ScenarioConfig;
+use chutesim_core::constants;
 use chutesim_core::integrator::Method;
 use chutesim_core::mission::audit::WarningCode;
 use chutesim_core::mission::output::{state_names, STAGE_FIELDS, SUMMARY_FIELDS};
@@ -254,6 +255,12 @@ fn warning_names() -> Vec<&'static str> {
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("MAX_OUTPUT_SAMPLES", MAX_OUTPUT_SAMPLES)?;
+    // The physical constants by name (g0, the US76 atmosphere's), for the Python layer.
+    let consts = PyDict::new(m.py());
+    for (name, value) in constants::ALL {
+        consts.set_item(name, value)?;
+    }
+    m.add("CONSTANTS", consts)?;
     m.add_function(wrap_pyfunction!(validate_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(channels, m)?)?;

@@ -192,7 +192,7 @@ impl Default for GravityConfig {
 }
 
 serde_defaults! {
-    default_g0: f64 = 9.80665;
+    default_g0: f64 = crate::constants::G0_MPS2;
     default_mu: f64 = 3.986004418e14;
     default_earth_radius: f64 = 6_371_007.180_9;
 }

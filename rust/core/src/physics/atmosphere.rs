@@ -18,19 +18,8 @@
 
 use crate::error::{finite, CoreError, CoreResult};
 
-/// Effective Earth radius of the geopotential formula, m (US76).
-pub const R0_M: f64 = 6_356_766.0;
-/// Standard sea-level gravity, m/s² (US76).
-pub const G0_MPS2: f64 = 9.80665;
-/// Universal gas constant of the 1976 standard, J/(kmol·K). (Not the CODATA value: the
-/// standard's tables were computed with this one.)
-pub const R_STAR_J_KMOL_K: f64 = 8314.32;
-/// Sea-level mean molecular weight of air, kg/kmol (US76).
-pub const M0_KG_KMOL: f64 = 28.9644;
-/// Ratio of specific heats of air (US76).
-pub const GAMMA_AIR: f64 = 1.4;
-/// Specific gas constant of air R*/M0, J/(kg·K).
-pub const R_AIR_J_KG_K: f64 = R_STAR_J_KMOL_K / M0_KG_KMOL;
+/// The 1976 document's constants (declared in [`crate::constants`]).
+pub use crate::constants::{G0_MPS2, GAMMA_AIR, M0_KG_KMOL, R0_M, R_AIR_J_KG_K, R_STAR_J_KMOL_K};
 
 /// Lowest geometric altitude of the model, m; lower altitudes are clamped to it.
 pub const MIN_ALTITUDE_M: f64 = -5_000.0;
