@@ -125,7 +125,7 @@ def test_plot_histograms_rejects_bad_input():
 def test_plot_histograms_with_names_and_units():
     """Titles in words, the unit on the axis, forces shown in kN (the summary's unit), few
     enough x ticks that their labels cannot collide."""
-    from chutesim.plots.labels import output_display
+    from chutesim.presentation import output_display
 
     rng = np.random.default_rng(4)
     outputs = {
@@ -200,7 +200,7 @@ def test_plot_tornado_several_outputs_and_title_inside_the_figure():
     rng = np.random.default_rng(5)
     names = [f"forebody.aero.a_very_long_input_name_{i:02d}" for i in range(12)]
     sens = {n: {"impact_downrange_m": rng.uniform(-1, 1), "impact_speed_mps": 0.1} for n in names}
-    from chutesim.plots.labels import output_display
+    from chutesim.presentation import output_display
 
     outs = ["impact_downrange_m", "impact_speed_mps"]
     fig = mp.plot_tornado(sens, outs, top=8, labels={o: output_display(o) for o in outs})

@@ -19,7 +19,7 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from chutesim import Scenario, Trajectory, _core, simulate  # noqa: E402
 from chutesim.plots import flight as plots  # noqa: E402
-from chutesim.plots import labels  # noqa: E402
+from chutesim import presentation as labels  # noqa: E402
 
 PNG = b"\x89PNG\r\n\x1a\n"
 # Planar default flight: yaw, roll, canopy yaw and relative roll are zero throughout.
@@ -258,10 +258,10 @@ def test_non_impact_trajectory_plots() -> None:
 def test_every_output_has_words_and_the_core_unit() -> None:
     for name, unit in _core.channels():
         d = labels.channel_display(name)
-        assert name in labels.CHANNEL_LABELS, name
+        assert name in labels.CHANNELS, name
         assert d.unit == unit or name in ("riser_force_n",), name
     for name, unit in [*_core.summary_fields(), *_core.stage_fields()]:
-        assert name in labels.OUTPUT_LABELS, name
+        assert name in labels.OUTPUTS, name
         d = labels.output_display(f"descent.{name}")
         assert d.label.startswith("descent stage: ")
         assert d.unit == ("kN" if unit == "N" else unit)

@@ -41,7 +41,7 @@ from chutesim.flight.trajectory import Trajectory, channel_units, lookup
 from chutesim.formatting import format_number as _fmt
 from chutesim.formatting import json_safe as _json_safe
 from chutesim.geo.longitude import is_longitude, unwrap, wrap
-from chutesim.plots.labels import channel_display
+from chutesim.presentation import channel_display
 
 # UNITS, parse_column_name and unit_info are also re-exported from here: soundings imports them
 # from this module (to switch to chutesim.units once its rewrite has landed).

@@ -21,7 +21,7 @@ from chutesim.mc.dispersions import SetupChange
 from chutesim.mc.store import load_store
 from chutesim.mc.table import KEY_OUTPUTS, ResultTable
 from chutesim.mc.worker import META_COLUMNS, STATUS_NAMES
-from chutesim.plots.labels import output_display
+from chutesim.presentation import output_display
 
 if TYPE_CHECKING:  # pragma: no cover
     from chutesim.mc.study import MonteCarlo

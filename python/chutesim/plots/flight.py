@@ -4,7 +4,7 @@ Every function builds a :class:`matplotlib.figure.Figure` directly (never pyplot
 headless, under the Agg backend and from threads; nothing is shown. Save a figure with
 ``fig.savefig("x.png")`` or write the standard set with :func:`save_all`.
 
-Conventions (see :mod:`chutesim.plots.labels`): riser force in kN, as in the summary; the axial
+Conventions (see :mod:`chutesim.presentation`): riser force in kN, as in the summary; the axial
 acceleration drawn as the **axial deceleration** ``-axial_g`` (positive while the forebody
 slows), the sign of the summary's "peak axial deceleration"; speed is the inertial speed |V|
 (airspeed is drawn beside it when a wind makes them differ). Paths over the ground are drawn
@@ -39,7 +39,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 
-from chutesim.plots.labels import channel_display
+from chutesim.presentation import channel_display
 
 if TYPE_CHECKING:  # pragma: no cover - annotations only: trajectory imports this module
     from chutesim.flight.trajectory import Trajectory

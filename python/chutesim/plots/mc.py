@@ -23,7 +23,7 @@ from chutesim.geo.longitude import is_longitude, unwrap_about_mean
 from chutesim.mc import statistics as st
 
 if TYPE_CHECKING:  # pragma: no cover - annotations only (this module needs no extension)
-    from chutesim.plots.labels import Display
+    from chutesim.presentation import Display
 
 __all__ = ["plot_footprint", "plot_histograms", "plot_tornado"]
 
@@ -156,9 +156,9 @@ def plot_histograms(
     bins:
         Passed to :meth:`matplotlib.axes.Axes.hist` (count, rule name or edges).
     labels:
-        Output name -> :class:`chutesim.plots.labels.Display` (words, unit and display scale, e.g.
+        Output name -> :class:`chutesim.presentation.Display` (words, unit and display scale, e.g.
         N shown as kN); an output without one is titled by its name. ``MonteCarloResult``
-        passes the core's names and units (:func:`chutesim.plots.labels.output_display`).
+        passes the core's names and units (:func:`chutesim.presentation.output_display`).
 
     Returns
     -------
@@ -218,7 +218,7 @@ def plot_tornado(
     top:
         Show only the ``top`` inputs with the largest ``|correlation|``, per output.
     labels:
-        Output name -> :class:`chutesim.plots.labels.Display`, for the titles (default: the name).
+        Output name -> :class:`chutesim.presentation.Display`, for the titles (default: the name).
 
     Returns
     -------

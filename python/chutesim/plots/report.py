@@ -14,7 +14,7 @@ every standard figure (:mod:`chutesim.plots.flight`) and the scenario's inputs. 
 counts, failures and warnings, the statistics of every output with the confidence interval of
 its mean, the footprint (CEP50 with its interval, the dispersion ellipses), the sensitivities
 (rank correlations, tornado), the histograms, the dispersions and the nominal scenario.
-Quantities are shown as the figures show them (:mod:`chutesim.plots.labels`: forces in kN).
+Quantities are shown as the figures show them (:mod:`chutesim.presentation`: forces in kN).
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING, Any
 
 from chutesim.formatting import format_cell
 from chutesim.mc.aim import AIM_BASES
-from chutesim.plots.labels import channel_display, output_display
+from chutesim.presentation import channel_display, output_display
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
