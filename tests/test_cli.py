@@ -33,7 +33,7 @@ def test_run_default_prints_events_and_summary(capsys) -> None:
     assert cli.main(["run"]) == 0
     out = capsys.readouterr().out
     assert "notional_laydown" in out and "9dof" in out
-    for piece in ("Events", "stage1_line_stretch", "impact", "t [s]", "alt [m]"):
+    for piece in ("Events", "stage1_line_stretch", "impact", "t [s]", "altitude [m]"):
         assert piece in out
     for label in ("apex altitude [m]", "impact speed [m/s]", "peak axial deceleration [g]"):
         assert label in out

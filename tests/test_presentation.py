@@ -107,4 +107,5 @@ def test_declarations_json_is_every_declaration() -> None:
         "scale": 1e-3,
         "decimals": 3,
         "axis_label": "peak riser force [kN]",
+        "column_label": "peak riser force [kN]",
     }

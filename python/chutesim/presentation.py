@@ -39,7 +39,10 @@ from chutesim.units import unit_info
 
 __all__ = [
     "CHANNELS",
+    "DISTANCE",
+    "EVENT_CHANNELS",
     "OUTPUTS",
+    "TIME",
     "Display",
     "channel_display",
     "check_declarations",
@@ -62,11 +65,21 @@ class Display:
     unit: str
     scale: float = 1.0
     decimals: int | None = None
+    #: Fewer words for a narrow table column (empty: the label).
+    short: str = ""
 
     @property
     def axis_label(self) -> str:
         """``label [unit]`` (just the label for a dimensionless quantity)."""
-        return f"{self.label} [{self.unit}]" if self.unit not in ("", "-") else self.label
+        return self._with_unit(self.label)
+
+    @property
+    def column_label(self) -> str:
+        """``short [unit]``: a narrow column's head (the axis label when none is declared)."""
+        return self._with_unit(self.short or self.label)
+
+    def _with_unit(self, words: str) -> str:
+        return f"{words} [{self.unit}]" if self.unit not in ("", "-") else words
 
     @property
     def fmt(self) -> str:
@@ -95,19 +108,22 @@ class Display:
             "scale": self.scale,
             "decimals": self.decimals,
             "axis_label": self.axis_label,
+            "column_label": self.column_label,
         }
 
 
-def _d(label: str, decimals: int, unit: str | None = None, scale: float = 1.0) -> Display:
+def _d(
+    label: str, decimals: int, unit: str | None = None, scale: float = 1.0, short: str = ""
+) -> Display:
     """A declaration; ``unit=None``: the core's SI unit (filled in below)."""
-    return Display("", label, unit if unit is not None else "", scale, decimals)
+    return Display("", label, unit if unit is not None else "", scale, decimals, short)
 
 
 #: Channel name -> display (words, unit, scale, decimals).
 _CHANNEL_DECLS: dict[str, Display] = {
     "downrange_m": _d("downrange", 1),
     "crossrange_m": _d("crossrange", 1),
-    "alt_m": _d("altitude above ground", 1),
+    "alt_m": _d("altitude above ground", 1, short="altitude"),
     "lat_deg": _d("latitude", 7),
     "lon_deg": _d("longitude", 7),
     "vn_mps": _d("velocity north", 2),
@@ -116,14 +132,14 @@ _CHANNEL_DECLS: dict[str, Display] = {
     "u_mps": _d("body velocity u", 2),
     "v_mps": _d("body velocity v", 2),
     "w_mps": _d("body velocity w", 2),
-    "speed_mps": _d("inertial speed |V|", 2),
+    "speed_mps": _d("inertial speed |V|", 2, short="speed"),
     "airspeed_mps": _d("airspeed", 2),
     "wind_n_mps": _d("wind toward north", 2),
     "wind_e_mps": _d("wind toward east", 2),
     "wind_d_mps": _d("wind downward", 2),
     "flight_path_deg": _d("flight-path angle γ (+ climbing)", 2),
-    "mach": _d("Mach number", 3),
-    "q_pa": _d("dynamic pressure q", 0),
+    "mach": _d("Mach number", 3, short="Mach"),
+    "q_pa": _d("dynamic pressure q", 0, short="q"),
     "alpha_deg": _d("angle of attack α", 2),
     "beta_deg": _d("sideslip β", 2),
     "alpha_total_deg": _d("total angle of attack", 2),
@@ -231,9 +247,27 @@ def _resolve(
     if problems:
         raise RuntimeError("chutesim.presentation disagrees with the core: " + "; ".join(problems))
     return {
-        n: Display(n, d.label, d.unit or core[n], d.scale, d.decimals) for n, d in decls.items()
+        n: Display(n, d.label, d.unit or core[n], d.scale, d.decimals, d.short)
+        for n, d in decls.items()
     }
 
+
+#: The time of a history or an event (the core's ``t``, not a channel).
+TIME = Display("t_s", "time", "s", 1.0, 3, short="t")
+
+#: A distance over the ground of a study's statistics (CEP, footprint means and ellipses).
+DISTANCE = Display("distance_m", "distance", "m", 1.0, 1)
+
+#: The channels of the event tables (console and HTML), in their order.
+EVENT_CHANNELS: tuple[str, ...] = (
+    "alt_m",
+    "downrange_m",
+    "crossrange_m",
+    "speed_mps",
+    "mach",
+    "q_pa",
+    "theta_deg",
+)
 
 #: Every channel the core declares -> its display (checked against the core at import).
 CHANNELS: dict[str, Display] = _resolve(_CHANNEL_DECLS, dict(_core.channels()), "channel")
@@ -257,7 +291,7 @@ def output_display(name: str) -> Display:
     if d is None:
         return Display(name, name, "")
     label = f"{stage} stage: {d.label}" if dot else d.label
-    return Display(name, label, d.unit, d.scale, d.decimals)
+    return Display(name, label, d.unit, d.scale, d.decimals, d.short)
 
 
 def declarations_json() -> dict[str, Any]:

@@ -28,9 +28,9 @@ from typing import TYPE_CHECKING, Any, TypeVar
 import numpy as np
 
 from chutesim import _core
-from chutesim.formatting import format_number as _fmt
 from chutesim.formatting import json_safe as _json_safe
 from chutesim.geo.longitude import is_longitude, unwrap, wrap
+from chutesim.presentation import EVENT_CHANNELS, TIME, channel_display, output_display
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas  # type: ignore[import-untyped,unused-ignore]
@@ -329,93 +329,49 @@ class Trajectory:
     # -- text ----------------------------------------------------------------------------------
 
     def event_table(self) -> str:
-        """The fired events as a text table (units in the header)."""
-        cols = [
-            ("alt_m", "alt [m]", ".1f"),
-            ("downrange_m", "downrange [m]", ".1f"),
-            ("crossrange_m", "crossrange [m]", ".1f"),
-            ("speed_mps", "speed [m/s]", ".2f"),
-            ("mach", "Mach [-]", ".3f"),
-            ("q_pa", "q [Pa]", ".0f"),
-            ("theta_deg", "theta [deg]", ".2f"),
-        ]
+        """The fired events as a text table (units in the header; the channels of
+        :data:`chutesim.presentation.EVENT_CHANNELS`, shown as declared there)."""
+        shown = [channel_display(c) for c in EVENT_CHANNELS]
         wn = max([len("event"), *(len(e.name) for e in self.events)])
         wk = max([len("kind"), *(len(e.kind) for e in self.events)])
-        widths = [max(len(label), 8) for _, label, _ in cols]
-        head = f"  {'event':<{wn}}  {'kind':<{wk}}  {'t [s]':>8}" + "".join(
-            f"  {label:>{w}}" for (_, label, _), w in zip(cols, widths)
+        widths = [max(len(d.column_label), 8) for d in shown]
+        head = f"  {'event':<{wn}}  {'kind':<{wk}}  {TIME.column_label:>8}" + "".join(
+            f"  {d.column_label:>{w}}" for d, w in zip(shown, widths)
         )
         lines = [head]
         for e in self.events:
-            row = f"  {e.name:<{wn}}  {e.kind:<{wk}}  {_fmt(e.t_s, '.3f', 8)}"
-            for (key, _, fmt), w in zip(cols, widths):
-                row += "  " + _fmt(e.values.get(key, math.nan), fmt, w)
+            row = f"  {e.name:<{wn}}  {e.kind:<{wk}}  {TIME.format(e.t_s, 8)}"
+            for d, w in zip(shown, widths):
+                row += "  " + d.format(e.values.get(d.name, math.nan), w)
             lines.append(row)
         return "\n".join(lines)
 
     def summary_text(self) -> str:
-        """The summary as readable text (units in the labels)."""
+        """The summary as readable text: every summary field and, per stage, every stage field,
+        as :mod:`chutesim.presentation` shows them (units in the labels)."""
         s = self.summary()
-
-        def val(v: float, fmt: str) -> str:
-            return _fmt(v, fmt)
-
         rows: list[tuple[str, str]] = [
-            ("status", s["status"] + (f" ({s['message']})" if s["message"] else "")),
-            ("apex altitude [m]", val(s["apex_alt_m"], ".1f")),
-            ("apex time [s]", val(s["apex_time_s"], ".3f")),
-            ("impact time [s]", val(s["impact_time_s"], ".3f")),
-            ("impact downrange [m]", val(s["impact_downrange_m"], ".1f")),
-            ("impact crossrange [m]", val(s["impact_crossrange_m"], ".1f")),
-            (
-                "impact latitude, longitude [deg]",
-                val(s["impact_lat_deg"], ".6f") + ", " + val(s["impact_lon_deg"], ".6f"),
-            ),
-            ("impact speed [m/s]", val(s["impact_speed_mps"], ".2f")),
-            ("impact path angle below horizontal [deg]", val(s["impact_path_angle_deg"], ".2f")),
-            (
-                "impact heading, pitch, bank [deg]",
-                ", ".join(
-                    val(s[k], ".2f")
-                    for k in ("impact_heading_deg", "impact_pitch_deg", "impact_bank_deg")
-                ),
-            ),
-            (
-                "impact paper's theta, psi, phi [deg]",
-                ", ".join(
-                    val(s[k], ".2f")
-                    for k in ("impact_theta_deg", "impact_psi_deg", "impact_phi_deg")
-                ),
-            ),
-            ("impact total angle of attack [deg]", val(s["impact_alpha_total_deg"], ".2f")),
-            ("peak axial deceleration [g]", val(s["peak_axial_g"], ".2f")),
-            ("peak dynamic pressure [Pa]", val(s["peak_q_pa"], ".0f")),
-            ("end time [s]", val(s["end_time_s"], ".3f")),
-            ("integrator steps / RHS calls", f"{s['n_steps']} / {s['n_rhs']}"),
+            ("status", s["status"] + (f" ({s['message']})" if s["message"] else ""))
         ]
+        rows += [
+            (output_display(k).axis_label, output_display(k).format(s[k])) for k in SUMMARY_KEYS
+        ]
+        rows.append(("integrator steps / RHS calls", f"{s['n_steps']} / {s['n_rhs']}"))
         w = max(len(k) for k, _ in rows)
         lines = [f"  {k:<{w}}  {v}" for k, v in rows]
         if s["stages"]:
-            lines.append("")
-            lines.append("Stages")
-            scols = [
-                ("line_stretch_time_s", "line stretch t [s]", ".3f"),
-                ("line_stretch_speed_mps", "line stretch V [m/s]", ".2f"),
-                ("peak_riser_force_n", "peak riser force [kN]", ".2f"),
-                ("peak_riser_force_time_s", "at t [s]", ".3f"),
-                ("peak_canopy_q_pa", "peak canopy q [Pa]", ".0f"),
-                ("peak_axial_g", "peak axial [g]", ".2f"),
-            ]
-            wn = max([len("stage"), *(len(st["name"]) for st in s["stages"])])
-            lines.append(
-                f"  {'stage':<{wn}}" + "".join(f"  {lab:>{len(lab)}}" for _, lab, _ in scols)
-            )
-            for st in s["stages"]:
-                row = f"  {st['name']:<{wn}}"
-                for key, lab, fmt in scols:
-                    v = st[key] / 1000.0 if key == "peak_riser_force_n" else st[key]
-                    row += f"  {val(v, fmt):>{len(lab)}}"
-                lines.append(row)
+            # one column a stage: the stage fields' labels are too long for one column each
+            names = [st["name"] for st in s["stages"]]
+            fields = [output_display(k) for k in STAGE_KEYS[1:]]
+            cells = [[d.format(st[d.name]) for st in s["stages"]] for d in fields]
+            wl = max(len("stage"), *(len(d.axis_label) for d in fields))
+            wc = [max(len(n), *(len(c[i]) for c in cells)) for i, n in enumerate(names)]
+            lines += ["", "Stages"]
+            lines.append(f"  {'stage':<{wl}}" + "".join(f"  {n:>{x}}" for n, x in zip(names, wc)))
+            for d, row in zip(fields, cells):
+                lines.append(
+                    f"  {d.axis_label:<{wl}}" + "".join(f"  {c:>{x}}" for c, x in zip(row, wc))
+                )
         return "\n".join(lines)
 
     def report(self) -> str:
