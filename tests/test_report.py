@@ -106,7 +106,8 @@ def test_run_report(traj: chutesim.Trajectory, tmp_path) -> None:
     for ev in ("stage1_line_stretch", "stage1_cut_away", "stage2_line_stretch", "impact"):
         assert ev in words
     s = traj.summary()
-    assert f"{s['impact_speed_mps']:.6g}" in words  # the summary's values
+    assert f"{s['impact_speed_mps']:.2f}" in words  # the summary's values, to their decimals
+    assert f"{s['impact_lat_deg']:.7f}" in words  # a coordinate to 7 decimals
     assert "peak riser force [kN]" in words and "No warnings." in words
     assert "forebody.aero.ca" in words and "stages.lifting.ct" in words  # the inputs
     assert "table 19×9" in words
@@ -142,11 +143,13 @@ def test_study_report(result: MonteCarloResult, tmp_path) -> None:
     words = " ".join(doc.text)
     stats = result.statistics(ci=result.output_names)
     lo, hi = stats["impact_speed_mps"]["mean_ci"]
-    assert f"{lo:.5g} … {hi:.5g}" in words  # the mean's confidence interval
+    assert f"{lo:.2f} … {hi:.2f}" in words  # the mean's confidence interval, to 0.01 m/s
     klo, khi = (v / 1000.0 for v in stats["lifting.peak_riser_force_n"]["mean_ci"])
-    assert f"{klo:.5g} … {khi:.5g}" in words  # in kN
+    assert f"{klo:.3f} … {khi:.3f}" in words  # in kN, to 1 N
     c_lo, c_hi = stats["cep50_ci_m"]
-    assert f"{c_lo:.4g} … {c_hi:.4g}" in words  # CEP50 with its interval
+    assert f"{c_lo:.1f} … {c_hi:.1f}" in words  # CEP50 with its interval, to 0.1 m
+    mean_lat = stats["impact_lat_deg"]["mean"]
+    assert f"{mean_lat:.7f}" in words  # a coordinate to 7 decimals (1 cm), not 5 figures
     assert "lifting stage: peak riser force" in words
     sens = result.sensitivity(outputs=outs)
     top = max(sens, key=lambda k: abs(sens[k]["impact_speed_mps"]))

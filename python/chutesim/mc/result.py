@@ -408,15 +408,12 @@ class MonteCarloResult(ResultTable):
         )
         for name in names:
             d = s[name]
-            shown = output_display(name)  # forces in kN, as the trajectory summary gives them
+            shown = output_display(name)  # as every other view shows it (forces in kN)
             if not d.get("n"):
                 lines.append(f"{name:<{width}}  {shown.unit:<5} {'(no data)':>12}")
                 continue
-            v = {k: shown.value(d[k]) for k in ("mean", "std", "p1", "p99")}
-            lines.append(
-                f"{name:<{width}}  {shown.unit:<5} {v['mean']:>12.5g} {v['std']:>12.5g} "
-                f"{v['p1']:>12.5g} {v['p99']:>12.5g}"
-            )
+            cells = " ".join(shown.format(d[k], 12) for k in ("mean", "std", "p1", "p99"))
+            lines.append(f"{name:<{width}}  {shown.unit:<5} {cells}")
         return "\n".join(lines)
 
     def study(self) -> MonteCarlo:

@@ -14,7 +14,8 @@ every standard figure (:mod:`chutesim.plots.flight`) and the scenario's inputs. 
 counts, failures and warnings, the statistics of every output with the confidence interval of
 its mean, the footprint (CEP50 with its interval, the dispersion ellipses), the sensitivities
 (rank correlations, tornado), the histograms, the dispersions and the nominal scenario.
-Quantities are shown as the figures show them (:mod:`chutesim.presentation`: forces in kN).
+Quantities are shown as :mod:`chutesim.presentation` declares them (forces in kN, coordinates
+to 7 decimals), as the console and the figures show them.
 """
 
 from __future__ import annotations
@@ -31,7 +32,14 @@ from typing import TYPE_CHECKING, Any
 
 from chutesim.formatting import format_cell
 from chutesim.mc.aim import AIM_BASES
-from chutesim.presentation import channel_display, output_display
+from chutesim.presentation import (
+    DISTANCE,
+    EVENT_CHANNELS,
+    TIME,
+    Display,
+    channel_display,
+    output_display,
+)
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -98,6 +106,11 @@ def _e(text: Any) -> str:
 
 def _num(v: Any, fmt: str = ".4g") -> str:
     return format_cell(v, fmt, _e)
+
+
+def _shown(d: Display, v: Any) -> str:
+    """``v`` (SI) as ``d`` shows it: display unit and sign, declared decimals; "–" if none."""
+    return "–" if v is None else format_cell(d.value(v), d.fmt, _e)
 
 
 def _table(
@@ -224,20 +237,9 @@ def _scenario_inputs(scenario: Scenario) -> str:
 # A run
 
 
-_EVENT_COLS = (
-    ("alt_m", ".1f"),
-    ("downrange_m", ".1f"),
-    ("crossrange_m", ".1f"),
-    ("speed_mps", ".2f"),
-    ("mach", ".3f"),
-    ("q_pa", ".0f"),
-    ("theta_deg", ".2f"),
-)
-
-
 def _events(traj: Trajectory) -> str:
-    heads = ["#", "event", "kind", "t [s]"]
-    heads += [channel_display(c).axis_label for c, _ in _EVENT_COLS]
+    shown = [channel_display(c) for c in EVENT_CHANNELS]
+    heads = ["#", "event", "kind", TIME.column_label] + [d.axis_label for d in shown]
     rows = []
     number = 0
     last_t = None
@@ -247,13 +249,10 @@ def _events(traj: Trajectory) -> str:
         last_t = ev.t_s
         tag = "" if ev.kind == "release" and ev.t_s == 0.0 else str(number)
         rows.append(
-            [tag, ev.name, ev.kind, _num(ev.t_s, ".3f")]
-            + [
-                _num(channel_display(c).value(ev.values.get(c, math.nan)), fmt)
-                for c, fmt in _EVENT_COLS
-            ]
+            [tag, ev.name, ev.kind, _shown(TIME, ev.t_s)]
+            + [_shown(d, ev.values.get(d.name, math.nan)) for d in shown]
         )
-    return _table(heads, rows, [False, False, False, True] + [True] * len(_EVENT_COLS))
+    return _table(heads, rows, [False, False, False, True] + [True] * len(shown))
 
 
 def _summary_rows(traj: Trajectory) -> list[tuple[str, str]]:
@@ -263,7 +262,7 @@ def _summary_rows(traj: Trajectory) -> list[tuple[str, str]]:
     rows = [("status", s["status"] + (f" ({s['message']})" if s["message"] else ""))]
     for key in SUMMARY_KEYS:
         d = output_display(key)
-        rows.append((d.axis_label, _num(d.value(s[key]), ".6g")))
+        rows.append((d.axis_label, _shown(d, s[key])))
     rows.append(("integrator steps / right-hand-side calls", f"{s['n_steps']} / {s['n_rhs']}"))
     return rows
 
@@ -276,9 +275,7 @@ def _stages(traj: Trajectory) -> str:
         return "<p>No stage deployed.</p>"
     keys = list(STAGE_KEYS[1:])
     heads = ["stage"] + [output_display(k).axis_label for k in keys]
-    rows = [
-        [st["name"]] + [_num(output_display(k).value(st[k]), ".5g") for k in keys] for st in stages
-    ]
+    rows = [[st["name"]] + [_shown(output_display(k), st[k]) for k in keys] for st in stages]
     return _table(heads, rows, [False] + [True] * len(keys))
 
 
@@ -295,14 +292,12 @@ def trajectory_html(traj: Trajectory) -> str:
         "peak_axial_g",
         "peak_q_pa",
     )
-    rows = [
-        (output_display(k).axis_label, _num(output_display(k).value(s[k]), ".6g")) for k in keys
-    ]
+    rows = [(output_display(k).axis_label, _shown(output_display(k), s[k])) for k in keys]
     cls = "" if traj.ok else ' class="bad"'
     warn = f'<p class="warn">{len(s["warnings"])} warning(s)</p>' if s["warnings"] else ""
     return (
         f"<div><p{cls}><b>Trajectory {_e(traj.name)}</b> ({_e(traj.model)}): status "
-        f"{_e(traj.status)}, {len(traj.t)} points, t = 0…{_num(traj.end_time_s, '.3f')} s</p>"
+        f"{_e(traj.status)}, {len(traj.t)} points, t = 0…{_shown(TIME, traj.end_time_s)} s</p>"
         + _table(("summary", "value"), rows, [False, True])
         + _events(traj)
         + warn
@@ -419,10 +414,11 @@ def _stat_rows(result: MonteCarloResult, stats: Mapping[str, Any]) -> list[list[
             continue
         ci = d.get("mean_ci")
         lo, hi = (sorted(disp.value(v) for v in ci)) if ci else (math.nan, math.nan)
-        ci_text = f"{_num(lo, '.5g')} … {_num(hi, '.5g')}" if ci else "–"
+        # the interval's ends are already shown values (sorted: a sign flip swaps them)
+        ci_text = f"{_num(lo, disp.fmt)} … {_num(hi, disp.fmt)}" if ci else "–"
         rows.append(
-            [label, d["n"], _num(disp.value(d["mean"]), ".5g"), ci_text]
-            + [_num(disp.value(d[k]), ".5g") for k in _KEY_STATS[1:]]
+            [label, d["n"], _shown(disp, d["mean"]), ci_text]
+            + [_shown(disp, d[k]) for k in _KEY_STATS[1:]]
         )
     return rows
 
@@ -432,21 +428,22 @@ def _footprint_section(result: MonteCarloResult, stats: Mapping[str, Any], dpi: 
     if not fp:
         return "<p>Fewer than two samples reached the ground: no footprint.</p>"
     ci = stats.get("cep50_ci_m")
-    ci_text = f"{_num(ci[0])} … {_num(ci[1])}" if ci else "–"
+    m = DISTANCE
+    ci_text = f"{_shown(m, ci[0])} … {_shown(m, ci[1])}" if ci else "–"
     aim = stats.get("aim_m")
     rows = [
         (
             "mean impact (downrange, crossrange) [m]",
-            f"{_num(fp['mean_x_m'])}, {_num(fp['mean_y_m'])}",
+            f"{_shown(m, fp['mean_x_m'])}, {_shown(m, fp['mean_y_m'])}",
         ),
         (
             "standard deviation (downrange, crossrange) [m]",
-            f"{_num(fp['std_x_m'])}, {_num(fp['std_y_m'])}",
+            f"{_shown(m, fp['std_x_m'])}, {_shown(m, fp['std_y_m'])}",
         ),
         ("correlation downrange–crossrange", _num(fp["corr_xy"], ".3f")),
-        ("CEP50 about the mean impact [m]", _num(stats["cep50_m"])),
+        ("CEP50 about the mean impact [m]", _shown(m, stats["cep50_m"])),
         ("CEP50 95 % confidence interval [m]", ci_text),
-        ("CEP90 about the mean impact [m]", _num(stats["cep90_m"])),
+        ("CEP90 about the mean impact [m]", _shown(m, stats["cep90_m"])),
     ]
     basis = stats.get("aim_basis", "nominal")
     note = (
@@ -458,12 +455,12 @@ def _footprint_section(result: MonteCarloResult, stats: Mapping[str, Any], dpi: 
         rows += [
             (
                 f"aim = impact of the {AIM_BASES.get(basis, basis)} (downrange, crossrange) [m]",
-                f"{_num(aim[0])}, {_num(aim[1])}",
+                f"{_shown(m, aim[0])}, {_shown(m, aim[1])}",
             ),
-            ("mean miss from the aim [m]", _num(stats["mean_miss_m"])),
+            ("mean miss from the aim [m]", _shown(m, stats["mean_miss_m"])),
             (
                 "CEP50 / CEP90 about the aim [m]",
-                f"{_num(stats['cep50_aim_m'])} / {_num(stats['cep90_aim_m'])}",
+                f"{_shown(m, stats['cep50_aim_m'])} / {_shown(m, stats['cep90_aim_m'])}",
             ),
         ]
     ell = _table(
@@ -472,8 +469,8 @@ def _footprint_section(result: MonteCarloResult, stats: Mapping[str, Any], dpi: 
             (
                 k,
                 _num(e["probability"], ".3f"),
-                _num(e["semi_major_m"]),
-                _num(e["semi_minor_m"]),
+                _shown(m, e["semi_major_m"]),
+                _shown(m, e["semi_minor_m"]),
                 _num(e["angle_deg"], ".2f"),
             )
             for k, e in fp["ellipses"].items()
@@ -649,14 +646,15 @@ def result_html(result: MonteCarloResult) -> str:
     head = (
         f"<p><b>Monte Carlo results</b>: {s['n']} samples, seed {s['seed']}, "
         f"{s['n_ok']} reached the ground, {s['n_failed']} failed; CEP50 "
-        f"{_num(s['cep50_m'])} m, CEP90 {_num(s['cep90_m'])} m (about the mean impact)</p>"
+        f"{_shown(DISTANCE, s['cep50_m'])} m, CEP90 {_shown(DISTANCE, s['cep90_m'])} m "
+        "(about the mean impact)</p>"
     )
     rows = []
     for name in [o for o in KEY_OUTPUTS if o in result.output_names]:
         d, disp = s[name], output_display(name)
         if d.get("n"):
             rows.append(
-                [disp.axis_label] + [_num(disp.value(d[k])) for k in ("mean", "std", "p1", "p99")]
+                [disp.axis_label] + [_shown(disp, d[k]) for k in ("mean", "std", "p1", "p99")]
             )
     return (
         "<div>"
