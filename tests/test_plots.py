@@ -18,8 +18,8 @@ from hypothesis.extra.numpy import arrays  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from chutesim import Scenario, Trajectory, _core, simulate  # noqa: E402
-from chutesim.plots import flight as plots  # noqa: E402
 from chutesim import presentation as labels  # noqa: E402
+from chutesim.plots import flight as plots  # noqa: E402
 
 PNG = b"\x89PNG\r\n\x1a\n"
 # Planar default flight: yaw, roll, canopy yaw and relative roll are zero throughout.
