@@ -230,6 +230,31 @@ def test_serves_the_page_and_its_assets_from_the_package(server):
     assert cfg["baseline"]["summary"]["impact_speed_mps"] == 20.770091368013905
 
 
+def test_display_endpoint_serves_the_presentation_declarations(server):
+    from chutesim.presentation import CHANNELS, declarations_json
+
+    status, ctype, body = _request(server, "GET", "/api/display")
+    assert status == 200 and ctype == "application/json"
+    doc = json.loads(body)
+    assert doc == json.loads(json.dumps(declarations_json()))
+    assert doc["outputs"]["peak_riser_force_n"]["unit"] == "kN"
+    assert doc["channels"]["riser_force_n"]["scale"] == 1e-3
+    assert doc["outputs"]["impact_lat_deg"]["decimals"] == 7
+    # every channel the page plots is declared there, and sent with each flight
+    status, _, body = _request(server, "GET", "/api/config")
+    cfg = json.loads(body)
+    plotted = {c for p in cfg["plots"] for c in [*p["series"], *([p["x"]] if "x" in p else [])]}
+    assert plotted == set(session_mod.CHANNELS) and plotted <= set(CHANNELS)
+    assert set(cfg["summary_rows"]) <= set(doc["outputs"])
+    assert set(cfg["baseline"]["channels"]) == plotted
+
+
+def test_the_page_declares_no_units_or_scales_of_its_own():
+    js = static_assets()["explore.js"][0].decode()
+    for declared in ("kPa", "kN", "scale: 1e-3", "scale: -1", "[m]", "[s]", "m/s"):
+        assert declared not in js, declared
+
+
 def test_assets_are_package_data_and_need_no_internet():
     from importlib import resources
 

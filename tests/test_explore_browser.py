@@ -21,8 +21,9 @@ from browser import (
     wait_for,
 )
 
-from chutesim import Scenario
+from chutesim import Scenario, simulate
 from chutesim.explore import Explorer, default_parameters
+from chutesim.presentation import declarations_json, output_display
 
 
 @pytest.fixture(scope="module")
@@ -103,7 +104,7 @@ def test_page_loads_with_controls_plots_and_summary(page):
     assert "20.77 m/s" in _impact(page)
     assert page.find_element("id", "warnings").text == "no warnings"
     summary = page.find_element("id", "summary").text
-    assert "impact_speed_mps" in summary and "peak_axial_g" in summary
+    assert "impact speed 20.77 m/s" in summary and "peak axial deceleration" in summary
     # nothing fetched from anywhere but the server
     hosts = page.execute_script(
         "return performance.getEntriesByType('resource').map(e => new URL(e.name).host)"
@@ -210,3 +211,48 @@ def test_latency_release_to_redraw_is_measured(page, capsys):
             f"\nexplore latency release->redraw over {len(ms)} fresh flights: median "
             f"{statistics.median(ms):.0f} ms, max {max(ms):.0f} ms"
         )
+
+
+def _rows(driver, table: str) -> dict[str, str]:
+    rows = driver.find_elements("css selector", f"#{table} tr")[1:]
+    return {r.find_element("tag name", "td").text: r.text for r in rows}
+
+
+def _ylabel(driver, plot: str) -> str:
+    return driver.find_element("css selector", f"#fig-{plot} svg .axes text[transform]").text
+
+
+def test_tables_and_axes_show_what_the_presentation_layer_declares(page):
+    s = simulate(Scenario.default()).summary()
+    stages = _rows(page, "stages")
+    force = output_display("peak_riser_force_n")
+    want = " ".join(["peak riser force", *(force.format(st["peak_riser_force_n"]) for st in
+                                           s["stages"]), "kN"])  # fmt: skip
+    assert stages["peak riser force"] == want  # kN to 1 N, as the summary and the plot
+    summary = _rows(page, "summary")
+    lat = output_display("impact_lat_deg")
+    assert summary["impact latitude"] == f"impact latitude {lat.format(s['impact_lat_deg'])} deg"
+    assert _ylabel(page, "riser") == "riser force [kN]"
+    assert _ylabel(page, "decel") == "axial deceleration (+ slowing) [g]"
+    assert _ylabel(page, "speed") == "m/s"
+
+
+def test_the_page_reads_the_declarations_from_the_endpoint(driver):
+    """A server whose /api/display declares the riser force in MN to 4 decimals: the page
+    follows (nothing of it is written in the page itself)."""
+    import json
+
+    doc = declarations_json()
+    mn = {"unit": "MN", "scale": 1e-6, "decimals": 4}
+    doc["outputs"]["peak_riser_force_n"] |= mn | {"label": "riser peak"}
+    doc["channels"]["riser_force_n"] |= mn | {"axis_label": "riser force [MN]"}
+    sc = Scenario.default()
+    with served(Explorer(sc, default_parameters(sc)[:1])) as srv:
+        srv._display = json.dumps(doc).encode()
+        open_page(driver, srv.url)
+        s = simulate(sc).summary()
+        want = " ".join(
+            ["riser peak", *(f"{st['peak_riser_force_n'] / 1e6:.4f}" for st in s["stages"]), "MN"]
+        )
+        assert _rows(driver, "stages")["riser peak"] == want
+        assert _ylabel(driver, "riser") == "riser force [MN]"

@@ -295,9 +295,10 @@ def output_display(name: str) -> Display:
 
 
 def declarations_json() -> dict[str, Any]:
-    """Every declaration as JSON (the explorer page's ``/api/display``): ``channels`` and
-    ``outputs``, name -> label, unit, scale, decimals, axis_label."""
+    """Every declaration as JSON (the explorer page's ``/api/display``): ``time``, and
+    ``channels`` and ``outputs``, name -> label, unit, scale, decimals, axis_label, column_label."""
     return {
+        "time": TIME.to_json(),
         "channels": {n: d.to_json() for n, d in CHANNELS.items()},
         "outputs": {n: d.to_json() for n, d in OUTPUTS.items()},
     }

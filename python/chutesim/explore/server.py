@@ -4,7 +4,9 @@ Routes::
 
     GET  /                 the page (static/index.html)
     GET  /static/NAME      the page's script and style sheet (package data, nothing else)
-    GET  /api/config       controls, units and the baseline flight (JSON)
+    GET  /api/config       controls, plots, units and the baseline flight (JSON)
+    GET  /api/display      how every channel and output is shown: words, unit, scale,
+                           decimals (:func:`chutesim.presentation.declarations_json`)
     POST /api/fly          {"values": {PATH: VALUE, ...}, "model": "9dof"|"12dof"} -> a flight
                            (200) or {"error": {...}} naming the field (422)
 
@@ -31,6 +33,7 @@ from typing import Any
 
 from chutesim.errors import ChutesimError
 from chutesim.explore.session import Explorer, error_payload
+from chutesim.presentation import declarations_json
 
 __all__ = [
     "HOST",
@@ -85,6 +88,7 @@ class ExploreServer(ThreadingHTTPServer):
         # process_request gets to one first releases it (set.remove is atomic).
         self._holding: set[Any] = set()
         self._config = _json_bytes(explorer.config())
+        self._display = _json_bytes(declarations_json())
         try:
             super().__init__((HOST, port), _Handler)
         except OSError as exc:
@@ -219,6 +223,8 @@ class _Handler(BaseHTTPRequestHandler):
             self._send(HTTPStatus.OK, body, ctype, cache=True)
         elif path == "/api/config":
             self._send(HTTPStatus.OK, self.server._config, "application/json")
+        elif path == "/api/display":
+            self._send(HTTPStatus.OK, self.server._display, "application/json")
         elif path == "/api/fly":
             self._fail(HTTPStatus.METHOD_NOT_ALLOWED, "use POST")
         else:

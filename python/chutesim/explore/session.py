@@ -29,27 +29,49 @@ from chutesim.flight.trajectory import STAGE_UNITS, SUMMARY_UNITS, Trajectory
 from chutesim.formatting import json_safe
 from chutesim.scenario.model import Scenario
 
-__all__ = ["CHANNELS", "Explorer", "error_payload"]
+__all__ = ["CHANNELS", "PLOTS", "SUMMARY_ROWS", "Explorer", "error_payload"]
+
+#: The page's plots: id, title, the channels drawn (against time, or against ``x`` for a path
+#: drawn to scale) and, for a path, the legend of its one curve. How each channel is shown
+#: (words, unit, scale) is :mod:`chutesim.presentation`'s, served at ``/api/display``.
+PLOTS: tuple[dict[str, Any], ...] = (
+    {"id": "traj", "title": "Trajectory", "x": "downrange_m", "series": ["alt_m"],
+     "legend": "forebody CM"},
+    {"id": "track", "title": "Ground track", "x": "downrange_m", "series": ["crossrange_m"],
+     "legend": "forebody CM"},
+    {"id": "speed", "title": "Speed", "series": ["speed_mps", "airspeed_mps"]},
+    {"id": "q", "title": "Dynamic pressure", "series": ["q_pa"]},
+    {"id": "decel", "title": "Deceleration (= \u2212axial acceleration)", "series": ["axial_g"]},
+    {"id": "riser", "title": "Riser force", "series": ["riser_force_n"]},
+    {"id": "att", "title": "Forebody attitude",
+     "series": ["theta_deg", "psi_deg", "phi_deg", "alpha_total_deg"]},
+    {"id": "canopy", "title": "Canopy angles",
+     "series": ["sigma_deg", "eta_deg", "xi_deg", "swing_deg", "canopy_alpha_deg"]},
+)  # fmt: skip
 
 #: Channels the page plots (those a model does not produce are left out).
-CHANNELS: tuple[str, ...] = (
-    "downrange_m",
-    "crossrange_m",
-    "alt_m",
-    "speed_mps",
-    "airspeed_mps",
-    "q_pa",
-    "axial_g",
-    "riser_force_n",
-    "theta_deg",
-    "psi_deg",
-    "phi_deg",
-    "alpha_total_deg",
-    "sigma_deg",
-    "eta_deg",
-    "xi_deg",
-    "swing_deg",
-    "canopy_alpha_deg",
+CHANNELS: tuple[str, ...] = tuple(
+    dict.fromkeys(c for p in PLOTS for c in (p.get("x"), *p["series"]) if c is not None)
+)
+
+#: Summary fields the page's summary table shows, in its order.
+SUMMARY_ROWS: tuple[str, ...] = (
+    "impact_downrange_m",
+    "impact_crossrange_m",
+    "impact_lat_deg",
+    "impact_lon_deg",
+    "impact_time_s",
+    "impact_speed_mps",
+    "impact_path_angle_deg",
+    "impact_heading_deg",
+    "impact_pitch_deg",
+    "impact_bank_deg",
+    "impact_alpha_total_deg",
+    "apex_alt_m",
+    "apex_time_s",
+    "peak_axial_g",
+    "peak_q_pa",
+    "end_time_s",
 )
 
 #: Fewest samples per flight the plots aim at (see :func:`_display_dt`).
@@ -140,12 +162,15 @@ class Explorer:
         self.baseline = self.fly({}, None)
 
     def config(self) -> dict[str, Any]:
-        """The page's start-up document: controls, units, models, baseline flight."""
+        """The page's start-up document: controls, plots, summary rows, units, models,
+        baseline flight (how quantities are shown: ``/api/display``)."""
         return {
             "scenario": self.scenario.name,
             "model": self.scenario.model,
             "models": list(MODELS),
             "parameters": [p.to_json() for p in self.parameters],
+            "plots": list(PLOTS),
+            "summary_rows": list(SUMMARY_ROWS),
             "summary_units": SUMMARY_UNITS,
             "stage_units": STAGE_UNITS,
             "baseline": self.baseline,

@@ -1,41 +1,14 @@
 // chutesim explore: the page. Controls -> POST /api/fly -> SVG plots drawn here (no library).
 "use strict";
 (function () {
-  const PLOTS = [
-    { id: "traj", title: "Trajectory", x: "downrange_m", xlabel: "downrange [m]",
-      ylabel: "altitude above ground [m]", xy: true,
-      series: [{ ch: "alt_m", label: "forebody CM" }] },
-    { id: "track", title: "Ground track", x: "downrange_m", xlabel: "downrange [m]",
-      ylabel: "crossrange [m]", xy: true,
-      series: [{ ch: "crossrange_m", label: "forebody CM" }] },
-    { id: "speed", title: "Speed", ylabel: "m/s",
-      series: [{ ch: "speed_mps", label: "inertial speed" }, { ch: "airspeed_mps", label: "airspeed" }] },
-    { id: "q", title: "Dynamic pressure", ylabel: "kPa",
-      series: [{ ch: "q_pa", label: "forebody q", scale: 1e-3 }] },
-    { id: "decel", title: "Deceleration (= \u2212axial acceleration)", ylabel: "g",
-      series: [{ ch: "axial_g", label: "deceleration", scale: -1 }] },
-    { id: "riser", title: "Riser force", ylabel: "kN",
-      series: [{ ch: "riser_force_n", label: "riser force", scale: 1e-3 }] },
-    { id: "att", title: "Forebody attitude", ylabel: "deg",
-      series: [{ ch: "theta_deg", label: "pitch \u03b8" }, { ch: "psi_deg", label: "yaw \u03c8" },
-               { ch: "phi_deg", label: "roll \u03c6" }, { ch: "alpha_total_deg", label: "total \u03b1" }] },
-    { id: "canopy", title: "Canopy angles", ylabel: "deg",
-      series: [{ ch: "sigma_deg", label: "\u03c3" }, { ch: "eta_deg", label: "\u03b7" },
-               { ch: "xi_deg", label: "\u03be" }, { ch: "swing_deg", label: "swing" },
-               { ch: "canopy_alpha_deg", label: "canopy \u03b1" }] },
-  ];
+  // The plots (which channels, titles) come from /api/config, how every quantity is shown
+  // (words, unit, scale, decimals) from /api/display: chutesim.presentation, as everywhere.
+  let PLOTS = [];
   const COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e"];
   const W = 480, H = 250, ML = 56, MR = 12, MT = 16, MB = 36;
-  const SUMMARY_ROWS = [
-    "impact_downrange_m", "impact_crossrange_m", "impact_time_s", "impact_speed_mps",
-    "impact_path_angle_deg", "impact_heading_deg", "impact_pitch_deg", "impact_bank_deg",
-    "impact_alpha_total_deg", "apex_alt_m", "apex_time_s", "peak_axial_g", "peak_q_pa",
-    "end_time_s",
-  ];
-
   // State, visible to tests and benches as window.chutesimExplore.
   const S = {
-    config: null, params: [], values: {}, model: null,
+    config: null, display: null, params: [], values: {}, model: null,
     current: null, baseline: null, baselineValues: {}, overlay: false,
     inflight: false, pending: null, flights: 0, errors: 0, latencies: [], lastError: null,
   };
@@ -68,6 +41,40 @@
     else if (a >= 1) s = v.toFixed(3);
     else s = v.toPrecision(4);
     return /^-0(\.0*)?$/.test(s) ? s.slice(1) : s;
+  }
+
+  // How a channel / an output is shown (an undeclared name: as is).
+  function shownAs(kind, name) {
+    const d = S.display[kind][name];
+    return d || { label: name, unit: "", scale: 1, decimals: null, axis_label: name };
+  }
+  const chD = (name) => shownAs("channels", name);
+  const outD = (name) => shownAs("outputs", name);
+  // A value (SI, or null) in its display unit, to its declared decimals.
+  function show(d, v) {
+    return fmt(v === null || v === undefined ? v : v * d.scale, d.decimals === null ? undefined : d.decimals);
+  }
+  // A difference (SI) as shown, with its sign, and its class (up, down or none).
+  function showDelta(d, a, b) {
+    if (a === null || a === undefined || b === null || b === undefined) return ["", "\u2013"];
+    const v = (a - b) * d.scale;
+    const text = show({ scale: 1, decimals: d.decimals }, v);
+    const zero = Number(text) === 0;
+    return [zero ? "" : v > 0 ? "up" : "down", (v > 0 && !zero ? "+" : "") + text];
+  }
+  const unitsOf = (names) => Array.from(new Set(names.map((c) => chD(c).unit))).join(", ");
+
+  // A plot of /api/config as drawn: its axis labels and each curve's words, unit and scale.
+  function plotSpec(p) {
+    const series = p.series.map((ch) => {
+      const d = chD(ch);
+      return { ch: ch, label: p.x ? p.legend : d.label, scale: d.scale, unit: d.unit, decimals: d.decimals };
+    });
+    return {
+      id: p.id, title: p.title, x: p.x, xy: !!p.x, series: series,
+      xlabel: p.x ? chD(p.x).axis_label : S.display.time.axis_label,
+      ylabel: p.series.length === 1 ? chD(p.series[0]).axis_label : unitsOf(p.series),
+    };
   }
 
   // -- axes -------------------------------------------------------------------------------
@@ -232,7 +239,7 @@
       ax.push('<text x="' + (ML - 4) + '" y="' + (sy(v) + 4).toFixed(1) + '" text-anchor="end">' + fmt(v, ya.digits) + "</text>");
     }
     ax.push('<rect class="axis" x="' + ML + '" y="' + MT + '" width="' + pw + '" height="' + ph + '"/>');
-    ax.push('<text x="' + (ML + pw / 2) + '" y="' + (H - 4) + '" text-anchor="middle">' + esc(spec.xy ? spec.xlabel : "time [s]") + "</text>");
+    ax.push('<text x="' + (ML + pw / 2) + '" y="' + (H - 4) + '" text-anchor="middle">' + esc(spec.xlabel) + "</text>");
     ax.push('<text transform="translate(12,' + (MT + ph / 2) + ') rotate(-90)" text-anchor="middle">' + esc(spec.ylabel) + "</text>");
     setHTML(g.axes, ax.join(""));
     const ev = [];
@@ -244,7 +251,7 @@
         if (X < ML || X > ML + pw) continue;
         row = X - lastX < 70 ? row + 1 : 0;
         lastX = X;
-        ev.push('<line class="ev" x1="' + X.toFixed(1) + '" x2="' + X.toFixed(1) + '" y1="' + MT + '" y2="' + (MT + ph) + '"><title>' + esc(e.name + " (" + e.kind + ") at " + fmt(e.t_s) + " s") + "</title></line>");
+        ev.push('<line class="ev" x1="' + X.toFixed(1) + '" x2="' + X.toFixed(1) + '" y1="' + MT + '" y2="' + (MT + ph) + '"><title>' + esc(e.name + " (" + e.kind + ") at " + show(S.display.time, e.t_s) + " " + S.display.time.unit) + "</title></line>");
         ev.push('<text class="evl" x="' + (X + 3).toFixed(1) + '" y="' + (MT + 10 + 11 * (row % 3)) + '">' + esc(e.name) + "</text>");
       }
     }
@@ -283,23 +290,23 @@
     g.hair.setAttribute("x1", sc.sx(t[i]).toFixed(1));
     g.hair.setAttribute("x2", sc.sx(t[i]).toFixed(1));
     g.hair.setAttribute("visibility", "visible");
-    const parts = ["t = " + fmt(t[i], 3) + " s"];
-    for (const d of sc.drawn) parts.push(d.s.label + " " + fmt(d.dc.y[i] * d.dc.k) + " " + spec.ylabel);
+    const T = S.display.time;
+    const parts = ["t = " + fmt(t[i], T.decimals) + " " + T.unit];
+    for (const d of sc.drawn) parts.push(d.s.label + " " + show(d.s, d.dc.y[i]) + " " + d.s.unit);
     g.readout.textContent = parts.join(", ");
   }
 
   // -- summary, events, status --------------------------------------------------------------
   function summaryTable() {
     const cur = S.current.summary, base = S.overlay && S.baseline ? S.baseline.summary : null;
-    const units = S.config.summary_units;
     let h = "<tr><th>quantity</th><th>value</th><th></th>" + (base ? "<th>baseline</th><th>\u0394</th>" : "") + "</tr>";
-    for (const k of SUMMARY_ROWS) {
+    for (const k of S.config.summary_rows) {
       if (!(k in cur)) continue;
-      h += "<tr><td>" + esc(k) + "</td><td>" + fmt(cur[k]) + '</td><td class="unit">' + esc(units[k] || "") + "</td>";
+      const d = outD(k);
+      h += '<tr><td title="' + esc(k) + '">' + esc(d.label) + "</td><td>" + show(d, cur[k]) + '</td><td class="unit">' + esc(d.unit) + "</td>";
       if (base) {
-        const d = cur[k] !== null && base[k] !== null ? cur[k] - base[k] : null;
-        const cls = d === null || Math.abs(d) < 1e-12 ? "" : d > 0 ? "up" : "down";
-        h += "<td>" + fmt(base[k]) + '</td><td class="' + cls + '">' + (d === null ? "\u2013" : (d > 0 ? "+" : "") + fmt(d)) + "</td>";
+        const [cls, text] = showDelta(d, cur[k], base[k]);
+        h += "<td>" + show(d, base[k]) + '</td><td class="' + cls + '">' + text + "</td>";
       }
       h += "</tr>";
     }
@@ -308,28 +315,28 @@
     setHTML($("warnings"), w.length
       ? w.map((x) => '<div class="warn">warning: ' + esc(x) + "</div>").join("")
       : '<div class="none">no warnings</div>');
-    const su = S.config.stage_units;
     const stages = cur.stages || [];
     const bstages = base ? base.stages || [] : [];
     let st = "<tr><th>quantity</th>";
     for (const s of stages) st += "<th>" + esc(s.name) + "</th>" + (base ? "<th>\u0394</th>" : "");
     st += "<th></th></tr>";
-    for (const f of Object.keys(su)) {
-      st += "<tr><td>" + esc(f) + "</td>";
+    for (const f of Object.keys(S.config.stage_units)) {
+      const d = outD(f);
+      st += '<tr><td title="' + esc(f) + '">' + esc(d.label) + "</td>";
       stages.forEach((s, j) => {
-        st += "<td>" + fmt(s[f]) + "</td>";
+        st += "<td>" + show(d, s[f]) + "</td>";
         if (base) {
           const b = bstages[j] && bstages[j].name === s.name ? bstages[j][f] : null;
-          const d = s[f] !== null && b !== null && b !== undefined ? s[f] - b : null;
-          const cls = d === null || Math.abs(d) < 1e-12 ? "" : d > 0 ? "up" : "down";
-          st += '<td class="' + cls + '">' + (d === null ? "\u2013" : (d > 0 ? "+" : "") + fmt(d)) + "</td>";
+          const [cls, text] = showDelta(d, s[f], b);
+          st += '<td class="' + cls + '">' + text + "</td>";
         }
       });
-      st += '<td class="unit">' + esc(su[f]) + "</td></tr>";
+      st += '<td class="unit">' + esc(d.unit) + "</td></tr>";
     }
     setHTML($("stages"), st);
-    let ev = "<tr><th>event</th><th>kind</th><th>t [s]</th></tr>";
-    for (const e of S.current.events) ev += "<tr><td>" + esc(e.name) + "</td><td>" + esc(e.kind) + "</td><td>" + fmt(e.t_s, 3) + "</td></tr>";
+    const T = S.display.time;
+    let ev = "<tr><th>event</th><th>kind</th><th>" + esc(T.column_label) + "</th></tr>";
+    for (const e of S.current.events) ev += "<tr><td>" + esc(e.name) + "</td><td>" + esc(e.kind) + "</td><td>" + show(T, e.t_s) + "</td></tr>";
     setHTML($("events"), ev);
   }
 
@@ -339,9 +346,10 @@
     st.textContent = "status: " + c.status + (c.message ? " \u2013 " + c.message : "") + " (" + c.model + ")";
     st.className = "status" + (c.ok ? "" : " bad");
     const s = c.summary;
+    const part = (k, words) => { const d = outD(k); return words + show(d, s[k]) + " " + d.unit; };
     $("impact").textContent = c.ok
-      ? "impact: downrange " + fmt(s.impact_downrange_m, 1) + " m, crossrange " + fmt(s.impact_crossrange_m, 1) +
-        " m, at " + fmt(s.impact_time_s, 2) + " s, " + fmt(s.impact_speed_mps, 2) + " m/s"
+      ? "impact: " + part("impact_downrange_m", "downrange ") + ", " + part("impact_crossrange_m", "crossrange ") +
+        ", " + part("impact_time_s", "at ") + ", " + part("impact_speed_mps", "")
       : "no impact";
   }
 
@@ -533,9 +541,11 @@
   }
 
   async function init() {
-    const resp = await fetch("/api/config");
-    const cfg = await resp.json();
+    const [cfg, display] = await Promise.all(
+      ["/api/config", "/api/display"].map((u) => fetch(u).then((r) => r.json())));
     S.config = cfg;
+    S.display = display;
+    PLOTS = cfg.plots.map(plotSpec);
     S.params = cfg.parameters;
     S.model = cfg.model;
     $("scenario-name").textContent = cfg.scenario;
