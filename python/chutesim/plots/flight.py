@@ -278,9 +278,10 @@ def _differs(traj: Trajectory, a: str, b: str) -> bool:
 
 def _speed_panel(traj: Trajectory) -> Panel:
     """Inertial speed; with airspeed beside it when a wind makes them differ."""
+    unit = channel_display("speed_mps").unit
     if _differs(traj, "speed_mps", "airspeed_mps"):
-        return Panel(("speed_mps", "airspeed_mps"), "speed: inertial |V| and airspeed [m/s]")
-    return Panel(("speed_mps",), "inertial speed |V| (= airspeed: no wind) [m/s]")
+        return Panel(("speed_mps", "airspeed_mps"), f"speed: inertial |V| and airspeed [{unit}]")
+    return Panel(("speed_mps",), f"inertial speed |V| (= airspeed: no wind) [{unit}]")
 
 
 def _grid(
@@ -424,7 +425,7 @@ def _path_panel(
             )
         )
         ax.axhline(0.0, color="0.45", lw=0.8, zorder=0.6)
-    ax.set_xlabel("downrange [m]")
+    ax.set_xlabel(channel_display("downrange_m").axis_label)
     ax.set_ylabel(channel_display(ych).axis_label)
     ax.grid(True, alpha=0.3)
     if others:
@@ -493,11 +494,12 @@ def plot_flight(traj: Trajectory, *, others: Others = None, label: str | None = 
 def plot_attitude(traj: Trajectory, *, others: Others = None, label: str | None = None) -> Figure:
     """Forebody attitude: pitch θ, yaw ψ, roll φ and angle of attack α (with total α); panels
     zero throughout are left out."""
+    deg = channel_display("alpha_deg").unit
     panels: list[Panel | str] = [
         "theta_deg",
         "psi_deg",
         "phi_deg",
-        Panel(("alpha_deg", "alpha_total_deg"), "angle of attack [deg]"),
+        Panel(("alpha_deg", "alpha_total_deg"), f"angle of attack [{deg}]"),
     ]
     return _grid(traj, panels, label, others, "forebody attitude")
 

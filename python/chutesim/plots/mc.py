@@ -21,6 +21,7 @@ from matplotlib.ticker import MaxNLocator
 
 from chutesim.geo.longitude import is_longitude, unwrap_about_mean
 from chutesim.mc import statistics as st
+from chutesim.presentation import DISTANCE
 
 if TYPE_CHECKING:  # pragma: no cover - annotations only (this module needs no extension)
     from chutesim.presentation import Display
@@ -123,8 +124,9 @@ def plot_footprint(
         zorder=4,
     )
 
-    ax.set_xlabel("downrange x [m]")
-    ax.set_ylabel("crossrange y [m]")
+    unit = DISTANCE.unit  # the footprint's distances, as the reports show them
+    ax.set_xlabel(f"downrange x [{unit}]")
+    ax.set_ylabel(f"crossrange y [{unit}]")
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True, lw=0.5, alpha=0.5)
     ax.set_title(f"Impact footprint (n={n})")
