@@ -20,8 +20,9 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-G0 = 9.80665
-R_AIR = 8314.32 / 28.9644
+from chutesim.constants import G0_MPS2 as G0
+from chutesim.constants import R_AIR_J_KG_K as R_AIR
+
 OUT = Path(__file__).resolve().parent.parent / "python" / "chutesim" / "data" / "soundings"
 
 # (geopotential height m, temperature C) breakpoints; linear between.
