@@ -273,6 +273,9 @@ EVENT_CHANNELS: tuple[str, ...] = (
 CHANNELS: dict[str, Display] = _resolve(_CHANNEL_DECLS, dict(_core.channels()), "channel")
 #: Every summary and stage field the core declares -> its display (checked at import).
 OUTPUTS: dict[str, Display] = _resolve(_OUTPUT_DECLS, _core_outputs(), "output")
+_unknown = set(EVENT_CHANNELS) - set(CHANNELS)
+if _unknown:  # a channel renamed in the core
+    raise RuntimeError(f"event table channels not in the core: {sorted(_unknown)}")
 
 
 @functools.cache
