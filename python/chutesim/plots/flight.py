@@ -4,7 +4,7 @@ Every function builds a :class:`matplotlib.figure.Figure` directly (never pyplot
 headless, under the Agg backend and from threads; nothing is shown. Save a figure with
 ``fig.savefig("x.png")`` or write the standard set with :func:`save_all`.
 
-Conventions (see :mod:`chutesim.plots.labels`): riser force in kN, as in the summary; the axial
+Conventions (see :mod:`chutesim.presentation`): riser force in kN, as in the summary; the axial
 acceleration drawn as the **axial deceleration** ``-axial_g`` (positive while the forebody
 slows), the sign of the summary's "peak axial deceleration"; speed is the inertial speed |V|
 (airspeed is drawn beside it when a wind makes them differ). Paths over the ground are drawn
@@ -39,7 +39,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 
-from chutesim.plots.labels import channel_display
+from chutesim.presentation import channel_display
 
 if TYPE_CHECKING:  # pragma: no cover - annotations only: trajectory imports this module
     from chutesim.flight.trajectory import Trajectory
@@ -278,9 +278,10 @@ def _differs(traj: Trajectory, a: str, b: str) -> bool:
 
 def _speed_panel(traj: Trajectory) -> Panel:
     """Inertial speed; with airspeed beside it when a wind makes them differ."""
+    unit = channel_display("speed_mps").unit
     if _differs(traj, "speed_mps", "airspeed_mps"):
-        return Panel(("speed_mps", "airspeed_mps"), "speed: inertial |V| and airspeed [m/s]")
-    return Panel(("speed_mps",), "inertial speed |V| (= airspeed: no wind) [m/s]")
+        return Panel(("speed_mps", "airspeed_mps"), f"speed: inertial |V| and airspeed [{unit}]")
+    return Panel(("speed_mps",), f"inertial speed |V| (= airspeed: no wind) [{unit}]")
 
 
 def _grid(
@@ -424,7 +425,7 @@ def _path_panel(
             )
         )
         ax.axhline(0.0, color="0.45", lw=0.8, zorder=0.6)
-    ax.set_xlabel("downrange [m]")
+    ax.set_xlabel(channel_display("downrange_m").axis_label)
     ax.set_ylabel(channel_display(ych).axis_label)
     ax.grid(True, alpha=0.3)
     if others:
@@ -493,11 +494,12 @@ def plot_flight(traj: Trajectory, *, others: Others = None, label: str | None = 
 def plot_attitude(traj: Trajectory, *, others: Others = None, label: str | None = None) -> Figure:
     """Forebody attitude: pitch θ, yaw ψ, roll φ and angle of attack α (with total α); panels
     zero throughout are left out."""
+    deg = channel_display("alpha_deg").unit
     panels: list[Panel | str] = [
         "theta_deg",
         "psi_deg",
         "phi_deg",
-        Panel(("alpha_deg", "alpha_total_deg"), "angle of attack [deg]"),
+        Panel(("alpha_deg", "alpha_total_deg"), f"angle of attack [{deg}]"),
     ]
     return _grid(traj, panels, label, others, "forebody attitude")
 
