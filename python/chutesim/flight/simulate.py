@@ -165,8 +165,8 @@ def simulate(
     flight itself. ``solver`` holds the integrator settings (:class:`SolverOptions`: ``method``
     ``"dopri5"``, adaptive with ``rtol``, ``atol``, ``h_max``, or ``"rk4"`` at the fixed step
     ``h``; the core's defaults when not given); the keywords ``method``, ``rtol``, ``atol``,
-    ``h_max``, ``h`` are a shorthand that overrides it. ``model`` (``"9dof"`` or ``"12dof"``) overrides
-    ``scenario.model``.
+    ``h_max``, ``h`` are a shorthand that overrides it. ``model`` (``"9dof"`` or ``"12dof"``)
+    overrides ``scenario.model``.
 
     Output: ``channels`` (a list of channel names) records only those channels (an unknown
     name is a :class:`~chutesim.errors.ScenarioError` naming ``channels``); with
