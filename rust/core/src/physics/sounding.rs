@@ -16,6 +16,10 @@
 //! constants of US76, after `temperature_offset_k` is added to the temperature (as for US76:
 //! the pressure is kept).
 //!
+//! Two levels may have the same pressure (a listing rounds to 0.1 hPa, so levels a few metres
+//! apart can): the layer's residual then brings the pressure back to the same value at its
+//! top, and the altitudes, strictly increasing, keep every layer's depth positive.
+//!
 //! Outside the tabulated range:
 //! - below the lowest level the air is isothermal at the lowest level's temperature and the
 //!   pressure hydrostatic, p = p0 exp(-g0 (z - z0) / (R T0));
@@ -55,8 +59,8 @@ pub struct Sounding {
 
 impl Sounding {
     /// Checked constructor: `alt_m` (m above MSL, strictly increasing, at least two levels),
-    /// `temperature_k` (> 0) and `pressure_pa` (> 0, decreasing with altitude) one per level;
-    /// `blend_depth_m` > 0. `field` names the profile in errors.
+    /// `temperature_k` (> 0) and `pressure_pa` (> 0, not increasing with altitude) one per
+    /// level; `blend_depth_m` > 0. `field` names the profile in errors.
     pub fn new(
         field: &str,
         alt_m: Vec<f64>,
@@ -92,12 +96,12 @@ impl Sounding {
                 ));
             }
         }
-        if let Some(i) = (1..pressure_pa.len()).find(|&i| pressure_pa[i] >= pressure_pa[i - 1]) {
+        if let Some(i) = (1..pressure_pa.len()).find(|&i| pressure_pa[i] > pressure_pa[i - 1]) {
             return Err(CoreError::table(
                 field,
                 format!(
-                    "pressure_pa must decrease with altitude: pressure_pa[{i}] = {} >= \
-                     pressure_pa[{}] = {}",
+                    "pressure_pa must decrease with altitude (or stay equal): pressure_pa[{i}] \
+                     = {} > pressure_pa[{}] = {}",
                     pressure_pa[i],
                     i - 1,
                     pressure_pa[i - 1]
@@ -323,10 +327,42 @@ mod tests {
         assert!(e.contains("at least two"), "{e}");
         let e = bad(vec![0.0, 1.0], vec![280.0, -1.0], vec![1e5, 9e4]);
         assert!(e.contains("temperature_k[1]"), "{e}");
-        let e = bad(vec![0.0, 1.0], vec![280.0, 270.0], vec![1e5, 1e5]);
+        let e = bad(vec![0.0, 1.0], vec![280.0, 270.0], vec![1e5, 1.000_001e5]);
         assert!(e.contains("decrease"), "{e}");
         let e = bad(vec![1.0, 0.0], vec![280.0, 270.0], vec![1e5, 9e4]);
         assert!(e.contains("environment.atmosphere"), "{e}");
         assert!(Sounding::new("s", vec![0.0, 1.0], vec![1.0, 1.0], vec![2.0, 1.0], 0.0).is_err());
+    }
+
+    #[test]
+    fn equal_pressures_at_rising_heights_hold_the_pressure() {
+        // Two levels 3 m apart with one rounded pressure (BOI 2010-12-09 12Z: 115.0 hPa at
+        // 15 237 and 15 240 gpm): finite, positive, the levels' pressure at both ends, and no
+        // more than the layer's hydrostatic drop below it in between.
+        let s = Sounding::new(
+            "s",
+            vec![15_000.0, 15_273.0, 15_276.0, 16_000.0],
+            vec![217.0, 215.25, 215.25, 214.0],
+            vec![12_200.0, 11_500.0, 11_500.0, 10_400.0],
+            1000.0,
+        )
+        .unwrap();
+        let atm = Atmosphere::standard();
+        for k in 0..=30 {
+            let z = 15_273.0 + 0.1 * f64::from(k);
+            let a = s.sample(&atm, z);
+            assert!(
+                a.pressure_pa.is_finite() && a.density_kg_m3.is_finite(),
+                "{z}"
+            );
+            let drop = G0_MPS2 * 3.0 / (R_AIR_J_KG_K * 215.25);
+            assert!(
+                (a.pressure_pa / 11_500.0 - 1.0).abs() <= drop,
+                "{z}: {}",
+                a.pressure_pa
+            );
+        }
+        assert!((s.t_p(15_273.0).1 / 11_500.0 - 1.0).abs() < 1e-15);
+        assert!((s.t_p(15_276.0).1 / 11_500.0 - 1.0).abs() < 1e-15);
     }
 }
