@@ -371,3 +371,33 @@ def test_core_checks_the_profile_arrays():
 def test_flat_default_is_unchanged_bit_for_bit():
     traj = simulate(Scenario.default())
     assert traj.summary()["impact_speed_mps"] == 20.770091368013905
+
+
+def test_a_wind_on_its_own_levels_reaches_the_core_and_round_trips(tmp_path: Path):
+    # The wind at 100, 600 and 2600 m MSL, the temperature at 100, 1100 and 2100 m: the core
+    # interpolates the wind on its own levels (its ends held).
+    atm = {"kind": "sounding", "alt_m": [100.0, 1100.0, 2100.0],
+           "temperature_k": [290.0, 283.0, 276.0], "pressure_pa": [100_000.0, 89_000.0, 79_000.0],
+           "wind_alt_m": [100.0, 600.0, 2600.0], "wind_north_mps": [2.0, 7.0, -3.0],
+           "wind_east_mps": [0.0, 1.0, 0.0]}  # fmt: skip
+    sc = Scenario.default().with_values(
+        {"environment.atmosphere": atm, "environment.ground_alt_msl_m": 100.0}
+    )
+    out = profile(sc, [0.0, 250.0, 500.0, 1500.0, 3000.0])
+    assert out["wind_north_mps"] == pytest.approx([2.0, 4.5, 7.0, 2.0, -3.0], abs=1e-12)
+    assert out["wind_east_mps"] == pytest.approx([0.0, 0.5, 1.0, 0.5, 0.0], abs=1e-12)
+    # Written with CSV tables, the wind goes to its own file (grid column wind_alt_m).
+    sc.to_toml(tmp_path / "csv" / "s.toml")
+    wind_csv = (tmp_path / "csv" / "sounding_wind.csv").read_text(encoding="utf-8")
+    assert "wind_alt_m,wind_north_mps,wind_east_mps" in wind_csv
+    thermo_csv = (tmp_path / "csv" / "sounding.csv").read_text(encoding="utf-8")
+    assert "\nalt_m,temperature_k,pressure_pa\n" in thermo_csv
+    assert Scenario.from_toml(tmp_path / "csv" / "s.toml") == sc
+    sc.to_toml(tmp_path / "inline" / "s.toml", tables="inline")
+    assert Scenario.from_toml(tmp_path / "inline" / "s.toml") == sc
+    assert Scenario.from_json(sc.to_json()) == sc
+    # Without wind_alt_m the wind is on alt_m, and must have its length.
+    bad = {**atm, "wind_north_mps": [2.0, 7.0], "wind_east_mps": [0.0, 1.0]}
+    del bad["wind_alt_m"]
+    with pytest.raises(ScenarioError, match="alt_m, wind_north_mps and wind_east_mps"):
+        Scenario.default().with_value("environment.atmosphere", bad)

@@ -192,11 +192,16 @@ class ArrayT(FieldType):
         optional: bool = False,
         grid: str | tuple[str, ...] | dict[str, str] | None = None,
         csv: CsvSpec | dict[str, CsvSpec] | None = None,
+        own_grid: tuple[str, CsvSpec] | None = None,
     ) -> None:
         self.ndim = ndim
         self.optional = optional
         self._grid = grid
         self._csv = csv
+        # (field, CSV file) of a grid of its own this 1-D table may have instead of `grid`
+        # (a sounding's wind on its own levels): written when the field is set, read when the
+        # CSV's grid column is named after it.
+        self.own_grid = own_grid
 
     def grid_names(self, kind: str | None) -> tuple[str, ...]:
         g = self._grid
@@ -511,7 +516,10 @@ class Node:
             if isinstance(ftype, ArrayT) and isinstance(value, Mapping):
                 arr, grid_values, source = ctx.resolve(value, ftype.ndim, fpath)
                 kwargs[name] = arr
-                for gname, gvals in zip(ftype.grid_names(kind), grid_values):
+                gnames = ftype.grid_names(kind)
+                if ftype.own_grid and ctx.grid_header(value, fpath) == ftype.own_grid[0]:
+                    gnames = (ftype.own_grid[0],)
+                for gname, gvals in zip(gnames, grid_values):
                     if gname in grids:
                         _check_same_grid(join_path(path, gname), grids[gname], (gvals, source))
                     else:
@@ -570,6 +578,8 @@ class Node:
             elif isinstance(ftype, ArrayT):
                 spec = ftype.csv_spec(kind)
                 gnames = ftype.grid_names(kind)
+                if ftype.own_grid and getattr(self, ftype.own_grid[0]) is not None:
+                    gnames, spec = (ftype.own_grid[0],), ftype.own_grid[1]
                 if csv is not None and spec is not None and gnames:
                     if ftype.ndim == 2:
                         out[name] = csv.add_2d(

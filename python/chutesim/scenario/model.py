@@ -166,6 +166,16 @@ _SOUNDING_CSV = CsvSpec(
     "sounding: temperature_k, pressure_pa and the wind toward which the air moves "
     "(wind_north_mps, wind_east_mps) vs geometric altitude above mean sea level",
 )
+_SOUNDING_WIND = (
+    "wind_alt_m",
+    CsvSpec(
+        "sounding_wind",
+        "wind_alt_m",
+        "field",
+        "sounding: the wind toward which the air moves (wind_north_mps, wind_east_mps) on its "
+        "own levels, vs geometric altitude above mean sea level",
+    ),
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -173,8 +183,9 @@ _SOUNDING_CSV = CsvSpec(
 class Atmosphere(Tagged):
     """``kind="us76"`` (the default) or ``"sounding"``: a profile vs geometric altitude above
     mean sea level (``alt_m``, ``temperature_k``, ``pressure_pa``, optional ``wind_north_mps``
-    / ``wind_east_mps`` toward which the air moves, ``blend_depth_m`` of the blend into US76
-    above its top, informational ``source``). In a TOML file (or :meth:`from_dict`),
+    / ``wind_east_mps`` toward which the air moves, on ``alt_m`` or on their own levels
+    ``wind_alt_m``, ``blend_depth_m`` of the blend into US76 above its top, informational
+    ``source``). In a TOML file (or :meth:`from_dict`),
     ``file`` and ``format`` (``"wyoming"``, ``"igra2"``, ``"csv"``) read the arrays from a
     sounding file beside the scenario (:mod:`chutesim.environment.soundings`)."""
 
@@ -186,11 +197,12 @@ class Atmosphere(Tagged):
     pressure_pa: FloatArray | None = typed_field(
         ArrayT(1, optional=True, grid="alt_m", csv=_SOUNDING_CSV), None
     )
+    wind_alt_m: FloatArray | None = typed_field(ArrayT(1, optional=True), None)
     wind_north_mps: FloatArray | None = typed_field(
-        ArrayT(1, optional=True, grid="alt_m", csv=_SOUNDING_CSV), None
+        ArrayT(1, optional=True, grid="alt_m", csv=_SOUNDING_CSV, own_grid=_SOUNDING_WIND), None
     )
     wind_east_mps: FloatArray | None = typed_field(
-        ArrayT(1, optional=True, grid="alt_m", csv=_SOUNDING_CSV), None
+        ArrayT(1, optional=True, grid="alt_m", csv=_SOUNDING_CSV, own_grid=_SOUNDING_WIND), None
     )
     blend_depth_m: float | None = typed_field(FloatT(optional=True), None)
     source: str | None = typed_field(StrT(optional=True), None)

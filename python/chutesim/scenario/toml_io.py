@@ -205,6 +205,10 @@ class CsvResolver:
             self._cache[name] = parse_csv(self._read(name, field_path), name, field_path)
         return self._cache[name]
 
+    def grid_header(self, ref: Mapping[str, Any], field_path: str) -> str:
+        """The header of the grid column of a resolved reference's CSV file."""
+        return self._table(str(ref.get("csv")), field_path).grid_name
+
     def resolve(
         self, ref: Mapping[str, Any], ndim: int, field_path: str
     ) -> tuple[FloatArray, list[FloatArray], str]:

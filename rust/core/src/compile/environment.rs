@@ -12,7 +12,7 @@ use crate::error::{finite, non_negative, positive, within, CoreError, CoreResult
 use crate::physics::atmosphere::{Atmosphere, AtmosphereSample, Gravity};
 use crate::physics::earth::{Earth, RotatingEarth, Site};
 use crate::physics::sounding::Sounding;
-use crate::physics::tables::WindProfile;
+use crate::physics::tables::{check_grid, WindProfile};
 use crate::physics::turbulence::{Severity, Spectrum, Turbulence};
 
 /// The Earth the equations of motion fly over.
@@ -247,6 +247,7 @@ fn compile_sounding(
             alt_m,
             temperature_k,
             pressure_pa,
+            wind_alt_m,
             wind_north_mps,
             wind_east_mps,
             blend_depth_m,
@@ -259,22 +260,35 @@ fn compile_sounding(
                 pressure_pa.clone(),
                 *blend_depth_m,
             )?;
+            // The wind on its own levels, or on the temperature's.
+            let (grid, grid_name) = match wind_alt_m {
+                Some(w) => (w, "wind_alt_m"),
+                None => (alt_m, "alt_m"),
+            };
             let wind = match (wind_north_mps, wind_east_mps) {
+                (None, None) if wind_alt_m.is_some() => {
+                    return Err(CoreError::table(
+                        field,
+                        "wind_alt_m is the grid of wind_north_mps and wind_east_mps: give them \
+                         too, or leave it out",
+                    ))
+                }
                 (None, None) => None,
                 (Some(n), Some(e)) => {
-                    if n.len() != alt_m.len() || e.len() != alt_m.len() {
+                    check_grid(field, grid_name, grid)?;
+                    if n.len() != grid.len() || e.len() != grid.len() {
                         return Err(CoreError::table(
                             field,
                             format!(
-                                "alt_m, wind_north_mps and wind_east_mps must have the same \
-                                 length (got {}, {}, {})",
-                                alt_m.len(),
+                                "{grid_name}, wind_north_mps and wind_east_mps must have the \
+                                 same length (got {}, {}, {})",
+                                grid.len(),
                                 n.len(),
                                 e.len()
                             ),
                         ));
                     }
-                    let mut agl: Vec<f64> = alt_m.iter().map(|z| z - ground_msl_m).collect();
+                    let mut agl: Vec<f64> = grid.iter().map(|z| z - ground_msl_m).collect();
                     let (mut n, mut e) = (n.clone(), e.clone());
                     // Below the lowest level the wind is held (as the profile holds its ends);
                     // a node 50 m under the ground (or under the lowest level) says so, so the
@@ -454,8 +468,8 @@ fn perturb_wind(
 
 #[cfg(test)]
 mod tests {
-    use super::perturb_wind;
-    use crate::config::{EnvironmentConfig, WindPerturbationConfig};
+    use super::{compile_sounding, perturb_wind};
+    use crate::config::{AtmosphereConfig, EnvironmentConfig, WindPerturbationConfig};
     use crate::error::CoreError;
     use crate::physics::tables::WindProfile;
 
@@ -515,6 +529,54 @@ mod tests {
             assert!((e - (e0 - d)).abs() < 1e-12, "{alt}: {e} vs {e0}");
         }
         assert_eq!(p.alt_m(), w.alt_m());
+    }
+
+    fn sounding(wind_alt_m: Option<Vec<f64>>, n: Vec<f64>) -> AtmosphereConfig {
+        AtmosphereConfig::Sounding {
+            alt_m: vec![100.0, 1100.0, 2100.0],
+            temperature_k: vec![290.0, 283.0, 276.0],
+            pressure_pa: vec![100_000.0, 89_000.0, 79_000.0],
+            wind_alt_m,
+            wind_east_mps: Some(vec![0.0; n.len()]),
+            wind_north_mps: Some(n),
+            blend_depth_m: 5000.0,
+            source: None,
+        }
+    }
+
+    #[test]
+    fn a_sounding_wind_on_its_own_levels() {
+        // Levels between and beyond the temperature's: the wind is linear on its own grid.
+        let own = sounding(Some(vec![100.0, 600.0, 2600.0]), vec![2.0, 7.0, -3.0]);
+        let (_, w) = compile_sounding(&own, 100.0).unwrap();
+        let w = w.unwrap();
+        for (alt_agl, want) in [(0.0, 2.0), (250.0, 4.5), (500.0, 7.0), (1500.0, 2.0)] {
+            let (n, e) = w.at(alt_agl);
+            assert!((n - want).abs() < 1e-12 && e == 0.0, "{alt_agl}: {n}");
+        }
+        assert_eq!(w.alt_m().last(), Some(&2500.0));
+        // Without wind_alt_m the wind is on alt_m, as before.
+        let (_, on_t) = compile_sounding(&sounding(None, vec![2.0, 7.0, -3.0]), 100.0).unwrap();
+        assert_eq!(on_t.unwrap().alt_m(), &[-50.0, 0.0, 1000.0, 2000.0]);
+        let msg = |a: AtmosphereConfig| compile_sounding(&a, 0.0).unwrap_err().to_string();
+        let e = msg(sounding(Some(vec![0.0, 1.0]), vec![1.0, 2.0, 3.0]));
+        assert!(
+            e.contains("wind_alt_m, wind_north_mps and wind_east_mps"),
+            "{e}"
+        );
+        let e = msg(sounding(Some(vec![0.0, 0.0, 1.0]), vec![1.0, 2.0, 3.0]));
+        assert!(e.contains("wind_alt_m"), "{e}");
+        let mut no_wind = sounding(Some(vec![0.0, 1.0, 2.0]), vec![1.0, 2.0, 3.0]);
+        if let AtmosphereConfig::Sounding {
+            wind_north_mps,
+            wind_east_mps,
+            ..
+        } = &mut no_wind
+        {
+            *wind_north_mps = None;
+            *wind_east_mps = None;
+        }
+        assert!(msg(no_wind).contains("give them too"));
     }
 
     #[test]

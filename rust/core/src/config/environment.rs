@@ -70,10 +70,16 @@ pub enum AtmosphereConfig {
         /// Geometric altitude of each level above mean sea level, m (strictly increasing).
         alt_m: Vec<f64>,
         temperature_k: Vec<f64>,
+        /// Pressure per level, Pa (not increasing with altitude: equal pressures may repeat).
         pressure_pa: Vec<f64>,
-        /// The wind TOWARD which the air moves, north and east components per level, m/s
-        /// (both or neither). Used unless `environment.wind` is given (which then wins, with
-        /// a `wind_overridden` warning).
+        /// The wind's own levels: geometric altitude above mean sea level, m (strictly
+        /// increasing), when the wind was measured at other levels than the temperature
+        /// (IGRA 2's wind-only levels). None puts the wind on `alt_m`.
+        #[serde(default)]
+        wind_alt_m: Option<Vec<f64>>,
+        /// The wind TOWARD which the air moves, north and east components per level (of
+        /// `wind_alt_m`, else of `alt_m`), m/s (both or neither). Used unless
+        /// `environment.wind` is given (which then wins, with a `wind_overridden` warning).
         #[serde(default)]
         wind_north_mps: Option<Vec<f64>>,
         #[serde(default)]
