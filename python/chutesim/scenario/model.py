@@ -182,10 +182,11 @@ _SOUNDING_WIND = (
 @core_document("AtmosphereConfig")
 class Atmosphere(Tagged):
     """``kind="us76"`` (the default) or ``"sounding"``: a profile vs geometric altitude above
-    mean sea level (``alt_m``, ``temperature_k``, ``pressure_pa``, optional ``wind_north_mps``
-    / ``wind_east_mps`` toward which the air moves, on ``alt_m`` or on their own levels
-    ``wind_alt_m``, ``blend_depth_m`` of the blend into US76 above its top, informational
-    ``source``). In a TOML file (or :meth:`from_dict`),
+    mean sea level (``alt_m``, ``temperature_k``, ``pressure_pa``, optional
+    ``virtual_temperature_k`` of moist air, optional ``wind_north_mps`` / ``wind_east_mps``
+    toward which the air moves, on ``alt_m`` or on their own levels ``wind_alt_m``,
+    ``blend_depth_m`` of the blend into US76 above its top, informational ``source``). In a
+    TOML file (or :meth:`from_dict`),
     ``file`` and ``format`` (``"wyoming"``, ``"igra2"``, ``"csv"``) read the arrays from a
     sounding file beside the scenario (:mod:`chutesim.environment.soundings`)."""
 
@@ -195,6 +196,9 @@ class Atmosphere(Tagged):
         ArrayT(1, optional=True, grid="alt_m", csv=_SOUNDING_CSV), None
     )
     pressure_pa: FloatArray | None = typed_field(
+        ArrayT(1, optional=True, grid="alt_m", csv=_SOUNDING_CSV), None
+    )
+    virtual_temperature_k: FloatArray | None = typed_field(
         ArrayT(1, optional=True, grid="alt_m", csv=_SOUNDING_CSV), None
     )
     wind_alt_m: FloatArray | None = typed_field(ArrayT(1, optional=True), None)

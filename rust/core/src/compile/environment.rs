@@ -247,16 +247,18 @@ fn compile_sounding(
             alt_m,
             temperature_k,
             pressure_pa,
+            virtual_temperature_k,
             wind_alt_m,
             wind_north_mps,
             wind_east_mps,
             blend_depth_m,
             source: _,
         } => {
-            let s = Sounding::new(
+            let s = Sounding::moist(
                 field,
                 alt_m.clone(),
                 temperature_k.clone(),
+                virtual_temperature_k.clone(),
                 pressure_pa.clone(),
                 *blend_depth_m,
             )?;
@@ -536,6 +538,7 @@ mod tests {
             alt_m: vec![100.0, 1100.0, 2100.0],
             temperature_k: vec![290.0, 283.0, 276.0],
             pressure_pa: vec![100_000.0, 89_000.0, 79_000.0],
+            virtual_temperature_k: None,
             wind_alt_m,
             wind_east_mps: Some(vec![0.0; n.len()]),
             wind_north_mps: Some(n),

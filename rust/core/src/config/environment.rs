@@ -72,6 +72,11 @@ pub enum AtmosphereConfig {
         temperature_k: Vec<f64>,
         /// Pressure per level, Pa (not increasing with altitude: equal pressures may repeat).
         pressure_pa: Vec<f64>,
+        /// Moist air: the virtual temperature per level, K (at least `temperature_k`), which
+        /// the density, the speed of sound and the hydrostatic pressure between levels use
+        /// (the temperature reported stays `temperature_k`). None is dry air.
+        #[serde(default)]
+        virtual_temperature_k: Option<Vec<f64>>,
         /// The wind's own levels: geometric altitude above mean sea level, m (strictly
         /// increasing), when the wind was measured at other levels than the temperature
         /// (IGRA 2's wind-only levels). None puts the wind on `alt_m`.

@@ -206,14 +206,25 @@ impl Atmosphere {
     /// (`crate::physics::sounding`), so both treat `temperature_offset_k` alike.
     #[inline]
     pub fn finish(&self, t_std_k: f64, p_pa: f64) -> AtmosphereSample {
-        let t = t_std_k + self.temperature_offset_k;
+        self.finish_virtual(t_std_k, t_std_k, p_pa)
+    }
+
+    /// [`Atmosphere::finish`] of moist air: the temperature reported is `t_k`, density and
+    /// speed of sound come from the virtual temperature `tv_k` (K, before the offset; the
+    /// offset is added to both), rho = p / (R_d T_v) and a = sqrt(gamma R_d T_v). The latter
+    /// keeps dry air's gamma: moist air's own gamma R is within 0.1 % of it up to a mixing
+    /// ratio of 20 g/kg. With `tv_k == t_k` this is dry air, operation for operation.
+    #[inline]
+    pub fn finish_virtual(&self, t_k: f64, tv_k: f64, p_pa: f64) -> AtmosphereSample {
+        let t = t_k + self.temperature_offset_k;
+        let tv = tv_k + self.temperature_offset_k;
         // 1/(R T) does not wait for the pressure polynomial: it runs beside it.
-        let inv_rt = 1.0 / (R_AIR_J_KG_K * t);
+        let inv_rt = 1.0 / (R_AIR_J_KG_K * tv);
         AtmosphereSample {
             temperature_k: t,
             pressure_pa: p_pa,
             density_kg_m3: p_pa * inv_rt,
-            speed_of_sound_mps: (GAMMA_R * t).sqrt(),
+            speed_of_sound_mps: (GAMMA_R * tv).sqrt(),
         }
     }
 }

@@ -16,16 +16,24 @@
 //! constants of US76, after `temperature_offset_k` is added to the temperature (as for US76:
 //! the pressure is kept).
 //!
+//! Moist air: a profile may carry the virtual temperature T_v of each level (the temperature
+//! dry air would need to have moist air's density at the same pressure). Then T_v, linear
+//! between levels like T, takes T's place in the hydrostatic layers, in the gas law
+//! (rho = p / (R T_v)) and in the speed of sound (`Atmosphere::finish_virtual`); the
+//! temperature reported stays T. Without it the air is dry: T_v = T, operation for operation.
+//!
 //! Two levels may have the same pressure (a listing rounds to 0.1 hPa, so levels a few metres
 //! apart can): the layer's residual then brings the pressure back to the same value at its
 //! top, and the altitudes, strictly increasing, keep every layer's depth positive.
 //!
 //! Outside the tabulated range:
 //! - below the lowest level the air is isothermal at the lowest level's temperature and the
-//!   pressure hydrostatic, p = p0 exp(-g0 (z - z0) / (R T0));
+//!   pressure hydrostatic, p = p0 exp(-g0 (z - z0) / (R T0)) (T0 the virtual temperature of
+//!   moist air);
 //! - above the top level `z_top` the profile blends into US76 over `blend_depth_m` = D:
 //!   T(z) = T76(z) + w(s) (T_top - T76(z_top)), ln p(z) = ln p76(z) + w(s) ln(p_top/p76(z_top)),
-//!   s = (z - z_top)/D, w = 1 - s^2 (3 - 2 s) for s in [0, 1] (w = 0 above). Continuous in T,
+//!   s = (z - z_top)/D, w = 1 - s^2 (3 - 2 s) for s in [0, 1] (w = 0 above), and T_v like T
+//!   (T_v(z) = T76(z) + w (T_v,top - T76(z_top)): dry US76 at the end). Continuous in T,
 //!   p, density and speed of sound at `z_top` (w = 1) and continuously differentiable at
 //!   `z_top + D` (w = w' = 0), where the air is US76 exactly.
 //!
@@ -45,6 +53,8 @@ pub const DEFAULT_BLEND_DEPTH_M: f64 = 5_000.0;
 pub struct Sounding {
     alt_m: Vec<f64>,
     temperature_k: Vec<f64>,
+    /// The virtual temperature per level (a copy of `temperature_k` for dry air).
+    virtual_k: Vec<f64>,
     ln_p: Vec<f64>,
     /// Per layer i (levels i, i + 1): -g0/(R L_i), or 0 for an isothermal layer.
     hydro_k: Vec<f64>,
@@ -53,18 +63,40 @@ pub struct Sounding {
     blend_depth_m: f64,
     /// T_top - T76(z_top), K.
     dt_top_k: f64,
+    /// T_v,top - T76(z_top), K.
+    dtv_top_k: f64,
     /// ln(p_top / p76(z_top)).
     dlnp_top: f64,
 }
 
 impl Sounding {
-    /// Checked constructor: `alt_m` (m above MSL, strictly increasing, at least two levels),
-    /// `temperature_k` (> 0) and `pressure_pa` (> 0, not increasing with altitude) one per
-    /// level; `blend_depth_m` > 0. `field` names the profile in errors.
+    /// Checked constructor of a dry profile: `alt_m` (m above MSL, strictly increasing, at
+    /// least two levels), `temperature_k` (> 0) and `pressure_pa` (> 0, not increasing with
+    /// altitude) one per level; `blend_depth_m` > 0. `field` names the profile in errors.
     pub fn new(
         field: &str,
         alt_m: Vec<f64>,
         temperature_k: Vec<f64>,
+        pressure_pa: Vec<f64>,
+        blend_depth_m: f64,
+    ) -> CoreResult<Self> {
+        Self::moist(
+            field,
+            alt_m,
+            temperature_k,
+            None,
+            pressure_pa,
+            blend_depth_m,
+        )
+    }
+
+    /// [`Sounding::new`] with the virtual temperature of each level (`virtual_k`, K, one per
+    /// level, at least the level's temperature); `None` is dry air.
+    pub fn moist(
+        field: &str,
+        alt_m: Vec<f64>,
+        temperature_k: Vec<f64>,
+        virtual_k: Option<Vec<f64>>,
         pressure_pa: Vec<f64>,
         blend_depth_m: f64,
     ) -> CoreResult<Self> {
@@ -75,8 +107,10 @@ impl Sounding {
                 "a sounding needs at least two levels",
             ));
         }
+        let virtual_k = virtual_k.unwrap_or_else(|| temperature_k.clone());
         for (name, v) in [
             ("temperature_k", &temperature_k),
+            ("virtual_temperature_k", &virtual_k),
             ("pressure_pa", &pressure_pa),
         ] {
             if v.len() != alt_m.len() {
@@ -96,6 +130,17 @@ impl Sounding {
                 ));
             }
         }
+        // Water vapour is lighter than dry air: moist air's T_v is never below its T.
+        if let Some(i) = (0..alt_m.len()).find(|&i| virtual_k[i] < temperature_k[i]) {
+            return Err(CoreError::table(
+                field,
+                format!(
+                    "virtual_temperature_k[{i}] = {} is below temperature_k[{i}] = {} (moist \
+                     air's virtual temperature is at least its temperature)",
+                    virtual_k[i], temperature_k[i]
+                ),
+            ));
+        }
         if let Some(i) = (1..pressure_pa.len()).find(|&i| pressure_pa[i] > pressure_pa[i - 1]) {
             return Err(CoreError::table(
                 field,
@@ -112,13 +157,14 @@ impl Sounding {
         let n = alt_m.len();
         let std = Atmosphere::standard().sample_exact(alt_m[n - 1]);
         let dt_top_k = temperature_k[n - 1] - std.temperature_k;
+        let dtv_top_k = virtual_k[n - 1] - std.temperature_k;
         let dlnp_top = (pressure_pa[n - 1] / std.pressure_pa).ln();
         let ln_p: Vec<f64> = pressure_pa.iter().map(|p| p.ln()).collect();
         let mut hydro_k = Vec::with_capacity(n - 1);
         let mut residual = Vec::with_capacity(n - 1);
         for i in 0..n - 1 {
             let dz = alt_m[i + 1] - alt_m[i];
-            let (t0, t1) = (temperature_k[i], temperature_k[i + 1]);
+            let (t0, t1) = (virtual_k[i], virtual_k[i + 1]);
             let k = if t1 == t0 {
                 0.0
             } else {
@@ -134,8 +180,10 @@ impl Sounding {
             residual,
             alt_m,
             temperature_k,
+            virtual_k,
             blend_depth_m,
             dt_top_k,
+            dtv_top_k,
             dlnp_top,
         })
     }
@@ -154,29 +202,38 @@ impl Sounding {
     /// above MSL.
     #[inline]
     pub fn t_p(&self, z_m: f64) -> (f64, f64) {
+        let (t, _, p) = self.t_tv_p(z_m);
+        (t, p)
+    }
+
+    /// Base temperature, virtual temperature (both K, before any offset) and pressure (Pa) at
+    /// geometric altitude `z_m` above MSL.
+    #[inline]
+    pub fn t_tv_p(&self, z_m: f64) -> (f64, f64, f64) {
         let z = z_m.clamp(MIN_ALTITUDE_M, MAX_ALTITUDE_M);
         let n = self.alt_m.len();
         let (z0, z_top) = (self.alt_m[0], self.alt_m[n - 1]);
         if z < z0 {
-            let t0 = self.temperature_k[0];
-            let p = (self.ln_p[0] - G0_MPS2 * (z - z0) / (R_AIR_J_KG_K * t0)).exp();
-            return (t0, p);
+            let tv0 = self.virtual_k[0];
+            let p = (self.ln_p[0] - G0_MPS2 * (z - z0) / (R_AIR_J_KG_K * tv0)).exp();
+            return (self.temperature_k[0], tv0, p);
         }
         if z <= z_top {
             let (i, j, t) = locate(&self.alt_m, z);
-            let (t0, t1) = (self.temperature_k[i], self.temperature_k[j]);
-            let temp = lerp(t0, t1, t);
+            let temp = lerp(self.temperature_k[i], self.temperature_k[j], t);
+            let (tv0, tv1) = (self.virtual_k[i], self.virtual_k[j]);
             let dz = self.alt_m[j] - self.alt_m[i];
             let ln_p = self.ln_p[i]
-                + layer_ln_ratio(self.hydro_k[i], t0, t1 - t0, dz, t)
+                + layer_ln_ratio(self.hydro_k[i], tv0, tv1 - tv0, dz, t)
                 + t * self.residual[i];
-            return (temp, ln_p.exp());
+            return (temp, lerp(tv0, tv1, t), ln_p.exp());
         }
         let std = Atmosphere::standard().sample(z);
         let s = ((z - z_top) / self.blend_depth_m).min(1.0);
         let w = 1.0 - s * s * (3.0 - 2.0 * s);
         (
             std.temperature_k + w * self.dt_top_k,
+            std.temperature_k + w * self.dtv_top_k,
             std.pressure_pa * (w * self.dlnp_top).exp(),
         )
     }
@@ -184,8 +241,8 @@ impl Sounding {
     /// The full sample at `z_m` (m above MSL), `atm`'s temperature offset added.
     #[inline]
     pub fn sample(&self, atm: &Atmosphere, z_m: f64) -> AtmosphereSample {
-        let (t, p) = self.t_p(z_m);
-        atm.finish(t, p)
+        let (t, tv, p) = self.t_tv_p(z_m);
+        atm.finish_virtual(t, tv, p)
     }
 }
 
@@ -332,6 +389,27 @@ mod tests {
         let e = bad(vec![1.0, 0.0], vec![280.0, 270.0], vec![1e5, 9e4]);
         assert!(e.contains("environment.atmosphere"), "{e}");
         assert!(Sounding::new("s", vec![0.0, 1.0], vec![1.0, 1.0], vec![2.0, 1.0], 0.0).is_err());
+        let moist = |tv: Vec<f64>| {
+            Sounding::moist(
+                "environment.atmosphere",
+                vec![0.0, 1.0],
+                vec![280.0, 270.0],
+                Some(tv),
+                vec![1e5, 9e4],
+                1000.0,
+            )
+            .unwrap_err()
+            .to_string()
+        };
+        let e = moist(vec![281.0, 269.9]);
+        assert!(
+            e.contains("virtual_temperature_k[1] = 269.9 is below"),
+            "{e}"
+        );
+        let e = moist(vec![281.0]);
+        assert!(e.contains("virtual_temperature_k has 1 values"), "{e}");
+        let e = moist(vec![281.0, f64::NAN]);
+        assert!(e.contains("virtual_temperature_k[1]"), "{e}");
     }
 
     #[test]
@@ -364,5 +442,52 @@ mod tests {
         }
         assert!((s.t_p(15_273.0).1 / 11_500.0 - 1.0).abs() < 1e-15);
         assert!((s.t_p(15_276.0).1 / 11_500.0 - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn moist_air_takes_the_virtual_temperature_for_density_and_the_layers() {
+        let (z, t, p) = (
+            vec![0.0, 1000.0, 3000.0],
+            vec![300.0, 293.0, 280.0],
+            vec![100_000.0, 89_000.0, 70_000.0],
+        );
+        let tv = vec![303.0, 295.0, 280.5];
+        let dry = Sounding::new("s", z.clone(), t.clone(), p.clone(), 2000.0).unwrap();
+        let wet = Sounding::moist("s", z.clone(), t.clone(), Some(tv), p.clone(), 2000.0).unwrap();
+        // A virtual temperature equal to the temperature is dry air, bit for bit.
+        let same = Sounding::moist("s", z, t.clone(), Some(t), p, 2000.0).unwrap();
+        assert_eq!(same, dry);
+        let atm = Atmosphere::new(2.0).unwrap();
+        for zz in [
+            -300.0, 0.0, 500.0, 1000.0, 2200.0, 3000.0, 4000.0, 5000.0, 6000.0,
+        ] {
+            let (a, b) = (dry.sample(&atm, zz), wet.sample(&atm, zz));
+            assert_eq!(
+                a.temperature_k, b.temperature_k,
+                "T is the temperature at {zz}"
+            );
+            let (_, tv_z, p_z) = wet.t_tv_p(zz);
+            assert_eq!(b.pressure_pa, p_z);
+            let rho = p_z / (R_AIR_J_KG_K * (tv_z + 2.0));
+            assert!((b.density_kg_m3 / rho - 1.0).abs() < 1e-15, "{zz}");
+            if zz >= 5000.0 {
+                assert_eq!(b.density_kg_m3, a.density_kg_m3, "US76 above the blend");
+            } else {
+                assert!(
+                    b.density_kg_m3 < a.density_kg_m3,
+                    "moist air is lighter at {zz}"
+                );
+            }
+        }
+        // Levels keep their pressures; between them the layer is hydrostatic in T_v: at mid
+        // layer, the isothermal-equivalent check of the layer formula with T_v.
+        assert!((wet.t_p(1000.0).1 / 89_000.0 - 1.0).abs() < 1e-15);
+        let k = -G0_MPS2 * 1000.0 / (R_AIR_J_KG_K * (295.0 - 303.0));
+        let c = (0.89_f64).ln() - k * (295.0_f64 / 303.0).ln();
+        let want = 100_000.0 * (k * (299.0_f64 / 303.0).ln() + 0.5 * c).exp();
+        assert!((wet.t_p(500.0).1 / want - 1.0).abs() < 1e-14);
+        // Below the lowest level: isothermal in T_v.
+        let want = 100_000.0 * (G0_MPS2 * 300.0 / (R_AIR_J_KG_K * 303.0)).exp();
+        assert!((wet.t_p(-300.0).1 / want - 1.0).abs() < 1e-14);
     }
 }
