@@ -174,7 +174,7 @@ def test_csv_units_in_the_header():
         ("height [m],pressure [Pa],temperature [K]\n0,1,2\n1,0.5,2\n", "unknown quantity"),
         ("alt_msl,pressure [Pa],temperature [K]\n0,1,2\n1,0.5,2\n", "no unit"),
         ("alt_msl [s],pressure [Pa],temperature [K]\n0,1,2\n1,0.5,2\n", "not a unit of length"),
-        ("alt_msl [m],pressure [Pa],temperature [K]\n0,1,2\n1,2,2\n", "does not decrease"),
+        ("alt_msl [m],pressure [Pa],temperature [K]\n0,1,2\n1,2,2\n", "rises with height"),
         (
             "alt_msl [m],pressure [Pa],temperature [K],wind_from [deg]\n0,2,2,1\n1,1,2,1\n",
             "incomplete wind",

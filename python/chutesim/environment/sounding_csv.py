@@ -1,0 +1,167 @@
+"""CSV soundings with their units in the header.
+
+A header names each column with its unit, as ``name [unit]``, ``name (unit)`` or ``name_unit``:
+
+- a height: ``alt_msl`` (geometric) or ``gph`` (geopotential), above mean sea level (m, km,
+  ft);
+- ``pressure`` (Pa, hPa, mbar, kPa, psi, ...) and ``temperature`` (K, C, F, degR);
+- optionally the wind, either meteorological (``wind_from`` in deg with ``wind_speed`` in m/s,
+  kt, km/h, ft/s) or as the components toward which the air moves (``wind_north`` and
+  ``wind_east``).
+
+A level may leave cells blank (:mod:`chutesim.environment.sounding_levels` decides which
+levels are used). Every cell must be blank or a number, and every line must have as many cells
+as the header: anything else is an error naming the file, the line and the column.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import re
+from collections.abc import Sequence
+
+import numpy as np
+
+from chutesim.environment.sounding_levels import Levels, build_profile
+from chutesim.environment.sounding_origin import Origin
+from chutesim.environment.sounding_profile import Sounding, geometric_from_geopotential_m
+
+__all__ = ["parse_sounding_csv"]
+
+#: Quantity -> the kind of its unit.
+_QUANTITIES = {
+    "alt_msl": "length",
+    "gph": "length",
+    "pressure": "pressure",
+    "temperature": "temperature",
+    "wind_from": "angle",
+    "wind_speed": "speed",
+    "wind_north": "speed",
+    "wind_east": "speed",
+}
+_NAMES = sorted(_QUANTITIES, key=len, reverse=True)
+
+_TEMPERATURE_UNITS = {
+    "k": (1.0, 0.0),
+    "c": (1.0, 273.15),
+    "degc": (1.0, 273.15),
+    "f": (5.0 / 9.0, 459.67 * 5.0 / 9.0),
+    "degf": (5.0 / 9.0, 459.67 * 5.0 / 9.0),
+    "degr": (5.0 / 9.0, 0.0),
+}
+_BRACKET = re.compile(r"^(.*?)\s*[\[(]\s*([^\])]*?)\s*[\])]\s*$")
+_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
+
+
+def _split(header: str) -> tuple[str, str | None]:
+    """(name, unit as written or None) of a header."""
+    text = header.strip()
+    m = _BRACKET.match(text)
+    if m and m.group(1):
+        return m.group(1).strip().lower(), m.group(2).strip()
+    low = text.lower()
+    for name in _NAMES:
+        if low == name:
+            return name, None
+        if low.startswith(name + "_"):
+            return name, text[len(name) + 1 :]
+    return low, None
+
+
+def _column(header: str, origin: Origin) -> tuple[str, float, float]:
+    """(quantity, factor, offset) of a header, SI value = factor * value + offset."""
+    from chutesim.flight.compare import unit_info
+
+    q, unit = _split(header)
+    if q not in _QUANTITIES:
+        raise origin.error(
+            f"CSV column {header!r}: unknown quantity; expected one of {sorted(_QUANTITIES)} "
+            "with a unit (name [unit] or name_unit)",
+            1,
+        )
+    kind = _QUANTITIES[q]
+    if unit is None:
+        raise origin.error(f"CSV column {header!r}: no unit (write e.g. '{q} [unit]')", 1)
+    if kind == "temperature":
+        scale = _TEMPERATURE_UNITS.get(unit.lower())
+        if scale is None:
+            raise origin.error(f"CSV column {header!r}: {unit!r} is not a unit of temperature", 1)
+        return q, scale[0], scale[1]
+    info = unit_info(unit)
+    if info is None or info[0] != kind:
+        raise origin.error(f"CSV column {header!r}: {unit!r} is not a unit of {kind}", 1)
+    factor = info[1]
+    if q == "wind_from":
+        factor = math.degrees(factor)  # keep degrees
+    return q, factor, 0.0
+
+
+def parse_sounding_csv(text: str, origin: Origin) -> Sounding:
+    """A CSV sounding (see the module docs)."""
+    lines = [
+        (k + 1, ln)
+        for k, ln in enumerate(text.splitlines())
+        if ln.strip() and not ln.lstrip().startswith("#")
+    ]
+    if len(lines) < 3:
+        raise origin.error("a CSV sounding needs a header and at least two levels")
+    (head_no, head), rows = lines[0], lines[1:]
+    header = next(csv.reader([head]))
+    cells = []
+    for lineno, ln in rows:
+        row = next(csv.reader([ln]))
+        if len(row) != len(header):
+            raise origin.error(
+                f"{len(row)} values where the header (line {head_no}) names {len(header)} "
+                "columns: a cut or joined line",
+                lineno,
+            )
+        cells.append(row)
+    numbers = [r[0] for r in rows]
+    cols: dict[str, np.ndarray] = {}
+    for j, h in enumerate(header):
+        column = [r[j] for r in cells]
+        q, f, off = _column(h, origin)
+        if q in cols:
+            raise origin.error(f"CSV column {h!r}: {q} given twice", head_no)
+        cols[q] = f * _values(h, column, numbers, origin) + off
+    return build_profile(_levels(cols, numbers, origin), origin)
+
+
+def _values(header: str, column: Sequence[str], lines: Sequence[int], origin: Origin) -> np.ndarray:
+    out = np.empty(len(column))
+    for k, cell in enumerate(column):
+        v = cell.strip()
+        if not v:
+            out[k] = math.nan
+        elif _NUMBER.fullmatch(v):
+            out[k] = float(v)
+        else:
+            raise origin.error(f"column {header!r}: {cell!r} is not a number", lines[k])
+    return out
+
+
+def _levels(cols: dict[str, np.ndarray], lines: Sequence[int], origin: Origin) -> Levels:
+    if ("alt_msl" in cols) == ("gph" in cols):
+        raise origin.error("give exactly one height column: alt_msl (geometric) or gph")
+    for need in ("pressure", "temperature"):
+        if need not in cols:
+            raise origin.error(f"the CSV sounding has no {need} column")
+    met = {"wind_from", "wind_speed"} & set(cols)
+    comp = {"wind_north", "wind_east"} & set(cols)
+    if met and comp:
+        raise origin.error("give the wind as wind_from + wind_speed or wind_north + wind_east")
+    if len(met) == 1 or len(comp) == 1:
+        raise origin.error(f"incomplete wind: only {sorted(met | comp)[0]}")
+    z = cols["alt_msl"] if "alt_msl" in cols else geometric_from_geopotential_m(cols["gph"])
+    return Levels.of(
+        lines,
+        z,
+        cols["pressure"],
+        cols["temperature"],
+        from_deg=cols.get("wind_from"),
+        speed_mps=cols.get("wind_speed"),
+        north=cols.get("wind_north"),
+        east=cols.get("wind_east"),
+    )
