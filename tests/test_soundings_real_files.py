@@ -62,6 +62,7 @@ def level(s: Sounding, pressure_hpa: float) -> int:
 
 def wind_at(s: Sounding, k: int) -> tuple[float, float]:
     """(from deg, speed m/s) of level k's wind (on the temperature's levels)."""
+    assert s.wind_alt_msl_m is None
     d, v = wind_from_components(s.wind_north_mps[k], s.wind_east_mps[k])
     return float(d), float(v)
 
@@ -187,7 +188,8 @@ def test_igra2_barrow_against_siphon():
     k = level(s, 925.0)
     assert s.alt_msl_m[k] == pytest.approx(float(geometric_from_geopotential_m(696.0)))
     assert s.temperature_k[k] == pytest.approx(-3.2 + 273.15)
-    d, v = wind_from_components(s.wind_north_mps[k], s.wind_east_mps[k])
+    i = int(np.flatnonzero(s.wind_grid_m == s.alt_msl_m[k])[0])
+    d, v = wind_from_components(s.wind_north_mps[i], s.wind_east_mps[i])
     assert (float(d), float(v)) == pytest.approx((33.0, 8.2))
     # The first sounding (00Z, line 1): the surface (line 2) is 1009.8 hPa at 12 m, 0.0 C,
     # wind from 20 deg at 5.1 m/s.
@@ -517,3 +519,95 @@ def test_any_garbled_igra2_character_is_refused_or_changes_nothing(data: st.Data
                           "igra2", IGRA)  # fmt: skip
     for a, b in zip(_profile_arrays(got), _profile_arrays(want)):
         np.testing.assert_array_equal(a, b)
+
+
+# ---------------------------------------------------------------------------------------------
+# IGRA 2 wind-only levels: the wind on its own levels
+
+
+def test_igra2_wind_only_levels_are_kept_and_the_core_flies_them():
+    # The 00Z sounding: 158 records, 100 of them wind-only (LVLTYP1 3, a height and no
+    # pressure). Every record with a height and a wind is a node of the wind's grid (154:
+    # four have no wind), and the core's wind there is the record's.
+    s = read_sounding(CORPUS / IGRA, "igra2")
+    assert s.wind_alt_msl_m is not None and len(s.wind_alt_msl_m) == 154
+    recs = lines(IGRA)[1:159]
+    wind_only = [r for r in recs if r.startswith("3")]
+    assert len(wind_only) == 100
+    gph = np.array([float(r[16:21]) for r in wind_only])
+    z = geometric_from_geopotential_m(gph)
+    n, e = wind_components(
+        [float(r[40:45]) for r in wind_only], [float(r[46:51]) / 10 for r in wind_only]
+    )
+    ground = float(s.alt_msl_m[0])
+    sc = Scenario.default().with_values(
+        {"environment.atmosphere": s.atmosphere_dict(), "environment.ground_alt_msl_m": ground}
+    )
+    out = _core.environment_profile(sc.to_json(), list(z - ground))
+    np.testing.assert_allclose(out["wind_north_mps"], n, atol=1e-9)
+    np.testing.assert_allclose(out["wind_east_mps"], e, atol=1e-9)
+    # Line 60 "30 200 -9999 547 ... 40 31": at 547 gpm, from 40 deg at 3.1 m/s.
+    k = int(np.flatnonzero(s.wind_alt_msl_m == geometric_from_geopotential_m(547.0))[0])
+    d, v = wind_from_components(s.wind_north_mps[k], s.wind_east_mps[k])
+    assert (float(d), float(v)) == pytest.approx((40.0, 3.1))
+    # Where the old reader put the wind: interpolated between the levels with a pressure, up
+    # to 4.6 m/s away from the records.
+    thermo = [r for r in recs if not r.startswith("3") and r[40:45].strip() != "-9999"]
+    zt = geometric_from_geopotential_m([float(r[16:21]) for r in thermo])
+    nt, et = wind_components(
+        [float(r[40:45]) for r in thermo], [float(r[46:51]) / 10 for r in thermo]
+    )
+    old = np.hypot(np.interp(z, zt, nt) - n, np.interp(z, zt, et) - e)
+    assert old.max() > 4.5
+
+
+def test_a_level_with_a_pressure_and_no_height_gets_it_hypsometrically():
+    # Each thermodynamic record of the 00Z sounding, its GPH blanked: the height from the
+    # levels around it is within 1 m of the reported one (reported to the metre).
+    L = lines(IGRA)[:159]
+    for j in range(2, 58):
+        rec = L[j]
+        M = list(L)
+        M[j] = rec[:16] + "-9999" + rec[21:]
+        s = parse_sounding("\n".join(M), "igra2", IGRA)
+        k = level(s, float(rec[9:15]) / 100.0)
+        assert s.alt_msl_m[k] == pytest.approx(
+            float(geometric_from_geopotential_m(float(rec[16:21]))), abs=1.0
+        ), rec
+    # A wind level given by its pressure alone (GPH and TEMP blanked: line 20, 36.3 kPa at
+    # 7656 gpm, from 213 deg at 35.0 m/s): on the wind's grid at about that height.
+    M = list(L)
+    assert L[19].startswith("20  2754  36300  7656B")
+    M[19] = L[19][:16] + "-9999 -9999" + L[19][27:]
+    s = parse_sounding("\n".join(M), "igra2", IGRA)
+    assert 36_300.0 not in s.pressure_pa
+    z = float(geometric_from_geopotential_m(7656.0))
+    k = int(np.argmin(abs(s.wind_grid_m - z)))
+    assert s.wind_grid_m[k] == pytest.approx(z, abs=3.0)
+    d, v = wind_from_components(s.wind_north_mps[k], s.wind_east_mps[k])
+    assert (float(d), float(v)) == pytest.approx((213.0, 35.0))
+
+
+def test_the_wind_grid_round_trips_through_toml_and_json(tmp_path: Path):
+    s = read_sounding(CORPUS / IGRA, "igra2")
+    sc = Scenario.default().with_values(
+        {"environment.atmosphere": s.atmosphere_dict(), "environment.ground_alt_msl_m": 12.0}
+    )
+    atm = sc.environment.atmosphere
+    assert atm.wind_alt_m is not None and len(atm.wind_alt_m) == 154
+    sc.to_toml(tmp_path / "csv" / "s.toml")
+    written = sorted(p.name for p in (tmp_path / "csv").glob("*.csv"))
+    assert "sounding.csv" in written and "sounding_wind.csv" in written
+    header = (tmp_path / "csv" / "sounding_wind.csv").read_text().splitlines()
+    assert any(h.startswith("wind_alt_m,") for h in header)
+    assert Scenario.from_toml(tmp_path / "csv" / "s.toml") == sc
+    sc.to_toml(tmp_path / "inline" / "s.toml", tables="inline")
+    assert Scenario.from_toml(tmp_path / "inline" / "s.toml") == sc
+    assert Scenario.from_json(sc.to_json()) == sc
+    # The sounding CSV writer keeps both grids too.
+    from chutesim.environment.soundings import write_sounding_csv
+
+    back = read_sounding(write_sounding_csv(tmp_path / "w.csv", s), "csv")
+    for a, b in zip(_profile_arrays(back), _profile_arrays(s)):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(back.wind_grid_m, s.wind_grid_m)

@@ -24,7 +24,8 @@ number right-aligned in its characters, the flags and the separating blanks what
 says, and the record 51 characters long: anything else is an error naming the file, the line
 and the field. So is a sounding with fewer or more records than its header's NUMLEV.
 
-The levels: those with a height, a pressure and a temperature
+The levels: wind-only records (LVLTYP1 3) are kept on the wind's own grid; a record with a
+pressure and no height gets its height from the thermodynamic levels around it
 (:mod:`chutesim.environment.sounding_levels`). A level with a direction but no speed (or a speed
 but no direction) has no wind: the archive's quality control removes elements one by one.
 """

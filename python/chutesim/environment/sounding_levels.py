@@ -7,8 +7,16 @@ with the level's line number, and :func:`build_profile` decides, the same way fo
   height given twice keeps its first level), their pressure must not rise with height; two
   levels may share a pressure (a listing rounds to 0.1 hPa, so levels a few metres apart can):
   the heights decide. A rise is an error naming the file and both lines.
-- The wind of the thermodynamic levels that have one is put on all of them (linear in altitude,
-  the end values held).
+- A level with a pressure but no height (a wind level reported by pressure alone, a
+  thermodynamic level without its height) gets its height from the thermodynamic levels
+  around it, by the hypsometric equation (:func:`_heights_from_pressure`: the temperature
+  linear in ln p between the two neighbours, the layer's residual shared so that
+  both neighbours' heights are met). Outside their pressures it has no height and is left out.
+- The wind is kept on its own levels (every level with a height and a wind, thermodynamic or
+  not): when some of them are not thermodynamic levels (IGRA 2's wind-only records), the
+  profile carries the wind's own grid (``wind_alt_msl_m``) and the core interpolates the wind
+  on it. When they all are, the wind goes onto the thermodynamic grid (linear, the end values
+  held) as before.
 """
 
 from __future__ import annotations
@@ -20,7 +28,14 @@ import numpy as np
 import numpy.typing as npt
 
 from chutesim.environment.sounding_origin import Origin
-from chutesim.environment.sounding_profile import Sounding, wind_components
+from chutesim.environment.sounding_profile import (
+    G0_MPS2,
+    R_AIR,
+    Sounding,
+    geometric_from_geopotential_m,
+    geopotential_from_geometric_m,
+    wind_components,
+)
 
 __all__ = ["Levels", "build_profile"]
 
@@ -69,12 +84,23 @@ class Levels:
         if from_deg is not None and speed_mps is not None:
             north, east = wind_components(from_deg, speed_mps)
         lines = np.zeros(n, dtype=np.int64) if line is None else np.asarray(line, dtype=np.int64)
-        return cls(lines, z, col(pressure_pa), col(temperature_k), col(north), col(east))
+        return cls(
+            lines,
+            z,
+            col(pressure_pa),
+            col(temperature_k),
+            col(north),
+            col(east),
+        )
 
 
 def build_profile(lv: Levels, origin: Origin) -> Sounding:
     """The profile of ``lv`` (see the module docs); errors name ``origin``'s file and line."""
-    z, p, t = lv.alt_msl_m, lv.pressure_pa, lv.temperature_k
+    z = lv.alt_msl_m.copy()
+    p, t = lv.pressure_pa, lv.temperature_k
+    anchors = _ordered(z, np.isfinite(z) & np.isfinite(p) & np.isfinite(t))
+    _check_pressure(anchors, z, p, lv.line, origin)
+    _heights_from_pressure(z, p, t, anchors)
     thermo = _ordered(z, np.isfinite(z) & np.isfinite(p) & np.isfinite(t))
     if thermo.size < 2:
         raise origin.error("fewer than two levels with height, pressure and temperature")
@@ -82,9 +108,16 @@ def build_profile(lv: Levels, origin: Origin) -> Sounding:
     cold = thermo[t[thermo] <= 0]
     if cold.size:
         raise origin.error("a temperature is at or below 0 K", int(lv.line[cold[0]]) or None)
-    wn, we = _wind(lv, thermo)
+    zt = z[thermo]
+    wn, we, wind_alt = _wind(lv, z, zt)
     return Sounding(
-        z[thermo].copy(), t[thermo].copy(), p[thermo].copy(), wn, we, origin.tag or origin.file
+        zt,
+        t[thermo].copy(),
+        p[thermo].copy(),
+        wn,
+        we,
+        origin.tag or origin.file,
+        wind_alt_msl_m=wind_alt,
     )
 
 
@@ -111,12 +144,47 @@ def _check_pressure(
         )
 
 
-def _wind(lv: Levels, thermo: IntArray) -> tuple[FloatArray | None, FloatArray | None]:
-    if lv.wind_north_mps.size == 0:
-        return None, None
-    n, e = lv.wind_north_mps[thermo], lv.wind_east_mps[thermo]
-    has = np.isfinite(n) & np.isfinite(e)
-    if not has.any():
-        return None, None
-    zt = lv.alt_msl_m[thermo]
-    return np.interp(zt, zt[has], n[has]), np.interp(zt, zt[has], e[has])
+def _heights_from_pressure(z: FloatArray, p: FloatArray, t: FloatArray, anchors: IntArray) -> None:
+    """Fills in (in place) the height of each level with a pressure and no height that lies
+    between the pressures of the ``anchors`` (height-ordered thermodynamic levels), from the
+    hypsometric equation between its two neighbours i (below) and j (above), in geopotential
+    height H: H = H_i + (R/g0) int T dln p from p_i, T linear in ln p (through the level's own
+    temperature if it has one), plus the share ln(p_i/p)/ln(p_i/p_j) of the layer's
+    residual (H_j minus the same integral to p_j), so that the relation meets both neighbours'
+    reported heights."""
+    need = np.flatnonzero(~np.isfinite(z) & np.isfinite(p) & (p > 0))
+    if need.size == 0 or anchors.size < 2:
+        return
+    x = -np.log(p[anchors])  # non-decreasing with height
+    # Of levels sharing a pressure the lowest is the neighbour (x strictly increasing).
+    first = np.concatenate([[True], np.diff(x) > 0])
+    x, a = x[first], anchors[first]
+    if x.size < 2:
+        return
+    h = geopotential_from_geometric_m(z[a])
+    ta = t[a]
+    q = -np.log(p[need])
+    inside = (q >= x[0]) & (q <= x[-1])
+    need, q = need[inside], q[inside]
+    i = np.clip(np.searchsorted(x, q, side="right") - 1, 0, x.size - 2)
+    span, part = x[i + 1] - x[i], q - x[i]
+    t_level = np.where(np.isfinite(t[need]), t[need], ta[i] + (ta[i + 1] - ta[i]) * part / span)
+    rg = R_AIR / G0_MPS2
+    below = rg * 0.5 * (ta[i] + t_level) * part
+    layer = below + rg * 0.5 * (t_level + ta[i + 1]) * (span - part)
+    z[need] = geometric_from_geopotential_m(h[i] + below + part / span * (h[i + 1] - h[i] - layer))
+
+
+def _wind(
+    lv: Levels, z: FloatArray, zt: FloatArray
+) -> tuple[FloatArray | None, FloatArray | None, FloatArray | None]:
+    n, e = lv.wind_north_mps, lv.wind_east_mps
+    if n.size == 0:
+        return None, None, None
+    idx = _ordered(z, np.isfinite(z) & np.isfinite(n) & np.isfinite(e))
+    if idx.size == 0:
+        return None, None, None
+    zw, nw, ew = z[idx], n[idx], e[idx]
+    if np.isin(zw, zt).all():
+        return np.interp(zt, zw, nw), np.interp(zt, zw, ew), None
+    return nw.copy(), ew.copy(), zw.copy()

@@ -15,6 +15,7 @@ __all__ = [
     "R0_M",
     "Sounding",
     "geometric_from_geopotential_m",
+    "geopotential_from_geometric_m",
     "wind_components",
     "wind_from_components",
 ]
@@ -32,7 +33,10 @@ R_AIR = 8314.32 / 28.9644
 class Sounding:
     """A profile as the core receives it: levels ordered by increasing ``alt_msl_m``
     (geometric, m above MSL), ``temperature_k``, ``pressure_pa`` and the wind toward which the
-    air moves (``wind_north_mps``, ``wind_east_mps``; both ``None`` if the file has none)."""
+    air moves (``wind_north_mps``, ``wind_east_mps``; both ``None`` if the file has none).
+
+    ``wind_alt_msl_m`` is the wind's own grid when it was measured at other levels than the
+    temperature (``None``: the wind is on ``alt_msl_m``)."""
 
     alt_msl_m: FloatArray
     temperature_k: FloatArray
@@ -40,6 +44,12 @@ class Sounding:
     wind_north_mps: FloatArray | None = None
     wind_east_mps: FloatArray | None = None
     source: str = ""
+    wind_alt_msl_m: FloatArray | None = None
+
+    @property
+    def wind_grid_m(self) -> FloatArray:
+        """The altitudes (m above MSL) of the wind's values."""
+        return self.alt_msl_m if self.wind_alt_msl_m is None else self.wind_alt_msl_m
 
     def atmosphere_dict(self, blend_depth_m: float | None = None) -> dict[str, Any]:
         """The scenario's ``environment.atmosphere`` table of this profile."""
@@ -50,6 +60,8 @@ class Sounding:
             "pressure_pa": self.pressure_pa.tolist(),
         }
         if self.wind_north_mps is not None and self.wind_east_mps is not None:
+            if self.wind_alt_msl_m is not None:
+                out["wind_alt_m"] = self.wind_alt_msl_m.tolist()
             out["wind_north_mps"] = self.wind_north_mps.tolist()
             out["wind_east_mps"] = self.wind_east_mps.tolist()
         if blend_depth_m is not None:
@@ -59,10 +71,10 @@ class Sounding:
         return out
 
     def on_grid(self, alt_msl_m: Any) -> Sounding:
-        """This profile at other altitudes (inside its range): temperature and wind linear,
-        pressure hydrostatic through the linear temperature as the core interpolates it
-        (corrected to each layer's measured pressures), so the resampled profile is what the
-        core would fly."""
+        """This profile at other altitudes (inside its range): temperature and wind linear (the
+        wind from its own levels, its ends held), pressure hydrostatic through the linear
+        temperature as the core interpolates it (corrected to each layer's measured pressures),
+        so the resampled profile is what the core would fly."""
         z = np.asarray(alt_msl_m, dtype=float)
         lo, hi = self.alt_msl_m[0], self.alt_msl_m[-1]
         if z.size == 0 or z.min() < lo - 1e-9 or z.max() > hi + 1e-9:
@@ -71,8 +83,8 @@ class Sounding:
         p = _hydrostatic_interp(z, self.alt_msl_m, self.temperature_k, self.pressure_pa)
         wn = we = None
         if self.wind_north_mps is not None and self.wind_east_mps is not None:
-            wn = np.interp(z, self.alt_msl_m, self.wind_north_mps)
-            we = np.interp(z, self.alt_msl_m, self.wind_east_mps)
+            wn = np.interp(z, self.wind_grid_m, self.wind_north_mps)
+            we = np.interp(z, self.wind_grid_m, self.wind_east_mps)
         return Sounding(z.copy(), t, p, wn, we, self.source)
 
 
@@ -117,3 +129,9 @@ def geometric_from_geopotential_m(h_m: Any) -> FloatArray:
     """Geometric altitude of a geopotential height, m: Z = r0 H / (r0 - H) (US76)."""
     h = np.asarray(h_m, dtype=float)
     return R0_M * h / (R0_M - h)
+
+
+def geopotential_from_geometric_m(z_m: Any) -> FloatArray:
+    """Geopotential height of a geometric altitude, m: H = r0 Z / (r0 + Z) (US76)."""
+    z = np.asarray(z_m, dtype=float)
+    return R0_M * z / (R0_M + z)

@@ -7,8 +7,9 @@ A scenario takes its atmosphere from a sounding with::
 
 The file is read here (relative to the scenario's folder, like its CSV tables) into the profile
 arrays the core receives (:class:`Sounding`: geometric altitude above mean sea level,
-temperature, pressure, and the wind toward which the air moves as north/east components). The
-core interpolates them (``rust/core/src/physics/sounding.rs``; see ``docs/environment.md``).
+temperature, pressure, and the wind toward which the air moves as north/east components, on its
+own levels where it was measured elsewhere). The core interpolates them
+(``rust/core/src/physics/sounding.rs``; see ``docs/environment.md``).
 
 Formats (``format =``):
 
@@ -37,8 +38,8 @@ velocity of the air, (north, east) components TOWARD which it moves:
 from 270 deg (westerly) blows toward the east, ``east = +speed``.
 
 Levels (:mod:`chutesim.environment.sounding_levels`): those with height, pressure and
-temperature are the profile's; a level without wind gets the wind interpolated (linearly in
-altitude) from its neighbours. A sounding without any wind has none (the scenario's
+temperature are the profile's; a level with a pressure and no height gets its height from the
+pressure; the wind keeps its own levels. A sounding without any wind has none (the scenario's
 ``environment.wind``, if any, then applies without a warning).
 """
 
@@ -46,6 +47,8 @@ from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from chutesim.environment.sounding_csv import parse_sounding_csv
 from chutesim.environment.sounding_igra2 import igra2_profile, parse_igra2, split_soundings
@@ -147,20 +150,36 @@ def _profile(
 
 
 def write_sounding_csv(path: str | Path, s: Sounding, comment: str = "") -> Path:
-    """Writes a profile as a CSV sounding (geometric altitude MSL, K, Pa, wind components
-    toward which the air moves, m/s) that :func:`read_sounding` reads back exactly."""
+    """Writes a profile as a CSV sounding that :func:`read_sounding` reads back exactly:
+    geometric altitude MSL, K, Pa, and the wind components toward which the air moves (m/s).
+    A wind on its own levels is written on the union of both grids, each level's cells of the
+    other grid left blank."""
     p = Path(path)
+    has_wind = s.wind_north_mps is not None and s.wind_east_mps is not None
+    z = s.alt_msl_m if not has_wind else np.union1d(s.alt_msl_m, s.wind_grid_m)
     head = ["alt_msl [m]", "temperature [K]", "pressure [Pa]"]
-    cols = [s.alt_msl_m, s.temperature_k, s.pressure_pa]
-    if s.wind_north_mps is not None and s.wind_east_mps is not None:
+    cols = [_on(z, s.alt_msl_m, s.temperature_k), _on(z, s.alt_msl_m, s.pressure_pa)]
+    if has_wind:
+        assert s.wind_north_mps is not None and s.wind_east_mps is not None
         head += ["wind_north [m/s]", "wind_east [m/s]"]
-        cols += [s.wind_north_mps, s.wind_east_mps]
+        cols += [_on(z, s.wind_grid_m, s.wind_north_mps), _on(z, s.wind_grid_m, s.wind_east_mps)]
     lines = [f"# {ln}" for ln in comment.splitlines()] if comment else []
     lines.append(",".join(head))
-    for row in zip(*cols):
-        lines.append(",".join(repr(float(v)) for v in row))
+    for k, zk in enumerate(z):
+        lines.append(",".join([repr(float(zk)), *(_cell(c[k]) for c in cols)]))
     p.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return p
+
+
+def _on(z: Any, grid: Any, values: Any) -> Any:
+    """``values`` (on ``grid``) at the altitudes ``z`` that are in ``grid``, NaN elsewhere."""
+    out = np.full(len(z), np.nan)
+    out[np.isin(z, grid)] = np.asarray(values)[np.isin(grid, z)]
+    return out
+
+
+def _cell(v: float) -> str:
+    return "" if np.isnan(v) else repr(float(v))
 
 
 # ---------------------------------------------------------------------------------------------

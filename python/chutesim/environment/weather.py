@@ -8,7 +8,8 @@ ensemble (``format = "netcdf"``, :mod:`chutesim.environment.weather_netcdf`).
 :func:`ensemble_dispersions` turns it into a :class:`~chutesim.mc.dispersions.Dispersions` set:
 
 - every member is resampled onto one altitude grid (``step_m`` apart, over the altitudes all
-  members cover), with the core's own interpolation (:meth:`Sounding.on_grid`);
+  members cover), with the core's own interpolation (:meth:`Sounding.on_grid`; a wind on its
+  own levels too);
 - the setup makes the scenario's atmosphere the ensemble mean on that grid (temperature, ln p
   and wind averaged): the nominal trajectory flies the mean, and `chutesim mc` prints the
   change; it also clears ``environment.wind`` (an explicit wind table would override the
