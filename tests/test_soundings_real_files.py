@@ -81,10 +81,10 @@ EXPECTED: dict[str, tuple[str, int | str]] = {
         "wyoming",
         'no sounding: it says "Can\'t get 72681 BOI Boise Observations at 01Z 09 Dec 2010."',
     ),
-    OUN_CSV: ("wyoming", "not a Wyoming listing"),
-    BOI_CSV: ("wyoming", "not a Wyoming listing"),
-    OUN_2023_CSV: ("wyoming", "not a Wyoming listing"),
-    NO_STATION_CSV: ("wyoming", "not a Wyoming listing"),
+    OUN_CSV: ("wyoming", 31),
+    BOI_CSV: ("wyoming", 132),
+    OUN_2023_CSV: ("wyoming", 256),
+    NO_STATION_CSV: ("wyoming", 61),
     "uwyo_csv_BOI_2010-12-09_01Z_no_data.txt": (
         "wyoming",
         "no sounding: it says 'Unable to retrieve the data for BOI at 2010-12-09 01:00:00.'",
@@ -131,6 +131,8 @@ def test_the_other_formats_refuse_each_file():
     # A file read as a format it is not in is refused with a reason, never read.
     for name, (fmt, _) in EXPECTED.items():
         for other in {"wyoming", "igra2", "csv"} - {fmt}:
+            if other == "csv" and name.startswith("uwyo_csv_") and "no_data" not in name:
+                continue  # Wyoming's CSV download is a CSV sounding too
             with pytest.raises(ScenarioError, match=str(CORPUS / name)):
                 read_sounding(CORPUS / name, other)
 
@@ -177,6 +179,48 @@ def test_no_station_1976_text_list_against_siphon():
     assert s.alt_msl_m[k] == pytest.approx(float(geometric_from_geopotential_m(1140.0)))
     assert s.temperature_k[k] == pytest.approx(14.6 + 273.15)
     assert wind_at(s, k) == pytest.approx((157.0, 28.0 * KT))
+
+
+def test_wyoming_csv_download_against_siphon():
+    # siphon 0.11 test_wyoming: row 5 is 867.8 hPa, 1219 m, 17.4 C, 190 deg, 19.6 m/s, and
+    # row 30 at 10 505 m; test_high_alt_wyoming: row 2 is 890.0 hPa, 1133 m, 5.4 C, 176 deg,
+    # 3.1 m/s; test_wyoming_heights: row 140 at 10 336 m, row 1 from 145 deg.
+    for fmt in ("wyoming", "csv"):
+        s = read_sounding(CORPUS / OUN_CSV, fmt)
+        k = level(s, 867.8)
+        assert k == 5
+        assert s.temperature_k[k] == pytest.approx(17.4 + 273.15)
+        assert wind_at(s, k) == pytest.approx((190.0, 19.6))
+        assert s.alt_msl_m[30] == pytest.approx(float(geometric_from_geopotential_m(10_505.0)))
+        b = read_sounding(CORPUS / BOI_CSV, fmt)
+        assert level(b, 890.0) == 2 and wind_at(b, 2) == pytest.approx((176.0, 3.1))
+        h = read_sounding(CORPUS / OUN_2023_CSV, fmt)
+        assert h.alt_msl_m[140] == pytest.approx(float(geometric_from_geopotential_m(10_336.0)))
+        assert wind_at(h, 1)[0] == pytest.approx(145.0)
+
+
+def test_wyoming_csv_without_station_keeps_the_levels_with_a_height():
+    # 82244 2012-01-01 00Z (line 2): 1002.0 hPa has no height and lies below every level with
+    # one (1000.0 hPa at 74 m, line 3), so it has none and is left out.
+    s = read_sounding(CORPUS / NO_STATION_CSV, "wyoming")
+    assert s.pressure_pa[0] == 100_000.0
+    assert s.alt_msl_m[0] == pytest.approx(float(geometric_from_geopotential_m(74.0)))
+    assert s.temperature_k[0] == pytest.approx(28.8 + 273.15)
+
+
+def test_the_list_and_the_csv_of_one_sounding_agree_to_their_rounding():
+    # OUN 1999-05-04 00Z from both services: the same 31 levels; the CSV has pressure,
+    # temperature and dew point recomputed to 0.1 (814.0 hPa: 15.4 C in the list, 15.5 C in the
+    # CSV), the wind in m/s (the list in whole knots).
+    a = read_sounding(CORPUS / OUN_LIST, "wyoming")
+    b = read_sounding(CORPUS / OUN_CSV, "wyoming")
+    np.testing.assert_array_equal(a.alt_msl_m, b.alt_msl_m)
+    np.testing.assert_allclose(a.temperature_k, b.temperature_k, atol=0.1 + 1e-9)
+    np.testing.assert_allclose(a.pressure_pa, b.pressure_pa, atol=10.0 + 1e-9)
+    da, va = wind_from_components(a.wind_north_mps, a.wind_east_mps)
+    db, vb = wind_from_components(b.wind_north_mps, b.wind_east_mps)
+    np.testing.assert_allclose(va, vb, atol=0.5 * KT + 0.05)
+    np.testing.assert_allclose((da - db + 180) % 360 - 180, 0.0, atol=1e-6)
 
 
 def test_igra2_barrow_against_siphon():
@@ -611,3 +655,24 @@ def test_the_wind_grid_round_trips_through_toml_and_json(tmp_path: Path):
     for a, b in zip(_profile_arrays(back), _profile_arrays(s)):
         np.testing.assert_array_equal(a, b)
     np.testing.assert_array_equal(back.wind_grid_m, s.wind_grid_m)
+
+
+# ---------------------------------------------------------------------------------------------
+# Damaged Wyoming CSV downloads
+
+
+@pytest.mark.parametrize("lineno", [2, 7, 20, 32])
+def test_a_damaged_wyoming_csv_line_is_refused(tmp_path: Path, lineno: int):
+    L = lines(OUN_CSV)
+    for fmt in ("wyoming", "csv"):
+        ln = L[lineno - 1]
+        for bad, words in (
+            (ln[:-6], "values where the header (line 1) names 13"),  # cut inside a cell
+            (ln[:-1], "'wind speed_m/s'"),  # cut inside the last cell
+            (ln.replace(", 9", ",x9", 1) if ", 9" in ln else ln[:40] + "x" + ln[41:], "column "),
+        ):
+            M = list(L)
+            M[lineno - 1] = bad
+            with pytest.raises(ScenarioError) as info:
+                read_sounding(damaged(tmp_path, OUN_CSV, M), fmt)
+            assert f"{OUN_CSV}:{lineno}: " in str(info.value) and words in str(info.value)

@@ -1,4 +1,4 @@
-"""CSV soundings with their units in the header.
+"""CSV soundings with their units in the header, and the University of Wyoming's CSV download.
 
 A header names each column with its unit, as ``name [unit]``, ``name (unit)`` or ``name_unit``:
 
@@ -9,9 +9,19 @@ A header names each column with its unit, as ``name [unit]``, ``name (unit)`` or
   kt, km/h, ft/s) or as the components toward which the air moves (``wind_north`` and
   ``wind_east``).
 
-A level may leave cells blank (:mod:`chutesim.environment.sounding_levels` decides which
-levels are used). Every cell must be blank or a number, and every line must have as many cells
-as the header: anything else is an error naming the file, the line and the column.
+A level may leave cells blank: a level without temperature can still give the wind (a
+wind-only level), one with a pressure and no height gets its height from the pressure
+(:mod:`chutesim.environment.sounding_levels`). Every cell must be blank or a number, and every
+line must have as many cells as the header: anything else is an error naming the file, the line
+and the column.
+
+Wyoming's CSV (``type=TEXT:CSV`` of weather.uwyo.edu's sounding service) is read too: its
+columns ``pressure_hPa``, ``geopotential height_m``, ``temperature_C``, ``dew point
+and ``wind speed_m/s`` are those quantities; ``time``, ``longitude``, ``latitude``, ``dew point
+temperature_C``, ``ice point temperature_C``, ``relative humidity_%``, ``humidity wrt ice_%``
+and ``mixing ratio_g/kg`` are not used. Its cells are of fixed width, each
+column's with one number of decimals, so a cell of another width or form than the rest of its
+column (a value cut short) is an error too.
 """
 
 from __future__ import annotations
@@ -19,6 +29,7 @@ from __future__ import annotations
 import csv
 import math
 import re
+from collections import Counter
 from collections.abc import Sequence
 
 import numpy as np
@@ -27,7 +38,7 @@ from chutesim.environment.sounding_levels import Levels, build_profile
 from chutesim.environment.sounding_origin import Origin
 from chutesim.environment.sounding_profile import Sounding, geometric_from_geopotential_m
 
-__all__ = ["parse_sounding_csv"]
+__all__ = ["is_wyoming_csv", "parse_sounding_csv"]
 
 #: Quantity -> the kind of its unit.
 _QUANTITIES = {
@@ -40,7 +51,24 @@ _QUANTITIES = {
     "wind_north": "speed",
     "wind_east": "speed",
 }
-_NAMES = sorted(_QUANTITIES, key=len, reverse=True)
+#: Wyoming's CSV names of those quantities.
+_WYOMING_NAMES = {
+    "geopotential height": "gph",
+    "wind direction": "wind_from",
+    "wind speed": "wind_speed",
+}
+#: Wyoming's CSV columns that are not used.
+_NOT_USED = (
+    "time",
+    "longitude",
+    "latitude",
+    "dew point temperature",
+    "ice point temperature",
+    "relative humidity",
+    "humidity wrt ice",
+    "mixing ratio",
+)
+_NAMES = sorted([*_QUANTITIES, *_WYOMING_NAMES, *_NOT_USED], key=len, reverse=True)
 
 _TEMPERATURE_UNITS = {
     "k": (1.0, 0.0),
@@ -52,6 +80,13 @@ _TEMPERATURE_UNITS = {
 }
 _BRACKET = re.compile(r"^(.*?)\s*[\[(]\s*([^\])]*?)\s*[\])]\s*$")
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
+
+
+def is_wyoming_csv(text: str) -> bool:
+    """Whether ``text`` starts with the header of Wyoming's CSV download."""
+    first = next((ln for ln in text.splitlines() if ln.strip()), "")
+    names = {c.strip().lower() for c in first.split(",")}
+    return {"pressure_hpa", "geopotential height_m", "temperature_c"} <= names
 
 
 def _split(header: str) -> tuple[str, str | None]:
@@ -69,11 +104,15 @@ def _split(header: str) -> tuple[str, str | None]:
     return low, None
 
 
-def _column(header: str, origin: Origin) -> tuple[str, float, float]:
-    """(quantity, factor, offset) of a header, SI value = factor * value + offset."""
+def _column(header: str, origin: Origin) -> tuple[str, float, float] | None:
+    """(quantity, factor, offset) of a header, SI value = factor * value + offset; None for a
+    column that is not used."""
     from chutesim.flight.compare import unit_info
 
-    q, unit = _split(header)
+    name, unit = _split(header)
+    if name in _NOT_USED:
+        return None
+    q = _WYOMING_NAMES.get(name, name)
     if q not in _QUANTITIES:
         raise origin.error(
             f"CSV column {header!r}: unknown quantity; expected one of {sorted(_QUANTITIES)} "
@@ -119,10 +158,16 @@ def parse_sounding_csv(text: str, origin: Origin) -> Sounding:
             )
         cells.append(row)
     numbers = [r[0] for r in rows]
+    wyoming = is_wyoming_csv(head)
     cols: dict[str, np.ndarray] = {}
     for j, h in enumerate(header):
         column = [r[j] for r in cells]
-        q, f, off = _column(h, origin)
+        if wyoming:
+            _check_fixed_width(h, column, numbers, origin)
+        spec = _column(h, origin)
+        if spec is None:
+            continue
+        q, f, off = spec
         if q in cols:
             raise origin.error(f"CSV column {h!r}: {q} given twice", head_no)
         cols[q] = f * _values(h, column, numbers, origin) + off
@@ -140,6 +185,32 @@ def _values(header: str, column: Sequence[str], lines: Sequence[int], origin: Or
         else:
             raise origin.error(f"column {header!r}: {cell!r} is not a number", lines[k])
     return out
+
+
+def _check_fixed_width(
+    header: str, column: Sequence[str], lines: Sequence[int], origin: Origin
+) -> None:
+    """Wyoming's CSV cells have one width per column, and one number of decimals."""
+    width = Counter(len(c) for c in column).most_common(1)[0][0]
+    decimals = Counter(_decimals(c) for c in column if c.strip()).most_common(1)
+    for k, cell in enumerate(column):
+        if len(cell) != width or (cell.strip() and decimals and _decimals(cell) != decimals[0][0]):
+            raise origin.error(
+                f"column {header!r}: {cell!r} is not of the column's fixed form ({width} "
+                f"characters{_form(decimals)}): a cut or damaged value",
+                lines[k],
+            )
+
+
+def _decimals(cell: str) -> int:
+    v = cell.strip()
+    return len(v) - v.index(".") - 1 if "." in v else 0
+
+
+def _form(decimals: list[tuple[int, int]]) -> str:
+    if not decimals:
+        return ""
+    return f", {decimals[0][0]} decimals" if decimals[0][0] != 1 else ", 1 decimal"
 
 
 def _levels(cols: dict[str, np.ndarray], lines: Sequence[int], origin: Origin) -> Levels:

@@ -1,4 +1,5 @@
-"""The University of Wyoming's soundings (weather.uwyo.edu): the "Text: List" page.
+"""The University of Wyoming's soundings (weather.uwyo.edu): the "Text: List" page and the
+newer service's CSV download.
 
 The text listing is a table of 7-character, right-aligned columns under a header line
 (``PRES HGHT TEMP DWPT ... DRCT SKNT ...``; hPa, m geopotential, C, C, %, g/kg, deg, knot; the
@@ -10,8 +11,10 @@ that ends inside a value, or (where the page pads its lines to the header's widt
 weather.uwyo.edu does) any line shorter than the header, is cut. A direction without a speed
 (or a speed without a direction) is an error too: the listing gives both or neither.
 
-A page saying that there is no sounding ("Can't get ...", "Unable to retrieve ...") is refused
-with the page's own words.
+The CSV download (``type=TEXT:CSV``) is recognised by its header
+(``time,longitude,latitude,pressure_hPa,geopotential height_m,...``) and read by
+:mod:`chutesim.environment.sounding_csv`. A page saying that there is no sounding ("Can't get
+...", "Unable to retrieve ...") is refused with the page's own words.
 """
 
 from __future__ import annotations
@@ -40,16 +43,23 @@ _NO_DATA = re.compile(r"(Can't get .*|Unable to retrieve .*)")
 
 
 def parse_wyoming(text: str, origin: Origin) -> Sounding:
-    """A University of Wyoming listing (see the module docs)."""
+    """A University of Wyoming listing or CSV download (see the module docs)."""
+    from chutesim.environment.sounding_csv import is_wyoming_csv, parse_sounding_csv
+
     lines = text.splitlines()
     head = next(
         (i for i, ln in enumerate(lines) if {"PRES", "HGHT", "TEMP"} <= set(ln.split())), None
     )
     if head is None:
+        if is_wyoming_csv(text):
+            return parse_sounding_csv(text, origin)
         said = next((m.group(1) for ln in lines if (m := _NO_DATA.search(ln))), None)
         if said:
             raise origin.error(f"the page holds no sounding: it says {said.strip()!r}")
-        raise origin.error("not a Wyoming listing: no header line with PRES HGHT TEMP")
+        raise origin.error(
+            "not a Wyoming listing: no header line with PRES HGHT TEMP, and not its CSV "
+            "download (time,longitude,latitude,pressure_hPa,...)"
+        )
     columns = _columns(lines[head])
     first = _first_data_line(lines, head, origin)
     rows = _table(lines, first, origin)

@@ -14,10 +14,11 @@ own levels where it was measured elsewhere). The core interpolates them
 Formats (``format =``):
 
 - ``"wyoming"``: the University of Wyoming's text listing (weather.uwyo.edu, "Text: List"; the
-  HTML page itself may be given; :mod:`chutesim.environment.sounding_wyoming`).
+  HTML page itself may be given) or its newer CSV download
+  (:mod:`chutesim.environment.sounding_wyoming`).
 - ``"igra2"``: NOAA's IGRA 2 sounding-data format; a file with several soundings gives the
   first, :func:`read_igra2_all` all (:mod:`chutesim.environment.sounding_igra2`).
-- ``"csv"``: a plain CSV with its units in the header
+- ``"csv"``: a plain CSV with its units in the header, Wyoming's CSV download included
   (:mod:`chutesim.environment.sounding_csv`); :func:`write_sounding_csv` writes it.
 
 Damaged input is an error, never another number: a field that is not a well-formed number in
