@@ -116,6 +116,8 @@ def test_every_file_of_the_corpus_is_read_or_refused_clearly(name: str):
     s = read_sounding(path, fmt)
     assert len(s.alt_msl_m) == want
     assert np.all(np.diff(s.alt_msl_m) > 0) and np.all(np.diff(s.pressure_pa) <= 0)
+    assert s.virtual_temperature_k is not None  # every file here has humidity
+    assert np.all(s.virtual_temperature_k >= s.temperature_k)
     # The core takes it.
     sc = Scenario.default().with_values(
         {
@@ -221,6 +223,8 @@ def test_the_list_and_the_csv_of_one_sounding_agree_to_their_rounding():
     db, vb = wind_from_components(b.wind_north_mps, b.wind_east_mps)
     np.testing.assert_allclose(va, vb, atol=0.5 * KT + 0.05)
     np.testing.assert_allclose((da - db + 180) % 360 - 180, 0.0, atol=1e-6)
+    assert a.virtual_temperature_k is not None and b.virtual_temperature_k is not None
+    np.testing.assert_allclose(a.virtual_temperature_k, b.virtual_temperature_k, atol=0.15)
 
 
 def test_igra2_barrow_against_siphon():
@@ -428,7 +432,8 @@ def test_a_scenario_names_its_sounding_file_and_line(tmp_path: Path):
 def _profile_arrays(s: Sounding) -> list[np.ndarray]:
     return [
         a
-        for a in (s.alt_msl_m, s.temperature_k, s.pressure_pa, s.wind_north_mps, s.wind_east_mps)
+        for a in (s.alt_msl_m, s.temperature_k, s.pressure_pa, s.virtual_temperature_k)
+        + (s.wind_north_mps, s.wind_east_mps)
         if a is not None
     ]
 
@@ -639,6 +644,7 @@ def test_the_wind_grid_round_trips_through_toml_and_json(tmp_path: Path):
     )
     atm = sc.environment.atmosphere
     assert atm.wind_alt_m is not None and len(atm.wind_alt_m) == 154
+    assert atm.virtual_temperature_k is not None
     sc.to_toml(tmp_path / "csv" / "s.toml")
     written = sorted(p.name for p in (tmp_path / "csv").glob("*.csv"))
     assert "sounding.csv" in written and "sounding_wind.csv" in written

@@ -5,6 +5,10 @@ A header names each column with its unit, as ``name [unit]``, ``name (unit)`` or
 - a height: ``alt_msl`` (geometric) or ``gph`` (geopotential), above mean sea level (m, km,
   ft);
 - ``pressure`` (Pa, hPa, mbar, kPa, psi, ...) and ``temperature`` (K, C, F, degR);
+- optionally the humidity: ``dew_point`` (K, C, F), ``relative_humidity`` (%, or 1 for a
+  fraction; over water), ``mixing_ratio`` (g/kg, kg/kg) or ``virtual_temperature`` (K, C, F;
+  as :func:`chutesim.environment.soundings.write_sounding_csv` writes it); a level's first
+  given of dew point, mixing ratio and relative humidity is used;
 - optionally the wind, either meteorological (``wind_from`` in deg with ``wind_speed`` in m/s,
   kt, km/h, ft/s) or as the components toward which the air moves (``wind_north`` and
   ``wind_east``).
@@ -17,9 +21,9 @@ and the column.
 
 Wyoming's CSV (``type=TEXT:CSV`` of weather.uwyo.edu's sounding service) is read too: its
 columns ``pressure_hPa``, ``geopotential height_m``, ``temperature_C``, ``dew point
-and ``wind speed_m/s`` are those quantities; ``time``, ``longitude``, ``latitude``, ``dew point
-temperature_C``, ``ice point temperature_C``, ``relative humidity_%``, ``humidity wrt ice_%``
-and ``mixing ratio_g/kg`` are not used. Its cells are of fixed width, each
+temperature_C``, ``relative humidity_%``, ``mixing ratio_g/kg``, ``wind direction_degree``
+and ``wind speed_m/s`` are those quantities; ``time``, ``longitude``, ``latitude``, ``ice point
+temperature_C`` and ``humidity wrt ice_%`` are not used. Its cells are of fixed width, each
 column's with one number of decimals, so a cell of another width or form than the rest of its
 column (a value cut short) is an error too.
 """
@@ -46,6 +50,10 @@ _QUANTITIES = {
     "gph": "length",
     "pressure": "pressure",
     "temperature": "temperature",
+    "dew_point": "temperature",
+    "virtual_temperature": "temperature",
+    "relative_humidity": "fraction",
+    "mixing_ratio": "mixing_ratio",
     "wind_from": "angle",
     "wind_speed": "speed",
     "wind_north": "speed",
@@ -54,20 +62,14 @@ _QUANTITIES = {
 #: Wyoming's CSV names of those quantities.
 _WYOMING_NAMES = {
     "geopotential height": "gph",
+    "dew point temperature": "dew_point",
+    "relative humidity": "relative_humidity",
+    "mixing ratio": "mixing_ratio",
     "wind direction": "wind_from",
     "wind speed": "wind_speed",
 }
 #: Wyoming's CSV columns that are not used.
-_NOT_USED = (
-    "time",
-    "longitude",
-    "latitude",
-    "dew point temperature",
-    "ice point temperature",
-    "relative humidity",
-    "humidity wrt ice",
-    "mixing ratio",
-)
+_NOT_USED = ("time", "longitude", "latitude", "ice point temperature", "humidity wrt ice")
 _NAMES = sorted([*_QUANTITIES, *_WYOMING_NAMES, *_NOT_USED], key=len, reverse=True)
 
 _TEMPERATURE_UNITS = {
@@ -77,6 +79,10 @@ _TEMPERATURE_UNITS = {
     "f": (5.0 / 9.0, 459.67 * 5.0 / 9.0),
     "degf": (5.0 / 9.0, 459.67 * 5.0 / 9.0),
     "degr": (5.0 / 9.0, 0.0),
+}
+_OWN_UNITS = {
+    "fraction": {"%": 0.01, "1": 1.0, "fraction": 1.0},
+    "mixing_ratio": {"g/kg": 1e-3, "kg/kg": 1.0},
 }
 _BRACKET = re.compile(r"^(.*?)\s*[\[(]\s*([^\])]*?)\s*[\])]\s*$")
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
@@ -127,6 +133,12 @@ def _column(header: str, origin: Origin) -> tuple[str, float, float] | None:
         if scale is None:
             raise origin.error(f"CSV column {header!r}: {unit!r} is not a unit of temperature", 1)
         return q, scale[0], scale[1]
+    if kind in _OWN_UNITS:
+        factor = _OWN_UNITS[kind].get(unit.lower())
+        if factor is None:
+            known = ", ".join(_OWN_UNITS[kind])
+            raise origin.error(f"CSV column {header!r}: {unit!r} is not one of {known}", 1)
+        return q, factor, 0.0
     info = unit_info(unit)
     if info is None or info[0] != kind:
         raise origin.error(f"CSV column {header!r}: {unit!r} is not a unit of {kind}", 1)
@@ -214,6 +226,8 @@ def _form(decimals: list[tuple[int, int]]) -> str:
 
 
 def _levels(cols: dict[str, np.ndarray], lines: Sequence[int], origin: Origin) -> Levels:
+    from chutesim.environment.humidity import vapour_pressure_pa
+
     if ("alt_msl" in cols) == ("gph" in cols):
         raise origin.error("give exactly one height column: alt_msl (geometric) or gph")
     for need in ("pressure", "temperature"):
@@ -225,12 +239,30 @@ def _levels(cols: dict[str, np.ndarray], lines: Sequence[int], origin: Origin) -
         raise origin.error("give the wind as wind_from + wind_speed or wind_north + wind_east")
     if len(met) == 1 or len(comp) == 1:
         raise origin.error(f"incomplete wind: only {sorted(met | comp)[0]}")
+    humid = {"dew_point", "relative_humidity", "mixing_ratio"} & set(cols)
+    if humid and "virtual_temperature" in cols:
+        raise origin.error(
+            f"give the humidity or the virtual temperature, not both ({sorted(humid)[0]} and "
+            "virtual_temperature)"
+        )
     z = cols["alt_msl"] if "alt_msl" in cols else geometric_from_geopotential_m(cols["gph"])
+    p, t = cols["pressure"], cols["temperature"]
+    vapour = None
+    if humid:
+        vapour = vapour_pressure_pa(
+            p,
+            t,
+            dew_point_k=cols.get("dew_point"),
+            relative_humidity=cols.get("relative_humidity"),
+            mixing_ratio=cols.get("mixing_ratio"),
+        )
     return Levels.of(
         lines,
         z,
-        cols["pressure"],
-        cols["temperature"],
+        p,
+        t,
+        vapour_pa=vapour,
+        virtual_k=cols.get("virtual_temperature"),
         from_deg=cols.get("wind_from"),
         speed_mps=cols.get("wind_speed"),
         north=cols.get("wind_north"),

@@ -26,8 +26,9 @@ and the field. So is a sounding with fewer or more records than its header's NUM
 
 The levels: wind-only records (LVLTYP1 3) are kept on the wind's own grid; a record with a
 pressure and no height gets its height from the thermodynamic levels around it
-(:mod:`chutesim.environment.sounding_levels`). A level with a direction but no speed (or a speed
-but no direction) has no wind: the archive's quality control removes elements one by one.
+(:mod:`chutesim.environment.sounding_levels`). The humidity is the dew point T - DPDP, else RH.
+A level with a direction but no speed (or a speed but no direction) has no wind: the archive's
+quality control removes elements one by one.
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from chutesim.environment.fixed_width import Column, read_field
+from chutesim.environment.humidity import vapour_pressure_pa
 from chutesim.environment.sounding_levels import Levels, build_profile
 from chutesim.environment.sounding_origin import Origin
 from chutesim.environment.sounding_profile import Sounding, geometric_from_geopotential_m
@@ -140,12 +142,16 @@ def igra2_profile(s: IgraSounding, origin: Origin) -> Sounding:
     _check_level_types(cols, [n for n, _ in s.records], origin)
     t = cols["TEMP"] * 0.1 + 273.15  # tenths scaled as the reader always has (bit for bit)
     p = cols["PRESS"]
+    vapour = vapour_pressure_pa(
+        p, t, dew_point_k=t - cols["DPDP"] * 0.1, relative_humidity=cols["RH"] * 0.001
+    )
     return build_profile(
         Levels.of(
             [n for n, _ in s.records],
             geometric_from_geopotential_m(cols["GPH"]),
             p,
             t,
+            vapour_pa=vapour,
             from_deg=cols["WDIR"],
             speed_mps=cols["WSPD"] * 0.1,
         ),

@@ -35,6 +35,8 @@ class Sounding:
     (geometric, m above MSL), ``temperature_k``, ``pressure_pa`` and the wind toward which the
     air moves (``wind_north_mps``, ``wind_east_mps``; both ``None`` if the file has none).
 
+    ``virtual_temperature_k`` (one per level, or ``None``: dry air) is moist air's virtual
+    temperature, which the core's density, speed of sound and hydrostatic layers use.
     ``wind_alt_msl_m`` is the wind's own grid when it was measured at other levels than the
     temperature (``None``: the wind is on ``alt_msl_m``)."""
 
@@ -44,6 +46,7 @@ class Sounding:
     wind_north_mps: FloatArray | None = None
     wind_east_mps: FloatArray | None = None
     source: str = ""
+    virtual_temperature_k: FloatArray | None = None
     wind_alt_msl_m: FloatArray | None = None
 
     @property
@@ -59,6 +62,8 @@ class Sounding:
             "temperature_k": self.temperature_k.tolist(),
             "pressure_pa": self.pressure_pa.tolist(),
         }
+        if self.virtual_temperature_k is not None:
+            out["virtual_temperature_k"] = self.virtual_temperature_k.tolist()
         if self.wind_north_mps is not None and self.wind_east_mps is not None:
             if self.wind_alt_msl_m is not None:
                 out["wind_alt_m"] = self.wind_alt_msl_m.tolist()
@@ -71,26 +76,31 @@ class Sounding:
         return out
 
     def on_grid(self, alt_msl_m: Any) -> Sounding:
-        """This profile at other altitudes (inside its range): temperature and wind linear (the
-        wind from its own levels, its ends held), pressure hydrostatic through the linear
-        temperature as the core interpolates it (corrected to each layer's measured pressures),
-        so the resampled profile is what the core would fly."""
+        """This profile at other altitudes (inside its range): temperature, virtual temperature
+        and wind linear (the wind from its own levels, its ends held), pressure hydrostatic
+        through the linear (virtual) temperature as the core interpolates it (corrected to each
+        layer's measured pressures), so the resampled profile is what the core would fly."""
         z = np.asarray(alt_msl_m, dtype=float)
         lo, hi = self.alt_msl_m[0], self.alt_msl_m[-1]
         if z.size == 0 or z.min() < lo - 1e-9 or z.max() > hi + 1e-9:
             raise ValueError(f"grid must lie within the sounding's levels [{lo}, {hi}] m")
         t = np.interp(z, self.alt_msl_m, self.temperature_k)
-        p = _hydrostatic_interp(z, self.alt_msl_m, self.temperature_k, self.pressure_pa)
+        tv = None
+        if self.virtual_temperature_k is not None:
+            tv = np.interp(z, self.alt_msl_m, self.virtual_temperature_k)
+        hydro_t = self.temperature_k if tv is None else self.virtual_temperature_k
+        assert hydro_t is not None
+        p = _hydrostatic_interp(z, self.alt_msl_m, hydro_t, self.pressure_pa)
         wn = we = None
         if self.wind_north_mps is not None and self.wind_east_mps is not None:
             wn = np.interp(z, self.wind_grid_m, self.wind_north_mps)
             we = np.interp(z, self.wind_grid_m, self.wind_east_mps)
-        return Sounding(z.copy(), t, p, wn, we, self.source)
+        return Sounding(z.copy(), t, p, wn, we, self.source, tv)
 
 
 def _hydrostatic_interp(z: FloatArray, zk: FloatArray, tk: FloatArray, pk: FloatArray) -> Any:
     """The core's pressure interpolation (``physics::sounding``) at ``z`` inside the levels
-    ``zk`` of temperature ``tk`` and pressure ``pk``."""
+    ``zk`` of (virtual) temperature ``tk`` and pressure ``pk``."""
     i = np.clip(np.searchsorted(zk, z, side="right") - 1, 0, len(zk) - 2)
     dz = zk[i + 1] - zk[i]
     t = (z - zk[i]) / dz

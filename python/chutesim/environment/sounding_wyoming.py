@@ -25,6 +25,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from chutesim.environment.fixed_width import Column, read_field
+from chutesim.environment.humidity import vapour_pressure_pa
 from chutesim.environment.sounding_levels import Levels, build_profile
 from chutesim.environment.sounding_origin import Origin
 from chutesim.environment.sounding_profile import Sounding, geometric_from_geopotential_m
@@ -134,6 +135,14 @@ def _check_length(
 def _levels(values: dict[str, np.ndarray], lines: list[int], origin: Origin) -> Levels:
     p = values["PRES"] * 100.0
     t = values["TEMP"] + 273.15
+    dwpt, relh, mixr = values.get("DWPT"), values.get("RELH"), values.get("MIXR")
+    vapour = vapour_pressure_pa(
+        p,
+        t,
+        dew_point_k=None if dwpt is None else dwpt + 273.15,
+        relative_humidity=None if relh is None else relh / 100.0,
+        mixing_ratio=None if mixr is None else mixr / 1000.0,
+    )
     # The speed in knots (SKNT, the classic listing) or m/s (SPED, the newer one).
     drct, speed, speed_name = values.get("DRCT"), None, ""
     for name, factor in (("SKNT", _KT), ("SPED", 1.0)):
@@ -156,6 +165,7 @@ def _levels(values: dict[str, np.ndarray], lines: list[int], origin: Origin) -> 
         geometric_from_geopotential_m(values["HGHT"]),
         p,
         t,
+        vapour_pa=vapour,
         from_deg=drct,
         speed_mps=speed,
     )

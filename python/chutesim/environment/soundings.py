@@ -1,4 +1,4 @@
-"""Radiosonde soundings: temperature, pressure and wind profiles read from files.
+"""Radiosonde soundings: temperature, pressure, humidity and wind profiles read from files.
 
 A scenario takes its atmosphere from a sounding with::
 
@@ -7,9 +7,9 @@ A scenario takes its atmosphere from a sounding with::
 
 The file is read here (relative to the scenario's folder, like its CSV tables) into the profile
 arrays the core receives (:class:`Sounding`: geometric altitude above mean sea level,
-temperature, pressure, and the wind toward which the air moves as north/east components, on its
-own levels where it was measured elsewhere). The core interpolates them
-(``rust/core/src/physics/sounding.rs``; see ``docs/environment.md``).
+temperature, pressure, the virtual temperature of moist air, and the wind toward which the air
+moves as north/east components, on its own levels where it was measured elsewhere). The core
+interpolates them (``rust/core/src/physics/sounding.rs``; see ``docs/environment.md``).
 
 Formats (``format =``):
 
@@ -40,7 +40,8 @@ from 270 deg (westerly) blows toward the east, ``east = +speed``.
 
 Levels (:mod:`chutesim.environment.sounding_levels`): those with height, pressure and
 temperature are the profile's; a level with a pressure and no height gets its height from the
-pressure; the wind keeps its own levels. A sounding without any wind has none (the scenario's
+pressure; the wind keeps its own levels; humidity gives the virtual temperature
+(:mod:`chutesim.environment.humidity`). A sounding without any wind has none (the scenario's
 ``environment.wind``, if any, then applies without a warning).
 """
 
@@ -152,14 +153,17 @@ def _profile(
 
 def write_sounding_csv(path: str | Path, s: Sounding, comment: str = "") -> Path:
     """Writes a profile as a CSV sounding that :func:`read_sounding` reads back exactly:
-    geometric altitude MSL, K, Pa, and the wind components toward which the air moves (m/s).
-    A wind on its own levels is written on the union of both grids, each level's cells of the
-    other grid left blank."""
+    geometric altitude MSL, K, Pa, the virtual temperature of moist air, and the wind
+    components toward which the air moves (m/s). A wind on its own levels is written on the
+    union of both grids, each level's cells of the other grid left blank."""
     p = Path(path)
     has_wind = s.wind_north_mps is not None and s.wind_east_mps is not None
     z = s.alt_msl_m if not has_wind else np.union1d(s.alt_msl_m, s.wind_grid_m)
     head = ["alt_msl [m]", "temperature [K]", "pressure [Pa]"]
     cols = [_on(z, s.alt_msl_m, s.temperature_k), _on(z, s.alt_msl_m, s.pressure_pa)]
+    if s.virtual_temperature_k is not None:
+        head.append("virtual_temperature [K]")
+        cols.append(_on(z, s.alt_msl_m, s.virtual_temperature_k))
     if has_wind:
         assert s.wind_north_mps is not None and s.wind_east_mps is not None
         head += ["wind_north [m/s]", "wind_east [m/s]"]

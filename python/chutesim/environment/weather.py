@@ -10,12 +10,13 @@ ensemble (``format = "netcdf"``, :mod:`chutesim.environment.weather_netcdf`).
 - every member is resampled onto one altitude grid (``step_m`` apart, over the altitudes all
   members cover), with the core's own interpolation (:meth:`Sounding.on_grid`; a wind on its
   own levels too);
-- the setup makes the scenario's atmosphere the ensemble mean on that grid (temperature, ln p
-  and wind averaged): the nominal trajectory flies the mean, and `chutesim mc` prints the
-  change; it also clears ``environment.wind`` (an explicit wind table would override the
-  members' winds);
+- the setup makes the scenario's atmosphere the ensemble mean on that grid (temperature,
+  virtual temperature, ln p and wind averaged): the nominal trajectory flies the mean, and
+  `chutesim mc` prints the change; it also clears ``environment.wind`` (an explicit wind table
+  would override the members' winds);
 - one ``samples`` dispersion per profile array (``environment.atmosphere.temperature_k``,
-  ``pressure_pa``, ``wind_north_mps``, ``wind_east_mps``), all in one ``group``, so a sample
+  ``pressure_pa``, ``wind_north_mps``, ``wind_east_mps``, and ``virtual_temperature_k`` when a
+  member has humidity: a dry member's is its temperature), all in one ``group``, so a sample
   takes every array of the same member. With ``pick = "random"`` (the default) the member is
   drawn uniformly from the sample's own random stream (``rust/core/src/mc/study.rs``):
   reproducible, whatever the thread count or chunking; ``pick = "index"`` flies member i in
@@ -84,18 +85,27 @@ def _common_grid(members: Sequence[Sounding], step_m: float) -> np.ndarray:
     return grid
 
 
+def _virtual(m: Sounding) -> np.ndarray:
+    """A member's virtual temperature (its temperature if it has no humidity)."""
+    return m.temperature_k if m.virtual_temperature_k is None else m.virtual_temperature_k
+
+
 def ensemble_mean(members: Sequence[Sounding]) -> Sounding:
-    """The mean of members on one grid: temperature, ln(pressure) and wind averaged."""
+    """The mean of members on one grid: temperature, virtual temperature (if any member has
+    one), ln(pressure) and wind averaged."""
     z = members[0].alt_msl_m
     t = np.mean([m.temperature_k for m in members], axis=0)
     p = np.exp(np.mean([np.log(m.pressure_pa) for m in members], axis=0))
+    tv = None
+    if any(m.virtual_temperature_k is not None for m in members):
+        tv = np.mean([_virtual(m) for m in members], axis=0)
     wn = we = None
     north = [m.wind_north_mps for m in members if m.wind_north_mps is not None]
     east = [m.wind_east_mps for m in members if m.wind_east_mps is not None]
     if len(north) == len(east) == len(members):
         wn = np.mean(north, axis=0)
         we = np.mean(east, axis=0)
-    return Sounding(z, t, p, wn, we, f"mean of {len(members)} members")
+    return Sounding(z, t, p, wn, we, f"mean of {len(members)} members", tv)
 
 
 def ensemble_dispersions(
@@ -120,11 +130,15 @@ def ensemble_dispersions(
         "environment.atmosphere": mean.atmosphere_dict(),
         "environment.wind": None,
     }
+    moist = mean.virtual_temperature_k is not None
     items = []
-    for name in _ARRAYS:
+    for name in (*_ARRAYS, "virtual_temperature_k") if moist else _ARRAYS:
         if name.startswith("wind") and not has_wind:
             continue
-        rows = np.array([getattr(m, name) for m in on])
+        if name == "virtual_temperature_k":
+            rows = np.array([_virtual(m) for m in on])
+        else:
+            rows = np.array([getattr(m, name) for m in on])
         items.append(
             Dispersion(
                 f"environment.atmosphere.{name}",
