@@ -24,6 +24,7 @@ from chutesim.environment.soundings import (
     wind_components,
     wind_from_components,
 )
+from chutesim.environment.weather import ensemble_from_spec, load_ensemble
 from chutesim.errors import ScenarioError
 
 CORPUS = Path(__file__).parent / "data" / "soundings" / "third_party"
@@ -682,3 +683,35 @@ def test_a_damaged_wyoming_csv_line_is_refused(tmp_path: Path, lineno: int):
             with pytest.raises(ScenarioError) as info:
                 read_sounding(damaged(tmp_path, OUN_CSV, M), fmt)
             assert f"{OUN_CSV}:{lineno}: " in str(info.value) and words in str(info.value)
+
+
+# ---------------------------------------------------------------------------------------------
+# Ensembles of real files: a member that cannot be read is named by its file and its place
+
+
+def test_an_unreadable_ensemble_member_names_weather_ensemble(tmp_path: Path):
+    folder = tmp_path / "members"
+    folder.mkdir()
+    shutil.copy(CORPUS / OUN_LIST, folder / "a.html")
+    shutil.copy(CORPUS / BOI_LIST, folder / "b.html")
+    L = lines(OUN_LIST)
+    L[17] = L[17][:18]
+    (folder / "c.html").write_text("\n".join(L) + "\n", encoding="utf-8")
+    with pytest.raises(ScenarioError) as info:
+        ensemble_from_spec({"ensemble": "members", "format": "wyoming"}, tmp_path)
+    assert info.value.field == "weather.ensemble[2]"
+    assert f"{folder / 'c.html'}:18: the line is cut" in str(info.value)
+    assert "environment.atmosphere" not in str(info.value)
+    (folder / "c.html").unlink()
+    assert len(load_ensemble(folder, "wyoming")) == 2
+    # An IGRA 2 station file: a damaged sounding is named by its index, the file's structure
+    # by the field.
+    with pytest.raises(ScenarioError) as info:
+        load_ensemble(CORPUS / IGRA, "igra2")
+    assert info.value.field == "weather.ensemble" and ":318:" in str(info.value)
+    two = lines(IGRA)[:317]
+    assert len(load_ensemble(damaged(tmp_path, IGRA, two), "igra2")) == 2
+    two[200] = two[200][:30] + "x" + two[200][31:]
+    with pytest.raises(ScenarioError) as info:
+        load_ensemble(damaged(tmp_path, IGRA, two), "igra2")
+    assert info.value.field == "weather.ensemble[1]" and f"{IGRA}:201: column RH" in str(info.value)

@@ -125,3 +125,12 @@ def test_missing_variables_are_named(tmp_path: Path):
     ds = xr.Dataset({"t": (("level",), np.ones(3))}, coords={"level": [1000.0, 900.0, 800.0]})
     with pytest.raises(ScenarioError, match="no height"):
         profiles_from_dataset(ds)
+
+
+def test_an_unreadable_netcdf_ensemble_names_weather_ensemble(tmp_path: Path):
+    f = tmp_path / "no_t.nc"
+    ds = xr.Dataset({"q": (("level",), np.ones(3))}, coords={"level": [1000.0, 900.0, 800.0]})
+    ds.to_netcdf(f, engine="scipy")
+    with pytest.raises(ScenarioError, match="no temperature") as info:
+        load_ensemble(f, "netcdf")
+    assert info.value.field == "weather.ensemble" and str(f) in str(info.value)

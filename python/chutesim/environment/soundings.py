@@ -24,8 +24,8 @@ Formats (``format =``):
 Damaged input is an error, never another number: a field that is not a well-formed number in
 its columns, a line cut short, an IGRA 2 sounding with more or fewer records than its header
 says, a pressure rising with height: each raises :class:`~chutesim.errors.ScenarioError`
-naming the field that named the file (``environment.atmosphere.file``), and in its reason
-``file:line:`` and the column.
+naming the field that named the file (``environment.atmosphere.file``, or a dispersion file's
+``weather.ensemble[i]``), and in its reason ``file:line:`` and the column.
 
 Heights. Wyoming's HGHT and IGRA 2's GPH are geopotential heights above mean sea level; they
 are converted to geometric altitude with US76's relation Z = r0 H / (r0 - H), r0 = 6 356 766 m
@@ -113,18 +113,26 @@ def _read_text(path: Path, origin: Origin) -> str:
         raise origin.error(f"cannot read the sounding file: {exc}") from None
 
 
-def read_sounding(path: str | Path, fmt: str) -> Sounding:
-    """Reads a sounding file (UTF-8 text; at most 64 MiB, like every input file)."""
+def read_sounding(path: str | Path, fmt: str, *, field: str | None = None) -> Sounding:
+    """Reads a sounding file (UTF-8 text; at most 64 MiB, like every input file). ``field``
+    names the input field that named the file in errors (default
+    ``environment.atmosphere.file``)."""
     p = Path(path)
-    origin = Origin(str(p), SCENARIO_FIELD, f"{fmt}:{p.name}")
-    return parse_sounding(_read_text(p, origin), fmt, origin.tag, file=str(p))
+    origin = Origin(str(p), field or SCENARIO_FIELD, f"{fmt}:{p.name}")
+    return parse_sounding(_read_text(p, origin), fmt, origin.tag, file=str(p), field=field)
 
 
-def read_igra2_all(path: str | Path) -> list[Sounding]:
-    """Every sounding of an IGRA 2 data file (a station's period of record), in file order."""
+def read_igra2_all(path: str | Path, *, field: str | None = None) -> list[Sounding]:
+    """Every sounding of an IGRA 2 data file (a station's period of record), in file order.
+    Errors name ``field`` (default ``environment.atmosphere.file``); given a ``field``, a
+    damaged sounding is named by its index in the file, ``field[i]``."""
     p = Path(path)
-    origin = Origin(str(p), SCENARIO_FIELD, f"igra2:{p.name}")
-    return [igra2_profile(s, origin) for s in split_soundings(_read_text(p, origin), origin)]
+    origin = Origin(str(p), field or SCENARIO_FIELD, f"igra2:{p.name}")
+    out = []
+    for i, s in enumerate(split_soundings(_read_text(p, origin), origin)):
+        member = Origin(str(p), f"{field}[{i}]" if field else SCENARIO_FIELD, origin.tag)
+        out.append(igra2_profile(s, member))
+    return out
 
 
 def _profile(

@@ -22,6 +22,10 @@ ensemble (``format = "netcdf"``, :mod:`chutesim.environment.weather_netcdf`).
   reproducible, whatever the thread count or chunking; ``pick = "index"`` flies member i in
   sample i. The input column ``weather_member`` records the member of each sample.
 
+A member that cannot be read is a :class:`~chutesim.errors.ScenarioError` naming its file and
+line and the field ``weather.ensemble[i]`` (its place in name order in a folder, or the
+sounding's in an IGRA 2 file).
+
 A dispersion file declares it with a ``[weather]`` table::
 
     [weather]
@@ -40,11 +44,13 @@ from typing import Any
 import numpy as np
 
 from chutesim.environment.soundings import FORMATS, Sounding, read_igra2_all, read_sounding
-from chutesim.errors import DispersionError
+from chutesim.errors import DispersionError, ScenarioError
 
 __all__ = ["ensemble_dispersions", "ensemble_from_spec", "ensemble_mean", "load_ensemble"]
 
 _ARRAYS = ("temperature_k", "pressure_pa", "wind_north_mps", "wind_east_mps")
+#: The dispersion file's field that names the ensemble's members.
+_FIELD = "weather.ensemble"
 
 
 def load_ensemble(source: str | Path, fmt: str, **netcdf: Any) -> list[Sounding]:
@@ -56,19 +62,25 @@ def load_ensemble(source: str | Path, fmt: str, **netcdf: Any) -> list[Sounding]
     if fmt == "netcdf":
         from chutesim.environment.weather_netcdf import read_netcdf
 
-        return read_netcdf(p, **netcdf)
+        try:
+            return read_netcdf(p, **netcdf)
+        except ScenarioError as exc:
+            reason = f"{p}: {exc.reason or exc.message}"
+            raise ScenarioError.invalid(_FIELD, str(p), reason) from None
     if fmt not in FORMATS:
         raise DispersionError.invalid(
             "weather.format", fmt, f"expected one of {(*FORMATS, 'netcdf')}"
         )
+    # A member that cannot be read is named by its file and its place in the ensemble
+    # (`weather.ensemble[i]`): the dispersion file's field, not a scenario's.
     if p.is_dir():
         files = sorted(f for f in p.iterdir() if f.is_file() and not f.name.startswith("."))
         if not files:
-            raise DispersionError.invalid("weather.ensemble", str(p), "the folder has no files")
-        return [read_sounding(f, fmt) for f in files]
+            raise DispersionError.invalid(_FIELD, str(p), "the folder has no files")
+        return [read_sounding(f, fmt, field=f"{_FIELD}[{i}]") for i, f in enumerate(files)]
     if fmt == "igra2":
-        return read_igra2_all(p)
-    return [read_sounding(p, fmt)]
+        return read_igra2_all(p, field=_FIELD)
+    return [read_sounding(p, fmt, field=_FIELD)]
 
 
 def _common_grid(members: Sequence[Sounding], step_m: float) -> np.ndarray:
