@@ -8,17 +8,23 @@ ensemble (``format = "netcdf"``, :mod:`chutesim.environment.weather_netcdf`).
 :func:`ensemble_dispersions` turns it into a :class:`~chutesim.mc.dispersions.Dispersions` set:
 
 - every member is resampled onto one altitude grid (``step_m`` apart, over the altitudes all
-  members cover), with the core's own interpolation (:meth:`Sounding.on_grid`);
-- the setup makes the scenario's atmosphere the ensemble mean on that grid (temperature, ln p
-  and wind averaged): the nominal trajectory flies the mean, and `chutesim mc` prints the
-  change; it also clears ``environment.wind`` (an explicit wind table would override the
-  members' winds);
+  members cover), with the core's own interpolation (:meth:`Sounding.on_grid`; a wind on its
+  own levels too);
+- the setup makes the scenario's atmosphere the ensemble mean on that grid (temperature,
+  virtual temperature, ln p and wind averaged): the nominal trajectory flies the mean, and
+  `chutesim mc` prints the change; it also clears ``environment.wind`` (an explicit wind table
+  would override the members' winds);
 - one ``samples`` dispersion per profile array (``environment.atmosphere.temperature_k``,
-  ``pressure_pa``, ``wind_north_mps``, ``wind_east_mps``), all in one ``group``, so a sample
+  ``pressure_pa``, ``wind_north_mps``, ``wind_east_mps``, and ``virtual_temperature_k`` when a
+  member has humidity: a dry member's is its temperature), all in one ``group``, so a sample
   takes every array of the same member. With ``pick = "random"`` (the default) the member is
   drawn uniformly from the sample's own random stream (``rust/core/src/mc/study.rs``):
   reproducible, whatever the thread count or chunking; ``pick = "index"`` flies member i in
   sample i. The input column ``weather_member`` records the member of each sample.
+
+A member that cannot be read is a :class:`~chutesim.errors.ScenarioError` naming its file and
+line and the field ``weather.ensemble[i]`` (its place in name order in a folder, or the
+sounding's in an IGRA 2 file).
 
 A dispersion file declares it with a ``[weather]`` table::
 
@@ -38,11 +44,13 @@ from typing import Any
 import numpy as np
 
 from chutesim.environment.soundings import FORMATS, Sounding, read_igra2_all, read_sounding
-from chutesim.errors import DispersionError
+from chutesim.errors import DispersionError, ScenarioError
 
 __all__ = ["ensemble_dispersions", "ensemble_from_spec", "ensemble_mean", "load_ensemble"]
 
 _ARRAYS = ("temperature_k", "pressure_pa", "wind_north_mps", "wind_east_mps")
+#: The dispersion file's field that names the ensemble's members.
+_FIELD = "weather.ensemble"
 
 
 def load_ensemble(source: str | Path, fmt: str, **netcdf: Any) -> list[Sounding]:
@@ -54,19 +62,25 @@ def load_ensemble(source: str | Path, fmt: str, **netcdf: Any) -> list[Sounding]
     if fmt == "netcdf":
         from chutesim.environment.weather_netcdf import read_netcdf
 
-        return read_netcdf(p, **netcdf)
+        try:
+            return read_netcdf(p, **netcdf)
+        except ScenarioError as exc:
+            reason = f"{p}: {exc.reason or exc.message}"
+            raise ScenarioError.invalid(_FIELD, str(p), reason) from None
     if fmt not in FORMATS:
         raise DispersionError.invalid(
             "weather.format", fmt, f"expected one of {(*FORMATS, 'netcdf')}"
         )
+    # A member that cannot be read is named by its file and its place in the ensemble
+    # (`weather.ensemble[i]`): the dispersion file's field, not a scenario's.
     if p.is_dir():
         files = sorted(f for f in p.iterdir() if f.is_file() and not f.name.startswith("."))
         if not files:
-            raise DispersionError.invalid("weather.ensemble", str(p), "the folder has no files")
-        return [read_sounding(f, fmt) for f in files]
+            raise DispersionError.invalid(_FIELD, str(p), "the folder has no files")
+        return [read_sounding(f, fmt, field=f"{_FIELD}[{i}]") for i, f in enumerate(files)]
     if fmt == "igra2":
-        return read_igra2_all(p)
-    return [read_sounding(p, fmt)]
+        return read_igra2_all(p, field=_FIELD)
+    return [read_sounding(p, fmt, field=_FIELD)]
 
 
 def _common_grid(members: Sequence[Sounding], step_m: float) -> np.ndarray:
@@ -83,18 +97,27 @@ def _common_grid(members: Sequence[Sounding], step_m: float) -> np.ndarray:
     return grid
 
 
+def _virtual(m: Sounding) -> np.ndarray:
+    """A member's virtual temperature (its temperature if it has no humidity)."""
+    return m.temperature_k if m.virtual_temperature_k is None else m.virtual_temperature_k
+
+
 def ensemble_mean(members: Sequence[Sounding]) -> Sounding:
-    """The mean of members on one grid: temperature, ln(pressure) and wind averaged."""
+    """The mean of members on one grid: temperature, virtual temperature (if any member has
+    one), ln(pressure) and wind averaged."""
     z = members[0].alt_msl_m
     t = np.mean([m.temperature_k for m in members], axis=0)
     p = np.exp(np.mean([np.log(m.pressure_pa) for m in members], axis=0))
+    tv = None
+    if any(m.virtual_temperature_k is not None for m in members):
+        tv = np.mean([_virtual(m) for m in members], axis=0)
     wn = we = None
     north = [m.wind_north_mps for m in members if m.wind_north_mps is not None]
     east = [m.wind_east_mps for m in members if m.wind_east_mps is not None]
     if len(north) == len(east) == len(members):
         wn = np.mean(north, axis=0)
         we = np.mean(east, axis=0)
-    return Sounding(z, t, p, wn, we, f"mean of {len(members)} members")
+    return Sounding(z, t, p, wn, we, f"mean of {len(members)} members", tv)
 
 
 def ensemble_dispersions(
@@ -119,11 +142,15 @@ def ensemble_dispersions(
         "environment.atmosphere": mean.atmosphere_dict(),
         "environment.wind": None,
     }
+    moist = mean.virtual_temperature_k is not None
     items = []
-    for name in _ARRAYS:
+    for name in (*_ARRAYS, "virtual_temperature_k") if moist else _ARRAYS:
         if name.startswith("wind") and not has_wind:
             continue
-        rows = np.array([getattr(m, name) for m in on])
+        if name == "virtual_temperature_k":
+            rows = np.array([_virtual(m) for m in on])
+        else:
+            rows = np.array([getattr(m, name) for m in on])
         items.append(
             Dispersion(
                 f"environment.atmosphere.{name}",
