@@ -14,11 +14,14 @@ from chutesim.flight import compare
 from chutesim.units import UNITS, UnitError, convert, parse_column_name, unit_info
 
 
-def test_compare_reads_the_registry_of_the_units_module() -> None:
-    # the same objects, not a copy: one registry
-    assert compare.UNITS is UNITS
+def test_the_readers_use_the_registry_of_the_units_module() -> None:
+    # the same objects, not a copy: one registry (compare and the sounding CSV reader)
+    from chutesim.environment import sounding_csv
+
     assert compare.unit_info is unit_info
     assert compare.parse_column_name is parse_column_name
+    assert sounding_csv.unit_info is unit_info
+    assert not hasattr(compare, "UNITS")
 
 
 def test_g_is_the_core_g0() -> None:

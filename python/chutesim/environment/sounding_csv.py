@@ -41,6 +41,7 @@ import numpy as np
 from chutesim.environment.sounding_levels import Levels, build_profile
 from chutesim.environment.sounding_origin import Origin
 from chutesim.environment.sounding_profile import Sounding, geometric_from_geopotential_m
+from chutesim.units import unit_info
 
 __all__ = ["is_wyoming_csv", "parse_sounding_csv"]
 
@@ -113,8 +114,6 @@ def _split(header: str) -> tuple[str, str | None]:
 def _column(header: str, origin: Origin) -> tuple[str, float, float] | None:
     """(quantity, factor, offset) of a header, SI value = factor * value + offset; None for a
     column that is not used."""
-    from chutesim.flight.compare import unit_info
-
     name, unit = _split(header)
     if name in _NOT_USED:
         return None

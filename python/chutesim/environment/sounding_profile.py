@@ -10,6 +10,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from chutesim.constants import G0_MPS2, R0_M, R_AIR_J_KG_K
+
 __all__ = [
     "G0_MPS2",
     "R0_M",
@@ -22,11 +24,8 @@ __all__ = [
 
 FloatArray = npt.NDArray[np.float64]
 
-#: Effective Earth radius of US76's geopotential relation, m.
-R0_M = 6_356_766.0
-G0_MPS2 = 9.80665
 #: The core's gas constant of dry air (US76's R* / M0), J/(kg K).
-R_AIR = 8314.32 / 28.9644
+R_AIR = R_AIR_J_KG_K
 
 
 @dataclass(frozen=True, eq=False)

@@ -42,13 +42,9 @@ from chutesim.formatting import format_number as _fmt
 from chutesim.formatting import json_safe as _json_safe
 from chutesim.geo.longitude import is_longitude, unwrap, wrap
 from chutesim.presentation import channel_display
-
-# UNITS, parse_column_name and unit_info are also re-exported from here: soundings imports them
-# from this module (to switch to chutesim.units once its rewrite has landed).
-from chutesim.units import UNITS, UnitError, parse_column_name, unit_info
+from chutesim.units import UnitError, parse_column_name, unit_info
 
 __all__ = [
-    "UNITS",
     "ChannelComparison",
     "ComparisonReport",
     "Measured",
@@ -57,7 +53,6 @@ __all__ = [
     "compare",
     "convert",
     "load_measured",
-    "parse_column_name",
     "plot_comparison",
     "plot_comparison_pages",
 ]
