@@ -130,6 +130,30 @@ def test_mc_help_is_plain_text(capsys) -> None:
     assert "--no-resume starts over" in text and "--report FILE.html" in text
 
 
+def _subcommands() -> list[str]:
+    import argparse
+
+    parser = cli.build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return list(sub.choices)
+
+
+@pytest.mark.parametrize("command", _subcommands())
+def test_every_help_is_plain_text(capsys, command) -> None:
+    # reStructuredText markup (``x``, :func:, `x`) reads as noise in a terminal.
+    with pytest.raises(SystemExit):
+        cli.build_parser().parse_args([command, "--help"])
+    text = capsys.readouterr().out
+    assert "`" not in text and "::" not in text and ":func:" not in text, text
+
+
+def test_sweep_help_says_what_the_param_forms_mean(capsys) -> None:
+    with pytest.raises(SystemExit):
+        cli.build_parser().parse_args(["sweep", "--help"])
+    head = capsys.readouterr().out.split("\n\n")[1]
+    assert head.startswith("Fly a parameter sweep")
+
+
 def test_to_pandas_without_pandas_says_how_to_install(monkeypatch) -> None:
     r = MonteCarlo(None, None, 0).run(3)
     monkeypatch.setitem(sys.modules, "pandas", None)  # import pandas -> ImportError

@@ -130,7 +130,7 @@ def build_parser() -> argparse.ArgumentParser:
         "compare",
         help="compare a simulated trajectory with measured data",
         description="Fly SCENARIO and compare it with the measured time histories in "
-        "MEASURED.csv (a `time` or `t_s` column, units as `name [unit]` or a `name_unit` "
+        "MEASURED.csv (a 'time' or 't_s' column, units as 'name [unit]' or a 'name_unit' "
         "suffix). Columns match channels by name, or by --map.",
     )
     cmp.add_argument("scenario", type=Path, help="scenario TOML file")

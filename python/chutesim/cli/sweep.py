@@ -144,12 +144,40 @@ def configure(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     return p
 
 
+#: ``chutesim sweep --help``: plain text (the module docstring is reStructuredText).
+DESCRIPTION = """\
+Fly a parameter sweep of the scenario (default: the embedded notional laydown).
+
+--param PATH=LO:HI:N sweeps PATH over N evenly spaced values from LO to HI
+(PATH=V1,V2,... lists them); several --param make a full-factorial grid, or with
+--oat one line per parameter about the nominal. With --lhs N or --sobol N the
+parameters are ranges PATH=LO:HI filled by N space-filling points (a Latin
+hypercube, a scrambled Sobol' sequence; --seed)."""
+EPILOG = """\
+Results stream to --out (Parquet chunks with checksums, merged into results.parquet);
+a stopped sweep resumes when run again. --plots DIR writes line plots and, for two or
+more parameters, contour maps of the key outputs; --require impact_speed_mps<=22 draws
+that requirement's boundary and counts the points that violate it. With --json the
+last line is one JSON object.
+
+Exit status: 0 on success (points that fail to reach the ground are results, not
+errors); 2 with one line for bad input."""
+
+
+def _parser_kwargs() -> dict[str, Any]:
+    return {
+        "description": DESCRIPTION,
+        "epilog": EPILOG,
+        "formatter_class": argparse.RawDescriptionHelpFormatter,
+    }
+
+
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Registers ``sweep`` on an ``argparse`` subparsers object; returns its parser."""
     p = subparsers.add_parser(
         "sweep",
         help="fly a parameter sweep (grid, one at a time, Latin hypercube, Sobol')",
-        description=(__doc__ or "").split("\n\n")[0],
+        **_parser_kwargs(),
     )
     return configure(p)
 
@@ -285,7 +313,7 @@ def _run(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Runs ``chutesim sweep`` on its own: ``main(["--param", "release.mach=0.8:0.95:4", ...])``."""
-    parser = configure(argparse.ArgumentParser(prog=PROG))
+    parser = configure(argparse.ArgumentParser(prog=PROG, **_parser_kwargs()))
     args = parser.parse_args(argv)
     return run(args)
 
