@@ -6,9 +6,11 @@ from __future__ import annotations
 import json
 
 import pytest
+from hypothesis import assume, given
+from hypothesis import strategies as st
 
 from chutesim.cli.app import main
-from chutesim.cli.sweep import parse_param, parse_requirement
+from chutesim.cli.sweep import _Usage, parse_param, parse_requirement
 from chutesim.design import load_sweep
 
 CT = "stages.descent.ct_scale"
@@ -123,3 +125,45 @@ def test_parsers():
     assert parse_param("a.b=1:2:3") == ("a.b", {"range": (1.0, 2.0), "n": 3})
     assert parse_param("a.b = 1, 2 ,4") == ("a.b", {"values": [1.0, 2.0, 4.0]})
     assert parse_requirement("x.y >= -3.5") == ("x.y", (">=", -3.5))
+
+
+@pytest.mark.parametrize(
+    ("spec", "problems"),
+    [
+        ("1.4:0.6:x", ["LO must be below HI, got LO 1.4 and HI 0.6", "N must be an integer"]),
+        ("x:y:0", ["LO 'x' is not a number", "HI 'y' is not a number", "N must be >= 1, got 0"]),
+        ("1:nan", ["HI 'nan' is not finite"]),
+        ("1,x,inf", ["'x' is not a number", "'inf' is not finite"]),
+    ],
+)
+def test_a_bad_param_names_every_problem_with_balanced_quotes(tmp_path, capsys, spec, problems):
+    assert main(["sweep", "--param", f"{CT}={spec}", "--out", str(tmp_path / "sw")]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line.startswith(f"chutesim sweep: error: --param {CT}={spec}: "), line
+    for p in problems:
+        assert p in line, line
+    assert line.count("'") % 2 == 0, line  # no quote left open
+
+
+def test_an_unknown_output_keeps_its_quotes(tmp_path, capsys):
+    args = ["--param", f"{CT}=1,2", "--plot-output", "nope", "--out", str(tmp_path / "sw")]
+    assert main(["sweep", *args]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "error: 'nope' is not a summary output" in line, line
+
+
+_finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
+
+
+@given(lo=_finite, hi=_finite, n=st.integers(1, 10**6))
+def test_parse_param_reads_any_range_back(lo, hi, n):
+    assume(lo < hi)
+    assert parse_param(f"p.q={lo!r}:{hi!r}:{n}") == ("p.q", {"range": (lo, hi), "n": n})
+
+
+@given(st.text(alphabet="0123456789.:,=-+eEinfax ", max_size=20))
+def test_parse_param_parses_or_says_one_usage_error(spec):
+    try:
+        parse_param(f"p.q={spec}")
+    except _Usage as exc:
+        assert str(exc).startswith("--param") and "\n" not in str(exc)

@@ -43,44 +43,69 @@ class _Usage(Exception):
 
 
 def _number(text: str, what: str) -> float:
+    v, problem = _number_or_problem(text)
+    if problem:
+        raise _Usage(f"{what}: {problem}")
+    return v
+
+
+def _number_or_problem(text: str, name: str = "") -> tuple[float, str]:
+    """(value, "") or (nan, what is wrong with ``text``), ``name`` naming the part."""
+    label = f"{name} " if name else ""
     try:
         v = float(text)
     except ValueError:
-        raise _Usage(f"{what}: {text!r} is not a number") from None
+        return math.nan, f"{label}{text.strip()!r} is not a number"
     if not math.isfinite(v):
-        raise _Usage(f"{what}: {text!r} is not finite")
-    return v
+        return math.nan, f"{label}{text.strip()!r} is not finite"
+    return v, ""
+
+
+def _range_problems(spec: str) -> tuple[dict[str, Any], list[str]]:
+    """The range ``LO:HI[:N]`` and every problem of it (all of them, not the first only)."""
+    parts = spec.split(":")
+    if len(parts) not in (2, 3):
+        return {}, [f"expected LO:HI:N or LO:HI, got {spec!r}"]
+    lo, p_lo = _number_or_problem(parts[0], "LO")
+    hi, p_hi = _number_or_problem(parts[1], "HI")
+    problems = [p for p in (p_lo, p_hi) if p]
+    if not problems and not lo < hi:
+        problems.append(f"LO must be below HI, got LO {lo:g} and HI {hi:g}")
+    out: dict[str, Any] = {"range": (lo, hi)}
+    if len(parts) == 3:
+        try:
+            n = int(parts[2])
+        except ValueError:
+            problems.append(f"N must be an integer >= 1, got {parts[2].strip()!r}")
+        else:
+            if n < 1:
+                problems.append(f"N must be >= 1, got {n}")
+            out["n"] = n
+    return out, problems
 
 
 def parse_param(text: str) -> tuple[str, dict[str, Any]]:
     """``PATH=LO:HI:N`` -> (path, {"range": (lo, hi), "n": N}); ``PATH=LO:HI`` -> no ``n``;
-    ``PATH=V1,V2,...`` (or one value) -> {"values": [...]}."""
+    ``PATH=V1,V2,...`` (or one value) -> {"values": [...]}. A bad spec is one error naming
+    every problem it has."""
     path, sep, spec = text.partition("=")
     path, spec = path.strip(), spec.strip()
     if not sep or not path or not spec:
         raise _Usage(f"--param {text!r}: expected PATH=LO:HI:N, PATH=LO:HI or PATH=V1,V2,...")
     what = f"--param {path}"
     if ":" in spec:
-        parts = spec.split(":")
-        if len(parts) not in (2, 3):
-            raise _Usage(f"{what}: expected LO:HI:N or LO:HI, got {spec!r}")
-        lo, hi = _number(parts[0], what), _number(parts[1], what)
-        if not lo < hi:
-            raise _Usage(f"{what}: LO must be below HI, got {spec!r}")
-        out: dict[str, Any] = {"range": (lo, hi)}
-        if len(parts) == 3:
-            try:
-                n = int(parts[2])
-            except ValueError:
-                raise _Usage(f"{what}: N must be an integer, got {parts[2]!r}") from None
-            if n < 1:
-                raise _Usage(f"{what}: N must be >= 1, got {n}")
-            out["n"] = n
+        out, problems = _range_problems(spec)
+        if problems:
+            raise _Usage(f"{what}={spec}: " + "; ".join(problems))
         return path, out
-    values = [_number(v, what) for v in spec.split(",") if v.strip()]
-    if not values:
+    cells = [v for v in spec.split(",") if v.strip()]
+    checked = [_number_or_problem(v) for v in cells]
+    problems = [p for _, p in checked if p]
+    if problems:
+        raise _Usage(f"{what}={spec}: " + "; ".join(problems))
+    if not checked:
         raise _Usage(f"{what}: no values")
-    return path, {"values": values}
+    return path, {"values": [v for v, _ in checked]}
 
 
 def parse_requirement(text: str) -> tuple[str, tuple[str, float]]:
@@ -275,7 +300,9 @@ def _run(args: argparse.Namespace) -> int:
                 args.plots, outputs=args.plot_output or None, requirements=requirements
             )
     except (ChutesimError, _Usage, OSError, ValueError, KeyError, ImportError) as exc:
-        text = " ".join(str(exc).strip("'\"").split())
+        # A KeyError's str() is the repr of its message: show the message itself.
+        message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        text = " ".join(str(message).split())
         print(f"{PROG}: error: {text}", file=sys.stderr)
         return 2
     counts = _requirement_counts(res, requirements)
