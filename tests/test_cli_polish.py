@@ -164,6 +164,18 @@ def test_to_pandas_without_pandas_says_how_to_install(monkeypatch) -> None:
         t.to_pandas()
 
 
+def test_design_results_to_pandas_without_pandas_say_how_to_install(monkeypatch) -> None:
+    from chutesim.design import sobol_function, sweep
+
+    sw = sweep(None, {"stages.descent.ct_scale": [0.9, 1.1]}, threads=1)
+    sob = sobol_function(lambda x: x[:, 0], {"a": (0.0, 1.0), "b": (0.0, 1.0)}, n=8)
+    monkeypatch.setitem(sys.modules, "pandas", None)  # import pandas -> ImportError
+    with pytest.raises(ImportError, match=r"SweepResult\.to_pandas\(\) needs pandas.*pip inst"):
+        sw.to_pandas()
+    with pytest.raises(ImportError, match=r"SobolResult\.to_pandas\(\) needs pandas.*pip inst"):
+        sob.to_pandas()
+
+
 def test_a_mistyped_table_is_one_short_line(tmp_path, capsys) -> None:
     chutesim.Scenario.write_default(tmp_path)
     text = (tmp_path / "scenario.toml").read_text().replace("[[stages]]", "[[stage]]")

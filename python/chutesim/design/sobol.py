@@ -170,7 +170,12 @@ class SobolResult:
 
     def to_pandas(self) -> Any:
         """One row per (output, parameter): S1, S1_lo, S1_hi, ST, ST_lo, ST_hi."""
-        import pandas as pd  # type: ignore[import-untyped,unused-ignore]
+        try:
+            import pandas as pd  # type: ignore[import-untyped,unused-ignore]
+        except ImportError as exc:
+            raise ImportError(
+                "SobolResult.to_pandas() needs pandas, which is not installed: pip install pandas"
+            ) from exc
 
         rows = []
         for o in self.first:

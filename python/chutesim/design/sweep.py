@@ -498,7 +498,12 @@ class SweepResult(ResultTable):
 
     def to_pandas(self) -> Any:
         """A pandas DataFrame of every column (``status`` categorical)."""
-        import pandas as pd  # type: ignore[import-untyped,unused-ignore]
+        try:
+            import pandas as pd  # type: ignore[import-untyped,unused-ignore]
+        except ImportError as exc:
+            raise ImportError(
+                "SweepResult.to_pandas() needs pandas, which is not installed: pip install pandas"
+            ) from exc
 
         df = pd.DataFrame({k: np.array(v) for k, v in self.table.items()})
         df["status"] = pd.Categorical(df["status"].astype(str), categories=list(STATUS_NAMES))
