@@ -192,3 +192,12 @@ if given is not None:
         )
         for key in ("S1", "ST", "S1_ci", "ST_ci"):
             np.testing.assert_allclose(out[key], ref[key], rtol=1e-6, atol=1e-9)
+
+
+def test_repr_is_one_short_line():
+    bounds = {f"p{i}": (0.0, 1.0) for i in range(20)}
+    res = sobol_function(lambda x: {f"out_{k}": x[:, k] + x[:, 0] for k in range(8)}, bounds, n=16)
+    text = repr(res)
+    assert "\n" not in text and len(text) < 200, text
+    assert text.startswith("SobolResult(n=16, level=0.95, params=['p0', 'p1', 'p2', ...")
+    assert "(20 in all)" in text and "(8 in all)" in text

@@ -132,7 +132,14 @@ def sobol_indices(
     return out
 
 
-@dataclass
+def _short_list(names: Sequence[str], limit: int = 3) -> str:
+    """``['a', 'b', 'c', ... (12 in all)]``: a list a repr can show on one line."""
+    shown = ", ".join(repr(n) for n in names[:limit])
+    more = f", ... ({len(names)} in all)" if len(names) > limit else ""
+    return f"[{shown}{more}]"
+
+
+@dataclass(repr=False)
 class SobolResult:
     """Sobol' indices of each output for each parameter.
 
@@ -154,6 +161,13 @@ class SobolResult:
     variance: dict[str, float] = field(default_factory=dict)
     n_used: dict[str, int] = field(default_factory=dict)
     sweep: Any = None
+
+    def __repr__(self) -> str:
+        # Short, as pandas' is: the indices are in table() / to_pandas(), not here.
+        return (
+            f"SobolResult(n={self.n}, level={self.level:g}, params={_short_list(self.params)}, "
+            f"outputs={_short_list(self.outputs)})"
+        )
 
     def __getitem__(self, output: str) -> dict[str, dict[str, Any]]:
         if output not in self.first:
