@@ -204,6 +204,28 @@ def test_progress_bar_reads_samples_per_second(monkeypatch) -> None:
     assert "ksamples" not in text and "1.45k" not in text
 
 
+def _drawn_counts(text: str) -> list[int]:
+    """The "k/n" count of each state of a tqdm bar written to a file."""
+    import re
+
+    return [int(m.group(1)) for m in re.finditer(r"\| *(\d+)/\d+ \[", text)]
+
+
+@pytest.mark.parametrize("resume", [False, True])
+def test_progress_to_a_file_draws_each_state_once(tmp_path, monkeypatch, resume) -> None:
+    mc = MonteCarlo(None, None, 0)
+    out = tmp_path / "r"
+    if resume:
+        mc.run(20, chunk_size=10, out=out)
+    buf = io.StringIO()  # a file, not a terminal: every draw stays
+    monkeypatch.setattr(sys, "stderr", buf)
+    mc.run(40, chunk_size=10, out=out, progress=True)
+    counts = _drawn_counts(buf.getvalue())
+    assert counts[0] == 0 and counts[-1] == 40 and (20 in counts) == resume, buf.getvalue()
+    assert all(a < b for a, b in zip(counts, counts[1:])), counts  # none drawn twice
+    assert buf.getvalue().endswith("\n") and buf.getvalue().count("\n") == 1
+
+
 def test_csv_header_says_each_unit_once(tmp_path) -> None:
     out = tmp_path / "run.csv"
     assert cli.main(["run", "--csv", str(out)]) == 0

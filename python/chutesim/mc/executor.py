@@ -17,10 +17,12 @@ from chutesim.mc.store import Sink, open_sink
 
 __all__ = [
     "ChunkJob",
+    "close_bar",
     "execute_chunks",
     "progress_bar",
     "run_and_merge",
     "run_into",
+    "show_done",
     "verify_before_merge",
 ]
 
@@ -73,8 +75,7 @@ def execute_chunks(
     if on_start is not None:
         on_start(done, n)
     if bar is not None:
-        bar.reset(total=n)
-        bar.update(done)
+        show_done(bar, done, n)
 
     def finished(start: int, cols: Mapping[str, Any]) -> None:
         nonlocal done, ran
@@ -172,6 +173,29 @@ def progress_bar(progress: bool, n: int, desc: str) -> Any:
     )
 
 
+def show_done(bar: Any, done: int, n: int) -> None:
+    """Sets the bar to ``done`` of ``n``, drawing it only if that changes what it shows: to a
+    file every draw stays, and a bar created at 0 of ``n`` is drawn already."""
+    if (bar.n, bar.total) == (done, n):
+        return
+    bar.total, bar.n = n, done
+    bar.refresh()
+    bar.last_print_n = done
+
+
+def close_bar(bar: Any) -> None:
+    """Closes the bar; to a file (not a terminal), without drawing its last state again when
+    its last draw already showed it (each draw stays in a file: it would be there twice)."""
+    fp = getattr(bar, "fp", None)
+    terminal = bool(getattr(fp, "isatty", lambda: False)())
+    if fp is None or terminal or bar.disable or bar.last_print_n != bar.n:
+        bar.close()
+        return
+    bar.disable = True  # close() would draw the bar once more
+    fp.write("\n")
+    fp.flush()
+
+
 def run_and_merge(sink: Sink, n: int, job: ChunkJob, **options: Any) -> tuple[Any, int, float]:
     """Runs the rows [0, n) that ``sink`` lacks (:func:`execute_chunks`, which takes the
     keyword ``options``), checks the chunks once more (:func:`verify_before_merge`), closes
@@ -184,7 +208,7 @@ def run_and_merge(sink: Sink, n: int, job: ChunkJob, **options: Any) -> tuple[An
         ran += verify_before_merge(sink, lambda: execute_chunks(sink, n, job, **options))
     finally:
         if bar is not None:
-            bar.close()
+            close_bar(bar)
     wall = time.perf_counter() - t0
     return sink.finish(n), ran, wall
 
