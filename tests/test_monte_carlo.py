@@ -1012,3 +1012,16 @@ def test_wind_profiles_as_joint_samples_and_table_scaling() -> None:
         factor = res["ca_table_scale"][i]
         np.testing.assert_allclose(sc.forebody.aero.ca, base * factor, rtol=1e-15)
     assert mc.rerun(5).summary()["impact_downrange_m"] == res["impact_downrange_m"][5]
+
+
+def test_rerun_beyond_the_results_warns_and_still_flies() -> None:
+    mc = MonteCarlo(seed=7)
+    assert mc.rerun(50, dt_out=1.0).ok  # no run yet: any sample, silently
+    res = mc.run(5, threads=1)
+    with pytest.warns(UserWarning, match=r"rerun\(5\): the results hold samples 0\.\.4 \(5\)"):
+        beyond = mc.rerun(5, dt_out=1.0)
+    assert beyond.summary()["impact_time_s"] == mc.run(6, threads=1)["impact_time_s"][5]
+    with pytest.warns(UserWarning, match=r"rerun\(9\): the results hold samples 0\.\.4"):
+        res.rerun(9, dt_out=1.0)
+    mc.rerun(4, dt_out=1.0)  # a row: no warning (warnings are errors here)
+    res.rerun(4, dt_out=1.0)

@@ -426,8 +426,9 @@ class MonteCarloResult(ResultTable):
         return MonteCarlo.from_manifest(self.manifest)
 
     def rerun(self, index: int, **kwargs: Any) -> Any:
-        """Re-flies sample ``index`` (see :meth:`MonteCarlo.rerun`)."""
-        return self.study().rerun(index, **kwargs)
+        """Re-flies sample ``index`` (see :meth:`MonteCarlo.rerun`; a warning if it is no row
+        of these results)."""
+        return self.study().rerun(index, n=self.n, **kwargs)
 
 
 def load_results(path: str | Path) -> MonteCarloResult:

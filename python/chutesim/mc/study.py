@@ -71,6 +71,7 @@ from __future__ import annotations
 import json
 import math
 import time
+import warnings
 from collections.abc import Callable, Mapping
 from concurrent.futures import Executor
 from pathlib import Path
@@ -303,12 +304,25 @@ class MonteCarlo:
         vals = _core.sample_inputs(self.scenario_json, self.dispersions_json, self.seed, index)
         return dict(zip(self.input_names, vals))
 
-    def rerun(self, index: int, **kwargs: Any) -> Any:
+    def rerun(self, index: int, *, n: int | None = None, **kwargs: Any) -> Any:
         """Re-flies sample ``index`` with :func:`chutesim.simulate` at the study's integrator
         settings and returns its :class:`~chutesim.Trajectory` (keyword arguments such as
-        ``dt_out`` go to ``simulate``); its summary equals the batch row."""
+        ``dt_out`` go to ``simulate``); its summary equals the batch row.
+
+        ``n``: the samples of the results it should be a row of (default: those of this
+        study's last :meth:`run`, if any). An ``index >= n`` still flies (sample ``index`` of
+        the same seed), with a warning: it is no row of those results."""
         from chutesim.flight.simulate import simulate
 
+        index = check_int("index", index, 0, 2**64 - 1)
+        if n is None:
+            n = getattr(self, "_n_run", None)
+        if n is not None and index >= n:
+            warnings.warn(
+                f"rerun({index}): the results hold samples 0..{n - 1} ({n}); sample {index} "
+                "is flown from the same seed, but it is no row of them",
+                stacklevel=2,
+            )
         return simulate(self.sample_scenario(index), **{**self.integrator, **kwargs})
 
     # -- runs -------------------------------------------------------------------------------
@@ -353,6 +367,7 @@ class MonteCarlo:
         n = check_int("n", n, 1)
         chunk_size, threads = check_chunking(chunk_size, threads)
         _core.validate_dispersions(self.scenario_json, self.dispersions_json, n)
+        self._n_run = n  # what rerun checks its index against
         manifest = self._manifest()
         reader, ran, wall, path = run_into(
             out,
