@@ -232,3 +232,14 @@ def test_csv_header_says_each_unit_once(tmp_path) -> None:
     header = Path(out).read_text().splitlines()[0].split(",")
     assert header[:4] == ["t_s", "downrange_m", "crossrange_m", "alt_m"]
     assert not any("[" in h for h in header)
+
+
+def test_a_missing_table_names_the_absolute_path_tried(tmp_path, capsys, monkeypatch) -> None:
+    chutesim.Scenario.write_default(tmp_path / "case")
+    (tmp_path / "case" / "forebody_CA.csv").unlink()
+    monkeypatch.chdir(tmp_path)  # the scenario given by a relative path
+    assert cli.main(["run", "case/scenario.toml"]) == 2
+    line = _one_error_line(capsys.readouterr().err)
+    tried = tmp_path / "case" / "forebody_CA.csv"
+    assert f"cannot read the CSV file {tried}: No such file or directory" in line, line
+    assert "`forebody.aero.ca`" in line

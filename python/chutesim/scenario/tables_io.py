@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import csv
 import io
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -47,6 +48,7 @@ __all__ = [
     "mach_header",
     "parse_csv",
     "parse_mach_header",
+    "unreadable",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -84,6 +86,14 @@ class CsvTable:
             raise TableError.invalid(field_path, self.source, "a 2-D table needs data columns")
         values = np.column_stack([self.columns[name] for name in self.columns])
         return self.grid, col_grid, values
+
+
+def unreadable(field_path: str, name: str, target: object, reason: object) -> TableError:
+    """The error for a table file that cannot be read: it names the file as the scenario
+    gives it and the absolute path tried (``name`` is relative to the scenario's folder,
+    which the reader may not know)."""
+    tried = os.path.abspath(target) if isinstance(target, os.PathLike) else str(target)
+    return TableError.invalid(field_path, name, f"cannot read the CSV file {tried}: {reason}")
 
 
 def parse_mach_header(name: str, source: str, field_path: str) -> float:

@@ -97,7 +97,13 @@ import numpy.typing as npt
 
 from chutesim.errors import ScenarioError, TableError
 from chutesim.files import InputFileError, read_input_text
-from chutesim.scenario.tables_io import CsvTable, format_csv, mach_header, parse_csv
+from chutesim.scenario.tables_io import (
+    CsvTable,
+    format_csv,
+    mach_header,
+    parse_csv,
+    unreadable,
+)
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -193,7 +199,7 @@ class CsvResolver:
             # A packaged resource (the embedded default): trusted, read as it is.
             return target.read_text(encoding="utf-8")  # type: ignore[no-any-return]
         except (InputFileError, OSError, UnicodeDecodeError) as exc:
-            raise TableError.invalid(field_path, name, f"cannot read the CSV file: {exc}") from None
+            raise unreadable(field_path, name, target, exc) from None
 
     def read_text(self, name: str, field_path: str) -> str:
         """The text of a file referenced by the scenario (a sounding, ...): the same path
