@@ -14,6 +14,7 @@ import chutesim
 from chutesim import Scenario, ScenarioError
 from chutesim.design import Sweep, load_sweep, sweep
 from chutesim.design import points as dp
+from chutesim.design.sweep import design_points
 from chutesim.errors import ChutesimError
 
 CT = "stages.descent.ct_scale"
@@ -315,3 +316,19 @@ if given is not None:
             for k, v in enumerate(row):
                 if k != j:
                     assert v == nominal[k]
+
+
+@pytest.mark.parametrize("mode", ["lhs", "sobol"])
+def test_an_empty_params_dict_counts_as_not_given(mode):
+    sc = Scenario.default()
+    box = {"stages.descent.ct_scale": (0.9, 1.1)}
+    a = design_points(sc, {}, mode=mode, n=4, bounds=box, seed=3)
+    b = design_points(sc, None, mode=mode, n=4, bounds=box, seed=3)
+    assert a[0] == b[0] and np.array_equal(a[1], b[1]) and a[2] == b[2]
+    c = design_points(sc, box, mode=mode, n=4, bounds={}, seed=3)
+    assert np.array_equal(c[1], b[1])
+    with pytest.raises(ScenarioError, match="not both"):
+        design_points(sc, box, mode=mode, n=4, bounds=box, seed=3)
+    g = design_points(sc, {"release.mach": [0.9]}, mode="grid", n=None, bounds={}, seed=0)
+    assert g[1].shape == (1, 1)
+    assert sweep(sc, {}, mode=mode, n=4, bounds=box, threads=1).n == 4  # the call

@@ -263,10 +263,15 @@ def _params_values(params: Mapping[str, Any]) -> tuple[list[str], list[np.ndarra
     return paths, [dp.check_values(p, params[p]) for p in paths]
 
 
+def _given(m: Mapping[str, Any] | None) -> bool:
+    """Whether a params / bounds argument was given: an empty dict counts as not given."""
+    return m is not None and not (isinstance(m, Mapping) and len(m) == 0)
+
+
 def _as_bounds(params: Mapping[str, Any] | None, bounds: Mapping[str, Any] | None) -> Any:
-    if bounds is not None and params is not None:
+    if _given(bounds) and _given(params):
         raise ScenarioError.invalid("bounds", None, "give the ranges as params or bounds, not both")
-    return bounds if bounds is not None else params
+    return bounds if _given(bounds) else params
 
 
 def design_points(
@@ -294,7 +299,7 @@ def design_points(
             "bounds": {p: [float(a), float(b)] for p, a, b in zip(paths, lo, hi)},
         }
         return paths, pts, design
-    if bounds is not None:
+    if _given(bounds):
         raise ScenarioError.invalid("bounds", bounds, f"mode {mode!r} takes values, not bounds")
     if n is not None:
         raise ScenarioError.invalid("n", n, f"mode {mode!r} takes its points from the values")
