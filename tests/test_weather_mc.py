@@ -159,3 +159,26 @@ def test_turbulence_does_not_change_the_other_dispersions_draws():
     gusty = MonteCarlo(turbulent("light"), Dispersions.default(), seed=9)
     for i in (0, 7):
         assert calm.sample_inputs(i) == gusty.sample_inputs(i)
+
+
+def test_chutesim_mc_prints_a_replaced_atmosphere_as_one_short_line(tmp_path: Path, capsys):
+    import json
+
+    from chutesim.cli import app
+
+    (tmp_path / "ens").mkdir()
+    for i, m in enumerate(members(3)):
+        write_sounding_csv(tmp_path / "ens" / f"m{i}.csv", m)
+    disp = tmp_path / "disp.toml"
+    disp.write_text('[weather]\nensemble = "ens"\nformat = "csv"\nstep_m = 50.0\n')
+    sc = scenario().to_toml(tmp_path / "case" / "scenario.toml")
+    args = ["mc", str(sc), "-n", "2", "--dispersions", str(disp), "--threads", "1"]
+    assert app.main([*args, "--json"]) == 0
+    out, err = capsys.readouterr()
+    (line,) = [ln for ln in err.splitlines() if ln.startswith("chutesim mc: setup: ")]
+    assert len(line) <= 20 + 240, len(line)
+    assert line.startswith('chutesim mc: setup: environment.atmosphere: {kind: "us76"} -> ')
+    assert "alt_m: [601 values, " in line and line.endswith("in the manifest and --json)")
+    # The JSON (and the manifest) keep the full profile.
+    (change,) = json.loads(out.strip().splitlines()[-1])["setup_changes"]
+    assert change["path"] == "environment.atmosphere" and len(change["setup"]["alt_m"]) == 601

@@ -9,7 +9,9 @@
 Without a scenario the embedded notional laydown scenario is used, without ``--dispersions``
 the default dispersion set. Each change the dispersion set's ``[setup]`` makes to the scenario
 is printed first, one line ``chutesim mc: setup: PATH: SCENARIO_VALUE -> SETUP_VALUE`` each
-(on stderr with ``--json``, whose object lists them as ``setup_changes``). A tqdm progress
+(on stderr with ``--json``, whose object lists them as ``setup_changes``); a long one (a
+replaced atmosphere profile) as a summary of at most 240 characters, arrays by length and
+range, the manifest and ``--json`` holding it in full. A tqdm progress
 bar (samples/s, ETA) goes to stderr when it is a terminal (not with ``--json``); then a
 summary table, or with ``--json`` the statistics as one JSON object on stdout. Exit status 0
 on success (failed samples are results, not errors), 2 with a one-line message for user
@@ -172,6 +174,43 @@ def _json_stats(result: Any) -> dict[str, Any]:
     return json_safe(keep)  # type: ignore[no-any-return]
 
 
+#: A setup change longer than this is printed as a summary (a replaced atmosphere profile
+#: is tens of thousands of characters); the manifest and --json keep it in full.
+SETUP_LINE_CHARS = 240
+
+
+def _brief(value: Any, depth: int = 0) -> str:
+    """A compact text of a JSON value: arrays longer than 4 as their length and range."""
+    if value is None:
+        return "(unset)"
+    if isinstance(value, list):
+        nums = [v for v in value if isinstance(v, (int, float)) and not isinstance(v, bool)]
+        if len(value) > 4 and len(nums) == len(value):
+            return f"[{len(value)} values, {min(nums):.6g} .. {max(nums):.6g}]"
+        if len(value) > 4 or depth > 1:
+            return f"[{len(value)} items]"
+        return "[" + ", ".join(_brief(v, depth + 1) for v in value) + "]"
+    if isinstance(value, dict):
+        if depth > 1:
+            return f"{{{len(value)} keys}}"
+        return "{" + ", ".join(f"{k}: {_brief(v, depth + 1)}" for k, v in value.items()) + "}"
+    return json.dumps(value, allow_nan=True)
+
+
+def setup_line(change: Any, limit: int = SETUP_LINE_CHARS) -> str:
+    """What ``chutesim mc`` prints of a setup change: ``str(change)`` when at most ``limit``
+    characters, else a one-line summary (arrays by length and range, cut at ``limit``)."""
+    full = str(change)
+    if len(full) <= limit:
+        return full
+    note = " (in full: setup_changes in the manifest and --json)"
+    text = f"{change.path}: {_brief(change.scenario)} -> {_brief(change.setup)}"
+    room = limit - len(note)
+    if len(text) > room:
+        text = text[: room - 3] + "..."
+    return text + note
+
+
 def run(args: argparse.Namespace) -> int:
     """Runs the study described by parsed arguments; returns the exit status."""
     # Damaged chunks found on resume are named, one line each, as they are repaired.
@@ -210,7 +249,7 @@ def _run(args: argparse.Namespace) -> int:
             )
         info = sys.stderr if args.json else sys.stdout
         for change in mc.setup_changes:
-            print(f"{PROG}: setup: {change}", file=info, flush=True)
+            print(f"{PROG}: setup: {setup_line(change)}", file=info, flush=True)
         progress = options.show_progress(args)
         track = _Tracker(args, info)
         try:
