@@ -121,7 +121,7 @@ def test_comparison_set_content(traj: Trajectory) -> None:
     axs = _visible_axes(fig)
     assert [ax.get_ylabel() for ax in axs] == [
         "inertial speed |V| (= airspeed: no wind) [m/s]",
-        "dynamic pressure q [Pa]",
+        "dynamic pressure q [kPa], log scale",
         "axial deceleration (+ slowing) [g]",
         "altitude above ground [m]",
     ]
@@ -138,10 +138,11 @@ def test_loads_in_summary_units_and_sign(traj: Trajectory) -> None:
     riser = _axis(fig, "riser force")
     assert riser.get_ylabel() == "riser force [kN]"
     y = riser.lines[0].get_ydata()
-    np.testing.assert_allclose(y, traj["riser_force_n"] / 1000.0)
+    _, shown = plots.by_canopy(traj.t, traj["riser_force_n"] / 1000.0, traj["stage"])
+    np.testing.assert_allclose(y, shown)
     s = traj.summary()
     peak_kn = max(st["peak_riser_force_n"] for st in s["stages"]) / 1000.0
-    assert 0.97 * peak_kn <= np.max(y) <= peak_kn * (1 + 1e-9)
+    assert 0.97 * peak_kn <= np.nanmax(y) <= peak_kn * (1 + 1e-9)
     decel = _axis(fig, "axial deceleration")
     d = decel.lines[0].get_ydata()
     np.testing.assert_array_equal(d, -traj["axial_g"])
@@ -186,12 +187,84 @@ def test_paths_are_drawn_to_scale(traj: Trajectory, windy: Trajectory, which: st
 
 def test_ground_track_shows_the_wind_drift(windy: Trajectory) -> None:
     fig = plots.plot_flight_path(windy)
-    track = _axis(fig, "crossrange")
-    y = track.lines[0].get_ydata()
+    track = _axis(fig, "north")
+    x = track.lines[0].get_xdata()
     s = windy.summary()
     assert s["impact_crossrange_m"] > 100.0  # 10 m/s toward east for ~15 s
-    assert y[-1] == pytest.approx(s["impact_crossrange_m"], abs=0.5)
+    assert x[-1] == pytest.approx(s["impact_crossrange_m"], abs=0.5)
     assert f"{s['impact_crossrange_m']:.1f} m crossrange" in fig.get_suptitle()
+
+
+def test_ground_track_is_a_map_north_up_east_right(windy: Trajectory) -> None:
+    fig = plots.plot_flight_path(windy)
+    fig.draw_without_rendering()
+    track = _axis(fig, "north")
+    assert track.get_xlabel() == "crossrange, east [m]"
+    assert track.get_ylabel() == "downrange, north [m]"
+    np.testing.assert_array_equal(track.lines[0].get_xdata(), windy["crossrange_m"])  # east
+    np.testing.assert_array_equal(track.lines[0].get_ydata(), windy["downrange_m"])  # north
+    assert not track.xaxis_inverted() and not track.yaxis_inverted()
+    # On the screen: the impact, north-east of the release, is up and to the right of it.
+    (px0, py0), (px1, py1) = track.transData.transform(
+        [(0.0, 0.0), (windy["crossrange_m"][-1], windy["downrange_m"][-1])]
+    )
+    assert px1 > px0 and py1 > py0
+    mx, my = _metres_per_pixel(track)
+    assert mx == pytest.approx(my, rel=0.02)  # to scale
+    lo, hi = track.get_ylim()
+    assert lo <= 0.0 and windy["downrange_m"].max() <= hi
+
+
+def _runs(y: np.ndarray) -> list[np.ndarray]:
+    """The maximal runs of finite values of a drawn line (what is drawn joined)."""
+    out, cur = [], []
+    for v in y:
+        if np.isfinite(v):
+            cur.append(v)
+        elif cur:
+            out.append(np.array(cur))
+            cur = []
+    return [*out, np.array(cur)] if cur else out
+
+
+@pytest.mark.parametrize(
+    ("make", "part", "channel", "scale"),
+    [
+        (plots.plot_canopy, "canopy pitch", "eta_deg", 1.0),
+        (plots.plot_canopy, "swing", "swing_deg", 1.0),
+        (plots.plot_loads, "riser force", "riser_force_n", 1e-3),
+        (plots.plot_loads, "drag area", "drag_area_m2", 1.0),
+    ],
+)
+def test_canopy_channels_break_where_no_canopy_is_attached(
+    traj: Trajectory, make, part: str, channel: str, scale: float
+) -> None:
+    stage = np.asarray(traj["stage"])
+    assert stage[0] == -1 and set(stage) == {-1.0, 0.0, 1.0}  # no canopy, then two
+    line = _axis(make(traj), part).lines[0]
+    t, y = line.get_xdata(), line.get_ydata()
+    assert np.isnan(y[t < traj.event("stage1_line_stretch").t_s]).all()  # no canopy: not 0
+    # One drawn run per canopy, each exactly that canopy's samples: no line joins the two.
+    v = np.asarray(traj[channel]) * scale
+    runs = _runs(y)
+    assert len(runs) == 2
+    for k, run in zip((0, 1), runs):
+        np.testing.assert_array_equal(run, v[stage == k])
+
+
+def test_dynamic_pressure_in_kpa_on_a_log_scale(traj: Trajectory) -> None:
+    for fig in (plots.plot_flight(traj), plots.plot_comparison_set(traj)):
+        fig.draw_without_rendering()
+        ax = _axis(fig, "dynamic pressure")
+        assert ax.get_ylabel() == "dynamic pressure q [kPa], log scale"
+        assert ax.get_yscale() == "log"
+        y = ax.lines[0].get_ydata()
+        np.testing.assert_allclose(y, traj["q_pa"] / 1000.0)
+        lo, hi = ax.get_ylim()
+        # The descent's tenths of a kPa and the release's tens of kPa both in view.
+        descent = y[traj.t > 10.0]
+        assert lo <= descent.min() < 1.0 and 30.0 < y.max() <= hi
+        assert hi / lo < 1e4
 
 
 def test_speed_says_which_speed(windy: Trajectory) -> None:

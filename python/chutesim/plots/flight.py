@@ -7,8 +7,11 @@ headless, under the Agg backend and from threads; nothing is shown. Save a figur
 Conventions (see :mod:`chutesim.plots.labels`): riser force in kN, as in the summary; the axial
 acceleration drawn as the **axial deceleration** ``-axial_g`` (positive while the forebody
 slows), the sign of the summary's "peak axial deceleration"; speed is the inertial speed |V|
-(airspeed is drawn beside it when a wind makes them differ). Paths over the ground are drawn
-to scale (equal axes), never stretched.
+(airspeed is drawn beside it when a wind makes them differ); dynamic pressure in kPa on a log
+scale (tens of kPa at release, tenths in the descent). Paths over the ground are drawn to scale
+(equal axes), never stretched; the ground track is a map, north up and east to the right. The
+canopy's channels (its angles, drag area, riser force) are not drawn while no canopy is
+attached, and break at each change of stage: no line joins two canopies.
 
 Time histories carry the trajectory's events as numbered tags above the plotting area (never
 over a curve) on dotted vertical lines, keyed below the figure (``1 stage1_line_stretch
@@ -39,7 +42,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 
-from chutesim.plots.labels import channel_display
+from chutesim.plots.labels import Display, channel_display
 
 if TYPE_CHECKING:  # pragma: no cover - annotations only: trajectory imports this module
     from chutesim.flight.trajectory import Trajectory
@@ -71,6 +74,64 @@ PNG_NAMES: dict[str, str] = {
 
 _TIME_LABEL = "time since release [s]"
 _GROUND = "#e8dcc8"
+#: Height of the ground-track map at most, inches (a straight flight's map is square).
+_TRACK_MAX_IN = 5.0
+
+#: Channels of the attached canopy and its riser. The core's ``stage`` channel is -1 while
+#: no canopy is attached (before the first line stretch): they are not drawn there (the core
+#: gives them as 0), nor is a line drawn from one canopy's values to the next one's at a
+#: change of stage (a cut-away).
+CANOPY_CHANNELS = frozenset(
+    {
+        "sigma_deg",
+        "eta_deg",
+        "xi_deg",
+        "sigma_dot_dps",
+        "eta_dot_dps",
+        "xi_dot_dps",
+        "swing_deg",
+        "canopy_downrange_m",
+        "canopy_crossrange_m",
+        "canopy_alt_m",
+        "canopy_mach",
+        "canopy_q_pa",
+        "canopy_alpha_deg",
+        "drag_area_m2",
+        "inflation_fraction",
+        "riser_force_n",
+        "riser_strain",
+    }
+)
+
+
+def _display(channel: str) -> Display:
+    """The channel's display; dynamic pressure in kPa (tens of kPa at release, a few tenths
+    in the descent: Pa ticks read as 60000)."""
+    d = channel_display(channel)
+    if channel in ("q_pa", "canopy_q_pa") and d.unit == "Pa":
+        return Display(d.name, d.label, "kPa", d.scale * 1e-3)
+    return d
+
+
+def by_canopy(t: Any, y: Any, stage: Any) -> tuple[np.ndarray, np.ndarray]:
+    """``(t, y)`` of a canopy channel to draw: NaN where no canopy is attached (``stage``
+    < 0) and a NaN point inserted at each change of ``stage``, so that no line joins the
+    values of two canopies."""
+    t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
+    st = np.asarray(stage, dtype=float)
+    y = np.where(st < 0, np.nan, y)
+    cut = np.flatnonzero(np.diff(st) != 0) + 1
+    return np.insert(t, cut, t[cut]), np.insert(y, cut, np.nan)
+
+
+def _drawn(obj: Any, channel: str, t: Any, y: Any) -> tuple[np.ndarray, np.ndarray]:
+    """``(t, y)`` as drawn: a canopy channel of an object with a ``stage`` channel is broken
+    by canopy (:func:`by_canopy`)."""
+    if channel in CANOPY_CHANNELS:
+        stage = _series(obj, "stage")
+        if stage is not None and stage[1].shape == np.shape(y):
+            return by_canopy(t, y, stage[1])
+    return np.asarray(t, dtype=float), np.asarray(y, dtype=float)
 
 
 def _is_trajectory(obj: Any) -> bool:
@@ -211,9 +272,16 @@ class Panel:
     channels: tuple[str, ...]
     ylabel: str | None = None
     event_labels: bool = True
+    log: bool = False
 
     def label(self) -> str:
-        return self.ylabel or channel_display(self.channels[0]).axis_label
+        text = self.ylabel or _display(self.channels[0]).axis_label
+        return text + ", log scale" if self.log else text
+
+
+#: Dynamic pressure on a log scale: the descent's few tenths of a kPa read beside the tens
+#: of kPa at release.
+Q_PANEL = Panel(("q_pa",), log=True)
 
 
 def _all_zero(traj: Trajectory, panel: Panel, others: Others) -> bool:
@@ -238,34 +306,38 @@ def _history(ax: Axes, traj: Trajectory, panel: Panel, label: str, others: Other
     for k, ch in enumerate(panel.channels):
         if ch not in traj.channels:
             continue
-        d = channel_display(ch)
+        d = _display(ch)
         suffix = f" {d.label}" if several else ""
-        ax.plot(
-            traj.t,
-            d.values(traj[ch]),
-            ls=styles[k % 4],
-            color="C0",
-            lw=1.4,
-            label=f"{label}{suffix}",
-        )
+        t, y = _drawn(traj, ch, traj.t, d.values(traj[ch]))
+        ax.plot(t, y, ls=styles[k % 4], color="C0", lw=1.4, label=f"{label}{suffix}")
         for j, (olabel, obj) in enumerate(others or ()):
             s = _series(obj, ch)
             if s is None:
                 continue
             color = f"C{j + 1}"
-            y = d.values(s[1])
+            t, y = _drawn(obj, ch, s[0], d.values(s[1]))
             if _is_trajectory(obj):
-                ax.plot(s[0], y, ls=styles[k % 4], color=color, lw=1.1, label=f"{olabel}{suffix}")
+                ax.plot(t, y, ls=styles[k % 4], color=color, lw=1.1, label=f"{olabel}{suffix}")
             else:
-                ax.plot(
-                    s[0], y, ls="none", marker=".", ms=2.5, color=color, label=f"{olabel}{suffix}"
-                )
+                ax.plot(t, y, ls="none", marker=".", ms=2.5, color=color, label=f"{olabel}{suffix}")
     ax.set_xlabel(_TIME_LABEL)
     ax.set_ylabel(panel.label())
+    if panel.log:
+        _log_axis(ax)
     ax.grid(True, alpha=0.3)
     mark_events(ax, traj, labels=panel.event_labels)
     if others or several:
         ax.legend(fontsize=7, loc="best")
+
+
+def _log_axis(ax: Axes) -> None:
+    """A log y axis labelled in plain numbers (0.1, 1, 10, 100), values <= 0 left out."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    ax.set_yscale("log", nonpositive="mask")
+    ax.yaxis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    ax.yaxis.set_minor_formatter(NullFormatter())
 
 
 def _differs(traj: Trajectory, a: str, b: str) -> bool:
@@ -373,13 +445,15 @@ def _path_panel(
     others: Others,
     *,
     xlim: tuple[float, float] | None = None,
+    xch: str = "downrange_m",
 ) -> None:
-    """``ych`` against downrange, to scale, with the events numbered along the path."""
+    """``ych`` against ``xch`` (downrange), to scale, with the events numbered along the
+    path."""
     ground = ych == "alt_m"
-    x, y = np.asarray(traj["downrange_m"]), np.asarray(traj[ych])
+    x, y = np.asarray(traj[xch]), np.asarray(traj[ych])
     ax.plot(x, y, color="C0", lw=1.4, label=label)
     for j, (olabel, obj) in enumerate(others or ()):
-        xs, ys = _series(obj, "downrange_m"), _series(obj, ych)
+        xs, ys = _series(obj, xch), _series(obj, ych)
         if xs is None or ys is None:
             continue
         if _is_trajectory(obj):
@@ -391,7 +465,7 @@ def _path_panel(
         "release", (x[0], y[0]), xytext=(4, 4), textcoords="offset points", fontsize=7, color="0.3"
     )
     for g in event_groups(traj):
-        x0, y0 = traj.interp("downrange_m", g.t_s), traj.interp(ych, g.t_s)
+        x0, y0 = traj.interp(xch, g.t_s), traj.interp(ych, g.t_s)
         if not (math.isfinite(x0) and math.isfinite(y0)):
             continue
         ax.plot([x0], [y0], marker="o", ms=4, color="k", zorder=3)
@@ -424,7 +498,7 @@ def _path_panel(
             )
         )
         ax.axhline(0.0, color="0.45", lw=0.8, zorder=0.6)
-    ax.set_xlabel("downrange [m]")
+    ax.set_xlabel(channel_display(xch).axis_label)
     ax.set_ylabel(channel_display(ych).axis_label)
     ax.grid(True, alpha=0.3)
     if others:
@@ -442,7 +516,7 @@ def plot_comparison_set(
     lab = _label(traj, label)
     top = [fig.add_subplot(gs[0, k]) for k in range(3)]
     _history(top[0], traj, _speed_panel(traj), lab, others)
-    _history(top[1], traj, Panel(("q_pa",)), lab, others)
+    _history(top[1], traj, Q_PANEL, lab, others)
     _history(top[2], traj, Panel(("axial_g",)), lab, others)
     _path_panel(fig.add_subplot(gs[1, :]), traj, "alt_m", lab, others)
     _title(fig, traj, "velocity, dynamic pressure, axial deceleration, trajectory (to scale)")
@@ -453,20 +527,27 @@ def plot_comparison_set(
 def plot_flight_path(
     traj: Trajectory, *, others: Others = None, label: str | None = None
 ) -> Figure:
-    """The path over the ground, to scale and on one downrange axis: the side view (altitude
-    against downrange) above the ground track (crossrange against downrange), with the impact
-    point's drift."""
+    """The path over the ground, to scale: the side view (altitude against downrange) above
+    the ground track as a map (north up, east to the right: downrange is north, crossrange
+    east), with the impact point's drift."""
     lab = _label(traj, label)
     x = np.asarray(traj["downrange_m"])
     (x0, x1), (a0, a1) = _scaled_limits(x, np.asarray(traj["alt_m"]), ground=True)
-    _, (c0, c1) = _scaled_limits(np.array([x0, x1]), np.asarray(traj["crossrange_m"]), ground=False)
-    ratios = [(a1 - a0) / (x1 - x0), (c1 - c0) / (x1 - x0)]
-    fig = Figure(figsize=(11, 1.8 + 9.6 * sum(ratios) + 1.2), layout="constrained")
-    axs = fig.subplots(2, 1, height_ratios=ratios)
+    (e0, e1), (n0, n1) = _scaled_limits(
+        np.asarray(traj["crossrange_m"]), x, ground=False, min_ratio=0.25
+    )
+    side_in = 9.6 * (a1 - a0) / (x1 - x0)  # the side view spans the width (about 9.6 in)
+    track_in = min(_TRACK_MAX_IN, 9.6 * (n1 - n0) / (e1 - e0))
+    fig = Figure(figsize=(11, 1.8 + side_in + track_in + 1.6), layout="constrained")
+    axs = fig.subplots(2, 1, height_ratios=[side_in, track_in])
     _path_panel(axs[0], traj, "alt_m", lab, others, xlim=(x0, x1))
-    _path_panel(axs[1], traj, "crossrange_m", lab, others, xlim=(x0, x1))
+    _path_panel(axs[1], traj, "downrange_m", lab, others, xch="crossrange_m")
+    axs[1].set_xlim(e0, e1)
+    axs[1].set_ylim(n0, n1)
+    axs[1].set_xlabel("crossrange, east [m]")
+    axs[1].set_ylabel("downrange, north [m]")
     axs[0].set_title("side view", fontsize=9, loc="left")
-    axs[1].set_title("ground track (downrange + north, crossrange + east)", fontsize=9, loc="left")
+    axs[1].set_title("ground track, a map: north up, east right", fontsize=9, loc="left")
     s = traj.summary()
     drift = ""
     if math.isfinite(s["impact_downrange_m"]):
@@ -486,7 +567,7 @@ def plot_flight_path(
 def plot_flight(traj: Trajectory, *, others: Others = None, label: str | None = None) -> Figure:
     """Flight condition against time: altitude, Mach number, flight-path angle and dynamic
     pressure."""
-    panels = ["alt_m", "mach", "flight_path_deg", "q_pa"]
+    panels: list[Panel | str] = ["alt_m", "mach", "flight_path_deg", Q_PANEL]
     return _grid(traj, panels, label, others, "altitude, Mach, flight-path angle, dynamic pressure")
 
 
