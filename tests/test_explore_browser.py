@@ -210,3 +210,45 @@ def test_latency_release_to_redraw_is_measured(page, capsys):
             f"\nexplore latency release->redraw over {len(ms)} fresh flights: median "
             f"{statistics.median(ms):.0f} ms, max {max(ms):.0f} ms"
         )
+
+
+# Counts the pen lifts (moveTo) of each canvas's next redraw, and where each curve starts.
+_COUNT_STROKES = """
+const out = {};
+for (const id of arguments[0]) {
+  const ctx = document.getElementById(id + '-canvas').getContext('2d');
+  const rec = out[id] = { moves: [], w: ctx.canvas.width };
+  ctx.moveTo = ((orig) => function (x, y) { rec.moves.push(x); return orig.call(this, x, y); })(
+    CanvasRenderingContext2D.prototype.moveTo);
+}
+window.chutesimExplore._redraw();
+for (const id of arguments[0]) {
+  delete document.getElementById(id + '-canvas').getContext('2d').moveTo;
+}
+return out;
+"""
+
+
+def test_canopy_curves_start_at_line_stretch_and_break_at_cut_away(page):
+    drawn = page.execute_script(_COUNT_STROKES, ["canopy", "riser", "speed"])
+    g = page.execute_script(
+        "const s = document.getElementById('fig-canopy').__g.scale;"
+        "return {lo: s.xa.lo, hi: s.xa.hi, n: s.drawn.length}"
+    )
+    stretch = 0.7  # stage1_line_stretch; the cut-away and stage 2's line stretch at 5.1 s
+    x_stretch = (stretch - g["lo"]) / (g["hi"] - g["lo"]) * drawn["canopy"]["w"]
+    # Each canopy curve: two runs (one per canopy), the first from the line stretch, not 0.
+    assert len(drawn["canopy"]["moves"]) == 2 * g["n"], drawn["canopy"]
+    assert min(drawn["canopy"]["moves"]) >= x_stretch - 1.0
+    assert len(drawn["riser"]["moves"]) == 2
+    n_speed = page.execute_script(
+        "return document.getElementById('fig-speed').__g.scale.drawn.length"
+    )
+    assert len(drawn["speed"]["moves"]) == n_speed  # forebody channels: unbroken curves
+
+
+def test_riser_force_axis_starts_at_zero(page):
+    lo = page.execute_script("return document.getElementById('fig-riser').__g.scale.ya.lo")
+    assert lo == 0
+    text = page.find_element("id", "fig-riser").find_element("tag name", "svg").text
+    assert "-50" not in text and "\u221250" not in text

@@ -14,12 +14,12 @@
       series: [{ ch: "q_pa", label: "forebody q", scale: 1e-3 }] },
     { id: "decel", title: "Deceleration (= \u2212axial acceleration)", ylabel: "g",
       series: [{ ch: "axial_g", label: "deceleration", scale: -1 }] },
-    { id: "riser", title: "Riser force", ylabel: "kN",
+    { id: "riser", title: "Riser force", ylabel: "kN", floor: 0, canopy: true,
       series: [{ ch: "riser_force_n", label: "riser force", scale: 1e-3 }] },
     { id: "att", title: "Forebody attitude", ylabel: "deg",
       series: [{ ch: "theta_deg", label: "pitch \u03b8" }, { ch: "psi_deg", label: "yaw \u03c8" },
                { ch: "phi_deg", label: "roll \u03c6" }, { ch: "alpha_total_deg", label: "total \u03b1" }] },
-    { id: "canopy", title: "Canopy angles", ylabel: "deg",
+    { id: "canopy", title: "Canopy angles", ylabel: "deg", canopy: true,
       series: [{ ch: "sigma_deg", label: "\u03c3" }, { ch: "eta_deg", label: "\u03b7" },
                { ch: "xi_deg", label: "\u03be" }, { ch: "swing_deg", label: "swing" },
                { ch: "canopy_alpha_deg", label: "canopy \u03b1" }] },
@@ -93,12 +93,39 @@
     return { lo: lo, hi: hi, ticks: ticks, digits: Math.min(digits, 6) };
   }
 
+  // Which canopy each sample belongs to, from the events (a line stretch attaches one, a
+  // release:<stage> cuts it away): seg[i] counts the changes before sample i, on[i] is 1
+  // while one is attached. The core records a change's instant more than once (the states
+  // in between, with no canopy or the old one's end): only the last of them is drawn.
+  function canopyStages(flight) {
+    if (flight.__canopy) return flight.__canopy;
+    const t = flight.t, n = t.length;
+    const changes = flight.events.filter((e) => /^(line_stretch|release):/.test(e.kind))
+      .map((e) => ({ t: Math.fround(e.t_s), on: e.kind.startsWith("line_stretch") }));
+    const seg = new Int32Array(n), on = new Uint8Array(n);
+    let k = 0, state = false;
+    for (let i = 0; i < n; i++) {
+      const twice = i + 1 < n && t[i + 1] === t[i];
+      while (k < changes.length && (changes[k].t < t[i] || (changes[k].t === t[i] && !twice))) {
+        state = changes[k].on; k += 1;
+      }
+      const between = twice && k < changes.length && changes[k].t === t[i];
+      seg[i] = k; on[i] = state && !between ? 1 : 0;
+    }
+    flight.__canopy = { seg: seg, on: on };
+    return flight.__canopy;
+  }
+
   function seriesData(flight, spec, s) {
-    const y = flight.ch[s.ch];
+    let y = flight.ch[s.ch];
     if (!y) return null;
     const x = spec.xy ? flight.ch[spec.x] : flight.t;
     const k = s.scale || 1;
-    return { x: x, y: y, k: k };
+    if (!spec.canopy) return { x: x, y: y, k: k };
+    // No canopy attached: nothing to draw (the core gives 0); no line joins two canopies.
+    const st = canopyStages(flight);
+    y = Float32Array.from(y, (v, i) => (st.on[i] ? v : NaN));
+    return { x: x, y: y, k: k, seg: st.seg };
   }
 
   function extent(list) {
@@ -134,6 +161,7 @@
     ctx.beginPath();
     for (let i = 0; i < d.y.length; i++) {
       const xv = d.x[i], yv = d.y[i] * d.k;
+      if (d.seg && i > 0 && d.seg[i] !== d.seg[i - 1]) { flush(); pen = false; col = NaN; }
       if (!isFinite(xv) || !isFinite(yv)) { flush(); pen = false; col = NaN; continue; }
       const px = X(xv), py = Y(yv), c = Math.round(px);
       if (c !== col) { flush(); col = c; fx = lx = lox = hix = px; fy = ly = loy = hiy = py; loI = hiI = i; n = 1; continue; }
@@ -211,7 +239,9 @@
     for (const d of drawn) { all.push(d.dc); if (d.db) all.push(d.db); }
     const [xlo0, xhi0, ylo0, yhi0] = extent(all);
     const xa = axisRange(spec.xy ? Math.min(0, xlo0) : 0, xhi0, 6);
-    let ylo = spec.id === "traj" ? 0 : ylo0, yhi = yhi0;
+    // A floor: the riser's tension is never negative (its -0.1 kN of numerical noise made
+    // the axis start at -50 kN).
+    let ylo = spec.id === "traj" ? 0 : spec.floor !== undefined ? spec.floor : ylo0, yhi = yhi0;
     if (spec.id === "track") {  // crossrange at least +-5 % of the downrange span, centred on 0
       const r = Math.max(0.05 * (xhi0 - Math.min(0, xlo0)), Math.abs(ylo0), Math.abs(yhi0));
       ylo = -r; yhi = r;
