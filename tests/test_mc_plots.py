@@ -150,6 +150,43 @@ def test_plot_histograms_with_names_and_units():
             assert a.x1 < b.x0, [t.get_text() for t in ax.get_xticklabels()]
 
 
+def test_histogram_legends_cover_no_bar_and_say_units_at_one_precision():
+    from chutesim.plots.labels import output_display
+
+    rng = np.random.default_rng(4)
+    outputs = {
+        "impact_speed_mps": rng.normal(21.0, 0.7, 800),
+        "impact_downrange_m": rng.normal(1014.0, 40.0, 800),
+        "lifting.peak_riser_force_n": rng.normal(2.17e5, 1.7e4, 800),
+        "apex_alt_m": rng.uniform(100.0, 200.0, 800),  # flat: bars up to the legend's side
+    }
+    labels = {k: output_display(k) for k in outputs}
+    fig = mp.plot_histograms(outputs, labels=labels)
+    fig.draw_without_rendering()
+    for ax, name in zip(fig.axes, outputs):
+        legend = ax.get_legend().get_window_extent()
+        for bar in ax.patches:
+            if bar.get_height() > 0:
+                assert not legend.overlaps(bar.get_window_extent()), name
+        texts = [t.get_text() for t in ax.get_legend().get_texts()]
+        unit = labels[name].unit
+        assert all(t.endswith(f" {unit}") for t in texts), texts
+        decimals = {len(t.split()[1].partition(".")[2]) for t in texts}
+        assert len(decimals) == 1, texts  # one precision for the output's values
+    speed = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert speed[0] == f"mean {np.mean(outputs['impact_speed_mps']):.2f} m/s"
+    downrange = fig.axes[1].get_legend().get_texts()[0].get_text()
+    assert downrange == f"mean {np.mean(outputs['impact_downrange_m']):.0f} m"
+
+
+@pytest.mark.parametrize(
+    ("lo", "hi", "decimals"),
+    [(19.6, 22.7, 2), (914.0, 1118.0, 0), (0.00412, 0.0051, 6), (3.0, 3.0, 3), (0.0, 0.0, 0)],
+)
+def test_stat_decimals_show_the_spread_to_three_digits(lo, hi, decimals):
+    assert mp.stat_decimals(lo, hi) == decimals
+
+
 # --------------------------------------------------------------------------- tornado
 
 

@@ -133,12 +133,33 @@ def plot_footprint(
     return fig
 
 
-def _axis(d: Display | None, name: str) -> tuple[str, str, float]:
-    """(title, x label, scale) of an output shown with display ``d`` (None: its raw name,
-    unit unknown)."""
+def _axis(d: Display | None, name: str) -> tuple[str, str, float, str]:
+    """(title, x label, scale, unit) of an output shown with display ``d`` (None: its raw
+    name, unit unknown)."""
     if d is None:
-        return name, name, 1.0
-    return d.label, d.axis_label, d.scale
+        return name, name, 1.0, ""
+    unit = d.unit if d.unit not in ("", "-") else ""
+    return d.label, d.axis_label, d.scale, unit
+
+
+def stat_decimals(lo: float, hi: float) -> int:
+    """Decimals that show the spread ``hi - lo`` of an output to 3 significant digits (or,
+    with no spread, a value of magnitude ``|hi|`` to 4): one precision for all its values."""
+    span = abs(hi - lo)
+    if not math.isfinite(span):
+        return 0
+    if span > 0.0:
+        return min(8, max(0, 2 - math.floor(math.log10(span))))
+    mag = abs(hi)
+    return (
+        0
+        if mag == 0.0 or not math.isfinite(mag)
+        else min(8, max(0, 3 - math.floor(math.log10(mag))))
+    )
+
+
+#: Headroom above the tallest bar of a histogram: its legend sits there, over no bar.
+_HEADROOM = 1.6
 
 
 def plot_histograms(
@@ -165,7 +186,8 @@ def plot_histograms(
     Figure
         One Axes per output, in the order of ``outputs``, up to 3 per row, each titled with
         the output's words and its x axis labelled with its unit. Each holds the histogram
-        bars and three vertical lines: mean, p1, p99 (in the display unit).
+        bars and three vertical lines: mean, p1, p99 (in the display unit), keyed in a legend
+        above the tallest bar with their unit and one precision (:func:`stat_decimals`).
     """
     if not outputs:
         raise ValueError("outputs: empty (nothing to plot)")
@@ -176,7 +198,7 @@ def plot_histograms(
     fig = Figure(figsize=(4.6 * ncols, 3.3 * nrows), layout="constrained")
     for i, (name, values) in enumerate(arrays.items()):
         ax = fig.add_subplot(nrows, ncols, i + 1)
-        title, xlabel, scale = _axis((labels or {}).get(name), name)
+        title, xlabel, scale, unit = _axis((labels or {}).get(name), name)
         shown = np.asarray(values, dtype=float) * scale
         if is_longitude(name) and scale == 1.0:
             # A footprint across +-180 is one clump, not two at the ends of a 360 deg axis.
@@ -184,17 +206,23 @@ def plot_histograms(
             if unwrapped is not shown:
                 shown, xlabel = unwrapped, f"{xlabel} (continuous across ±180)"
         d = st.describe(shown, percentiles=(1, 99))
-        ax.hist(shown, bins=bins, color="C0", alpha=0.75)
-        ax.axvline(d["mean"], color="k", lw=1.5, label=f"mean {d['mean']:.4g}")
-        ax.axvline(d["p1"], color="tab:red", ls="--", lw=1.0, label=f"p1 {d['p1']:.4g}")
-        ax.axvline(d["p99"], color="tab:red", ls=":", lw=1.0, label=f"p99 {d['p99']:.4g}")
+        counts, _, _ = ax.hist(shown, bins=bins, color="C0", alpha=0.75)
+        dec = stat_decimals(d["p1"], d["p99"])
+        u = f" {unit}" if unit else ""
+        for key, color, ls, lw in (
+            ("mean", "k", "-", 1.5),
+            ("p1", "tab:red", "--", 1.0),
+            ("p99", "tab:red", ":", 1.0),
+        ):
+            ax.axvline(d[key], color=color, ls=ls, lw=lw, label=f"{key} {d[key]:.{dec}f}{u}")
+        ax.set_ylim(0.0, _HEADROOM * max(float(np.max(counts)), 1.0))
         ax.set_title(title, fontsize="medium")
         ax.set_xlabel(xlabel, fontsize="small")
         ax.set_ylabel("count")
         # At most 5 x ticks, never in offset / scientific notation: labels cannot collide.
         ax.xaxis.set_major_locator(MaxNLocator(nbins=5))
         ax.ticklabel_format(axis="x", style="plain", useOffset=False)
-        ax.legend(loc="upper right", fontsize="x-small")
+        ax.legend(loc="upper right", fontsize="x-small", handlelength=1.6, framealpha=0.9)
     return fig
 
 
