@@ -48,6 +48,35 @@ def _label(output: str) -> str:
     return f"{output} [{u}]" if u and u != "-" else output
 
 
+#: Units of a scenario path by the suffix of its last name (the scenario's naming rule);
+#: a name without one is a dimensionless number (a Mach number, a scale factor).
+_PATH_UNITS = (
+    ("_deg", "deg"),
+    ("_dps", "deg/s"),
+    ("_mps", "m/s"),
+    ("_kgm2", "kg m^2"),
+    ("_m2", "m^2"),
+    ("_m", "m"),
+    ("_s", "s"),
+    ("_kg", "kg"),
+    ("_pa", "Pa"),
+    ("_k", "K"),
+    ("_n", "N"),
+    ("_hz", "Hz"),
+)
+
+
+def param_unit(path: str) -> str:
+    """The unit of a swept scenario path, from its name (``-``: dimensionless)."""
+    leaf = path.rsplit(".", 1)[-1]
+    return next((unit for suffix, unit in _PATH_UNITS if leaf.endswith(suffix)), "-")
+
+
+def param_label(path: str) -> str:
+    """An axis label of a swept parameter: its path and unit, ``release.mach [-]``."""
+    return f"{path} [{param_unit(path)}]"
+
+
 def _check_requirement(req: Any) -> tuple[str, float] | None:
     if req is None:
         return None
@@ -172,7 +201,8 @@ def plot_line(
             colors = _colors(len(fv))
             many = len(fv) > 6
             for k, v in enumerate(fv):
-                label = None if many else f"{family} = {v:g}"
+                unit = "" if param_unit(family) == "-" else f" {param_unit(family)}"
+                label = None if many else f"{family} = {v:g}{unit}"
                 ax.plot(x, sub[:, k], "o-", ms=3, color=colors[k], label=label)
             if many:
                 _family_colorbar(fig, ax, family, fv)
@@ -197,7 +227,7 @@ def plot_line(
         text += f" ({res.mode}, {res.n} points)"
     if req is not None:
         _draw_level(ax, output, req)
-    ax.set_xlabel(param)
+    ax.set_xlabel(param_label(param))
     ax.set_ylabel(_label(output))
     ax.set_title(text if title is None else title, fontsize=10)
     ax.grid(True, alpha=0.3)
@@ -225,7 +255,7 @@ def _family_colorbar(fig: Figure, ax: Axes, family: str, values: np.ndarray) -> 
     lo, hi = float(values.min()), float(values.max())
     cmap = ListedColormap(colormaps["viridis"](np.linspace(*_CMAP_SPAN, 256)))
     sm = ScalarMappable(norm=Normalize(lo, hi), cmap=cmap)
-    fig.colorbar(sm, ax=ax, label=family)
+    fig.colorbar(sm, ax=ax, label=param_label(family))
 
 
 def plot_contour(
@@ -350,8 +380,8 @@ def plot_contour(
             ax.legend(fontsize=7, loc="lower right", framealpha=0.9)
     elif ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=7, loc="lower right", framealpha=0.9)
-    ax.set_xlabel(x)
-    ax.set_ylabel(y)
+    ax.set_xlabel(param_label(x))
+    ax.set_ylabel(param_label(y))
     ax.set_title(title, fontsize=10)
     return fig
 
@@ -388,8 +418,8 @@ def _scatter_map(
     ax.set_title(
         f"{output}  ({res.mode}, {res.n} points; {', '.join(others)} also vary)", fontsize=9
     )
-    ax.set_xlabel(x)
-    ax.set_ylabel(y)
+    ax.set_xlabel(param_label(x))
+    ax.set_ylabel(param_label(y))
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=7, loc="lower right", framealpha=0.9)
     return fig
