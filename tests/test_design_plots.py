@@ -7,13 +7,45 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from matplotlib.collections import LineCollection  # noqa: E402
 
-from chutesim.design import sweep  # noqa: E402
-from chutesim.design.plots import param_label, param_unit  # noqa: E402
+from chutesim.design import SobolResult, sweep  # noqa: E402
+from chutesim.design.plots import param_label, param_unit, plot_sobol  # noqa: E402
 
 CT = "stages.descent.ct_scale"
 MASS = "forebody.structure_mass_kg"
+PARAMS = [CT, "stages.lifting.ct_scale", MASS, "release.mach", "release.flight_path_deg"]
+
+
+def _sobol_result(top_ci: float) -> SobolResult:
+    outputs = ["impact_speed_mps", "impact_downrange_m", "apex_alt_m"]
+    res = SobolResult(params=PARAMS, outputs=outputs, n=512, level=0.95, bounds={})
+    for o in outputs:
+        res.first[o] = {p: 0.1 for p in PARAMS}
+        res.total[o] = {p: 0.12 for p in PARAMS}
+        res.first_ci[o] = {p: (0.05, 0.15) for p in PARAMS}
+        res.total_ci[o] = {p: (0.08, 0.16) for p in PARAMS}
+        res.n_used[o] = 512
+    res.first["impact_speed_mps"][CT] = 0.98
+    res.first_ci["impact_speed_mps"][CT] = (0.85, top_ci)
+    return res
+
+
+def test_sobol_figure_is_not_a_strip_and_shows_every_whisker():
+    fig = plot_sobol(_sobol_result(top_ci=1.12))
+    w, h = fig.get_size_inches()
+    assert w / h < 2.5 and w <= 16.0, (w, h)  # was 25.5 x 3.8 inches for 3 x 5
+    fig.draw_without_rendering()
+    for ax in fig.axes:
+        lo, hi = ax.get_ylim()
+        for coll in ax.collections:
+            if isinstance(coll, LineCollection):  # the interval whiskers
+                ys = np.concatenate([seg[:, 1] for seg in coll.get_segments()])
+                assert lo <= ys.min() and ys.max() <= hi, (ax.get_title(), ys.max(), hi)
+    assert fig.axes[0].get_ylim()[1] >= 1.12
+    assert fig.axes[1].get_ylim()[1] == pytest.approx(1.05)  # [0, 1] and a margin otherwise
 
 
 @pytest.mark.parametrize(

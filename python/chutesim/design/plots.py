@@ -510,10 +510,12 @@ def plot_sobol(
     intervals, one panel per output."""
     names = list(outputs) if outputs else list(res.first)
     k = len(names)
-    cols = min(k, 3)
+    # At most two panels a row, each about as wide as its bars need: three outputs of five
+    # parameters were one 25-inch strip 3.8 inches high.
+    cols = min(k, 2)
     rows = -(-k // cols)
     npar = len(res.params)
-    fig = Figure(figsize=(max(5.0, 1.2 * npar + 2.5) * cols, 3.8 * rows), layout="constrained")
+    fig = Figure(figsize=(max(5.0, 0.95 * npar + 2.0) * cols, 3.6 * rows), layout="constrained")
     x = np.arange(npar)
     w = 0.38
     for i, o in enumerate(names):
@@ -527,8 +529,8 @@ def plot_sobol(
         ax.bar(x - w / 2, s1, w, yerr=err1, capsize=3, color="C0", label="first order S1")
         ax.bar(x + w / 2, st, w, yerr=errt, capsize=3, color="C1", label="total ST")
         ax.axhline(0.0, color="black", lw=0.6)
-        ax.set_xticks(x, res.params, rotation=20, ha="right", fontsize=8)
-        ax.set_ylim(min(-0.05, float(np.nanmin(np.r_[e1[0], et[0]])) - 0.02), 1.05)
+        ax.set_xticks(x, res.params, rotation=25, ha="right", fontsize=8)
+        ax.set_ylim(*_sobol_ylim(np.r_[e1[0], et[0]], np.r_[e1[1], et[1]]))
         ax.set_ylabel("Sobol' index")
         pct = round(res.level * 100)
         ax.set_title(
@@ -539,3 +541,12 @@ def plot_sobol(
         ax.grid(True, axis="y", alpha=0.3)
         ax.legend(fontsize=7)
     return fig
+
+
+def _sobol_ylim(lo: np.ndarray, hi: np.ndarray) -> tuple[float, float]:
+    """[0, 1] and a margin, widened to hold every interval's whisker (an estimate near 1
+    has an interval above it: the whisker was clipped at 1.05)."""
+    lo_f, hi_f = lo[np.isfinite(lo)], hi[np.isfinite(hi)]
+    bottom = min(-0.05, float(lo_f.min()) - 0.02) if lo_f.size else -0.05
+    top = max(1.05, float(hi_f.max()) + 0.03) if hi_f.size else 1.05
+    return bottom, top
