@@ -45,24 +45,42 @@ def test_plot_footprint_artists(impacts, tmp_path, ellipses, cep):
     n_lines = len(ellipses) + (2 if cep else 0) + 2  # + mean and aim markers
     assert len(ax.lines) == n_lines
     assert len(ax.get_legend().get_texts()) == n_lines + 1
-    assert "[m]" in ax.get_xlabel() and "downrange" in ax.get_xlabel()
-    assert "[m]" in ax.get_ylabel() and "crossrange" in ax.get_ylabel()
+    # A map: crossrange (east) to the right, downrange (north) up.
+    assert ax.get_xlabel() == "crossrange y, east [m]"
+    assert ax.get_ylabel() == "downrange x, north [m]"
     assert ax.get_aspect() == 1.0
+    np.testing.assert_array_equal(ax.collections[0].get_offsets(), np.column_stack([y, x]))
 
     # The drawn ellipses / circles are the statistics module's.
     for line, k in zip(ax.lines, ellipses):
         xs, ys = st.covariance_ellipse(x, y, k).points()
-        np.testing.assert_allclose(line.get_xdata(), xs)
-        np.testing.assert_allclose(line.get_ydata(), ys)
+        np.testing.assert_allclose(line.get_xdata(), ys)
+        np.testing.assert_allclose(line.get_ydata(), xs)
     if cep:
         mx, my = np.mean(x), np.mean(y)
         for line, level in zip(ax.lines[len(ellipses) :], (0.5, 0.9)):
-            r = np.hypot(line.get_xdata() - mx, line.get_ydata() - my)
+            r = np.hypot(line.get_xdata() - my, line.get_ydata() - mx)
             np.testing.assert_allclose(r, st.cep(x, y, level), rtol=1e-9)
     aim_line = ax.lines[-1]
-    assert (aim_line.get_xdata()[0], aim_line.get_ydata()[0]) == (350.0, 0.0)
+    assert (aim_line.get_xdata()[0], aim_line.get_ydata()[0]) == (0.0, 350.0)
 
     _assert_png(fig, tmp_path / "footprint.png")
+
+
+def test_footprint_is_a_map_north_up_east_right():
+    # Impacts north-east of the aim: up and to the right of it on the screen.
+    x = np.array([900.0, 1000.0, 1100.0, 1000.0])  # downrange, north
+    y = np.array([150.0, 200.0, 250.0, 180.0])  # crossrange, east
+    fig = mp.plot_footprint(x, y, aim=(0.0, 0.0), ellipses=(), cep=False)
+    fig.draw_without_rendering()
+    ax = fig.axes[0]
+    assert not ax.xaxis_inverted() and not ax.yaxis_inverted()
+    aim_px = ax.transData.transform((0.0, 0.0))
+    for px, py in ax.transData.transform(ax.collections[0].get_offsets()):
+        assert px > aim_px[0] and py > aim_px[1]
+    # The northernmost impact is the highest on the screen.
+    offsets = ax.collections[0].get_offsets()
+    assert offsets[np.argmax(offsets[:, 1])][1] == x.max()
 
 
 def test_plot_footprint_into_existing_axes(impacts, tmp_path):

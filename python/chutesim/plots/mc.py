@@ -71,8 +71,9 @@ def plot_footprint(
     Returns
     -------
     Figure
-        The figure holding the axes. Artists added to the axes: one scatter
-        collection; one line per ellipse, two CEP circle lines (if ``cep``), the
+        The figure holding the axes, a map: north (downrange ``x``) up, east (crossrange
+        ``y``) to the right, so artists hold ``(y, x)``. Artists added to the axes: one
+        scatter collection; one line per ellipse, two CEP circle lines (if ``cep``), the
         mean-point and aim-point markers; and a legend.
     """
     # Validate here so errors name x / y even when no ellipse or CEP is requested.
@@ -85,9 +86,11 @@ def plot_footprint(
         fig = _root_figure(ax)
 
     n = xa.size
+    # A map: east (crossrange, y) to the right, north (downrange, x) up; x right and y up
+    # was its mirror image.
     ax.scatter(
-        xa,
         ya,
+        xa,
         s=6.0 if n <= 2000 else 2.0,
         alpha=min(1.0, max(0.15, math.sqrt(500.0 / n))),
         color="0.35",
@@ -98,8 +101,10 @@ def plot_footprint(
     )
     for i, k in enumerate(ellipses):
         e = st.covariance_ellipse(xa, ya, k)
+        ex, ey = e.points()
         ax.plot(
-            *e.points(),
+            ey,
+            ex,
             color=f"C{i % 10}",
             lw=1.5,
             label=f"{e.n_sigma:g}σ ellipse ({e.probability:.1%})",
@@ -108,12 +113,12 @@ def plot_footprint(
     mx, my = fp["mean_x_m"], fp["mean_y_m"]
     if cep:
         for r, style, name in ((fp["cep50_m"], "--", "CEP50"), (fp["cep90_m"], ":", "CEP90")):
-            ax.plot(*_circle(mx, my, r), color="k", ls=style, lw=1.2, label=f"{name} = {r:.3g} m")
-    ax.plot(mx, my, ls="none", marker="x", ms=9, mew=2, color="tab:blue", label="mean", zorder=4)
+            ax.plot(*_circle(my, mx, r), color="k", ls=style, lw=1.2, label=f"{name} = {r:.3g} m")
+    ax.plot(my, mx, ls="none", marker="x", ms=9, mew=2, color="tab:blue", label="mean", zorder=4)
     ax0, ay0 = fp["aim_m"]
     ax.plot(
-        ax0,
         ay0,
+        ax0,
         ls="none",
         marker="+",
         ms=14,
@@ -123,8 +128,8 @@ def plot_footprint(
         zorder=4,
     )
 
-    ax.set_xlabel("downrange x [m]")
-    ax.set_ylabel("crossrange y [m]")
+    ax.set_xlabel("crossrange y, east [m]")
+    ax.set_ylabel("downrange x, north [m]")
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True, lw=0.5, alpha=0.5)
     ax.set_title(f"Impact footprint (n={n})")
