@@ -48,7 +48,9 @@ if TYPE_CHECKING:  # pragma: no cover - annotations only: trajectory imports thi
     from chutesim.flight.trajectory import Trajectory
 
 __all__ = [
+    "CANOPY_CHANNELS",
     "PNG_NAMES",
+    "by_canopy",
     "event_groups",
     "mark_events",
     "plot_attitude",
