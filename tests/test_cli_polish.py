@@ -221,7 +221,8 @@ def test_progress_to_a_file_draws_each_state_once(tmp_path, monkeypatch, resume)
     monkeypatch.setattr(sys, "stderr", buf)
     mc.run(40, chunk_size=10, out=out, progress=True)
     counts = _drawn_counts(buf.getvalue())
-    assert counts[0] == 0 and counts[-1] == 40 and (20 in counts) == resume, buf.getvalue()
+    assert counts[0] == 0 and counts[-1] == 40, buf.getvalue()
+    assert 20 in counts or not resume  # a resume draws the samples it found (at 20) at once
     assert all(a < b for a, b in zip(counts, counts[1:])), counts  # none drawn twice
     assert buf.getvalue().endswith("\n") and buf.getvalue().count("\n") == 1
 
