@@ -130,6 +130,30 @@ def test_mc_help_is_plain_text(capsys) -> None:
     assert "--no-resume starts over" in text and "--report FILE.html" in text
 
 
+def _subcommands() -> list[str]:
+    import argparse
+
+    parser = cli.build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return list(sub.choices)
+
+
+@pytest.mark.parametrize("command", _subcommands())
+def test_every_help_is_plain_text(capsys, command) -> None:
+    # reStructuredText markup (``x``, :func:, `x`) reads as noise in a terminal.
+    with pytest.raises(SystemExit):
+        cli.build_parser().parse_args([command, "--help"])
+    text = capsys.readouterr().out
+    assert "`" not in text and "::" not in text and ":func:" not in text, text
+
+
+def test_sweep_help_says_what_the_param_forms_mean(capsys) -> None:
+    with pytest.raises(SystemExit):
+        cli.build_parser().parse_args(["sweep", "--help"])
+    head = capsys.readouterr().out.split("\n\n")[1]
+    assert head.startswith("Fly a parameter sweep")
+
+
 def test_to_pandas_without_pandas_says_how_to_install(monkeypatch) -> None:
     r = MonteCarlo(None, None, 0).run(3)
     monkeypatch.setitem(sys.modules, "pandas", None)  # import pandas -> ImportError
@@ -138,6 +162,18 @@ def test_to_pandas_without_pandas_says_how_to_install(monkeypatch) -> None:
     t = chutesim.simulate(chutesim.Scenario.default())
     with pytest.raises(ImportError, match="pip install pandas"):
         t.to_pandas()
+
+
+def test_design_results_to_pandas_without_pandas_say_how_to_install(monkeypatch) -> None:
+    from chutesim.design import sobol_function, sweep
+
+    sw = sweep(None, {"stages.descent.ct_scale": [0.9, 1.1]}, threads=1)
+    sob = sobol_function(lambda x: x[:, 0], {"a": (0.0, 1.0), "b": (0.0, 1.0)}, n=8)
+    monkeypatch.setitem(sys.modules, "pandas", None)  # import pandas -> ImportError
+    with pytest.raises(ImportError, match=r"SweepResult\.to_pandas\(\) needs pandas.*pip inst"):
+        sw.to_pandas()
+    with pytest.raises(ImportError, match=r"SobolResult\.to_pandas\(\) needs pandas.*pip inst"):
+        sob.to_pandas()
 
 
 def test_a_mistyped_table_is_one_short_line(tmp_path, capsys) -> None:
@@ -168,9 +204,43 @@ def test_progress_bar_reads_samples_per_second(monkeypatch) -> None:
     assert "ksamples" not in text and "1.45k" not in text
 
 
+def _drawn_counts(text: str) -> list[int]:
+    """The "k/n" count of each state of a tqdm bar written to a file."""
+    import re
+
+    return [int(m.group(1)) for m in re.finditer(r"\| *(\d+)/\d+ \[", text)]
+
+
+@pytest.mark.parametrize("resume", [False, True])
+def test_progress_to_a_file_draws_each_state_once(tmp_path, monkeypatch, resume) -> None:
+    mc = MonteCarlo(None, None, 0)
+    out = tmp_path / "r"
+    if resume:
+        mc.run(20, chunk_size=10, out=out)
+    buf = io.StringIO()  # a file, not a terminal: every draw stays
+    monkeypatch.setattr(sys, "stderr", buf)
+    mc.run(40, chunk_size=10, out=out, progress=True)
+    counts = _drawn_counts(buf.getvalue())
+    assert counts[0] == 0 and counts[-1] == 40, buf.getvalue()
+    assert 20 in counts or not resume  # a resume draws the samples it found (at 20) at once
+    assert all(a < b for a, b in zip(counts, counts[1:])), counts  # none drawn twice
+    assert buf.getvalue().endswith("\n") and buf.getvalue().count("\n") == 1
+
+
 def test_csv_header_says_each_unit_once(tmp_path) -> None:
     out = tmp_path / "run.csv"
     assert cli.main(["run", "--csv", str(out)]) == 0
     header = Path(out).read_text().splitlines()[0].split(",")
     assert header[:4] == ["t_s", "downrange_m", "crossrange_m", "alt_m"]
     assert not any("[" in h for h in header)
+
+
+def test_a_missing_table_names_the_absolute_path_tried(tmp_path, capsys, monkeypatch) -> None:
+    chutesim.Scenario.write_default(tmp_path / "case")
+    (tmp_path / "case" / "forebody_CA.csv").unlink()
+    monkeypatch.chdir(tmp_path)  # the scenario given by a relative path
+    assert cli.main(["run", "case/scenario.toml"]) == 2
+    line = _one_error_line(capsys.readouterr().err)
+    tried = tmp_path / "case" / "forebody_CA.csv"
+    assert f"cannot read the CSV file {tried}: No such file or directory" in line, line
+    assert "`forebody.aero.ca`" in line

@@ -45,24 +45,42 @@ def test_plot_footprint_artists(impacts, tmp_path, ellipses, cep):
     n_lines = len(ellipses) + (2 if cep else 0) + 2  # + mean and aim markers
     assert len(ax.lines) == n_lines
     assert len(ax.get_legend().get_texts()) == n_lines + 1
-    assert "[m]" in ax.get_xlabel() and "downrange" in ax.get_xlabel()
-    assert "[m]" in ax.get_ylabel() and "crossrange" in ax.get_ylabel()
+    # A map: crossrange (east) to the right, downrange (north) up.
+    assert ax.get_xlabel() == "crossrange y, east [m]"
+    assert ax.get_ylabel() == "downrange x, north [m]"
     assert ax.get_aspect() == 1.0
+    np.testing.assert_array_equal(ax.collections[0].get_offsets(), np.column_stack([y, x]))
 
     # The drawn ellipses / circles are the statistics module's.
     for line, k in zip(ax.lines, ellipses):
         xs, ys = st.covariance_ellipse(x, y, k).points()
-        np.testing.assert_allclose(line.get_xdata(), xs)
-        np.testing.assert_allclose(line.get_ydata(), ys)
+        np.testing.assert_allclose(line.get_xdata(), ys)
+        np.testing.assert_allclose(line.get_ydata(), xs)
     if cep:
         mx, my = np.mean(x), np.mean(y)
         for line, level in zip(ax.lines[len(ellipses) :], (0.5, 0.9)):
-            r = np.hypot(line.get_xdata() - mx, line.get_ydata() - my)
+            r = np.hypot(line.get_xdata() - my, line.get_ydata() - mx)
             np.testing.assert_allclose(r, st.cep(x, y, level), rtol=1e-9)
     aim_line = ax.lines[-1]
-    assert (aim_line.get_xdata()[0], aim_line.get_ydata()[0]) == (350.0, 0.0)
+    assert (aim_line.get_xdata()[0], aim_line.get_ydata()[0]) == (0.0, 350.0)
 
     _assert_png(fig, tmp_path / "footprint.png")
+
+
+def test_footprint_is_a_map_north_up_east_right():
+    # Impacts north-east of the aim: up and to the right of it on the screen.
+    x = np.array([900.0, 1000.0, 1100.0, 1000.0])  # downrange, north
+    y = np.array([150.0, 200.0, 250.0, 180.0])  # crossrange, east
+    fig = mp.plot_footprint(x, y, aim=(0.0, 0.0), ellipses=(), cep=False)
+    fig.draw_without_rendering()
+    ax = fig.axes[0]
+    assert not ax.xaxis_inverted() and not ax.yaxis_inverted()
+    aim_px = ax.transData.transform((0.0, 0.0))
+    for px, py in ax.transData.transform(ax.collections[0].get_offsets()):
+        assert px > aim_px[0] and py > aim_px[1]
+    # The northernmost impact is the highest on the screen.
+    offsets = ax.collections[0].get_offsets()
+    assert offsets[np.argmax(offsets[:, 1])][1] == x.max()
 
 
 def test_plot_footprint_into_existing_axes(impacts, tmp_path):
@@ -148,6 +166,43 @@ def test_plot_histograms_with_names_and_units():
         assert len(boxes) <= 7
         for a, b in zip(boxes, boxes[1:]):
             assert a.x1 < b.x0, [t.get_text() for t in ax.get_xticklabels()]
+
+
+def test_histogram_legends_cover_no_bar_and_say_units_at_one_precision():
+    from chutesim.plots.labels import output_display
+
+    rng = np.random.default_rng(4)
+    outputs = {
+        "impact_speed_mps": rng.normal(21.0, 0.7, 800),
+        "impact_downrange_m": rng.normal(1014.0, 40.0, 800),
+        "lifting.peak_riser_force_n": rng.normal(2.17e5, 1.7e4, 800),
+        "apex_alt_m": rng.uniform(100.0, 200.0, 800),  # flat: bars up to the legend's side
+    }
+    labels = {k: output_display(k) for k in outputs}
+    fig = mp.plot_histograms(outputs, labels=labels)
+    fig.draw_without_rendering()
+    for ax, name in zip(fig.axes, outputs):
+        legend = ax.get_legend().get_window_extent()
+        for bar in ax.patches:
+            if bar.get_height() > 0:
+                assert not legend.overlaps(bar.get_window_extent()), name
+        texts = [t.get_text() for t in ax.get_legend().get_texts()]
+        unit = labels[name].unit
+        assert all(t.endswith(f" {unit}") for t in texts), texts
+        decimals = {len(t.split()[1].partition(".")[2]) for t in texts}
+        assert len(decimals) == 1, texts  # one precision for the output's values
+    speed = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert speed[0] == f"mean {np.mean(outputs['impact_speed_mps']):.2f} m/s"
+    downrange = fig.axes[1].get_legend().get_texts()[0].get_text()
+    assert downrange == f"mean {np.mean(outputs['impact_downrange_m']):.0f} m"
+
+
+@pytest.mark.parametrize(
+    ("lo", "hi", "decimals"),
+    [(19.6, 22.7, 2), (914.0, 1118.0, 0), (0.00412, 0.0051, 6), (3.0, 3.0, 3), (0.0, 0.0, 0)],
+)
+def test_stat_decimals_show_the_spread_to_three_digits(lo, hi, decimals):
+    assert mp.stat_decimals(lo, hi) == decimals
 
 
 # --------------------------------------------------------------------------- tornado

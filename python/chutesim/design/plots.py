@@ -48,6 +48,35 @@ def _label(output: str) -> str:
     return f"{output} [{u}]" if u and u != "-" else output
 
 
+#: Units of a scenario path by the suffix of its last name (the scenario's naming rule);
+#: a name without one is a dimensionless number (a Mach number, a scale factor).
+_PATH_UNITS = (
+    ("_deg", "deg"),
+    ("_dps", "deg/s"),
+    ("_mps", "m/s"),
+    ("_kgm2", "kg m^2"),
+    ("_m2", "m^2"),
+    ("_m", "m"),
+    ("_s", "s"),
+    ("_kg", "kg"),
+    ("_pa", "Pa"),
+    ("_k", "K"),
+    ("_n", "N"),
+    ("_hz", "Hz"),
+)
+
+
+def param_unit(path: str) -> str:
+    """The unit of a swept scenario path, from its name (``-``: dimensionless)."""
+    leaf = path.rsplit(".", 1)[-1]
+    return next((unit for suffix, unit in _PATH_UNITS if leaf.endswith(suffix)), "-")
+
+
+def param_label(path: str) -> str:
+    """An axis label of a swept parameter: its path and unit, ``release.mach [-]``."""
+    return f"{path} [{param_unit(path)}]"
+
+
 def _check_requirement(req: Any) -> tuple[str, float] | None:
     if req is None:
         return None
@@ -172,7 +201,8 @@ def plot_line(
             colors = _colors(len(fv))
             many = len(fv) > 6
             for k, v in enumerate(fv):
-                label = None if many else f"{family} = {v:g}"
+                unit = "" if param_unit(family) == "-" else f" {param_unit(family)}"
+                label = None if many else f"{family} = {v:g}{unit}"
                 ax.plot(x, sub[:, k], "o-", ms=3, color=colors[k], label=label)
             if many:
                 _family_colorbar(fig, ax, family, fv)
@@ -197,7 +227,7 @@ def plot_line(
         text += f" ({res.mode}, {res.n} points)"
     if req is not None:
         _draw_level(ax, output, req)
-    ax.set_xlabel(param)
+    ax.set_xlabel(param_label(param))
     ax.set_ylabel(_label(output))
     ax.set_title(text if title is None else title, fontsize=10)
     ax.grid(True, alpha=0.3)
@@ -225,7 +255,7 @@ def _family_colorbar(fig: Figure, ax: Axes, family: str, values: np.ndarray) -> 
     lo, hi = float(values.min()), float(values.max())
     cmap = ListedColormap(colormaps["viridis"](np.linspace(*_CMAP_SPAN, 256)))
     sm = ScalarMappable(norm=Normalize(lo, hi), cmap=cmap)
-    fig.colorbar(sm, ax=ax, label=family)
+    fig.colorbar(sm, ax=ax, label=param_label(family))
 
 
 def plot_contour(
@@ -350,8 +380,8 @@ def plot_contour(
             ax.legend(fontsize=7, loc="lower right", framealpha=0.9)
     elif ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=7, loc="lower right", framealpha=0.9)
-    ax.set_xlabel(x)
-    ax.set_ylabel(y)
+    ax.set_xlabel(param_label(x))
+    ax.set_ylabel(param_label(y))
     ax.set_title(title, fontsize=10)
     return fig
 
@@ -388,8 +418,8 @@ def _scatter_map(
     ax.set_title(
         f"{output}  ({res.mode}, {res.n} points; {', '.join(others)} also vary)", fontsize=9
     )
-    ax.set_xlabel(x)
-    ax.set_ylabel(y)
+    ax.set_xlabel(param_label(x))
+    ax.set_ylabel(param_label(y))
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=7, loc="lower right", framealpha=0.9)
     return fig
@@ -480,10 +510,12 @@ def plot_sobol(
     intervals, one panel per output."""
     names = list(outputs) if outputs else list(res.first)
     k = len(names)
-    cols = min(k, 3)
+    # At most two panels a row, each about as wide as its bars need: three outputs of five
+    # parameters were one 25-inch strip 3.8 inches high.
+    cols = min(k, 2)
     rows = -(-k // cols)
     npar = len(res.params)
-    fig = Figure(figsize=(max(5.0, 1.2 * npar + 2.5) * cols, 3.8 * rows), layout="constrained")
+    fig = Figure(figsize=(max(5.0, 0.95 * npar + 2.0) * cols, 3.6 * rows), layout="constrained")
     x = np.arange(npar)
     w = 0.38
     for i, o in enumerate(names):
@@ -497,8 +529,8 @@ def plot_sobol(
         ax.bar(x - w / 2, s1, w, yerr=err1, capsize=3, color="C0", label="first order S1")
         ax.bar(x + w / 2, st, w, yerr=errt, capsize=3, color="C1", label="total ST")
         ax.axhline(0.0, color="black", lw=0.6)
-        ax.set_xticks(x, res.params, rotation=20, ha="right", fontsize=8)
-        ax.set_ylim(min(-0.05, float(np.nanmin(np.r_[e1[0], et[0]])) - 0.02), 1.05)
+        ax.set_xticks(x, res.params, rotation=25, ha="right", fontsize=8)
+        ax.set_ylim(*_sobol_ylim(np.r_[e1[0], et[0]], np.r_[e1[1], et[1]]))
         ax.set_ylabel("Sobol' index")
         pct = round(res.level * 100)
         ax.set_title(
@@ -509,3 +541,12 @@ def plot_sobol(
         ax.grid(True, axis="y", alpha=0.3)
         ax.legend(fontsize=7)
     return fig
+
+
+def _sobol_ylim(lo: np.ndarray, hi: np.ndarray) -> tuple[float, float]:
+    """[0, 1] and a margin, widened to hold every interval's whisker (an estimate near 1
+    has an interval above it: the whisker was clipped at 1.05)."""
+    lo_f, hi_f = lo[np.isfinite(lo)], hi[np.isfinite(hi)]
+    bottom = min(-0.05, float(lo_f.min()) - 0.02) if lo_f.size else -0.05
+    top = max(1.05, float(hi_f.max()) + 0.03) if hi_f.size else 1.05
+    return bottom, top

@@ -133,7 +133,14 @@ def sobol_indices(
     return out
 
 
-@dataclass
+def _short_list(names: Sequence[str], limit: int = 3) -> str:
+    """``['a', 'b', 'c', ... (12 in all)]``: a list a repr can show on one line."""
+    shown = ", ".join(repr(n) for n in names[:limit])
+    more = f", ... ({len(names)} in all)" if len(names) > limit else ""
+    return f"[{shown}{more}]"
+
+
+@dataclass(repr=False)
 class SobolResult:
     """Sobol' indices of each output for each parameter.
 
@@ -156,6 +163,13 @@ class SobolResult:
     n_used: dict[str, int] = field(default_factory=dict)
     sweep: Any = None
 
+    def __repr__(self) -> str:
+        # Short, as pandas' is: the indices are in table() / to_pandas(), not here.
+        return (
+            f"SobolResult(n={self.n}, level={self.level:g}, params={_short_list(self.params)}, "
+            f"outputs={_short_list(self.outputs)})"
+        )
+
     def __getitem__(self, output: str) -> dict[str, dict[str, Any]]:
         if output not in self.first:
             raise KeyError(f"no indices for {output!r}; outputs are {self.outputs}")
@@ -171,7 +185,12 @@ class SobolResult:
 
     def to_pandas(self) -> Any:
         """One row per (output, parameter): S1, S1_lo, S1_hi, ST, ST_lo, ST_hi."""
-        import pandas as pd  # type: ignore[import-untyped,unused-ignore]
+        try:
+            import pandas as pd  # type: ignore[import-untyped,unused-ignore]
+        except ImportError as exc:
+            raise ImportError(
+                "SobolResult.to_pandas() needs pandas, which is not installed: pip install pandas"
+            ) from exc
 
         rows = []
         for o in self.first:

@@ -32,7 +32,9 @@ from chutesim.scenario.model import Scenario
 __all__ = ["CHANNELS", "PLOTS", "SUMMARY_ROWS", "Explorer", "error_payload"]
 
 #: The page's plots: id, title, the channels drawn (against time, or against ``x`` for a path
-#: drawn to scale) and, for a path, the legend of its one curve. How each channel is shown
+#: drawn to scale), for a path the legend of its one curve, ``floor`` (the lowest y shown: a
+#: tension is never negative) and ``canopy`` (the curves exist only while a canopy is attached
+#: and break at each change of stage). How each channel is shown
 #: (words, unit, scale) is :mod:`chutesim.presentation`'s, served at ``/api/display``.
 PLOTS: tuple[dict[str, Any], ...] = (
     {"id": "traj", "title": "Trajectory", "x": "downrange_m", "series": ["alt_m"],
@@ -42,10 +44,11 @@ PLOTS: tuple[dict[str, Any], ...] = (
     {"id": "speed", "title": "Speed", "series": ["speed_mps", "airspeed_mps"]},
     {"id": "q", "title": "Dynamic pressure", "series": ["q_pa"]},
     {"id": "decel", "title": "Deceleration (= \u2212axial acceleration)", "series": ["axial_g"]},
-    {"id": "riser", "title": "Riser force", "series": ["riser_force_n"]},
+    {"id": "riser", "title": "Riser force", "series": ["riser_force_n"], "floor": 0.0,
+     "canopy": True},
     {"id": "att", "title": "Forebody attitude",
      "series": ["theta_deg", "psi_deg", "phi_deg", "alpha_total_deg"]},
-    {"id": "canopy", "title": "Canopy angles",
+    {"id": "canopy", "title": "Canopy angles", "canopy": True,
      "series": ["sigma_deg", "eta_deg", "xi_deg", "swing_deg", "canopy_alpha_deg"]},
 )  # fmt: skip
 

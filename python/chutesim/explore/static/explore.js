@@ -71,7 +71,8 @@
       return { ch: ch, label: p.x ? p.legend : d.label, scale: d.scale, unit: d.unit, decimals: d.decimals };
     });
     return {
-      id: p.id, title: p.title, x: p.x, xy: !!p.x, series: series,
+      id: p.id, title: p.title, x: p.x, xy: !!p.x, series: series, floor: p.floor,
+      canopy: !!p.canopy,
       xlabel: p.x ? chD(p.x).axis_label : S.display.time.axis_label,
       ylabel: p.series.length === 1 ? chD(p.series[0]).axis_label : unitsOf(p.series),
     };
@@ -100,12 +101,39 @@
     return { lo: lo, hi: hi, ticks: ticks, digits: Math.min(digits, 6) };
   }
 
+  // Which canopy each sample belongs to, from the events (a line stretch attaches one, a
+  // release:<stage> cuts it away): seg[i] counts the changes before sample i, on[i] is 1
+  // while one is attached. The core records a change's instant more than once (the states
+  // in between, with no canopy or the old one's end): only the last of them is drawn.
+  function canopyStages(flight) {
+    if (flight.__canopy) return flight.__canopy;
+    const t = flight.t, n = t.length;
+    const changes = flight.events.filter((e) => /^(line_stretch|release):/.test(e.kind))
+      .map((e) => ({ t: Math.fround(e.t_s), on: e.kind.startsWith("line_stretch") }));
+    const seg = new Int32Array(n), on = new Uint8Array(n);
+    let k = 0, state = false;
+    for (let i = 0; i < n; i++) {
+      const twice = i + 1 < n && t[i + 1] === t[i];
+      while (k < changes.length && (changes[k].t < t[i] || (changes[k].t === t[i] && !twice))) {
+        state = changes[k].on; k += 1;
+      }
+      const between = twice && k < changes.length && changes[k].t === t[i];
+      seg[i] = k; on[i] = state && !between ? 1 : 0;
+    }
+    flight.__canopy = { seg: seg, on: on };
+    return flight.__canopy;
+  }
+
   function seriesData(flight, spec, s) {
-    const y = flight.ch[s.ch];
+    let y = flight.ch[s.ch];
     if (!y) return null;
     const x = spec.xy ? flight.ch[spec.x] : flight.t;
     const k = s.scale || 1;
-    return { x: x, y: y, k: k };
+    if (!spec.canopy) return { x: x, y: y, k: k };
+    // No canopy attached: nothing to draw (the core gives 0); no line joins two canopies.
+    const st = canopyStages(flight);
+    y = Float32Array.from(y, (v, i) => (st.on[i] ? v : NaN));
+    return { x: x, y: y, k: k, seg: st.seg };
   }
 
   function extent(list) {
@@ -141,6 +169,7 @@
     ctx.beginPath();
     for (let i = 0; i < d.y.length; i++) {
       const xv = d.x[i], yv = d.y[i] * d.k;
+      if (d.seg && i > 0 && d.seg[i] !== d.seg[i - 1]) { flush(); pen = false; col = NaN; }
       if (!isFinite(xv) || !isFinite(yv)) { flush(); pen = false; col = NaN; continue; }
       const px = X(xv), py = Y(yv), c = Math.round(px);
       if (c !== col) { flush(); col = c; fx = lx = lox = hix = px; fy = ly = loy = hiy = py; loI = hiI = i; n = 1; continue; }
@@ -218,7 +247,9 @@
     for (const d of drawn) { all.push(d.dc); if (d.db) all.push(d.db); }
     const [xlo0, xhi0, ylo0, yhi0] = extent(all);
     const xa = axisRange(spec.xy ? Math.min(0, xlo0) : 0, xhi0, 6);
-    let ylo = spec.id === "traj" ? 0 : ylo0, yhi = yhi0;
+    // A floor: the riser's tension is never negative (its -0.1 kN of numerical noise made
+    // the axis start at -50 kN).
+    let ylo = spec.id === "traj" ? 0 : spec.floor !== undefined ? spec.floor : ylo0, yhi = yhi0;
     if (spec.id === "track") {  // crossrange at least +-5 % of the downrange span, centred on 0
       const r = Math.max(0.05 * (xhi0 - Math.min(0, xlo0)), Math.abs(ylo0), Math.abs(yhi0));
       ylo = -r; yhi = r;
