@@ -247,8 +247,8 @@
     for (const d of drawn) { all.push(d.dc); if (d.db) all.push(d.db); }
     const [xlo0, xhi0, ylo0, yhi0] = extent(all);
     const xa = axisRange(spec.xy ? Math.min(0, xlo0) : 0, xhi0, 6);
-    // A floor: the riser's tension is never negative (its -0.1 kN of numerical noise made
-    // the axis start at -50 kN).
+    // A floor (session.PLOTS): a tension is never negative, and its numerical noise of a
+    // tenth of a unit below zero must not start the axis a whole step down.
     let ylo = spec.id === "traj" ? 0 : spec.floor !== undefined ? spec.floor : ylo0, yhi = yhi0;
     if (spec.id === "track") {  // crossrange at least +-5 % of the downrange span, centred on 0
       const r = Math.max(0.05 * (xhi0 - Math.min(0, xlo0)), Math.abs(ylo0), Math.abs(yhi0));
