@@ -31,10 +31,10 @@ from typing import Any
 
 from chutesim.flight.simulate import (
     ScenarioLike,
-    _with_model,
     compiled_model,
     flight_options,
     load_scenario,
+    with_model,
 )
 from chutesim.flight.solver import SolverOptions
 from chutesim.flight.trajectory import Trajectory
@@ -51,7 +51,7 @@ class CompiledScenario:
     """
 
     def __init__(self, scenario: ScenarioLike, *, model: str | None = None) -> None:
-        self.scenario: Scenario = _with_model(load_scenario(scenario), model)
+        self.scenario: Scenario = with_model(load_scenario(scenario), model)
         self._model = compiled_model(self.scenario)
 
     def __repr__(self) -> str:

@@ -14,7 +14,7 @@ from chutesim.flight.trajectory import Trajectory
 from chutesim.scenario.fields import to_float
 from chutesim.scenario.model import Scenario
 
-__all__ = ["simulate", "load_scenario", "MODELS", "METHODS", "SolverOptions"]
+__all__ = ["simulate", "load_scenario", "with_model", "MODELS", "METHODS", "SolverOptions"]
 
 MODELS = ("9dof", "12dof")
 #: The integrator methods (the core declares them).
@@ -82,7 +82,7 @@ def compiled_model(sc: Scenario) -> Any:
     return model
 
 
-def _with_model(sc: Scenario, model: str | None) -> Scenario:
+def with_model(sc: Scenario, model: str | None) -> Scenario:
     """``sc`` with ``model`` (``"9dof"`` / ``"12dof"``) if given."""
     if model is None:
         return sc
