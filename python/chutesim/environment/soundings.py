@@ -135,7 +135,7 @@ def read_igra2_all(path: str | Path, *, field: str | None = None) -> list[Soundi
     return out
 
 
-def _profile(
+def profile_from_columns(
     source: str,
     alt_msl_m: Any,
     temperature_k: Any,

@@ -34,8 +34,8 @@ import numpy as np
 from chutesim.constants import G0_MPS2
 from chutesim.environment.soundings import (
     Sounding,
-    _profile,
     geometric_from_geopotential_m,
+    profile_from_columns,
 )
 from chutesim.errors import ScenarioError
 
@@ -167,7 +167,7 @@ def profiles_from_dataset(
         north = take(v) if v is not None and u is not None else None
         east = take(u) if v is not None and u is not None else None
         label = source if m is None else f"{source}:{member}={m}"
-        out.append(_profile(label, z, temp, p, north=north, east=east))
+        out.append(profile_from_columns(label, z, temp, p, north=north, east=east))
     return out
 
 
