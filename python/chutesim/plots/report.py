@@ -21,7 +21,6 @@ to 7 decimals), as the console and the figures show them.
 from __future__ import annotations
 
 import base64
-import html
 import io
 import json
 import math
@@ -31,6 +30,10 @@ from string import Template
 from typing import TYPE_CHECKING, Any
 
 from chutesim.formatting import format_cell
+from chutesim.html_tables import Raw as _Raw
+from chutesim.html_tables import escape as _e
+from chutesim.html_tables import number as _num
+from chutesim.html_tables import table as _table
 from chutesim.mc.aim import AIM_BASES
 from chutesim.presentation import (
     DISTANCE,
@@ -40,6 +43,8 @@ from chutesim.presentation import (
     channel_display,
     output_display,
 )
+from chutesim.scenario.html import compact as _compact
+from chutesim.scenario.html import scenario_html
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
@@ -100,41 +105,9 @@ $body
 # Building blocks
 
 
-def _e(text: Any) -> str:
-    return html.escape(str(text), quote=True)
-
-
-def _num(v: Any, fmt: str = ".4g") -> str:
-    return format_cell(v, fmt, _e)
-
-
 def _shown(d: Display, v: Any) -> str:
     """``v`` (SI) as ``d`` shows it: display unit and sign, declared decimals; "–" if none."""
     return "–" if v is None else format_cell(d.value(v), d.fmt, _e)
-
-
-def _table(
-    header: Sequence[str], rows: Iterable[Sequence[Any]], numeric: Sequence[bool] | None = None
-) -> str:
-    """A table; cells are escaped unless given as ``_Raw``."""
-    num = list(numeric) if numeric is not None else [False] * len(header)
-    out = ['<table class="cs">', "<tr>" + "".join(f"<th>{_e(h)}</th>" for h in header) + "</tr>"]
-    for row in rows:
-        cells = []
-        for k, cell in enumerate(row):
-            text = cell.html if isinstance(cell, _Raw) else _e(cell)
-            cls = ' class="n"' if k < len(num) and num[k] else ""
-            cells.append(f"<td{cls}>{text}</td>")
-        out.append("<tr>" + "".join(cells) + "</tr>")
-    out.append("</table>")
-    return "\n".join(out)
-
-
-class _Raw:
-    """A table cell already in HTML."""
-
-    def __init__(self, html_text: str) -> None:
-        self.html = html_text
 
 
 def _png(fig: Figure, dpi: int = 90) -> str:
@@ -356,45 +329,6 @@ def write_run_report(traj: Trajectory, path: str | Path, *, dpi: int = 90) -> Pa
 
 # ---------------------------------------------------------------------------------------------
 # A scenario
-
-
-def scenario_html(scenario: Scenario) -> str:
-    """Compact HTML of a scenario (its notebook view): release, stages, events."""
-    r = scenario.release
-    speed = f"Mach {_num(r.mach)}" if r.mach is not None else f"{_num(r.speed_mps)} m/s"
-    head = (
-        f"<p><b>Scenario {_e(scenario.name)}</b> ({_e(scenario.model)}): release at "
-        f"{_num(r.alt_m)} m above ground, {_e(speed)}, flight path {_num(r.flight_path_deg)}°, "
-        f"heading {_num(r.heading_deg)}°</p>"
-    )
-    stages = _table(
-        ("stage", "diameter [m]", "reference area [m^2]", "mass [kg]", "riser length [m]"),
-        [
-            (
-                st.name,
-                _num(st.diameter_m),
-                _num(st.ref_area_m2),
-                _num(st.mass_kg),
-                _num(st.riser_length_m),
-            )
-            for st in scenario.stages
-        ],
-        [False, True, True, True, True],
-    )
-    events = _table(
-        ("event", "trigger", "action"),
-        [
-            (ev.name, _compact(ev.trigger.to_dict()), _compact(ev.action.to_dict()))
-            for ev in scenario.events
-        ],
-    )
-    return f"<div>{head}{stages}{events}</div>"
-
-
-def _compact(d: Mapping[str, Any]) -> str:
-    kind = d.get("kind", "")
-    rest = ", ".join(f"{k} = {v}" for k, v in d.items() if k != "kind")
-    return f"{kind} ({rest})" if rest else str(kind)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -53,6 +53,7 @@ from chutesim.scenario.fields import (
     core_document,
     typed_field,
 )
+from chutesim.scenario.html import scenario_html
 from chutesim.scenario.toml_io import (
     CsvResolver,
     CsvSpec,
@@ -641,9 +642,7 @@ class Scenario(Node):
         return cls.from_dict(data)
 
     def _repr_html_(self) -> str:
-        """Compact HTML for notebooks (:func:`chutesim.plots.report.scenario_html`)."""
-        from chutesim.plots.report import scenario_html
-
+        """Compact HTML for notebooks (:func:`chutesim.scenario.html.scenario_html`)."""
         return scenario_html(self)
 
     # -- lookups -------------------------------------------------------------------------------
