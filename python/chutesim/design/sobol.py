@@ -365,18 +365,8 @@ def sobol(
         "seed": int(seed),
         "bounds": {p: list(b) for p, b in bnds.items()},
     }
-    study = Sweep(
-        sc,
-        paths,
-        x,
-        design=design,
-        solver=solver,
-        method=method,
-        rtol=rtol,
-        atol=atol,
-        h_max=h_max,
-        h=h,
-    )
+    options = SolverOptions.of(solver, method=method, rtol=rtol, atol=atol, h_max=h_max, h=h)
+    study = Sweep(sc, paths, x, design=design, solver=options)
     names = (
         list(outputs)
         if outputs is not None

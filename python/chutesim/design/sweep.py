@@ -377,18 +377,8 @@ def sweep(
     sc = Scenario.default() if scenario is None else load_scenario(scenario)
     seed = check_int("seed", seed, 0)
     paths, pts, design = design_points(sc, params, mode=mode, n=n, bounds=bounds, seed=seed)
-    study = Sweep(
-        sc,
-        paths,
-        pts,
-        design=design,
-        solver=solver,
-        method=method,
-        rtol=rtol,
-        atol=atol,
-        h_max=h_max,
-        h=h,
-    )
+    options = SolverOptions.of(solver, method=method, rtol=rtol, atol=atol, h_max=h_max, h=h)
+    study = Sweep(sc, paths, pts, design=design, solver=options)
     return study.run(
         threads=threads,
         chunk_size=chunk_size,
