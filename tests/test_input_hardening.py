@@ -187,7 +187,7 @@ def test_zero_d_arrays_in_dispersions() -> None:
         np.array("release.mach"), Normal(np.array(0.0), np.array(0.01)), np.array("delta")
     )
     assert d.paths == ("release.mach",) and d.apply == "delta"
-    assert json.loads(Dispersions([d]).to_json())["dispersions"][0]["dist"]["std"] == 0.01
+    assert json.loads(Dispersions([d]).to_json())["dispersions"][0]["std"] == 0.01
     with pytest.raises(DispersionError, match="at least one value"):
         Samples(np.array(1.0))
 
@@ -559,7 +559,11 @@ def test_core_parse_error_names_the_json_path() -> None:
 
 def test_core_dispersion_parse_error_names_the_json_path() -> None:
     base = Scenario.default().to_json()
-    bad = {"dispersions": [{"path": "release.mach", "apply": "delta", "dist": {"kind": "weibull"}}]}
+    bad = {"dispersions": [{"path": "release.mach", "apply": "delta", "dist": "weibull"}]}
     with pytest.raises(DispersionError) as info:
         _core.validate_dispersions(base, json.dumps(bad))
-    assert info.value.field == "dispersions[0].dist.kind"
+    assert info.value.field == "dispersions[0].dist"
+    bad = {"dispersions": [{"path": "release.mach", "dist": "normal", "std": "wide"}]}
+    with pytest.raises(DispersionError) as info:
+        _core.validate_dispersions(base, json.dumps(bad))
+    assert info.value.field == "dispersions[0].std"

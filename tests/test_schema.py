@@ -58,7 +58,7 @@ def test_the_default_dispersion_set_validates() -> None:
     schema = json.loads(_core.json_schema("dispersions"))
     doc = json.loads(Dispersions.default().to_json())
     jsonschema.validate(doc, schema)
-    doc["dispersions"][0]["dist"]["bogus"] = 1
+    doc["dispersions"][0]["bogus"] = 1
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate(doc, schema)
 

@@ -16,6 +16,7 @@ __all__ = [
     "cancel_batches",
     "channels",
     "check_dispersion",
+    "check_distribution",
     "environment_profile",
     "json_schema",
     "point_scenario",
@@ -100,7 +101,8 @@ def sample_scenario(scenario_json: str, dispersions_json: str, seed: int, index:
 def sample_inputs(
     scenario_json: str, dispersions_json: str, seed: int, index: int
 ) -> list[float]: ...
-def check_dispersion(entry_json: str) -> None: ...
+def check_dispersion(entry_json: str) -> str: ...
+def check_distribution(dist_json: str) -> None: ...
 def validate_dispersions(
     scenario_json: str, dispersions_json: str, n: int | None = None
 ) -> tuple[list[str], list[str]]: ...

@@ -46,14 +46,21 @@ correlation (or covariance) matrix, e.g. release Mach and flight-path angle::
 The core validates and samples them (Cholesky factor, errors naming
 ``correlations[i].correlation``; see ``docs/dispersions.md``).
 
-Parameters are checked on construction (:class:`~chutesim.errors.DispersionError` naming the
-path); paths are checked against a scenario by :meth:`Dispersions.validate` (the core does it,
-so Python and Rust agree on what a path means).
+The document is the core's: a dispersion file's tables (``dist = "normal"`` with the
+parameters beside it, ``setup``, ``setup_events``, ``correlations``, ``weather``) are the
+core's serde types, whose JSON Schema ``chutesim schema dispersions`` prints. The classes here
+are thin, typed and immutable: their kinds and parameters are checked against that schema at
+import, and every rule (parameter ranges, apply modes, the neutral mean, ``path``/``paths``,
+duplicate names) is the core's, applied when an object is built
+(:class:`~chutesim.errors.DispersionError` naming the parameter, ``Normal(std=-1)`` names
+``std``; a :class:`Dispersion`'s errors name its path). Paths are checked against a scenario by
+:meth:`Dispersions.validate` (the core does it, so Python and Rust agree on what a path means).
 """
 
 from __future__ import annotations
 
 import csv
+import functools
 import json
 import math
 import os
@@ -80,32 +87,75 @@ __all__ = [
     "Uniform",
 ]
 
-#: How a draw combines with the nominal value.
-APPLY_MODES = ("delta", "scale", "absolute")
-
 _DEFAULT_PACKAGE = "chutesim.data"
 _DEFAULT_FILE = "dispersions_default.toml"
 
+# ---------------------------------------------------------------------------------------------
+# The core's document
 
-def _num(path: str, name: str, value: Any, *, optional: bool = False) -> float | None:
+
+@functools.lru_cache(maxsize=1)
+def core_schema() -> dict[str, Any]:
+    """The core's JSON Schema of the dispersion document (``chutesim schema dispersions``)."""
+    schema: dict[str, Any] = json.loads(_core.json_schema("dispersions"))
+    return schema
+
+
+#: The keys of a dispersion entry that say where and how it acts (the rest are ``dist`` and
+#: its parameters).
+TARGET_KEYS = ("path", "paths", "name", "apply")
+
+
+def _consts(definition: Mapping[str, Any]) -> tuple[str, ...]:
+    """The string values of a schema enum (``enum``, or ``oneOf`` of ``const``)."""
+    if "enum" in definition:
+        return tuple(definition["enum"])
+    return tuple(v["const"] for v in definition["oneOf"])
+
+
+def _core_kinds() -> dict[str, tuple[set[str], set[str]]]:
+    """Each distribution kind of the core's entry: (its parameters, the required ones)."""
+    out = {}
+    for variant in core_schema()["$defs"]["DispersionDoc"]["oneOf"]:
+        props = variant["properties"]
+        params = set(props) - {"dist", *TARGET_KEYS}
+        out[props["dist"]["const"]] = (params, set(variant.get("required", ())) & params)
+    return out
+
+
+#: How a draw combines with the nominal value (the core's ``Apply``).
+APPLY_MODES: tuple[str, ...] = _consts(core_schema()["$defs"]["Apply"])
+
+
+def _json(doc: Any) -> str | None:
+    """``doc`` as the core's JSON text, or None when it holds what JSON cannot (NaN, objects):
+    the classes then say so in their own words."""
+    try:
+        return json.dumps(_plain(doc), allow_nan=False)
+    except (TypeError, ValueError):
+        return None
+
+
+def _num(name: str, value: Any, *, optional: bool = False) -> float | None:
+    """``value`` as a JSON number (a finite float), or DispersionError naming ``name``."""
     if value is None:
         if optional:
             return None
-        raise DispersionError.invalid(path, None, f"`{name}` is required")
+        raise DispersionError.invalid(name, None, f"`{name}` is required")
     if isinstance(value, np.ndarray) and value.ndim == 0:
         value = value[()]
     if isinstance(value, (bool, np.bool_)):
-        raise DispersionError.invalid(path, value, f"`{name}` must be a number")
+        raise DispersionError.invalid(name, value, f"`{name}` must be a number")
     try:
         x = float(value)
     except OverflowError:
         raise DispersionError.invalid(
-            path, value, f"`{name}` is too large for a float: magnitude over 1.8e308"
+            name, value, f"`{name}` is too large for a float: magnitude over 1.8e308"
         ) from None
     except (TypeError, ValueError):
-        raise DispersionError.invalid(path, value, f"`{name}` must be a number") from None
+        raise DispersionError.invalid(name, value, f"`{name}` must be a number") from None
     if not math.isfinite(x):
-        raise DispersionError.invalid(path, x, f"`{name}` must be finite")
+        raise DispersionError.invalid(name, x, f"`{name}` must be finite")
     return x
 
 
@@ -114,40 +164,60 @@ def _num(path: str, name: str, value: Any, *, optional: bool = False) -> float |
 
 
 class Distribution:
-    """Base class of the distributions. Subclasses are small immutable value objects."""
+    """Base class of the distributions: small immutable value objects holding one kind of the
+    core's document (``dist = kind`` and its parameters). The kinds and their parameters are
+    the core's (checked at import); so are the rules on the values, checked when the object is
+    built (:class:`~chutesim.errors.DispersionError` naming the parameter, e.g. ``std``)."""
 
     kind: ClassVar[str] = ""
     _params: ClassVar[tuple[str, ...]] = ()
+    #: Keys of the file form that its reader turns into parameters (Samples: ``csv``).
+    _file_params: ClassVar[tuple[str, ...]] = ()
 
     def _set_params(self, *values: Any, optional: tuple[str, ...] = ()) -> None:
-        """Sets each of :attr:`_params`, in order, to its value checked as a finite number
-        (``None`` allowed for the ``optional`` ones; errors name the class and the parameter),
-        then makes the object immutable."""
-        name = type(self).__name__
-        if len(values) != len(self._params):
-            raise TypeError(f"{name} takes {len(self._params)} parameters, got {len(values)}")
-        for param, value in zip(self._params, values):
-            setattr(self, param, _num(name, param, value, optional=param in optional))
+        """Sets each of :attr:`_params`, in order, to its value as a JSON number (``None``
+        allowed for the ``optional`` ones), makes the object immutable and has the core check
+        it."""
+        for param, value in zip(self._params, values, strict=True):
+            setattr(self, param, _num(param, value, optional=param in optional))
         self._freeze()
 
-    def _check(self, path: str, apply: str) -> None:
-        """Checks the parameters for a dispersion at ``path`` (raises DispersionError)."""
+    def _freeze(self) -> None:
+        object.__setattr__(self, "_frozen", True)
+        text = _json(self.to_doc())
+        if text is None:
+            raise DispersionError.invalid(self.kind, None, "values must be finite numbers")
+        _core.check_distribution(text)
 
-    def to_core(self, path: str, apply: str) -> dict[str, Any]:
-        """The core's JSON dict of this distribution for a dispersion at ``path``."""
-        self._check(path, apply)
-        out: dict[str, Any] = {"kind": self.kind}
-        for name in self._params:
-            out[name] = getattr(self, name)
+    def to_doc(self) -> dict[str, Any]:
+        """The core's document of this distribution: ``{"dist": kind, <parameters>}`` (a
+        left-out optional parameter is absent)."""
+        out: dict[str, Any] = {"dist": self.kind}
+        for name, value in self.params().items():
+            if value is not None:
+                out[name] = value.tolist() if isinstance(value, np.ndarray) else value
         return out
 
     def params(self) -> dict[str, Any]:
         """The parameters as given (``None`` for a left-out optional one)."""
         return {name: getattr(self, name) for name in self._params}
 
+    def resolved(self, apply: str = "delta") -> dict[str, Any]:
+        """The parameters as a dispersion applied as ``apply`` uses them (the core fills a
+        left-out mean: 0 for delta, 1 for scale)."""
+        entry = {"path": self.kind, "apply": apply, **self.to_doc()}
+        resolved: dict[str, Any] = json.loads(_core.check_dispersion(json.dumps(entry)))
+        return resolved
+
     def describe(self, apply: str = "delta") -> str:
         """Short human text, e.g. ``N(0, 0.01)``."""
         return f"{type(self).__name__}({', '.join(f'{k}={v!r}' for k, v in self.params().items())})"
+
+    def _shown(self, apply: str) -> dict[str, Any]:
+        try:
+            return self.resolved(apply)
+        except DispersionError:  # e.g. no mean for absolute: shown as given
+            return self.params()
 
     def __repr__(self) -> str:
         args = ", ".join(f"{k}={v!r}" for k, v in self.params().items() if v is not None)
@@ -169,24 +239,9 @@ class Distribution:
             raise AttributeError(f"{type(self).__name__} is immutable")
         object.__setattr__(self, name, value)
 
-    def _freeze(self) -> None:
-        object.__setattr__(self, "_frozen", True)
 
-
-def _neutral_mean(mean: float | None, path: str, apply: str, what: str) -> float:
-    if mean is not None:
-        return mean
-    if apply == "scale":
-        return 1.0
-    if apply == "absolute":
-        raise DispersionError.invalid(
-            path, None, f"{what} with apply='absolute' needs an explicit `mean`"
-        )
-    return 0.0  # delta (an unknown apply mode is the core's error to report)
-
-
-def _fmt(x: float) -> str:
-    return f"{x:.6g}"
+def _fmt(x: float | None) -> str:
+    return "?" if x is None else f"{x:.6g}"
 
 
 class Normal(Distribution):
@@ -200,19 +255,9 @@ class Normal(Distribution):
     def __init__(self, mean: float | None = None, std: float | None = None) -> None:
         self._set_params(mean, std, optional=("mean",))
 
-    def _check(self, path: str, apply: str) -> None:
-        _neutral_mean(self.mean, path, apply, "Normal")
-
-    def to_core(self, path: str, apply: str) -> dict[str, Any]:
-        return {
-            "kind": self.kind,
-            "mean": _neutral_mean(self.mean, path, apply, "Normal"),
-            "std": self.std,
-        }
-
     def describe(self, apply: str = "delta") -> str:
-        mean = _neutral_mean(self.mean, "", apply, "Normal") if apply != "absolute" else self.mean
-        return f"N({_fmt(mean if mean is not None else float('nan'))}, {_fmt(self.std)})"
+        p = self._shown(apply)
+        return f"N({_fmt(p['mean'])}, {_fmt(p['std'])})"
 
 
 class TruncatedNormal(Distribution):
@@ -236,27 +281,11 @@ class TruncatedNormal(Distribution):
     ) -> None:
         self._set_params(mean, std, low, high, optional=("mean", "low", "high"))
 
-    def _check(self, path: str, apply: str) -> None:
-        _neutral_mean(self.mean, path, apply, "TruncatedNormal")
-
-    def to_core(self, path: str, apply: str) -> dict[str, Any]:
-        out: dict[str, Any] = {
-            "kind": self.kind,
-            "mean": _neutral_mean(self.mean, path, apply, "TruncatedNormal"),
-            "std": self.std,
-        }
-        if self.low is not None:
-            out["low"] = self.low
-        if self.high is not None:
-            out["high"] = self.high
-        return out
-
     def describe(self, apply: str = "delta") -> str:
-        mean = self.mean if apply == "absolute" else _neutral_mean(self.mean, "", apply, "")
+        p = self._shown(apply)
         lo = "-inf" if self.low is None else _fmt(self.low)
         hi = "inf" if self.high is None else _fmt(self.high)
-        m = _fmt(mean) if mean is not None else "?"
-        return f"N({m}, {_fmt(self.std)}) on [{lo}, {hi}]"
+        return f"N({_fmt(p['mean'])}, {_fmt(self.std)}) on [{lo}, {hi}]"
 
 
 class Uniform(Distribution):
@@ -290,18 +319,18 @@ class LogNormal(Distribution):
     @classmethod
     def from_median(cls, median: float, sigma: float) -> LogNormal:
         """The log-normal with this median and log-space standard deviation."""
-        m = _num("LogNormal", "median", median)
+        m = _num("median", median)
         if m is None or m <= 0.0:
-            raise DispersionError.invalid("LogNormal", median, "`median` must be > 0")
+            raise DispersionError.invalid("median", median, "`median` must be > 0")
         return cls(math.log(m), sigma)
 
     @classmethod
     def from_mean_std(cls, mean: float, std: float) -> LogNormal:
         """The log-normal with this mean and standard deviation (of the variable itself)."""
-        m = _num("LogNormal", "mean", mean)
-        s = _num("LogNormal", "std", std)
+        m = _num("mean", mean)
+        s = _num("std", std)
         if m is None or m <= 0.0 or s is None or s < 0.0:
-            raise DispersionError.invalid("LogNormal", (mean, std), "needs mean > 0, std >= 0")
+            raise DispersionError.invalid("mean", (mean, std), "needs mean > 0, std >= 0")
         sigma2 = math.log1p((s / m) ** 2)
         return cls(math.log(m) - 0.5 * sigma2, math.sqrt(sigma2))
 
@@ -333,36 +362,34 @@ class Samples(Distribution):
 
     kind = "samples"
     _params = ("values", "pick", "group")
+    _file_params = ("csv", "column")
+    values: np.ndarray
+    pick: str
+    group: str | None
 
     def __init__(self, values: Any, pick: str = "index", group: str | None = None) -> None:
         try:
             arr = np.array(values, dtype=float)
         except OverflowError:
             raise DispersionError.invalid(
-                "Samples", None, "a value is too large for a float: magnitude over 1.8e308"
+                "values", None, "a value is too large for a float: magnitude over 1.8e308"
             ) from None
         except (TypeError, ValueError):
             raise DispersionError.invalid(
-                "Samples", None, "values must be numbers or equal-shape arrays of numbers"
+                "values", None, "values must be numbers or equal-shape arrays of numbers"
             ) from None
         # The document's types (a list of finite JSON numbers); the rules are the core's.
         if arr.ndim == 0:
             raise DispersionError.invalid(
-                "Samples", None, "needs at least one value: a list, not a single number"
+                "values", None, "needs at least one value: a list, not a single number"
             )
         if not np.isfinite(arr).all():
-            raise DispersionError.invalid("Samples", None, "values must be finite")
+            raise DispersionError.invalid("values", None, "values must be finite")
         arr.setflags(write=False)
         self.values = arr
         self.pick = pick
         self.group = group
         self._freeze()
-
-    def to_core(self, path: str, apply: str) -> dict[str, Any]:
-        out: dict[str, Any] = {"kind": self.kind, "values": self.values.tolist(), "pick": self.pick}
-        if self.group is not None:
-            out["group"] = self.group
-        return out
 
     def _key(self) -> Any:
         return (self.values.shape, self.values.tobytes(), self.pick, self.group)
@@ -376,9 +403,34 @@ class Samples(Distribution):
         return f"{self.values.shape[0]} samples{shape} ({self.pick})"
 
 
-_KINDS: dict[str, type[Distribution]] = {
-    cls.kind: cls for cls in (Normal, TruncatedNormal, Uniform, LogNormal, Triangular, Samples)
-}
+_CLASSES: tuple[type[Distribution], ...] = (
+    Normal,
+    TruncatedNormal,
+    Uniform,
+    LogNormal,
+    Triangular,
+    Samples,
+)
+
+
+def _check_against_core() -> dict[str, type[Distribution]]:
+    """The classes by kind, checked against the core's schema: the same kinds, each with the
+    core's parameters (the file-only ones included). Raises ``TypeError`` at import if not."""
+    core = _core_kinds()
+    ours: dict[str, type[Distribution]] = {cls.kind: cls for cls in _CLASSES}
+    if set(ours) != set(core):
+        raise TypeError(f"distribution kinds {sorted(ours)} are not the core's {sorted(core)}")
+    for kind, cls in ours.items():
+        params, _ = core[kind]
+        if set(cls._params) | set(cls._file_params) != params:
+            raise TypeError(
+                f"{cls.__name__}: parameters {sorted(cls._params + cls._file_params)} are not "
+                f"the core's {sorted(params)} for dist = {kind!r}"
+            )
+    return ours
+
+
+_KINDS: dict[str, type[Distribution]] = _check_against_core()
 
 
 # ---------------------------------------------------------------------------------------------
@@ -394,12 +446,13 @@ class Dispersion:
     target, else the draw (factor, offset, or the row index of array-valued samples).
     """
 
-    __slots__ = ("apply", "dist", "name", "paths")
+    __slots__ = ("_resolved", "apply", "dist", "name", "paths")
 
     paths: tuple[str, ...]
     dist: Distribution
     apply: str
     name: str
+    _resolved: dict[str, Any]
 
     def __init__(
         self,
@@ -426,16 +479,13 @@ class Dispersion:
             raise DispersionError.invalid(first, apply, "apply must be a string")
         if name is not None and not isinstance(name, str):
             raise DispersionError.invalid(first, name, "name must be a string")
-        try:
-            dist._check(first, apply)
-        except DispersionError as exc:
-            raise _renamed(exc, first) from None
         object.__setattr__(self, "paths", paths)
         object.__setattr__(self, "dist", dist)
         object.__setattr__(self, "apply", apply)
         object.__setattr__(self, "name", name if name is not None else "+".join(paths))
-        # The rules (apply modes, parameters, names) are the core's: one check, there.
-        _core.check_dispersion(json.dumps(self.to_core(), allow_nan=False))
+        # The rules (path/paths, apply modes, parameters, the neutral mean) are the core's.
+        resolved = _core.check_dispersion(json.dumps(self.to_core(), allow_nan=False))
+        object.__setattr__(self, "_resolved", json.loads(resolved))
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError("Dispersion is immutable")
@@ -446,17 +496,19 @@ class Dispersion:
         return self.paths[0]
 
     def to_core(self) -> dict[str, Any]:
-        """The core's JSON dict of this dispersion."""
+        """The core's document of this dispersion (an entry of ``dispersions``, with its name
+        and apply mode explicit)."""
         out: dict[str, Any] = {"apply": self.apply, "name": self.name}
         if len(self.paths) == 1:
             out["path"] = self.paths[0]
         else:
             out["paths"] = list(self.paths)
-        try:
-            out["dist"] = self.dist.to_core(self.paths[0], self.apply)
-        except DispersionError as exc:
-            raise _renamed(exc, self.paths[0]) from None
+        out.update(self.dist.to_doc())
         return out
+
+    def resolved(self) -> dict[str, Any]:
+        """The distribution as the study uses it (the core's: a left-out mean filled in)."""
+        return dict(self._resolved)
 
     def describe(self) -> str:
         """One line: ``release.mach: delta N(0, 0.01)``."""
@@ -484,40 +536,32 @@ class Dispersion:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any], base_dir: Path | None = None) -> Dispersion:
-        """From the TOML/dict form: ``{path, dist = "<kind>", apply?, name?, <params>}`` (for
-        ``samples``: ``values`` or ``csv`` + ``column``, read relative to ``base_dir``)."""
+        """From the document's form, as in a TOML file: ``{path | paths, dist = "<kind>",
+        apply?, name?, <parameters>}`` (for ``samples``: ``values``, or ``csv`` + ``column``
+        read relative to ``base_dir``). The core checks the entry as written first."""
         if not isinstance(d, Mapping):
             raise DispersionError.invalid(
                 "dispersions", d, "each dispersion must be a table (path, dist, ...)"
             )
         d = dict(d)
-        path = d.pop("path", None)
-        paths = d.pop("paths", None)
-        label = str(path if path is not None else (paths or ["?"])[0])
-        if (path is None) == (paths is None):
-            raise DispersionError.invalid(label, None, "give exactly one of `path` and `paths`")
+        text = _json(d)
+        if text is not None:
+            _core.check_dispersion(text)
+        first = d.get("path", (d.get("paths") or ["?"])[0])
+        label = str(_scalar(first))
         kind = _scalar(d.pop("dist", None))
-        if not isinstance(kind, str) or kind not in _KINDS:
+        dcls = _KINDS.get(kind) if isinstance(kind, str) else None
+        if dcls is None:
             raise DispersionError.invalid(label, kind, f"`dist` must be one of {sorted(_KINDS)}")
-        apply = d.pop("apply", "delta")
-        name = d.pop("name", None)
-        dcls = _KINDS[kind]
-        if dcls is Samples:
-            csv_file = d.pop("csv", None)
-            column = d.pop("column", None)
-            if csv_file is not None:
-                if "values" in d:
-                    raise DispersionError.invalid(label, None, "give `values` or `csv`, not both")
-                d["values"] = _read_csv_column(
-                    label, _samples_file(label, base_dir, csv_file), column
-                )
-        allowed = set(dcls._params)
-        unknown = sorted(set(d) - allowed)
+        if "csv" in d:
+            d["values"] = _read_csv_column(
+                label, _samples_file(label, base_dir, d.pop("csv")), d.pop("column", None)
+            )
+        target = {k: d.pop(k) for k in TARGET_KEYS if k in d}
+        unknown = sorted(set(d) - set(dcls._params))
         if unknown:
             raise DispersionError.invalid(
-                label,
-                unknown,
-                f"unknown key(s) for dist = {kind!r}; allowed: {sorted(allowed)}",
+                label, unknown, f"unknown key(s) for dist = {kind!r}; allowed: {dcls._params}"
             )
         try:
             dist = dcls(**d)
@@ -525,23 +569,23 @@ class Dispersion:
             raise _renamed(exc, label) from None
         except TypeError as exc:
             raise DispersionError.invalid(label, None, f"bad parameters: {exc}") from None
-        return cls(path if path is not None else paths, dist, apply=apply, name=name)
+        where: Any = target.get("path", target.get("paths"))
+        return cls(where, dist, apply=target.get("apply", "delta"), name=target.get("name"))
 
     def to_dict(self) -> dict[str, Any]:
-        """The TOML/dict form (inverse of :meth:`from_dict`)."""
+        """The document's form as written in a file (inverse of :meth:`from_dict`: the name
+        only when it is not the default)."""
         out: dict[str, Any] = {}
         if len(self.paths) == 1:
             out["path"] = self.paths[0]
         else:
             out["paths"] = list(self.paths)
-        out["dist"] = self.dist.kind
+        doc = self.dist.to_doc()
+        out["dist"] = doc.pop("dist")
         out["apply"] = self.apply
         if self.name != "+".join(self.paths):
             out["name"] = self.name
-        for k, v in self.dist.params().items():
-            if v is None:
-                continue
-            out[k] = v.tolist() if isinstance(v, np.ndarray) else v
+        out.update(doc)
         return out
 
 
@@ -807,7 +851,10 @@ class Dispersions:
     # -- the core's document ------------------------------------------------------------------
 
     def to_core_dict(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"version": 1, "dispersions": [d.to_core() for d in self._items]}
+        """The core's document of what a study draws: the dispersions (each with its name and
+        apply mode explicit) and correlation blocks; the setup is applied to the scenario
+        first (:meth:`prepare`), so it is not part of it."""
+        out: dict[str, Any] = {"dispersions": [d.to_core() for d in self._items]}
         if self.correlations:  # absent when empty: the document (and study hash) of a set
             out["correlations"] = [dict(c) for c in self.correlations]  # without is unchanged
         return out
@@ -815,6 +862,14 @@ class Dispersions:
     def to_json(self) -> str:
         """The dispersion set as the core's JSON (setup excluded: it is applied in Python)."""
         return json.dumps(self.to_core_dict(), allow_nan=False, separators=(",", ":"))
+
+    @classmethod
+    def from_core_dict(cls, doc: Mapping[str, Any]) -> Dispersions:
+        """From :meth:`to_core_dict`'s document, as a study's manifest records it; also reads
+        the form stored before the document was the file's (``version = 1``: each
+        distribution nested as ``dist = {kind, <parameters>}``)."""
+        items = [Dispersion.from_dict(unnested(d)) for d in doc.get("dispersions", ())]
+        return cls(items, correlations=doc.get("correlations", ()))
 
     # -- scenario -----------------------------------------------------------------------------
 
@@ -881,15 +936,13 @@ class Dispersions:
         (array of event tables), ``dispersions`` (array of dispersion tables), ``correlations``
         (array of correlation blocks: ``inputs`` and ``correlation`` or ``covariance``),
         ``weather`` (an ensemble of profiles, :mod:`chutesim.environment.weather`)."""
-        unknown = sorted(
-            set(doc) - {"setup", "setup_events", "dispersions", "correlations", "weather"}
-        )
+        allowed = core_schema()["properties"]
+        unknown = sorted(set(doc) - set(allowed))
         if unknown:
             raise DispersionError.invalid(
                 "dispersions",
                 unknown,
-                "unknown top-level key(s); allowed: setup, setup_events, dispersions, "
-                "correlations, weather",
+                f"unknown top-level key(s); allowed: {', '.join(allowed)}",
             )
         items = doc.get("dispersions", [])
         if not isinstance(items, list):
@@ -1003,6 +1056,18 @@ def _correlations(blocks: Any) -> tuple[dict[str, Any], ...]:
             )
         out.append(_plain(b))
     return tuple(out)
+
+
+def unnested(entry: Mapping[str, Any]) -> dict[str, Any]:
+    """A stored entry of the ``version = 1`` document (``dist = {kind, ...}``) in the current
+    form (``dist = kind`` beside its parameters); a current entry unchanged."""
+    d = dict(entry)
+    nested = d.get("dist")
+    if isinstance(nested, Mapping):
+        params = dict(nested)
+        d["dist"] = params.pop("kind", None)
+        d.update(params)
+    return d
 
 
 def _event_dict(e: Any) -> dict[str, Any]:

@@ -101,7 +101,7 @@ __all__ = ["MonteCarlo", "as_dispersions", "check_chunking", "check_int"]
 #: The label of a study's progress bar.
 PROGRESS_LABEL = "chutesim mc"
 
-_EMPTY_SET = '{"version":1,"dispersions":[]}'
+_EMPTY_SET = '{"dispersions":[]}'
 
 
 def _as_scenario(scenario: Any) -> Scenario:
@@ -202,13 +202,13 @@ class MonteCarlo:
         self = cls.__new__(cls)
         self.seed = int(m["seed"])
         self.scenario_json = m["scenario_json"]
-        self.dispersions_json = m["dispersions_json"]
         self.scenario = Scenario.from_json(self.scenario_json)
-        core_doc = json.loads(self.dispersions_json)
-        self.dispersions = Dispersions(
-            [_dispersion_from_core(d) for d in core_doc["dispersions"]],
-            correlations=core_doc.get("correlations", ()),
-        )
+        core_doc = json.loads(m["dispersions_json"])
+        self.dispersions = Dispersions.from_core_dict(core_doc)
+        # A manifest of the earlier (nested, version 1) document is flown in the current one:
+        # the same dispersions, the same draws.
+        legacy = "version" in core_doc
+        self.dispersions_json = self.dispersions.to_json() if legacy else m["dispersions_json"]
         self.integrator = dict(m["integrator"])
         self.setup_changes = setup_changes_from(m)
         self.input_names = list(m["input_names"])
@@ -518,24 +518,6 @@ class MonteCarlo:
             "history": history,
         }
         return result
-
-
-def _dispersion_from_core(d: Mapping[str, Any]) -> Dispersion:
-    """A Dispersion from the core's JSON dict (for results loaded from files)."""
-    from chutesim.mc import dispersions as dm
-
-    dist = dict(d["dist"])
-    kind = dist.pop("kind")
-    cls = {
-        "normal": dm.Normal,
-        "truncated_normal": dm.TruncatedNormal,
-        "uniform": dm.Uniform,
-        "log_normal": dm.LogNormal,
-        "triangular": dm.Triangular,
-        "samples": dm.Samples,
-    }[kind]
-    path = d.get("path", d.get("paths"))
-    return Dispersion(path, cls(**dist), apply=d.get("apply", "delta"), name=d.get("name"))
 
 
 # ---------------------------------------------------------------------------------------------

@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, Any
 
 from chutesim.formatting import format_cell
 from chutesim.mc.aim import AIM_BASES
+from chutesim.mc.dispersions import TARGET_KEYS, unnested
 from chutesim.plots.labels import channel_display, output_display
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -540,13 +541,11 @@ def _histograms(result: MonteCarloResult, stats: Mapping[str, Any], dpi: int) ->
 def _dispersions(result: MonteCarloResult) -> str:
     doc = json.loads(result.manifest.get("dispersions_json") or "{}")
     rows = []
-    for d in doc.get("dispersions", []):
+    for entry in doc.get("dispersions", []):
+        d = unnested(entry)  # a stored version 1 document nests the distribution
         target = d.get("path") or ", ".join(d.get("paths", []))
-        dist = dict(d.get("dist", {}))
-        kind = dist.pop("kind", "")
-        rows.append(
-            (d.get("name", target), target, d.get("apply", ""), _compact({"kind": kind, **dist}))
-        )
+        dist = {k: v for k, v in d.items() if k not in TARGET_KEYS}
+        rows.append((d.get("name", target), target, d.get("apply", ""), _compact(dist)))
     return _table(("name", "path(s)", "applied as", "distribution"), rows)
 
 

@@ -6,7 +6,7 @@ use chutesim_core::mc::batch::{
     BatchResult, Source,
 };
 use chutesim_core::mc::points::Points;
-use chutesim_core::mc::study::{check_dispersion_entry, Study};
+use chutesim_core::mc::study::{self, check_dispersion_entry, Study};
 use numpy::{PyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -251,15 +251,25 @@ fn validate_dispersions(
     })
 }
 
-/// Checks one dispersion declaration (JSON of an entry of the dispersion set: path, apply,
-/// dist) without a scenario; raises `DispersionError` naming its path.
+/// Checks one dispersion entry as written (JSON of an entry of the dispersion document:
+/// path or paths, apply, name, `dist` and its parameters) without a scenario; returns the
+/// distribution as the study uses it (JSON: a left-out mean filled in), or raises
+/// `DispersionError` naming its path.
 #[pyfunction]
-fn check_dispersion(py: Python<'_>, entry_json: &str) -> PyResult<()> {
+fn check_dispersion(py: Python<'_>, entry_json: &str) -> PyResult<String> {
     errors::run_detached(py, || check_dispersion_entry(entry_json))
+}
+
+/// Checks a distribution on its own (JSON: `{"dist": kind, parameters}`); raises
+/// `DispersionError` naming the parameter at fault.
+#[pyfunction]
+fn check_distribution(py: Python<'_>, dist_json: &str) -> PyResult<()> {
+    errors::run_detached(py, || study::check_distribution(dist_json))
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(check_dispersion, m)?)?;
+    m.add_function(wrap_pyfunction!(check_distribution, m)?)?;
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(cancel_batches, m)?)?;
     m.add_function(wrap_pyfunction!(sample_scenario, m)?)?;

@@ -307,11 +307,11 @@ mod tests {
     const BASE: &str = include_str!("../../tests/data/notional_laydown.json");
 
     const SET: &str = r#"{"dispersions": [
-        {"path": "release.mach", "dist": {"kind":"normal","mean":0,"std":0.01}},
-        {"path": "release.q_dps", "dist": {"kind":"normal","mean":0,"std":2}},
+        {"path": "release.mach", "dist": "normal","mean":0,"std":0.01},
+        {"path": "release.q_dps", "dist": "normal","mean":0,"std":2},
         {"path": "stages.descent.ct_scale", "apply": "scale",
-         "dist": {"kind":"normal","mean":1,"std":0.05}},
-        {"path": "events.stage1_cut_away.trigger.t_s", "dist": {"kind":"normal","mean":0,"std":0.02}}
+         "dist": "normal","mean":1,"std":0.05},
+        {"path": "events.stage1_cut_away.trigger.t_s", "dist": "normal","mean":0,"std":0.02}
     ]}"#;
 
     fn opts(threads: Option<usize>) -> BatchOptions {
@@ -416,9 +416,9 @@ mod tests {
             .collect();
         let set = format!(
             r#"{{"dispersions": [
-            {{"path": "forebody.structure_mass_kg", "dist": {{"kind":"samples","values":[{}]}}}},
+            {{"path": "forebody.structure_mass_kg", "dist": "samples","values":[{}]}},
             {{"path": "end.t_max_s", "apply": "absolute",
-              "dist": {{"kind":"samples","values":[{}]}}}}]}}"#,
+              "dist": "samples","values":[{}]}}]}}"#,
             mass.join(","),
             t_max.join(",")
         );

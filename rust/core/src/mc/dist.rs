@@ -10,51 +10,105 @@ use serde_json::Value;
 
 use super::dispersion_error;
 use super::values::{all_finite, json_fixed_point, numeric_shape, to_json_fixed_points};
-use crate::error::CoreResult;
+use crate::error::{CoreError, CoreResult};
 
-/// A distribution as declared in the dispersion document.
+/// A distribution as written in a dispersion entry: `dist = "<kind>"` with the kind's
+/// parameters beside it (the entry's other keys are its target: `path`, `apply`, ...).
+///
+/// Serde reads a kind's parameters as the content of its variant (`{"normal": {...}}`, so that
+/// errors keep the parameter's path); [`dist_from_map`] and `study::doc` put the `dist` key
+/// beside them, in the document and in its schema.
 #[derive(Deserialize, JsonSchema)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub(crate) enum DistDoc {
+    /// Normal N(mean, std).
     Normal {
-        mean: f64,
+        /// Left out: 0 for `apply = "delta"`, 1 for `"scale"` (an unbiased perturbation);
+        /// `"absolute"` needs it.
+        #[serde(default)]
+        mean: Option<f64>,
+        /// Standard deviation, >= 0.
         std: f64,
     },
+    /// Normal N(mean, std) restricted to [low, high] (a left-out bound is infinite).
     TruncatedNormal {
-        mean: f64,
+        /// Left out: 0 for `apply = "delta"`, 1 for `"scale"`; `"absolute"` needs it.
+        #[serde(default)]
+        mean: Option<f64>,
+        /// Standard deviation of the untruncated normal, >= 0.
         std: f64,
         #[serde(default)]
         low: Option<f64>,
         #[serde(default)]
         high: Option<f64>,
     },
-    Uniform {
-        low: f64,
-        high: f64,
-    },
+    /// Uniform on [low, high).
+    Uniform { low: f64, high: f64 },
+    /// exp(N(mu, sigma)): median exp(mu).
     LogNormal {
+        #[serde(default)]
         mu: f64,
+        /// Log-space standard deviation, >= 0.
         sigma: f64,
     },
-    Triangular {
-        low: f64,
-        mode: f64,
-        high: f64,
-    },
+    /// Triangular on [low, high] with its peak at `mode`.
+    Triangular { low: f64, mode: f64, high: f64 },
+    /// User-supplied values: `values`, or a `csv` file's `column` (read by the dispersion
+    /// file's reader, relative to the file, into `values`).
     Samples {
-        values: Vec<Value>,
+        /// Numbers, or (rectangular) arrays of the target's shape.
+        #[serde(default)]
+        values: Option<Vec<Value>>,
+        /// A CSV file of samples (instead of `values`).
+        #[serde(default)]
+        csv: Option<String>,
+        /// The CSV column (needed when the file has several).
+        #[serde(default)]
+        column: Option<String>,
         #[serde(default)]
         pick: Pick,
+        /// Dispersions of the same group take the same row.
         #[serde(default)]
         group: Option<String>,
     },
 }
 
+/// A distribution from its table as written (`dist` and its parameters). Errors give the key
+/// at fault (`std`; `dist` for the kind itself) and serde's message.
+pub(crate) fn dist_from_map(
+    mut map: serde_json::Map<String, Value>,
+) -> Result<DistDoc, (Option<String>, String)> {
+    let kind = match map.remove("dist") {
+        Some(Value::String(k)) => k,
+        Some(_) => {
+            return Err((
+                Some("dist".into()),
+                "invalid type: expected a string".into(),
+            ))
+        }
+        None => return Err((Some("dist".into()), "missing field `dist`".into())),
+    };
+    let tagged = Value::Object([(kind, Value::Object(map))].into_iter().collect());
+    serde_path_to_error::deserialize(tagged).map_err(|e| {
+        // The path is `<kind>.<param>`: the parameter's own; none (or the kind) is `dist`.
+        let path = e.path().to_string();
+        let message = e.into_inner().to_string();
+        let param = path.split_once('.').map(|(_, p)| p.to_string());
+        let param = match (param, message.strip_prefix("missing field `")) {
+            (_, Some(rest)) => Some(rest.split('`').next().unwrap_or_default().to_string()),
+            (Some(p), None) if !p.is_empty() => Some(p),
+            _ => Some("dist".to_string()),
+        };
+        (param, message)
+    })
+}
+
 /// How a dispersion's draw combines with the nominal value.
-#[derive(Deserialize, JsonSchema, Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Deserialize, JsonSchema, Clone, Copy, Debug, PartialEq, Eq, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum Apply {
     /// nominal + draw
+    #[default]
     Delta,
     /// nominal * draw
     Scale,
@@ -261,102 +315,87 @@ impl Dist {
     }
 }
 
-/// Checks a declared distribution's parameters; errors name `field` (the dispersion's path).
-pub(crate) fn check_dist(field: &str, doc: DistDoc) -> CoreResult<Dist> {
-    let fin = |name: &str, v: f64| -> CoreResult<f64> {
+/// Where a distribution's errors point: the dispersion's (first) path, or, for a
+/// distribution checked on its own, the parameter at fault.
+#[derive(Clone, Copy)]
+pub(crate) struct At<'a>(pub(crate) Option<&'a str>);
+
+impl At<'_> {
+    fn err(self, param: &str, reason: impl Into<String>) -> CoreError {
+        dispersion_error(self.0.unwrap_or(param), reason)
+    }
+    fn finite(self, name: &str, v: f64) -> CoreResult<f64> {
         if v.is_finite() {
             Ok(v)
         } else {
-            Err(dispersion_error(
-                field,
-                format!("{name} = {v} must be finite"),
-            ))
+            Err(self.err(name, format!("`{name}` = {v} must be finite")))
         }
-    };
-    let std_ok = |name: &str, v: f64| -> CoreResult<f64> {
+    }
+    fn spread(self, name: &str, v: f64) -> CoreResult<f64> {
         if v.is_finite() && v >= 0.0 {
             Ok(v)
         } else {
-            Err(dispersion_error(
-                field,
-                format!("{name} = {v} must be finite and >= 0"),
-            ))
+            Err(self.err(name, format!("`{name}` = {v} must be finite and >= 0")))
         }
-    };
+    }
+    /// A left-out mean: 0 for delta, 1 for scale (an unbiased perturbation); absolute has none.
+    fn mean(self, kind: &str, mean: Option<f64>, apply: Apply) -> CoreResult<f64> {
+        match (mean, apply) {
+            (Some(m), _) => self.finite("mean", m),
+            (None, Apply::Delta) => Ok(0.0),
+            (None, Apply::Scale) => Ok(1.0),
+            (None, Apply::Absolute) => Err(self.err(
+                "mean",
+                format!("{kind} with apply = \"absolute\" needs an explicit `mean`"),
+            )),
+        }
+    }
+}
+
+/// Checks a declared distribution's parameters for a dispersion applied as `apply`; errors
+/// name `at`. Samples still to be read from a `csv` file are refused (the file's reader puts
+/// them in `values`).
+pub(crate) fn check_dist(at: At<'_>, doc: DistDoc, apply: Apply) -> CoreResult<Dist> {
     Ok(match doc {
         DistDoc::Normal { mean, std } => Dist::Normal {
-            mean: fin("mean", mean)?,
-            std: std_ok("std", std)?,
+            mean: at.mean("normal", mean, apply)?,
+            std: at.spread("std", std)?,
         },
         DistDoc::TruncatedNormal {
             mean,
             std,
             low,
             high,
-        } => {
-            let mean = fin("mean", mean)?;
-            let std = std_ok("std", std)?;
-            let low = match low {
-                Some(v) => fin("low", v)?,
-                None => f64::NEG_INFINITY,
-            };
-            let high = match high {
-                Some(v) => fin("high", v)?,
-                None => f64::INFINITY,
-            };
-            if low >= high {
-                return Err(dispersion_error(
-                    field,
-                    format!("truncated_normal needs low < high, got low = {low}, high = {high}"),
-                ));
-            }
-            if std == 0.0 && !(low..=high).contains(&mean) {
-                return Err(dispersion_error(
-                    field,
-                    format!(
-                        "truncated_normal with std = 0 needs low <= mean <= high, got mean = {mean}"
-                    ),
-                ));
-            }
-            if std > 0.0 {
-                for (name, bound) in [("low", low), ("high", high)] {
-                    if bound.is_finite() && ((bound - mean) / std).abs() > 1e6 {
-                        return Err(dispersion_error(
-                            field,
-                            format!(
-                                "truncated_normal {name} = {bound} is more than 1e6 std from the \
-                                 mean"
-                            ),
-                        ));
-                    }
-                }
-            }
-            Dist::TruncatedNormal {
-                mean,
-                std,
-                low,
-                high,
-            }
-        }
+        } => check_truncated(
+            at,
+            at.mean("truncated_normal", mean, apply)?,
+            at.spread("std", std)?,
+            low,
+            high,
+        )?,
         DistDoc::Uniform { low, high } => {
-            let (low, high) = (fin("low", low)?, fin("high", high)?);
+            let (low, high) = (at.finite("low", low)?, at.finite("high", high)?);
             if low >= high {
-                return Err(dispersion_error(
-                    field,
+                return Err(at.err(
+                    "high",
                     format!("uniform needs low < high, got low = {low}, high = {high}"),
                 ));
             }
             Dist::Uniform { low, high }
         }
         DistDoc::LogNormal { mu, sigma } => Dist::LogNormal {
-            mu: fin("mu", mu)?,
-            sigma: std_ok("sigma", sigma)?,
+            mu: at.finite("mu", mu)?,
+            sigma: at.spread("sigma", sigma)?,
         },
         DistDoc::Triangular { low, mode, high } => {
-            let (low, mode, high) = (fin("low", low)?, fin("mode", mode)?, fin("high", high)?);
+            let (low, mode, high) = (
+                at.finite("low", low)?,
+                at.finite("mode", mode)?,
+                at.finite("high", high)?,
+            );
             if !(low < high && low <= mode && mode <= high) {
-                return Err(dispersion_error(
-                    field,
+                return Err(at.err(
+                    "mode",
                     format!(
                         "triangular needs low <= mode <= high and low < high, got low = {low}, \
                          mode = {mode}, high = {high}"
@@ -367,46 +406,166 @@ pub(crate) fn check_dist(field: &str, doc: DistDoc) -> CoreResult<Dist> {
         }
         DistDoc::Samples {
             values,
+            csv,
+            column,
             pick,
             group,
         } => {
-            if values.is_empty() {
-                return Err(dispersion_error(field, "samples needs at least one value"));
-            }
-            let shape = numeric_shape(&values[0]).ok_or_else(|| {
-                dispersion_error(
-                    field,
-                    "samples values must be numbers or (rectangular) arrays of numbers",
-                )
-            })?;
-            for (i, v) in values.iter().enumerate() {
-                if numeric_shape(v).as_ref() != Some(&shape) {
-                    return Err(dispersion_error(
-                        field,
-                        format!("samples value [{i}] does not have the shape of value [0]"),
-                    ));
+            let values = match samples_source(at, values, csv.as_deref(), column.as_deref())? {
+                Some(values) => values,
+                None => {
+                    return Err(at.err(
+                        "csv",
+                        "samples from a `csv` file are read into `values` by the dispersion \
+                         file's reader (Dispersions.from_toml): give `values` here",
+                    ))
                 }
-                if !all_finite(v) {
-                    return Err(dispersion_error(
-                        field,
-                        format!("samples value [{i}] is not finite"),
-                    ));
-                }
-            }
-            let rows = if shape.is_empty() {
-                let mut out = Vec::with_capacity(values.len());
-                for v in &values {
-                    out.push(json_fixed_point(v.as_f64().unwrap_or(f64::NAN)));
-                }
-                Rows::Scalar(out)
-            } else {
-                let mut values = values;
-                values.iter_mut().for_each(to_json_fixed_points);
-                Rows::Array(values)
             };
-            Dist::Samples { rows, pick, group }
+            Dist::Samples {
+                rows: check_rows(at, values)?,
+                pick,
+                group,
+            }
         }
     })
+}
+
+/// The `values` of a samples entry (None: to be read from its `csv` file); `values` and
+/// `csv` are exclusive, `column` goes with `csv`.
+pub(crate) fn samples_source(
+    at: At<'_>,
+    values: Option<Vec<Value>>,
+    csv: Option<&str>,
+    column: Option<&str>,
+) -> CoreResult<Option<Vec<Value>>> {
+    match (values, csv) {
+        (Some(_), Some(_)) => Err(at.err("csv", "give `values` or `csv`, not both")),
+        (None, None) => Err(at.err("values", "samples needs `values` (or a `csv` file)")),
+        (Some(_), None) if column.is_some() => Err(at.err(
+            "column",
+            "`column` names a column of the `csv` file: give `csv`",
+        )),
+        (None, Some("")) => Err(at.err("csv", "`csv` must be the name of a CSV file")),
+        (values, _) => Ok(values),
+    }
+}
+
+fn check_truncated(
+    at: At<'_>,
+    mean: f64,
+    std: f64,
+    low: Option<f64>,
+    high: Option<f64>,
+) -> CoreResult<Dist> {
+    let low = match low {
+        Some(v) => at.finite("low", v)?,
+        None => f64::NEG_INFINITY,
+    };
+    let high = match high {
+        Some(v) => at.finite("high", v)?,
+        None => f64::INFINITY,
+    };
+    if low >= high {
+        return Err(at.err(
+            "high",
+            format!("truncated_normal needs low < high, got low = {low}, high = {high}"),
+        ));
+    }
+    if std == 0.0 && !(low..=high).contains(&mean) {
+        return Err(at.err(
+            "mean",
+            format!("truncated_normal with std = 0 needs low <= mean <= high, got mean = {mean}"),
+        ));
+    }
+    if std > 0.0 {
+        for (name, bound) in [("low", low), ("high", high)] {
+            if bound.is_finite() && ((bound - mean) / std).abs() > 1e6 {
+                return Err(at.err(
+                    name,
+                    format!("truncated_normal {name} = {bound} is more than 1e6 std from the mean"),
+                ));
+            }
+        }
+    }
+    Ok(Dist::TruncatedNormal {
+        mean,
+        std,
+        low,
+        high,
+    })
+}
+
+/// Sample rows: at least one, all of the first one's shape, finite; moved to JSON fixed points.
+fn check_rows(at: At<'_>, values: Vec<Value>) -> CoreResult<Rows> {
+    if values.is_empty() {
+        return Err(at.err("values", "samples needs at least one value"));
+    }
+    let shape = numeric_shape(&values[0]).ok_or_else(|| {
+        at.err(
+            "values",
+            "samples values must be numbers or (rectangular) arrays of numbers",
+        )
+    })?;
+    for (i, v) in values.iter().enumerate() {
+        if numeric_shape(v).as_ref() != Some(&shape) {
+            return Err(at.err(
+                "values",
+                format!("samples value [{i}] does not have the shape of value [0]"),
+            ));
+        }
+        if !all_finite(v) {
+            return Err(at.err("values", format!("samples value [{i}] is not finite")));
+        }
+    }
+    Ok(if shape.is_empty() {
+        let mut out = Vec::with_capacity(values.len());
+        for v in &values {
+            out.push(json_fixed_point(v.as_f64().unwrap_or(f64::NAN)));
+        }
+        Rows::Scalar(out)
+    } else {
+        let mut values = values;
+        values.iter_mut().for_each(to_json_fixed_points);
+        Rows::Array(values)
+    })
+}
+
+impl Dist {
+    /// The distribution in the document's form with every parameter as the study uses it
+    /// (a left-out mean filled in, infinite bounds left out; samples without their rows).
+    pub(crate) fn resolved(&self) -> Value {
+        use serde_json::json;
+        match self {
+            Dist::Normal { mean, std } => json!({"dist": "normal", "mean": mean, "std": std}),
+            Dist::TruncatedNormal {
+                mean,
+                std,
+                low,
+                high,
+            } => {
+                let mut v = json!({"dist": "truncated_normal", "mean": mean, "std": std});
+                for (k, b) in [("low", low), ("high", high)] {
+                    if b.is_finite() {
+                        v[k] = json!(b);
+                    }
+                }
+                v
+            }
+            Dist::Uniform { low, high } => json!({"dist": "uniform", "low": low, "high": high}),
+            Dist::LogNormal { mu, sigma } => {
+                json!({"dist": "log_normal", "mu": mu, "sigma": sigma})
+            }
+            Dist::Triangular { low, mode, high } => {
+                json!({"dist": "triangular", "low": low, "mode": mode, "high": high})
+            }
+            Dist::Samples { rows, pick, group } => json!({
+                "dist": "samples",
+                "rows": rows.len(),
+                "pick": match pick { Pick::Index => "index", Pick::Random => "random" },
+                "group": group,
+            }),
+        }
+    }
 }
 
 #[cfg(test)]
