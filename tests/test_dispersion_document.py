@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 from chutesim import _core
 from chutesim.errors import DispersionError
-from chutesim.mc import dispersions as dm
+from chutesim.mc import distributions as dm
 from chutesim.mc.dispersions import (
     APPLY_MODES,
     Dispersion,
