@@ -257,3 +257,13 @@ def test_any_accepted_set_round_trips_through_toml(docs: list[dict[str, Any]]) -
     assert [{**e, **w} for e, w in zip(entries, d.to_dict()["dispersions"])] == d.to_dict()[
         "dispersions"
     ]
+
+
+def test_a_set_refuses_two_inputs_of_one_name_when_built() -> None:
+    a = Dispersion("release.mach", Normal(std=0.1))
+    b = Dispersion("release.alt_m", Normal(std=1.0), name="release.mach")
+    with pytest.raises(DispersionError, match="duplicate column name") as info:
+        Dispersions([a, b])
+    assert info.value.field == "release.alt_m"
+    with pytest.raises(DispersionError, match="duplicate"):
+        Dispersions([a]) + a

@@ -416,18 +416,13 @@ class Dispersions:
         disp: list[Dispersion] = []
         for it in items:
             disp.append(it if isinstance(it, Dispersion) else Dispersion.from_dict(it))
-        names: dict[str, int] = {}
-        for i, d in enumerate(disp):
-            if d.name in names:
-                raise DispersionError.invalid(
-                    d.path, d.name, f"duplicate input name (also dispersion [{names[d.name]}])"
-                )
-            names[d.name] = i
         self._items: tuple[Dispersion, ...] = tuple(disp)
         self.setup: dict[str, Any] = dict(setup or {})
         self.events: tuple[Any, ...] = tuple(events)
         #: Blocks of correlated normals, in the core's form (validated by the core).
         self.correlations: tuple[dict[str, Any], ...] = _correlations(correlations)
+        # The set's own rules (no two column names alike) are the core's.
+        _core.check_dispersion_set(json.dumps({"dispersions": [d.to_core() for d in disp]}))
 
     # -- collection ---------------------------------------------------------------------------
 

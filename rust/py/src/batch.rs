@@ -260,6 +260,14 @@ fn check_dispersion(py: Python<'_>, entry_json: &str) -> PyResult<String> {
     errors::run_detached(py, || check_dispersion_entry(entry_json))
 }
 
+/// Checks a dispersion set on its own, without a scenario (JSON of the core's document: each
+/// entry as `check_dispersion` does, and no two column names alike); raises `DispersionError`
+/// naming the path.
+#[pyfunction]
+fn check_dispersion_set(py: Python<'_>, set_json: &str) -> PyResult<()> {
+    errors::run_detached(py, || study::check_dispersion_set(set_json))
+}
+
 /// Checks a distribution on its own (JSON: `{"dist": kind, parameters}`); raises
 /// `DispersionError` naming the parameter at fault.
 #[pyfunction]
@@ -270,6 +278,7 @@ fn check_distribution(py: Python<'_>, dist_json: &str) -> PyResult<()> {
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(check_dispersion, m)?)?;
     m.add_function(wrap_pyfunction!(check_distribution, m)?)?;
+    m.add_function(wrap_pyfunction!(check_dispersion_set, m)?)?;
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(cancel_batches, m)?)?;
     m.add_function(wrap_pyfunction!(sample_scenario, m)?)?;

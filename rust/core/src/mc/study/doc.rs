@@ -3,6 +3,7 @@
 //! own, without a scenario (`check_dispersion_entry`, `check_distribution`).
 
 use std::borrow::Cow;
+use std::collections::HashMap;
 
 use schemars::{JsonSchema, Schema, SchemaGenerator};
 use serde::de::Error as _;
@@ -262,8 +263,33 @@ pub fn check_dispersion_entry(entry_json: &str) -> CoreResult<String> {
     let doc = parse_entry(entry_json, &label_of(entry_json))?;
     let field = doc.target.label().unwrap_or("dispersion").to_string();
     let (paths, _) = doc.target.paths_and_name(&field)?;
-    let at = At(Some(&paths[0]));
-    let resolved = match doc.dist {
+    Ok(check_entry_dist(&paths[0], doc.dist, doc.target.apply)?.to_string())
+}
+
+/// Checks a set on its own, without a scenario: every entry as [`check_dispersion_entry`]
+/// does, and that no two share a column name. Errors are `InvalidDispersion` naming the path
+/// (or the place in the document).
+pub fn check_dispersion_set(set_json: &str) -> CoreResult<()> {
+    let set = parse_set(set_json)?;
+    let mut names: HashMap<String, usize> = HashMap::new();
+    for (k, d) in set.dispersions.into_iter().enumerate() {
+        let (paths, name) = d.target.paths_and_name(&format!("dispersions[{k}]"))?;
+        check_entry_dist(&paths[0], d.dist, d.target.apply)?;
+        if let Some(prev) = names.insert(name.clone(), k) {
+            return Err(dispersion_error(
+                &paths[0],
+                format!("duplicate column name {name:?} (also dispersion [{prev}])"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// An entry's distribution checked for `path` and `apply`, as the study uses it (JSON); a
+/// file's samples may still name their `csv` file.
+fn check_entry_dist(path: &str, dist: DistDoc, apply: Apply) -> CoreResult<Value> {
+    let at = At(Some(path));
+    Ok(match dist {
         DistDoc::Samples {
             values: None,
             csv,
@@ -275,9 +301,8 @@ pub fn check_dispersion_entry(entry_json: &str) -> CoreResult<String> {
             serde_json::json!({"dist": "samples", "csv": csv, "pick": pick_name(pick),
                                "group": group})
         }
-        dist => check_dist(at, dist, doc.target.apply)?.resolved(),
-    };
-    Ok(resolved.to_string())
+        dist => check_dist(at, dist, apply)?.resolved(),
+    })
 }
 
 fn pick_name(p: super::super::dist::Pick) -> &'static str {

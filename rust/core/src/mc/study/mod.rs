@@ -77,7 +77,9 @@ mod build;
 mod doc;
 mod draw;
 
-pub use doc::{check_dispersion_entry, check_distribution, dispersion_schema};
+pub use doc::{
+    check_dispersion_entry, check_dispersion_set, check_distribution, dispersion_schema,
+};
 
 use serde::Deserialize;
 use serde_json::Value;

@@ -650,3 +650,77 @@ fn the_schema_declares_the_file_form() {
         assert_eq!(v["additionalProperties"], false);
     }
 }
+
+#[test]
+fn a_set_is_checked_on_its_own() {
+    assert!(check_dispersion_set(SET).is_ok());
+    let twice = r#"{"dispersions": [
+        {"path": "a.b", "dist": "normal", "std": 1},
+        {"path": "c.d", "name": "a.b", "dist": "uniform", "low": 0, "high": 1}]}"#;
+    let e = check_dispersion_set(twice).unwrap_err();
+    assert_eq!(field_of(e.clone()), "c.d");
+    assert!(e.to_string().contains("duplicate column name"), "{e}");
+    let bad = r#"{"dispersions": [{"path": "a.b", "dist": "normal", "std": -1}]}"#;
+    assert_eq!(field_of(check_dispersion_set(bad).unwrap_err()), "a.b");
+    let csv = r#"{"dispersions": [{"path": "a.b", "dist": "samples", "csv": "w.csv"}]}"#;
+    assert!(check_dispersion_set(csv).is_ok());
+}
+
+mod properties {
+    use proptest::prelude::*;
+
+    use super::*;
+
+    fn apply() -> impl Strategy<Value = &'static str> {
+        prop::sample::select(vec!["delta", "scale", "absolute"])
+    }
+
+    proptest! {
+        /// A normal entry is accepted exactly when its std is >= 0 and (for absolute) it has a
+        /// mean; a refusal names the path, and the study uses the neutral mean.
+        #[test]
+        fn normal_entries(mean in prop::option::of(-1e3f64..1e3), std in -2.0f64..2.0,
+                          apply in apply()) {
+            let mut entry = serde_json::json!({"path": "release.mach", "apply": apply,
+                                               "dist": "normal", "std": std});
+            if let Some(m) = mean {
+                entry["mean"] = serde_json::json!(m);
+            }
+            let got = check_dispersion_entry(&entry.to_string());
+            let ok = std >= 0.0 && (mean.is_some() || apply != "absolute");
+            prop_assert_eq!(got.is_ok(), ok, "{}", entry);
+            match got {
+                Ok(text) => {
+                    let v: Value = serde_json::from_str(&text).unwrap();
+                    let neutral = if apply == "scale" { 1.0 } else { 0.0 };
+                    prop_assert_eq!(v["mean"].as_f64(), Some(mean.unwrap_or(neutral)));
+                }
+                Err(e) => prop_assert_eq!(field_of(e), "release.mach"),
+            }
+        }
+
+        /// A uniform or triangular distribution on its own is refused exactly when its bounds
+        /// are out of order, naming the parameter at fault.
+        #[test]
+        fn bounds(low in -10.0f64..10.0, mode in -10.0f64..10.0, high in -10.0f64..10.0) {
+            let u = serde_json::json!({"dist": "uniform", "low": low, "high": high});
+            match check_distribution(&u.to_string()) {
+                Ok(()) => prop_assert!(low < high),
+                Err(e) => {
+                    prop_assert!(low >= high);
+                    prop_assert_eq!(field_of(e), "high");
+                }
+            }
+            let t = serde_json::json!({"dist": "triangular", "low": low, "mode": mode,
+                                       "high": high});
+            let ordered = low < high && low <= mode && mode <= high;
+            match check_distribution(&t.to_string()) {
+                Ok(()) => prop_assert!(ordered),
+                Err(e) => {
+                    prop_assert!(!ordered);
+                    prop_assert_eq!(field_of(e), "mode");
+                }
+            }
+        }
+    }
+}
