@@ -158,8 +158,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="print the JSON Schema of the scenario document (or of the dispersion set)",
         description="Prints the JSON Schema, generated from the core's own types, of the "
         "scenario document (the JSON the core reads; a scenario TOML file has the same "
-        "structure, with tables inline or as CSV references) or of the dispersion-set "
-        "document. Unknown keys are rejected (additionalProperties: false).",
+        "structure, with tables inline or as CSV references) or of the dispersion document "
+        '(a dispersion TOML file as written: `dist = "normal"` with its parameters beside '
+        "it, setup, setup_events, correlations, weather). Unknown keys are rejected "
+        "(additionalProperties: false).",
     )
     schema.add_argument(
         "document",
