@@ -1,0 +1,129 @@
+//! What events do: the actions that change the flight's mode (and, at a line stretch or a
+//! release, its state), refused with a stage-conflict status when they cannot apply.
+
+use nalgebra::SVector;
+
+use crate::dynamics::CanopyMode;
+use crate::mission::runner::{FlightModel, Runner};
+use crate::mission::{End, Status};
+use crate::model::{Action, Model};
+
+/// The logged kind of an action (`line_stretch:descent`, `roll_control_on`, ...).
+pub(super) fn action_kind(model: &Model, a: Action) -> String {
+    let s = |i: usize| model.stages[i].name.as_str();
+    match a {
+        Action::LineStretch(i) => format!("line_stretch:{}", s(i)),
+        Action::Release(i) => format!("release:{}", s(i)),
+        Action::Disreef(i) => format!("disreef:{}", s(i)),
+        Action::RollControlOn => "roll_control_on".into(),
+        Action::RollControlOff => "roll_control_off".into(),
+    }
+}
+
+/// A stage-conflict end.
+fn conflict(message: String) -> End {
+    (Status::StageConflict, message)
+}
+
+impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
+    /// Applies an action at t; returns the new state or how the flight ends.
+    pub(super) fn apply(
+        &mut self,
+        action: Action,
+        t: f64,
+        y: &SVector<f64, N>,
+    ) -> Result<SVector<f64, N>, End> {
+        let model = self.model;
+        let name = |s: usize| model.stages[s].name.as_str();
+        match action {
+            Action::LineStretch(s) => self.line_stretch(s, t, y),
+            Action::Release(s) => match self.mode.canopy {
+                Some(cm) if cm.stage == s => {
+                    self.mode.canopy = None;
+                    Ok(self.dynamics.release(y))
+                }
+                _ => Err(conflict(format!(
+                    "release of `{}` at t = {t:.4} s, which is not attached",
+                    name(s)
+                ))),
+            },
+            Action::Disreef(s) => match self.mode.canopy {
+                Some(cm) if cm.stage == s => {
+                    self.disreef(cm, t, y);
+                    Ok(*y)
+                }
+                _ => Err(conflict(format!(
+                    "disreef of `{}` at t = {t:.4} s, which is not attached",
+                    name(s)
+                ))),
+            },
+            Action::RollControlOn => {
+                self.mode.roll_control = true;
+                Ok(*y)
+            }
+            Action::RollControlOff => {
+                self.mode.roll_control = false;
+                Ok(*y)
+            }
+        }
+    }
+
+    /// Stage `s`'s canopy appears at t: the forebody sheds its mass, the canopy starts
+    /// filling (its fill time from the speed at stretch), the stage's summary notes when.
+    fn line_stretch(
+        &mut self,
+        s: usize,
+        t: f64,
+        y: &SVector<f64, N>,
+    ) -> Result<SVector<f64, N>, End> {
+        let model = self.model;
+        if let Some(cm) = self.mode.canopy {
+            return Err(conflict(format!(
+                "line stretch of `{}` at t = {t:.4} s while `{}` is still attached",
+                model.stages[s].name, model.stages[cm.stage].name
+            )));
+        }
+        if !self.summary.stages[s].line_stretch_time_s.is_nan() {
+            return Err(conflict(format!(
+                "stage `{}` was already deployed",
+                model.stages[s].name
+            )));
+        }
+        let y_new = self
+            .dynamics
+            .line_stretch(&self.mode, y, s)
+            .map_err(|m| (Status::CanopySwingLimit, m))?;
+        let speed = self.dynamics.event_values(&self.mode, y).speed_mps;
+        let stage = &model.stages[s];
+        self.mode.forebody_mass_kg -= stage.mass_kg;
+        self.mode.canopy = Some(CanopyMode {
+            stage: s,
+            t_line_stretch_s: t,
+            phase: 0,
+            t_phase_s: t,
+            f_start: 0.0,
+            t_fill_s: stage.fill_time_s(speed),
+        });
+        let ss = &mut self.summary.stages[s];
+        ss.line_stretch_time_s = t;
+        ss.line_stretch_speed_mps = speed;
+        Ok(y_new)
+    }
+
+    /// The attached canopy `cm` enters its next reefing phase at t (nothing if it is fully
+    /// open already).
+    fn disreef(&mut self, cm: CanopyMode, t: f64, y: &SVector<f64, N>) {
+        let stage = &self.model.stages[cm.stage];
+        if cm.phase >= stage.reefing.len() {
+            return;
+        }
+        let speed = self.dynamics.event_values(&self.mode, y).speed_mps;
+        self.mode.canopy = Some(CanopyMode {
+            phase: cm.phase + 1,
+            t_phase_s: t,
+            f_start: cm.fraction(stage, t),
+            t_fill_s: stage.fill_time_s(speed),
+            ..cm
+        });
+    }
+}

@@ -1,0 +1,99 @@
+//! State crossings: what is watched (the impact, the canopy limits, the unfired user crossing
+//! triggers), the value whose sign change marks each, and the search for the earliest one
+//! inside a step, root-found on the dense output.
+
+use crate::dynamics::EventValues;
+use crate::integrator::{find_root, Stepper};
+use crate::mission::runner::{FlightModel, Runner};
+use crate::model::{Quantity, Trigger};
+
+/// Something found inside a step that interrupts it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(in crate::mission) enum Crossing {
+    Impact,
+    SwingLimit,
+    CanopyReversed,
+    User(usize),
+}
+
+/// The watched crossings with their values (positive before each fires).
+pub(in crate::mission) type CrossingValues = Vec<(Crossing, f64)>;
+
+/// Value whose sign change marks a user crossing trigger (positive before it fires).
+fn crossing_value(ev: &EventValues, quantity: Quantity, threshold: f64, below: bool) -> f64 {
+    let v = match quantity {
+        Quantity::Altitude => ev.alt_m,
+        Quantity::DynamicPressure => ev.q_pa,
+        Quantity::Speed => ev.speed_mps,
+    };
+    if below {
+        v - threshold
+    } else {
+        threshold - v
+    }
+}
+
+impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
+    /// The crossings watched now (impact always; the swing limit with a canopy attached;
+    /// unfired user crossing triggers) with their values, via `value_of`.
+    pub(in crate::mission) fn crossing_values(&self, ev: &EventValues, out: &mut CrossingValues) {
+        out.clear();
+        out.push((Crossing::Impact, self.value_of(Crossing::Impact, ev)));
+        if self.mode.canopy.is_some() {
+            for c in [Crossing::SwingLimit, Crossing::CanopyReversed] {
+                out.push((c, self.value_of(c, ev)));
+            }
+        }
+        for (i, e) in self.model.events.iter().enumerate() {
+            if self.fired_at[i].is_none() && matches!(e.trigger, Trigger::Crossing { .. }) {
+                out.push((Crossing::User(i), self.value_of(Crossing::User(i), ev)));
+            }
+        }
+    }
+
+    fn value_of(&self, c: Crossing, ev: &EventValues) -> f64 {
+        match c {
+            Crossing::Impact => ev.impact_alt_m,
+            Crossing::SwingLimit => self.model.max_swing_sin2 - ev.swing_sin2,
+            Crossing::CanopyReversed => ev.canopy_cos_alpha - self.model.max_canopy_alpha_cos,
+            Crossing::User(i) => match self.model.events[i].trigger {
+                Trigger::Crossing {
+                    quantity,
+                    threshold,
+                    below,
+                } => crossing_value(ev, quantity, threshold, below),
+                _ => f64::NAN,
+            },
+        }
+    }
+
+    /// The earliest crossing inside the stepper's last step (t0, t1], from the watched values
+    /// at its start (`before`) and its end (`after`), and its time.
+    pub(in crate::mission) fn first_crossing(
+        &self,
+        stepper: &Stepper<N>,
+        before: &CrossingValues,
+        after: &CrossingValues,
+    ) -> Option<(Crossing, f64)> {
+        let (t0, t1) = (stepper.t_prev(), stepper.t());
+        let mut first: Option<(Crossing, f64)> = None;
+        for &(c, g1) in after {
+            let Some(&(_, g0)) = before.iter().find(|(c0, _)| *c0 == c) else {
+                continue;
+            };
+            if g0 > 0.0 && g1 <= 0.0 {
+                let mode = self.mode;
+                let f = |tt: f64| {
+                    let e = self.dynamics.event_values(&mode, &stepper.dense(tt));
+                    self.value_of(c, &e)
+                };
+                let tol = 1e-12 * t1.abs().max(1.0);
+                let tc = find_root(f, t0, g0, t1, g1, tol).unwrap_or(t1);
+                if first.is_none_or(|(_, tf)| tc < tf) {
+                    first = Some((c, tc));
+                }
+            }
+        }
+        first
+    }
+}

@@ -1,0 +1,364 @@
+//! The runner: one trajectory from release to its end. It steps the integrator up to the
+//! next deadline, looks for the earliest state crossing inside each step, ends each stretch
+//! between events (table record, energy audit), fires the events and restarts the integrator
+//! after each discontinuity. A whole trajectory runs here without returning to Python.
+
+use std::ops::ControlFlow;
+
+use nalgebra::SVector;
+
+use crate::dynamics::{Dynamics, Loads, Mode};
+use crate::error::{CoreError, CoreResult};
+use crate::integrator::Stepper;
+use crate::mission::audit::{ClampRecord, EnergyAudit, RollControlRecord};
+use crate::mission::events::crossing::{Crossing, CrossingValues};
+use crate::mission::peaks::RaisedPeaks;
+use crate::mission::{
+    End, FiredEvent, OutputMode, Recording, SimOptions, SimResult, Status, Summary,
+};
+use crate::model::Model;
+use crate::physics::frames::pitch_from_quat;
+use crate::state::forebody::{QW, QX, QY, QZ};
+
+/// What the runner needs of a model: its equations of motion.
+pub trait FlightModel<const N: usize>: Dynamics<N> {}
+
+impl<const N: usize, D: Dynamics<N>> FlightModel<N> for D {}
+
+/// One trajectory in flight: the model, the mode, the event schedule's state and everything
+/// the result collects.
+pub(super) struct Runner<'a, const N: usize, D: FlightModel<N>> {
+    pub(super) dynamics: &'a D,
+    pub(super) model: &'a Model,
+    pub(super) opts: SimOptions,
+    pub(super) mode: Mode,
+    /// When each user event fired (None: not yet).
+    pub(super) fired_at: Vec<Option<f64>>,
+    pub(super) events: Vec<FiredEvent>,
+    pub(super) summary: Summary,
+    pub(super) recording: Option<Recording>,
+    /// Index of the next sample of the uniform output grid.
+    pub(super) next_out_index: u64,
+    pub(super) raised: RaisedPeaks<N>,
+    pub(super) audit: EnergyAudit,
+    clamps: ClampRecord,
+    roll_control: RollControlRecord,
+}
+
+/// Flies one trajectory. Configuration errors (bad integrator settings) are `Err`; every way a
+/// flight can end, including failures, is a `Status` in the result.
+pub fn simulate<const N: usize, D: FlightModel<N>>(
+    dynamics: &D,
+    opts: &SimOptions,
+) -> CoreResult<SimResult> {
+    if let OutputMode::Interval(dt) = opts.output {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(CoreError::value("dt_out", dt, "must be finite and > 0"));
+        }
+    }
+    let y0 = dynamics.initial_state();
+    let mut stepper = Stepper::new(opts.method, 0.0, y0)?
+        .with_atol_scale(&dynamics.state_scale())?
+        .with_turn_pairs(D::TURN_PAIRS)?;
+    let mut run = Runner::new(dynamics, opts, &y0);
+    let (mut t, mut y) = (0.0, y0);
+    run.push_recorded_event("release", 0.0, &y0);
+    run.next_out_index = 1;
+    let (status, message) = run.fly(&mut stepper, &mut t, &mut y)?;
+    Ok(run.finish(&stepper, status, message, t, &y))
+}
+
+impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
+    fn new(dynamics: &'a D, opts: &SimOptions, y0: &SVector<f64, N>) -> Self {
+        let model = dynamics.model();
+        Runner {
+            dynamics,
+            model,
+            opts: *opts,
+            mode: Mode::at_release(model),
+            fired_at: vec![None; model.events.len()],
+            events: Vec::new(),
+            summary: Summary::at_release(model),
+            recording: Recording::for_output(opts.output, model.t_max_s, N),
+            next_out_index: 0,
+            raised: RaisedPeaks::none(),
+            audit: EnergyAudit::new(model.energy_tolerance, 0.0, || {
+                dynamics.energy(&Mode::at_release(model), 0.0, y0)
+            }),
+            clamps: ClampRecord::new(model),
+            roll_control: RollControlRecord::default(),
+        }
+    }
+
+    /// Flies from (t, y) to the end, keeping (t, y) at the last state reached (the end
+    /// sample's); returns how the flight ended, or `Err(Cancelled)`.
+    fn fly(
+        &mut self,
+        stepper: &mut Stepper<N>,
+        t: &mut f64,
+        y: &mut SVector<f64, N>,
+    ) -> CoreResult<End> {
+        if let Err(end) = self.fire_due_and_restart(stepper, *t, y) {
+            return Ok(end);
+        }
+        let mut crossings: CrossingValues = Vec::with_capacity(8);
+        let mut crossings_new: CrossingValues = Vec::with_capacity(8);
+        let mut ev = self.dynamics.event_values(&self.mode, y);
+        self.crossing_values(&ev, &mut crossings);
+        loop {
+            if let Some(end) = self.out_of_budget()? {
+                return Ok(end);
+            }
+            let deadline = self.next_deadline(*t);
+            let last = match self.take_step(stepper, deadline) {
+                Ok(last) => last,
+                Err(end) => return Ok(end),
+            };
+            self.summary.n_steps += 1;
+            let n_events_before = self.events.len();
+            let y1 = *stepper.y();
+            if y1.iter().any(|v| !v.is_finite()) {
+                let t1 = stepper.t();
+                return Ok((Status::NonFinite, format!("non-finite state at t = {t1} s")));
+            }
+            let ev1 = self.dynamics.event_values(&self.mode, &y1);
+            self.locate_apex(stepper, &ev, &ev1);
+            self.crossing_values(&ev1, &mut crossings_new);
+            let flow = match self.first_crossing(stepper, &crossings, &crossings_new) {
+                Some((c, tc)) => {
+                    *t = tc;
+                    self.at_crossing(stepper, c, tc, y)
+                }
+                None => self.at_step_end(stepper, deadline, last, t, y),
+            };
+            if let ControlFlow::Break(end) = flow {
+                return Ok(end);
+            }
+            if self.events.len() == n_events_before && *y == y1 {
+                // Nothing fired: the step end's values are the next step's start values.
+                ev = ev1;
+                std::mem::swap(&mut crossings, &mut crossings_new);
+            } else {
+                ev = self.dynamics.event_values(&self.mode, y);
+                self.crossing_values(&ev, &mut crossings);
+            }
+        }
+    }
+
+    /// `Err(Cancelled)` once a cancel is requested (if watched); the step-limit end once the
+    /// steps are used up.
+    fn out_of_budget(&self) -> CoreResult<Option<End>> {
+        if self.opts.watch_cancel && crate::mc::batch::cancel_requested() {
+            return Err(CoreError::Cancelled);
+        }
+        let max_steps = self.model.max_steps.min(self.opts.max_steps);
+        if self.summary.n_steps >= max_steps {
+            return Ok(Some((
+                Status::StepLimit,
+                format!("more than {max_steps} integrator steps (end.max_steps)"),
+            )));
+        }
+        Ok(None)
+    }
+
+    /// One accepted step towards `deadline`; returns the loads of the RHS's last evaluation
+    /// with its time, or how the flight ends if the integrator fails.
+    fn take_step(
+        &self,
+        stepper: &mut Stepper<N>,
+        deadline: f64,
+    ) -> Result<Option<(f64, Loads)>, End> {
+        // The RHS remembers its last evaluation: DOPRI5's FSAL stage (and RK4's Hermite end
+        // derivative) is evaluated at the accepted point, so the step-end loads come free
+        // instead of from another evaluation. (`Stepper::step` guarantees its last evaluation
+        // of a successful step is at the accepted point, so the time is enough to recognise
+        // it.)
+        let (dynamics, mode) = (self.dynamics, self.mode);
+        let mut last: Option<(f64, Loads)> = None;
+        let mut rhs = |tt: f64, yy: &SVector<f64, N>| {
+            let (dy, loads) = dynamics.derivative_with_loads(&mode, tt, yy);
+            last = Some((tt, loads));
+            dy
+        };
+        match stepper.step(&mut rhs, deadline) {
+            Ok(()) => Ok(last),
+            Err(e) => {
+                let status = match e {
+                    CoreError::Integration {
+                        non_finite: true, ..
+                    } => Status::NonFinite,
+                    _ => Status::IntegratorFailure,
+                };
+                Err((status, e.to_string()))
+            }
+        }
+    }
+
+    /// The crossing `c` at tc inside the last step: the stretch ends just before it, then the
+    /// flight ends there (a limit, the impact) or the user event fires, with any events due
+    /// at the same instant, and the integrator restarts. `y` becomes the state after it.
+    fn at_crossing(
+        &mut self,
+        stepper: &mut Stepper<N>,
+        c: Crossing,
+        tc: f64,
+        y: &mut SVector<f64, N>,
+    ) -> ControlFlow<End> {
+        self.record_grid(stepper, tc);
+        let yc = stepper.dense(tc);
+        // The loads just before the event end this stretch's samples (and may close a peak
+        // bracket opened at t0).
+        let loads = self.dynamics.derivative_with_loads(&self.mode, tc, &yc).1;
+        self.summary.n_rhs_peaks += 1;
+        if self.opts.refine_peaks {
+            self.summary.n_rhs_peaks += self.track_step_end(stepper, tc, &loads);
+        }
+        if let Err(m) = self.close_stretch(stepper, tc, &yc, &loads) {
+            *y = yc;
+            return ControlFlow::Break((Status::EnergyGain, m));
+        }
+        match c {
+            Crossing::Impact => ControlFlow::Break(self.impact(tc, &yc)),
+            Crossing::CanopyReversed => {
+                *y = yc;
+                ControlFlow::Break(self.canopy_reversed(tc, &yc))
+            }
+            Crossing::SwingLimit => {
+                *y = yc; // the end sample is at (tc, yc)
+                ControlFlow::Break(self.swing_limit(tc, &yc))
+            }
+            Crossing::User(i) => match self.fire(Some(i), tc, &yc) {
+                Ok(yn) => {
+                    *y = yn;
+                    // Events due at the same instant (zero-delay chains).
+                    if let Err(end) = self.fire_due(tc, y) {
+                        return ControlFlow::Break(end);
+                    }
+                    stepper.reset(tc, *y);
+                    ControlFlow::Continue(())
+                }
+                Err(end) => ControlFlow::Break(end),
+            },
+        }
+    }
+
+    /// The last step ends with no crossing inside: its sample (the loads of the RHS's `last`
+    /// evaluation if it was at the step end), the events due at the `deadline`, the time
+    /// limit. (t, y) become the step end's (or the state after the events).
+    fn at_step_end(
+        &mut self,
+        stepper: &mut Stepper<N>,
+        deadline: f64,
+        last: Option<(f64, Loads)>,
+        t: &mut f64,
+        y: &mut SVector<f64, N>,
+    ) -> ControlFlow<End> {
+        let (t1, y1) = (stepper.t(), *stepper.y());
+        self.record_grid(stepper, t1);
+        *t = t1;
+        *y = y1;
+        let loads = match last {
+            Some((tl, l)) if tl == t1 => l,
+            _ => self.dynamics.derivative_with_loads(&self.mode, t1, &y1).1,
+        };
+        self.summary.n_rhs_peaks += self.track_step_end(stepper, t1, &loads);
+        if let Err(m) = self.close_stretch(stepper, t1, &y1, &loads) {
+            return ControlFlow::Break((Status::EnergyGain, m));
+        }
+        if self.opts.output == OutputMode::Steps {
+            let obs = self.dynamics.observe(&self.mode, t1, &y1);
+            self.record(t1, &y1, obs);
+        }
+        if t1 >= deadline {
+            if let Err(end) = self.fire_due_and_restart(stepper, t1, y) {
+                return ControlFlow::Break(end);
+            }
+        }
+        if t1 >= self.model.t_max_s {
+            return ControlFlow::Break((
+                Status::TimeLimit,
+                format!("no impact before end.t_max_s = {} s", self.model.t_max_s),
+            ));
+        }
+        ControlFlow::Continue(())
+    }
+
+    /// Fires the events due at t, restarting the integrator there if any fired.
+    fn fire_due_and_restart(
+        &mut self,
+        stepper: &mut Stepper<N>,
+        t: f64,
+        y: &mut SVector<f64, N>,
+    ) -> Result<(), End> {
+        if self.fire_due(t, y)? {
+            stepper.reset(t, *y);
+        }
+        Ok(())
+    }
+
+    /// Ends the stretch `[t0, t]` of the flight (t0: the stepper's last step's start) at the
+    /// state `y` with its `loads`: records the table lookups outside their grids and runs the
+    /// energy audit through t (Err: the energy rose, the message).
+    fn close_stretch(
+        &mut self,
+        stepper: &Stepper<N>,
+        t: f64,
+        y: &SVector<f64, N>,
+        loads: &Loads,
+    ) -> Result<(), String> {
+        let (dynamics, model) = (self.dynamics, self.model);
+        let t0 = stepper.t_prev();
+        let stage = self.mode.canopy.map(|cm| cm.stage);
+        self.clamps.observe(model, stage, t - t0, loads);
+        if self.mode.roll_control {
+            // Against the inertial vertical: on a rotating Earth the local one is within a
+            // fraction of a degree of it over a flight's minutes and kilometres.
+            let pitch = pitch_from_quat(y[QW], y[QX], y[QY], y[QZ]);
+            self.roll_control.observe(t - t0, pitch.to_degrees());
+        }
+        if self.audit.is_on() {
+            let terms = dynamics.energy(&self.mode, t, y);
+            let mode = self.mode;
+            let interior = |tt: f64| dynamics.air_exchange(&mode, tt, &stepper.dense(tt));
+            let wind = model.env.wind.as_ref();
+            self.audit.advance_through(t, terms, wind, interior)?;
+        }
+        Ok(())
+    }
+
+    /// The result of the flight that ended at (t, y) with `status`: the end sample (unless
+    /// the ending logged its own), the cost counters, the records' warnings.
+    fn finish(
+        mut self,
+        stepper: &Stepper<N>,
+        status: Status,
+        message: String,
+        t: f64,
+        y: &SVector<f64, N>,
+    ) -> SimResult {
+        if !matches!(status, Status::Impact | Status::EarlyImpact) {
+            let obs = self.observe_and_track(t, y);
+            if !matches!(status, Status::CanopySwingLimit | Status::CanopyReversed) {
+                self.push_event(status.name().into(), status.name().into(), t, y);
+                self.record(t, y, obs);
+            }
+        }
+        let c = stepper.counters();
+        self.summary.n_rhs = c.n_rhs + self.summary.n_rhs_peaks;
+        self.summary.end_time_s = t;
+        self.summary.warnings.extend(self.clamps.warnings());
+        self.summary.warnings.extend(self.roll_control.warning());
+        self.summary.energy_rise = if self.audit.is_on() {
+            self.audit.worst_rise
+        } else {
+            f64::NAN
+        };
+        SimResult {
+            status,
+            message,
+            summary: self.summary,
+            events: self.events,
+            recording: self.recording,
+        }
+    }
+}

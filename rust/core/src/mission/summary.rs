@@ -1,0 +1,154 @@
+//! What a trajectory returns: its summary (impact, apex, peaks, per-stage conditions, cost
+//! counters, warnings), the events that fired, and the result that holds them.
+
+use crate::dynamics::Observation;
+use crate::mission::audit::{warning_flags, Warning};
+use crate::mission::{Recording, Status};
+use crate::model::Model;
+
+/// g0 for reporting accelerations in g.
+pub const G0: f64 = 9.80665;
+
+#[derive(Clone, Debug)]
+pub struct FiredEvent {
+    pub name: String,
+    /// What happened: the action (`line_stretch:descent`), or `release_point`, `impact`, ...
+    pub kind: String,
+    pub t_s: f64,
+    /// State right after the event's action.
+    pub state: Vec<f64>,
+    pub obs: Observation,
+}
+
+/// Peak loads and line-stretch conditions of one stage (NaN if the stage never flew).
+#[derive(Clone, Copy, Debug)]
+pub struct StageSummary {
+    pub line_stretch_time_s: f64,
+    pub line_stretch_speed_mps: f64,
+    pub peak_riser_force_n: f64,
+    pub peak_riser_force_time_s: f64,
+    pub peak_canopy_q_pa: f64,
+    pub peak_axial_g: f64,
+}
+
+impl Default for StageSummary {
+    fn default() -> Self {
+        StageSummary {
+            line_stretch_time_s: f64::NAN,
+            line_stretch_speed_mps: f64::NAN,
+            peak_riser_force_n: f64::NAN,
+            peak_riser_force_time_s: f64::NAN,
+            peak_canopy_q_pa: f64::NAN,
+            peak_axial_g: f64::NAN,
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Summary {
+    pub apex_alt_m: f64,
+    pub apex_time_s: f64,
+    pub end_time_s: f64,
+    pub impact_time_s: f64,
+    pub impact_downrange_m: f64,
+    pub impact_crossrange_m: f64,
+    /// Geodetic latitude and longitude of the impact point, deg.
+    pub impact_lat_deg: f64,
+    pub impact_lon_deg: f64,
+    pub impact_speed_mps: f64,
+    /// Angle of the velocity below the horizontal (90 = vertical).
+    pub impact_path_angle_deg: f64,
+    pub impact_theta_deg: f64,
+    pub impact_psi_deg: f64,
+    pub impact_phi_deg: f64,
+    /// The impact attitude as heading, pitch and bank (3-2-1, heading-independent pitch and
+    /// bank), deg.
+    pub impact_heading_deg: f64,
+    pub impact_pitch_deg: f64,
+    pub impact_bank_deg: f64,
+    pub impact_alpha_total_deg: f64,
+    pub peak_axial_g: f64,
+    pub peak_q_pa: f64,
+    pub stages: Vec<StageSummary>,
+    pub n_steps: u64,
+    /// RHS evaluations: the integrator's plus `n_rhs_peaks`.
+    pub n_rhs: u64,
+    /// RHS evaluations beyond the integrator's: the loads just before each state-triggered
+    /// event (impact included; they also feed the table record and the energy audit), and the
+    /// searches locating peaks on the continuous solution
+    /// ([`SimOptions::refine_peaks`](super::SimOptions::refine_peaks)).
+    pub n_rhs_peaks: u64,
+    /// Warnings (each starts with its code, `audit::WarningCode`): the scenario's own, and
+    /// every table lookup outside its grid.
+    pub warnings: Vec<Warning>,
+    /// The energy audit's largest rise, over its stretch's energy (0 if it never rose).
+    pub energy_rise: f64,
+}
+
+impl Summary {
+    /// The summary before release: nothing seen yet (NaN), the scenario's own warnings.
+    pub(super) fn at_release(model: &Model) -> Summary {
+        Summary {
+            apex_alt_m: f64::NAN,
+            apex_time_s: f64::NAN,
+            end_time_s: 0.0,
+            impact_time_s: f64::NAN,
+            impact_downrange_m: f64::NAN,
+            impact_crossrange_m: f64::NAN,
+            impact_lat_deg: f64::NAN,
+            impact_lon_deg: f64::NAN,
+            impact_speed_mps: f64::NAN,
+            impact_path_angle_deg: f64::NAN,
+            impact_theta_deg: f64::NAN,
+            impact_psi_deg: f64::NAN,
+            impact_phi_deg: f64::NAN,
+            impact_heading_deg: f64::NAN,
+            impact_pitch_deg: f64::NAN,
+            impact_bank_deg: f64::NAN,
+            impact_alpha_total_deg: f64::NAN,
+            peak_axial_g: f64::NAN,
+            peak_q_pa: f64::NAN,
+            stages: vec![StageSummary::default(); model.stages.len()],
+            n_steps: 0,
+            n_rhs: 0,
+            n_rhs_peaks: 0,
+            warnings: model.warnings.clone(),
+            energy_rise: 0.0,
+        }
+    }
+
+    /// Fills the impact fields from the observation at the impact time t.
+    pub(super) fn record_impact(&mut self, t: f64, obs: &Observation) {
+        let v = obs.velocity_ned_mps;
+        let vh = v[0].hypot(v[1]);
+        self.impact_time_s = t;
+        self.impact_downrange_m = obs.position_m[0];
+        self.impact_crossrange_m = obs.position_m[1];
+        self.impact_lat_deg = obs.lat_rad.to_degrees();
+        self.impact_lon_deg = obs.lon_rad.to_degrees();
+        self.impact_speed_mps = (vh * vh + v[2] * v[2]).sqrt();
+        self.impact_path_angle_deg = v[2].atan2(vh).to_degrees();
+        self.impact_theta_deg = obs.euler_rad[0].to_degrees();
+        self.impact_psi_deg = obs.euler_rad[1].to_degrees();
+        self.impact_phi_deg = obs.euler_rad[2].to_degrees();
+        let [heading, pitch, bank] = obs.heading_pitch_bank_rad;
+        self.impact_heading_deg = heading.to_degrees();
+        self.impact_pitch_deg = pitch.to_degrees();
+        self.impact_bank_deg = bank.to_degrees();
+        self.impact_alpha_total_deg = obs.alpha_total_rad.to_degrees();
+    }
+
+    /// The flag bits of the warnings (`audit::WarningCode::bit`).
+    pub fn warning_flags(&self) -> u32 {
+        warning_flags(&self.warnings)
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct SimResult {
+    pub status: Status,
+    pub message: String,
+    pub summary: Summary,
+    pub events: Vec<FiredEvent>,
+    pub recording: Option<Recording>,
+}
