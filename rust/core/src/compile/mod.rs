@@ -1,8 +1,8 @@
 //! Compiling the scenario document (`crate::config`) into a validated, ready-to-fly model:
 //! every rule of the document lives here, with the field it names. One file a part of the
 //! scenario: `environment`, `forebody`, `stage` (parachute stages), `release`, `events` (the
-//! event sequence and its order checks); `model` holds the `Model` itself and re-exports the
-//! compiled types (the crate re-exports it as `crate::model`).
+//! event sequence, checked by `mission::events`); `model` holds the `Model` itself and
+//! re-exports the compiled types (the crate re-exports it as `crate::model`).
 
 pub mod environment;
 pub mod events;

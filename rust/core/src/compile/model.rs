@@ -12,10 +12,10 @@ use crate::config::{ImpactPoint, ModelKind, ScenarioConfig};
 use crate::error::{finite, non_negative, positive, within, CoreError, CoreResult};
 
 pub use super::environment::{EarthModel, Environment};
-pub use super::events::{static_fire_times, Action, Event, Quantity, Trigger};
 pub use super::forebody::ForebodyModel;
 pub use super::release::ReleaseState;
 pub use super::stage::{CanopyNormalForce, InflationShape, ReefStage, StageModel};
+pub use crate::mission::events::{static_fire_times, Action, Event, Quantity, Trigger};
 
 /// The compiled roll controller: a saturated PD law on the forebody's bank about its axis
 /// from the local vertical plane (`frames::bank_from_dcm_nf`, heading-independent).

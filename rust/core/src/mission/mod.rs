@@ -12,7 +12,7 @@ mod status;
 
 pub mod audit;
 mod ending;
-mod events;
+pub mod events;
 mod options;
 pub mod output;
 mod peaks;
