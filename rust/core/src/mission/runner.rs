@@ -129,7 +129,7 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
                     *t = tc;
                     self.at_crossing(stepper, c, tc, y)
                 }
-                None => self.at_step_end(stepper, deadline, last, t, y),
+                None => self.at_step_end(stepper, deadline, last, &y1, t, y),
             };
             if let ControlFlow::Break(end) = flow {
                 return Ok(end);
@@ -242,32 +242,33 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
         }
     }
 
-    /// The last step ends with no crossing inside: its sample (the loads of the RHS's `last`
-    /// evaluation if it was at the step end), the events due at the `deadline`, the time
-    /// limit. (t, y) become the step end's (or the state after the events).
+    /// The last step ends at `y1` with no crossing inside: its sample (the loads of the RHS's
+    /// `last` evaluation if it was at the step end), the events due at the `deadline`, the
+    /// time limit. (t, y) become the step end's (or the state after the events).
     fn at_step_end(
         &mut self,
         stepper: &mut Stepper<N>,
         deadline: f64,
         last: Option<(f64, Loads)>,
+        y1: &SVector<f64, N>,
         t: &mut f64,
         y: &mut SVector<f64, N>,
     ) -> ControlFlow<End> {
-        let (t1, y1) = (stepper.t(), *stepper.y());
+        let t1 = stepper.t();
         self.record_grid(stepper, t1);
         *t = t1;
-        *y = y1;
+        *y = *y1;
         let loads = match last {
             Some((tl, l)) if tl == t1 => l,
-            _ => self.dynamics.derivative_with_loads(&self.mode, t1, &y1).1,
+            _ => self.dynamics.derivative_with_loads(&self.mode, t1, y1).1,
         };
         self.summary.n_rhs_peaks += self.track_step_end(stepper, t1, &loads);
-        if let Err(m) = self.close_stretch(stepper, t1, &y1, &loads) {
+        if let Err(m) = self.close_stretch(stepper, t1, y1, &loads) {
             return ControlFlow::Break((Status::EnergyGain, m));
         }
         if self.opts.output == OutputMode::Steps {
-            let obs = self.dynamics.observe(&self.mode, t1, &y1);
-            self.record(t1, &y1, obs);
+            let obs = self.dynamics.observe(&self.mode, t1, y1);
+            self.record(t1, y1, obs);
         }
         if t1 >= deadline {
             if let Err(end) = self.fire_due_and_restart(stepper, t1, y) {
