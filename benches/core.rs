@@ -10,7 +10,7 @@ use std::hint::black_box;
 use chutesim_core::config::{ModelKind, ScenarioConfig};
 use chutesim_core::dynamics::nine::NineDof;
 use chutesim_core::dynamics::twelve::TwelveDof;
-use chutesim_core::dynamics::{CanopyMode, Dynamics, Mode};
+use chutesim_core::dynamics::{CanopyMode, Dynamics, Mode, Staging};
 use chutesim_core::integrator::Method;
 use chutesim_core::mc::batch::{run_batch, BatchOptions};
 use chutesim_core::mc::study::Study;
@@ -37,7 +37,11 @@ fn opts() -> SimOptions {
 }
 
 /// One RHS evaluation of `dynamics` just after stage-1 line stretch, during inflation.
-fn bench_rhs<const N: usize, D: Dynamics<N>>(c: &mut Criterion, name: &str, dynamics: D) {
+fn bench_rhs<const N: usize, D: Dynamics<N> + Staging<N>>(
+    c: &mut Criterion,
+    name: &str,
+    dynamics: D,
+) {
     let mut mode = Mode::at_release(dynamics.model());
     let y0 = dynamics.initial_state();
     let y = dynamics.line_stretch(&mode, &y0, 0).expect("line stretch");

@@ -6,7 +6,7 @@ use crate::common;
 
 use chutesim_core::config::ScenarioConfig;
 use chutesim_core::dynamics::nine::NineDof;
-use chutesim_core::dynamics::{Dynamics, Mode};
+use chutesim_core::dynamics::{Dynamics, EnergyBudget, Mode};
 use chutesim_core::mission::output::{channel_values, CHANNELS, SUMMARY_FIELDS};
 use chutesim_core::mission::{SimResult, Status, Summary};
 use chutesim_core::model::Model;

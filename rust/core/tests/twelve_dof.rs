@@ -6,7 +6,7 @@ use crate::common;
 
 use chutesim_core::config::ScenarioConfig;
 use chutesim_core::dynamics::twelve::{canopy_inertia, TwelveDof};
-use chutesim_core::dynamics::{CanopyMode, Dynamics, Mode};
+use chutesim_core::dynamics::{CanopyMode, Dynamics, Mode, Staging};
 use chutesim_core::integrator::{Method, Stepper};
 use chutesim_core::mission::run::fly;
 use chutesim_core::mission::{OutputMode, SimOptions, SimResult, Status, Summary};

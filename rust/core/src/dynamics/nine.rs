@@ -14,7 +14,9 @@ use crate::dynamics::forebody::{
     add_canopy_energy, air_exchange_with, angular_acceleration, event_values, forebody_energy,
     forebody_only, line_stretch_geometry, CanopyEnergyInput, Kinematics,
 };
-use crate::dynamics::{AirExchange, Dynamics, EnergyTerms, Evaluation, EventValues, Mode};
+use crate::dynamics::{
+    AirExchange, Dynamics, EnergyBudget, EnergyTerms, Evaluation, EventValues, Mode, Staging,
+};
 use crate::model::Model;
 use crate::physics::frames::{canopy_angles, dcm_pf_from_gamma};
 use crate::state::{nine, State9};
@@ -202,7 +204,9 @@ impl Dynamics<{ nine::N }> for NineDof {
         }
         ev
     }
+}
 
+impl EnergyBudget<{ nine::N }> for NineDof {
     fn energy(&self, mode: &Mode, t: f64, y: &State9) -> EnergyTerms {
         let m = &self.model;
         let kin = Kinematics::from_state(y, &m.env);
@@ -249,7 +253,9 @@ impl Dynamics<{ nine::N }> for NineDof {
             (p.position, p.velocity)
         })
     }
+}
 
+impl Staging<{ nine::N }> for NineDof {
     fn line_stretch(&self, _mode: &Mode, y: &State9, _stage: usize) -> Result<State9, String> {
         let kin = Kinematics::from_state(y, &self.model.env);
         let e = line_stretch_geometry(&self.model, &kin)?.e;

@@ -74,7 +74,8 @@ use crate::dynamics::forebody::{
     line_stretch_geometry, CanopyEnergyInput, Kinematics,
 };
 use crate::dynamics::{
-    AirExchange, CanopyMode, Dynamics, EnergyTerms, Evaluation, EventValues, Mode,
+    AirExchange, CanopyMode, Dynamics, EnergyBudget, EnergyTerms, Evaluation, EventValues, Mode,
+    Staging,
 };
 use crate::model::{Model, StageModel};
 use crate::physics::frames::{canopy_angles, dcm_from_quat, dcm_pf, quat_derivative};
@@ -404,7 +405,9 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
         }
         ev
     }
+}
 
+impl EnergyBudget<{ twelve::N }> for TwelveDof {
     fn energy(&self, mode: &Mode, t: f64, y: &State12) -> EnergyTerms {
         let m = &self.model;
         let kin = Kinematics::from_state(y, &m.env);
@@ -451,7 +454,9 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
             (can.position, can.velocity)
         })
     }
+}
 
+impl Staging<{ twelve::N }> for TwelveDof {
     /// The canopy appears with its CM at l behind the base along the local relative wind, its
     /// confluence point at L0 (riser just straight, T = 0), moving with the base's inertial
     /// velocity, x_C = -e and the roll that makes xi = 0. The riser direction is then fixed in

@@ -7,7 +7,7 @@ use std::ops::ControlFlow;
 
 use nalgebra::SVector;
 
-use crate::dynamics::{Dynamics, Loads, Mode};
+use crate::dynamics::{Dynamics, EnergyBudget, Loads, Mode, Staging};
 use crate::error::{CoreError, CoreResult};
 use crate::integrator::Stepper;
 use crate::mission::audit::{ClampRecord, EnergyAudit, RollControlRecord};
@@ -20,10 +20,11 @@ use crate::model::Model;
 use crate::physics::frames::pitch_from_quat;
 use crate::state::forebody::{QW, QX, QY, QZ};
 
-/// What the runner needs of a model: its equations of motion.
-pub trait FlightModel<const N: usize>: Dynamics<N> {}
+/// What the runner needs of a model: its equations of motion, its staging and its energy
+/// budget (for the audit).
+pub trait FlightModel<const N: usize>: Dynamics<N> + Staging<N> + EnergyBudget<N> {}
 
-impl<const N: usize, D: Dynamics<N>> FlightModel<N> for D {}
+impl<const N: usize, D: Dynamics<N> + Staging<N> + EnergyBudget<N>> FlightModel<N> for D {}
 
 /// One trajectory in flight: the model, the mode, the event schedule's state and everything
 /// the result collects.
