@@ -12,12 +12,17 @@
 //!   `state`: the state layout;
 //! - `integrator`: `dopri5` and `rk4` steppers, `control` (step-size control), `roots` (root and
 //!   maximum search);
-//! - `mission`: one trajectory from release to its end (the runner, staging, peaks, statuses),
-//!   its `audit` (energy audit, table-clamp record, warnings), `output` (the output names) and
+//! - `mission`: one trajectory from release to its end: `runner` (the step loop), `events`
+//!   (their checks, schedule, actions and crossing search), `peaks`, `summary`, `status`, its
+//!   `audit` (energy audit, table-clamp record, warnings), `output` (the output names) and
 //!   `run` (compile and fly);
 //! - `mc`: Monte Carlo: `study` (a base and its dispersions), `dist` (distributions), `path`
 //!   (dotted paths into the document), `values` (JSON fixed points), `correlation`, `points`
 //!   (design points), `batch` (the batch engine).
+//!
+//! No unsafe code: the core is safe Rust throughout, so the binding's only FFI risk is a
+//! panic (which it catches).
+#![forbid(unsafe_code)]
 
 pub mod compile;
 pub mod config;
