@@ -187,7 +187,7 @@ fn run_interruptible<T: Send>(
         clear_cancel();
         match interrupt {
             Some(e) => Err(e),
-            None => out.map_err(|e| errors::into_py_err(py, e)),
+            None => out.map_err(errors::into_py_err),
         }
     })
 }

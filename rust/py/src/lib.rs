@@ -128,12 +128,8 @@ fn stage_fields() -> Vec<(&'static str, &'static str)> {
 /// m/s) per altitude. Altitudes outside [-5 km, 86 km] are clamped, as in flight.
 #[pyfunction]
 #[pyo3(signature = (alt_m, temperature_offset_k=0.0))]
-fn atmosphere(
-    py: Python<'_>,
-    alt_m: Vec<f64>,
-    temperature_offset_k: f64,
-) -> PyResult<Vec<(f64, f64, f64, f64)>> {
-    let atm = Atmosphere::new(temperature_offset_k).map_err(|e| errors::to_py_err(py, e))?;
+fn atmosphere(alt_m: Vec<f64>, temperature_offset_k: f64) -> PyResult<Vec<(f64, f64, f64, f64)>> {
+    let atm = Atmosphere::new(temperature_offset_k).map_err(errors::to_py_err)?;
     Ok(alt_m
         .iter()
         .map(|&z| {
