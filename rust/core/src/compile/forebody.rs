@@ -4,7 +4,7 @@
 use nalgebra::Vector3;
 
 use super::table_entry;
-use crate::config::ScenarioConfig;
+use crate::config::{ForebodyConfig, ScenarioConfig};
 use crate::error::{finite, positive, CoreError, CoreResult};
 use crate::physics::tables::{check_grid_field, Table2};
 
@@ -71,28 +71,7 @@ pub(super) fn compile_forebody(cfg: &ScenarioConfig) -> CoreResult<ForebodyModel
             format!("must be shorter than forebody.length_m = {length}"),
         ));
     }
-    let inertia_kgm2 = Vector3::new(
-        positive("forebody.ixx_kgm2", f.ixx_kgm2)?,
-        positive("forebody.iyy_kgm2", f.iyy_kgm2)?,
-        positive("forebody.izz_kgm2", f.izz_kgm2)?,
-    );
-    // A rigid body's principal inertias obey the triangle inequality.
-    let inertia = [
-        ("forebody.ixx_kgm2", f.ixx_kgm2),
-        ("forebody.iyy_kgm2", f.iyy_kgm2),
-        ("forebody.izz_kgm2", f.izz_kgm2),
-    ];
-    let total: f64 = inertia.iter().map(|(_, v)| v).sum();
-    for (field, v) in inertia {
-        if v > (total - v) * (1.0 + 1e-9) {
-            return Err(CoreError::value(
-                field,
-                v,
-                "principal inertias must satisfy the triangle inequality \
-                 (each <= the sum of the other two)",
-            ));
-        }
-    }
+    let inertia_kgm2 = compile_inertia(f)?;
     if let Some((i, a)) = a
         .alpha_deg
         .iter()
@@ -134,4 +113,31 @@ pub(super) fn compile_forebody(cfg: &ScenarioConfig) -> CoreResult<ForebodyModel
             a.cnr_per_rad.unwrap_or(a.cmq_per_rad),
         )?,
     })
+}
+
+/// The principal inertias of `[forebody]`: each > 0, and together those of a rigid body.
+fn compile_inertia(f: &ForebodyConfig) -> CoreResult<Vector3<f64>> {
+    let inertia_kgm2 = Vector3::new(
+        positive("forebody.ixx_kgm2", f.ixx_kgm2)?,
+        positive("forebody.iyy_kgm2", f.iyy_kgm2)?,
+        positive("forebody.izz_kgm2", f.izz_kgm2)?,
+    );
+    // A rigid body's principal inertias obey the triangle inequality.
+    let inertia = [
+        ("forebody.ixx_kgm2", f.ixx_kgm2),
+        ("forebody.iyy_kgm2", f.iyy_kgm2),
+        ("forebody.izz_kgm2", f.izz_kgm2),
+    ];
+    let total: f64 = inertia.iter().map(|(_, v)| v).sum();
+    for (field, v) in inertia {
+        if v > (total - v) * (1.0 + 1e-9) {
+            return Err(CoreError::value(
+                field,
+                v,
+                "principal inertias must satisfy the triangle inequality \
+                 (each <= the sum of the other two)",
+            ));
+        }
+    }
+    Ok(inertia_kgm2)
 }

@@ -2,7 +2,7 @@
 //! and the rules that check each `[[stages]]` entry.
 
 use super::table_entry;
-use crate::config::{CanopyNormalForceConfig, InflationConfig, StageConfig};
+use crate::config::{CanopyNormalForceConfig, InflationConfig, ReefStageConfig, StageConfig};
 use crate::error::{finite, non_negative, positive, within, CoreError, CoreResult};
 use crate::physics::tables::{check_grid_field, check_len_field, Table1};
 
@@ -92,7 +92,46 @@ pub(super) fn compile_stage(p: &str, s: &StageConfig) -> CoreResult<StageModel> 
     check_grid_field(&f("ct_mach"), &s.ct_mach)?;
     check_len_field(&f("ct"), s.ct.len(), &f("ct_mach"), s.ct_mach.len())?;
     let ct = Table1::new(&f("ct"), s.ct_mach.clone(), s.ct.clone())?.scaled(ct_scale);
-    let normal_force = match s.normal_force {
+    let normal_force = compile_normal_force(p, &s.normal_force)?;
+    let inflation = compile_inflation(p, &s.inflation)?;
+    let reefing = compile_reefing(p, &s.reefing)?;
+    let mass = positive(&f("mass_kg"), s.mass_kg)?;
+    let diameter = positive(&f("diameter_m"), s.diameter_m)?;
+    let transverse = match s.transverse_inertia_kgm2 {
+        Some(v) => positive(&f("transverse_inertia_kgm2"), v)?,
+        // A thin hemispherical shell of the inflated canopy's size, a reasonable default.
+        None => mass * (0.35 * diameter).powi(2),
+    };
+    Ok(StageModel {
+        name: s.name.clone(),
+        diameter_m: diameter,
+        ref_area_m2: positive(&f("ref_area_m2"), s.ref_area_m2)?,
+        mass_kg: mass,
+        roll_inertia_kgm2: positive(&f("roll_inertia_kgm2"), s.roll_inertia_kgm2)?,
+        transverse_inertia_kgm2: transverse,
+        riser_length_m: positive(&f("riser_length_m"), s.riser_length_m)?,
+        ct,
+        normal_force,
+        torsion_stiffness: non_negative(
+            &f("torsion_stiffness_nm_per_rad"),
+            s.torsion_stiffness_nm_per_rad,
+        )?,
+        torsion_damping: non_negative(
+            &f("torsion_damping_nms_per_rad"),
+            s.torsion_damping_nms_per_rad,
+        )?,
+        inflation,
+        reefing,
+        added_mass_coeff: non_negative(&f("added_mass_coeff"), s.added_mass_coeff)?,
+        riser_ea_n: positive(&f("riser.ea_n"), s.riser.ea_n)?,
+        riser_damping_ratio: non_negative(&f("riser.damping_ratio"), s.riser.damping_ratio)?,
+    })
+}
+
+/// The canopy's normal-force model of stage `p`.
+fn compile_normal_force(p: &str, nf: &CanopyNormalForceConfig) -> CoreResult<CanopyNormalForce> {
+    let f = |name: &str| format!("{p}.{name}");
+    Ok(match *nf {
         CanopyNormalForceConfig::Axisymmetric { cn_alpha_per_rad } => {
             CanopyNormalForce::Axisymmetric {
                 cn_alpha_per_rad: non_negative(
@@ -121,8 +160,13 @@ pub(super) fn compile_stage(p: &str, s: &StageConfig) -> CoreResult<StageModel> 
                 cy_beta_per_rad: non_negative(&f("normal_force.cy_beta_per_rad"), cy_beta_per_rad)?,
             }
         }
-    };
-    let inflation = match &s.inflation {
+    })
+}
+
+/// The inflation history of stage `p`.
+fn compile_inflation(p: &str, inflation: &InflationConfig) -> CoreResult<InflationShape> {
+    let f = |name: &str| format!("{p}.{name}");
+    Ok(match inflation {
         InflationConfig::Shape {
             fill_constant,
             tau,
@@ -142,10 +186,15 @@ pub(super) fn compile_stage(p: &str, s: &StageConfig) -> CoreResult<StageModel> 
                 fraction_table(&f("inflation"), "t_s", t_s, fraction)?
             },
         },
-    };
-    let mut reefing = Vec::with_capacity(s.reefing.len());
+    })
+}
+
+/// The reefing phases of stage `p`: fractions that do not decrease, disreef timers that
+/// increase.
+fn compile_reefing(p: &str, reefing_config: &[ReefStageConfig]) -> CoreResult<Vec<ReefStage>> {
+    let mut reefing = Vec::with_capacity(reefing_config.len());
     let mut last_disreef = 0.0;
-    for (k, r) in s.reefing.iter().enumerate() {
+    for (k, r) in reefing_config.iter().enumerate() {
         let field = format!("{p}.reefing[{k}]");
         let fr = within(
             &format!("{field}.fraction"),
@@ -178,37 +227,7 @@ pub(super) fn compile_stage(p: &str, s: &StageConfig) -> CoreResult<StageModel> 
             disreef_after_s: r.disreef_after_s,
         });
     }
-    let mass = positive(&f("mass_kg"), s.mass_kg)?;
-    let diameter = positive(&f("diameter_m"), s.diameter_m)?;
-    let transverse = match s.transverse_inertia_kgm2 {
-        Some(v) => positive(&f("transverse_inertia_kgm2"), v)?,
-        // A thin hemispherical shell of the inflated canopy's size, a reasonable default.
-        None => mass * (0.35 * diameter).powi(2),
-    };
-    Ok(StageModel {
-        name: s.name.clone(),
-        diameter_m: diameter,
-        ref_area_m2: positive(&f("ref_area_m2"), s.ref_area_m2)?,
-        mass_kg: mass,
-        roll_inertia_kgm2: positive(&f("roll_inertia_kgm2"), s.roll_inertia_kgm2)?,
-        transverse_inertia_kgm2: transverse,
-        riser_length_m: positive(&f("riser_length_m"), s.riser_length_m)?,
-        ct,
-        normal_force,
-        torsion_stiffness: non_negative(
-            &f("torsion_stiffness_nm_per_rad"),
-            s.torsion_stiffness_nm_per_rad,
-        )?,
-        torsion_damping: non_negative(
-            &f("torsion_damping_nms_per_rad"),
-            s.torsion_damping_nms_per_rad,
-        )?,
-        inflation,
-        reefing,
-        added_mass_coeff: non_negative(&f("added_mass_coeff"), s.added_mass_coeff)?,
-        riser_ea_n: positive(&f("riser.ea_n"), s.riser.ea_n)?,
-        riser_damping_ratio: non_negative(&f("riser.damping_ratio"), s.riser.damping_ratio)?,
-    })
+    Ok(reefing)
 }
 
 /// The inflation table of `field` (`stages[0].inflation`) on its grid `grid` (`tau`, `t_s`).
