@@ -59,7 +59,7 @@ use super::control::{
     FACOLD_RESET,
 };
 use super::{all_finite, eval_checked, integration_error, non_finite_error, Rhs, Stepper};
-use crate::error::CoreResult;
+use crate::error::{CoreError, CoreResult};
 
 /// `y + (k_1 a_1 + k_2 a_2 + ...) h`, component by component, summing the terms left to right
 /// as the equivalent nalgebra expression does (so the result is identical to it).
@@ -91,7 +91,49 @@ fn weighted<const N: usize, const M: usize>(
     acc
 }
 
+/// The error of a trial step size that fell below the smallest step at t (while retrying
+/// trials with non-finite derivatives if `nonfinite`).
+#[cold]
+fn underflow_error(t: f64, h_try: f64, nonfinite: bool) -> CoreError {
+    if nonfinite {
+        non_finite_error(
+            t,
+            format!(
+                "step size underflow while retrying trial steps with non-finite derivatives \
+                 (h = {h_try:e})"
+            ),
+        )
+    } else {
+        integration_error(t, format!("step size underflow (h = {h_try:e})"))
+    }
+}
+
 impl<const N: usize> Stepper<N> {
+    /// The trial step's error estimate from its stages `ks` (k1, k3..k7), RMS over the
+    /// components (Hairer), in one pass.
+    #[inline(always)]
+    fn error_norm(
+        &self,
+        ks: &[&SVector<f64, N>; 6],
+        y: &SVector<f64, N>,
+        y_new: &SVector<f64, N>,
+        h: f64,
+        rtol: f64,
+    ) -> f64 {
+        let (size, size_new) = (self.magnitudes(y), self.magnitudes(y_new));
+        let mut sum = 0.0;
+        for i in 0..N {
+            let e_i = weighted(ks, i, &E) * h;
+            let sk = self.atol[i] + rtol * size[i].max(size_new[i]);
+            sum += (e_i / sk).powi(2);
+        }
+        if N == 0 {
+            0.0
+        } else {
+            (sum / N as f64).sqrt()
+        }
+    }
+
     /// One accepted DOPRI5 step towards `t_limit` (see [`Stepper::step`]); rejected trials
     /// are retried here.
     pub(super) fn step_dopri5<R: Rhs<N>>(
@@ -104,7 +146,6 @@ impl<const N: usize> Stepper<N> {
         if self.h <= 0.0 {
             self.h = self.hinit(rhs, rtol, h_max);
         }
-        let atol = self.atol;
         let t = self.t;
         let y = self.y;
         let k1 = self.f;
@@ -114,17 +155,7 @@ impl<const N: usize> Stepper<N> {
         let mut nonfinite = false;
         loop {
             if h_try.is_nan() || h_try < h_min {
-                return Err(if nonfinite {
-                    non_finite_error(
-                        t,
-                        format!(
-                            "step size underflow while retrying trial steps with non-finite \
-                             derivatives (h = {h_try:e})"
-                        ),
-                    )
-                } else {
-                    integration_error(t, format!("step size underflow (h = {h_try:e})"))
-                });
+                return Err(underflow_error(t, h_try, nonfinite));
             }
             let clipped = t + DOPRI5_CLIP_MARGIN * h_try >= t_limit;
             let (h, t_new) = if clipped {
@@ -169,16 +200,8 @@ impl<const N: usize> Stepper<N> {
             }
             let k7 = stage!(t_new, y_new);
 
-            // Error estimate, RMS over components (Hairer), in one pass.
             let ks = [&k1, &k3, &k4, &k5, &k6, &k7];
-            let (size, size_new) = (self.magnitudes(&y), self.magnitudes(&y_new));
-            let mut sum = 0.0;
-            for i in 0..N {
-                let e_i = weighted(&ks, i, &E) * h;
-                let sk = atol[i] + rtol * size[i].max(size_new[i]);
-                sum += (e_i / sk).powi(2);
-            }
-            let err = if N == 0 { 0.0 } else { (sum / N as f64).sqrt() };
+            let err = self.error_norm(&ks, &y, &y_new, h, rtol);
             let fac11 = error_factor(err);
 
             if err <= 1.0 {
