@@ -1,0 +1,160 @@
+//! The record of table lookups outside their grids (`table_clamped` warnings).
+
+use super::{Warning, WarningCode};
+use crate::dynamics::Loads;
+use crate::model::Model;
+use crate::physics::atmosphere::{MAX_ALTITUDE_M, MIN_ALTITUDE_M};
+
+/// Which lookup coordinate an axis reads from the step-end loads.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Coordinate {
+    AlphaDeg,
+    Mach,
+    CanopyMach(usize),
+    AltAgl,
+    AltMsl,
+}
+
+/// One side (below or above) of one table axis, and what was seen beyond it.
+#[derive(Clone, Debug)]
+struct Edge {
+    table: String,
+    axis: &'static str,
+    coordinate: Coordinate,
+    above: bool,
+    limit: f64,
+    /// The furthest value reached beyond the limit (NaN: never).
+    extreme: f64,
+    time_s: f64,
+}
+
+/// Records every table lookup outside its grid at the accepted step ends: which table and
+/// axis, the furthest value reached and the time spent outside (the steps that ended
+/// outside, so it is resolved to the step size).
+#[derive(Clone, Debug)]
+pub struct ClampRecord {
+    edges: Vec<Edge>,
+}
+
+impl ClampRecord {
+    pub fn new(model: &Model) -> Self {
+        let mut edges = Vec::new();
+        let mut axis = |table: String, axis: &'static str, c: Coordinate, grid: &[f64]| {
+            if let (Some(&lo), Some(&hi)) = (grid.first(), grid.last()) {
+                for (above, limit) in [(false, lo), (true, hi)] {
+                    edges.push(Edge {
+                        table: table.clone(),
+                        axis,
+                        coordinate: c,
+                        above,
+                        limit,
+                        extreme: f64::NAN,
+                        time_s: 0.0,
+                    });
+                }
+            }
+        };
+        let forebody = &model.forebody;
+        axis(
+            "forebody.aero".into(),
+            "alpha_deg",
+            Coordinate::AlphaDeg,
+            forebody.ca.rows(),
+        );
+        axis(
+            "forebody.aero".into(),
+            "mach",
+            Coordinate::Mach,
+            forebody.ca.cols(),
+        );
+        for (i, st) in model.stages.iter().enumerate() {
+            if st.ct.x().len() > 1 {
+                axis(
+                    format!("stages[{i}].ct"),
+                    "mach",
+                    Coordinate::CanopyMach(i),
+                    st.ct.x(),
+                );
+            }
+        }
+        if let Some(w) = &model.env.wind {
+            if w.alt_m().len() > 1 {
+                axis(
+                    model.env.wind_source.into(),
+                    "alt_m",
+                    Coordinate::AltAgl,
+                    w.alt_m(),
+                );
+            }
+        }
+        axis(
+            "environment.atmosphere (US76)".into(),
+            "alt_msl_m",
+            Coordinate::AltMsl,
+            &[MIN_ALTITUDE_M, MAX_ALTITUDE_M],
+        );
+        ClampRecord { edges }
+    }
+
+    /// Notes the step (t0, t1] whose end has these loads (`stage`: the attached canopy).
+    pub fn observe(&mut self, model: &Model, stage: Option<usize>, dt_s: f64, loads: &Loads) {
+        for e in &mut self.edges {
+            let v = match e.coordinate {
+                Coordinate::AlphaDeg => loads.alpha_total_rad.to_degrees(),
+                Coordinate::Mach => loads.mach,
+                Coordinate::CanopyMach(i) if stage == Some(i) => loads.canopy_mach,
+                Coordinate::CanopyMach(_) => continue,
+                Coordinate::AltAgl => loads.alt_m,
+                Coordinate::AltMsl => loads.alt_m + model.env.ground_msl_m,
+            };
+            // A hair of slack: the impact is root-found to ~1e-12 below the ground.
+            let slack = 1e-9 * e.limit.abs().max(1.0);
+            let outside = if e.above {
+                v > e.limit + slack
+            } else {
+                v < e.limit - slack
+            };
+            if outside {
+                let further = if e.above {
+                    v > e.extreme
+                } else {
+                    v < e.extreme
+                };
+                if e.extreme.is_nan() || further {
+                    e.extreme = v;
+                }
+                e.time_s += dt_s;
+            }
+        }
+    }
+
+    /// One `table_clamped` warning per table side that was left.
+    pub fn warnings(&self) -> Vec<Warning> {
+        self.edges
+            .iter()
+            .filter(|e| !e.extreme.is_nan())
+            .map(|e| {
+                Warning::new(
+                    WarningCode::TableClamped,
+                    format!(
+                        "{} {} reached {} {} {} for {:.3} s",
+                        e.table,
+                        e.axis,
+                        fmt_value(e.extreme),
+                        if e.above { ">" } else { "<" },
+                        fmt_value(e.limit),
+                        e.time_s
+                    ),
+                )
+            })
+            .collect()
+    }
+}
+
+fn fmt_value(v: f64) -> String {
+    if v.abs() >= 100.0 {
+        format!("{v:.1}")
+    } else {
+        format!("{v:.2}")
+    }
+}
