@@ -33,7 +33,7 @@ fn run_batch<'py>(
     threads: Option<usize>,
     solver: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let solver = solver_from(py, solver)?;
+    let solver = solver_from(solver)?;
     let work = || {
         let study = Study::new(scenario_json, dispersions_json)?;
         let opts = BatchOptions {
@@ -104,7 +104,7 @@ fn run_points<'py>(
     threads: Option<usize>,
     solver: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let solver = solver_from(py, solver)?;
+    let solver = solver_from(solver)?;
     let values = matrix(&values, paths.len())?;
     let work = || {
         let points = Points::new(scenario_json, paths, values, start)?;
@@ -180,7 +180,7 @@ fn run_interruptible<T: Send>(
         clear_cancel();
         match interrupt {
             Some(e) => Err(e),
-            None => out.map_err(|e| errors::into_py_err(py, e)),
+            None => out.map_err(errors::into_py_err),
         }
     })
 }

@@ -49,7 +49,7 @@ impl CompiledModel {
         record: bool,
         channels: Option<Vec<String>>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let solver = solver_from(py, solver)?;
+        let solver = solver_from(solver)?;
         let (result, selection) = errors::run_detached(py, || {
             let selection = convert::channel_selection(channels.as_deref())?;
             let opts = SimOptions::new(solver.method(), output_mode(record, dt_out)?);

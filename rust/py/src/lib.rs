@@ -24,7 +24,7 @@ use pyo3::types::PyDict;
 /// The integrator settings from Python: `None` (the defaults) or a dict of some of `method`,
 /// `rtol`, `atol`, `h_max`, `h` (`chutesim.SolverOptions.as_dict()`), checked by the core's
 /// rules; a bad or unknown one is an error naming it.
-pub fn solver_from(py: Python<'_>, solver: Option<&Bound<'_, PyDict>>) -> PyResult<SolverOptions> {
+pub fn solver_from(solver: Option<&Bound<'_, PyDict>>) -> PyResult<SolverOptions> {
     let read = || -> Result<SolverOptions, CoreError> {
         let mut o = SolverOptions::default();
         for (key, value) in solver.into_iter().flat_map(|d| d.iter()) {
@@ -59,7 +59,7 @@ pub fn solver_from(py: Python<'_>, solver: Option<&Bound<'_, PyDict>>) -> PyResu
         o.check()?;
         Ok(o)
     };
-    read().map_err(|e| errors::to_py_err(py, e))
+    read().map_err(errors::to_py_err)
 }
 
 /// The integrator settings' defaults (`chutesim.SolverOptions` reads them).
@@ -83,8 +83,8 @@ fn solver_method_names() -> Vec<&'static str> {
 
 /// Checks integrator settings (a dict as `solver=` takes) without flying.
 #[pyfunction]
-fn check_solver(py: Python<'_>, solver: &Bound<'_, PyDict>) -> PyResult<()> {
-    solver_from(py, Some(solver)).map(|_| ())
+fn check_solver(solver: &Bound<'_, PyDict>) -> PyResult<()> {
+    solver_from(Some(solver)).map(|_| ())
 }
 
 fn compile(json: &str) -> Result<Model, CoreError> {
@@ -127,7 +127,7 @@ fn simulate<'py>(
     record: bool,
     channels: Option<Vec<String>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let solver = solver_from(py, solver)?;
+    let solver = solver_from(solver)?;
     let (result, names, selection) = errors::run_detached(py, || {
         let selection = convert::channel_selection(channels.as_deref())?;
         let model = compile(scenario_json)?;
@@ -161,12 +161,8 @@ fn stage_fields() -> Vec<(&'static str, &'static str)> {
 /// m/s) per altitude. Altitudes outside [-5 km, 86 km] are clamped, as in flight.
 #[pyfunction]
 #[pyo3(signature = (alt_m, temperature_offset_k=0.0))]
-fn atmosphere(
-    py: Python<'_>,
-    alt_m: Vec<f64>,
-    temperature_offset_k: f64,
-) -> PyResult<Vec<(f64, f64, f64, f64)>> {
-    let atm = Atmosphere::new(temperature_offset_k).map_err(|e| errors::to_py_err(py, e))?;
+fn atmosphere(alt_m: Vec<f64>, temperature_offset_k: f64) -> PyResult<Vec<(f64, f64, f64, f64)>> {
+    let atm = Atmosphere::new(temperature_offset_k).map_err(errors::to_py_err)?;
     Ok(alt_m
         .iter()
         .map(|&z| {
