@@ -159,7 +159,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Prints the JSON Schema, generated from the core's own types, of the "
         "scenario document (the JSON the core reads; a scenario TOML file has the same "
         "structure, with tables inline or as CSV references) or of the dispersion document "
-        '(a dispersion TOML file as written: `dist = "normal"` with its parameters beside '
+        '(a dispersion TOML file as written: dist = "normal" with its parameters beside '
         "it, setup, setup_events, correlations, weather). Unknown keys are rejected "
         "(additionalProperties: false).",
     )
