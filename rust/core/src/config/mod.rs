@@ -31,7 +31,7 @@ pub use environment::{
     TurbulenceKind, TurbulenceSeverity, WindConfig, WindPerturbationConfig,
 };
 pub use flight::{ActionConfig, EndConfig, EventConfig, ImpactPoint, ReleaseConfig, TriggerConfig};
-pub use parse::{json_path, parse_json, plain_reason};
+pub use parse::{json_path, located, parse_json, plain_reason};
 pub use vehicle::{
     CanopyNormalForceConfig, ForebodyAeroConfig, ForebodyConfig, InflationConfig, ReefStageConfig,
     RiserConfig, RollControlConfig, StageConfig,

@@ -10,16 +10,7 @@ use serde::de::DeserializeOwned;
 pub fn parse_json<T: DeserializeOwned>(text: &str) -> Result<T, (Option<String>, String)> {
     let mut de = serde_json::Deserializer::from_str(text);
     let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-        let mut path = json_path(e.path());
-        let message = e.into_inner().to_string();
-        // A missing field is named by its own path, not by the table that lacks it.
-        if let Some(rest) = message.strip_prefix("missing field `") {
-            let name = rest.split('`').next().unwrap_or_default();
-            path = Some(match path {
-                Some(p) => format!("{p}.{name}"),
-                None => name.to_string(),
-            });
-        }
+        let (path, message) = located(e);
         let reason = plain_reason(&message, path.as_deref());
         (path, reason)
     })?;
@@ -112,6 +103,21 @@ fn name_list(expected: &str, quote: bool) -> String {
 
 /// A serde path as `stages[1].normal_force.kind`, up to its first unknown segment (a key not
 /// yet read); `None` if that leaves nothing (an error about the document as a whole).
+/// The dotted JSON path of a serde error (None: at the document's top) and serde's message; a
+/// missing field is named by its own path, not by the table that lacks it.
+pub fn located<E: std::fmt::Display>(e: serde_path_to_error::Error<E>) -> (Option<String>, String) {
+    let mut path = json_path(e.path());
+    let message = e.into_inner().to_string();
+    if let Some(rest) = message.strip_prefix("missing field `") {
+        let name = rest.split('`').next().unwrap_or_default();
+        path = Some(match path {
+            Some(p) => format!("{p}.{name}"),
+            None => name.to_string(),
+        });
+    }
+    (path, message)
+}
+
 pub fn json_path(path: &serde_path_to_error::Path) -> Option<String> {
     use serde_path_to_error::Segment;
     let mut out = String::new();

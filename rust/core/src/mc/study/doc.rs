@@ -13,7 +13,7 @@ use serde_json::{Map, Value};
 use super::super::correlation::CorrelationDoc;
 use super::super::dispersion_error;
 use super::super::dist::{check_dist, dist_from_map, samples_source, Apply, At, DistDoc};
-use crate::config::{json_path, parse_json, plain_reason, EventConfig};
+use crate::config::{located, parse_json, plain_reason, EventConfig};
 use crate::error::{CoreError, CoreResult};
 
 /// The JSON Schema of the dispersion document (generated from these types): what
@@ -116,19 +116,7 @@ pub(crate) struct DispersionDoc {
 /// Deserialises `value` as `T`; an error gives the path inside it (None: at its top) and
 /// serde's message.
 fn part<T: serde::de::DeserializeOwned>(value: Value) -> Result<T, (Option<String>, String)> {
-    serde_path_to_error::deserialize(value).map_err(|e| {
-        let mut path = json_path(e.path());
-        let message = e.into_inner().to_string();
-        // A missing field is named by its own path, not by the table that lacks it.
-        if let Some(rest) = message.strip_prefix("missing field `") {
-            let name = rest.split('`').next().unwrap_or_default();
-            path = Some(match path {
-                Some(p) => format!("{p}.{name}"),
-                None => name.to_string(),
-            });
-        }
-        (path, message)
-    })
+    serde_path_to_error::deserialize(value).map_err(located)
 }
 
 impl DispersionDoc {
