@@ -46,6 +46,7 @@ from typing import Any
 import numpy as np
 
 from chutesim.design import points as dp
+from chutesim.design.sweep import Sweep
 from chutesim.errors import ScenarioError
 from chutesim.flight.simulate import ScenarioLike, load_scenario
 from chutesim.flight.solver import SolverOptions
@@ -353,8 +354,6 @@ def sobol(
     Sobol' sequence balanced), flown as one sweep (``threads``, ``out``, ``resume`` and the
     integrator settings as :func:`chutesim.sweep`). ``seed`` fixes the design and the
     bootstrap."""
-    from chutesim.design.sweep import Sweep
-
     if not bounds:
         raise ScenarioError.invalid("bounds", bounds, "give {path: (low, high), ...}")
     sc = Scenario.default() if scenario is None else load_scenario(scenario)

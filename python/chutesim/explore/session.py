@@ -39,8 +39,8 @@ __all__ = ["CHANNELS", "PLOTS", "SUMMARY_ROWS", "Explorer", "error_payload"]
 PLOTS: tuple[dict[str, Any], ...] = (
     {"id": "traj", "title": "Trajectory", "x": "downrange_m", "series": ["alt_m"],
      "legend": "forebody CM"},
-    {"id": "track", "title": "Ground track", "x": "downrange_m", "series": ["crossrange_m"],
-     "legend": "forebody CM"},
+    {"id": "track", "title": "Ground track (north up, east right)", "x": "crossrange_m",
+     "series": ["downrange_m"], "legend": "forebody CM"},
     {"id": "speed", "title": "Speed", "series": ["speed_mps", "airspeed_mps"]},
     {"id": "q", "title": "Dynamic pressure", "series": ["q_pa"]},
     {"id": "decel", "title": "Deceleration (= \u2212axial acceleration)", "series": ["axial_g"]},

@@ -246,13 +246,15 @@
     const all = [];
     for (const d of drawn) { all.push(d.dc); if (d.db) all.push(d.db); }
     const [xlo0, xhi0, ylo0, yhi0] = extent(all);
-    const xa = axisRange(spec.xy ? Math.min(0, xlo0) : 0, xhi0, 6);
+    let xa = axisRange(spec.xy ? Math.min(0, xlo0) : 0, xhi0, 6);
     // A floor (session.PLOTS): a tension is never negative, and its numerical noise of a
     // tenth of a unit below zero must not start the axis a whole step down.
     let ylo = spec.id === "traj" ? 0 : spec.floor !== undefined ? spec.floor : ylo0, yhi = yhi0;
-    if (spec.id === "track") {  // crossrange at least +-5 % of the downrange span, centred on 0
-      const r = Math.max(0.05 * (xhi0 - Math.min(0, xlo0)), Math.abs(ylo0), Math.abs(yhi0));
-      ylo = -r; yhi = r;
+    if (spec.id === "track") {  // a map: north (downrange) up from 0, east (crossrange) right,
+      // centred on 0 and at least +-5 % of the downrange span wide
+      const r = Math.max(0.05 * (yhi0 - Math.min(0, ylo0)), Math.abs(xlo0), Math.abs(xhi0));
+      xa = axisRange(-r, r, 6);
+      ylo = Math.min(0, ylo0);
     }
     const ya = axisRange(ylo, yhi, 5);
     const pw = W - ML - MR, ph = H - MT - MB;
