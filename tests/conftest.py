@@ -44,3 +44,19 @@ if settings is not None:
         suppress_health_check=[HealthCheck.too_slow],
     )
     settings.load_profile(os.environ.get("CHUTESIM_HYPOTHESIS_PROFILE", "ci"))
+
+
+# ---------------------------------------------------------------------------------------------
+# Shared fixtures: the embedded default scenario (frozen, so one object serves every test) and
+# its nominal flight.
+
+import pytest  # noqa: E402
+
+import chutesim  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def default_scenario() -> chutesim.Scenario:
+    """``chutesim.Scenario.default()``, built once for the session (a frozen object: tests
+    derive others from it with ``with_values``)."""
+    return chutesim.Scenario.default()

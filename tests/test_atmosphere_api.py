@@ -34,7 +34,7 @@ def test_matches_the_us76_table_points() -> None:
         assert air["density_kg_m3"][i] == pytest.approx(float(r["rho_kg_m3"]), rel=5e-5)
 
 
-def test_scalar_array_offset_and_a_flight_agree() -> None:
+def test_scalar_array_offset_and_a_flight_agree(default_scenario) -> None:
     one = chutesim.atmosphere(60.0)
     assert set(one) == {"temperature_k", "pressure_pa", "density_kg_m3", "speed_of_sound_mps"}
     assert all(isinstance(v, float) for v in one.values())
@@ -45,7 +45,7 @@ def test_scalar_array_offset_and_a_flight_agree() -> None:
     assert hot["temperature_k"] == pytest.approx(one["temperature_k"] + 15.0)
     assert hot["pressure_pa"] == pytest.approx(one["pressure_pa"], rel=1e-12)
     # The release speed of the default (Mach 0.95 at 60 m) is 0.95 of this speed of sound.
-    traj = chutesim.simulate(chutesim.Scenario.default(), dt_out=0.1)
+    traj = chutesim.simulate(default_scenario, dt_out=0.1)
     assert traj["airspeed_mps"][0] == pytest.approx(0.95 * one["speed_of_sound_mps"], rel=1e-12)
 
 
@@ -60,13 +60,13 @@ def test_outside_the_model_is_clamped_and_warned() -> None:
         chutesim.atmosphere(0.0, temperature_offset_k=-400.0)
 
 
-def test_output_names_are_the_cores_one_list() -> None:
+def test_output_names_are_the_cores_one_list(default_scenario) -> None:
     """The summary keys, their units and the Monte Carlo output columns all come from
     _core.summary_fields() / stage_fields()."""
     assert SUMMARY_KEYS == tuple(n for n, _ in _core.summary_fields())
     assert SUMMARY_UNITS["impact_speed_mps"] == "m/s"
     assert STAGE_KEYS[1:] == tuple(n for n, _ in _core.stage_fields())
-    s = chutesim.Scenario.default()
+    s = default_scenario
     raw = _core.run_batch(s.to_json(), '{"dispersions": []}', 1, 0, 1, threads=1)
     stage_cols = [f"{st.name}.{k}" for st in s.stages for k in STAGE_KEYS[1:]]
     assert list(raw["output_names"]) == [*SUMMARY_KEYS, *stage_cols]

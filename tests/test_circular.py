@@ -12,7 +12,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as hs
 
-import chutesim
 from chutesim.design.sobol import sobol_function
 from chutesim.mc import MonteCarlo
 from chutesim.mc import statistics as st
@@ -91,8 +90,10 @@ def test_unit_components_without_a_dispersed_speed() -> None:
     assert np.allclose(wind[f"{TOWARD}:east"], [0, 2, 0, -2], atol=1e-12)
 
 
-def test_directions_are_declared_by_the_scenario_model_not_guessed_by_name() -> None:
-    sc = chutesim.Scenario.default().with_value(
+def test_directions_are_declared_by_the_scenario_model_not_guessed_by_name(
+    default_scenario,
+) -> None:
+    sc = default_scenario.with_value(
         "environment.wind",
         {"alt_m": [0.0, 500.0], "north_mps": [1.0, 2.0], "east_mps": [0.0, 1.0]},
     )

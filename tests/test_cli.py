@@ -64,7 +64,7 @@ def test_run_plots_csv_with_json(tmp_path, capsys) -> None:
     assert csv.read_text().startswith("t_s,downrange_m,")
 
 
-def test_init_then_run(tmp_path, capsys) -> None:
+def test_init_then_run(default_scenario, tmp_path, capsys) -> None:
     target = tmp_path / "mine"
     assert cli.main(["init", str(target)]) == 0
     out = capsys.readouterr().out
@@ -74,7 +74,7 @@ def test_init_then_run(tmp_path, capsys) -> None:
     assert f"--dispersions {target / 'dispersions.toml'}" in out
     assert cli.main(["run", str(target / "scenario.toml"), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    ref = simulate(Scenario.default()).summary()
+    ref = simulate(default_scenario).summary()
     assert doc["impact_time_s"] == pytest.approx(ref["impact_time_s"])
     # A second init refuses to overwrite, --force overwrites.
     assert cli.main(["init", str(target)]) == 2

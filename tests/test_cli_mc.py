@@ -167,7 +167,7 @@ def test_resume_refused_for_other_inputs(tmp_path: Path, capsys: pytest.CaptureF
 
 
 def test_setup_changes_are_printed_before_running_and_recorded(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    default_scenario, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     disp = tmp_path / "d.toml"
     disp.write_text(
@@ -184,10 +184,9 @@ def test_setup_changes_are_printed_before_running_and_recorded(
     assert main(argv) == 0
     text = capsys.readouterr().out.splitlines()
     setup = [line for line in text if line.startswith("chutesim mc: setup: ")]
-    from chutesim import Scenario
     from chutesim.mc.dispersions import Dispersions
 
-    want = Dispersions.from_toml(disp).setup_changes(Scenario.default())
+    want = Dispersions.from_toml(disp).setup_changes(default_scenario)
     assert len(want) == 3
     assert setup == [f"chutesim mc: setup: {c}" for c in want]
     assert text[:3] == setup  # printed first, before the summary

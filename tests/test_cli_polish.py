@@ -154,12 +154,12 @@ def test_sweep_help_says_what_the_param_forms_mean(capsys) -> None:
     assert head.startswith("Fly a parameter sweep")
 
 
-def test_to_pandas_without_pandas_says_how_to_install(monkeypatch) -> None:
+def test_to_pandas_without_pandas_says_how_to_install(default_scenario, monkeypatch) -> None:
     r = MonteCarlo(None, None, 0).run(3)
     monkeypatch.setitem(sys.modules, "pandas", None)  # import pandas -> ImportError
     with pytest.raises(ImportError, match=r"to_pandas\(\) needs pandas.*pip install pandas"):
         r.to_pandas()
-    t = chutesim.simulate(chutesim.Scenario.default())
+    t = chutesim.simulate(default_scenario)
     with pytest.raises(ImportError, match="pip install pandas"):
         t.to_pandas()
 

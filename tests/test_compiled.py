@@ -29,7 +29,7 @@ def reference():
     return chutesim.simulate(sc)
 
 
-def test_default_output_is_every_integrator_step_and_every_event(reference):
+def test_default_output_is_every_integrator_step_and_every_event(default_scenario, reference):
     traj = reference
     s = traj.summary()
     assert traj.options["dt_out"] is None
@@ -39,15 +39,15 @@ def test_default_output_is_every_integrator_step_and_every_event(reference):
     for e in traj.events:
         assert np.any(traj.t == e.t_s), e.name
     # The same flight as on a uniform grid: the grid only changes what is recorded.
-    grid = chutesim.simulate(Scenario.default(), dt_out=0.01)
+    grid = chutesim.simulate(default_scenario, dt_out=0.01)
     assert _bits(grid.summary()) == _bits(s)
     k = np.searchsorted(grid.t, traj.t[len(traj.t) // 2])
     assert len(grid.t) > 4 * len(traj.t)
     assert np.isclose(grid["alt_m"][k], np.interp(grid.t[k], traj.t, traj["alt_m"]), atol=0.05)
 
 
-def test_compiled_equals_simulate_bit_for_bit(reference):
-    fast = chutesim.compile(Scenario.default())
+def test_compiled_equals_simulate_bit_for_bit(default_scenario, reference):
+    fast = chutesim.compile(default_scenario)
     for _ in range(2):  # a compiled model flies any number of times, each from a fresh copy
         traj = fast.simulate()
         assert traj.summary()["impact_speed_mps"] == NOMINAL_IMPACT
@@ -61,30 +61,30 @@ def test_compiled_equals_simulate_bit_for_bit(reference):
     assert fast.stage_names == ["lifting", "descent"]
 
 
-def test_compile_accepts_paths_dicts_and_model_override(tmp_path):
+def test_compile_accepts_paths_dicts_and_model_override(default_scenario, tmp_path):
     path = Scenario.write_default(tmp_path)
     a = chutesim.compile(path).simulate(summary_only=True)
-    b = chutesim.compile(Scenario.default().to_core_dict()).simulate(summary_only=True)
+    b = chutesim.compile(default_scenario.to_core_dict()).simulate(summary_only=True)
     assert a.summary()["impact_speed_mps"] == b.summary()["impact_speed_mps"] == NOMINAL_IMPACT
-    twelve = chutesim.compile(Scenario.default(), model="12dof")
+    twelve = chutesim.compile(default_scenario, model="12dof")
     assert twelve.scenario.model == "12dof"
     t12 = twelve.simulate(summary_only=True)
-    ref12 = chutesim.simulate(Scenario.default(), model="12dof", summary_only=True)
+    ref12 = chutesim.simulate(default_scenario, model="12dof", summary_only=True)
     assert t12.summary()["impact_speed_mps"] == ref12.summary()["impact_speed_mps"]
 
 
-def test_compile_raises_the_field_error_once_up_front():
-    bad = Scenario.default().to_core_dict()
+def test_compile_raises_the_field_error_once_up_front(default_scenario):
+    bad = default_scenario.to_core_dict()
     bad["forebody"]["structure_mass_kg"] = -5.0
     with pytest.raises(ScenarioError) as exc:
         chutesim.compile(bad)
     assert exc.value.field == "forebody.structure_mass_kg"
 
 
-def test_summary_only_has_the_summary_and_events_but_no_history(reference):
+def test_summary_only_has_the_summary_and_events_but_no_history(default_scenario, reference):
     for traj in (
-        chutesim.simulate(Scenario.default(), summary_only=True),
-        chutesim.compile(Scenario.default()).simulate(summary_only=True),
+        chutesim.simulate(default_scenario, summary_only=True),
+        chutesim.compile(default_scenario).simulate(summary_only=True),
     ):
         assert traj.ok
         assert len(traj.t) == 0 and traj.channels == []
@@ -96,32 +96,32 @@ def test_summary_only_has_the_summary_and_events_but_no_history(reference):
             traj["alt_m"]
 
 
-def test_channels_selects_and_orders_the_recorded_channels(reference):
+def test_channels_selects_and_orders_the_recorded_channels(default_scenario, reference):
     names = ["speed_mps", "alt_m", "speed_mps"]
-    traj = chutesim.simulate(Scenario.default(), channels=names)
+    traj = chutesim.simulate(default_scenario, channels=names)
     assert traj.channels == ["alt_m", "speed_mps"]  # the core's order, once each
     assert traj.options["channels"] == names
     np.testing.assert_array_equal(traj["alt_m"], reference["alt_m"])
     np.testing.assert_array_equal(traj.t, reference.t)
     assert traj.states.shape == reference.states.shape
-    one = chutesim.compile(Scenario.default()).simulate(channels="mach")
+    one = chutesim.compile(default_scenario).simulate(channels="mach")
     assert one.channels == ["mach"]
     np.testing.assert_array_equal(one["mach"], reference["mach"])
-    assert chutesim.simulate(Scenario.default(), channels=[]).channels == []
+    assert chutesim.simulate(default_scenario, channels=[]).channels == []
 
 
 @pytest.mark.parametrize("bad", [["alt_m", "altitude"], [3]])
-def test_unknown_channel_is_a_scenario_error_naming_channels(bad):
+def test_unknown_channel_is_a_scenario_error_naming_channels(default_scenario, bad):
     with pytest.raises(ScenarioError) as exc:
-        chutesim.simulate(Scenario.default(), channels=bad)
+        chutesim.simulate(default_scenario, channels=bad)
     assert exc.value.field == "channels"
     with pytest.raises(ScenarioError) as exc:
-        chutesim.compile(Scenario.default()).simulate(channels=bad)
+        chutesim.compile(default_scenario).simulate(channels=bad)
     assert exc.value.field == "channels"
 
 
-def test_to_json_is_emitted_once_per_object_and_stays_equal():
-    sc = Scenario.default().with_value("release.mach", 0.9)
+def test_to_json_is_emitted_once_per_object_and_stays_equal(default_scenario):
+    sc = default_scenario.with_value("release.mach", 0.9)
     text = sc.to_json()
     assert sc.to_json() is text
     assert text == json.dumps(sc.to_core_dict(), allow_nan=False)
@@ -134,8 +134,8 @@ def test_to_json_is_emitted_once_per_object_and_stays_equal():
     assert clone.to_json() == text
 
 
-def test_compiled_models_live_as_long_as_their_scenario():
-    sc = Scenario.default().with_value("release.mach", 0.91)
+def test_compiled_models_live_as_long_as_their_scenario(default_scenario):
+    sc = default_scenario.with_value("release.mach", 0.91)
     m = compiled_model(sc)
     assert compiled_model(sc) is m
     key = id(sc)
@@ -146,9 +146,9 @@ def test_compiled_models_live_as_long_as_their_scenario():
     assert key not in _MODELS
 
 
-def test_distinct_scenarios_never_share_a_model():
-    a = Scenario.default().with_value("stages.descent.ct_scale", 0.8)
-    b = Scenario.default().with_value("stages.descent.ct_scale", 1.2)
+def test_distinct_scenarios_never_share_a_model(default_scenario):
+    a = default_scenario.with_value("stages.descent.ct_scale", 0.8)
+    b = default_scenario.with_value("stages.descent.ct_scale", 1.2)
     va = chutesim.simulate(a, summary_only=True).summary()["impact_speed_mps"]
     vb = chutesim.simulate(b, summary_only=True).summary()["impact_speed_mps"]
     assert va > vb  # more descent drag, slower landing

@@ -22,10 +22,12 @@ def flight_csv(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return synthetic_flight_test(tmp_path_factory.mktemp("fit") / "flight.csv")
 
 
-def test_recovers_the_known_parameters_within_their_intervals(flight_csv: Path) -> None:
+def test_recovers_the_known_parameters_within_their_intervals(
+    default_scenario, flight_csv: Path
+) -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error", IdentifiabilityWarning)
-        res = chutesim.fit(chutesim.Scenario.default(), flight_csv, params=[DESCENT, LIFTING])
+        res = chutesim.fit(default_scenario, flight_csv, params=[DESCENT, LIFTING])
     assert res.success, res.message
     for path, true in TRUTH.items():
         p = res.params[path]
@@ -44,14 +46,14 @@ def test_recovers_the_known_parameters_within_their_intervals(flight_csv: Path) 
     json.dumps(res.to_dict(), allow_nan=False)
 
 
-def test_the_intervals_cover_the_truth_at_their_rate(tmp_path: Path) -> None:
+def test_the_intervals_cover_the_truth_at_their_rate(default_scenario, tmp_path: Path) -> None:
     """Over 16 noise seeds, the 95 % intervals of both parameters miss the truth about 5 % of
     the time (32 intervals: at most 5 misses, a false alarm under 1 %), and the normalised
     errors have unit variance (the covariance is neither optimistic nor pessimistic)."""
     z = []
     for seed in range(100, 116):
         csv = synthetic_flight_test(tmp_path / f"f{seed}.csv", seed=seed)
-        res = chutesim.fit(chutesim.Scenario.default(), csv, params=[DESCENT, LIFTING])
+        res = chutesim.fit(default_scenario, csv, params=[DESCENT, LIFTING])
         for path, true in TRUTH.items():
             p = res.params[path]
             z.append((p["value"] - true) / p["std"])
@@ -61,12 +63,12 @@ def test_the_intervals_cover_the_truth_at_their_rate(tmp_path: Path) -> None:
     assert 0.45 < np.mean(z * z) < 1.75, z
 
 
-def test_the_measured_data_object_and_units_are_used(tmp_path: Path) -> None:
+def test_the_measured_data_object_and_units_are_used(default_scenario, tmp_path: Path) -> None:
     csv = synthetic_flight_test(tmp_path / "ft.csv", seed=6, feet=True)
     measured = load_measured(csv)
     assert measured.columns["alt"].unit == "ft"
     res = chutesim.fit(
-        chutesim.Scenario.default().with_values({LIFTING: 1.10}),
+        default_scenario.with_values({LIFTING: 1.10}),
         measured,
         params=[DESCENT],
         channels=["alt_m"],
@@ -81,11 +83,11 @@ def test_the_measured_data_object_and_units_are_used(tmp_path: Path) -> None:
     assert len(fig.axes) == 1
 
 
-def test_warns_when_two_parameters_cannot_be_told_apart(flight_csv: Path) -> None:
+def test_warns_when_two_parameters_cannot_be_told_apart(default_scenario, flight_csv: Path) -> None:
     # Drag is CT * S: the descent canopy's ct_scale and reference area act only as a product.
     with pytest.warns(IdentifiabilityWarning, match="cannot be told apart") as rec:
         res = chutesim.fit(
-            chutesim.Scenario.default(),
+            default_scenario,
             flight_csv,
             params=[DESCENT, "stages.descent.ref_area_m2"],
             channels=["alt_m"],
@@ -96,10 +98,10 @@ def test_warns_when_two_parameters_cannot_be_told_apart(flight_csv: Path) -> Non
     assert res.warnings
 
 
-def test_fits_a_time_shift(tmp_path: Path) -> None:
+def test_fits_a_time_shift(default_scenario, tmp_path: Path) -> None:
     csv = synthetic_flight_test(tmp_path / "shift.csv", seed=7, shift_s=0.25)
     res = chutesim.fit(
-        chutesim.Scenario.default().with_values({LIFTING: 1.10}),
+        default_scenario.with_values({LIFTING: 1.10}),
         csv,
         params=[DESCENT],
         time_shift=True,
@@ -111,13 +113,13 @@ def test_fits_a_time_shift(tmp_path: Path) -> None:
     assert lo < 0.85 < hi
 
 
-def test_scalar_targets_apex_and_range() -> None:
-    truth = chutesim.simulate(chutesim.Scenario.default().with_values({DESCENT: 0.85})).summary()
+def test_scalar_targets_apex_and_range(default_scenario) -> None:
+    truth = chutesim.simulate(default_scenario.with_values({DESCENT: 0.85})).summary()
     measured = {
         "apex_alt_m": (truth["apex_alt_m"], 0.5),
         "impact_downrange_m": (truth["impact_downrange_m"], 1.0),
     }
-    res = chutesim.fit(chutesim.Scenario.default(), measured, params=[DESCENT])
+    res = chutesim.fit(default_scenario, measured, params=[DESCENT])
     assert res.params[DESCENT]["value"] == pytest.approx(0.85, abs=1e-3)
     assert res.dof == 1
 
@@ -138,11 +140,13 @@ def test_scalar_targets_apex_and_range() -> None:
         ({"measured": 3}, "measured"),
     ],
 )
-def test_bad_input_names_the_field(flight_csv: Path, kwargs: dict, field: str) -> None:
+def test_bad_input_names_the_field(
+    default_scenario, flight_csv: Path, kwargs: dict, field: str
+) -> None:
     args: dict = {"measured": flight_csv, "params": [DESCENT]}
     args.update(kwargs)
     with pytest.raises(DesignError) as info:
-        chutesim.fit(chutesim.Scenario.default(), **args)
+        chutesim.fit(default_scenario, **args)
     assert info.value.field == field
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import chutesim
-from chutesim import Scenario, ScenarioError
+from chutesim import ScenarioError
 from chutesim.design import points as dp
 from chutesim.design import sobol, sobol_function, sobol_indices
 
@@ -102,9 +102,9 @@ def test_sobol_estimator_input_checks():
         sobol_indices([1.0, 2.0], [1.0, 3.0], [[1.0, 2.0]], level=1.5)
 
 
-def test_simulator_descent_drag_dominates_landing_speed():
+def test_simulator_descent_drag_dominates_landing_speed(default_scenario):
     res = sobol(
-        Scenario.default(),
+        default_scenario,
         bounds={
             "stages.descent.ct_scale": (0.8, 1.2),
             "release.mach": (0.9, 0.95),
@@ -133,30 +133,30 @@ def test_simulator_descent_drag_dominates_landing_speed():
     assert chutesim.sobol is sobol
 
 
-def test_sobol_is_deterministic_for_any_threads():
+def test_sobol_is_deterministic_for_any_threads(default_scenario):
     kw = dict(bounds={"stages.descent.ct_scale": (0.9, 1.1), "release.mach": (0.9, 0.95)}, n=16)
-    a = sobol(Scenario.default(), threads=1, n_resamples=50, **kw)
-    b = sobol(Scenario.default(), threads=2, n_resamples=50, **kw)
+    a = sobol(default_scenario, threads=1, n_resamples=50, **kw)
+    b = sobol(default_scenario, threads=2, n_resamples=50, **kw)
     assert a.first == b.first and a.total_ci == b.total_ci
 
 
-def test_sobol_errors_name_the_field():
+def test_sobol_errors_name_the_field(default_scenario):
     with pytest.raises(ScenarioError) as exc:
-        sobol(Scenario.default(), bounds={"release.mach": (0.9, 0.95)}, n=8, outputs=["nope"])
+        sobol(default_scenario, bounds={"release.mach": (0.9, 0.95)}, n=8, outputs=["nope"])
     assert exc.value.field == "outputs"
     with pytest.raises(ScenarioError) as exc:
-        sobol(Scenario.default(), bounds={}, n=8)
+        sobol(default_scenario, bounds={}, n=8)
     assert exc.value.field == "bounds"
     with pytest.raises(ScenarioError) as exc:
-        sobol(Scenario.default(), bounds={"release.nope": (0.9, 0.95)}, n=8)
+        sobol(default_scenario, bounds={"release.nope": (0.9, 0.95)}, n=8)
     assert exc.value.field == "release.nope"
 
 
-def test_failed_base_points_are_left_out_with_a_warning():
+def test_failed_base_points_are_left_out_with_a_warning(default_scenario):
     # A time limit inside the range: the base points whose flights hit it are dropped.
     with pytest.warns(UserWarning, match="base points left out"):
         res = sobol(
-            Scenario.default(),
+            default_scenario,
             bounds={"end.t_max_s": (10.0, 30.0), "release.mach": (0.9, 0.95)},
             n=16,
             outputs=["impact_speed_mps"],

@@ -170,11 +170,11 @@ def test_bit_identical_for_any_threads_and_chunk_size(sc):
             assert _bits(ref[name]) == _bits(other[name]), (name, threads, chunk)
 
 
-def test_a_sweep_of_monte_carlo_samples_reproduces_the_study_bit_for_bit():
+def test_a_sweep_of_monte_carlo_samples_reproduces_the_study_bit_for_bit(default_scenario):
     from chutesim.design.sweep import monte_carlo_points
     from chutesim.mc import MonteCarlo
 
-    mc = MonteCarlo(Scenario.default(), seed=7)  # the default set: 29 dispersions
+    mc = MonteCarlo(default_scenario, seed=7)  # the default set: 29 dispersions
     study = mc.run(12, threads=2)
     cols = monte_carlo_points(study)
     assert "forebody.iyy_kgm2" in cols and "forebody.izz_kgm2" in cols  # a joint draw
@@ -319,8 +319,8 @@ if given is not None:
 
 
 @pytest.mark.parametrize("mode", ["lhs", "sobol"])
-def test_an_empty_params_dict_counts_as_not_given(mode):
-    sc = Scenario.default()
+def test_an_empty_params_dict_counts_as_not_given(default_scenario, mode):
+    sc = default_scenario
     box = {"stages.descent.ct_scale": (0.9, 1.1)}
     a = design_points(sc, {}, mode=mode, n=4, bounds=box, seed=3)
     b = design_points(sc, None, mode=mode, n=4, bounds=box, seed=3)

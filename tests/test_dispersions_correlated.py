@@ -132,9 +132,9 @@ def _set(block: dict) -> Dispersions:
         ),
     ],
 )
-def test_bad_blocks_name_the_field(block: dict, field: str) -> None:
+def test_bad_blocks_name_the_field(default_scenario, block: dict, field: str) -> None:
     with pytest.raises(DispersionError) as info:
-        MonteCarlo(chutesim.Scenario.default(), _set(block))
+        MonteCarlo(default_scenario, _set(block))
     assert info.value.field == field
 
 

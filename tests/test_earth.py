@@ -32,8 +32,8 @@ def test_outputs_are_declared_by_the_core() -> None:
     assert "impact_lat_deg" in SUMMARY_KEYS and "impact_lon_deg" in SUMMARY_KEYS
 
 
-def test_flat_default_is_unchanged_and_placed_at_0_0() -> None:
-    traj = simulate(Scenario.default())
+def test_flat_default_is_unchanged_and_placed_at_0_0(default_scenario) -> None:
+    traj = simulate(default_scenario)
     s = traj.summary()
     # The flat-Earth default, bit for bit.
     assert s["impact_speed_mps"] == 20.770091368013905
@@ -48,10 +48,10 @@ def test_flat_default_is_unchanged_and_placed_at_0_0() -> None:
     assert traj["lon_deg"][-1] == pytest.approx(s["impact_lon_deg"])
 
 
-def test_a_site_moves_latitude_and_longitude_only() -> None:
-    base = simulate(Scenario.default())
+def test_a_site_moves_latitude_and_longitude_only(default_scenario) -> None:
+    base = simulate(default_scenario)
     placed = simulate(
-        Scenario.default().with_values({"release.lat_deg": -33.9, "release.lon_deg": 151.2})
+        default_scenario.with_values({"release.lat_deg": -33.9, "release.lon_deg": 151.2})
     )
     for name in base.channels:
         if name not in ("lat_deg", "lon_deg"):
@@ -61,8 +61,8 @@ def test_a_site_moves_latitude_and_longitude_only() -> None:
     assert s["impact_lon_deg"] == pytest.approx(151.2, abs=1e-4)
 
 
-def test_wgs84_earth_flies_and_deflects() -> None:
-    sc = Scenario.default().with_values({"release.lat_deg": 60.0, "release.lon_deg": 25.0})
+def test_wgs84_earth_flies_and_deflects(default_scenario) -> None:
+    sc = default_scenario.with_values({"release.lat_deg": 60.0, "release.lon_deg": 25.0})
     flat = simulate(sc).summary()
     rot = simulate(sc.with_value("environment.earth", Earth("wgs84")))
     assert rot.ok, rot.message
@@ -77,7 +77,7 @@ def test_wgs84_earth_flies_and_deflects() -> None:
     assert rot["alt_m"][0] == pytest.approx(sc.release.alt_m)
 
 
-def test_earth_fields_and_their_errors() -> None:
+def test_earth_fields_and_their_errors(default_scenario) -> None:
     e = Earth("spherical")
     assert e.radius_m == pytest.approx(6_371_007.1809) and e.rotation_rps == 7.292115e-5
     with pytest.raises(ScenarioError) as err:
@@ -88,17 +88,17 @@ def test_earth_fields_and_their_errors() -> None:
     assert "kind" in str(err.value)
     # The core's rules, applied once when the scenario is built.
     with pytest.raises(ScenarioError) as err:
-        Scenario.default().with_value("release.lat_deg", 91.0)
+        default_scenario.with_value("release.lat_deg", 91.0)
     assert err.value.field == "release.lat_deg"
     with pytest.raises(ScenarioError) as err:
-        Scenario.default().with_values(
+        default_scenario.with_values(
             {"environment.earth": Earth("wgs84"), "environment.gravity": Gravity.inverse_square()}
         )
     assert err.value.field == "environment.gravity"
 
 
-def test_earth_round_trips_through_toml(tmp_path) -> None:
-    sc = Scenario.default().with_values(
+def test_earth_round_trips_through_toml(default_scenario, tmp_path) -> None:
+    sc = default_scenario.with_values(
         {"environment.earth": Earth("spherical", rotation_rps=0.0), "release.lat_deg": 12.5}
     )
     back = Scenario.from_toml(sc.to_toml(tmp_path / "sc" / "scenario.toml"))
@@ -106,9 +106,9 @@ def test_earth_round_trips_through_toml(tmp_path) -> None:
     assert back.environment.earth.kind == "spherical" and back.release.lat_deg == 12.5
 
 
-def test_monte_carlo_has_the_impact_coordinates() -> None:
+def test_monte_carlo_has_the_impact_coordinates(default_scenario) -> None:
     disp = Dispersions.default()
-    res = MonteCarlo(Scenario.default(), disp, seed=3).run(4)
+    res = MonteCarlo(default_scenario, disp, seed=3).run(4)
     for name in ("impact_lat_deg", "impact_lon_deg"):
         col = res[name]
         assert col.shape == (4,) and np.all(np.isfinite(col[res.ok]))

@@ -59,8 +59,8 @@ def server(explorer):
 # -- controls ----------------------------------------------------------------------------------
 
 
-def test_default_controls_of_the_default_scenario():
-    sc = Scenario.default()
+def test_default_controls_of_the_default_scenario(default_scenario):
+    sc = default_scenario
     params = default_parameters(sc)
     assert [p.path for p in params] == DEFAULT_PATHS
     for p in params:
@@ -76,8 +76,8 @@ def test_default_controls_of_the_default_scenario():
     assert by_path["environment.wind_perturbation.toward_deg"].unit == "deg"
 
 
-def test_events_are_found_by_their_action_not_their_name():
-    sc = Scenario.default().with_values(
+def test_events_are_found_by_their_action_not_their_name(default_scenario):
+    sc = default_scenario.with_values(
         {
             "events[0].name": "lifting_line_stretch",
             "events[1].name": "lifting_cut_away",
@@ -92,8 +92,8 @@ def test_events_are_found_by_their_action_not_their_name():
     assert "delay after lifting_cut_away" in labels["events[2].trigger.dt_s"]
 
 
-def test_release_by_airspeed_and_no_lifting_canopy():
-    sc = Scenario.default().with_values(
+def test_release_by_airspeed_and_no_lifting_canopy(default_scenario):
+    sc = default_scenario.with_values(
         {
             "release.mach": None,
             "release.speed_mps": 300.0,
@@ -106,8 +106,8 @@ def test_release_by_airspeed_and_no_lifting_canopy():
     assert not any("trim_alpha" in p for p in paths)
 
 
-def test_param_specs():
-    sc = Scenario.default()
+def test_param_specs(default_scenario):
+    sc = default_scenario
     p = parse_param_spec(sc, "stages[1].riser_length_m=5:20")
     assert (p.path, p.value, p.lo, p.hi, p.unit) == ("stages[1].riser_length_m", 13.0, 5, 20, "m")
     auto = parse_param_spec(sc, "forebody.structure_mass_kg")
@@ -134,8 +134,8 @@ def _decode(b64: str) -> np.ndarray:
     return np.frombuffer(base64.b64decode(b64), dtype="<f4")
 
 
-def test_baseline_is_the_scenarios_own_flight(explorer):
-    traj = simulate(Scenario.default(), dt_out=explorer.dt_out)
+def test_baseline_is_the_scenarios_own_flight(default_scenario, explorer):
+    traj = simulate(default_scenario, dt_out=explorer.dt_out)
     base = explorer.baseline
     assert base["summary"]["impact_speed_mps"] == 20.770091368013905
     assert base["summary"] == json.loads(traj.summary_json())
@@ -150,10 +150,10 @@ def test_baseline_is_the_scenarios_own_flight(explorer):
     assert 600 <= base["n"] <= 1500
 
 
-def test_fly_applies_values_given_as_text(explorer):
+def test_fly_applies_values_given_as_text(default_scenario, explorer):
     flight = explorer.fly({"release.mach": "0.8", "stages[1].ct_scale": 1.2}, None)
     expect = simulate(
-        Scenario.default().with_values({"release.mach": 0.8, "stages[1].ct_scale": 1.2}),
+        default_scenario.with_values({"release.mach": 0.8, "stages[1].ct_scale": 1.2}),
         dt_out=explorer.dt_out,
     )
     assert flight["summary"]["impact_downrange_m"] == expect.summary()["impact_downrange_m"]
@@ -191,9 +191,9 @@ def test_bad_model(explorer):
     assert e.value.field == "model"
 
 
-def test_flight_cache_is_bounded(monkeypatch):
+def test_flight_cache_is_bounded(default_scenario, monkeypatch):
     monkeypatch.setattr(session_mod, "CACHE_SIZE", 3)
-    sc = Scenario.default()
+    sc = default_scenario
     ex = Explorer(sc, default_parameters(sc), dt_out=0.05)
     for k in range(6):
         assert not ex.fly({"release.mach": 0.7 + 0.01 * k}, None)["cached"]

@@ -222,8 +222,8 @@ def _ylabel(driver, plot: str) -> str:
     return driver.find_element("css selector", f"#fig-{plot} svg .axes text[transform]").text
 
 
-def test_tables_and_axes_show_what_the_presentation_layer_declares(page):
-    s = simulate(Scenario.default()).summary()
+def test_tables_and_axes_show_what_the_presentation_layer_declares(default_scenario, page):
+    s = simulate(default_scenario).summary()
     stages = _rows(page, "stages")
     force = output_display("peak_riser_force_n")
     want = " ".join(["peak riser force", *(force.format(st["peak_riser_force_n"]) for st in
@@ -237,7 +237,7 @@ def test_tables_and_axes_show_what_the_presentation_layer_declares(page):
     assert _ylabel(page, "speed") == "m/s"
 
 
-def test_the_page_reads_the_declarations_from_the_endpoint(driver):
+def test_the_page_reads_the_declarations_from_the_endpoint(default_scenario, driver):
     """A server whose /api/display declares the riser force in MN to 4 decimals: the page
     follows (nothing of it is written in the page itself)."""
     import json
@@ -246,7 +246,7 @@ def test_the_page_reads_the_declarations_from_the_endpoint(driver):
     mn = {"unit": "MN", "scale": 1e-6, "decimals": 4}
     doc["outputs"]["peak_riser_force_n"] |= mn | {"label": "riser peak"}
     doc["channels"]["riser_force_n"] |= mn | {"axis_label": "riser force [MN]"}
-    sc = Scenario.default()
+    sc = default_scenario
     with served(Explorer(sc, default_parameters(sc)[:1])) as srv:
         srv._display = json.dumps(doc).encode()
         open_page(driver, srv.url)

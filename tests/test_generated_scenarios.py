@@ -376,12 +376,12 @@ def check_result(sc: dict[str, Any], status: str, summary: dict[str, Any]) -> No
 
 @settings(max_examples=1000)
 @given(e=edits())
-def test_generated_edits_public_api(e: dict[str, Any]) -> None:
+def test_generated_edits_public_api(default_scenario, e: dict[str, Any]) -> None:
     """Scenario.with_values + chutesim.simulate: a ChutesimError, or a bounded flight."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # a warning is information, not a failure, here
         try:
-            sc = chutesim.Scenario.default().with_values(e)
+            sc = default_scenario.with_values(e)
             traj = chutesim.simulate(sc, dt_out=None)
         except ChutesimError as exc:
             event(f"refused: {type(exc).__name__}")
@@ -412,11 +412,11 @@ def set_path(doc: Any, path: str, value: Any) -> None:
 
 @settings(max_examples=1000)
 @given(e=edits())
-def test_generated_edits_core_json(e: dict[str, Any]) -> None:
+def test_generated_edits_core_json(default_scenario, e: dict[str, Any]) -> None:
     """The same edits written straight into the core's JSON (no Python validation): the core
     must refuse them with a ChutesimError (never a panic, a RuntimeError) or fly them within
     the same bounds."""
-    doc = chutesim.Scenario.default().to_core_dict()
+    doc = default_scenario.to_core_dict()
     for path, value in e.items():
         set_path(doc, path, value)
     text = json.dumps(doc)  # NaN and inf become the non-JSON tokens NaN / Infinity

@@ -64,11 +64,13 @@ def _coords(pm: ET.Element) -> np.ndarray:
     return np.array([[float(c) for c in p.split(",")] for p in text.split()])
 
 
-def test_run_exports_the_trajectory_and_events(tmp_path: Path, capsys: pytest.CaptureFixture[str]):
+def test_run_exports_the_trajectory_and_events(
+    default_scenario, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+):
     gj, kml = tmp_path / "run.geojson", tmp_path / "run.kml"
     assert main(["run", "--geojson", str(gj), "--kml", str(kml)]) == 0
     fc = _geojson_ok(gj)
-    traj = simulate(Scenario.default(), dt_out=0.01)  # the CLI's --dt-out default
+    traj = simulate(default_scenario, dt_out=0.01)  # the CLI's --dt-out default
     line = fc["features"][0]
     assert line["geometry"]["type"] == "LineString" and line["properties"]["kind"] == "trajectory"
     coords = np.array(line["geometry"]["coordinates"])
@@ -86,8 +88,8 @@ def test_run_exports_the_trajectory_and_events(tmp_path: Path, capsys: pytest.Ca
     assert pms[0].find(".//k:altitudeMode", NS).text == "absolute"  # type: ignore[union-attr]
 
 
-def test_run_export_uses_the_release_point_and_ground_height(tmp_path: Path):
-    sc = Scenario.default().with_value("environment.ground_alt_msl_m", 1200.0)
+def test_run_export_uses_the_release_point_and_ground_height(default_scenario, tmp_path: Path):
+    sc = default_scenario.with_value("environment.ground_alt_msl_m", 1200.0)
     traj = simulate(sc)
     feats = trajectory_features(traj, sc)
     h = np.array(feats[0]["geometry"]["coordinates"])[:, 2]
@@ -150,8 +152,8 @@ def test_mc_exports_the_footprint(tmp_path: Path):
         assert pm.find("k:Polygon/k:outerBoundaryIs/k:LinearRing/k:coordinates", NS) is not None
 
 
-def test_footprint_features_skip_non_finite_and_keep_indices():
-    sc = Scenario.default()
+def test_footprint_features_skip_non_finite_and_keep_indices(default_scenario):
+    sc = default_scenario
     x = np.array([100.0, np.nan, 120.0, 90.0])
     y = np.array([1.0, 2.0, np.nan, -3.0])
     feats = footprint_features(x, y, sc, index=[10, 11, 12, 13])

@@ -88,9 +88,11 @@ def test_early_impact_is_reported_and_named(nominal: Scenario) -> None:
     assert s["impact_time_s"] == pytest.approx(0.532, abs=0.01)
 
 
-def test_cli_early_impact_exits_1_naming_the_events(tmp_path: Path, capsys) -> None:
+def test_cli_early_impact_exits_1_naming_the_events(
+    default_scenario, tmp_path: Path, capsys
+) -> None:
     path = tmp_path / "dive.toml"
-    Scenario.default().with_values({"release.flight_path_deg": -20.0}).to_toml(path)
+    default_scenario.with_values({"release.flight_path_deg": -20.0}).to_toml(path)
     assert cli.main(["run", str(path)]) == 1
     err = capsys.readouterr().err
     assert "status early_impact" in err
@@ -98,8 +100,10 @@ def test_cli_early_impact_exits_1_naming_the_events(tmp_path: Path, capsys) -> N
         assert name in err
 
 
-def test_table_clamping_is_warned_in_summary_cli_and_json(tmp_path: Path, capsys) -> None:
-    sc = Scenario.default().with_values({"release.mach": 1.6})
+def test_table_clamping_is_warned_in_summary_cli_and_json(
+    default_scenario, tmp_path: Path, capsys
+) -> None:
+    sc = default_scenario.with_values({"release.mach": 1.6})
     w = simulate(sc).summary()["warnings"]
     want = "table_clamped: forebody.aero mach reached 1.60 > 1.20 for "
     assert any(x.startswith(want) for x in w)
@@ -115,8 +119,8 @@ def test_table_clamping_is_warned_in_summary_cli_and_json(tmp_path: Path, capsys
     assert "chutesim: warning: table_clamped" in cap.err
 
 
-def test_smaller_diameter_warns_that_the_reference_area_rules_the_drag() -> None:
-    sc = Scenario.default().with_values({"stages.descent.diameter_m": 6.0})
+def test_smaller_diameter_warns_that_the_reference_area_rules_the_drag(default_scenario) -> None:
+    sc = default_scenario.with_values({"stages.descent.diameter_m": 6.0})
     (w,) = simulate(sc).summary()["warnings"]
     assert w.startswith("ref_area_mismatch: stages[1] `descent` ref_area_m2")
 
@@ -173,12 +177,12 @@ def test_core_refuses_disreef_without_reefing_and_a_second_attached_canopy(
         _core.simulate(_events_json(nominal, attached))
 
 
-def test_monte_carlo_keeps_non_nominal_samples_out_and_counts_warnings() -> None:
+def test_monte_carlo_keeps_non_nominal_samples_out_and_counts_warnings(default_scenario) -> None:
     # Dispersing the descent normal force down to zero: before the fix 1,280 such samples
     # counted as ok with impact speeds up to 1.9e8 m/s.
     from chutesim.mc.dispersions import Dispersion, Dispersions, Uniform
 
-    base = Scenario.default().with_values({"release.mach": 1.25})
+    base = default_scenario.with_values({"release.mach": 1.25})
     disp = Dispersions(
         [
             Dispersion(
@@ -200,10 +204,10 @@ def test_monte_carlo_keeps_non_nominal_samples_out_and_counts_warnings() -> None
     assert flags.dtype.kind in "iu" and np.all(flags & 1)
 
 
-def test_a_uniform_wind_is_not_a_short_wind_table() -> None:
+def test_a_uniform_wind_is_not_a_short_wind_table(default_scenario) -> None:
     # A wind_perturbation on a scenario without a wind table is a uniform wind: no table top
     # to run past, so no wind_table_short warning (a two-point table ending low still warns).
-    calm = chutesim.Scenario.default()
+    calm = default_scenario
     windy = calm.with_value("environment.wind_perturbation.speed_mps", 5.0)
     codes = [w.split(":")[0] for w in chutesim.simulate(windy).summary()["warnings"]]
     assert "wind_table_short" not in codes

@@ -119,9 +119,9 @@ def test_any_heading_flies_the_same_flight_turned(
 
 
 @pytest.mark.parametrize("heading_deg", [45.0, 90.0, 180.0, 270.0])
-def test_roll_control_climbs_on_every_heading(heading_deg: float) -> None:
+def test_roll_control_climbs_on_every_heading(default_scenario, heading_deg: float) -> None:
     """The issue's reproducer: roll control on from release, heading 0 / 45 / 90 / 180 / 270."""
-    sc = Scenario.default().with_values(
+    sc = default_scenario.with_values(
         {"release.heading_deg": heading_deg, "roll_control.active_at_release": True}
     )
     s0 = chutesim.simulate(sc.with_values({"release.heading_deg": 0.0})).summary()
@@ -131,10 +131,10 @@ def test_roll_control_climbs_on_every_heading(heading_deg: float) -> None:
     assert s0["apex_alt_m"] > 150.0
 
 
-def test_roll_control_near_vertical_is_loud() -> None:
+def test_roll_control_near_vertical_is_loud(default_scenario) -> None:
     """Left on into the near-vertical descent, the controller holds a bank that is undefined
     there: the flight says so with a warning (and the result depends on rounding there)."""
-    sc = Scenario.default().with_values({"roll_control.active_at_release": True})
+    sc = default_scenario.with_values({"roll_control.active_at_release": True})
     s = chutesim.simulate(sc).summary()
     codes = [w.split(":")[0] for w in s["warnings"]]
     assert "roll_control_vertical" in codes
@@ -166,13 +166,13 @@ def _shifted_wind_direction(tmp: Path, shift_deg: float) -> Dispersions:
     return Dispersions.from_dict(doc)
 
 
-def test_monte_carlo_at_heading_137_matches_heading_0(tmp_path: Path) -> None:
+def test_monte_carlo_at_heading_137_matches_heading_0(default_scenario, tmp_path: Path) -> None:
     """The default study (roll control on in the lifting stage, every release dispersion) at
     heading 137 deg with its wind directions turned by the same 137 deg: every sample is heading
     0's sample turned, so the statistics are the same (CEP, impact-speed percentiles) and no
     sample fails that did not."""
     n = 96
-    base = Scenario.default()
+    base = default_scenario
     r0 = MonteCarlo(base, Dispersions.default(), seed=7).run(n, threads=2)
     turned = base.with_values({"release.heading_deg": 137.0})
     r1 = MonteCarlo(turned, _shifted_wind_direction(tmp_path, 137.0), seed=7).run(n, threads=2)

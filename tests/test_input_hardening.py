@@ -88,16 +88,16 @@ def fifo(tmp_path: Path):
 @pytest.mark.parametrize(
     "value", [HUGE, -HUGE, 10**5000], ids=["huge", "minus_huge", "beyond_str_digits"]
 )
-def test_huge_int_in_a_float_field_is_a_scenario_error(value: int) -> None:
+def test_huge_int_in_a_float_field_is_a_scenario_error(default_scenario, value: int) -> None:
     with pytest.raises(ScenarioError) as info:
-        Scenario.default().with_value("stages[0].mass_kg", value)
+        default_scenario.with_value("stages[0].mass_kg", value)
     assert info.value.field == "stages[0].mass_kg"
     assert "too large for a float" in str(info.value)
     assert len(str(info.value)) < 300
 
 
-def test_huge_int_in_an_array_names_the_entry() -> None:
-    s = Scenario.default()
+def test_huge_int_in_an_array_names_the_entry(default_scenario) -> None:
+    s = default_scenario
     n = len(s.stages[0].ct)
     with pytest.raises(TableError) as info:
         s.with_value("stages[0].ct", [0.5] * (n - 1) + [HUGE])
@@ -109,8 +109,8 @@ def test_huge_int_in_an_array_names_the_entry() -> None:
     assert "too large for a float" in str(info2.value)
 
 
-def test_huge_int_from_a_dict_and_in_dispersions() -> None:
-    doc = Scenario.default().to_dict()
+def test_huge_int_from_a_dict_and_in_dispersions(default_scenario) -> None:
+    doc = default_scenario.to_dict()
     doc["release"]["alt_m"] = HUGE
     with pytest.raises(ScenarioError) as info:
         Scenario.from_dict(doc)
@@ -120,7 +120,7 @@ def test_huge_int_from_a_dict_and_in_dispersions() -> None:
     with pytest.raises(DispersionError, match="too large for a float"):
         Samples([1.0, HUGE])
     with pytest.raises(ScenarioError, match="too large for a float") as info3:
-        simulate(Scenario.default(), dt_out=HUGE)
+        simulate(default_scenario, dt_out=HUGE)
     assert info3.value.field == "dt_out"
 
 
@@ -139,21 +139,21 @@ def test_huge_int_in_toml_cli(scenario_dir: Path, capsys) -> None:
 # numpy scalars and 0-d arrays
 
 
-def test_zero_d_array_where_a_list_is_expected() -> None:
+def test_zero_d_array_where_a_list_is_expected(default_scenario) -> None:
     with pytest.raises(ScenarioError) as info:
-        Scenario.default().with_value("stages.lifting.reefing", np.array(1.0))
+        default_scenario.with_value("stages.lifting.reefing", np.array(1.0))
     assert info.value.field == "stages[0].reefing"
     assert "0-d array" in str(info.value)
     with pytest.raises(ScenarioError) as info2:
-        Scenario.default().with_value("events", np.array(None))
+        default_scenario.with_value("events", np.array(None))
     assert info2.value.field == "events"
     with pytest.raises(TableError) as info3:
-        Scenario.default().with_value("stages[0].ct", np.array(0.5))
+        default_scenario.with_value("stages[0].ct", np.array(0.5))
     assert info3.value.field == "stages[0].ct"
 
 
-def test_zero_d_arrays_and_numpy_scalars_where_a_scalar_is_expected() -> None:
-    s = Scenario.default().with_values(
+def test_zero_d_arrays_and_numpy_scalars_where_a_scalar_is_expected(default_scenario) -> None:
+    s = default_scenario.with_values(
         {
             "release.mach": np.array(0.9),
             "stages[0].mass_kg": np.float32(12.5),
@@ -178,7 +178,7 @@ def test_zero_d_arrays_and_numpy_scalars_where_a_scalar_is_expected() -> None:
     assert Scenario.from_json(s.to_json()) == s  # plain JSON types throughout
     # A 1-element 1-D array is not a scalar.
     with pytest.raises(ScenarioError) as info:
-        Scenario.default().with_value("release.mach", np.array([0.9]))
+        default_scenario.with_value("release.mach", np.array([0.9]))
     assert info.value.field == "release.mach"
 
 
@@ -222,10 +222,10 @@ def test_scenario_toml_not_utf8(scenario_dir: Path, how: str, capsys) -> None:
     assert _BAD_BYTES[how][1] in line and "scenario.toml" in line
 
 
-def test_utf8_bom_is_accepted(scenario_dir: Path) -> None:
+def test_utf8_bom_is_accepted(default_scenario, scenario_dir: Path) -> None:
     toml = scenario_dir / "scenario.toml"
     toml.write_bytes(b"\xef\xbb\xbf" + toml.read_bytes())
-    assert Scenario.from_toml(toml) == Scenario.default()
+    assert Scenario.from_toml(toml) == default_scenario
 
 
 @pytest.mark.parametrize("nest", ["array", "inline_table"])
@@ -363,9 +363,9 @@ def test_cli_fifo_subprocess_does_not_hang(scenario_dir: Path, fifo: Path) -> No
 # The output size bound
 
 
-def test_dt_out_too_fine_is_refused_up_front(capsys) -> None:
+def test_dt_out_too_fine_is_refused_up_front(default_scenario, capsys) -> None:
     with pytest.raises(ScenarioError) as info:
-        simulate(Scenario.default(), dt_out=1e-9)
+        simulate(default_scenario, dt_out=1e-9)
     assert info.value.field == "dt_out"
     assert "1.200e+11 output samples" in str(info.value)
     assert str(MAX_OUTPUT_SAMPLES) in str(info.value)
@@ -439,7 +439,9 @@ def test_relative_csv_path_leaving_the_folder(scenario_dir: Path, capsys) -> Non
         assert toml.exists()
 
 
-def test_csv_paths_inside_the_folder_and_absolute_ones_are_read(scenario_dir: Path) -> None:
+def test_csv_paths_inside_the_folder_and_absolute_ones_are_read(
+    default_scenario, scenario_dir: Path
+) -> None:
     (scenario_dir / "sub").mkdir()
     outside = scenario_dir.parent / "elsewhere" / "ct.csv"
     outside.parent.mkdir()
@@ -454,7 +456,7 @@ def test_csv_paths_inside_the_folder_and_absolute_ones_are_read(scenario_dir: Pa
                 f'csv = "{ref}", column = "stage1_lifting"',
             )
         )
-        assert Scenario.from_toml(toml) == Scenario.default(), ref
+        assert Scenario.from_toml(toml) == default_scenario, ref
 
 
 def test_errors_show_only_a_short_excerpt_of_a_file(
@@ -514,8 +516,8 @@ def test_dispersion_samples_csv_outside_the_folder(tmp_path: Path) -> None:
 # Empty keys: field names are never empty
 
 
-def test_empty_top_level_key(scenario_dir: Path, capsys) -> None:
-    doc = Scenario.default().to_dict()
+def test_empty_top_level_key(default_scenario, scenario_dir: Path, capsys) -> None:
+    doc = default_scenario.to_dict()
     doc[""] = 1
     with pytest.raises(ScenarioError) as info:
         Scenario.from_dict(doc)
@@ -526,8 +528,8 @@ def test_empty_top_level_key(scenario_dir: Path, capsys) -> None:
     assert "'' (empty key)" in _cli_error(["run", str(toml)], capsys)
 
 
-def test_empty_nested_key_and_empty_field() -> None:
-    doc = Scenario.default().to_dict()
+def test_empty_nested_key_and_empty_field(default_scenario) -> None:
+    doc = default_scenario.to_dict()
     doc["forebody"][""] = 1
     with pytest.raises(ScenarioError) as info:
         Scenario.from_dict(doc)
@@ -540,14 +542,14 @@ def test_empty_nested_key_and_empty_field() -> None:
 # Parse errors of the core name their JSON path
 
 
-def test_core_parse_error_names_the_json_path() -> None:
-    doc = Scenario.default().to_dict()
+def test_core_parse_error_names_the_json_path(default_scenario) -> None:
+    doc = default_scenario.to_dict()
     doc["stages"][1]["normal_force"]["kind"] = "nope"
     with pytest.raises(ScenarioError) as info:
         _core.validate_scenario(json.dumps(doc))
     assert info.value.field == "stages[1].normal_force.kind"
     assert "`stages[1].normal_force.kind`" in str(info.value)
-    doc = Scenario.default().to_dict()
+    doc = default_scenario.to_dict()
     doc["release"]["alt_m"] = "high"
     with pytest.raises(ScenarioError) as info2:
         _core.simulate(json.dumps(doc))
@@ -557,8 +559,8 @@ def test_core_parse_error_names_the_json_path() -> None:
     assert info3.value.field is None and "invalid scenario" in str(info3.value)
 
 
-def test_core_dispersion_parse_error_names_the_json_path() -> None:
-    base = Scenario.default().to_json()
+def test_core_dispersion_parse_error_names_the_json_path(default_scenario) -> None:
+    base = default_scenario.to_json()
     bad = {"dispersions": [{"path": "release.mach", "apply": "delta", "dist": "weibull"}]}
     with pytest.raises(DispersionError) as info:
         _core.validate_dispersions(base, json.dumps(bad))

@@ -60,12 +60,11 @@ def test_sigint_cancels_a_running_batch() -> None:
     assert "interrupted" in out and "finished" not in out
 
 
-def test_a_batch_after_a_cancel_runs_normally() -> None:
+def test_a_batch_after_a_cancel_runs_normally(default_scenario) -> None:
     """The cancel request is cleared: the next batch in the same process completes."""
-    import chutesim
     from chutesim import _core
 
-    s = chutesim.Scenario.default()
+    s = default_scenario
     raw = _core.run_batch(s.to_json(), '{"dispersions": []}', 1, 0, 3, threads=2)
     assert list(raw["status"]) == [0, 0, 0]
 

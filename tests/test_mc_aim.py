@@ -100,13 +100,15 @@ def test_stored_results_keep_their_aim_and_old_ones_are_flagged(
     assert "warning: gust_realisation" in study_report(legacy, dpi=30)
 
 
-def test_cli_mc_json_has_the_aim_basis(capsys: pytest.CaptureFixture[str], tmp_path) -> None:
+def test_cli_mc_json_has_the_aim_basis(
+    default_scenario, capsys: pytest.CaptureFixture[str], tmp_path
+) -> None:
     from chutesim.cli import app as cli
 
     scenario = tmp_path / "turbulent.toml"
-    chutesim.Scenario.default().with_values(TURBULENT).to_toml(scenario)
+    default_scenario.with_values(TURBULENT).to_toml(scenario)
     assert cli.main(["mc", str(scenario), "-n", "10", "--json"]) == 0
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert out["aim_basis"] == "calm_nominal"
-    calm = chutesim.simulate(chutesim.Scenario.default()).summary()
+    calm = chutesim.simulate(default_scenario).summary()
     assert np.allclose(out["aim_m"], [calm["impact_downrange_m"], calm["impact_crossrange_m"]])

@@ -145,7 +145,7 @@ def test_rerun_equals_the_batch_row(
 # The default set
 
 
-def test_default_dispersions_fly_the_scenario_as_written() -> None:
+def test_default_dispersions_fly_the_scenario_as_written(default_scenario) -> None:
     d = Dispersions.default()
     assert len(d) >= 25
     names = d.names
@@ -171,7 +171,7 @@ def test_default_dispersions_fly_the_scenario_as_written() -> None:
     # vehicle's dispersion studies fly; reported as changes to the scenario.
     assert d.setup == {"roll_control.active_at_release": True}
     assert [e["name"] if isinstance(e, dict) else e.name for e in d.events] == ["roll_control_off"]
-    base = chutesim.Scenario.default()
+    base = default_scenario
     prepared = d.prepare(base)
     assert prepared.roll_control.active_at_release and prepared.events[:3] == base.events
     assert [c.path for c in d.setup_changes(base)] == [
@@ -193,10 +193,10 @@ def test_default_dispersions_fly_the_scenario_as_written() -> None:
 _EAST_10 = {"alt_m": [0.0, 1000.0], "north_mps": [0.0, 0.0], "east_mps": [10.0, 10.0]}
 
 
-def test_a_study_disperses_the_scenarios_own_wind() -> None:
+def test_a_study_disperses_the_scenarios_own_wind(default_scenario) -> None:
     # Issue 11 item 4: a scenario with a 10 m/s wind toward east drifts ~147 m east; the
     # default study used to replace its wind by calm air (mean crossrange ~0).
-    windy = chutesim.Scenario.default().with_value("environment.wind", _EAST_10)
+    windy = default_scenario.with_value("environment.wind", _EAST_10)
     single = chutesim.simulate(windy).summary()
     assert single["impact_crossrange_m"] > 140.0
     n = 200
@@ -246,8 +246,10 @@ _ROLL_SETUP = Dispersions(
 )
 
 
-def test_setup_changes_are_listed_recorded_and_kept_in_results(tmp_path: Path) -> None:
-    base = chutesim.Scenario.default()
+def test_setup_changes_are_listed_recorded_and_kept_in_results(
+    default_scenario, tmp_path: Path
+) -> None:
+    base = default_scenario
     changes = _ROLL_SETUP.setup_changes(base)
     assert [c.path for c in changes] == [
         "roll_control.active_at_release",
@@ -962,8 +964,8 @@ def test_result_columns_are_arrays(reference: MonteCarloResult) -> None:
         reference["nope"]
 
 
-def test_batch_binding_directly() -> None:
-    sc = chutesim.Scenario.default()
+def test_batch_binding_directly(default_scenario) -> None:
+    sc = default_scenario
     disp = Dispersions([Dispersion("release.mach", Normal(std=0.01))])
     raw = _core.run_batch(sc.to_json(), disp.to_json(), 5, 10, 4, threads=2)
     assert list(raw["index"]) == [10, 11, 12, 13]

@@ -319,8 +319,8 @@ def test_save_all_names(tmp_path, traj: Trajectory) -> None:
     assert plt.get_fignums() == []
 
 
-def test_non_impact_trajectory_plots() -> None:
-    t = simulate(Scenario.default().with_value("end.t_max_s", 2.0), dt_out=0.05)
+def test_non_impact_trajectory_plots(default_scenario) -> None:
+    t = simulate(default_scenario.with_value("end.t_max_s", 2.0), dt_out=0.05)
     for make, _ in PLOTS:
         fig = make(t)
         assert "time_limit" in fig.get_suptitle()

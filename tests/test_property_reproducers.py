@@ -55,26 +55,26 @@ def _warnings_of(traj: chutesim.Trajectory, caught: list[warnings.WarningMessage
     return found
 
 
-def test_corpus_is_well_formed() -> None:
+def test_corpus_is_well_formed(default_scenario) -> None:
     doc = json.loads(CORPUS.read_text(encoding="utf-8"))
     ids = [c["id"] for c in doc["cases"]]
     assert len(ids) == len(set(ids)), "duplicate ids"
     for case in doc["cases"]:
         assert case["property"] in PROPERTIES, case
         assert isinstance(case["edits"], dict) and case["edits"], case
-        chutesim.Scenario.default().with_values(case["edits"])  # every path resolves
+        default_scenario.with_values(case["edits"])  # every path resolves
 
 
 @pytest.mark.parametrize("case", _cases())
-def test_reproducer(case: dict[str, Any]) -> None:
+def test_reproducer(default_scenario, case: dict[str, Any]) -> None:
     try:
-        sc = chutesim.Scenario.default().with_values(case["edits"])
+        sc = default_scenario.with_values(case["edits"])
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             traj = chutesim.simulate(sc, dt_out=None)
     except ChutesimError as exc:
         # Refused before flying: the refusal must name what the case edited.
-        names = [ev.name for ev in chutesim.Scenario.default().events]
+        names = [ev.name for ev in default_scenario.events]
         problem = refusal_problem(exc, case["edits"], names)
         assert not problem, f"{case['id']}: {problem}"
         return

@@ -113,8 +113,8 @@ def test_run_report(traj: chutesim.Trajectory, tmp_path) -> None:
     assert "table 19×9" in words
 
 
-def test_run_report_of_a_flight_that_did_not_land(tmp_path) -> None:
-    t = chutesim.simulate(chutesim.Scenario.default().with_value("end.t_max_s", 2.0))
+def test_run_report_of_a_flight_that_did_not_land(default_scenario, tmp_path) -> None:
+    t = chutesim.simulate(default_scenario.with_value("end.t_max_s", 2.0))
     text = report.run_report(t, dpi=40)
     doc = _parse(text)
     _self_contained(text, doc)
@@ -159,8 +159,8 @@ def test_study_report(result: MonteCarloResult, tmp_path) -> None:
         report.study_report(result, tornado="nope")
 
 
-def test_study_report_when_every_sample_failed() -> None:
-    s = chutesim.Scenario.default().with_value("end.t_max_s", 2.0)
+def test_study_report_when_every_sample_failed(default_scenario) -> None:
+    s = default_scenario.with_value("end.t_max_s", 2.0)
     r = MonteCarlo(s, None, 0).run(8)
     text = report.study_report(r, dpi=40)
     doc = _parse(text)
@@ -169,9 +169,9 @@ def test_study_report_when_every_sample_failed() -> None:
     assert "no footprint" in words and "No sensitivities" in words and "time_limit" in words
 
 
-def test_repr_html(traj: chutesim.Trajectory, result: MonteCarloResult) -> None:
+def test_repr_html(default_scenario, traj: chutesim.Trajectory, result: MonteCarloResult) -> None:
     for obj, must in (
-        (chutesim.Scenario.default(), ["notional_laydown", "lifting", "stage1_cut_away"]),
+        (default_scenario, ["notional_laydown", "lifting", "stage1_cut_away"]),
         (traj, ["impact speed [m/s]", "stage2_line_stretch", f"{len(traj.t)} points"]),
         (result, ["120 samples", "CEP50", "lifting stage: peak riser force [kN]"]),
     ):

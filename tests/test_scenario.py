@@ -350,9 +350,9 @@ def test_default_events(default: Scenario) -> None:
     assert ls2.action == Action.line_stretch("descent")
 
 
-def test_default_matches_its_data_files(default: Scenario) -> None:
+def test_default_matches_its_data_files(default_scenario, default: Scenario) -> None:
     assert Scenario.from_toml(DATA / "scenario.toml") == default
-    assert Scenario.default() is default  # cached; immutable, so safe to share
+    assert default_scenario is default  # cached; immutable, so safe to share
 
 
 def test_write_default(tmp_path: Path, default: Scenario) -> None:
@@ -630,7 +630,7 @@ def test_duplicate_stage_names(default: Scenario) -> None:
         default.with_value("stages[1].name", "lifting")
 
 
-def test_direct_construction_errors() -> None:
+def test_direct_construction_errors(default_scenario) -> None:
     with pytest.raises(ScenarioError, match=r"`cn_alpha_per_rad`.*required for kind"):
         NormalForce("axisymmetric")
     with pytest.raises(ScenarioError, match=r"`kind`: 'wing'.*unknown kind"):
@@ -645,15 +645,15 @@ def test_direct_construction_errors() -> None:
     early = Trigger.time(-0.5)
     assert early.t_s == -0.5
     with pytest.raises(EventError, match=r"`events\[0\]\.trigger\.t_s`: -0\.5"):
-        Scenario.default().with_value("events[0].trigger", early)
+        default_scenario.with_value("events[0].trigger", early)
     with pytest.raises(ScenarioError, match=r"`forebody`.*required"):
         Scenario(release=Release(alt_m=10.0, mach=0.5))
     with pytest.raises(ScenarioError, match=r"`stages\[0\]`.*must be a Stage"):
-        Scenario.default().replace(stages=["lifting"])
+        default_scenario.replace(stages=["lifting"])
     with pytest.raises(TableError, match=r"`environment\.wind`: .*same length \(got 2, 2, 1\)"):
-        Scenario.default().with_value("environment.wind", Wind([0.0, 10.0], [1.0, 2.0], [1.0]))
+        default_scenario.with_value("environment.wind", Wind([0.0, 10.0], [1.0, 2.0], [1.0]))
     with pytest.raises(TableError, match=r"`stages\[0\]\.inflation\.t_s`: .*t_s\[1\] = 0 "):
-        Scenario.default().with_value("stages[0].inflation", Inflation.time([0.0, 0.0], [0.0, 1.0]))
+        default_scenario.with_value("stages[0].inflation", Inflation.time([0.0, 0.0], [0.0, 1.0]))
 
 
 def test_unknown_and_missing_keys_in_dicts(default: Scenario) -> None:

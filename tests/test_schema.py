@@ -9,7 +9,6 @@ import json
 import jsonschema
 import pytest
 
-import chutesim
 from chutesim import _core
 from chutesim.cli import app as cli
 from chutesim.mc.dispersions import Dispersions
@@ -20,17 +19,19 @@ def scenario_schema() -> dict:
     return json.loads(_core.json_schema("scenario"))
 
 
-def test_the_default_scenario_validates(scenario_schema: dict) -> None:
+def test_the_default_scenario_validates(default_scenario, scenario_schema: dict) -> None:
     jsonschema.Draft202012Validator.check_schema(scenario_schema)
-    jsonschema.validate(json.loads(chutesim.Scenario.default().to_json()), scenario_schema)
+    jsonschema.validate(json.loads(default_scenario.to_json()), scenario_schema)
 
 
 @pytest.mark.parametrize(
     "where",
     [(), ("release",), ("end",), ("stages", 1), ("stages", 1, "normal_force"), ("events", 0)],
 )
-def test_an_unknown_key_is_rejected_anywhere(scenario_schema: dict, where: tuple) -> None:
-    doc = json.loads(chutesim.Scenario.default().to_json())
+def test_an_unknown_key_is_rejected_anywhere(
+    default_scenario, scenario_schema: dict, where: tuple
+) -> None:
+    doc = json.loads(default_scenario.to_json())
     node = doc
     for k in where:
         node = node[k]
@@ -42,8 +43,10 @@ def test_an_unknown_key_is_rejected_anywhere(scenario_schema: dict, where: tuple
     jsonschema.validate(doc, scenario_schema)
 
 
-def test_wrong_types_and_unknown_variants_are_rejected(scenario_schema: dict) -> None:
-    base = json.loads(chutesim.Scenario.default().to_json())
+def test_wrong_types_and_unknown_variants_are_rejected(
+    default_scenario, scenario_schema: dict
+) -> None:
+    base = json.loads(default_scenario.to_json())
     bad = copy.deepcopy(base)
     bad["release"]["mach"] = "fast"
     with pytest.raises(jsonschema.ValidationError):

@@ -37,11 +37,11 @@ def traj() -> Trajectory:
     return simulate(Scenario.default(), dt_out=0.01)
 
 
-def test_default_flies_to_impact(traj: Trajectory) -> None:
+def test_default_flies_to_impact(default_scenario, traj: Trajectory) -> None:
     assert isinstance(traj, Trajectory)
     assert traj.ok and traj.status == "impact" and traj.message == ""
     assert traj.model == "9dof"
-    assert traj.scenario == Scenario.default()
+    assert traj.scenario == default_scenario
     assert "notional_laydown" in repr(traj)
 
 
@@ -137,26 +137,26 @@ def test_events(traj: Trajectory) -> None:
         ls2["nope"]
 
 
-def test_dt_out_grid(traj: Trajectory) -> None:
+def test_dt_out_grid(default_scenario, traj: Trajectory) -> None:
     t = traj.t
     event_times = {e.t_s for e in traj.events}
     off_grid = [x for x in t if abs(x / 0.01 - round(x / 0.01)) > 1e-9]
     assert all(any(abs(x - te) < 1e-12 for te in event_times) for x in off_grid)
     assert np.all(np.diff(t) >= 0.0)
-    coarse = simulate(Scenario.default(), dt_out=0.1)
+    coarse = simulate(default_scenario, dt_out=0.1)
     assert 150 <= len(coarse.t) <= 160
     assert coarse.summary()["impact_time_s"] == pytest.approx(traj.summary()["impact_time_s"])
-    steps = simulate(Scenario.default(), dt_out=None)
+    steps = simulate(default_scenario, dt_out=None)
     assert len(steps.t) < len(traj.t)
     assert len(steps.t) >= steps.summary()["n_steps"]
     assert steps.options["dt_out"] is None
     with pytest.raises(ScenarioError) as exc:
-        simulate(Scenario.default(), dt_out=0.0)
+        simulate(default_scenario, dt_out=0.0)
     assert exc.value.field == "dt_out"
 
 
-def test_rk4_agrees_with_dopri5(traj: Trajectory) -> None:
-    rk = simulate(Scenario.default(), method="rk4", h=1e-3)
+def test_rk4_agrees_with_dopri5(default_scenario, traj: Trajectory) -> None:
+    rk = simulate(default_scenario, method="rk4", h=1e-3)
     assert rk.ok
     a, b = rk.summary(), traj.summary()
     assert a["impact_time_s"] == pytest.approx(b["impact_time_s"], abs=0.02)
@@ -164,15 +164,15 @@ def test_rk4_agrees_with_dopri5(traj: Trajectory) -> None:
     assert a["impact_downrange_m"] == pytest.approx(b["impact_downrange_m"], abs=1.0)
     assert "rk4" in rk.report()
     with pytest.raises(ScenarioError, match="method"):
-        simulate(Scenario.default(), method="euler")
+        simulate(default_scenario, method="euler")
 
 
-def test_model_override() -> None:
-    t12 = simulate(Scenario.default(), model="12dof")
+def test_model_override(default_scenario) -> None:
+    t12 = simulate(default_scenario, model="12dof")
     assert t12.ok and t12.model == "12dof" and t12.scenario.model == "12dof"
     assert len(t12.state_names) == 26
     with pytest.raises(ScenarioError) as exc:
-        simulate(Scenario.default(), model="6dof")
+        simulate(default_scenario, model="6dof")
     assert exc.value.field == "model"
     assert "6dof" in str(exc.value)
 
@@ -188,8 +188,8 @@ def test_path_loads_toml(tmp_path, traj: Trajectory) -> None:
         simulate(42)  # type: ignore[arg-type]
 
 
-def test_non_impact_status_returns() -> None:
-    s = Scenario.default().with_value("end.t_max_s", 1.0)
+def test_non_impact_status_returns(default_scenario) -> None:
+    s = default_scenario.with_value("end.t_max_s", 1.0)
     t = simulate(s)
     assert not t.ok
     assert t.status == "time_limit"
@@ -266,10 +266,10 @@ def test_to_dict(traj: Trajectory) -> None:
     assert '"stage2_line_stretch"' in text
 
 
-def test_release_from_a_full_body_state_matches_the_derived_release() -> None:
+def test_release_from_a_full_body_state_matches_the_derived_release(default_scenario) -> None:
     """A release given as a full forebody state (velocity, quaternion, rates) flies the same
     trajectory as the Mach/attitude release it came from."""
-    s = chutesim.Scenario.default()
+    s = default_scenario
     base = chutesim.simulate(s, dt_out=None)
     body = [float(x) for x in base.states[0][3:13]]
     s2 = s.with_values({"release.mach": None, "release.body_state": body})
@@ -279,7 +279,7 @@ def test_release_from_a_full_body_state_matches_the_derived_release() -> None:
         s.with_values({"release.body_state": body})  # mach still set
 
 
-def test_default_tolerance_scales_atol_by_each_component_size() -> None:
+def test_default_tolerance_scales_atol_by_each_component_size(default_scenario) -> None:
     """atol=None means rtol x each component's characteristic size: fewer steps than the
     uniform atol=rtol, the same answer to well under a millimetre, and the scales follow the
     state layout (metres, m/s, unit quantities, rad/s)."""
@@ -291,7 +291,7 @@ def test_default_tolerance_scales_atol_by_each_component_size() -> None:
         assert len(scale) == len(names)
         assert scale["x_m"] == 1000.0 and scale["u_mps"] == 100.0
         assert scale["qw"] == 1.0 and scale["p_rps"] == 10.0
-    sc = Scenario.default()
+    sc = default_scenario
     scaled = simulate(sc, rtol=1e-6, dt_out=None)
     uniform = simulate(sc, rtol=1e-6, atol=1e-6, dt_out=None)
     tight = simulate(sc, rtol=1e-10, atol=1e-10, dt_out=None)
@@ -307,8 +307,8 @@ def _wind(east: float, north: float = 0.0) -> dict[str, list[float]]:
     return {"alt_m": [0.0, 1000.0], "north_mps": [north, north], "east_mps": [east, east]}
 
 
-def test_wind_perturbation_adds_a_uniform_wind(traj: Trajectory) -> None:
-    base = Scenario.default()
+def test_wind_perturbation_adds_a_uniform_wind(default_scenario, traj: Trajectory) -> None:
+    base = default_scenario
     assert base.environment.wind_perturbation.speed_mps == 0.0  # the default adds nothing
     east = simulate(base.with_value("environment.wind", _wind(10.0))).summary()
     assert east["impact_crossrange_m"] > 100.0  # a 10 m/s east wind drifts it well east
@@ -336,10 +336,10 @@ def test_wind_perturbation_adds_a_uniform_wind(traj: Trajectory) -> None:
     assert zero == ref
 
 
-def test_bad_wind_perturbation_names_the_field() -> None:
+def test_bad_wind_perturbation_names_the_field(default_scenario) -> None:
     with pytest.raises(ScenarioError) as info:
-        Scenario.default().with_value("environment.wind_perturbation.speed_mps", -1.0)
+        default_scenario.with_value("environment.wind_perturbation.speed_mps", -1.0)
     assert info.value.field == "environment.wind_perturbation.speed_mps"
     with pytest.raises(ScenarioError) as info:
-        Scenario.default().with_value("environment.wind_perturbation.toward_deg", math.inf)
+        default_scenario.with_value("environment.wind_perturbation.toward_deg", math.inf)
     assert info.value.field == "environment.wind_perturbation.toward_deg"

@@ -89,8 +89,8 @@ def test_shorthands_override_and_mappings_are_read() -> None:
     assert info.value.field == "solver"
 
 
-def test_the_same_flight_by_options_or_by_shorthand() -> None:
-    sc = chutesim.Scenario.default()
+def test_the_same_flight_by_options_or_by_shorthand(default_scenario) -> None:
+    sc = default_scenario
     a = chutesim.simulate(sc, solver=SolverOptions(method="rk4", h=2e-3), summary_only=True)
     b = chutesim.simulate(sc, method="rk4", h=2e-3, summary_only=True)
     assert a.summary() == b.summary()
@@ -99,8 +99,8 @@ def test_the_same_flight_by_options_or_by_shorthand() -> None:
     assert mc.integrator == SolverOptions(rtol=1e-7).as_dict()
 
 
-def test_the_core_refuses_a_bad_solver_dict_naming_it() -> None:
-    text = chutesim.Scenario.default().to_json()
+def test_the_core_refuses_a_bad_solver_dict_naming_it(default_scenario) -> None:
+    text = default_scenario.to_json()
     with pytest.raises(ScenarioError) as info:
         _core.simulate(text, solver={"rtol": "x"}, record=False)
     assert info.value.field == "rtol"

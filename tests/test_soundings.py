@@ -64,10 +64,10 @@ def test_wind_conversion_round_trips(from_deg: float, speed: float):
     assert abs((float(d) - from_deg + 180.0) % 360.0 - 180.0) < 1e-7
 
 
-def test_sounding_wind_reaches_the_core_as_toward_components():
+def test_sounding_wind_reaches_the_core_as_toward_components(default_scenario):
     # One level of the Wyoming example: 250 m, from 202 deg at 9 kt.
     s = example("wyoming")
-    sc = Scenario.default().with_values(
+    sc = default_scenario.with_values(
         {"environment.atmosphere": s.atmosphere_dict(), "environment.ground_alt_msl_m": 150.0}
     )
     z = float(geometric_from_geopotential_m(250.0))
@@ -209,7 +209,7 @@ def _scenario_dir(tmp_path: Path, atmosphere: str, extra: str = "") -> Path:
     return tmp_path / "scenario.toml"
 
 
-def test_scenario_reads_a_sounding_file(tmp_path: Path):
+def test_scenario_reads_a_sounding_file(default_scenario, tmp_path: Path):
     path = _scenario_dir(tmp_path, '{ kind = "sounding", file = "sonde.txt", format = "wyoming" }')
     sc = Scenario.from_toml(path)
     atm = sc.environment.atmosphere
@@ -228,7 +228,7 @@ def test_scenario_reads_a_sounding_file(tmp_path: Path):
     traj = simulate(sc)
     assert traj.ok and traj.summary()["warnings"] == []
     # It flies differently from US76 (warmer, lower density: a different impact).
-    default = simulate(Scenario.default()).summary()["impact_downrange_m"]
+    default = simulate(default_scenario).summary()["impact_downrange_m"]
     assert traj.summary()["impact_downrange_m"] != default
     # Written back with its profile as CSV beside the TOML, it reads back equal.
     out_dir = tmp_path / "written"
@@ -240,12 +240,12 @@ def test_scenario_reads_a_sounding_file(tmp_path: Path):
     assert Scenario.from_json(sc.to_json()) == sc
 
 
-def test_between_levels_the_pressure_is_hydrostatic():
+def test_between_levels_the_pressure_is_hydrostatic(default_scenario):
     # The example's levels are hydrostatic (T linear in geopotential height): halfway between
     # two levels the core's pressure matches a fine hydrostatic integration to 2e-6, where a
     # log-linear interpolation would be off by more than 5e-6 (levels 250-500 m apart).
     s = example("csv")
-    sc = Scenario.default().with_value("environment.atmosphere", s.atmosphere_dict())
+    sc = default_scenario.with_value("environment.atmosphere", s.atmosphere_dict())
     # Layers without a kink of the temperature (the example's inversion tops out at 450 m).
     mid_h = 0.5 * (
         np.array([500.0, 750.0, 2750.0, 9000.0]) + np.array([750.0, 1000.0, 3000.0, 9500.0])
@@ -269,10 +269,10 @@ def test_between_levels_the_pressure_is_hydrostatic():
     assert np.max(np.abs(loglin / np.array(want) - 1)) > 5e-6
 
 
-def test_above_the_top_the_air_blends_into_us76():
+def test_above_the_top_the_air_blends_into_us76(default_scenario):
     s = example("csv")
     top = float(s.alt_msl_m[-1])
-    sc = Scenario.default().with_value("environment.atmosphere", s.atmosphere_dict(3000.0))
+    sc = default_scenario.with_value("environment.atmosphere", s.atmosphere_dict(3000.0))
     z = [top - 1e-3, top, top + 1e-3, top + 1500.0, top + 3000.0, top + 5000.0]
     out = profile(sc, z)
     us = _core.atmosphere(z)
@@ -290,9 +290,9 @@ def test_above_the_top_the_air_blends_into_us76():
         assert out["pressure_pa"][i] == pytest.approx(us[i][1], rel=1e-14)
 
 
-def test_below_the_lowest_level_the_air_is_isothermal_and_hydrostatic():
+def test_below_the_lowest_level_the_air_is_isothermal_and_hydrostatic(default_scenario):
     s = example("csv")
-    sc = Scenario.default().with_value("environment.atmosphere", s.atmosphere_dict())
+    sc = default_scenario.with_value("environment.atmosphere", s.atmosphere_dict())
     out = profile(sc, [0.0])  # ground at MSL, 150 m below the station
     assert out["temperature_k"][0] == pytest.approx(s.temperature_k[0])
     dz = s.alt_msl_m[0]
@@ -301,18 +301,18 @@ def test_below_the_lowest_level_the_air_is_isothermal_and_hydrostatic():
     assert any(w.startswith("sounding_short: the ground at 0.0 m MSL") for w in out["warnings"])
 
 
-def test_temperature_offset_applies_to_a_sounding():
+def test_temperature_offset_applies_to_a_sounding(default_scenario):
     s = example("csv")
-    base = Scenario.default().with_value("environment.atmosphere", s.atmosphere_dict())
+    base = default_scenario.with_value("environment.atmosphere", s.atmosphere_dict())
     hot = base.with_value("environment.temperature_offset_k", 10.0)
     a, b = profile(base, [500.0]), profile(hot, [500.0])
     assert b["temperature_k"][0] == pytest.approx(a["temperature_k"][0] + 10.0, rel=1e-15)
     assert b["pressure_pa"][0] == a["pressure_pa"][0]
 
 
-def test_explicit_wind_overrides_the_sounding_with_a_warning():
+def test_explicit_wind_overrides_the_sounding_with_a_warning(default_scenario):
     s = example("csv")
-    sc = Scenario.default().with_values(
+    sc = default_scenario.with_values(
         {
             "environment.atmosphere": s.atmosphere_dict(),
             "environment.ground_alt_msl_m": 150.0,
@@ -330,11 +330,11 @@ def test_explicit_wind_overrides_the_sounding_with_a_warning():
     assert any(w.startswith("wind_overridden") for w in traj.summary()["warnings"])
 
 
-def test_release_above_the_top_warns():
+def test_release_above_the_top_warns(default_scenario):
     # A sounding that ends 30 m above the ground, below the release at 60 m.
     s = example("csv")
     s = s.on_grid([s.alt_msl_m[0], 160.0, 180.0])
-    sc = Scenario.default().with_values(
+    sc = default_scenario.with_values(
         {"environment.atmosphere": s.atmosphere_dict(), "environment.ground_alt_msl_m": 150.0}
     )
     out = profile(sc, [0.0])
@@ -360,27 +360,29 @@ def test_bad_sounding_references_name_the_field(tmp_path: Path):
         assert info.value.field == f"environment.atmosphere.{field}", atm
 
 
-def test_core_checks_the_profile_arrays():
+def test_core_checks_the_profile_arrays(default_scenario):
     bad = {"kind": "sounding", "alt_m": [0.0, 100.0], "temperature_k": [280.0, 279.0],
            "pressure_pa": [1e5, 1.1e5]}  # fmt: skip
     # The core's rule, applied once when the scenario is built.
     with pytest.raises(ScenarioError, match="decrease"):
-        Scenario.default().with_value("environment.atmosphere", bad)
+        default_scenario.with_value("environment.atmosphere", bad)
 
 
-def test_flat_default_is_unchanged_bit_for_bit():
-    traj = simulate(Scenario.default())
+def test_flat_default_is_unchanged_bit_for_bit(default_scenario):
+    traj = simulate(default_scenario)
     assert traj.summary()["impact_speed_mps"] == 20.770091368013905
 
 
-def test_a_wind_on_its_own_levels_reaches_the_core_and_round_trips(tmp_path: Path):
+def test_a_wind_on_its_own_levels_reaches_the_core_and_round_trips(
+    default_scenario, tmp_path: Path
+):
     # The wind at 100, 600 and 2600 m MSL, the temperature at 100, 1100 and 2100 m: the core
     # interpolates the wind on its own levels (its ends held).
     atm = {"kind": "sounding", "alt_m": [100.0, 1100.0, 2100.0],
            "temperature_k": [290.0, 283.0, 276.0], "pressure_pa": [100_000.0, 89_000.0, 79_000.0],
            "wind_alt_m": [100.0, 600.0, 2600.0], "wind_north_mps": [2.0, 7.0, -3.0],
            "wind_east_mps": [0.0, 1.0, 0.0]}  # fmt: skip
-    sc = Scenario.default().with_values(
+    sc = default_scenario.with_values(
         {"environment.atmosphere": atm, "environment.ground_alt_msl_m": 100.0}
     )
     out = profile(sc, [0.0, 250.0, 500.0, 1500.0, 3000.0])
@@ -400,4 +402,4 @@ def test_a_wind_on_its_own_levels_reaches_the_core_and_round_trips(tmp_path: Pat
     bad = {**atm, "wind_north_mps": [2.0, 7.0], "wind_east_mps": [0.0, 1.0]}
     del bad["wind_alt_m"]
     with pytest.raises(ScenarioError, match="alt_m, wind_north_mps and wind_east_mps"):
-        Scenario.default().with_value("environment.atmosphere", bad)
+        default_scenario.with_value("environment.atmosphere", bad)

@@ -159,7 +159,7 @@ def test_dry_files_stay_dry_and_bit_for_bit():
     )
 
 
-def test_bad_humidity_is_named(tmp_path: Path):
+def test_bad_humidity_is_named(default_scenario, tmp_path: Path):
     text = "alt_msl [m],pressure [hPa],temperature [C],dew_point [C]\n0,10,30,60\n100,9,29,20\n"
     with pytest.raises(Exception, match=r"moist.csv:2: the humidity gives a water vapour"):
         parse_sounding(text, "csv", "moist.csv")
@@ -167,7 +167,7 @@ def test_bad_humidity_is_named(tmp_path: Path):
     bad = {"kind": "sounding", "alt_m": [0.0, 100.0], "temperature_k": [280.0, 279.0],
            "virtual_temperature_k": [281.0, 278.0], "pressure_pa": [1e5, 9.9e4]}  # fmt: skip
     with pytest.raises(Exception, match=r"virtual_temperature_k\[1\] = 278 is below"):
-        Scenario.default().with_value("environment.atmosphere", bad)
+        default_scenario.with_value("environment.atmosphere", bad)
 
 
 def test_an_ensemble_of_moist_members_disperses_the_virtual_temperature():

@@ -104,7 +104,7 @@ def test_the_corpus_is_the_expected_files():
 
 
 @pytest.mark.parametrize("name", sorted(EXPECTED))
-def test_every_file_of_the_corpus_is_read_or_refused_clearly(name: str):
+def test_every_file_of_the_corpus_is_read_or_refused_clearly(default_scenario, name: str):
     fmt, want = EXPECTED[name]
     path = CORPUS / name
     if isinstance(want, str):
@@ -120,7 +120,7 @@ def test_every_file_of_the_corpus_is_read_or_refused_clearly(name: str):
     assert s.virtual_temperature_k is not None  # every file here has humidity
     assert np.all(s.virtual_temperature_k >= s.temperature_k)
     # The core takes it.
-    sc = Scenario.default().with_values(
+    sc = default_scenario.with_values(
         {
             "environment.atmosphere": s.atmosphere_dict(),
             "environment.ground_alt_msl_m": float(s.alt_msl_m[0]),
@@ -265,7 +265,7 @@ def test_the_real_igra2_file_ends_inside_its_third_sounding():
 # Refused real file: equal pressures at rising heights (BOI 2010-12-09 12Z)
 
 
-def test_equal_pressures_after_rounding_are_accepted(tmp_path: Path):
+def test_equal_pressures_after_rounding_are_accepted(default_scenario, tmp_path: Path):
     # Lines 80-81: 115.0 hPa at 15 240 and at 15 237 gpm; lines 126-127: 20.0 hPa at 26 213
     # and 26 210 gpm. Ordered by height, each pair shares its pressure: the heights decide.
     s = read_sounding(CORPUS / BOI_LIST, "wyoming")
@@ -276,7 +276,7 @@ def test_equal_pressures_after_rounding_are_accepted(tmp_path: Path):
     # The core between and at them: finite, the pressure held (to the layer's hydrostatic
     # drop over 3 m: 4e-4), the density from it.
     ground = 874.0
-    sc = Scenario.default().with_values(
+    sc = default_scenario.with_values(
         {"environment.atmosphere": s.atmosphere_dict(), "environment.ground_alt_msl_m": ground}
     )
     zz = list(np.linspace(z[0], z[1], 31) - ground) + list(np.linspace(z[2], z[3], 31) - ground)
@@ -575,7 +575,7 @@ def test_any_garbled_igra2_character_is_refused_or_changes_nothing(data: st.Data
 # IGRA 2 wind-only levels: the wind on its own levels
 
 
-def test_igra2_wind_only_levels_are_kept_and_the_core_flies_them():
+def test_igra2_wind_only_levels_are_kept_and_the_core_flies_them(default_scenario):
     # The 00Z sounding: 158 records, 100 of them wind-only (LVLTYP1 3, a height and no
     # pressure). Every record with a height and a wind is a node of the wind's grid (154:
     # four have no wind), and the core's wind there is the record's.
@@ -590,7 +590,7 @@ def test_igra2_wind_only_levels_are_kept_and_the_core_flies_them():
         [float(r[40:45]) for r in wind_only], [float(r[46:51]) / 10 for r in wind_only]
     )
     ground = float(s.alt_msl_m[0])
-    sc = Scenario.default().with_values(
+    sc = default_scenario.with_values(
         {"environment.atmosphere": s.atmosphere_dict(), "environment.ground_alt_msl_m": ground}
     )
     out = _core.environment_profile(sc.to_json(), list(z - ground))
@@ -638,9 +638,9 @@ def test_a_level_with_a_pressure_and_no_height_gets_it_hypsometrically():
     assert (float(d), float(v)) == pytest.approx((213.0, 35.0))
 
 
-def test_the_wind_grid_round_trips_through_toml_and_json(tmp_path: Path):
+def test_the_wind_grid_round_trips_through_toml_and_json(default_scenario, tmp_path: Path):
     s = read_sounding(CORPUS / IGRA, "igra2")
-    sc = Scenario.default().with_values(
+    sc = default_scenario.with_values(
         {"environment.atmosphere": s.atmosphere_dict(), "environment.ground_alt_msl_m": 12.0}
     )
     atm = sc.environment.atmosphere

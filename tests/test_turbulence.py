@@ -17,7 +17,7 @@ from validation.turbulence import (
     mil_sigma_w_and_scale,
 )
 
-from chutesim import Scenario, _core, simulate
+from chutesim import _core, simulate
 from chutesim.errors import ScenarioError
 
 
@@ -64,12 +64,12 @@ def test_gust_correlation_follows_the_scale_length():
         assert rho == pytest.approx(want, abs=0.08), d
 
 
-def test_turbulence_adds_to_the_wind_and_is_reproducible():
+def test_turbulence_adds_to_the_wind_and_is_reproducible(default_scenario):
     wind = {"alt_m": [0.0, 100.0], "north_mps": [3.0, 5.0], "east_mps": [-1.0, 1.0]}
-    sc = Scenario.default().with_values(
+    sc = default_scenario.with_values(
         {"environment.wind": wind, "environment.turbulence": {"kind": "von_karman", "seed": 3}}
     )
-    calm = Scenario.default().with_values(
+    calm = default_scenario.with_values(
         {"environment.turbulence": {"kind": "von_karman", "seed": 3}}
     )
     alts = [0.0, 17.0, 50.0, 99.0]
@@ -83,12 +83,12 @@ def test_turbulence_adds_to_the_wind_and_is_reproducible():
     assert t1.summary()["impact_crossrange_m"] == t2.summary()["impact_crossrange_m"]
 
 
-def test_bad_turbulence_names_the_field():
+def test_bad_turbulence_names_the_field(default_scenario):
     with pytest.raises(ScenarioError) as info:
-        Scenario.default().with_value("environment.turbulence", {"kind": "gusty"})
+        default_scenario.with_value("environment.turbulence", {"kind": "gusty"})
     assert info.value.field == "environment.turbulence.kind"
     with pytest.raises(ScenarioError) as info:
-        Scenario.default().with_value(
+        default_scenario.with_value(
             "environment.turbulence", {"kind": "dryden", "wind_speed_20ft_mps": -1.0}
         )
     assert info.value.field == "environment.turbulence.wind_speed_20ft_mps"
@@ -151,11 +151,11 @@ def test_vertical_gust_correlation_is_the_longitudinal_form():
     assert abs(rho_2l - transverse_2l) > 0.05
 
 
-def test_vertical_stream_leaves_the_horizontal_gusts_as_they_were():
+def test_vertical_stream_leaves_the_horizontal_gusts_as_they_were(default_scenario):
     alts = [0.0, 7.5, 33.0, 59.0]
     turb = {"kind": "von_karman", "severity": "moderate", "seed": 3, "realization": 2}
-    with_w = Scenario.default().with_value("environment.turbulence", turb)
-    without = Scenario.default().with_value("environment.turbulence", {**turb, "vertical": False})
+    with_w = default_scenario.with_value("environment.turbulence", turb)
+    without = default_scenario.with_value("environment.turbulence", {**turb, "vertical": False})
     a = _core.environment_profile(with_w.to_json(), alts)
     b = _core.environment_profile(without.to_json(), alts)
     # The horizontal-only field of before the vertical component (main at 46f61c8), bit for
@@ -169,14 +169,14 @@ def test_vertical_stream_leaves_the_horizontal_gusts_as_they_were():
     assert all(abs(w) > 1e-3 for w in a["wind_down_mps"])
     assert _core.environment_profile(with_w.to_json(), alts) == a
     # Its own stream: another realisation changes it, as it changes the horizontal ones.
-    other = Scenario.default().with_value("environment.turbulence", {**turb, "realization": 3})
+    other = default_scenario.with_value("environment.turbulence", {**turb, "realization": 3})
     c = _core.environment_profile(other.to_json(), alts)
     assert c["wind_down_mps"] != a["wind_down_mps"]
 
 
 @pytest.mark.parametrize("model", ["9dof", "12dof"])
-def test_both_models_fly_the_vertical_gust(model: str):
-    base = Scenario.default().with_value("model", model)
+def test_both_models_fly_the_vertical_gust(default_scenario, model: str):
+    base = default_scenario.with_value("model", model)
     shifts = []
     for seed in (0, 1):
         turb = {"kind": "von_karman", "severity": "moderate", "seed": seed}
@@ -204,9 +204,11 @@ FALSE_ALARMS = [("9dof", 9), ("9dof", 24), ("9dof", 37), ("12dof", 23), ("12dof"
 
 @pytest.mark.parametrize(("model", "realization"), FALSE_ALARMS)
 @pytest.mark.parametrize("vertical", [False, True])
-def test_audit_is_quiet_in_severe_turbulence(model: str, realization: int, vertical: bool):
+def test_audit_is_quiet_in_severe_turbulence(
+    default_scenario, model: str, realization: int, vertical: bool
+):
     turb = {"kind": "von_karman", "severity": "severe", "seed": 1}
-    sc = Scenario.default().with_values(
+    sc = default_scenario.with_values(
         {
             "model": model,
             "environment.turbulence": {**turb, "realization": realization, "vertical": vertical},
@@ -218,8 +220,8 @@ def test_audit_is_quiet_in_severe_turbulence(model: str, realization: int, verti
 
 
 @pytest.mark.parametrize("model", ["9dof", "12dof"])
-def test_audit_still_catches_a_thrusting_table_in_turbulence(model: str):
-    base = Scenario.default()
+def test_audit_still_catches_a_thrusting_table_in_turbulence(default_scenario, model: str):
+    base = default_scenario
     ca = -np.asarray(base.forebody.aero.ca)
     turb = {"kind": "dryden", "severity": "severe", "seed": 1, "realization": 9}
     t = simulate(
@@ -230,10 +232,10 @@ def test_audit_still_catches_a_thrusting_table_in_turbulence(model: str):
 
 
 @pytest.mark.parametrize("model", ["9dof", "12dof"])
-def test_audit_is_quiet_in_turbulence_on_the_rotating_earth(model: str):
+def test_audit_is_quiet_in_turbulence_on_the_rotating_earth(default_scenario, model: str):
     # There the reference air also turns with the local axes and gravity is not quite normal
     # to the ellipsoid: the vertical gust's -m g_eff . W counts with its sign.
-    sc = Scenario.default().with_values(
+    sc = default_scenario.with_values(
         {
             "model": model,
             "environment.earth": {"kind": "wgs84"},
@@ -246,12 +248,12 @@ def test_audit_is_quiet_in_turbulence_on_the_rotating_earth(model: str):
     assert t.summary()["energy_rise"] < 1e-5
 
 
-def test_the_gusts_a_flight_flew_are_its_wind_channels():
+def test_the_gusts_a_flight_flew_are_its_wind_channels(default_scenario):
     """wind_n/e/d_mps are the air at the forebody as it flew: the environment's profile (wind
     plus turbulence, from _core.environment_profile, a separate path) at the flight's altitudes,
     and the ground velocity less them has the recorded airspeed."""
     wind = {"alt_m": [0.0, 100.0], "north_mps": [3.0, 5.0], "east_mps": [-1.0, 1.0]}
-    sc = Scenario.default().with_values(
+    sc = default_scenario.with_values(
         {"environment.wind": wind, "environment.turbulence": {"kind": "dryden", "seed": 5}}
     )
     traj = simulate(sc, dt_out=0.05)
@@ -265,5 +267,5 @@ def test_the_gusts_a_flight_flew_are_its_wind_channels():
     airspeed = np.linalg.norm(v - wind_ned, axis=1)
     np.testing.assert_allclose(airspeed, traj["airspeed_mps"], rtol=1e-9)
     assert np.std(wind_ned[:, 2]) > 0.01  # the vertical gust is there too
-    calm = simulate(Scenario.default(), dt_out=0.05)
+    calm = simulate(default_scenario, dt_out=0.05)
     assert not np.any(np.column_stack([calm[f"wind_{c}_mps"] for c in "ned"]))

@@ -154,8 +154,8 @@ def test_turbulence_seed_is_not_dispersible():
         MonteCarlo(turbulent(), d, seed=1).run(2)
 
 
-def test_turbulence_does_not_change_the_other_dispersions_draws():
-    calm = MonteCarlo(Scenario.default(), Dispersions.default(), seed=9)
+def test_turbulence_does_not_change_the_other_dispersions_draws(default_scenario):
+    calm = MonteCarlo(default_scenario, Dispersions.default(), seed=9)
     gusty = MonteCarlo(turbulent("light"), Dispersions.default(), seed=9)
     for i in (0, 7):
         assert calm.sample_inputs(i) == gusty.sample_inputs(i)

@@ -11,7 +11,7 @@ import pytest
 # xarray is in the [test] extra (and the netcdf extra): not skipped when missing.
 import xarray as xr
 
-from chutesim import Scenario, simulate
+from chutesim import simulate
 from chutesim.environment.soundings import geometric_from_geopotential_m
 from chutesim.environment.weather import ensemble_dispersions, load_ensemble
 from chutesim.environment.weather_netcdf import profiles_from_dataset, read_netcdf
@@ -86,10 +86,10 @@ def test_an_ensemble_column_is_read_per_member(tmp_path: Path):
     np.testing.assert_allclose(p.wind_east_mps, 5.0 + 2)
 
 
-def test_a_netcdf_profile_flies_and_an_ensemble_disperses(tmp_path: Path):
+def test_a_netcdf_profile_flies_and_an_ensemble_disperses(default_scenario, tmp_path: Path):
     f = era5_like(tmp_path / "ens.nc")
     members = load_ensemble(f, "netcdf", lat_deg=45.0, lon_deg=9.0)
-    sc = Scenario.default().with_values(
+    sc = default_scenario.with_values(
         {
             "environment.atmosphere": members[0].atmosphere_dict(),
             "environment.ground_alt_msl_m": 200.0,
