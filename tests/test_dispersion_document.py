@@ -84,7 +84,7 @@ def test_the_default_file_validates_as_written(schema: dict[str, Any]) -> None:
 def test_the_classes_are_the_cores_kinds(schema: dict[str, Any]) -> None:
     variants = schema["$defs"]["DispersionDoc"]["oneOf"]
     kinds = {v["properties"]["dist"]["const"] for v in variants}
-    assert set(dm._KINDS) == kinds
+    assert set(dm.KINDS) == kinds
     apply = schema["$defs"]["Apply"]
     assert set(APPLY_MODES) == {v["const"] for v in apply.get("oneOf", [])} | set(
         apply.get("enum", [])
@@ -182,10 +182,10 @@ _NUM = st.one_of(
 
 @st.composite
 def _dist_docs(draw: Any) -> dict[str, Any]:
-    kind = draw(st.sampled_from(sorted(dm._KINDS)))
+    kind = draw(st.sampled_from(sorted(dm.KINDS)))
     params, required = dm._core_kinds()[kind]
     doc: dict[str, Any] = {"dist": kind}
-    for p in sorted(params - set(dm._KINDS[kind]._file_params)):
+    for p in sorted(params - set(dm.KINDS[kind]._file_params)):
         if p not in required and p != "values" and draw(st.booleans()):
             continue
         if p == "values":
@@ -212,7 +212,7 @@ def _core_field(text: str) -> str | None:
 def test_any_distribution_the_core_accepts_round_trips(doc: dict[str, Any], apply: str) -> None:
     refused = _core_field(json.dumps(doc))
     params = {k: v for k, v in doc.items() if k != "dist"}
-    cls = dm._KINDS[doc["dist"]]
+    cls = dm.KINDS[doc["dist"]]
     if refused is not None:
         with pytest.raises(DispersionError) as info:
             cls(**params)

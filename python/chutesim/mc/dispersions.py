@@ -71,8 +71,8 @@ import numpy as np
 from chutesim import _core
 from chutesim.errors import DispersionError, ScenarioError
 from chutesim.mc.distributions import (
-    _KINDS,
     APPLY_MODES,
+    KINDS,
     TARGET_KEYS,
     Distribution,
     LogNormal,
@@ -81,9 +81,9 @@ from chutesim.mc.distributions import (
     Triangular,
     TruncatedNormal,
     Uniform,
-    _json,
-    _plain,
+    core_json,
     core_schema,
+    plain,
 )
 
 __all__ = [
@@ -214,15 +214,15 @@ class Dispersion:
                 "dispersions", d, "each dispersion must be a table (path, dist, ...)"
             )
         d = dict(d)
-        text = _json(d)
+        text = core_json(d)
         if text is not None:
             _core.check_dispersion(text)
         first = d.get("path", (d.get("paths") or ["?"])[0])
         label = str(_scalar(first))
         kind = _scalar(d.pop("dist", None))
-        dcls = _KINDS.get(kind) if isinstance(kind, str) else None
+        dcls = KINDS.get(kind) if isinstance(kind, str) else None
         if dcls is None:
-            raise DispersionError.invalid(label, kind, f"`dist` must be one of {sorted(_KINDS)}")
+            raise DispersionError.invalid(label, kind, f"`dist` must be one of {sorted(KINDS)}")
         if "csv" in d:
             d["values"] = _read_csv_column(
                 label, _samples_file(label, base_dir, d.pop("csv")), d.pop("column", None)
@@ -351,8 +351,8 @@ class SetupChange:
 
     def __init__(self, path: str, scenario: Any, setup: Any) -> None:
         object.__setattr__(self, "path", str(path))
-        object.__setattr__(self, "scenario", _plain(scenario))
-        object.__setattr__(self, "setup", _plain(setup))
+        object.__setattr__(self, "scenario", plain(scenario))
+        object.__setattr__(self, "setup", plain(setup))
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError("SetupChange is immutable")
@@ -390,7 +390,7 @@ def _value_at(scenario: Any, path: str) -> Any:
     from chutesim.errors import ScenarioError
 
     try:
-        return _plain(scenario.get(path))
+        return plain(scenario.get(path))
     except ScenarioError:
         return None
 
@@ -504,8 +504,8 @@ class Dispersions:
         if not isinstance(other, Dispersions):
             return NotImplemented
         return self.to_json() == other.to_json() and json.dumps(
-            _plain(self.setup), sort_keys=True
-        ) == json.dumps(_plain(other.setup), sort_keys=True)
+            plain(self.setup), sort_keys=True
+        ) == json.dumps(plain(other.setup), sort_keys=True)
 
     __hash__ = None  # type: ignore[assignment]
 
@@ -636,7 +636,7 @@ class Dispersions:
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {}
         if self.setup:
-            out["setup"] = _plain(self.setup)
+            out["setup"] = plain(self.setup)
         if self.events:
             out["setup_events"] = [_event_dict(e) for e in self.events]
         out["dispersions"] = [d.to_dict() for d in self._items]
@@ -719,7 +719,7 @@ def _correlations(blocks: Any) -> tuple[dict[str, Any], ...]:
             raise DispersionError.invalid(
                 f"correlations[{i}]", b, "a correlation block is a table (inputs, correlation)"
             )
-        out.append(_plain(b))
+        out.append(plain(b))
     return tuple(out)
 
 
@@ -747,4 +747,4 @@ def _event_dict(e: Any) -> dict[str, Any]:
 
 
 def _canonical(x: Any) -> str:
-    return json.dumps(_plain(x), sort_keys=True, allow_nan=True)
+    return json.dumps(plain(x), sort_keys=True, allow_nan=True)

@@ -26,6 +26,7 @@ from chutesim.errors import DispersionError
 
 __all__ = [
     "APPLY_MODES",
+    "KINDS",
     "TARGET_KEYS",
     "Distribution",
     "LogNormal",
@@ -34,7 +35,9 @@ __all__ = [
     "Triangular",
     "TruncatedNormal",
     "Uniform",
+    "core_json",
     "core_schema",
+    "plain",
 ]
 
 # ---------------------------------------------------------------------------------------------
@@ -74,11 +77,11 @@ def _core_kinds() -> dict[str, tuple[set[str], set[str]]]:
 APPLY_MODES: tuple[str, ...] = _consts(core_schema()["$defs"]["Apply"])
 
 
-def _json(doc: Any) -> str | None:
+def core_json(doc: Any) -> str | None:
     """``doc`` as the core's JSON text, or None when it holds what JSON cannot (NaN, objects):
     the classes then say so in their own words."""
     try:
-        return json.dumps(_plain(doc), allow_nan=False)
+        return json.dumps(plain(doc), allow_nan=False)
     except (TypeError, ValueError):
         return None
 
@@ -131,7 +134,7 @@ class Distribution:
 
     def _freeze(self) -> None:
         object.__setattr__(self, "_frozen", True)
-        text = _json(self.to_doc())
+        text = core_json(self.to_doc())
         if text is None:
             raise DispersionError.invalid(self.kind, None, "values must be finite numbers")
         _core.check_distribution(text)
@@ -377,14 +380,16 @@ def _check_against_core() -> dict[str, type[Distribution]]:
     return ours
 
 
-_KINDS: dict[str, type[Distribution]] = _check_against_core()
+#: The distribution classes by the core's kind names (checked against its schema at import).
+KINDS: dict[str, type[Distribution]] = _check_against_core()
 
 
-def _plain(x: Any) -> Any:
+def plain(x: Any) -> Any:
+    """``x`` with mappings, tuples and arrays as plain dicts and lists (what JSON and TOML take)."""
     if isinstance(x, Mapping):
-        return {str(k): _plain(v) for k, v in x.items()}
+        return {str(k): plain(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
-        return [_plain(v) for v in x]
+        return [plain(v) for v in x]
     if isinstance(x, np.ndarray):
         return x.tolist()
     if isinstance(x, np.generic):
