@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
+from validation import openturns_subset as ot_cases
 from validation import probability as cases
 
 import chutesim
@@ -88,6 +89,7 @@ def section_probability(ctx: Context) -> str:
         for seed in range(1, 6)
     ]
     img = _figure(ctx, rows, ref, ests)
+    against_ot = _against_openturns()
     row = next(r for r in ref["thresholds"] if r["threshold_mps"] == 22.7)
     table = md_table(
         [
@@ -177,5 +179,58 @@ def section_probability(ctx: Context) -> str:
         "flights), at cov ≤ 0.3 within 3·10⁴ flights, in agreement with importance sampling "
         "around the design point.",
         "",
+        against_ot,
+        "",
     ]
     return "\n".join(lines)
+
+
+def _against_openturns() -> str:
+    rows = [ot_cases.compare(c) for c in ot_cases.CASES]
+
+    def est(mean_se: tuple[float, float]) -> str:
+        return f"{mean_se[0]:.4g} ± {mean_se[1]:.2g}"
+
+    table = md_table(
+        [
+            "limit state",
+            "d",
+            "brute force (10⁷)",
+            "chutesim: mean ± s.e.",
+            "flights per run",
+            "OpenTURNS: mean ± s.e.",
+            "evaluations per run",
+            "difference / combined s.e.",
+        ],
+        [
+            [
+                r.case.name,
+                r.case.d,
+                est((r.truth, r.truth_se)),
+                est(r.ours_mean_se),
+                fnum(r.ours_flights, ".0f"),
+                est(r.theirs_mean_se),
+                fnum(r.theirs_evals, ".0f"),
+                fnum(r.z(r.ours_mean_se, r.theirs_mean_se), ".2f"),
+            ]
+            for r in rows
+        ],
+    )
+    n = rows[0].ours.size
+    return "\n".join(
+        [
+            "**Against OpenTURNS.** The same estimator against an implementation chutesim did "
+            "not write, OpenTURNS 1.28's `SubsetSampling` (conditional probability 0.1, 1000 "
+            "samples a level; `openturns` is in the `test` extra), on two limit states with no "
+            "closed form whose truth is a seeded plain Monte Carlo of 10⁷ samples "
+            "(`tests/validation/openturns_subset.py`): the four-branch series system with "
+            "k = 7 (published P = 2.233e-3, Echard et al. 2011) and a saddle over ten inputs, "
+            f"g = 3.6 − u₁ − u₂²/4 + u₃²/4 − 0.1 Σᵢ₌₄¹⁰ uᵢ. {n} seeded runs of each; the "
+            "standard errors are the runs' spread over √n. "
+            "`tests/test_probability_openturns.py` asserts that each mean is within three "
+            "combined standard errors of the other and of the brute force, and that a 20 % "
+            "bias would not be.",
+            "",
+            table,
+        ]
+    )
