@@ -196,10 +196,14 @@ def test_monte_carlo_keeps_non_nominal_samples_out_and_counts_warnings(default_s
     assert st["failed_by_status"].get("early_impact", 0) > 0
     assert set(st["failed_by_status"]) <= {"early_impact", "canopy_reversed"}
     assert st["warnings"]["table_clamped"] == 120
-    ok = res.ok
-    v = res.column("impact_speed_mps")[ok]
+    landed = res.reached_ground
+    v = res.column("impact_speed_mps")[landed]
     assert np.all(np.isfinite(v)) and v.max() < 340.0
-    assert st["n_ok"] == int(np.count_nonzero(ok))
+    # Every sample clamped the Mach 1.2 forebody table: those that landed are kept out of
+    # the statistics (tests/test_mc_kept_out.py), none is in them.
+    assert st["n_ok"] == 0 and st["n_kept_out"] == int(np.count_nonzero(landed)) > 0
+    assert st["kept_out_by_warning"] == {"table_clamped": st["n_kept_out"]}
+    assert st["impact_speed_mps"] == {"n": 0}
     flags = res.column("warning_flags")
     assert flags.dtype.kind in "iu" and np.all(flags & 1)
 

@@ -780,6 +780,8 @@ _STATISTICS_KEYS = {
     "n_ok",
     "n_failed",
     "failed_by_status",
+    "n_kept_out",
+    "kept_out_by_warning",
     "warnings",
     "seed",
     "aim_m",

@@ -168,6 +168,8 @@ def _json_stats(result: Any) -> dict[str, Any]:
         "n_ok": s["n_ok"],
         "n_failed": s["n_failed"],
         "failed_by_status": s["failed_by_status"],
+        "n_kept_out": s["n_kept_out"],
+        "kept_out_by_warning": s["kept_out_by_warning"],
         "seed": s["seed"],
         "cep50_m": s["cep50_m"],
         "cep90_m": s["cep90_m"],

@@ -377,7 +377,9 @@ def sobol(
             "outputs", unknown[0], f"not a summary output; outputs are {study.output_names}"
         )
     run = study.run(threads=threads, out=out, resume=resume, progress=progress)
-    ok = run.ok
+    # The indices are statistics: a point whose warning puts it in doubt stays out, as in a
+    # Monte Carlo study (the sweep itself shows every point).
+    ok = run.reached_ground & ~run.kept_out
     ys = {o: np.where(ok, run[o], np.nan) for o in names}
     res = _analyse(paths, bnds, int(n), ys, level=level, n_resamples=n_resamples, seed=seed)
     res.sweep = run

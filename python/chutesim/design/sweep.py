@@ -436,6 +436,8 @@ class SweepResult(ResultTable):
     :meth:`plot_contour` and :meth:`save_plots` draw it (:mod:`chutesim.design.plots`).
     """
 
+    keeps_doubtful_out = False
+
     def __init__(self, reader: Any, manifest: Mapping[str, Any], **kwargs: Any) -> None:
         """``kwargs``: ``wall_time_s``, ``n_run``, ``path`` (:class:`ResultTable`)."""
         super().__init__(reader, manifest, **kwargs)

@@ -42,9 +42,11 @@ def setup_changes_from(manifest: Mapping[str, Any]) -> list[SetupChange]:
 class MonteCarloResult(ResultTable):
     """The rows of a Monte Carlo run, as columns (loaded from memory or file on demand).
 
-    ``table`` (all columns), ``[name]`` / :meth:`column` (one), ``ok`` (mask of samples that
-    reached the ground), ``n``, ``n_failed``, :meth:`failed_by_status`, :meth:`statistics`,
-    :meth:`footprint`, :meth:`sensitivity`, plots, :meth:`to_pandas`, :meth:`rerun`.
+    ``table`` (all columns), ``[name]`` / :meth:`column` (one), ``ok`` (mask of the samples the
+    statistics use: they reached the ground with no warning that puts the result in doubt),
+    ``reached_ground``, ``kept_out``, ``n``, ``n_failed``, ``n_kept_out``,
+    :meth:`failed_by_status`, :meth:`statistics`, :meth:`footprint`, :meth:`sensitivity`,
+    plots, :meth:`to_pandas`, :meth:`rerun`.
     """
 
     def __init__(
@@ -170,9 +172,12 @@ class MonteCarloResult(ResultTable):
         level: float = 0.95,
         n_resamples: int | None = None,
     ) -> dict[str, Any]:
-        """Statistics of the successful samples: ``n``, ``n_ok``, ``n_failed``,
-        ``failed_by_status``, ``warnings`` (samples with each warning code, all samples;
-        :meth:`warnings_by_code`); ``cep50_m`` / ``cep90_m`` (about the mean impact),
+        """Statistics of the samples that reached the ground with no warning that puts their
+        result in doubt (:attr:`ok`): ``n``, ``n_ok`` (those), ``n_failed`` (a status other than
+        ``impact``), ``failed_by_status``, ``n_kept_out`` and ``kept_out_by_warning`` (samples
+        that reached the ground but are kept out by a warning such as ``table_clamped``:
+        :meth:`kept_out_by_warning`), ``warnings`` (samples with each warning code, all
+        samples; :meth:`warnings_by_code`); ``cep50_m`` / ``cep90_m`` (about the mean impact),
         ``cep50_aim_m`` / ``cep90_aim_m`` and ``mean_miss_m`` (about the aim point = the
         nominal impact, ``aim_m``, in calm air when the study has turbulence: ``aim_basis``,
         :mod:`chutesim.mc.aim`), ``cep50_ci_m`` (``level`` confidence interval of CEP50: the exact
@@ -197,9 +202,11 @@ class MonteCarloResult(ResultTable):
             )
         out: dict[str, Any] = {
             "n": self.n,
-            "n_ok": self.n - self.n_failed,
+            "n_ok": int(np.count_nonzero(self.ok)),
             "n_failed": self.n_failed,
             "failed_by_status": self.failed_by_status(),
+            "n_kept_out": self.n_kept_out,
+            "kept_out_by_warning": self.kept_out_by_warning(),
             "warnings": self.warnings_by_code(),
             "seed": self.seed,
             "aim_m": list(self.aim) if self.aim else None,
@@ -413,6 +420,12 @@ class MonteCarloResult(ResultTable):
                 else ""
             ),
         ]
+        if s["n_kept_out"]:
+            codes = ", ".join(f"{k}: {v}" for k, v in s["kept_out_by_warning"].items())
+            lines.append(
+                f"kept out of the statistics: {s['n_kept_out']} samples that reached the "
+                f"ground with a warning that puts the result in doubt ({codes})"
+            )
         if self.wall_time_s is not None:
             rate = self.samples_per_s
             lines.append(

@@ -120,21 +120,26 @@ def success_probability(
     """P(success) of a study's samples: a sample succeeds when every requirement holds (a
     NaN output fails it) and, with ``statuses_fail`` (default), it ended in status
     ``impact`` (any other status is a failure; ``statuses_fail=False`` judges the other
-    samples by their outputs alone). Returns ``{"p", "ci95", "n", "k", "by_failure_mode":
-    {mode: {"n", "k", "p", "ci95"}}}`` (``ci`` instead of ``ci95`` at another ``level``)."""
+    samples by their outputs alone). A sample that reached the ground with a warning that puts
+    its result in doubt (``result.kept_out``) is judged neither way: it is left out of ``n``
+    and counted in ``n_kept_out``. Returns ``{"p", "ci95", "n", "k", "n_kept_out",
+    "by_failure_mode": {mode: {"n", "k", "p", "ci95"}}}`` (``ci`` instead of ``ci95`` at
+    another ``level``)."""
     reqs = [_requirement(r) for r in requirements]
     n = int(result.n)
-    ok = np.asarray(result.ok) if statuses_fail else np.ones(n, dtype=bool)
+    ok = np.asarray(result.reached_ground) if statuses_fail else np.ones(n, dtype=bool)
     ok = ok.copy()
+    judged = ~np.asarray(result.kept_out)
     for name, op, value in reqs:
         if name not in result.output_names and name not in result.input_names:
             raise ValueError(f"requirement on {name!r}: not a column of this study")
         ok &= _meets(np.asarray(result.column(name), dtype=float), op, value)
-    out = _entry(ok, level)
+    out = _entry(ok[judged], level)
+    out["n_kept_out"] = int(n - np.count_nonzero(judged))
     modes = np.asarray(result.column("failure_mode"))
     by: dict[str, Any] = {}
-    for mode in sorted(set(modes.tolist()), key=lambda m: (m != "none", m)):
-        by[mode] = _entry(ok[modes == mode], level)
+    for mode in sorted(set(modes[judged].tolist()), key=lambda m: (m != "none", m)):
+        by[mode] = _entry(ok[judged & (modes == mode)], level)
     out["by_failure_mode"] = by
     out["requirements"] = [list(r) for r in reqs]
     out["statuses_fail"] = statuses_fail

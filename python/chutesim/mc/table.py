@@ -1,8 +1,9 @@
 """The rows of a batch as columns: :class:`ResultTable`, the part that Monte Carlo results
 (:class:`~chutesim.mc.result.MonteCarloResult`) and sweep results
 (:class:`~chutesim.design.sweep.SweepResult`) share: columns read on demand from memory or a
-results store (read-only, cached), the mask of the flights that reached the ground, and the
-counts of statuses and warnings."""
+results store (read-only, cached), the masks of the flights that reached the ground and of
+those the statistics use (:attr:`ResultTable.ok`: no warning that puts the result in doubt),
+and the counts of statuses and warnings."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from chutesim.mc.worker import STATUS_NAMES, WARNING_CODES
+from chutesim.mc.worker import KEPT_OUT_FLAGS, STATUS_NAMES, WARNING_CODES
 
 __all__ = ["KEY_OUTPUTS", "ResultTable"]
 
@@ -37,6 +38,10 @@ class ResultTable:
 
     #: The column holding the status codes (0: reached the ground).
     status_code_column = "status"
+    #: Whether :attr:`ok` leaves out the flights :attr:`kept_out` by a warning: a Monte Carlo
+    #: study's statistics do; a sweep shows every design point (its ``warnings`` column names
+    #: each point's).
+    keeps_doubtful_out = True
 
     def __init__(
         self,
@@ -94,13 +99,46 @@ class ResultTable:
     # -- counts -----------------------------------------------------------------------------
 
     @property
-    def ok(self) -> np.ndarray:
+    def reached_ground(self) -> np.ndarray:
         """Mask of the flights that reached the ground (status ``impact``)."""
         return np.asarray(self.column(self.status_code_column) == 0)
 
     @property
+    def kept_out(self) -> np.ndarray:
+        """Mask of the flights that reached the ground with a warning that puts the result in
+        doubt (``WARNINGS_KEPT_OUT``: a table or sounding used beyond its data, contradictory
+        fields, ...): counted, and kept out of the statistics."""
+        flags = self._peek("warning_flags").astype(np.int64)
+        return self.reached_ground & ((flags & KEPT_OUT_FLAGS) != 0)
+
+    @property
+    def ok(self) -> np.ndarray:
+        """Mask of the flights the statistics use: they reached the ground (status
+        ``impact``), with no warning that keeps them out (:attr:`kept_out`) where the table
+        :attr:`keeps_doubtful_out`."""
+        if not self.keeps_doubtful_out:
+            return self.reached_ground
+        return self.reached_ground & ~self.kept_out
+
+    @property
     def n_failed(self) -> int:
-        return int(self.n - np.count_nonzero(self.ok))
+        """Flights that did not reach the ground (a status other than ``impact``)."""
+        return int(self.n - np.count_nonzero(self.reached_ground))
+
+    @property
+    def n_kept_out(self) -> int:
+        """Flights that reached the ground but are kept out of the statistics by a warning."""
+        return int(np.count_nonzero(self.kept_out))
+
+    def kept_out_by_warning(self) -> dict[str, int]:
+        """The flights kept out of the statistics (:attr:`kept_out`) with each warning code
+        that keeps them out (a flight with two such codes counts under both)."""
+        flags = self._peek("warning_flags").astype(np.int64)[self.kept_out]
+        return {
+            code: int(np.count_nonzero(flags & (1 << bit)))
+            for bit, code in enumerate(WARNING_CODES)
+            if (KEPT_OUT_FLAGS >> bit) & 1 and np.any(flags & (1 << bit))
+        }
 
     @property
     def samples_per_s(self) -> float | None:
@@ -119,8 +157,9 @@ class ResultTable:
 
     def warnings_by_code(self) -> dict[str, int]:
         """Flights (of all, ok or not) with each warning code (``WARNING_CODES``; codes no
-        flight had are left out). Warnings do not make a flight fail: a ``table_clamped``
-        flight is in the statistics, counted here."""
+        flight had are left out). A warning does not make a flight fail; one that puts the
+        result in doubt (``table_clamped``, ...) keeps it out of the statistics
+        (:meth:`kept_out_by_warning`), one that is a finding (``negative_margin``) does not."""
         # Read, not cached: the statistics pass holds one column at a time.
         flags = self._peek("warning_flags").astype(np.int64)
         return {
@@ -132,7 +171,7 @@ class ResultTable:
     def failures(self, limit: int | None = 20) -> list[tuple[int, str, str]]:
         """(index, status, message) of the flights that did not reach the ground (the first
         ``limit``)."""
-        bad = np.flatnonzero(~self.ok)
+        bad = np.flatnonzero(~self.reached_ground)
         if limit is not None:
             bad = bad[:limit]
         idx = self.column("index")

@@ -28,6 +28,10 @@ __all__ = [
 STATUS_NAMES: tuple[str, ...] = tuple(_core.status_names())
 #: Warning codes by flag bit of the ``warning_flags`` column.
 WARNING_CODES: tuple[str, ...] = tuple(_core.warning_names())
+#: The codes whose samples a study keeps out of its statistics (the warning puts the result
+#: in doubt; declared by the core, ``WarningCode::keeps_out_of_statistics``), and their bits.
+WARNINGS_KEPT_OUT: tuple[str, ...] = tuple(_core.warnings_kept_out())
+KEPT_OUT_FLAGS: int = sum(1 << WARNING_CODES.index(code) for code in WARNINGS_KEPT_OUT)
 #: The columns every row has before its inputs and outputs.
 META_COLUMNS = ("index", "status", "message", "n_steps", "warning_flags")
 

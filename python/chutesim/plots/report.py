@@ -459,7 +459,7 @@ def _sensitivity_section(result: MonteCarloResult, outputs: Sequence[str], dpi: 
 
 def _histograms(result: MonteCarloResult, stats: Mapping[str, Any], dpi: int) -> str:
     if stats["n_ok"] < 2:
-        return "<p>Fewer than two samples reached the ground: no histograms.</p>"
+        return "<p>Fewer than two samples are in the statistics: no histograms.</p>"
     return _figure(
         result.plot_histograms(),
         "Histograms of the key outputs, with the mean and the 1st and 99th percentiles.",
@@ -493,15 +493,16 @@ def study_report(
     stats = result.statistics(ci=result.output_names, level=level)
     rate = result.samples_per_s
     meta = (
-        f"{stats['n']} samples, seed {stats['seed']}: {stats['n_ok']} reached the ground, "
+        f"{stats['n']} samples, seed {stats['seed']}: {stats['n_ok']} in the statistics, "
         f"{stats['n_failed']} failed"
+        + (f", {stats['n_kept_out']} kept out by warnings" if stats["n_kept_out"] else "")
         + (f"; {result.wall_time_s:.2f} s wall time, {rate:,.0f} samples/s" if rate else "")
         + (f"; results in {_e(result.path)}" if result.path is not None else "")
     )
     counts = _table(
-        ("samples", "reached the ground", "failed"),
-        [(stats["n"], stats["n_ok"], stats["n_failed"])],
-        [True, True, True],
+        ("samples", "in the statistics", "failed", "kept out by a warning"),
+        [(stats["n"], stats["n_ok"], stats["n_failed"], stats["n_kept_out"])],
+        [True, True, True, True],
     )
     failed = stats["failed_by_status"]
     fail_html = (
@@ -512,8 +513,13 @@ def study_report(
     )
     warn = stats["warnings"]
     warn_html = (
-        "<p>Samples with each warning (a warning does not fail a sample):</p>"
-        + _table(("warning", "samples"), list(warn.items()), [False, True])
+        "<p>Samples with each warning (a warning does not fail a sample; one that puts the "
+        "result in doubt keeps the sample out of the statistics):</p>"
+        + _table(
+            ("warning", "samples", "kept out of the statistics"),
+            [(k, v, stats["kept_out_by_warning"].get(k, 0)) for k, v in warn.items()],
+            [False, True, True],
+        )
         if warn
         else "<p>No warnings.</p>"
     )
@@ -576,7 +582,9 @@ def result_html(result: MonteCarloResult) -> str:
     s = result.statistics(ci=())
     head = (
         f"<p><b>Monte Carlo results</b>: {s['n']} samples, seed {s['seed']}, "
-        f"{s['n_ok']} reached the ground, {s['n_failed']} failed; CEP50 "
+        f"{s['n_ok']} in the statistics, {s['n_failed']} failed"
+        + (f", {s['n_kept_out']} kept out by warnings" if s["n_kept_out"] else "")
+        + "; CEP50 "
         f"{_shown(DISTANCE, s['cep50_m'])} m, CEP90 {_shown(DISTANCE, s['cep90_m'])} m "
         "(about the mean impact)</p>"
     )

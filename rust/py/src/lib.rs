@@ -282,6 +282,17 @@ fn warning_names() -> Vec<&'static str> {
     WarningCode::ALL.iter().map(|w| w.name()).collect()
 }
 
+/// The warning codes that keep a Monte Carlo sample out of the study's statistics
+/// (`WarningCode::keeps_out_of_statistics`), in bit order.
+#[pyfunction]
+fn warnings_kept_out() -> Vec<&'static str> {
+    WarningCode::ALL
+        .iter()
+        .filter(|w| w.keeps_out_of_statistics())
+        .map(|w| w.name())
+        .collect()
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
@@ -302,6 +313,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(state_scale, m)?)?;
     m.add_function(wrap_pyfunction!(status_names, m)?)?;
     m.add_function(wrap_pyfunction!(warning_names, m)?)?;
+    m.add_function(wrap_pyfunction!(warnings_kept_out, m)?)?;
     m.add_function(wrap_pyfunction!(json_schema, m)?)?;
     m.add_function(wrap_pyfunction!(summary_fields, m)?)?;
     m.add_function(wrap_pyfunction!(stage_fields, m)?)?;

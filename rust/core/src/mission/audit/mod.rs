@@ -49,6 +49,22 @@ impl WarningCode {
     pub fn bit(self) -> u32 {
         1 << (self as u32)
     }
+
+    /// Whether a Monte Carlo sample with this warning is kept out of the study's statistics
+    /// (and counted by code): the warning puts the result itself in doubt — a table or a
+    /// sounding used beyond its data, a scenario whose fields contradict each other, a
+    /// controller acting where its angle is undefined, a model that leaves out what the
+    /// scenario asks of it. A warning that is a finding about the system (a negative margin,
+    /// a broken riser) or names a choice the user made (a wind table over a sounding's wind)
+    /// leaves the sample in. Every code must be classed here (the match has no default arm).
+    pub fn keeps_out_of_statistics(self) -> bool {
+        use WarningCode::*;
+        match self {
+            TableClamped | RefAreaMismatch | WindTableShort | SoundingShort
+            | RollControlVertical | ThreeDofNoLift => true,
+            WindOverridden | NegativeMargin | RiserBreak => false,
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
