@@ -1,6 +1,8 @@
 //! `[forebody.aero]`'s kinds: the tag `kind` may be left out, meaning `total_alpha` (the
 //! document before the kinds existed), in the parser and in the schema.
 
+use std::cell::Cell;
+
 use schemars::Schema;
 use serde::de::Error as _;
 use serde::{Deserialize, Deserializer};
@@ -10,10 +12,33 @@ use super::ForebodyAeroConfig;
 /// The tag of the default kind.
 const DEFAULT_KIND: &str = "total_alpha";
 
+thread_local! {
+    /// Set while a canonical document (one the core serialised, which always names `kind`)
+    /// is deserialised: the tag needs no default, so the table is read straight through
+    /// instead of being copied into a `Value` first. A Monte Carlo sample parses its document
+    /// each time, and that copy was 5 % of a sample's instructions.
+    static CANONICAL: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Runs `parse` with the canonical fast path on (reset on return, whatever `parse` returns).
+pub(super) fn parsing_canonical<T>(parse: impl FnOnce() -> T) -> T {
+    struct Reset(bool);
+    impl Drop for Reset {
+        fn drop(&mut self) {
+            CANONICAL.with(|c| c.set(self.0));
+        }
+    }
+    let _reset = Reset(CANONICAL.with(|c| c.replace(true)));
+    parse()
+}
+
 /// Deserialises `[forebody.aero]`, reading a table without `kind` as `total_alpha`.
 pub(super) fn with_default_kind<'de, D: Deserializer<'de>>(
     de: D,
 ) -> Result<ForebodyAeroConfig, D::Error> {
+    if CANONICAL.with(Cell::get) {
+        return ForebodyAeroConfig::deserialize(de);
+    }
     let mut value = serde_json::Value::deserialize(de)?;
     if let Some(table) = value.as_object_mut() {
         table

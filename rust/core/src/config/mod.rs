@@ -95,6 +95,14 @@ impl ScenarioConfig {
         parse_json(text).map_err(|(field, reason)| CoreError::parse(field, reason))
     }
 
+    /// Deserialises a canonical document: one made by serialising a `ScenarioConfig` (and
+    /// then edited in place, as a Monte Carlo sample's is), in which every tag is written.
+    /// The same result as `ScenarioConfig::deserialize(doc)`, without the copy that reading
+    /// an older document's untagged `[forebody.aero]` needs.
+    pub fn from_canonical(doc: &serde_json::Value) -> Result<Self, serde_json::Error> {
+        forebody_aero::parsing_canonical(|| Self::deserialize(doc))
+    }
+
     pub fn to_json(&self) -> String {
         // Serialising plain data with finite or NaN floats cannot fail.
         serde_json::to_string(self).unwrap_or_default()

@@ -133,3 +133,28 @@ fn message_names_the_path() {
     let e = parse_err("{");
     assert!(e.to_string().starts_with("invalid scenario: "), "{e}");
 }
+
+#[test]
+fn a_canonical_document_parses_as_the_plain_path_does_and_the_fast_path_ends_with_it() {
+    let cfg = ScenarioConfig::from_json(BASE).unwrap();
+    let canonical = serde_json::to_value(&cfg).unwrap();
+    assert_eq!(
+        canonical.pointer("/forebody/aero/kind"),
+        Some(&json!("total_alpha"))
+    );
+    assert_eq!(ScenarioConfig::from_canonical(&canonical).unwrap(), cfg);
+    assert_eq!(ScenarioConfig::deserialize(&canonical).unwrap(), cfg);
+    // The fast path reads no default: an untagged table is refused there ...
+    let mut untagged = canonical.clone();
+    untagged["forebody"]["aero"]
+        .as_object_mut()
+        .unwrap()
+        .remove("kind");
+    assert!(ScenarioConfig::from_canonical(&untagged).is_err());
+    // ... and only there: afterwards (after an error too) the default is read again.
+    assert_eq!(ScenarioConfig::deserialize(&untagged).unwrap(), cfg);
+    assert_eq!(
+        ScenarioConfig::from_json(&untagged.to_string()).unwrap(),
+        cfg
+    );
+}

@@ -15,7 +15,6 @@
 
 use std::collections::HashMap;
 
-use serde::Deserialize;
 use serde_json::Value;
 
 use crate::config::ScenarioConfig;
@@ -191,7 +190,7 @@ impl Source for Points {
         }
         let mut undo = Vec::with_capacity(self.paths.len());
         self.apply(work, index, &mut undo);
-        let config = ScenarioConfig::deserialize(&*work).map_err(|_| dispersed_parse_error(work));
+        let config = ScenarioConfig::from_canonical(work).map_err(|_| dispersed_parse_error(work));
         while let Some((j, old)) = undo.pop() {
             if let Some(slot) = slot_mut(work, &self.steps[j]) {
                 *slot = old;

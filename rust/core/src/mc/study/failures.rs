@@ -68,7 +68,7 @@ pub(super) fn build_failures(
     base: &Value,
     docs: Vec<FailureDrawDoc>,
 ) -> CoreResult<Vec<FailureDraw>> {
-    let mut cfg = ScenarioConfig::deserialize(base)
+    let mut cfg = ScenarioConfig::from_canonical(base)
         .map_err(|e| CoreError::parse(None, format!("base: {e}")))?;
     let n_base = cfg.failures.len();
     let mut out = Vec::with_capacity(docs.len());

@@ -92,7 +92,6 @@ pub use doc::{
 };
 pub use weather::{check_weather, WeatherDoc};
 
-use serde::Deserialize;
 use serde_json::Value;
 
 use super::batch::Source;
@@ -285,7 +284,7 @@ impl Source for Study {
         inputs.extend(flags.iter().map(|&on| f64::from(u8::from(on))));
         let n_failures = self.add_failures(work, &flags);
         let config = match applied {
-            Ok(()) => ScenarioConfig::deserialize(&*work).map_err(|_| dispersed_parse_error(work)),
+            Ok(()) => ScenarioConfig::from_canonical(work).map_err(|_| dispersed_parse_error(work)),
             Err(m) => Err(CoreError::parse(None, m)),
         };
         self.remove_failures(work, n_failures);

@@ -9,7 +9,6 @@
 //! A point's row depends only on the base, the set and its coordinates: the same for any
 //! thread count or split, like every [`Source`].
 
-use serde::Deserialize;
 use serde_json::Value;
 
 use super::super::batch::Source;
@@ -251,7 +250,7 @@ impl Source for NormalPoints {
             .study
             .apply_draws(work, &self.draws(index), index, &mut undo);
         let config = match applied {
-            Ok(()) => ScenarioConfig::deserialize(&*work).map_err(|_| dispersed_parse_error(work)),
+            Ok(()) => ScenarioConfig::from_canonical(work).map_err(|_| dispersed_parse_error(work)),
             Err(m) => Err(CoreError::parse(None, m)),
         };
         self.study.restore(work, &mut undo);
