@@ -80,3 +80,20 @@ def test_the_cli_json_carries_the_counts(tmp_path, capsys) -> None:
     assert out["n_kept_out"] > 0
     assert out["kept_out_by_warning"] == {"table_clamped": out["n_kept_out"]}
     assert out["n_ok"] + out["n_failed"] + out["n_kept_out"] == 30
+
+
+def test_a_probability_counts_the_doubtful_flights_it_rests_on(tmp_path) -> None:
+    import chutesim
+
+    disp = tmp_path / "d.toml"
+    disp.write_text(
+        '[[dispersions]]\npath = "release.mach"\ndist = "normal"\nstd = 0.15\n'
+        'apply = "absolute"\nmean = 1.1\n'
+    )
+    res = chutesim.probability(
+        None, disp, "impact_speed_mps>30", method="mc", seed=1, max_flights=200, threads=2
+    )
+    # Mach 1.1 ± 0.15 crosses the forebody table's last column (1.2) in about a quarter.
+    n = res.doubtful_by_warning["table_clamped"]
+    assert 20 < n < 100 and res.n_flights == 200
+    assert res.to_dict()["doubtful_by_warning"] == {"table_clamped": n}

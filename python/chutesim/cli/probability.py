@@ -97,6 +97,9 @@ def run(args: argparse.Namespace) -> int:
     lo, hi = res.ci95
     print(f"P[{res.failure}] = {res.p:.4g}  (95 % {res.ci_method}: [{lo:.4g}, {hi:.4g}])")
     print(f"coefficient of variation {res.cov:.3f}, {res.n_flights} flights, {wall:.1f} s")
+    if res.doubtful_by_warning:
+        codes = ", ".join(f"{k}: {v}" for k, v in res.doubtful_by_warning.items())
+        print(f"warning: flights with a warning that puts their result in doubt ({codes})")
     if res.cov_runs is not None:
         n_runs = len(res.parts[0][2])
         print(f"  from the spread of its {n_runs} runs: {res.cov_runs:.3f}")

@@ -50,7 +50,10 @@ class ProbabilityResult:
     list, thresholds and conditional probabilities), ``failures`` (:class:`FailureSample`),
     ``history`` (rows: flights, p, cov) and ``parts`` (per combination of discrete levels:
     weight, levels, runs); ``cov_runs``: with three or more subset runs, the coefficient of
-    variation from their spread (None otherwise)."""
+    variation from their spread (None otherwise); ``doubtful_by_warning``: the flights that
+    reached the ground with a warning that puts their result in doubt (``table_clamped``, ...),
+    by code — a Monte Carlo study keeps such flights out of its statistics, an estimator's
+    chains cannot, so a non-empty count says the estimate rests partly on them."""
 
     def __init__(
         self,
@@ -73,6 +76,9 @@ class ProbabilityResult:
         self.p = p
         self.cov = math.sqrt(var) / p if p > 0 else math.inf
         self.n_flights = n
+        self.doubtful_by_warning: dict[str, int] = (
+            dict(space.doubtful_by_warning) if space is not None else {}
+        )
         only = parts[0][2][0]
         if method == "mc" and len(parts) == 1 and only.k is not None:
             self.ci_method = "clopper-pearson"
@@ -151,6 +157,7 @@ class ProbabilityResult:
             "n_runs": len(self.parts[0][2]),
             "n_flights": self.n_flights,
             "n_failures": len(self.failures),
+            "doubtful_by_warning": dict(self.doubtful_by_warning),
             "levels": [
                 {"threshold": lv.threshold, "p_cond": lv.p_cond, "cov": lv.cov, "gamma": lv.gamma}
                 for lv in self.levels

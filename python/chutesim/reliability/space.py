@@ -16,7 +16,7 @@ import numpy.typing as npt
 from chutesim import _core
 from chutesim.errors import DesignError
 from chutesim.mc.study import MonteCarlo
-from chutesim.mc.worker import columns_from_raw
+from chutesim.mc.worker import KEPT_OUT_FLAGS, WARNING_CODES, columns_from_raw
 from chutesim.reliability.failure import Failure
 
 Array = npt.NDArray[np.float64]
@@ -47,6 +47,10 @@ class FlightSpace:
         self.output_names: list[str] = list(info["output_names"])
         self.threads = threads
         self.n_flights = 0
+        #: Flights that reached the ground with a warning that puts their result in doubt
+        #: (``WARNINGS_KEPT_OUT``), by code: a Monte Carlo study keeps such flights out of its
+        #: statistics; an estimator's chain cannot drop them, so they are counted and shown.
+        self.doubtful_by_warning: dict[str, int] = {}
 
     @property
     def dim(self) -> int:
@@ -76,7 +80,17 @@ class FlightSpace:
             solver=dict(self.mc.integrator),
         )
         self.n_flights += len(u)
-        return columns_from_raw(raw)
+        cols = columns_from_raw(raw)
+        self._count_doubtful(cols)
+        return cols
+
+    def _count_doubtful(self, cols: Mapping[str, Any]) -> None:
+        flags = np.asarray(cols["warning_flags"], dtype=np.int64)
+        flags = flags[(np.asarray(cols["status"]) == IMPACT) & ((flags & KEPT_OUT_FLAGS) != 0)]
+        for bit, code in enumerate(WARNING_CODES):
+            k = int(np.count_nonzero(flags & (1 << bit))) if (KEPT_OUT_FLAGS >> bit) & 1 else 0
+            if k:
+                self.doubtful_by_warning[code] = self.doubtful_by_warning.get(code, 0) + k
 
     def limit_state(self, failure: Failure, levels: tuple[int, ...], status_fails: bool) -> Any:
         """``g(u)`` of the flights at ``levels``: ``failure.margin`` of the output; a flight
