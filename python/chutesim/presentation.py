@@ -217,6 +217,10 @@ _OUTPUT_DECLS: dict[str, Display] = {
     "peak_riser_force_time_s": _d("peak riser force time", 3),
     "peak_canopy_q_pa": _d("peak canopy dynamic pressure", 0),
     "margin_of_safety": _d("riser margin of safety", 3),
+    "deploy_time_s": _d("deploy time", 3),
+    "peak_snatch_force_n": _d("snatch force", 3, "kN", 1e-3),
+    "snatch_is_estimate": _d("snatch force is the spring-mass estimate (1) or flown (0)", 0),
+    "snatch_margin_of_safety": _d("snatch margin of safety", 3),
 }
 
 

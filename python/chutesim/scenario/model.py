@@ -67,6 +67,7 @@ __all__ = [
     "Action",
     "CpasPhase",
     "Atmosphere",
+    "Deployment",
     "End",
     "Earth",
     "Environment",
@@ -475,6 +476,18 @@ class Riser(Node):
     damping_ratio: float = typed_field(FloatT())
 
 
+@dataclass(frozen=True, eq=False)
+@core_document("DeploymentConfig")
+class Deployment(Node):
+    """The pack's deployment before line stretch (a ``deploy`` action): its drag area (pilot
+    chute included) and the lines' stiffness and damping from line stretch on (they replace
+    ``riser``); docs/model.md §5.4."""
+
+    pack_cds_m2: float = typed_field(FloatT())
+    lines_ea_n: float = typed_field(FloatT())
+    lines_damping_ratio: float = typed_field(FloatT())
+
+
 _CT_CSV = CsvSpec(
     "parachute_CT", "mach", "label", "parachute tangential (axial) force coefficient on S0 vs Mach"
 )
@@ -505,6 +518,7 @@ class Stage(Node):
     wake: Wake | None = typed_field(NodeT(Wake, optional=True), None)
     rated_strength_n: float | None = typed_field(FloatT(optional=True), None)
     design_factor: float = typed_field(FloatT())
+    deployment: Deployment | None = typed_field(NodeT(Deployment, optional=True), None)
 
     _label_field: ClassVar[str | None] = "name"
 
@@ -603,8 +617,8 @@ class Trigger(Tagged):
 @dataclass(frozen=True, eq=False)
 @core_document("ActionConfig")
 class Action(Tagged):
-    """What an event does: ``line_stretch`` / ``release`` / ``disreef`` a stage, or
-    ``roll_control_on`` / ``roll_control_off``."""
+    """What an event does: ``line_stretch`` / ``deploy`` / ``release`` / ``disreef`` a
+    stage, or ``roll_control_on`` / ``roll_control_off``."""
 
     kind: str = typed_field(StrT())
     stage: str | None = typed_field(StrT(optional=True), None)
@@ -614,6 +628,11 @@ class Action(Tagged):
     @classmethod
     def line_stretch(cls, stage: str) -> Action:
         return cls("line_stretch", stage=stage)
+
+    @classmethod
+    def deploy(cls, stage: str) -> Action:
+        """The stage's pack leaves the forebody (a stage with a ``deployment``)."""
+        return cls("deploy", stage=stage)
 
     @classmethod
     def release(cls, stage: str) -> Action:

@@ -176,6 +176,7 @@ fn twelve_free_system_conserves_momentum_and_energy() {
             t_fill_s: 1.0,
         }),
         roll_control: false,
+        deploying: None,
     };
     let mut stepper = Stepper::new(dopri(1e-12, 1e-12, 0.01), 0.0, y0).expect("stepper");
     let mut rhs = |t: f64, y: &SVector<f64, { twelve::N }>| dy.derivative(&mode, t, y);

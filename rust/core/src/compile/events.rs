@@ -97,6 +97,16 @@ fn compile_action(cfg: &ScenarioConfig, i: usize, action: &ActionConfig) -> Core
     };
     Ok(match action {
         ActionConfig::LineStretch { stage: s } => Action::LineStretch(stage(s)?),
+        ActionConfig::Deploy { stage: s } => {
+            let k = stage(s)?;
+            if cfg.stages[k].deployment.is_none() {
+                return Err(CoreError::events(
+                    field(),
+                    format!("stage `{s}` has no `deployment` to deploy"),
+                ));
+            }
+            Action::Deploy(k)
+        }
         ActionConfig::Release { stage: s } => Action::Release(stage(s)?),
         ActionConfig::Disreef { stage: s } => {
             let k = stage(s)?;

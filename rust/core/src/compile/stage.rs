@@ -4,7 +4,10 @@
 use super::cpas::{compile_cpas, Cpas};
 use super::table_entry;
 use super::wake::{compile_wake, Wake};
-use crate::config::{CanopyNormalForceConfig, InflationConfig, ReefStageConfig, StageConfig};
+use crate::config::{
+    CanopyNormalForceConfig, DeploymentConfig, InflationConfig, ReefStageConfig, StageConfig,
+};
+use crate::dynamics::deployment::Deployment;
 use crate::error::{finite, non_negative, positive, within, CoreError, CoreResult};
 use crate::physics::tables::{check_grid_field, check_len_field, Table1};
 
@@ -75,6 +78,8 @@ pub struct StageModel {
     /// Rated riser strength, N (None: no margin), and the design factor on the peak force.
     pub rated_strength_n: Option<f64>,
     pub design_factor: f64,
+    /// The pack's deployment before line stretch (`deploy`), if modelled.
+    pub deployment: Option<Deployment>,
     /// The largest drag-area fraction the canopy reaches: infinite unless the scenario's
     /// failures say it fails to inflate (`fail_to_inflate`, set by `Model::compile`).
     pub max_fraction: f64,
@@ -186,7 +191,23 @@ pub(super) fn compile_stage(
             1.0..=f64::MAX,
             "must be finite and >= 1",
         )?,
+        deployment: s
+            .deployment
+            .as_ref()
+            .map(|d| compile_deployment(&f("deployment"), d))
+            .transpose()?,
         max_fraction: f64::INFINITY,
+    })
+}
+
+/// The deployment at path `p`: a positive pack drag area and line stiffness, a damping ratio
+/// >= 0.
+fn compile_deployment(p: &str, d: &DeploymentConfig) -> CoreResult<Deployment> {
+    let f = |name: &str| format!("{p}.{name}");
+    Ok(Deployment {
+        pack_cds_m2: positive(&f("pack_cds_m2"), d.pack_cds_m2)?,
+        lines_ea_n: positive(&f("lines_ea_n"), d.lines_ea_n)?,
+        lines_damping_ratio: non_negative(&f("lines_damping_ratio"), d.lines_damping_ratio)?,
     })
 }
 

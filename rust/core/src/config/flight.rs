@@ -102,9 +102,20 @@ pub enum TriggerConfig {
 #[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ActionConfig {
-    LineStretch { stage: String },
-    Release { stage: String },
-    Disreef { stage: String },
+    LineStretch {
+        stage: String,
+    },
+    /// The stage's pack leaves the forebody (a stage with a `deployment`); its line stretch
+    /// follows where the pack's flight puts it.
+    Deploy {
+        stage: String,
+    },
+    Release {
+        stage: String,
+    },
+    Disreef {
+        stage: String,
+    },
     RollControlOn,
     RollControlOff,
 }

@@ -255,6 +255,23 @@ serde_defaults! {
     default_riser_zeta: f64 = 0.2;
 }
 
+/// A deployment flown from the forebody (`deploy` action): the pack leaves the base and
+/// decelerates on its own drag area; the lines pay out with no tension until their length
+/// (`riser_length_m`) is reached, then they are a spring-damper of `lines_ea_n`,
+/// `lines_damping_ratio` (in place of `riser`), and the snatch force follows (docs/model.md
+/// §5.4).
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DeploymentConfig {
+    /// Drag area CdS of the pack in flight, pilot chute included, m^2.
+    pub pack_cds_m2: f64,
+    /// Axial stiffness EA of the lines (and riser) from line stretch on, N.
+    pub lines_ea_n: f64,
+    /// Damping ratio of the lines' axial mode (two-body reduced mass).
+    #[serde(default = "default_riser_zeta")]
+    pub lines_damping_ratio: f64,
+}
+
 #[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct StageConfig {
@@ -303,6 +320,10 @@ pub struct StageConfig {
     /// rated_strength_n / (design_factor * peak riser force) - 1.
     #[serde(default = "default_design_factor")]
     pub design_factor: f64,
+    /// The deployment of the pack before line stretch (`deploy` action); none: the canopy
+    /// appears at a `line_stretch` action.
+    #[serde(default)]
+    pub deployment: Option<DeploymentConfig>,
 }
 
 serde_defaults! {

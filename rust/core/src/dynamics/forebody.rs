@@ -275,6 +275,7 @@ pub fn event_values(model: &Model, kin: &Kinematics) -> EventValues {
         vd_mps,
         swing_sin2: 0.0,
         canopy_cos_alpha: 1.0,
+        pack_slack_m: 0.0,
     }
 }
 

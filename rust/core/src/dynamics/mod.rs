@@ -7,6 +7,7 @@
 //! a line stretch and a release) and `EnergyBudget` (the energy audit's terms).
 
 pub mod canopy;
+pub mod deployment;
 mod energy;
 mod evaluation;
 pub mod forebody;
@@ -29,6 +30,8 @@ pub struct Mode {
     pub forebody_mass_kg: f64,
     pub canopy: Option<CanopyMode>,
     pub roll_control: bool,
+    /// The stage whose pack is in flight after its `deploy` (12-DOF; `dynamics::deployment`).
+    pub deploying: Option<usize>,
 }
 
 impl Mode {
@@ -37,6 +40,7 @@ impl Mode {
             forebody_mass_kg: model.release_mass_kg(),
             canopy: None,
             roll_control: model.roll_control.active_at_release,
+            deploying: None,
         }
     }
 }
@@ -56,6 +60,9 @@ pub struct EventValues {
     pub swing_sin2: f64,
     /// cos of the attached canopy's total angle of attack (1 with none attached).
     pub canopy_cos_alpha: f64,
+    /// With a pack in flight (`Mode::deploying`), the lines' length less the pack's distance
+    /// from the base (line stretch where it reaches 0), m; else 0.
+    pub pack_slack_m: f64,
 }
 
 /// Derived outputs at one instant (SI; angles in radians here, degrees in the output table).

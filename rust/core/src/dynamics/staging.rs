@@ -15,6 +15,12 @@ pub trait Staging<const N: usize>: Dynamics<N> {
         y: &SVector<f64, N>,
         stage: usize,
     ) -> Result<SVector<f64, N>, String>;
+    /// The state just after `stage`'s pack leaves the forebody at a `deploy`, if this model
+    /// flies the pack (`dynamics::deployment`); None (the default): it cannot, and the line
+    /// stretch comes from the closed-form pack deceleration.
+    fn deploy(&self, _mode: &Mode, _y: &SVector<f64, N>, _stage: usize) -> Option<SVector<f64, N>> {
+        None
+    }
     /// The state after the attached canopy is cut away (its block frozen).
     fn release(&self, y: &SVector<f64, N>) -> SVector<f64, N>;
 }

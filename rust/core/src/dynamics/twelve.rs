@@ -68,6 +68,7 @@
 use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
 
 use crate::dynamics::canopy::{added_mass, canopy_loads};
+use crate::dynamics::deployment;
 use crate::dynamics::evaluation::{canopy_air, fill_canopy, Pass, RiserAngles};
 use crate::dynamics::forebody::{
     add_canopy_energy, air_exchange_with, event_values, forebody_energy, forebody_only,
@@ -124,7 +125,13 @@ impl TwelveDof {
     pub fn riser(&self, stage: &StageModel, forebody_mass_kg: f64) -> Riser {
         let l = stage.riser_length_m;
         let lc = self.confluence_fraction * l;
-        let k = stage.riser_ea_n / l;
+        // A modelled deployment's lines replace the riser's constants.
+        let (ea, zeta) = stage
+            .deployment
+            .map_or((stage.riser_ea_n, stage.riser_damping_ratio), |d| {
+                (d.lines_ea_n, d.lines_damping_ratio)
+            });
+        let k = ea / l;
         let mp = stage.mass_kg;
         let m_red = forebody_mass_kg * mp / (forebody_mass_kg + mp);
         Riser {
@@ -132,7 +139,7 @@ impl TwelveDof {
             confluence_m: lc,
             l0_m: l - lc,
             stiffness_n_per_m: k,
-            damping_ns_per_m: 2.0 * stage.riser_damping_ratio * (k * m_red).sqrt(),
+            damping_ns_per_m: 2.0 * zeta * (k * m_red).sqrt(),
         }
     }
 }
@@ -403,6 +410,11 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
                 fill_canopy(&m.env, t, &can.position, &loads, fraction, cm.stage, obs);
                 obs.riser_strain = (geo.d - riser.l0_m) / riser.length_m;
             }
+        } else if let Some(s) = mode.deploying {
+            let stage = &m.stages[s];
+            if let Some(dep) = &stage.deployment {
+                deployment::write_pack_derivative::<ROUND>(m, stage, dep, y, &mut pass.dy);
+            }
         }
         pass.finish::<WANT_OBS>(m, mode, t, (&kin, &own), None)
     }
@@ -420,6 +432,9 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
             let v_rel = can.c_ci * (can.velocity - env.air_velocity(&can.position, alt_c));
             let speed = v_rel.norm();
             ev.canopy_cos_alpha = if speed > 0.0 { v_rel.x / speed } else { 1.0 };
+        } else if let Some(s) = mode.deploying {
+            let l = self.model.stages[s].riser_length_m;
+            ev.pack_slack_m = deployment::pack_slack_m(&self.model, &kin, y, l);
         }
         ev
     }
@@ -486,14 +501,24 @@ impl Staging<{ twelve::N }> for TwelveDof {
     /// velocity, x_C = -e and the roll that makes xi = 0. The riser direction is then fixed in
     /// inertial space (canopy and base move together), so, as the 9-DOF's canopy, the canopy
     /// has no pitch/yaw rate and the spin rate that makes xi_dot = 0.
-    fn line_stretch(&self, _mode: &Mode, y: &State12, stage: usize) -> Result<State12, String> {
+    ///
+    /// After a `deploy` the canopy takes the pack's place instead (`deployment::pack_at_stretch`):
+    /// on the line from the base to the pack, with the pack's velocity.
+    fn line_stretch(&self, mode: &Mode, y: &State12, stage: usize) -> Result<State12, String> {
         let m = &self.model;
         let kin = Kinematics::from_state(y, &m.env);
-        let ls = line_stretch_geometry(m, &kin)?;
-        let e = ls.e;
         let l = m.stages[stage].riser_length_m;
-        let r_c = ls.base_position + kin.c_if * e * l;
-        let v_c = kin.c_if * ls.base_velocity;
+        let (e, r_c, v_c) = if mode.deploying == Some(stage) {
+            deployment::pack_at_stretch(m, &kin, y, l)?
+        } else {
+            let ls = line_stretch_geometry(m, &kin)?;
+            let e = ls.e;
+            (
+                e,
+                ls.base_position + kin.c_if * e * l,
+                kin.c_if * ls.base_velocity,
+            )
+        };
         let (sigma, eta) = canopy_angles(e.x, e.y, e.z);
         let c_ic = kin.c_if * dcm_pf(sigma, eta, 0.0).transpose();
         let q_ic = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(c_ic));
@@ -518,6 +543,11 @@ impl Staging<{ twelve::N }> for TwelveDof {
         out[twelve::Q] = 0.0;
         out[twelve::R] = 0.0;
         Ok(out)
+    }
+
+    fn deploy(&self, _mode: &Mode, y: &State12, _stage: usize) -> Option<State12> {
+        let kin = Kinematics::from_state(y, &self.model.env);
+        Some(deployment::deploy_state(&self.model, &kin, y))
     }
 
     fn release(&self, y: &State12) -> State12 {

@@ -69,6 +69,12 @@ pub const STAGE_FIELDS: &[StageField] = &[
     stf("peak_canopy_q_pa", "Pa", |s| s.peak_canopy_q_pa),
     stf("peak_axial_g", "g", |s| s.peak_axial_g),
     stf("margin_of_safety", "-", |s| s.margin_of_safety),
+    stf("deploy_time_s", "s", |s| s.deploy_time_s),
+    stf("peak_snatch_force_n", "N", |s| s.peak_snatch_force_n),
+    stf("snatch_is_estimate", "-", |s| s.snatch_is_estimate),
+    stf("snatch_margin_of_safety", "-", |s| {
+        s.snatch_margin_of_safety
+    }),
 ];
 
 /// A channel of the time history.

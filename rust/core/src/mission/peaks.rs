@@ -26,7 +26,11 @@ const PK_Q: u8 = 2;
 const PK_STAGE_RISER: u8 = 4;
 const PK_STAGE_CANOPY_Q: u8 = 8;
 const PK_STAGE_AXIAL_G: u8 = 16;
-const PK_ALL: u8 = PK_AXIAL_G | PK_Q | PK_STAGE_RISER | PK_STAGE_CANOPY_Q | PK_STAGE_AXIAL_G;
+/// The flown snatch force (`peak_snatch_force_n`, inside the window after a deployed line
+/// stretch, `events::deploy`).
+const PK_STAGE_SNATCH: u8 = 32;
+const PK_ALL: u8 =
+    PK_AXIAL_G | PK_Q | PK_STAGE_RISER | PK_STAGE_CANOPY_Q | PK_STAGE_AXIAL_G | PK_STAGE_SNATCH;
 
 /// A load quantity whose running peak(s) the summary tracks and refines (see
 /// [`SimOptions::refine_peaks`]).
@@ -60,7 +64,7 @@ impl PeakLoad {
         match self {
             PeakLoad::AxialG => PK_AXIAL_G | PK_STAGE_AXIAL_G,
             PeakLoad::Q => PK_Q,
-            PeakLoad::RiserForce => PK_STAGE_RISER,
+            PeakLoad::RiserForce => PK_STAGE_RISER | PK_STAGE_SNATCH,
             PeakLoad::CanopyQ => PK_STAGE_CANOPY_Q,
         }
     }
@@ -121,6 +125,8 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
     /// Raises the summary peaks in `which` (`PK_*`; the per-stage ones only while a canopy
     /// is attached) to `value` of their quantity found at time t; returns those raised.
     fn raise_peaks(&mut self, which: u8, t: f64, value: impl Fn(PeakLoad) -> f64) -> u8 {
+        // (false when no window is open: NaN)
+        let in_snatch = t <= self.snatch_end_s;
         let s = &mut self.summary;
         let mut raised = 0;
         let mut raise = |bit: u8, peak: &mut f64, q: PeakLoad| {
@@ -143,6 +149,13 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
                 PeakLoad::CanopyQ,
             );
             raise(PK_STAGE_AXIAL_G, &mut st.peak_axial_g, PeakLoad::AxialG);
+            if in_snatch {
+                raise(
+                    PK_STAGE_SNATCH,
+                    &mut st.peak_snatch_force_n,
+                    PeakLoad::RiserForce,
+                );
+            }
             if raised & PK_STAGE_RISER != 0 {
                 st.peak_riser_force_time_s = t;
             }

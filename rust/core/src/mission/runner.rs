@@ -13,6 +13,7 @@ use crate::error::{CoreError, CoreResult};
 use crate::integrator::Stepper;
 use crate::mission::audit::{ClampRecord, EnergyAudit, RollControlRecord};
 use crate::mission::events::crossing::{Crossing, CrossingValues};
+use crate::mission::events::deploy::PackDue;
 use crate::mission::peaks::RaisedPeaks;
 use crate::mission::{
     End, FiredEvent, OutputMode, Recording, SimOptions, SimResult, Status, Summary,
@@ -48,6 +49,10 @@ pub(super) struct Runner<'a, const N: usize, D: FlightModel<N>> {
     pub(super) roll_control_failed: bool,
     /// RHS evaluations spent on riser forces for `riser_break` (counted in `n_rhs_peaks`).
     pub(super) failure_rhs: Cell<u64>,
+    /// A deployment's line stretch scheduled from the closed form (`events::deploy`).
+    pub(super) pack_due: Option<PackDue>,
+    /// The end of the flown snatch's window (NaN: none open).
+    pub(super) snatch_end_s: f64,
 }
 
 /// Flies one trajectory. Configuration errors (bad integrator settings) are `Err`; every way a
@@ -95,6 +100,8 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
             broken: vec![false; model.stages.len()],
             roll_control_failed: false,
             failure_rhs: Cell::new(0),
+            pack_due: None,
+            snatch_end_s: f64::NAN,
         }
     }
 
@@ -249,6 +256,12 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
             }
             Crossing::User(i) => {
                 self.continue_after(stepper, tc, y, |run| run.fire(Some(i), tc, &yc))
+            }
+            Crossing::PackStretch => {
+                let Some(s) = self.mode.deploying else {
+                    return ControlFlow::Continue(());
+                };
+                self.continue_after(stepper, tc, y, |run| run.fire_pack_stretch(s, tc, &yc))
             }
         }
     }

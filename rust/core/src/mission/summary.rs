@@ -32,6 +32,13 @@ pub struct StageSummary {
     /// rated_strength_n / (design_factor * peak_riser_force_n) - 1 (NaN without a rated
     /// strength or if the stage never flew).
     pub margin_of_safety: f64,
+    /// With a `deployment`: when the pack left (`deploy`), the snatch force at line stretch
+    /// and whether it is the spring-mass estimate (1, models with a rigid riser) or flown
+    /// (0, the 12-DOF); the same margin on the snatch force. NaN otherwise.
+    pub deploy_time_s: f64,
+    pub peak_snatch_force_n: f64,
+    pub snatch_is_estimate: f64,
+    pub snatch_margin_of_safety: f64,
 }
 
 impl Default for StageSummary {
@@ -44,6 +51,10 @@ impl Default for StageSummary {
             peak_canopy_q_pa: f64::NAN,
             peak_axial_g: f64::NAN,
             margin_of_safety: f64::NAN,
+            deploy_time_s: f64::NAN,
+            peak_snatch_force_n: f64::NAN,
+            snatch_is_estimate: f64::NAN,
+            snatch_margin_of_safety: f64::NAN,
         }
     }
 }
@@ -151,15 +162,32 @@ impl Summary {
             };
             let peak = ss.peak_riser_force_n;
             ss.margin_of_safety = rated / (st.design_factor * peak) - 1.0;
-            if ss.margin_of_safety < 0.0 {
-                self.warnings.push(Warning::new(
-                    WarningCode::NegativeMargin,
-                    format!(
-                        "stage `{}`: margin of safety {:.3} < 0 (rated_strength_n = {rated} N, \
-                         design_factor = {} x peak riser force {peak:.1} N)",
-                        st.name, ss.margin_of_safety, st.design_factor
-                    ),
-                ));
+            ss.snatch_margin_of_safety = rated / (st.design_factor * ss.peak_snatch_force_n) - 1.0;
+            let snatch = ss.peak_snatch_force_n;
+            for (what, load, margin, force) in [
+                (
+                    "margin of safety",
+                    "peak riser force",
+                    ss.margin_of_safety,
+                    peak,
+                ),
+                (
+                    "snatch margin of safety",
+                    "snatch force",
+                    ss.snatch_margin_of_safety,
+                    snatch,
+                ),
+            ] {
+                if margin < 0.0 {
+                    self.warnings.push(Warning::new(
+                        WarningCode::NegativeMargin,
+                        format!(
+                            "stage `{}`: {what} {margin:.3} < 0 (rated_strength_n = {rated} N, \
+                             design_factor = {} x {load} {force:.1} N)",
+                            st.name, st.design_factor
+                        ),
+                    ));
+                }
             }
         }
     }

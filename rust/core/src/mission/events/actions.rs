@@ -15,6 +15,7 @@ pub(super) fn action_kind(model: &Model, a: Action) -> String {
     let s = |i: usize| model.stages[i].name.as_str();
     match a {
         Action::LineStretch(i) => format!("line_stretch:{}", s(i)),
+        Action::Deploy(i) => format!("deploy:{}", s(i)),
         Action::Release(i) => format!("release:{}", s(i)),
         Action::Disreef(i) => format!("disreef:{}", s(i)),
         Action::RollControlOn => "roll_control_on".into(),
@@ -41,6 +42,7 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
         let name = |s: usize| model.stages[s].name.as_str();
         match action {
             Action::LineStretch(s) => self.line_stretch(s, t, y),
+            Action::Deploy(s) => self.deploy(s, t, y),
             // A stage whose riser broke is gone: its release and disreef find nothing to do.
             Action::Release(s) | Action::Disreef(s) if self.broken[s] => Ok(*y),
             Action::Release(s) => match self.mode.canopy {
@@ -119,6 +121,9 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
                 model.stages[s].name, model.stages[cm.stage].name
             )));
         }
+        if let Some(end) = self.deploying_conflict(s, t) {
+            return Err(end);
+        }
         if !self.summary.stages[s].line_stretch_time_s.is_nan() {
             return Err(conflict(format!(
                 "stage `{}` was already deployed",
@@ -131,7 +136,13 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
             .map_err(|m| (Status::CanopySwingLimit, m))?;
         let speed = self.dynamics.event_values(&self.mode, y).speed_mps;
         let stage = &model.stages[s];
-        self.mode.forebody_mass_kg -= stage.mass_kg;
+        if self.mode.deploying == Some(s) {
+            // The forebody shed the pack at its `deploy`.
+            self.mode.deploying = None;
+            self.open_snatch_window(s, t);
+        } else {
+            self.mode.forebody_mass_kg -= stage.mass_kg;
+        }
         // A reefing that fails (`skip_reef`) starts the canopy in its full phase.
         let phase = if model.failures.stages[s].skip_reef {
             stage.reefing.len()

@@ -21,7 +21,7 @@ fn check_one_canopy_attached(events: &[Event], stage_names: &[&str]) -> CoreResu
             .iter()
             .enumerate()
             .filter_map(|(i, e)| match e.action {
-                Action::LineStretch(s) => times[i].map(|t| (i, s, t)),
+                Action::LineStretch(s) | Action::Deploy(s) => times[i].map(|t| (i, s, t)),
                 _ => None,
             })
     };
@@ -102,7 +102,9 @@ fn check_event_order(events: &[Event], stage_names: &[&str]) -> CoreResult<()> {
     let at = |i: usize| format!("events[{i}].action.stage");
     let mut seen_ls: Vec<(usize, usize)> = Vec::new();
     for (i, e) in events.iter().enumerate() {
-        if let Action::LineStretch(s) = e.action {
+        // A `deploy` starts its stage's deployment as a line stretch would (the line stretch
+        // it leads to follows it).
+        if let Action::LineStretch(s) | Action::Deploy(s) = e.action {
             if let Some(&(j, _)) = seen_ls.iter().find(|(_, st)| *st == s) {
                 return Err(CoreError::events(
                     at(i),

@@ -19,6 +19,8 @@ pub(in crate::mission) enum Crossing {
     User(usize),
     /// The attached stage's riser force reaches its rated strength (`riser_break`).
     RiserBreak,
+    /// The lines of a deploying pack reach their length (`events::deploy`).
+    PackStretch,
 }
 
 /// The watched crossings with their values (positive before each fires).
@@ -83,6 +85,9 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
                 out.push((c, self.value_of(c, ev)));
             }
         }
+        if self.mode.deploying.is_some() {
+            out.push((Crossing::PackStretch, ev.pack_slack_m));
+        }
         for (i, e) in self.model.events.iter().enumerate() {
             if self.fired_at[i].is_none() && matches!(e.trigger, Trigger::Crossing { .. }) {
                 out.push((Crossing::User(i), self.value_of(Crossing::User(i), ev)));
@@ -104,6 +109,7 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
                 _ => f64::NAN,
             },
             Crossing::RiserBreak => f64::NAN, // from the loads: `riser_break_value`
+            Crossing::PackStretch => ev.pack_slack_m,
         }
     }
 

@@ -7,6 +7,7 @@
 pub(super) mod actions;
 mod checks;
 pub(super) mod crossing;
+pub(super) mod deploy;
 pub(super) mod schedule;
 
 pub use checks::{check_sequence, static_fire_times};
@@ -49,6 +50,8 @@ pub enum Trigger {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Action {
     LineStretch(usize),
+    /// The stage's pack leaves the forebody (`dynamics::deployment`).
+    Deploy(usize),
     Release(usize),
     Disreef(usize),
     RollControlOn,

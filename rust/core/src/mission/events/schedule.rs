@@ -82,6 +82,9 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
         if let Some(td) = self.disreef_due() {
             t = t.min(td);
         }
+        if let Some(tp) = self.pack_stretch_due() {
+            t = t.min(tp);
+        }
         t
     }
 
@@ -155,6 +158,10 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
                 *y = self.fire(None, t, y)?;
                 fired_now = true;
             }
+            if let Some(p) = self.pack_due.filter(|p| p.t_s <= t) {
+                *y = self.fire_pack_stretch(p.stage, t, y)?;
+                fired_now = true;
+            }
             if self.roll_control_fail_due().is_some_and(|tf| tf <= t) {
                 let name = "roll_control_fails".to_string();
                 *y = self.fire_action(name, Action::RollControlFails, t, y)?;
@@ -175,7 +182,9 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
             .iter()
             .zip(&self.fired_at)
             .filter(|(e, fired)| {
-                fired.is_none() && (!stretch_only || matches!(e.action, Action::LineStretch(_)))
+                fired.is_none()
+                    && (!stretch_only
+                        || matches!(e.action, Action::LineStretch(_) | Action::Deploy(_)))
             })
             .map(|(e, _)| e.name.as_str())
             .collect()
