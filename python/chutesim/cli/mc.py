@@ -391,7 +391,10 @@ def probability_text(success: dict[str, Any] | None, margins: dict[str, Any]) ->
         rows += [(f"failure mode {m}", e) for m, e in success["by_failure_mode"].items()]
     if margins:
         rows.append("P(margin of safety < 0)  p  [95% Clopper-Pearson]")
-        rows += [(f"stage {stage}", e) for stage, e in margins.items()]
+        for stage, e in margins.items():
+            rows.append((f"stage {stage}", e))
+            if "snatch" in e:
+                rows.append((f"stage {stage} snatch load", e["snatch"]))
     width = max((len(r[0]) for r in rows if isinstance(r, tuple)), default=10)
     return "\n".join(r if isinstance(r, str) else _p_line(r[0], r[1], width) for r in rows)
 

@@ -144,15 +144,24 @@ def success_probability(
 def margin_probability(result: Any, *, level: float = 0.95) -> dict[str, Any]:
     """P(margin of safety < 0) per stage with a rated strength (its
     ``<stage>.margin_of_safety`` column finite somewhere), over the samples where that stage
-    flew (finite margin): ``{stage: {"n", "k", "p", "ci95"}}``."""
+    flew (finite margin): ``{stage: {"n", "k", "p", "ci95"}}``. A stage with a modelled
+    deployment (its ``<stage>.snatch_margin_of_safety`` finite somewhere) adds the same for
+    its snatch load under ``"snatch"``: ``{stage: {..., "snatch": {"n", "k", "p", "ci95"}}}``."""
     out: dict[str, Any] = {}
     suffix = ".margin_of_safety"
+    names = set(result.output_names)
     for name in result.output_names:
-        if not name.endswith(suffix):
+        if not name.endswith(suffix):  # (not `<stage>.snatch_margin_of_safety`)
             continue
         m = np.asarray(result.column(name), dtype=float)
         flew = np.isfinite(m)
         if not flew.any():
             continue
-        out[name[: -len(suffix)]] = _entry(m[flew] < 0.0, level)
+        stage = name[: -len(suffix)]
+        out[stage] = _entry(m[flew] < 0.0, level)
+        snatch_name = f"{stage}.snatch_margin_of_safety"
+        if snatch_name in names:
+            s = np.asarray(result.column(snatch_name), dtype=float)
+            if np.isfinite(s).any():
+                out[stage]["snatch"] = _entry(s[np.isfinite(s)] < 0.0, level)
     return out
