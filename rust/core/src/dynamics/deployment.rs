@@ -199,6 +199,10 @@ pub(super) fn write_pack_derivative<const ROUND: bool>(
     }
 }
 
+/// Where the canopy appears at a line stretch: the riser direction (F axes), its CM and its
+/// velocity (inertial).
+pub(super) type StretchPlace = (Vector3<f64>, Vector3<f64>, Vector3<f64>);
+
 /// At the flown line stretch: the riser direction e (base toward the pack, F axes), the
 /// canopy CM on that line at `length_m` from the base, and the pack's velocity (inertial);
 /// or why the lines cannot stretch there (the pack beyond the canopy swing limit).
@@ -207,12 +211,12 @@ pub(super) fn pack_at_stretch(
     kin: &Kinematics,
     y: &State12,
     length_m: f64,
-) -> Result<(Vector3<f64>, Vector3<f64>, Vector3<f64>), String> {
+) -> Result<StretchPlace, String> {
     let (r, v) = pack_of(y);
     let r_b = kin.point_position(&model.forebody.base_m);
     let d_vec = r - r_b;
     let d = d_vec.norm();
-    if !(d > 0.0) {
+    if d.is_nan() || d <= 0.0 {
         return Err("the pack is at the base at line stretch".into());
     }
     let u = d_vec / d;
