@@ -24,7 +24,8 @@ Sections: 1. 9-DOF vs 12-DOF (``report_sections.nine_twelve``); 2. core validati
 (``report_sections.core``); 3. opening loads against Knacke (``report_sections.knacke``);
 4. comparison with measurements (``report_sections.measured``); 5. the CPAS inflation law
 (``report_sections.cpas``); 6. the 3-DOF sizing mode (``report_sections.three_dof``);
-7. rare-event probabilities (``report_sections.probability``).
+7. rare-event probabilities (``report_sections.probability``); 10. deployment and snatch
+(``report_sections.snatch``).
 """
 
 from __future__ import annotations
@@ -60,6 +61,7 @@ from report_sections.markdown import Context  # noqa: E402
 from report_sections.measured import section_measured  # noqa: E402
 from report_sections.nine_twelve import section_nine_twelve  # noqa: E402
 from report_sections.probability import section_probability  # noqa: E402
+from report_sections.snatch import section_snatch  # noqa: E402
 from report_sections.three_dof import section_three_dof  # noqa: E402
 from validation.nine_twelve import fly_pair  # noqa: E402
 
@@ -183,7 +185,7 @@ def build_report(
         "regenerate with `python scripts/validation_report.py`. Section 2's figures are the "
         "ones the tests record (`CHUTESIM_FIGURES_DIR`: the Rust core's tests and "
         "`tests/test_validation_cases.py`), each with the requirement its test asserts; "
-        "sections 1 and 3–7 and §2.7 fly the cases of `tests/validation/`.",
+        "sections 1, 3–7 and 10 and §2.7 fly the cases of `tests/validation/`.",
         ">",
         f"> {stamp(commit, time.monotonic() - t0)}",
         "",
@@ -193,7 +195,8 @@ def build_report(
         "[4. Comparison with measurements](#4-comparison-with-measurements-chutesim-compare) · "
         "[5. CPAS inflation](#5-the-cpas-inflation-law) · "
         "[6. The 3-DOF sizing mode](#6-the-3-dof-sizing-mode) · "
-        "[7. Rare-event probabilities](#7-rare-event-probabilities-chutesimprobability)",
+        "[7. Rare-event probabilities](#7-rare-event-probabilities-chutesimprobability) · "
+        "[10. Deployment and snatch](#10-deployment-and-snatch)",
         "",
         "The model is described in [model.md](model.md).",
         "",
@@ -220,7 +223,8 @@ def render(out: Path, figs: FigureSet, cargo_note: str) -> str:
     s5, _ = section_cpas(ctx, Scenario.default())
     s6, _ = section_three_dof(ctx)
     s7 = section_probability(ctx)
-    return "\n\n".join([s1, s2, s3, s4, s5, s6, s7]).rstrip() + "\n"
+    s10, _ = section_snatch(ctx, Scenario.default())
+    return "\n\n".join([s1, s2, s3, s4, s5, s6, s7, s10]).rstrip() + "\n"
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -19,7 +19,7 @@ from validation.snatch import (
 )
 
 import chutesim
-from chutesim import Action, Deployment, Event, Scenario, Trigger
+from chutesim import Action, Deployment, Event, Failure, Scenario, Trigger
 from chutesim.errors import EventError, ScenarioError
 from chutesim.mc.dispersions import Dispersion, Dispersions
 from chutesim.mc.distributions import Uniform
@@ -189,3 +189,22 @@ def test_optimize_can_constrain_the_snatch_margin(base: Scenario) -> None:
     assert (q.kind, q.output, q.q) == ("stat", "descent.snatch_margin_of_safety", 99.0)
     q = parse_quantity("p99:descent.peak_snatch_force_n", "constraints[0]", sc, True)
     assert q.output == "descent.peak_snatch_force_n"
+
+
+def test_a_sweep_over_the_line_stiffness(base: Scenario) -> None:
+    sc = snatch_scenario(base).with_value("model", "12dof")
+    res = chutesim.sweep(sc, {"stages.descent.deployment.lines_ea_n": [2.5e5, 1.0e6]}, threads=1)
+    f = res["descent.peak_snatch_force_n"]
+    # F ~ sqrt(k): four times the stiffness, twice the snatch.
+    assert f[1] / f[0] == pytest.approx(2.0, rel=1e-4)  # (default tolerances)
+
+
+def test_the_snatch_can_break_the_riser(base: Scenario) -> None:
+    """Failure mode `riser_break` watches the flown snatch like any riser force."""
+    sc = snatch_scenario(base).with_values({"stages.descent.rated_strength_n": 20e3})
+    sc = sc.replace(failures=(Failure("riser_break", stage="descent"),))
+    t = chutesim.simulate(sc, model="12dof")
+    brk = t.event("riser_break:descent")
+    ls = t.event("line_stretch:descent")
+    assert ls.t_s < brk.t_s < ls.t_s + 0.05
+    assert t.summary()["stages"][0]["peak_snatch_force_n"] == pytest.approx(20e3, rel=1e-6)

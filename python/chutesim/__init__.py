@@ -35,9 +35,9 @@ from chutesim.reliability import probability
 from chutesim.scenario.model import (
     Action,
     CpasPhase,
+    Deployment,
     Earth,
     End,
-    Deployment,
     Environment,
     Event,
     Failure,
