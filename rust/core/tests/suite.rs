@@ -12,6 +12,7 @@ mod guards;
 mod peaks;
 mod prop_roots;
 mod prop_tables;
+mod snatch;
 mod three_dof;
 mod twelve_dof;
 mod us76;

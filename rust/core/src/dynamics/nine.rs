@@ -5,6 +5,10 @@
 //! yaw), with a roll inertia about its axis. The riser is a rigid, pin-jointed link: its
 //! tension T is the constraint force that keeps |e| = 1, solved in closed form each evaluation
 //! together with the forebody's angular acceleration it induces (T's moment about the CM).
+//!
+//! A rigid riser cannot fly a deploying pack: after a `deploy` the line stretch is scheduled
+//! from the closed-form pack deceleration and the snatch force reported is the spring-mass
+//! estimate dV sqrt(k m_red), `snatch_is_estimate` = 1 (`dynamics::deployment`).
 
 use nalgebra::Vector3;
 
