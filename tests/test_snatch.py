@@ -208,3 +208,14 @@ def test_the_snatch_can_break_the_riser(base: Scenario) -> None:
     ls = t.event("line_stretch:descent")
     assert ls.t_s < brk.t_s < ls.t_s + 0.05
     assert t.summary()["stages"][0]["peak_snatch_force_n"] == pytest.approx(20e3, rel=1e-6)
+
+
+@pytest.mark.parametrize("model", ["12dof", "9dof"])
+def test_impact_before_the_line_stretch_is_early(base: Scenario, model: str) -> None:
+    """A pack still deploying at the ground is an early impact."""
+    sc = snatch_scenario(base, speed_mps=20.0).with_values(
+        {"release.alt_m": 3.0, "environment.gravity": chutesim.Gravity.constant(9.80665)}
+    )
+    t = chutesim.simulate(sc, model=model, summary_only=True)
+    assert t.status == "early_impact"
+    assert "deploying" in t.message

@@ -13,6 +13,16 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
     pub(super) fn impact(&mut self, t: f64, y: &SVector<f64, N>) -> End {
         let obs = self.push_recorded_event("impact", t, y);
         self.summary.record_impact(t, &obs);
+        if let Some(s) = self.deploying_stage() {
+            return (
+                Status::EarlyImpact,
+                format!(
+                    "impact at t = {t:.4} s before the line stretch of `{}`, whose pack was \
+                     deploying",
+                    self.model.stages[s].name
+                ),
+            );
+        }
         if !self.unfired(true).is_empty() {
             return (
                 Status::EarlyImpact,

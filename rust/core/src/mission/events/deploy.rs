@@ -35,14 +35,15 @@ fn line_spring(dep: &Deployment, length_m: f64, forebody_kg: f64, pack_kg: f64) 
 }
 
 impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
+    /// The stage whose pack is deploying (flown, or its line stretch scheduled), if any.
+    pub(in crate::mission) fn deploying_stage(&self) -> Option<usize> {
+        self.mode.deploying.or(self.pack_due.map(|p| p.stage))
+    }
+
     /// Why stage `s` cannot start a deployment or line-stretch at t while another stage's
     /// pack is in flight (None: nothing deploying, or `s` itself).
     pub(in crate::mission) fn deploying_conflict(&self, s: usize, t: f64) -> Option<End> {
-        let other = self
-            .mode
-            .deploying
-            .or(self.pack_due.map(|p| p.stage))
-            .filter(|&d| d != s)?;
+        let other = self.deploying_stage().filter(|&d| d != s)?;
         let name = |i: usize| self.model.stages[i].name.as_str();
         Some((
             Status::StageConflict,
