@@ -821,7 +821,15 @@ def test_statistics_keys_and_intervals(reference: MonteCarloResult) -> None:
     assert set(s) == _STATISTICS_KEYS | set(reference.output_names)
     for name in reference.output_names:
         want = _DESCRIBE_KEYS | ({"mean_ci"} if name in _CI_OUTPUTS else set())
-        if name.endswith(".margin_of_safety"):  # no rated strength in the default: all NaN
+        # No rated strength and no deployment in the default: all NaN.
+        nan_in_default = (
+            ".margin_of_safety",
+            ".deploy_time_s",
+            ".peak_snatch_force_n",
+            ".snatch_is_estimate",
+            ".snatch_margin_of_safety",
+        )
+        if name.endswith(nan_in_default):
             want = {"n"}
         assert set(s[name]) == want, name
     ok = reference.ok
