@@ -35,6 +35,7 @@ from chutesim.reliability import probability
 from chutesim.scenario.model import (
     Action,
     CpasPhase,
+    Deployment,
     Earth,
     End,
     Environment,
@@ -64,6 +65,7 @@ __all__ = [
     "ChutesimError",
     "CompiledScenario",
     "compile",
+    "Deployment",
     "DesignError",
     "DispersionError",
     "Earth",
