@@ -304,7 +304,9 @@ class Trajectory:
         ``warnings`` (a list of strings, each starting with a stable code such as
         ``table_clamped:``; see :data:`WARNING_CODES`), ``warning_flags`` (their bits),
         ``energy_rise`` (the energy audit's largest rise over its stretch's energy) and
-        ``stages`` (one dict per stage with the :data:`STAGE_KEYS`)."""
+        ``stages`` (one dict per stage with the :data:`STAGE_KEYS` and ``canopies``, a list
+        with each canopy's ``peak_riser_force_n`` and ``peak_riser_force_time_s``: one entry
+        for a single canopy, one per canopy of a cluster)."""
         raw = self._raw_summary
         out: dict[str, Any] = {k: _float(raw.get(k)) for k in SUMMARY_KEYS}
         out["status"] = self.status
@@ -321,6 +323,9 @@ class Trajectory:
             d: dict[str, Any] = {"name": str(st.get("name", ""))}
             for k in STAGE_KEYS[1:]:
                 d[k] = _float(st.get(k))
+            d["canopies"] = [
+                {k: _float(v) for k, v in c.items()} for c in st.get("canopies", [])
+            ]
             stages.append(d)
         out["stages"] = stages
         return out

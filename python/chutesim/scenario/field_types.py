@@ -169,7 +169,12 @@ class IntT(FieldType):
     """A whole JSON number that fits the core's u64 (floats with an integral value are
     accepted); its range is the core's rule."""
 
-    def coerce(self, value: Any, name: str, err: type[ScenarioError]) -> int:
+    def __init__(self, optional: bool = False) -> None:
+        self.optional = optional
+
+    def coerce(self, value: Any, name: str, err: type[ScenarioError]) -> int | None:
+        if value is None and self.optional:
+            return None
         if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
             raise err.invalid(name, value, "must be a whole number")
         if isinstance(value, numbers.Integral):
@@ -307,10 +312,13 @@ class NodeT(FieldType):
 
 
 class SeqT(FieldType):
-    def __init__(self, cls: type[Node]) -> None:
+    def __init__(self, cls: type[Node], optional: bool = False) -> None:
         self.cls = cls
+        self.optional = optional
 
-    def coerce(self, value: Any, name: str, err: type[ScenarioError]) -> tuple[Any, ...]:
+    def coerce(self, value: Any, name: str, err: type[ScenarioError]) -> tuple[Any, ...] | None:
+        if value is None and self.optional:
+            return None
         expected = f"must be a sequence of {self.cls.__name__}"
         if isinstance(value, np.ndarray) and value.ndim == 0:
             raise err.invalid(name, value, f"{expected}, not a 0-d array")
@@ -326,11 +334,15 @@ class SeqT(FieldType):
         return items
 
     def build(self, raw: Any, path: str, ctx: CsvResolver) -> Any:
+        if raw is None and self.optional:
+            return None
         if not isinstance(raw, (list, tuple)):
             raise self.cls._err.invalid(path, raw, f"must be a list of {self.cls.__name__} tables")
         return tuple(self.cls._build(item, f"{path}[{i}]", ctx) for i, item in enumerate(raw))
 
     def emit(self, value: Any) -> Any:
+        if value is None:
+            return None
         return [item.to_dict() for item in value]
 
 

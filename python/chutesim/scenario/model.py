@@ -481,6 +481,21 @@ _CT_CSV = CsvSpec(
 
 
 @dataclass(frozen=True, eq=False)
+@core_document("ClusterCanopyConfig")
+class ClusterCanopy(Node):
+    """One canopy of a cluster stage (``[[stages.canopies]]``): the stage's values but those
+    it gives, and its lag ``delay_s`` after the stage's line stretch (docs/systems.md,
+    "Clusters")."""
+
+    diameter_m: float | None = typed_field(FloatT(optional=True), None)
+    ref_area_m2: float | None = typed_field(FloatT(optional=True), None)
+    mass_kg: float | None = typed_field(FloatT(optional=True), None)
+    inflation: Inflation | None = typed_field(NodeT(Inflation, optional=True), None)
+    reefing: tuple[ReefStage, ...] | None = typed_field(SeqT(ReefStage, optional=True), None)
+    delay_s: float = typed_field(FloatT())
+
+
+@dataclass(frozen=True, eq=False)
 @core_document("StageConfig")
 class Stage(Node):
     """One parachute stage (canopy)."""
@@ -505,6 +520,9 @@ class Stage(Node):
     wake: Wake | None = typed_field(NodeT(Wake, optional=True), None)
     rated_strength_n: float | None = typed_field(FloatT(optional=True), None)
     design_factor: float = typed_field(FloatT())
+    count: int | None = typed_field(IntT(optional=True), None)
+    cluster_efficiency: float = typed_field(FloatT(), 1.0)  # the core omits it at 1
+    canopies: tuple[ClusterCanopy, ...] = typed_field(SeqT(ClusterCanopy), ())
 
     _label_field: ClassVar[str | None] = "name"
 
@@ -663,11 +681,13 @@ class End(Node):
 class Failure(Node):
     """An off-nominal case flown deliberately (docs/scenario-format.md, "Failure modes"):
     ``mode`` (``fail_to_inflate``, ``skip_reef``, ``no_cut_away``, ``riser_break``,
-    ``roll_control_fails``), the ``stage`` it strikes, ``fraction`` (``fail_to_inflate``) or
+    ``roll_control_fails``), the ``stage`` it strikes (and of a cluster, optionally the one
+    ``canopy``, 0-based, for ``fail_to_inflate`` and ``skip_reef``), ``fraction`` (``fail_to_inflate``) or
     ``t_s`` (``roll_control_fails``)."""
 
     mode: str = typed_field(StrT())
     stage: str | None = typed_field(StrT(optional=True), None)
+    canopy: int | None = typed_field(IntT(optional=True), None)
     fraction: float | None = typed_field(FloatT(optional=True), None)
     t_s: float | None = typed_field(FloatT(optional=True), None)
 

@@ -174,6 +174,7 @@ fn twelve_free_system_conserves_momentum_and_energy() {
             t_phase_s: 0.0,
             f_start: 0.0,
             t_fill_s: 1.0,
+            canopies: Default::default(),
         }),
         roll_control: false,
     };

@@ -1,7 +1,7 @@
 //! Core results as Python objects: dicts of floats and numpy arrays.
 
 use chutesim_core::mission::output::{
-    channel_values, state_names, Channel, CHANNELS, STAGE_FIELDS, SUMMARY_FIELDS,
+    channel_values, state_names, Channel, CANOPY_FIELDS, CHANNELS, STAGE_FIELDS, SUMMARY_FIELDS,
 };
 use chutesim_core::mission::{FiredEvent, Recording, SimResult, StageSummary, Summary};
 use chutesim_core::CoreError;
@@ -19,6 +19,15 @@ pub fn stage_summary<'py>(
     for f in STAGE_FIELDS {
         d.set_item(f.name, (f.get)(s))?;
     }
+    let canopies = PyList::empty(py);
+    for c in s.canopies.iter().take(s.n_canopies) {
+        let cd = PyDict::new(py);
+        for f in CANOPY_FIELDS {
+            cd.set_item(f.name, (f.get)(c))?;
+        }
+        canopies.append(cd)?;
+    }
+    d.set_item("canopies", canopies)?;
     Ok(d)
 }
 

@@ -2,6 +2,7 @@
 //! `failures[i].<field>`), gathered per stage for the runner.
 
 use crate::config::{FailureConfig, FailureMode, ScenarioConfig};
+use crate::dynamics::cluster::MAX_CANOPIES;
 use crate::error::{within, CoreError, CoreResult};
 
 /// The failures that strike one stage (all off by default).
@@ -13,6 +14,21 @@ pub struct StageFailures {
     pub no_cut_away: bool,
     /// The riser breaks at this force, N (`riser_break`: the stage's `rated_strength_n`).
     pub riser_break_n: Option<f64>,
+    /// A cluster's failures of one canopy (`canopy = k`): its largest drag-area fraction
+    /// (infinite: none) and whether its reefing fails.
+    pub canopy_max_fraction: [f64; MAX_CANOPIES],
+    pub canopy_skip_reef: [bool; MAX_CANOPIES],
+}
+
+impl StageFailures {
+    /// The largest drag-area fraction of canopy `k` of a cluster (its own or the stage's).
+    pub fn max_fraction_of(&self, k: usize) -> f64 {
+        self.max_fraction.min(self.canopy_max_fraction[k])
+    }
+    /// Whether the reefing of canopy `k` of a cluster fails (its own or the stage's).
+    pub fn skip_reef_of(&self, k: usize) -> bool {
+        self.skip_reef || self.canopy_skip_reef[k]
+    }
 }
 
 impl Default for StageFailures {
@@ -22,6 +38,8 @@ impl Default for StageFailures {
             skip_reef: false,
             no_cut_away: false,
             riser_break_n: None,
+            canopy_max_fraction: [f64::INFINITY; MAX_CANOPIES],
+            canopy_skip_reef: [false; MAX_CANOPIES],
         }
     }
 }
@@ -80,6 +98,10 @@ fn compile_failure(
     out: &mut Failures,
 ) -> CoreResult<()> {
     let mode = f.mode;
+    let per_canopy = matches!(mode, FailureMode::FailToInflate | FailureMode::SkipReef);
+    if !per_canopy && f.canopy.is_some() {
+        return Err(not_applicable(p, "canopy", mode));
+    }
     if mode != FailureMode::FailToInflate && f.fraction.is_some() {
         return Err(not_applicable(p, "fraction", mode));
     }
@@ -126,6 +148,9 @@ fn compile_failure(
             format!("given twice for stage `{name}`"),
         )
     };
+    if let Some(k) = f.canopy {
+        return compile_canopy_failure(cfg, p, f, s, k, &mut out.stages[s]);
+    }
     let st = &mut out.stages[s];
     match mode {
         FailureMode::FailToInflate => {
@@ -160,6 +185,64 @@ fn compile_failure(
         }
         FailureMode::RollControlFails => {}
     }
+    Ok(())
+}
+
+/// A `fail_to_inflate` or `skip_reef` of canopy `k` of cluster stage `s` (entry `p`).
+fn compile_canopy_failure(
+    cfg: &ScenarioConfig,
+    p: &str,
+    f: &FailureConfig,
+    s: usize,
+    k: usize,
+    st: &mut StageFailures,
+) -> CoreResult<()> {
+    let stage = &cfg.stages[s];
+    let n = stage.cluster_size().ok_or_else(|| {
+        CoreError::value(
+            format!("{p}.canopy"),
+            k,
+            format!(
+                "stage `{}` is a single canopy: `canopy` applies only to a cluster (`count` \
+                 or `canopies`)",
+                stage.name
+            ),
+        )
+    })?;
+    if k >= n.min(MAX_CANOPIES) {
+        return Err(CoreError::value(
+            format!("{p}.canopy"),
+            k,
+            format!("stage `{}` has {n} canopies (0-based index)", stage.name),
+        ));
+    }
+    let twice = |already: bool| {
+        already.then(|| {
+            CoreError::value(
+                format!("{p}.mode"),
+                f.mode.name(),
+                format!("given twice for canopy {k} of stage `{}`", stage.name),
+            )
+        })
+    };
+    if f.mode == FailureMode::SkipReef {
+        if let Some(e) = twice(st.canopy_skip_reef[k]) {
+            return Err(e);
+        }
+        st.canopy_skip_reef[k] = true;
+        return Ok(());
+    }
+    let v = f.fraction.ok_or_else(|| required(p, "fraction", f.mode))?;
+    let v = within(
+        &format!("{p}.fraction"),
+        v,
+        0.0..=1.0,
+        "must be within [0, 1]",
+    )?;
+    if let Some(e) = twice(st.canopy_max_fraction[k].is_finite()) {
+        return Err(e);
+    }
+    st.canopy_max_fraction[k] = v;
     Ok(())
 }
 

@@ -12,6 +12,7 @@ use super::stage::compile_stage;
 use crate::config::{ImpactPoint, ModelKind, ScenarioConfig};
 use crate::error::{finite, non_negative, positive, within, CoreError, CoreResult};
 
+pub use super::cluster::Cluster;
 pub use super::cpas::Cpas;
 pub use super::environment::{EarthModel, Environment};
 pub use super::failure::{Failures, StageFailures};
@@ -131,6 +132,11 @@ impl Model {
         let failures = compile_failures(cfg)?;
         for (st, f) in stages.iter_mut().zip(&failures.stages) {
             st.max_fraction = f.max_fraction;
+            if let Some(c) = st.cluster.as_mut() {
+                for (k, canopy) in c.canopies.iter_mut().enumerate() {
+                    canopy.max_fraction = f.max_fraction_of(k);
+                }
+            }
         }
         let end = &cfg.end;
         let t_max_s = positive("end.t_max_s", end.t_max_s)?;

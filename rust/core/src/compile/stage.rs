@@ -78,6 +78,9 @@ pub struct StageModel {
     /// The largest drag-area fraction the canopy reaches: infinite unless the scenario's
     /// failures say it fails to inflate (`fail_to_inflate`, set by `Model::compile`).
     pub max_fraction: f64,
+    /// A cluster's canopies (`count`, `canopies`; none: a single canopy). The fields above are
+    /// then the composite canopy's (`compile::cluster`).
+    pub cluster: Option<super::cluster::Cluster>,
 }
 
 impl StageModel {
@@ -122,7 +125,7 @@ impl StageModel {
 
 /// Stage `s` at path `p`, behind a forebody of diameter `forebody_diameter_m` (its wake's
 /// length unit).
-pub(super) fn compile_stage(
+pub(crate) fn compile_stage(
     p: &str,
     s: &StageConfig,
     forebody_diameter_m: f64,
@@ -187,6 +190,11 @@ pub(super) fn compile_stage(
             "must be finite and >= 1",
         )?,
         max_fraction: f64::INFINITY,
+        cluster: None,
+    })
+    .and_then(|mut st| {
+        super::cluster::compile_cluster(p, s, forebody_diameter_m, &mut st)?;
+        Ok(st)
     })
 }
 

@@ -48,14 +48,19 @@ impl FailureMode {
     }
 }
 
-/// One failure: its `mode`, the `stage` it strikes (every mode but `roll_control_fails`) and
-/// the mode's parameter (`fraction` for `fail_to_inflate`, `t_s` for `roll_control_fails`).
+/// One failure: its `mode`, the `stage` it strikes (every mode but `roll_control_fails`), for
+/// a cluster's `fail_to_inflate` and `skip_reef` optionally the `canopy`, and the mode's
+/// parameter (`fraction` for `fail_to_inflate`, `t_s` for `roll_control_fails`).
 #[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct FailureConfig {
     pub mode: FailureMode,
     #[serde(default)]
     pub stage: Option<String>,
+    /// `fail_to_inflate` and `skip_reef` of a cluster: the one canopy it strikes (0-based
+    /// index into the stage's canopies); none: every canopy of the stage.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub canopy: Option<usize>,
     /// `fail_to_inflate`: the drag-area fraction of the full canopy it stays at, in [0, 1].
     #[serde(default)]
     pub fraction: Option<f64>,

@@ -303,6 +303,62 @@ pub struct StageConfig {
     /// rated_strength_n / (design_factor * peak riser force) - 1.
     #[serde(default = "default_design_factor")]
     pub design_factor: f64,
+    /// A cluster of this many identical canopies (each one as this entry describes it); none:
+    /// one canopy, or as many as `canopies` lists. At most `MAX_CANOPIES` (4).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub count: Option<usize>,
+    /// The cluster's drag area over the sum of its canopies' (their crowding), in (0, 1]; only
+    /// for a cluster (`count` or `canopies`).
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub cluster_efficiency: f64,
+    /// The canopies of a cluster, each this entry with its own overrides; empty: `count`
+    /// identical canopies (or a single canopy).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub canopies: Vec<ClusterCanopyConfig>,
+}
+
+impl StageConfig {
+    /// The number of canopies of a cluster stage (`canopies`' length, else `count`); none for
+    /// a single canopy (neither given).
+    pub fn cluster_size(&self) -> Option<usize> {
+        if self.canopies.is_empty() {
+            self.count
+        } else {
+            Some(self.canopies.len())
+        }
+    }
+}
+
+/// Whether a defaulted-to-one field is at its default (it is then not written out).
+fn is_one(v: &f64) -> bool {
+    *v == 1.0
+}
+
+/// One canopy of a cluster (`[[stages.canopies]]`): the stage's own values, except those it
+/// gives. The rest of the stage (force coefficients, riser, inertia, wake, strength) is the
+/// cluster's as a whole.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ClusterCanopyConfig {
+    /// Nominal diameter D0 (fill time, added mass); none: the stage's.
+    #[serde(default)]
+    pub diameter_m: Option<f64>,
+    /// Reference area S0 of this canopy's CT and CN; none: the stage's.
+    #[serde(default)]
+    pub ref_area_m2: Option<f64>,
+    /// This canopy's mass; none: the stage's.
+    #[serde(default)]
+    pub mass_kg: Option<f64>,
+    /// This canopy's inflation; none: the stage's.
+    #[serde(default)]
+    pub inflation: Option<InflationConfig>,
+    /// This canopy's reefing (its timers from its own line stretch); none: the stage's.
+    #[serde(default)]
+    pub reefing: Option<Vec<ReefStageConfig>>,
+    /// A lagging canopy: its line stretch (the start of its inflation) this long after the
+    /// stage's, s (>= 0).
+    #[serde(default)]
+    pub delay_s: f64,
 }
 
 serde_defaults! {

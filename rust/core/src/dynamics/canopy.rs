@@ -4,6 +4,7 @@
 
 use nalgebra::Vector3;
 
+use crate::dynamics::cluster::{composite_fraction, CanopyPhase, MAX_CANOPIES};
 use crate::model::{CanopyNormalForce, StageModel};
 use crate::physics::aero::MIN_AIRSPEED_MPS;
 use crate::physics::atmosphere::AtmosphereSample;
@@ -20,23 +21,50 @@ pub struct CanopyMode {
     /// Drag-area fraction when the phase began.
     pub f_start: f64,
     pub t_fill_s: f64,
+    /// A cluster's canopies' own phases (`dynamics::cluster`; unused for a single canopy).
+    pub canopies: [CanopyPhase; MAX_CANOPIES],
 }
 
 impl CanopyMode {
-    /// Drag-area fraction CdS(t)/CdS_full at time t.
+    /// Drag-area fraction CdS(t)/CdS_full at time t (a cluster's: its composite's,
+    /// `cluster::composite_fraction`).
     #[inline]
     pub fn fraction(&self, stage: &StageModel, t: f64) -> f64 {
-        let target = stage.phase_target(self.phase);
-        let dt = (t - self.t_phase_s).max(0.0);
-        // The cap is infinite unless the stage fails to inflate (`StageModel::max_fraction`).
-        if let Some(law) = stage.cpas_law(self.phase) {
-            return law
-                .fraction(self.f_start, target, self.t_fill_s, dt)
-                .min(stage.max_fraction);
+        if let Some(c) = &stage.cluster {
+            return composite_fraction(c, self, t);
         }
-        let s = stage.inflation.progress(dt, self.t_fill_s);
-        (self.f_start + (target - self.f_start) * s).min(stage.max_fraction)
+        phase_fraction(
+            stage,
+            self.phase,
+            self.t_phase_s,
+            self.f_start,
+            self.t_fill_s,
+            t,
+        )
     }
+}
+
+/// Drag-area fraction at time t of a canopy in inflation phase `phase`, begun at
+/// `t_phase_s` from `f_start` with fill time `t_fill_s`.
+#[inline(always)]
+pub fn phase_fraction(
+    stage: &StageModel,
+    phase: usize,
+    t_phase_s: f64,
+    f_start: f64,
+    t_fill_s: f64,
+    t: f64,
+) -> f64 {
+    let target = stage.phase_target(phase);
+    let dt = (t - t_phase_s).max(0.0);
+    // The cap is infinite unless the stage fails to inflate (`StageModel::max_fraction`).
+    if let Some(law) = stage.cpas_law(phase) {
+        return law
+            .fraction(f_start, target, t_fill_s, dt)
+            .min(stage.max_fraction);
+    }
+    let s = stage.inflation.progress(dt, t_fill_s);
+    (f_start + (target - f_start) * s).min(stage.max_fraction)
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -141,13 +169,18 @@ pub fn tangential_factor(cos_alpha: f64) -> f64 {
 }
 
 /// Apparent (added) air mass of the inflated canopy: k * rho * (pi/6) * Dp^3 * fraction^1.5,
-/// with the projected diameter Dp = 0.7 D0 (the fraction scales the canopy's area).
+/// with the projected diameter Dp = 0.7 D0 (the fraction scales the canopy's area); a
+/// cluster's, k * rho * (pi/6) * sum_k Dp_k^3 * (fraction / eta)^1.5.
 pub fn added_mass(stage: &StageModel, rho: f64, fraction: f64) -> f64 {
     if stage.added_mass_coeff == 0.0 {
         return 0.0;
     }
     let dp = 0.7 * stage.diameter_m;
-    let f = fraction.max(0.0);
+    // A cluster's: its canopies' summed volumes at its fraction of their full drag area.
+    let (dp3, f) = match &stage.cluster {
+        None => (dp.powi(3), fraction.max(0.0)),
+        Some(c) => (c.dp_cubed_m3, (fraction / c.efficiency).max(0.0)),
+    };
     // f^1.5 as f sqrt(f): pow() was 5 % of a trajectory.
-    stage.added_mass_coeff * rho * std::f64::consts::FRAC_PI_6 * dp.powi(3) * (f * f.sqrt())
+    stage.added_mass_coeff * rho * std::f64::consts::FRAC_PI_6 * dp3 * (f * f.sqrt())
 }

@@ -102,6 +102,7 @@ impl<const N: usize> Pass<N> {
         };
         if let Some(obs) = self.obs.as_mut().filter(|_| WANT_OBS) {
             out.fill(&m.env, mode, t, obs);
+            super::cluster::fill_canopies(m, mode, t, obs);
         }
         let mut loads = out.loads();
         loads.canopy_mach = self.canopy_mach;

@@ -7,6 +7,7 @@
 //! a line stretch and a release) and `EnergyBudget` (the energy audit's terms).
 
 pub mod canopy;
+pub mod cluster;
 mod energy;
 mod evaluation;
 pub mod forebody;
@@ -114,6 +115,10 @@ pub struct Observation {
     pub inflation_fraction: f64,
     /// Riser stretch relative to its unstretched length (12-DOF; 0 for the rigid 9-DOF riser).
     pub riser_strain: f64,
+    /// Each canopy's drag area and riser force: a cluster's canopies' shares of the composite's
+    /// (`cluster::drag_shares`), a single canopy's the stage's (canopy 0); 0 past the count.
+    pub canopy_drag_area_m2: [f64; cluster::MAX_CANOPIES],
+    pub canopy_riser_force_n: [f64; cluster::MAX_CANOPIES],
 }
 
 /// The few load quantities the summary tracks at every step (peaks, apex), available from

@@ -288,6 +288,7 @@ impl ThreeDof {
         (obs.alpha_rad, obs.beta_rad, obs.alpha_total_rad) = (0.0, 0.0, 0.0);
         if let Some((loads, fraction, stage)) = f.canopy {
             fill_canopy(&m.env, t, &p.position, &loads, fraction, stage, &mut obs);
+            super::cluster::fill_canopies(m, mode, t, &mut obs);
         }
         obs
     }

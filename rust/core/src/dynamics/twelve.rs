@@ -570,6 +570,7 @@ mod tests {
             t_phase_s: 0.0,
             f_start: 0.5,
             t_fill_s: 1.0,
+            canopies: Default::default(),
         });
         mode
     }

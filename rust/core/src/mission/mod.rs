@@ -26,4 +26,4 @@ pub use recording::Recording;
 pub use runner::{simulate, FlightModel};
 use status::End;
 pub use status::Status;
-pub use summary::{FiredEvent, SimResult, StageSummary, Summary, G0};
+pub use summary::{CanopySummary, FiredEvent, SimResult, StageSummary, Summary, G0};

@@ -3,7 +3,7 @@
 //! Monte Carlo batch columns and the Python layer all take their names from these tables.
 
 use crate::dynamics::Observation;
-use crate::mission::{StageSummary, Summary};
+use crate::mission::{CanopySummary, StageSummary, Summary};
 
 /// One output of `T`: its name, its unit and how to read it.
 pub struct Field<T> {
@@ -69,6 +69,19 @@ pub const STAGE_FIELDS: &[StageField] = &[
     stf("peak_canopy_q_pa", "Pa", |s| s.peak_canopy_q_pa),
     stf("peak_axial_g", "g", |s| s.peak_axial_g),
     stf("margin_of_safety", "-", |s| s.margin_of_safety),
+];
+
+/// A per-canopy field of a stage's summary (`summary()["stages"][k]["canopies"][i]`).
+pub type CanopyField = Field<CanopySummary>;
+
+/// The per-canopy fields of a stage's summary.
+pub const CANOPY_FIELDS: &[CanopyField] = &[
+    field("peak_riser_force_n", "N", |c: &CanopySummary| {
+        c.peak_riser_force_n
+    }),
+    field("peak_riser_force_time_s", "s", |c: &CanopySummary| {
+        c.peak_riser_force_time_s
+    }),
 ];
 
 /// A channel of the time history.
@@ -142,6 +155,14 @@ pub const CHANNELS: &[Channel] = &[
     ch("canopy_alpha_deg", "deg", |o| deg(o.canopy_alpha_rad)),
     ch("drag_area_m2", "m^2", |o| o.drag_area_m2),
     ch("inflation_fraction", "-", |o| o.inflation_fraction),
+    ch("canopy0_drag_area_m2", "m^2", |o| o.canopy_drag_area_m2[0]),
+    ch("canopy1_drag_area_m2", "m^2", |o| o.canopy_drag_area_m2[1]),
+    ch("canopy2_drag_area_m2", "m^2", |o| o.canopy_drag_area_m2[2]),
+    ch("canopy3_drag_area_m2", "m^2", |o| o.canopy_drag_area_m2[3]),
+    ch("canopy0_riser_force_n", "N", |o| o.canopy_riser_force_n[0]),
+    ch("canopy1_riser_force_n", "N", |o| o.canopy_riser_force_n[1]),
+    ch("canopy2_riser_force_n", "N", |o| o.canopy_riser_force_n[2]),
+    ch("canopy3_riser_force_n", "N", |o| o.canopy_riser_force_n[3]),
 ];
 
 /// Channel values of one observation in `CHANNELS` order.

@@ -146,6 +146,11 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
             if raised & PK_STAGE_RISER != 0 {
                 st.peak_riser_force_time_s = t;
             }
+            if which & PK_STAGE_RISER != 0 {
+                let stage = &self.model.stages[cm.stage];
+                let force = value(PeakLoad::RiserForce);
+                crate::dynamics::cluster::raise_canopy_peaks(stage, &cm, st, t, force);
+            }
         }
         raised
     }

@@ -1,6 +1,7 @@
 //! What a trajectory returns: its summary (impact, apex, peaks, per-stage conditions, cost
 //! counters, warnings), the events that fired, and the result that holds them.
 
+use crate::dynamics::cluster::MAX_CANOPIES;
 use crate::dynamics::Observation;
 use crate::mission::audit::{warning_flags, Warning, WarningCode};
 use crate::mission::{Recording, Status};
@@ -20,6 +21,22 @@ pub struct FiredEvent {
     pub obs: Observation,
 }
 
+/// One canopy's peak riser force in its stage's flight (`cluster::raise_canopy_peaks`).
+#[derive(Clone, Copy, Debug)]
+pub struct CanopySummary {
+    pub peak_riser_force_n: f64,
+    pub peak_riser_force_time_s: f64,
+}
+
+impl Default for CanopySummary {
+    fn default() -> Self {
+        CanopySummary {
+            peak_riser_force_n: f64::NAN,
+            peak_riser_force_time_s: f64::NAN,
+        }
+    }
+}
+
 /// Peak loads and line-stretch conditions of one stage (NaN if the stage never flew).
 #[derive(Clone, Copy, Debug)]
 pub struct StageSummary {
@@ -32,6 +49,10 @@ pub struct StageSummary {
     /// rated_strength_n / (design_factor * peak_riser_force_n) - 1 (NaN without a rated
     /// strength or if the stage never flew).
     pub margin_of_safety: f64,
+    /// The stage's canopies (1 for a single canopy) and each one's peaks (the first
+    /// `n_canopies` entries).
+    pub n_canopies: usize,
+    pub canopies: [CanopySummary; MAX_CANOPIES],
 }
 
 impl Default for StageSummary {
@@ -44,6 +65,18 @@ impl Default for StageSummary {
             peak_canopy_q_pa: f64::NAN,
             peak_axial_g: f64::NAN,
             margin_of_safety: f64::NAN,
+            n_canopies: 1,
+            canopies: [CanopySummary::default(); MAX_CANOPIES],
+        }
+    }
+}
+
+impl StageSummary {
+    /// The summary of `stage` before it flies.
+    fn of(stage: &crate::model::StageModel) -> Self {
+        StageSummary {
+            n_canopies: stage.cluster.as_ref().map_or(1, |c| c.canopies.len()),
+            ..StageSummary::default()
         }
     }
 }
@@ -112,7 +145,7 @@ impl Summary {
             impact_alpha_total_deg: f64::NAN,
             peak_axial_g: f64::NAN,
             peak_q_pa: f64::NAN,
-            stages: vec![StageSummary::default(); model.stages.len()],
+            stages: model.stages.iter().map(StageSummary::of).collect(),
             n_steps: 0,
             n_rhs: 0,
             n_rhs_peaks: 0,

@@ -5,8 +5,9 @@
 //! the module `study`) at word `2^66 + f * 2^32`, far beyond every dispersion's words (`k *
 //! 2^32`): the dispersions' draws are the same with or without failures, and a failure's
 //! draw depends only on (seed, sample index, its position). The sample flies it when a
-//! uniform draw on [0, 1) is below `probability`; its input column (`failure.<mode>` or
-//! `failure.<mode>.<stage>`) is 1, else 0.
+//! uniform draw on [0, 1) is below `probability`; its input column (`failure.<mode>`,
+//! `failure.<mode>.<stage>` or, striking one canopy of a cluster, `failure.<mode>.<stage>.
+//! canopy<k>`) is 1, else 0.
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -31,6 +32,10 @@ pub(crate) struct FailureDrawDoc {
     /// The stage it strikes (every mode but `roll_control_fails`).
     #[serde(default)]
     pub(crate) stage: Option<String>,
+    /// `fail_to_inflate` and `skip_reef` of a cluster: the one canopy it strikes (0-based);
+    /// none: every canopy of the stage.
+    #[serde(default)]
+    pub(crate) canopy: Option<usize>,
     /// `fail_to_inflate`: the drag-area fraction the canopy stays at, in [0, 1].
     #[serde(default)]
     pub(crate) fraction: Option<f64>,
@@ -56,6 +61,7 @@ impl FailureDrawDoc {
         FailureConfig {
             mode: self.mode,
             stage: self.stage.clone(),
+            canopy: self.canopy,
             fraction: self.fraction,
             t_s: self.t_s,
         }
@@ -82,8 +88,11 @@ pub(super) fn build_failures(
         }
         let config = d.config();
         cfg.failures.push(config.clone());
-        let name = match &d.stage {
-            Some(s) if d.mode.takes_stage() => format!("failure.{}.{s}", d.mode.name()),
+        let name = match (&d.stage, d.canopy) {
+            (Some(s), Some(c)) if d.mode.takes_stage() => {
+                format!("failure.{}.{s}.canopy{c}", d.mode.name())
+            }
+            (Some(s), None) if d.mode.takes_stage() => format!("failure.{}.{s}", d.mode.name()),
             _ => format!("failure.{}", d.mode.name()),
         };
         let entry = serde_json::to_value(&config)

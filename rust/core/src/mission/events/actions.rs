@@ -4,7 +4,7 @@
 
 use nalgebra::SVector;
 
-use crate::dynamics::CanopyMode;
+use crate::dynamics::{cluster, CanopyMode};
 use crate::mission::audit::{Warning, WarningCode};
 use crate::mission::runner::{FlightModel, Runner};
 use crate::mission::{End, Status};
@@ -145,6 +145,10 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
             t_phase_s: t,
             f_start: 0.0,
             t_fill_s: stage.fill_time_s(0, speed),
+            canopies: match &stage.cluster {
+                Some(c) => cluster::start(c, &model.failures.stages[s], t, speed),
+                None => Default::default(),
+            },
         });
         let ss = &mut self.summary.stages[s];
         ss.line_stretch_time_s = t;
@@ -153,9 +157,15 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
     }
 
     /// The attached canopy `cm` enters its next reefing phase at t (nothing if it is fully
-    /// open already).
+    /// open already; a cluster's canopies as `cluster::disreef` says).
     fn disreef(&mut self, cm: CanopyMode, t: f64, y: &SVector<f64, N>) {
         let stage = &self.model.stages[cm.stage];
+        if let Some(c) = &stage.cluster {
+            let speed = self.dynamics.event_values(&self.mode, y).speed_mps;
+            let canopies = cluster::disreef(c, &cm, t, speed);
+            self.mode.canopy = Some(CanopyMode { canopies, ..cm });
+            return;
+        }
         if cm.phase >= stage.reefing.len() {
             return;
         }

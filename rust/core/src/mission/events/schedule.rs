@@ -25,6 +25,9 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
     fn disreef_due(&self) -> Option<f64> {
         let cm = self.mode.canopy?;
         let st = &self.model.stages[cm.stage];
+        if let Some(c) = &st.cluster {
+            return crate::dynamics::cluster::disreef_due(c, &cm);
+        }
         st.reefing
             .get(cm.phase)?
             .disreef_after_s
@@ -38,6 +41,9 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
     pub(in crate::mission) fn next_inflation_kink(&self, t: f64) -> Option<f64> {
         let cm = self.mode.canopy?;
         let stage = &self.model.stages[cm.stage];
+        if let Some(c) = &stage.cluster {
+            return crate::dynamics::cluster::next_kink(c, &cm, t);
+        }
         let cpas;
         let (grid, t_unit) = match &stage.inflation {
             InflationShape::Tau { shape, .. } => (shape.x(), cm.t_fill_s),
