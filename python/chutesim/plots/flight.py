@@ -102,6 +102,7 @@ CANOPY_CHANNELS = frozenset(
         "inflation_fraction",
         "riser_force_n",
         "riser_strain",
+        *(f"canopy{k}_{q}" for k in range(4) for q in ("drag_area_m2", "riser_force_n")),
     }
 )
 
@@ -311,7 +312,9 @@ def _history(ax: Axes, traj: Trajectory, panel: Panel, label: str, others: Other
         d = _display(ch)
         suffix = f" {d.label}" if several else ""
         t, y = _drawn(traj, ch, traj.t, d.values(traj[ch]))
-        ax.plot(t, y, ls=styles[k % 4], color="C0", lw=1.4, label=f"{label}{suffix}")
+        # Several channels of one trajectory alone: a colour each (the canopies of a cluster).
+        color = f"C{k}" if several and not others else "C0"
+        ax.plot(t, y, ls=styles[k % 4], color=color, lw=1.4, label=f"{label}{suffix}")
         for j, (olabel, obj) in enumerate(others or ()):
             s = _series(obj, ch)
             if s is None:
@@ -594,13 +597,31 @@ def plot_canopy(traj: Trajectory, *, others: Others = None, label: str | None = 
     return _grid(traj, panels, label, others, "canopy angles")
 
 
+def cluster_canopies(traj: Trajectory) -> int:
+    """How many canopies the trajectory's largest cluster has (1: no cluster flew): the
+    per-canopy channels that are not zero throughout."""
+    n = 1
+    for k in range(1, 4):
+        ch = f"canopy{k}_drag_area_m2"
+        if ch in traj.channels and np.any(np.asarray(traj[ch], dtype=float) != 0.0):
+            n = k + 1
+    return n
+
+
 def plot_loads(traj: Trajectory, *, others: Others = None, label: str | None = None) -> Figure:
-    """Loads: riser force (kN), canopy drag area and axial deceleration histories."""
+    """Loads: riser force (kN), canopy drag area and axial deceleration histories; for a
+    trajectory that flew a cluster, each canopy's drag area and riser force too."""
     panels: list[Panel | str] = [
         "riser_force_n",
         Panel(("drag_area_m2",), event_labels=False),
         Panel(("axial_g",), event_labels=False),
     ]
+    n = cluster_canopies(traj)
+    if n > 1:
+        for q, what in (("drag_area_m2", "drag area CdS"), ("riser_force_n", "riser force")):
+            unit = channel_display(f"canopy0_{q}").unit
+            chans = tuple(f"canopy{k}_{q}" for k in range(n))
+            panels.append(Panel(chans, f"each canopy's {what} [{unit}]", event_labels=False))
     return _grid(traj, panels, label, others, "loads", width=9.0)
 
 
