@@ -69,12 +69,16 @@ def main() -> None:
     fig.savefig(OUT, dpi=110)
     nominal_canopy = rows[0][2][0]
     print(f"wrote {OUT.relative_to(ROOT)}")
-    print("| case | stage peak [kN] | canopy 0 [kN] | canopy 1 [kN] | canopy 2 [kN] | impact [m/s] |")
+    print(
+        "| case | stage peak [kN] | canopy 0 [kN] | canopy 1 [kN] | canopy 2 [kN] | impact [m/s] |"
+    )
     print("|---|---:|---:|---:|---:|---:|")
     for name, peak, peaks, v in rows:
         cells = " | ".join(f"{p / 1e3:.2f}" for p in peaks)
         print(f"| {name} | {peak / 1e3:.2f} | {cells} | {v:.3f} |")
-    print(f"overload of the skipped canopy: {rows[1][2][1] / nominal_canopy:.2f} x its nominal peak")
+    print(
+        f"overload of the skipped canopy: {rows[1][2][1] / nominal_canopy:.2f} x its nominal peak"
+    )
 
 
 if __name__ == "__main__":

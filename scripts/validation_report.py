@@ -24,7 +24,8 @@ Sections: 1. 9-DOF vs 12-DOF (``report_sections.nine_twelve``); 2. core validati
 (``report_sections.core``); 3. opening loads against Knacke (``report_sections.knacke``);
 4. comparison with measurements (``report_sections.measured``); 5. the CPAS inflation law
 (``report_sections.cpas``); 6. the 3-DOF sizing mode (``report_sections.three_dof``);
-7. rare-event probabilities (``report_sections.probability``).
+7. rare-event probabilities (``report_sections.probability``); 9. clusters
+(``report_sections.cluster``).
 """
 
 from __future__ import annotations
@@ -51,6 +52,7 @@ for _p in (ROOT / "tests", ROOT / "scripts"):
     if str(_p) not in sys.path:
         sys.path.insert(0, str(_p))
 
+from report_sections.cluster import section_cluster  # noqa: E402
 from report_sections.core import section_core  # noqa: E402
 from report_sections.cpas import section_cpas  # noqa: E402
 from report_sections.figures import FigureSet  # noqa: E402
@@ -220,7 +222,8 @@ def render(out: Path, figs: FigureSet, cargo_note: str) -> str:
     s5, _ = section_cpas(ctx, Scenario.default())
     s6, _ = section_three_dof(ctx)
     s7 = section_probability(ctx)
-    return "\n\n".join([s1, s2, s3, s4, s5, s6, s7]).rstrip() + "\n"
+    s9, _ = section_cluster(ctx)
+    return "\n\n".join([s1, s2, s3, s4, s5, s6, s7, s9]).rstrip() + "\n"
 
 
 def main(argv: Sequence[str] | None = None) -> int:

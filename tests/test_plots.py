@@ -332,7 +332,7 @@ def test_every_output_has_words_and_the_core_unit() -> None:
     for name, unit in _core.channels():
         d = labels.channel_display(name)
         assert name in labels.CHANNELS, name
-        assert d.unit == unit or name in ("riser_force_n",), name
+        assert d.unit == unit or name.endswith("riser_force_n"), name  # kN
     for name, unit in [*_core.summary_fields(), *_core.stage_fields()]:
         assert name in labels.OUTPUTS, name
         d = labels.output_display(f"descent.{name}")

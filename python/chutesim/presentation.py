@@ -191,10 +191,7 @@ _CHANNEL_DECLS: dict[str, Display] = {
         f"canopy{k}_drag_area_m2": _d(f"canopy {k} drag area CdS", 3, short=f"CdS {k}")
         for k in range(4)
     },
-    **{
-        f"canopy{k}_riser_force_n": _d(f"canopy {k} riser force", 3, "kN", 1e-3)
-        for k in range(4)
-    },
+    **{f"canopy{k}_riser_force_n": _d(f"canopy {k} riser force", 3, "kN", 1e-3) for k in range(4)},
 }
 
 #: Summary and per-stage field name -> display (a stage's field ``descent.peak_q_pa`` is

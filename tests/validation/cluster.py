@@ -97,9 +97,7 @@ def descent_cluster(
         failures.append({"mode": "skip_reef", "stage": "descent", "canopy": skip_reef})
     if fail_to_inflate is not None:
         k, f = fail_to_inflate
-        failures.append(
-            {"mode": "fail_to_inflate", "stage": "descent", "canopy": k, "fraction": f}
-        )
+        failures.append({"mode": "fail_to_inflate", "stage": "descent", "canopy": k, "fraction": f})
     d["failures"] = failures
     return _scenario(d, model)
 

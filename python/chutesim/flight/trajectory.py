@@ -323,9 +323,7 @@ class Trajectory:
             d: dict[str, Any] = {"name": str(st.get("name", ""))}
             for k in STAGE_KEYS[1:]:
                 d[k] = _float(st.get(k))
-            d["canopies"] = [
-                {k: _float(v) for k, v in c.items()} for c in st.get("canopies", [])
-            ]
+            d["canopies"] = [{k: _float(v) for k, v in c.items()} for c in st.get("canopies", [])]
             stages.append(d)
         out["stages"] = stages
         return out

@@ -682,8 +682,8 @@ class Failure(Node):
     """An off-nominal case flown deliberately (docs/scenario-format.md, "Failure modes"):
     ``mode`` (``fail_to_inflate``, ``skip_reef``, ``no_cut_away``, ``riser_break``,
     ``roll_control_fails``), the ``stage`` it strikes (and of a cluster, optionally the one
-    ``canopy``, 0-based, for ``fail_to_inflate`` and ``skip_reef``), ``fraction`` (``fail_to_inflate``) or
-    ``t_s`` (``roll_control_fails``)."""
+    ``canopy``, 0-based, for ``fail_to_inflate`` and ``skip_reef``), ``fraction``
+    (``fail_to_inflate``) or ``t_s`` (``roll_control_fails``)."""
 
     mode: str = typed_field(StrT())
     stage: str | None = typed_field(StrT(optional=True), None)
