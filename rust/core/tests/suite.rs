@@ -5,6 +5,7 @@
 
 mod common;
 
+mod cluster;
 mod earth;
 mod failures;
 mod figures_record;
