@@ -52,6 +52,7 @@ fn bench_rhs<const N: usize, D: Dynamics<N> + Staging<N>>(
         t_phase_s: 0.0,
         f_start: 0.0,
         t_fill_s: 0.09,
+        canopies: Default::default(),
     });
     c.bench_function(name, |b| {
         b.iter(|| dynamics.derivative(black_box(&mode), black_box(0.05), black_box(&y)))
