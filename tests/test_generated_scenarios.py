@@ -368,7 +368,10 @@ def check_result(sc: dict[str, Any], status: str, summary: dict[str, Any]) -> No
     if status != "impact":
         return
     stage_values = {
-        f"{st_['name']}.{k}": v for st_ in summary["stages"] for k, v in st_.items() if k != "name"
+        f"{st_['name']}.{k}": v
+        for st_ in summary["stages"]
+        for k, v in st_.items()
+        if k not in ("name", "canopies")
     }
     problems = impact_problems(sc, summary, stage_values)
     assert not problems, problems

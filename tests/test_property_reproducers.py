@@ -82,7 +82,10 @@ def test_reproducer(default_scenario, case: dict[str, Any]) -> None:
     summary = traj.summary()
     if traj.status == "impact":
         stage_values = {
-            f"{s['name']}.{k}": v for s in summary["stages"] for k, v in s.items() if k != "name"
+            f"{s['name']}.{k}": v
+            for s in summary["stages"]
+            for k, v in s.items()
+            if k not in ("name", "canopies")
         }
         problems = impact_problems(sc.to_core_dict(), summary, stage_values)
         assert not problems, f"{case['id']}: {problems}"

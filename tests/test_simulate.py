@@ -66,8 +66,11 @@ def test_summary_keys_types_and_reference_bands(traj: Trajectory) -> None:
     # Stages.
     assert [st["name"] for st in s["stages"]] == ["lifting", "descent"]
     for st in s["stages"]:
-        assert set(st) == set(STAGE_KEYS)
+        assert set(st) == {*STAGE_KEYS, "canopies"}
         assert all(type(st[k]) is float for k in STAGE_KEYS[1:])
+        # A single canopy: one entry, the stage's peak.
+        (canopy,) = st["canopies"]
+        assert canopy["peak_riser_force_n"] == st["peak_riser_force_n"]
     lifting, descent = s["stages"]
     assert lifting["line_stretch_time_s"] == pytest.approx(0.7)
     assert descent["line_stretch_time_s"] == pytest.approx(5.1)

@@ -526,6 +526,16 @@ class Stage(Node):
 
     _label_field: ClassVar[str | None] = "name"
 
+    def _emit_names(self) -> list[str]:
+        # A single canopy's document is written without the cluster fields, as the core
+        # writes it (so its JSON, and a study's hash, are those of a file without them).
+        default = {
+            "count": self.count is None,
+            "cluster_efficiency": self.cluster_efficiency == 1.0,
+            "canopies": not self.canopies,
+        }
+        return [n for n in super()._emit_names() if not default.get(n, False)]
+
 
 # ---------------------------------------------------------------------------------------------
 # Roll control, release, events, end
@@ -690,6 +700,10 @@ class Failure(Node):
     canopy: int | None = typed_field(IntT(optional=True), None)
     fraction: float | None = typed_field(FloatT(optional=True), None)
     t_s: float | None = typed_field(FloatT(optional=True), None)
+
+    def _emit_names(self) -> list[str]:
+        # Without ``canopy`` when it is not given, as the core writes it.
+        return [n for n in super()._emit_names() if n != "canopy" or self.canopy is not None]
 
 
 # ---------------------------------------------------------------------------------------------
