@@ -494,6 +494,21 @@ _CT_CSV = CsvSpec(
 
 
 @dataclass(frozen=True, eq=False)
+@core_document("ClusterCanopyConfig")
+class ClusterCanopy(Node):
+    """One canopy of a cluster stage (``[[stages.canopies]]``): the stage's values but those
+    it gives, and its lag ``delay_s`` after the stage's line stretch (docs/systems.md,
+    "Clusters")."""
+
+    diameter_m: float | None = typed_field(FloatT(optional=True), None)
+    ref_area_m2: float | None = typed_field(FloatT(optional=True), None)
+    mass_kg: float | None = typed_field(FloatT(optional=True), None)
+    inflation: Inflation | None = typed_field(NodeT(Inflation, optional=True), None)
+    reefing: tuple[ReefStage, ...] | None = typed_field(SeqT(ReefStage, optional=True), None)
+    delay_s: float = typed_field(FloatT())
+
+
+@dataclass(frozen=True, eq=False)
 @core_document("StageConfig")
 class Stage(Node):
     """One parachute stage (canopy)."""
@@ -519,8 +534,21 @@ class Stage(Node):
     rated_strength_n: float | None = typed_field(FloatT(optional=True), None)
     design_factor: float = typed_field(FloatT())
     deployment: Deployment | None = typed_field(NodeT(Deployment, optional=True), None)
+    count: int | None = typed_field(IntT(optional=True), None)
+    cluster_efficiency: float = typed_field(FloatT(), 1.0)  # the core omits it at 1
+    canopies: tuple[ClusterCanopy, ...] = typed_field(SeqT(ClusterCanopy), ())
 
     _label_field: ClassVar[str | None] = "name"
+
+    def _emit_names(self) -> list[str]:
+        # A single canopy's document is written without the cluster fields, as the core
+        # writes it (so its JSON, and a study's hash, are those of a file without them).
+        default = {
+            "count": self.count is None,
+            "cluster_efficiency": self.cluster_efficiency == 1.0,
+            "canopies": not self.canopies,
+        }
+        return [n for n in super()._emit_names() if not default.get(n, False)]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -682,13 +710,19 @@ class End(Node):
 class Failure(Node):
     """An off-nominal case flown deliberately (docs/scenario-format.md, "Failure modes"):
     ``mode`` (``fail_to_inflate``, ``skip_reef``, ``no_cut_away``, ``riser_break``,
-    ``roll_control_fails``), the ``stage`` it strikes, ``fraction`` (``fail_to_inflate``) or
-    ``t_s`` (``roll_control_fails``)."""
+    ``roll_control_fails``), the ``stage`` it strikes (and of a cluster, optionally the one
+    ``canopy``, 0-based, for ``fail_to_inflate`` and ``skip_reef``), ``fraction``
+    (``fail_to_inflate``) or ``t_s`` (``roll_control_fails``)."""
 
     mode: str = typed_field(StrT())
     stage: str | None = typed_field(StrT(optional=True), None)
+    canopy: int | None = typed_field(IntT(optional=True), None)
     fraction: float | None = typed_field(FloatT(optional=True), None)
     t_s: float | None = typed_field(FloatT(optional=True), None)
+
+    def _emit_names(self) -> list[str]:
+        # Without ``canopy`` when it is not given, as the core writes it.
+        return [n for n in super()._emit_names() if n != "canopy" or self.canopy is not None]
 
 
 # ---------------------------------------------------------------------------------------------
