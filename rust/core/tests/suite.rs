@@ -5,6 +5,7 @@
 
 mod common;
 
+mod canopy_pendulum;
 mod earth;
 mod failures;
 mod figures_record;

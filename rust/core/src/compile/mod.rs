@@ -5,6 +5,7 @@
 //! `failure` (the off-nominal cases); `model` holds the `Model` itself and
 //! re-exports the compiled types (the crate re-exports it as `crate::model`).
 
+pub mod canopy_aero;
 pub mod cpas;
 pub mod environment;
 pub mod events;

@@ -12,6 +12,7 @@ use super::stage::compile_stage;
 use crate::config::{ImpactPoint, ModelKind, ScenarioConfig};
 use crate::error::{finite, non_negative, positive, within, CoreError, CoreResult};
 
+pub use super::canopy_aero::{ApparentMass, CanopyMoment};
 pub use super::cpas::Cpas;
 pub use super::environment::{EarthModel, Environment};
 pub use super::failure::{Failures, StageFailures};
@@ -109,6 +110,8 @@ impl Model {
             )?);
         }
         for (i, s) in cfg.stages.iter().enumerate() {
+            let rotating = env.rotating().is_some();
+            super::canopy_aero::check_scope(&format!("stages[{i}]"), s, cfg.model, rotating)?;
             check_name(&format!("stages[{i}].name"), &s.name)?;
             if cfg.stages[..i].iter().any(|o| o.name == s.name) {
                 return Err(CoreError::value(

@@ -1,6 +1,7 @@
 //! The compiled parachute stages (canopy force coefficients, inflation, reefing, risers)
 //! and the rules that check each `[[stages]]` entry.
 
+use super::canopy_aero::{compile_apparent_mass, compile_moment, ApparentMass, CanopyMoment};
 use super::cpas::{compile_cpas, Cpas};
 use super::table_entry;
 use super::wake::{compile_wake, Wake};
@@ -68,6 +69,10 @@ pub struct StageModel {
     pub inflation: InflationShape,
     pub reefing: Vec<ReefStage>,
     pub added_mass_coeff: f64,
+    /// The canopy's aerodynamic moment (12-DOF; none: no moment).
+    pub aero_moment: Option<CanopyMoment>,
+    /// The apparent-mass tensor (12-DOF; none: off).
+    pub apparent_mass: Option<ApparentMass>,
     pub riser_ea_n: f64,
     pub riser_damping_ratio: f64,
     /// The forebody's wake on the canopy (none: the free stream).
@@ -169,6 +174,19 @@ pub(super) fn compile_stage(
         inflation,
         reefing,
         added_mass_coeff: non_negative(&f("added_mass_coeff"), s.added_mass_coeff)?,
+        aero_moment: s
+            .aero_moment
+            .as_ref()
+            .map(|c| {
+                let axisymmetric = matches!(normal_force, CanopyNormalForce::Axisymmetric { .. });
+                compile_moment(p, c, axisymmetric)
+            })
+            .transpose()?,
+        apparent_mass: s
+            .apparent_mass
+            .as_ref()
+            .map(|c| compile_apparent_mass(p, c))
+            .transpose()?,
         riser_ea_n: positive(&f("riser.ea_n"), s.riser.ea_n)?,
         riser_damping_ratio: non_negative(&f("riser.damping_ratio"), s.riser.damping_ratio)?,
         wake: s

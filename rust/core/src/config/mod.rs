@@ -36,8 +36,9 @@ pub use failure::{FailureConfig, FailureMode};
 pub use flight::{ActionConfig, EndConfig, EventConfig, ImpactPoint, ReleaseConfig, TriggerConfig};
 pub use parse::{json_path, located, parse_json, plain_reason};
 pub use vehicle::{
-    CanopyNormalForceConfig, CpasPhaseConfig, ForebodyAeroConfig, ForebodyConfig, InflationConfig,
-    ReefStageConfig, RiserConfig, RollControlConfig, StageConfig, WakeConfig,
+    ApparentMassConfig, CanopyMomentConfig, CanopyNormalForceConfig, CpasPhaseConfig,
+    ForebodyAeroConfig, ForebodyConfig, InflationConfig, ReefStageConfig, RiserConfig,
+    RollControlConfig, StageConfig, WakeConfig,
 };
 
 use schemars::JsonSchema;

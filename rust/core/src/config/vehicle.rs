@@ -206,6 +206,40 @@ pub struct WakeConfig {
     pub q_ratio: Vec<f64>,
 }
 
+/// The canopy's aerodynamic moment about its CM (12-DOF only; docs/model.md §6.2.3): a
+/// pitching-moment table Cm(alpha) on q S0 D0 (times the inflated fraction, as the forces)
+/// and the pitch/yaw damping Cmq on q S0 D0 per rad of omega D0 / (2 V).
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CanopyMomentConfig {
+    /// The canopy's angle of attack, deg, strictly increasing (the total angle in [0, 180]
+    /// for an axisymmetric canopy; the in-plane angle alpha_z in [-180, 180] for a lifting
+    /// one); linear between, clamped beyond.
+    pub alpha_deg: Vec<f64>,
+    /// Pitching-moment coefficient at each alpha_deg, positive nose up (turning x_C away
+    /// from the relative wind: > 0 beyond a trim point is unstable).
+    pub cm: Vec<f64>,
+    /// Damping derivative Cmq = Cnr (< 0 damps), per rad.
+    #[serde(default)]
+    pub cmq_per_rad: f64,
+}
+
+/// The canopy's apparent (added) air mass as a tensor (12-DOF only; docs/model.md §6.2.4,
+/// Lissaman & Brown 1993): axial and normal apparent masses on rho V, the transverse apparent
+/// inertia on rho V (D_p/2)^2, with V = (pi/6) D_p^3 f^1.5 the inflated volume (D_p = 0.7 D0,
+/// f the drag-area fraction) and the growth's momentum term d(A v)/dt.
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ApparentMassConfig {
+    /// Apparent mass along the canopy axis x_C over rho V.
+    pub axial_coeff: f64,
+    /// Apparent mass across the axis (y_C and z_C) over rho V.
+    pub normal_coeff: f64,
+    /// Apparent inertia about y_C and z_C over rho V (D_p/2)^2 f (none about the axis).
+    #[serde(default)]
+    pub rotational_coeff: f64,
+}
+
 /// The CPAS law's parameters for one phase (`reefing[k].cpas`): as `inflation`'s.
 #[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -290,6 +324,12 @@ pub struct StageConfig {
     /// (D_p = 0.7*D0 projected); 0 = off.
     #[serde(default)]
     pub added_mass_coeff: f64,
+    /// The canopy's aerodynamic moment (12-DOF only); none: no moment.
+    #[serde(default)]
+    pub aero_moment: Option<CanopyMomentConfig>,
+    /// The apparent-mass tensor (12-DOF only, excludes `added_mass_coeff` > 0); none: off.
+    #[serde(default)]
+    pub apparent_mass: Option<ApparentMassConfig>,
     #[serde(default)]
     pub riser: RiserConfig,
     /// The forebody's wake on this canopy; none: the free stream's dynamic pressure.

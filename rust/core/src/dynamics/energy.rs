@@ -1,7 +1,7 @@
 //! What the energy audit (`crate::mission::audit`) asks of a model: the terms of its energy
 //! budget at an instant, kept apart from the equations of motion.
 
-use nalgebra::{SVector, Vector3};
+use nalgebra::{Matrix3, SVector, Vector3};
 
 use crate::dynamics::{Dynamics, Mode};
 
@@ -46,6 +46,9 @@ pub struct AirExchange {
     pub momentum_ned: Vector3<f64>,
     /// Sum of the bodies' masses (the canopy's with its added mass), kg.
     pub mass_kg: f64,
+    /// The canopy's apparent-mass tensor in NED axes (`stages[k].apparent_mass`; zero
+    /// without), kg: with it p = q - (M + A) W.
+    pub apparent_ned: Matrix3<f64>,
 }
 
 /// A model's energy budget, for the audit.

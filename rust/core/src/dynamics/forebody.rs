@@ -313,6 +313,7 @@ pub fn forebody_air_exchange(
             climb_mps: -v_ned.z,
             momentum_ned: v_ned * mf,
             mass_kg: mf,
+            apparent_ned: Matrix3::zeros(),
         },
         c_ni,
     )

@@ -6,7 +6,9 @@
 //! equations of motion; what the mission needs besides is in `Staging` (the state changes at
 //! a line stretch and a release) and `EnergyBudget` (the energy audit's terms).
 
+pub mod apparent_mass;
 pub mod canopy;
+pub mod canopy_moment;
 mod energy;
 mod evaluation;
 pub mod forebody;

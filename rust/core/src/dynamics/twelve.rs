@@ -67,7 +67,9 @@
 
 use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
 
+use crate::dynamics::apparent_mass;
 use crate::dynamics::canopy::{added_mass, canopy_loads};
+use crate::dynamics::canopy_moment::canopy_moment;
 use crate::dynamics::evaluation::{canopy_air, fill_canopy, Pass, RiserAngles};
 use crate::dynamics::forebody::{
     add_canopy_energy, air_exchange_with, event_values, forebody_energy, forebody_only,
@@ -379,10 +381,39 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
                 }
             };
             let k_c = Vector3::new(riser.confluence_m, 0.0, 0.0);
-            let moment_c = k_c.cross(&(can.c_ci * -f_riser_i)) + Vector3::x() * tau;
+            let mut moment_c = k_c.cross(&(can.c_ci * -f_riser_i)) + Vector3::x() * tau;
+            if let Some(cmo) = &stage.aero_moment {
+                let v = &v_rel_c;
+                moment_c += canopy_moment(stage, cmo, v, &can.omega, loads.q_pa, fraction).total();
+            }
             let inertia_c = canopy_inertia(stage);
             let h_c = inertia_c.component_mul(&can.omega);
             let w_dot_c = (moment_c - can.omega.cross(&h_c)).component_div(&inertia_c);
+            // The apparent-mass tensor's equations replace both (`apparent_mass`).
+            let (a_c, w_dot_c) = match &stage.apparent_mass {
+                None => (a_c, w_dot_c),
+                Some(am) => {
+                    let air_at = |h: f64| m.env.air(h);
+                    let climb = -can.velocity.z;
+                    let rho_rate = apparent_mass::density_rate(air_at, alt_c, climb);
+                    let f_rate = apparent_mass::fraction_rate(&cm, stage, t);
+                    let rho = air_c.density_kg_m3;
+                    let ap =
+                        apparent_mass::apparent_terms(stage, am, rho, rho_rate, fraction, f_rate);
+                    let g = Vector3::new(0.0, 0.0, m.env.gravity_mps2(alt_c) * stage.mass_kg);
+                    let force_c = loads.force + can.c_ci * (g - f_riser_i);
+                    let (a, wd) = apparent_mass::accelerations(
+                        &ap,
+                        stage.mass_kg,
+                        &inertia_c,
+                        &force_c,
+                        &moment_c,
+                        &v_rel_c,
+                        &can.omega,
+                    );
+                    (can.c_ic * a, wd)
+                }
+            };
             let dq = quat_derivative(&can.quat, &can.omega);
             pass.dy[twelve::X] = can.velocity.x;
             pass.dy[twelve::Y] = can.velocity.y;
@@ -459,6 +490,14 @@ impl EnergyBudget<{ twelve::N }> for TwelveDof {
                 frame_spin_rps: ang.sigma_dot * ang.eta.sin(),
             },
         );
+        let q_ratio = stage.wake_q_ratio(canopy_trail_m(
+            stage,
+            &kin,
+            &m.forebody.base_m,
+            &can.position,
+        ));
+        let wind_ref = fe.wind_ref;
+        add_body_aero_energy(m, &cm, t, &can, &wind_ref, q_ratio, &mut terms);
         let inertia_c = canopy_inertia(stage);
         terms.mechanical_j +=
             0.5 * can.omega.component_mul(&can.omega).dot(&inertia_c) + riser.strain_energy(geo.d);
@@ -473,10 +512,78 @@ impl EnergyBudget<{ twelve::N }> for TwelveDof {
     fn air_exchange(&self, mode: &Mode, t: f64, y: &State12) -> AirExchange {
         let m = &self.model;
         let kin = Kinematics::from_state(y, &m.env);
-        air_exchange_with(m, mode, t, &kin, |_| {
+        let mut air = air_exchange_with(m, mode, t, &kin, |_| {
             let can = CanopyKinematics::from_state(y);
             (can.position, can.velocity)
-        })
+        });
+        if let Some(cm) = mode.canopy {
+            if let Some(am) = &m.stages[cm.stage].apparent_mass {
+                let can = CanopyKinematics::from_state(y);
+                let ap = apparent_at(m, &cm, am, t, &can);
+                apparent_mass::add_air_exchange(&mut air, &ap, &can.c_ic, &can.velocity);
+            }
+        }
+        air
+    }
+}
+
+/// The tensor of the attached canopy `cm` (coefficients `am`) at t, with its rates.
+fn apparent_at(
+    m: &Model,
+    cm: &CanopyMode,
+    am: &crate::model::ApparentMass,
+    t: f64,
+    can: &CanopyKinematics,
+) -> apparent_mass::ApparentTerms {
+    let stage = &m.stages[cm.stage];
+    let alt = m.env.alt_agl_m(&can.position);
+    let rho = m.env.air(alt).density_kg_m3;
+    let rho_rate = apparent_mass::density_rate(|h| m.env.air(h), alt, -can.velocity.z);
+    let f = cm.fraction(stage, t);
+    let f_rate = apparent_mass::fraction_rate(cm, stage, t);
+    apparent_mass::apparent_terms(stage, am, rho, rho_rate, f, f_rate)
+}
+
+/// The energy audit's terms of the canopy's aerodynamic moment and apparent-mass tensor: the
+/// static moment's positive power (a quasi-steady stiffness whose potential is not tracked,
+/// as the forebody's), the air's kinetic energy relative to the reference air `wind_ref`
+/// (inertial axes), the power a shrinking tensor puts in, and the air's momentum for the
+/// audit's air work. Nothing when the stage has neither.
+fn add_body_aero_energy(
+    m: &Model,
+    cm: &CanopyMode,
+    t: f64,
+    can: &CanopyKinematics,
+    wind_ref: &Vector3<f64>,
+    q_ratio: f64,
+    terms: &mut EnergyTerms,
+) {
+    let stage = &m.stages[cm.stage];
+    if stage.aero_moment.is_none() && stage.apparent_mass.is_none() {
+        return;
+    }
+    let env = &m.env;
+    let alt = env.alt_agl_m(&can.position);
+    let (velocity, wind) = match env.rotating() {
+        None => (can.velocity, env.wind_ned(alt)),
+        Some(e) => (
+            can.velocity - e.frame_velocity(&can.position),
+            env.wind_inertial(&can.position, alt),
+        ),
+    };
+    let w = can.c_ci * (velocity - wind);
+    let fraction = cm.fraction(stage, t);
+    if let Some(cmo) = &stage.aero_moment {
+        let q = 0.5 * env.air(alt).density_kg_m3 * w.norm_squared() * q_ratio;
+        let loads = canopy_moment(stage, cmo, &w, &can.omega, q, fraction);
+        terms.source_w += loads.static_nm.dot(&can.omega).max(0.0);
+    }
+    if let Some(am) = &stage.apparent_mass {
+        let ap = apparent_at(m, cm, am, t, can);
+        let w_ref = can.c_ci * (velocity - wind_ref);
+        terms.mechanical_j += apparent_mass::kinetic_energy(&ap, &w_ref, &can.omega);
+        terms.source_w += apparent_mass::growth_power(&ap, &w, &can.omega).max(0.0);
+        apparent_mass::add_air_exchange(&mut terms.air, &ap, &can.c_ic, &velocity);
     }
 }
 

@@ -1,7 +1,7 @@
 //! The energy audit (`energy_gain` status): the mechanical energy may rise only by what the
 //! modelled sources and the moving reference air supply.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 use crate::dynamics::{AirExchange, EnergyTerms};
 use crate::physics::tables::WindProfile;
@@ -240,15 +240,19 @@ fn air_work(
     // integral M W . dW by Simpson's rule with the mid-piece values (exact for M and W
     // linear in h; a trapezoid on p = q - M W would miss (dM/dh) |dW/dh|^2 dh^3 / 12 a cell,
     // large where the field is rough and the added mass grows).
-    let mut prev = (wind_at(a.alt_m), a.momentum_ned, a.mass_kg);
+    let mut prev = (wind_at(a.alt_m), a.momentum_ned, a.mass_kg, a.apparent_ned);
     let mut work = 0.0;
     for &(s, h) in cuts.iter() {
         let x = if s >= 1.0 { *b } else { interior(t0 + s * dt) };
-        let (w0, q0, m0) = prev;
-        let (w, q, m) = (wind_at(h), x.momentum_ned, x.mass_kg);
-        let mw = (w0 * m0 + (w0 + w) * (m0 + m) + w * m) / 6.0;
+        let (w0, q0, m0, a0) = prev;
+        let (w, q, m, am) = (wind_at(h), x.momentum_ned, x.mass_kg, x.apparent_ned);
+        let mut mw = (w0 * m0 + (w0 + w) * (m0 + m) + w * m) / 6.0;
+        // The canopy's apparent-mass tensor (`stages[k].apparent_mass`), the same rule.
+        if a0 != Matrix3::zeros() || am != Matrix3::zeros() {
+            mw += (a0 * w0 + (a0 + am) * (w0 + w) + am * w) / 6.0;
+        }
         work += (mw - (q0 + q) * 0.5).dot(&(w - w0));
-        prev = (w, q, m);
+        prev = (w, q, m, am);
     }
     work
 }
@@ -328,6 +332,7 @@ mod tests {
             climb_mps: -6.0 - 3.0 * t,
             momentum_ned: Vector3::new(30.0 * t.sin(), 20.0 * t.cos(), 400.0 + 50.0 * t),
             mass_kg: 60.0 + 4.0 * t,
+            ..Default::default()
         };
         (w, state)
     }
@@ -378,6 +383,7 @@ mod tests {
             climb_mps: 4.0 - 8.0 * t,
             momentum_ned: Vector3::new(5.0, -3.0, 40.0 * (t - 0.5)),
             mass_kg: 30.0,
+            ..Default::default()
         };
         let mut cuts = Vec::new();
         let whole = air_work(&w, 0.0, &state(0.0), 1.0, &state(1.0), state, &mut cuts);
