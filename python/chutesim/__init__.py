@@ -34,6 +34,8 @@ from chutesim.flight.trajectory import Trajectory
 from chutesim.reliability import probability
 from chutesim.scenario.model import (
     Action,
+    ApparentMass,
+    CanopyMoment,
     CpasPhase,
     Earth,
     End,
@@ -59,6 +61,8 @@ from chutesim.scenario.model import (
 
 __all__ = [
     "Action",
+    "ApparentMass",
+    "CanopyMoment",
     "CpasPhase",
     "atmosphere",
     "ChutesimError",

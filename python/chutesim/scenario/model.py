@@ -475,6 +475,32 @@ class Riser(Node):
     damping_ratio: float = typed_field(FloatT())
 
 
+@dataclass(frozen=True, eq=False)
+@core_document("CanopyMomentConfig")
+class CanopyMoment(Node):
+    """The canopy's aerodynamic moment about its CM (12-DOF only; docs/model.md §12.1): the
+    pitching-moment coefficient ``cm`` on q S0 D0 over ``alpha_deg`` (the total angle of attack
+    from 0 with cm = 0 for an axisymmetric canopy, the in-plane angle for a lifting one; > 0
+    nose up, away from the wind) and the damping ``cmq_per_rad`` (<= 0) on omega D0 / 2V."""
+
+    alpha_deg: FloatArray = typed_field(ArrayT(1))
+    cm: FloatArray = typed_field(ArrayT(1, grid="alpha_deg"))
+    cmq_per_rad: float = typed_field(FloatT())
+
+
+@dataclass(frozen=True, eq=False)
+@core_document("ApparentMassConfig")
+class ApparentMass(Node):
+    """The canopy's apparent-mass tensor (12-DOF only; docs/model.md §12.2): axial and normal
+    apparent masses on rho V and the transverse apparent inertia on rho V (D_p/2)^2 f, with V
+    = (pi/6) D_p^3 f^1.5 the inflated volume; it replaces ``added_mass_coeff`` (which must
+    then be 0) and carries the growth's momentum term."""
+
+    axial_coeff: float = typed_field(FloatT())
+    normal_coeff: float = typed_field(FloatT())
+    rotational_coeff: float = typed_field(FloatT())
+
+
 _CT_CSV = CsvSpec(
     "parachute_CT", "mach", "label", "parachute tangential (axial) force coefficient on S0 vs Mach"
 )
@@ -501,6 +527,8 @@ class Stage(Node):
     inflation: Inflation = typed_field(NodeT(Inflation))
     reefing: tuple[ReefStage, ...] = typed_field(SeqT(ReefStage), ())
     added_mass_coeff: float = typed_field(FloatT())
+    aero_moment: CanopyMoment | None = typed_field(NodeT(CanopyMoment, optional=True), None)
+    apparent_mass: ApparentMass | None = typed_field(NodeT(ApparentMass, optional=True), None)
     riser: Riser = typed_field(NodeT(Riser), factory=Riser)
     wake: Wake | None = typed_field(NodeT(Wake, optional=True), None)
     rated_strength_n: float | None = typed_field(FloatT(optional=True), None)
