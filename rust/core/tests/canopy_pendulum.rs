@@ -1,9 +1,10 @@
 //! The 12-DOF canopy as an aerodynamic body (`stages[k].aero_moment`, `apparent_mass`;
-//! docs/model.md §6.2.3-§6.2.4): its weathercock pendulum against the closed-form
+//! docs/model.md §12.1-§12.3): its weathercock pendulum against the closed-form
 //! linearisation of the same equations (docs/validation.md §8), and the energy of the
 //! apparent-mass tensor with every external load off.
 
 use crate::common;
+use common::figures;
 
 use chutesim_core::dynamics::twelve::{canopy_inertia, TwelveDof};
 use chutesim_core::dynamics::{CanopyMode, Dynamics, EnergyBudget, Mode, Staging};
@@ -178,9 +179,21 @@ fn pendulum(cmq: f64, apparent: Option<[f64; 3]>) -> ((f64, f64), (f64, f64)) {
     (fit(&ts, &a), want)
 }
 
-fn check(label: &str, cmq: f64, apparent: Option<[f64; 3]>) {
+fn check(case: &str, label: &str, cmq: f64, apparent: Option<[f64; 3]>) {
     let ((period, zeta), (period_cf, zeta_cf)) = pendulum(cmq, apparent);
     let (e_t, e_z) = (period / period_cf - 1.0, zeta / zeta_cf - 1.0);
+    figures::record(
+        case,
+        &[
+            figures::abs_at_most("damped period error", e_t, 0.01, ""),
+            figures::abs_at_most("damping ratio error", e_z, 0.01, ""),
+        ],
+        &json!({
+            "label": label, "cmq_per_rad": cmq, "apparent": apparent,
+            "period_s": period, "period_closed_form_s": period_cf,
+            "zeta": zeta, "zeta_closed_form": zeta_cf,
+        }),
+    );
     println!(
         "{label}: period {period:.5} s (closed form {period_cf:.5} s, {:+.3} %), damping \
          ratio {zeta:.5} ({zeta_cf:.5}, {:+.3} %)",
@@ -196,14 +209,19 @@ fn check(label: &str, cmq: f64, apparent: Option<[f64; 3]>) {
 
 #[test]
 fn weathercock_pendulum_matches_its_linearisation() {
-    check("moment only", -0.05, None);
+    check("canopy_pendulum.moment", "moment only", -0.05, None);
 }
 
 #[test]
 fn weathercock_pendulum_with_the_apparent_mass_tensor_matches_its_linearisation() {
     // Munk's moment (m11 > m33: restoring), the lateral coupling kappa and the apparent
     // inertia all enter.
-    check("moment and tensor", -0.05, Some([1.0, 0.5, 0.1]));
+    check(
+        "canopy_pendulum.tensor",
+        "moment and tensor",
+        -0.05,
+        Some([1.0, 0.5, 0.1]),
+    );
 }
 
 /// The energy with every external load off (the canopy's moment table and damping zero):
@@ -236,6 +254,11 @@ fn apparent_mass_energy_with_aerodynamics_off() {
         let e1 = dy.energy(&mode, t, &y).mechanical_j;
         let rel = (e1 - e0 + lost) / e0;
         println!("f0 = {f0}: E {e0:.6} -> {e1:.6} J, growth took {lost:.6} J, residual {rel:.2e}");
+        figures::record(
+            &format!("canopy_pendulum.energy_{}", if f0 < 1.0 { "filling" } else { "full" }),
+            &[figures::abs_at_most("energy residual", rel, 1e-6, "")],
+            &json!({"f0": f0, "fill_s": fill_s, "e0_j": e0, "e1_j": e1, "growth_j": lost}),
+        );
         assert!(rel.abs() < 1e-6, "f0 = {f0}: residual {rel}");
         if f0 < 1.0 {
             assert!(lost > 1e-3 * e0, "the fill takes energy out: {lost} J");

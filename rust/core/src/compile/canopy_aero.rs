@@ -1,5 +1,5 @@
 //! The canopy's aerodynamic moment and apparent-mass tensor (`stages[k].aero_moment`,
-//! `stages[k].apparent_mass`; 12-DOF only, docs/model.md §6.2.3 and §6.2.4), checked.
+//! `stages[k].apparent_mass`; 12-DOF only, docs/model.md §12.1 and §12.2), checked.
 
 use crate::config::{ApparentMassConfig, CanopyMomentConfig, ModelKind, StageConfig};
 use crate::error::{non_negative, CoreError, CoreResult};

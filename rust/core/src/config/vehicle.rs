@@ -206,7 +206,7 @@ pub struct WakeConfig {
     pub q_ratio: Vec<f64>,
 }
 
-/// The canopy's aerodynamic moment about its CM (12-DOF only; docs/model.md §6.2.3): a
+/// The canopy's aerodynamic moment about its CM (12-DOF only; docs/model.md §12.1): a
 /// pitching-moment table Cm(alpha) on q S0 D0 (times the inflated fraction, as the forces)
 /// and the pitch/yaw damping Cmq on q S0 D0 per rad of omega D0 / (2 V).
 #[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
@@ -224,7 +224,7 @@ pub struct CanopyMomentConfig {
     pub cmq_per_rad: f64,
 }
 
-/// The canopy's apparent (added) air mass as a tensor (12-DOF only; docs/model.md §6.2.4,
+/// The canopy's apparent (added) air mass as a tensor (12-DOF only; docs/model.md §12.2,
 /// Lissaman & Brown 1993): axial and normal apparent masses on rho V, the transverse apparent
 /// inertia on rho V (D_p/2)^2, with V = (pi/6) D_p^3 f^1.5 the inflated volume (D_p = 0.7 D0,
 /// f the drag-area fraction) and the growth's momentum term d(A v)/dt.

@@ -1,5 +1,5 @@
 //! The canopy's apparent-mass tensor (`stages[k].apparent_mass`, 12-DOF only; docs/model.md
-//! §6.2.4, after Lissaman & Brown, AIAA 93-1236): in canopy axes C the air the canopy carries
+//! §12.2, after Lissaman & Brown, AIAA 93-1236): in canopy axes C the air the canopy carries
 //! has the momentum P = A w and the angular momentum Pi = A_r omega, with w its velocity
 //! relative to the air and
 //!

@@ -1,5 +1,5 @@
 //! The canopy's aerodynamic moment about its CM (`stages[k].aero_moment`, 12-DOF only;
-//! docs/model.md §6.2.3): a static pitching moment Cm(alpha) and the pitch/yaw damping Cmq,
+//! docs/model.md §12.1): a static pitching moment Cm(alpha) and the pitch/yaw damping Cmq,
 //!
 //!   M = q S0 f D0 [Cm(alpha) n + Cmq (D0 / 2V) (0, q_C, r_C)],
 //!
