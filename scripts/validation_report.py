@@ -24,7 +24,8 @@ Sections: 1. 9-DOF vs 12-DOF (``report_sections.nine_twelve``); 2. core validati
 (``report_sections.core``); 3. opening loads against Knacke (``report_sections.knacke``);
 4. comparison with measurements (``report_sections.measured``); 5. the CPAS inflation law
 (``report_sections.cpas``); 6. the 3-DOF sizing mode (``report_sections.three_dof``);
-7. rare-event probabilities (``report_sections.probability``).
+7. rare-event probabilities (``report_sections.probability``); 8. the 12-DOF canopy as an
+aerodynamic body (``report_sections.canopy_moment``).
 """
 
 from __future__ import annotations
@@ -51,6 +52,7 @@ for _p in (ROOT / "tests", ROOT / "scripts"):
     if str(_p) not in sys.path:
         sys.path.insert(0, str(_p))
 
+from report_sections.canopy_moment import section_canopy_moment  # noqa: E402
 from report_sections.core import section_core  # noqa: E402
 from report_sections.cpas import section_cpas  # noqa: E402
 from report_sections.figures import FigureSet  # noqa: E402
@@ -183,7 +185,7 @@ def build_report(
         "regenerate with `python scripts/validation_report.py`. Section 2's figures are the "
         "ones the tests record (`CHUTESIM_FIGURES_DIR`: the Rust core's tests and "
         "`tests/test_validation_cases.py`), each with the requirement its test asserts; "
-        "sections 1 and 3–7 and §2.7 fly the cases of `tests/validation/`.",
+        "sections 1 and 3–8 and §2.7 fly the cases of `tests/validation/`.",
         ">",
         f"> {stamp(commit, time.monotonic() - t0)}",
         "",
@@ -193,7 +195,9 @@ def build_report(
         "[4. Comparison with measurements](#4-comparison-with-measurements-chutesim-compare) · "
         "[5. CPAS inflation](#5-the-cpas-inflation-law) · "
         "[6. The 3-DOF sizing mode](#6-the-3-dof-sizing-mode) · "
-        "[7. Rare-event probabilities](#7-rare-event-probabilities-chutesimprobability)",
+        "[7. Rare-event probabilities](#7-rare-event-probabilities-chutesimprobability) · "
+        "[8. The 12-DOF canopy as an aerodynamic body]"
+        "(#8-the-12-dof-canopy-as-an-aerodynamic-body)",
         "",
         "The model is described in [model.md](model.md).",
         "",
@@ -220,7 +224,8 @@ def render(out: Path, figs: FigureSet, cargo_note: str) -> str:
     s5, _ = section_cpas(ctx, Scenario.default())
     s6, _ = section_three_dof(ctx)
     s7 = section_probability(ctx)
-    return "\n\n".join([s1, s2, s3, s4, s5, s6, s7]).rstrip() + "\n"
+    s8, _ = section_canopy_moment(ctx, figs, Scenario.default())
+    return "\n\n".join([s1, s2, s3, s4, s5, s6, s7, s8]).rstrip() + "\n"
 
 
 def main(argv: Sequence[str] | None = None) -> int:

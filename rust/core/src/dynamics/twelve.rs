@@ -50,9 +50,11 @@
 //!
 //! # Canopy aerodynamics
 //! As the 9-DOF: `canopy::canopy_loads` with the air-relative velocity of the canopy CM in C
-//! axes (wind and air at the canopy's altitude), the force applied at the CM, no aerodynamic
-//! moment and no rate damping of the canopy's own rotation. Gravity on each body at its own
-//! altitude.
+//! axes (wind and air at the canopy's altitude), the force applied at the CM; by default no
+//! aerodynamic moment and no rate damping of the canopy's own rotation. Optional, per stage:
+//! the moment Cm(alpha), Cmq about the CM (`canopy_moment`, added to M_C) and the
+//! apparent-mass tensor (`apparent_mass`, whose equations then replace the canopy's two
+//! below; docs/model.md §12.1-§12.2). Gravity on each body at its own altitude.
 //!
 //! # Equations
 //!   forebody: as `forebody::write_rigid_body` with F = F_own + m_F g + T u_F,
