@@ -255,7 +255,10 @@ fn apparent_mass_energy_with_aerodynamics_off() {
         let rel = (e1 - e0 + lost) / e0;
         println!("f0 = {f0}: E {e0:.6} -> {e1:.6} J, growth took {lost:.6} J, residual {rel:.2e}");
         figures::record(
-            &format!("canopy_pendulum.energy_{}", if f0 < 1.0 { "filling" } else { "full" }),
+            &format!(
+                "canopy_pendulum.energy_{}",
+                if f0 < 1.0 { "filling" } else { "full" }
+            ),
             &[figures::abs_at_most("energy residual", rel, 1e-6, "")],
             &json!({"f0": f0, "fill_s": fill_s, "e0_j": e0, "e1_j": e1, "growth_j": lost}),
         );
