@@ -384,9 +384,9 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
             };
             let k_c = Vector3::new(riser.confluence_m, 0.0, 0.0);
             let mut moment_c = k_c.cross(&(can.c_ci * -f_riser_i)) + Vector3::x() * tau;
-            if let Some(cmo) = &stage.aero_moment {
-                let v = &v_rel_c;
-                moment_c += canopy_moment(stage, cmo, v, &can.omega, loads.q_pa, fraction).total();
+            if let Some(c) = &stage.aero_moment {
+                let q = loads.q_pa;
+                moment_c += canopy_moment(stage, c, &v_rel_c, &can.omega, q, fraction).total();
             }
             let inertia_c = canopy_inertia(stage);
             let h_c = inertia_c.component_mul(&can.omega);
@@ -395,41 +395,17 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
             let (a_c, w_dot_c) = match &stage.apparent_mass {
                 None => (a_c, w_dot_c),
                 Some(am) => {
-                    let air_at = |h: f64| m.env.air(h);
-                    let climb = -can.velocity.z;
-                    let rho_rate = apparent_mass::density_rate(air_at, alt_c, climb);
-                    let f_rate = apparent_mass::fraction_rate(&cm, stage, t);
-                    let rho = air_c.density_kg_m3;
-                    let ap =
-                        apparent_mass::apparent_terms(stage, am, rho, rho_rate, fraction, f_rate);
                     let g = Vector3::new(0.0, 0.0, m.env.gravity_mps2(alt_c) * stage.mass_kg);
                     let force_c = loads.force + can.c_ci * (g - f_riser_i);
+                    let ap = apparent_at(m, &cm, am, t, &can);
+                    let (mp, w, om) = (stage.mass_kg, &v_rel_c, &can.omega);
                     let (a, wd) = apparent_mass::accelerations(
-                        &ap,
-                        stage.mass_kg,
-                        &inertia_c,
-                        &force_c,
-                        &moment_c,
-                        &v_rel_c,
-                        &can.omega,
+                        &ap, mp, &inertia_c, &force_c, &moment_c, w, om,
                     );
                     (can.c_ic * a, wd)
                 }
             };
-            let dq = quat_derivative(&can.quat, &can.omega);
-            pass.dy[twelve::X] = can.velocity.x;
-            pass.dy[twelve::Y] = can.velocity.y;
-            pass.dy[twelve::Z] = can.velocity.z;
-            pass.dy[twelve::VX] = a_c.x;
-            pass.dy[twelve::VY] = a_c.y;
-            pass.dy[twelve::VZ] = a_c.z;
-            pass.dy[twelve::QW] = dq.w;
-            pass.dy[twelve::QX] = dq.i;
-            pass.dy[twelve::QY] = dq.j;
-            pass.dy[twelve::QZ] = dq.k;
-            pass.dy[twelve::P] = w_dot_c.x;
-            pass.dy[twelve::Q] = w_dot_c.y;
-            pass.dy[twelve::R] = w_dot_c.z;
+            write_canopy_derivative(&mut pass.dy, &can, &a_c, &w_dot_c);
 
             if let Some(obs) = pass.obs.as_mut().filter(|_| WANT_OBS) {
                 ang.fill(xi, xi_dot, obs);
@@ -527,6 +503,31 @@ impl EnergyBudget<{ twelve::N }> for TwelveDof {
         }
         air
     }
+}
+
+/// The canopy block of the state derivative: its velocity, inertial acceleration `a_c`
+/// (inertial axes), quaternion rate and angular acceleration `w_dot_c` (C axes).
+#[inline(always)]
+fn write_canopy_derivative(
+    dy: &mut State12,
+    can: &CanopyKinematics,
+    a_c: &Vector3<f64>,
+    w_dot_c: &Vector3<f64>,
+) {
+    let dq = quat_derivative(&can.quat, &can.omega);
+    dy[twelve::X] = can.velocity.x;
+    dy[twelve::Y] = can.velocity.y;
+    dy[twelve::Z] = can.velocity.z;
+    dy[twelve::VX] = a_c.x;
+    dy[twelve::VY] = a_c.y;
+    dy[twelve::VZ] = a_c.z;
+    dy[twelve::QW] = dq.w;
+    dy[twelve::QX] = dq.i;
+    dy[twelve::QY] = dq.j;
+    dy[twelve::QZ] = dq.k;
+    dy[twelve::P] = w_dot_c.x;
+    dy[twelve::Q] = w_dot_c.y;
+    dy[twelve::R] = w_dot_c.z;
 }
 
 /// The tensor of the attached canopy `cm` (coefficients `am`) at t, with its rates.
