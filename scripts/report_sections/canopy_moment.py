@@ -124,6 +124,15 @@ def section_canopy_moment(
             checks_table(fig),
             "",
         ]
+    trim = figs.get("canopy_pendulum.trim")
+    lines += [
+        "A statically unstable solid canopy (Cm = 0, 0.03, 0, −0.1, 0 at α = 0, 10, 20, 40, "
+        "180°; Cmq = −0.5), started 2° off axial flow in the same stream, leaves it and "
+        "settles at its 20° trim, in the plane it was first turned in:",
+        "",
+        checks_table(trim) if trim is not None else missing("canopy_pendulum.trim"),
+        "",
+    ]
     lines += [
         "With every external load off (gravity, the forebody's aerodynamics, the canopy's "
         "forces and moment; undamped riser and torsion) the energy with the air's kinetic "

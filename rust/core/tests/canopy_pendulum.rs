@@ -298,3 +298,43 @@ fn growth_power(dy: &TwelveDof, mode: &Mode, t: f64, y: &State12) -> f64 {
     );
     growth_power(&ap, &w, &omega)
 }
+
+/// A statically unstable solid canopy (Cm > 0 from 0 to its trim, < 0 beyond) leaves axial
+/// flow and settles at its trim angle, in whatever plane it was first turned: the moment's
+/// sign convention and its axisymmetric form.
+#[test]
+fn an_unstable_solid_canopy_settles_at_its_trim_angle() {
+    let mut v = scenario(-0.5, None);
+    v["stages"][STAGE]["aero_moment"] = json!({
+        "alpha_deg": [0.0, 10.0, 20.0, 40.0, 180.0],
+        "cm": [0.0, 0.03, 0.0, -0.1, 0.0],
+        "cmq_per_rad": -0.5,
+    });
+    let dy = TwelveDof::with_confluence_fraction(model(&v), 0.0);
+    let mode = attached(&dy.model, 1.0, 1.0);
+    let mut checks = Vec::new();
+    for roll in [0.0f64, 2.0] {
+        let mut y = start(&dy, 2f64.to_radians(), Vector3::zeros());
+        // Turn the pitch plane about the wind (x_C) by `roll`.
+        let q = quat_from_slice(y[twelve::QW], y[twelve::QX], y[twelve::QY], y[twelve::QZ]);
+        let axis = q * Vector3::x_axis();
+        let q = UnitQuaternion::from_axis_angle(&axis, roll) * q;
+        y[twelve::QW] = q.w;
+        y[twelve::QX] = q.i;
+        y[twelve::QY] = q.j;
+        y[twelve::QZ] = q.k;
+        let (mut t, h) = (0.0, 1e-3);
+        while t < 8.0 {
+            y = rk4(&dy, &mode, t, &y, h);
+            t += h;
+        }
+        let q = quat_from_slice(y[twelve::QW], y[twelve::QX], y[twelve::QY], y[twelve::QZ]);
+        let w = q.inverse() * Vector3::new(y[twelve::VX], y[twelve::VY], y[twelve::VZ]);
+        let alpha_t = w.y.hypot(w.z).atan2(w.x).to_degrees();
+        println!("roll {roll}: total alpha after 8 s {alpha_t:.4} deg");
+        assert!((alpha_t - 20.0).abs() < 0.05, "roll {roll}: {alpha_t} deg");
+        let name = format!("total angle of attack - trim after 8 s, plane turned {roll} rad");
+        checks.push(figures::abs_at_most(&name, alpha_t - 20.0, 0.05, "deg"));
+    }
+    figures::record("canopy_pendulum.trim", &checks, &json!({"trim_deg": 20.0}));
+}
