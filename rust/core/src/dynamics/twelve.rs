@@ -468,14 +468,7 @@ impl EnergyBudget<{ twelve::N }> for TwelveDof {
                 frame_spin_rps: ang.sigma_dot * ang.eta.sin(),
             },
         );
-        let q_ratio = stage.wake_q_ratio(canopy_trail_m(
-            stage,
-            &kin,
-            &m.forebody.base_m,
-            &can.position,
-        ));
-        let wind_ref = fe.wind_ref;
-        add_body_aero_energy(m, &cm, t, &can, &wind_ref, q_ratio, &mut terms);
+        add_body_aero_energy(m, &cm, t, (&kin, &can), &fe.wind_ref, &mut terms);
         let inertia_c = canopy_inertia(stage);
         terms.mechanical_j +=
             0.5 * can.omega.component_mul(&can.omega).dot(&inertia_c) + riser.strain_energy(geo.d);
@@ -556,9 +549,8 @@ fn add_body_aero_energy(
     m: &Model,
     cm: &CanopyMode,
     t: f64,
-    can: &CanopyKinematics,
+    (kin, can): (&Kinematics, &CanopyKinematics),
     wind_ref: &Vector3<f64>,
-    q_ratio: f64,
     terms: &mut EnergyTerms,
 ) {
     let stage = &m.stages[cm.stage];
@@ -577,7 +569,8 @@ fn add_body_aero_energy(
     let w = can.c_ci * (velocity - wind);
     let fraction = cm.fraction(stage, t);
     if let Some(cmo) = &stage.aero_moment {
-        let q = 0.5 * env.air(alt).density_kg_m3 * w.norm_squared() * q_ratio;
+        let trail = canopy_trail_m(stage, kin, &m.forebody.base_m, &can.position);
+        let q = 0.5 * env.air(alt).density_kg_m3 * w.norm_squared() * stage.wake_q_ratio(trail);
         let loads = canopy_moment(stage, cmo, &w, &can.omega, q, fraction);
         terms.source_w += loads.static_nm.dot(&can.omega).max(0.0);
     }
