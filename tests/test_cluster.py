@@ -208,3 +208,22 @@ def test_bad_canopy_failure_names_its_field(failure: dict[str, object], field: s
     d["failures"] = [failure]
     with pytest.raises(ScenarioError, match=field.replace("[", r"\[").replace("]", r"\]")):
         simulate(Scenario.from_json(json.dumps(d)))
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("aero_moment", {"alpha_deg": [0.0, 180.0], "cm": [0.0, 0.0], "cmq_per_rad": -0.5}),
+        ("apparent_mass", {"axial_coeff": 1.0, "normal_coeff": 0.5, "rotational_coeff": 0.1}),
+    ],
+)
+def test_a_cluster_refuses_one_canopys_moment_and_tensor(field: str, value: object) -> None:
+    # The composite canopy has no moment about a CM of its own, and the tensor's volume is one
+    # canopy's: a cluster refuses both (in the 12-DOF, the only model that flies them).
+    d = c._doc()
+    d["model"] = "12dof"
+    d["stages"][1].update({"count": 3, "added_mass_coeff": 0.0, field: value})
+    with pytest.raises(ScenarioError, match=rf"stages\[1\]\.{field}.*composite"):
+        simulate(Scenario.from_json(json.dumps(d)), model="12dof")
+    del d["stages"][1]["count"]
+    assert simulate(Scenario.from_json(json.dumps(d)), model="12dof").status == "impact"

@@ -88,6 +88,21 @@ pub(super) fn compile_cluster(
     let Some(n) = cluster_size(p, s)? else {
         return Ok(());
     };
+    // The 12-DOF canopy's moment and apparent-mass tensor are one canopy's (about its own CM,
+    // on its own inflated volume); the composite has neither, so a cluster refuses them.
+    for (field, given) in [
+        ("aero_moment", s.aero_moment.is_some()),
+        ("apparent_mass", s.apparent_mass.is_some()),
+    ] {
+        if given {
+            return Err(CoreError::value(
+                format!("{p}.{field}"),
+                "given",
+                "is one canopy's: a cluster (`count` or `canopies`) flies as a composite \
+                 canopy, which has no moment or apparent-mass tensor",
+            ));
+        }
+    }
     let efficiency = within(
         &format!("{p}.cluster_efficiency"),
         s.cluster_efficiency,

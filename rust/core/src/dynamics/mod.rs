@@ -6,9 +6,11 @@
 //! equations of motion; what the mission needs besides is in `Staging` (the state changes at
 //! a line stretch and a release) and `EnergyBudget` (the energy audit's terms).
 
+pub mod apparent_mass;
 pub mod canopy;
-pub mod deployment;
+pub mod canopy_moment;
 pub mod cluster;
+pub mod deployment;
 mod energy;
 mod evaluation;
 pub mod forebody;

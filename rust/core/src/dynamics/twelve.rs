@@ -50,9 +50,11 @@
 //!
 //! # Canopy aerodynamics
 //! As the 9-DOF: `canopy::canopy_loads` with the air-relative velocity of the canopy CM in C
-//! axes (wind and air at the canopy's altitude), the force applied at the CM, no aerodynamic
-//! moment and no rate damping of the canopy's own rotation. Gravity on each body at its own
-//! altitude.
+//! axes (wind and air at the canopy's altitude), the force applied at the CM; by default no
+//! aerodynamic moment and no rate damping of the canopy's own rotation. Optional, per stage:
+//! the moment Cm(alpha), Cmq about the CM (`canopy_moment`, added to M_C) and the
+//! apparent-mass tensor (`apparent_mass`, whose equations then replace the canopy's two
+//! below; docs/model.md §12.1-§12.2). Gravity on each body at its own altitude.
 //!
 //! # Equations
 //!   forebody: as `forebody::write_rigid_body` with F = F_own + m_F g + T u_F,
@@ -67,7 +69,9 @@
 
 use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
 
+use crate::dynamics::apparent_mass;
 use crate::dynamics::canopy::{added_mass, canopy_loads};
+use crate::dynamics::canopy_moment::canopy_moment;
 use crate::dynamics::deployment;
 use crate::dynamics::evaluation::{canopy_air, fill_canopy, Pass, RiserAngles};
 use crate::dynamics::forebody::{
@@ -386,24 +390,29 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
                 }
             };
             let k_c = Vector3::new(riser.confluence_m, 0.0, 0.0);
-            let moment_c = k_c.cross(&(can.c_ci * -f_riser_i)) + Vector3::x() * tau;
+            let mut moment_c = k_c.cross(&(can.c_ci * -f_riser_i)) + Vector3::x() * tau;
+            if let Some(c) = &stage.aero_moment {
+                let q = loads.q_pa;
+                moment_c += canopy_moment(stage, c, &v_rel_c, &can.omega, q, fraction).total();
+            }
             let inertia_c = canopy_inertia(stage);
             let h_c = inertia_c.component_mul(&can.omega);
             let w_dot_c = (moment_c - can.omega.cross(&h_c)).component_div(&inertia_c);
-            let dq = quat_derivative(&can.quat, &can.omega);
-            pass.dy[twelve::X] = can.velocity.x;
-            pass.dy[twelve::Y] = can.velocity.y;
-            pass.dy[twelve::Z] = can.velocity.z;
-            pass.dy[twelve::VX] = a_c.x;
-            pass.dy[twelve::VY] = a_c.y;
-            pass.dy[twelve::VZ] = a_c.z;
-            pass.dy[twelve::QW] = dq.w;
-            pass.dy[twelve::QX] = dq.i;
-            pass.dy[twelve::QY] = dq.j;
-            pass.dy[twelve::QZ] = dq.k;
-            pass.dy[twelve::P] = w_dot_c.x;
-            pass.dy[twelve::Q] = w_dot_c.y;
-            pass.dy[twelve::R] = w_dot_c.z;
+            // The apparent-mass tensor's equations replace both (`apparent_mass`).
+            let (a_c, w_dot_c) = match &stage.apparent_mass {
+                None => (a_c, w_dot_c),
+                Some(am) => {
+                    let g = Vector3::new(0.0, 0.0, m.env.gravity_mps2(alt_c) * stage.mass_kg);
+                    let force_c = loads.force + can.c_ci * (g - f_riser_i);
+                    let ap = apparent_at(m, &cm, am, t, &can);
+                    let (mp, w, om) = (stage.mass_kg, &v_rel_c, &can.omega);
+                    let (a, wd) = apparent_mass::accelerations(
+                        &ap, mp, &inertia_c, &force_c, &moment_c, w, om,
+                    );
+                    (can.c_ic * a, wd)
+                }
+            };
+            write_canopy_derivative(&mut pass.dy, &can, &a_c, &w_dot_c);
 
             if let Some(obs) = pass.obs.as_mut().filter(|_| WANT_OBS) {
                 ang.fill(xi, xi_dot, obs);
@@ -474,6 +483,7 @@ impl EnergyBudget<{ twelve::N }> for TwelveDof {
                 frame_spin_rps: ang.sigma_dot * ang.eta.sin(),
             },
         );
+        add_body_aero_energy(m, &cm, t, (&kin, &can), &fe.wind_ref, &mut terms);
         let inertia_c = canopy_inertia(stage);
         terms.mechanical_j +=
             0.5 * can.omega.component_mul(&can.omega).dot(&inertia_c) + riser.strain_energy(geo.d);
@@ -488,10 +498,103 @@ impl EnergyBudget<{ twelve::N }> for TwelveDof {
     fn air_exchange(&self, mode: &Mode, t: f64, y: &State12) -> AirExchange {
         let m = &self.model;
         let kin = Kinematics::from_state(y, &m.env);
-        air_exchange_with(m, mode, t, &kin, |_| {
+        let mut air = air_exchange_with(m, mode, t, &kin, |_| {
             let can = CanopyKinematics::from_state(y);
             (can.position, can.velocity)
-        })
+        });
+        if let Some(cm) = mode.canopy {
+            if let Some(am) = &m.stages[cm.stage].apparent_mass {
+                let can = CanopyKinematics::from_state(y);
+                let ap = apparent_at(m, &cm, am, t, &can);
+                apparent_mass::add_air_exchange(&mut air, &ap, &can.c_ic, &can.velocity);
+            }
+        }
+        air
+    }
+}
+
+/// The canopy block of the state derivative: its velocity, inertial acceleration `a_c`
+/// (inertial axes), quaternion rate and angular acceleration `w_dot_c` (C axes).
+#[inline(always)]
+fn write_canopy_derivative(
+    dy: &mut State12,
+    can: &CanopyKinematics,
+    a_c: &Vector3<f64>,
+    w_dot_c: &Vector3<f64>,
+) {
+    let dq = quat_derivative(&can.quat, &can.omega);
+    dy[twelve::X] = can.velocity.x;
+    dy[twelve::Y] = can.velocity.y;
+    dy[twelve::Z] = can.velocity.z;
+    dy[twelve::VX] = a_c.x;
+    dy[twelve::VY] = a_c.y;
+    dy[twelve::VZ] = a_c.z;
+    dy[twelve::QW] = dq.w;
+    dy[twelve::QX] = dq.i;
+    dy[twelve::QY] = dq.j;
+    dy[twelve::QZ] = dq.k;
+    dy[twelve::P] = w_dot_c.x;
+    dy[twelve::Q] = w_dot_c.y;
+    dy[twelve::R] = w_dot_c.z;
+}
+
+/// The tensor of the attached canopy `cm` (coefficients `am`) at t, with its rates.
+fn apparent_at(
+    m: &Model,
+    cm: &CanopyMode,
+    am: &crate::model::ApparentMass,
+    t: f64,
+    can: &CanopyKinematics,
+) -> apparent_mass::ApparentTerms {
+    let stage = &m.stages[cm.stage];
+    let alt = m.env.alt_agl_m(&can.position);
+    let rho = m.env.air(alt).density_kg_m3;
+    let rho_rate = apparent_mass::density_rate(|h| m.env.air(h), alt, -can.velocity.z);
+    let f = cm.fraction(stage, t);
+    let f_rate = apparent_mass::fraction_rate(cm, stage, t);
+    apparent_mass::apparent_terms(stage, am, rho, rho_rate, f, f_rate)
+}
+
+/// The energy audit's terms of the canopy's aerodynamic moment and apparent-mass tensor: the
+/// static moment's positive power (a quasi-steady stiffness whose potential is not tracked,
+/// as the forebody's), the air's kinetic energy relative to the reference air `wind_ref`
+/// (inertial axes), the power a shrinking tensor puts in, and the air's momentum for the
+/// audit's air work. Nothing when the stage has neither.
+fn add_body_aero_energy(
+    m: &Model,
+    cm: &CanopyMode,
+    t: f64,
+    (kin, can): (&Kinematics, &CanopyKinematics),
+    wind_ref: &Vector3<f64>,
+    terms: &mut EnergyTerms,
+) {
+    let stage = &m.stages[cm.stage];
+    if stage.aero_moment.is_none() && stage.apparent_mass.is_none() {
+        return;
+    }
+    let env = &m.env;
+    let alt = env.alt_agl_m(&can.position);
+    let (velocity, wind) = match env.rotating() {
+        None => (can.velocity, env.wind_ned(alt)),
+        Some(e) => (
+            can.velocity - e.frame_velocity(&can.position),
+            env.wind_inertial(&can.position, alt),
+        ),
+    };
+    let w = can.c_ci * (velocity - wind);
+    let fraction = cm.fraction(stage, t);
+    if let Some(cmo) = &stage.aero_moment {
+        let trail = canopy_trail_m(stage, kin, &m.forebody.base_m, &can.position);
+        let q = 0.5 * env.air(alt).density_kg_m3 * w.norm_squared() * stage.wake_q_ratio(trail);
+        let loads = canopy_moment(stage, cmo, &w, &can.omega, q, fraction);
+        terms.source_w += loads.static_nm.dot(&can.omega).max(0.0);
+    }
+    if let Some(am) = &stage.apparent_mass {
+        let ap = apparent_at(m, cm, am, t, can);
+        let w_ref = can.c_ci * (velocity - wind_ref);
+        terms.mechanical_j += apparent_mass::kinetic_energy(&ap, &w_ref, &can.omega);
+        terms.source_w += apparent_mass::growth_power(&ap, &w, &can.omega).max(0.0);
+        apparent_mass::add_air_exchange(&mut terms.air, &ap, &can.c_ic, &velocity);
     }
 }
 
