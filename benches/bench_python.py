@@ -95,6 +95,8 @@ def bench_oracle(rtol: float) -> dict:
 
 
 def bench_monte_carlo(n: int, rtol: float) -> dict:
+    import numpy as np
+
     from chutesim import Scenario
     from chutesim.mc import MonteCarlo
     from chutesim.mc.dispersions import Dispersions
@@ -112,8 +114,13 @@ def bench_monte_carlo(n: int, rtol: float) -> dict:
         tables[threads] = res
     out["mc_speedup"] = out["mc_2t_per_s"] / out["mc_1t_per_s"]
     a, b = tables[1].table, tables[2].table
+    # NaN is a value here (an output a flight never reached, a margin without a rating):
+    # equal where both are NaN.
     out["mc_identical_1t_2t"] = all(
-        (a[k] == b[k]).all() if hasattr(a[k], "all") else a[k] == b[k] for k in a
+        np.array_equal(
+            np.asarray(a[k]), np.asarray(b[k]), equal_nan=np.asarray(a[k]).dtype.kind == "f"
+        )
+        for k in a
     )
     return out
 
