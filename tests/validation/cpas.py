@@ -10,7 +10,8 @@ from typing import Any
 
 import numpy as np
 
-from chutesim import Action, CpasPhase, Event, Gravity, Inflation, ReefStage, Scenario, Trigger
+from chutesim import Action, CpasPhase, Event, Inflation, ReefStage, Scenario, Trigger
+from validation.carrier import carrier_values
 
 #: The opening's line-stretch time after release, s.
 T_LS = 0.05
@@ -97,19 +98,7 @@ def opening_scenario(
         ),
     )
     return sc.with_values(
-        {
-            "environment.gravity": Gravity.constant(0.0),
-            "forebody.structure_mass_kg": structure_mass_kg,
-            "forebody.ixx_kgm2": 26.0 * big,
-            "forebody.iyy_kgm2": 1150.0 * big,
-            "forebody.izz_kgm2": 1150.0 * big,
-            "forebody.aero.ca_scale": 0.0,
-            "forebody.aero.cn_scale": 0.0,
-            "forebody.aero.cm_scale": 0.0,
-            "release.mach": None,
-            "release.speed_mps": speed_mps,
-            "end.t_max_s": t_max_s,
-        }
+        {**carrier_values(structure_mass_kg, speed_mps, big), "end.t_max_s": t_max_s}
     )
 
 

@@ -18,7 +18,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import chutesim
-from chutesim import Action, Deployment, Event, Gravity, Scenario, SolverOptions, Trigger
+from chutesim import Action, Deployment, Event, Scenario, SolverOptions, Trigger
+from validation.carrier import carrier_values
 
 #: When the pack leaves the forebody, s after release.
 T_DEPLOY = 0.5
@@ -63,16 +64,7 @@ def snatch_scenario(
     t_ls, _ = pack_stretch_closed_form(speed_mps, d.mass_kg, rho, pack_cds_m2, d.riser_length_m)
     return sc.with_values(
         {
-            "environment.gravity": Gravity.constant(0.0),
-            "forebody.structure_mass_kg": forebody_kg,
-            "forebody.ixx_kgm2": 26.0 * big,
-            "forebody.iyy_kgm2": 1150.0 * big,
-            "forebody.izz_kgm2": 1150.0 * big,
-            "forebody.aero.ca_scale": 0.0,
-            "forebody.aero.cn_scale": 0.0,
-            "forebody.aero.cm_scale": 0.0,
-            "release.mach": None,
-            "release.speed_mps": speed_mps,
+            **carrier_values(forebody_kg, speed_mps, big),
             "release.flight_path_deg": 0.0,
             "release.alt_m": ALT_M,
             "end.t_max_s": T_DEPLOY + t_ls + 0.5,

@@ -6,24 +6,12 @@ use crate::common;
 
 use chutesim_core::dynamics::cluster::{composite_fraction, disreef, drag_shares, start};
 use chutesim_core::dynamics::CanopyMode;
-use chutesim_core::error::CoreError;
 use chutesim_core::mission::run::fly;
 use chutesim_core::mission::{OutputMode, SimOptions};
 use chutesim_core::model::Model;
 use serde_json::{json, Value};
 
-fn with(mut v: Value, path: &str, value: Value) -> Value {
-    *v.pointer_mut(path).expect("path") = value;
-    v
-}
-
-fn compile_error(v: &Value) -> String {
-    match Model::compile(&common::scenario(v)) {
-        Err(CoreError::InvalidValue { field, .. }) => field,
-        Err(e) => format!("other error: {e}"),
-        Ok(_) => "compiled".into(),
-    }
-}
+use common::{compile_error, with};
 
 /// The notional descent stage as the given cluster fields.
 fn cluster(fields: Value) -> Value {

@@ -4,25 +4,12 @@
 
 use crate::common;
 
-use chutesim_core::error::CoreError;
 use chutesim_core::mc::study::Study;
 use chutesim_core::mission::run::fly;
 use chutesim_core::mission::{OutputMode, SimOptions, Status};
-use chutesim_core::model::Model;
-use serde_json::{json, Value};
+use serde_json::json;
 
-fn with(mut v: Value, path: &str, value: Value) -> Value {
-    *v.pointer_mut(path).expect("path") = value;
-    v
-}
-
-fn compile_error(v: &Value) -> String {
-    match Model::compile(&common::scenario(v)) {
-        Err(CoreError::InvalidValue { field, .. }) => field,
-        Err(e) => format!("other error: {e}"),
-        Ok(_) => "compiled".into(),
-    }
-}
+use common::{compile_error, with};
 
 #[test]
 fn bad_failures_name_their_field() {

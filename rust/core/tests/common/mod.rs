@@ -44,6 +44,22 @@ pub fn scenario(v: &Value) -> ScenarioConfig {
     ScenarioConfig::from_json(&v.to_string()).unwrap_or_else(|e| panic!("bad test scenario: {e}"))
 }
 
+/// `v` with the value at the JSON pointer `path` replaced by `value`.
+pub fn with(mut v: Value, path: &str, value: Value) -> Value {
+    *v.pointer_mut(path).expect("path") = value;
+    v
+}
+
+/// The field an invalid scenario's compile error names ("compiled" when it compiles, "other
+/// error: ..." for another kind of error).
+pub fn compile_error(v: &Value) -> String {
+    match chutesim_core::model::Model::compile(&scenario(v)) {
+        Err(chutesim_core::error::CoreError::InvalidValue { field, .. }) => field,
+        Err(e) => format!("other error: {e}"),
+        Ok(_) => "compiled".into(),
+    }
+}
+
 /// The notional laydown case as JSON (to be modified before parsing).
 pub fn notional_json() -> Value {
     let path = data_path("notional_laydown.json");
