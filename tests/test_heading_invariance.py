@@ -81,34 +81,52 @@ def _baseline(model: str, rc: bool) -> dict[str, Any]:
     return _BASELINES[key]
 
 
-def _close(a: float, b: float, key: str) -> bool:
+def _close(
+    a: float,
+    b: float,
+    key: str,
+    rel: float = REL,
+    peak_time_s: float = 1e-6,
+    angle_deg: float | None = None,
+) -> bool:
     if math.isnan(a) or math.isnan(b):
         return math.isnan(a) and math.isnan(b)
+    if angle_deg is not None and key.endswith("_deg"):
+        return abs(a - b) <= angle_deg
     if key in NEAR_ZERO_ANGLES:
         return abs(a - b) <= 1e-9
     if key in PEAK_TIMES:
-        return abs(a - b) <= 1e-6
-    return abs(a - b) <= REL * max(abs(a), abs(b))
+        return abs(a - b) <= peak_time_s
+    return abs(a - b) <= rel * max(abs(a), abs(b))
 
 
-def assert_turned(s0: dict[str, Any], s: dict[str, Any], heading_deg: float) -> None:
-    """`s` is `s0` turned by `heading_deg` about the vertical."""
+def assert_turned(
+    s0: dict[str, Any],
+    s: dict[str, Any],
+    heading_deg: float,
+    rel: float = REL,
+    peak_time_s: float = 1e-6,
+    angle_deg: float | None = None,
+) -> None:
+    """`s` is `s0` turned by `heading_deg` about the vertical (to `rel`; the times of smooth
+    maxima to `peak_time_s`; with `angle_deg`, every angle to that, absolute)."""
     assert s["status"] == s0["status"] == "impact"
     assert s["warnings"] == s0["warnings"]
     for key, v0 in s0.items():
         if isinstance(v0, float) and key not in NORTH_REFERENCED:
-            assert _close(v0, s[key], key), (key, v0, s[key])
+            assert _close(v0, s[key], key, rel, peak_time_s, angle_deg), (key, v0, s[key])
     for st0, st1 in zip(s0["stages"], s["stages"], strict=True):
         for key, v0 in st0.items():
             if isinstance(v0, float):
-                assert _close(v0, st1[key], key), (st0["name"], key, v0, st1[key])
+                ok = _close(v0, st1[key], key, rel, peak_time_s, angle_deg)
+                assert ok, (st0["name"], key, v0, st1[key])
     h = math.radians(heading_deg)
     n0, e0 = s0["impact_downrange_m"], s0["impact_crossrange_m"]
     n, e = n0 * math.cos(h) - e0 * math.sin(h), n0 * math.sin(h) + e0 * math.cos(h)
     miss = math.hypot(s["impact_downrange_m"] - n, s["impact_crossrange_m"] - e)
-    assert miss <= REL * math.hypot(n0, e0), miss
+    assert miss <= rel * math.hypot(n0, e0), miss
     turn = (s["impact_heading_deg"] - s0["impact_heading_deg"] - heading_deg) % 360.0
-    assert min(turn, 360.0 - turn) <= 1e-9, turn
+    assert min(turn, 360.0 - turn) <= (1e-9 if angle_deg is None else angle_deg), turn
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -194,3 +212,89 @@ def test_monte_carlo_at_heading_137_matches_heading_0(default_scenario, tmp_path
     for p in ("p5", "p50", "p95"):
         a, b = s0["apex_alt_m"][p], s1["apex_alt_m"][p]
         assert b == pytest.approx(a, rel=1e-9), p
+
+
+def _deployed() -> Scenario:
+    """The default flight with its descent stage deployed from a pack (`deploy` at the
+    cut-away) instead of appearing at line stretch."""
+    from chutesim import Deployment
+
+    sc = SCENARIOS[False].with_value(
+        "stages.descent.deployment",
+        Deployment(pack_cds_m2=0.5, lines_ea_n=1.0e6, lines_damping_ratio=0.2),
+    )
+    events = tuple(
+        dataclasses.replace(e, action=Action.deploy("descent"))
+        if e.name == "stage2_line_stretch"
+        else e
+        for e in sc.events
+    )
+    return dataclasses.replace(sc, events=events)
+
+
+def _with_canopy_moment() -> Scenario:
+    """The default flight with a damping moment on both canopies (12-DOF only)."""
+    from chutesim import CanopyMoment
+
+    sc = SCENARIOS[False].with_value("model", "12dof")
+    for name in ("lifting", "descent"):
+        sc = sc.with_value(
+            f"stages.{name}.aero_moment",
+            CanopyMoment(alpha_deg=[0.0, 180.0], cm=[0.0, 0.0], cmq_per_rad=-0.5),
+        )
+    return sc
+
+
+def _cluster() -> Scenario:
+    """The three-canopy descent cluster of docs/systems.md, one canopy skipping its reef,
+    released rolled and yawing like the flights above."""
+    from validation.cluster import descent_cluster
+
+    return descent_cluster(skip_reef=1).with_values(
+        {"release.roll_deg": 25.0, "release.beta_deg": 2.0, "release.p_dps": 30.0}
+    )
+
+
+#: The 0.3.0 systems a turn about the vertical must leave alone: a deployed pack (flown by the
+#: 12-DOF, estimated by the 9-DOF), the 12-DOF canopy's moment, a cluster with a failure.
+NEW_SYSTEMS = {
+    "deployed-9dof": (_deployed, "9dof"),
+    "deployed-12dof": (_deployed, "12dof"),
+    "canopy-moment-12dof": (_with_canopy_moment, "12dof"),
+    "cluster-9dof": (_cluster, "9dof"),
+    "cluster-12dof": (_cluster, "12dof"),
+}
+
+
+#: Their tolerance, flown at rtol 1e-9. A turn changes the arithmetic in its last bits; the
+#: turn-invariant error norm keeps the default flights on the same steps, but the stiff
+#: snatch of a flown pack (dozens of rejected steps) lets such a bit flip an accept/reject
+#: decision at some headings, after which two flights differ at the integrator's tolerance:
+#: at the default rtol 1e-6 the flown snatch peak moved by up to 0.2 % over nine headings
+#: (38,683 N at most headings, 38,759 N at 137°), at 1e-8 by 2e-5, at 1e-10 by 2e-7 — it
+#: converges to one value, so it is accuracy, not a frame. At 1e-9 the worst of these cases
+#: differ by 2e-6 (the snatch peak) and 1e-4 deg (the impact bank). A frame error shows at
+#: percents and degrees.
+NEW_SYSTEMS_SOLVER = {"rtol": 1e-9}
+NEW_SYSTEMS_REL = 1e-5
+NEW_SYSTEMS_ANGLE_DEG = 1e-3
+
+
+@pytest.mark.parametrize("case", sorted(NEW_SYSTEMS))
+@pytest.mark.parametrize("heading_deg", [137.0, 251.5])
+def test_the_new_systems_turned_to_a_heading_fly_the_same_flight_turned(
+    case: str, heading_deg: float
+) -> None:
+    make, model = NEW_SYSTEMS[case]
+    sc = make()
+    fly = dict(model=model, solver=NEW_SYSTEMS_SOLVER)
+    s0 = chutesim.simulate(sc, **fly).summary()
+    s = chutesim.simulate(sc.with_values({"release.heading_deg": heading_deg}), **fly)
+    assert_turned(
+        s0,
+        s.summary(),
+        heading_deg,
+        rel=NEW_SYSTEMS_REL,
+        peak_time_s=1e-4,
+        angle_deg=NEW_SYSTEMS_ANGLE_DEG,
+    )
