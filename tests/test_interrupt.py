@@ -46,6 +46,11 @@ def _interrupt(proc: subprocess.Popen, after_s: float) -> tuple[str, str]:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+        # A killed process's pipes are not closed by communicate(): close them here, or
+        # their ResourceWarning surfaces in whichever test the collector runs next.
+        for pipe in (proc.stdout, proc.stderr):
+            if pipe is not None:
+                pipe.close()
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")

@@ -269,7 +269,13 @@ pub fn run_batch<S: Source + ?Sized>(
     let fly = || {
         blocks.into_par_iter().for_each_init(
             || study.base().clone(),
-            |work, mut block| block.fly(study, work, seed, start, &sim),
+            |work, mut block| {
+                // A cancelled batch returns no rows: its remaining blocks are skipped whole
+                // (writing a "cancelled" row per sample took seconds at 10^6 samples).
+                if !cancel_requested() {
+                    block.fly(study, work, seed, start, &sim);
+                }
+            },
         )
     };
     match opts.threads {
