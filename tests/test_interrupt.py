@@ -32,6 +32,13 @@ _SCRIPT = textwrap.dedent(
 )
 
 
+def _as_at_a_terminal() -> None:
+    """The child's Ctrl-C as at a terminal. Where this suite runs as a background job (`bash
+    .ci/run &` from a script) SIGINT is ignored and children inherit that: Python then never
+    turns it into KeyboardInterrupt, and the batch would run on to the end."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _interrupt(proc: subprocess.Popen, after_s: float) -> tuple[str, str]:
     """Sends SIGINT to ``proc`` after ``after_s`` s (or when it has ended) and returns its
     output; a process that outlives the interrupt by 60 s is killed (and fails the test)."""
@@ -56,7 +63,11 @@ def _interrupt(proc: subprocess.Popen, after_s: float) -> tuple[str, str]:
 @pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 def test_sigint_cancels_a_running_batch() -> None:
     proc = subprocess.Popen(
-        [sys.executable, "-c", _SCRIPT], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        [sys.executable, "-c", _SCRIPT],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=_as_at_a_terminal,
     )
     assert proc.stdout is not None
     assert proc.stdout.readline().strip() == "start"
@@ -86,6 +97,7 @@ def test_cli_interrupt_stops_the_chunk_in_flight(tmp_path) -> None:
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=_as_at_a_terminal,
     )
     # Interrupt once the study has started (its manifest written), not while Python is still
     # importing: on a loaded machine that can take seconds.
