@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from chutesim.mc.worker import KEPT_OUT_FLAGS, STATUS_NAMES, WARNING_CODES
+from chutesim.mc.worker import KEPT_OUT_FLAGS, STATUS_NAMES, count_by_code, doubtful
 
 __all__ = ["KEY_OUTPUTS", "ResultTable"]
 
@@ -108,8 +108,7 @@ class ResultTable:
         """Mask of the flights that reached the ground with a warning that puts the result in
         doubt (``WARNINGS_KEPT_OUT``: a table or sounding used beyond its data, contradictory
         fields, ...): counted, and kept out of the statistics."""
-        flags = self._peek("warning_flags").astype(np.int64)
-        return self.reached_ground & ((flags & KEPT_OUT_FLAGS) != 0)
+        return doubtful(self.column(self.status_code_column), self._peek("warning_flags"))
 
     @property
     def ok(self) -> np.ndarray:
@@ -133,12 +132,7 @@ class ResultTable:
     def kept_out_by_warning(self) -> dict[str, int]:
         """The flights kept out of the statistics (:attr:`kept_out`) with each warning code
         that keeps them out (a flight with two such codes counts under both)."""
-        flags = self._peek("warning_flags").astype(np.int64)[self.kept_out]
-        return {
-            code: int(np.count_nonzero(flags & (1 << bit)))
-            for bit, code in enumerate(WARNING_CODES)
-            if (KEPT_OUT_FLAGS >> bit) & 1 and np.any(flags & (1 << bit))
-        }
+        return count_by_code(self._peek("warning_flags")[self.kept_out], KEPT_OUT_FLAGS)
 
     @property
     def samples_per_s(self) -> float | None:
@@ -161,12 +155,7 @@ class ResultTable:
         result in doubt (``table_clamped``, ...) keeps it out of the statistics
         (:meth:`kept_out_by_warning`), one that is a finding (``negative_margin``) does not."""
         # Read, not cached: the statistics pass holds one column at a time.
-        flags = self._peek("warning_flags").astype(np.int64)
-        return {
-            code: int(np.count_nonzero(flags & (1 << bit)))
-            for bit, code in enumerate(WARNING_CODES)
-            if np.any(flags & (1 << bit))
-        }
+        return count_by_code(self._peek("warning_flags"))
 
     def failures(self, limit: int | None = 20) -> list[tuple[int, str, str]]:
         """(index, status, message) of the flights that did not reach the ground (the first

@@ -32,6 +32,27 @@ WARNING_CODES: tuple[str, ...] = tuple(_core.warning_names())
 #: in doubt; declared by the core, ``WarningCode::keeps_out_of_statistics``), and their bits.
 WARNINGS_KEPT_OUT: tuple[str, ...] = tuple(_core.warnings_kept_out())
 KEPT_OUT_FLAGS: int = sum(1 << WARNING_CODES.index(code) for code in WARNINGS_KEPT_OUT)
+
+
+def doubtful(status: Any, flags: Any) -> np.ndarray:
+    """Mask of the flights that reached the ground (status 0) with a warning that puts the
+    result in doubt (a bit of ``KEPT_OUT_FLAGS``)."""
+    bits = np.asarray(flags).astype(np.int64)
+    return (np.asarray(status) == 0) & ((bits & KEPT_OUT_FLAGS) != 0)
+
+
+def count_by_code(flags: Any, bits: int = -1) -> dict[str, int]:
+    """Flights with each warning code among ``bits`` (default every code), by name, in bit
+    order; codes no flight has are left out."""
+    f = np.asarray(flags).astype(np.int64)
+    counts = {
+        code: int(np.count_nonzero(f & (1 << bit)))
+        for bit, code in enumerate(WARNING_CODES)
+        if (bits >> bit) & 1
+    }
+    return {code: k for code, k in counts.items() if k}
+
+
 #: The columns every row has before its inputs and outputs.
 META_COLUMNS = ("index", "status", "message", "n_steps", "warning_flags")
 

@@ -16,7 +16,7 @@ import numpy.typing as npt
 from chutesim import _core
 from chutesim.errors import DesignError
 from chutesim.mc.study import MonteCarlo
-from chutesim.mc.worker import KEPT_OUT_FLAGS, WARNING_CODES, columns_from_raw
+from chutesim.mc.worker import KEPT_OUT_FLAGS, columns_from_raw, count_by_code, doubtful
 from chutesim.reliability.failure import Failure
 
 Array = npt.NDArray[np.float64]
@@ -85,12 +85,10 @@ class FlightSpace:
         return cols
 
     def _count_doubtful(self, cols: Mapping[str, Any]) -> None:
-        flags = np.asarray(cols["warning_flags"], dtype=np.int64)
-        flags = flags[(np.asarray(cols["status"]) == IMPACT) & ((flags & KEPT_OUT_FLAGS) != 0)]
-        for bit, code in enumerate(WARNING_CODES):
-            k = int(np.count_nonzero(flags & (1 << bit))) if (KEPT_OUT_FLAGS >> bit) & 1 else 0
-            if k:
-                self.doubtful_by_warning[code] = self.doubtful_by_warning.get(code, 0) + k
+        flags = np.asarray(cols["warning_flags"])
+        in_doubt = doubtful(cols["status"], flags)
+        for code, k in count_by_code(flags[in_doubt], KEPT_OUT_FLAGS).items():
+            self.doubtful_by_warning[code] = self.doubtful_by_warning.get(code, 0) + k
 
     def limit_state(self, failure: Failure, levels: tuple[int, ...], status_fails: bool) -> Any:
         """``g(u)`` of the flights at ``levels``: ``failure.margin`` of the output; a flight
