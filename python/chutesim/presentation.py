@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import functools
 import math
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -38,6 +39,7 @@ from chutesim.formatting import format_number
 from chutesim.units import unit_info
 
 __all__ = [
+    "CANOPY_UNITS",
     "CHANNELS",
     "DISTANCE",
     "EVENT_CHANNELS",
@@ -63,6 +65,10 @@ SUMMARY_KEYS: tuple[str, ...] = tuple(SUMMARY_UNITS)
 #: ``_core.stage_fields()``), and the SI units of the per-stage fields.
 STAGE_UNITS: dict[str, str] = dict(_core.stage_fields())
 STAGE_KEYS: tuple[str, ...] = ("name", *STAGE_UNITS)
+
+#: Keys of each entry of a stage's ``canopies`` (``_core.canopy_fields()``, also the Monte
+#: Carlo columns ``<stage>.canopy<i>.<key>`` of a cluster) and their SI units.
+CANOPY_UNITS: dict[str, str] = dict(_core.canopy_fields())
 
 #: Significant digits of a quantity with no declaration (a Monte Carlo column of another tool).
 UNDECLARED_FORMAT = ".6g"
@@ -232,7 +238,7 @@ _OUTPUT_DECLS: dict[str, Display] = {
 def _core_outputs() -> dict[str, str]:
     """The summary's and the stages' fields with their SI units (``peak_axial_g`` is both)."""
     out = dict(SUMMARY_UNITS)
-    for name, unit in STAGE_UNITS.items():
+    for name, unit in [*STAGE_UNITS.items(), *CANOPY_UNITS.items()]:
         if out.setdefault(name, unit) != unit:
             raise RuntimeError(f"core output {name!r} has two units: {out[name]!r}, {unit!r}")
     return out
@@ -311,14 +317,25 @@ def channel_display(name: str) -> Display:
 @functools.cache
 def output_display(name: str) -> Display:
     """How a summary field, a stage field or a Monte Carlo output column is shown:
-    ``impact_speed_mps``, ``descent.peak_riser_force_n`` (stage ``descent``'s field); an
-    unknown name: as is, unit unknown."""
-    stage, dot, field = name.rpartition(".")
+    ``impact_speed_mps``, ``descent.peak_riser_force_n`` (stage ``descent``'s field),
+    ``descent.canopy1.peak_riser_force_n`` (its second canopy's); an unknown name: as is,
+    unit unknown."""
+    owner, dot, field = name.rpartition(".")
     d = OUTPUTS.get(field if dot else name)
     if d is None:
         return Display(name, name, "")
-    label = f"{stage} stage: {d.label}" if dot else d.label
-    return Display(name, label, d.unit, d.scale, d.decimals, d.short)
+    if not dot:
+        return Display(name, d.label, d.unit, d.scale, d.decimals, d.short)
+    stage, canopy = owner, None
+    m = _CANOPY_OWNER.fullmatch(owner)
+    if m and field in CANOPY_UNITS:
+        stage, canopy = m.group(1), int(m.group(2))
+    whose = f"{stage} stage" if canopy is None else f"{stage} stage, canopy {canopy}"
+    return Display(name, f"{whose}: {d.label}", d.unit, d.scale, d.decimals, d.short)
+
+
+#: A cluster canopy's column owner: ``<stage>.canopy<i>``.
+_CANOPY_OWNER = re.compile(r"(.+)\.canopy(\d+)")
 
 
 def declarations_json() -> dict[str, Any]:

@@ -10,6 +10,9 @@ the requirements, and what explains a measured flight?
 - :mod:`.points`: the design matrices; :mod:`.plots`: line, contour and Sobol' plots;
   :mod:`.cli_sweep`: ``chutesim sweep``.
 
+- :func:`output_names`: a scenario's summary outputs, the batch columns every study names
+  (``impact_speed_mps``, ``descent.peak_riser_force_n``, a cluster's
+  ``descent.canopy1.peak_riser_force_n``);
 - :func:`optimize` (:mod:`.optimize`): optimisation to requirements, also on a Monte Carlo
   statistic; :func:`fit` (:mod:`.fit`): calibration to a measured flight.
 
@@ -19,6 +22,7 @@ the requirements, and what explains a measured flight?
 
 from __future__ import annotations
 
+from chutesim.design._eval import output_names
 from chutesim.design.sobol import SobolResult, sobol, sobol_function, sobol_indices
 from chutesim.design.sweep import MODES, Sweep, SweepResult, load_sweep, sweep
 
@@ -28,6 +32,7 @@ __all__ = [
     "Sweep",
     "SweepResult",
     "load_sweep",
+    "output_names",
     "sobol",
     "sobol_function",
     "sobol_indices",

@@ -18,6 +18,7 @@ A quantity is named by
 
 from __future__ import annotations
 
+import json
 import math
 import re
 from collections.abc import Mapping, Sequence
@@ -26,10 +27,12 @@ from typing import Any
 
 import numpy as np
 
+from chutesim import _core
 from chutesim.design.points import check_pair
 from chutesim.errors import ChutesimError, DesignError, ScenarioError
 from chutesim.flight.solver import SolverOptions
 from chutesim.flight.trajectory import STAGE_UNITS, SUMMARY_KEYS, Trajectory
+from chutesim.presentation import CANOPY_UNITS
 from chutesim.scenario.model import Scenario
 
 __all__ = [
@@ -63,20 +66,24 @@ def integrator_settings(overrides: Mapping[str, Any] | None) -> dict[str, Any]:
 
 
 def output_names(scenario: Scenario) -> list[str]:
-    """The summary outputs of ``scenario``'s flights: the scalar summary keys, then
-    ``<stage>.<field>`` per stage (the Monte Carlo output columns)."""
-    names = list(SUMMARY_KEYS)
-    for st in scenario.stages:
-        names.extend(f"{st.name}.{f}" for f in STAGE_UNITS)
-    return names
+    """The summary outputs of ``scenario``'s flights, as the core lays out the Monte Carlo
+    output columns: the scalar summary keys, then ``<stage>.<field>`` per stage and, for a
+    cluster of two or more canopies, ``<stage>.canopy<i>.<field>`` per canopy."""
+    return _core.output_names(json.dumps(scenario.to_core_dict()))
 
 
 def flat_summary(summary: Mapping[str, Any]) -> dict[str, float]:
-    """A trajectory summary as ``{output name: value}`` (NaN where not reached)."""
+    """A trajectory summary as ``{output name: value}`` (NaN where not reached), with the
+    names of :func:`output_names`."""
     out = {k: float(summary[k]) for k in SUMMARY_KEYS}
     for st in summary.get("stages", []):
         for f in STAGE_UNITS:
             out[f"{st['name']}.{f}"] = float(st[f])
+        canopies = st.get("canopies", [])
+        if len(canopies) >= 2:
+            for i, c in enumerate(canopies):
+                for f in CANOPY_UNITS:
+                    out[f"{st['name']}.canopy{i}.{f}"] = float(c[f])
     return out
 
 

@@ -2,8 +2,7 @@
 //! built and flown inside Rust on rayon threads with the GIL released; results as numpy columns.
 
 use chutesim_core::mc::batch::{
-    clear_cancel, output_names, request_cancel, run_batch as core_run_batch, BatchOptions,
-    BatchResult, Source,
+    clear_cancel, request_cancel, run_batch as core_run_batch, BatchOptions, BatchResult, Source,
 };
 use chutesim_core::mc::points::Points;
 use chutesim_core::mc::study::{self, check_dispersion_entry, Study};
@@ -149,7 +148,7 @@ fn validate_points(
 ) -> PyResult<(Vec<String>, Vec<String>)> {
     errors::run_detached(py, || {
         let points = Points::new(scenario_json, paths, Vec::new(), 0)?;
-        Ok((points.input_names(), output_names(points.stage_names())))
+        Ok((points.input_names(), points.layout().names()))
     })
 }
 
@@ -240,7 +239,7 @@ fn validate_dispersions(
         if let Some(n) = n {
             study.check_indices(0, n)?;
         }
-        Ok((study.input_names(), output_names(study.stage_names())))
+        Ok((study.input_names(), study.layout().names()))
     })
 }
 

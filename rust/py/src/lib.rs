@@ -11,8 +11,9 @@ mod probability;
 use chutesim_core::config::ScenarioConfig;
 use chutesim_core::constants;
 use chutesim_core::integrator::{SolverMethod, SolverOptions};
+use chutesim_core::mc::columns::OutputLayout;
 use chutesim_core::mission::audit::WarningCode;
-use chutesim_core::mission::output::{state_names, STAGE_FIELDS, SUMMARY_FIELDS};
+use chutesim_core::mission::output::{state_names, CANOPY_FIELDS, STAGE_FIELDS, SUMMARY_FIELDS};
 use chutesim_core::mission::run::{fly_model, MAX_OUTPUT_SAMPLES};
 use chutesim_core::mission::{OutputMode, SimOptions, Status};
 use chutesim_core::model::Model;
@@ -155,6 +156,22 @@ fn summary_fields() -> Vec<(&'static str, &'static str)> {
 #[pyfunction]
 fn stage_fields() -> Vec<(&'static str, &'static str)> {
     STAGE_FIELDS.iter().map(|f| (f.name, f.unit)).collect()
+}
+
+/// (name, unit) of each canopy's fields in a cluster stage's summary (its `canopies` entries,
+/// and the Monte Carlo columns `<stage>.canopy<i>.<name>`), in order.
+#[pyfunction]
+fn canopy_fields() -> Vec<(&'static str, &'static str)> {
+    CANOPY_FIELDS.iter().map(|f| (f.name, f.unit)).collect()
+}
+
+/// The summary outputs of a scenario's flights, as a batch's output columns: the scalar
+/// fields, then per stage `<stage>.<field>` and, for a cluster, `<stage>.canopy<i>.<field>`.
+#[pyfunction]
+fn output_names(py: Python<'_>, scenario_json: &str) -> PyResult<Vec<String>> {
+    errors::run_detached(py, || {
+        ScenarioConfig::from_json(scenario_json).map(|cfg| OutputLayout::of(&cfg).names())
+    })
 }
 
 /// The atmosphere the simulation uses (US76 with a temperature offset) at geometric altitudes
@@ -317,6 +334,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(json_schema, m)?)?;
     m.add_function(wrap_pyfunction!(summary_fields, m)?)?;
     m.add_function(wrap_pyfunction!(stage_fields, m)?)?;
+    m.add_function(wrap_pyfunction!(canopy_fields, m)?)?;
+    m.add_function(wrap_pyfunction!(output_names, m)?)?;
     m.add_function(wrap_pyfunction!(atmosphere, m)?)?;
     m.add_function(wrap_pyfunction!(environment_profile, m)?)?;
     batch::register(m)?;

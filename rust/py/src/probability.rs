@@ -2,7 +2,7 @@
 //! (its continuous coordinates and discrete factors), batches of points of that space flown
 //! by the batch engine, one point's scenario, and a distribution's inverse-CDF transform.
 
-use chutesim_core::mc::batch::{output_names, run_batch as core_run_batch, BatchOptions, Source};
+use chutesim_core::mc::batch::{run_batch as core_run_batch, BatchOptions, Source};
 use chutesim_core::mc::study::{distribution, NormalPoints, Study};
 use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -37,10 +37,7 @@ fn normal_space<'py>(
     }
     d.set_item("factors", factors)?;
     d.set_item("input_names", PyList::new(py, &names)?)?;
-    d.set_item(
-        "output_names",
-        PyList::new(py, output_names(study.stage_names()))?,
-    )?;
+    d.set_item("output_names", PyList::new(py, study.layout().names())?)?;
     Ok(d)
 }
 

@@ -23,8 +23,8 @@ use serde_json::Value;
 
 use crate::error::{CoreError, CoreResult};
 use crate::integrator::{Method, Stepper};
+use crate::mc::columns::OutputLayout;
 use crate::mc::study::Sample;
-use crate::mission::output::{STAGE_FIELDS, SUMMARY_FIELDS};
 use crate::mission::run::fly_model;
 use crate::mission::{OutputMode, SimOptions, Status};
 use crate::model::Model;
@@ -56,23 +56,13 @@ pub trait Source: Sync {
     fn base(&self) -> &Value;
     /// Input column names, one per value a row writes.
     fn input_names(&self) -> Vec<String>;
-    fn stage_names(&self) -> &[String];
+    /// The output columns (fixed by the base scenario's stages).
+    fn layout(&self) -> &OutputLayout;
     /// Checks that rows `[start, start + count)` exist.
     fn check_indices(&self, start: u64, count: u64) -> CoreResult<()>;
     /// Row `index`'s inputs and scenario, built in `work` (a copy of `base()`, left unchanged
     /// on return).
     fn sample_in_place(&self, work: &mut Value, seed: u64, index: u64) -> Sample;
-}
-
-/// Output column names for a scenario with these stages.
-pub fn output_names(stage_names: &[String]) -> Vec<String> {
-    let mut names: Vec<String> = SUMMARY_FIELDS.iter().map(|f| f.name.to_string()).collect();
-    for stage in stage_names {
-        for f in STAGE_FIELDS {
-            names.push(format!("{stage}.{}", f.name));
-        }
-    }
-    names
 }
 
 /// How a batch is flown.
@@ -143,7 +133,7 @@ pub fn run_sample<S: Source + ?Sized>(
     index: u64,
     opts: &SimOptions,
 ) -> SampleRow {
-    let n_out = SUMMARY_FIELDS.len() + STAGE_FIELDS.len() * study.stage_names().len();
+    let n_out = study.layout().len();
     if cancel_requested() {
         // The batch is being cancelled: start nothing new. The row keeps the batch's shape
         // (NaN inputs and outputs), so a batch that still returned rows would stay aligned.
@@ -187,11 +177,7 @@ pub fn run_sample<S: Source + ?Sized>(
         }
     };
     let mut outputs = Vec::with_capacity(n_out);
-    outputs.extend(SUMMARY_FIELDS.iter().map(|f| (f.get)(&result.summary)));
-    for k in 0..study.stage_names().len() {
-        let st = result.summary.stages.get(k).copied().unwrap_or_default();
-        outputs.extend(STAGE_FIELDS.iter().map(|f| (f.get)(&st)));
-    }
+    outputs.extend(study.layout().values(&result.summary));
     SampleRow {
         status: result.status,
         message: if result.status.is_ok() {
@@ -249,7 +235,7 @@ pub fn run_batch<S: Source + ?Sized>(
     let mut sim = SimOptions::new(opts.method, OutputMode::None);
     sim.watch_cancel = true;
     let input_names = study.input_names();
-    let output_names = output_names(study.stage_names());
+    let output_names = study.layout().names();
     let mut out = BatchResult {
         start,
         seed,

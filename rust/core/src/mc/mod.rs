@@ -6,6 +6,7 @@
 //! the other source of samples; the batch engine (`batch`) flies either on a rayon pool.
 
 pub mod batch;
+pub mod columns;
 pub mod correlation;
 pub mod dist;
 pub mod normal;

@@ -169,5 +169,24 @@ pub(crate) fn resolve<'a>(
         steps.push(next.2);
         walked = join_walked(&walked, step);
     }
+    check_varies(&steps)?;
     Ok((pointer, steps, cur))
+}
+
+/// Refuses a path that a batch cannot vary per sample: a stage's `count` fixes its
+/// per-canopy output columns (`columns::OutputLayout`), which every row shares.
+fn check_varies(steps: &[PathStep]) -> Result<(), String> {
+    match steps {
+        [PathStep::Key(s), PathStep::Index(_), PathStep::Key(c)]
+            if s == "stages" && c == "count" =>
+        {
+            Err(
+                "a cluster's canopy count fixes the study's output columns (one set per \
+                 canopy), so it cannot vary between samples: set it in the scenario and run \
+                 one study per count"
+                    .into(),
+            )
+        }
+        _ => Ok(()),
+    }
 }

@@ -20,6 +20,7 @@ use serde_json::Value;
 use crate::config::ScenarioConfig;
 use crate::error::{CoreError, CoreResult};
 use crate::mc::batch::Source;
+use crate::mc::columns::OutputLayout;
 use crate::mc::path::{describe, resolve, slot_mut, PathStep};
 use crate::mc::study::{dispersed_parse_error, Sample};
 use crate::mc::values::{canonical_base, json_fixed_point, number};
@@ -33,7 +34,7 @@ pub struct Points {
     /// Row-major: `values[i * k + j]` is parameter `j` of point `first + i`.
     values: Vec<f64>,
     first: u64,
-    stage_names: Vec<String>,
+    layout: OutputLayout,
 }
 
 fn path_error(path: &str, reason: impl Into<String>) -> CoreError {
@@ -51,7 +52,7 @@ impl Points {
         values: Vec<f64>,
         first: u64,
     ) -> CoreResult<Self> {
-        let (base, stage_names) = canonical_base(base_json)?;
+        let (base, layout) = canonical_base(base_json)?;
         if paths.is_empty() {
             return Err(CoreError::value(
                 "paths",
@@ -111,7 +112,7 @@ impl Points {
             steps,
             values,
             first,
-            stage_names,
+            layout,
         })
     }
 
@@ -170,8 +171,8 @@ impl Source for Points {
         self.paths.clone()
     }
 
-    fn stage_names(&self) -> &[String] {
-        &self.stage_names
+    fn layout(&self) -> &OutputLayout {
+        &self.layout
     }
 
     /// Checks that points `[start, start + count)` are held.

@@ -8,6 +8,7 @@ use serde_json::{Number, Value};
 use super::dist::Apply;
 use crate::config::ScenarioConfig;
 use crate::error::{CoreError, CoreResult};
+use crate::mc::columns::OutputLayout;
 
 /// Shape of a numeric value: `[]` for a number, `[n, m, ...]` for (rectangular) arrays; `None`
 /// if it is not all numbers.
@@ -136,15 +137,15 @@ pub(crate) fn combine_rows(nominal: &Value, apply: Apply, row: &Value) -> Result
 }
 
 /// The canonical document of a base scenario (every field present with its default, unset
-/// options null, every number moved to its [`json_fixed_point`]) and its stage names: what a
-/// batch modifies in place per sample.
-pub(crate) fn canonical_base(base_json: &str) -> CoreResult<(Value, Vec<String>)> {
+/// options null, every number moved to its [`json_fixed_point`]), what a batch modifies in
+/// place per sample, and the output columns of its flights.
+pub(crate) fn canonical_base(base_json: &str) -> CoreResult<(Value, OutputLayout)> {
     let cfg = ScenarioConfig::from_json(base_json)?;
-    let stage_names = cfg.stages.iter().map(|s| s.name.clone()).collect();
+    let layout = OutputLayout::of(&cfg);
     let mut base =
         serde_json::to_value(&cfg).map_err(|e| CoreError::parse(None, format!("base: {e}")))?;
     to_json_fixed_points(&mut base);
-    Ok((base, stage_names))
+    Ok((base, layout))
 }
 
 #[cfg(test)]

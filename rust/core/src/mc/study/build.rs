@@ -27,7 +27,7 @@ impl Study {
     /// and the dispersion set and checks every path and parameter. The base must parse; it is
     /// not compiled here (a study over an invalid base reports `invalid_input` per sample).
     pub fn new(base_json: &str, dispersions_json: &str) -> CoreResult<Study> {
-        let (base, stage_names) = canonical_base(base_json)?;
+        let (base, layout) = canonical_base(base_json)?;
         let DispersionSetDoc {
             setup,
             setup_events,
@@ -74,7 +74,7 @@ impl Study {
             dispersions,
             blocks,
             n_groups: claims.groups.len(),
-            stage_names,
+            layout,
             turbulence,
         })
     }

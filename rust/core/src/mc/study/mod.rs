@@ -95,6 +95,7 @@ pub use weather::{check_weather, WeatherDoc};
 use serde_json::Value;
 
 use super::batch::Source;
+use super::columns::OutputLayout;
 use super::correlation::Block;
 use super::dispersion_error;
 use super::dist::{Apply, Dist, Pick};
@@ -140,7 +141,7 @@ pub struct Study {
     dispersions: Vec<Dispersion>,
     blocks: Vec<Block>,
     n_groups: usize,
-    stage_names: Vec<String>,
+    layout: OutputLayout,
     /// The base has `environment.turbulence`: each sample sets its seed and realization.
     turbulence: bool,
     /// The failures drawn per sample (`failures`).
@@ -236,8 +237,8 @@ impl Source for Study {
             .collect()
     }
 
-    fn stage_names(&self) -> &[String] {
-        &self.stage_names
+    fn layout(&self) -> &OutputLayout {
+        &self.layout
     }
 
     /// The canonical base document (a per-thread working copy for [`Study::sample_in_place`]).

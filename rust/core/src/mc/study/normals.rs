@@ -12,6 +12,7 @@
 use serde_json::Value;
 
 use super::super::batch::Source;
+use super::super::columns::OutputLayout;
 use super::super::dist::{Dist, Draw, Pick};
 use super::super::points::check_held;
 use super::{dispersed_parse_error, Sample, Study};
@@ -236,8 +237,8 @@ impl Source for NormalPoints {
         self.study.input_names()
     }
 
-    fn stage_names(&self) -> &[String] {
-        self.study.stage_names()
+    fn layout(&self) -> &OutputLayout {
+        self.study.layout()
     }
 
     fn check_indices(&self, start: u64, count: u64) -> CoreResult<()> {
