@@ -168,6 +168,22 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
         raised
     }
 
+    /// Notes a negative riser force at an accepted step's end t1 (a rigid riser pushing;
+    /// an elastic one is never below 0) in the attached stage's summary.
+    fn note_pushing_riser(&mut self, t1: f64, loads: &Loads) {
+        let Some(cm) = self.mode.canopy else {
+            return;
+        };
+        if loads.riser_force_n >= 0.0 || loads.riser_force_n.is_nan() {
+            return;
+        }
+        let st = &mut self.summary.stages[cm.stage];
+        if st.first_push_time_s.is_nan() {
+            st.first_push_time_s = t1;
+        }
+        raise_peak(&mut st.peak_push_n, -loads.riser_force_n);
+    }
+
     /// Apex: where the vertical velocity turns from up (`ev`, the step's start) to down
     /// (`ev1`, its end) inside the stepper's last step, root-found on the dense output.
     pub(super) fn locate_apex(
@@ -198,6 +214,7 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
         let t0 = stepper.t_prev();
         if !self.opts.refine_peaks {
             self.track(t1, loads);
+            self.note_pushing_riser(t1, loads);
             return 0;
         }
         let mut n_rhs = 0;
@@ -205,6 +222,7 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
             n_rhs = self.refine_raised(stepper, t1, loads);
         }
         self.raised.which = self.track(t1, loads);
+        self.note_pushing_riser(t1, loads);
         if self.raised.which != 0 {
             self.raised.t = t1;
             self.raised.loads = *loads;

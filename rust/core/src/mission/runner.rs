@@ -396,6 +396,7 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
         self.summary.n_rhs_peaks += self.failure_rhs.get();
         self.summary.n_rhs = c.n_rhs + self.summary.n_rhs_peaks;
         self.summary.close_margins(self.model);
+        self.summary.close_riser_compression(self.model);
         self.summary.end_time_s = t;
         self.summary.warnings.extend(self.clamps.warnings());
         self.summary.warnings.extend(self.roll_control.warning());

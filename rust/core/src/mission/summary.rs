@@ -60,6 +60,11 @@ pub struct StageSummary {
     /// `n_canopies` entries).
     pub n_canopies: usize,
     pub canopies: [CanopySummary; MAX_CANOPIES],
+    /// The largest compression (N, positive: minus the riser force) at an accepted step's end
+    /// after line stretch, and when the riser first pushed (NaN: never; a rigid riser only,
+    /// see `close_riser_compression`).
+    pub peak_push_n: f64,
+    pub first_push_time_s: f64,
 }
 
 impl Default for StageSummary {
@@ -78,6 +83,8 @@ impl Default for StageSummary {
             snatch_margin_of_safety: f64::NAN,
             n_canopies: 1,
             canopies: [CanopySummary::default(); MAX_CANOPIES],
+            peak_push_n: f64::NAN,
+            first_push_time_s: f64::NAN,
         }
     }
 }
@@ -222,6 +229,26 @@ impl Summary {
                     ));
                 }
             }
+        }
+    }
+
+    /// A `riser_compression` warning for each stage whose rigid riser pushed after its line
+    /// stretch (the line-stretch instant itself, where the canopy has no drag yet, is not an
+    /// accepted step's end and does not count: docs/model.md §4.7).
+    pub(super) fn close_riser_compression(&mut self, model: &Model) {
+        for (ss, st) in self.stages.iter().zip(&model.stages) {
+            if ss.first_push_time_s.is_nan() {
+                continue;
+            }
+            self.warnings.push(Warning::new(
+                WarningCode::RiserCompression,
+                format!(
+                    "stage `{}`: the rigid riser pushed on the forebody from t = {:.3} s \
+                     (down to {:.1} N): this model has no slack riser, so the flight from \
+                     there is not the physical one (the 12-DOF's riser goes slack)",
+                    st.name, ss.first_push_time_s, -ss.peak_push_n
+                ),
+            ));
         }
     }
 

@@ -42,6 +42,11 @@ stable_codes! {
         NegativeMargin = 7 => "negative_margin",
         /// A stage's riser broke (failure mode `riser_break`): the stage detached.
         RiserBreak = 8 => "riser_break",
+        /// A rigid riser (9-DOF, 3-DOF) pushed on the forebody after its line stretch: the
+        /// canopy pulled less than its own inertia and weight ask (a streamer, a canopy that
+        /// failed to inflate), where a real riser goes slack. The flight after is not the
+        /// physical one; the 12-DOF's elastic riser goes slack.
+        RiserCompression = 11 => "riser_compression",
     }
 }
 
@@ -61,7 +66,7 @@ impl WarningCode {
         use WarningCode::*;
         match self {
             TableClamped | RefAreaMismatch | WindTableShort | SoundingShort
-            | RollControlVertical | ThreeDofNoLift => true,
+            | RollControlVertical | ThreeDofNoLift | RiserCompression => true,
             WindOverridden | NegativeMargin | RiserBreak => false,
         }
     }
