@@ -210,3 +210,29 @@ def refusal_problem(exc: BaseException, edits: Mapping[str, Any], event_names: l
         if any(path in group and field in group for group in COUPLED_FIELDS):
             return ""
     return f"refused naming {field!r}, which no edit touched ({sorted(edits)}): {exc}"
+
+
+def stage_values(summary: Mapping[str, Any]) -> dict[str, Any]:
+    """A summary's per-stage fields as ``{"<stage>.<field>": value}`` (the canopies' list
+    left out), the form :func:`impact_problems` takes."""
+    return {
+        f"{st['name']}.{k}": v
+        for st in summary["stages"]
+        for k, v in st.items()
+        if k not in ("name", "canopies")
+    }
+
+
+def set_path(doc: Any, path: str, value: Any) -> None:
+    """Sets a dotted path (index form; list items such as events also by name) in a core
+    document, creating nothing."""
+    cur = doc
+    parts = path.replace("]", "").replace("[", ".").split(".")
+    for i, part in enumerate(parts):
+        key: Any = int(part) if part.isdigit() else part
+        if isinstance(cur, list) and isinstance(key, str):
+            key = [item["name"] for item in cur].index(key)
+        if i == len(parts) - 1:
+            cur[key] = value
+        else:
+            cur = cur[key]

@@ -36,17 +36,19 @@ from __future__ import annotations
 
 import json
 import math
-import warnings
 from typing import Any
 
 import numpy as np
-from flight_bounds import SUMMARY_OUTPUTS, impact_problems, refusal_problem
-from hypothesis import event, given, settings
+from flight_bounds import (
+    SUMMARY_OUTPUTS,
+    impact_problems,
+)
+from generated_flights import check_bounded, fly_core_json, fly_public
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import chutesim
 from chutesim import _core
-from chutesim.errors import ChutesimError
 from chutesim.mc import STATUS_NAMES
 from chutesim.mc.dispersions import Dispersion, Dispersions, Samples, Uniform
 
@@ -362,55 +364,17 @@ def edits(draw: Any) -> dict[str, Any]:
     return out
 
 
-def check_result(sc: dict[str, Any], status: str, summary: dict[str, Any]) -> None:
-    event(f"status {status}")
-    assert status in STATUS_NAMES, f"unknown status {status!r}"
-    if status != "impact":
-        return
-    stage_values = {
-        f"{st_['name']}.{k}": v
-        for st_ in summary["stages"]
-        for k, v in st_.items()
-        if k not in ("name", "canopies")
-    }
-    problems = impact_problems(sc, summary, stage_values)
-    assert not problems, problems
-
-
 @settings(max_examples=1000)
 @given(e=edits())
 def test_generated_edits_public_api(default_scenario, e: dict[str, Any]) -> None:
     """Scenario.with_values + chutesim.simulate: a ChutesimError, or a bounded flight."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # a warning is information, not a failure, here
-        try:
-            sc = default_scenario.with_values(e)
-            traj = chutesim.simulate(sc, dt_out=None)
-        except ChutesimError as exc:
-            event(f"refused: {type(exc).__name__}")
-            problem = refusal_problem(exc, e, EVENT_NAMES)
-            assert not problem, problem
-            return
-    check_result(sc.to_core_dict(), traj.status, traj.summary())
+    flown = fly_public(default_scenario, e, EVENT_NAMES)
+    if flown is not None:
+        check_bounded(*flown)
 
 
 #: The default scenario's event names, in order (edits name events, the core indexes them).
 EVENT_NAMES = [ev.name for ev in chutesim.Scenario.default().events]
-
-
-def set_path(doc: Any, path: str, value: Any) -> None:
-    """Sets a dotted path (index form) in the core's document, creating nothing."""
-    cur = doc
-    parts = path.replace("]", "").replace("[", ".").split(".")
-    names = {"events": [e["name"] for e in doc["events"]]}
-    for k, part in enumerate(parts):
-        key: Any = int(part) if part.isdigit() else part
-        if isinstance(cur, list) and isinstance(key, str):
-            key = names["events"].index(key)
-        if k == len(parts) - 1:
-            cur[key] = value
-        else:
-            cur = cur[key]
 
 
 @settings(max_examples=1000)
@@ -419,15 +383,6 @@ def test_generated_edits_core_json(default_scenario, e: dict[str, Any]) -> None:
     """The same edits written straight into the core's JSON (no Python validation): the core
     must refuse them with a ChutesimError (never a panic, a RuntimeError) or fly them within
     the same bounds."""
-    doc = default_scenario.to_core_dict()
-    for path, value in e.items():
-        set_path(doc, path, value)
-    text = json.dumps(doc)  # NaN and inf become the non-JSON tokens NaN / Infinity
-    try:
-        result = _core.simulate(text, record=False)
-    except ChutesimError as exc:
-        event(f"refused: {type(exc).__name__}")
-        problem = refusal_problem(exc, e, EVENT_NAMES)
-        assert not problem, problem
-        return
-    check_result(doc, result["status"], result["summary"])
+    flown = fly_core_json(default_scenario, e, EVENT_NAMES)
+    if flown is not None:
+        check_bounded(*flown)

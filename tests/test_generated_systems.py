@@ -13,19 +13,14 @@ exercised without the Python layer's.
 
 from __future__ import annotations
 
-import json
 import math
-import warnings
 from typing import Any
 
-from flight_bounds import impact_problems, refusal_problem
-from hypothesis import HealthCheck, event, given, settings
+from generated_flights import check_bounded, fly_core_json, fly_public
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import chutesim
-from chutesim import _core
-from chutesim.errors import ChutesimError
-from chutesim.mc import STATUS_NAMES
 
 #: Values outside any field's domain, or of the wrong type.
 BAD = st.sampled_from(
@@ -200,33 +195,9 @@ def edits(draw: Any) -> dict[str, Any]:
 EVENT_NAMES = [ev.name for ev in chutesim.Scenario.default().events]
 
 
-def set_path(doc: Any, path: str, value: Any) -> None:
-    """Sets a dotted path (index form, events by name) in the core's document."""
-    cur = doc
-    parts = path.replace("]", "").replace("[", ".").split(".")
-    for i, part in enumerate(parts):
-        key: Any = int(part) if part.isdigit() else part
-        if isinstance(cur, list) and isinstance(key, str):
-            key = [e["name"] for e in cur].index(key)
-        if i == len(parts) - 1:
-            cur[key] = value
-        else:
-            cur = cur[key]
-
-
 def check_result(doc: dict[str, Any], status: str, summary: dict[str, Any]) -> None:
-    event(f"status {status}")
-    assert status in STATUS_NAMES, f"unknown status {status!r}"
-    if status != "impact":
+    if not check_bounded(doc, status, summary):
         return
-    stage_values = {
-        f"{s['name']}.{k}": v
-        for s in summary["stages"]
-        for k, v in s.items()
-        if k not in ("name", "canopies")
-    }
-    problems = impact_problems(doc, summary, stage_values)
-    assert not problems, problems
     # A riser that never pulled (a negative peak) is a rigid riser pushing: it must say so.
     pushed = any(w.startswith("riser_compression") for w in summary["warnings"])
     for s in summary["stages"]:
@@ -235,39 +206,20 @@ def check_result(doc: dict[str, Any], status: str, summary: dict[str, Any]) -> N
             assert math.isnan(f) or f >= 0.0 or pushed, (s, summary["warnings"])
 
 
-def refused(exc: ChutesimError, e: dict[str, Any]) -> None:
-    event(f"refused: {type(exc).__name__}")
-    # Setting the whole `failures` list or an event's action may be refused anywhere in it.
-    problem = refusal_problem(exc, e, EVENT_NAMES)
-    assert not problem, problem
-
-
 SETTINGS = settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 @SETTINGS
 @given(e=edits())
 def test_generated_systems_public_api(default_scenario, e: dict[str, Any]) -> None:
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # a warning is information, not a failure, here
-        try:
-            sc = default_scenario.with_values(e)
-            traj = chutesim.simulate(sc, dt_out=None)
-        except ChutesimError as exc:
-            refused(exc, e)
-            return
-    check_result(sc.to_core_dict(), traj.status, traj.summary())
+    flown = fly_public(default_scenario, e, EVENT_NAMES)
+    if flown is not None:
+        check_result(*flown)
 
 
 @SETTINGS
 @given(e=edits())
 def test_generated_systems_core_json(default_scenario, e: dict[str, Any]) -> None:
-    doc = default_scenario.to_core_dict()
-    for path, value in e.items():
-        set_path(doc, path, value)
-    try:
-        result = _core.simulate(json.dumps(doc), record=False)
-    except ChutesimError as exc:
-        refused(exc, e)
-        return
-    check_result(doc, result["status"], result["summary"])
+    flown = fly_core_json(default_scenario, e, EVENT_NAMES)
+    if flown is not None:
+        check_result(*flown)

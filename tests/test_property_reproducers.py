@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from flight_bounds import impact_problems, refusal_problem
+from flight_bounds import impact_problems, refusal_problem, stage_values
 
 import chutesim
 from chutesim.errors import ChutesimError
@@ -81,13 +81,7 @@ def test_reproducer(default_scenario, case: dict[str, Any]) -> None:
     assert traj.status in STATUS_NAMES, traj.status
     summary = traj.summary()
     if traj.status == "impact":
-        stage_values = {
-            f"{s['name']}.{k}": v
-            for s in summary["stages"]
-            for k, v in s.items()
-            if k not in ("name", "canopies")
-        }
-        problems = impact_problems(sc.to_core_dict(), summary, stage_values)
+        problems = impact_problems(sc.to_core_dict(), summary, stage_values(summary))
         assert not problems, f"{case['id']}: {problems}"
     if case["property"] == "flagged":
         flags = _warnings_of(traj, caught)
