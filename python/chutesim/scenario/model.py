@@ -532,6 +532,9 @@ class ClusterCanopy(Node):
     inflation: Inflation | None = typed_field(NodeT(Inflation, optional=True), None)
     reefing: tuple[ReefStage, ...] | None = typed_field(SeqT(ReefStage, optional=True), None)
     delay_s: float = typed_field(FloatT())
+    riser_length_m: float | None = typed_field(FloatT(optional=True), None)
+    riser_ea_n: float | None = typed_field(FloatT(optional=True), None)
+    riser_damping_ratio: float | None = typed_field(FloatT(optional=True), None)
 
 
 @dataclass(frozen=True, eq=False)
@@ -565,6 +568,7 @@ class Stage(Node):
     count: int | None = typed_field(IntT(optional=True), None)
     cluster_efficiency: float = typed_field(FloatT(), 1.0)  # the core omits it at 1
     canopies: tuple[ClusterCanopy, ...] = typed_field(SeqT(ClusterCanopy), ())
+    cluster_model: str = typed_field(StrT(), "composite")  # the core omits it at "composite"
 
     _label_field: ClassVar[str | None] = "name"
 
@@ -575,6 +579,7 @@ class Stage(Node):
             "count": self.count is None,
             "cluster_efficiency": self.cluster_efficiency == 1.0,
             "canopies": not self.canopies,
+            "cluster_model": self.cluster_model == "composite",
         }
         return [n for n in super()._emit_names() if not default.get(n, False)]
 

@@ -124,6 +124,60 @@ pub mod twelve {
     };
 }
 
+/// The 12-DOF with a cluster's canopies each a body of its own (`cluster_model =
+/// "independent"`, `dynamics::independent`): the forebody, then one 13-component block per
+/// canopy laid out as `twelve`'s canopy block (block 0 is `twelve`'s), so N = 13 + 13 n for n
+/// canopies (26, 39, 52, 65). A mode with fewer bodies leaves the further blocks zero.
+pub mod independent {
+    /// One canopy block's length.
+    pub const LEN: usize = 13;
+    /// The most canopy blocks (`dynamics::cluster::MAX_CANOPIES`).
+    pub const MAX_BLOCKS: usize = 4;
+    /// The state size for `blocks` canopy bodies.
+    pub const fn n(blocks: usize) -> usize {
+        super::forebody::LEN + LEN * blocks
+    }
+    /// Where canopy k's block starts (its CM's x; the other components at `twelve`'s offsets
+    /// from `twelve::X`).
+    pub const fn offset(k: usize) -> usize {
+        super::twelve::X + LEN * k
+    }
+    /// Characteristic sizes: every canopy block as the forebody's (`twelve::SCALE`).
+    pub const fn scale<const N: usize>() -> [f64; N] {
+        let mut s = [0.0; N];
+        let mut i = 0;
+        while i < N {
+            s[i] = super::forebody::SCALE[i % super::forebody::LEN];
+            i += 1;
+        }
+        s
+    }
+    /// The forebody's turn pairs and each canopy block's as `twelve`'s.
+    const ALL_PAIRS: [(usize, usize); 3 + 4 * MAX_BLOCKS] = {
+        let f = super::forebody::TURN_PAIRS;
+        let mut p = [(0, 0); 3 + 4 * MAX_BLOCKS];
+        p[0] = f[0];
+        p[1] = f[1];
+        p[2] = f[2];
+        let mut k = 0;
+        while k < MAX_BLOCKS {
+            let o = offset(k);
+            p[3 + 4 * k] = (o, o + 1);
+            p[4 + 4 * k] = (o + 3, o + 4);
+            p[5 + 4 * k] = (o + 6, o + 9);
+            p[6 + 4 * k] = (o + 7, o + 8);
+            k += 1;
+        }
+        p
+    };
+    const ALL_PAIRS_REF: &[(usize, usize)] = &ALL_PAIRS;
+    /// The turn pairs of an n-component state (n = `n(blocks)`).
+    pub const fn turn_pairs(n: usize) -> super::TurnPairs {
+        let blocks = (n - super::forebody::LEN) / LEN;
+        ALL_PAIRS_REF.split_at(3 + 4 * blocks).0
+    }
+}
+
 /// 3-DOF point mass (`model = "3dof"`): the system's CM position and velocity only; the
 /// attitude is not a state (the store flies along its relative wind, the canopy trails it).
 pub mod three {
@@ -186,7 +240,13 @@ mod tests {
             three::SCALE[three::VX..],
             forebody::SCALE[forebody::U..=forebody::W]
         );
+        // The independent layout's first block is the 12-DOF's.
+        assert_eq!(independent::scale::<{ twelve::N }>(), twelve::SCALE);
+        assert_eq!(independent::turn_pairs(twelve::N), twelve::TURN_PAIRS);
+        assert_eq!(independent::offset(1), twelve::N);
+        let big = independent::scale::<{ independent::n(4) }>();
         for (pairs, scale) in [
+            (independent::turn_pairs(independent::n(4)), &big[..]),
             (three::TURN_PAIRS, &three::SCALE[..]),
             (nine::TURN_PAIRS, &nine::SCALE[..]),
             (twelve::TURN_PAIRS, &twelve::SCALE[..]),

@@ -3,7 +3,7 @@
 //! composite canopy the models fly (docs/systems.md, "Clusters").
 
 use super::stage::{compile_stage, StageModel};
-use crate::config::StageConfig;
+use crate::config::{ClusterModel, ModelKind, StageConfig};
 use crate::dynamics::cluster::MAX_CANOPIES;
 use crate::error::{within, CoreError, CoreResult};
 
@@ -21,6 +21,9 @@ pub struct Cluster {
     pub efficiency: f64,
     /// Sum of the canopies' projected diameters cubed, (0.7 D0)^3, m^3 (the added mass).
     pub dp_cubed_m3: f64,
+    /// `cluster_model = "independent"`: the 12-DOF flies each canopy as its own body on its
+    /// own riser (`dynamics::independent`); `canopies[k]`'s riser is then its own.
+    pub independent: bool,
 }
 
 /// Canopy `k`'s entry: the stage's with the canopy's overrides, as a single canopy.
@@ -29,6 +32,7 @@ fn canopy_config(s: &StageConfig, k: usize) -> StageConfig {
     c.count = None;
     c.cluster_efficiency = 1.0;
     c.canopies = Vec::new();
+    c.cluster_model = ClusterModel::Composite;
     if let Some(o) = s.canopies.get(k) {
         c.diameter_m = o.diameter_m.unwrap_or(s.diameter_m);
         c.ref_area_m2 = o.ref_area_m2.unwrap_or(s.ref_area_m2);
@@ -39,8 +43,56 @@ fn canopy_config(s: &StageConfig, k: usize) -> StageConfig {
         if let Some(r) = &o.reefing {
             c.reefing = r.clone();
         }
+        c.riser_length_m = o.riser_length_m.unwrap_or(s.riser_length_m);
+        c.riser.ea_n = o.riser_ea_n.unwrap_or(s.riser.ea_n);
+        c.riser.damping_ratio = o.riser_damping_ratio.unwrap_or(s.riser.damping_ratio);
     }
     c
+}
+
+/// The per-canopy riser overrides are the independent model's only: refused on a composite.
+fn check_riser_overrides(p: &str, s: &StageConfig) -> CoreResult<()> {
+    if s.cluster_model == ClusterModel::Independent {
+        return Ok(());
+    }
+    for (k, c) in s.canopies.iter().enumerate() {
+        for (field, given) in [
+            ("riser_length_m", c.riser_length_m.is_some()),
+            ("riser_ea_n", c.riser_ea_n.is_some()),
+            ("riser_damping_ratio", c.riser_damping_ratio.is_some()),
+        ] {
+            if given {
+                return Err(CoreError::value(
+                    format!("{p}.canopies[{k}].{field}"),
+                    "given",
+                    "a canopy's own riser applies only to `cluster_model = \"independent\"` \
+                     (a composite cluster flies on the stage's one riser)",
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `cluster_model = "independent"` needs a cluster, and flies no deployment (the pack is
+/// one body; its line stretch would have to split it into the canopies).
+fn check_independent(p: &str, s: &StageConfig, n: Option<usize>) -> CoreResult<()> {
+    if s.cluster_model != ClusterModel::Independent {
+        return Ok(());
+    }
+    let why = if n.is_none() {
+        "applies only to a cluster (`count` or `canopies`)"
+    } else if s.deployment.is_some() {
+        "does not fly a `deployment` (the pack is one body): use `composite`, or a \
+         `line_stretch` action"
+    } else {
+        return Ok(());
+    };
+    Err(CoreError::value(
+        format!("{p}.cluster_model"),
+        "\"independent\"",
+        why,
+    ))
 }
 
 /// The number of canopies of stage `p`, checked (1..=`MAX_CANOPIES`, `count` agreeing with
@@ -85,7 +137,10 @@ pub(super) fn compile_cluster(
     forebody_diameter_m: f64,
     single: &mut StageModel,
 ) -> CoreResult<()> {
-    let Some(n) = cluster_size(p, s)? else {
+    let size = cluster_size(p, s)?;
+    check_independent(p, s, size)?;
+    check_riser_overrides(p, s)?;
+    let Some(n) = size else {
         return Ok(());
     };
     // The 12-DOF canopy's moment and apparent-mass tensor are one canopy's (about its own CM,
@@ -143,6 +198,26 @@ pub(super) fn compile_cluster(
         canopies,
         delays_s,
         efficiency,
+        independent: s.cluster_model == ClusterModel::Independent,
     });
+    Ok(())
+}
+
+/// `cluster_model = "independent"` is the 12-DOF's only (the others have one canopy body).
+pub(super) fn check_model(p: &str, s: &StageConfig, model: ModelKind) -> CoreResult<()> {
+    if s.cluster_model == ClusterModel::Independent && model != ModelKind::TwelveDof {
+        let name = match model {
+            ModelKind::NineDof => "9dof",
+            _ => "3dof",
+        };
+        return Err(CoreError::value(
+            format!("{p}.cluster_model"),
+            "\"independent\"",
+            format!(
+                "applies only to model = \"12dof\" (this scenario's is \"{name}\", whose \
+                 canopy is one body: use \"composite\")"
+            ),
+        ));
+    }
     Ok(())
 }

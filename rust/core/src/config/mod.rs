@@ -37,8 +37,8 @@ pub use flight::{ActionConfig, EndConfig, EventConfig, ImpactPoint, ReleaseConfi
 pub use parse::{json_path, located, parse_json, plain_reason};
 pub use vehicle::{
     ApparentMassConfig, CanopyMomentConfig, CanopyNormalForceConfig, ClusterCanopyConfig,
-    CpasPhaseConfig, DeploymentConfig, ForebodyAeroConfig, ForebodyConfig, InflationConfig,
-    ReefStageConfig, RiserConfig, RollControlConfig, StageConfig, WakeConfig,
+    ClusterModel, CpasPhaseConfig, DeploymentConfig, ForebodyAeroConfig, ForebodyConfig,
+    InflationConfig, ReefStageConfig, RiserConfig, RollControlConfig, StageConfig, WakeConfig,
 };
 
 use schemars::JsonSchema;

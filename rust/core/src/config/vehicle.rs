@@ -376,6 +376,30 @@ pub struct StageConfig {
     /// identical canopies (or a single canopy).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub canopies: Vec<ClusterCanopyConfig>,
+    /// How the 12-DOF flies a cluster: `composite` (default), one canopy body of the
+    /// canopies' summed drag area on one riser; `independent`, each canopy its own rigid body
+    /// on its own riser from the forebody's attachment point (docs/systems.md, "Clusters";
+    /// 12-DOF only).
+    #[serde(default, skip_serializing_if = "ClusterModel::is_composite")]
+    pub cluster_model: ClusterModel,
+}
+
+/// How the 12-DOF flies a cluster stage (`stages[k].cluster_model`).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ClusterModel {
+    /// One composite canopy: drag area eta sum CT S0_k f_k(t), one riser (every model).
+    #[default]
+    Composite,
+    /// Each canopy its own rigid body on its own elastic riser (12-DOF only).
+    Independent,
+}
+
+impl ClusterModel {
+    /// Whether this is the default (`composite`; it is then not written out).
+    pub fn is_composite(&self) -> bool {
+        *self == ClusterModel::Composite
+    }
 }
 
 impl StageConfig {
@@ -420,6 +444,14 @@ pub struct ClusterCanopyConfig {
     /// stage's, s (>= 0).
     #[serde(default)]
     pub delay_s: f64,
+    /// This canopy's riser: base to its CM, its EA and damping ratio (`cluster_model =
+    /// "independent"` only); none: the stage's `riser_length_m` and `riser`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub riser_length_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub riser_ea_n: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub riser_damping_ratio: Option<f64>,
 }
 
 serde_defaults! {

@@ -190,17 +190,23 @@ pub fn fill_canopies(m: &Model, mode: &Mode, t: f64, obs: &mut Observation) {
 }
 
 /// Raises each canopy's peak riser force in `ss` with the stage's riser force `force_n` at
-/// t, split by the canopies' drag shares.
+/// t, split by the canopies' drag shares; an independent cluster's with each canopy's own
+/// riser force `own_n` (where given: at the samples, not at the stage force's refined peak).
 pub fn raise_canopy_peaks(
     stage: &StageModel,
     cm: &CanopyMode,
     ss: &mut StageSummary,
     t: f64,
     force_n: f64,
+    own_n: Option<&[f64; MAX_CANOPIES]>,
 ) {
-    let shares = drag_shares(stage, cm, t);
-    for (c, s) in ss.canopies.iter_mut().zip(shares).take(ss.n_canopies) {
-        let f = force_n * s;
+    let independent = stage.cluster.as_ref().is_some_and(|c| c.independent);
+    let forces = match (independent, own_n) {
+        (false, _) => drag_shares(stage, cm, t).map(|s| force_n * s),
+        (true, Some(own)) => *own,
+        (true, None) => return,
+    };
+    for (c, f) in ss.canopies.iter_mut().zip(forces).take(ss.n_canopies) {
         if c.peak_riser_force_n.is_nan() || f > c.peak_riser_force_n {
             *c = CanopySummary {
                 peak_riser_force_n: f,

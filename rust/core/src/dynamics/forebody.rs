@@ -511,6 +511,7 @@ impl ForebodyOutputs<'_> {
             mach: self.own.aero.mach,
             canopy_mach: 0.0,
             canopy_trail_m: 0.0,
+            canopy_riser_force_n: [0.0; crate::dynamics::cluster::MAX_CANOPIES],
         }
     }
 

@@ -14,6 +14,7 @@ pub mod deployment;
 mod energy;
 mod evaluation;
 pub mod forebody;
+pub mod independent;
 pub mod nine;
 mod staging;
 pub mod three;
@@ -150,6 +151,9 @@ pub struct Loads {
     /// The attached canopy's trailing distance behind the base (0 with none attached, or
     /// without a wake), m.
     pub canopy_trail_m: f64,
+    /// Each canopy's own riser force, N: an independent cluster's (`independent`); zero for
+    /// the others, whose canopies' peaks split the stage's force (`cluster::drag_shares`).
+    pub canopy_riser_force_n: [f64; cluster::MAX_CANOPIES],
 }
 
 impl Loads {
@@ -166,6 +170,7 @@ impl Loads {
             mach: o.mach,
             canopy_mach: o.canopy_mach,
             canopy_trail_m: 0.0,
+            canopy_riser_force_n: o.canopy_riser_force_n,
         }
     }
 }
@@ -241,6 +246,12 @@ pub trait Dynamics<const N: usize>: Sync {
         self.evaluate::<true>(mode, t, y).obs.unwrap_or_default()
     }
     fn event_values(&self, mode: &Mode, y: &SVector<f64, N>) -> EventValues;
+    /// How many leading components of the state are live in `mode` (the rest exactly zero
+    /// with a zero derivative), for the integrator's error norm (`Stepper::set_norm_len`);
+    /// N but for `independent`'s dormant canopy blocks.
+    fn live_len(&self, _mode: &Mode) -> usize {
+        N
+    }
     /// The 3-2-1 pitch of the forebody axis above the inertial horizontal at `y`, for the
     /// roll-control record (`mission::audit::RollControlRecord`); None for a model with no
     /// attitude state (the 3-DOF), where roll control has nothing to act on.

@@ -343,6 +343,7 @@ impl Dynamics<{ three::N }> for ThreeDof {
             mach: f.store.mach,
             canopy_mach: f.canopy.map_or(0.0, |c| c.0.mach),
             canopy_trail_m,
+            canopy_riser_force_n: Default::default(),
         };
         let obs = if WANT_OBS {
             Some(self.observation(mode, (t, y, &dy), &p, &f))

@@ -213,16 +213,16 @@ impl CanopyKinematics {
 
 /// Riser geometry between the base and the confluence point.
 #[derive(Clone, Copy, Debug)]
-struct RiserGeometry {
+pub(super) struct RiserGeometry {
     /// Unit vector base -> confluence, inertial axes.
-    u: Vector3<f64>,
+    pub(super) u: Vector3<f64>,
     /// Its rate, inertial axes.
-    u_dot: Vector3<f64>,
-    d: f64,
-    d_dot: f64,
+    pub(super) u_dot: Vector3<f64>,
+    pub(super) d: f64,
+    pub(super) d_dot: f64,
 }
 
-fn riser_geometry(
+pub(super) fn riser_geometry(
     kin: &Kinematics,
     base: &Vector3<f64>,
     can: &CanopyKinematics,
@@ -258,7 +258,7 @@ fn riser_geometry(
 /// The canopy's trailing distance for its stage's wake: from the forebody base (`base`, F
 /// axes) to the canopy CM (`canopy`, inertial); 0, uncomputed, without a wake.
 #[inline(always)]
-fn canopy_trail_m(
+pub(super) fn canopy_trail_m(
     stage: &crate::model::StageModel,
     kin: &Kinematics,
     base: &Vector3<f64>,
@@ -270,7 +270,7 @@ fn canopy_trail_m(
     (canopy - kin.point_position(base)).norm()
 }
 
-fn riser_angles(kin: &Kinematics, geo: &RiserGeometry) -> RiserAngles {
+pub(super) fn riser_angles(kin: &Kinematics, geo: &RiserGeometry) -> RiserAngles {
     let e = kin.c_fi * geo.u;
     // Rate seen in F: d/dt (C_FI u) = C_FI u_dot - omega x e.
     let e_dot = kin.c_fi * geo.u_dot - kin.omega.cross(&e);
@@ -286,7 +286,11 @@ fn riser_angles(kin: &Kinematics, geo: &RiserGeometry) -> RiserAngles {
 }
 
 /// Relative roll xi of the canopy about the riser and its rate (module docs).
-fn relative_roll(kin: &Kinematics, can: &CanopyKinematics, ang: &RiserAngles) -> (f64, f64) {
+pub(super) fn relative_roll(
+    kin: &Kinematics,
+    can: &CanopyKinematics,
+    ang: &RiserAngles,
+) -> (f64, f64) {
     let c_rf = dcm_pf(ang.sigma, ang.eta, 0.0);
     let m = can.c_ci * kin.c_if * c_rf.transpose();
     let xi = (m[(1, 2)] - m[(2, 1)]).atan2(m[(1, 1)] + m[(2, 2)]);

@@ -130,7 +130,7 @@ impl<const N: usize> Stepper<N> {
         if N == 0 {
             0.0
         } else {
-            (sum / N as f64).sqrt()
+            (sum / self.norm_len as f64).sqrt()
         }
     }
 

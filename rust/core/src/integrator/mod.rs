@@ -187,6 +187,8 @@ pub struct Stepper<const N: usize> {
     /// Pairs of components whose relative tolerance is measured against the pair's length
     /// (`with_turn_pairs`).
     turn_pairs: TurnPairs,
+    /// The number of components the RMS error norm averages over (`set_norm_len`; N).
+    norm_len: usize,
     counters: Counters,
 }
 
@@ -237,6 +239,7 @@ impl<const N: usize> Stepper<N> {
                 Method::Rk4 { .. } => 0.0,
             }),
             turn_pairs: &[],
+            norm_len: N,
             counters: Counters::default(),
         })
     }
@@ -271,6 +274,15 @@ impl<const N: usize> Stepper<N> {
         }
         self.turn_pairs = pairs;
         Ok(self)
+    }
+
+    /// The RMS error norm's sum of squares over the N components is divided by `n` (clamped
+    /// into 1..=N; N by default) instead of N: a model whose state has blocks that lie dormant
+    /// in a mode (exactly zero, with a zero derivative, so adding exactly 0 to the sum:
+    /// `dynamics::independent`'s unused canopies) names its live length, so that the dormant
+    /// blocks change neither the norm nor the step sequence.
+    pub fn set_norm_len(&mut self, n: usize) {
+        self.norm_len = n.clamp(1, N.max(1));
     }
 
     /// The size each component's relative tolerance is measured against over a step from `y`

@@ -213,6 +213,37 @@ pub fn state_names(n: usize) -> Vec<&'static str> {
         v.extend(nine);
     } else {
         v.extend(twelve);
+        // The independent canopies' further blocks (`state::independent`).
+        for block in INDEPENDENT_BLOCKS
+            .iter()
+            .take(n.saturating_sub(crate::state::twelve::N) / crate::state::independent::LEN)
+        {
+            v.extend(block);
+        }
     }
     v
 }
+
+/// A further canopy body's state names (`state::independent`): as the 12-DOF's canopy's,
+/// prefixed `canopy<k>_`.
+macro_rules! canopy_block {
+    ($k:literal) => {
+        [
+            concat!("canopy", $k, "_x_m"),
+            concat!("canopy", $k, "_y_m"),
+            concat!("canopy", $k, "_z_m"),
+            concat!("canopy", $k, "_vx_mps"),
+            concat!("canopy", $k, "_vy_mps"),
+            concat!("canopy", $k, "_vz_mps"),
+            concat!("canopy", $k, "_qw"),
+            concat!("canopy", $k, "_qx"),
+            concat!("canopy", $k, "_qy"),
+            concat!("canopy", $k, "_qz"),
+            concat!("canopy", $k, "_p_rps"),
+            concat!("canopy", $k, "_q_rps"),
+            concat!("canopy", $k, "_r_rps"),
+        ]
+    };
+}
+
+const INDEPENDENT_BLOCKS: [[&str; 13]; 3] = [canopy_block!(1), canopy_block!(2), canopy_block!(3)];

@@ -119,12 +119,25 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
         if raise_peak(&mut self.summary.apex_alt_m, loads.alt_m) {
             self.summary.apex_time_s = t;
         }
-        self.raise_peaks(PK_ALL, t, |q| q.of(loads))
+        self.raise_peaks(
+            PK_ALL,
+            t,
+            |q| q.of(loads),
+            Some(&loads.canopy_riser_force_n),
+        )
     }
 
     /// Raises the summary peaks in `which` (`PK_*`; the per-stage ones only while a canopy
-    /// is attached) to `value` of their quantity found at time t; returns those raised.
-    fn raise_peaks(&mut self, which: u8, t: f64, value: impl Fn(PeakLoad) -> f64) -> u8 {
+    /// is attached) to `value` of their quantity found at time t, an independent cluster's
+    /// canopies' to their own riser forces `own` (none at a refined peak); returns those
+    /// raised.
+    fn raise_peaks(
+        &mut self,
+        which: u8,
+        t: f64,
+        value: impl Fn(PeakLoad) -> f64,
+        own: Option<&[f64; crate::dynamics::cluster::MAX_CANOPIES]>,
+    ) -> u8 {
         // (false when no window is open: NaN)
         let in_snatch = t <= self.snatch_end_s;
         let s = &mut self.summary;
@@ -162,7 +175,7 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
             if which & PK_STAGE_RISER != 0 {
                 let stage = &self.model.stages[cm.stage];
                 let force = value(PeakLoad::RiserForce);
-                crate::dynamics::cluster::raise_canopy_peaks(stage, &cm, st, t, force);
+                crate::dynamics::cluster::raise_canopy_peaks(stage, &cm, st, t, force, own);
             }
         }
         raised
@@ -266,7 +279,7 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
         }
         for (which, tm, vm) in found {
             if which != 0 {
-                self.raise_peaks(which, tm, |_| vm);
+                self.raise_peaks(which, tm, |_| vm, None);
             }
         }
         n_rhs

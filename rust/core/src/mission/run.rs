@@ -1,12 +1,14 @@
 //! One entry point that compiles a scenario and flies it with the model it asks for.
 
 use crate::config::{ModelKind, ScenarioConfig};
+use crate::dynamics::independent::IndependentDof;
 use crate::dynamics::nine::NineDof;
 use crate::dynamics::three::ThreeDof;
 use crate::dynamics::twelve::TwelveDof;
 use crate::error::{CoreError, CoreResult};
 use crate::mission::{simulate, OutputMode, SimOptions, SimResult};
 use crate::model::Model;
+use crate::state::independent as layout;
 
 /// Most output samples a recorded trajectory on a uniform grid may ask for (`end.t_max_s /
 /// dt_out`): about 0.9 KB each in the core (observation and state), so the cap bounds a
@@ -48,9 +50,27 @@ pub fn fly_model(model: Model, opts: &SimOptions) -> CoreResult<SimResult> {
     check_output_size(model.t_max_s, opts.output)?;
     match model.kind {
         ModelKind::NineDof => simulate(&NineDof::new(model), opts),
-        ModelKind::TwelveDof => simulate(&TwelveDof::new(model), opts),
+        ModelKind::TwelveDof => match independent_blocks(&model) {
+            0 => simulate(&TwelveDof::new(model), opts),
+            1 => simulate(&IndependentDof::<{ layout::n(1) }>::new(model), opts),
+            2 => simulate(&IndependentDof::<{ layout::n(2) }>::new(model), opts),
+            3 => simulate(&IndependentDof::<{ layout::n(3) }>::new(model), opts),
+            _ => simulate(&IndependentDof::<{ layout::n(4) }>::new(model), opts),
+        },
         ModelKind::ThreeDof => simulate(&ThreeDof::new(model), opts),
     }
+}
+
+/// The canopy bodies of the largest independent cluster of the flight (0: none, the
+/// 12-DOF flies as it always has).
+pub fn independent_blocks(model: &Model) -> usize {
+    model
+        .stages
+        .iter()
+        .filter_map(|s| s.cluster.as_ref().filter(|c| c.independent))
+        .map(|c| c.canopies.len())
+        .max()
+        .unwrap_or(0)
 }
 
 #[cfg(test)]

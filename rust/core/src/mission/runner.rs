@@ -70,6 +70,7 @@ pub fn simulate<const N: usize, D: FlightModel<N>>(
     let mut stepper = Stepper::new(opts.method, 0.0, y0)?
         .with_atol_scale(&dynamics.state_scale())?
         .with_turn_pairs(D::TURN_PAIRS)?;
+    stepper.set_norm_len(dynamics.live_len(&Mode::at_release(dynamics.model())));
     let mut run = Runner::new(dynamics, opts, &y0);
     let (mut t, mut y) = (0.0, y0);
     run.push_recorded_event("release", 0.0, &y0);
@@ -283,6 +284,7 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
                     return ControlFlow::Break(end);
                 }
                 stepper.reset(tc, *y);
+                stepper.set_norm_len(self.dynamics.live_len(&self.mode));
                 ControlFlow::Continue(())
             }
             Err(end) => ControlFlow::Break(end),
@@ -340,6 +342,7 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
     ) -> Result<(), End> {
         if self.fire_due(t, y)? {
             stepper.reset(t, *y);
+            stepper.set_norm_len(self.dynamics.live_len(&self.mode));
         }
         Ok(())
     }
