@@ -11,6 +11,7 @@ mod earth;
 mod failures;
 mod figures_record;
 mod guards;
+mod independent;
 mod peaks;
 mod prop_roots;
 mod prop_tables;
