@@ -191,7 +191,7 @@ pub fn fill_canopies(m: &Model, mode: &Mode, t: f64, obs: &mut Observation) {
 
 /// Raises each canopy's peak riser force in `ss` with the stage's riser force `force_n` at
 /// t, split by the canopies' drag shares; an independent cluster's with each canopy's own
-/// riser force `own_n` (where given: at the samples, not at the stage force's refined peak).
+/// riser force `own_n` (at the samples and at the stage force's refined peaks; none: not raised).
 pub fn raise_canopy_peaks(
     stage: &StageModel,
     cm: &CanopyMode,

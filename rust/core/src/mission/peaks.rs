@@ -237,7 +237,11 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
             return 0;
         };
         let (dynamics, mode) = (self.dynamics, self.mode);
-        let mut found = [(0u8, 0.0, 0.0); PeakLoad::ALL.len()];
+        let mut found = [(0u8, 0.0, 0.0, None); PeakLoad::ALL.len()];
+        let independent = mode.canopy.is_some_and(|cm| {
+            let c = self.model.stages[cm.stage].cluster.as_ref();
+            c.is_some_and(|c| c.independent)
+        });
         for (k, q) in PeakLoad::ALL.into_iter().enumerate() {
             let which = self.raised.which & q.peaks();
             let v0 = q.of(&self.raised.loads);
@@ -275,11 +279,24 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
             } else {
                 find_max(f, ta, t1, t0, v0, tol)
             };
-            found[k] = (which, tm, vm);
+            // An independent cluster's canopies' own forces at the stage force's peak.
+            let own = (q == PeakLoad::RiserForce && independent).then(|| {
+                n_rhs += 1;
+                let y = if tm < t0 {
+                    raised_stepper.dense(tm)
+                } else {
+                    stepper.dense(tm)
+                };
+                dynamics
+                    .derivative_with_loads(&mode, tm, &y)
+                    .1
+                    .canopy_riser_force_n
+            });
+            found[k] = (which, tm, vm, own);
         }
-        for (which, tm, vm) in found {
+        for (which, tm, vm, own) in found {
             if which != 0 {
-                self.raise_peaks(which, tm, |_| vm, None);
+                self.raise_peaks(which, tm, |_| vm, own.as_ref());
             }
         }
         n_rhs
