@@ -12,6 +12,7 @@ from validation import cluster as c
 
 from chutesim import simulate
 
+from .independent import section_independent
 from .markdown import Context, fnum, md_table
 
 MODELS = ("9dof", "12dof", "3dof")
@@ -158,4 +159,5 @@ def section_cluster(ctx: Context | None) -> tuple[str, dict[str, Any]]:
     ]
     if ctx is not None:
         lines += [f"![cluster validation]({cluster_figure(ctx, cases)})", ""]
+    lines += [section_independent(ctx)[0]]
     return "\n".join(lines), cases

@@ -22,9 +22,8 @@ import copy
 import json
 from typing import Any
 
-from validation import cluster as c
-
 from chutesim import Scenario, Trajectory, simulate
+from validation import cluster as c
 
 STAGE = c.STAGE
 #: The tight tolerance of the equivalence (DOPRI5 rtol; atol 1e-3 of it).
