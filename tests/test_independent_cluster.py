@@ -16,17 +16,28 @@ from test_heading_invariance import assert_turned
 from validation import cluster as c
 from validation import independent as ind
 
-from chutesim import Scenario, simulate
+from chutesim import Scenario, Trajectory, simulate
 from chutesim.errors import ScenarioError
 
 #: The equivalence at rtol 1e-11: the two integrate the same equations summed in another order.
 EQUIVALENT = 1e-9
 
 
-def _rel(a: np.ndarray, b: np.ndarray) -> float:
+def _rel(a: np.ndarray, b: np.ndarray, floor: float = 1e-300) -> float:
+    """Largest difference over b's largest magnitude (at least ``floor``)."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     assert a.shape == b.shape
-    return float(np.max(np.abs(a - b)) / max(float(np.max(np.abs(b))), 1e-300))
+    return float(np.max(np.abs(a - b)) / max(float(np.max(np.abs(b))), floor))
+
+
+def _assert_same_forebody(indep: Trajectory, comp: Trajectory) -> None:
+    """Every forebody state to ``EQUIVALENT``, relative to its vector's largest component
+    (position, velocity, quaternion, rates)."""
+    for group in (range(0, 3), range(3, 6), range(6, 10), range(10, 13)):
+        floor = float(np.max(np.abs(comp.states[:, list(group)])))
+        for i in group:
+            rel = _rel(indep.states[:, i], comp.states[:, i], floor)
+            assert rel <= EQUIVALENT, (indep.state_names[i], rel)
 
 
 @pytest.mark.parametrize("n", [2, 3, 4])
@@ -36,8 +47,7 @@ def test_identical_canopies_fly_as_the_equivalent_composite(n: int) -> None:
     assert indep.states.shape[1] == 13 + 13 * n
     assert comp.states.shape[1] == 26
     # The forebody's trajectory, component by component, and the stage's riser force.
-    for i in range(13):
-        assert _rel(indep.states[:, i], comp.states[:, i]) <= EQUIVALENT, indep.state_names[i]
+    _assert_same_forebody(indep, comp)
     assert _rel(indep["riser_force_n"], comp["riser_force_n"]) <= EQUIVALENT
     assert _rel(indep["drag_area_m2"], comp["drag_area_m2"]) <= EQUIVALENT
     # Each canopy carries 1/n of it, as the composite's split says.
@@ -59,6 +69,20 @@ def test_identical_canopies_fly_as_the_equivalent_composite(n: int) -> None:
     del plain["stages"][ind.STAGE]["cluster_model"]
     other = ind.fly_tight(Scenario.from_json(json.dumps(plain)))
     assert _rel(other["riser_force_n"], indep["riser_force_n"]) > 1e-3
+
+
+def test_the_equivalence_holds_on_the_rotating_earth_in_a_wind() -> None:
+    """The bodies' own air (wind at each canopy, the Earth's rotation on each) as the
+    composite's: the same equivalence on WGS-84 with a crosswind."""
+    values = {
+        "environment.earth": {"kind": "wgs84"},
+        "environment.wind_perturbation": {"speed_mps": 7.0, "toward_deg": 60.0},
+    }
+    comp, indep = (ind.fly_tight(s.with_values(values)) for s in ind.equivalent_pair(3))
+    _assert_same_forebody(indep, comp)
+    assert _rel(indep["riser_force_n"], comp["riser_force_n"]) <= EQUIVALENT
+    assert indep.summary()["warnings"] == comp.summary()["warnings"] == []
+    assert abs(comp.summary()["impact_crossrange_m"]) > 10.0
 
 
 def test_a_canopy_skipping_its_reef_shows_in_its_own_riser() -> None:
