@@ -117,6 +117,29 @@ def test_a_canopy_skipping_its_reef_shows_in_its_own_riser() -> None:
     np.testing.assert_allclose(total, indep["drag_area_m2"], rtol=1e-12, atol=0.0)
 
 
+def test_a_lagging_canopy_hangs_slack_until_it_inflates() -> None:
+    """Canopy 1 lags 0.6 s: its body is on its riser from the stage's line stretch but has no
+    drag until its own inflation starts, so it coasts on a slack riser while its neighbours'
+    take the opening load, then snatches its riser taut as it opens (docs/systems.md: the
+    independent model's lagging canopy)."""
+    lag = 0.6
+    tr = c.fly(ind.independent(ind.worked_example(lag=(1, lag))))
+    s = tr.summary()
+    assert s["status"] == "impact" and s["warnings"] == []
+    t_ls = s["stages"][ind.STAGE]["line_stretch_time_s"]
+    t = np.asarray(tr.t) - t_ls
+    f = [np.asarray(tr[f"canopy{k}_riser_force_n"]) for k in range(3)]
+    cds = [np.asarray(tr[f"canopy{k}_drag_area_m2"]) for k in range(3)]
+    early = (t > 0.0) & (t < lag) & (np.asarray(tr["stage"]) == ind.STAGE)
+    assert np.all(cds[1][early] == 0.0) and np.max(cds[0][early]) > 0.0
+    assert np.max(f[1][early]) < 1e-3 * np.max(f[0][early])
+    on = np.asarray(tr["stage"]) == ind.STAGE
+    np.testing.assert_array_equal(f[0][on], f[2][on])
+    peaks = [x["peak_riser_force_n"] for x in s["stages"][ind.STAGE]["canopies"]]
+    t1 = s["stages"][ind.STAGE]["canopies"][1]["peak_riser_force_time_s"] - t_ls
+    assert t1 > lag and peaks[1] > 1.5 * peaks[0]
+
+
 _CANOPY = st.fixed_dictionaries(
     {
         "diameter_m": st.floats(3.5, 5.5),
