@@ -7,7 +7,9 @@
 //! canopies' summed volumes); everything else of the stage (force coefficients, riser,
 //! inertia, wake) is the cluster's as a whole. Per-canopy outputs split the composite's drag
 //! area and riser force in proportion to each canopy's drag area (`drag_shares`): each
-//! canopy's riser carries its own drag in the quasi-static limit.
+//! canopy's riser carries its own drag in the quasi-static limit. (The 12-DOF's independent
+//! cluster, `cluster_model = "independent"`, flies each canopy as a body of its own on its
+//! own riser instead: `dynamics::independent`.)
 
 use crate::compile::failure::StageFailures;
 use crate::dynamics::canopy::{phase_fraction, CanopyMode};

@@ -126,7 +126,8 @@ pub struct Observation {
     /// Riser stretch relative to its unstretched length (12-DOF; 0 for the rigid 9-DOF riser).
     pub riser_strain: f64,
     /// Each canopy's drag area and riser force: a cluster's canopies' shares of the composite's
-    /// (`cluster::drag_shares`), a single canopy's the stage's (canopy 0); 0 past the count.
+    /// (`cluster::drag_shares`), a single canopy's the stage's (canopy 0); an independent
+    /// cluster's each body's own (`independent`); 0 past the count.
     pub canopy_drag_area_m2: [f64; cluster::MAX_CANOPIES],
     pub canopy_riser_force_n: [f64; cluster::MAX_CANOPIES],
 }
