@@ -119,12 +119,25 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
         if raise_peak(&mut self.summary.apex_alt_m, loads.alt_m) {
             self.summary.apex_time_s = t;
         }
-        self.raise_peaks(PK_ALL, t, |q| q.of(loads))
+        self.raise_peaks(
+            PK_ALL,
+            t,
+            |q| q.of(loads),
+            Some(&loads.canopy_riser_force_n),
+        )
     }
 
     /// Raises the summary peaks in `which` (`PK_*`; the per-stage ones only while a canopy
-    /// is attached) to `value` of their quantity found at time t; returns those raised.
-    fn raise_peaks(&mut self, which: u8, t: f64, value: impl Fn(PeakLoad) -> f64) -> u8 {
+    /// is attached) to `value` of their quantity found at time t, an independent cluster's
+    /// canopies' to their own riser forces `own` (none at a refined peak); returns those
+    /// raised.
+    fn raise_peaks(
+        &mut self,
+        which: u8,
+        t: f64,
+        value: impl Fn(PeakLoad) -> f64,
+        own: Option<&[f64; crate::dynamics::cluster::MAX_CANOPIES]>,
+    ) -> u8 {
         // (false when no window is open: NaN)
         let in_snatch = t <= self.snatch_end_s;
         let s = &mut self.summary;
@@ -162,7 +175,7 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
             if which & PK_STAGE_RISER != 0 {
                 let stage = &self.model.stages[cm.stage];
                 let force = value(PeakLoad::RiserForce);
-                crate::dynamics::cluster::raise_canopy_peaks(stage, &cm, st, t, force);
+                crate::dynamics::cluster::raise_canopy_peaks(stage, &cm, st, t, force, own);
             }
         }
         raised
@@ -242,7 +255,11 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
             return 0;
         };
         let (dynamics, mode) = (self.dynamics, self.mode);
-        let mut found = [(0u8, 0.0, 0.0); PeakLoad::ALL.len()];
+        let mut found = [(0u8, 0.0, 0.0, None); PeakLoad::ALL.len()];
+        let independent = mode.canopy.is_some_and(|cm| {
+            let c = self.model.stages[cm.stage].cluster.as_ref();
+            c.is_some_and(|c| c.independent)
+        });
         for (k, q) in PeakLoad::ALL.into_iter().enumerate() {
             let which = self.raised.which & q.peaks();
             let v0 = q.of(&self.raised.loads);
@@ -280,11 +297,24 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
             } else {
                 find_max(f, ta, t1, t0, v0, tol)
             };
-            found[k] = (which, tm, vm);
+            // An independent cluster's canopies' own forces at the stage force's peak.
+            let own = (q == PeakLoad::RiserForce && independent).then(|| {
+                n_rhs += 1;
+                let y = if tm < t0 {
+                    raised_stepper.dense(tm)
+                } else {
+                    stepper.dense(tm)
+                };
+                dynamics
+                    .derivative_with_loads(&mode, tm, &y)
+                    .1
+                    .canopy_riser_force_n
+            });
+            found[k] = (which, tm, vm, own);
         }
-        for (which, tm, vm) in found {
+        for (which, tm, vm, own) in found {
             if which != 0 {
-                self.raise_peaks(which, tm, |_| vm);
+                self.raise_peaks(which, tm, |_| vm, own.as_ref());
             }
         }
         n_rhs
