@@ -116,3 +116,24 @@ def test_a_study_refuses_to_vary_the_canopy_count() -> None:
     )
     with pytest.raises(DispersionError, match=r"stages\[1\]\.count.*output columns"):
         MonteCarlo(c.descent_cluster(), disp, seed=1)
+
+
+def test_an_independent_cluster_fills_each_column_from_its_own_riser() -> None:
+    from validation import independent as ind
+
+    disp = Dispersions(
+        failures=[{"mode": "skip_reef", "stage": "descent", "canopy": 2, "probability": 0.5}]
+    )
+    sc = ind.independent(ind.worked_example())
+    assert json.loads(sc.to_json())["stages"][1]["cluster_model"] == "independent"
+    mc = MonteCarlo(scenario=sc, dispersions=disp, seed=4)
+    res = mc.run(6, threads=2)
+    assert [n for n in res.output_names if ".canopy" in n] == CANOPY_COLUMNS
+    skipped = np.asarray(res["failure.skip_reef.descent.canopy2"]) == 1.0
+    assert 0 < skipped.sum() < 6
+    i = int(np.argmax(skipped))
+    canopies = mc.rerun(i).summary()["stages"][1]["canopies"]
+    for k, canopy in enumerate(canopies):
+        assert res[f"descent.canopy{k}.peak_riser_force_n"][i] == canopy["peak_riser_force_n"]
+    f = [res[f"descent.canopy{k}.peak_riser_force_n"][i] for k in range(3)]
+    assert f[2] > 1.5 * max(f[0], f[1])
