@@ -1,6 +1,7 @@
 """Generated inputs for the fielded systems and the aerodynamics beyond the seed (0.3.0):
-clusters, per-canopy overrides and failures, deployment and snatch, the CPAS inflation law,
-the forebody's wake, the 12-DOF canopy's moment and apparent-mass tensor, and failure modes.
+clusters (composite and, in the 12-DOF, independent), per-canopy overrides and failures,
+deployment and snatch, the CPAS inflation law, the forebody's wake, the 12-DOF canopy's moment
+and apparent-mass tensor, and failure modes.
 
 The property is test_generated_scenarios.py's, for every generated input, in all three
 models: it is refused with a typed :class:`~chutesim.errors.ScenarioError` naming a field the
@@ -80,10 +81,17 @@ def cluster(draw: Any) -> dict[str, Any]:
                 c["mass_kg"] = draw(maybe_bad(num(2.0, 40.0)))
             if draw(st.booleans()):
                 c["delay_s"] = draw(maybe_bad(num(0.0, 1.0)))
+            if draw(st.integers(0, 3)) == 0:  # the independent model's own riser
+                c["riser_length_m"] = draw(maybe_bad(num(4.0, 20.0)))
+                c["riser_ea_n"] = draw(maybe_bad(num(1e5, 5e6)))
             canopies.append(c)
         out["stages[1].canopies"] = canopies
     if draw(st.booleans()):
         out["stages[1].cluster_efficiency"] = draw(maybe_bad(num(0.5, 1.0)))
+    if draw(st.booleans()):
+        out["stages[1].cluster_model"] = draw(
+            st.sampled_from(["independent", "independent", "composite", "bogus", 3])
+        )
     return out
 
 
@@ -156,7 +164,7 @@ def failure() -> st.SearchStrategy:
 @st.composite
 def edits(draw: Any) -> dict[str, Any]:
     """One to four of the 0.3.0 inputs on the default scenario, in one of the three models."""
-    out: dict[str, Any] = {"model": draw(st.sampled_from(["9dof", "12dof", "3dof"]))}
+    out: dict[str, Any] = {"model": draw(st.sampled_from(["9dof", "12dof", "12dof", "3dof"]))}
     if out["model"] == "3dof":
         out["release.alt_m"] = 1000.0  # the drag-only 3-DOF lands before the descent stage at 60 m
     for _ in range(draw(st.integers(1, 4))):
