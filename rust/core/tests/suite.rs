@@ -5,6 +5,7 @@
 
 mod common;
 
+mod canopy_payload_pendulum;
 mod canopy_pendulum;
 mod cluster;
 mod earth;
