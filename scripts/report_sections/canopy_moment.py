@@ -2,7 +2,8 @@
 (docs/model.md §12.1-§12.3). The weathercock pendulum against its closed-form linearisation
 and the apparent-mass tensor's energy are the figures ``rust/core/tests/canopy_pendulum.rs``
 records; the notional 12-DOF with a damping Cmq against today's undamped canopies is flown
-here (``tests/validation/canopy_moment.py``, which ``tests/test_canopy_moment.py`` asserts)."""
+here (``tests/validation/canopy_moment.py``, which ``tests/test_canopy_moment.py`` asserts).
+§8.1, the canopy–payload pendulum, is ``report_sections.canopy_payload``."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from validation.canopy_moment import CMQ_PER_RAD, DampedPair, fly_damped, rockin
 
 from chutesim import Scenario
 
+from .canopy_payload import section_canopy_payload
 from .figures import FigureSet, checks_table, missing
 from .markdown import Context, fnum
 
@@ -183,4 +185,5 @@ def section_canopy_moment(
         f"steps {s9['n_steps']} and {s12['n_steps']}.",
         "",
     ]
+    lines += section_canopy_payload(ctx, figs)
     return "\n".join(lines), {"rows": rows}
