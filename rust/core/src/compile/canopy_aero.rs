@@ -79,14 +79,8 @@ pub(super) fn compile_apparent_mass(p: &str, c: &ApparentMassConfig) -> CoreResu
 
 /// The rules that tie stage `p`'s moment and tensor to the rest of the scenario: both need
 /// the 12-DOF (the 9-DOF's and 3-DOF's canopies have no attitude of their own to turn), the
-/// tensor excludes the scalar `added_mass_coeff` (one added mass, not two) and the rotating
-/// Earth (whose moving air its equations do not carry).
-pub(super) fn check_scope(
-    p: &str,
-    s: &StageConfig,
-    model: ModelKind,
-    rotating: bool,
-) -> CoreResult<()> {
+/// tensor excludes the scalar `added_mass_coeff` (one added mass, not two).
+pub(super) fn check_scope(p: &str, s: &StageConfig, model: ModelKind) -> CoreResult<()> {
     let needs_12dof = |name: &str| {
         CoreError::value(
             format!("{p}.{name}"),
@@ -116,14 +110,6 @@ pub(super) fn check_scope(
                      mass: set it to 0)",
                     s.added_mass_coeff
                 ),
-            ));
-        }
-        if rotating {
-            return Err(CoreError::value(
-                format!("{p}.apparent_mass"),
-                "{...}",
-                "is not available on a rotating Earth (environment.earth): use the scalar \
-                 added_mass_coeff there",
             ));
         }
     }

@@ -111,8 +111,7 @@ impl Model {
             )?);
         }
         for (i, s) in cfg.stages.iter().enumerate() {
-            let rotating = env.rotating().is_some();
-            super::canopy_aero::check_scope(&format!("stages[{i}]"), s, cfg.model, rotating)?;
+            super::canopy_aero::check_scope(&format!("stages[{i}]"), s, cfg.model)?;
             check_name(&format!("stages[{i}].name"), &s.name)?;
             if cfg.stages[..i].iter().any(|o| o.name == s.name) {
                 return Err(CoreError::value(

@@ -16,6 +16,22 @@
 //! (w x A w is Munk's moment). With A constant the kinetic energy with the air's,
 //! (m_P |v|^2 + w.A w + omega.(I + A_r) omega) / 2, is conserved; a growing A takes
 //! (w.A' w + omega.A_r' omega) / 2 out of it (the air is set moving inelastically).
+//!
+//! On a rotating Earth the air turns with the Earth at Omega (C axes Omega_C) and a parcel
+//! of it accelerates at a_air (centripetal and Coriolis, [`AirMotion`]). Kirchhoff's
+//! equations hold in the frame turning with the air, on w (relative to the air) and the rates
+//! relative to it, omega_r = omega - Omega_C, with the Coriolis force and moment on the air's
+//! impulses in their no-work form -(Omega_C x P + A (Omega_C x w)) and
+//! -(Omega_C x Pi + A_r (Omega_C x omega_r)) (for an isotropic tensor the -2 Omega x P a
+//! mass feels). Written with the inertial a and omega, the frame's terms collapse to
+//! (docs/model.md §12.2)
+//!
+//!   (m_P + A) a = F + A a_air - omega x (A w) + A (omega x w) - A' w,
+//!   (I + A_r) omega' = M - omega x (I omega + A_r omega_r) - w x (A w) - A_r' omega_r,
+//!
+//! and the conserved energy is the rotating frame's (Jacobi) one with the air's
+//! (w.A w + omega_r.A_r omega_r) / 2. For an isotropic A and A_r = 0 this is the scalar added
+//! mass of `canopy::added_mass` on the rotating Earth, term for term.
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -88,10 +104,21 @@ pub fn apparent_terms(
     }
 }
 
+/// The air's own motion at the canopy on a rotating Earth, C axes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AirMotion {
+    /// The Earth's (and the air's) rotation rate Omega_C, rad/s.
+    pub omega: Vector3<f64>,
+    /// The inertial acceleration of the air parcel at the canopy, a_air, m/s^2.
+    pub acceleration: Vector3<f64>,
+}
+
 /// The canopy's inertial acceleration and angular acceleration, both in C axes, under the
 /// loads `force` and `moment` (C axes, everything but the air's inertia) with its mass
 /// `mass_kg`, inertia `inertia` and the tensor `ap`; `w` is its velocity relative to the air
-/// and `omega` its body rates (C axes). The module's equations.
+/// and `omega` its inertial body rates (C axes); `air` the air's motion on a rotating Earth
+/// (None: still air on the flat Earth). The module's equations.
+#[allow(clippy::too_many_arguments)]
 pub fn accelerations(
     ap: &ApparentTerms,
     mass_kg: f64,
@@ -100,20 +127,28 @@ pub fn accelerations(
     moment: &Vector3<f64>,
     w: &Vector3<f64>,
     omega: &Vector3<f64>,
+    air: Option<&AirMotion>,
 ) -> (Vector3<f64>, Vector3<f64>) {
     let p = ap.mass.component_mul(w);
-    let f = force - omega.cross(&p) + ap.mass.component_mul(&omega.cross(w))
+    let mut f = force - omega.cross(&p) + ap.mass.component_mul(&omega.cross(w))
         - ap.mass_rate.component_mul(w);
-    let a = f.component_div(&(ap.mass.add_scalar(mass_kg)));
     let i_total = inertia + ap.inertia;
-    let m = moment
-        - omega.cross(&i_total.component_mul(omega))
-        - w.cross(&p)
-        - ap.inertia_rate.component_mul(omega);
+    let (h, omega_r) = match air {
+        None => (i_total.component_mul(omega), *omega),
+        Some(air) => {
+            f += ap.mass.component_mul(&air.acceleration);
+            let omega_r = omega - air.omega;
+            let h = inertia.component_mul(omega) + ap.inertia.component_mul(&omega_r);
+            (h, omega_r)
+        }
+    };
+    let a = f.component_div(&(ap.mass.add_scalar(mass_kg)));
+    let m = moment - omega.cross(&h) - w.cross(&p) - ap.inertia_rate.component_mul(&omega_r);
     (a, m.component_div(&i_total))
 }
 
-/// The air's kinetic energy (w.A w + omega.A_r omega) / 2, J.
+/// The air's kinetic energy (w.A w + omega.A_r omega) / 2, J (`omega` the rates relative to
+/// the air: omega_r on a rotating Earth).
 pub fn kinetic_energy(ap: &ApparentTerms, w: &Vector3<f64>, omega: &Vector3<f64>) -> f64 {
     0.5 * (w.component_mul(w).dot(&ap.mass) + omega.component_mul(omega).dot(&ap.inertia))
 }
@@ -125,16 +160,28 @@ pub fn growth_power(ap: &ApparentTerms, w: &Vector3<f64>, omega: &Vector3<f64>) 
         + omega.component_mul(omega).dot(&ap.inertia_rate))
 }
 
+/// In a wind that differs between the canopy and the audit's reference air (the wind at the
+/// forebody) by `dw` (local less reference, C axes), the rate at which the air's kinetic
+/// energy counted against the reference air, (w_ref.A w_ref)/2 with w_ref = w + dw, changes
+/// with no work done on it, W: (dw.A' dw)/2 - omega.(dw x A dw), the tensor's growth and its
+/// turn with the canopy (`omega` its rates relative to the air); docs/model.md §12.2.
+pub fn wind_difference_power(ap: &ApparentTerms, dw: &Vector3<f64>, omega: &Vector3<f64>) -> f64 {
+    0.5 * dw.component_mul(dw).dot(&ap.mass_rate) - omega.dot(&dw.cross(&ap.mass.component_mul(dw)))
+}
+
 /// Adds the air the canopy carries to the audit's [`AirExchange`]: its momentum
-/// C_IC A C_CI v (`v` the canopy's velocity relative to the Earth, inertial axes) and its
-/// tensor in NED axes (the flat Earth's inertial axes).
+/// C_NC A C_CN v (`v` the canopy's velocity relative to the Earth, inertial axes) and its
+/// tensor, in the local NED axes at the forebody (`c_ni` the inertial-to-NED turn: the
+/// identity on the flat Earth, whose inertial axes they are).
 pub fn add_air_exchange(
     air: &mut AirExchange,
     ap: &ApparentTerms,
+    c_ni: &Matrix3<f64>,
     c_ic: &Matrix3<f64>,
     v: &Vector3<f64>,
 ) {
-    let a_ned = c_ic * Matrix3::from_diagonal(&ap.mass) * c_ic.transpose();
-    air.momentum_ned += a_ned * v;
+    let c_nc = c_ni * c_ic;
+    let a_ned = c_nc * Matrix3::from_diagonal(&ap.mass) * c_nc.transpose();
+    air.momentum_ned += a_ned * (c_ni * v);
     air.apparent_ned += a_ned;
 }

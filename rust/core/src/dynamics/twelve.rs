@@ -402,12 +402,19 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
             let (a_c, w_dot_c) = match &stage.apparent_mass {
                 None => (a_c, w_dot_c),
                 Some(am) => {
-                    let g = Vector3::new(0.0, 0.0, m.env.gravity_mps2(alt_c) * stage.mass_kg);
+                    let (g, air) = tensor_surroundings::<ROUND>(m, stage, &can, alt_c);
                     let force_c = loads.force + can.c_ci * (g - f_riser_i);
                     let ap = apparent_at(m, &cm, am, t, &can);
                     let (mp, w, om) = (stage.mass_kg, &v_rel_c, &can.omega);
                     let (a, wd) = apparent_mass::accelerations(
-                        &ap, mp, &inertia_c, &force_c, &moment_c, w, om,
+                        &ap,
+                        mp,
+                        &inertia_c,
+                        &force_c,
+                        &moment_c,
+                        w,
+                        om,
+                        air.as_ref(),
                     );
                     (can.c_ic * a, wd)
                 }
@@ -483,7 +490,8 @@ impl EnergyBudget<{ twelve::N }> for TwelveDof {
                 frame_spin_rps: ang.sigma_dot * ang.eta.sin(),
             },
         );
-        add_body_aero_energy(m, &cm, t, (&kin, &can), &fe.wind_ref, &mut terms);
+        let refs = (&fe.wind_ref, &fe.c_ni);
+        add_body_aero_energy(m, &cm, t, (&kin, &can), refs, &mut terms);
         let inertia_c = canopy_inertia(stage);
         terms.mechanical_j +=
             0.5 * can.omega.component_mul(&can.omega).dot(&inertia_c) + riser.strain_energy(geo.d);
@@ -506,7 +514,14 @@ impl EnergyBudget<{ twelve::N }> for TwelveDof {
             if let Some(am) = &m.stages[cm.stage].apparent_mass {
                 let can = CanopyKinematics::from_state(y);
                 let ap = apparent_at(m, &cm, am, t, &can);
-                apparent_mass::add_air_exchange(&mut air, &ap, &can.c_ic, &can.velocity);
+                let (c_ni, v) = match kin.local(&m.env) {
+                    None => (Matrix3::identity(), can.velocity),
+                    Some((e, l)) => (
+                        l.c_in.transpose(),
+                        can.velocity - e.frame_velocity(&can.position),
+                    ),
+                };
+                apparent_mass::add_air_exchange(&mut air, &ap, &c_ni, &can.c_ic, &v);
             }
         }
         air
@@ -549,10 +564,51 @@ fn apparent_at(
     let stage = &m.stages[cm.stage];
     let alt = m.env.alt_agl_m(&can.position);
     let rho = m.env.air(alt).density_kg_m3;
-    let rho_rate = apparent_mass::density_rate(|h| m.env.air(h), alt, -can.velocity.z);
+    let climb = match m.env.rotating() {
+        None => -can.velocity.z,
+        Some(e) => {
+            let down = e.local(&can.position).c_in.column(2).into_owned();
+            -down.dot(&(can.velocity - e.frame_velocity(&can.position)))
+        }
+    };
+    let rho_rate = apparent_mass::density_rate(|h| m.env.air(h), alt, climb);
     let f = cm.fraction(stage, t);
     let f_rate = apparent_mass::fraction_rate(cm, stage, t);
     apparent_mass::apparent_terms(stage, am, rho, rho_rate, f, f_rate)
+}
+
+/// The canopy's weight (inertial axes) and, on a rotating Earth, the air's motion at it for
+/// the apparent-mass tensor (`apparent_mass::AirMotion`, C axes).
+#[inline(always)]
+fn tensor_surroundings<const ROUND: bool>(
+    m: &Model,
+    stage: &StageModel,
+    can: &CanopyKinematics,
+    alt_m: f64,
+) -> (Vector3<f64>, Option<apparent_mass::AirMotion>) {
+    match m.env.rotating().filter(|_| ROUND) {
+        None => (
+            Vector3::new(0.0, 0.0, m.env.gravity_mps2(alt_m) * stage.mass_kg),
+            None,
+        ),
+        Some(e) => {
+            let wind = m.env.wind_inertial(&can.position, alt_m);
+            let air = apparent_mass::AirMotion {
+                omega: can.c_ci * e.omega,
+                acceleration: can.c_ci * e.air_acceleration(&can.position, &wind),
+            };
+            (e.gravitation(&can.position) * stage.mass_kg, Some(air))
+        }
+    }
+}
+
+/// The canopy's body rates relative to the air (C axes): less the Earth's rotation on a
+/// rotating Earth.
+fn rates_relative_to_air(m: &Model, can: &CanopyKinematics) -> Vector3<f64> {
+    match m.env.rotating() {
+        None => can.omega,
+        Some(e) => can.omega - can.c_ci * e.omega,
+    }
 }
 
 /// The energy audit's terms of the canopy's aerodynamic moment and apparent-mass tensor: the
@@ -565,7 +621,7 @@ fn add_body_aero_energy(
     cm: &CanopyMode,
     t: f64,
     (kin, can): (&Kinematics, &CanopyKinematics),
-    wind_ref: &Vector3<f64>,
+    (wind_ref, c_ni): (&Vector3<f64>, &Matrix3<f64>),
     terms: &mut EnergyTerms,
 ) {
     let stage = &m.stages[cm.stage];
@@ -592,9 +648,12 @@ fn add_body_aero_energy(
     if let Some(am) = &stage.apparent_mass {
         let ap = apparent_at(m, cm, am, t, can);
         let w_ref = can.c_ci * (velocity - wind_ref);
-        terms.mechanical_j += apparent_mass::kinetic_energy(&ap, &w_ref, &can.omega);
-        terms.source_w += apparent_mass::growth_power(&ap, &w, &can.omega).max(0.0);
-        apparent_mass::add_air_exchange(&mut terms.air, &ap, &can.c_ic, &velocity);
+        let omega_r = rates_relative_to_air(m, can);
+        terms.mechanical_j += apparent_mass::kinetic_energy(&ap, &w_ref, &omega_r);
+        terms.source_w += apparent_mass::growth_power(&ap, &w, &omega_r).max(0.0);
+        let dw = can.c_ci * (wind - wind_ref);
+        terms.source_w += apparent_mass::wind_difference_power(&ap, &dw, &omega_r).max(0.0);
+        apparent_mass::add_air_exchange(&mut terms.air, &ap, c_ni, &can.c_ic, &velocity);
     }
 }
 
