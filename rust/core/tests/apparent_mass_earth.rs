@@ -16,7 +16,7 @@ use chutesim_core::model::{CanopyNormalForce, Model};
 use chutesim_core::physics::frames::quat_from_slice;
 use chutesim_core::physics::sounding::Sounding;
 use chutesim_core::state::{twelve, State12};
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use serde_json::{json, Value};
 
 const STAGE: usize = 1;
@@ -119,8 +119,24 @@ fn an_isotropic_tensor_is_the_scalar_added_mass_on_the_rotating_earth() {
         );
         let scale = b.abs().max();
         let err = (a - b).abs().max() / scale;
-        println!("{earth}: isotropic tensor - scalar added mass, largest {err:.2e} of {scale:.3e}");
+        // The audit's terms too: the energy, its sources (the Coriolis force on the air the
+        // canopy carries, the reference wind's turn) and the air's momentum, p = q - (M + A) W
+        // at a probe W.
+        let (ea, eb) = (tensor.energy(&mode, 2.0, &y), scalar.energy(&mode, 2.0, &y));
+        let e_err = (ea.mechanical_j - eb.mechanical_j).abs() / eb.mechanical_j.abs();
+        let s_err = (ea.source_w - eb.source_w).abs() / eb.source_w.abs().max(1.0);
+        let probe = Vector3::new(1.0, 2.0, 3.0);
+        let p = |a: &chutesim_core::dynamics::AirExchange| {
+            a.momentum_ned - (Matrix3::identity() * a.mass_kg + a.apparent_ned) * probe
+        };
+        let p_err = (p(&ea.air) - p(&eb.air)).norm() / p(&eb.air).norm();
+        println!(
+            "{earth}: isotropic tensor - scalar added mass, derivative {err:.2e} of {scale:.3e}, \
+             energy {e_err:.2e}, sources {s_err:.2e} of {:.3e} W, air momentum {p_err:.2e}",
+            eb.source_w
+        );
         assert!(err < 1e-12, "{earth}: {err}");
+        assert!(e_err < 1e-12 && s_err < 1e-9 && p_err < 1e-12, "{earth}");
     }
 }
 
@@ -356,7 +372,10 @@ fn the_audit_with_the_tensor_in_a_sheared_wind() {
             assert_ne!(res.status, Status::EnergyGain, "{}", res.message);
             assert!(rise < 1e-8, "{earth} {apparent:?}: {rise}");
             if apparent.is_some() {
-                let name = format!("energy rise with the tensor, {}", earth["kind"]);
+                let name = format!(
+                    "energy rise with the tensor, {}",
+                    earth["kind"].as_str().unwrap()
+                );
                 checks.push(figures::at_most(&name, rise, 1e-8, ""));
             }
         }

@@ -100,18 +100,16 @@ pub(super) fn check_scope(p: &str, s: &StageConfig, model: ModelKind) -> CoreRes
             return Err(needs_12dof("apparent_mass"));
         }
     }
-    if s.apparent_mass.is_some() {
-        if s.added_mass_coeff != 0.0 {
-            return Err(CoreError::value(
-                format!("{p}.apparent_mass"),
-                "{...}",
-                format!(
-                    "excludes added_mass_coeff = {} (the tensor replaces the scalar added \
-                     mass: set it to 0)",
-                    s.added_mass_coeff
-                ),
-            ));
-        }
+    if s.apparent_mass.is_some() && s.added_mass_coeff != 0.0 {
+        return Err(CoreError::value(
+            format!("{p}.apparent_mass"),
+            "{...}",
+            format!(
+                "excludes added_mass_coeff = {} (the tensor replaces the scalar added mass: \
+                 set it to 0)",
+                s.added_mass_coeff
+            ),
+        ));
     }
     Ok(())
 }

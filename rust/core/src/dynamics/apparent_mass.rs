@@ -127,7 +127,7 @@ pub fn accelerations(
     moment: &Vector3<f64>,
     w: &Vector3<f64>,
     omega: &Vector3<f64>,
-    air: Option<&AirMotion>,
+    air: Option<AirMotion>,
 ) -> (Vector3<f64>, Vector3<f64>) {
     let p = ap.mass.component_mul(w);
     let mut f = force - omega.cross(&p) + ap.mass.component_mul(&omega.cross(w))

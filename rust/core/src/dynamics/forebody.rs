@@ -587,6 +587,10 @@ pub struct CanopyEnergyInput<'a> {
     pub tau: f64,
     /// sigma_dot sin(eta): the swinging riser frame's rate about the canopy axis.
     pub frame_spin_rps: f64,
+    /// The 12-DOF canopy's apparent-mass tensor C_IC A C_CI, inertial axes
+    /// (`stages[k].apparent_mass`; None without): on a rotating Earth the air it carries
+    /// feels the Coriolis force and the reference wind's turn as the added mass does.
+    pub apparent: Option<Matrix3<f64>>,
 }
 
 /// Adds the canopy's common energy terms to the forebody's: its translation relative to the
@@ -622,8 +626,11 @@ pub fn add_canopy_energy(model: &Model, fe: &ForebodyEnergy, c: &CanopyEnergyInp
     terms.mechanical_j += 0.5 * m_eff * v_rel.norm_squared()
         + 0.5 * stage.torsion_stiffness * c.xi * c.xi
         + stage.mass_kg * env.potential_at(&c.position, alt);
+    let turn = -m_eff * v_rel.dot(&fe.wind_turn_rate)
+        - c.apparent
+            .map_or(0.0, |a| (a * v_rel).dot(&fe.wind_turn_rate));
     terms.source_w += (f_aero.dot(&(wind - fe.wind_ref))).max(0.0)
-        + (-m_eff * v_rel.dot(&fe.wind_turn_rate)).max(0.0)
+        + turn.max(0.0)
         + (c.tau * c.frame_spin_rps).max(0.0);
     if env.rotating().is_none() {
         terms.source_w += -stage.mass_kg * env.gravity_mps2(alt) * fe.wind_ref.z;
@@ -632,7 +639,13 @@ pub fn add_canopy_energy(model: &Model, fe: &ForebodyEnergy, c: &CanopyEnergyInp
         // In the Earth-fixed frame the canopy feels the Coriolis force on its own and added
         // mass (the added mass reacts to its acceleration relative to the moving air, see
         // `RotatingEarth::air_acceleration`); against the reference wind it can work.
-        let coriolis = -2.0 * v_rel.dot(&e.omega.cross(&(velocity * m_eff - wind * m_a)));
+        let mut coriolis = -2.0 * v_rel.dot(&e.omega.cross(&(velocity * m_eff - wind * m_a)));
+        if let Some(a) = c.apparent {
+            // The tensor's air: -(Omega x A u + A (Omega x u)), u relative to the local air
+            // (docs/model.md §12.2; -2 m_a Omega x u for an isotropic tensor).
+            let u = velocity - wind;
+            coriolis -= v_rel.dot(&(e.omega.cross(&(a * u)) + a * e.omega.cross(&u)));
+        }
         let g_eff =
             e.gravitation(&c.position) - e.omega.cross(&e.omega.cross(&e.centred(&c.position)));
         terms.source_w += coriolis.max(0.0) - stage.mass_kg * g_eff.dot(&fe.wind_ref);

@@ -239,6 +239,7 @@ impl EnergyBudget<{ nine::N }> for NineDof {
                 xi,
                 tau,
                 frame_spin_rps,
+                apparent: None,
             },
         );
         terms.mechanical_j += 0.5 * stage.roll_inertia_kgm2 * spin * spin;

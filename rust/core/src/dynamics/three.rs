@@ -392,6 +392,7 @@ impl EnergyBudget<{ three::N }> for ThreeDof {
                 xi: 0.0,
                 tau: 0.0,
                 frame_spin_rps: 0.0,
+                apparent: None,
             },
         )
     }

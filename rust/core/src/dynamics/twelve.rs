@@ -407,14 +407,7 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
                     let ap = apparent_at(m, &cm, am, t, &can);
                     let (mp, w, om) = (stage.mass_kg, &v_rel_c, &can.omega);
                     let (a, wd) = apparent_mass::accelerations(
-                        &ap,
-                        mp,
-                        &inertia_c,
-                        &force_c,
-                        &moment_c,
-                        w,
-                        om,
-                        air.as_ref(),
+                        &ap, mp, &inertia_c, &force_c, &moment_c, w, om, air,
                     );
                     (can.c_ic * a, wd)
                 }
@@ -488,6 +481,10 @@ impl EnergyBudget<{ twelve::N }> for TwelveDof {
                 xi,
                 tau: -stage.torsion_stiffness * xi - stage.torsion_damping * xi_dot,
                 frame_spin_rps: ang.sigma_dot * ang.eta.sin(),
+                apparent: stage.apparent_mass.as_ref().map(|am| {
+                    let ap = apparent_at(m, &cm, am, t, &can);
+                    can.c_ic * Matrix3::from_diagonal(&ap.mass) * can.c_ci
+                }),
             },
         );
         let refs = (&fe.wind_ref, &fe.c_ni);
