@@ -3,7 +3,8 @@
 and the apparent-mass tensor's energy are the figures ``rust/core/tests/canopy_pendulum.rs``
 records; the notional 12-DOF with a damping Cmq against today's undamped canopies is flown
 here (``tests/validation/canopy_moment.py``, which ``tests/test_canopy_moment.py`` asserts).
-§8.1, the canopy–payload pendulum, is ``report_sections.canopy_payload``."""
+§8.1, the canopy–payload pendulum, is ``report_sections.canopy_payload``; §8.2, the tensor on a
+rotating Earth and in wind, ``report_sections.apparent_mass_earth``."""
 
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from validation.canopy_moment import CMQ_PER_RAD, DampedPair, fly_damped, rockin
 
 from chutesim import Scenario
 
+from .apparent_mass_earth import section_apparent_mass_earth
 from .canopy_payload import section_canopy_payload
 from .figures import FigureSet, checks_table, missing
 from .markdown import Context, fnum
@@ -186,4 +188,5 @@ def section_canopy_moment(
         "",
     ]
     lines += section_canopy_payload(ctx, figs)
+    lines += section_apparent_mass_earth(figs)
     return "\n".join(lines), {"rows": rows}

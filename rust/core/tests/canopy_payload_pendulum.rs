@@ -527,10 +527,7 @@ fn period_zeta(s: Complex<f64>) -> (f64, f64) {
 
 /// For each oscillatory closed-form pole, the nearest fitted pole's relative errors in period
 /// and damping ratio; for a real one, in its rate.
-fn errors(
-    closed: &[Complex<f64>],
-    fitted: &[Complex<f64>],
-) -> Vec<(Complex<f64>, Complex<f64>, f64, f64)> {
+fn errors(closed: &[Complex<f64>], fitted: &[Complex<f64>]) -> Vec<PoleError> {
     closed
         .iter()
         .map(|&c| {
@@ -597,126 +594,129 @@ fn pole_json(s: &Complex<f64>) -> Value {
     json!({"re": s.re, "im": s.im, "period_s": if t.is_finite() { Some(t) } else { None }, "zeta": z})
 }
 
-fn check(case: &Case) {
-    let r = run(case);
-    let errs = errors(&r.closed, &r.fitted);
-    let fit_check = errors(&r.closed, &r.fitted_linear);
+/// Type of one closed-form pole's match: (closed, fitted, period or rate error, zeta error).
+type PoleError = (Complex<f64>, Complex<f64>, f64, f64);
+
+/// The period and damping-ratio checks of every mode (a real one: its rate).
+fn mode_checks(errs: &[PoleError]) -> Vec<Value> {
     let mut checks = Vec::new();
-    println!(
-        "{}: V = {:.3} m/s, d = {:.4} m",
-        case.label, r.lin.speed, r.lin.d
-    );
     for (k, (c, f, e1, e2)) in errs.iter().enumerate() {
         let (tc, zc) = period_zeta(*c);
+        let (tf, zf) = period_zeta(*f);
         if c.im > 0.0 {
             println!(
-                "  mode {k}: period {tc:.5} s zeta {zc:.5} | flown {:.5} s {:.5} | {:+.2e} {:+.2e}",
-                period_zeta(*f).0,
-                period_zeta(*f).1,
-                e1,
-                e2
+                "  mode {k}: period {tc:.5} s zeta {zc:.5} | flown {tf:.5} s {zf:.5} | \
+                 {e1:+.2e} {e2:+.2e}"
             );
-            checks.push(figures::abs_at_most(
-                &format!("mode {k} (T {tc:.3} s): period error"),
-                *e1,
-                TOL,
-                "",
-            ));
-            checks.push(figures::abs_at_most(
-                &format!("mode {k} (T {tc:.3} s): damping ratio error"),
-                *e2,
-                TOL,
-                "",
-            ));
+            let name = |what: &str| format!("mode {k} (T {tc:.3} s): {what} error");
+            checks.push(figures::abs_at_most(&name("period"), *e1, TOL, ""));
+            checks.push(figures::abs_at_most(&name("damping ratio"), *e2, TOL, ""));
         } else {
             println!(
-                "  mode {k}: real {:.5} /s | flown {:.5} | {:+.2e}",
-                c.re, f.re, e1
+                "  mode {k}: real {:.5} /s | flown {:.5} | {e1:+.2e}",
+                c.re, f.re
             );
-            checks.push(figures::abs_at_most(
-                &format!("mode {k} (real, {:.3} /s): rate error", c.re),
-                *e1,
-                TOL,
-                "",
-            ));
+            let name = format!("mode {k} (real, {:.3} /s): rate error", c.re);
+            checks.push(figures::abs_at_most(&name, *e1, TOL, ""));
         }
     }
-    // The fit itself, on the linearisation's own response: its poles to 1e-6.
-    let fit_err = fit_check
-        .iter()
+    checks
+}
+
+/// The largest relative error of a list of matches.
+fn worst(errs: &[PoleError]) -> f64 {
+    errs.iter()
         .map(|e| e.2.abs().max(e.3.abs()))
-        .fold(0.0, f64::max);
-    checks.push(figures::at_most(
-        "fit on the linear response: largest error",
-        fit_err,
-        1e-6,
-        "",
-    ));
-    // The flown history against the linear one.
+        .fold(0.0, f64::max)
+}
+
+/// The flown history's largest departure from the linear one, over the riser's swing.
+fn flown_minus_linear(r: &Run) -> f64 {
     let amp = r
         .lin_hist
         .angles
         .iter()
         .map(|a| a[1].abs())
         .fold(0.0, f64::max);
-    let dev = r
-        .flown
+    r.flown
         .angles
         .iter()
         .zip(&r.lin_hist.angles)
         .map(|(a, b)| (0..3).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max))
         .fold(0.0, f64::max)
-        / amp;
-    checks.push(figures::at_most(
-        "flown - linear response, largest / swing amplitude",
-        dev,
-        TOL,
-        "",
-    ));
-    println!(
-        "  fit check {fit_err:.2e}, flown - linear {dev:.2e}, tension dev {:.2e}, heave dev {:.2e}",
-        r.flown.tension_dev, r.flown.heave_dev
-    );
-    let wrong: Vec<Value> = wrong_variants(&r.lin)
+        / amp
+}
+
+/// Each wrong closed form's largest error against the flown poles; each must fail the check
+/// (but the unstretched riser, whose 0.15-1.2 % is about the tolerance itself: reported).
+fn wrong_terms(case: &Case, r: &Run) -> Vec<Value> {
+    wrong_variants(&r.lin)
         .iter()
         .map(|(name, w)| {
-            let e = errors(&w.eigenvalues(), &r.fitted);
-            let worst = e
-                .iter()
-                .map(|e| e.2.abs().max(e.3.abs()))
-                .fold(0.0, f64::max);
+            let worst = worst(&errors(&w.eigenvalues(), &r.fitted));
             println!("  wrong: {name}: largest error {worst:.3e}");
+            if !name.starts_with("unstretched") {
+                assert!(worst > TOL, "{}: {name} passes: {worst}", case.name);
+            }
             json!({"term": name, "largest_error": worst})
         })
-        .collect();
+        .collect()
+}
+
+/// The histories for the report's figure (at most about 600 points each).
+fn histories_json(r: &Run) -> Value {
     let stride = (r.flown.t.len() / 600).max(1);
     let series = |h: &History, ch: usize| -> Vec<f64> {
         h.angles.iter().step_by(stride).map(|a| a[ch]).collect()
     };
-    figures::record(
-        &format!("canopy_payload.{}", case.name),
-        &checks,
-        &json!({
-            "label": case.label,
-            "speed_mps": r.lin.speed,
-            "riser_d_m": r.lin.d,
-            "confluence_m": r.lin.l_c,
-            "closed_form": r.closed.iter().map(pole_json).collect::<Vec<_>>(),
-            "flown": errs.iter().map(|e| pole_json(&e.1)).collect::<Vec<_>>(),
-            "fit_check": fit_err,
-            "flown_minus_linear": dev,
-            "tension_dev": r.flown.tension_dev,
-            "heave_dev": r.flown.heave_dev,
-            "wrong": wrong,
-            "t_s": r.flown.t.iter().step_by(stride).collect::<Vec<_>>(),
-            "flown_theta_rad": series(&r.flown, 0),
-            "flown_phi_rad": series(&r.flown, 1),
-            "flown_psi_rad": series(&r.flown, 2),
-            "linear_theta_rad": series(&r.lin_hist, 0),
-            "linear_phi_rad": series(&r.lin_hist, 1),
-            "linear_psi_rad": series(&r.lin_hist, 2),
-        }),
+    json!({
+        "t_s": r.flown.t.iter().step_by(stride).collect::<Vec<_>>(),
+        "flown_theta_rad": series(&r.flown, 0),
+        "flown_phi_rad": series(&r.flown, 1),
+        "flown_psi_rad": series(&r.flown, 2),
+        "linear_theta_rad": series(&r.lin_hist, 0),
+        "linear_phi_rad": series(&r.lin_hist, 1),
+        "linear_psi_rad": series(&r.lin_hist, 2),
+    })
+}
+
+fn check(case: &Case) {
+    let r = run(case);
+    println!(
+        "{}: V = {:.3} m/s, d = {:.4} m",
+        case.label, r.lin.speed, r.lin.d
     );
+    let errs = errors(&r.closed, &r.fitted);
+    let mut checks = mode_checks(&errs);
+    // The fit itself, on the linearisation's own response: its poles to 1e-6.
+    let fit_err = worst(&errors(&r.closed, &r.fitted_linear));
+    let name = "fit on the linear response: largest error";
+    checks.push(figures::at_most(name, fit_err, 1e-6, ""));
+    let dev = flown_minus_linear(&r);
+    let name = "flown - linear response, largest / swing amplitude";
+    checks.push(figures::at_most(name, dev, TOL, ""));
+    println!(
+        "  fit check {fit_err:.2e}, flown - linear {dev:.2e}, tension dev {:.2e}, heave dev \
+         {:.2e}",
+        r.flown.tension_dev, r.flown.heave_dev
+    );
+    let mut data = json!({
+        "label": case.label,
+        "speed_mps": r.lin.speed,
+        "riser_d_m": r.lin.d,
+        "confluence_m": r.lin.l_c,
+        "closed_form": r.closed.iter().map(pole_json).collect::<Vec<_>>(),
+        "flown": errs.iter().map(|e| pole_json(&e.1)).collect::<Vec<_>>(),
+        "fit_check": fit_err,
+        "flown_minus_linear": dev,
+        "tension_dev": r.flown.tension_dev,
+        "heave_dev": r.flown.heave_dev,
+        "wrong": wrong_terms(case, &r),
+    });
+    if let (Value::Object(d), Value::Object(h)) = (&mut data, histories_json(&r)) {
+        d.extend(h);
+    }
+    figures::record(&format!("canopy_payload.{}", case.name), &checks, &data);
     for (k, (_, _, e1, e2)) in errs.iter().enumerate() {
         assert!(
             e1.abs() < TOL && e2.abs() < TOL,
