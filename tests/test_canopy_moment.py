@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from validation.canopy_moment import damped, fly_damped, rocking_rms_deg
 
 import chutesim
-from chutesim import ApparentMass, CanopyMoment, Scenario, ScenarioError, simulate
+from chutesim import ApparentMass, CanopyMoment, Earth, Scenario, ScenarioError, simulate
 from chutesim.scenario.toml_io import parse_toml_text
 
 #: Today's 12-DOF impact speed of the notional case (COMMON: bit for bit).
@@ -110,6 +110,18 @@ def test_the_documented_fragment_flies(base: Scenario) -> None:
     assert not any(w.startswith("energy_gain") for w in traj.summary()["warnings"])
     # The stiffer, heavier canopy changes the flight, but not by much.
     assert abs(traj.summary()["impact_speed_mps"] - IMPACT_12DOF) < 2.0
+
+
+def test_the_tensor_flies_on_the_rotating_earth(base: Scenario) -> None:
+    """Once refused there: the tensor acts on the motion relative to the turning air
+    (docs/model.md §12.2); the rotation moves the flight by centimetres, as without it."""
+    sc = base.with_values({"stages.descent.apparent_mass": TENSOR, "release.lat_deg": 45.0})
+    flat = simulate(sc, model="12dof")
+    rot = simulate(sc.with_value("environment.earth", Earth("wgs84")), model="12dof")
+    assert flat.status == rot.status == "impact"
+    assert not any(w.startswith("energy_gain") for w in rot.summary()["warnings"])
+    d = rot.summary()["impact_speed_mps"] - flat.summary()["impact_speed_mps"]
+    assert 0.0 < abs(d) < 0.1
 
 
 def test_the_audit_still_catches_a_rise_with_the_tensor(base: Scenario) -> None:
