@@ -14,7 +14,7 @@ CASES = (
         "the air's ½(w·Aw + ω_r·A_r ω_r), relative to the kinetic energy relative to the "
         "Earth, over 0.4 s of RK4; constant while the tensor is, falling by the growth's share "
         "while it grows. With the inertial rates in place of ω_r the constant-tensor residual "
-        "is 1.4e-8; without the air parcel's acceleration on the tensor, 7e-4.",
+        "is 1.4e-8; without the air parcel's acceleration on the tensor, 1.7e-2.",
     ),
     (
         "apparent_mass_earth.frame",

@@ -171,7 +171,7 @@ fn apparent_mass_energy_is_conserved_in_the_rotating_frame() {
     let mut checks = Vec::new();
     // The constant tensor's residual is the integration's (1e-10; the rates relative to
     // the Earth's air taken as the inertial ones in the tensor's angular momentum would
-    // make it 1.4e-8, the air parcel's acceleration left out 7e-4); the growing tensor's is
+    // make it 1.4e-8, the air parcel's acceleration left out 1.7e-2); the growing tensor's is
     // the trapezoid on the growth's power (1e-7, as on the flat Earth).
     for (f0, fill_s, tol) in [(1.0, 1.0, 2e-9), (0.3, 0.5, 1e-6)] {
         let mode = attached(&dy.model, f0, fill_s);
