@@ -458,6 +458,8 @@ impl<const N: usize> EnergyBudget<N> for IndependentDof<N> {
                     xi,
                     tau: -canopy.torsion_stiffness * xi - canopy.torsion_damping * xi_dot,
                     frame_spin_rps: ang.sigma_dot * ang.eta.sin(),
+                    // A cluster's canopy has no apparent-mass tensor (refused at compile).
+                    apparent: None,
                 },
             );
             m_a += terms.added_mass_kg;
