@@ -6,6 +6,7 @@
 mod common;
 
 mod apparent_mass_earth;
+mod canopy_moment_earth;
 mod canopy_payload_pendulum;
 mod canopy_pendulum;
 mod cluster;

@@ -397,7 +397,9 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
             let mut moment_c = k_c.cross(&(can.c_ci * -f_riser_i)) + Vector3::x() * tau;
             if let Some(c) = &stage.aero_moment {
                 let q = loads.q_pa;
-                moment_c += canopy_moment(stage, c, &v_rel_c, &can.omega, q, fraction).total();
+                // Cmq damps the rates relative to the air, which turns with a rotating Earth.
+                let omega_r = rates_relative_to_air(m, &can);
+                moment_c += canopy_moment(stage, c, &v_rel_c, &omega_r, q, fraction).total();
             }
             let inertia_c = canopy_inertia(stage);
             let h_c = inertia_c.component_mul(&can.omega);
@@ -643,8 +645,9 @@ fn add_body_aero_energy(
     if let Some(cmo) = &stage.aero_moment {
         let trail = canopy_trail_m(stage, kin, &m.forebody.base_m, &can.position);
         let q = 0.5 * env.air(alt).density_kg_m3 * w.norm_squared() * stage.wake_q_ratio(trail);
-        let loads = canopy_moment(stage, cmo, &w, &can.omega, q, fraction);
-        terms.source_w += loads.static_nm.dot(&can.omega).max(0.0);
+        let omega_r = rates_relative_to_air(m, can);
+        let loads = canopy_moment(stage, cmo, &w, &omega_r, q, fraction);
+        terms.source_w += loads.static_nm.dot(&omega_r).max(0.0);
     }
     if let Some(am) = &stage.apparent_mass {
         let ap = apparent_at(m, cm, am, t, can);
