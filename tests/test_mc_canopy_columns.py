@@ -105,6 +105,10 @@ def test_a_design_quantity_can_name_a_canopy() -> None:
         "descent.canopy2.peak_riser_force_n", "objective", c.descent_cluster(), False
     )
     assert q.kind == "output" and q.output == "descent.canopy2.peak_riser_force_n"
+    p99 = parse_quantity(
+        "p99:descent.canopy1.peak_riser_force_n", "constraints[0]", c.descent_cluster(), True
+    )
+    assert (p99.kind, p99.stat, p99.output) == ("stat", "p99", "descent.canopy1.peak_riser_force_n")
 
 
 def test_a_study_refuses_to_vary_the_canopy_count() -> None:
