@@ -10,7 +10,7 @@ use common::figures;
 
 use chutesim_core::dynamics::apparent_mass::{apparent_terms, density_rate, fraction_rate};
 use chutesim_core::dynamics::twelve::TwelveDof;
-use chutesim_core::dynamics::{CanopyMode, Dynamics, EnergyBudget, Mode, Staging};
+use chutesim_core::dynamics::{Dynamics, EnergyBudget, Mode, Staging};
 use chutesim_core::mission::{Status, Summary};
 use chutesim_core::model::{CanopyNormalForce, Model};
 use chutesim_core::physics::frames::quat_from_slice;
@@ -45,22 +45,6 @@ fn constant_density(m: &mut Model) {
     let levels = vec![-1000.0, 20_000.0];
     m.env.sounding =
         Some(Sounding::new("s", levels, vec![288.15; 2], vec![9.0e4; 2], 5e3).unwrap());
-}
-
-fn attached(m: &Model, f0: f64, fill_s: f64) -> Mode {
-    let mut mode = Mode::at_release(m);
-    mode.roll_control = false;
-    mode.forebody_mass_kg -= m.stages[0].mass_kg + m.stages[STAGE].mass_kg;
-    mode.canopy = Some(CanopyMode {
-        stage: STAGE,
-        t_line_stretch_s: 0.0,
-        phase: m.stages[STAGE].reefing.len(),
-        t_phase_s: 0.0,
-        f_start: f0,
-        t_fill_s: fill_s,
-        canopies: Default::default(),
-    });
-    mode
 }
 
 /// The descent canopy stretched behind the released forebody, then swung, turned off the
@@ -111,7 +95,7 @@ fn an_isotropic_tensor_is_the_scalar_added_mass_on_the_rotating_earth() {
         };
         let tensor = model(Some([k, k, 0.0]), 0.0);
         let scalar = model(None, k);
-        let mode = attached(&tensor.model, 1.0, 1.0);
+        let mode = common::attached(&tensor.model, STAGE, 1.0, 1.0);
         let y = swung(&tensor);
         let (a, b) = (
             tensor.derivative(&mode, 2.0, &y),
@@ -174,7 +158,7 @@ fn apparent_mass_energy_is_conserved_in_the_rotating_frame() {
     // make it 1.4e-8, the air parcel's acceleration left out 1.7e-2); the growing tensor's is
     // the trapezoid on the growth's power (1e-7, as on the flat Earth).
     for (f0, fill_s, tol) in [(1.0, 1.0, 2e-9), (0.3, 0.5, 1e-6)] {
-        let mode = attached(&dy.model, f0, fill_s);
+        let mode = common::attached(&dy.model, STAGE, f0, fill_s);
         let mut y = swung(&dy);
         let (mut t, h) = (0.0, 2e-5);
         let e0 = dy.energy(&mode, t, &y).mechanical_j;
@@ -329,17 +313,8 @@ fn loads_off_in_shear(earth: Value, apparent: Option<[f64; 3]>) -> Value {
     v["release"]["alt_m"] = json!(3000.0);
     v["release"]["mach"] = Value::Null;
     v["release"]["speed_mps"] = json!(60.0);
-    let a = &mut v["forebody"]["aero"];
-    for k in [
-        "ca_scale",
-        "cn_scale",
-        "cm_scale",
-        "cmq_per_rad",
-        "clp_per_rad",
-        "cnr_per_rad",
-    ] {
-        a[k] = json!(0.0);
-    }
+    common::forebody_aero_off(&mut v);
+    v["forebody"]["aero"]["cnr_per_rad"] = json!(0.0);
     for s in v["stages"].as_array_mut().unwrap() {
         s["ct_scale"] = json!(0.0);
         s["torsion_damping_nms_per_rad"] = json!(0.0);
@@ -417,7 +392,7 @@ fn the_tensor_budget_closes_in_a_sheared_wind() {
     st.riser_damping_ratio = 0.0;
     st.torsion_damping = 0.0;
     let dy = TwelveDof::new(m);
-    let mode = attached(&dy.model, 1.0, 1.0);
+    let mode = common::attached(&dy.model, STAGE, 1.0, 1.0);
     let mut y = swung(&dy);
     // The budget's two powers at (t, y).
     let powers = |t: f64, y: &State12| -> (f64, f64) {

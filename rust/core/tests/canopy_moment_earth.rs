@@ -6,7 +6,7 @@
 use crate::common;
 
 use chutesim_core::dynamics::twelve::{canopy_inertia, CanopyKinematics, TwelveDof};
-use chutesim_core::dynamics::{CanopyMode, Dynamics, Mode, Staging};
+use chutesim_core::dynamics::{Dynamics, Mode, Staging};
 use chutesim_core::model::Model;
 use chutesim_core::state::{twelve, State12};
 use serde_json::json;
@@ -26,22 +26,6 @@ fn model(cmq: f64) -> TwelveDof {
     TwelveDof::new(Model::compile(&common::scenario(&v)).unwrap())
 }
 
-fn attached(m: &Model) -> Mode {
-    let mut mode = Mode::at_release(m);
-    mode.roll_control = false;
-    mode.forebody_mass_kg -= m.stages[0].mass_kg + m.stages[STAGE].mass_kg;
-    mode.canopy = Some(CanopyMode {
-        stage: STAGE,
-        t_line_stretch_s: 0.0,
-        phase: m.stages[STAGE].reefing.len(),
-        t_phase_s: 0.0,
-        f_start: 1.0,
-        t_fill_s: 1.0,
-        canopies: Default::default(),
-    });
-    mode
-}
-
 /// The descent canopy at line stretch with body rates `rates` (C axes).
 fn with_rates(dy: &TwelveDof, rates: [f64; 3]) -> State12 {
     let y = dy.initial_state();
@@ -58,7 +42,7 @@ fn with_rates(dy: &TwelveDof, rates: [f64; 3]) -> State12 {
 /// angular accelerations with and without Cmq.
 fn damping_moment(rates: impl Fn(&State12) -> [f64; 3]) -> [f64; 3] {
     let (damped, free) = (model(-2.0), model(0.0));
-    let mode = attached(&damped.model);
+    let mode = common::attached(&damped.model, STAGE, 1.0, 1.0);
     // The rates may depend on the canopy's attitude at line stretch.
     let y = with_rates(&damped, [0.0; 3]);
     let y = with_rates(&damped, rates(&y));

@@ -10,7 +10,7 @@ use crate::common;
 use common::figures;
 
 use chutesim_core::dynamics::twelve::TwelveDof;
-use chutesim_core::dynamics::{CanopyMode, Dynamics, Mode};
+use chutesim_core::dynamics::{Dynamics, Mode};
 use chutesim_core::model::{CanopyNormalForce, Model};
 use chutesim_core::physics::atmosphere::Gravity;
 use chutesim_core::physics::sounding::Sounding;
@@ -411,18 +411,8 @@ struct History {
 }
 
 fn attached(m: &Model, payload_kg: f64) -> Mode {
-    let mut mode = Mode::at_release(m);
-    mode.roll_control = false;
+    let mut mode = common::attached(m, STAGE, 1.0, 1.0);
     mode.forebody_mass_kg = payload_kg;
-    mode.canopy = Some(CanopyMode {
-        stage: STAGE,
-        t_line_stretch_s: 0.0,
-        phase: m.stages[STAGE].reefing.len(),
-        t_phase_s: 0.0,
-        f_start: 1.0,
-        t_fill_s: 1.0,
-        canopies: Default::default(),
-    });
     mode
 }
 

@@ -7,7 +7,7 @@ use crate::common;
 use common::figures;
 
 use chutesim_core::dynamics::twelve::{canopy_inertia, TwelveDof};
-use chutesim_core::dynamics::{CanopyMode, Dynamics, EnergyBudget, Mode, Staging};
+use chutesim_core::dynamics::{Dynamics, EnergyBudget, Mode, Staging};
 use chutesim_core::model::Model;
 use chutesim_core::physics::atmosphere::Gravity;
 use chutesim_core::physics::frames::quat_from_slice;
@@ -47,23 +47,6 @@ fn model(v: &Value) -> Model {
     m.forebody.cnr_per_rad = 0.0;
     m.env.gravity = Gravity::Constant { g_mps2: 0.0 };
     m
-}
-
-/// The descent canopy attached at full inflation (`fill_s` > 0: filling from `f0` over it).
-fn attached(m: &Model, f0: f64, fill_s: f64) -> Mode {
-    let mut mode = Mode::at_release(m);
-    mode.roll_control = false;
-    mode.forebody_mass_kg -= m.stages[0].mass_kg + m.stages[STAGE].mass_kg;
-    mode.canopy = Some(CanopyMode {
-        stage: STAGE,
-        t_line_stretch_s: 0.0,
-        phase: m.stages[STAGE].reefing.len(),
-        t_phase_s: 0.0,
-        f_start: f0,
-        t_fill_s: fill_s,
-        canopies: Default::default(),
-    });
-    mode
 }
 
 /// The forebody flying along x_F at SPEED_MPS, the canopy stretched behind it and pitched by
@@ -166,7 +149,7 @@ fn pendulum(cmq: f64, apparent: Option<[f64; 3]>) -> ((f64, f64), (f64, f64)) {
     let m = model(&scenario(cmq, apparent));
     let want = closed_form(&m, apparent, cmq);
     let dy = TwelveDof::with_confluence_fraction(m, 0.0);
-    let mode = attached(&dy.model, 1.0, 1.0);
+    let mode = common::attached(&dy.model, STAGE, 1.0, 1.0);
     let mut y = start(&dy, 0.5f64.to_radians(), Vector3::zeros());
     let h = want.0 / 2000.0;
     let (mut ts, mut a) = (vec![0.0], vec![alpha(&y)]);
@@ -239,7 +222,7 @@ fn apparent_mass_energy_with_aerodynamics_off() {
     m.stages[STAGE].torsion_damping = 0.0;
     let dy = TwelveDof::with_confluence_fraction(m, 0.5);
     for (f0, fill_s) in [(1.0, 1.0), (0.3, 0.5)] {
-        let mode = attached(&dy.model, f0, fill_s);
+        let mode = common::attached(&dy.model, STAGE, f0, fill_s);
         let mut y = start(&dy, 0.2, Vector3::new(0.8, -1.5, 2.0));
         let (mut t, h) = (0.0, 2e-5);
         let e0 = dy.energy(&mode, t, &y).mechanical_j;
@@ -312,7 +295,7 @@ fn an_unstable_solid_canopy_settles_at_its_trim_angle() {
         "cmq_per_rad": -0.5,
     });
     let dy = TwelveDof::with_confluence_fraction(model(&v), 0.0);
-    let mode = attached(&dy.model, 1.0, 1.0);
+    let mode = common::attached(&dy.model, STAGE, 1.0, 1.0);
     let mut checks = Vec::new();
     for roll in [0.0f64, 2.0] {
         let mut y = start(&dy, 2f64.to_radians(), Vector3::zeros());

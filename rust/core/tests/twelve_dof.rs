@@ -55,21 +55,9 @@ fn fly_summary(v: &Value, method: Method) -> SimResult {
 fn free_system() -> Model {
     let mut v = notional();
     v["model"] = json!("12dof");
-    let aero = &mut v["forebody"]["aero"];
-    for k in [
-        "ca_scale",
-        "cn_scale",
-        "cm_scale",
-        "cmq_per_rad",
-        "clp_per_rad",
-    ] {
-        aero[k] = json!(0.0);
-    }
+    common::forebody_aero_off(&mut v);
+    common::canopy_loads_off(&mut v);
     for st in v["stages"].as_array_mut().unwrap() {
-        st["ct_scale"] = json!(0.0);
-        st["normal_force"] = json!({"kind": "axisymmetric", "cn_alpha_per_rad": 0.0});
-        st["torsion_stiffness_nm_per_rad"] = json!(0.0);
-        st["torsion_damping_nms_per_rad"] = json!(0.0);
         st["riser"] = json!({"ea_n": 2.0e6, "damping_ratio": 0.0});
     }
     v["release"] = json!({

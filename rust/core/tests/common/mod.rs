@@ -11,9 +11,11 @@ pub mod nesc;
 use std::path::PathBuf;
 
 use chutesim_core::config::ScenarioConfig;
+use chutesim_core::dynamics::{CanopyMode, Mode};
 use chutesim_core::integrator::Method;
 use chutesim_core::mission::run::fly;
 use chutesim_core::mission::{OutputMode, SimOptions, SimResult};
+use chutesim_core::model::Model;
 use chutesim_core::state::forebody;
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 use serde_json::{json, Value};
@@ -98,6 +100,51 @@ pub fn negate_axial_table(v: &mut Value) {
         })
         .collect();
     v["forebody"]["aero"]["ca"] = json!(neg);
+}
+
+/// Scenario `v`'s forebody aerodynamics off: its tables scaled to zero, no pitch or roll
+/// damping (the yaw damping, `cnr_per_rad`, defaults to the pitch's).
+pub fn forebody_aero_off(v: &mut Value) {
+    let aero = &mut v["forebody"]["aero"];
+    for k in [
+        "ca_scale",
+        "cn_scale",
+        "cm_scale",
+        "cmq_per_rad",
+        "clp_per_rad",
+    ] {
+        aero[k] = json!(0.0);
+    }
+}
+
+/// Every stage's canopy force and torsion off in scenario `v`: CT scaled to zero, an
+/// axisymmetric canopy of no normal force, no torsion stiffness or damping.
+pub fn canopy_loads_off(v: &mut Value) {
+    for st in v["stages"].as_array_mut().unwrap() {
+        st["ct_scale"] = json!(0.0);
+        st["normal_force"] = json!({"kind": "axisymmetric", "cn_alpha_per_rad": 0.0});
+        st["torsion_stiffness_nm_per_rad"] = json!(0.0);
+        st["torsion_damping_nms_per_rad"] = json!(0.0);
+    }
+}
+
+/// The flight mode with stage `stage`'s canopy attached from t = 0 (no roll control, the
+/// first stage and this one shed from the forebody's mass), its fraction filling from
+/// `f_start` over `t_fill_s` (1 and 1: fully inflated).
+pub fn attached(m: &Model, stage: usize, f_start: f64, t_fill_s: f64) -> Mode {
+    let mut mode = Mode::at_release(m);
+    mode.roll_control = false;
+    mode.forebody_mass_kg -= m.stages[0].mass_kg + m.stages[stage].mass_kg;
+    mode.canopy = Some(CanopyMode {
+        stage,
+        t_line_stretch_s: 0.0,
+        phase: m.stages[stage].reefing.len(),
+        t_phase_s: 0.0,
+        f_start,
+        t_fill_s,
+        canopies: Default::default(),
+    });
+    mode
 }
 
 /// A constant (single-point) aerodynamic coefficient table.
