@@ -141,3 +141,16 @@ def test_an_independent_cluster_fills_each_column_from_its_own_riser() -> None:
         assert res[f"descent.canopy{k}.peak_riser_force_n"][i] == canopy["peak_riser_force_n"]
     f = [res[f"descent.canopy{k}.peak_riser_force_n"][i] for k in range(3)]
     assert f[2] > 1.5 * max(f[0], f[1])
+
+
+def test_the_run_text_has_a_table_of_a_clusters_canopies() -> None:
+    traj = simulate(c.descent_cluster(skip_reef=1))
+    text = traj.summary_text()
+    canopies = traj.summary()["stages"][1]["canopies"]
+    table = text.split("\nCanopies\n", 1)[1].splitlines()
+    assert "peak riser force [kN]" in table[0]
+    for i, canopy in enumerate(canopies):
+        row = table[1 + i].split()
+        assert row[:3] == ["descent", "canopy", str(i)]
+        assert float(row[3]) == pytest.approx(canopy["peak_riser_force_n"] / 1e3, abs=5e-4)
+    assert "Canopies" not in simulate(Scenario.default()).summary_text()

@@ -34,6 +34,7 @@ from chutesim.geo.longitude import is_longitude, unwrap, wrap
 # The summary's keys and units are declared with their display (re-exported here, where
 # users of a Trajectory look for them).
 from chutesim.presentation import (
+    CANOPY_UNITS,
     EVENT_CHANNELS,
     STAGE_KEYS,
     STAGE_UNITS,
@@ -131,6 +132,33 @@ class FiredEvent:
 
     def __repr__(self) -> str:
         return f"FiredEvent(name={self.name!r}, kind={self.kind!r}, t_s={self.t_s!r})"
+
+
+def _canopy_lines(stages: list[dict[str, Any]]) -> list[str]:
+    """A "Canopies" table of each cluster stage's canopies (two or more), one row a canopy and
+    a column each canopy field, as the Monte Carlo columns ``<stage>.canopy<i>.<field>`` show
+    them; none without a cluster."""
+    clusters = [st for st in stages if len(st.get("canopies", [])) >= 2]
+    if not clusters:
+        return []
+    fields = [output_display(k) for k in CANOPY_UNITS]
+    rows = [
+        (f"{st['name']} canopy {i}", [d.format(c[d.name]) for d in fields])
+        for st in clusters
+        for i, c in enumerate(st["canopies"])
+    ]
+    wl = max(len("canopy"), *(len(r[0]) for r in rows))
+    wc = [max(len(d.axis_label), *(len(r[1][j]) for r in rows)) for j, d in enumerate(fields)]
+    lines = [
+        "",
+        "Canopies",
+        f"  {'canopy':<{wl}}" + "".join(f"  {d.axis_label:>{x}}" for d, x in zip(fields, wc)),
+    ]
+    lines += [
+        f"  {name:<{wl}}" + "".join(f"  {c:>{x}}" for c, x in zip(cells, wc))
+        for name, cells in rows
+    ]
+    return lines
 
 
 class Trajectory:
@@ -378,6 +406,7 @@ class Trajectory:
                 lines.append(
                     f"  {d.axis_label:<{wl}}" + "".join(f"  {c:>{x}}" for c, x in zip(row, wc))
                 )
+        lines += _canopy_lines(s["stages"])
         return "\n".join(lines)
 
     def report(self) -> str:
