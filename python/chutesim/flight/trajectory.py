@@ -134,31 +134,45 @@ class FiredEvent:
         return f"FiredEvent(name={self.name!r}, kind={self.kind!r}, t_s={self.t_s!r})"
 
 
+def _titled_table(
+    title: str, corner: str, heads: list[str], rows: list[tuple[str, list[str]]]
+) -> list[str]:
+    """A titled text table: the row labels left-aligned under ``corner``, a right-aligned
+    column under each of ``heads``, each as wide as its widest cell (after a blank line)."""
+    wl = max(len(corner), *(len(label) for label, _ in rows))
+    wc = [max(len(h), *(len(cells[j]) for _, cells in rows)) for j, h in enumerate(heads)]
+    lines = ["", title, f"  {corner:<{wl}}" + "".join(f"  {h:>{x}}" for h, x in zip(heads, wc))]
+    lines += [
+        f"  {label:<{wl}}" + "".join(f"  {c:>{x}}" for c, x in zip(cells, wc))
+        for label, cells in rows
+    ]
+    return lines
+
+
+def _stage_lines(stages: list[dict[str, Any]]) -> list[str]:
+    """The "Stages" table: one column a stage (the stage fields' labels are too long for one
+    column each), a row each stage field; none without stages."""
+    if not stages:
+        return []
+    fields = [output_display(k) for k in STAGE_KEYS[1:]]
+    rows = [(d.axis_label, [d.format(st[d.name]) for st in stages]) for d in fields]
+    return _titled_table("Stages", "stage", [st["name"] for st in stages], rows)
+
+
 def _canopy_lines(stages: list[dict[str, Any]]) -> list[str]:
     """A "Canopies" table of each cluster stage's canopies (two or more), one row a canopy and
     a column each canopy field, as the Monte Carlo columns ``<stage>.canopy<i>.<field>`` show
     them; none without a cluster."""
-    clusters = [st for st in stages if len(st.get("canopies", [])) >= 2]
-    if not clusters:
-        return []
     fields = [output_display(k) for k in CANOPY_UNITS]
     rows = [
         (f"{st['name']} canopy {i}", [d.format(c[d.name]) for d in fields])
-        for st in clusters
+        for st in stages
+        if len(st.get("canopies", [])) >= 2
         for i, c in enumerate(st["canopies"])
     ]
-    wl = max(len("canopy"), *(len(r[0]) for r in rows))
-    wc = [max(len(d.axis_label), *(len(r[1][j]) for r in rows)) for j, d in enumerate(fields)]
-    lines = [
-        "",
-        "Canopies",
-        f"  {'canopy':<{wl}}" + "".join(f"  {d.axis_label:>{x}}" for d, x in zip(fields, wc)),
-    ]
-    lines += [
-        f"  {name:<{wl}}" + "".join(f"  {c:>{x}}" for c, x in zip(cells, wc))
-        for name, cells in rows
-    ]
-    return lines
+    if not rows:
+        return []
+    return _titled_table("Canopies", "canopy", [d.axis_label for d in fields], rows)
 
 
 class Trajectory:
@@ -393,19 +407,7 @@ class Trajectory:
         rows.append(("integrator steps / RHS calls", f"{s['n_steps']} / {s['n_rhs']}"))
         w = max(len(k) for k, _ in rows)
         lines = [f"  {k:<{w}}  {v}" for k, v in rows]
-        if s["stages"]:
-            # one column a stage: the stage fields' labels are too long for one column each
-            names = [st["name"] for st in s["stages"]]
-            fields = [output_display(k) for k in STAGE_KEYS[1:]]
-            cells = [[d.format(st[d.name]) for st in s["stages"]] for d in fields]
-            wl = max(len("stage"), *(len(d.axis_label) for d in fields))
-            wc = [max(len(n), *(len(c[i]) for c in cells)) for i, n in enumerate(names)]
-            lines += ["", "Stages"]
-            lines.append(f"  {'stage':<{wl}}" + "".join(f"  {n:>{x}}" for n, x in zip(names, wc)))
-            for d, row in zip(fields, cells):
-                lines.append(
-                    f"  {d.axis_label:<{wl}}" + "".join(f"  {c:>{x}}" for c, x in zip(row, wc))
-                )
+        lines += _stage_lines(s["stages"])
         lines += _canopy_lines(s["stages"])
         return "\n".join(lines)
 
