@@ -70,6 +70,19 @@ fn swung(dy: &TwelveDof) -> State12 {
     y
 }
 
+/// The compiled model's aerodynamic loads off (the forebody's, the descent canopy's forces)
+/// with undamped riser and torsion: what is left is inertia, the tensor and the riser spring.
+fn loads_off(m: &mut Model) {
+    common::compiled_forebody_aero_off(m);
+    let st = &mut m.stages[STAGE];
+    st.ct = st.ct.scaled(0.0);
+    st.normal_force = CanopyNormalForce::Axisymmetric {
+        cn_alpha_per_rad: 0.0,
+    };
+    st.riser_damping_ratio = 0.0;
+    st.torsion_damping = 0.0;
+}
+
 /// An isotropic tensor (k, k, 0) at a constant fraction in air of constant density is the
 /// scalar added mass k: the rotating Earth's terms of the two agree (the air parcel's
 /// acceleration on the added mass, the Coriolis of the air it carries), in wind, at every
@@ -139,18 +152,8 @@ fn apparent_mass_energy_is_conserved_in_the_rotating_frame() {
     v["release"]["speed_mps"] = json!(40.0);
     let mut m = Model::compile(&common::scenario(&v)).unwrap();
     constant_density(&mut m);
-    m.forebody.aero = m.forebody.aero.scaled(0.0);
-    m.forebody.cmq_per_rad = 0.0;
-    m.forebody.clp_per_rad = 0.0;
-    m.forebody.cnr_per_rad = 0.0;
-    let st = &mut m.stages[STAGE];
-    st.ct = st.ct.scaled(0.0);
-    st.normal_force = CanopyNormalForce::Axisymmetric {
-        cn_alpha_per_rad: 0.0,
-    };
-    st.riser_damping_ratio = 0.0;
-    st.torsion_damping = 0.0;
-    st.torsion_stiffness = 0.0;
+    loads_off(&mut m);
+    m.stages[STAGE].torsion_stiffness = 0.0;
     let dy = TwelveDof::new(m);
     let mut checks = Vec::new();
     // The constant tensor's residual is the integration's (1e-10; the rates relative to
@@ -380,17 +383,7 @@ fn the_tensor_budget_closes_in_a_sheared_wind() {
     let mut m = Model::compile(&common::scenario(&v)).unwrap();
     constant_density(&mut m);
     m.env.gravity = Gravity::Constant { g_mps2: 0.0 };
-    m.forebody.aero = m.forebody.aero.scaled(0.0);
-    m.forebody.cmq_per_rad = 0.0;
-    m.forebody.clp_per_rad = 0.0;
-    m.forebody.cnr_per_rad = 0.0;
-    let st = &mut m.stages[STAGE];
-    st.ct = st.ct.scaled(0.0);
-    st.normal_force = CanopyNormalForce::Axisymmetric {
-        cn_alpha_per_rad: 0.0,
-    };
-    st.riser_damping_ratio = 0.0;
-    st.torsion_damping = 0.0;
+    loads_off(&mut m);
     let dy = TwelveDof::new(m);
     let mode = common::attached(&dy.model, STAGE, 1.0, 1.0);
     let mut y = swung(&dy);

@@ -134,10 +134,7 @@ fn scenario(c: &Case) -> Value {
 /// the density and the speed of sound, are the same at every altitude between them).
 fn model(c: &Case) -> Model {
     let mut m = Model::compile(&common::scenario(&scenario(c))).unwrap();
-    m.forebody.aero = m.forebody.aero.scaled(0.0);
-    m.forebody.cmq_per_rad = 0.0;
-    m.forebody.clp_per_rad = 0.0;
-    m.forebody.cnr_per_rad = 0.0;
+    common::compiled_forebody_aero_off(&mut m);
     m.env.gravity = Gravity::Constant { g_mps2: G_MPS2 };
     let t_k = 288.15;
     let p_pa = c.rho_kg_m3 * 287.053 * t_k;

@@ -41,10 +41,7 @@ fn scenario(cmq: f64, apparent: Option<[f64; 3]>) -> Value {
 /// The compiled model with gravity and the forebody's aerodynamics off.
 fn model(v: &Value) -> Model {
     let mut m = Model::compile(&common::scenario(v)).unwrap();
-    m.forebody.aero = m.forebody.aero.scaled(0.0);
-    m.forebody.cmq_per_rad = 0.0;
-    m.forebody.clp_per_rad = 0.0;
-    m.forebody.cnr_per_rad = 0.0;
+    common::compiled_forebody_aero_off(&mut m);
     m.env.gravity = Gravity::Constant { g_mps2: 0.0 };
     m
 }

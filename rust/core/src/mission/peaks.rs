@@ -225,9 +225,9 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
     /// evaluations spent.
     pub(super) fn track_step_end(&mut self, stepper: &Stepper<N>, t1: f64, loads: &Loads) -> u64 {
         let t0 = stepper.t_prev();
+        self.note_pushing_riser(t1, loads);
         if !self.opts.refine_peaks {
             self.track(t1, loads);
-            self.note_pushing_riser(t1, loads);
             return 0;
         }
         let mut n_rhs = 0;
@@ -235,7 +235,6 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
             n_rhs = self.refine_raised(stepper, t1, loads);
         }
         self.raised.which = self.track(t1, loads);
-        self.note_pushing_riser(t1, loads);
         if self.raised.which != 0 {
             self.raised.t = t1;
             self.raised.loads = *loads;

@@ -117,6 +117,15 @@ pub fn forebody_aero_off(v: &mut Value) {
     }
 }
 
+/// The compiled model's forebody aerodynamics off: its tables scaled to zero and every rate
+/// damping derivative zero (yaw's included).
+pub fn compiled_forebody_aero_off(m: &mut Model) {
+    m.forebody.aero = m.forebody.aero.scaled(0.0);
+    m.forebody.cmq_per_rad = 0.0;
+    m.forebody.clp_per_rad = 0.0;
+    m.forebody.cnr_per_rad = 0.0;
+}
+
 /// Every stage's canopy force and torsion off in scenario `v`: CT scaled to zero, an
 /// axisymmetric canopy of no normal force, no torsion stiffness or damping.
 pub fn canopy_loads_off(v: &mut Value) {
