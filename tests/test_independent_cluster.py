@@ -163,7 +163,7 @@ def test_permuting_the_canopies_permutes_their_outputs(
     for cp in canopies:
         cp["ref_area_m2"] = np.pi / 4 * cp["diameter_m"] ** 2
     # (The forebody sums the risers' forces in another order: rounding, kept small by a
-    # tight tolerance; not the tightest, where the step underflows at a slack riser's snatch.)
+    # tight tolerance.)
     base = simulate(ind.permuted(canopies, [0, 1, 2], failure), dt_out=0.05, rtol=1e-9)
     turned = simulate(ind.permuted(canopies, order, failure), dt_out=0.05, rtol=1e-9)
     s0, s1 = base.summary(), turned.summary()

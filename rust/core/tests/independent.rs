@@ -2,7 +2,8 @@
 //! the free system of a forebody and three different canopy bodies on their own risers
 //! conserves momentum, angular momentum and the energy audit's mechanical energy; the flight
 //! before the independent stage is the 12-DOF's bit for bit (the dormant blocks change no
-//! step); the state is sized by the largest cluster; bad input names its field.
+//! step); the state is sized by the largest cluster; a slack riser snapping taut is located
+//! between steps, so the flight converges under tolerance; bad input names its field.
 
 use crate::common;
 
@@ -93,6 +94,32 @@ fn invariants(dy: &IndependentDof<N3>, mode: &Mode, y: &SVector<f64, N3>) -> [f6
     [p.x, p.y, p.z, h.x, h.y, h.z, e]
 }
 
+/// The descent stage attached at t = 0 with each canopy in its first phase, the forebody at
+/// `mf`, no riser held slack.
+fn attached_mode(mf: f64) -> Mode {
+    let phase = CanopyPhase {
+        phase: 0,
+        t_phase_s: 0.0,
+        f_start: 0.0,
+        t_fill_s: 1.0,
+    };
+    Mode {
+        forebody_mass_kg: mf,
+        canopy: Some(CanopyMode {
+            stage: 1,
+            t_line_stretch_s: 0.0,
+            phase: 0,
+            t_phase_s: 0.0,
+            f_start: 0.0,
+            t_fill_s: 1.0,
+            canopies: [phase; MAX_CANOPIES],
+        }),
+        roll_control: false,
+        deploying: None,
+        slack_risers: 0,
+    }
+}
+
 #[test]
 fn free_cluster_conserves_momentum_and_energy() {
     let model = free_system();
@@ -117,25 +144,7 @@ fn free_cluster_conserves_momentum_and_energy() {
             y0[o + i] += dv[i];
         }
     }
-    let mode = Mode {
-        forebody_mass_kg: mf,
-        canopy: Some(CanopyMode {
-            stage: 1,
-            t_line_stretch_s: 0.0,
-            phase: 0,
-            t_phase_s: 0.0,
-            f_start: 0.0,
-            t_fill_s: 1.0,
-            canopies: [CanopyPhase {
-                phase: 0,
-                t_phase_s: 0.0,
-                f_start: 0.0,
-                t_fill_s: 1.0,
-            }; MAX_CANOPIES],
-        }),
-        roll_control: false,
-        deploying: None,
-    };
+    let mode = attached_mode(mf);
     assert_eq!(dy.live_len(&mode), N3);
     assert_eq!(dy.live_len(&Mode::at_release(&dy.twelve.model)), twelve::N);
     let method = Method::Dopri5 {
@@ -283,4 +292,76 @@ fn bad_input_names_its_field() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("stages[1].cluster_model"), "{e}");
+}
+
+/// Each riser's slack (`Dynamics::riser_slack_m`) is exactly 0 at line stretch (the rounding
+/// of d, a difference of positions hundreds of metres from the origin, does not count), the
+/// stretch where stretched; a riser held slack (`Mode::slack_risers`) pulls nothing, and only
+/// its own canopy's tension changes.
+#[test]
+fn a_held_slack_riser_pulls_nothing() {
+    let model = free_system();
+    let mf = model.release_mass_kg() - model.stages[1].mass_kg;
+    let dy = IndependentDof::<N3>::new(model);
+    let mut y = dy
+        .line_stretch(&Mode::at_release(&dy.twelve.model), &dy.initial_state(), 1)
+        .expect("line stretch");
+    let mode = attached_mode(mf);
+    let mut slack = [f64::NAN; MAX_CANOPIES];
+    assert_eq!(dy.riser_slack_m(&mode, &y, &mut slack), 3);
+    assert_eq!(slack[..3], [0.0; 3], "at line stretch");
+    // Canopy 1 moved 5 cm further away along its riser, canopy 2 2 cm closer.
+    for (k, along) in [(1, 0.05), (2, -0.02)] {
+        let can = block_kinematics(&y, k);
+        let u = can.c_ic * -Vector3::x();
+        for i in 0..3 {
+            y[layout::offset(k) + i] += along * u[i];
+        }
+    }
+    assert_eq!(dy.riser_slack_m(&mode, &y, &mut slack), 3);
+    assert!(
+        (slack[1] + 0.05).abs() < 1e-6 && (slack[2] - 0.02).abs() < 1e-6,
+        "{slack:?}"
+    );
+    let free = dy.derivative_with_loads(&mode, 0.0, &y).1;
+    assert!(
+        free.canopy_riser_force_n[1] > 1e3,
+        "{:?}",
+        free.canopy_riser_force_n
+    );
+    let held = Mode {
+        slack_risers: 0b010,
+        ..mode
+    };
+    assert!(held.riser_held_slack(1) && !held.riser_held_slack(0));
+    let loads = dy.derivative_with_loads(&held, 0.0, &y).1;
+    assert_eq!(loads.canopy_riser_force_n[1], 0.0);
+    for k in [0, 2] {
+        assert_eq!(
+            loads.canopy_riser_force_n[k], free.canopy_riser_force_n[k],
+            "canopy {k}"
+        );
+    }
+}
+
+/// Canopy 2 lags 0.2 s on a slack riser and then snaps it taut, where its tension jumps to
+/// c d_dot. Located between steps (`Crossing::RiserTaut`), the jump is never stepped across,
+/// so the flight converges as the tolerance tightens; stepping across it, the step size
+/// underflowed from rtol 1e-12 (with an absolute floor of 1e-3 of it).
+#[test]
+fn a_slack_riser_snapping_taut_converges_under_tolerance() {
+    let cfg = common::scenario(&three_canopies());
+    let speeds: Vec<f64> = [1e-9, 1e-10, 1e-11, 1e-12, 1e-13]
+        .iter()
+        .map(|&rtol| {
+            let r = common::fly_with(&cfg, common::dopri(rtol), OutputMode::None);
+            assert_eq!(r.status, Status::Impact, "rtol {rtol}: {}", r.message);
+            r.summary.impact_speed_mps
+        })
+        .collect();
+    let tightest = speeds[4];
+    for (i, v) in speeds[..4].iter().enumerate() {
+        assert!(common::rel(*v, tightest) < 1e-10, "{speeds:?} ({i})");
+    }
+    assert!(common::rel(speeds[3], tightest) < 1e-11, "{speeds:?}");
 }

@@ -166,6 +166,7 @@ fn twelve_free_system_conserves_momentum_and_energy() {
         }),
         roll_control: false,
         deploying: None,
+        slack_risers: 0,
     };
     let mut stepper = Stepper::new(dopri(1e-12, 1e-12, 0.01), 0.0, y0).expect("stepper");
     let mut rhs = |t: f64, y: &SVector<f64, { twelve::N }>| dy.derivative(&mode, t, y);

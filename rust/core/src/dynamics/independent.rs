@@ -68,8 +68,8 @@ use crate::dynamics::forebody::{
     Kinematics,
 };
 use crate::dynamics::twelve::{
-    canopy_inertia, canopy_trail_m, relative_roll, riser_angles, riser_geometry, CanopyKinematics,
-    Riser, TwelveDof,
+    canopy_inertia, canopy_trail_m, relative_roll, riser_angles, riser_geometry, riser_slack,
+    CanopyKinematics, Riser, TwelveDof,
 };
 use crate::dynamics::{
     AirExchange, CanopyMode, Dynamics, EnergyBudget, EnergyTerms, Evaluation, EventValues, Mode,
@@ -229,6 +229,7 @@ impl<const N: usize> IndependentDof<N> {
         kin: &Kinematics,
         cm: &CanopyMode,
         k: usize,
+        held_slack: bool,
         mf: f64,
         t: f64,
         y: &SVector<f64, N>,
@@ -251,7 +252,11 @@ impl<const N: usize> IndependentDof<N> {
         let m_a = added_mass(canopy, air_c.density_kg_m3, f_k);
         let m_eff = canopy.mass_kg + m_a;
 
-        let tension = riser.tension(geo.d, geo.d_dot);
+        let tension = if held_slack {
+            0.0
+        } else {
+            riser.tension(geo.d, geo.d_dot)
+        };
         let force_i = geo.u * tension;
         let force_f = kin.c_fi * force_i;
         let (xi, xi_dot) = relative_roll(kin, &can, &ang);
@@ -306,7 +311,8 @@ impl<const N: usize> IndependentDof<N> {
         let mut bodies = [Body::default(); MAX_CANOPIES];
         let mut total = Vector3::zeros();
         for (k, b) in bodies.iter_mut().enumerate().take(n) {
-            *b = self.body::<ROUND>(&kin, cm, k, mf, t, y, &mut pass.dy);
+            let slack = mode.riser_held_slack(k);
+            *b = self.body::<ROUND>(&kin, cm, k, slack, mf, t, y, &mut pass.dy);
             pass.force += b.force_f;
             pass.moment += b.moment_f;
             total += b.force_i;
@@ -412,6 +418,26 @@ impl<const N: usize> Dynamics<N> for IndependentDof<N> {
             ev.canopy_cos_alpha = ev.canopy_cos_alpha.min(cos_alpha);
         }
         ev
+    }
+
+    fn riser_slack_m(
+        &self,
+        mode: &Mode,
+        y: &SVector<f64, N>,
+        out: &mut [f64; MAX_CANOPIES],
+    ) -> usize {
+        let Some(cm) = self.independent_mode(mode) else {
+            return self.twelve.riser_slack_m(mode, &head(y), out);
+        };
+        let m = &self.twelve.model;
+        let kin = Kinematics::from_state(y, &m.env);
+        let stage = &m.stages[cm.stage];
+        let flown = &self.flown[cm.stage];
+        for (k, canopy) in flown.iter().enumerate() {
+            let riser = self.riser(stage, canopy, 1.0);
+            out[k] = riser_slack(&kin, &block_kinematics(y, k), &riser, &m.forebody.base_m);
+        }
+        flown.len()
     }
 
     fn live_len(&self, mode: &Mode) -> usize {

@@ -36,6 +36,11 @@ pub struct Mode {
     pub roll_control: bool,
     /// The stage whose pack is in flight after its `deploy` (12-DOF; `dynamics::deployment`).
     pub deploying: Option<usize>,
+    /// The elastic risers held slack through the step being taken (bit i: riser i of
+    /// [`Dynamics::riser_slack_m`]): the mission sets it at each step's start to those slack
+    /// there. A held riser pulls nothing even where it is stretched, so that its going taut
+    /// (a jump of its tension) is located between steps, never stepped across.
+    pub slack_risers: u8,
 }
 
 impl Mode {
@@ -45,7 +50,14 @@ impl Mode {
             canopy: None,
             roll_control: model.roll_control.active_at_release,
             deploying: None,
+            slack_risers: 0,
         }
+    }
+
+    /// Whether riser `i` is held slack through this step ([`Mode::slack_risers`]).
+    #[inline]
+    pub fn riser_held_slack(&self, i: usize) -> bool {
+        self.slack_risers >> i & 1 != 0
     }
 }
 
@@ -247,6 +259,19 @@ pub trait Dynamics<const N: usize>: Sync {
         self.evaluate::<true>(mode, t, y).obs.unwrap_or_default()
     }
     fn event_values(&self, mode: &Mode, y: &SVector<f64, N>) -> EventValues;
+    /// Each elastic riser's unstretched length less its length at `y` (positive while it is
+    /// slack), written into `out`; returns how many risers (0 for a rigid riser: the 9-DOF,
+    /// the 3-DOF, or with no canopy attached). A slack riser going taut is a crossing
+    /// (`Crossing::RiserTaut`): its tension jumps there to c d_dot, which the integrator must
+    /// meet at a step's start, not step across (at tight tolerances it could not).
+    fn riser_slack_m(
+        &self,
+        _mode: &Mode,
+        _y: &SVector<f64, N>,
+        _out: &mut [f64; cluster::MAX_CANOPIES],
+    ) -> usize {
+        0
+    }
     /// How many leading components of the state are live in `mode` (the rest exactly zero
     /// with a zero derivative), for the integrator's error norm (`Stepper::set_norm_len`);
     /// N but for `independent`'s dormant canopy blocks.

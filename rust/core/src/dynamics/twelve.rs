@@ -72,6 +72,7 @@ use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
 use crate::dynamics::apparent_mass;
 use crate::dynamics::canopy::{added_mass, canopy_loads};
 use crate::dynamics::canopy_moment::canopy_moment;
+use crate::dynamics::cluster::MAX_CANOPIES;
 use crate::dynamics::deployment;
 use crate::dynamics::evaluation::{canopy_air, fill_canopy, Pass, RiserAngles};
 use crate::dynamics::forebody::{
@@ -324,6 +325,38 @@ impl TwelveDof {
     }
 }
 
+impl TwelveDof {
+    /// The attached riser's L0 - d at `y` (positive while slack), None with no canopy.
+    fn slack_m(&self, mode: &Mode, y: &State12) -> Option<f64> {
+        let cm = mode.canopy?;
+        let m = &self.model;
+        let kin = Kinematics::from_state(y, &m.env);
+        let can = CanopyKinematics::from_state(y);
+        // The mass does not enter the geometry.
+        let riser = self.riser(&m.stages[cm.stage], 1.0);
+        Some(riser_slack(&kin, &can, &riser, &m.forebody.base_m))
+    }
+}
+
+/// L0 - d of `riser` (positive while slack), 0 within the rounding of d: the line stretch
+/// puts the riser at its length, which d, a difference of positions far from the origin,
+/// reproduces only to a few ulps of them.
+pub(super) fn riser_slack(
+    kin: &Kinematics,
+    can: &CanopyKinematics,
+    riser: &Riser,
+    base: &Vector3<f64>,
+) -> f64 {
+    let geo = riser_geometry(kin, base, can, riser);
+    let slack = riser.l0_m - geo.d;
+    let rounding = 16.0 * f64::EPSILON * (kin.position.norm() + can.position.norm() + geo.d);
+    if slack.abs() <= rounding {
+        0.0
+    } else {
+        slack
+    }
+}
+
 impl Dynamics<{ twelve::N }> for TwelveDof {
     const STATE_SCALE: [f64; twelve::N] = twelve::SCALE;
     const TURN_PAIRS: crate::state::TurnPairs = twelve::TURN_PAIRS;
@@ -364,7 +397,11 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
             pass.canopy_trail_m = trail;
 
             // Riser tension: +T u on the forebody, -T u on the canopy.
-            let tension = riser.tension(geo.d, geo.d_dot);
+            let tension = if mode.riser_held_slack(0) {
+                0.0
+            } else {
+                riser.tension(geo.d, geo.d_dot)
+            };
             let f_riser_i = geo.u * tension;
             let f_riser_f = kin.c_fi * f_riser_i;
 
@@ -432,6 +469,16 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
             }
         }
         pass.finish::<WANT_OBS>(m, mode, t, (&kin, &own), None)
+    }
+
+    fn riser_slack_m(&self, mode: &Mode, y: &State12, out: &mut [f64; MAX_CANOPIES]) -> usize {
+        match self.slack_m(mode, y) {
+            Some(s) => {
+                out[0] = s;
+                1
+            }
+            None => 0,
+        }
     }
 
     fn event_values(&self, mode: &Mode, y: &State12) -> EventValues {
@@ -937,6 +984,24 @@ mod tests {
             let tol = 1e-12 * d_alone[i].abs().max(1.0);
             assert!((d[i] - d_alone[i]).abs() <= tol, "forebody component {i}");
         }
+        // The slack the crossing watches: 0 at line stretch, -s stretched, 0.2 m here.
+        let slack = |y: &State12| {
+            let mut out = [f64::NAN; MAX_CANOPIES];
+            assert_eq!(dy.riser_slack_m(&mode, y, &mut out), 1);
+            out[0]
+        };
+        assert_eq!(slack(&y_ls), 0.0);
+        assert!((slack(&shifted(s, s_dot)) + s).abs() < 1e-9);
+        assert!((slack(&y) - 0.2).abs() < 1e-9);
+        // Held slack through a step, a stretched riser pulls nothing.
+        let held = Mode {
+            slack_risers: 1,
+            ..mode
+        };
+        assert_eq!(
+            dy.observe(&held, 0.0, &shifted(s, s_dot)).riser_force_n,
+            0.0
+        );
     }
 
     #[test]

@@ -12,7 +12,7 @@ use crate::dynamics::{Dynamics, EnergyBudget, Loads, Mode, Staging};
 use crate::error::{CoreError, CoreResult};
 use crate::integrator::Stepper;
 use crate::mission::audit::{ClampRecord, EnergyAudit, RollControlRecord};
-use crate::mission::events::crossing::{Crossing, CrossingValues};
+use crate::mission::events::crossing::{slack_risers, Crossing, CrossingValues};
 use crate::mission::events::deploy::PackDue;
 use crate::mission::peaks::RaisedPeaks;
 use crate::mission::{
@@ -121,11 +121,12 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
         let mut crossings_new: CrossingValues = Vec::with_capacity(8);
         let mut ev = self.dynamics.event_values(&self.mode, y);
         let riser = self.riser_break_value(&self.mode, *t, y, None);
-        self.crossing_values(&ev, riser, &mut crossings);
+        self.crossing_values(&ev, riser, y, &mut crossings);
         loop {
             if let Some(end) = self.out_of_budget()? {
                 return Ok(end);
             }
+            self.mode.slack_risers = slack_risers(&crossings);
             let deadline = self.next_deadline(*t);
             let last = match self.take_step(stepper, deadline) {
                 Ok(last) => last,
@@ -141,7 +142,7 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
             let ev1 = self.dynamics.event_values(&self.mode, &y1);
             self.locate_apex(stepper, &ev, &ev1);
             let riser = self.riser_break_value(&self.mode, stepper.t(), &y1, last.as_ref());
-            self.crossing_values(&ev1, riser, &mut crossings_new);
+            self.crossing_values(&ev1, riser, &y1, &mut crossings_new);
             let flow = match self.first_crossing(stepper, &crossings, &crossings_new) {
                 Some((c, tc)) => {
                     *t = tc;
@@ -159,7 +160,7 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
             } else {
                 ev = self.dynamics.event_values(&self.mode, y);
                 let riser = self.riser_break_value(&self.mode, *t, y, None);
-                self.crossing_values(&ev, riser, &mut crossings);
+                self.crossing_values(&ev, riser, y, &mut crossings);
             }
         }
     }
@@ -264,6 +265,8 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
                 };
                 self.continue_after(stepper, tc, y, |run| run.fire_pack_stretch(s, tc, &yc))
             }
+            // Nothing fires; the integrator restarts where the tension jumps.
+            Crossing::RiserTaut(_) => self.continue_after(stepper, tc, y, |_| Ok(yc)),
         }
     }
 

@@ -1,10 +1,11 @@
 //! State crossings: what is watched (the impact, the canopy limits, the unfired user crossing
-//! triggers, a riser's rated strength under failure mode `riser_break`), the value whose sign
-//! change marks each, and the search for the earliest one inside a step, root-found on the
-//! dense output.
+//! triggers, a riser's rated strength under failure mode `riser_break`, a slack elastic riser
+//! going taut), the value whose sign change marks each, and the search for the earliest one
+//! inside a step, root-found on the dense output.
 
 use nalgebra::SVector;
 
+use crate::dynamics::cluster::MAX_CANOPIES;
 use crate::dynamics::{EventValues, Loads, Mode};
 use crate::integrator::{find_root, Stepper};
 use crate::mission::runner::{FlightModel, Runner};
@@ -21,6 +22,9 @@ pub(in crate::mission) enum Crossing {
     RiserBreak,
     /// The lines of a deploying pack reach their length (`events::deploy`).
     PackStretch,
+    /// Elastic riser i (`Dynamics::riser_slack_m`) goes from slack to taut: nothing fires,
+    /// but the integrator restarts there, where its tension jumps.
+    RiserTaut(usize),
 }
 
 /// The watched crossings with their values (positive before each fires).
@@ -66,13 +70,22 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
         Some(rated - force)
     }
 
+    /// Each elastic riser's slack at (mode, y) (`Dynamics::riser_slack_m`).
+    fn riser_slack(&self, mode: &Mode, y: &SVector<f64, N>) -> ([f64; MAX_CANOPIES], usize) {
+        let mut slack = [0.0; MAX_CANOPIES];
+        let n = self.dynamics.riser_slack_m(mode, y, &mut slack);
+        (slack, n)
+    }
+
     /// The crossings watched now (impact always; the swing limit with a canopy attached;
     /// unfired user crossing triggers; a riser that can break, `riser`: its
-    /// [`Runner::riser_break_value`]) with their values, via `value_of`.
+    /// [`Runner::riser_break_value`]; each elastic riser's slack at `y`) with their values,
+    /// via `value_of`.
     pub(in crate::mission) fn crossing_values(
         &self,
         ev: &EventValues,
         riser: Option<f64>,
+        y: &SVector<f64, N>,
         out: &mut CrossingValues,
     ) {
         out.clear();
@@ -87,6 +100,10 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
         }
         if self.mode.deploying.is_some() {
             out.push((Crossing::PackStretch, ev.pack_slack_m));
+        }
+        let (slack, n) = self.riser_slack(&self.mode, y);
+        for (i, &s) in slack.iter().enumerate().take(n) {
+            out.push((Crossing::RiserTaut(i), s));
         }
         for (i, e) in self.model.events.iter().enumerate() {
             if self.fired_at[i].is_none() && matches!(e.trigger, Trigger::Crossing { .. }) {
@@ -109,6 +126,7 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
                 _ => f64::NAN,
             },
             Crossing::RiserBreak => f64::NAN, // from the loads: `riser_break_value`
+            Crossing::RiserTaut(_) => f64::NAN, // from the state: `riser_slack`
             Crossing::PackStretch => ev.pack_slack_m,
         }
     }
@@ -131,16 +149,21 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
                 let mode = self.mode;
                 let f = |tt: f64| {
                     let y = stepper.dense(tt);
-                    if c == Crossing::RiserBreak {
-                        return self
+                    match c {
+                        Crossing::RiserBreak => self
                             .riser_break_value(&mode, tt, &y, None)
-                            .unwrap_or(f64::NAN);
+                            .unwrap_or(f64::NAN),
+                        Crossing::RiserTaut(i) => self.riser_slack(&mode, &y).0[i],
+                        _ => self.value_of(c, &self.dynamics.event_values(&mode, &y)),
                     }
-                    let e = self.dynamics.event_values(&mode, &y);
-                    self.value_of(c, &e)
                 };
                 let tol = 1e-12 * t1.abs().max(1.0);
-                let tc = find_root(f, t0, g0, t1, g1, tol).unwrap_or(t1);
+                let mut tc = find_root(&f, t0, g0, t1, g1, tol).unwrap_or(t1);
+                if matches!(c, Crossing::RiserTaut(_)) {
+                    // Restart where the riser is taut, or the next step would start slack
+                    // and find the same crossing again at its start.
+                    tc = taut_side(f, tc, t1, tol);
+                }
                 if first.is_none_or(|(_, tf)| tc < tf) {
                     first = Some((c, tc));
                 }
@@ -148,4 +171,25 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
         }
         first
     }
+}
+
+/// The risers slack at a step's start, from its watched values (`Mode::slack_risers`): a
+/// riser exactly at its length counts as taut.
+pub(in crate::mission) fn slack_risers(start: &CrossingValues) -> u8 {
+    start.iter().fold(0, |bits, &(c, v)| match c {
+        Crossing::RiserTaut(i) if v > 0.0 => bits | 1 << i,
+        _ => bits,
+    })
+}
+
+/// The first of tc, tc + tol, tc + 2 tol, tc + 4 tol, ... (at most t1) where `slack` is not
+/// positive: Brent's estimate of a root may lie on either side of the sign change.
+fn taut_side(slack: impl Fn(f64) -> f64, tc: f64, t1: f64, tol: f64) -> f64 {
+    let mut dt = tol;
+    let mut t = tc;
+    while t < t1 && slack(t) > 0.0 {
+        t = (tc + dt).min(t1);
+        dt *= 2.0;
+    }
+    t
 }
