@@ -21,10 +21,10 @@ use rayon::prelude::*;
 use rayon::{ThreadPool, ThreadPoolBuilder};
 use serde_json::Value;
 
+use crate::config::ScenarioConfig;
 use crate::error::{CoreError, CoreResult};
 use crate::integrator::{Method, Stepper};
 use crate::mc::columns::OutputLayout;
-use crate::mc::study::Sample;
 use crate::mission::run::fly_model;
 use crate::mission::{OutputMode, SimOptions, Status};
 use crate::model::Model;
@@ -49,20 +49,37 @@ pub fn cancel_requested() -> bool {
 }
 
 /// What a batch flies: a canonical base document (see `values::canonical_base`) and, per
-/// row index, the inputs written into a working copy of it. A source's rows must depend only
-/// on (seed, index), never on the thread or the batch split that builds them.
+/// row index, the inputs written into a worker's working copy of it (or of its typed
+/// scenario). A source's rows must depend only on (seed, index), never on the thread or the
+/// batch split that builds them.
 pub trait Source: Sync {
-    /// The base document; each worker thread works on its own copy.
-    fn base(&self) -> &Value;
+    /// A worker's working copies of the base (each worker thread has its own).
+    fn work(&self) -> Work;
     /// Input column names, one per value a row writes.
     fn input_names(&self) -> Vec<String>;
     /// The output columns (fixed by the base scenario's stages).
     fn layout(&self) -> &OutputLayout;
     /// Checks that rows `[start, start + count)` exist.
     fn check_indices(&self, start: u64, count: u64) -> CoreResult<()>;
-    /// Row `index`'s inputs and scenario, built in `work` (a copy of `base()`, left unchanged
-    /// on return).
-    fn sample_in_place(&self, work: &mut Value, seed: u64, index: u64) -> Sample;
+    /// Builds row `index` in `work`, calls `fly` with its scenario (or why it could not be
+    /// built) and leaves `work` as it found it; returns the row's inputs and what `fly`
+    /// returned.
+    fn with_row<R>(
+        &self,
+        work: &mut Work,
+        seed: u64,
+        index: u64,
+        fly: impl FnOnce(Result<&ScenarioConfig, &CoreError>) -> R,
+    ) -> (Vec<f64>, R);
+}
+
+/// A worker's working copies of a source's base, which it builds each row in and puts back:
+/// the canonical document and, for a source whose rows take the typed route
+/// (`study::typed`), the base scenario.
+#[derive(Clone, Debug)]
+pub struct Work {
+    pub(crate) doc: Value,
+    pub(crate) cfg: Option<ScenarioConfig>,
 }
 
 /// How a batch is flown.
@@ -124,11 +141,11 @@ fn failed(status: Status, message: String, inputs: Vec<f64>, n_out: usize) -> Sa
     }
 }
 
-/// Builds and flies row `index` of `study` in `work` (a copy of `study.base()`, unchanged on
-/// return).
+/// Builds and flies row `index` of `study` in `work` (the worker's copies of its base,
+/// unchanged on return).
 pub fn run_sample<S: Source + ?Sized>(
     study: &S,
-    work: &mut Value,
+    work: &mut Work,
     seed: u64,
     index: u64,
     opts: &SimOptions,
@@ -140,16 +157,17 @@ pub fn run_sample<S: Source + ?Sized>(
         let inputs = vec![f64::NAN; study.input_names().len()];
         return failed(Status::InvalidInput, "cancelled".into(), inputs, n_out);
     }
-    let sample = study.sample_in_place(work, seed, index);
-    let inputs = sample.inputs;
-    let cfg = match sample.config {
-        Ok(cfg) => cfg,
-        Err(e) => return failed(Status::InvalidInput, e.to_string(), inputs, n_out),
+    let (inputs, flown) = study.with_row(work, seed, index, |cfg| match cfg {
+        Ok(cfg) => Ok(catch_unwind(AssertUnwindSafe(|| {
+            let model = Model::compile(cfg)?;
+            fly_model(model, opts)
+        }))),
+        Err(e) => Err(e.to_string()),
+    });
+    let flown = match flown {
+        Ok(flown) => flown,
+        Err(m) => return failed(Status::InvalidInput, m, inputs, n_out),
     };
-    let flown = catch_unwind(AssertUnwindSafe(|| {
-        let model = Model::compile(&cfg)?;
-        fly_model(model, opts)
-    }));
     let result = match flown {
         Ok(Ok(r)) => r,
         Ok(Err(e)) => {
@@ -254,7 +272,7 @@ pub fn run_batch<S: Source + ?Sized>(
     let blocks = Block::split(&mut out);
     let fly = || {
         blocks.into_par_iter().for_each_init(
-            || study.base().clone(),
+            || study.work(),
             |work, mut block| {
                 // A cancelled batch returns no rows: its remaining blocks are skipped whole
                 // (writing a "cancelled" row per sample took seconds at 10^6 samples).
@@ -320,11 +338,11 @@ impl<'a> Block<'a> {
             .collect()
     }
 
-    /// Flies the block's rows (`work`: the worker's copy of the study's base).
+    /// Flies the block's rows (`work`: the worker's copies of the study's base).
     fn fly<S: Source + ?Sized>(
         &mut self,
         study: &S,
-        work: &mut Value,
+        work: &mut Work,
         seed: u64,
         start: u64,
         sim: &SimOptions,

@@ -10,6 +10,7 @@ pub mod columns;
 pub mod correlation;
 pub mod dist;
 pub mod normal;
+pub(crate) mod patch;
 pub mod path;
 pub mod points;
 pub mod study;

@@ -19,7 +19,7 @@ use serde_json::Value;
 
 use crate::config::ScenarioConfig;
 use crate::error::{CoreError, CoreResult};
-use crate::mc::batch::Source;
+use crate::mc::batch::{Source, Work};
 use crate::mc::columns::OutputLayout;
 use crate::mc::path::{describe, resolve, slot_mut, PathStep};
 use crate::mc::study::{dispersed_parse_error, Sample};
@@ -161,9 +161,12 @@ impl Points {
 }
 
 impl Source for Points {
-    /// The canonical base document.
-    fn base(&self) -> &Value {
-        &self.base
+    /// The base document (points take the document route).
+    fn work(&self) -> Work {
+        Work {
+            doc: self.base.clone(),
+            cfg: None,
+        }
     }
 
     /// Input column names: the paths, in order.
@@ -180,9 +183,29 @@ impl Source for Points {
         check_held(self.first, self.len() as u64, start, count)
     }
 
+    /// Point `index`, built in the working document and handed to `fly`.
+    fn with_row<R>(
+        &self,
+        work: &mut Work,
+        seed: u64,
+        index: u64,
+        fly: impl FnOnce(Result<&ScenarioConfig, &CoreError>) -> R,
+    ) -> (Vec<f64>, R) {
+        let sample = self.sample_in_place(&mut work.doc, seed, index);
+        let out = fly(sample.config.as_ref());
+        (sample.inputs, out)
+    }
+}
+
+impl Points {
+    /// The canonical base document.
+    pub fn base(&self) -> &Value {
+        &self.base
+    }
+
     /// Point `index`'s inputs and scenario, built in `work` (a copy of [`Points::base`], left
     /// unchanged on return). A point outside the block is a row that cannot be built.
-    fn sample_in_place(&self, work: &mut Value, _seed: u64, index: u64) -> Sample {
+    pub fn sample_in_place(&self, work: &mut Value, _seed: u64, index: u64) -> Sample {
         if self.check_indices(index, 1).is_err() {
             return Sample {
                 inputs: vec![f64::NAN; self.paths.len()],

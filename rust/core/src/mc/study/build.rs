@@ -68,7 +68,9 @@ impl Study {
             .pointer("/environment/turbulence")
             .is_some_and(Value::is_object);
         let failures = super::failures::build_failures(&base, failures)?;
+        let typed = super::typed::typed_base(&base, &dispersions);
         Ok(Study {
+            typed,
             failures,
             base,
             dispersions,

@@ -14,6 +14,41 @@ use super::{Dispersion, Study, Target, TargetKind};
 /// The undo list of a sample written in place: (dispersion, target, the value replaced).
 pub(super) type Undo = Vec<(usize, usize, Value)>;
 
+/// Why a sample's values were not all written.
+#[derive(Debug)]
+pub(super) enum Unwritten {
+    /// A dispersed value that is not finite, or a missing `samples` row: the sample's row is
+    /// `invalid_input` with this message.
+    Invalid(String),
+    /// The sink could not take a value (the typed scenario: build the sample from the
+    /// document instead).
+    Refused,
+}
+
+/// Where a sample's values are written: its scenario document ([`DocSink`]) or its typed
+/// scenario (`typed::CfgSink`).
+pub(super) trait Sink {
+    /// Writes `value` at `target` (target `j` of dispersion `k`); false if it cannot.
+    fn put(&mut self, k: usize, j: usize, target: &Target, value: Value) -> bool;
+}
+
+/// The document route: each value replaces the one at its target, which goes on the undo
+/// list.
+pub(super) struct DocSink<'a> {
+    pub(super) doc: &'a mut Value,
+    pub(super) undo: &'a mut Undo,
+}
+
+impl Sink for DocSink<'_> {
+    fn put(&mut self, k: usize, j: usize, target: &Target, value: Value) -> bool {
+        if let Some(slot) = slot_mut(self.doc, &target.steps) {
+            let old = std::mem::replace(slot, value);
+            self.undo.push((k, j, old));
+        }
+        true
+    }
+}
+
 impl Dispersion {
     /// The recorded input value: the dispersed value itself for one numeric target, else the
     /// draw (the factor, offset or absolute value; the row index of array-valued samples).
@@ -70,7 +105,7 @@ impl Dispersion {
     }
 
     /// The new value of target `t` for `draw` (`Err`: the non-finite value, for the message).
-    fn value_for(&self, t: &Target, draw: Draw) -> Result<Value, f64> {
+    pub(super) fn value_for(&self, t: &Target, draw: Draw) -> Result<Value, f64> {
         match (draw, &self.dist) {
             (Draw::Value(x), _) => match t.kind {
                 TargetKind::Unset => {
@@ -161,6 +196,24 @@ impl Study {
         index: u64,
         undo: &mut Undo,
     ) -> (Vec<f64>, Result<(), String>) {
+        let (inputs, outcome) = self.apply_into(&mut DocSink { doc, undo }, draws, index);
+        let outcome = outcome.map_err(|u| match u {
+            Unwritten::Invalid(m) => m,
+            // A document takes every value.
+            Unwritten::Refused => "dispersed scenario: a value could not be written".into(),
+        });
+        (inputs, outcome)
+    }
+
+    /// Writes the given `draws` of sample `index` into `sink`; returns the inputs and, if it
+    /// did not write them all, why: the message of a dispersed value that is not finite (or
+    /// of a missing `samples` row), or the sink's refusal of a value (it then stops).
+    pub(super) fn apply_into<S: Sink>(
+        &self,
+        sink: &mut S,
+        draws: &[Draw],
+        index: u64,
+    ) -> (Vec<f64>, Result<(), Unwritten>) {
         let mut inputs = Vec::with_capacity(draws.len());
         let mut outcome = Ok(());
         for (k, (d, draw)) in self.dispersions.iter().zip(draws).enumerate() {
@@ -170,19 +223,20 @@ impl Study {
             }
             if let (Draw::Row(r), Dist::Samples { rows, .. }) = (*draw, &d.dist) {
                 if r >= rows.len() {
-                    outcome = Err(format!(
+                    outcome = Err(Unwritten::Invalid(format!(
                         "`{}` has {} sample values (pick = \"index\"): none for sample {index}",
                         d.paths[0],
                         rows.len()
-                    ));
+                    )));
                     inputs.push(f64::NAN);
                     continue;
                 }
             }
-            match self.write_dispersion(doc, k, *draw, undo) {
+            match self.write_dispersion(sink, k, *draw) {
                 Ok(column) => inputs.push(column.unwrap_or_else(|| d.column_value(*draw))),
-                Err(m) => {
-                    outcome = Err(m);
+                Err(Unwritten::Refused) => return (inputs, Err(Unwritten::Refused)),
+                Err(u) => {
+                    outcome = Err(u);
                     inputs.push(d.column_value(*draw));
                 }
             }
@@ -190,34 +244,32 @@ impl Study {
         (inputs, outcome)
     }
 
-    /// Writes dispersion `k`'s `draw` at each of its targets in `doc`; returns the value
-    /// written for a single numeric target (its column), or the message of a non-finite one.
-    fn write_dispersion(
+    /// Writes dispersion `k`'s `draw` at each of its targets in `sink`; returns the value
+    /// written for a single numeric target (its column), or why it was not written.
+    fn write_dispersion<S: Sink>(
         &self,
-        doc: &mut Value,
+        sink: &mut S,
         k: usize,
         draw: Draw,
-        undo: &mut Undo,
-    ) -> Result<Option<f64>, String> {
+    ) -> Result<Option<f64>, Unwritten> {
         let d = &self.dispersions[k];
         let single = d.targets.len() == 1;
         let mut column = None;
         for (j, t) in d.targets.iter().enumerate() {
             let v = d.value_for(t, draw).map_err(|bad| {
-                format!(
+                Unwritten::Invalid(format!(
                     "dispersed value of `{}` is not finite ({bad}; {} {} of {})",
                     t.path,
                     d.dist.kind(),
                     d.apply.name(),
                     d.name
-                )
+                ))
             })?;
             if single && !matches!(t.kind, TargetKind::Array(_)) {
                 column = v.as_f64();
             }
-            if let Some(slot) = slot_mut(doc, &t.steps) {
-                let old = std::mem::replace(slot, v);
-                undo.push((k, j, old));
+            if !sink.put(k, j, t, v) {
+                return Err(Unwritten::Refused);
             }
         }
         Ok(column)

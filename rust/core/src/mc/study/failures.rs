@@ -54,6 +54,8 @@ pub(super) struct FailureDraw {
     pub(super) probability: f64,
     /// The scenario's `[[failures]]` entry a sample that flies it gets.
     entry: Value,
+    /// The same entry as the typed scenario reads it (deserialised from `entry`).
+    pub(super) config: FailureConfig,
 }
 
 impl FailureDrawDoc {
@@ -97,10 +99,13 @@ pub(super) fn build_failures(
         };
         let entry = serde_json::to_value(&config)
             .map_err(|e| CoreError::parse(None, format!("failures[{k}]: {e}")))?;
+        let config = FailureConfig::deserialize(&entry)
+            .map_err(|e| CoreError::parse(None, format!("failures[{k}]: {e}")))?;
         out.push(FailureDraw {
             name,
             probability: d.probability,
             entry,
+            config,
         });
     }
     if let Err(e) = crate::compile::failure::check_failures(&cfg) {

@@ -72,7 +72,10 @@
 //! dispersions and however the batch is split (those two fields cannot be dispersed).
 //!
 //! Per sample the base document (parsed and canonicalised once) is modified in place at the
-//! declared pointers, deserialised into a [`ScenarioConfig`] and restored. Every number of the
+//! declared pointers, deserialised into a [`ScenarioConfig`] and restored (the document
+//! route, [`Study::sample`]). A batch writes the same values straight into a working copy of
+//! the base [`ScenarioConfig`] instead (the typed route, module `typed`: the same scenario bit
+//! for bit, without deserialising the whole document per sample). Every number of the
 //! base document and every dispersed value is moved to a fixed point of the core's own JSON
 //! text round trip, so the scenario flown here and the one re-read from
 //! [`Study::sample_json`] (e.g. by `MonteCarlo.rerun`) are bit-identical.
@@ -82,6 +85,7 @@ mod doc;
 mod draw;
 mod failures;
 mod normals;
+mod typed;
 mod weather;
 
 pub use normals::{Factor, NormalPoints};
@@ -94,7 +98,7 @@ pub use weather::{check_weather, WeatherDoc};
 
 use serde_json::Value;
 
-use super::batch::Source;
+use super::batch::{Source, Work};
 use super::columns::OutputLayout;
 use super::correlation::Block;
 use super::dispersion_error;
@@ -146,6 +150,8 @@ pub struct Study {
     turbulence: bool,
     /// The failures drawn per sample (`failures`).
     failures: Vec<failures::FailureDraw>,
+    /// The base scenario, when its samples take the typed route (module `typed`).
+    typed: Option<ScenarioConfig>,
 }
 
 /// The keys of `environment.turbulence` a sample sets.
@@ -241,9 +247,9 @@ impl Source for Study {
         &self.layout
     }
 
-    /// The canonical base document (a per-thread working copy for [`Study::sample_in_place`]).
-    fn base(&self) -> &Value {
-        &self.base
+    /// The base document and, on the typed route, the base scenario.
+    fn work(&self) -> Work {
+        self.new_work()
     }
 
     /// Checks that samples `[start, start + count)` exist (`samples` with `pick = "index"`
@@ -275,20 +281,72 @@ impl Source for Study {
         Ok(())
     }
 
-    /// Sample `index`'s inputs and scenario, built in `work` (a copy of [`Study::base`], left
-    /// unchanged on return): the cheap per-sample path of a batch.
-    fn sample_in_place(&self, work: &mut Value, seed: u64, index: u64) -> Sample {
-        let mut undo = Vec::with_capacity(self.dispersions.len());
-        let (mut inputs, applied) = self.apply(work, seed, index, &mut undo);
-        let turbulence = self.set_turbulence(work, seed, index);
+    /// Sample `index`, built in `work` (typed when the study is, see module `typed`) and
+    /// handed to `fly`.
+    fn with_row<R>(
+        &self,
+        work: &mut Work,
+        seed: u64,
+        index: u64,
+        fly: impl FnOnce(Result<&ScenarioConfig, &CoreError>) -> R,
+    ) -> (Vec<f64>, R) {
+        let draws = self.draws(seed, index);
         let flags = self.failure_flags(seed, index);
-        inputs.extend(flags.iter().map(|&on| f64::from(u8::from(on))));
-        let n_failures = self.add_failures(work, &flags);
+        let extras = typed::Extras {
+            seed,
+            flags: &flags,
+        };
+        self.with_draws(work, &draws, index, Some(extras), fly)
+    }
+}
+
+impl Study {
+    /// The canonical base document.
+    pub fn base(&self) -> &Value {
+        &self.base
+    }
+
+    /// Whether the study's samples take the typed route (module `typed`).
+    pub fn is_typed(&self) -> bool {
+        self.typed.is_some()
+    }
+
+    /// Sample `index`'s inputs and scenario by the document route, built in `work` (a copy
+    /// of [`Study::base`], left unchanged on return).
+    pub fn sample_in_place(&self, work: &mut Value, seed: u64, index: u64) -> Sample {
+        let flags = self.failure_flags(seed, index);
+        let extras = typed::Extras {
+            seed,
+            flags: &flags,
+        };
+        self.sample_doc(work, &self.draws(seed, index), index, Some(extras))
+    }
+
+    /// The document route of the sample of `draws` (and `extras`): written into `work` (a
+    /// copy of [`Study::base`], left unchanged on return) and deserialised.
+    fn sample_doc(
+        &self,
+        work: &mut Value,
+        draws: &[super::dist::Draw],
+        index: u64,
+        extras: Option<typed::Extras>,
+    ) -> Sample {
+        let mut undo = Vec::with_capacity(self.dispersions.len());
+        let (mut inputs, applied) = self.apply_draws(work, draws, index, &mut undo);
+        let mut turbulence = None;
+        let mut n_failures = None;
+        if let Some(x) = &extras {
+            turbulence = self.set_turbulence(work, x.seed, index);
+            inputs.extend(x.flags.iter().map(|&on| f64::from(u8::from(on))));
+            n_failures = Some(self.add_failures(work, x.flags));
+        }
         let config = match applied {
             Ok(()) => ScenarioConfig::from_canonical(work).map_err(|_| dispersed_parse_error(work)),
             Err(m) => Err(CoreError::parse(None, m)),
         };
-        self.remove_failures(work, n_failures);
+        if let Some(n) = n_failures {
+            self.remove_failures(work, n);
+        }
         self.unset_turbulence(work, turbulence);
         self.restore(work, &mut undo);
         Sample { inputs, config }

@@ -9,13 +9,11 @@
 //! A point's row depends only on the base, the set and its coordinates: the same for any
 //! thread count or split, like every [`Source`].
 
-use serde_json::Value;
-
-use super::super::batch::Source;
+use super::super::batch::{Source, Work};
 use super::super::columns::OutputLayout;
 use super::super::dist::{Dist, Draw, Pick};
 use super::super::points::check_held;
-use super::{dispersed_parse_error, Sample, Study};
+use super::Study;
 use crate::config::ScenarioConfig;
 use crate::error::{CoreError, CoreResult};
 
@@ -229,8 +227,8 @@ impl NormalPoints {
 }
 
 impl Source for NormalPoints {
-    fn base(&self) -> &Value {
-        self.study.base()
+    fn work(&self) -> Work {
+        self.study.new_work()
     }
 
     fn input_names(&self) -> Vec<String> {
@@ -245,17 +243,17 @@ impl Source for NormalPoints {
         check_held(self.first, self.count as u64, start, count)
     }
 
-    fn sample_in_place(&self, work: &mut Value, _seed: u64, index: u64) -> Sample {
-        let mut undo = Vec::with_capacity(self.study.dispersions.len());
-        let (inputs, applied) = self
-            .study
-            .apply_draws(work, &self.draws(index), index, &mut undo);
-        let config = match applied {
-            Ok(()) => ScenarioConfig::from_canonical(work).map_err(|_| dispersed_parse_error(work)),
-            Err(m) => Err(CoreError::parse(None, m)),
-        };
-        self.study.restore(work, &mut undo);
-        Sample { inputs, config }
+    /// Point `index`: its draws written as a study's sample's are (typed when the study is),
+    /// without turbulence realizations or failures.
+    fn with_row<R>(
+        &self,
+        work: &mut Work,
+        _seed: u64,
+        index: u64,
+        fly: impl FnOnce(Result<&ScenarioConfig, &CoreError>) -> R,
+    ) -> (Vec<f64>, R) {
+        self.study
+            .with_draws(work, &self.draws(index), index, None, fly)
     }
 }
 
