@@ -2,7 +2,7 @@
 //! field each rule names; the sequence's static checks are the events module's
 //! (`mission::events::check_sequence`).
 
-use super::check_name;
+use super::{check_name, lazily};
 use crate::config::{ActionConfig, ScenarioConfig, TriggerConfig};
 use crate::error::{finite, non_negative, CoreError, CoreResult};
 use crate::mission::events::{check_sequence, Action, Event, Quantity, Trigger};
@@ -10,11 +10,10 @@ use crate::mission::events::{check_sequence, Action, Event, Quantity, Trigger};
 pub(super) fn compile_events(cfg: &ScenarioConfig) -> CoreResult<Vec<Event>> {
     let mut events = Vec::with_capacity(cfg.events.len());
     for (i, e) in cfg.events.iter().enumerate() {
-        let p = format!("events[{i}]");
-        check_name(&format!("{p}.name"), &e.name)?;
+        lazily(|| format!("events[{i}].name"), |f| check_name(f, &e.name))?;
         if cfg.events[..i].iter().any(|o| o.name == e.name) {
             return Err(CoreError::events(
-                format!("{p}.name"),
+                format!("events[{i}].name"),
                 format!("event name `{}` is used twice", e.name),
             ));
         }
@@ -31,9 +30,12 @@ pub(super) fn compile_events(cfg: &ScenarioConfig) -> CoreResult<Vec<Event>> {
 
 /// The trigger of event `i`.
 fn compile_trigger(cfg: &ScenarioConfig, i: usize, trigger: &TriggerConfig) -> CoreResult<Trigger> {
-    let p = format!("events[{i}]");
     let t_nonneg = |field: &str, v: f64| -> CoreResult<f64> {
-        non_negative(&format!("{p}.trigger.{field}"), v).map_err(|e| match e {
+        lazily(
+            || format!("events[{i}].trigger.{field}"),
+            |f| non_negative(f, v),
+        )
+        .map_err(|e| match e {
             CoreError::InvalidValue {
                 field,
                 value,
@@ -45,7 +47,10 @@ fn compile_trigger(cfg: &ScenarioConfig, i: usize, trigger: &TriggerConfig) -> C
     let crossing = |q: Quantity, v: f64, below: bool| -> CoreResult<Trigger> {
         Ok(Trigger::Crossing {
             quantity: q,
-            threshold: finite(&format!("{p}.trigger.{}", q.field()), v)?,
+            threshold: lazily(
+                || format!("events[{i}].trigger.{}", q.field()),
+                |f| finite(f, v),
+            )?,
             below,
         })
     };
@@ -60,13 +65,13 @@ fn compile_trigger(cfg: &ScenarioConfig, i: usize, trigger: &TriggerConfig) -> C
                 .position(|o| &o.name == event)
                 .ok_or_else(|| {
                     CoreError::events(
-                        format!("{p}.trigger.event"),
+                        format!("events[{i}].trigger.event"),
                         format!("unknown event `{event}`"),
                     )
                 })?;
             if idx == i {
                 return Err(CoreError::events(
-                    format!("{p}.trigger.event"),
+                    format!("events[{i}].trigger.event"),
                     "an event cannot wait for itself",
                 ));
             }

@@ -1,7 +1,7 @@
 //! `[forebody.aero]` compiled: the coefficient tables of each kind, checked (grids, shapes,
 //! angle ranges, scale factors) with the field named.
 
-use super::table_entry;
+use super::{lazily, table_entry};
 use crate::config::ForebodyAeroConfig;
 use crate::error::{finite, CoreError, CoreResult};
 use crate::physics::tables::{check_grid_field, Table2, Table3};
@@ -237,13 +237,12 @@ fn total_alpha(
     check_grid_field("forebody.aero.alpha_deg", alpha_deg)?;
     check_grid_field("forebody.aero.mach", mach)?;
     let table = |name: &str, values: &[Vec<f64>], k: f64| -> CoreResult<Table2> {
-        let t = Table2::new(
-            &format!("forebody.aero.{name}"),
-            alpha_deg.to_vec(),
-            mach.to_vec(),
-            values.to_vec(),
+        let t = lazily(
+            || format!("forebody.aero.{name}"),
+            |f| Table2::new(f, alpha_deg.to_vec(), mach.to_vec(), values.to_vec()),
         )?;
-        Ok(t.scaled(scale(&format!("forebody.aero.{name}_scale"), k)?))
+        let k = lazily(|| format!("forebody.aero.{name}_scale"), |f| scale(f, k))?;
+        Ok(t.scaled(k))
     };
     let ca = table("ca", values[0], scales[0])?;
     let cn = table("cn", values[1], scales[1])?;
@@ -276,13 +275,15 @@ fn body_axis(
     check_mach(grids[2])?;
     let mut tables = Vec::with_capacity(6);
     for ((name, v), k) in BODY_TABLES.iter().zip(values).zip(scales) {
-        let t = Table3::new(
-            &format!("forebody.aero.{name}"),
-            names,
-            [grids[0].clone(), grids[1].clone(), grids[2].clone()],
-            v,
+        let t = lazily(
+            || format!("forebody.aero.{name}"),
+            |f| {
+                let grids = [grids[0].clone(), grids[1].clone(), grids[2].clone()];
+                Table3::new(f, names, grids, v)
+            },
         )?;
-        tables.push(t.scaled(scale(&format!("forebody.aero.{name}_scale"), k)?));
+        let k = lazily(|| format!("forebody.aero.{name}_scale"), |f| scale(f, k))?;
+        tables.push(t.scaled(k));
     }
     let c: [Table3; 6] = tables
         .try_into()

@@ -111,9 +111,10 @@ impl Model {
             )?);
         }
         for (i, s) in cfg.stages.iter().enumerate() {
-            super::canopy_aero::check_scope(&format!("stages[{i}]"), s, cfg.model)?;
-            super::cluster::check_model(&format!("stages[{i}]"), s, cfg.model)?;
-            check_name(&format!("stages[{i}].name"), &s.name)?;
+            let p = format!("stages[{i}]");
+            super::canopy_aero::check_scope(&p, s, cfg.model)?;
+            super::cluster::check_model(&p, s, cfg.model)?;
+            super::at(&p, "name", |f| check_name(f, &s.name))?;
             if cfg.stages[..i].iter().any(|o| o.name == s.name) {
                 return Err(CoreError::value(
                     format!("stages[{i}].name"),

@@ -3,8 +3,8 @@
 
 use super::canopy_aero::{compile_apparent_mass, compile_moment, ApparentMass, CanopyMoment};
 use super::cpas::{compile_cpas, Cpas};
-use super::table_entry;
 use super::wake::{compile_wake, Wake};
+use super::{at, table_entry};
 use crate::config::{
     CanopyNormalForceConfig, DeploymentConfig, InflationConfig, ReefStageConfig, StageConfig,
 };
@@ -141,47 +141,49 @@ pub(crate) fn compile_stage(
     forebody_diameter_m: f64,
 ) -> CoreResult<StageModel> {
     let f = |name: &str| format!("{p}.{name}");
-    let ct_scale = finite(&f("ct_scale"), s.ct_scale)?;
+    let ct_scale = at(p, "ct_scale", |n| finite(n, s.ct_scale))?;
     if ct_scale < 0.0 {
         return Err(CoreError::value(f("ct_scale"), ct_scale, "must be >= 0"));
     }
     if let Some((i, v)) = s.ct.iter().enumerate().find(|(_, v)| **v < 0.0) {
         return Err(table_entry(format!("{p}.ct[{i}]"), v, "CT must be >= 0"));
     }
-    check_grid_field(&f("ct_mach"), &s.ct_mach)?;
-    check_len_field(&f("ct"), s.ct.len(), &f("ct_mach"), s.ct_mach.len())?;
-    let ct = Table1::new(&f("ct"), s.ct_mach.clone(), s.ct.clone())?.scaled(ct_scale);
+    at(p, "ct_mach", |n| check_grid_field(n, &s.ct_mach))?;
+    at(p, "ct", |n| {
+        check_len_field(n, s.ct.len(), "ct_mach", s.ct_mach.len())
+    })?;
+    let ct = at(p, "ct", |n| Table1::new(n, s.ct_mach.clone(), s.ct.clone()))?.scaled(ct_scale);
     let normal_force = compile_normal_force(p, &s.normal_force)?;
     let inflation = compile_inflation(p, &s.inflation)?;
     let reefing = compile_reefing(p, &s.reefing, matches!(inflation, InflationShape::Cpas(_)))?;
-    let mass = positive(&f("mass_kg"), s.mass_kg)?;
-    let diameter = positive(&f("diameter_m"), s.diameter_m)?;
+    let mass = at(p, "mass_kg", |n| positive(n, s.mass_kg))?;
+    let diameter = at(p, "diameter_m", |n| positive(n, s.diameter_m))?;
     let transverse = match s.transverse_inertia_kgm2 {
-        Some(v) => positive(&f("transverse_inertia_kgm2"), v)?,
+        Some(v) => at(p, "transverse_inertia_kgm2", |n| positive(n, v))?,
         // A thin hemispherical shell of the inflated canopy's size, a reasonable default.
         None => mass * (0.35 * diameter).powi(2),
     };
     Ok(StageModel {
         name: s.name.clone(),
         diameter_m: diameter,
-        ref_area_m2: positive(&f("ref_area_m2"), s.ref_area_m2)?,
+        ref_area_m2: at(p, "ref_area_m2", |n| positive(n, s.ref_area_m2))?,
         mass_kg: mass,
-        roll_inertia_kgm2: positive(&f("roll_inertia_kgm2"), s.roll_inertia_kgm2)?,
+        roll_inertia_kgm2: at(p, "roll_inertia_kgm2", |n| positive(n, s.roll_inertia_kgm2))?,
         transverse_inertia_kgm2: transverse,
-        riser_length_m: positive(&f("riser_length_m"), s.riser_length_m)?,
+        riser_length_m: at(p, "riser_length_m", |n| positive(n, s.riser_length_m))?,
         ct,
         normal_force,
-        torsion_stiffness: non_negative(
-            &f("torsion_stiffness_nm_per_rad"),
-            s.torsion_stiffness_nm_per_rad,
-        )?,
-        torsion_damping: non_negative(
-            &f("torsion_damping_nms_per_rad"),
-            s.torsion_damping_nms_per_rad,
-        )?,
+        torsion_stiffness: at(p, "torsion_stiffness_nm_per_rad", |n| {
+            non_negative(n, s.torsion_stiffness_nm_per_rad)
+        })?,
+        torsion_damping: at(p, "torsion_damping_nms_per_rad", |n| {
+            non_negative(n, s.torsion_damping_nms_per_rad)
+        })?,
         inflation,
         reefing,
-        added_mass_coeff: non_negative(&f("added_mass_coeff"), s.added_mass_coeff)?,
+        added_mass_coeff: at(p, "added_mass_coeff", |n| {
+            non_negative(n, s.added_mass_coeff)
+        })?,
         aero_moment: s
             .aero_moment
             .as_ref()
@@ -195,23 +197,27 @@ pub(crate) fn compile_stage(
             .as_ref()
             .map(|c| compile_apparent_mass(p, c))
             .transpose()?,
-        riser_ea_n: positive(&f("riser.ea_n"), s.riser.ea_n)?,
-        riser_damping_ratio: non_negative(&f("riser.damping_ratio"), s.riser.damping_ratio)?,
+        riser_ea_n: at(p, "riser.ea_n", |n| positive(n, s.riser.ea_n))?,
+        riser_damping_ratio: at(p, "riser.damping_ratio", |n| {
+            non_negative(n, s.riser.damping_ratio)
+        })?,
         wake: s
             .wake
             .as_ref()
             .map(|w| compile_wake(&f("wake"), w, forebody_diameter_m))
             .transpose()?,
         rated_strength_n: match s.rated_strength_n {
-            Some(v) => Some(positive(&f("rated_strength_n"), v)?),
+            Some(v) => Some(at(p, "rated_strength_n", |n| positive(n, v))?),
             None => None,
         },
-        design_factor: within(
-            &f("design_factor"),
-            s.design_factor,
-            1.0..=f64::MAX,
-            "must be finite and >= 1",
-        )?,
+        design_factor: at(p, "design_factor", |n| {
+            within(
+                n,
+                s.design_factor,
+                1.0..=f64::MAX,
+                "must be finite and >= 1",
+            )
+        })?,
         deployment: s
             .deployment
             .as_ref()
@@ -229,24 +235,23 @@ pub(crate) fn compile_stage(
 /// The deployment at path `p`: a positive pack drag area and line stiffness, a damping ratio
 /// >= 0.
 fn compile_deployment(p: &str, d: &DeploymentConfig) -> CoreResult<Deployment> {
-    let f = |name: &str| format!("{p}.{name}");
     Ok(Deployment {
-        pack_cds_m2: positive(&f("pack_cds_m2"), d.pack_cds_m2)?,
-        lines_ea_n: positive(&f("lines_ea_n"), d.lines_ea_n)?,
-        lines_damping_ratio: non_negative(&f("lines_damping_ratio"), d.lines_damping_ratio)?,
+        pack_cds_m2: at(p, "pack_cds_m2", |n| positive(n, d.pack_cds_m2))?,
+        lines_ea_n: at(p, "lines_ea_n", |n| positive(n, d.lines_ea_n))?,
+        lines_damping_ratio: at(p, "lines_damping_ratio", |n| {
+            non_negative(n, d.lines_damping_ratio)
+        })?,
     })
 }
 
 /// The canopy's normal-force model of stage `p`.
 fn compile_normal_force(p: &str, nf: &CanopyNormalForceConfig) -> CoreResult<CanopyNormalForce> {
-    let f = |name: &str| format!("{p}.{name}");
     Ok(match *nf {
         CanopyNormalForceConfig::Axisymmetric { cn_alpha_per_rad } => {
             CanopyNormalForce::Axisymmetric {
-                cn_alpha_per_rad: non_negative(
-                    &f("normal_force.cn_alpha_per_rad"),
-                    cn_alpha_per_rad,
-                )?,
+                cn_alpha_per_rad: at(p, "normal_force.cn_alpha_per_rad", |n| {
+                    non_negative(n, cn_alpha_per_rad)
+                })?,
             }
         }
         CanopyNormalForceConfig::Lifting {
@@ -254,19 +259,22 @@ fn compile_normal_force(p: &str, nf: &CanopyNormalForceConfig) -> CoreResult<Can
             trim_alpha_deg,
             cy_beta_per_rad,
         } => {
-            let trim = within(
-                &f("normal_force.trim_alpha_deg"),
-                trim_alpha_deg,
-                -80.0..=80.0,
-                "must be within [-80, 80] deg",
-            )?;
+            let trim = at(p, "normal_force.trim_alpha_deg", |n| {
+                within(
+                    n,
+                    trim_alpha_deg,
+                    -80.0..=80.0,
+                    "must be within [-80, 80] deg",
+                )
+            })?;
             CanopyNormalForce::Lifting {
-                cn_alpha_per_rad: non_negative(
-                    &f("normal_force.cn_alpha_per_rad"),
-                    cn_alpha_per_rad,
-                )?,
+                cn_alpha_per_rad: at(p, "normal_force.cn_alpha_per_rad", |n| {
+                    non_negative(n, cn_alpha_per_rad)
+                })?,
                 trim_alpha_rad: -trim.to_radians(),
-                cy_beta_per_rad: non_negative(&f("normal_force.cy_beta_per_rad"), cy_beta_per_rad)?,
+                cy_beta_per_rad: at(p, "normal_force.cy_beta_per_rad", |n| {
+                    non_negative(n, cy_beta_per_rad)
+                })?,
             }
         }
     })
@@ -281,18 +289,24 @@ fn compile_inflation(p: &str, inflation: &InflationConfig) -> CoreResult<Inflati
             tau,
             fraction,
         } => InflationShape::Tau {
-            fill_constant: positive(&f("inflation.fill_constant"), *fill_constant)?,
+            fill_constant: at(p, "inflation.fill_constant", |n| {
+                positive(n, *fill_constant)
+            })?,
             shape: {
-                check_grid_field(&f("inflation.tau"), tau)?;
-                check_len_field(&f("inflation.fraction"), fraction.len(), "tau", tau.len())?;
-                fraction_table(&f("inflation"), "tau", tau, fraction)?
+                at(p, "inflation.tau", |n| check_grid_field(n, tau))?;
+                at(p, "inflation.fraction", |n| {
+                    check_len_field(n, fraction.len(), "tau", tau.len())
+                })?;
+                at(p, "inflation", |n| fraction_table(n, "tau", tau, fraction))?
             },
         },
         InflationConfig::Time { t_s, fraction } => InflationShape::Time {
             shape: {
-                check_grid_field(&f("inflation.t_s"), t_s)?;
-                check_len_field(&f("inflation.fraction"), fraction.len(), "t_s", t_s.len())?;
-                fraction_table(&f("inflation"), "t_s", t_s, fraction)?
+                at(p, "inflation.t_s", |n| check_grid_field(n, t_s))?;
+                at(p, "inflation.fraction", |n| {
+                    check_len_field(n, fraction.len(), "t_s", t_s.len())
+                })?;
+                at(p, "inflation", |n| fraction_table(n, "t_s", t_s, fraction))?
             },
         },
         InflationConfig::Cpas {
