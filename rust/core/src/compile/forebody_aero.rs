@@ -239,7 +239,7 @@ fn total_alpha(
     let table = |name: &str, values: &[Vec<f64>], k: f64| -> CoreResult<Table2> {
         let t = lazily(
             || format!("forebody.aero.{name}"),
-            |f| Table2::new(f, alpha_deg.to_vec(), mach.to_vec(), values.to_vec()),
+            |f| Table2::from_rows(f, alpha_deg.to_vec(), mach.to_vec(), values),
         )?;
         let k = lazily(|| format!("forebody.aero.{name}_scale"), |f| scale(f, k))?;
         Ok(t.scaled(k))

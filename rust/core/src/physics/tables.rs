@@ -194,6 +194,17 @@ impl Table2 {
         cols: Vec<f64>,
         values: Vec<Vec<f64>>,
     ) -> CoreResult<Self> {
+        Self::from_rows(field, rows, cols, &values)
+    }
+
+    /// [`Table2::new`] reading `values` where they are (a scenario's table, compiled per
+    /// Monte Carlo sample, is not copied row by row first).
+    pub fn from_rows(
+        field: &str,
+        rows: Vec<f64>,
+        cols: Vec<f64>,
+        values: &[Vec<f64>],
+    ) -> CoreResult<Self> {
         check_grid(field, "row", &rows)?;
         check_grid(field, "column", &cols)?;
         if values.len() != rows.len() {
