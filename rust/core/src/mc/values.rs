@@ -49,12 +49,16 @@ pub fn json_fixed_point(x: f64) -> f64 {
         return x;
     }
     let mut x = x;
+    // The text in a buffer on the stack (no allocation per value written); serde_json's own
+    // writer and reader, as `to_string` and `from_str` would use.
+    let mut buf = [0u8; 64];
     for _ in 0..8 {
-        let text = match serde_json::to_string(&x) {
-            Ok(t) => t,
-            Err(_) => return x,
-        };
-        let y: f64 = match serde_json::from_str(&text) {
+        let mut w: &mut [u8] = &mut buf;
+        if serde_json::to_writer(&mut w, &x).is_err() {
+            return x;
+        }
+        let len = 64 - w.len();
+        let y: f64 = match serde_json::from_slice(&buf[..len]) {
             Ok(y) => y,
             Err(_) => return x,
         };
@@ -164,6 +168,50 @@ mod tests {
             let x = json_fixed_point(0.95 + 0.01 * z);
             let back: f64 = serde_json::from_str(&serde_json::to_string(&x).unwrap()).unwrap();
             assert_eq!(back.to_bits(), x.to_bits());
+        }
+    }
+
+    /// The fixed point through `to_string` / `from_str` (what the stack buffer replaced).
+    fn fixed_point_by_strings(mut x: f64) -> f64 {
+        if !x.is_finite() {
+            return x;
+        }
+        for _ in 0..8 {
+            let y: f64 = serde_json::from_str(&serde_json::to_string(&x).unwrap()).unwrap();
+            if y.to_bits() == x.to_bits() {
+                return x;
+            }
+            x = y;
+        }
+        x
+    }
+
+    #[test]
+    fn the_stack_buffer_gives_the_strings_fixed_point() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let extremes = [
+            0.0,
+            -0.0,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE / 3.0,
+            f64::MAX,
+            f64::MIN,
+            5e-324,
+            1.2345678901234567e-300,
+            -9.87654321098765e299,
+            f64::NAN,
+            f64::INFINITY,
+        ];
+        let drawn = (0..50_000).map(|i| {
+            let z: f64 = StandardNormal.sample(&mut rng);
+            z * 10f64.powi(i % 40 - 20)
+        });
+        for x in extremes.into_iter().chain(drawn) {
+            let (a, b) = (json_fixed_point(x), fixed_point_by_strings(x));
+            assert!(
+                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                "{x:e}"
+            );
         }
     }
 }
