@@ -77,6 +77,21 @@ fn combine<const N: usize, const M: usize>(
     out
 }
 
+/// `y + k * hw` (the second stage's state, `hw` = h a21), component by component as the
+/// nalgebra expression `y + k * hw` computes it.
+#[inline(always)]
+fn first_stage<const N: usize>(
+    y: &SVector<f64, N>,
+    k: &SVector<f64, N>,
+    hw: f64,
+) -> SVector<f64, N> {
+    let mut out = *y;
+    for (o, ki) in out.as_mut_slice().iter_mut().zip(k.as_slice()) {
+        *o += ki * hw;
+    }
+    out
+}
+
 /// `k_1[i] w_1 + k_2[i] w_2 + ...`, summed left to right (as the written-out sum).
 #[inline(always)]
 fn weighted<const N: usize, const M: usize>(
@@ -121,11 +136,17 @@ impl<const N: usize> Stepper<N> {
         rtol: f64,
     ) -> f64 {
         let size = self.step_sizes(y, y_new);
-        let mut sum = 0.0;
-        for i in 0..N {
+        // Each component's squared error ratio first, element by element (this loop
+        // vectorises), then their sum in component order (the same sum, bit for bit).
+        let mut ratio2 = [0.0; N];
+        for (i, r) in ratio2.iter_mut().enumerate() {
             let e_i = weighted(ks, i, &E) * h;
             let sk = self.atol[i] + rtol * size[i];
-            sum += (e_i / sk).powi(2);
+            *r = (e_i / sk).powi(2);
+        }
+        let mut sum = 0.0;
+        for r in ratio2 {
+            sum += r;
         }
         if N == 0 {
             0.0
@@ -146,9 +167,10 @@ impl<const N: usize> Stepper<N> {
         if self.h <= 0.0 {
             self.h = self.hinit(rhs, rtol, h_max);
         }
+        // The start point and its derivative by reference (no copies): the stages below
+        // borrow the stepper's other fields only.
         let t = self.t;
-        let y = self.y;
-        let k1 = self.f;
+        let (y, k1) = (&self.y, &self.f);
         let h_min = min_step(t);
         let mut h_try = self.h.min(h_max);
         let mut rejected = false;
@@ -184,24 +206,24 @@ impl<const N: usize> Stepper<N> {
                     }
                 }};
             }
-            let y2 = y + k1 * (h * A21);
+            let y2 = first_stage(y, k1, h * A21);
             let k2 = stage!(t + C2 * h, y2);
-            let y3 = combine(&y, h, [&k1, &k2], &A3);
+            let y3 = combine(y, h, [k1, &k2], &A3);
             let k3 = stage!(t + C3 * h, y3);
-            let y4 = combine(&y, h, [&k1, &k2, &k3], &A4);
+            let y4 = combine(y, h, [k1, &k2, &k3], &A4);
             let k4 = stage!(t + C4 * h, y4);
-            let y5 = combine(&y, h, [&k1, &k2, &k3, &k4], &A5);
+            let y5 = combine(y, h, [k1, &k2, &k3, &k4], &A5);
             let k5 = stage!(t + C5 * h, y5);
-            let y6 = combine(&y, h, [&k1, &k2, &k3, &k4, &k5], &A6);
+            let y6 = combine(y, h, [k1, &k2, &k3, &k4, &k5], &A6);
             let k6 = stage!(t_new, y6);
-            let y_new = combine(&y, h, [&k1, &k3, &k4, &k5, &k6], &A7);
+            let y_new = combine(y, h, [k1, &k3, &k4, &k5, &k6], &A7);
             if !all_finite(&y_new) {
                 reject_non_finite!();
             }
             let k7 = stage!(t_new, y_new);
 
-            let ks = [&k1, &k3, &k4, &k5, &k6, &k7];
-            let err = self.error_norm(&ks, &y, &y_new, h, rtol);
+            let ks = [k1, &k3, &k4, &k5, &k6, &k7];
+            let err = self.error_norm(&ks, y, &y_new, h, rtol);
             let fac11 = error_factor(err);
 
             if err <= 1.0 {

@@ -114,10 +114,12 @@ pub struct Counters {
     pub n_rejected: u64,
 }
 
+/// Whether every component is finite. No early exit, and over the contiguous slice (not
+/// nalgebra's strided iterator): the compares vectorise (this runs on every stage of every
+/// step).
 #[inline]
-fn all_finite<const N: usize>(v: &SVector<f64, N>) -> bool {
-    // No early exit: the compares vectorise (this runs on every stage of every step).
-    !v.iter().fold(false, |bad, x| bad | !x.is_finite())
+pub(crate) fn all_finite<const N: usize>(v: &SVector<f64, N>) -> bool {
+    v.as_slice().iter().fold(true, |ok, x| ok & x.is_finite())
 }
 
 /// Evaluates the RHS, counts it, and returns `None` if the derivative is not finite.
@@ -294,7 +296,14 @@ impl<const N: usize> Stepper<N> {
         y: &SVector<f64, N>,
         y_new: &SVector<f64, N>,
     ) -> SVector<f64, N> {
-        let mut m = y.abs().sup(&y_new.abs());
+        // max(|y_i|, |y_new_i|) as nalgebra's `y.abs().sup(&y_new.abs())` computes it, in a
+        // loop over the slices that vectorises.
+        let mut m = SVector::<f64, N>::zeros();
+        let (ys, ns) = (y.as_slice(), y_new.as_slice());
+        for (mi, (a, b)) in m.as_mut_slice().iter_mut().zip(ys.iter().zip(ns)) {
+            let (a, b) = (a.abs(), b.abs());
+            *mi = if a >= b { a } else { b };
+        }
         for &(a, b) in self.turn_pairs {
             let len = |v: &SVector<f64, N>| (v[a] * v[a] + v[b] * v[b]).sqrt();
             let r = len(y).max(len(y_new));
