@@ -28,6 +28,9 @@ struct Edge {
     coordinate: Coordinate,
     above: bool,
     limit: f64,
+    /// The limit with a hair of slack outside it (the impact is root-found to ~1e-12 below
+    /// the ground): a value beyond it is outside the grid.
+    bound: f64,
     /// The furthest value reached beyond the limit (NaN: never).
     extreme: f64,
     time_s: f64,
@@ -46,13 +49,18 @@ impl ClampRecord {
         let mut edges = Vec::new();
         let mut axis = |table: String, axis: &'static str, c: Coordinate, grid: &[f64]| {
             if let (Some(&lo), Some(&hi)) = (grid.first(), grid.last()) {
+                // Each axis's two edges, below then above, side by side (`observe` reads
+                // the coordinate once for the pair).
                 for (above, limit) in [(false, lo), (true, hi)] {
+                    let slack = 1e-9 * limit.abs().max(1.0);
+                    let bound = if above { limit + slack } else { limit - slack };
                     edges.push(Edge {
                         table: table.clone(),
                         axis,
                         coordinate: c,
                         above,
                         limit,
+                        bound,
                         extreme: f64::NAN,
                         time_s: 0.0,
                     });
@@ -122,8 +130,8 @@ impl ClampRecord {
 
     /// Notes the step (t0, t1] whose end has these loads (`stage`: the attached canopy).
     pub fn observe(&mut self, model: &Model, stage: Option<usize>, dt_s: f64, loads: &Loads) {
-        for e in &mut self.edges {
-            let v = match e.coordinate {
+        for pair in self.edges.chunks_exact_mut(2) {
+            let v = match pair[0].coordinate {
                 Coordinate::AlphaDeg => loads.alpha_total_rad.to_degrees(),
                 Coordinate::Incidence(i) => loads.incidence_deg[i],
                 Coordinate::Mach => loads.mach,
@@ -137,23 +145,8 @@ impl ClampRecord {
                 Coordinate::AltAgl => loads.alt_m,
                 Coordinate::AltMsl => loads.alt_m + model.env.ground_msl_m,
             };
-            // A hair of slack: the impact is root-found to ~1e-12 below the ground.
-            let slack = 1e-9 * e.limit.abs().max(1.0);
-            let outside = if e.above {
-                v > e.limit + slack
-            } else {
-                v < e.limit - slack
-            };
-            if outside {
-                let further = if e.above {
-                    v > e.extreme
-                } else {
-                    v < e.extreme
-                };
-                if e.extreme.is_nan() || further {
-                    e.extreme = v;
-                }
-                e.time_s += dt_s;
+            for e in pair {
+                e.note(v, dt_s);
             }
         }
     }
@@ -178,6 +171,29 @@ impl ClampRecord {
                 )
             })
             .collect()
+    }
+}
+
+impl Edge {
+    /// Notes the value `v` at the end of a step of `dt_s`.
+    #[inline]
+    fn note(&mut self, v: f64, dt_s: f64) {
+        let outside = if self.above {
+            v > self.bound
+        } else {
+            v < self.bound
+        };
+        if outside {
+            let further = if self.above {
+                v > self.extreme
+            } else {
+                v < self.extreme
+            };
+            if self.extreme.is_nan() || further {
+                self.extreme = v;
+            }
+            self.time_s += dt_s;
+        }
     }
 }
 
