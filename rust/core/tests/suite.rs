@@ -26,3 +26,4 @@ mod validation_inputs;
 mod validation_nesc;
 mod validation_nesc_earth;
 mod validation_physics;
+mod watched_values;

@@ -248,14 +248,26 @@ pub fn write_rigid_body<const N: usize>(
 /// Event values of the forebody alone (swing left at 0 for the caller to fill).
 #[inline]
 pub fn event_values(model: &Model, kin: &Kinematics) -> EventValues {
+    event_values_with(model, kin, true)
+}
+
+/// [`event_values`], with the forebody's air data (`speed_mps`, `q_pa`: an atmosphere sample
+/// and the wind) only if `air_data`, NaN otherwise (see `Dynamics::watched_values`).
+#[inline]
+pub fn event_values_with(model: &Model, kin: &Kinematics, air_data: bool) -> EventValues {
     let env = &model.env;
-    let air = env.air(kin.alt_m);
-    let wind_f = if env.moving_air() {
-        kin.c_fi * env.air_velocity(&kin.position, kin.alt_m)
+    let (speed, q_pa) = if air_data {
+        let air = env.air(kin.alt_m);
+        let wind_f = if env.moving_air() {
+            kin.c_fi * env.air_velocity(&kin.position, kin.alt_m)
+        } else {
+            Vector3::zeros()
+        };
+        let speed = (kin.velocity - wind_f).norm();
+        (speed, 0.5 * air.density_kg_m3 * speed * speed)
     } else {
-        Vector3::zeros()
+        (f64::NAN, f64::NAN)
     };
-    let speed = (kin.velocity - wind_f).norm();
     let impact_alt_m = match model.impact_point {
         ImpactPoint::Cm => kin.alt_m,
         ImpactPoint::Nose => env.alt_agl_m(&kin.point_position(&model.forebody.nose_m)),
@@ -271,7 +283,7 @@ pub fn event_values(model: &Model, kin: &Kinematics) -> EventValues {
         alt_m: kin.alt_m,
         impact_alt_m,
         speed_mps: speed,
-        q_pa: 0.5 * air.density_kg_m3 * speed * speed,
+        q_pa,
         vd_mps,
         swing_sin2: 0.0,
         canopy_cos_alpha: 1.0,

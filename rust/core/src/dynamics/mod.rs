@@ -247,6 +247,15 @@ pub trait Dynamics<const N: usize>: Sync {
         self.evaluate::<true>(mode, t, y).obs.unwrap_or_default()
     }
     fn event_values(&self, mode: &Mode, y: &SVector<f64, N>) -> EventValues;
+    /// The event values the runner watches at every step: [`Dynamics::event_values`], but
+    /// without the forebody's air data (`speed_mps` and `q_pa` NaN, sparing an atmosphere
+    /// sample) unless `air_data`: only crossing triggers on the speed or the dynamic
+    /// pressure read them. Every other value is the same, bit for bit. By default all of
+    /// them.
+    fn watched_values(&self, mode: &Mode, y: &SVector<f64, N>, air_data: bool) -> EventValues {
+        let _ = air_data;
+        self.event_values(mode, y)
+    }
     /// How many leading components of the state are live in `mode` (the rest exactly zero
     /// with a zero derivative), for the integrator's error norm (`Stepper::set_norm_len`);
     /// N but for `independent`'s dormant canopy blocks.

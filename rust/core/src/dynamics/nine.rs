@@ -15,7 +15,7 @@ use nalgebra::Vector3;
 use crate::dynamics::canopy::{added_mass, canopy_loads};
 use crate::dynamics::evaluation::{canopy_air, fill_canopy, Pass, RiserAngles};
 use crate::dynamics::forebody::{
-    add_canopy_energy, air_exchange_with, angular_acceleration, event_values, forebody_energy,
+    add_canopy_energy, air_exchange_with, angular_acceleration, event_values_with, forebody_energy,
     forebody_only, line_stretch_geometry, CanopyEnergyInput, Kinematics,
 };
 use crate::dynamics::{
@@ -194,8 +194,12 @@ impl Dynamics<{ nine::N }> for NineDof {
     }
 
     fn event_values(&self, mode: &Mode, y: &State9) -> EventValues {
+        self.watched_values(mode, y, true)
+    }
+
+    fn watched_values(&self, mode: &Mode, y: &State9, air_data: bool) -> EventValues {
         let kin = Kinematics::from_state(y, &self.model.env);
-        let mut ev = event_values(&self.model, &kin);
+        let mut ev = event_values_with(&self.model, &kin, air_data);
         if let Some(cm) = mode.canopy {
             let m = &self.model;
             ev.swing_sin2 = y[nine::G2] * y[nine::G2] + y[nine::G3] * y[nine::G3];

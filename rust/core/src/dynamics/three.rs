@@ -22,7 +22,7 @@ use nalgebra::{Matrix3, Rotation3, SVector, UnitQuaternion, Vector3};
 use crate::dynamics::canopy::{added_mass, canopy_loads, CanopyLoads};
 use crate::dynamics::evaluation::fill_canopy;
 use crate::dynamics::forebody::{
-    add_canopy_energy, air_exchange_with, event_values, forebody_energy, CanopyEnergyInput,
+    add_canopy_energy, air_exchange_with, event_values_with, forebody_energy, CanopyEnergyInput,
     ForebodyOutputs, Kinematics, OwnLoads,
 };
 use crate::dynamics::{
@@ -353,9 +353,13 @@ impl Dynamics<{ three::N }> for ThreeDof {
         Evaluation { dy, obs, loads }
     }
 
-    fn event_values(&self, _mode: &Mode, y: &State3) -> EventValues {
+    fn event_values(&self, mode: &Mode, y: &State3) -> EventValues {
+        self.watched_values(mode, y, true)
+    }
+
+    fn watched_values(&self, _mode: &Mode, y: &State3, air_data: bool) -> EventValues {
         let env = &self.model.env;
-        event_values(&self.model, &kinematics(env, &point_of(env, y)))
+        event_values_with(&self.model, &kinematics(env, &point_of(env, y)), air_data)
     }
 
     /// No attitude state: roll control has nothing to act on.

@@ -75,7 +75,7 @@ use crate::dynamics::canopy_moment::canopy_moment;
 use crate::dynamics::deployment;
 use crate::dynamics::evaluation::{canopy_air, fill_canopy, Pass, RiserAngles};
 use crate::dynamics::forebody::{
-    add_canopy_energy, air_exchange_with, event_values, forebody_energy, forebody_only,
+    add_canopy_energy, air_exchange_with, event_values_with, forebody_energy, forebody_only,
     line_stretch_geometry, CanopyEnergyInput, Kinematics,
 };
 use crate::dynamics::{
@@ -435,9 +435,13 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
     }
 
     fn event_values(&self, mode: &Mode, y: &State12) -> EventValues {
+        self.watched_values(mode, y, true)
+    }
+
+    fn watched_values(&self, mode: &Mode, y: &State12, air_data: bool) -> EventValues {
         let env = &self.model.env;
         let kin = Kinematics::from_state(y, env);
-        let mut ev = event_values(&self.model, &kin);
+        let mut ev = event_values_with(&self.model, &kin, air_data);
         if let Some(cm) = mode.canopy {
             // sin^2 of the riser direction's angle from -x_F (the 9-DOF's g2^2 + g3^2).
             let e = self.riser_direction_f(&cm, y);
