@@ -8,17 +8,18 @@ use std::ops::ControlFlow;
 
 use nalgebra::SVector;
 
-use crate::dynamics::{Dynamics, EnergyBudget, Loads, Mode, Staging};
+use crate::dynamics::{Dynamics, EnergyBudget, EventValues, Loads, Mode, Staging};
 use crate::error::{CoreError, CoreResult};
-use crate::integrator::Stepper;
+use crate::integrator::{all_finite, Stepper};
 use crate::mission::audit::{ClampRecord, EnergyAudit, RollControlRecord};
 use crate::mission::events::crossing::{Crossing, CrossingValues};
 use crate::mission::events::deploy::PackDue;
+use crate::mission::events::kinks::KinkMemory;
 use crate::mission::peaks::RaisedPeaks;
 use crate::mission::{
     End, FiredEvent, OutputMode, Recording, SimOptions, SimResult, Status, Summary,
 };
-use crate::model::{Action, Model};
+use crate::model::{Action, Model, Quantity, Trigger};
 
 /// What the runner needs of a model: its equations of motion, its staging and its energy
 /// budget (for the audit).
@@ -53,6 +54,24 @@ pub(super) struct Runner<'a, const N: usize, D: FlightModel<N>> {
     pub(super) pack_due: Option<PackDue>,
     /// The end of the flown snatch's window (NaN: none open).
     pub(super) snatch_end_s: f64,
+    /// The last inflation breakpoint found (`next_inflation_kink`).
+    pub(super) kinks: KinkMemory,
+    /// The user events with a crossing trigger (`crossing_values`).
+    pub(super) crossing_events: Vec<usize>,
+    /// Whether a crossing trigger watches the forebody's speed or dynamic pressure (else
+    /// the watched values leave them out: `Dynamics::watched_values`).
+    pub(super) watch_air_data: bool,
+}
+
+/// Whether `a == b` component by component (as nalgebra's `==`), without an early exit and
+/// over the slices, so that the compares vectorise (nalgebra's `==` walks its strided
+/// iterator: ~500 instructions a step for 19 components).
+#[inline]
+fn same_state<const N: usize>(a: &SVector<f64, N>, b: &SVector<f64, N>) -> bool {
+    a.as_slice()
+        .iter()
+        .zip(b.as_slice())
+        .fold(true, |same, (x, y)| same & (x == y))
 }
 
 /// Flies one trajectory. Configuration errors (bad integrator settings) are `Err`; every way a
@@ -103,6 +122,23 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
             failure_rhs: Cell::new(0),
             pack_due: None,
             snatch_end_s: f64::NAN,
+            kinks: KinkMemory::default(),
+            crossing_events: model
+                .events
+                .iter()
+                .enumerate()
+                .filter(|(_, e)| matches!(e.trigger, Trigger::Crossing { .. }))
+                .map(|(i, _)| i)
+                .collect(),
+            watch_air_data: model.events.iter().any(|e| {
+                matches!(
+                    e.trigger,
+                    Trigger::Crossing {
+                        quantity: Quantity::Speed | Quantity::DynamicPressure,
+                        ..
+                    }
+                )
+            }),
         }
     }
 
@@ -119,7 +155,7 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
         }
         let mut crossings: CrossingValues = Vec::with_capacity(8);
         let mut crossings_new: CrossingValues = Vec::with_capacity(8);
-        let mut ev = self.dynamics.event_values(&self.mode, y);
+        let mut ev = self.watched_values(y);
         let riser = self.riser_break_value(&self.mode, *t, y, None);
         self.crossing_values(&ev, riser, &mut crossings);
         loop {
@@ -134,11 +170,11 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
             self.summary.n_steps += 1;
             let n_events_before = self.events.len();
             let y1 = *stepper.y();
-            if y1.iter().any(|v| !v.is_finite()) {
+            if !all_finite(&y1) {
                 let t1 = stepper.t();
                 return Ok((Status::NonFinite, format!("non-finite state at t = {t1} s")));
             }
-            let ev1 = self.dynamics.event_values(&self.mode, &y1);
+            let ev1 = self.watched_values(&y1);
             self.locate_apex(stepper, &ev, &ev1);
             let riser = self.riser_break_value(&self.mode, stepper.t(), &y1, last.as_ref());
             self.crossing_values(&ev1, riser, &mut crossings_new);
@@ -152,16 +188,23 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
             if let ControlFlow::Break(end) = flow {
                 return Ok(end);
             }
-            if self.events.len() == n_events_before && *y == y1 {
+            if self.events.len() == n_events_before && same_state(y, &y1) {
                 // Nothing fired: the step end's values are the next step's start values.
                 ev = ev1;
                 std::mem::swap(&mut crossings, &mut crossings_new);
             } else {
-                ev = self.dynamics.event_values(&self.mode, y);
+                ev = self.watched_values(y);
                 let riser = self.riser_break_value(&self.mode, *t, y, None);
                 self.crossing_values(&ev, riser, &mut crossings);
             }
         }
+    }
+
+    /// The values the crossings watch at y in the current mode (the forebody's air data
+    /// only if a trigger reads it).
+    pub(super) fn watched_values(&self, y: &SVector<f64, N>) -> EventValues {
+        self.dynamics
+            .watched_values(&self.mode, y, self.watch_air_data)
     }
 
     /// `Err(Cancelled)` once a cancel is requested (if watched); the step-limit end once the
@@ -192,10 +235,10 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
         // instead of from another evaluation. (`Stepper::step` guarantees its last evaluation
         // of a successful step is at the accepted point, so the time is enough to recognise
         // it.)
-        let (dynamics, mode) = (self.dynamics, self.mode);
+        let (dynamics, mode) = (self.dynamics, &self.mode);
         let mut last: Option<(f64, Loads)> = None;
         let mut rhs = |tt: f64, yy: &SVector<f64, N>| {
-            let (dy, loads) = dynamics.derivative_with_loads(&mode, tt, yy);
+            let (dy, loads) = dynamics.derivative_with_loads(mode, tt, yy);
             last = Some((tt, loads));
             dy
         };

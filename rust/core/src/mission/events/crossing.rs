@@ -88,8 +88,8 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
         if self.mode.deploying.is_some() {
             out.push((Crossing::PackStretch, ev.pack_slack_m));
         }
-        for (i, e) in self.model.events.iter().enumerate() {
-            if self.fired_at[i].is_none() && matches!(e.trigger, Trigger::Crossing { .. }) {
+        for &i in &self.crossing_events {
+            if self.fired_at[i].is_none() {
                 out.push((Crossing::User(i), self.value_of(Crossing::User(i), ev)));
             }
         }
@@ -123,9 +123,15 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
     ) -> Option<(Crossing, f64)> {
         let (t0, t1) = (stepper.t_prev(), stepper.t());
         let mut first: Option<(Crossing, f64)> = None;
-        for &(c, g1) in after {
-            let Some(&(_, g0)) = before.iter().find(|(c0, _)| *c0 == c) else {
-                continue;
+        for (k, &(c, g1)) in after.iter().enumerate() {
+            // Both lists are usually built in one mode, in the same order: look at the same
+            // place first.
+            let g0 = match before.get(k) {
+                Some(&(c0, g0)) if c0 == c => g0,
+                _ => match before.iter().find(|(c0, _)| *c0 == c) {
+                    Some(&(_, g0)) => g0,
+                    None => continue,
+                },
             };
             if g0 > 0.0 && g1 <= 0.0 {
                 let mode = self.mode;
@@ -136,7 +142,7 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
                             .riser_break_value(&mode, tt, &y, None)
                             .unwrap_or(f64::NAN);
                     }
-                    let e = self.dynamics.event_values(&mode, &y);
+                    let e = self.dynamics.watched_values(&mode, &y, self.watch_air_data);
                     self.value_of(c, &e)
                 };
                 let tol = 1e-12 * t1.abs().max(1.0);

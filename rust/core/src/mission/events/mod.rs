@@ -8,6 +8,7 @@ pub(super) mod actions;
 mod checks;
 pub(super) mod crossing;
 pub(super) mod deploy;
+pub(super) mod kinks;
 pub(super) mod schedule;
 
 pub use checks::{check_sequence, static_fire_times};

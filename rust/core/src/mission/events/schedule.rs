@@ -3,6 +3,8 @@
 
 use nalgebra::SVector;
 
+use super::kinks::{kink_margin, PhaseKey};
+use crate::dynamics::CanopyMode;
 use crate::mission::runner::{FlightModel, Runner};
 use crate::mission::End;
 use crate::model::{Action, InflationShape, Trigger};
@@ -38,12 +40,22 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
     /// area is piecewise linear in time there, a kink in the RHS that a step straddling it
     /// would resolve only by rejections. Landing a step on it costs nothing (the state and
     /// the derivative are continuous, so no restart).
+    /// (Asked at every step with t rising: the answer found for the phase is remembered,
+    /// `kinks::KinkMemory`, while it still holds.)
     pub(in crate::mission) fn next_inflation_kink(&self, t: f64) -> Option<f64> {
         let cm = self.mode.canopy?;
         let stage = &self.model.stages[cm.stage];
         if let Some(c) = &stage.cluster {
             return crate::dynamics::cluster::next_kink(c, &cm, t);
         }
+        self.kinks
+            .get(PhaseKey::of(&cm), t, || self.inflation_kink_after(&cm, t))
+    }
+
+    /// The search of [`Runner::next_inflation_kink`] for a single canopy's phase `cm`: it
+    /// reads only what [`PhaseKey`] holds of the mode.
+    fn inflation_kink_after(&self, cm: &CanopyMode, t: f64) -> Option<f64> {
+        let stage = &self.model.stages[cm.stage];
         let cpas;
         let (grid, t_unit) = match &stage.inflation {
             InflationShape::Tau { shape, .. } => (shape.x(), cm.t_fill_s),
@@ -59,7 +71,7 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
         // The breakpoint times increase with the grid (t_unit > 0): bisect for the first one
         // ahead of t (by a margin, so that a step never has to be of zero length).
         let at = |x: f64| cm.t_phase_s + x * t_unit;
-        let after = t * (1.0 + 1e-12) + 1e-12;
+        let after = kink_margin(t);
         let i = grid.partition_point(|&x| at(x) <= after);
         grid.get(i).map(|&x| at(x))
     }
