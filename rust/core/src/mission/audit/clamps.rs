@@ -125,6 +125,8 @@ impl ClampRecord {
             Coordinate::AltMsl,
             &[MIN_ALTITUDE_M, MAX_ALTITUDE_M],
         );
+        // `observe` reads the edges in pairs.
+        debug_assert!(edges.len().is_multiple_of(2));
         ClampRecord { edges }
     }
 
