@@ -573,16 +573,21 @@ impl ForebodyOutputs<'_> {
 }
 
 /// The attached canopy's motion and loads that the energy audit needs (both models).
-pub struct CanopyEnergyInput<'a> {
+///
+/// The inflation fraction (`fraction`) and the canopy axes with the wake's q ratio
+/// (`aero_axes`) are asked for only when a term needs them (`add_canopy_energy`): in air
+/// that moves with the reference air (calm, a uniform wind) the canopy force does no work
+/// on the wind difference, and without added mass nothing else needs the fraction.
+pub struct CanopyEnergyInput<'a, F, A> {
     pub stage: &'a crate::model::StageModel,
     /// CM position and inertial velocity, inertial axes.
     pub position: Vector3<f64>,
     pub velocity: Vector3<f64>,
-    /// Inertial to canopy (P or C) axes.
-    pub c_ci: Matrix3<f64>,
-    pub fraction: f64,
-    /// The forebody wake's dynamic-pressure ratio at the canopy (1: free stream).
-    pub q_ratio: f64,
+    /// The drag-area fraction at the instant.
+    pub fraction: F,
+    /// Inertial to canopy (P or C) axes, and the forebody wake's dynamic-pressure ratio at
+    /// the canopy (1: free stream).
+    pub aero_axes: A,
     /// Relative roll and the torsion couple about the canopy axis.
     pub xi: f64,
     pub tau: f64,
@@ -600,12 +605,24 @@ pub struct CanopyEnergyInput<'a> {
 /// motion and the torsion couple's on the riser frame; its added mass and speed, and its
 /// momentum (`EnergyTerms`). The model adds its own (the spin, or the 12-DOF's rotation and
 /// riser strain).
-pub fn add_canopy_energy(model: &Model, fe: &ForebodyEnergy, c: &CanopyEnergyInput) -> EnergyTerms {
+///
+/// The canopy's air data, force and added mass are computed only where a term needs them:
+/// with the wind difference exactly zero the force's work is 0 whatever the force (`max(0)`
+/// of 0, or of NaN), and with no added-mass coefficient the added mass is 0 whatever the
+/// density, so the results are those of the full computation bit for bit.
+pub fn add_canopy_energy<F, A>(
+    model: &Model,
+    fe: &ForebodyEnergy,
+    c: CanopyEnergyInput<'_, F, A>,
+) -> EnergyTerms
+where
+    F: FnOnce() -> f64,
+    A: FnOnce() -> (Matrix3<f64>, f64),
+{
     let mut terms = fe.terms;
     let stage = c.stage;
     let env = &model.env;
     let alt = env.alt_agl_m(&c.position);
-    let air = env.air(alt);
     let (velocity, wind) = match env.rotating() {
         None => (c.velocity, env.wind_ned(alt)),
         Some(e) => (
@@ -613,15 +630,20 @@ pub fn add_canopy_energy(model: &Model, fe: &ForebodyEnergy, c: &CanopyEnergyInp
             env.wind_inertial(&c.position, alt),
         ),
     };
-    let loads = canopy_loads(
-        stage,
-        &air,
-        &(c.c_ci * (velocity - wind)),
-        c.fraction,
-        c.q_ratio,
-    );
-    let f_aero = c.c_ci.transpose() * loads.force;
-    let m_a = added_mass(stage, air.density_kg_m3, c.fraction);
+    let wind_difference = wind - fe.wind_ref;
+    let aero_works = wind_difference != Vector3::zeros();
+    let (mut m_a, mut aero_power) = (0.0, 0.0);
+    if aero_works || stage.added_mass_coeff != 0.0 {
+        let air = env.air(alt);
+        let fraction = (c.fraction)();
+        m_a = added_mass(stage, air.density_kg_m3, fraction);
+        if aero_works {
+            let (c_ci, q_ratio) = (c.aero_axes)();
+            let loads = canopy_loads(stage, &air, &(c_ci * (velocity - wind)), fraction, q_ratio);
+            let f_aero = c_ci.transpose() * loads.force;
+            aero_power = f_aero.dot(&wind_difference).max(0.0);
+        }
+    }
     let m_eff = stage.mass_kg + m_a;
     let v_rel = velocity - fe.wind_ref;
     terms.mechanical_j += 0.5 * m_eff * v_rel.norm_squared()
@@ -630,9 +652,7 @@ pub fn add_canopy_energy(model: &Model, fe: &ForebodyEnergy, c: &CanopyEnergyInp
     let turn = -m_eff * v_rel.dot(&fe.wind_turn_rate)
         - c.apparent
             .map_or(0.0, |a| (a * v_rel).dot(&fe.wind_turn_rate));
-    terms.source_w += (f_aero.dot(&(wind - fe.wind_ref))).max(0.0)
-        + turn.max(0.0)
-        + (c.tau * c.frame_spin_rps).max(0.0);
+    terms.source_w += aero_power + turn.max(0.0) + (c.tau * c.frame_spin_rps).max(0.0);
     if env.rotating().is_none() {
         terms.source_w += -stage.mass_kg * env.gravity_mps2(alt) * fe.wind_ref.z;
     }

@@ -448,13 +448,15 @@ impl<const N: usize> EnergyBudget<N> for IndependentDof<N> {
             terms = add_canopy_energy(
                 m,
                 &acc,
-                &CanopyEnergyInput {
+                CanopyEnergyInput {
                     stage: canopy,
                     position: can.position,
                     velocity: can.velocity,
-                    c_ci: can.c_ci,
-                    fraction: cm.canopies[k].fraction(canopy, t),
-                    q_ratio: canopy.wake_q_ratio(canopy_trail_m(canopy, &kin, base, &can.position)),
+                    fraction: || cm.canopies[k].fraction(canopy, t),
+                    aero_axes: || {
+                        let trail = canopy_trail_m(canopy, &kin, base, &can.position);
+                        (can.c_ci, canopy.wake_q_ratio(trail))
+                    },
                     xi,
                     tau: -canopy.torsion_stiffness * xi - canopy.torsion_damping * xi_dot,
                     frame_spin_rps: ang.sigma_dot * ang.eta.sin(),

@@ -229,13 +229,17 @@ impl EnergyBudget<{ nine::N }> for NineDof {
         let mut terms = add_canopy_energy(
             m,
             &fe,
-            &CanopyEnergyInput {
+            CanopyEnergyInput {
                 stage,
                 position: p.position,
                 velocity: p.velocity,
-                c_ci: dcm_pf_from_gamma(&p.sw.e, xi) * kin.c_fi,
-                fraction: cm.fraction(stage, t),
-                q_ratio: stage.wake_q_ratio(stage.riser_length_m),
+                fraction: || cm.fraction(stage, t),
+                aero_axes: || {
+                    (
+                        dcm_pf_from_gamma(&p.sw.e, xi) * kin.c_fi,
+                        stage.wake_q_ratio(stage.riser_length_m),
+                    )
+                },
                 xi,
                 tau,
                 frame_spin_rps,

@@ -383,13 +383,12 @@ impl EnergyBudget<{ three::N }> for ThreeDof {
         add_canopy_energy(
             m,
             &fe,
-            &CanopyEnergyInput {
+            CanopyEnergyInput {
                 stage,
                 position: p.position,
                 velocity: p.velocity,
-                c_ci: kin.c_fi,
-                fraction: cm.fraction(stage, t),
-                q_ratio: stage.wake_q_ratio(stage.riser_length_m),
+                fraction: || cm.fraction(stage, t),
+                aero_axes: || (kin.c_fi, stage.wake_q_ratio(stage.riser_length_m)),
                 xi: 0.0,
                 tau: 0.0,
                 frame_spin_rps: 0.0,

@@ -472,18 +472,15 @@ impl EnergyBudget<{ twelve::N }> for TwelveDof {
         let mut terms = add_canopy_energy(
             m,
             &fe,
-            &CanopyEnergyInput {
+            CanopyEnergyInput {
                 stage,
                 position: can.position,
                 velocity: can.velocity,
-                c_ci: can.c_ci,
-                fraction: cm.fraction(stage, t),
-                q_ratio: stage.wake_q_ratio(canopy_trail_m(
-                    stage,
-                    &kin,
-                    &m.forebody.base_m,
-                    &can.position,
-                )),
+                fraction: || cm.fraction(stage, t),
+                aero_axes: || {
+                    let trail = canopy_trail_m(stage, &kin, &m.forebody.base_m, &can.position);
+                    (can.c_ci, stage.wake_q_ratio(trail))
+                },
                 xi,
                 tau: -stage.torsion_stiffness * xi - stage.torsion_damping * xi_dot,
                 frame_spin_rps: ang.sigma_dot * ang.eta.sin(),
