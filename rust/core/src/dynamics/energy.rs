@@ -29,7 +29,9 @@ pub struct EnergyTerms {
     /// dm v^2 / 2.
     pub added_mass_kg: f64,
     pub canopy_speed2: f64,
-    /// What the work of the changing reference air needs.
+    /// What the work of the changing reference air needs: filled only where the
+    /// environment has a wind profile (the audit's air work is zero without one), else the
+    /// default.
     pub air: AirExchange,
 }
 

@@ -289,7 +289,8 @@ pub struct ForebodyEnergy {
     /// (its change with the altitude is the audit's, from `EnergyTerms::air`), inertial
     /// axes; zero on the flat Earth.
     pub wind_turn_rate: Vector3<f64>,
-    /// Inertial to the local NED axes at the forebody (the identity on the flat Earth).
+    /// Inertial to the local NED axes at the forebody (the identity on the flat Earth, and
+    /// without a wind, where `terms.air` is not filled).
     pub c_ni: Matrix3<f64>,
 }
 
@@ -357,7 +358,12 @@ pub fn forebody_energy(model: &Model, mode: &Mode, kin: &Kinematics) -> Forebody
         Some((e, local)) => rotating_forebody_energy(model, mode, kin, e, &local),
         None => flat_forebody_energy(model, mode, kin),
     };
-    let (air, c_ni) = forebody_air_exchange(model, mode, kin);
+    // The air exchange feeds the audit's air work only, which a wind profile has.
+    let (air, c_ni) = if model.env.wind.is_some() {
+        forebody_air_exchange(model, mode, kin)
+    } else {
+        (AirExchange::default(), Matrix3::identity())
+    };
     ForebodyEnergy {
         terms: EnergyTerms {
             mechanical_j,
@@ -675,7 +681,9 @@ where
     terms.canopy_speed2 = v_rel.norm_squared();
     // What `add_canopy_air_exchange` would compute again from the position and fraction
     // (the same air sample, added mass and Earth-relative velocity): reused.
-    add_canopy_momentum(&mut terms.air, &fe.c_ni, &velocity, m_eff);
+    if env.wind.is_some() {
+        add_canopy_momentum(&mut terms.air, &fe.c_ni, &velocity, m_eff);
+    }
     terms
 }
 

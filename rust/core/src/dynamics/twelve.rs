@@ -654,7 +654,9 @@ fn add_body_aero_energy(
         terms.source_w += apparent_mass::growth_power(&ap, &w, &omega_r).max(0.0);
         let dw = can.c_ci * (wind - wind_ref);
         terms.source_w += apparent_mass::wind_difference_power(&ap, &dw, &omega_r).max(0.0);
-        apparent_mass::add_air_exchange(&mut terms.air, &ap, c_ni, &can.c_ic, &velocity);
+        if env.wind.is_some() {
+            apparent_mass::add_air_exchange(&mut terms.air, &ap, c_ni, &can.c_ic, &velocity);
+        }
     }
 }
 
