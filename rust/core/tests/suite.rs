@@ -11,6 +11,7 @@ mod canopy_payload_pendulum;
 mod canopy_pendulum;
 mod cluster;
 mod earth;
+mod energy_terms;
 mod failures;
 mod figures_record;
 mod guards;
