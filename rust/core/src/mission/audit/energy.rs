@@ -30,7 +30,7 @@ use crate::physics::tables::WindProfile;
 pub struct EnergyAudit {
     tolerance: f64,
     t_s: f64,
-    prev: EnergyTerms,
+    prev: Previous,
     supplied_j: f64,
     lowest_net_j: f64,
     lowest_t_s: f64,
@@ -41,6 +41,28 @@ pub struct EnergyAudit {
     cuts: Vec<(f64, f64)>,
 }
 
+/// What the audit keeps of the last step end's [`EnergyTerms`] for the next step: the
+/// sources' power, the added mass and speed, and the air exchange (kept only with a wind
+/// profile, the one case the air work reads it; a stretch's start always keeps it).
+#[derive(Clone, Copy, Debug, Default)]
+struct Previous {
+    source_w: f64,
+    added_mass_kg: f64,
+    canopy_speed2: f64,
+    air: AirExchange,
+}
+
+impl Previous {
+    fn of(terms: &EnergyTerms) -> Self {
+        Previous {
+            source_w: terms.source_w,
+            added_mass_kg: terms.added_mass_kg,
+            canopy_speed2: terms.canopy_speed2,
+            air: terms.air,
+        }
+    }
+}
+
 impl EnergyAudit {
     /// The audit with its tolerance (0: off, and `terms` is never called: the energy is not
     /// even computed), starting a stretch at t_s.
@@ -48,7 +70,7 @@ impl EnergyAudit {
         let mut a = EnergyAudit {
             tolerance,
             t_s,
-            prev: EnergyTerms::default(),
+            prev: Previous::default(),
             supplied_j: 0.0,
             lowest_net_j: 0.0,
             lowest_t_s: t_s,
@@ -70,7 +92,7 @@ impl EnergyAudit {
     /// Starts a new stretch at (t, terms): after an event.
     pub fn restart(&mut self, t_s: f64, terms: EnergyTerms) {
         self.t_s = t_s;
-        self.prev = terms;
+        self.prev = Previous::of(&terms);
         self.supplied_j = 0.0;
         self.lowest_net_j = terms.mechanical_j;
         self.lowest_t_s = t_s;
@@ -103,9 +125,12 @@ impl EnergyAudit {
         if let Some(w) = wind {
             let (a, b) = (p.air, terms.air);
             self.supplied_j += air_work(w, self.t_s, &a, t_s, &b, interior, &mut self.cuts);
+            self.prev.air = terms.air;
         }
         self.t_s = t_s;
-        self.prev = terms;
+        self.prev.source_w = terms.source_w;
+        self.prev.added_mass_kg = terms.added_mass_kg;
+        self.prev.canopy_speed2 = terms.canopy_speed2;
         let e = terms.mechanical_j;
         self.scale_j = self.scale_j.max(e.abs());
         let net = e - self.supplied_j;
