@@ -523,18 +523,15 @@ impl EnergyBudget<{ twelve::N }> for TwelveDof {
         let mut terms = add_canopy_energy(
             m,
             &fe,
-            &CanopyEnergyInput {
+            CanopyEnergyInput {
                 stage,
                 position: can.position,
                 velocity: can.velocity,
-                c_ci: can.c_ci,
-                fraction: cm.fraction(stage, t),
-                q_ratio: stage.wake_q_ratio(canopy_trail_m(
-                    stage,
-                    &kin,
-                    &m.forebody.base_m,
-                    &can.position,
-                )),
+                fraction: || cm.fraction(stage, t),
+                aero_axes: || {
+                    let trail = canopy_trail_m(stage, &kin, &m.forebody.base_m, &can.position);
+                    (can.c_ci, stage.wake_q_ratio(trail))
+                },
                 xi,
                 tau: -stage.torsion_stiffness * xi - stage.torsion_damping * xi_dot,
                 frame_spin_rps: ang.sigma_dot * ang.eta.sin(),
@@ -708,7 +705,9 @@ fn add_body_aero_energy(
         terms.source_w += apparent_mass::growth_power(&ap, &w, &omega_r).max(0.0);
         let dw = can.c_ci * (wind - wind_ref);
         terms.source_w += apparent_mass::wind_difference_power(&ap, &dw, &omega_r).max(0.0);
-        apparent_mass::add_air_exchange(&mut terms.air, &ap, c_ni, &can.c_ic, &velocity);
+        if env.wind.is_some() {
+            apparent_mass::add_air_exchange(&mut terms.air, &ap, c_ni, &can.c_ic, &velocity);
+        }
     }
 }
 
