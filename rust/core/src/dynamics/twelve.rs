@@ -325,19 +325,6 @@ impl TwelveDof {
     }
 }
 
-impl TwelveDof {
-    /// The attached riser's L0 - d at `y` (positive while slack), None with no canopy.
-    fn slack_m(&self, mode: &Mode, y: &State12) -> Option<f64> {
-        let cm = mode.canopy?;
-        let m = &self.model;
-        let kin = Kinematics::from_state(y, &m.env);
-        let can = CanopyKinematics::from_state(y);
-        // The mass does not enter the geometry.
-        let riser = self.riser(&m.stages[cm.stage], 1.0);
-        Some(riser_slack(&kin, &can, &riser, &m.forebody.base_m))
-    }
-}
-
 /// L0 - d of `riser` (positive while slack), 0 within the rounding of d: the line stretch
 /// puts the riser at its length, which d, a difference of positions far from the origin,
 /// reproduces only to a few ulps of them.
@@ -472,13 +459,16 @@ impl Dynamics<{ twelve::N }> for TwelveDof {
     }
 
     fn riser_slack_m(&self, mode: &Mode, y: &State12, out: &mut [f64; MAX_CANOPIES]) -> usize {
-        match self.slack_m(mode, y) {
-            Some(s) => {
-                out[0] = s;
-                1
-            }
-            None => 0,
-        }
+        let Some(cm) = mode.canopy else {
+            return 0;
+        };
+        let m = &self.model;
+        let kin = Kinematics::from_state(y, &m.env);
+        let can = CanopyKinematics::from_state(y);
+        // The mass does not enter the geometry.
+        let riser = self.riser(&m.stages[cm.stage], 1.0);
+        out[0] = riser_slack(&kin, &can, &riser, &m.forebody.base_m);
+        1
     }
 
     fn event_values(&self, mode: &Mode, y: &State12) -> EventValues {
