@@ -14,6 +14,9 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+# First, before the extension loads: a CPU without the x86 features the core was compiled
+# with would die of SIGILL; importing _cpu checks them and raises an ImportError naming them.
+from chutesim import _cpu  # noqa: F401
 from chutesim._core import __version__
 from chutesim.design.fit import fit
 from chutesim.design.optimize import optimize

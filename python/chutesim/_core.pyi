@@ -8,9 +8,11 @@ import numpy.typing as npt
 
 __version__: str
 MAX_OUTPUT_SAMPLES: int
+CPU_FEATURES: list[str]
 CONSTANTS: dict[str, float]
 __all__ = [
     "CONSTANTS",
+    "CPU_FEATURES",
     "CompiledModel",
     "MAX_OUTPUT_SAMPLES",
     "__version__",

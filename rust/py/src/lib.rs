@@ -5,6 +5,7 @@
 mod batch;
 mod compiled;
 mod convert;
+mod cpu;
 mod errors;
 mod probability;
 
@@ -313,6 +314,7 @@ fn warnings_kept_out() -> Vec<&'static str> {
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("CPU_FEATURES", cpu::features())?;
     m.add("MAX_OUTPUT_SAMPLES", MAX_OUTPUT_SAMPLES)?;
     // The physical constants by name (g0, the US76 atmosphere's), for the Python layer.
     let consts = PyDict::new(m.py());
