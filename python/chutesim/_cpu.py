@@ -38,7 +38,14 @@ class CpuFeatureError(ImportError):
 
 def features_in(binary: bytes | mmap.mmap) -> frozenset[str]:
     """The feature names the markers in an extension's bytes declare."""
-    return frozenset(m.group(1).decode("ascii") for m in _MARKER_RE.finditer(binary))
+    found = set()
+    start = binary.find(MARKER)  # find() skips ahead far faster than a regex scan
+    while start >= 0:
+        whole = _MARKER_RE.match(binary[start : start + len(MARKER) + 17])
+        if whole:
+            found.add(whole.group(1).decode("ascii"))
+        start = binary.find(MARKER, start + len(MARKER))
+    return frozenset(found)
 
 
 def cpu_flags(cpuinfo: str) -> frozenset[str] | None:
