@@ -1,12 +1,13 @@
 //! The scenario's `[environment]`: the atmosphere (US76 or a sounding), wind and its
 //! perturbation, turbulence, gravity and the Earth model.
 
+use chutesim_derive::Patch;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use super::one;
 
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(deny_unknown_fields)]
 pub struct EnvironmentConfig {
     /// Temperature and pressure: US76 (default) or a sounding's profile.
@@ -56,7 +57,7 @@ impl Default for EnvironmentConfig {
 
 /// The air's temperature and pressure (hence density and speed of sound), and a sounding's
 /// wind.
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Default)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Default, Patch)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum AtmosphereConfig {
     /// U.S. Standard Atmosphere 1976.
@@ -105,7 +106,7 @@ serde_defaults! {
 }
 
 /// The turbulence's spectral form (MIL-HDBK-1797).
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Eq, Patch)]
 #[serde(rename_all = "snake_case")]
 pub enum TurbulenceKind {
     Dryden,
@@ -114,7 +115,7 @@ pub enum TurbulenceKind {
 
 /// MIL-HDBK-1797 turbulence severity: W20 = 15 / 30 / 45 kt at low altitude, exceedance
 /// probability 1e-2 / 1e-3 / 1e-5 above 2000 ft.
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Eq, Default, Patch)]
 #[serde(rename_all = "snake_case")]
 pub enum TurbulenceSeverity {
     #[default]
@@ -127,7 +128,7 @@ pub enum TurbulenceSeverity {
 /// vertical components, added to the wind. One realisation per (`seed`, `realization`); a
 /// Monte Carlo study sets both per sample (its seed and the sample index), so each sample
 /// meets its own gusts.
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(deny_unknown_fields)]
 pub struct TurbulenceConfig {
     pub kind: TurbulenceKind,
@@ -148,7 +149,7 @@ pub struct TurbulenceConfig {
 
 /// The Earth model (docs/environment.md). (The field-less kinds are empty structs so that
 /// `deny_unknown_fields` refuses a stray field, which a unit variant would ignore.)
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum EarthConfig {
     /// Flat, non-rotating ground: positions in the release point's tangent plane, gravity from
@@ -179,7 +180,7 @@ serde_defaults! {
     default_earth_rotation: f64 = 7.292_115e-5;
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum GravityConfig {
     Constant {
@@ -208,7 +209,7 @@ serde_defaults! {
     default_earth_radius: f64 = 6_371_007.180_9;
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(deny_unknown_fields)]
 pub struct WindConfig {
     pub alt_m: Vec<f64>,
@@ -223,7 +224,7 @@ pub struct WindConfig {
 }
 
 /// A horizontal wind of the same speed and direction at every altitude, added to the profile.
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Default)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Default, Patch)]
 #[serde(deny_unknown_fields)]
 pub struct WindPerturbationConfig {
     /// Speed of the added wind, m/s (>= 0; 0 adds nothing).

@@ -1,11 +1,12 @@
 //! Off-nominal cases in the scenario document: `[[failures]]`, each a `mode` with the stage
 //! it strikes and its parameters (docs/scenario-format.md, "Failure modes"). None by default.
 
+use chutesim_derive::Patch;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// What goes wrong.
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Eq, Patch)]
 #[serde(rename_all = "snake_case")]
 pub enum FailureMode {
     /// The canopy of `stage` never opens past `fraction` of its full drag area (a streamer).
@@ -51,7 +52,7 @@ impl FailureMode {
 /// One failure: its `mode`, the `stage` it strikes (every mode but `roll_control_fails`), for
 /// a cluster's `fail_to_inflate` and `skip_reef` optionally the `canopy`, and the mode's
 /// parameter (`fraction` for `fail_to_inflate`, `t_s` for `roll_control_fails`).
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(deny_unknown_fields)]
 pub struct FailureConfig {
     pub mode: FailureMode,

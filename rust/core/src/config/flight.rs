@@ -1,10 +1,11 @@
 //! How the flight runs in the scenario document: `[release]` (the initial state),
 //! `[[events]]` (triggers and actions) and `[end]` (stop conditions, step budget, energy audit).
 
+use chutesim_derive::Patch;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(deny_unknown_fields)]
 pub struct ReleaseConfig {
     /// Altitude of the forebody CM above ground (above the terrain at
@@ -55,7 +56,7 @@ pub struct ReleaseConfig {
     pub body_state: Option<Vec<f64>>,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(deny_unknown_fields)]
 pub struct EventConfig {
     pub name: String,
@@ -64,7 +65,7 @@ pub struct EventConfig {
 }
 
 /// What makes an event fire. Each event fires at most once.
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum TriggerConfig {
     /// Time since release.
@@ -99,7 +100,7 @@ pub enum TriggerConfig {
     },
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ActionConfig {
     LineStretch {
@@ -120,7 +121,7 @@ pub enum ActionConfig {
     RollControlOff,
 }
 
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Eq, Default, Patch)]
 #[serde(rename_all = "snake_case")]
 pub enum ImpactPoint {
     /// The forebody CM reaches the ground.
@@ -130,7 +131,7 @@ pub enum ImpactPoint {
     Nose,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(deny_unknown_fields)]
 pub struct EndConfig {
     #[serde(default = "default_t_max")]

@@ -41,12 +41,13 @@ pub use vehicle::{
     InflationConfig, ReefStageConfig, RiserConfig, RollControlConfig, StageConfig, WakeConfig,
 };
 
+use chutesim_derive::Patch;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{CoreError, CoreResult};
 
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioConfig {
     #[serde(default = "default_name")]
@@ -78,7 +79,7 @@ serde_defaults! {
     default_name: String = "scenario".to_string();
 }
 
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Eq, Default, Patch)]
 pub enum ModelKind {
     #[default]
     #[serde(rename = "9dof")]

@@ -2,6 +2,7 @@
 //! `[[stages]]` (each parachute: force coefficients, inflation, reefing, riser) and
 //! `[roll_control]`.
 
+use chutesim_derive::Patch;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
@@ -13,7 +14,7 @@ use super::one;
 /// angles and Mach, [angle 1][angle 2][mach]). Body-axis forces are q S (-ca, cy, -cn) (axial
 /// toward -x_F, side toward +y_F, normal toward -z_F) and moments q S d (cl_roll, cm, cn_yaw)
 /// about the aerodynamic reference point, right-handed about x_F, y_F, z_F.
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 #[schemars(transform = super::forebody_aero::kind_optional_for_total_alpha)]
 pub enum ForebodyAeroConfig {
@@ -127,7 +128,7 @@ pub enum ForebodyAeroConfig {
     },
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(deny_unknown_fields)]
 pub struct ForebodyConfig {
     /// Mass without the packed canopies (each stage's `mass_kg` rides in the forebody until its
@@ -153,7 +154,7 @@ pub struct ForebodyConfig {
     pub aero: ForebodyAeroConfig,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum CanopyNormalForceConfig {
     /// Axisymmetric canopy: normal force CN_alpha*alpha_P in the plane of total angle of attack,
@@ -168,7 +169,7 @@ pub enum CanopyNormalForceConfig {
     },
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum InflationConfig {
     /// Normalised drag-area shape over tau = (t - t_ls)/t_fill, t_fill = n*D0/V at line stretch.
@@ -198,7 +199,7 @@ pub enum InflationConfig {
 
 /// The forebody's wake on the canopy: the canopy's dynamic pressure over the free stream's
 /// at trailing distances x (forebody base to canopy CM) over the forebody diameter d.
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(deny_unknown_fields)]
 pub struct WakeConfig {
     pub x_over_d: Vec<f64>,
@@ -209,7 +210,7 @@ pub struct WakeConfig {
 /// The canopy's aerodynamic moment about its CM (12-DOF only; docs/model.md §12.1): a
 /// pitching-moment table Cm(alpha) on q S0 D0 (times the inflated fraction, as the forces)
 /// and the pitch/yaw damping Cmq on q S0 D0 per rad of omega D0 / (2 V).
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(deny_unknown_fields)]
 pub struct CanopyMomentConfig {
     /// The canopy's angle of attack, deg, strictly increasing (the total angle in [0, 180]
@@ -228,7 +229,7 @@ pub struct CanopyMomentConfig {
 /// Lissaman & Brown 1993): axial and normal apparent masses on rho V, the transverse apparent
 /// inertia on rho V (D_p/2)^2, with V = (pi/6) D_p^3 f^1.5 the inflated volume (D_p = 0.7 D0,
 /// f the drag-area fraction) and the growth's momentum term d(A v)/dt.
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(deny_unknown_fields)]
 pub struct ApparentMassConfig {
     /// Apparent mass along the canopy axis x_C over rho V.
@@ -241,7 +242,7 @@ pub struct ApparentMassConfig {
 }
 
 /// The CPAS law's parameters for one phase (`reefing[k].cpas`): as `inflation`'s.
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(deny_unknown_fields)]
 pub struct CpasPhaseConfig {
     pub fill_distance: f64,
@@ -250,7 +251,7 @@ pub struct CpasPhaseConfig {
     pub ramp_down_s: f64,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(deny_unknown_fields)]
 pub struct ReefStageConfig {
     /// Drag-area fraction of the full canopy held by this reefing stage.
@@ -264,7 +265,7 @@ pub struct ReefStageConfig {
     pub cpas: Option<CpasPhaseConfig>,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(deny_unknown_fields)]
 pub struct RiserConfig {
     /// Axial stiffness EA of the riser and suspension lines, N (strain 1 doubles the length).
@@ -294,7 +295,7 @@ serde_defaults! {
 /// (`riser_length_m`) is reached, then they are a spring-damper of `lines_ea_n`,
 /// `lines_damping_ratio` (in place of `riser`), and the snatch force follows (docs/model.md
 /// §5.4).
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(deny_unknown_fields)]
 pub struct DeploymentConfig {
     /// Drag area CdS of the pack in flight, pilot chute included, m^2.
@@ -306,7 +307,7 @@ pub struct DeploymentConfig {
     pub lines_damping_ratio: f64,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(deny_unknown_fields)]
 pub struct StageConfig {
     pub name: String,
@@ -385,7 +386,7 @@ pub struct StageConfig {
 }
 
 /// How the 12-DOF flies a cluster stage (`stages[k].cluster_model`).
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Eq, Default, Patch)]
 #[serde(rename_all = "snake_case")]
 pub enum ClusterModel {
     /// One composite canopy: drag area eta sum CT S0_k f_k(t), one riser (every model).
@@ -422,7 +423,7 @@ fn is_one(v: &f64) -> bool {
 /// One canopy of a cluster (`[[stages.canopies]]`): the stage's own values, except those it
 /// gives. The rest of the stage (force coefficients, riser, inertia, wake, strength) is the
 /// cluster's as a whole.
-#[derive(Clone, Debug, Default, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(deny_unknown_fields)]
 pub struct ClusterCanopyConfig {
     /// Nominal diameter D0 (fill time, added mass); none: the stage's.
@@ -458,7 +459,7 @@ serde_defaults! {
     default_design_factor: f64 = 1.5;
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, JsonSchema, PartialEq, Patch)]
 #[serde(deny_unknown_fields)]
 pub struct RollControlConfig {
     #[serde(default = "default_kp")]

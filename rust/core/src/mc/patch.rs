@@ -9,22 +9,17 @@
 //! variant, an unset option walked into) or a value the field's type refuses is `Err(Miss)`:
 //! the caller then builds the sample from the document, which reports the error in its words.
 //!
-//! Every struct and variant is destructured without `..`, so a field added to the scenario
-//! and not listed here is a compile error, never a silently missed path.
+//! The scenario's structs and enums implement it by `#[derive(Patch)]` (crate
+//! `chutesim-derive`) on their own declarations in `crate::config`, so a field added to the
+//! scenario is a path here without being listed a second time. This module holds the trait,
+//! the leaf types written whole, and the containers (`Option`, `Vec`).
 
 use serde::de::DeserializeOwned;
 use serde_json::Value;
 
 use super::path::PathStep;
-use crate::config::{
-    ActionConfig, ApparentMassConfig, AtmosphereConfig, CanopyMomentConfig,
-    CanopyNormalForceConfig, ClusterCanopyConfig, ClusterModel, CpasPhaseConfig, DeploymentConfig,
-    EarthConfig, EndConfig, EnvironmentConfig, EventConfig, FailureConfig, FailureMode,
-    ForebodyAeroConfig, ForebodyConfig, GravityConfig, ImpactPoint, InflationConfig, ModelKind,
-    ReefStageConfig, ReleaseConfig, RiserConfig, RollControlConfig, ScenarioConfig, StageConfig,
-    TriggerConfig, TurbulenceConfig, TurbulenceKind, TurbulenceSeverity, WakeConfig, WindConfig,
-    WindPerturbationConfig,
-};
+#[cfg(doc)]
+use crate::config::ScenarioConfig;
 
 /// The path is not one this scenario has, or the value does not fit the field's type.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -39,12 +34,12 @@ pub(crate) trait Patch {
 }
 
 /// `*slot` = `value` deserialised as its type.
-fn leaf<T: DeserializeOwned>(slot: &mut T, value: &Value) -> Patched {
+pub(crate) fn leaf<T: DeserializeOwned>(slot: &mut T, value: &Value) -> Patched {
     *slot = T::deserialize(value).map_err(|_| Miss)?;
     Ok(())
 }
 
-/// Types written whole: numbers, flags, names and the enums without fields.
+/// Types written whole: numbers, flags and names (the enums without fields derive theirs).
 macro_rules! patch_leaf {
     ($($ty:ty),* $(,)?) => {$(
         impl Patch for $ty {
@@ -59,19 +54,7 @@ macro_rules! patch_leaf {
     )*};
 }
 
-patch_leaf!(
-    f64,
-    u64,
-    usize,
-    bool,
-    String,
-    ModelKind,
-    TurbulenceKind,
-    TurbulenceSeverity,
-    ImpactPoint,
-    ClusterModel,
-    FailureMode,
-);
+patch_leaf!(f64, u64, usize, bool, String);
 
 impl<T: Patch + DeserializeOwned> Patch for Option<T> {
     /// An option is transparent in the document: its steps are its value's.
@@ -94,362 +77,103 @@ impl<T: Patch + DeserializeOwned> Patch for Vec<T> {
     }
 }
 
-/// A struct: the first step names one of its fields (every field listed, none renamed).
-macro_rules! patch_struct {
-    ($ty:ident { $($field:ident),* $(,)? }) => {
-        impl Patch for $ty {
-            fn patch(&mut self, steps: &[PathStep], value: &Value) -> Patched {
-                let $ty { $($field),* } = self;
-                match steps.split_first() {
-                    Some((PathStep::Key(key), rest)) => match key.as_str() {
-                        $(stringify!($field) => $field.patch(rest, value),)*
-                        _ => Err(Miss),
-                    },
-                    _ => Err(Miss),
-                }
-            }
+#[cfg(test)]
+mod tests {
+    //! The derive's rules on types made for them (the scenario's own types are checked against
+    //! the document route in `mc::study::typed_tests`).
+    use super::{Miss, Patch, PathStep};
+    use chutesim_derive::Patch;
+    use serde::{Deserialize, Deserializer};
+    use serde_json::json;
+
+    fn doubled<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(2.0 * f64::deserialize(d)?)
+    }
+
+    #[derive(Debug, Deserialize, PartialEq, Patch)]
+    struct Part {
+        plain_m: f64,
+        #[serde(rename = "renamed_m")]
+        inner_name: f64,
+        #[serde(deserialize_with = "doubled")]
+        custom: f64,
+        shape: Shape,
+        kind: Kind,
+        items: Vec<f64>,
+    }
+
+    #[derive(Debug, Deserialize, PartialEq, Patch)]
+    #[serde(tag = "kind", rename_all = "snake_case")]
+    enum Shape {
+        Round { radius_m: f64 },
+        Flat {},
+    }
+
+    #[derive(Debug, Deserialize, PartialEq, Patch)]
+    #[serde(rename_all = "snake_case")]
+    enum Kind {
+        One,
+        Two,
+    }
+
+    fn steps(keys: &[&str]) -> Vec<PathStep> {
+        keys.iter()
+            .map(|k| match k.parse::<usize>() {
+                Ok(i) => PathStep::Index(i),
+                Err(_) => PathStep::Key(k.to_string()),
+            })
+            .collect()
+    }
+
+    fn part() -> Part {
+        Part {
+            plain_m: 1.0,
+            inner_name: 2.0,
+            custom: 3.0,
+            shape: Shape::Round { radius_m: 4.0 },
+            kind: Kind::One,
+            items: vec![5.0, 6.0],
         }
-    };
-}
+    }
 
-/// A tagged enum: the first step names a field of its current variant (its `kind` tag is
-/// not a number, so never a target).
-macro_rules! patch_enum {
-    ($ty:ident { $($variant:ident { $($field:ident),* }),* $(,)? }) => {
-        impl Patch for $ty {
-            #[allow(unused_variables)]
-            fn patch(&mut self, steps: &[PathStep], value: &Value) -> Patched {
-                let Some((PathStep::Key(key), rest)) = steps.split_first() else {
-                    return Err(Miss);
-                };
-                match self {
-                    $($ty::$variant { $($field),* } => match key.as_str() {
-                        $(stringify!($field) => $field.patch(rest, value),)*
-                        _ => Err(Miss),
-                    },)*
-                }
-            }
+    #[test]
+    fn fields_are_written_under_their_document_names() {
+        let mut p = part();
+        p.patch(&steps(&["plain_m"]), &json!(10.0)).unwrap();
+        p.patch(&steps(&["renamed_m"]), &json!(20.0)).unwrap();
+        p.patch(&steps(&["shape", "radius_m"]), &json!(40.0))
+            .unwrap();
+        p.patch(&steps(&["kind"]), &json!("two")).unwrap();
+        p.patch(&steps(&["items", "1"]), &json!(60.0)).unwrap();
+        let want = Part {
+            plain_m: 10.0,
+            inner_name: 20.0,
+            shape: Shape::Round { radius_m: 40.0 },
+            kind: Kind::Two,
+            items: vec![5.0, 60.0],
+            ..part()
+        };
+        assert_eq!(p, want);
+    }
+
+    #[test]
+    fn what_the_document_route_must_handle_is_a_miss_and_changes_nothing() {
+        let cases: [(&[&str], serde_json::Value); 8] = [
+            (&["inner_name"], json!(1.0)), // the Rust name, not the document's
+            (&["custom"], json!(1.0)),     // read by deserialize_with: not written whole
+            (&["shape", "kind"], json!("flat")), // the tag
+            (&["shape", "width_m"], json!(1.0)), // no such field in the current variant
+            (&["kind", "x"], json!(1.0)),  // into a leaf
+            (&["items", "2"], json!(1.0)), // past the list's end
+            (&["plain_m"], json!("text")), // a value the field refuses
+            (&[], json!({})),              // the struct whole
+        ];
+        for (path, value) in cases {
+            let mut p = part();
+            assert_eq!(p.patch(&steps(path), &value), Err(Miss), "{path:?}");
+            assert_eq!(p, part(), "{path:?}");
         }
-    };
+        let mut flat = Shape::Flat {};
+        assert_eq!(flat.patch(&steps(&["radius_m"]), &json!(1.0)), Err(Miss));
+    }
 }
-
-patch_struct!(ScenarioConfig {
-    name,
-    model,
-    environment,
-    forebody,
-    stages,
-    roll_control,
-    release,
-    events,
-    end,
-    failures,
-});
-
-patch_struct!(EnvironmentConfig {
-    atmosphere,
-    temperature_offset_k,
-    ground_alt_msl_m,
-    gravity,
-    wind,
-    wind_perturbation,
-    turbulence,
-    earth,
-});
-
-patch_enum!(AtmosphereConfig {
-    Us76 {},
-    Sounding {
-        alt_m,
-        temperature_k,
-        pressure_pa,
-        virtual_temperature_k,
-        wind_alt_m,
-        wind_north_mps,
-        wind_east_mps,
-        blend_depth_m,
-        source
-    },
-});
-
-patch_struct!(TurbulenceConfig {
-    kind,
-    severity,
-    wind_speed_20ft_mps,
-    seed,
-    realization,
-    vertical,
-});
-
-patch_enum!(EarthConfig {
-    Flat {},
-    Wgs84 {},
-    Spherical {
-        radius_m,
-        mu_m3_s2,
-        rotation_rps
-    },
-});
-
-patch_enum!(GravityConfig {
-    Constant { g_mps2 },
-    InverseSquare { mu_m3_s2, radius_m },
-});
-
-patch_struct!(WindConfig {
-    alt_m,
-    north_mps,
-    east_mps,
-    speed_scale,
-    direction_offset_deg,
-});
-
-patch_struct!(WindPerturbationConfig {
-    speed_mps,
-    toward_deg
-});
-
-patch_struct!(ForebodyConfig {
-    structure_mass_kg,
-    ixx_kgm2,
-    iyy_kgm2,
-    izz_kgm2,
-    length_m,
-    diameter_m,
-    ref_area_m2,
-    ref_length_m,
-    cm_to_base_m,
-    cg_offset_y_m,
-    cg_offset_z_m,
-    aero,
-});
-
-patch_enum!(ForebodyAeroConfig {
-    TotalAlpha {
-        alpha_deg,
-        mach,
-        ca,
-        cn,
-        cm,
-        cmq_per_rad,
-        clp_per_rad,
-        cnr_per_rad,
-        ca_scale,
-        cn_scale,
-        cm_scale
-    },
-    AlphaBeta {
-        alpha_deg,
-        beta_deg,
-        mach,
-        ca,
-        cy,
-        cn,
-        cl_roll,
-        cm,
-        cn_yaw,
-        cmq_per_rad,
-        clp_per_rad,
-        cnr_per_rad,
-        ca_scale,
-        cy_scale,
-        cn_scale,
-        cl_roll_scale,
-        cm_scale,
-        cn_yaw_scale
-    },
-    AlphaPhi {
-        alpha_t_deg,
-        phi_a_deg,
-        mach,
-        ca,
-        cy,
-        cn,
-        cl_roll,
-        cm,
-        cn_yaw,
-        cmq_per_rad,
-        clp_per_rad,
-        cnr_per_rad,
-        ca_scale,
-        cy_scale,
-        cn_scale,
-        cl_roll_scale,
-        cm_scale,
-        cn_yaw_scale
-    },
-});
-
-patch_enum!(CanopyNormalForceConfig {
-    Axisymmetric { cn_alpha_per_rad },
-    Lifting {
-        cn_alpha_per_rad,
-        trim_alpha_deg,
-        cy_beta_per_rad
-    },
-});
-
-patch_enum!(InflationConfig {
-    Shape {
-        fill_constant,
-        tau,
-        fraction
-    },
-    Time { t_s, fraction },
-    Cpas {
-        fill_distance,
-        expopen,
-        overinflation,
-        ramp_down_s
-    },
-});
-
-patch_struct!(WakeConfig { x_over_d, q_ratio });
-
-patch_struct!(CanopyMomentConfig {
-    alpha_deg,
-    cm,
-    cmq_per_rad
-});
-
-patch_struct!(ApparentMassConfig {
-    axial_coeff,
-    normal_coeff,
-    rotational_coeff,
-});
-
-patch_struct!(CpasPhaseConfig {
-    fill_distance,
-    expopen,
-    overinflation,
-    ramp_down_s,
-});
-
-patch_struct!(ReefStageConfig {
-    fraction,
-    disreef_after_s,
-    cpas
-});
-
-patch_struct!(RiserConfig {
-    ea_n,
-    damping_ratio
-});
-
-patch_struct!(DeploymentConfig {
-    pack_cds_m2,
-    lines_ea_n,
-    lines_damping_ratio,
-});
-
-patch_struct!(StageConfig {
-    name,
-    diameter_m,
-    ref_area_m2,
-    mass_kg,
-    roll_inertia_kgm2,
-    transverse_inertia_kgm2,
-    riser_length_m,
-    ct_mach,
-    ct,
-    ct_scale,
-    normal_force,
-    torsion_stiffness_nm_per_rad,
-    torsion_damping_nms_per_rad,
-    inflation,
-    reefing,
-    added_mass_coeff,
-    aero_moment,
-    apparent_mass,
-    riser,
-    wake,
-    rated_strength_n,
-    design_factor,
-    deployment,
-    count,
-    cluster_efficiency,
-    canopies,
-    cluster_model,
-});
-
-patch_struct!(ClusterCanopyConfig {
-    diameter_m,
-    ref_area_m2,
-    mass_kg,
-    inflation,
-    reefing,
-    delay_s,
-    riser_length_m,
-    riser_ea_n,
-    riser_damping_ratio,
-});
-
-patch_struct!(RollControlConfig {
-    kp_nm_per_rad,
-    kd_nms_per_rad,
-    max_moment_nm,
-    bank_cmd_deg,
-    active_at_release,
-});
-
-patch_struct!(ReleaseConfig {
-    alt_m,
-    mach,
-    speed_mps,
-    flight_path_deg,
-    heading_deg,
-    alpha_deg,
-    beta_deg,
-    roll_deg,
-    p_dps,
-    q_dps,
-    r_dps,
-    downrange_m,
-    crossrange_m,
-    lat_deg,
-    lon_deg,
-    body_state,
-});
-
-patch_struct!(EventConfig {
-    name,
-    trigger,
-    action
-});
-
-patch_enum!(TriggerConfig {
-    Time { t_s },
-    AfterEvent { event, dt_s },
-    AltitudeBelow { alt_m },
-    AltitudeAbove { alt_m },
-    DynamicPressureBelow { q_pa },
-    DynamicPressureAbove { q_pa },
-    SpeedBelow { speed_mps },
-    SpeedAbove { speed_mps },
-});
-
-patch_enum!(ActionConfig {
-    LineStretch { stage },
-    Deploy { stage },
-    Release { stage },
-    Disreef { stage },
-    RollControlOn {},
-    RollControlOff {},
-});
-
-patch_struct!(EndConfig {
-    t_max_s,
-    impact_point,
-    max_canopy_swing_deg,
-    max_canopy_alpha_deg,
-    max_steps,
-    energy_tolerance,
-});
-
-patch_struct!(FailureConfig {
-    mode,
-    stage,
-    canopy,
-    fraction,
-    t_s
-});
