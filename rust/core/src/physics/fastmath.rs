@@ -40,12 +40,19 @@ const Q: [f64; 5] = [
 /// atan(t) for |t| <= 0.66 (the reduced argument), with `lo` added before the final sum.
 #[inline(always)]
 fn atan_reduced(t: f64, hi: f64, lo: f64) -> f64 {
+    hi + ((odd_term(t) + lo) + t)
+}
+
+/// t^3 P(t^2) / Q(t^2), the rational part of the reduced atan (atan(t) = t + odd_term(t)),
+/// evaluated as ((t z) p) / q.
+#[inline(always)]
+fn odd_term(t: f64) -> f64 {
     let z = t * t;
     // Estrin-style pairs keep the dependency chain short; the value is the same polynomial.
     let z2 = z * z;
     let p = (P[0] * z + P[1]) * z2 * z + (P[2] * z2 + P[3] * z + P[4]);
     let q = (z + Q[0]) * z2 * z2 + (Q[1] * z2 * z + Q[2] * z2) + (Q[3] * z + Q[4]);
-    hi + ((t * z * p / q + lo) + t)
+    t * z * p / q
 }
 
 /// The angle of the point (x, y) from the positive x axis, in [-pi, pi] (-pi for y = -0,
@@ -56,19 +63,26 @@ fn atan_reduced(t: f64, hi: f64, lo: f64) -> f64 {
 /// arguments within a few subnormal units of zero can take the wrong branch (an error up to
 /// ~1e-10). A non-finite stage state makes the derivative non-finite and the trial is
 /// rejected either way.
+///
+/// The small angles (|y| <= 0.66 |x|, the aerodynamic angles near trim) are tested first: the
+/// three ranges do not overlap (|y| > 2.41 |x| and |y| <= 0.66 |x| cannot both hold), so the
+/// order of the tests does not change which one a point takes. In that range the reduced atan
+/// is `odd_term(t) + t` without the `0 + (.. + 0)` of the shifted ranges: with t > 0 the sum
+/// is positive, where adding +0 changes no bit (`tests::the_same_bits_as_the_first_form`).
 #[inline]
 pub fn atan2(y: f64, x: f64) -> f64 {
     let (ay, ax) = (y.abs(), x.abs());
     // atan(ay / ax) in [0, pi/2].
-    let first_quadrant = if ay > TAN_3PI_8 * ax {
-        atan_reduced(-ax / ay, FRAC_PI_2, PIO2_LO)
-    } else if ay <= SPLIT_LOW * ax {
+    let first_quadrant = if ay <= SPLIT_LOW * ax {
         if ay == 0.0 {
             // Also (0, 0): the angle of the origin is 0 (or pi), as libm's.
             0.0
         } else {
-            atan_reduced(ay / ax, 0.0, 0.0)
+            let t = ay / ax;
+            odd_term(t) + t
         }
+    } else if ay > TAN_3PI_8 * ax {
+        atan_reduced(-ax / ay, FRAC_PI_2, PIO2_LO)
     } else {
         atan_reduced((ay - ax) / (ay + ax), FRAC_PI_4, 0.5 * PIO2_LO)
     };
@@ -149,6 +163,89 @@ mod tests {
         }
         assert!(worst.0 <= 2.0, "worst {worst:?}");
         assert!(worst_rel <= 1.1, "worst relative error {worst_rel} eps");
+    }
+
+    /// The first form of `atan2` (round 5 reordered its tests and dropped the `0 + (.. + 0)`
+    /// of the small-angle range): the reference the current one must equal bit for bit.
+    fn atan2_first_form(y: f64, x: f64) -> f64 {
+        let reduced = |t: f64, hi: f64, lo: f64| hi + ((odd_term(t) + lo) + t);
+        let (ay, ax) = (y.abs(), x.abs());
+        let first_quadrant = if ay > TAN_3PI_8 * ax {
+            reduced(-ax / ay, FRAC_PI_2, PIO2_LO)
+        } else if ay <= SPLIT_LOW * ax {
+            if ay == 0.0 {
+                0.0
+            } else {
+                reduced(ay / ax, 0.0, 0.0)
+            }
+        } else {
+            reduced((ay - ax) / (ay + ax), FRAC_PI_4, 0.5 * PIO2_LO)
+        };
+        let r = if x.is_sign_negative() {
+            PI - first_quadrant
+        } else {
+            first_quadrant
+        };
+        r.copysign(y)
+    }
+
+    fn same_bits(y: f64, x: f64) {
+        let (got, want) = (atan2(y, x), atan2_first_form(y, x));
+        assert!(
+            got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+            "atan2({y:e}, {x:e}) = {got:e}, first form {want:e}"
+        );
+    }
+
+    #[test]
+    fn the_same_bits_as_the_first_form() {
+        // The branch boundaries to an ulp either side, zeros of both signs, subnormals,
+        // infinities and NaN, in every quadrant; then a dense sweep of angles and radii.
+        let mut specials = vec![
+            0.0,
+            f64::MIN_POSITIVE,
+            f64::from_bits(1),
+            1e-300,
+            1e-8,
+            1.0,
+            3.0,
+            1e12,
+            1e300,
+            f64::MAX,
+            f64::INFINITY,
+            f64::NAN,
+        ];
+        for t in [TAN_3PI_8, SPLIT_LOW, 1.0] {
+            for k in -4i32..=4 {
+                specials.push(t * (1.0 + k as f64 * f64::EPSILON));
+            }
+        }
+        for &a in &specials {
+            for &b in &specials {
+                for (sy, sx) in [(1.0, 1.0), (-1.0, 1.0), (1.0, -1.0), (-1.0, -1.0)] {
+                    same_bits(sy * a, sx * b);
+                }
+            }
+        }
+        let n = 100_000;
+        for i in 0..n {
+            let a = -PI + 2.0 * PI * (i as f64 + 0.5) / n as f64;
+            for r in [1e-300, 1e-3, 1.0, 37.5, 1e12] {
+                same_bits(r * a.sin(), r * a.cos());
+            }
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn the_same_bits_for_random_doubles(yb in proptest::num::u64::ANY, xb in proptest::num::u64::ANY) {
+            same_bits(f64::from_bits(yb), f64::from_bits(xb));
+        }
+
+        #[test]
+        fn the_same_bits_for_random_angles(y in -1e3f64..1e3, x in -1e3f64..1e3) {
+            same_bits(y, x);
+        }
     }
 
     #[test]
