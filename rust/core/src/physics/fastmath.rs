@@ -1,4 +1,4 @@
-//! Inverse tangent for the right-hand side.
+//! Inverse tangent for the right-hand side, and a sine/cosine pair that skips libm at zero.
 //!
 //! glibc's `atan2` is the IBM Accurate Mathematical Library's, about 110 instructions a call
 //! behind a PLT jump and an errno wrapper; the RHS calls it three or four times per
@@ -92,6 +92,19 @@ pub fn atan2(y: f64, x: f64) -> f64 {
         first_quadrant
     };
     r.copysign(y)
+}
+
+/// `x.sin_cos()`, with (x, 1) for x = ±0 without the call: what libm returns there
+/// (sin(±0) = ±0, cos(±0) = 1), so the same bits. The 9-DOF canopy's relative roll angle
+/// stays exactly 0 in a flight without roll excitation (the default case), where this skips
+/// glibc's `sincos` (~46 instructions) at every evaluation; elsewhere it costs one compare.
+#[inline(always)]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    if x == 0.0 {
+        (x, 1.0)
+    } else {
+        x.sin_cos()
+    }
 }
 
 #[cfg(test)]
@@ -236,7 +249,43 @@ mod tests {
         }
     }
 
+    #[test]
+    fn sin_cos_is_libm_bit_for_bit() {
+        let check = |x: f64| {
+            let ((s, c), (ws, wc)) = (sin_cos(x), x.sin_cos());
+            assert!(
+                (s.to_bits() == ws.to_bits() || (s.is_nan() && ws.is_nan()))
+                    && (c.to_bits() == wc.to_bits() || (c.is_nan() && wc.is_nan())),
+                "sin_cos({x:e}) = ({s:e}, {c:e}), libm ({ws:e}, {wc:e})"
+            );
+        };
+        for x in [
+            0.0,
+            -0.0,
+            f64::from_bits(1),
+            -f64::from_bits(1),
+            1e-300,
+            0.5,
+            -3.0,
+            1e6,
+        ] {
+            check(x);
+        }
+        for x in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            check(x);
+        }
+        assert!(sin_cos(-0.0).0.is_sign_negative());
+    }
+
     proptest::proptest! {
+        #[test]
+        fn sin_cos_is_libm_for_random_doubles(b in proptest::num::u64::ANY) {
+            let x = f64::from_bits(b);
+            let ((s, c), (ws, wc)) = (sin_cos(x), x.sin_cos());
+            proptest::prop_assert!(s.to_bits() == ws.to_bits() || (s.is_nan() && ws.is_nan()));
+            proptest::prop_assert!(c.to_bits() == wc.to_bits() || (c.is_nan() && wc.is_nan()));
+        }
+
         #[test]
         fn the_same_bits_for_random_doubles(yb in proptest::num::u64::ANY, xb in proptest::num::u64::ANY) {
             same_bits(f64::from_bits(yb), f64::from_bits(xb));

@@ -156,7 +156,8 @@ pub fn dcm_pf_from_gamma(e: &Vector3<f64>, xi: f64) -> Matrix3<f64> {
     let c_eta = (1.0 - e.z * e.z).max(1e-24).sqrt();
     let s_eta = -e.z;
     let (c_sig, s_sig) = (-e.x / c_eta, -e.y / c_eta);
-    let (s_xi, c_xi) = xi.sin_cos();
+    // xi = 0 exactly (no roll excitation) skips libm's sincos, with the same bits.
+    let (s_xi, c_xi) = crate::physics::fastmath::sin_cos(xi);
     // Rows of R_y(-eta) R_z(sigma), then the roll mixes rows 2 and 3.
     let r2 = Vector3::new(-s_sig, c_sig, 0.0);
     let r3 = Vector3::new(-s_eta * c_sig, -s_eta * s_sig, c_eta);
