@@ -117,13 +117,14 @@ impl Environment {
             EarthModel::Rotating(e) => e.effective_potential_j_per_kg(r),
         }
     }
-    /// Air at an altitude above ground.
-    #[inline]
+    /// Air at an altitude above ground. US76's anchored sample is inlined into the caller
+    /// (the right-hand sides read two of its four values); a sounding's is a call.
+    #[inline(always)]
     pub fn air(&self, alt_agl_m: f64) -> AtmosphereSample {
         let z = alt_agl_m + self.ground_msl_m;
         match &self.sounding {
             None => self.atmosphere.sample(z),
-            Some(s) => s.sample(&self.atmosphere, z),
+            Some(s) => sounding_air(s, &self.atmosphere, z),
         }
     }
     /// Wind velocity (north, east, down: 0 but for turbulence's vertical gust) in the local
@@ -150,6 +151,13 @@ impl Environment {
         g.potential_j_per_kg(alt_agl_m + self.ground_msl_m)
             - g.potential_j_per_kg(self.ground_msl_m)
     }
+}
+
+/// A sounding's sample at geometric altitude `z_m` (out of line: [`Environment::air`] is
+/// inlined into every caller).
+#[inline(never)]
+fn sounding_air(s: &Sounding, atmosphere: &Atmosphere, z_m: f64) -> AtmosphereSample {
+    s.sample(atmosphere, z_m)
 }
 
 pub(super) fn compile_environment(cfg: &ScenarioConfig) -> CoreResult<Environment> {

@@ -112,6 +112,30 @@ pub struct Atmosphere {
     /// greater than −186.946 K (the standard's coldest temperature) for the sample to be
     /// physical; [`Atmosphere::new`] enforces this.
     pub temperature_offset_k: f64,
+    /// The process's anchors, held so that a sample reads them without the `OnceLock`'s check.
+    anchors: Anchors,
+}
+
+/// A reference to the anchor table: not part of an atmosphere's value (there is one table).
+#[derive(Clone, Copy)]
+struct Anchors(&'static [Anchor; ANCHOR_COUNT]);
+
+impl Anchors {
+    fn get() -> Self {
+        Anchors(&anchor_table().anchors)
+    }
+}
+
+impl std::fmt::Debug for Anchors {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("US76 anchors")
+    }
+}
+
+impl PartialEq for Anchors {
+    fn eq(&self, _: &Anchors) -> bool {
+        true
+    }
 }
 
 impl Default for Atmosphere {
@@ -125,6 +149,7 @@ impl Atmosphere {
     pub fn standard() -> Self {
         Atmosphere {
             temperature_offset_k: 0.0,
+            anchors: Anchors::get(),
         }
     }
 
@@ -145,6 +170,7 @@ impl Atmosphere {
         }
         Ok(Atmosphere {
             temperature_offset_k: dt,
+            anchors: Anchors::get(),
         })
     }
 
@@ -161,17 +187,14 @@ impl Atmosphere {
     pub fn sample(&self, alt_geometric_m: f64) -> AtmosphereSample {
         let z = alt_geometric_m.clamp(MIN_ALTITUDE_M, MAX_ALTITUDE_M);
         let h = geopotential_altitude_m(z);
-        let table = anchor_table();
-        // Saturating cast: NaN gives index 0 and then NaN everywhere below. A multiply, not a
-        // division (this is on the RHS's critical path). fl(1/20) > 1/20, so an exact anchor
+        // NaN gives index 0 and then NaN everywhere below. A multiply, not a division (this is
+        // on the RHS's critical path). fl(1/20) > 1/20, so an exact anchor
         // altitude always picks its own anchor; an altitude an ulp or so below an anchor may
         // pick that anchor (dh of about -1e-12 m, across a layer base the upper layer's
         // expansion), which agrees with the exact formula to rounding
         // (`tests::every_anchor_and_its_neighbours`).
-        let i = (((h - ANCHOR_H_MIN_M) * (1.0 / ANCHOR_SPACING_M)) as usize)
-            .min(table.anchors.len() - 1);
-        let a = &table.anchors[i];
-        let c = &table.coeffs[a.layer];
+        let a = &self.anchors.0[anchor_index((h - ANCHOR_H_MIN_M) * (1.0 / ANCHOR_SPACING_M))];
+        let c = &a.coeffs;
         let dh = h - a.h_m;
         let u = a.u_per_m * dh;
         let u2 = u * u;
@@ -244,6 +267,11 @@ const ANCHOR_H_MIN_M: f64 = -5_020.0;
 /// with k = 34.2 in the 20-32 km layer, |k·dh| <= 3.2e-3 isothermal).
 const RATIO_TERMS: usize = 7;
 
+/// Number of anchors: from [`ANCHOR_H_MIN_M`] to the first at or above the model's top
+/// (84 852.05 m geopotential), 20 m apart (`tests::anchor_count`). A constant, so that the
+/// anchor read by [`Atmosphere::sample`] needs no bounds check.
+const ANCHOR_COUNT: usize = 4495;
+
 /// A point of the standard day every 20 m: what [`Atmosphere::sample`] expands about.
 #[derive(Clone, Copy, Debug)]
 struct Anchor {
@@ -254,14 +282,24 @@ struct Anchor {
     /// The expansion variable per metre: L/T_a (gradient layers, T/T_a = 1 + u) or 1
     /// (isothermal layers, u = dh).
     u_per_m: f64,
-    layer: usize,
+    /// Its layer's p/p_a as a polynomial in u: binomial coefficients of (1 + u)^(−k)
+    /// (gradient) or k^n/n! of exp(k·u) (isothermal). Held by every anchor of the layer, so
+    /// the sample reads them beside the anchor (a flight spans a few anchors, not the table).
+    coeffs: [f64; RATIO_TERMS],
 }
 
 struct AnchorTable {
-    anchors: Vec<Anchor>,
-    /// Per layer, p/p_a as a polynomial in u: binomial coefficients of (1 + u)^(−k)
-    /// (gradient) or k^n/n! of exp(k·u) (isothermal).
-    coeffs: [[f64; RATIO_TERMS]; 7],
+    anchors: Box<[Anchor; ANCHOR_COUNT]>,
+}
+
+/// The anchor for `f` = (h − [`ANCHOR_H_MIN_M`]) / [`ANCHOR_SPACING_M`]: `f` truncated, at
+/// most the last (a negative `f` gives the last too). In the model's range (`f` in
+/// 0.8..4493.7) the truncation is that of `f as usize`; the conversion goes through `i64`,
+/// whose saturating form costs half the instructions of the unsigned one (no second
+/// conversion for the upper half of `u64`). NaN gives index 0.
+#[inline(always)]
+fn anchor_index(f: f64) -> usize {
+    (f as i64 as usize).min(ANCHOR_COUNT - 1)
 }
 
 fn anchor_table() -> &'static AnchorTable {
@@ -279,9 +317,7 @@ fn anchor_table() -> &'static AnchorTable {
                 };
             }
         }
-        let h_top = geopotential_altitude_m(MAX_ALTITUDE_M);
-        let n = ((h_top - ANCHOR_H_MIN_M) / ANCHOR_SPACING_M).ceil() as usize + 1;
-        let anchors = (0..n)
+        let anchors: Vec<Anchor> = (0..ANCHOR_COUNT)
             .map(|i| {
                 let h = ANCHOR_H_MIN_M + i as f64 * ANCHOR_SPACING_M;
                 let li = layer_index(h);
@@ -297,11 +333,15 @@ fn anchor_table() -> &'static AnchorTable {
                     } else {
                         l.lapse_k_per_m / t
                     },
-                    layer: li,
+                    coeffs: coeffs[li],
                 }
             })
             .collect();
-        AnchorTable { anchors, coeffs }
+        let anchors = anchors
+            .into_boxed_slice()
+            .try_into()
+            .unwrap_or_else(|_| unreachable!("ANCHOR_COUNT anchors"));
+        AnchorTable { anchors }
     })
 }
 
@@ -517,6 +557,120 @@ mod tests {
     }
 
     #[test]
+    fn anchor_count() {
+        // The first anchor at or above the model's top is the last one.
+        let h_top = geopotential_altitude_m(MAX_ALTITUDE_M);
+        let n = ((h_top - ANCHOR_H_MIN_M) / ANCHOR_SPACING_M).ceil() as usize + 1;
+        assert_eq!(n, ANCHOR_COUNT);
+        let last = &anchor_table().anchors[ANCHOR_COUNT - 1];
+        assert!(last.h_m >= h_top && last.h_m - ANCHOR_SPACING_M < h_top);
+    }
+
+    #[test]
+    fn anchor_index_truncates_as_the_cast() {
+        // In the model's range and at its ends, the index is `f as usize`; beyond, the last.
+        let (lo, hi) = (
+            (geopotential_altitude_m(MIN_ALTITUDE_M) - ANCHOR_H_MIN_M) / ANCHOR_SPACING_M,
+            (geopotential_altitude_m(MAX_ALTITUDE_M) - ANCHOR_H_MIN_M) / ANCHOR_SPACING_M,
+        );
+        let mut f = 0.0;
+        while f < ANCHOR_COUNT as f64 + 3.0 {
+            for g in [f, f64::from_bits(f.to_bits() + 1), f + 0.999_999_999] {
+                let want = (g as usize).min(ANCHOR_COUNT - 1);
+                assert_eq!(anchor_index(g), want, "f = {g}");
+            }
+            f += 0.25;
+        }
+        for g in [lo, hi, 1e300, f64::INFINITY] {
+            assert_eq!(
+                anchor_index(g),
+                (g as usize).min(ANCHOR_COUNT - 1),
+                "f = {g}"
+            );
+        }
+        assert_eq!(anchor_index(f64::NAN), 0);
+        assert_eq!(anchor_index(-1.0), ANCHOR_COUNT - 1);
+    }
+
+    /// The sample as it was written before round 5 (the layer's coefficients read from a table
+    /// of their own, the index from a saturating cast): the reference for bit for bit.
+    fn sample_first_form(atm: &Atmosphere, alt_geometric_m: f64) -> AtmosphereSample {
+        let z = alt_geometric_m.clamp(MIN_ALTITUDE_M, MAX_ALTITUDE_M);
+        let h = geopotential_altitude_m(z);
+        let anchors = &anchor_table().anchors;
+        let i = (((h - ANCHOR_H_MIN_M) * (1.0 / ANCHOR_SPACING_M)) as usize).min(anchors.len() - 1);
+        let a = &anchors[i];
+        let c = &a.coeffs;
+        let dh = h - a.h_m;
+        let u = a.u_per_m * dh;
+        let u2 = u * u;
+        let u4 = u2 * u2;
+        let ratio =
+            (c[0] + c[1] * u) + u2 * (c[2] + c[3] * u) + u4 * ((c[4] + c[5] * u) + u2 * c[6]);
+        atm.finish(a.t_k + a.lapse_k_per_m * dh, a.p_pa * ratio)
+    }
+
+    fn same_sample_bits(atm: &Atmosphere, z: f64) {
+        let (a, b) = (atm.sample(z), sample_first_form(atm, z));
+        let bits = |s: AtmosphereSample| {
+            [
+                s.temperature_k,
+                s.pressure_pa,
+                s.density_kg_m3,
+                s.speed_of_sound_mps,
+            ]
+            .map(f64::to_bits)
+        };
+        if z.is_nan() {
+            assert!(bits(a) == bits(b), "z = NaN: {a:?} vs {b:?}");
+        } else {
+            assert_eq!(bits(a), bits(b), "z = {z}");
+        }
+    }
+
+    #[test]
+    fn the_same_bits_as_the_first_form() {
+        // Every anchor and an ulp either side, the clamp limits and beyond, NaN, infinities,
+        // and a sweep; with and without an offset.
+        for dt in [0.0, -30.0, 25.0] {
+            let atm = Atmosphere::new(dt).unwrap();
+            for a in anchor_table().anchors.iter() {
+                let z = geometric_altitude_m(a.h_m);
+                for zz in [z, z.next_up(), z.next_down()] {
+                    same_sample_bits(&atm, zz);
+                }
+            }
+            for z in [
+                MIN_ALTITUDE_M,
+                MAX_ALTITUDE_M,
+                -1e9,
+                1e9,
+                0.0,
+                -0.0,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NAN,
+            ] {
+                same_sample_bits(&atm, z);
+            }
+            let mut z = -6_000.0;
+            while z < 90_000.0 {
+                same_sample_bits(&atm, z);
+                z += 0.377;
+            }
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn the_same_bits_for_random_altitudes(z in -6.0e3f64..9.0e4, bits in proptest::num::u64::ANY) {
+            let atm = Atmosphere::standard();
+            same_sample_bits(&atm, z);
+            same_sample_bits(&atm, f64::from_bits(bits));
+        }
+    }
+
+    #[test]
     fn every_anchor_and_its_neighbours() {
         // The anchor index where it changes: at each anchor and a few ulps either side of it
         // (the altitude is geometric, so step z; H follows monotonically), and at the clamp
@@ -546,7 +700,7 @@ mod tests {
             geopotential_altitude_m(MIN_ALTITUDE_M),
             geopotential_altitude_m(MAX_ALTITUDE_M),
         );
-        for a in &table.anchors {
+        for a in table.anchors.iter() {
             // Exactly at an anchor the index is that anchor's own (fl(1/20) > 1/20).
             let i = ((a.h_m - ANCHOR_H_MIN_M) * (1.0 / ANCHOR_SPACING_M)) as usize;
             assert_eq!(table.anchors[i].h_m, a.h_m);
