@@ -9,6 +9,8 @@
 //! this and report the field name given by the caller (e.g. `forebody.aero.ca`) with the
 //! offending index and value. Lookups never allocate and never panic.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use crate::error::{CoreError, CoreResult};
 
 /// Position of `x` in `grid` (non-empty, strictly increasing): indices `(i, j)` of the bracketing
@@ -44,6 +46,120 @@ pub(crate) fn locate(grid: &[f64], x: f64) -> (usize, usize, f64) {
     };
     let (a, b) = (grid[i], grid[i + 1]);
     (i, i + 1, (x - a) / (b - a))
+}
+
+/// The interior nodes of a grid (all but its ends) padded with +inf to a whole number of
+/// 4-lane blocks: what [`locate_padded`] counts. (+inf is at or below no finite x, and the
+/// count only runs for x strictly inside the grid, or NaN.) Grids with more interior nodes
+/// than [`LINEAR_SEARCH_MAX`] are bisected and get no padding.
+fn padded_interior(grid: &[f64]) -> Box<[f64]> {
+    let n = grid.len();
+    if n < 3 || n - 2 > LINEAR_SEARCH_MAX {
+        return Box::new([]);
+    }
+    let interior = &grid[1..n - 1];
+    let mut padded = Vec::with_capacity(interior.len().div_ceil(4) * 4);
+    padded.extend_from_slice(interior);
+    padded.resize(padded.capacity(), f64::INFINITY);
+    padded.into_boxed_slice()
+}
+
+/// How many of `padded`'s values are at or below `x`: the blocks of 4 counted in full, with
+/// no loop and no remainder (one fixed-length arm per grid size up to [`LINEAR_SEARCH_MAX`]
+/// interior nodes). The same count as [`locate`]'s over the unpadded interior.
+#[inline(always)]
+fn count_at_or_below(padded: &[f64], x: f64) -> usize {
+    #[inline(always)]
+    fn blocks<const N: usize>(p: &[f64], x: f64) -> usize {
+        let mut lanes = [0u64; 4];
+        for block in p[..N].chunks_exact(4) {
+            for (lane, &g) in lanes.iter_mut().zip(block) {
+                *lane += u64::from(g <= x);
+            }
+        }
+        (lanes[0] + lanes[1] + lanes[2] + lanes[3]) as usize
+    }
+    match padded.len() {
+        0 => 0,
+        4 => blocks::<4>(padded, x),
+        8 => blocks::<8>(padded, x),
+        12 => blocks::<12>(padded, x),
+        16 => blocks::<16>(padded, x),
+        20 => blocks::<20>(padded, x),
+        24 => blocks::<24>(padded, x),
+        28 => blocks::<28>(padded, x),
+        32 => blocks::<32>(padded, x),
+        _ => padded.iter().map(|&g| usize::from(g <= x)).sum(),
+    }
+}
+
+/// [`locate`] for a grid whose [`padded_interior`] is `padded`: the same indices and the same
+/// fraction, bit for bit (`tests::padded_locate_is_locate`), with the count over whole
+/// blocks and the bracketing nodes read without bounds checks.
+#[inline(always)]
+pub(crate) fn locate_padded(grid: &[f64], padded: &[f64], x: f64) -> (usize, usize, f64) {
+    let n = grid.len();
+    if n < 2 {
+        return (0, 0, if x.is_nan() { f64::NAN } else { 0.0 });
+    }
+    if x <= grid[0] {
+        return (0, 1, 0.0);
+    }
+    if x >= grid[n - 1] {
+        return (n - 2, n - 1, 1.0);
+    }
+    let i = if n - 2 <= LINEAR_SEARCH_MAX {
+        count_at_or_below(padded, x)
+    } else {
+        grid[1..n - 1].partition_point(|&g| g <= x)
+    };
+    // i <= n - 2 already (at most the n - 2 interior nodes are counted); the min says so to
+    // the compiler, which then reads both nodes unchecked.
+    let i = i.min(n - 2);
+    let (a, b) = (grid[i], grid[i + 1]);
+    (i, i + 1, (x - a) / (b - a))
+}
+
+/// The interval a table's axis was last located in: tried first by [`locate_hinted`]. A hint,
+/// not part of the table's value: any index gives the same result (a wrong one only costs
+/// the search), so it is compared equal always and relaxed atomics suffice (a model shared by
+/// threads stays `Sync`; on x86-64 a relaxed load or store is a plain move).
+#[derive(Debug, Default)]
+pub(crate) struct Hint(AtomicUsize);
+
+impl Clone for Hint {
+    fn clone(&self) -> Self {
+        Hint(AtomicUsize::new(self.0.load(Ordering::Relaxed)))
+    }
+}
+
+impl PartialEq for Hint {
+    fn eq(&self, _: &Hint) -> bool {
+        true
+    }
+}
+
+/// [`locate_padded`], trying the interval `hint` holds first: if `grid[h] <= x < grid[h + 1]`
+/// the interval is h (the count of interior nodes at or below x, as the grid increases
+/// strictly) and the fraction is computed from the same two nodes, so the result is the
+/// search's bit for bit (at x = grid[0], h = 0: (x - grid[0]) / w = +0, the clamp's 0).
+/// Otherwise it searches and remembers the interval found.
+#[inline(always)]
+pub(crate) fn locate_hinted(
+    grid: &[f64],
+    padded: &[f64],
+    hint: &Hint,
+    x: f64,
+) -> (usize, usize, f64) {
+    let h = hint.0.load(Ordering::Relaxed);
+    if let (Some(&a), Some(&b)) = (grid.get(h), grid.get(h.wrapping_add(1))) {
+        if a <= x && x < b {
+            return (h, h + 1, (x - a) / (b - a));
+        }
+    }
+    let found = locate_padded(grid, padded, x);
+    hint.0.store(found.0, Ordering::Relaxed);
+    found
 }
 
 /// Linear interpolation, exact at t = 0 and t = 1.
@@ -127,6 +243,9 @@ fn check_len(field: &str, grid: &str, n: usize, name: &str, m: usize) -> CoreRes
 pub struct Table1 {
     x: Vec<f64>,
     y: Vec<f64>,
+    /// `x`'s interior, padded for the search ([`padded_interior`]).
+    x_search: Box<[f64]>,
+    x_hint: Hint,
 }
 
 impl Table1 {
@@ -136,7 +255,13 @@ impl Table1 {
         check_grid(field, "x", &x)?;
         check_len(field, "x", x.len(), "y", y.len())?;
         check_finite(field, "y", &y)?;
-        Ok(Table1 { x, y })
+        let x_search = padded_interior(&x);
+        Ok(Table1 {
+            x,
+            y,
+            x_search,
+            x_hint: Hint::default(),
+        })
     }
 
     /// A table that is `v` everywhere. `v` is not checked (use [`Table1::new`] for user data).
@@ -144,13 +269,15 @@ impl Table1 {
         Table1 {
             x: vec![0.0],
             y: vec![v],
+            x_search: Box::new([]),
+            x_hint: Hint::default(),
         }
     }
 
     /// Value at `x`: linear interpolation, clamped to the end values outside the grid.
     #[inline(always)]
     pub fn eval(&self, x: f64) -> f64 {
-        let (i, j, t) = locate(&self.x, x);
+        let (i, j, t) = locate_hinted(&self.x, &self.x_search, &self.x_hint, x);
         lerp(self.y[i], self.y[j], t)
     }
 
@@ -169,6 +296,8 @@ impl Table1 {
         Table1 {
             x: self.x.clone(),
             y: self.y.iter().map(|v| v * k).collect(),
+            x_search: self.x_search.clone(),
+            x_hint: self.x_hint.clone(),
         }
     }
 }
@@ -182,6 +311,12 @@ pub struct Table2 {
     cols: Vec<f64>,
     /// Row-major: `values[r * cols.len() + c]`.
     values: Vec<f64>,
+    /// The grids' interiors, padded for the search ([`padded_interior`]).
+    rows_search: Box<[f64]>,
+    cols_search: Box<[f64]>,
+    /// The intervals last located ([`locate_hinted`]).
+    rows_hint: Hint,
+    cols_hint: Hint,
 }
 
 impl Table2 {
@@ -239,25 +374,31 @@ impl Table2 {
             }
             flat.extend_from_slice(row);
         }
+        let (rows_search, cols_search) = (padded_interior(&rows), padded_interior(&cols));
         Ok(Table2 {
             rows,
             cols,
             values: flat,
+            rows_search,
+            cols_search,
+            rows_hint: Hint::default(),
+            cols_hint: Hint::default(),
         })
     }
 
     /// Where `(row, col)` falls in the grid, clamped: reusable by `eval_cell` on every table
-    /// with the same grids (one search for several coefficients).
-    #[inline]
+    /// with the same grids (one search for several coefficients). Inlined: with the
+    /// intervals remembered it is a few compares, less than a call's own cost.
+    #[inline(always)]
     pub fn cell(&self, row: f64, col: f64) -> Cell {
-        let (r0, r1, tr) = locate(&self.rows, row);
-        let (c0, c1, tc) = locate(&self.cols, col);
+        let (r0, r1, tr) = locate_hinted(&self.rows, &self.rows_search, &self.rows_hint, row);
+        let (c0, c1, tc) = locate_hinted(&self.cols, &self.cols_search, &self.cols_hint, col);
+        let nc = self.cols.len();
         Cell {
-            r0,
-            r1,
+            at: r0 * nc + c0,
+            next_row: (r1 - r0) * nc,
+            next_col: c1 - c0,
             tr,
-            c0,
-            c1,
             tc,
         }
     }
@@ -265,11 +406,11 @@ impl Table2 {
     /// Bilinear value at a cell found by `cell` on a table with the same grids.
     #[inline]
     pub fn eval_cell(&self, cell: &Cell) -> f64 {
-        let nc = self.cols.len();
-        let v = |r: usize, c: usize| self.values.get(r * nc + c).copied().unwrap_or(f64::NAN);
+        let v = |k: usize| self.values.get(k).copied().unwrap_or(f64::NAN);
+        let (k, dr, dc) = (cell.at, cell.next_row, cell.next_col);
         lerp(
-            lerp(v(cell.r0, cell.c0), v(cell.r0, cell.c1), cell.tc),
-            lerp(v(cell.r1, cell.c0), v(cell.r1, cell.c1), cell.tc),
+            lerp(v(k), v(k + dc), cell.tc),
+            lerp(v(k + dr), v(k + dr + dc), cell.tc),
             cell.tr,
         )
     }
@@ -282,8 +423,8 @@ impl Table2 {
     /// Bilinear value at `(row, col)`, each coordinate clamped to its grid.
     #[inline]
     pub fn eval(&self, row: f64, col: f64) -> f64 {
-        let (r0, r1, tr) = locate(&self.rows, row);
-        let (c0, c1, tc) = locate(&self.cols, col);
+        let (r0, r1, tr) = locate_padded(&self.rows, &self.rows_search, row);
+        let (c0, c1, tc) = locate_padded(&self.cols, &self.cols_search, col);
         let nc = self.cols.len();
         let v = |r: usize, c: usize| self.values[r * nc + c];
         lerp(
@@ -314,18 +455,22 @@ impl Table2 {
             rows: self.rows.clone(),
             cols: self.cols.clone(),
             values: self.values.iter().map(|v| v * k).collect(),
+            rows_search: self.rows_search.clone(),
+            cols_search: self.cols_search.clone(),
+            rows_hint: self.rows_hint.clone(),
+            cols_hint: self.cols_hint.clone(),
         }
     }
 }
 
-/// A located grid cell of a `Table2` (indices and interpolation weights).
+/// A located grid cell of a `Table2`: the flat index of its lower corner, the steps to the
+/// next row and column (0 on a one-point axis) and the interpolation weights.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Cell {
-    r0: usize,
-    r1: usize,
+    at: usize,
+    next_row: usize,
+    next_col: usize,
     tr: f64,
-    c0: usize,
-    c1: usize,
     tc: f64,
 }
 
@@ -609,6 +754,160 @@ mod tests {
             let (i, _, t) = locate(&grid, f64::NAN);
             assert_eq!(i, 0);
             assert!(t.is_nan());
+        }
+    }
+
+    /// Grids of 1 to 40 nodes (both sides of LINEAR_SEARCH_MAX and of every block size),
+    /// uneven, some negative.
+    fn grids() -> Vec<Vec<f64>> {
+        (1..=40usize)
+            .map(|n| (0..n).map(|i| (i as f64).powf(1.3) * 0.7 - 3.0).collect())
+            .collect()
+    }
+
+    /// Probes of a grid: every node, an ulp either side, midpoints, beyond both ends, the
+    /// infinities and NaN.
+    fn probes(grid: &[f64]) -> Vec<f64> {
+        let mut p = vec![f64::NEG_INFINITY, f64::INFINITY, f64::NAN, -1e300, 1e300];
+        for w in grid.windows(2) {
+            p.push(0.5 * (w[0] + w[1]));
+            p.push(w[0] + 0.999 * (w[1] - w[0]));
+        }
+        for &g in grid {
+            p.extend([g, g.next_up(), g.next_down(), g - 1.0, g + 1.0]);
+        }
+        p
+    }
+
+    fn same_location(got: (usize, usize, f64), want: (usize, usize, f64), what: &str) {
+        assert!(
+            got.0 == want.0
+                && got.1 == want.1
+                && (got.2.to_bits() == want.2.to_bits() || (got.2.is_nan() && want.2.is_nan())),
+            "{what}: {got:?}, want {want:?}"
+        );
+    }
+
+    #[test]
+    fn padded_locate_is_locate() {
+        for grid in grids() {
+            let padded = padded_interior(&grid);
+            assert_eq!(padded.len() % 4, 0);
+            for x in probes(&grid) {
+                let what = format!("n {} x {x}", grid.len());
+                same_location(locate_padded(&grid, &padded, x), locate(&grid, x), &what);
+            }
+        }
+    }
+
+    #[test]
+    fn hinted_locate_is_locate_whatever_the_hint() {
+        // Every starting hint (valid intervals, the single-point grid's 0, and indices past
+        // the end), then a walk through the probes in order, reversed and shuffled, so the
+        // hint left by one lookup is tried on the next: the same as a fresh search each time.
+        for grid in grids() {
+            let padded = padded_interior(&grid);
+            let probes = probes(&grid);
+            for start in 0..grid.len() + 2 {
+                let hint = Hint(AtomicUsize::new(start));
+                for &x in &probes {
+                    let what = format!("n {} start {start} x {x}", grid.len());
+                    same_location(
+                        locate_hinted(&grid, &padded, &hint, x),
+                        locate(&grid, x),
+                        &what,
+                    );
+                }
+            }
+            let hint = Hint::default();
+            let mut order: Vec<f64> = probes.iter().rev().copied().collect();
+            order.extend(probes.iter().step_by(3));
+            order.extend(probes.iter().skip(1).step_by(2));
+            for x in order {
+                let what = format!("n {} walk x {x}", grid.len());
+                same_location(
+                    locate_hinted(&grid, &padded, &hint, x),
+                    locate(&grid, x),
+                    &what,
+                );
+            }
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn hinted_locate_is_locate_for_random_walks(
+            n in 1usize..40,
+            xs in proptest::collection::vec(-5.0f64..60.0, 1..60),
+            start in 0usize..45,
+        ) {
+            let grid: Vec<f64> = (0..n).map(|i| (i as f64).powf(1.2) - 2.0).collect();
+            let padded = padded_interior(&grid);
+            let hint = Hint(AtomicUsize::new(start));
+            for x in xs {
+                let (got, want) = (locate_hinted(&grid, &padded, &hint, x), locate(&grid, x));
+                proptest::prop_assert!(
+                    got.0 == want.0 && got.1 == want.1 && got.2.to_bits() == want.2.to_bits(),
+                    "n {} x {}: {:?} vs {:?}", n, x, got, want
+                );
+            }
+        }
+    }
+
+    /// Table1 and Table2 lookups against the formula they had before round 5 (`locate` on
+    /// the bare grids, the cell's four corners by row and column), bit for bit, with the
+    /// hints left by the lookups before.
+    #[test]
+    fn lookups_are_the_first_formula_bit_for_bit() {
+        let first_bilinear = |t: &Table2, r: f64, c: f64| {
+            let (r0, r1, tr) = locate(t.rows(), r);
+            let (c0, c1, tc) = locate(t.cols(), c);
+            let nc = t.cols().len();
+            let v = |i: usize, j: usize| t.values()[i * nc + j];
+            lerp(
+                lerp(v(r0, c0), v(r0, c1), tc),
+                lerp(v(r1, c0), v(r1, c1), tc),
+                tr,
+            )
+        };
+        let same = |a: f64, b: f64, what: &str| {
+            assert!(
+                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                "{what}: {a} vs {b}"
+            );
+        };
+        let gs = grids();
+        for (k, rows) in gs.iter().enumerate().step_by(3) {
+            let cols = &gs[(k * 7 + 3) % gs.len()];
+            let values: Vec<Vec<f64>> = (0..rows.len())
+                .map(|i| {
+                    (0..cols.len())
+                        .map(|j| ((i * 31 + j * 17) % 23) as f64 * 0.37 - 2.0)
+                        .collect()
+                })
+                .collect();
+            let t = Table2::new("t", rows.clone(), cols.clone(), values).unwrap();
+            let other = t.scaled(-1.5);
+            let y: Vec<f64> = rows.iter().map(|r| r.sin()).collect();
+            let t1 = Table1::new("t1", rows.clone(), y.clone()).unwrap();
+            for r in probes(rows) {
+                let first1 = {
+                    let (i, j, f) = locate(rows, r);
+                    lerp(y[i], y[j], f)
+                };
+                same(
+                    t1.eval(r),
+                    first1,
+                    &format!("table1 n {} x {r}", rows.len()),
+                );
+                for c in probes(cols).into_iter().step_by(2) {
+                    let what = format!("{}x{} at ({r}, {c})", rows.len(), cols.len());
+                    let cell = t.cell(r, c);
+                    same(t.eval_cell(&cell), first_bilinear(&t, r, c), &what);
+                    same(other.eval_cell(&cell), first_bilinear(&other, r, c), &what);
+                    same(t.eval(r, c), first_bilinear(&t, r, c), &what);
+                }
+            }
         }
     }
 
