@@ -58,7 +58,9 @@ use super::control::{
     accepted_next_h, error_factor, min_step, rejected_retry_h, BETA, DOPRI5_CLIP_MARGIN,
     FACOLD_RESET,
 };
-use super::{all_finite, eval_checked, integration_error, non_finite_error, Rhs, Stepper};
+use super::{
+    all_finite, eval_checked, eval_counted, integration_error, non_finite_error, Rhs, Stepper,
+};
 use crate::error::{CoreError, CoreResult};
 
 /// `y + (k_1 a_1 + k_2 a_2 + ...) h`, component by component, summing the terms left to right
@@ -215,15 +217,22 @@ impl<const N: usize> Stepper<N> {
             let y5 = combine(y, h, [k1, &k2, &k3, &k4], &A5);
             let k5 = stage!(t + C5 * h, y5);
             let y6 = combine(y, h, [k1, &k2, &k3, &k4, &k5], &A6);
-            let k6 = stage!(t_new, y6);
+            // k6 and k7 are not checked one by one: a non-finite k6 makes y_new non-finite
+            // and a non-finite k7 the error norm (see `unchecked_stages_show_in_y_new_and_err`),
+            // so the checks of y_new and of a non-finite norm reject exactly the trials the
+            // stage checks did, through the same path.
+            let k6 = eval_counted(rhs, &mut self.counters.n_rhs, t_new, &y6);
             let y_new = combine(y, h, [k1, &k3, &k4, &k5, &k6], &A7);
             if !all_finite(&y_new) {
                 reject_non_finite!();
             }
-            let k7 = stage!(t_new, y_new);
+            let k7 = eval_counted(rhs, &mut self.counters.n_rhs, t_new, &y_new);
 
             let ks = [k1, &k3, &k4, &k5, &k6, &k7];
             let err = self.error_norm(&ks, y, &y_new, h, rtol);
+            if !err.is_finite() && !all_finite(&k7) {
+                reject_non_finite!();
+            }
             let fac11 = error_factor(err);
 
             if err <= 1.0 {

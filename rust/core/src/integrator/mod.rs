@@ -122,6 +122,18 @@ pub(crate) fn all_finite<const N: usize>(v: &SVector<f64, N>) -> bool {
     v.as_slice().iter().fold(true, |ok, x| ok & x.is_finite())
 }
 
+/// Evaluates the RHS and counts it (the caller checks that the derivative is finite).
+#[inline(always)]
+fn eval_counted<const N: usize, R: Rhs<N>>(
+    rhs: &mut R,
+    n_rhs: &mut u64,
+    t: f64,
+    y: &SVector<f64, N>,
+) -> SVector<f64, N> {
+    *n_rhs += 1;
+    rhs.eval(t, y)
+}
+
 /// Evaluates the RHS, counts it, and returns `None` if the derivative is not finite.
 #[inline(always)]
 fn eval_checked<const N: usize, R: Rhs<N>>(
@@ -130,8 +142,7 @@ fn eval_checked<const N: usize, R: Rhs<N>>(
     t: f64,
     y: &SVector<f64, N>,
 ) -> Option<SVector<f64, N>> {
-    *n_rhs += 1;
-    let f = rhs.eval(t, y);
+    let f = eval_counted(rhs, n_rhs, t, y);
     if all_finite(&f) {
         Some(f)
     } else {

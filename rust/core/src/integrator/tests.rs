@@ -689,3 +689,47 @@ fn turn_pairs_are_checked() {
     );
     assert!(scaled.with_turn_pairs(&[(0, 2)]).is_ok());
 }
+
+/// DOPRI5 checks neither k6 nor k7 itself: a non-finite k6 shows in y_new and a non-finite
+/// k7 in the error norm. Each is rejected as a non-finite trial (retried at h * 0.2, not at
+/// the error test's h / 5: at h = 0.1 the two differ in the last bit), in the same
+/// evaluations as when every stage was checked.
+#[test]
+fn unchecked_stages_show_in_y_new_and_err() {
+    let h = 0.1;
+    // The first step's evaluations: f(t0), then k2..k7 (calls 2 to 7).
+    for (bad_call, n_rhs) in [(6, 1 + 5 + 6), (7, 1 + 6 + 6)] {
+        for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            for component in 0..2 {
+                let mut calls = 0;
+                let mut rhs = |_t: f64, y: &Vector2<f64>| {
+                    calls += 1;
+                    let mut f = Vector2::new(y[1], -y[0]);
+                    if calls == bad_call {
+                        f[component] = bad;
+                    }
+                    f
+                };
+                let mut s = Stepper::new(fixed_dopri(h), 0.0, Vector2::new(1.0, 0.0)).unwrap();
+                s.step(&mut rhs, 1.0).unwrap();
+                let what = format!("call {bad_call}, {bad} in component {component}");
+                assert_eq!(s.t(), h * 0.2, "{what}");
+                assert_ne!(s.t(), h / 5.0, "{what}");
+                assert_eq!(s.counters().n_rejected, 1, "{what}");
+                assert_eq!(s.counters().n_rhs, n_rhs, "{what}");
+                assert!(all_finite(s.y()), "{what}");
+            }
+        }
+    }
+    // A huge but finite k7 (an error norm that overflows to infinity) is the error test's
+    // rejection, retried at h / 5.
+    let mut calls = 0;
+    let mut rhs = |_t: f64, y: &Vector1<f64>| {
+        calls += 1;
+        Vector1::new(if calls == 7 { 1e300 } else { -y[0] })
+    };
+    let mut s = Stepper::new(fixed_dopri(h), 0.0, Vector1::new(1.0)).unwrap();
+    s.step(&mut rhs, 1.0).unwrap();
+    assert_eq!(s.t(), h / 5.0);
+    assert_eq!(s.counters().n_rejected, 1);
+}
