@@ -12,7 +12,7 @@ use crate::dynamics::{Dynamics, EnergyBudget, EventValues, Loads, Mode, Staging}
 use crate::error::{CoreError, CoreResult};
 use crate::integrator::{all_finite, Stepper};
 use crate::mission::audit::{ClampRecord, EnergyAudit, RollControlRecord};
-use crate::mission::events::crossing::{slack_risers, Crossing, CrossingValues};
+use crate::mission::events::crossing::{Crossing, CrossingValues};
 use crate::mission::events::deploy::PackDue;
 use crate::mission::events::kinks::KinkMemory;
 use crate::mission::peaks::RaisedPeaks;
@@ -157,12 +157,13 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
         let mut crossings_new: CrossingValues = Vec::with_capacity(8);
         let mut ev = self.watched_values(y);
         let riser = self.riser_break_value(&self.mode, *t, y, None);
-        self.crossing_values(&ev, riser, y, &mut crossings);
+        // The risers slack at the step's start (`crossing_values`).
+        let mut slack = self.crossing_values(&ev, riser, y, &mut crossings);
         loop {
             if let Some(end) = self.out_of_budget()? {
                 return Ok(end);
             }
-            self.mode.slack_risers = slack_risers(&crossings);
+            self.mode.slack_risers = slack;
             let deadline = self.next_deadline(*t);
             let last = match self.take_step(stepper, deadline) {
                 Ok(last) => last,
@@ -178,7 +179,7 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
             let ev1 = self.watched_values(&y1);
             self.locate_apex(stepper, &ev, &ev1);
             let riser = self.riser_break_value(&self.mode, stepper.t(), &y1, last.as_ref());
-            self.crossing_values(&ev1, riser, &y1, &mut crossings_new);
+            let slack_new = self.crossing_values(&ev1, riser, &y1, &mut crossings_new);
             let flow = match self.first_crossing(stepper, &crossings, &crossings_new) {
                 Some((c, tc)) => {
                     *t = tc;
@@ -193,10 +194,11 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
                 // Nothing fired: the step end's values are the next step's start values.
                 ev = ev1;
                 std::mem::swap(&mut crossings, &mut crossings_new);
+                slack = slack_new;
             } else {
                 ev = self.watched_values(y);
                 let riser = self.riser_break_value(&self.mode, *t, y, None);
-                self.crossing_values(&ev, riser, y, &mut crossings);
+                slack = self.crossing_values(&ev, riser, y, &mut crossings);
             }
         }
     }
@@ -416,8 +418,8 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
         }
         if self.audit.is_on() {
             let terms = dynamics.energy(&self.mode, t, y);
-            let mode = self.mode;
-            let interior = |tt: f64| dynamics.air_exchange(&mode, tt, &stepper.dense(tt));
+            let mode = &self.mode;
+            let interior = |tt: f64| dynamics.air_exchange(mode, tt, &stepper.dense(tt));
             let wind = model.env.wind.as_ref();
             self.audit.advance_through(t, terms, wind, interior)?;
         }

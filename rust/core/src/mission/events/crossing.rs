@@ -80,14 +80,15 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
     /// The crossings watched now (impact always; the swing limit with a canopy attached;
     /// unfired user crossing triggers; a riser that can break, `riser`: its
     /// [`Runner::riser_break_value`]; each elastic riser's slack at `y`) with their values,
-    /// via `value_of`.
+    /// via `value_of`. Returns the risers slack at `y` (bit i: riser i), what
+    /// [`slack_risers`] reads from the list, found here on the way.
     pub(in crate::mission) fn crossing_values(
         &self,
         ev: &EventValues,
         riser: Option<f64>,
         y: &SVector<f64, N>,
         out: &mut CrossingValues,
-    ) {
+    ) -> u8 {
         out.clear();
         if let Some(v) = riser {
             out.push((Crossing::RiserBreak, v));
@@ -102,14 +103,20 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
             out.push((Crossing::PackStretch, ev.pack_slack_m));
         }
         let (slack, n) = self.riser_slack(&self.mode, y);
+        let mut slack_bits = 0;
         for (i, &s) in slack.iter().enumerate().take(n) {
             out.push((Crossing::RiserTaut(i), s));
+            if s > 0.0 {
+                slack_bits |= 1 << i;
+            }
         }
         for &i in &self.crossing_events {
             if self.fired_at[i].is_none() {
                 out.push((Crossing::User(i), self.value_of(Crossing::User(i), ev)));
             }
         }
+        debug_assert_eq!(slack_bits, slack_risers(out));
+        slack_bits
     }
 
     fn value_of(&self, c: Crossing, ev: &EventValues) -> f64 {
@@ -183,7 +190,8 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
 }
 
 /// The risers slack at a step's start, from its watched values (`Mode::slack_risers`): a
-/// riser exactly at its length counts as taut.
+/// riser exactly at its length counts as taut. (`crossing_values` returns them as it builds
+/// the list; this reads them back from it, its check.)
 pub(in crate::mission) fn slack_risers(start: &CrossingValues) -> u8 {
     start.iter().fold(0, |bits, &(c, v)| match c {
         Crossing::RiserTaut(i) if v > 0.0 => bits | 1 << i,

@@ -43,13 +43,15 @@ impl<const N: usize, D: FlightModel<N>> Runner<'_, N, D> {
     /// (Asked at every step with t rising: the answer found for the phase is remembered,
     /// `kinks::KinkMemory`, while it still holds.)
     pub(in crate::mission) fn next_inflation_kink(&self, t: f64) -> Option<f64> {
-        let cm = self.mode.canopy?;
+        // By reference: a copy of the canopy mode (its cluster phases included) cost more
+        // than the remembered answer.
+        let cm = self.mode.canopy.as_ref()?;
         let stage = &self.model.stages[cm.stage];
         if let Some(c) = &stage.cluster {
-            return crate::dynamics::cluster::next_kink(c, &cm, t);
+            return crate::dynamics::cluster::next_kink(c, cm, t);
         }
         self.kinks
-            .get(PhaseKey::of(&cm), t, || self.inflation_kink_after(&cm, t))
+            .get(PhaseKey::of(cm), t, || self.inflation_kink_after(cm, t))
     }
 
     /// The search of [`Runner::next_inflation_kink`] for a single canopy's phase `cm`: it
