@@ -238,14 +238,21 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
         // instead of from another evaluation. (`Stepper::step` guarantees its last evaluation
         // of a successful step is at the accepted point, so the time is enough to recognise
         // it.)
+        // The time and the loads are kept as two plain values (NaN: no evaluation yet), the
+        // time stored before the call and the loads taken from its result as it stands: so
+        // the loads are copied once an evaluation (the `Option` of a destructured pair, set
+        // after the call, copied them twice, through a temporary).
         let (dynamics, mode) = (self.dynamics, &self.mode);
-        let mut last: Option<(f64, Loads)> = None;
+        let (mut last_t, mut last_loads) = (f64::NAN, Loads::default());
         let mut rhs = |tt: f64, yy: &SVector<f64, N>| {
-            let (dy, loads) = dynamics.derivative_with_loads(mode, tt, yy);
-            last = Some((tt, loads));
-            dy
+            last_t = tt;
+            let out = dynamics.derivative_with_loads(mode, tt, yy);
+            last_loads = out.1;
+            out.0
         };
-        match stepper.step(&mut rhs, deadline) {
+        let result = stepper.step(&mut rhs, deadline);
+        let last = (!last_t.is_nan()).then_some((last_t, last_loads));
+        match result {
             Ok(()) => Ok(last),
             Err(e) => {
                 let status = match e {
