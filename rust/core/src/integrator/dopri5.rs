@@ -157,6 +157,20 @@ impl<const N: usize> Stepper<N> {
         }
     }
 
+    /// The last accepted step's dense-output coefficients h (d1 k1 + d3 k3 + ... + d7 k7),
+    /// from its stages as the step left them (k1 = f_prev, k7 = f, h = last_h): formed
+    /// here, where the dense output needs them, instead of at every step.
+    #[inline]
+    pub(super) fn dopri5_dcont(&self) -> SVector<f64, N> {
+        let [k3, k4, k5, k6] = &self.k3_6;
+        let ks = [&self.f_prev, k3, k4, k5, k6, &self.f];
+        let mut dcont = SVector::<f64, N>::zeros();
+        for i in 0..N {
+            dcont[i] = weighted(&ks, i, &D) * self.last_h;
+        }
+        dcont
+    }
+
     /// One accepted DOPRI5 step towards `t_limit` (see [`Stepper::step`]); rejected trials
     /// are retried here.
     pub(super) fn step_dopri5<R: Rhs<N>>(
@@ -210,25 +224,31 @@ impl<const N: usize> Stepper<N> {
             }
             let y2 = first_stage(y, k1, h * A21);
             let k2 = stage!(t + C2 * h, y2);
+            // k3..k6 go straight into the stepper, where the dense output reads them (they
+            // are overwritten by each trial: an accepted step leaves its own).
             let y3 = combine(y, h, [k1, &k2], &A3);
-            let k3 = stage!(t + C3 * h, y3);
-            let y4 = combine(y, h, [k1, &k2, &k3], &A4);
-            let k4 = stage!(t + C4 * h, y4);
-            let y5 = combine(y, h, [k1, &k2, &k3, &k4], &A5);
-            let k5 = stage!(t + C5 * h, y5);
-            let y6 = combine(y, h, [k1, &k2, &k3, &k4, &k5], &A6);
+            self.k3_6[0] = stage!(t + C3 * h, y3);
+            let k3 = &self.k3_6[0];
+            let y4 = combine(y, h, [k1, &k2, k3], &A4);
+            self.k3_6[1] = stage!(t + C4 * h, y4);
+            let [k3, k4, ..] = &self.k3_6;
+            let y5 = combine(y, h, [k1, &k2, k3, k4], &A5);
+            self.k3_6[2] = stage!(t + C5 * h, y5);
+            let [k3, k4, k5, _] = &self.k3_6;
+            let y6 = combine(y, h, [k1, &k2, k3, k4, k5], &A6);
             // k6 and k7 are not checked one by one: a non-finite k6 makes y_new non-finite
             // and a non-finite k7 the error norm (see `unchecked_stages_show_in_y_new_and_err`),
             // so the checks of y_new and of a non-finite norm reject exactly the trials the
             // stage checks did, through the same path.
-            let k6 = eval_counted(rhs, &mut self.counters.n_rhs, t_new, &y6);
-            let y_new = combine(y, h, [k1, &k3, &k4, &k5, &k6], &A7);
+            self.k3_6[3] = eval_counted(rhs, &mut self.counters.n_rhs, t_new, &y6);
+            let [k3, k4, k5, k6] = &self.k3_6;
+            let y_new = combine(y, h, [k1, k3, k4, k5, k6], &A7);
             if !all_finite(&y_new) {
                 reject_non_finite!();
             }
             let k7 = eval_counted(rhs, &mut self.counters.n_rhs, t_new, &y_new);
 
-            let ks = [k1, &k3, &k4, &k5, &k6, &k7];
+            let ks = [k1, k3, k4, k5, k6, &k7];
             let err = self.error_norm(&ks, y, &y_new, h, rtol);
             if !err.is_finite() && !all_finite(&k7) {
                 reject_non_finite!();
@@ -247,9 +267,8 @@ impl<const N: usize> Stepper<N> {
                 } else {
                     self.facold_beta = err.max(FACOLD_RESET).powf(BETA);
                 }
-                for i in 0..N {
-                    self.dcont[i] = weighted(&ks, i, &D) * h;
-                }
+                // The dense output's coefficients are formed when it is asked for
+                // (`dopri5_dcont`), from k1 (then f_prev), k3..k6 and k7 (then f).
                 self.accept(t_new, y_new, k7, h);
                 self.h = h_new.min(h_max);
                 return Ok(());

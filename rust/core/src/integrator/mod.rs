@@ -182,8 +182,9 @@ pub struct Stepper<const N: usize> {
     f_valid: bool,
     /// f(t_prev, y_prev) of the last accepted step (first stage), for dense output.
     f_prev: SVector<f64, N>,
-    /// h * (d1 k1 + d3 k3 + ... + d7 k7) of the last accepted DOPRI5 step; zero for RK4.
-    dcont: SVector<f64, N>,
+    /// Stages k3..k6 of the last DOPRI5 trial step (after an accepted step: its own), from
+    /// which the dense output forms its coefficients (`dopri5_dcont`); unused by RK4.
+    k3_6: [SVector<f64, N>; 4],
     dense_valid: bool,
     /// Step size to try next (DOPRI5: controller proposal, <= 0 means "automatic, not yet
     /// computed"; RK4: the fixed step).
@@ -242,7 +243,7 @@ impl<const N: usize> Stepper<N> {
             f: SVector::zeros(),
             f_valid: false,
             f_prev: SVector::zeros(),
-            dcont: SVector::zeros(),
+            k3_6: [SVector::zeros(); 4],
             dense_valid: false,
             h,
             last_h: 0.0,
@@ -409,8 +410,8 @@ impl<const N: usize> Stepper<N> {
     }
 
     /// Makes the step from the current point to `(t_new, y_new)` the last accepted one, with
-    /// `f_new = f(t_new, y_new)` and size `h` (the stepper's dense data `dcont` is set by the
-    /// caller).
+    /// `f_new = f(t_new, y_new)` and size `h` (DOPRI5's stages k3..k6 are left in `k3_6` by
+    /// the caller).
     #[inline(always)]
     fn accept(&mut self, t_new: f64, y_new: SVector<f64, N>, f_new: SVector<f64, N>, h: f64) {
         self.t_prev = self.t;
@@ -496,7 +497,11 @@ impl<const N: usize> Stepper<N> {
         let bspl = self.f_prev * h - ydiff;
         let c4 = ydiff - self.f * h - bspl;
         // y(θ) = y0 + θ(Δ + θ1 Q) = y1 - θ1(Δ - θ Q),  Q = bspl + θ(c4 + θ1 dcont).
-        let q = bspl + (c4 + self.dcont * theta1) * theta;
+        let dcont = match self.method {
+            Method::Dopri5 { .. } => self.dopri5_dcont(),
+            Method::Rk4 { .. } => SVector::zeros(),
+        };
+        let q = bspl + (c4 + dcont * theta1) * theta;
         if theta <= 0.5 {
             self.y_prev + (ydiff + q * theta1) * theta
         } else {

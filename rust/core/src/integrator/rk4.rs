@@ -1,8 +1,6 @@
 //! The classical fixed-step RK4 step (the last step before a limit is shortened to hit it);
 //! its dense output is the cubic Hermite interpolant of `Stepper::dense`.
 
-use nalgebra::SVector;
-
 use super::control::{min_step, RK4_CLIP_MARGIN};
 use super::{all_finite, eval_checked, integration_error, non_finite_error, Rhs, Stepper};
 use crate::error::CoreResult;
@@ -49,7 +47,6 @@ impl<const N: usize> Stepper<N> {
                 format!("non-finite derivative or state in RK4 step (h = {h:e})"),
             ));
         };
-        self.dcont = SVector::zeros();
         self.accept(t_new, y_new, f_new, h);
         Ok(())
     }

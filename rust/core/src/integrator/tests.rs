@@ -733,3 +733,28 @@ fn unchecked_stages_show_in_y_new_and_err() {
     assert_eq!(s.t(), h / 5.0);
     assert_eq!(s.counters().n_rejected, 1);
 }
+
+/// The dense output forms its coefficients from the stages the accepted trial left in the
+/// stepper: after rejected trials it is bit for bit that of the same step taken at once.
+#[test]
+fn dense_output_after_rejected_trials_is_the_accepted_steps() {
+    let method = |h_init| Method::Dopri5 {
+        rtol: 1e-8,
+        atol: 1e-8,
+        h_max: 10.0,
+        h_init,
+        scale_atol: false,
+    };
+    let y0 = Vector2::new(1.0, 0.0);
+    let mut a = Stepper::new(method(2.0), 0.0, y0).unwrap();
+    a.step(&mut oscillator, 100.0).unwrap();
+    assert!(a.counters().n_rejected > 0);
+    let mut b = Stepper::new(method(a.last_h()), 0.0, y0).unwrap();
+    b.step(&mut oscillator, 100.0).unwrap();
+    assert_eq!(b.counters().n_rejected, 0);
+    assert_eq!((a.t(), a.y()), (b.t(), b.y()));
+    for theta in [0.1, 0.25, 0.5, 0.75, 0.9] {
+        let t = theta * a.t();
+        assert_eq!(a.dense(t), b.dense(t), "theta = {theta}");
+    }
+}
