@@ -59,7 +59,8 @@ use super::control::{
     FACOLD_RESET,
 };
 use super::{
-    all_finite, eval_checked, eval_counted, integration_error, non_finite_error, Rhs, Stepper,
+    all_finite, eval_checked, eval_counted, eval_end_counted, integration_error, non_finite_error,
+    Rhs, Stepper,
 };
 use crate::error::{CoreError, CoreResult};
 
@@ -246,7 +247,7 @@ impl<const N: usize> Stepper<N> {
             if !all_finite(&y_new) {
                 reject_non_finite!();
             }
-            let k7 = eval_counted(rhs, &mut self.counters.n_rhs, t_new, &y_new);
+            let k7 = eval_end_counted(rhs, &mut self.counters.n_rhs, t_new, &y_new);
 
             let ks = [k1, k3, k4, k5, k6, &k7];
             let err = self.error_norm(&ks, y, &y_new, h, rtol);

@@ -53,6 +53,15 @@ use crate::state::TurnPairs;
 /// Right-hand side `y' = f(t, y)`. Implemented for every `FnMut(f64, &SVector) -> SVector`.
 pub trait Rhs<const N: usize> {
     fn eval(&mut self, t: f64, y: &SVector<f64, N>) -> SVector<f64, N>;
+
+    /// The evaluation at a trial step's end point (DOPRI5's FSAL stage k7, RK4's end
+    /// derivative): the same value as `eval` (the default). A successful
+    /// [`Stepper::step`]'s last evaluation is always one of these, at the accepted point,
+    /// so an implementation may keep by-products of this one only.
+    #[inline]
+    fn eval_end(&mut self, t: f64, y: &SVector<f64, N>) -> SVector<f64, N> {
+        self.eval(t, y)
+    }
 }
 
 impl<const N: usize, F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>> Rhs<N> for F {
@@ -120,6 +129,19 @@ pub struct Counters {
 #[inline]
 pub(crate) fn all_finite<const N: usize>(v: &SVector<f64, N>) -> bool {
     v.as_slice().iter().fold(true, |ok, x| ok & x.is_finite())
+}
+
+/// Evaluates the RHS at a trial step's end point ([`Rhs::eval_end`]) and counts it (the
+/// caller checks that the derivative is finite).
+#[inline(always)]
+fn eval_end_counted<const N: usize, R: Rhs<N>>(
+    rhs: &mut R,
+    n_rhs: &mut u64,
+    t: f64,
+    y: &SVector<f64, N>,
+) -> SVector<f64, N> {
+    *n_rhs += 1;
+    rhs.eval_end(t, y)
 }
 
 /// Evaluates the RHS and counts it (the caller checks that the derivative is finite).
@@ -441,7 +463,8 @@ impl<const N: usize> Stepper<N> {
     /// Take one accepted step, never beyond `t_limit` (clipped so that `t == t_limit` exactly
     /// when reached). Rejected DOPRI5 trials are retried internally. After a successful step
     /// the last RHS evaluation made was f(t(), y()) (DOPRI5's FSAL stage, RK4's end
-    /// derivative), so a caller may keep by-products of that evaluation.
+    /// derivative), made through [`Rhs::eval_end`], so a caller may keep by-products of that
+    /// evaluation (of the `eval_end` ones only).
     ///
     /// Errors (`CoreError::Integration`, the stepper is left at its last accepted point):
     /// `t_limit` not ahead of `t` (or NaN); non-finite state; non-finite derivative at the

@@ -2,7 +2,9 @@
 //! its dense output is the cubic Hermite interpolant of `Stepper::dense`.
 
 use super::control::{min_step, RK4_CLIP_MARGIN};
-use super::{all_finite, eval_checked, integration_error, non_finite_error, Rhs, Stepper};
+use super::{
+    all_finite, eval_checked, eval_end_counted, integration_error, non_finite_error, Rhs, Stepper,
+};
 use crate::error::CoreResult;
 
 impl<const N: usize> Stepper<N> {
@@ -38,8 +40,8 @@ impl<const N: usize> Stepper<N> {
             if !all_finite(&y_new) {
                 return None;
             }
-            let f_new = eval_checked(rhs, n, t_new, &y_new)?;
-            Some((y_new, f_new))
+            let f_new = eval_end_counted(rhs, n, t_new, &y_new);
+            all_finite(&f_new).then_some((y_new, f_new))
         })();
         let Some((y_new, f_new)) = trial else {
             return Err(non_finite_error(

@@ -758,3 +758,49 @@ fn dense_output_after_rejected_trials_is_the_accepted_steps() {
         assert_eq!(a.dense(t), b.dense(t), "theta = {theta}");
     }
 }
+
+/// A successful step's last evaluation is an `eval_end` at the accepted point, and every
+/// `eval_end` is a trial's end point (DOPRI5 with rejected trials, RK4): what a caller that
+/// keeps the by-products of `eval_end` only relies on.
+#[test]
+fn a_steps_last_evaluation_is_an_end_point_evaluation_at_the_accepted_point() {
+    struct Recorder {
+        calls: Vec<(bool, f64, Vector2<f64>)>,
+    }
+    impl Rhs<2> for Recorder {
+        fn eval(&mut self, t: f64, y: &Vector2<f64>) -> Vector2<f64> {
+            self.calls.push((false, t, *y));
+            oscillator(t, y)
+        }
+        fn eval_end(&mut self, t: f64, y: &Vector2<f64>) -> Vector2<f64> {
+            self.calls.push((true, t, *y));
+            oscillator(t, y)
+        }
+    }
+    let big_first_step = Method::Dopri5 {
+        rtol: 1e-8,
+        atol: 1e-8,
+        h_max: 10.0,
+        h_init: 2.0,
+        scale_atol: false,
+    };
+    for method in [big_first_step, dopri(1e-6), Method::Rk4 { h: 0.1 }] {
+        let mut s = Stepper::new(method, 0.0, Vector2::new(1.0, 0.0)).unwrap();
+        let mut rhs = Recorder { calls: Vec::new() };
+        let mut n_end = 0;
+        while s.t() < 3.0 {
+            rhs.calls.clear();
+            s.step(&mut rhs, 3.0).unwrap();
+            let &(end, t, y) = rhs.calls.last().unwrap();
+            assert!(end, "{method:?}: the last evaluation is not an eval_end");
+            assert_eq!((t, y), (s.t(), *s.y()), "{method:?}");
+            // Each trial evaluates its end point once, through eval_end, after its stages.
+            n_end += rhs.calls.iter().filter(|c| c.0).count() as u64;
+        }
+        let c = s.counters();
+        assert_eq!(n_end, c.n_accepted + c.n_rejected, "{method:?}");
+        if method == big_first_step {
+            assert!(c.n_rejected > 0);
+        }
+    }
+}

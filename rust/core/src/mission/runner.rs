@@ -63,6 +63,33 @@ pub(super) struct Runner<'a, const N: usize, D: FlightModel<N>> {
     pub(super) watch_air_data: bool,
 }
 
+/// The RHS of a step: the model's derivative, keeping the time and loads of its last
+/// evaluation at a trial's end point (`Rhs::eval_end`; NaN: none yet). Only those are kept:
+/// the other stages' loads are not copied out.
+struct StepRhs<'a, const N: usize, D: FlightModel<N>> {
+    dynamics: &'a D,
+    mode: &'a Mode,
+    last_t: f64,
+    last_loads: Loads,
+}
+
+impl<const N: usize, D: FlightModel<N>> crate::integrator::Rhs<N> for StepRhs<'_, N, D> {
+    #[inline]
+    fn eval(&mut self, t: f64, y: &SVector<f64, N>) -> SVector<f64, N> {
+        self.dynamics.derivative_with_loads(self.mode, t, y).0
+    }
+
+    #[inline]
+    fn eval_end(&mut self, t: f64, y: &SVector<f64, N>) -> SVector<f64, N> {
+        // The time stored before the call and the loads taken from its result as it stands:
+        // one copy of the loads (a destructured pair, set after the call, copied twice).
+        self.last_t = t;
+        let out = self.dynamics.derivative_with_loads(self.mode, t, y);
+        self.last_loads = out.1;
+        out.0
+    }
+}
+
 /// Whether `a == b` component by component (as nalgebra's `==`), without an early exit and
 /// over the slices, so that the compares vectorise (nalgebra's `==` walks its strided
 /// iterator: ~500 instructions a step for 19 components).
@@ -233,25 +260,19 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
         stepper: &mut Stepper<N>,
         deadline: f64,
     ) -> Result<Option<(f64, Loads)>, End> {
-        // The RHS remembers its last evaluation: DOPRI5's FSAL stage (and RK4's Hermite end
-        // derivative) is evaluated at the accepted point, so the step-end loads come free
-        // instead of from another evaluation. (`Stepper::step` guarantees its last evaluation
-        // of a successful step is at the accepted point, so the time is enough to recognise
-        // it.)
-        // The time and the loads are kept as two plain values (NaN: no evaluation yet), the
-        // time stored before the call and the loads taken from its result as it stands: so
-        // the loads are copied once an evaluation (the `Option` of a destructured pair, set
-        // after the call, copied them twice, through a temporary).
-        let (dynamics, mode) = (self.dynamics, &self.mode);
-        let (mut last_t, mut last_loads) = (f64::NAN, Loads::default());
-        let mut rhs = |tt: f64, yy: &SVector<f64, N>| {
-            last_t = tt;
-            let out = dynamics.derivative_with_loads(mode, tt, yy);
-            last_loads = out.1;
-            out.0
+        // The RHS remembers its last evaluation at a trial's end point: DOPRI5's FSAL stage
+        // (and RK4's Hermite end derivative) is evaluated at the accepted point, so the
+        // step-end loads come free instead of from another evaluation. (`Stepper::step`
+        // guarantees its last evaluation of a successful step is an `eval_end` at the
+        // accepted point, so the time is enough to recognise it.)
+        let mut rhs = StepRhs {
+            dynamics: self.dynamics,
+            mode: &self.mode,
+            last_t: f64::NAN,
+            last_loads: Loads::default(),
         };
         let result = stepper.step(&mut rhs, deadline);
-        let last = (!last_t.is_nan()).then_some((last_t, last_loads));
+        let last = (!rhs.last_t.is_nan()).then_some((rhs.last_t, rhs.last_loads));
         match result {
             Ok(()) => Ok(last),
             Err(e) => {
