@@ -53,6 +53,15 @@ use crate::state::TurnPairs;
 /// Right-hand side `y' = f(t, y)`. Implemented for every `FnMut(f64, &SVector) -> SVector`.
 pub trait Rhs<const N: usize> {
     fn eval(&mut self, t: f64, y: &SVector<f64, N>) -> SVector<f64, N>;
+
+    /// The evaluation at a trial step's end point (DOPRI5's FSAL stage k7, RK4's end
+    /// derivative): the same value as `eval` (the default). A successful
+    /// [`Stepper::step`]'s last evaluation is always one of these, at the accepted point,
+    /// so an implementation may keep by-products of this one only.
+    #[inline]
+    fn eval_end(&mut self, t: f64, y: &SVector<f64, N>) -> SVector<f64, N> {
+        self.eval(t, y)
+    }
 }
 
 impl<const N: usize, F: FnMut(f64, &SVector<f64, N>) -> SVector<f64, N>> Rhs<N> for F {
@@ -122,6 +131,31 @@ pub(crate) fn all_finite<const N: usize>(v: &SVector<f64, N>) -> bool {
     v.as_slice().iter().fold(true, |ok, x| ok & x.is_finite())
 }
 
+/// Evaluates the RHS at a trial step's end point ([`Rhs::eval_end`]) and counts it (the
+/// caller checks that the derivative is finite).
+#[inline(always)]
+fn eval_end_counted<const N: usize, R: Rhs<N>>(
+    rhs: &mut R,
+    n_rhs: &mut u64,
+    t: f64,
+    y: &SVector<f64, N>,
+) -> SVector<f64, N> {
+    *n_rhs += 1;
+    rhs.eval_end(t, y)
+}
+
+/// Evaluates the RHS and counts it (the caller checks that the derivative is finite).
+#[inline(always)]
+fn eval_counted<const N: usize, R: Rhs<N>>(
+    rhs: &mut R,
+    n_rhs: &mut u64,
+    t: f64,
+    y: &SVector<f64, N>,
+) -> SVector<f64, N> {
+    *n_rhs += 1;
+    rhs.eval(t, y)
+}
+
 /// Evaluates the RHS, counts it, and returns `None` if the derivative is not finite.
 #[inline(always)]
 fn eval_checked<const N: usize, R: Rhs<N>>(
@@ -130,8 +164,7 @@ fn eval_checked<const N: usize, R: Rhs<N>>(
     t: f64,
     y: &SVector<f64, N>,
 ) -> Option<SVector<f64, N>> {
-    *n_rhs += 1;
-    let f = rhs.eval(t, y);
+    let f = eval_counted(rhs, n_rhs, t, y);
     if all_finite(&f) {
         Some(f)
     } else {
@@ -171,8 +204,9 @@ pub struct Stepper<const N: usize> {
     f_valid: bool,
     /// f(t_prev, y_prev) of the last accepted step (first stage), for dense output.
     f_prev: SVector<f64, N>,
-    /// h * (d1 k1 + d3 k3 + ... + d7 k7) of the last accepted DOPRI5 step; zero for RK4.
-    dcont: SVector<f64, N>,
+    /// Stages k3..k6 of the last DOPRI5 trial step (after an accepted step: its own), from
+    /// which the dense output forms its coefficients (`dopri5_dcont`); unused by RK4.
+    k3_6: [SVector<f64, N>; 4],
     dense_valid: bool,
     /// Step size to try next (DOPRI5: controller proposal, <= 0 means "automatic, not yet
     /// computed"; RK4: the fixed step).
@@ -231,7 +265,7 @@ impl<const N: usize> Stepper<N> {
             f: SVector::zeros(),
             f_valid: false,
             f_prev: SVector::zeros(),
-            dcont: SVector::zeros(),
+            k3_6: [SVector::zeros(); 4],
             dense_valid: false,
             h,
             last_h: 0.0,
@@ -398,8 +432,8 @@ impl<const N: usize> Stepper<N> {
     }
 
     /// Makes the step from the current point to `(t_new, y_new)` the last accepted one, with
-    /// `f_new = f(t_new, y_new)` and size `h` (the stepper's dense data `dcont` is set by the
-    /// caller).
+    /// `f_new = f(t_new, y_new)` and size `h` (DOPRI5's stages k3..k6 are left in `k3_6` by
+    /// the caller).
     #[inline(always)]
     fn accept(&mut self, t_new: f64, y_new: SVector<f64, N>, f_new: SVector<f64, N>, h: f64) {
         self.t_prev = self.t;
@@ -429,7 +463,8 @@ impl<const N: usize> Stepper<N> {
     /// Take one accepted step, never beyond `t_limit` (clipped so that `t == t_limit` exactly
     /// when reached). Rejected DOPRI5 trials are retried internally. After a successful step
     /// the last RHS evaluation made was f(t(), y()) (DOPRI5's FSAL stage, RK4's end
-    /// derivative), so a caller may keep by-products of that evaluation.
+    /// derivative), made through [`Rhs::eval_end`], so a caller may keep by-products of that
+    /// evaluation (of the `eval_end` ones only).
     ///
     /// Errors (`CoreError::Integration`, the stepper is left at its last accepted point):
     /// `t_limit` not ahead of `t` (or NaN); non-finite state; non-finite derivative at the
@@ -485,7 +520,11 @@ impl<const N: usize> Stepper<N> {
         let bspl = self.f_prev * h - ydiff;
         let c4 = ydiff - self.f * h - bspl;
         // y(θ) = y0 + θ(Δ + θ1 Q) = y1 - θ1(Δ - θ Q),  Q = bspl + θ(c4 + θ1 dcont).
-        let q = bspl + (c4 + self.dcont * theta1) * theta;
+        let dcont = match self.method {
+            Method::Dopri5 { .. } => self.dopri5_dcont(),
+            Method::Rk4 { .. } => SVector::zeros(),
+        };
+        let q = bspl + (c4 + dcont * theta1) * theta;
         if theta <= 0.5 {
             self.y_prev + (ydiff + q * theta1) * theta
         } else {

@@ -1,10 +1,10 @@
 //! The classical fixed-step RK4 step (the last step before a limit is shortened to hit it);
 //! its dense output is the cubic Hermite interpolant of `Stepper::dense`.
 
-use nalgebra::SVector;
-
 use super::control::{min_step, RK4_CLIP_MARGIN};
-use super::{all_finite, eval_checked, integration_error, non_finite_error, Rhs, Stepper};
+use super::{
+    all_finite, eval_checked, eval_end_counted, integration_error, non_finite_error, Rhs, Stepper,
+};
 use crate::error::CoreResult;
 
 impl<const N: usize> Stepper<N> {
@@ -40,8 +40,8 @@ impl<const N: usize> Stepper<N> {
             if !all_finite(&y_new) {
                 return None;
             }
-            let f_new = eval_checked(rhs, n, t_new, &y_new)?;
-            Some((y_new, f_new))
+            let f_new = eval_end_counted(rhs, n, t_new, &y_new);
+            all_finite(&f_new).then_some((y_new, f_new))
         })();
         let Some((y_new, f_new)) = trial else {
             return Err(non_finite_error(
@@ -49,7 +49,6 @@ impl<const N: usize> Stepper<N> {
                 format!("non-finite derivative or state in RK4 step (h = {h:e})"),
             ));
         };
-        self.dcont = SVector::zeros();
         self.accept(t_new, y_new, f_new, h);
         Ok(())
     }

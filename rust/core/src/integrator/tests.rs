@@ -689,3 +689,118 @@ fn turn_pairs_are_checked() {
     );
     assert!(scaled.with_turn_pairs(&[(0, 2)]).is_ok());
 }
+
+/// DOPRI5 checks neither k6 nor k7 itself: a non-finite k6 shows in y_new and a non-finite
+/// k7 in the error norm. Each is rejected as a non-finite trial (retried at h * 0.2, not at
+/// the error test's h / 5: at h = 0.1 the two differ in the last bit), in the same
+/// evaluations as when every stage was checked.
+#[test]
+fn unchecked_stages_show_in_y_new_and_err() {
+    let h = 0.1;
+    // The first step's evaluations: f(t0), then k2..k7 (calls 2 to 7).
+    for (bad_call, n_rhs) in [(6, 1 + 5 + 6), (7, 1 + 6 + 6)] {
+        for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            for component in 0..2 {
+                let mut calls = 0;
+                let mut rhs = |_t: f64, y: &Vector2<f64>| {
+                    calls += 1;
+                    let mut f = Vector2::new(y[1], -y[0]);
+                    if calls == bad_call {
+                        f[component] = bad;
+                    }
+                    f
+                };
+                let mut s = Stepper::new(fixed_dopri(h), 0.0, Vector2::new(1.0, 0.0)).unwrap();
+                s.step(&mut rhs, 1.0).unwrap();
+                let what = format!("call {bad_call}, {bad} in component {component}");
+                assert_eq!(s.t(), h * 0.2, "{what}");
+                assert_ne!(s.t(), h / 5.0, "{what}");
+                assert_eq!(s.counters().n_rejected, 1, "{what}");
+                assert_eq!(s.counters().n_rhs, n_rhs, "{what}");
+                assert!(all_finite(s.y()), "{what}");
+            }
+        }
+    }
+    // A huge but finite k7 (an error norm that overflows to infinity) is the error test's
+    // rejection, retried at h / 5.
+    let mut calls = 0;
+    let mut rhs = |_t: f64, y: &Vector1<f64>| {
+        calls += 1;
+        Vector1::new(if calls == 7 { 1e300 } else { -y[0] })
+    };
+    let mut s = Stepper::new(fixed_dopri(h), 0.0, Vector1::new(1.0)).unwrap();
+    s.step(&mut rhs, 1.0).unwrap();
+    assert_eq!(s.t(), h / 5.0);
+    assert_eq!(s.counters().n_rejected, 1);
+}
+
+/// The dense output forms its coefficients from the stages the accepted trial left in the
+/// stepper: after rejected trials it is bit for bit that of the same step taken at once.
+#[test]
+fn dense_output_after_rejected_trials_is_the_accepted_steps() {
+    let method = |h_init| Method::Dopri5 {
+        rtol: 1e-8,
+        atol: 1e-8,
+        h_max: 10.0,
+        h_init,
+        scale_atol: false,
+    };
+    let y0 = Vector2::new(1.0, 0.0);
+    let mut a = Stepper::new(method(2.0), 0.0, y0).unwrap();
+    a.step(&mut oscillator, 100.0).unwrap();
+    assert!(a.counters().n_rejected > 0);
+    let mut b = Stepper::new(method(a.last_h()), 0.0, y0).unwrap();
+    b.step(&mut oscillator, 100.0).unwrap();
+    assert_eq!(b.counters().n_rejected, 0);
+    assert_eq!((a.t(), a.y()), (b.t(), b.y()));
+    for theta in [0.1, 0.25, 0.5, 0.75, 0.9] {
+        let t = theta * a.t();
+        assert_eq!(a.dense(t), b.dense(t), "theta = {theta}");
+    }
+}
+
+/// A successful step's last evaluation is an `eval_end` at the accepted point, and every
+/// `eval_end` is a trial's end point (DOPRI5 with rejected trials, RK4): what a caller that
+/// keeps the by-products of `eval_end` only relies on.
+#[test]
+fn a_steps_last_evaluation_is_an_end_point_evaluation_at_the_accepted_point() {
+    struct Recorder {
+        calls: Vec<(bool, f64, Vector2<f64>)>,
+    }
+    impl Rhs<2> for Recorder {
+        fn eval(&mut self, t: f64, y: &Vector2<f64>) -> Vector2<f64> {
+            self.calls.push((false, t, *y));
+            oscillator(t, y)
+        }
+        fn eval_end(&mut self, t: f64, y: &Vector2<f64>) -> Vector2<f64> {
+            self.calls.push((true, t, *y));
+            oscillator(t, y)
+        }
+    }
+    let big_first_step = Method::Dopri5 {
+        rtol: 1e-8,
+        atol: 1e-8,
+        h_max: 10.0,
+        h_init: 2.0,
+        scale_atol: false,
+    };
+    for method in [big_first_step, dopri(1e-6), Method::Rk4 { h: 0.1 }] {
+        let mut s = Stepper::new(method, 0.0, Vector2::new(1.0, 0.0)).unwrap();
+        let mut rhs = Recorder { calls: Vec::new() };
+        let mut n_end = 0;
+        while s.t() < 3.0 {
+            rhs.calls.clear();
+            s.step(&mut rhs, 3.0).unwrap();
+            let &(end, t, y) = rhs.calls.last().unwrap();
+            assert!(end, "{method:?}: the last evaluation is not an eval_end");
+            assert_eq!((t, y), (s.t(), *s.y()), "{method:?}");
+            // Each trial evaluates its end point once, through eval_end, after its stages.
+            n_end += rhs.calls.iter().filter(|c| c.0).count() as u64;
+        }
+        let c = s.counters();
+        assert_eq!(n_end, c.n_accepted + c.n_rejected, "{method:?}");
+        if method == big_first_step {
+            assert!(c.n_rejected > 0);
+        }
+    }
+}

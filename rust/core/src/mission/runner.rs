@@ -12,7 +12,7 @@ use crate::dynamics::{Dynamics, EnergyBudget, EventValues, Loads, Mode, Staging}
 use crate::error::{CoreError, CoreResult};
 use crate::integrator::{all_finite, Stepper};
 use crate::mission::audit::{ClampRecord, EnergyAudit, RollControlRecord};
-use crate::mission::events::crossing::{slack_risers, Crossing, CrossingValues};
+use crate::mission::events::crossing::{Crossing, CrossingValues};
 use crate::mission::events::deploy::PackDue;
 use crate::mission::events::kinks::KinkMemory;
 use crate::mission::peaks::RaisedPeaks;
@@ -61,6 +61,33 @@ pub(super) struct Runner<'a, const N: usize, D: FlightModel<N>> {
     /// Whether a crossing trigger watches the forebody's speed or dynamic pressure (else
     /// the watched values leave them out: `Dynamics::watched_values`).
     pub(super) watch_air_data: bool,
+}
+
+/// The RHS of a step: the model's derivative, keeping the time and loads of its last
+/// evaluation at a trial's end point (`Rhs::eval_end`; NaN: none yet). Only those are kept:
+/// the other stages' loads are not copied out.
+struct StepRhs<'a, const N: usize, D: FlightModel<N>> {
+    dynamics: &'a D,
+    mode: &'a Mode,
+    last_t: f64,
+    last_loads: Loads,
+}
+
+impl<const N: usize, D: FlightModel<N>> crate::integrator::Rhs<N> for StepRhs<'_, N, D> {
+    #[inline]
+    fn eval(&mut self, t: f64, y: &SVector<f64, N>) -> SVector<f64, N> {
+        self.dynamics.derivative_with_loads(self.mode, t, y).0
+    }
+
+    #[inline]
+    fn eval_end(&mut self, t: f64, y: &SVector<f64, N>) -> SVector<f64, N> {
+        // The time stored before the call and the loads taken from its result as it stands:
+        // one copy of the loads (a destructured pair, set after the call, copied twice).
+        self.last_t = t;
+        let out = self.dynamics.derivative_with_loads(self.mode, t, y);
+        self.last_loads = out.1;
+        out.0
+    }
 }
 
 /// Whether `a == b` component by component (as nalgebra's `==`), without an early exit and
@@ -157,12 +184,13 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
         let mut crossings_new: CrossingValues = Vec::with_capacity(8);
         let mut ev = self.watched_values(y);
         let riser = self.riser_break_value(&self.mode, *t, y, None);
-        self.crossing_values(&ev, riser, y, &mut crossings);
+        // The risers slack at the step's start (`crossing_values`).
+        let mut slack = self.crossing_values(&ev, riser, y, &mut crossings);
         loop {
             if let Some(end) = self.out_of_budget()? {
                 return Ok(end);
             }
-            self.mode.slack_risers = slack_risers(&crossings);
+            self.mode.slack_risers = slack;
             let deadline = self.next_deadline(*t);
             let last = match self.take_step(stepper, deadline) {
                 Ok(last) => last,
@@ -178,7 +206,7 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
             let ev1 = self.watched_values(&y1);
             self.locate_apex(stepper, &ev, &ev1);
             let riser = self.riser_break_value(&self.mode, stepper.t(), &y1, last.as_ref());
-            self.crossing_values(&ev1, riser, &y1, &mut crossings_new);
+            let slack_new = self.crossing_values(&ev1, riser, &y1, &mut crossings_new);
             let flow = match self.first_crossing(stepper, &crossings, &crossings_new) {
                 Some((c, tc)) => {
                     *t = tc;
@@ -193,10 +221,11 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
                 // Nothing fired: the step end's values are the next step's start values.
                 ev = ev1;
                 std::mem::swap(&mut crossings, &mut crossings_new);
+                slack = slack_new;
             } else {
                 ev = self.watched_values(y);
                 let riser = self.riser_break_value(&self.mode, *t, y, None);
-                self.crossing_values(&ev, riser, y, &mut crossings);
+                slack = self.crossing_values(&ev, riser, y, &mut crossings);
             }
         }
     }
@@ -231,19 +260,20 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
         stepper: &mut Stepper<N>,
         deadline: f64,
     ) -> Result<Option<(f64, Loads)>, End> {
-        // The RHS remembers its last evaluation: DOPRI5's FSAL stage (and RK4's Hermite end
-        // derivative) is evaluated at the accepted point, so the step-end loads come free
-        // instead of from another evaluation. (`Stepper::step` guarantees its last evaluation
-        // of a successful step is at the accepted point, so the time is enough to recognise
-        // it.)
-        let (dynamics, mode) = (self.dynamics, &self.mode);
-        let mut last: Option<(f64, Loads)> = None;
-        let mut rhs = |tt: f64, yy: &SVector<f64, N>| {
-            let (dy, loads) = dynamics.derivative_with_loads(mode, tt, yy);
-            last = Some((tt, loads));
-            dy
+        // The RHS remembers its last evaluation at a trial's end point: DOPRI5's FSAL stage
+        // (and RK4's Hermite end derivative) is evaluated at the accepted point, so the
+        // step-end loads come free instead of from another evaluation. (`Stepper::step`
+        // guarantees its last evaluation of a successful step is an `eval_end` at the
+        // accepted point, so the time is enough to recognise it.)
+        let mut rhs = StepRhs {
+            dynamics: self.dynamics,
+            mode: &self.mode,
+            last_t: f64::NAN,
+            last_loads: Loads::default(),
         };
-        match stepper.step(&mut rhs, deadline) {
+        let result = stepper.step(&mut rhs, deadline);
+        let last = (!rhs.last_t.is_nan()).then_some((rhs.last_t, rhs.last_loads));
+        match result {
             Ok(()) => Ok(last),
             Err(e) => {
                 let status = match e {
@@ -416,8 +446,8 @@ impl<'a, const N: usize, D: FlightModel<N>> Runner<'a, N, D> {
         }
         if self.audit.is_on() {
             let terms = dynamics.energy(&self.mode, t, y);
-            let mode = self.mode;
-            let interior = |tt: f64| dynamics.air_exchange(&mode, tt, &stepper.dense(tt));
+            let mode = &self.mode;
+            let interior = |tt: f64| dynamics.air_exchange(mode, tt, &stepper.dense(tt));
             let wind = model.env.wind.as_ref();
             self.audit.advance_through(t, terms, wind, interior)?;
         }
