@@ -123,7 +123,12 @@ impl Dynamics<{ nine::N }> for NineDof {
             let v_rel_p = c_pf * (v_p - wind_p);
             let fraction = cm.fraction(stage, t);
             // The rigid riser trails the canopy CM at l behind the base.
-            let loads = canopy_loads(stage, &air_p, &v_rel_p, fraction, stage.wake_q_ratio(l));
+            // `StageModel::wake_q_ratio` spelled out: in the free stream (no wake) no call.
+            let q_ratio = match &stage.wake {
+                None => 1.0,
+                Some(wake) => wake.q_ratio(l),
+            };
+            let loads = canopy_loads(stage, &air_p, &v_rel_p, fraction, q_ratio);
             let f_p = c_pf.transpose() * loads.force;
             pass.canopy_q_pa = loads.q_pa;
             pass.canopy_mach = loads.mach;
