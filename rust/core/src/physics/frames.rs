@@ -148,6 +148,19 @@ pub fn dcm_pf(sigma: f64, eta: f64, xi: f64) -> Matrix3<f64> {
     rot_x(xi) * rot_y(-eta) * rot_z(sigma)
 }
 
+/// `xi.sin_cos()`, bit for bit, without the libm call at xi = ±0: (±0, 1), the exact values
+/// libm gives there. The canopy's relative roll stays exactly zero in a flight without
+/// roll (the default one: no torque ever turns it), and the call was ~4 % of a right-hand
+/// side with the spills around it.
+#[inline]
+pub fn roll_sin_cos(xi: f64) -> (f64, f64) {
+    if xi == 0.0 {
+        (xi, 1.0)
+    } else {
+        xi.sin_cos()
+    }
+}
+
 /// C_PF straight from the direction cosines e = (g1, g2, g3) and the roll xi (no inverse
 /// trigonometry on the hot path). Requires cos(eta) = sqrt(1 - g3^2) > 0, i.e. a swing short
 /// of 90 deg, which the swing limit guarantees.
@@ -156,7 +169,7 @@ pub fn dcm_pf_from_gamma(e: &Vector3<f64>, xi: f64) -> Matrix3<f64> {
     let c_eta = (1.0 - e.z * e.z).max(1e-24).sqrt();
     let s_eta = -e.z;
     let (c_sig, s_sig) = (-e.x / c_eta, -e.y / c_eta);
-    let (s_xi, c_xi) = xi.sin_cos();
+    let (s_xi, c_xi) = roll_sin_cos(xi);
     // Rows of R_y(-eta) R_z(sigma), then the roll mixes rows 2 and 3.
     let r2 = Vector3::new(-s_sig, c_sig, 0.0);
     let r3 = Vector3::new(-s_eta * c_sig, -s_eta * s_sig, c_eta);
@@ -167,6 +180,39 @@ pub fn dcm_pf_from_gamma(e: &Vector3<f64>, xi: f64) -> Matrix3<f64> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn roll_sin_cos_is_libm_bit_for_bit() {
+        // The zero path keeps the sign of zero (sin(-0) = -0), as libm does.
+        for xi in [
+            0.0,
+            -0.0,
+            1e-300,
+            -1e-300,
+            5e-324,
+            1e-9,
+            -0.3,
+            1.3,
+            3.0,
+            f64::NAN,
+        ] {
+            let xi = std::hint::black_box(xi);
+            let (s, c) = roll_sin_cos(xi);
+            let (s0, c0) = xi.sin_cos();
+            assert_eq!(
+                (s.to_bits(), c.to_bits()),
+                (s0.to_bits(), c0.to_bits()),
+                "{xi}"
+            );
+        }
+        // And the matrix at zero roll is the angle form's (R_x(0) = I).
+        let e = Vector3::new(-0.9f64, 0.3, -(1.0f64 - 0.81 - 0.09).sqrt());
+        let (sigma, eta) = canopy_angles(e.x, e.y, e.z);
+        for xi in [0.0, -0.0] {
+            let diff = dcm_pf(sigma, eta, 0.0) - dcm_pf_from_gamma(&e, xi);
+            assert!(diff.norm() < 1e-14, "{diff}");
+        }
+    }
+
     #[test]
     fn dcm_pf_from_gamma_matches_the_angle_form() {
         let (sigma, eta, xi): (f64, f64, f64) = (0.4, -0.3, 1.3);
