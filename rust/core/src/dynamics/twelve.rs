@@ -84,7 +84,9 @@ use crate::dynamics::{
     Staging,
 };
 use crate::model::{Model, StageModel};
-use crate::physics::frames::{canopy_angles, dcm_from_quat, dcm_pf, quat_derivative};
+use crate::physics::frames::{
+    canopy_angles, dcm_from_quat, dcm_pf, quat_derivative, zero_fast_atan2,
+};
 use crate::state::{twelve, State12};
 
 /// Default confluence point: half the base-to-canopy-CM length ahead of the canopy CM (for the
@@ -294,7 +296,7 @@ pub(super) fn relative_roll(
 ) -> (f64, f64) {
     let c_rf = dcm_pf(ang.sigma, ang.eta, 0.0);
     let m = can.c_ci * kin.c_if * c_rf.transpose();
-    let xi = (m[(1, 2)] - m[(2, 1)]).atan2(m[(1, 1)] + m[(2, 2)]);
+    let xi = zero_fast_atan2(m[(1, 2)] - m[(2, 1)], m[(1, 1)] + m[(2, 2)]);
     let x_r = kin.c_if * -ang.e;
     let w_rel = can.c_ic * can.omega - kin.c_if * kin.omega;
     let xi_dot = w_rel.dot(&x_r) - ang.sigma_dot * ang.eta.sin();

@@ -20,15 +20,15 @@ use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
 /// Passive rotation about x by `a` (components of a vector in the rotated frame).
 pub fn rot_x(a: f64) -> Matrix3<f64> {
-    let (s, c) = a.sin_cos();
+    let (s, c) = zero_fast_sin_cos(a);
     Matrix3::new(1.0, 0.0, 0.0, 0.0, c, s, 0.0, -s, c)
 }
 pub fn rot_y(a: f64) -> Matrix3<f64> {
-    let (s, c) = a.sin_cos();
+    let (s, c) = zero_fast_sin_cos(a);
     Matrix3::new(c, 0.0, -s, 0.0, 1.0, 0.0, s, 0.0, c)
 }
 pub fn rot_z(a: f64) -> Matrix3<f64> {
-    let (s, c) = a.sin_cos();
+    let (s, c) = zero_fast_sin_cos(a);
     Matrix3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
@@ -139,7 +139,7 @@ pub fn release_attitude(
 /// Canopy angles (sigma, eta) from the direction cosines (gamma1 < 0 on the trailing side).
 pub fn canopy_angles(g1: f64, g2: f64, g3: f64) -> (f64, f64) {
     let eta = (-g3).clamp(-1.0, 1.0).asin();
-    let sigma = (-g2).atan2(-g1);
+    let sigma = zero_fast_atan2(-g2, -g1);
     (sigma, eta)
 }
 
@@ -148,16 +148,29 @@ pub fn dcm_pf(sigma: f64, eta: f64, xi: f64) -> Matrix3<f64> {
     rot_x(xi) * rot_y(-eta) * rot_z(sigma)
 }
 
-/// `xi.sin_cos()`, bit for bit, without the libm call at xi = ±0: (±0, 1), the exact values
-/// libm gives there. The canopy's relative roll stays exactly zero in a flight without
-/// roll (the default one: no torque ever turns it), and the call was ~4 % of a right-hand
-/// side with the spills around it.
+/// `a.sin_cos()`, bit for bit, without the libm call at a = ±0: (±0, 1), the exact values
+/// libm gives there. The canopy's angles relative to the forebody (its relative roll, its
+/// yaw sigma) stay exactly zero in a flight in the pitch plane (the default one: no torque
+/// ever turns them), where the call was ~4 % of a 9-DOF right-hand side with the spills
+/// around it.
 #[inline]
-pub fn roll_sin_cos(xi: f64) -> (f64, f64) {
-    if xi == 0.0 {
-        (xi, 1.0)
+pub fn zero_fast_sin_cos(a: f64) -> (f64, f64) {
+    if a == 0.0 {
+        (a, 1.0)
     } else {
-        xi.sin_cos()
+        a.sin_cos()
+    }
+}
+
+/// `y.atan2(x)` (libm), bit for bit, without the call where y = ±0 and x > 0: the angle is
+/// y itself there (IEEE 754's atan2(±0, x) = ±0 for x > 0). For the canopy's yaw and the
+/// 12-DOF's relative roll, exactly zero in a flight in the pitch plane.
+#[inline]
+pub fn zero_fast_atan2(y: f64, x: f64) -> f64 {
+    if y == 0.0 && x > 0.0 {
+        y
+    } else {
+        y.atan2(x)
     }
 }
 
@@ -169,7 +182,7 @@ pub fn dcm_pf_from_gamma(e: &Vector3<f64>, xi: f64) -> Matrix3<f64> {
     let c_eta = (1.0 - e.z * e.z).max(1e-24).sqrt();
     let s_eta = -e.z;
     let (c_sig, s_sig) = (-e.x / c_eta, -e.y / c_eta);
-    let (s_xi, c_xi) = roll_sin_cos(xi);
+    let (s_xi, c_xi) = zero_fast_sin_cos(xi);
     // Rows of R_y(-eta) R_z(sigma), then the roll mixes rows 2 and 3.
     let r2 = Vector3::new(-s_sig, c_sig, 0.0);
     let r3 = Vector3::new(-s_eta * c_sig, -s_eta * s_sig, c_eta);
@@ -181,28 +194,32 @@ pub fn dcm_pf_from_gamma(e: &Vector3<f64>, xi: f64) -> Matrix3<f64> {
 #[cfg(test)]
 mod tests {
     #[test]
-    fn roll_sin_cos_is_libm_bit_for_bit() {
-        // The zero path keeps the sign of zero (sin(-0) = -0), as libm does.
-        for xi in [
+    fn the_zero_paths_are_libm_bit_for_bit() {
+        // The zero paths keep the sign of zero (sin(-0) = -0, atan2(-0, x) = -0), as libm.
+        let args = [
             0.0,
             -0.0,
-            1e-300,
-            -1e-300,
             5e-324,
-            1e-9,
-            -0.3,
-            1.3,
+            -5e-324,
+            1e-300,
+            -1e-9,
+            0.3,
+            -1.3,
             3.0,
+            1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
             f64::NAN,
-        ] {
-            let xi = std::hint::black_box(xi);
-            let (s, c) = roll_sin_cos(xi);
-            let (s0, c0) = xi.sin_cos();
-            assert_eq!(
-                (s.to_bits(), c.to_bits()),
-                (s0.to_bits(), c0.to_bits()),
-                "{xi}"
-            );
+        ];
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+        for &a in &args {
+            let a = std::hint::black_box(a);
+            let ((s, c), (s0, c0)) = (zero_fast_sin_cos(a), a.sin_cos());
+            assert!(same(s, s0) && same(c, c0), "sin_cos({a})");
+            for &x in &args {
+                let x = std::hint::black_box(x);
+                assert!(same(zero_fast_atan2(a, x), a.atan2(x)), "atan2({a}, {x})");
+            }
         }
         // And the matrix at zero roll is the angle form's (R_x(0) = I).
         let e = Vector3::new(-0.9f64, 0.3, -(1.0f64 - 0.81 - 0.09).sqrt());
