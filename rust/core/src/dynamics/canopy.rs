@@ -126,7 +126,7 @@ pub fn canopy_loads(
             // In the lift plane (x_P, z_P) the canopy trims at alpha_z = trim (axis below the
             // wind); out of plane it restores toward trailing.
             let alpha_z = atan2(w, u);
-            let beta = side_angle(v, u);
+            let beta = atan2(v, u);
             force.z = -cn_alpha_per_rad * (alpha_z - trim_alpha_rad) * qsf;
             force.y = -cy_beta_per_rad * beta * qsf;
             alpha_z
@@ -138,19 +138,6 @@ pub fn canopy_loads(
         mach,
         q_pa: q,
         drag_area_m2: ct * stage.ref_area_m2 * fraction,
-    }
-}
-
-/// `fastmath::atan2(v, u)`, bit for bit, without the call where `v` is ±0 and `u` > 0: there
-/// the angle is `v` itself (atan2 gives ±0 on the positive x axis, the sign of `v`). A lifting
-/// canopy's sideslip component is exactly zero in a flight in its lift plane (the default
-/// one), where the call was ~2 % of a right-hand side with the spills around it.
-#[inline(always)]
-fn side_angle(v: f64, u: f64) -> f64 {
-    if v == 0.0 && u > 0.0 {
-        v
-    } else {
-        atan2(v, u)
     }
 }
 
@@ -196,26 +183,4 @@ pub fn added_mass(stage: &StageModel, rho: f64, fraction: f64) -> f64 {
     };
     // f^1.5 as f sqrt(f): pow() was 5 % of a trajectory.
     stage.added_mass_coeff * rho * std::f64::consts::FRAC_PI_6 * dp3 * (f * f.sqrt())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_side_angle_is_atan2_bit_for_bit() {
-        // The zero path (v = ±0, u > 0) and its neighbours on every side.
-        let us = [5e-324, 1e-300, 1e-3, 0.7, 1.0, 30.0, 1e300, f64::INFINITY];
-        let vs = [0.0, -0.0, 5e-324, -5e-324, 1e-12, -0.4, 2.0];
-        for &u in us.iter().chain(&[0.0, -0.0, -1e-3, -30.0, f64::NAN]) {
-            for &v in vs.iter().chain(&[f64::NAN]) {
-                let (u, v) = std::hint::black_box((u, v));
-                let (got, want) = (side_angle(v, u), atan2(v, u));
-                assert!(
-                    got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
-                    "side_angle({v}, {u}) = {got}, atan2 {want}"
-                );
-            }
-        }
-    }
 }

@@ -149,10 +149,10 @@ pub fn dcm_pf(sigma: f64, eta: f64, xi: f64) -> Matrix3<f64> {
 }
 
 /// `a.sin_cos()`, bit for bit, without the libm call at a = ±0: (±0, 1), the exact values
-/// libm gives there. The canopy's angles relative to the forebody (its relative roll, its
-/// yaw sigma) stay exactly zero in a flight in the pitch plane (the default one: no torque
-/// ever turns them), where the call was ~4 % of a 9-DOF right-hand side with the spills
-/// around it.
+/// libm gives there. The 12-DOF's canopy yaw sigma (through `dcm_pf`'s `rot_z`) stays
+/// exactly zero in a flight in the pitch plane (the default one). (The 9-DOF's canopy axes,
+/// `dcm_pf_from_gamma`, keep the plain call: there the branch cost the dispersed samples more
+/// than it saved the default flight, docs/perf-round5-rhs.md.)
 #[inline]
 pub fn zero_fast_sin_cos(a: f64) -> (f64, f64) {
     if a == 0.0 {
@@ -182,7 +182,7 @@ pub fn dcm_pf_from_gamma(e: &Vector3<f64>, xi: f64) -> Matrix3<f64> {
     let c_eta = (1.0 - e.z * e.z).max(1e-24).sqrt();
     let s_eta = -e.z;
     let (c_sig, s_sig) = (-e.x / c_eta, -e.y / c_eta);
-    let (s_xi, c_xi) = zero_fast_sin_cos(xi);
+    let (s_xi, c_xi) = xi.sin_cos();
     // Rows of R_y(-eta) R_z(sigma), then the roll mixes rows 2 and 3.
     let r2 = Vector3::new(-s_sig, c_sig, 0.0);
     let r3 = Vector3::new(-s_eta * c_sig, -s_eta * s_sig, c_eta);
