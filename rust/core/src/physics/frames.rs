@@ -20,15 +20,15 @@ use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
 /// Passive rotation about x by `a` (components of a vector in the rotated frame).
 pub fn rot_x(a: f64) -> Matrix3<f64> {
-    let (s, c) = a.sin_cos();
+    let (s, c) = zero_fast_sin_cos(a);
     Matrix3::new(1.0, 0.0, 0.0, 0.0, c, s, 0.0, -s, c)
 }
 pub fn rot_y(a: f64) -> Matrix3<f64> {
-    let (s, c) = a.sin_cos();
+    let (s, c) = zero_fast_sin_cos(a);
     Matrix3::new(c, 0.0, -s, 0.0, 1.0, 0.0, s, 0.0, c)
 }
 pub fn rot_z(a: f64) -> Matrix3<f64> {
-    let (s, c) = a.sin_cos();
+    let (s, c) = zero_fast_sin_cos(a);
     Matrix3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
@@ -139,13 +139,39 @@ pub fn release_attitude(
 /// Canopy angles (sigma, eta) from the direction cosines (gamma1 < 0 on the trailing side).
 pub fn canopy_angles(g1: f64, g2: f64, g3: f64) -> (f64, f64) {
     let eta = (-g3).clamp(-1.0, 1.0).asin();
-    let sigma = (-g2).atan2(-g1);
+    let sigma = zero_fast_atan2(-g2, -g1);
     (sigma, eta)
 }
 
 /// C_PF for the canopy angles.
 pub fn dcm_pf(sigma: f64, eta: f64, xi: f64) -> Matrix3<f64> {
     rot_x(xi) * rot_y(-eta) * rot_z(sigma)
+}
+
+/// `a.sin_cos()`, bit for bit, without the libm call at a = ±0: (±0, 1), the exact values
+/// libm gives there. The 12-DOF's canopy yaw sigma (through `dcm_pf`'s `rot_z`) stays
+/// exactly zero in a flight in the pitch plane (the default one). (The 9-DOF's canopy axes,
+/// `dcm_pf_from_gamma`, keep the plain call: there the branch cost the dispersed samples more
+/// than it saved the default flight, docs/perf-round5-rhs.md.)
+#[inline]
+pub fn zero_fast_sin_cos(a: f64) -> (f64, f64) {
+    if a == 0.0 {
+        (a, 1.0)
+    } else {
+        a.sin_cos()
+    }
+}
+
+/// `y.atan2(x)` (libm), bit for bit, without the call where y = ±0 and x > 0: the angle is
+/// y itself there (IEEE 754's atan2(±0, x) = ±0 for x > 0). For the canopy's yaw and the
+/// 12-DOF's relative roll, exactly zero in a flight in the pitch plane.
+#[inline]
+pub fn zero_fast_atan2(y: f64, x: f64) -> f64 {
+    if y == 0.0 && x > 0.0 {
+        y
+    } else {
+        y.atan2(x)
+    }
 }
 
 /// C_PF straight from the direction cosines e = (g1, g2, g3) and the roll xi (no inverse
@@ -168,6 +194,43 @@ pub fn dcm_pf_from_gamma(e: &Vector3<f64>, xi: f64) -> Matrix3<f64> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_zero_paths_are_libm_bit_for_bit() {
+        // The zero paths keep the sign of zero (sin(-0) = -0, atan2(-0, x) = -0), as libm.
+        let args = [
+            0.0,
+            -0.0,
+            5e-324,
+            -5e-324,
+            1e-300,
+            -1e-9,
+            0.3,
+            -1.3,
+            3.0,
+            1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+        for &a in &args {
+            let a = std::hint::black_box(a);
+            let ((s, c), (s0, c0)) = (zero_fast_sin_cos(a), a.sin_cos());
+            assert!(same(s, s0) && same(c, c0), "sin_cos({a})");
+            for &x in &args {
+                let x = std::hint::black_box(x);
+                assert!(same(zero_fast_atan2(a, x), a.atan2(x)), "atan2({a}, {x})");
+            }
+        }
+        // And the matrix at zero roll is the angle form's (R_x(0) = I).
+        let e = Vector3::new(-0.9f64, 0.3, -(1.0f64 - 0.81 - 0.09).sqrt());
+        let (sigma, eta) = canopy_angles(e.x, e.y, e.z);
+        for xi in [0.0, -0.0] {
+            let diff = dcm_pf(sigma, eta, 0.0) - dcm_pf_from_gamma(&e, xi);
+            assert!(diff.norm() < 1e-14, "{diff}");
+        }
+    }
+
     #[test]
     fn dcm_pf_from_gamma_matches_the_angle_form() {
         let (sigma, eta, xi): (f64, f64, f64) = (0.4, -0.3, 1.3);
