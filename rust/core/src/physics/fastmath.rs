@@ -95,9 +95,9 @@ pub fn atan2(y: f64, x: f64) -> f64 {
 }
 
 /// `x.sin_cos()`, with (x, 1) for x = ±0 without the call: what libm returns there
-/// (sin(±0) = ±0, cos(±0) = 1), so the same bits. The 9-DOF canopy's relative roll angle
-/// stays exactly 0 in a flight without roll excitation (the default case), where this skips
-/// glibc's `sincos` (~46 instructions) at every evaluation; elsewhere it costs one compare.
+/// (sin(±0) = ±0, cos(±0) = 1), so the same bits. For the rotations of `physics::frames`:
+/// the 12-DOF's canopy yaw stays exactly 0 in a flight in the pitch plane (the default
+/// case), where this skips glibc's `sincos` (~46 instructions); elsewhere it costs a compare.
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     if x == 0.0 {

@@ -18,17 +18,19 @@
 
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
+use crate::physics::fastmath::sin_cos;
+
 /// Passive rotation about x by `a` (components of a vector in the rotated frame).
 pub fn rot_x(a: f64) -> Matrix3<f64> {
-    let (s, c) = zero_fast_sin_cos(a);
+    let (s, c) = sin_cos(a);
     Matrix3::new(1.0, 0.0, 0.0, 0.0, c, s, 0.0, -s, c)
 }
 pub fn rot_y(a: f64) -> Matrix3<f64> {
-    let (s, c) = zero_fast_sin_cos(a);
+    let (s, c) = sin_cos(a);
     Matrix3::new(c, 0.0, -s, 0.0, 1.0, 0.0, s, 0.0, c)
 }
 pub fn rot_z(a: f64) -> Matrix3<f64> {
-    let (s, c) = zero_fast_sin_cos(a);
+    let (s, c) = sin_cos(a);
     Matrix3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0)
 }
 
@@ -148,20 +150,6 @@ pub fn dcm_pf(sigma: f64, eta: f64, xi: f64) -> Matrix3<f64> {
     rot_x(xi) * rot_y(-eta) * rot_z(sigma)
 }
 
-/// `a.sin_cos()`, bit for bit, without the libm call at a = ±0: (±0, 1), the exact values
-/// libm gives there. The 12-DOF's canopy yaw sigma (through `dcm_pf`'s `rot_z`) stays
-/// exactly zero in a flight in the pitch plane (the default one). (The 9-DOF's canopy axes,
-/// `dcm_pf_from_gamma`, keep the plain call: there the branch cost the dispersed samples more
-/// than it saved the default flight, docs/perf-round5-rhs.md.)
-#[inline]
-pub fn zero_fast_sin_cos(a: f64) -> (f64, f64) {
-    if a == 0.0 {
-        (a, 1.0)
-    } else {
-        a.sin_cos()
-    }
-}
-
 /// `y.atan2(x)` (libm), bit for bit, without the call where y = ±0 and x > 0: the angle is
 /// y itself there (IEEE 754's atan2(±0, x) = ±0 for x > 0). For the canopy's yaw and the
 /// 12-DOF's relative roll, exactly zero in a flight in the pitch plane.
@@ -182,8 +170,9 @@ pub fn dcm_pf_from_gamma(e: &Vector3<f64>, xi: f64) -> Matrix3<f64> {
     let c_eta = (1.0 - e.z * e.z).max(1e-24).sqrt();
     let s_eta = -e.z;
     let (c_sig, s_sig) = (-e.x / c_eta, -e.y / c_eta);
-    // xi = 0 exactly (no roll excitation) skips libm's sincos, with the same bits.
-    let (s_xi, c_xi) = crate::physics::fastmath::sin_cos(xi);
+    // The plain call: a zero-roll shortcut (`fastmath::sin_cos`) saved the default flight
+    // 48 k instructions but cost a dispersed sample, which rolls, 42 k (docs/performance.md).
+    let (s_xi, c_xi) = xi.sin_cos();
     // Rows of R_y(-eta) R_z(sigma), then the roll mixes rows 2 and 3.
     let r2 = Vector3::new(-s_sig, c_sig, 0.0);
     let r3 = Vector3::new(-s_eta * c_sig, -s_eta * s_sig, c_eta);
@@ -215,7 +204,7 @@ mod tests {
         let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
         for &a in &args {
             let a = std::hint::black_box(a);
-            let ((s, c), (s0, c0)) = (zero_fast_sin_cos(a), a.sin_cos());
+            let ((s, c), (s0, c0)) = (sin_cos(a), a.sin_cos());
             assert!(same(s, s0) && same(c, c0), "sin_cos({a})");
             for &x in &args {
                 let x = std::hint::black_box(x);
