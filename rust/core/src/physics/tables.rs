@@ -20,21 +20,32 @@ use crate::error::{CoreError, CoreResult};
 /// Largest interior-node count searched by counting rather than bisection.
 const LINEAR_SEARCH_MAX: usize = 32;
 
+/// [`locate`]'s answer where no search is needed: a grid of one node, or x at or beyond
+/// either end (clamped there).
+#[inline(always)]
+fn at_an_end(grid: &[f64], x: f64) -> Option<(usize, usize, f64)> {
+    let n = grid.len();
+    if n < 2 {
+        // A constant: t = 0 whatever x is, but NaN stays NaN like everywhere else.
+        return Some((0, 0, if x.is_nan() { f64::NAN } else { 0.0 }));
+    }
+    if x <= grid[0] {
+        return Some((0, 1, 0.0));
+    }
+    if x >= grid[n - 1] {
+        return Some((n - 2, n - 1, 1.0));
+    }
+    None
+}
+
 /// Counts the interior nodes at or below `x` (grids up to [`LINEAR_SEARCH_MAX`] interior
 /// nodes, the usual aero and wind tables) or bisects (`partition_point`) larger ones.
 #[inline(always)]
 pub(crate) fn locate(grid: &[f64], x: f64) -> (usize, usize, f64) {
+    if let Some(end) = at_an_end(grid, x) {
+        return end;
+    }
     let n = grid.len();
-    if n < 2 {
-        // A constant: t = 0 whatever x is, but NaN stays NaN like everywhere else.
-        return (0, 0, if x.is_nan() { f64::NAN } else { 0.0 });
-    }
-    if x <= grid[0] {
-        return (0, 1, 0.0);
-    }
-    if x >= grid[n - 1] {
-        return (n - 2, n - 1, 1.0);
-    }
     // Number of interior nodes <= x; the interval is [i, i + 1] with i in 0..=n-2.
     // (A NaN x fails every comparison: i = 0 and t = NaN.) Small grids count branch-free
     // (vectorised compares, no mispredicted branches); large ones bisect.
@@ -98,16 +109,10 @@ fn count_at_or_below(padded: &[f64], x: f64) -> usize {
 /// blocks and the bracketing nodes read without bounds checks.
 #[inline(always)]
 pub(crate) fn locate_padded(grid: &[f64], padded: &[f64], x: f64) -> (usize, usize, f64) {
+    if let Some(end) = at_an_end(grid, x) {
+        return end;
+    }
     let n = grid.len();
-    if n < 2 {
-        return (0, 0, if x.is_nan() { f64::NAN } else { 0.0 });
-    }
-    if x <= grid[0] {
-        return (0, 1, 0.0);
-    }
-    if x >= grid[n - 1] {
-        return (n - 2, n - 1, 1.0);
-    }
     let i = if n - 2 <= LINEAR_SEARCH_MAX {
         count_at_or_below(padded, x)
     } else {
