@@ -39,6 +39,23 @@ impl NineDof {
     }
 }
 
+/// One flight's evaluation in a group of lanes ([`derivatives_lanes`]).
+#[derive(Clone, Copy, Debug)]
+pub struct LaneCall<'a> {
+    pub dynamics: &'a NineDof,
+    pub mode: Mode,
+    pub t: f64,
+    pub y: State9,
+}
+
+/// The evaluations of up to four flights (`mc::lanes`): `out[i]` is, bit for bit,
+/// `calls[i].dynamics.derivative_with_loads(&calls[i].mode, calls[i].t, &calls[i].y)`.
+pub fn derivatives_lanes(calls: &[LaneCall<'_>], out: &mut [(State9, crate::dynamics::Loads)]) {
+    for (c, o) in calls.iter().zip(out.iter_mut()) {
+        *o = c.dynamics.derivative_with_loads(&c.mode, c.t, &c.y);
+    }
+}
+
 /// Canopy geometry and motion relative to the forebody, in F axes.
 #[derive(Clone, Copy, Debug)]
 struct Swing {

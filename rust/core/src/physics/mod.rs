@@ -8,6 +8,7 @@ pub mod atmosphere;
 pub mod earth;
 pub mod fastmath;
 pub mod frames;
+pub mod lanes;
 pub mod sounding;
 pub mod tables;
 pub mod turbulence;
