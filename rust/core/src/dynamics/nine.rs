@@ -40,7 +40,7 @@ impl NineDof {
 }
 
 /// One flight's evaluation in a group of lanes ([`derivatives_lanes`]).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy)]
 pub struct LaneCall<'a> {
     pub dynamics: &'a NineDof,
     pub mode: Mode,
