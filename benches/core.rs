@@ -8,9 +8,9 @@
 use std::hint::black_box;
 
 use chutesim_core::config::{ModelKind, ScenarioConfig};
-use chutesim_core::dynamics::nine::NineDof;
+use chutesim_core::dynamics::nine::{derivatives_lanes, LaneCall, NineDof};
 use chutesim_core::dynamics::twelve::TwelveDof;
-use chutesim_core::dynamics::{CanopyMode, Dynamics, Mode, Staging};
+use chutesim_core::dynamics::{CanopyMode, Dynamics, Loads, Mode, Staging};
 use chutesim_core::integrator::Method;
 use chutesim_core::mc::batch::{run_batch, BatchOptions};
 use chutesim_core::mc::study::Study;
@@ -59,9 +59,46 @@ fn bench_rhs<const N: usize, D: Dynamics<N> + Staging<N>>(
     });
 }
 
+/// Four 9-DOF evaluations of the state of [`bench_rhs`] at once in AVX2 lanes
+/// (`derivatives_lanes`), the Monte Carlo path, against the same four one by one.
+fn bench_rhs_lanes(c: &mut Criterion, dynamics: &NineDof) {
+    let mut mode = Mode::at_release(dynamics.model());
+    let y0 = dynamics.initial_state();
+    let y = dynamics.line_stretch(&mode, &y0, 0).expect("line stretch");
+    mode.canopy = Some(CanopyMode {
+        stage: 0,
+        t_line_stretch_s: 0.0,
+        phase: 0,
+        t_phase_s: 0.0,
+        f_start: 0.0,
+        t_fill_s: 0.09,
+        canopies: Default::default(),
+    });
+    let calls: Vec<LaneCall<'_>> = (0..4)
+        .map(|k| LaneCall {
+            dynamics,
+            mode,
+            t: 0.05 + 0.001 * k as f64,
+            y,
+        })
+        .collect();
+    let mut out = vec![(y, Loads::default()); 4];
+    c.bench_function("rhs_9dof_canopy_attached_4_lanes", |b| {
+        b.iter(|| derivatives_lanes(black_box(&calls), &mut out))
+    });
+    c.bench_function("rhs_9dof_canopy_attached_4_one_by_one", |b| {
+        b.iter(|| {
+            for (call, o) in black_box(&calls).iter().zip(out.iter_mut()) {
+                *o = dynamics.derivative_with_loads(&call.mode, call.t, &call.y);
+            }
+        })
+    });
+}
+
 fn rhs(c: &mut Criterion) {
     let model = Model::compile(&notional()).expect("compiles");
     bench_rhs(c, "rhs_9dof_canopy_attached", NineDof::new(model.clone()));
+    bench_rhs_lanes(c, &NineDof::new(model.clone()));
     bench_rhs(c, "rhs_12dof_canopy_attached", TwelveDof::new(model));
 }
 

@@ -11,6 +11,7 @@ use crate::config::{
 use crate::error::{finite, non_negative, positive, within, CoreError, CoreResult};
 use crate::physics::atmosphere::{Atmosphere, AtmosphereSample, Gravity};
 use crate::physics::earth::{Earth, RotatingEarth, Site};
+use crate::physics::lanes::{Models, Real};
 use crate::physics::sounding::Sounding;
 use crate::physics::tables::{check_grid, WindProfile};
 use crate::physics::turbulence::{Severity, Spectrum, Turbulence};
@@ -151,6 +152,45 @@ impl Environment {
         g.potential_j_per_kg(alt_agl_m + self.ground_msl_m)
             - g.potential_j_per_kg(self.ground_msl_m)
     }
+}
+
+/// [`Environment::air`] of each lane at its altitude above ground (`physics::lanes`).
+#[inline(always)]
+pub fn air_lanes<'a, P: Models<'a, Environment>>(
+    env: P,
+    alt_agl_m: P::T,
+) -> AtmosphereSample<P::T> {
+    let [temperature_k, pressure_pa, density_kg_m3, speed_of_sound_mps] = env.per_lane(
+        #[inline(always)]
+        |e, i| {
+            let a = e.air(alt_agl_m.lane(i));
+            [
+                a.temperature_k,
+                a.pressure_pa,
+                a.density_kg_m3,
+                a.speed_of_sound_mps,
+            ]
+        },
+    );
+    AtmosphereSample {
+        temperature_k,
+        pressure_pa,
+        density_kg_m3,
+        speed_of_sound_mps,
+    }
+}
+
+/// [`Environment::wind_ned`] of each lane at its altitude above ground.
+#[inline(always)]
+pub fn wind_ned_lanes<'a, P: Models<'a, Environment>>(env: P, alt_agl_m: P::T) -> Vector3<P::T> {
+    let [n, e, d] = env.per_lane(
+        #[inline(always)]
+        |en, i| {
+            let w = en.wind_ned(alt_agl_m.lane(i));
+            [w.x, w.y, w.z]
+        },
+    );
+    Vector3::new(n, e, d)
 }
 
 /// A sounding's sample at geometric altitude `z_m` (out of line: [`Environment::air`] is

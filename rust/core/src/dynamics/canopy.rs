@@ -4,11 +4,13 @@
 
 use nalgebra::Vector3;
 
+use crate::blend_fields;
 use crate::dynamics::cluster::{composite_fraction, CanopyPhase, MAX_CANOPIES};
 use crate::model::{CanopyNormalForce, StageModel};
 use crate::physics::aero::MIN_AIRSPEED_MPS;
 use crate::physics::atmosphere::AtmosphereSample;
-use crate::physics::fastmath::atan2;
+use crate::physics::lanes::{branch, norm, Models, Real};
+use num_traits::Zero;
 
 /// The attached canopy's bookkeeping (inflation phase and the times it started).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -68,16 +70,23 @@ pub fn phase_fraction(
 }
 
 #[derive(Clone, Copy, Debug, Default)]
-pub struct CanopyLoads {
+pub struct CanopyLoads<T: Real = f64> {
     /// Aerodynamic force, P axes, N.
-    pub force: Vector3<f64>,
+    pub force: Vector3<T>,
     /// Angle of attack the normal force works on (lifting: in-plane angle; else total), rad.
-    pub alpha: f64,
-    pub mach: f64,
-    pub q_pa: f64,
+    pub alpha: T,
+    pub mach: T,
+    pub q_pa: T,
     /// CdS actually acting: CT * S0 * fraction, m^2.
-    pub drag_area_m2: f64,
+    pub drag_area_m2: T,
 }
+blend_fields!(CanopyLoads {
+    force,
+    alpha,
+    mach,
+    q_pa,
+    drag_area_m2
+});
 
 /// Canopy loads for its air-relative velocity in P axes (x_P points from the canopy toward the
 /// forebody, so a trailing canopy sees u > 0) in the air `air`. `fraction` is the inflated
@@ -92,52 +101,111 @@ pub fn canopy_loads(
     fraction: f64,
     q_ratio: f64,
 ) -> CanopyLoads {
-    let (rho, sound_mps) = (air.density_kg_m3, air.speed_of_sound_mps);
-    let speed = v_rel_p.norm();
-    if speed < MIN_AIRSPEED_MPS {
-        return CanopyLoads::default();
-    }
-    let mach = speed / sound_mps;
-    let q = 0.5 * rho * speed * speed * q_ratio;
-    let qsf = q * stage.ref_area_m2 * fraction;
-    let (u, v, w) = (v_rel_p.x, v_rel_p.y, v_rel_p.z);
-    let ct = stage.ct.eval(mach) * tangential_factor(u / speed);
-    // Tangential force along -x_P: it pulls the canopy away from the forebody (toward it, in
-    // reversed flow: `tangential_factor` < 0).
-    let mut force = Vector3::new(-ct * qsf, 0.0, 0.0);
-    let alpha = match stage.normal_force {
-        CanopyNormalForce::Axisymmetric { cn_alpha_per_rad } => {
-            let lateral = (v * v + w * w).sqrt();
-            let alpha_total = atan2(lateral, u);
-            if lateral > 1e-12 * speed {
-                // Symmetric about 90 deg: no normal force in axial flow from either side.
-                let alpha_n = alpha_total.min(std::f64::consts::PI - alpha_total);
-                let n = -cn_alpha_per_rad * alpha_n * qsf / lateral;
-                force.y = n * v;
-                force.z = n * w;
+    let air = (air.density_kg_m3, air.speed_of_sound_mps);
+    canopy_loads_in(stage, air, v_rel_p, fraction, q_ratio)
+}
+
+/// [`canopy_loads`] of one sample or of lanes of them (`physics::lanes`), in air of density
+/// and speed of sound `(rho, sound_mps)`.
+#[inline(always)]
+pub fn canopy_loads_in<'a, P: Models<'a, StageModel>>(
+    stage: P,
+    (rho, sound_mps): (P::T, P::T),
+    v_rel_p: &Vector3<P::T>,
+    fraction: P::T,
+    q_ratio: P::T,
+) -> CanopyLoads<P::T> {
+    let speed = norm(v_rel_p);
+    branch(
+        speed.lt(P::T::splat(MIN_AIRSPEED_MPS)),
+        #[inline(always)]
+        || CanopyLoads {
+            force: Vector3::zeros(),
+            alpha: P::T::zero(),
+            mach: P::T::zero(),
+            q_pa: P::T::zero(),
+            drag_area_m2: P::T::zero(),
+        },
+        #[inline(always)]
+        || {
+            let mach = speed / sound_mps;
+            let q = P::T::splat(0.5) * rho * speed * speed * q_ratio;
+            let ref_area = stage.each(|s| s.ref_area_m2);
+            let qsf = q * ref_area * fraction;
+            let (u, v, w) = (v_rel_p.x, v_rel_p.y, v_rel_p.z);
+            let [ct_table] = stage.per_lane(
+                #[inline(always)]
+                |s, i| [s.ct.eval(mach.lane(i))],
+            );
+            let ct = ct_table * tangential_factor(u / speed);
+            // Tangential force along -x_P: it pulls the canopy away from the forebody (toward
+            // it, in reversed flow: `tangential_factor` < 0).
+            let (lateral_force, alpha) = normal_force(stage, (u, v, w), speed, qsf);
+            CanopyLoads {
+                force: Vector3::new(-ct * qsf, lateral_force.0, lateral_force.1),
+                alpha,
+                mach,
+                q_pa: q,
+                drag_area_m2: ct * ref_area * fraction,
             }
-            alpha_total
+        },
+    )
+}
+
+/// The canopy's normal force (y and z in P axes) and the angle of attack it works on, at the
+/// air-relative velocity (u, v, w) of magnitude `speed` > 0, with q S fraction = `qsf`.
+#[inline(always)]
+fn normal_force<'a, P: Models<'a, StageModel>>(
+    stage: P,
+    (u, v, w): (P::T, P::T, P::T),
+    speed: P::T,
+    qsf: P::T,
+) -> ((P::T, P::T), P::T) {
+    let zero = P::T::zero();
+    match stage.lead().normal_force {
+        CanopyNormalForce::Axisymmetric { .. } => {
+            let cn_alpha = stage.each(|s| match s.normal_force {
+                CanopyNormalForce::Axisymmetric { cn_alpha_per_rad } => cn_alpha_per_rad,
+                CanopyNormalForce::Lifting { .. } => unreachable!("lanes share the force model"),
+            });
+            let lateral = (v * v + w * w).sqrt();
+            let alpha_total = lateral.atan2(u);
+            let force = branch(
+                lateral.gt(speed * 1e-12),
+                #[inline(always)]
+                || {
+                    // Symmetric about 90 deg: no normal force in axial flow from either side.
+                    let alpha_n = alpha_total.min(P::T::splat(std::f64::consts::PI) - alpha_total);
+                    let n = -cn_alpha * alpha_n * qsf / lateral;
+                    (n * v, n * w)
+                },
+                #[inline(always)]
+                || (zero, zero),
+            );
+            (force, alpha_total)
         }
-        CanopyNormalForce::Lifting {
-            cn_alpha_per_rad,
-            trim_alpha_rad,
-            cy_beta_per_rad,
-        } => {
+        CanopyNormalForce::Lifting { .. } => {
+            let [cn_alpha, trim_alpha, cy_beta] = stage.per_lane(
+                #[inline(always)]
+                |s, _| match s.normal_force {
+                    CanopyNormalForce::Lifting {
+                        cn_alpha_per_rad,
+                        trim_alpha_rad,
+                        cy_beta_per_rad,
+                    } => [cn_alpha_per_rad, trim_alpha_rad, cy_beta_per_rad],
+                    CanopyNormalForce::Axisymmetric { .. } => {
+                        unreachable!("lanes share the force model")
+                    }
+                },
+            );
             // In the lift plane (x_P, z_P) the canopy trims at alpha_z = trim (axis below the
             // wind); out of plane it restores toward trailing.
-            let alpha_z = atan2(w, u);
-            let beta = atan2(v, u);
-            force.z = -cn_alpha_per_rad * (alpha_z - trim_alpha_rad) * qsf;
-            force.y = -cy_beta_per_rad * beta * qsf;
-            alpha_z
+            let alpha_z = w.atan2(u);
+            let beta = v.atan2(u);
+            let fz = -cn_alpha * (alpha_z - trim_alpha) * qsf;
+            let fy = -cy_beta * beta * qsf;
+            ((fy, fz), alpha_z)
         }
-    };
-    CanopyLoads {
-        force,
-        alpha,
-        mach,
-        q_pa: q,
-        drag_area_m2: ct * stage.ref_area_m2 * fraction,
     }
 }
 
@@ -156,31 +224,53 @@ pub const CT_REVERSED_RATIO: f64 = 0.38 / 1.42;
 /// It has the sign of cos alpha, so the tangential force never does positive work on the
 /// canopy relative to the air: -CT f(cos a) q S u <= 0 for every alpha (docs/model.md §6).
 #[inline(always)]
-pub fn tangential_factor(cos_alpha: f64) -> f64 {
-    if cos_alpha >= CT_FULL_COS_ALPHA {
-        return 1.0;
-    }
-    let smoothstep = |s: f64| s * s * (3.0 - 2.0 * s);
-    if cos_alpha >= 0.0 {
-        smoothstep(cos_alpha / CT_FULL_COS_ALPHA)
-    } else {
-        -CT_REVERSED_RATIO * smoothstep((-cos_alpha).min(1.0))
-    }
+pub fn tangential_factor<T: Real>(cos_alpha: T) -> T {
+    let smoothstep = |s: T| s * s * (T::splat(3.0) - T::splat(2.0) * s);
+    branch(
+        cos_alpha.ge(T::splat(CT_FULL_COS_ALPHA)),
+        T::one,
+        #[inline(always)]
+        || {
+            branch(
+                cos_alpha.ge(T::zero()),
+                #[inline(always)]
+                || smoothstep(cos_alpha / CT_FULL_COS_ALPHA),
+                #[inline(always)]
+                || T::splat(-CT_REVERSED_RATIO) * smoothstep((-cos_alpha).min(T::one())),
+            )
+        },
+    )
 }
 
 /// Apparent (added) air mass of the inflated canopy: k * rho * (pi/6) * Dp^3 * fraction^1.5,
 /// with the projected diameter Dp = 0.7 D0 (the fraction scales the canopy's area); a
 /// cluster's, k * rho * (pi/6) * sum_k Dp_k^3 * (fraction / eta)^1.5.
-pub fn added_mass(stage: &StageModel, rho: f64, fraction: f64) -> f64 {
-    if stage.added_mass_coeff == 0.0 {
-        return 0.0;
-    }
-    let dp = 0.7 * stage.diameter_m;
-    // A cluster's: its canopies' summed volumes at its fraction of their full drag area.
-    let (dp3, f) = match &stage.cluster {
-        None => (dp.powi(3), fraction.max(0.0)),
-        Some(c) => (c.dp_cubed_m3, (fraction / c.efficiency).max(0.0)),
-    };
-    // f^1.5 as f sqrt(f): pow() was 5 % of a trajectory.
-    stage.added_mass_coeff * rho * std::f64::consts::FRAC_PI_6 * dp3 * (f * f.sqrt())
+pub fn added_mass<'a, P: Models<'a, StageModel>>(stage: P, rho: P::T, fraction: P::T) -> P::T {
+    let coeff = stage.each(|s| s.added_mass_coeff);
+    branch(
+        coeff.eq_mask(P::T::zero()),
+        P::T::zero,
+        #[inline(always)]
+        || {
+            // A cluster's: its canopies' summed volumes at its fraction of their full drag area.
+            let (dp3, f) = match &stage.lead().cluster {
+                None => (
+                    stage.each(|s| (0.7 * s.diameter_m).powi(3)),
+                    fraction.max(P::T::zero()),
+                ),
+                Some(_) => {
+                    let [dp3, efficiency] = stage.per_lane(
+                        #[inline(always)]
+                        |s, _| {
+                            let c = s.cluster.as_ref().expect("lanes share the cluster");
+                            [c.dp_cubed_m3, c.efficiency]
+                        },
+                    );
+                    (dp3, (fraction / efficiency).max(P::T::zero()))
+                }
+            };
+            // f^1.5 as f sqrt(f): pow() was 5 % of a trajectory.
+            coeff * rho * std::f64::consts::FRAC_PI_6 * dp3 * (f * f.sqrt())
+        },
+    )
 }

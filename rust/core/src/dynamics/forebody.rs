@@ -4,6 +4,7 @@
 
 use nalgebra::{Matrix3, Quaternion, SVector, Vector3};
 
+use crate::compile::environment::{air_lanes, wind_ned_lanes};
 use crate::config::ImpactPoint;
 use crate::dynamics::canopy::{added_mass, canopy_loads};
 use crate::dynamics::{AirExchange, EnergyTerms, EventValues, Loads, Mode, Observation};
@@ -11,31 +12,34 @@ use crate::model::{Environment, Model, ReleaseState};
 use crate::physics::aero::{forebody_loads, ForebodyLoads};
 use crate::physics::atmosphere::AtmosphereSample;
 use crate::physics::earth::{Local, RotatingEarth};
+use crate::physics::fastmath::atan2;
 use crate::physics::frames::{
     bank_from_dcm_nf, dcm_from_quat, euler_from_dcm_if, heading_pitch_bank_from_dcm_nf,
-    quat_derivative,
+    quat_derivative_coords,
 };
+use crate::physics::lanes::{Models, Real};
 use crate::state::forebody;
 
-/// The forebody's kinematic state, unpacked once per evaluation.
+/// The forebody's kinematic state, unpacked once per evaluation (over lanes of samples: `T`,
+/// `physics::lanes`).
 #[derive(Clone, Copy, Debug)]
-pub struct Kinematics {
-    pub position: Vector3<f64>,
+pub struct Kinematics<T: Real = f64> {
+    pub position: Vector3<T>,
     /// Inertial velocity of the CM in F axes.
-    pub velocity: Vector3<f64>,
-    pub omega: Vector3<f64>,
-    pub quat: Quaternion<f64>,
+    pub velocity: Vector3<T>,
+    pub omega: Vector3<T>,
+    pub quat: Quaternion<T>,
     /// Body to inertial.
-    pub c_if: Matrix3<f64>,
-    pub c_fi: Matrix3<f64>,
+    pub c_if: Matrix3<T>,
+    pub c_fi: Matrix3<T>,
     /// Altitude of the CM above ground.
-    pub alt_m: f64,
+    pub alt_m: T,
 }
 
-impl Kinematics {
+impl<T: Real> Kinematics<T> {
     /// The flat Earth's kinematics: altitude above ground -z.
     #[inline(always)]
-    pub fn flat<const N: usize>(y: &SVector<f64, N>) -> Kinematics {
+    pub fn flat<const N: usize>(y: &SVector<T, N>) -> Kinematics<T> {
         let c_if = dcm_from_quat(
             y[forebody::QW],
             y[forebody::QX],
@@ -58,6 +62,14 @@ impl Kinematics {
         }
     }
 
+    /// Inertial position of a point fixed in F at `r_body` (relative to the CM).
+    #[inline]
+    pub fn point_position(&self, r_body: &Vector3<T>) -> Vector3<T> {
+        self.position + self.c_if * r_body
+    }
+}
+
+impl Kinematics {
     /// The kinematics with the altitude of `env`'s Earth. The right-hand sides call
     /// [`Kinematics::flat`] directly when the Earth is flat (their `ROUND = false` path).
     #[inline(always)]
@@ -67,12 +79,6 @@ impl Kinematics {
             kin.alt_m = rotating_alt(e, env.ground_msl_m, &kin.position);
         }
         kin
-    }
-
-    /// Inertial position of a point fixed in F at `r_body` (relative to the CM).
-    #[inline]
-    pub fn point_position(&self, r_body: &Vector3<f64>) -> Vector3<f64> {
-        self.position + self.c_if * r_body
     }
 
     /// On a rotating Earth, the local NED axes (and height) at the CM; None with the flat
@@ -111,14 +117,14 @@ pub fn earth_relative_rates(env: &Environment, kin: &Kinematics) -> Vector3<f64>
 
 /// The forebody's own loads: aerodynamics and roll control (no gravity, no riser).
 #[derive(Clone, Copy, Debug)]
-pub struct OwnLoads {
-    pub aero: ForebodyLoads,
-    pub force: Vector3<f64>,
-    pub moment: Vector3<f64>,
+pub struct OwnLoads<T: Real = f64> {
+    pub aero: ForebodyLoads<T>,
+    pub force: Vector3<T>,
+    pub moment: Vector3<T>,
     /// Gravity acceleration in F axes.
-    pub gravity_f: Vector3<f64>,
-    pub air: AtmosphereSample,
-    pub wind_f: Vector3<f64>,
+    pub gravity_f: Vector3<T>,
+    pub air: AtmosphereSample<T>,
+    pub wind_f: Vector3<T>,
 }
 
 /// [`own_loads_in`] for `env`'s Earth.
@@ -171,48 +177,69 @@ pub fn own_loads_in<const ROUND: bool>(model: &Model, mode: &Mode, kin: &Kinemat
                 wind_f,
             }
         }
-        None => {
-            let wind_f = if env.wind.is_some() {
-                kin.c_fi * env.wind_ned(kin.alt_m)
-            } else {
-                Vector3::zeros()
-            };
-            let v_rel = kin.velocity - wind_f;
-            let aero = forebody_loads(
-                &model.forebody,
-                air.density_kg_m3,
-                air.speed_of_sound_mps,
-                &v_rel,
-                &kin.omega,
-            );
-            let mut moment = aero.moment;
-            if mode.roll_control {
-                moment.x += model
-                    .roll_control
-                    .moment(bank_from_dcm_nf(&kin.c_if), kin.omega.x);
-            }
-            let gravity_f = kin.c_fi.column(2) * env.gravity_mps2(kin.alt_m);
-            OwnLoads {
-                aero,
-                force: aero.force,
-                moment,
-                gravity_f,
-                air,
-                wind_f,
-            }
-        }
+        None => own_loads_flat(model, mode, kin),
+    }
+}
+
+/// The forebody's own loads over the flat Earth, of one sample or of lanes of them
+/// (`physics::lanes`; the lanes share whether there is a wind and whether roll control is
+/// on).
+#[inline(always)]
+pub fn own_loads_flat<'a, P, Md>(model: P, mode: Md, kin: &Kinematics<P::T>) -> OwnLoads<P::T>
+where
+    P: Models<'a, Model>,
+    Md: Models<'a, Mode, T = P::T>,
+{
+    let env = model.part(|m| &m.env);
+    let air = air_lanes(env, kin.alt_m);
+    let wind_f = if env.lead().wind.is_some() {
+        kin.c_fi * wind_ned_lanes(env, kin.alt_m)
+    } else {
+        Vector3::zeros()
+    };
+    let v_rel = kin.velocity - wind_f;
+    let aero = forebody_loads(
+        model.part(|m| &m.forebody),
+        air.density_kg_m3,
+        air.speed_of_sound_mps,
+        &v_rel,
+        &kin.omega,
+    );
+    let mut moment = aero.moment;
+    if mode.lead().roll_control {
+        let [control] = model.per_lane(
+            #[inline(always)]
+            |m, i| {
+                let bank = atan2(kin.c_if[(2, 1)].lane(i), kin.c_if[(2, 2)].lane(i));
+                [m.roll_control.moment(bank, kin.omega.x.lane(i))]
+            },
+        );
+        moment.x += control;
+    }
+    let [g] = env.per_lane(
+        #[inline(always)]
+        |e, i| [e.gravity_mps2(kin.alt_m.lane(i))],
+    );
+    let gravity_f = kin.c_fi.column(2) * g;
+    OwnLoads {
+        aero,
+        force: aero.force,
+        moment,
+        gravity_f,
+        air,
+        wind_f,
     }
 }
 
 /// Angular acceleration from the general Euler equations with diagonal inertia (`inv_inertia`
 /// holds the reciprocals: multiplying is far cheaper than dividing on the hot path).
 #[inline]
-pub fn angular_acceleration(
-    inertia: &Vector3<f64>,
-    inv_inertia: &Vector3<f64>,
-    omega: &Vector3<f64>,
-    moment: &Vector3<f64>,
-) -> Vector3<f64> {
+pub fn angular_acceleration<T: Real>(
+    inertia: &Vector3<T>,
+    inv_inertia: &Vector3<T>,
+    omega: &Vector3<T>,
+    moment: &Vector3<T>,
+) -> Vector3<T> {
     let h = inertia.component_mul(omega);
     (moment - omega.cross(&h)).component_mul(inv_inertia)
 }
@@ -220,26 +247,26 @@ pub fn angular_acceleration(
 /// Writes the forebody block of dy: total force (including gravity) and the angular
 /// acceleration `dw` (from [`angular_acceleration`], or the model's own solution).
 #[inline]
-pub fn write_rigid_body<const N: usize>(
-    dy: &mut SVector<f64, N>,
-    kin: &Kinematics,
-    mass_kg: f64,
-    force: &Vector3<f64>,
-    dw: &Vector3<f64>,
+pub fn write_rigid_body<T: Real, const N: usize>(
+    dy: &mut SVector<T, N>,
+    kin: &Kinematics<T>,
+    mass_kg: T,
+    force: &Vector3<T>,
+    dw: &Vector3<T>,
 ) {
     let dr = kin.c_if * kin.velocity;
-    let dv = force * (1.0 / mass_kg) - kin.omega.cross(&kin.velocity);
-    let dq = quat_derivative(&kin.quat, &kin.omega);
+    let dv = force * (T::one() / mass_kg) - kin.omega.cross(&kin.velocity);
+    let dq = quat_derivative_coords(&kin.quat.coords, &kin.omega);
     dy[forebody::X] = dr.x;
     dy[forebody::Y] = dr.y;
     dy[forebody::Z] = dr.z;
     dy[forebody::U] = dv.x;
     dy[forebody::V] = dv.y;
     dy[forebody::W] = dv.z;
-    dy[forebody::QW] = dq.w;
-    dy[forebody::QX] = dq.i;
-    dy[forebody::QY] = dq.j;
-    dy[forebody::QZ] = dq.k;
+    dy[forebody::QW] = dq[3];
+    dy[forebody::QX] = dq[0];
+    dy[forebody::QY] = dq[1];
+    dy[forebody::QZ] = dq[2];
     dy[forebody::P] = dw.x;
     dy[forebody::Q] = dw.y;
     dy[forebody::R] = dw.z;

@@ -27,6 +27,7 @@ pub use staging::Staging;
 use nalgebra::SVector;
 
 use crate::model::Model;
+use crate::physics::lanes::Real;
 
 /// Everything about the flight that changes only at events.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -147,26 +148,26 @@ pub struct Observation {
 /// The few load quantities the summary tracks at every step (peaks, apex), available from
 /// any RHS evaluation at no extra cost.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct Loads {
-    pub alt_m: f64,
-    pub q_pa: f64,
-    pub axial_accel_mps2: f64,
-    pub riser_force_n: f64,
-    pub canopy_q_pa: f64,
+pub struct Loads<T: Real = f64> {
+    pub alt_m: T,
+    pub q_pa: T,
+    pub axial_accel_mps2: T,
+    pub riser_force_n: T,
+    pub canopy_q_pa: T,
     /// The table coordinates, for the record of lookups outside a table (`mission`):
     /// forebody total angle of attack and Mach, canopy Mach (0 with none attached).
-    pub alpha_total_rad: f64,
+    pub alpha_total_rad: T,
     /// The body-axis tables' incidence angles, deg ((alpha, beta) or (alpha_t, phi_a); zero
     /// with the `total_alpha` tables).
-    pub incidence_deg: [f64; 2],
-    pub mach: f64,
-    pub canopy_mach: f64,
+    pub incidence_deg: [T; 2],
+    pub mach: T,
+    pub canopy_mach: T,
     /// The attached canopy's trailing distance behind the base (0 with none attached, or
     /// without a wake), m.
-    pub canopy_trail_m: f64,
+    pub canopy_trail_m: T,
     /// Each canopy's own riser force, N: an independent cluster's (`independent`); zero for
     /// the others, whose canopies' peaks split the stage's force (`cluster::drag_shares`).
-    pub canopy_riser_force_n: [f64; cluster::MAX_CANOPIES],
+    pub canopy_riser_force_n: [T; cluster::MAX_CANOPIES],
 }
 
 impl Loads {

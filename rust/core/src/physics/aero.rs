@@ -5,21 +5,27 @@
 
 use nalgebra::Vector3;
 
+use crate::blend_fields;
 use crate::compile::forebody::{AeroTables, BodyAxisTables, Incidence};
 use crate::model::ForebodyModel;
-use crate::physics::fastmath::atan2;
+use crate::physics::lanes::{branch, norm, vec_lane, vec_of, Models, Real};
+use num_traits::{One, Zero};
 
 /// Below this air speed the aerodynamic angles are undefined and the loads are dropped.
 pub const MIN_AIRSPEED_MPS: f64 = 1e-6;
 
 #[derive(Clone, Copy, Debug, Default)]
-pub struct AeroAngles {
+pub struct AeroAngles<T: Real = f64> {
     /// Total angle of attack, rad, in [0, pi].
-    pub alpha_total: f64,
+    pub alpha_total: T,
     /// The two incidence angles the body-axis tables are looked up at, deg ((alpha, beta) or
     /// (alpha_t, phi_a)); zero with the `total_alpha` tables.
-    pub incidence_deg: [f64; 2],
+    pub incidence_deg: [T; 2],
 }
+blend_fields!(AeroAngles {
+    alpha_total,
+    incidence_deg
+});
 
 /// Angle of attack atan2(w, u) and sideslip asin(v / V), rad, of an air-relative velocity in
 /// body axes (outputs only: the loads use the total angle of attack).
@@ -35,59 +41,119 @@ pub fn alpha_beta(v_rel: &Vector3<f64>) -> (f64, f64) {
 }
 
 #[derive(Clone, Copy, Debug, Default)]
-pub struct ForebodyLoads {
+pub struct ForebodyLoads<T: Real = f64> {
     /// Aerodynamic force, F axes, N.
-    pub force: Vector3<f64>,
+    pub force: Vector3<T>,
     /// Aerodynamic moment about the CM, F axes, N m.
-    pub moment: Vector3<f64>,
-    pub angles: AeroAngles,
-    pub mach: f64,
-    pub q_pa: f64,
+    pub moment: Vector3<T>,
+    pub angles: AeroAngles<T>,
+    pub mach: T,
+    pub q_pa: T,
+}
+blend_fields!(ForebodyLoads {
+    force,
+    moment,
+    angles,
+    mach,
+    q_pa
+});
+
+impl<T: Real> ForebodyLoads<T> {
+    /// No loads (below [`MIN_AIRSPEED_MPS`]).
+    #[inline(always)]
+    pub fn none() -> Self {
+        ForebodyLoads {
+            force: Vector3::zeros(),
+            moment: Vector3::zeros(),
+            angles: AeroAngles {
+                alpha_total: T::zero(),
+                incidence_deg: [T::zero(); 2],
+            },
+            mach: T::zero(),
+            q_pa: T::zero(),
+        }
+    }
 }
 
-/// Forebody loads for the air-relative velocity `v_rel` and body rates `omega` (F axes).
+/// Forebody loads for the air-relative velocity `v_rel` and body rates `omega` (F axes), of
+/// one sample (`&ForebodyModel`) or of lanes of them (`physics::lanes`).
 ///
 /// CN acts in the plane of total angle of attack against the lateral velocity; Cm (about the
 /// aerodynamic reference point) in that plane, negative restoring; damping on q d / 2V.
 #[inline(always)]
-pub fn forebody_loads(
-    forebody: &ForebodyModel,
-    rho: f64,
-    sound_mps: f64,
-    v_rel: &Vector3<f64>,
-    omega: &Vector3<f64>,
-) -> ForebodyLoads {
-    let speed = v_rel.norm();
-    if speed < MIN_AIRSPEED_MPS {
-        return ForebodyLoads::default();
-    }
+pub fn forebody_loads<'a, P: Models<'a, ForebodyModel>>(
+    forebody: P,
+    rho: P::T,
+    sound_mps: P::T,
+    v_rel: &Vector3<P::T>,
+    omega: &Vector3<P::T>,
+) -> ForebodyLoads<P::T> {
+    let speed = norm(v_rel);
+    branch(
+        speed.lt(P::T::splat(MIN_AIRSPEED_MPS)),
+        ForebodyLoads::none,
+        #[inline(always)]
+        || moving_forebody_loads(forebody, rho, sound_mps, v_rel, omega, speed),
+    )
+}
+
+/// [`forebody_loads`] at an air speed `speed` of at least [`MIN_AIRSPEED_MPS`].
+#[inline(always)]
+fn moving_forebody_loads<'a, P: Models<'a, ForebodyModel>>(
+    forebody: P,
+    rho: P::T,
+    sound_mps: P::T,
+    v_rel: &Vector3<P::T>,
+    omega: &Vector3<P::T>,
+    speed: P::T,
+) -> ForebodyLoads<P::T> {
     let lateral = (v_rel.y * v_rel.y + v_rel.z * v_rel.z).sqrt();
-    let alpha_total = atan2(lateral, v_rel.x);
+    let alpha_total = lateral.atan2(v_rel.x);
     let mach = speed / sound_mps;
-    let q = 0.5 * rho * speed * speed;
-    let qs = q * forebody.ref_area_m2;
-    let qsd = qs * forebody.ref_length_m;
-    let (force, mut moment, incidence_deg) = match &forebody.aero {
-        AeroTables::TotalAlpha { ca, cn, cm } => {
+    let q = P::T::splat(0.5) * rho * speed * speed;
+    let qs = q * forebody.each(|f| f.ref_area_m2);
+    let ref_length = forebody.each(|f| f.ref_length_m);
+    let qsd = qs * ref_length;
+    let (force, mut moment, incidence_deg) = match &forebody.lead().aero {
+        AeroTables::TotalAlpha { .. } => {
             let (force, moment) = total_alpha_loads(
-                [ca, cn, cm],
+                forebody,
                 v_rel,
                 lateral,
                 alpha_total,
                 mach,
                 [qs, qsd, speed],
             );
-            (force, moment, [0.0; 2])
+            (force, moment, [P::T::zero(); 2])
         }
-        AeroTables::BodyAxis(b) => body_axis_loads(b, v_rel, speed, mach, [qs, qsd]),
+        AeroTables::BodyAxis(_) => {
+            // Per lane: the body-axis tables' cells are each lane's own.
+            let [fx, fy, fz, mx, my, mz, a0, a1] = forebody.per_lane(
+                #[inline(always)]
+                |f, i| {
+                    let AeroTables::BodyAxis(b) = &f.aero else {
+                        unreachable!("lanes share their table kind")
+                    };
+                    let (fo, mo, an) = body_axis_loads(
+                        b,
+                        &vec_lane(v_rel, i),
+                        speed.lane(i),
+                        mach.lane(i),
+                        [qs.lane(i), qsd.lane(i)],
+                    );
+                    [fo.x, fo.y, fo.z, mo.x, mo.y, mo.z, an[0], an[1]]
+                },
+            );
+            (Vector3::new(fx, fy, fz), Vector3::new(mx, my, mz), [a0, a1])
+        }
     };
     // Rate damping on the non-dimensional rates omega d / 2V.
-    let k = qsd * forebody.ref_length_m / (2.0 * speed);
-    moment.x += forebody.clp_per_rad * omega.x * k;
-    moment.y += forebody.cmq_per_rad * omega.y * k;
-    moment.z += forebody.cnr_per_rad * omega.z * k;
+    let k = qsd * ref_length / (P::T::splat(2.0) * speed);
+    moment.x += forebody.each(|f| f.clp_per_rad) * omega.x * k;
+    moment.y += forebody.each(|f| f.cmq_per_rad) * omega.y * k;
+    moment.z += forebody.each(|f| f.cnr_per_rad) * omega.z * k;
     // Forces act at the aerodynamic reference point (the axis), not at an offset CG.
-    moment += forebody.aero_ref_m.cross(&force);
+    moment += vec_of(forebody, |f| f.aero_ref_m).cross(&force);
     ForebodyLoads {
         force,
         moment,
@@ -104,31 +170,46 @@ pub fn forebody_loads(
 /// point, before damping): CN in the plane of total angle of attack against the lateral
 /// velocity, Cm in that plane.
 #[inline(always)]
-fn total_alpha_loads(
-    [ca, cn, cm]: [&crate::physics::tables::Table2; 3],
-    v_rel: &Vector3<f64>,
-    lateral: f64,
-    alpha_total: f64,
-    mach: f64,
-    [qs, qsd, speed]: [f64; 3],
-) -> (Vector3<f64>, Vector3<f64>) {
+fn total_alpha_loads<'a, P: Models<'a, ForebodyModel>>(
+    forebody: P,
+    v_rel: &Vector3<P::T>,
+    lateral: P::T,
+    alpha_total: P::T,
+    mach: P::T,
+    [qs, qsd, speed]: [P::T; 3],
+) -> (Vector3<P::T>, Vector3<P::T>) {
     // CA, CN and Cm share one (alpha, Mach) grid (checked at compile): locate once.
-    let cell = ca.cell(alpha_total.to_degrees(), mach);
-    let ca = ca.eval_cell(&cell);
-    let cn = cn.eval_cell(&cell);
-    let cm = cm.eval_cell(&cell);
-    let mut force = Vector3::new(-ca * qs, 0.0, 0.0);
-    let mut moment = Vector3::zeros();
-    if lateral > 1e-12 * speed {
-        let inv_lateral = 1.0 / lateral;
-        let (ny, nz) = (v_rel.y * inv_lateral, v_rel.z * inv_lateral);
-        force.y = -cn * qs * ny;
-        force.z = -cn * qs * nz;
-        // Moment axis e_x x n rotated: positive Cm pitches the nose away from the wind.
-        moment.y = cm * qsd * nz;
-        moment.z = -cm * qsd * ny;
-    }
-    (force, moment)
+    let [ca, cn, cm] = forebody.per_lane(
+        #[inline(always)]
+        |f, i| {
+            let AeroTables::TotalAlpha { ca, cn, cm } = &f.aero else {
+                unreachable!("lanes share their table kind")
+            };
+            let cell = ca.cell(alpha_total.lane(i).to_degrees(), mach.lane(i));
+            [
+                ca.eval_cell(&cell),
+                cn.eval_cell(&cell),
+                cm.eval_cell(&cell),
+            ]
+        },
+    );
+    let zero = P::T::zero();
+    let axial = Vector3::new(-ca * qs, zero, zero);
+    branch(
+        lateral.gt(speed * 1e-12),
+        #[inline(always)]
+        || {
+            let inv_lateral = P::T::one() / lateral;
+            let (ny, nz) = (v_rel.y * inv_lateral, v_rel.z * inv_lateral);
+            // Moment axis e_x x n rotated: positive Cm pitches the nose away from the wind.
+            (
+                Vector3::new(axial.x, -cn * qs * ny, -cn * qs * nz),
+                Vector3::new(zero, cm * qsd * nz, -cm * qsd * ny),
+            )
+        },
+        #[inline(always)]
+        || (axial, Vector3::zeros()),
+    )
 }
 
 /// The incidence angles (deg) of the air-relative velocity `v_rel` (F axes, |v_rel| =

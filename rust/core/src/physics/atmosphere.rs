@@ -85,17 +85,17 @@ const LAYERS: [Layer; 7] = [
     gradient!(71_000.0, 214.65, 3.956_420_428_040_729, -0.002),
 ];
 
-/// Atmospheric state at one altitude.
+/// Atmospheric state at one altitude (of each lane: `physics::lanes`).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct AtmosphereSample {
+pub struct AtmosphereSample<T: crate::physics::lanes::Real = f64> {
     /// Temperature, K (molecular-scale temperature, see the module docs; includes the offset).
-    pub temperature_k: f64,
+    pub temperature_k: T,
     /// Static pressure, Pa.
-    pub pressure_pa: f64,
+    pub pressure_pa: T,
     /// Density, kg/m³.
-    pub density_kg_m3: f64,
+    pub density_kg_m3: T,
     /// Speed of sound, m/s.
-    pub speed_of_sound_mps: f64,
+    pub speed_of_sound_mps: T,
 }
 
 /// U.S. Standard Atmosphere 1976 with an optional uniform temperature offset ("hot/cold day").

@@ -12,6 +12,8 @@
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
+use wide::f64x4;
+
 /// tan(3 pi / 8) = 1 + sqrt(2): above it the argument is reflected about pi/2.
 const TAN_3PI_8: f64 = 2.414_213_562_373_095;
 /// Below 0.66 |x| the argument is used as it is (Cephes' split; tan(pi/8) = 0.414 would be the
@@ -94,6 +96,47 @@ pub fn atan2(y: f64, x: f64) -> f64 {
     r.copysign(y)
 }
 
+/// [`atan2`] of four lanes at once, bit for bit lane by lane (`physics::lanes`): every range's
+/// reduced argument is formed (three packed divisions) and each lane takes its own range's,
+/// with its offsets; then one rational, as [`atan2`]'s. The small angles' `odd_term(t) + t`
+/// is the shifted ranges' form with zero offsets, `0 + ((odd_term(t) + 0) + t)`, the same
+/// bits (`tests::the_same_bits_as_the_first_form`).
+#[inline(always)]
+pub fn atan2_lanes(y: f64x4, x: f64x4) -> f64x4 {
+    let (ay, ax) = (y.abs(), x.abs());
+    let small = ay.simd_le(f64x4::splat(SPLIT_LOW) * ax);
+    let large = ay.simd_gt(f64x4::splat(TAN_3PI_8) * ax);
+    let t = small.bitselect(ay / ax, large.bitselect(-ax / ay, (ay - ax) / (ay + ax)));
+    let hi = small.bitselect(
+        f64x4::ZERO,
+        large.bitselect(f64x4::splat(FRAC_PI_2), f64x4::splat(FRAC_PI_4)),
+    );
+    let lo = small.bitselect(
+        f64x4::ZERO,
+        large.bitselect(f64x4::splat(PIO2_LO), f64x4::splat(0.5 * PIO2_LO)),
+    );
+    let reduced = hi + ((odd_term_lanes(t) + lo) + t);
+    // Also (0, 0): the angle of the origin is 0 (or pi), as libm's.
+    let first_quadrant = (small & ay.simd_eq(f64x4::ZERO)).bitselect(f64x4::ZERO, reduced);
+    let r = x
+        .is_sign_negative()
+        .bitselect(f64x4::splat(PI) - first_quadrant, first_quadrant);
+    // r.copysign(y)
+    let sign = f64x4::splat(-0.0);
+    r.abs() | (y & sign)
+}
+
+/// [`odd_term`] of four lanes.
+#[inline(always)]
+fn odd_term_lanes(t: f64x4) -> f64x4 {
+    let c = f64x4::splat;
+    let z = t * t;
+    let z2 = z * z;
+    let p = (c(P[0]) * z + c(P[1])) * z2 * z + (c(P[2]) * z2 + c(P[3]) * z + c(P[4]));
+    let q = (z + c(Q[0])) * z2 * z2 + (c(Q[1]) * z2 * z + c(Q[2]) * z2) + (c(Q[3]) * z + c(Q[4]));
+    t * z * p / q
+}
+
 /// `x.sin_cos()`, with (x, 1) for x = ±0 without the call: what libm returns there
 /// (sin(±0) = ±0, cos(±0) = 1), so the same bits. For the rotations of `physics::frames`:
 /// the 12-DOF's canopy yaw stays exactly 0 in a flight in the pitch plane (the default
@@ -110,6 +153,43 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    proptest::proptest! {
+        /// Every lane of [`atan2_lanes`] is [`atan2`] of that lane, bit for bit, over every
+        /// octant, magnitudes from subnormal to huge, and the special values.
+        #[test]
+        fn the_lanes_are_the_scalar_atan2(
+            ys in proptest::array::uniform4(special_or_any()),
+            xs in proptest::array::uniform4(special_or_any()),
+        ) {
+            let got = atan2_lanes(f64x4::new(ys), f64x4::new(xs)).to_array();
+            for i in 0..4 {
+                let want = atan2(ys[i], xs[i]);
+                proptest::prop_assert!(
+                    got[i].to_bits() == want.to_bits() || (got[i].is_nan() && want.is_nan()),
+                    "atan2({}, {}): {} vs {}", ys[i], xs[i], got[i], want
+                );
+            }
+        }
+    }
+
+    fn special_or_any() -> impl proptest::strategy::Strategy<Value = f64> {
+        use proptest::prelude::*;
+        prop_oneof![
+            -10.0..10.0f64,
+            -1e-3..1e-3f64,
+            -1e300..1e300f64,
+            any::<f64>(),
+            Just(0.0),
+            Just(-0.0),
+            Just(f64::INFINITY),
+            Just(f64::NEG_INFINITY),
+            Just(f64::NAN),
+            Just(5e-324),
+            Just(1.0),
+            Just(-1.0),
+        ]
+    }
 
     /// Distance in units in the last place of the reference (the spacing of doubles at
     /// |want|, not EPSILON |want|, which is up to twice that and would halve the count).

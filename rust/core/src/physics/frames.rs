@@ -16,7 +16,9 @@
 //!   the canopy, in F, is e = -x_P = (gamma1, gamma2, gamma3) with gamma1 = -cos(sigma)cos(eta),
 //!   gamma2 = -sin(sigma)cos(eta), gamma3 = -sin(eta).
 
-use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3, Vector4};
+
+use crate::physics::lanes::Real;
 
 use crate::physics::fastmath::sin_cos;
 
@@ -94,30 +96,53 @@ pub fn quat_from_slice(w: f64, x: f64, y: f64, z: f64) -> UnitQuaternion<f64> {
 /// q_IF). This sits at the head of the RHS's longest dependency chain (attitude, canopy
 /// position, canopy air data, canopy loads, riser tension), so its latency counts.
 #[inline]
-pub fn dcm_from_quat(w: f64, x: f64, y: f64, z: f64) -> Matrix3<f64> {
-    let s = 2.0 / (w * w + x * x + y * y + z * z);
+pub fn dcm_from_quat<T: Real>(w: T, x: T, y: T, z: T) -> Matrix3<T> {
+    let one = T::one();
+    let s = T::splat(2.0) / (w * w + x * x + y * y + z * z);
     let (xx, yy, zz) = (x * x * s, y * y * s, z * z * s);
     let (xy, xz, yz) = (x * y * s, x * z * s, y * z * s);
     let (wx, wy, wz) = (w * x * s, w * y * s, w * z * s);
     Matrix3::new(
-        1.0 - (yy + zz),
+        one - (yy + zz),
         xy - wz,
         xz + wy,
         xy + wz,
-        1.0 - (xx + zz),
+        one - (xx + zz),
         yz - wx,
         xz - wy,
         yz + wx,
-        1.0 - (xx + yy),
+        one - (xx + yy),
     )
 }
 
 /// Time derivative (w, x, y, z) of q_IF for body rates omega (F components), with a gentle
 /// pull back onto the unit sphere so the stored quaternion does not drift in norm.
 pub fn quat_derivative(q: &Quaternion<f64>, omega: &Vector3<f64>) -> Quaternion<f64> {
-    let w = Quaternion::new(0.0, omega.x, omega.y, omega.z);
-    let norm_err = 1.0 - q.norm_squared();
-    q * w * 0.5 + q * norm_err
+    Quaternion::from_vector(quat_derivative_coords(&q.coords, omega))
+}
+
+/// [`quat_derivative`] on the quaternion's coordinates (i, j, k, w), for any [`Real`]: the
+/// same operations in the same order as nalgebra's quaternion product, scaling and norm.
+#[inline(always)]
+pub fn quat_derivative_coords<T: Real>(q: &Vector4<T>, omega: &Vector3<T>) -> Vector4<T> {
+    let (qi, qj, qk, qw) = (q[0], q[1], q[2], q[3]);
+    let zero = T::zero();
+    let (ox, oy, oz) = (omega.x, omega.y, omega.z);
+    // q * (0, omega): nalgebra's product, with its products by the zero real part kept.
+    let pw = qw * zero - qi * ox - qj * oy - qk * oz;
+    let pi = qw * ox + qi * zero + qj * oz - qk * oy;
+    let pj = qw * oy - qi * oz + qj * zero + qk * ox;
+    let pk = qw * oz + qi * oy - qj * ox + qk * zero;
+    // |q|^2 as nalgebra's 4-vector dot: (i i + k k) + (j j + w w), after a zero.
+    let norm_sq = zero + ((qi * qi + qk * qk) + (qj * qj + qw * qw));
+    let norm_err = T::one() - norm_sq;
+    let half = T::splat(0.5);
+    Vector4::new(
+        pi * half + qi * norm_err,
+        pj * half + qj * norm_err,
+        pk * half + qk * norm_err,
+        pw * half + qw * norm_err,
+    )
 }
 
 /// Release attitude q_IF: heading chi (about down), flight path gamma (pitch up), roll about
@@ -166,15 +191,15 @@ pub fn zero_fast_atan2(y: f64, x: f64) -> f64 {
 /// trigonometry on the hot path). Requires cos(eta) = sqrt(1 - g3^2) > 0, i.e. a swing short
 /// of 90 deg, which the swing limit guarantees.
 #[inline]
-pub fn dcm_pf_from_gamma(e: &Vector3<f64>, xi: f64) -> Matrix3<f64> {
-    let c_eta = (1.0 - e.z * e.z).max(1e-24).sqrt();
+pub fn dcm_pf_from_gamma<T: Real>(e: &Vector3<T>, xi: T) -> Matrix3<T> {
+    let c_eta = (T::one() - e.z * e.z).max(T::splat(1e-24)).sqrt();
     let s_eta = -e.z;
     let (c_sig, s_sig) = (-e.x / c_eta, -e.y / c_eta);
     // The plain call: a zero-roll shortcut (`fastmath::sin_cos`) saved the default flight
     // 48 k instructions but cost a dispersed sample, which rolls, 42 k (docs/performance.md).
     let (s_xi, c_xi) = xi.sin_cos();
     // Rows of R_y(-eta) R_z(sigma), then the roll mixes rows 2 and 3.
-    let r2 = Vector3::new(-s_sig, c_sig, 0.0);
+    let r2 = Vector3::new(-s_sig, c_sig, T::zero());
     let r3 = Vector3::new(-s_eta * c_sig, -s_eta * s_sig, c_eta);
     let y = r2 * c_xi + r3 * s_xi;
     let z = r3 * c_xi - r2 * s_xi;

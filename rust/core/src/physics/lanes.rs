@@ -19,11 +19,13 @@ use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssi
 
 use nalgebra::{SMatrix, SVector, Vector3};
 use num_traits::{One, Zero};
+use wide::f64x4;
 
 /// The scalar of a right-hand side: `f64` (one sample) or [`F4`] (four).
 pub trait Real:
     Copy
     + Debug
+    + Default
     + PartialEq
     + Send
     + Sync
@@ -51,6 +53,8 @@ pub trait Real:
     /// Lane `i` from `f(i)`.
     fn from_fn(f: impl FnMut(usize) -> f64) -> Self;
     fn lane(self, i: usize) -> f64;
+    /// This value with lane `i` set to `x`.
+    fn with_lane(self, i: usize, x: f64) -> Self;
     fn sqrt(self) -> Self;
     fn abs(self) -> Self;
     /// `f64::max` per lane (NaN loses to a number).
@@ -88,6 +92,10 @@ impl Real for f64 {
     #[inline(always)]
     fn lane(self, _i: usize) -> f64 {
         self
+    }
+    #[inline(always)]
+    fn with_lane(self, _i: usize, x: f64) -> f64 {
+        x
     }
     #[inline(always)]
     fn sqrt(self) -> f64 {
@@ -155,13 +163,31 @@ impl Real for f64 {
     }
 }
 
-/// Four f64 lanes, one sample each; 32-byte aligned so that it lives in one AVX2 register.
+/// Four f64 lanes, one sample each, in one AVX2 register (`wide::f64x4`, whose add,
+/// subtract, multiply, divide, square root, negation and absolute value are the packed IEEE
+/// instructions; the minimum and maximum are `f64`'s lane by lane, whose treatment of zeros
+/// of both signs the packed instructions need not share).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[repr(C, align(32))]
-pub struct F4(pub [f64; 4]);
+pub struct F4(pub f64x4);
 
-/// A truth value per lane of an [`F4`].
-pub type M4 = [bool; 4];
+/// A truth value per lane of an [`F4`]: all bits set or clear.
+pub type M4 = f64x4;
+
+impl F4 {
+    #[inline(always)]
+    pub fn new(lanes: [f64; 4]) -> F4 {
+        F4(f64x4::new(lanes))
+    }
+    #[inline(always)]
+    pub fn to_array(self) -> [f64; 4] {
+        self.0.to_array()
+    }
+    #[inline(always)]
+    fn zip(self, o: F4, f: impl Fn(f64, f64) -> f64) -> F4 {
+        let (a, b) = (self.to_array(), o.to_array());
+        F4::new([f(a[0], b[0]), f(a[1], b[1]), f(a[2], b[2]), f(a[3], b[3])])
+    }
+}
 
 macro_rules! lanewise {
     ($($tr:ident $f:ident $tra:ident $fa:ident $op:tt),*) => {$(
@@ -169,15 +195,21 @@ macro_rules! lanewise {
             type Output = F4;
             #[inline(always)]
             fn $f(self, o: F4) -> F4 {
-                F4([self.0[0] $op o.0[0], self.0[1] $op o.0[1], self.0[2] $op o.0[2],
-                    self.0[3] $op o.0[3]])
+                F4(self.0 $op o.0)
             }
         }
         impl $tr<f64> for F4 {
             type Output = F4;
             #[inline(always)]
             fn $f(self, o: f64) -> F4 {
-                F4([self.0[0] $op o, self.0[1] $op o, self.0[2] $op o, self.0[3] $op o])
+                F4(self.0 $op f64x4::splat(o))
+            }
+        }
+        impl $tr<F4> for f64 {
+            type Output = F4;
+            #[inline(always)]
+            fn $f(self, o: F4) -> F4 {
+                F4(f64x4::splat(self) $op o.0)
             }
         }
         impl $tra for F4 {
@@ -195,64 +227,30 @@ lanewise!(
     Div div DivAssign div_assign /
 );
 
-// f64 on the left, for `2.0 * x` written as in the scalar code.
-macro_rules! scalar_left {
-    ($($tr:ident $f:ident $op:tt),*) => {$(
-        impl $tr<F4> for f64 {
-            type Output = F4;
-            #[inline(always)]
-            fn $f(self, o: F4) -> F4 {
-                F4([self $op o.0[0], self $op o.0[1], self $op o.0[2], self $op o.0[3]])
-            }
-        }
-    )*};
-}
-scalar_left!(Add add +, Sub sub -, Mul mul *, Div div /);
-
 impl Neg for F4 {
     type Output = F4;
     #[inline(always)]
     fn neg(self) -> F4 {
-        F4([-self.0[0], -self.0[1], -self.0[2], -self.0[3]])
+        // wide flips the sign bit (an xor), as f64's negation does.
+        F4(-self.0)
     }
 }
 
 impl Zero for F4 {
     #[inline(always)]
     fn zero() -> F4 {
-        F4([0.0; 4])
+        F4(f64x4::ZERO)
     }
     #[inline(always)]
     fn is_zero(&self) -> bool {
-        self.0.iter().all(|v| *v == 0.0)
+        self.0.simd_eq(f64x4::ZERO).all()
     }
 }
 
 impl One for F4 {
     #[inline(always)]
     fn one() -> F4 {
-        F4([1.0; 4])
-    }
-}
-
-impl F4 {
-    #[inline(always)]
-    fn zip(self, o: F4, f: impl Fn(f64, f64) -> f64) -> F4 {
-        F4([
-            f(self.0[0], o.0[0]),
-            f(self.0[1], o.0[1]),
-            f(self.0[2], o.0[2]),
-            f(self.0[3], o.0[3]),
-        ])
-    }
-    #[inline(always)]
-    fn test(self, o: F4, f: impl Fn(f64, f64) -> bool) -> M4 {
-        [
-            f(self.0[0], o.0[0]),
-            f(self.0[1], o.0[1]),
-            f(self.0[2], o.0[2]),
-            f(self.0[3], o.0[3]),
-        ]
+        F4(f64x4::ONE)
     }
 }
 
@@ -261,23 +259,28 @@ impl Real for F4 {
     const LANES: usize = 4;
     #[inline(always)]
     fn splat(x: f64) -> F4 {
-        F4([x; 4])
+        F4(f64x4::splat(x))
     }
     #[inline(always)]
-    fn from_fn(f: impl FnMut(usize) -> f64) -> F4 {
-        F4(std::array::from_fn(f))
+    fn from_fn(mut f: impl FnMut(usize) -> f64) -> F4 {
+        F4::new([f(0), f(1), f(2), f(3)])
     }
     #[inline(always)]
     fn lane(self, i: usize) -> f64 {
-        self.0[i]
+        self.0.as_array()[i]
+    }
+    #[inline(always)]
+    fn with_lane(mut self, i: usize, x: f64) -> F4 {
+        self.0.as_mut_array()[i] = x;
+        self
     }
     #[inline(always)]
     fn sqrt(self) -> F4 {
-        F4(self.0.map(f64::sqrt))
+        F4(self.0.sqrt())
     }
     #[inline(always)]
     fn abs(self) -> F4 {
-        F4(self.0.map(f64::abs))
+        F4(self.0.abs())
     }
     #[inline(always)]
     fn max(self, other: F4) -> F4 {
@@ -289,52 +292,155 @@ impl Real for F4 {
     }
     #[inline(always)]
     fn lt(self, other: F4) -> M4 {
-        self.test(other, |a, b| a < b)
+        self.0.simd_lt(other.0)
     }
     #[inline(always)]
     fn le(self, other: F4) -> M4 {
-        self.test(other, |a, b| a <= b)
+        self.0.simd_le(other.0)
     }
     #[inline(always)]
     fn gt(self, other: F4) -> M4 {
-        self.test(other, |a, b| a > b)
+        self.0.simd_gt(other.0)
     }
     #[inline(always)]
     fn ge(self, other: F4) -> M4 {
-        self.test(other, |a, b| a >= b)
+        self.0.simd_ge(other.0)
     }
     #[inline(always)]
     fn eq_mask(self, other: F4) -> M4 {
-        self.test(other, |a, b| a == b)
+        self.0.simd_eq(other.0)
     }
     #[inline(always)]
     fn select(m: M4, yes: F4, no: F4) -> F4 {
-        F4(std::array::from_fn(|i| if m[i] { yes.0[i] } else { no.0[i] }))
+        F4(m.bitselect(yes.0, no.0))
     }
     #[inline(always)]
     fn all(m: M4) -> bool {
-        m[0] & m[1] & m[2] & m[3]
+        m.all()
     }
     #[inline(always)]
     fn any(m: M4) -> bool {
-        m[0] | m[1] | m[2] | m[3]
+        m.any()
     }
     #[inline(always)]
     fn atan2(self, x: F4) -> F4 {
-        self.zip(x, crate::physics::fastmath::atan2)
+        F4(crate::physics::fastmath::atan2_lanes(self.0, x.0))
     }
     #[inline(always)]
     fn sin_cos(self) -> (F4, F4) {
-        let sc = self.0.map(f64::sin_cos);
+        let a = self.to_array();
+        let sc = [
+            a[0].sin_cos(),
+            a[1].sin_cos(),
+            a[2].sin_cos(),
+            a[3].sin_cos(),
+        ];
         (
-            F4([sc[0].0, sc[1].0, sc[2].0, sc[3].0]),
-            F4([sc[0].1, sc[1].1, sc[2].1, sc[3].1]),
+            F4::new([sc[0].0, sc[1].0, sc[2].0, sc[3].0]),
+            F4::new([sc[0].1, sc[1].1, sc[2].1, sc[3].1]),
         )
     }
     #[inline(always)]
-    fn map(self, f: impl FnMut(f64) -> f64) -> F4 {
-        F4(self.0.map(f))
+    fn map(self, mut f: impl FnMut(f64) -> f64) -> F4 {
+        let a = self.to_array();
+        F4::new([f(a[0]), f(a[1]), f(a[2]), f(a[3])])
     }
+}
+
+/// The model data of each lane: `&M` for one sample (`f64`), `[&M; 4]` for four ([`F4`]).
+/// Lanes evaluated together share the model's structure (which tables, which force model,
+/// what is attached: `mc::lanes` groups them so), so [`Models::lead`] answers for all of them;
+/// their numbers are each lane's own.
+pub trait Models<'a, M: 'a>: Copy {
+    type T: Real;
+    /// The sub-model `N` of the same lanes.
+    type Sub<N: 'a>: Models<'a, N, T = Self::T>;
+    /// The first lane's model: the structure every lane shares.
+    fn lead(self) -> &'a M;
+    /// Lane `i`'s model.
+    fn lane_model(self, i: usize) -> &'a M;
+    /// A number of each lane's model.
+    fn each(self, f: impl Fn(&'a M) -> f64) -> Self::T;
+    /// `K` numbers computed per lane from its model and its lane index.
+    fn per_lane<const K: usize>(self, f: impl FnMut(&'a M, usize) -> [f64; K]) -> [Self::T; K];
+    fn part<N: 'a>(self, f: impl Fn(&'a M) -> &'a N) -> Self::Sub<N>;
+}
+
+impl<'a, M: 'a> Models<'a, M> for &'a M {
+    type T = f64;
+    type Sub<N: 'a> = &'a N;
+    #[inline(always)]
+    fn lead(self) -> &'a M {
+        self
+    }
+    #[inline(always)]
+    fn lane_model(self, _i: usize) -> &'a M {
+        self
+    }
+    #[inline(always)]
+    fn each(self, f: impl Fn(&'a M) -> f64) -> f64 {
+        f(self)
+    }
+    #[inline(always)]
+    fn per_lane<const K: usize>(self, mut f: impl FnMut(&'a M, usize) -> [f64; K]) -> [f64; K] {
+        f(self, 0)
+    }
+    #[inline(always)]
+    fn part<N: 'a>(self, f: impl Fn(&'a M) -> &'a N) -> &'a N {
+        f(self)
+    }
+}
+
+impl<'a, M: 'a> Models<'a, M> for [&'a M; 4] {
+    type T = F4;
+    type Sub<N: 'a> = [&'a N; 4];
+    #[inline(always)]
+    fn lead(self) -> &'a M {
+        self[0]
+    }
+    #[inline(always)]
+    fn lane_model(self, i: usize) -> &'a M {
+        self[i]
+    }
+    #[inline(always)]
+    fn each(self, f: impl Fn(&'a M) -> f64) -> F4 {
+        F4::new(self.map(f))
+    }
+    #[inline(always)]
+    fn per_lane<const K: usize>(self, mut f: impl FnMut(&'a M, usize) -> [f64; K]) -> [F4; K] {
+        let v = [f(self[0], 0), f(self[1], 1), f(self[2], 2), f(self[3], 3)];
+        let mut out = [F4::default(); K];
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = F4::new([v[0][k], v[1][k], v[2][k], v[3][k]]);
+        }
+        out
+    }
+    #[inline(always)]
+    fn part<N: 'a>(self, f: impl Fn(&'a M) -> &'a N) -> [&'a N; 4] {
+        self.map(f)
+    }
+}
+
+/// A vector of each lane's model (`f`: lane model to its vector).
+#[inline(always)]
+pub fn vec_of<'a, M: 'a, P: Models<'a, M>>(
+    m: P,
+    f: impl Fn(&'a M) -> Vector3<f64>,
+) -> Vector3<P::T> {
+    let [x, y, z] = m.per_lane(
+        #[inline(always)]
+        |mi, _| {
+            let v = f(mi);
+            [v.x, v.y, v.z]
+        },
+    );
+    Vector3::new(x, y, z)
+}
+
+/// Lane `i` of a lane 3-vector.
+#[inline(always)]
+pub fn vec_lane<T: Real>(v: &Vector3<T>, i: usize) -> Vector3<f64> {
+    Vector3::new(v.x.lane(i), v.y.lane(i), v.z.lane(i))
 }
 
 /// A value whose lanes can be blended by a mask: the result of a [`branch`].
@@ -354,6 +460,30 @@ impl<T: Real, const R: usize, const C: usize> Blend<T> for SMatrix<T, R, C> {
     fn blend(m: T::Mask, yes: Self, no: Self) -> Self {
         yes.zip_map(&no, |a, b| T::select(m, a, b))
     }
+}
+
+impl<T: Real, const K: usize> Blend<T> for [T; K] {
+    #[inline(always)]
+    fn blend(m: T::Mask, yes: Self, no: Self) -> Self {
+        let mut out = yes;
+        for (o, n) in out.iter_mut().zip(no) {
+            *o = T::select(m, *o, n);
+        }
+        out
+    }
+}
+
+/// `Blend` for a struct of blendable fields: `blend_fields!(Name { a, b, c })`.
+#[macro_export]
+macro_rules! blend_fields {
+    ($name:ident { $($f:ident),* $(,)? }) => {
+        impl<T: $crate::physics::lanes::Real> $crate::physics::lanes::Blend<T> for $name<T> {
+            #[inline(always)]
+            fn blend(m: T::Mask, yes: Self, no: Self) -> Self {
+                $name { $($f: $crate::physics::lanes::Blend::<T>::blend(m, yes.$f, no.$f)),* }
+            }
+        }
+    };
 }
 
 impl<T: Real, A: Blend<T>, B: Blend<T>> Blend<T> for (A, B) {
@@ -379,7 +509,11 @@ impl<T: Real, A: Blend<T>, B: Blend<T>, C: Blend<T>> Blend<T> for (A, B, C) {
 /// take an arm may evaluate it (on its own values, which may make it NaN or infinite; the
 /// blend drops them).
 #[inline(always)]
-pub fn branch<T: Real, R: Blend<T>>(m: T::Mask, yes: impl FnOnce() -> R, no: impl FnOnce() -> R) -> R {
+pub fn branch<T: Real, R: Blend<T>>(
+    m: T::Mask,
+    yes: impl FnOnce() -> R,
+    no: impl FnOnce() -> R,
+) -> R {
     if T::all(m) {
         yes()
     } else if !T::any(m) {
@@ -402,22 +536,57 @@ pub fn norm<T: Real>(v: &Vector3<T>) -> T {
     norm_squared(v).sqrt()
 }
 
-/// Lane `i` of a lane vector.
+/// The lane vector whose lane `i` is `vs[i]` (four rows at a time through a 4 x 4 transpose).
 #[inline(always)]
-pub fn lane_of<T: Real, const N: usize>(v: &SVector<T, N>, i: usize) -> SVector<f64, N> {
-    v.map(|x| x.lane(i))
+pub fn gather4<const N: usize>(vs: [&SVector<f64, N>; 4]) -> SVector<F4, N> {
+    let mut out = SVector::<F4, N>::zeros();
+    let mut r = 0;
+    while r + 4 <= N {
+        let row = |v: &SVector<f64, N>| f64x4::new([v[r], v[r + 1], v[r + 2], v[r + 3]]);
+        let t = f64x4::transpose([row(vs[0]), row(vs[1]), row(vs[2]), row(vs[3])]);
+        for (k, tk) in t.into_iter().enumerate() {
+            out[r + k] = F4(tk);
+        }
+        r += 4;
+    }
+    for rr in r..N {
+        out[rr] = F4::new([vs[0][rr], vs[1][rr], vs[2][rr], vs[3][rr]]);
+    }
+    out
 }
 
-/// The lane vector whose lane `i` is `vs[i]`.
+/// The four lanes of a lane vector (the inverse of [`gather4`]).
 #[inline(always)]
-pub fn gather_vec<T: Real, const N: usize>(vs: impl Fn(usize) -> SVector<f64, N>) -> SVector<T, N> {
-    let cols: Vec<SVector<f64, N>> = (0..T::LANES).map(&vs).collect();
-    SVector::<T, N>::from_fn(|r, _| T::from_fn(|i| cols[i][r]))
+pub fn scatter4<const N: usize>(v: &SVector<F4, N>) -> [SVector<f64, N>; 4] {
+    let mut out = [SVector::<f64, N>::zeros(); 4];
+    let mut r = 0;
+    while r + 4 <= N {
+        let t = f64x4::transpose([v[r].0, v[r + 1].0, v[r + 2].0, v[r + 3].0]);
+        for (o, tk) in out.iter_mut().zip(t) {
+            let a = tk.to_array();
+            o[r] = a[0];
+            o[r + 1] = a[1];
+            o[r + 2] = a[2];
+            o[r + 3] = a[3];
+        }
+        r += 4;
+    }
+    for rr in r..N {
+        let a = v[rr].to_array();
+        for (o, x) in out.iter_mut().zip(a) {
+            o[rr] = x;
+        }
+    }
+    out
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)]
 mod tests {
     use super::*;
+
+    type Unary = (F4, fn(f64) -> f64);
+    type Binary = (F4, fn(f64, f64) -> f64);
     use nalgebra::Matrix3;
     use proptest::prelude::*;
 
@@ -446,18 +615,18 @@ mod tests {
         /// Each lane of each operation is the f64 operation on that lane, bit for bit.
         #[test]
         fn every_lane_is_the_scalar_operation(a in lanes(), b in lanes(), s in any_f64()) {
-            let (x, y) = (F4(a), F4(b));
-            let unary: [(F4, fn(f64) -> f64); 3] = [
+            let (x, y) = (F4::new(a), F4::new(b));
+            let unary: [Unary; 3] = [
                 (x.sqrt(), f64::sqrt),
                 (x.abs(), f64::abs),
                 (-x, |v| -v),
             ];
             for (got, f) in unary {
                 for i in 0..4 {
-                    prop_assert!(same(got.0[i], f(a[i])));
+                    prop_assert!(same(got.lane(i), f(a[i])));
                 }
             }
-            let binary: [(F4, fn(f64, f64) -> f64); 7] = [
+            let binary: [Binary; 7] = [
                 (x + y, |p, q| p + q),
                 (x - y, |p, q| p - q),
                 (x * y, |p, q| p * q),
@@ -468,29 +637,29 @@ mod tests {
             ];
             for (got, f) in binary {
                 for i in 0..4 {
-                    prop_assert!(same(got.0[i], f(a[i], b[i])));
+                    prop_assert!(same(got.lane(i), f(a[i], b[i])));
                 }
             }
             let (sn, cs) = x.sin_cos();
             for i in 0..4 {
-                prop_assert!(same(sn.0[i], a[i].sin()) && same(cs.0[i], a[i].cos()));
-                prop_assert!(same((x * s).0[i], a[i] * s));
-                prop_assert!(same((s * x).0[i], s * a[i]));
-                prop_assert!(same((x / s).0[i], a[i] / s));
-                prop_assert!(same((s - x).0[i], s - a[i]));
-                prop_assert_eq!(x.lt(y)[i], a[i] < b[i]);
-                prop_assert_eq!(x.ge(y)[i], a[i] >= b[i]);
+                prop_assert!(same(sn.lane(i), a[i].sin()) && same(cs.lane(i), a[i].cos()));
+                prop_assert!(same((x * s).lane(i), a[i] * s));
+                prop_assert!(same((s * x).lane(i), s * a[i]));
+                prop_assert!(same((x / s).lane(i), a[i] / s));
+                prop_assert!(same((s - x).lane(i), s - a[i]));
+                prop_assert_eq!(x.lt(y).to_bitmask() >> i & 1 == 1, a[i] < b[i]);
+                prop_assert_eq!(x.ge(y).to_bitmask() >> i & 1 == 1, a[i] >= b[i]);
             }
         }
 
         /// A branch is the lane-by-lane choice, whichever lanes agree.
         #[test]
         fn a_branch_is_the_choice_of_each_lane(a in lanes(), b in lanes()) {
-            let (x, y) = (F4(a), F4(b));
+            let (x, y) = (F4::new(a), F4::new(b));
             let got: F4 = branch::<F4, F4>(x.lt(y), || x * 2.0, || y + 1.0);
             for i in 0..4 {
                 let want = if a[i] < b[i] { a[i] * 2.0 } else { b[i] + 1.0 };
-                prop_assert!(same(got.0[i], want));
+                prop_assert!(same(got.lane(i), want));
             }
         }
     }
@@ -502,9 +671,9 @@ mod tests {
         let v = |k: f64| Vector3::new(0.3 * k - 1.1, 2.7 / k, -k * k + 0.2);
         let m = |k: f64| Matrix3::from_fn(|r, c| ((r * 3 + c) as f64 + k).sin());
         let ks = [0.7, 1.3, -2.9, 11.0];
-        let vl = Vector3::<F4>::from_fn(|r, _| F4(ks.map(|k| v(k)[r])));
-        let wl = Vector3::<F4>::from_fn(|r, _| F4(ks.map(|k| v(k + 0.5)[r])));
-        let ml = Matrix3::<F4>::from_fn(|r, c| F4(ks.map(|k| m(k)[(r, c)])));
+        let vl = Vector3::<F4>::from_fn(|r, _| F4::new(ks.map(|k| v(k)[r])));
+        let wl = Vector3::<F4>::from_fn(|r, _| F4::new(ks.map(|k| v(k + 0.5)[r])));
+        let ml = Matrix3::<F4>::from_fn(|r, c| F4::new(ks.map(|k| m(k)[(r, c)])));
         let cross = vl.cross(&wl);
         let dot = vl.dot(&wl);
         let mv = ml * vl;
@@ -513,13 +682,13 @@ mod tests {
         let n2 = norm_squared(&vl);
         for (i, k) in ks.iter().enumerate() {
             let (vs, ws, ms) = (v(*k), v(k + 0.5), m(*k));
-            assert_eq!(cross.map(|x| x.0[i]), vs.cross(&ws));
-            assert_eq!(dot.0[i].to_bits(), vs.dot(&ws).to_bits());
-            assert_eq!(mv.map(|x| x.0[i]), ms * vs);
-            assert_eq!(mtv.map(|x| x.0[i]), ms.transpose() * ws);
-            assert_eq!(mm.map(|x| x.0[i]), ms * ms.transpose());
-            assert_eq!(n2.0[i].to_bits(), vs.norm_squared().to_bits());
-            assert_eq!(norm(&vl).0[i].to_bits(), vs.norm().to_bits());
+            assert_eq!(cross.map(|x| x.lane(i)), vs.cross(&ws));
+            assert_eq!(dot.lane(i).to_bits(), vs.dot(&ws).to_bits());
+            assert_eq!(mv.map(|x| x.lane(i)), ms * vs);
+            assert_eq!(mtv.map(|x| x.lane(i)), ms.transpose() * ws);
+            assert_eq!(mm.map(|x| x.lane(i)), ms * ms.transpose());
+            assert_eq!(n2.lane(i).to_bits(), vs.norm_squared().to_bits());
+            assert_eq!(norm(&vl).lane(i).to_bits(), vs.norm().to_bits());
             assert_eq!(norm_squared(&vs).to_bits(), vs.norm_squared().to_bits());
         }
     }
