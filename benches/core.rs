@@ -78,6 +78,7 @@ fn batch(c: &mut Criterion) {
         let opts = BatchOptions {
             method: opts().method,
             threads: Some(threads),
+            lanes: 1,
         };
         group.bench_function(format!("threads_{threads}"), |b| {
             b.iter(|| run_batch(&study, 1, 0, 1000, &opts).expect("batch"))

@@ -16,6 +16,7 @@ fn main() {
     let opts = BatchOptions {
         method: Method::dopri5(1e-6, scale_atol),
         threads: Some(threads),
+        lanes: 1,
     };
     let t0 = std::time::Instant::now();
     let r = run_batch(&study, 1, 0, n, &opts).expect("batch");

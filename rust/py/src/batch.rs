@@ -38,6 +38,7 @@ fn run_batch<'py>(
         let opts = BatchOptions {
             method: solver.method(),
             threads,
+            lanes: 1,
         };
         core_run_batch(&study, seed, start, count, &opts)
     };
@@ -110,6 +111,7 @@ fn run_points<'py>(
         let opts = BatchOptions {
             method: solver.method(),
             threads,
+            lanes: 1,
         };
         core_run_batch(&points, 0, start, points.len() as u64, &opts)
     };

@@ -73,6 +73,7 @@ fn run_normal_points<'py>(
         let opts = BatchOptions {
             method: solver.method(),
             threads,
+            lanes: 1,
         };
         core_run_batch(&points, 0, start, n as u64, &opts)
     };

@@ -21,10 +21,12 @@ use rayon::prelude::*;
 use rayon::{ThreadPool, ThreadPoolBuilder};
 use serde_json::Value;
 
+use crate::config::ModelKind;
 use crate::config::ScenarioConfig;
 use crate::error::{CoreError, CoreResult};
 use crate::integrator::{Method, Stepper};
 use crate::mc::columns::OutputLayout;
+use crate::mc::lanes::{self, Group, Outcome};
 use crate::mission::run::fly_model;
 use crate::mission::{OutputMode, SimOptions, Status};
 use crate::model::Model;
@@ -88,6 +90,9 @@ pub struct BatchOptions {
     pub method: Method,
     /// Worker threads; `None` uses rayon's global pool (one per core).
     pub threads: Option<usize>,
+    /// 9-DOF samples each worker flies at once (`mc::lanes`; 1..=4): 1 flies each sample on
+    /// its own, as always; more evaluate their RHS together. The results are the same.
+    pub lanes: usize,
 }
 
 /// One row per sample, as columns.
@@ -150,25 +155,53 @@ pub fn run_sample<S: Source + ?Sized>(
     index: u64,
     opts: &SimOptions,
 ) -> SampleRow {
+    match build_sample(study, work, seed, index) {
+        Built::Row(row) => row,
+        Built::Ready { inputs, model } => {
+            let flown = catch_unwind(AssertUnwindSafe(|| fly_model(model, opts)));
+            sample_row(study, inputs, flown)
+        }
+    }
+}
+
+/// A row built and compiled, ready to fly, or its row already (cancelled, or it could not
+/// be built or compiled). Returned and matched at once, so the model is not boxed.
+#[allow(clippy::large_enum_variant)]
+enum Built {
+    Ready { inputs: Vec<f64>, model: Model },
+    Row(SampleRow),
+}
+
+/// Builds and compiles row `index` of `study` in `work` (unchanged on return).
+fn build_sample<S: Source + ?Sized>(study: &S, work: &mut Work, seed: u64, index: u64) -> Built {
     let n_out = study.layout().len();
     if cancel_requested() {
         // The batch is being cancelled: start nothing new. The row keeps the batch's shape
         // (NaN inputs and outputs), so a batch that still returned rows would stay aligned.
         let inputs = vec![f64::NAN; study.input_names().len()];
-        return failed(Status::InvalidInput, "cancelled".into(), inputs, n_out);
+        return Built::Row(failed(
+            Status::InvalidInput,
+            "cancelled".into(),
+            inputs,
+            n_out,
+        ));
     }
-    let (inputs, flown) = study.with_row(work, seed, index, |cfg| match cfg {
-        Ok(cfg) => Ok(catch_unwind(AssertUnwindSafe(|| {
-            let model = Model::compile(cfg)?;
-            fly_model(model, opts)
-        }))),
+    let (inputs, compiled) = study.with_row(work, seed, index, |cfg| match cfg {
+        Ok(cfg) => Ok(catch_unwind(AssertUnwindSafe(|| Model::compile(cfg)))),
         Err(e) => Err(e.to_string()),
     });
-    let flown = match flown {
-        Ok(flown) => flown,
-        Err(m) => return failed(Status::InvalidInput, m, inputs, n_out),
-    };
-    let result = match flown {
+    match compiled {
+        Ok(Ok(Ok(model))) => Built::Ready { inputs, model },
+        Ok(Ok(Err(e))) => Built::Row(sample_row(study, inputs, Ok(Err(e)))),
+        Ok(Err(panic)) => Built::Row(sample_row(study, inputs, Err(panic))),
+        Err(m) => Built::Row(failed(Status::InvalidInput, m, inputs, n_out)),
+    }
+}
+
+/// The row of a sample with `inputs` whose compilation and flight ended with `outcome`.
+fn sample_row<S: Source + ?Sized>(study: &S, inputs: Vec<f64>, outcome: Outcome) -> SampleRow {
+    let n_out = study.layout().len();
+    let result = match outcome {
         Ok(Ok(r)) => r,
         Ok(Err(e)) => {
             let status = match e {
@@ -250,6 +283,10 @@ pub fn run_batch<S: Source + ?Sized>(
             return Err(CoreError::value("threads", t, "must be >= 1"));
         }
     }
+    if !(1..=lanes::MAX_LANES).contains(&opts.lanes) {
+        let why = format!("must be 1 to {}", lanes::MAX_LANES);
+        return Err(CoreError::value("lanes", opts.lanes, why));
+    }
     let mut sim = SimOptions::new(opts.method, OutputMode::None);
     sim.watch_cancel = true;
     let input_names = study.input_names();
@@ -269,15 +306,28 @@ pub fn run_batch<S: Source + ?Sized>(
     // Each worker flies its blocks of rows straight into their slices of the columns: no
     // row is kept apart from the columns, so a batch holds n x (columns) values and nothing
     // per sample besides.
-    let blocks = Block::split(&mut out);
+    let rows = if opts.lanes > 1 {
+        LANE_BLOCK_ROWS
+    } else {
+        BLOCK_ROWS
+    };
+    let blocks = Block::split(&mut out, rows);
     let fly = || {
         blocks.into_par_iter().for_each_init(
-            || study.work(),
-            |work, mut block| {
+            || Worker {
+                work: study.work(),
+                group: (opts.lanes > 1).then(|| Group::new(opts.lanes)),
+            },
+            |worker, mut block| {
                 // A cancelled batch returns no rows: its remaining blocks are skipped whole
                 // (writing a "cancelled" row per sample took seconds at 10^6 samples).
                 if !cancel_requested() {
-                    block.fly(study, work, seed, start, &sim);
+                    match &mut worker.group {
+                        None => block.fly(study, &mut worker.work, seed, start, &sim),
+                        Some(group) => {
+                            block.fly_lanes(study, &mut worker.work, group, seed, start, &sim)
+                        }
+                    }
                 }
             },
         )
@@ -296,6 +346,17 @@ pub fn run_batch<S: Source + ?Sized>(
 /// that the last block of a batch leaves the other workers idle only briefly).
 const BLOCK_ROWS: usize = 4;
 
+/// Rows a worker flies at a time on the lane path: enough that its lanes stay full (a
+/// block's last flights run with fewer lanes than it has), few enough to share the work.
+const LANE_BLOCK_ROWS: usize = 64;
+
+/// What a worker keeps between its blocks: its copies of the source's base and, on the lane
+/// path, its group of lanes (with their stacks).
+struct Worker {
+    work: Work,
+    group: Option<Group<(usize, Vec<f64>)>>,
+}
+
 /// One block of a batch's rows: its slices of every column of the result.
 struct Block<'a> {
     /// Its first row, counted from the batch's start.
@@ -309,15 +370,15 @@ struct Block<'a> {
 }
 
 impl<'a> Block<'a> {
-    /// The columns of `out` cut into blocks of [`BLOCK_ROWS`] rows, in order.
-    fn split(out: &'a mut BatchResult) -> Vec<Block<'a>> {
-        let n_blocks = out.len().div_ceil(BLOCK_ROWS);
-        let mut status = out.status.chunks_mut(BLOCK_ROWS);
-        let mut message = out.message.chunks_mut(BLOCK_ROWS);
-        let mut n_steps = out.n_steps.chunks_mut(BLOCK_ROWS);
-        let mut flags = out.warning_flags.chunks_mut(BLOCK_ROWS);
+    /// The columns of `out` cut into blocks of `rows` rows, in order.
+    fn split(out: &'a mut BatchResult, rows: usize) -> Vec<Block<'a>> {
+        let n_blocks = out.len().div_ceil(rows);
+        let mut status = out.status.chunks_mut(rows);
+        let mut message = out.message.chunks_mut(rows);
+        let mut n_steps = out.n_steps.chunks_mut(rows);
+        let mut flags = out.warning_flags.chunks_mut(rows);
         let cut = |cols: &'a mut Vec<Vec<f64>>| -> Vec<_> {
-            cols.iter_mut().map(|c| c.chunks_mut(BLOCK_ROWS)).collect()
+            cols.iter_mut().map(|c| c.chunks_mut(rows)).collect()
         };
         let (mut inputs, mut outputs) = (cut(&mut out.inputs), cut(&mut out.outputs));
         let next = |cols: &mut Vec<std::slice::ChunksMut<'a, f64>>| -> Vec<&'a mut [f64]> {
@@ -326,7 +387,7 @@ impl<'a> Block<'a> {
         (0..n_blocks)
             .filter_map(|b| {
                 Some(Block {
-                    first: b * BLOCK_ROWS,
+                    first: b * rows,
                     status: status.next()?,
                     message: message.next()?,
                     n_steps: n_steps.next()?,
@@ -349,17 +410,59 @@ impl<'a> Block<'a> {
     ) {
         for j in 0..self.status.len() {
             let index = start + (self.first + j) as u64;
-            let row = run_sample(study, work, seed, index, sim);
-            self.status[j] = row.status as u8;
-            self.message[j] = row.message;
-            self.n_steps[j] = row.n_steps;
-            self.warning_flags[j] = row.warning_flags;
-            for (col, v) in self.inputs.iter_mut().zip(row.inputs) {
-                col[j] = v;
+            self.put(j, run_sample(study, work, seed, index, sim));
+        }
+    }
+
+    /// Flies the block's rows with the 9-DOF samples in `group`'s lanes: each lane freed by
+    /// a flight's end takes the next row, and the others fly on their own as on the scalar
+    /// path. Every row is what `fly` would write.
+    fn fly_lanes<S: Source + ?Sized>(
+        &mut self,
+        study: &S,
+        work: &mut Work,
+        group: &mut Group<(usize, Vec<f64>)>,
+        seed: u64,
+        start: u64,
+        sim: &SimOptions,
+    ) {
+        let mut next = 0;
+        loop {
+            while !group.is_full() && next < self.status.len() {
+                let j = next;
+                next += 1;
+                let index = start + (self.first + j) as u64;
+                match build_sample(study, work, seed, index) {
+                    Built::Row(row) => self.put(j, row),
+                    Built::Ready { inputs, model } if model.kind == ModelKind::NineDof => {
+                        if let Some(((j, inputs), flown)) = group.start((j, inputs), model, sim) {
+                            self.put(j, sample_row(study, inputs, flown));
+                        }
+                    }
+                    Built::Ready { inputs, model } => {
+                        let flown = catch_unwind(AssertUnwindSafe(|| fly_model(model, sim)));
+                        self.put(j, sample_row(study, inputs, flown));
+                    }
+                }
             }
-            for (col, v) in self.outputs.iter_mut().zip(row.outputs) {
-                col[j] = v;
+            if group.is_empty() {
+                return;
             }
+            group.step(|(j, inputs), flown| self.put(j, sample_row(study, inputs, flown)));
+        }
+    }
+
+    /// Writes `row` as the block's row j.
+    fn put(&mut self, j: usize, row: SampleRow) {
+        self.status[j] = row.status as u8;
+        self.message[j] = row.message;
+        self.n_steps[j] = row.n_steps;
+        self.warning_flags[j] = row.warning_flags;
+        for (col, v) in self.inputs.iter_mut().zip(row.inputs) {
+            col[j] = v;
+        }
+        for (col, v) in self.outputs.iter_mut().zip(row.outputs) {
+            col[j] = v;
         }
     }
 }
@@ -389,6 +492,7 @@ mod tests {
                 scale_atol: false,
             },
             threads,
+            lanes: 1,
         }
     }
 
@@ -530,6 +634,7 @@ mod tests {
         let bad = BatchOptions {
             method: Method::Rk4 { h: -1.0 },
             threads: None,
+            lanes: 1,
         };
         assert!(run_batch(&study, 0, 0, 1, &bad).is_err());
         assert!(run_batch(&study, 0, 0, 1, &opts(Some(0))).is_err());

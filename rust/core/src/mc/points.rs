@@ -258,6 +258,7 @@ mod tests {
         BatchOptions {
             method: Method::dopri5(1e-6, true),
             threads,
+            lanes: 1,
         }
     }
 

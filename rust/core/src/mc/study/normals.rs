@@ -272,6 +272,7 @@ mod tests {
         BatchOptions {
             method: Method::dopri5(1e-6, true),
             threads: Some(2),
+            lanes: 1,
         }
     }
 
