@@ -105,6 +105,7 @@ def run_batch(
     count: int,
     *,
     threads: int | None = None,
+    lanes: int = 1,
     solver: dict[str, Any] | None = None,
 ) -> dict[str, Any]: ...
 def sample_scenario(scenario_json: str, dispersions_json: str, seed: int, index: int) -> str: ...
@@ -125,6 +126,7 @@ def run_points(
     start: int,
     *,
     threads: int | None = None,
+    lanes: int = 1,
     solver: dict[str, Any] | None = None,
 ) -> dict[str, Any]: ...
 def point_scenario(scenario_json: str, paths: list[str], values: list[float]) -> str: ...
@@ -138,6 +140,7 @@ def run_normal_points(
     start: int,
     *,
     threads: int | None = None,
+    lanes: int = 1,
     solver: dict[str, Any] | None = None,
 ) -> dict[str, Any]: ...
 def normal_point_scenario(

@@ -18,9 +18,10 @@ use crate::solver_from;
 /// returns a dict: `index` (int64), `status` (uint8 codes, see `status_names()`), `n_steps`
 /// (uint64), `warning_flags` (uint32 bits, see `warning_names()`), `message` (list of str, empty when the sample reached the ground),
 /// `input_names`, `output_names` (lists of str), `inputs` and `outputs` (dicts name -> float64
-/// array). Identical for any `threads` and any split of the index range.
+/// array). Identical for any `threads` and any split of the index range. `lanes` (1..=4, 1 by
+/// default): 9-DOF samples each thread flies at once (`mc::lanes`), with identical results.
 #[pyfunction]
-#[pyo3(signature = (scenario_json, dispersions_json, seed, start, count, *, threads=None, solver=None))]
+#[pyo3(signature = (scenario_json, dispersions_json, seed, start, count, *, threads=None, lanes=1, solver=None))]
 #[allow(clippy::too_many_arguments)]
 fn run_batch<'py>(
     py: Python<'py>,
@@ -30,6 +31,7 @@ fn run_batch<'py>(
     start: u64,
     count: u64,
     threads: Option<usize>,
+    lanes: usize,
     solver: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let solver = solver_from(solver)?;
@@ -38,7 +40,7 @@ fn run_batch<'py>(
         let opts = BatchOptions {
             method: solver.method(),
             threads,
-            lanes: 1,
+            lanes,
         };
         core_run_batch(&study, seed, start, count, &opts)
     };
@@ -94,7 +96,8 @@ fn matrix(values: &PyReadonlyArray2<'_, f64>, k: usize) -> PyResult<Vec<f64>> {
 /// inputs are the paths, holding the values flown, at their JSON fixed points).
 /// Identical for any `threads` and any split of the rows.
 #[pyfunction]
-#[pyo3(signature = (scenario_json, paths, values, start, *, threads=None, solver=None))]
+#[pyo3(signature = (scenario_json, paths, values, start, *, threads=None, lanes=1, solver=None))]
+#[allow(clippy::too_many_arguments)]
 fn run_points<'py>(
     py: Python<'py>,
     scenario_json: &str,
@@ -102,6 +105,7 @@ fn run_points<'py>(
     values: PyReadonlyArray2<'py, f64>,
     start: u64,
     threads: Option<usize>,
+    lanes: usize,
     solver: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let solver = solver_from(solver)?;
@@ -111,7 +115,7 @@ fn run_points<'py>(
         let opts = BatchOptions {
             method: solver.method(),
             threads,
-            lanes: 1,
+            lanes,
         };
         core_run_batch(&points, 0, start, points.len() as u64, &opts)
     };

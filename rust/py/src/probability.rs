@@ -51,7 +51,7 @@ fn rows_of<T: Copy + numpy::Element>(a: &PyReadonlyArray2<'_, T>) -> (usize, usi
 /// `levels` (uint64, one column per factor). The same engine, threads, cancel and dict as
 /// `run_batch` (the inputs are the dispersed values flown). Identical for any `threads`.
 #[pyfunction]
-#[pyo3(signature = (scenario_json, dispersions_json, u, levels, start, *, threads=None, solver=None))]
+#[pyo3(signature = (scenario_json, dispersions_json, u, levels, start, *, threads=None, lanes=1, solver=None))]
 #[allow(clippy::too_many_arguments)]
 fn run_normal_points<'py>(
     py: Python<'py>,
@@ -61,6 +61,7 @@ fn run_normal_points<'py>(
     levels: PyReadonlyArray2<'py, u64>,
     start: u64,
     threads: Option<usize>,
+    lanes: usize,
     solver: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let solver = solver_from(solver)?;
@@ -73,7 +74,7 @@ fn run_normal_points<'py>(
         let opts = BatchOptions {
             method: solver.method(),
             threads,
-            lanes: 1,
+            lanes,
         };
         core_run_batch(&points, 0, start, n as u64, &opts)
     };
