@@ -1,6 +1,7 @@
 //! Profiling driver for Monte Carlo samples:
-//! `profile_batch BASE.json DISPERSIONS.json N [THREADS] [uniform]` (rtol 1e-6 with the
-//! scaled absolute tolerance, the Python default, unless `uniform`: atol 1e-6 everywhere).
+//! `profile_batch BASE.json DISPERSIONS.json N [THREADS] [LANES] [uniform]` (rtol 1e-6 with
+//! the scaled absolute tolerance, the Python default, unless `uniform`: atol 1e-6
+//! everywhere; LANES: `BatchOptions::lanes`, 1 unless given).
 use chutesim_core::integrator::Method;
 use chutesim_core::mc::batch::{run_batch, BatchOptions};
 use chutesim_core::mc::study::Study;
@@ -11,12 +12,14 @@ fn main() {
     let disp = std::fs::read_to_string(&args[2]).expect("dispersions");
     let n: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(200);
     let threads: usize = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(1);
-    let scale_atol = args.get(5).map(String::as_str) != Some("uniform");
+    let rest = args.get(5..).unwrap_or_default();
+    let scale_atol = !rest.iter().any(|a| a == "uniform");
+    let lanes: usize = rest.iter().find_map(|a| a.parse().ok()).unwrap_or(1);
     let study = Study::new(&base, &disp).expect("study");
     let opts = BatchOptions {
         method: Method::dopri5(1e-6, scale_atol),
         threads: Some(threads),
-        lanes: 1,
+        lanes,
     };
     let t0 = std::time::Instant::now();
     let r = run_batch(&study, 1, 0, n, &opts).expect("batch");
