@@ -32,13 +32,15 @@ use crate::state::{nine, State9};
 /// Most flights a group flies at once (the AVX2 kernel's width).
 pub const MAX_LANES: usize = 4;
 
-/// Each coroutine's stack. A flight's deepest use on it, measured with the default study
-/// (`profile_batch`, 2000 samples) by shrinking the stack until a flight overflowed its
-/// guard page, is under 16 KiB (the RHS itself runs on the driver's stack; the runner, the
-/// event searches and the observation/energy evaluations run here). 256 KiB leaves 16x for
-/// scenarios with deeper searches and for a panic's unwinding and message (the panic hook
-/// runs on this stack); pages never touched are never committed, so the cost is address
-/// space.
+/// Each coroutine's stack. A flight's deepest use of it, measured with the default study
+/// (`profile_batch ... 2000 1 4` with the size overridden for the measurement), is between
+/// 20 and 24 KiB: 24 KiB flew all 2000 samples, 20 KiB overflowed into the guard page (a
+/// SIGSEGV, never a silent overwrite). The RHS itself runs on the driver's stack; the
+/// runner, the integrator, the event searches and the observation and energy evaluations
+/// run here. 256 KiB leaves 10x for scenarios with deeper searches and for a panic's
+/// unwinding and message (the panic hook runs on this stack; the panic test passes with
+/// RUST_BACKTRACE=full). Pages never touched are never committed, so the rest costs only
+/// address space.
 const STACK_BYTES: usize = 256 * 1024;
 
 /// What a lane's RHS asks for, and its answer.
