@@ -16,6 +16,7 @@ mod failures;
 mod figures_record;
 mod guards;
 mod independent;
+mod lanes;
 mod peaks;
 mod prop_roots;
 mod prop_tables;
