@@ -307,7 +307,8 @@ pub fn run_batch<S: Source + ?Sized>(
     // row is kept apart from the columns, so a batch holds n x (columns) values and nothing
     // per sample besides.
     let rows = if opts.lanes > 1 {
-        LANE_BLOCK_ROWS
+        let workers = opts.threads.unwrap_or_else(rayon::current_num_threads);
+        lane_block_rows(n, workers, opts.lanes)
     } else {
         BLOCK_ROWS
     };
@@ -347,8 +348,18 @@ pub fn run_batch<S: Source + ?Sized>(
 const BLOCK_ROWS: usize = 4;
 
 /// Rows a worker flies at a time on the lane path: enough that its lanes stay full (a
-/// block's last flights run with fewer lanes than it has), few enough to share the work.
+/// block's last flights run with fewer lanes than it has), few enough to share the work
+/// (`lane_block_rows`).
 const LANE_BLOCK_ROWS: usize = 64;
+
+/// Rows per block on the lane path: [`LANE_BLOCK_ROWS`], but no more than a quarter of each
+/// worker's share of the `n` rows (so that a small batch still has blocks for every worker)
+/// and no fewer than the `lanes`.
+fn lane_block_rows(n: usize, workers: usize, lanes: usize) -> usize {
+    LANE_BLOCK_ROWS
+        .min(n.div_ceil(4 * workers.max(1)))
+        .max(lanes)
+}
 
 /// What a worker keeps between its blocks: its copies of the source's base and, on the lane
 /// path, its group of lanes (with their stacks).
@@ -626,6 +637,15 @@ mod tests {
         }
         // More samples than rows with pick = "index" is an error of the batch.
         assert!(run_batch(&study, 1, 10, 3, &opts(None)).is_err());
+    }
+
+    #[test]
+    fn lane_blocks_leave_every_worker_some() {
+        assert_eq!(lane_block_rows(2000, 2, 4), LANE_BLOCK_ROWS);
+        assert_eq!(lane_block_rows(100, 8, 4), 4);
+        assert_eq!(lane_block_rows(100, 2, 4), 13);
+        assert_eq!(lane_block_rows(1, 2, 3), 3);
+        assert_eq!(lane_block_rows(0, 1, 2), 2);
     }
 
     #[test]
