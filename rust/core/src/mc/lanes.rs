@@ -1,6 +1,6 @@
 //! The lane driver: a batch worker flies up to four 9-DOF samples at once, each as a
 //! stackful coroutine running the unchanged scalar runner (`mission::simulate`) on a
-//! [`LaneDynamics`], whose RHS suspends the coroutine with its request `(mode, t, y)`. Once
+//! `LaneDynamics`, whose RHS suspends the coroutine with its request `(mode, t, y)`. Once
 //! every live lane waits on a request, the driver evaluates them together
 //! (`dynamics::nine::derivatives_lanes`, bit for bit the scalar evaluation of each) and
 //! resumes each with its reply. The driver only changes when an evaluation happens, never its
