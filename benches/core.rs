@@ -77,19 +77,19 @@ fn bench_rhs_lanes(c: &mut Criterion, dynamics: &NineDof) {
     let calls: Vec<LaneCall<'_>> = (0..4)
         .map(|k| LaneCall {
             dynamics,
-            mode,
+            mode: &mode,
             t: 0.05 + 0.001 * k as f64,
-            y,
+            y: &y,
         })
         .collect();
     let mut out = vec![(y, Loads::default()); 4];
     c.bench_function("rhs_9dof_canopy_attached_4_lanes", |b| {
-        b.iter(|| derivatives_lanes(black_box(&calls), &mut out))
+        b.iter(|| derivatives_lanes(black_box(&calls), |j, dy, loads| out[j] = (dy, loads)))
     });
     c.bench_function("rhs_9dof_canopy_attached_4_one_by_one", |b| {
         b.iter(|| {
             for (call, o) in black_box(&calls).iter().zip(out.iter_mut()) {
-                *o = dynamics.derivative_with_loads(&call.mode, call.t, &call.y);
+                *o = dynamics.derivative_with_loads(call.mode, call.t, call.y);
             }
         })
     });

@@ -35,18 +35,18 @@ fn main() {
     let calls: Vec<LaneCall<'_>> = (0..4)
         .map(|k| LaneCall {
             dynamics: &d,
-            mode,
+            mode: &mode,
             t: 0.05 + 0.001 * k as f64,
-            y,
+            y: &y,
         })
         .collect();
     let mut out = vec![(y, Loads::default()); 4];
     for _ in 0..n {
         if lanes {
-            derivatives_lanes(black_box(&calls), &mut out);
+            derivatives_lanes(black_box(&calls), |j, dy, loads| out[j] = (dy, loads));
         } else {
             for (c, o) in black_box(&calls).iter().zip(out.iter_mut()) {
-                *o = d.derivative_with_loads(&c.mode, c.t, &c.y);
+                *o = d.derivative_with_loads(c.mode, c.t, c.y);
             }
         }
         black_box(&out);

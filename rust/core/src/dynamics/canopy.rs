@@ -162,11 +162,41 @@ fn normal_force<'a, P: Models<'a, StageModel>>(
     qsf: P::T,
 ) -> ((P::T, P::T), P::T) {
     let zero = P::T::zero();
-    match stage.lead().normal_force {
-        CanopyNormalForce::Axisymmetric { .. } => {
+    // Each lane's own force model (the lanes may fly different stages).
+    let lifting = P::T::mask_from(|i| {
+        matches!(
+            stage.lane_model(i).normal_force,
+            CanopyNormalForce::Lifting { .. }
+        )
+    });
+    branch(
+        lifting,
+        #[inline(always)]
+        || {
+            let [cn_alpha, trim_alpha, cy_beta] = stage.per_lane(
+                #[inline(always)]
+                |s, _| match s.normal_force {
+                    CanopyNormalForce::Lifting {
+                        cn_alpha_per_rad,
+                        trim_alpha_rad,
+                        cy_beta_per_rad,
+                    } => [cn_alpha_per_rad, trim_alpha_rad, cy_beta_per_rad],
+                    CanopyNormalForce::Axisymmetric { .. } => [0.0; 3],
+                },
+            );
+            // In the lift plane (x_P, z_P) the canopy trims at alpha_z = trim (axis below the
+            // wind); out of plane it restores toward trailing.
+            let alpha_z = w.atan2(u);
+            let beta = v.atan2(u);
+            let fz = -cn_alpha * (alpha_z - trim_alpha) * qsf;
+            let fy = -cy_beta * beta * qsf;
+            ((fy, fz), alpha_z)
+        },
+        #[inline(always)]
+        || {
             let cn_alpha = stage.each(|s| match s.normal_force {
                 CanopyNormalForce::Axisymmetric { cn_alpha_per_rad } => cn_alpha_per_rad,
-                CanopyNormalForce::Lifting { .. } => unreachable!("lanes share the force model"),
+                CanopyNormalForce::Lifting { .. } => 0.0,
             });
             let lateral = (v * v + w * w).sqrt();
             let alpha_total = lateral.atan2(u);
@@ -183,30 +213,8 @@ fn normal_force<'a, P: Models<'a, StageModel>>(
                 || (zero, zero),
             );
             (force, alpha_total)
-        }
-        CanopyNormalForce::Lifting { .. } => {
-            let [cn_alpha, trim_alpha, cy_beta] = stage.per_lane(
-                #[inline(always)]
-                |s, _| match s.normal_force {
-                    CanopyNormalForce::Lifting {
-                        cn_alpha_per_rad,
-                        trim_alpha_rad,
-                        cy_beta_per_rad,
-                    } => [cn_alpha_per_rad, trim_alpha_rad, cy_beta_per_rad],
-                    CanopyNormalForce::Axisymmetric { .. } => {
-                        unreachable!("lanes share the force model")
-                    }
-                },
-            );
-            // In the lift plane (x_P, z_P) the canopy trims at alpha_z = trim (axis below the
-            // wind); out of plane it restores toward trailing.
-            let alpha_z = w.atan2(u);
-            let beta = v.atan2(u);
-            let fz = -cn_alpha * (alpha_z - trim_alpha) * qsf;
-            let fy = -cy_beta * beta * qsf;
-            ((fy, fz), alpha_z)
-        }
-    }
+        },
+    )
 }
 
 /// cos of the total angle of attack up to which the canopy's tangential coefficient is its
@@ -253,22 +261,21 @@ pub fn added_mass<'a, P: Models<'a, StageModel>>(stage: P, rho: P::T, fraction: 
         #[inline(always)]
         || {
             // A cluster's: its canopies' summed volumes at its fraction of their full drag area.
-            let (dp3, f) = match &stage.lead().cluster {
-                None => (
-                    stage.each(|s| (0.7 * s.diameter_m).powi(3)),
-                    fraction.max(P::T::zero()),
-                ),
-                Some(_) => {
-                    let [dp3, efficiency] = stage.per_lane(
-                        #[inline(always)]
-                        |s, _| {
-                            let c = s.cluster.as_ref().expect("lanes share the cluster");
-                            [c.dp_cubed_m3, c.efficiency]
-                        },
-                    );
-                    (dp3, (fraction / efficiency).max(P::T::zero()))
-                }
-            };
+            let cluster = P::T::mask_from(|i| stage.lane_model(i).cluster.is_some());
+            let [dp3, efficiency] = stage.per_lane(
+                #[inline(always)]
+                |s, _| match &s.cluster {
+                    None => [(0.7 * s.diameter_m).powi(3), 1.0],
+                    Some(c) => [c.dp_cubed_m3, c.efficiency],
+                },
+            );
+            let f = branch(
+                cluster,
+                #[inline(always)]
+                || (fraction / efficiency).max(P::T::zero()),
+                #[inline(always)]
+                || fraction.max(P::T::zero()),
+            );
             // f^1.5 as f sqrt(f): pow() was 5 % of a trajectory.
             coeff * rho * std::f64::consts::FRAC_PI_6 * dp3 * (f * f.sqrt())
         },

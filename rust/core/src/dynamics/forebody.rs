@@ -182,8 +182,7 @@ pub fn own_loads_in<const ROUND: bool>(model: &Model, mode: &Mode, kin: &Kinemat
 }
 
 /// The forebody's own loads over the flat Earth, of one sample or of lanes of them
-/// (`physics::lanes`; the lanes share whether there is a wind and whether roll control is
-/// on).
+/// (`physics::lanes`; the lanes share whether there is a wind).
 #[inline(always)]
 pub fn own_loads_flat<'a, P, Md>(model: P, mode: Md, kin: &Kinematics<P::T>) -> OwnLoads<P::T>
 where
@@ -206,15 +205,20 @@ where
         &kin.omega,
     );
     let mut moment = aero.moment;
-    if mode.lead().roll_control {
+    // Roll control is each lane's own: a lane without it keeps its moment's bits.
+    let roll = P::T::mask_from(|i| mode.lane_model(i).roll_control);
+    if P::T::any(roll) {
         let [control] = model.per_lane(
             #[inline(always)]
             |m, i| {
+                if !mode.lane_model(i).roll_control {
+                    return [0.0];
+                }
                 let bank = atan2(kin.c_if[(2, 1)].lane(i), kin.c_if[(2, 2)].lane(i));
                 [m.roll_control.moment(bank, kin.omega.x.lane(i))]
             },
         );
-        moment.x += control;
+        moment.x = P::T::select(roll, moment.x + control, moment.x);
     }
     let [g] = env.per_lane(
         #[inline(always)]

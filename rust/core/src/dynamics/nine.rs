@@ -13,11 +13,13 @@
 use nalgebra::{Matrix3, SVector, Vector3};
 use num_traits::{One, Zero};
 
+use crate::blend_fields;
 use crate::compile::environment::{air_lanes, wind_ned_lanes};
 use crate::compile::forebody::AeroTables;
 use crate::dynamics::canopy::{added_mass, canopy_loads, canopy_loads_in};
 use crate::dynamics::cluster::MAX_CANOPIES;
 use crate::dynamics::evaluation::{canopy_air, fill_canopy, Pass, RiserAngles};
+use crate::dynamics::forebody::OwnLoads;
 use crate::dynamics::forebody::{
     add_canopy_energy, air_exchange_with, angular_acceleration, event_values_with, forebody_energy,
     forebody_only, line_stretch_geometry, own_loads_flat, write_rigid_body, CanopyEnergyInput,
@@ -26,10 +28,10 @@ use crate::dynamics::forebody::{
 use crate::dynamics::{
     AirExchange, Dynamics, EnergyBudget, EnergyTerms, Evaluation, EventValues, Loads, Mode, Staging,
 };
-use crate::model::{CanopyNormalForce, Environment, Model};
+use crate::model::{Environment, Model};
 use crate::physics::atmosphere::AtmosphereSample;
 use crate::physics::frames::{canopy_angles, dcm_pf_from_gamma};
-use crate::physics::lanes::{gather4, norm_squared, scatter4, vec_of, Models, Real, F4};
+use crate::physics::lanes::{branch, gather4, norm_squared, scatter4, vec_of, Models, Real, F4};
 use crate::state::{nine, State9};
 
 /// Smallest gamma1^2 used inside the RHS: keeps trial states beyond 90 deg swing finite (the
@@ -50,29 +52,30 @@ impl NineDof {
 #[derive(Clone, Copy)]
 pub struct LaneCall<'a> {
     pub dynamics: &'a NineDof,
-    pub mode: Mode,
+    pub mode: &'a Mode,
     pub t: f64,
-    pub y: State9,
+    pub y: &'a State9,
 }
 
-/// The evaluations of flights flown together (`mc::lanes`): `out[i]` is, bit for bit,
-/// `calls[i].dynamics.derivative_with_loads(&calls[i].mode, calls[i].t, &calls[i].y)`.
+/// The evaluations of flights flown together (`mc::lanes`): `put(i, dy, loads)` receives,
+/// bit for bit, `calls[i].dynamics.derivative_with_loads(calls[i].mode, calls[i].t,
+/// calls[i].y)`, once for each call.
 /// Calls sharing a [`LaneShape`] go through [`flat_rhs`] four at a time (a group of two or
 /// three filled up with copies of its first, whose results are dropped); the rest one by
 /// one.
-pub fn derivatives_lanes(calls: &[LaneCall<'_>], out: &mut [(State9, Loads)]) {
+pub fn derivatives_lanes(calls: &[LaneCall<'_>], mut put: impl FnMut(usize, State9, Loads)) {
     // At most 64 calls a group (a bit each); the lane driver sends at most four.
     let mut done = 0u64;
     for first in 0..calls.len() {
         if done >> first & 1 != 0 {
             continue;
         }
-        let shape = lane_shape(calls[first].dynamics, &calls[first].mode);
+        let shape = lane_shape(calls[first].dynamics);
         let mut group = [first; 4];
         let mut len = 1;
         if let Some(shape) = shape {
             for (j, c) in calls.iter().enumerate().skip(first + 1) {
-                if len < 4 && done >> j & 1 == 0 && lane_shape(c.dynamics, &c.mode) == Some(shape) {
+                if len < 4 && done >> j & 1 == 0 && lane_shape(c.dynamics) == Some(shape) {
                     group[len] = j;
                     len += 1;
                 }
@@ -83,7 +86,8 @@ pub fn derivatives_lanes(calls: &[LaneCall<'_>], out: &mut [(State9, Loads)]) {
         }
         if len == 1 {
             let c = &calls[first];
-            out[first] = c.dynamics.derivative_with_loads(&c.mode, c.t, &c.y);
+            let (dy, loads) = c.dynamics.derivative_with_loads(c.mode, c.t, c.y);
+            put(first, dy, loads);
             continue;
         }
         // A group of two or three is filled up with copies of its last call.
@@ -97,13 +101,13 @@ pub fn derivatives_lanes(calls: &[LaneCall<'_>], out: &mut [(State9, Loads)]) {
             pick(2).dynamics,
             pick(3).dynamics,
         ];
-        let modes = [&pick(0).mode, &pick(1).mode, &pick(2).mode, &pick(3).mode];
+        let modes = [pick(0).mode, pick(1).mode, pick(2).mode, pick(3).mode];
         let t = F4::new([pick(0).t, pick(1).t, pick(2).t, pick(3).t]);
-        let y = gather4([&pick(0).y, &pick(1).y, &pick(2).y, &pick(3).y]);
+        let y = gather4([pick(0).y, pick(1).y, pick(2).y, pick(3).y]);
         let (dy, loads) = flat_rhs(dynamics, modes, t, &y);
         let dy = scatter4(&dy);
         for (k, &j) in group[..len].iter().enumerate() {
-            out[j] = (dy[k], loads_lane(&loads, k));
+            put(j, dy[k], loads_lane(&loads, k));
         }
     }
 }
@@ -139,33 +143,23 @@ fn swing<T: Real>(y: &SVector<T, { nine::N }>) -> Swing<T> {
 }
 
 /// What every lane of a group shares for [`flat_rhs`] to evaluate them together: the flat
-/// Earth, the attached stage, and everything the right-hand side branches on besides the
-/// numbers. None: an evaluation only the scalar path takes (a rotating Earth).
+/// Earth and what the right-hand side branches on that is not a lane's own (the lanes of a
+/// Monte Carlo batch share them: they come from one base scenario). None: an evaluation only
+/// the scalar path takes (a rotating Earth).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct LaneShape {
-    stage: Option<usize>,
-    roll_control: bool,
     wind: bool,
     body_axis_tables: bool,
-    lifting: bool,
-    wake: bool,
-    cluster: bool,
 }
 
-fn lane_shape(d: &NineDof, mode: &Mode) -> Option<LaneShape> {
+fn lane_shape(d: &NineDof) -> Option<LaneShape> {
     let m = &d.model;
     if m.env.rotating().is_some() {
         return None;
     }
-    let stage = mode.canopy.map(|cm| &m.stages[cm.stage]);
     Some(LaneShape {
-        stage: mode.canopy.map(|cm| cm.stage),
-        roll_control: mode.roll_control,
         wind: m.env.wind.is_some(),
         body_axis_tables: matches!(m.forebody.aero, AeroTables::BodyAxis(_)),
-        lifting: stage.is_some_and(|s| matches!(s.normal_force, CanopyNormalForce::Lifting { .. })),
-        wake: stage.is_some_and(|s| s.wake.is_some()),
-        cluster: stage.is_some_and(|s| s.cluster.is_some()),
     })
 }
 
@@ -187,11 +181,35 @@ fn flat_canopy_air<'a, P: Models<'a, Environment>>(
     (air, wind)
 }
 
+/// What the attached canopy adds to an evaluation (nothing, with none attached): its rates,
+/// the riser's force and the forebody's angular acceleration with it.
+#[derive(Clone, Copy, Debug)]
+struct CanopyPart<T: Real> {
+    /// dy at G2, G3, G2_DOT, G3_DOT, XI, SPIN.
+    rates: [T; 6],
+    w_dot: Vector3<T>,
+    force: Vector3<T>,
+    riser_force_n: T,
+    canopy_q_pa: T,
+    canopy_mach: T,
+    canopy_trail_m: T,
+}
+blend_fields!(CanopyPart {
+    rates,
+    w_dot,
+    force,
+    riser_force_n,
+    canopy_q_pa,
+    canopy_mach,
+    canopy_trail_m
+});
+
 /// The 9-DOF's right-hand side over the flat Earth with its tracked loads, of one sample
 /// (`&NineDof`, `f64`: the scalar path) or of lanes of samples sharing a [`LaneShape`]
 /// (`[&NineDof; 4]`, `F4`): one source for both, so each lane is its sample's scalar
-/// evaluation bit for bit (`physics::lanes`). [`NineDof::evaluate_in`] is the same
-/// equations with the observation and the rotating Earth.
+/// evaluation bit for bit (`physics::lanes`). Each lane has its own mode: attached stage (or
+/// none), inflation and roll control. [`NineDof::evaluate_in`] is the same equations with the
+/// observation and the rotating Earth.
 #[inline(always)]
 fn flat_rhs<'a, P, Md>(
     dynamics: P,
@@ -208,121 +226,156 @@ where
     let kin = Kinematics::flat(y);
     let own = own_loads_flat(m, modes, &kin);
     let mf = modes.each(|md| md.forebody_mass_kg);
-    let one = P::T::one();
     let zero = P::T::zero();
-    let (mut force, mut moment) = (own.force, own.moment);
-    let mut dy = SVector::zeros();
     let inertia = vec_of(fbm, |f| f.inertia_kgm2);
     let inv_inertia = vec_of(fbm, |f| f.inv_inertia_kgm2);
-    let (mut riser_force, mut canopy_q, mut canopy_mach, mut canopy_trail) =
-        (zero, zero, zero, zero);
-    let w_dot = if let Some(lead) = modes.lead().canopy {
-        let index = lead.stage;
-        let stage = m.part(move |mm| &mm.stages[index]);
-        let l = stage.each(|s| s.riser_length_m);
-        let sw = swing(y);
-        let (e, e_dot) = (sw.e, sw.e_dot);
-        let base = vec_of(fbm, |f| f.base_m);
-        let rho_vec = base + e * l;
-        let w = kin.omega;
-        // Canopy velocity: forebody translation + transport by rotation + relative swing.
-        let v_p = kin.velocity + w.cross(&rho_vec) + e_dot * l;
-        let r_p = kin.point_position(&rho_vec);
-        let (air_p, wind_p) = flat_canopy_air(m.part(|mm| &mm.env), &r_p, &kin.c_fi);
-        let xi = y[nine::XI];
-        let c_pf = dcm_pf_from_gamma(&e, xi);
-        let v_rel_p = c_pf * (v_p - wind_p);
-        let [fraction] = stage.per_lane(
-            #[inline(always)]
-            |s, i| {
-                let cm = modes
-                    .lane_model(i)
-                    .canopy
-                    .expect("lanes share the attached stage");
-                [cm.fraction(s, t.lane(i))]
-            },
-        );
-        // The rigid riser trails the canopy CM at l behind the base.
-        let q_ratio = if stage.lead().wake.is_some() {
-            let [q] = stage.per_lane(
-                #[inline(always)]
-                |s, i| {
-                    [s.wake
-                        .as_ref()
-                        .expect("lanes share the wake")
-                        .q_ratio(l.lane(i))]
-                },
-            );
-            q
-        } else {
-            one
-        };
-        let air = (air_p.density_kg_m3, air_p.speed_of_sound_mps);
-        let loads = canopy_loads_in(stage, air, &v_rel_p, fraction, q_ratio);
-        let f_p = c_pf.transpose() * loads.force;
-        (canopy_q, canopy_mach, canopy_trail) = (loads.q_pa, loads.mach, l);
-        let m_a = added_mass(stage, air_p.density_kg_m3, fraction);
-        let stage_mass = stage.each(|s| s.mass_kg);
-        let m_eff = stage_mass + m_a;
-        // Specific external forces (gravity acts on the canopy's own mass only).
-        let (inv_m_eff, inv_mf) = (one / m_eff, one / mf);
-        let a_p_ext = (f_p + own.gravity_f * stage_mass) * inv_m_eff;
-        let a_f_ext = (force + own.gravity_f * mf) * inv_mf;
-
-        // Riser torsion on the relative roll. Spin about x_P = -e is
-        // Omega = omega.x_P + xi_dot + sigma_dot sin(eta) (yaw-pitch-roll rates).
-        let xi_dot = y[nine::SPIN] + w.dot(&e) - sw.sigma_dot * sw.sin_eta();
-        let tau =
-            -stage.each(|s| s.torsion_stiffness) * xi - stage.each(|s| s.torsion_damping) * xi_dot;
-        moment += e * tau; // reaction on the forebody: -tau about x_P
-
-        // Riser tension T from the constraint e . e_ddot = -|e_dot|^2, with the angular
-        // acceleration T itself induces through its moment about the CM.
-        let wd0 = angular_acceleration(&inertia, &inv_inertia, &w, &moment);
-        let c_vec = base.cross(&e).component_mul(&inv_inertia);
-        let a0 = a_p_ext
-            - a_f_ext
-            - wd0.cross(&rho_vec)
-            - w.cross(&w.cross(&rho_vec))
-            - w.cross(&e_dot) * (P::T::splat(2.0) * l);
-        let b = e * (inv_m_eff + inv_mf) + c_vec.cross(&rho_vec);
-        // The reciprocal first: e.b is ready long before a0 (which waits on the canopy's
-        // air data and loads), so the division leaves the critical path.
-        let inv_eb = one / e.dot(&b);
-        let tension = (e.dot(&a0) + l * norm_squared(&e_dot)) * inv_eb;
-        let e_ddot = (a0 - b * tension) * (one / l);
-
-        dy[nine::G2] = y[nine::G2_DOT];
-        dy[nine::G3] = y[nine::G3_DOT];
-        dy[nine::G2_DOT] = e_ddot.y;
-        dy[nine::G3_DOT] = e_ddot.z;
-        dy[nine::XI] = xi_dot;
-        dy[nine::SPIN] = tau / stage.each(|s| s.roll_inertia_kgm2);
-
-        force += e * tension;
-        riser_force = tension;
-        // The Euler equations are linear in the moment: T's share is c_vec T.
-        wd0 + c_vec * tension
-    } else {
-        angular_acceleration(&inertia, &inv_inertia, &kin.omega, &moment)
-    };
-    let total_force = force + own.gravity_f * mf;
-    write_rigid_body(&mut dy, &kin, mf, &total_force, &w_dot);
+    let attached = P::T::mask_from(|i| modes.lane_model(i).canopy.is_some());
+    let part = branch(
+        attached,
+        #[inline(always)]
+        || canopy_part(m, modes, t, y, (&kin, &own), mf),
+        #[inline(always)]
+        || CanopyPart {
+            rates: [zero; 6],
+            w_dot: angular_acceleration(&inertia, &inv_inertia, &kin.omega, &own.moment),
+            force: own.force,
+            riser_force_n: zero,
+            canopy_q_pa: zero,
+            canopy_mach: zero,
+            canopy_trail_m: zero,
+        },
+    );
+    let mut dy = SVector::zeros();
+    for (k, rate) in [
+        nine::G2,
+        nine::G3,
+        nine::G2_DOT,
+        nine::G3_DOT,
+        nine::XI,
+        nine::SPIN,
+    ]
+    .into_iter()
+    .zip(part.rates)
+    {
+        dy[k] = rate;
+    }
+    let total_force = part.force + own.gravity_f * mf;
+    write_rigid_body(&mut dy, &kin, mf, &total_force, &part.w_dot);
     let loads = Loads {
         alt_m: kin.alt_m,
         q_pa: own.aero.q_pa,
         // Specific force: everything but gravity, over the forebody's mass.
-        axial_accel_mps2: force.x / mf,
-        riser_force_n: riser_force,
-        canopy_q_pa: canopy_q,
+        axial_accel_mps2: part.force.x / mf,
+        riser_force_n: part.riser_force_n,
+        canopy_q_pa: part.canopy_q_pa,
         alpha_total_rad: own.aero.angles.alpha_total,
         incidence_deg: own.aero.angles.incidence_deg,
         mach: own.aero.mach,
-        canopy_mach,
-        canopy_trail_m: canopy_trail,
+        canopy_mach: part.canopy_mach,
+        canopy_trail_m: part.canopy_trail_m,
         canopy_riser_force_n: [zero; MAX_CANOPIES],
     };
     (dy, loads)
+}
+
+/// [`flat_rhs`]'s attached canopy: its swing, air, loads and added mass, the riser's tension
+/// from the constraint and the torsion on the relative roll. A lane with no canopy attached
+/// (whose result [`flat_rhs`] drops) flies its model's first stage, at no inflation.
+#[inline(always)]
+fn canopy_part<'a, P, Md>(
+    m: P,
+    modes: Md,
+    t: P::T,
+    y: &SVector<P::T, { nine::N }>,
+    (kin, own): (&Kinematics<P::T>, &OwnLoads<P::T>),
+    mf: P::T,
+) -> CanopyPart<P::T>
+where
+    P: Models<'a, Model>,
+    Md: Models<'a, Mode, T = P::T>,
+{
+    let one = P::T::one();
+    let fbm = m.part(|mm| &mm.forebody);
+    let stage = m.part_by(|mm, i| &mm.stages[modes.lane_model(i).canopy.map_or(0, |c| c.stage)]);
+    let inertia = vec_of(fbm, |f| f.inertia_kgm2);
+    let inv_inertia = vec_of(fbm, |f| f.inv_inertia_kgm2);
+    let l = stage.each(|s| s.riser_length_m);
+    let sw = swing(y);
+    let (e, e_dot) = (sw.e, sw.e_dot);
+    let base = vec_of(fbm, |f| f.base_m);
+    let rho_vec = base + e * l;
+    let w = kin.omega;
+    // Canopy velocity: forebody translation + transport by rotation + relative swing.
+    let v_p = kin.velocity + w.cross(&rho_vec) + e_dot * l;
+    let r_p = kin.point_position(&rho_vec);
+    let (air_p, wind_p) = flat_canopy_air(m.part(|mm| &mm.env), &r_p, &kin.c_fi);
+    let xi = y[nine::XI];
+    let c_pf = dcm_pf_from_gamma(&e, xi);
+    let v_rel_p = c_pf * (v_p - wind_p);
+    let [fraction] = stage.per_lane(
+        #[inline(always)]
+        |s, i| {
+            [modes
+                .lane_model(i)
+                .canopy
+                .map_or(0.0, |cm| cm.fraction(s, t.lane(i)))]
+        },
+    );
+    // The rigid riser trails the canopy CM at l behind the base.
+    let [q_ratio] = stage.per_lane(
+        #[inline(always)]
+        |s, i| [s.wake.as_ref().map_or(1.0, |wake| wake.q_ratio(l.lane(i)))],
+    );
+    let air = (air_p.density_kg_m3, air_p.speed_of_sound_mps);
+    let loads = canopy_loads_in(stage, air, &v_rel_p, fraction, q_ratio);
+    let f_p = c_pf.transpose() * loads.force;
+    let m_a = added_mass(stage, air_p.density_kg_m3, fraction);
+    let stage_mass = stage.each(|s| s.mass_kg);
+    let m_eff = stage_mass + m_a;
+    // Specific external forces (gravity acts on the canopy's own mass only).
+    let (inv_m_eff, inv_mf) = (one / m_eff, one / mf);
+    let a_p_ext = (f_p + own.gravity_f * stage_mass) * inv_m_eff;
+    let a_f_ext = (own.force + own.gravity_f * mf) * inv_mf;
+
+    // Riser torsion on the relative roll. Spin about x_P = -e is
+    // Omega = omega.x_P + xi_dot + sigma_dot sin(eta) (yaw-pitch-roll rates).
+    let xi_dot = y[nine::SPIN] + w.dot(&e) - sw.sigma_dot * sw.sin_eta();
+    let tau =
+        -stage.each(|s| s.torsion_stiffness) * xi - stage.each(|s| s.torsion_damping) * xi_dot;
+    let moment = own.moment + e * tau; // reaction on the forebody: -tau about x_P
+
+    // Riser tension T from the constraint e . e_ddot = -|e_dot|^2, with the angular
+    // acceleration T itself induces through its moment about the CM.
+    let wd0 = angular_acceleration(&inertia, &inv_inertia, &w, &moment);
+    let c_vec = base.cross(&e).component_mul(&inv_inertia);
+    let a0 = a_p_ext
+        - a_f_ext
+        - wd0.cross(&rho_vec)
+        - w.cross(&w.cross(&rho_vec))
+        - w.cross(&e_dot) * (P::T::splat(2.0) * l);
+    let b = e * (inv_m_eff + inv_mf) + c_vec.cross(&rho_vec);
+    // The reciprocal first: e.b is ready long before a0 (which waits on the canopy's
+    // air data and loads), so the division leaves the critical path.
+    let inv_eb = one / e.dot(&b);
+    let tension = (e.dot(&a0) + l * norm_squared(&e_dot)) * inv_eb;
+    let e_ddot = (a0 - b * tension) * (one / l);
+    CanopyPart {
+        rates: [
+            y[nine::G2_DOT],
+            y[nine::G3_DOT],
+            e_ddot.y,
+            e_ddot.z,
+            xi_dot,
+            tau / stage.each(|s| s.roll_inertia_kgm2),
+        ],
+        // The Euler equations are linear in the moment: T's share is c_vec T.
+        w_dot: wd0 + c_vec * tension,
+        force: own.force + e * tension,
+        riser_force_n: tension,
+        canopy_q_pa: loads.q_pa,
+        canopy_mach: loads.mach,
+        canopy_trail_m: l,
+    }
 }
 
 /// Lane `i` of lanes of loads.

@@ -137,13 +137,17 @@ fn bits(dy: &State9) -> Vec<u64> {
 /// Checks every lane of `derivatives_lanes` on `calls` against its scalar evaluation, and the
 /// scalar flat path against the observation path.
 fn check_lanes(calls: &[LaneCall<'_>]) -> Result<(), TestCaseError> {
-    let mut out = vec![(State9::zeros(), Loads::default()); calls.len()];
-    derivatives_lanes(calls, &mut out);
-    for (c, (dy, loads)) in calls.iter().zip(&out) {
-        let (dy1, loads1) = c.dynamics.derivative_with_loads(&c.mode, c.t, &c.y);
+    let mut out = vec![None; calls.len()];
+    derivatives_lanes(calls, |j, dy, loads| {
+        assert!(out[j].is_none(), "one answer a call");
+        out[j] = Some((dy, loads));
+    });
+    for (c, got) in calls.iter().zip(&out) {
+        let (dy, loads) = got.as_ref().expect("every call answered");
+        let (dy1, loads1) = c.dynamics.derivative_with_loads(c.mode, c.t, c.y);
         prop_assert_eq!(bits(dy), bits(&dy1));
         prop_assert_eq!(loads_bits(loads), loads_bits(&loads1));
-        let full = c.dynamics.evaluate::<true>(&c.mode, c.t, &c.y);
+        let full = c.dynamics.evaluate::<true>(c.mode, c.t, c.y);
         prop_assert_eq!(bits(&full.dy), bits(&dy1));
         prop_assert_eq!(loads_bits(&full.loads), loads_bits(&loads1));
     }
@@ -158,15 +162,16 @@ proptest! {
     #[test]
     fn each_lane_is_its_scalar_evaluation(inputs in proptest::array::uniform4(lane_input())) {
         let models = dispersed();
-        let calls: Vec<LaneCall<'_>> = inputs
+        let owned: Vec<(Mode, State9)> = inputs
             .iter()
             .zip(models)
-            .map(|(input, d)| LaneCall {
-                dynamics: d,
-                mode: mode_of(d, input),
-                t: input.t,
-                y: State9::from_row_slice(&input.y),
-            })
+            .map(|(input, d)| (mode_of(d, input), State9::from_row_slice(&input.y)))
+            .collect();
+        let calls: Vec<LaneCall<'_>> = owned
+            .iter()
+            .zip(models)
+            .zip(&inputs)
+            .map(|(((mode, y), d), input)| LaneCall { dynamics: d, mode, t: input.t, y })
             .collect();
         check_lanes(&calls)?;
     }
@@ -176,18 +181,19 @@ proptest! {
     #[test]
     fn a_full_group_is_each_lane_alone(inputs in proptest::array::uniform4(lane_input())) {
         let models = dispersed();
-        let calls: Vec<LaneCall<'_>> = inputs
+        let owned: Vec<(Mode, State9)> = inputs
             .iter()
             .zip(models)
             .map(|(input, d)| {
                 let input = LaneInput { stage: Some(1), roll_control: true, ..input.clone() };
-                LaneCall {
-                    dynamics: d,
-                    mode: mode_of(d, &input),
-                    t: input.t,
-                    y: State9::from_row_slice(&input.y),
-                }
+                (mode_of(d, &input), State9::from_row_slice(&input.y))
             })
+            .collect();
+        let calls: Vec<LaneCall<'_>> = owned
+            .iter()
+            .zip(models)
+            .zip(&inputs)
+            .map(|(((mode, y), d), input)| LaneCall { dynamics: d, mode, t: input.t, y })
             .collect();
         check_lanes(&calls)?;
     }
@@ -225,13 +231,18 @@ fn lanes_that_branch_apart_keep_their_own_arm() {
         [&moving, &rest, &rest, &rest],
         [&reversed, &swinging, &moving, &rest],
     ] {
-        let calls: Vec<LaneCall<'_>> = group
+        let owned: Vec<(Mode, State9)> = group
             .iter()
-            .map(|input| LaneCall {
+            .map(|input| (mode_of(&d, input), State9::from_row_slice(&input.y)))
+            .collect();
+        let calls: Vec<LaneCall<'_>> = owned
+            .iter()
+            .zip(group)
+            .map(|((mode, y), input)| LaneCall {
                 dynamics: &d,
-                mode: mode_of(&d, input),
+                mode,
                 t: input.t,
-                y: State9::from_row_slice(&input.y),
+                y,
             })
             .collect();
         check_lanes(&calls).expect("lanes match");

@@ -7,7 +7,7 @@
 //! inputs, so each sample's result is the scalar path's exactly.
 
 use std::any::Any;
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
 use std::rc::Rc;
 use std::sync::Arc;
@@ -52,10 +52,12 @@ type Panic = Box<dyn Any + Send>;
 /// request and suspends, the driver leaves the reply (or the panic its evaluation raised,
 /// re-raised inside the flight so that it ends as the scalar flight would) and resumes it.
 /// Shared rather than passed through the switch: the values passed by `resume` and `suspend`
-/// are copied several times on the way, which cost more than the switch itself.
+/// are copied several times on the way, which cost more than the switch itself. The driver
+/// evaluates the requests where they lie (borrowed, while their flights are suspended) and
+/// writes each reply in place.
 struct Exchange {
-    request: Cell<Request>,
-    reply: Cell<Reply>,
+    request: RefCell<Request>,
+    reply: RefCell<Reply>,
     panic: Cell<Option<Panic>>,
 }
 
@@ -109,12 +111,12 @@ impl Dynamics<{ nine::N }> for LaneDynamics<'_> {
         #[cfg(test)]
         test_hook::in_flight(self.inner, t);
         let (yielder, exchange) = *self.link.get();
-        exchange.request.set((*mode, t, *y));
+        *exchange.request.borrow_mut() = (*mode, t, *y);
         yielder.suspend(());
         if let Some(panic) = exchange.panic.take() {
             resume_unwind(panic);
         }
-        exchange.reply.get()
+        *exchange.reply.borrow()
     }
     fn derivative(&self, mode: &Mode, t: f64, y: &State9) -> State9 {
         self.derivative_with_loads(mode, t, y).0
@@ -174,8 +176,6 @@ pub struct Group<T> {
     width: usize,
     lanes: Vec<Lane<T>>,
     spare: Vec<DefaultStack>,
-    /// The group's evaluations (kept: zeroing it at every step cost more than its use).
-    out: [Reply; MAX_LANES],
 }
 
 impl<T> Group<T> {
@@ -186,7 +186,6 @@ impl<T> Group<T> {
             width,
             lanes: Vec::with_capacity(width),
             spare: Vec::with_capacity(width),
-            out: [(SVector::zeros(), Loads::default()); MAX_LANES],
         }
     }
 
@@ -217,8 +216,8 @@ impl<T> Group<T> {
         };
         // Until its first request the exchange holds a placeholder.
         let exchange = Rc::new(Exchange {
-            request: Cell::new((Mode::at_release(&dynamics.model), 0.0, SVector::zeros())),
-            reply: Cell::new((SVector::zeros(), Loads::default())),
+            request: RefCell::new((Mode::at_release(&dynamics.model), 0.0, SVector::zeros())),
+            reply: RefCell::new((SVector::zeros(), Loads::default())),
             panic: Cell::new(None),
         });
         let (inner, shared, opts) = (Arc::clone(&dynamics), Rc::clone(&exchange), *opts);
@@ -253,33 +252,35 @@ impl<T> Group<T> {
     /// Answers the lanes' requests: the group's evaluation, or, if it panicked, each lane's
     /// own (so that a panic is the sample's that raised it, as on the scalar path).
     fn evaluate(&mut self) {
-        let (lanes, out) = (&self.lanes, &mut self.out);
+        let lanes = &self.lanes;
         let n = lanes.len();
+        let requests: [std::cell::Ref<'_, Request>; MAX_LANES] =
+            std::array::from_fn(|i| lanes[i.min(n - 1)].exchange.request.borrow());
         let calls: [LaneCall<'_>; MAX_LANES] = std::array::from_fn(|i| {
-            let lane = &lanes[i.min(n - 1)];
-            let (mode, t, y) = lane.exchange.request.get();
+            let (mode, t, y) = &*requests[i];
             LaneCall {
-                dynamics: &lane.dynamics,
+                dynamics: &lanes[i.min(n - 1)].dynamics,
                 mode,
-                t,
+                t: *t,
                 y,
             }
         });
         let together = catch_unwind(AssertUnwindSafe(|| {
             #[cfg(test)]
             test_hook::in_kernel(&calls[..n]);
-            derivatives_lanes(&calls[..n], &mut out[..n]);
+            derivatives_lanes(&calls[..n], |j, dy, loads| {
+                *lanes[j].exchange.reply.borrow_mut() = (dy, loads);
+            });
         }));
-        for (i, (lane, c)) in lanes.iter().zip(&calls).enumerate() {
-            let reply = match together {
-                Ok(()) => Ok(out[i]),
-                Err(_) => catch_unwind(AssertUnwindSafe(|| {
-                    c.dynamics.derivative_with_loads(&c.mode, c.t, &c.y)
-                })),
-            };
-            match reply {
-                Ok(reply) => lane.exchange.reply.set(reply),
-                Err(panic) => lane.exchange.panic.set(Some(panic)),
+        if together.is_err() {
+            // Each lane's own evaluation, so that a panic is the sample's that raised it.
+            for (lane, c) in lanes.iter().zip(&calls) {
+                match catch_unwind(AssertUnwindSafe(|| {
+                    c.dynamics.derivative_with_loads(c.mode, c.t, c.y)
+                })) {
+                    Ok(reply) => *lane.exchange.reply.borrow_mut() = reply,
+                    Err(panic) => lane.exchange.panic.set(Some(panic)),
+                }
             }
         }
     }

@@ -66,6 +66,8 @@ pub trait Real:
     fn gt(self, other: Self) -> Self::Mask;
     fn ge(self, other: Self) -> Self::Mask;
     fn eq_mask(self, other: Self) -> Self::Mask;
+    /// The mask of `f(i)` for each lane `i`.
+    fn mask_from(f: impl FnMut(usize) -> bool) -> Self::Mask;
     /// Lane by lane, `yes` where `m`, else `no`.
     fn select(m: Self::Mask, yes: Self, no: Self) -> Self;
     fn all(m: Self::Mask) -> bool;
@@ -132,6 +134,10 @@ impl Real for f64 {
     #[inline(always)]
     fn eq_mask(self, other: f64) -> bool {
         self == other
+    }
+    #[inline(always)]
+    fn mask_from(mut f: impl FnMut(usize) -> bool) -> bool {
+        f(0)
     }
     #[inline(always)]
     fn select(m: bool, yes: f64, no: f64) -> f64 {
@@ -311,6 +317,11 @@ impl Real for F4 {
         self.0.simd_eq(other.0)
     }
     #[inline(always)]
+    fn mask_from(mut f: impl FnMut(usize) -> bool) -> M4 {
+        let b = |v: bool| if v { 1.0 } else { 0.0 };
+        f64x4::new([b(f(0)), b(f(1)), b(f(2)), b(f(3))]).simd_ne(f64x4::ZERO)
+    }
+    #[inline(always)]
     fn select(m: M4, yes: F4, no: F4) -> F4 {
         F4(m.bitselect(yes.0, no.0))
     }
@@ -364,6 +375,8 @@ pub trait Models<'a, M: 'a>: Copy {
     /// `K` numbers computed per lane from its model and its lane index.
     fn per_lane<const K: usize>(self, f: impl FnMut(&'a M, usize) -> [f64; K]) -> [Self::T; K];
     fn part<N: 'a>(self, f: impl Fn(&'a M) -> &'a N) -> Self::Sub<N>;
+    /// Each lane's own sub-model, chosen by `f` from its model and its lane index.
+    fn part_by<N: 'a>(self, f: impl Fn(&'a M, usize) -> &'a N) -> Self::Sub<N>;
 }
 
 impl<'a, M: 'a> Models<'a, M> for &'a M {
@@ -388,6 +401,10 @@ impl<'a, M: 'a> Models<'a, M> for &'a M {
     #[inline(always)]
     fn part<N: 'a>(self, f: impl Fn(&'a M) -> &'a N) -> &'a N {
         f(self)
+    }
+    #[inline(always)]
+    fn part_by<N: 'a>(self, f: impl Fn(&'a M, usize) -> &'a N) -> &'a N {
+        f(self, 0)
     }
 }
 
@@ -418,6 +435,10 @@ impl<'a, M: 'a> Models<'a, M> for [&'a M; 4] {
     #[inline(always)]
     fn part<N: 'a>(self, f: impl Fn(&'a M) -> &'a N) -> [&'a N; 4] {
         self.map(f)
+    }
+    #[inline(always)]
+    fn part_by<N: 'a>(self, f: impl Fn(&'a M, usize) -> &'a N) -> [&'a N; 4] {
+        [f(self[0], 0), f(self[1], 1), f(self[2], 2), f(self[3], 3)]
     }
 }
 
