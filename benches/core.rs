@@ -36,12 +36,10 @@ fn opts() -> SimOptions {
     opts_with(true)
 }
 
-/// One RHS evaluation of `dynamics` just after stage-1 line stretch, during inflation.
-fn bench_rhs<const N: usize, D: Dynamics<N> + Staging<N>>(
-    c: &mut Criterion,
-    name: &str,
-    dynamics: D,
-) {
+/// The mode and state of `dynamics` just after stage-1 line stretch, during inflation.
+fn inflating<const N: usize, D: Dynamics<N> + Staging<N>>(
+    dynamics: &D,
+) -> (Mode, nalgebra::SVector<f64, N>) {
     let mut mode = Mode::at_release(dynamics.model());
     let y0 = dynamics.initial_state();
     let y = dynamics.line_stretch(&mode, &y0, 0).expect("line stretch");
@@ -54,6 +52,16 @@ fn bench_rhs<const N: usize, D: Dynamics<N> + Staging<N>>(
         t_fill_s: 0.09,
         canopies: Default::default(),
     });
+    (mode, y)
+}
+
+/// One RHS evaluation of `dynamics` just after stage-1 line stretch, during inflation.
+fn bench_rhs<const N: usize, D: Dynamics<N> + Staging<N>>(
+    c: &mut Criterion,
+    name: &str,
+    dynamics: D,
+) {
+    let (mode, y) = inflating(&dynamics);
     c.bench_function(name, |b| {
         b.iter(|| dynamics.derivative(black_box(&mode), black_box(0.05), black_box(&y)))
     });
@@ -62,18 +70,7 @@ fn bench_rhs<const N: usize, D: Dynamics<N> + Staging<N>>(
 /// Four 9-DOF evaluations of the state of [`bench_rhs`] at once in AVX2 lanes
 /// (`derivatives_lanes`), the Monte Carlo path, against the same four one by one.
 fn bench_rhs_lanes(c: &mut Criterion, dynamics: &NineDof) {
-    let mut mode = Mode::at_release(dynamics.model());
-    let y0 = dynamics.initial_state();
-    let y = dynamics.line_stretch(&mode, &y0, 0).expect("line stretch");
-    mode.canopy = Some(CanopyMode {
-        stage: 0,
-        t_line_stretch_s: 0.0,
-        phase: 0,
-        t_phase_s: 0.0,
-        f_start: 0.0,
-        t_fill_s: 0.09,
-        canopies: Default::default(),
-    });
+    let (mode, y) = inflating(dynamics);
     let calls: Vec<LaneCall<'_>> = (0..4)
         .map(|k| LaneCall {
             dynamics,

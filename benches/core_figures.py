@@ -1,9 +1,12 @@
 """The core's speed figures of docs/performance.md, for one or more source trees side by side
 (not a test: figures are printed, never asserted).
 
-Each tree is ``NAME=SRC:EXAMPLES``: ``SRC`` its source root (for its own data files),
+Each tree is ``NAME=SRC:EXAMPLES[:LANES]``: ``SRC`` its source root (for its own data files),
 ``EXAMPLES`` the folder of its release examples (``cargo build --release --examples -p
-chutesim-core`` with that tree's ``CARGO_TARGET_DIR``, then ``$CARGO_TARGET_DIR/release/examples``).
+chutesim-core`` with that tree's ``CARGO_TARGET_DIR``, then ``$CARGO_TARGET_DIR/release/examples``),
+``LANES`` (a tree with the lane driver, 0.3.0's sixth round on) the samples a worker flies at
+once in the Monte Carlo figures (``profile_batch``'s last argument; the single-trajectory
+figures are the tree's either way).
 
 Measured, per tree:
 - instructions per default 9-DOF trajectory, with and without the energy audit: callgrind's
@@ -43,21 +46,25 @@ class Tree:
     name: str
     src: Path
     examples: Path
+    lanes: int | None = None
 
     def loop(self, *args: str) -> list[str]:
         return [str(self.examples / "profile_loop"), *args]
 
     def batch(self, n: int, threads: int) -> list[str]:
         files = [str(self.src / f) for f in STUDY]
-        return [str(self.examples / "profile_batch"), *files, str(n), str(threads)]
+        lanes = [] if self.lanes is None else [str(self.lanes)]
+        return [str(self.examples / "profile_batch"), *files, str(n), str(threads), *lanes]
 
 
 def parse_tree(spec: str) -> Tree:
     name, sep, rest = spec.partition("=")
     src, sep2, examples = rest.partition(":")
-    if not (sep and sep2 and name):
-        raise SystemExit(f"tree {spec!r}: expected NAME=SRC:EXAMPLES")
-    tree = Tree(name, Path(src).resolve(), Path(examples).resolve())
+    examples, _, lanes = examples.partition(":")
+    if not (sep and sep2 and name) or (lanes and not lanes.isdigit()):
+        raise SystemExit(f"tree {spec!r}: expected NAME=SRC:EXAMPLES[:LANES]")
+    lanes_n = int(lanes) if lanes else None
+    tree = Tree(name, Path(src).resolve(), Path(examples).resolve(), lanes_n)
     for exe in ("profile_loop", "profile_batch"):
         if not (tree.examples / exe).is_file():
             raise SystemExit(f"tree {name}: no {tree.examples / exe} (build its examples first)")

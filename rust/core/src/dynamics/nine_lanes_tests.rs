@@ -154,48 +154,48 @@ fn check_lanes(calls: &[LaneCall<'_>]) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// Evaluates the lanes `inputs` (each on its model in `models`, or all on `models[0]`) together
+/// and one by one ([`check_lanes`]).
+fn check_inputs(models: &[&NineDof], inputs: &[LaneInput]) -> Result<(), TestCaseError> {
+    let model = |k: usize| models[k.min(models.len() - 1)];
+    let owned: Vec<(Mode, State9)> = inputs
+        .iter()
+        .enumerate()
+        .map(|(k, input)| (mode_of(model(k), input), State9::from_row_slice(&input.y)))
+        .collect();
+    let calls: Vec<LaneCall<'_>> = owned
+        .iter()
+        .zip(inputs)
+        .enumerate()
+        .map(|(k, ((mode, y), input))| LaneCall {
+            dynamics: model(k),
+            mode,
+            t: input.t,
+            y,
+        })
+        .collect();
+    check_lanes(&calls)
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 
     /// Four dispersed samples in random states and modes (with and without a canopy, either
-    /// stage, roll control on or off: groups of every size), evaluated together and alone.
+    /// stage, roll control on or off), evaluated together and alone.
     #[test]
     fn each_lane_is_its_scalar_evaluation(inputs in proptest::array::uniform4(lane_input())) {
-        let models = dispersed();
-        let owned: Vec<(Mode, State9)> = inputs
-            .iter()
-            .zip(models)
-            .map(|(input, d)| (mode_of(d, input), State9::from_row_slice(&input.y)))
-            .collect();
-        let calls: Vec<LaneCall<'_>> = owned
-            .iter()
-            .zip(models)
-            .zip(&inputs)
-            .map(|(((mode, y), d), input)| LaneCall { dynamics: d, mode, t: input.t, y })
-            .collect();
-        check_lanes(&calls)?;
+        let models: Vec<&NineDof> = dispersed().iter().collect();
+        check_inputs(&models, &inputs)?;
     }
 
-    /// The same four samples all in one shape (the descent stage attached), so that every
-    /// evaluation goes through the lanes.
+    /// The same four samples all in one mode's shape (the descent stage attached, roll
+    /// control on), so that no lane is blended with another arm.
     #[test]
     fn a_full_group_is_each_lane_alone(inputs in proptest::array::uniform4(lane_input())) {
-        let models = dispersed();
-        let owned: Vec<(Mode, State9)> = inputs
-            .iter()
-            .zip(models)
-            .map(|(input, d)| {
-                let input = LaneInput { stage: Some(1), roll_control: true, ..input.clone() };
-                (mode_of(d, &input), State9::from_row_slice(&input.y))
-            })
-            .collect();
-        let calls: Vec<LaneCall<'_>> = owned
-            .iter()
-            .zip(models)
-            .zip(&inputs)
-            .map(|(((mode, y), d), input)| LaneCall { dynamics: d, mode, t: input.t, y })
-            .collect();
-        check_lanes(&calls)?;
+        let models: Vec<&NineDof> = dispersed().iter().collect();
+        let same = inputs
+            .map(|input| LaneInput { stage: Some(1), roll_control: true, ..input });
+        check_inputs(&models, &same)?;
     }
 }
 
@@ -231,20 +231,7 @@ fn lanes_that_branch_apart_keep_their_own_arm() {
         [&moving, &rest, &rest, &rest],
         [&reversed, &swinging, &moving, &rest],
     ] {
-        let owned: Vec<(Mode, State9)> = group
-            .iter()
-            .map(|input| (mode_of(&d, input), State9::from_row_slice(&input.y)))
-            .collect();
-        let calls: Vec<LaneCall<'_>> = owned
-            .iter()
-            .zip(group)
-            .map(|((mode, y), input)| LaneCall {
-                dynamics: &d,
-                mode,
-                t: input.t,
-                y,
-            })
-            .collect();
-        check_lanes(&calls).expect("lanes match");
+        let inputs: Vec<LaneInput> = group.iter().map(|i| (*i).clone()).collect();
+        check_inputs(&[&d], &inputs).expect("lanes match");
     }
 }
