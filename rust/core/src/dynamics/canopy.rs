@@ -80,6 +80,20 @@ pub struct CanopyLoads<T: Real = f64> {
     /// CdS actually acting: CT * S0 * fraction, m^2.
     pub drag_area_m2: T,
 }
+impl<T: Real> CanopyLoads<T> {
+    /// No loads (below the minimum air speed, or no canopy).
+    #[inline(always)]
+    pub fn none() -> Self {
+        CanopyLoads {
+            force: Vector3::zeros(),
+            alpha: T::zero(),
+            mach: T::zero(),
+            q_pa: T::zero(),
+            drag_area_m2: T::zero(),
+        }
+    }
+}
+
 blend_fields!(CanopyLoads {
     force,
     alpha,

@@ -16,17 +16,19 @@ use num_traits::{One, Zero};
 use crate::blend_fields;
 use crate::compile::environment::{air_lanes, wind_ned_lanes};
 use crate::compile::forebody::AeroTables;
+use crate::dynamics::canopy::CanopyLoads;
 use crate::dynamics::canopy::{added_mass, canopy_loads, canopy_loads_in};
-use crate::dynamics::cluster::MAX_CANOPIES;
+use crate::dynamics::cluster::{fill_canopies, MAX_CANOPIES};
 use crate::dynamics::evaluation::{canopy_air, fill_canopy, Pass, RiserAngles};
-use crate::dynamics::forebody::OwnLoads;
 use crate::dynamics::forebody::{
     add_canopy_energy, air_exchange_with, angular_acceleration, event_values_with, forebody_energy,
     forebody_only, line_stretch_geometry, own_loads_flat, write_rigid_body, CanopyEnergyInput,
     Kinematics,
 };
+use crate::dynamics::forebody::{ForebodyOutputs, OwnLoads};
 use crate::dynamics::{
-    AirExchange, Dynamics, EnergyBudget, EnergyTerms, Evaluation, EventValues, Loads, Mode, Staging,
+    AirExchange, Dynamics, EnergyBudget, EnergyTerms, Evaluation, EventValues, Loads, Mode,
+    Observation, Staging,
 };
 use crate::model::{Environment, Model};
 use crate::physics::atmosphere::AtmosphereSample;
@@ -45,6 +47,51 @@ pub struct NineDof {
 impl NineDof {
     pub fn new(model: Model) -> Self {
         NineDof { model }
+    }
+
+    /// The observation of the flat-Earth evaluation `flat` at (t, y) in `mode`.
+    fn flat_observation(
+        &self,
+        mode: &Mode,
+        t: f64,
+        y: &State9,
+        flat: &FlatEvaluation<f64>,
+    ) -> Observation {
+        let m = &self.model;
+        let part = &flat.part;
+        let mut obs = Observation::default();
+        if let Some(cm) = mode.canopy {
+            let (e, e_dot) = (part.e, part.e_dot);
+            let (sigma, eta) = canopy_angles(e.x, e.y, e.z);
+            let ang = RiserAngles {
+                e,
+                e_dot,
+                sigma,
+                eta,
+                sigma_dot: part.sigma_dot,
+            };
+            ang.fill(y[nine::XI], part.xi_dot, &mut obs);
+            fill_canopy(
+                &m.env,
+                t,
+                &part.r_p,
+                &part.loads,
+                part.fraction,
+                cm.stage,
+                &mut obs,
+            );
+        }
+        let out = ForebodyOutputs {
+            kin: &flat.kin,
+            own: &flat.own,
+            force: part.force,
+            mass_kg: flat.mass_kg,
+            riser_force_n: part.riser_force_n,
+            canopy_q_pa: part.loads.q_pa,
+        };
+        out.fill(&m.env, mode, t, &mut obs);
+        fill_canopies(m, mode, t, &mut obs);
+        obs
     }
 }
 
@@ -104,7 +151,7 @@ pub fn derivatives_lanes(calls: &[LaneCall<'_>], mut put: impl FnMut(usize, Stat
         let modes = [pick(0).mode, pick(1).mode, pick(2).mode, pick(3).mode];
         let t = F4::new([pick(0).t, pick(1).t, pick(2).t, pick(3).t]);
         let y = gather4([pick(0).y, pick(1).y, pick(2).y, pick(3).y]);
-        let (dy, loads) = flat_rhs(dynamics, modes, t, &y);
+        let FlatEvaluation { dy, loads, .. } = flat_rhs(dynamics, modes, t, &y);
         let dy = scatter4(&dy);
         for (k, &j) in group[..len].iter().enumerate() {
             put(j, dy[k], loads_lane(&loads, k));
@@ -182,7 +229,9 @@ fn flat_canopy_air<'a, P: Models<'a, Environment>>(
 }
 
 /// What the attached canopy adds to an evaluation (nothing, with none attached): its rates,
-/// the riser's force and the forebody's angular acceleration with it.
+/// the riser's force and the forebody's angular acceleration with it, and what the
+/// observation reports of it (the riser's direction and rates, the canopy's position, loads
+/// and inflation).
 #[derive(Clone, Copy, Debug)]
 struct CanopyPart<T: Real> {
     /// dy at G2, G3, G2_DOT, G3_DOT, XI, SPIN.
@@ -190,19 +239,41 @@ struct CanopyPart<T: Real> {
     w_dot: Vector3<T>,
     force: Vector3<T>,
     riser_force_n: T,
-    canopy_q_pa: T,
-    canopy_mach: T,
     canopy_trail_m: T,
+    e: Vector3<T>,
+    e_dot: Vector3<T>,
+    sigma_dot: T,
+    xi_dot: T,
+    /// The canopy CM's inertial position.
+    r_p: Vector3<T>,
+    loads: CanopyLoads<T>,
+    fraction: T,
 }
 blend_fields!(CanopyPart {
     rates,
     w_dot,
     force,
     riser_force_n,
-    canopy_q_pa,
-    canopy_mach,
-    canopy_trail_m
+    canopy_trail_m,
+    e,
+    e_dot,
+    sigma_dot,
+    xi_dot,
+    r_p,
+    loads,
+    fraction
 });
+
+/// One evaluation over the flat Earth: the derivative and the tracked loads, and what the
+/// observation is filled from (`NineDof::evaluate_in`; the lanes keep only the first two).
+struct FlatEvaluation<T: Real> {
+    dy: SVector<T, { nine::N }>,
+    loads: Loads<T>,
+    kin: Kinematics<T>,
+    own: OwnLoads<T>,
+    mass_kg: T,
+    part: CanopyPart<T>,
+}
 
 /// The 9-DOF's right-hand side over the flat Earth with its tracked loads, of one sample
 /// (`&NineDof`, `f64`: the scalar path) or of lanes of samples sharing a [`LaneShape`]
@@ -216,7 +287,7 @@ fn flat_rhs<'a, P, Md>(
     modes: Md,
     t: P::T,
     y: &SVector<P::T, { nine::N }>,
-) -> (SVector<P::T, { nine::N }>, Loads<P::T>)
+) -> FlatEvaluation<P::T>
 where
     P: Models<'a, NineDof>,
     Md: Models<'a, Mode, T = P::T>,
@@ -240,9 +311,14 @@ where
             w_dot: angular_acceleration(&inertia, &inv_inertia, &kin.omega, &own.moment),
             force: own.force,
             riser_force_n: zero,
-            canopy_q_pa: zero,
-            canopy_mach: zero,
             canopy_trail_m: zero,
+            e: Vector3::zeros(),
+            e_dot: Vector3::zeros(),
+            sigma_dot: zero,
+            xi_dot: zero,
+            r_p: Vector3::zeros(),
+            loads: CanopyLoads::none(),
+            fraction: zero,
         },
     );
     let mut dy = SVector::zeros();
@@ -267,15 +343,22 @@ where
         // Specific force: everything but gravity, over the forebody's mass.
         axial_accel_mps2: part.force.x / mf,
         riser_force_n: part.riser_force_n,
-        canopy_q_pa: part.canopy_q_pa,
+        canopy_q_pa: part.loads.q_pa,
         alpha_total_rad: own.aero.angles.alpha_total,
         incidence_deg: own.aero.angles.incidence_deg,
         mach: own.aero.mach,
-        canopy_mach: part.canopy_mach,
+        canopy_mach: part.loads.mach,
         canopy_trail_m: part.canopy_trail_m,
         canopy_riser_force_n: [zero; MAX_CANOPIES],
     };
-    (dy, loads)
+    FlatEvaluation {
+        dy,
+        loads,
+        kin,
+        own,
+        mass_kg: mf,
+        part,
+    }
 }
 
 /// [`flat_rhs`]'s attached canopy: its swing, air, loads and added mass, the riser's tension
@@ -372,9 +455,14 @@ where
         w_dot: wd0 + c_vec * tension,
         force: own.force + e * tension,
         riser_force_n: tension,
-        canopy_q_pa: loads.q_pa,
-        canopy_mach: loads.mach,
         canopy_trail_m: l,
+        e,
+        e_dot,
+        sigma_dot: sw.sigma_dot,
+        xi_dot,
+        r_p,
+        loads,
+        fraction,
     }
 }
 
@@ -429,12 +517,13 @@ impl Dynamics<{ nine::N }> for NineDof {
         t: f64,
         y: &State9,
     ) -> Evaluation<{ nine::N }> {
-        if !WANT_OBS && !ROUND {
-            let (dy, loads) = flat_rhs(self, mode, t, y);
+        if !ROUND {
+            let flat = flat_rhs(self, mode, t, y);
+            let obs = WANT_OBS.then(|| self.flat_observation(mode, t, y, &flat));
             return Evaluation {
-                dy,
-                obs: None,
-                loads,
+                dy: flat.dy,
+                obs,
+                loads: flat.loads,
             };
         }
         let m = &self.model;

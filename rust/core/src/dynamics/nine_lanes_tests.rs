@@ -1,7 +1,7 @@
 //! The lane path of the 9-DOF right-hand side against its scalar path, bit for bit: four
 //! dispersed samples of the default study in random states and modes, evaluated together
-//! (`derivatives_lanes`) and one by one, and the scalar flat-Earth path against the
-//! observation path (`evaluate::<true>`, the equations written out once more).
+//! (`derivatives_lanes`) and one by one, and the observation path's derivative and loads
+//! (`evaluate::<true>`) against the derivative's.
 
 use std::sync::OnceLock;
 
