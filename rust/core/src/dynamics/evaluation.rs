@@ -13,6 +13,7 @@ use crate::dynamics::forebody::{
 use crate::dynamics::{Evaluation, Mode, Observation};
 use crate::model::{Environment, Model};
 use crate::physics::atmosphere::AtmosphereSample;
+use crate::physics::frames::canopy_angles;
 
 /// One evaluation under way: what the forebody's part has accumulated, to which the model
 /// adds its canopy. (The kinematics and own loads stay the caller's locals: a reference into
@@ -148,6 +149,18 @@ pub(super) struct RiserAngles {
 }
 
 impl RiserAngles {
+    /// The angles of the riser direction `e` (and its rate `e_dot`, the yaw rate `sigma_dot`).
+    pub(super) fn of(e: Vector3<f64>, e_dot: Vector3<f64>, sigma_dot: f64) -> RiserAngles {
+        let (sigma, eta) = canopy_angles(e.x, e.y, e.z);
+        RiserAngles {
+            e,
+            e_dot,
+            sigma,
+            eta,
+            sigma_dot,
+        }
+    }
+
     /// The swing outputs, with the canopy's relative roll `xi` and its rate.
     pub(super) fn fill(&self, xi: f64, xi_dot: f64, obs: &mut Observation) {
         obs.sigma_rad = self.sigma;

@@ -32,7 +32,7 @@ use crate::dynamics::{
 };
 use crate::model::{Environment, Model};
 use crate::physics::atmosphere::AtmosphereSample;
-use crate::physics::frames::{canopy_angles, dcm_pf_from_gamma};
+use crate::physics::frames::dcm_pf_from_gamma;
 use crate::physics::lanes::{branch, gather4, norm_squared, scatter4, vec_of, Models, Real, F4};
 use crate::state::{nine, State9};
 
@@ -61,16 +61,11 @@ impl NineDof {
         let part = &flat.part;
         let mut obs = Observation::default();
         if let Some(cm) = mode.canopy {
-            let (e, e_dot) = (part.e, part.e_dot);
-            let (sigma, eta) = canopy_angles(e.x, e.y, e.z);
-            let ang = RiserAngles {
-                e,
-                e_dot,
-                sigma,
-                eta,
-                sigma_dot: part.sigma_dot,
-            };
-            ang.fill(y[nine::XI], part.xi_dot, &mut obs);
+            RiserAngles::of(part.e, part.e_dot, part.sigma_dot).fill(
+                y[nine::XI],
+                part.xi_dot,
+                &mut obs,
+            );
             fill_canopy(
                 &m.env,
                 t,
@@ -608,15 +603,7 @@ impl Dynamics<{ nine::N }> for NineDof {
             pass.riser_force_n = tension;
 
             if let Some(obs) = pass.obs.as_mut().filter(|_| WANT_OBS) {
-                let (sigma, eta) = canopy_angles(e.x, e.y, e.z);
-                let ang = RiserAngles {
-                    e,
-                    e_dot,
-                    sigma,
-                    eta,
-                    sigma_dot: sw.sigma_dot,
-                };
-                ang.fill(xi, xi_dot, obs);
+                RiserAngles::of(e, e_dot, sw.sigma_dot).fill(xi, xi_dot, obs);
                 fill_canopy(&m.env, t, &r_p, &loads, fraction, cm.stage, obs);
             }
         }

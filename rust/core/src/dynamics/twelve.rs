@@ -277,15 +277,8 @@ pub(super) fn riser_angles(kin: &Kinematics, geo: &RiserGeometry) -> RiserAngles
     let e = kin.c_fi * geo.u;
     // Rate seen in F: d/dt (C_FI u) = C_FI u_dot - omega x e.
     let e_dot = kin.c_fi * geo.u_dot - kin.omega.cross(&e);
-    let (sigma, eta) = canopy_angles(e.x, e.y, e.z);
     let sigma_dot = (e.x * e_dot.y - e.y * e_dot.x) / (e.x * e.x + e.y * e.y).max(MIN_G1_SQ);
-    RiserAngles {
-        e,
-        e_dot,
-        sigma,
-        eta,
-        sigma_dot,
-    }
+    RiserAngles::of(e, e_dot, sigma_dot)
 }
 
 /// Relative roll xi of the canopy about the riser and its rate (module docs).
