@@ -53,8 +53,6 @@ pub trait Real:
     /// Lane `i` from `f(i)`.
     fn from_fn(f: impl FnMut(usize) -> f64) -> Self;
     fn lane(self, i: usize) -> f64;
-    /// This value with lane `i` set to `x`.
-    fn with_lane(self, i: usize, x: f64) -> Self;
     fn sqrt(self) -> Self;
     fn abs(self) -> Self;
     /// `f64::max` per lane (NaN loses to a number).
@@ -95,10 +93,7 @@ impl Real for f64 {
     fn lane(self, _i: usize) -> f64 {
         self
     }
-    #[inline(always)]
-    fn with_lane(self, _i: usize, x: f64) -> f64 {
-        x
-    }
+
     #[inline(always)]
     fn sqrt(self) -> f64 {
         f64::sqrt(self)
@@ -275,11 +270,7 @@ impl Real for F4 {
     fn lane(self, i: usize) -> f64 {
         self.0.as_array()[i]
     }
-    #[inline(always)]
-    fn with_lane(mut self, i: usize, x: f64) -> F4 {
-        self.0.as_mut_array()[i] = x;
-        self
-    }
+
     #[inline(always)]
     fn sqrt(self) -> F4 {
         F4(self.0.sqrt())
