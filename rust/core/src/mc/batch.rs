@@ -478,6 +478,25 @@ impl<'a> Block<'a> {
     }
 }
 
+/// Batches of consecutive ranges joined into one (tests: a split batch against the whole).
+#[cfg(test)]
+pub(crate) fn concat(parts: &[BatchResult]) -> BatchResult {
+    let mut out = parts[0].clone();
+    for p in &parts[1..] {
+        out.status.extend(&p.status);
+        out.message.extend(p.message.iter().cloned());
+        out.n_steps.extend(&p.n_steps);
+        out.warning_flags.extend(&p.warning_flags);
+        for (a, b) in out.inputs.iter_mut().zip(&p.inputs) {
+            a.extend(b);
+        }
+        for (a, b) in out.outputs.iter_mut().zip(&p.outputs) {
+            a.extend(b);
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -513,22 +532,6 @@ mod tests {
             .chain(&r.outputs)
             .map(|c| c.iter().map(|v| v.to_bits()).collect())
             .collect()
-    }
-
-    fn concat(parts: &[BatchResult]) -> BatchResult {
-        let mut out = parts[0].clone();
-        for p in &parts[1..] {
-            out.status.extend(&p.status);
-            out.message.extend(p.message.iter().cloned());
-            out.n_steps.extend(&p.n_steps);
-            for (a, b) in out.inputs.iter_mut().zip(&p.inputs) {
-                a.extend(b);
-            }
-            for (a, b) in out.outputs.iter_mut().zip(&p.outputs) {
-                a.extend(b);
-            }
-        }
-        out
     }
 
     #[test]

@@ -8,7 +8,7 @@ use serde_json::{json, Value};
 use super::test_hook::{PANIC_IN_FLIGHT, PANIC_IN_KERNEL};
 use crate::error::CoreError;
 use crate::integrator::Method;
-use crate::mc::batch::{run_batch, BatchOptions, BatchResult};
+use crate::mc::batch::{concat, run_batch, BatchOptions, BatchResult};
 use crate::mc::study::Study;
 use crate::mission::Status;
 
@@ -64,23 +64,6 @@ fn columns(r: &BatchResult) -> Columns {
         r.warning_flags.clone(),
         bits,
     )
-}
-
-fn concat(parts: &[BatchResult]) -> BatchResult {
-    let mut out = parts[0].clone();
-    for p in &parts[1..] {
-        out.status.extend(&p.status);
-        out.message.extend(p.message.iter().cloned());
-        out.n_steps.extend(&p.n_steps);
-        out.warning_flags.extend(&p.warning_flags);
-        for (a, b) in out.inputs.iter_mut().zip(&p.inputs) {
-            a.extend(b);
-        }
-        for (a, b) in out.outputs.iter_mut().zip(&p.outputs) {
-            a.extend(b);
-        }
-    }
-    out
 }
 
 /// `r` without its row i.
